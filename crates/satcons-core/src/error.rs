@@ -1,0 +1,178 @@
+//! The crate's one error type.
+//!
+//! Every variant names what was wrong and where, so that a message can be
+//! shown to a user as is (the Python layer maps each variant to an exception).
+
+use thiserror::Error;
+
+/// Everything that can go wrong when building or simulating a network.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A graph or model with no agents.
+    #[error("the graph has no agents (n = 0)")]
+    EmptyGraph,
+    /// An edge whose endpoint is not an agent.
+    #[error("edge ({i}, {j}) is out of range for a graph of {n} agents")]
+    EdgeOutOfRange {
+        /// Listening agent.
+        i: usize,
+        /// Heard agent.
+        j: usize,
+        /// Number of agents.
+        n: usize,
+    },
+    /// An edge from an agent to itself.
+    #[error("edge ({i}, {i}) is a self-loop; agents do not listen to themselves")]
+    SelfLoop {
+        /// The agent.
+        i: usize,
+    },
+    /// The same edge given twice.
+    #[error("edge ({i}, {j}) is given more than once")]
+    DuplicateEdge {
+        /// Listening agent.
+        i: usize,
+        /// Heard agent.
+        j: usize,
+    },
+    /// A weight that is zero, negative or not finite.
+    #[error("weight {weight} on edge ({i}, {j}) is not a positive finite number")]
+    BadWeight {
+        /// Listening agent.
+        i: usize,
+        /// Heard agent.
+        j: usize,
+        /// The offending weight.
+        weight: f64,
+    },
+    /// A time-varying weight law that becomes negative or is not finite.
+    #[error("weight law on edge ({i}, {j}) in segment {segment} {why}")]
+    BadWeightLaw {
+        /// Segment index.
+        segment: usize,
+        /// Listening agent.
+        i: usize,
+        /// Heard agent.
+        j: usize,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// An undirected graph built from a matrix that is not symmetric.
+    #[error("the adjacency is not symmetric at ({i}, {j}): {a_ij} != {a_ji}; pass directed = true")]
+    NotSymmetric {
+        /// Row.
+        i: usize,
+        /// Column.
+        j: usize,
+        /// `a_ij`.
+        a_ij: f64,
+        /// `a_ji`.
+        a_ji: f64,
+    },
+    /// A matrix that is not square, or CSR arrays that do not fit together.
+    #[error("bad matrix shape: {0}")]
+    BadShape(String),
+    /// A length that does not match the model.
+    #[error("{what} has length {got}, expected {expected}")]
+    LengthMismatch {
+        /// What was passed.
+        what: &'static str,
+        /// Its length.
+        got: usize,
+        /// The length it must have.
+        expected: usize,
+    },
+    /// A NaN or infinity in an input vector.
+    #[error("{what}[{index}] is not finite ({value})")]
+    NonFinite {
+        /// What was passed.
+        what: &'static str,
+        /// Index of the bad entry.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A saturation level that is not positive and finite.
+    #[error("saturation level s[{index}] = {value} must be positive and finite")]
+    BadLevel {
+        /// Agent index.
+        index: usize,
+        /// The level.
+        value: f64,
+    },
+    /// An asymmetric saturation with `lo >= hi`.
+    #[error("asymmetric saturation of agent {index} needs lo < hi, got lo = {lo}, hi = {hi}")]
+    BadBounds {
+        /// Agent index.
+        index: usize,
+        /// Lower bound.
+        lo: f64,
+        /// Upper bound.
+        hi: f64,
+    },
+    /// A generator or routine parameter outside its domain.
+    #[error("invalid parameter {name} = {value}: {why}")]
+    BadParameter {
+        /// Parameter name.
+        name: &'static str,
+        /// Its value, printed.
+        value: String,
+        /// What it must satisfy.
+        why: String,
+    },
+    /// An operation that does not apply to this kind of graph or model.
+    #[error("{0}")]
+    NotApplicable(String),
+    /// A computation that is not supported at this size.
+    #[error("{what} is not supported for n = {n} (limit {limit})")]
+    TooLarge {
+        /// The computation.
+        what: &'static str,
+        /// The size asked for.
+        n: usize,
+        /// The largest supported size.
+        limit: usize,
+    },
+    /// Integrator options outside their domain.
+    #[error("invalid option {name} = {value}: {why}")]
+    BadOption {
+        /// Option name.
+        name: &'static str,
+        /// Its value, printed.
+        value: String,
+        /// What it must satisfy.
+        why: String,
+    },
+    /// A scenario file that cannot be used; every problem is listed.
+    #[error("scenario has {} problem(s):\n{}", .0.len(), .0.iter().map(|p| format!("  - {p}")).collect::<Vec<_>>().join("\n"))]
+    Scenario(Vec<String>),
+}
+
+/// Result with the crate's [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Checks that every entry of `x` is finite.
+pub(crate) fn check_finite(what: &'static str, x: &[f64]) -> Result<()> {
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(Error::NonFinite {
+            what,
+            index,
+            value: x[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Checks that `x` has `expected` entries.
+pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Result<()> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(Error::LengthMismatch {
+            what,
+            got,
+            expected,
+        })
+    }
+}

@@ -1,0 +1,159 @@
+//! Monitors for what the exact flow preserves: linear first integrals, a
+//! storage function that never rises, and order bounds (DESIGN.md §1).
+//!
+//! The integrator feeds every accepted state to a [`Monitor`]; the report
+//! says how far each property was from holding. Explicit Runge–Kutta methods
+//! keep linear invariants exactly in exact arithmetic, so their drift is pure
+//! round-off; the storage function may rise by at most the local error.
+
+use crate::ode::{LinearInvariant, OdeSystem};
+
+/// Largest violations seen during a run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct InvariantReport {
+    /// For each linear invariant: `(name, largest |c(t) - c(0)|, largest
+    /// relative drift |c(t) - c(0)| / max(scale, tiny))`.
+    pub linear: Vec<(String, f64, f64)>,
+    /// Largest rise of the storage function above its running minimum.
+    pub storage_increase: Option<f64>,
+    /// Storage function at the start.
+    pub storage_initial: Option<f64>,
+    /// `W(t) - W(0) + int_0^t dissipation` at the end, when asked for.
+    pub energy_residual: Option<f64>,
+    /// Largest rise of `max x` plus largest fall of `min x` over the ordered
+    /// components.
+    pub order_violation: Option<f64>,
+}
+
+impl InvariantReport {
+    /// `(name, amount)` pairs for reports: relative drift for linear
+    /// invariants, absolute rise for the storage function and order bounds.
+    pub fn summary(&self) -> Vec<(String, f64)> {
+        let mut out: Vec<(String, f64)> = self
+            .linear
+            .iter()
+            .map(|(n, _, rel)| (n.clone(), *rel))
+            .collect();
+        if let Some(s) = self.storage_increase {
+            out.push(("storage increase".into(), s));
+        }
+        if let Some(e) = self.energy_residual {
+            out.push(("energy residual".into(), e));
+        }
+        if let Some(o) = self.order_violation {
+            out.push(("order bounds".into(), o));
+        }
+        out
+    }
+}
+
+/// Watches one run.
+pub struct Monitor {
+    linear: Vec<(LinearInvariant, f64)>,
+    order: Option<std::ops::Range<usize>>,
+    order_max0: f64,
+    order_min0: f64,
+    storage_min: Option<f64>,
+    dissipated: f64,
+    last_dissipation: Option<f64>,
+    /// Report under construction.
+    pub report: InvariantReport,
+}
+
+impl Monitor {
+    /// Starts watching at `(t0, x0)`.
+    pub fn new<S: OdeSystem + ?Sized>(sys: &S, t0: f64, x0: &[f64], energy: bool) -> Self {
+        let linear: Vec<_> = sys
+            .linear_invariants()
+            .into_iter()
+            .map(|inv| {
+                let c0 = inv.eval(t0, x0).0;
+                (inv, c0)
+            })
+            .collect();
+        let order = sys.order_range();
+        let (order_max0, order_min0) = order
+            .clone()
+            .map(|r| extremes(&x0[r]))
+            .unwrap_or((0.0, 0.0));
+        let w0 = sys.storage(t0, x0);
+        let report = InvariantReport {
+            linear: linear
+                .iter()
+                .map(|(inv, _)| (inv.name.clone(), 0.0, 0.0))
+                .collect(),
+            storage_increase: w0.map(|_| 0.0),
+            storage_initial: w0,
+            energy_residual: if energy && w0.is_some() { Some(0.0) } else { None },
+            order_violation: order.as_ref().map(|_| 0.0),
+        };
+        Monitor {
+            linear,
+            order,
+            order_max0,
+            order_min0,
+            storage_min: w0,
+            dissipated: 0.0,
+            last_dissipation: if energy { sys.dissipation(t0, x0) } else { None },
+            report,
+        }
+    }
+
+    /// Records an accepted state. `mid` is the dense-output midpoint of the
+    /// step, given only when the energy balance is tracked. Returns the name
+    /// and size of the worst violation relative to its scale.
+    pub fn observe<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        x: &[f64],
+        h: f64,
+        mid: Option<&[f64]>,
+    ) -> Option<(String, f64)> {
+        let mut worst: Option<(String, f64)> = None;
+        let mut note = |name: &str, amount: f64| {
+            if worst.as_ref().is_none_or(|w| amount > w.1) {
+                worst = Some((name.to_string(), amount));
+            }
+        };
+        for (k, (inv, c0)) in self.linear.iter().enumerate() {
+            let (c, scale) = inv.eval(t, x);
+            let drift = (c - c0).abs();
+            let rel = drift / scale.max(f64::MIN_POSITIVE);
+            let entry = &mut self.report.linear[k];
+            entry.1 = entry.1.max(drift);
+            entry.2 = entry.2.max(rel);
+            note(&inv.name, rel);
+        }
+        if let (Some(w), Some(wmin)) = (sys.storage(t, x), self.storage_min) {
+            let rise = (w - wmin).max(0.0);
+            let inc = self.report.storage_increase.get_or_insert(0.0);
+            *inc = inc.max(rise);
+            self.storage_min = Some(wmin.min(w));
+            let w0 = self.report.storage_initial.unwrap_or(1.0).abs().max(1e-300);
+            note("storage", rise / w0);
+            if let (Some(mid), Some(d0)) = (mid, self.last_dissipation) {
+                let tm = t - 0.5 * h;
+                let dm = sys.dissipation(tm, mid).unwrap_or(0.0);
+                let d1 = sys.dissipation(t, x).unwrap_or(0.0);
+                self.dissipated += h / 6.0 * (d0 + 4.0 * dm + d1);
+                self.last_dissipation = Some(d1);
+                let w_init = self.report.storage_initial.unwrap_or(0.0);
+                self.report.energy_residual = Some(w - w_init + self.dissipated);
+            }
+        }
+        if let Some(r) = &self.order {
+            let (mx, mn) = extremes(&x[r.clone()]);
+            let v = (mx - self.order_max0).max(0.0) + (self.order_min0 - mn).max(0.0);
+            let o = self.report.order_violation.get_or_insert(0.0);
+            *o = o.max(v);
+        }
+        worst
+    }
+}
+
+fn extremes(x: &[f64]) -> (f64, f64) {
+    x.iter().fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), &v| {
+        (a.max(v), b.min(v))
+    })
+}

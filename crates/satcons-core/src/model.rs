@@ -1,0 +1,456 @@
+//! The consensus models of the paper, as [`OdeSystem`]s.
+//!
+//! Single integrator (eq. 3): `x_i' = sum_j a_ij(t) (y_j - y_i)`, `y_i =
+//! sigma_i(x_i)`. Double integrator (§5.1), state `[x, v]`: `x_i' = v_i`,
+//! `v_i' = sum_j a_ij ((x_j - x_i) + (y_j - y_i))`, `y_i = sigma(v_i)`.
+//!
+//! The right-hand side is one pass over the CSR adjacency,
+//! `dx_i = sum_j a_ij y_j - d_i y_i`, with `y` computed once per call into a
+//! per-thread scratch buffer (so a model is `Sync` and allocation-free after
+//! the first call on a thread).
+
+use std::cell::RefCell;
+use std::ops::Range;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::graph::Graph;
+use crate::ode::{LinearInvariant, OdeSystem};
+use crate::saturation::Saturation;
+use crate::schedule::Schedule;
+
+thread_local! {
+    static SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Runs `f` with a scratch slice of length `n` owned by this thread.
+fn with_scratch<R>(n: usize, f: impl FnOnce(&mut [f64]) -> R) -> R {
+    SCRATCH.with(|cell| {
+        let mut buf = cell.borrow_mut();
+        if buf.len() < n {
+            buf.resize(n, 0.0);
+        }
+        f(&mut buf[..n])
+    })
+}
+
+/// `out_i = sum_j a_ij z_j - d_i z_i` over the CSR rows of `g`.
+#[inline]
+fn laplacian_apply(g: &Graph, z: &[f64], out: &mut [f64]) {
+    let a = g.adjacency();
+    let (offsets, cols, vals) = (a.row_offsets(), a.col_indices(), a.values());
+    let deg = g.degrees();
+    for i in 0..out.len() {
+        let mut acc = 0.0;
+        for k in offsets[i]..offsets[i + 1] {
+            acc += vals[k] * z[cols[k]];
+        }
+        out[i] = acc - deg[i] * z[i];
+    }
+}
+
+/// `sum_ij a_ij (u_i - u_j)(z_i - z_j)` over the adjacency.
+fn pair_sum(g: &Graph, u: &[f64], z: &[f64]) -> f64 {
+    g.adjacency()
+        .triplet_iter()
+        .map(|(i, j, &w)| w * (u[i] - u[j]) * (z[i] - z[j]))
+        .sum()
+}
+
+/// Who talks to whom: one graph for all time, or a schedule.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Topology {
+    /// A fixed graph.
+    Fixed(Graph),
+    /// A time-varying undirected schedule.
+    Switching(Schedule),
+}
+
+impl Topology {
+    /// Number of agents.
+    pub fn n(&self) -> usize {
+        match self {
+            Topology::Fixed(g) => g.n(),
+            Topology::Switching(s) => s.n(),
+        }
+    }
+
+    /// Whether edges are one-way (schedules are undirected).
+    pub fn directed(&self) -> bool {
+        matches!(self, Topology::Fixed(g) if g.directed())
+    }
+}
+
+fn symmetric_kinks(sat: &Saturation, n: usize, offset: usize) -> Vec<(usize, f64)> {
+    (0..n)
+        .flat_map(|i| sat.kinks(i).into_iter().map(move |v| (offset + i, v)))
+        .collect()
+}
+
+/// Single-integrator agents on a fixed graph or a schedule (paper eq. 3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "SingleData", into = "SingleData")]
+pub struct SingleIntegrator {
+    topology: Topology,
+    sat: Saturation,
+    /// Weights of the linear invariant `p . x`, where one exists.
+    p: Option<Vec<f64>>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SingleData {
+    topology: Topology,
+    saturation: Saturation,
+}
+
+impl TryFrom<SingleData> for SingleIntegrator {
+    type Error = Error;
+    fn try_from(d: SingleData) -> Result<Self> {
+        SingleIntegrator::new(d.topology, d.saturation)
+    }
+}
+
+impl From<SingleIntegrator> for SingleData {
+    fn from(m: SingleIntegrator) -> Self {
+        SingleData {
+            topology: m.topology,
+            saturation: m.sat,
+        }
+    }
+}
+
+impl SingleIntegrator {
+    /// Builds the model.
+    ///
+    /// # Errors
+    /// Saturation parameters that do not match the number of agents.
+    pub fn new(topology: Topology, sat: Saturation) -> Result<Self> {
+        let n = topology.n();
+        sat.validate()?;
+        sat.check_agents(n)?;
+        let p = match &topology {
+            Topology::Switching(_) => Some(vec![1.0; n]),
+            Topology::Fixed(g) if !g.directed() => Some(vec![1.0; n]),
+            Topology::Fixed(g) => g.left_null_vector().ok(),
+        };
+        Ok(SingleIntegrator { topology, sat, p })
+    }
+
+    /// On a fixed graph.
+    ///
+    /// # Errors
+    /// As [`SingleIntegrator::new`].
+    pub fn fixed(g: Graph, sat: Saturation) -> Result<Self> {
+        Self::new(Topology::Fixed(g), sat)
+    }
+
+    /// On a time-varying schedule.
+    ///
+    /// # Errors
+    /// As [`SingleIntegrator::new`].
+    pub fn switching(s: Schedule, sat: Saturation) -> Result<Self> {
+        Self::new(Topology::Switching(s), sat)
+    }
+
+    /// The topology.
+    pub fn topology(&self) -> &Topology {
+        &self.topology
+    }
+
+    /// The nonlinearity.
+    pub fn saturation(&self) -> &Saturation {
+        &self.sat
+    }
+
+    /// Number of agents.
+    pub fn n(&self) -> usize {
+        self.topology.n()
+    }
+
+    /// The weights `p` of the invariant `p . x` (`1` for undirected graphs,
+    /// the left null vector for strongly connected directed ones).
+    pub fn invariant_weights(&self) -> Option<&[f64]> {
+        self.p.as_deref()
+    }
+}
+
+impl OdeSystem for SingleIntegrator {
+    fn dim(&self) -> usize {
+        self.n()
+    }
+
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        match &self.topology {
+            Topology::Fixed(g) => with_scratch(x.len(), |y| {
+                self.sat.apply(x, y);
+                laplacian_apply(g, y, dx);
+            }),
+            Topology::Switching(s) => {
+                dx.fill(0.0);
+                for &(i, j, law) in &s.segment_at(t).edges {
+                    let w = law.at(t);
+                    let d = w * (self.sat.value(j, x[j]) - self.sat.value(i, x[i]));
+                    dx[i] += d;
+                    dx[j] -= d;
+                }
+            }
+        }
+    }
+
+    fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
+        match &self.topology {
+            Topology::Fixed(_) => Vec::new(),
+            Topology::Switching(s) => s.breakpoints(t0, t1),
+        }
+    }
+
+    fn kinks(&self) -> Vec<(usize, f64)> {
+        symmetric_kinks(&self.sat, self.n(), 0)
+    }
+
+    fn linear_invariants(&self) -> Vec<LinearInvariant> {
+        match &self.p {
+            Some(p) => vec![LinearInvariant {
+                name: if self.topology.directed() { "p . x" } else { "sum x" }.into(),
+                weights: p.clone(),
+                time_weights: None,
+            }],
+            None => Vec::new(),
+        }
+    }
+
+    /// `W = 2 sum_i p_i Phi_i(x_i)`.
+    fn storage(&self, _t: f64, x: &[f64]) -> Option<f64> {
+        let p = self.p.as_ref()?;
+        Some(2.0 * (0..x.len()).map(|i| p[i] * self.sat.antiderivative(i, x[i])).sum::<f64>())
+    }
+
+    /// `-W' = sum_ij p_i a_ij (y_i - y_j)^2`.
+    fn dissipation(&self, t: f64, x: &[f64]) -> Option<f64> {
+        let p = self.p.as_ref()?;
+        let y = |i: usize| self.sat.value(i, x[i]);
+        Some(match &self.topology {
+            Topology::Fixed(g) => g
+                .adjacency()
+                .triplet_iter()
+                .map(|(i, j, &w)| p[i] * w * (y(i) - y(j)).powi(2))
+                .sum(),
+            Topology::Switching(s) => s
+                .segment_at(t)
+                .edges
+                .iter()
+                .map(|&(i, j, law)| 2.0 * law.at(t) * (y(i) - y(j)).powi(2))
+                .sum(),
+        })
+    }
+
+    fn order_range(&self) -> Option<Range<usize>> {
+        self.sat.is_homogeneous().then_some(0..self.n())
+    }
+}
+
+/// Double-integrator agents on a fixed graph (§5.1); state `[x, v]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "DoubleData", into = "DoubleData")]
+pub struct DoubleIntegrator {
+    graph: Graph,
+    sat: Saturation,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DoubleData {
+    graph: Graph,
+    saturation: Saturation,
+}
+
+impl TryFrom<DoubleData> for DoubleIntegrator {
+    type Error = Error;
+    fn try_from(d: DoubleData) -> Result<Self> {
+        DoubleIntegrator::new(d.graph, d.saturation)
+    }
+}
+
+impl From<DoubleIntegrator> for DoubleData {
+    fn from(m: DoubleIntegrator) -> Self {
+        DoubleData {
+            graph: m.graph,
+            saturation: m.sat,
+        }
+    }
+}
+
+impl DoubleIntegrator {
+    /// Builds the model.
+    ///
+    /// # Errors
+    /// Saturation parameters that do not match the number of agents.
+    pub fn new(graph: Graph, sat: Saturation) -> Result<Self> {
+        sat.validate()?;
+        sat.check_agents(graph.n())?;
+        Ok(DoubleIntegrator { graph, sat })
+    }
+
+    /// The graph.
+    pub fn graph(&self) -> &Graph {
+        &self.graph
+    }
+
+    /// The velocity nonlinearity.
+    pub fn saturation(&self) -> &Saturation {
+        &self.sat
+    }
+
+    /// Number of agents (the state has `2n` entries).
+    pub fn n(&self) -> usize {
+        self.graph.n()
+    }
+}
+
+impl OdeSystem for DoubleIntegrator {
+    fn dim(&self) -> usize {
+        2 * self.n()
+    }
+
+    fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        let n = self.n();
+        let (pos, vel) = x.split_at(n);
+        let (dpos, dvel) = dx.split_at_mut(n);
+        dpos.copy_from_slice(vel);
+        with_scratch(n, |z| {
+            // z = x + sigma(v), so v' = sum_j a_ij (z_j - z_i).
+            self.sat.apply(vel, z);
+            for (zi, &xi) in z.iter_mut().zip(pos) {
+                *zi += xi;
+            }
+            laplacian_apply(&self.graph, z, dvel);
+        });
+    }
+
+    fn kinks(&self) -> Vec<(usize, f64)> {
+        symmetric_kinks(&self.sat, self.n(), self.n())
+    }
+
+    fn linear_invariants(&self) -> Vec<LinearInvariant> {
+        if self.graph.directed() {
+            return Vec::new();
+        }
+        let n = self.n();
+        let ones_v: Vec<f64> = (0..2 * n).map(|k| if k < n { 0.0 } else { 1.0 }).collect();
+        let ones_x: Vec<f64> = ones_v.iter().map(|w| 1.0 - w).collect();
+        let minus_t: Vec<f64> = ones_v.iter().map(|w| -w).collect();
+        vec![
+            LinearInvariant {
+                name: "sum v".into(),
+                weights: ones_v,
+                time_weights: None,
+            },
+            LinearInvariant {
+                name: "sum x - t sum v".into(),
+                weights: ones_x,
+                time_weights: Some(minus_t),
+            },
+        ]
+    }
+
+    /// `E = 1/2 sum_ij a_ij (x_i - x_j)^2 + sum_i v_i^2`.
+    fn storage(&self, _t: f64, x: &[f64]) -> Option<f64> {
+        if self.graph.directed() {
+            return None;
+        }
+        let (pos, vel) = x.split_at(self.n());
+        Some(0.5 * pair_sum(&self.graph, pos, pos) + vel.iter().map(|v| v * v).sum::<f64>())
+    }
+
+    /// `-E' = sum_ij a_ij (v_i - v_j)(y_i - y_j)`.
+    fn dissipation(&self, _t: f64, x: &[f64]) -> Option<f64> {
+        if self.graph.directed() {
+            return None;
+        }
+        let n = self.n();
+        let vel = &x[n..];
+        let y: Vec<f64> = (0..n).map(|i| self.sat.value(i, vel[i])).collect();
+        Some(pair_sum(&self.graph, vel, &y))
+    }
+}
+
+/// Either model, for code that handles both (predictions, scenarios, Python).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Model {
+    /// Single integrators.
+    Single(SingleIntegrator),
+    /// Double integrators.
+    Double(DoubleIntegrator),
+}
+
+impl From<SingleIntegrator> for Model {
+    fn from(m: SingleIntegrator) -> Self {
+        Model::Single(m)
+    }
+}
+
+impl From<DoubleIntegrator> for Model {
+    fn from(m: DoubleIntegrator) -> Self {
+        Model::Double(m)
+    }
+}
+
+impl Model {
+    /// Number of agents.
+    pub fn n(&self) -> usize {
+        match self {
+            Model::Single(m) => m.n(),
+            Model::Double(m) => m.n(),
+        }
+    }
+
+    /// The model as an [`OdeSystem`].
+    pub fn system(&self) -> &dyn OdeSystem {
+        match self {
+            Model::Single(m) => m,
+            Model::Double(m) => m,
+        }
+    }
+
+    /// The nonlinearity.
+    pub fn saturation(&self) -> &Saturation {
+        match self {
+            Model::Single(m) => m.saturation(),
+            Model::Double(m) => m.saturation(),
+        }
+    }
+}
+
+impl OdeSystem for Model {
+    fn dim(&self) -> usize {
+        self.system().dim()
+    }
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        match self {
+            Model::Single(m) => m.rhs(t, x, dx),
+            Model::Double(m) => m.rhs(t, x, dx),
+        }
+    }
+    fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
+        self.system().breakpoints(t0, t1)
+    }
+    fn kinks(&self) -> Vec<(usize, f64)> {
+        self.system().kinks()
+    }
+    fn linear_invariants(&self) -> Vec<LinearInvariant> {
+        self.system().linear_invariants()
+    }
+    fn storage(&self, t: f64, x: &[f64]) -> Option<f64> {
+        self.system().storage(t, x)
+    }
+    fn dissipation(&self, t: f64, x: &[f64]) -> Option<f64> {
+        self.system().dissipation(t, x)
+    }
+    fn order_range(&self) -> Option<Range<usize>> {
+        self.system().order_range()
+    }
+}

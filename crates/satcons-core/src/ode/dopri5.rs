@@ -1,0 +1,519 @@
+//! The Dormand–Prince 5(4) stepping loop, after Hairer's `dopri5.f`, with
+//! exact breakpoints, optional kink location and invariant monitoring.
+
+use crate::error::{check_finite, check_len, Error, Result};
+use crate::invariants::Monitor;
+
+use super::options::Options;
+use super::solution::{DenseOutput, Solution, StopReason, Stats};
+use super::system::OdeSystem;
+use super::tableau::*;
+
+/// Hairer's controller constants.
+const SAFE: f64 = 0.9;
+const FAC1: f64 = 0.2;
+const FAC2: f64 = 10.0;
+const BETA: f64 = 0.04;
+const UROUND: f64 = f64::EPSILON;
+/// A kink closer than this fraction of a step to its start is not located:
+/// it is the one the previous step just landed on.
+const KINK_MIN_THETA: f64 = 1e-6;
+
+/// Stage vectors and scratch, allocated once per run.
+struct Work {
+    k: [Vec<f64>; 7],
+    y1: Vec<f64>,
+    ysti: Vec<f64>,
+    err: Vec<f64>,
+    sk_r: Vec<f64>,
+    sk_a: Vec<f64>,
+}
+
+impl Work {
+    fn new(n: usize, opts: &Options) -> Self {
+        let per = |v: &Option<Vec<f64>>, s: f64| v.clone().unwrap_or_else(|| vec![s; n]);
+        Work {
+            k: std::array::from_fn(|_| vec![0.0; n]),
+            y1: vec![0.0; n],
+            ysti: vec![0.0; n],
+            err: vec![0.0; n],
+            sk_r: per(&opts.rtol_vec, opts.rtol),
+            sk_a: per(&opts.atol_vec, opts.atol),
+        }
+    }
+
+    /// Dense-output coefficients of component `i` for the step just taken.
+    #[inline]
+    fn dense(&self, y: &[f64], i: usize, h: f64) -> [f64; 5] {
+        let k = &self.k;
+        let ydiff = self.y1[i] - y[i];
+        let bspl = h * k[0][i] - ydiff;
+        [
+            y[i],
+            ydiff,
+            bspl,
+            ydiff - h * k[6][i] - bspl,
+            h * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i] + D6 * k[5][i] + D7 * k[6][i]),
+        ]
+    }
+}
+
+/// Integrates `sys` over `span` from `x0`; see [`crate::ode`].
+pub fn solve<S: OdeSystem + ?Sized>(
+    sys: &S,
+    span: (f64, f64),
+    x0: &[f64],
+    opts: &Options,
+) -> Result<Solution> {
+    let (t0, t1) = span;
+    let n = sys.dim();
+    if n == 0 {
+        return Err(Error::EmptyGraph);
+    }
+    check_len("x0", x0.len(), n)?;
+    check_finite("x0", x0)?;
+    if !(t0.is_finite() && t1.is_finite()) {
+        return Err(Error::BadParameter {
+            name: "t_span",
+            value: format!("({t0}, {t1})"),
+            why: "both ends must be finite".into(),
+        });
+    }
+    if !(t1 > t0) {
+        return Err(Error::BadParameter {
+            name: "t_span",
+            value: format!("({t0}, {t1})"),
+            why: "the end must be after the start".into(),
+        });
+    }
+    opts.validate(n, t0, t1)?;
+    Ok(Run::new(sys, t0, t1, x0, opts).integrate())
+}
+
+struct Run<'a, S: OdeSystem + ?Sized> {
+    sys: &'a S,
+    opts: &'a Options,
+    t1: f64,
+    n: usize,
+    w: Work,
+    t: f64,
+    y: Vec<f64>,
+    stats: Stats,
+    out_t: Vec<f64>,
+    out_y: Vec<f64>,
+    t_eval_next: usize,
+    dense: Option<DenseOutput>,
+    monitor: Option<Monitor>,
+    warnings: Vec<String>,
+    breakpoints: Vec<f64>,
+    kinks: Vec<(usize, f64)>,
+    mid: Vec<f64>,
+}
+
+impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
+    fn new(sys: &'a S, t0: f64, t1: f64, x0: &[f64], opts: &'a Options) -> Self {
+        let n = sys.dim();
+        let mut breakpoints = sys.breakpoints(t0, t1);
+        breakpoints.retain(|&b| b > t0 && b < t1);
+        breakpoints.push(t1);
+        let monitor = opts
+            .check_invariants
+            .then(|| Monitor::new(sys, t0, x0, opts.energy_balance));
+        Run {
+            sys,
+            opts,
+            t1,
+            n,
+            w: Work::new(n, opts),
+            t: t0,
+            y: x0.to_vec(),
+            stats: Stats::default(),
+            out_t: Vec::new(),
+            out_y: Vec::new(),
+            t_eval_next: 0,
+            dense: opts.dense_output.then(|| DenseOutput::new(n, t0)),
+            monitor,
+            warnings: Vec::new(),
+            breakpoints,
+            kinks: if opts.locate_kinks { sys.kinks() } else { Vec::new() },
+            mid: if opts.energy_balance { vec![0.0; n] } else { Vec::new() },
+        }
+    }
+
+    fn f(&mut self, t: f64, stage: usize, from_y1: bool) {
+        let x = if from_y1 { &self.w.y1 } else { &self.w.ysti };
+        self.sys.rhs(t, x, &mut self.w.k[stage]);
+        self.stats.nfev += 1;
+    }
+
+    fn first_output(&mut self) {
+        let t0 = self.t;
+        match &self.opts.t_eval {
+            None => self.push_output(t0, None),
+            Some(te) => {
+                if te.first() == Some(&t0) {
+                    self.push_output(t0, None);
+                    self.t_eval_next = 1;
+                }
+            }
+        }
+    }
+
+    fn push_output(&mut self, t: f64, from: Option<&[f64]>) {
+        self.out_t.push(t);
+        match from {
+            Some(x) => self.out_y.extend_from_slice(x),
+            None => self.out_y.extend_from_slice(&self.y),
+        }
+    }
+
+    fn output_bytes(&self) -> usize {
+        8 * (self.out_t.len() + self.out_y.len()) + self.dense.as_ref().map_or(0, |d| d.bytes())
+    }
+
+    fn integrate(mut self) -> Solution {
+        let status = self.run_loop();
+        let (t_final, x_final) = (self.t, self.y.clone());
+        // A run that stops early still reports its final state as output
+        // when every step was being recorded.
+        Solution {
+            t: self.out_t,
+            y: self.out_y,
+            dim: self.n,
+            stats: self.stats,
+            status,
+            t_final,
+            x_final,
+            invariants: self.monitor.map(|m| m.report).unwrap_or_default(),
+            warnings: self.warnings,
+            dense: self.dense,
+        }
+    }
+
+    fn err_norm(&mut self, h: f64) -> f64 {
+        let w = &mut self.w;
+        let k = &w.k;
+        let mut sum = 0.0;
+        for i in 0..self.n {
+            let e = h * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] + E7 * k[6][i]);
+            w.err[i] = e;
+            let sk = w.sk_a[i] + w.sk_r[i] * self.y[i].abs().max(w.y1[i].abs());
+            let r = e / sk;
+            sum += r * r;
+        }
+        (sum / self.n as f64).sqrt()
+    }
+
+    /// Hairer's `hinit`: one extra evaluation (into stage 1's slot).
+    fn hinit(&mut self, h_max: f64) -> f64 {
+        let (mut dnf, mut dny) = (0.0, 0.0);
+        for i in 0..self.n {
+            let sk = self.w.sk_a[i] + self.w.sk_r[i] * self.y[i].abs();
+            dnf += (self.w.k[0][i] / sk).powi(2);
+            dny += (self.y[i] / sk).powi(2);
+        }
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+            1e-6
+        } else {
+            (dny / dnf).sqrt() * 0.01
+        };
+        h = h.min(h_max);
+        for i in 0..self.n {
+            self.w.y1[i] = self.y[i] + h * self.w.k[0][i];
+        }
+        self.f(self.t + h, 1, true);
+        let mut der2: f64 = 0.0;
+        for i in 0..self.n {
+            let sk = self.w.sk_a[i] + self.w.sk_r[i] * self.y[i].abs();
+            der2 += ((self.w.k[1][i] - self.w.k[0][i]) / sk).powi(2);
+        }
+        let der2 = der2.sqrt() / h;
+        let der12 = der2.abs().max(dnf.sqrt());
+        let h1 = if der12 <= 1e-15 || !der12.is_finite() {
+            (h * 1e-3).max(1e-6)
+        } else {
+            (0.01 / der12).powf(0.2)
+        };
+        (100.0 * h).min(h1).min(h_max)
+    }
+
+    /// Computes stages 2..7 and `y1` for a step of size `h`; `t_end` is the
+    /// time used for the stages at the step's end (just before a breakpoint).
+    fn stages(&mut self, h: f64, t_end: f64) {
+        let t = self.t;
+        let n = self.n;
+        let stage_t = |c: f64| (t + c * h).min(t_end);
+        macro_rules! combo {
+            ($dst:ident, $( $a:expr => $k:expr ),+) => {
+                for i in 0..n {
+                    self.w.$dst[i] = self.y[i] + h * (0.0 $( + $a * self.w.k[$k][i] )+);
+                }
+            };
+        }
+        combo!(y1, A21 => 0);
+        self.f(stage_t(C2), 1, true);
+        combo!(y1, A31 => 0, A32 => 1);
+        self.f(stage_t(C3), 2, true);
+        combo!(y1, A41 => 0, A42 => 1, A43 => 2);
+        self.f(stage_t(C4), 3, true);
+        combo!(y1, A51 => 0, A52 => 1, A53 => 2, A54 => 3);
+        self.f(stage_t(C5), 4, true);
+        combo!(ysti, A61 => 0, A62 => 1, A63 => 2, A64 => 3, A65 => 4);
+        self.f(t_end, 5, false);
+        combo!(y1, A71 => 0, A73 => 2, A74 => 3, A75 => 4, A76 => 5);
+        self.f(t_end, 6, true);
+    }
+
+    /// The earliest kink crossed in the step just computed, as a fraction
+    /// of the step, found by Illinois regula falsi on the dense output.
+    fn earliest_kink(&self, h: f64) -> Option<f64> {
+        let mut best: Option<f64> = None;
+        for &(c, v) in &self.kinks {
+            let (g0, g1) = (self.y[c] - v, self.w.y1[c] - v);
+            if g0 == 0.0 || g0.signum() == g1.signum() || g1 == 0.0 {
+                continue;
+            }
+            let r = self.w.dense(&self.y, c, h);
+            let g = |th: f64| contd5(r, th) - v;
+            let (mut a, mut b, mut ga, mut gb) = (0.0, 1.0, g0, g1);
+            let mut side = 0;
+            for _ in 0..60 {
+                let m = (a * gb - b * ga) / (gb - ga);
+                let gm = g(m);
+                if gm == 0.0 || (b - a) < 1e-13 {
+                    b = m;
+                    break;
+                }
+                if gm.signum() == ga.signum() {
+                    a = m;
+                    ga = gm;
+                    if side == -1 {
+                        gb *= 0.5;
+                    }
+                    side = -1;
+                } else {
+                    b = m;
+                    gb = gm;
+                    if side == 1 {
+                        ga *= 0.5;
+                    }
+                    side = 1;
+                }
+            }
+            // `b` is on the far side of the crossing: the next step starts past it.
+            let th = b;
+            if th > KINK_MIN_THETA && th < 1.0 - KINK_MIN_THETA && best.is_none_or(|bt| th < bt) {
+                best = Some(th);
+            }
+        }
+        best
+    }
+
+    fn run_loop(&mut self) -> StopReason {
+        let n = self.n;
+        let opts = self.opts;
+        let t0 = self.t;
+        self.first_output();
+        self.sys.rhs(t0, &self.y, &mut self.w.k[0]);
+        self.stats.nfev += 1;
+        if let Some(index) = self.w.k[0].iter().position(|v| !v.is_finite()) {
+            return StopReason::NonFinite { t: t0, index };
+        }
+        if let Some(tol) = opts.steady_tol {
+            if inf_norm(&self.w.k[0]) <= tol {
+                self.finish_outputs_at_stop();
+                return StopReason::SteadyState { t: t0 };
+            }
+        }
+        let h_max = opts.max_step.unwrap_or(self.t1 - t0).min(self.t1 - t0);
+        let mut h = match opts.first_step {
+            Some(h) => h.min(h_max),
+            None => self.hinit(h_max),
+        };
+        let mut facold: f64 = 1e-4;
+        let mut reject = false;
+        let (mut iasti, mut nonsti) = (0usize, 0usize);
+        let mut bp = 0usize;
+        let mut kink_landing = false;
+        let expo1 = 0.2 - BETA * 0.75;
+        loop {
+            if self.stats.nstep >= opts.max_steps {
+                self.finish_outputs_at_stop();
+                return StopReason::MaxSteps {
+                    t: self.t,
+                    max_steps: opts.max_steps,
+                };
+            }
+            if 0.1 * h.abs() <= self.t.abs() * UROUND || h < opts.min_step || !(h > 0.0) {
+                self.finish_outputs_at_stop();
+                return StopReason::StepSizeTooSmall { t: self.t, h };
+            }
+            let t_stop = self.breakpoints[bp];
+            let mut hits_stop = false;
+            if self.t + 1.01 * h >= t_stop {
+                h = t_stop - self.t;
+                hits_stop = true;
+            }
+            let is_break = hits_stop && bp + 1 < self.breakpoints.len();
+            let t_end = if is_break { t_stop.next_down() } else { self.t + h };
+            self.stats.nstep += 1;
+            self.stages(h, t_end);
+            let err = self.err_norm(h);
+            if !err.is_finite() {
+                // Non-finite stages: shrink hard and retry.
+                h *= FAC1;
+                reject = true;
+                self.stats.nreject += 1;
+                continue;
+            }
+            let fac11 = err.powf(expo1);
+            let fac = (fac11 / facold.powf(BETA) / SAFE).clamp(1.0 / FAC2, 1.0 / FAC1);
+            let mut h_new = h / fac;
+            if err > 1.0 {
+                h_new = h / (1.0 / FAC1).min(fac11 / SAFE);
+                reject = true;
+                if self.stats.naccept >= 1 {
+                    self.stats.nreject += 1;
+                }
+                h = h_new;
+                continue;
+            }
+            // A good step; shorten it to the first kink it crosses, if asked.
+            if !self.kinks.is_empty() && !kink_landing {
+                if let Some(th) = self.earliest_kink(h) {
+                    h *= th;
+                    kink_landing = true;
+                    self.stats.nkinks += 1;
+                    continue;
+                }
+            }
+            kink_landing = false;
+            if let Some(index) = self.w.y1.iter().position(|v| !v.is_finite()) {
+                self.finish_outputs_at_stop();
+                return StopReason::NonFinite { t: self.t + h, index };
+            }
+            // Accepted.
+            facold = err.max(1e-4);
+            self.stats.naccept += 1;
+            if self.stats.naccept % opts.stiffness_every == 0 || iasti > 0 {
+                let (mut num, mut den) = (0.0, 0.0);
+                for i in 0..n {
+                    num += (self.w.k[6][i] - self.w.k[5][i]).powi(2);
+                    den += (self.w.y1[i] - self.w.ysti[i]).powi(2);
+                }
+                let hlamb = if den > 0.0 { h * (num / den).sqrt() } else { 0.0 };
+                if hlamb > 3.25 {
+                    nonsti = 0;
+                    iasti += 1;
+                    if iasti == 15 {
+                        self.stats.nstiff += 1;
+                        if self.stats.nstiff == 1 {
+                            self.warnings.push(format!(
+                                "the problem seems to become stiff at t = {} (h*lambda > 3.25 for 15 steps); an implicit method may be cheaper",
+                                self.t
+                            ));
+                        }
+                        iasti = 0;
+                    }
+                } else {
+                    nonsti += 1;
+                    if nonsti == 6 {
+                        iasti = 0;
+                    }
+                }
+            }
+            let t_old = self.t;
+            let t_new = if hits_stop { t_stop } else { self.t + h };
+            self.record_step(t_old, t_new, h);
+            self.y.copy_from_slice(&self.w.y1);
+            self.t = t_new;
+            self.w.k.swap(0, 6);
+            if is_break {
+                // Right-hand side changes here: fresh first stage.
+                self.sys.rhs(self.t, &self.y, &mut self.w.k[0]);
+                self.stats.nfev += 1;
+                self.stats.nbreakpoints += 1;
+                bp += 1;
+            }
+            if let Some(m) = self.monitor.as_mut() {
+                let mid = if opts.energy_balance { Some(&self.mid[..]) } else { None };
+                if let Some((name, amount)) = m.observe(self.sys, self.t, &self.y, h, mid) {
+                    if let Some(tol) = opts.strict_invariants {
+                        if amount > tol {
+                            return StopReason::InvariantViolated { t: self.t, name, amount };
+                        }
+                    }
+                }
+            }
+            if self.output_bytes() > opts.memory_budget {
+                return StopReason::MemoryBudget {
+                    t: self.t,
+                    budget: opts.memory_budget,
+                };
+            }
+            if hits_stop && !is_break {
+                return StopReason::Finished;
+            }
+            if let Some(tol) = opts.steady_tol {
+                if inf_norm(&self.w.k[0]) <= tol {
+                    self.finish_outputs_at_stop();
+                    return StopReason::SteadyState { t: self.t };
+                }
+            }
+            h_new = h_new.min(h_max);
+            if reject {
+                h_new = h_new.min(h);
+            }
+            reject = false;
+            h = h_new;
+        }
+    }
+
+    /// Outputs and dense output for the accepted step `[t_old, t_new]`
+    /// (called before `y` is advanced).
+    fn record_step(&mut self, t_old: f64, t_new: f64, h: f64) {
+        let n = self.n;
+        if self.opts.energy_balance {
+            for i in 0..n {
+                self.mid[i] = contd5(self.w.dense(&self.y, i, h), 0.5);
+            }
+        }
+        if let Some(d) = self.dense.as_mut() {
+            let w = &self.w;
+            let y = &self.y;
+            let coeffs: Vec<[f64; 5]> = (0..n).map(|i| w.dense(y, i, h)).collect();
+            d.push(t_new, (0..5).flat_map(|j| coeffs.iter().map(move |c| c[j])));
+        }
+        match &self.opts.t_eval {
+            None => {
+                self.out_t.push(t_new);
+                self.out_y.extend_from_slice(&self.w.y1);
+            }
+            Some(te) => {
+                while self.t_eval_next < te.len() && te[self.t_eval_next] <= t_new {
+                    let te_k = te[self.t_eval_next];
+                    if te_k == t_new {
+                        self.out_t.push(t_new);
+                        self.out_y.extend_from_slice(&self.w.y1);
+                    } else {
+                        let theta = (te_k - t_old) / h;
+                        self.out_t.push(te_k);
+                        for i in 0..n {
+                            let v = contd5(self.w.dense(&self.y, i, h), theta);
+                            self.out_y.push(v);
+                        }
+                    }
+                    self.t_eval_next += 1;
+                }
+            }
+        }
+    }
+
+    /// On an early stop nothing more is interpolated; the final state is
+    /// kept in `Solution::x_final`.
+    fn finish_outputs_at_stop(&mut self) {}
+}
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m: f64, x| m.max(x.abs()))
+}

@@ -1,0 +1,248 @@
+//! What a run returns: output, dense output, statistics and why it stopped.
+
+use crate::error::{Error, Result};
+use crate::invariants::InvariantReport;
+
+use super::tableau::contd5;
+
+/// Work counters of one run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Right-hand-side evaluations.
+    pub nfev: usize,
+    /// Steps attempted (accepted + rejected + kink restarts).
+    pub nstep: usize,
+    /// Accepted steps.
+    pub naccept: usize,
+    /// Rejected steps (error too large or non-finite stages).
+    pub nreject: usize,
+    /// Breakpoints landed on.
+    pub nbreakpoints: usize,
+    /// Kinks located (each costs one shortened step).
+    pub nkinks: usize,
+    /// Times Hairer's stiffness test fired (15 suspicious steps in a row).
+    pub nstiff: usize,
+}
+
+/// Why a run ended.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum StopReason {
+    /// Reached the end of the span.
+    Finished,
+    /// `||f||_inf` fell to the steady-state tolerance at `t`.
+    SteadyState {
+        /// When.
+        t: f64,
+    },
+    /// The step limit was hit at `t`.
+    MaxSteps {
+        /// When.
+        t: f64,
+        /// The limit.
+        max_steps: usize,
+    },
+    /// The step size collapsed at `t`.
+    StepSizeTooSmall {
+        /// When.
+        t: f64,
+        /// The step it would have taken.
+        h: f64,
+    },
+    /// The state or right-hand side stopped being finite at `t`.
+    NonFinite {
+        /// When.
+        t: f64,
+        /// First offending component.
+        index: usize,
+    },
+    /// An invariant drifted beyond the strict tolerance at `t`.
+    InvariantViolated {
+        /// When.
+        t: f64,
+        /// Which invariant.
+        name: String,
+        /// Its relative drift or increase.
+        amount: f64,
+    },
+    /// Storing more output would exceed the memory budget.
+    MemoryBudget {
+        /// When.
+        t: f64,
+        /// The budget, in bytes.
+        budget: usize,
+    },
+}
+
+impl StopReason {
+    /// Whether the run ended as asked (end of span or steady state).
+    pub fn success(&self) -> bool {
+        matches!(self, StopReason::Finished | StopReason::SteadyState { .. })
+    }
+
+    /// A short machine-readable name.
+    pub fn code(&self) -> &'static str {
+        match self {
+            StopReason::Finished => "finished",
+            StopReason::SteadyState { .. } => "steady_state",
+            StopReason::MaxSteps { .. } => "max_steps",
+            StopReason::StepSizeTooSmall { .. } => "step_size_too_small",
+            StopReason::NonFinite { .. } => "non_finite",
+            StopReason::InvariantViolated { .. } => "invariant_violated",
+            StopReason::MemoryBudget { .. } => "memory_budget",
+        }
+    }
+
+    /// A sentence for users.
+    pub fn message(&self) -> String {
+        match self {
+            StopReason::Finished => "reached the end of the time span".into(),
+            StopReason::SteadyState { t } => format!("reached a steady state at t = {t}"),
+            StopReason::MaxSteps { t, max_steps } => {
+                format!("stopped at t = {t}: more than max_steps = {max_steps} steps needed")
+            }
+            StopReason::StepSizeTooSmall { t, h } => {
+                format!("stopped at t = {t}: step size {h:e} too small (the problem may be singular or the tolerance too tight)")
+            }
+            StopReason::NonFinite { t, index } => {
+                format!("stopped at t = {t}: component {index} of the state or its derivative is not finite")
+            }
+            StopReason::InvariantViolated { t, name, amount } => {
+                format!("stopped at t = {t}: invariant '{name}' violated by {amount:e}")
+            }
+            StopReason::MemoryBudget { t, budget } => {
+                format!("stopped at t = {t}: storing more output would exceed the memory budget of {budget} bytes")
+            }
+        }
+    }
+}
+
+/// The piecewise-polynomial dense output of a run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DenseOutput {
+    dim: usize,
+    /// Step start times (ascending) and the final time at the end.
+    t: Vec<f64>,
+    /// Five coefficient vectors of `dim` per step.
+    coeffs: Vec<f64>,
+}
+
+impl DenseOutput {
+    pub(crate) fn new(dim: usize, t0: f64) -> Self {
+        DenseOutput {
+            dim,
+            t: vec![t0],
+            coeffs: Vec::new(),
+        }
+    }
+
+    pub(crate) fn push(&mut self, t_new: f64, coeffs: impl Iterator<Item = f64>) {
+        self.t.push(t_new);
+        self.coeffs.extend(coeffs);
+    }
+
+    /// The span covered.
+    pub fn span(&self) -> (f64, f64) {
+        (self.t[0], self.t[self.t.len() - 1])
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        8 * (self.t.len() + self.coeffs.len())
+    }
+
+    /// The interpolated state at `t`, into `out`.
+    ///
+    /// # Errors
+    /// `t` outside the span, or `out` of the wrong length.
+    pub fn interpolate_into(&self, t: f64, out: &mut [f64]) -> Result<()> {
+        let (a, b) = self.span();
+        if !(t >= a && t <= b) || self.t.len() < 2 {
+            return Err(Error::BadParameter {
+                name: "t",
+                value: t.to_string(),
+                why: format!("dense output covers [{a}, {b}]"),
+            });
+        }
+        crate::error::check_len("out", out.len(), self.dim)?;
+        let steps = self.t.len() - 1;
+        let k = (self.t.partition_point(|&s| s <= t).max(1) - 1).min(steps - 1);
+        let (ts, te) = (self.t[k], self.t[k + 1]);
+        let theta = if te > ts { (t - ts) / (te - ts) } else { 1.0 };
+        let c = &self.coeffs[5 * self.dim * k..5 * self.dim * (k + 1)];
+        let d = self.dim;
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = contd5([c[i], c[d + i], c[2 * d + i], c[3 * d + i], c[4 * d + i]], theta);
+        }
+        Ok(())
+    }
+
+    /// The interpolated state at `t`.
+    ///
+    /// # Errors
+    /// `t` outside the span.
+    pub fn interpolate(&self, t: f64) -> Result<Vec<f64>> {
+        let mut out = vec![0.0; self.dim];
+        self.interpolate_into(t, &mut out)?;
+        Ok(out)
+    }
+}
+
+/// The result of [`crate::ode::solve`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    /// Output times.
+    pub t: Vec<f64>,
+    /// Output states, row-major: state `k` is `y[k*dim..(k+1)*dim]`.
+    pub y: Vec<f64>,
+    /// State dimension.
+    pub dim: usize,
+    /// Work counters.
+    pub stats: Stats,
+    /// Why the run ended.
+    pub status: StopReason,
+    /// The time reached (the end of the span unless the run stopped early).
+    pub t_final: f64,
+    /// The state at `t_final` (also when `t_eval` did not ask for it).
+    pub x_final: Vec<f64>,
+    /// Invariant drifts observed at accepted steps.
+    pub invariants: InvariantReport,
+    /// Non-fatal warnings (stiffness).
+    pub warnings: Vec<String>,
+    /// Dense output, when asked for.
+    pub dense: Option<DenseOutput>,
+}
+
+impl Solution {
+    /// The last output state (the final state when `t_eval` is `None`).
+    pub fn last(&self) -> &[f64] {
+        if self.t.is_empty() {
+            &self.x_final
+        } else {
+            &self.y[self.y.len() - self.dim..]
+        }
+    }
+
+    /// Output state `k`.
+    pub fn state(&self, k: usize) -> &[f64] {
+        &self.y[k * self.dim..(k + 1) * self.dim]
+    }
+
+    /// Whether the run ended as asked.
+    pub fn success(&self) -> bool {
+        self.status.success()
+    }
+
+    /// The state at any `t` in the span, from the dense output.
+    ///
+    /// # Errors
+    /// No dense output was kept, or `t` is outside the span.
+    pub fn interpolate(&self, t: f64) -> Result<Vec<f64>> {
+        match &self.dense {
+            Some(d) => d.interpolate(t),
+            None => Err(Error::NotApplicable(
+                "interpolation needs dense_output = true".into(),
+            )),
+        }
+    }
+}

@@ -1,0 +1,79 @@
+//! The problem side of the integrator: what a system must say about itself.
+
+use std::ops::Range;
+
+/// A linear first integral `c(t, x) = (w + t w_t) . x` that the exact flow
+/// keeps constant (for example `sum x_i`, or `sum x_i - t sum v_i`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearInvariant {
+    /// A short name for reports (`"sum x"`).
+    pub name: String,
+    /// The constant weights `w`.
+    pub weights: Vec<f64>,
+    /// Weights multiplied by `t`, if the invariant depends on time.
+    pub time_weights: Option<Vec<f64>>,
+}
+
+impl LinearInvariant {
+    /// `(value, scale)` at `(t, x)`: the value and `sum |w_i(t) x_i|`, the
+    /// size against which round-off is measured.
+    pub fn eval(&self, t: f64, x: &[f64]) -> (f64, f64) {
+        let mut v = 0.0;
+        let mut s = 0.0;
+        for (k, (&w, &xi)) in self.weights.iter().zip(x).enumerate() {
+            let w = match &self.time_weights {
+                Some(tw) => w + t * tw[k],
+                None => w,
+            };
+            v += w * xi;
+            s += (w * xi).abs();
+        }
+        (v, s)
+    }
+}
+
+/// A right-hand side `x' = f(t, x)` together with what the integrator needs
+/// to treat it well. Only [`OdeSystem::dim`] and [`OdeSystem::rhs`] are
+/// required; everything else has a default that declares nothing.
+pub trait OdeSystem: Sync {
+    /// Number of state components.
+    fn dim(&self) -> usize;
+
+    /// Writes `f(t, x)` into `dx` (both of length [`OdeSystem::dim`]). Must
+    /// not allocate: it is called six times per step.
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]);
+
+    /// Times in `(t0, t1)` where `f` is discontinuous in `t`, ascending; the
+    /// integrator lands on each exactly. At a breakpoint `f` is taken to be
+    /// right-continuous: a step ending there evaluates its last stages just
+    /// before it.
+    fn breakpoints(&self, _t0: f64, _t1: f64) -> Vec<f64> {
+        Vec::new()
+    }
+
+    /// Kinks of `f` in the state: `(component, value)` pairs such that `f` is
+    /// not smooth where `x[component] = value` (for a saturation, `x_i = ±s_i`).
+    fn kinks(&self) -> Vec<(usize, f64)> {
+        Vec::new()
+    }
+
+    /// Linear first integrals of the exact flow.
+    fn linear_invariants(&self) -> Vec<LinearInvariant> {
+        Vec::new()
+    }
+
+    /// A storage (Lyapunov) function `W(t, x)` that never rises along the flow.
+    fn storage(&self, _t: f64, _x: &[f64]) -> Option<f64> {
+        None
+    }
+
+    /// The dissipation `-dW/dt >= 0` at `(t, x)`, for the energy balance.
+    fn dissipation(&self, _t: f64, _x: &[f64]) -> Option<f64> {
+        None
+    }
+
+    /// Components whose maximum never rises and whose minimum never falls.
+    fn order_range(&self) -> Option<Range<usize>> {
+        None
+    }
+}

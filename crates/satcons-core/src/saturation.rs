@@ -1,0 +1,388 @@
+//! Output nonlinearities `y_i = sigma_i(x_i)`.
+//!
+//! The paper's eq. (4) prints `sign(x) max{|x|, s}`; that is a typo for
+//! `min` (its proofs use "`x_i >= s` implies `y_i = s`"). Here the symmetric
+//! saturation is `clamp(x, -s_i, s_i)`. Remark 2.2 extends the results to any
+//! bounded nonlinearity strictly increasing within its bounds, hence the
+//! asymmetric and smooth variants.
+//!
+//! ```
+//! use satcons_core::saturation::Saturation;
+//! let sat = Saturation::symmetric(1.0).unwrap();
+//! assert_eq!(sat.value(0, 3.0), 1.0);
+//! assert_eq!(sat.value(0, -0.5), -0.5);
+//! // Phi(x) = s|x| - s^2/2 outside the linear region.
+//! assert_eq!(sat.antiderivative(0, 3.0), 2.5);
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check_len, Error, Result};
+
+/// Levels that are either one value for all agents or one per agent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Levels {
+    /// One level for every agent (homogeneous).
+    Uniform(f64),
+    /// One level per agent.
+    PerAgent(Vec<f64>),
+}
+
+impl Levels {
+    /// The level of agent `i` (caller guarantees `i` is in range).
+    #[inline(always)]
+    pub fn get(&self, i: usize) -> f64 {
+        match self {
+            Levels::Uniform(s) => *s,
+            Levels::PerAgent(v) => v[i],
+        }
+    }
+
+    fn len(&self) -> Option<usize> {
+        match self {
+            Levels::Uniform(_) => None,
+            Levels::PerAgent(v) => Some(v.len()),
+        }
+    }
+
+    fn values(&self) -> &[f64] {
+        match self {
+            Levels::Uniform(s) => std::slice::from_ref(s),
+            Levels::PerAgent(v) => v,
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        for (index, &value) in self.values().iter().enumerate() {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(Error::BadLevel { index, value });
+            }
+        }
+        if let Levels::PerAgent(v) = self {
+            if v.is_empty() {
+                return Err(Error::BadParameter {
+                    name: "levels",
+                    value: "[]".into(),
+                    why: "give one level or one per agent".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// An output nonlinearity, one per agent or shared.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Saturation {
+    /// `y = x`: the unsaturated baseline.
+    Identity,
+    /// `y = clamp(x, -s_i, s_i)`.
+    Symmetric {
+        /// The levels `s_i > 0`.
+        levels: Levels,
+    },
+    /// `y = clamp(x, lo_i, hi_i)`, `lo_i < hi_i`.
+    Asymmetric {
+        /// Lower bounds.
+        lo: Levels,
+        /// Upper bounds.
+        hi: Levels,
+    },
+    /// `y = s_i tanh(x / s_i)`: bounded, smooth, strictly increasing.
+    Smooth {
+        /// The levels `s_i > 0`.
+        levels: Levels,
+    },
+}
+
+/// Where a nonlinearity is the identity: `lo <= x <= hi`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearRegion {
+    /// Lower end (may be `-inf`).
+    pub lo: f64,
+    /// Upper end (may be `inf`).
+    pub hi: f64,
+}
+
+impl Saturation {
+    /// Homogeneous symmetric saturation with level `s`.
+    ///
+    /// # Errors
+    /// `s` not positive and finite.
+    pub fn symmetric(s: f64) -> Result<Self> {
+        Self::checked(Saturation::Symmetric {
+            levels: Levels::Uniform(s),
+        })
+    }
+
+    /// Heterogeneous symmetric saturation, one level per agent.
+    ///
+    /// # Errors
+    /// A level not positive and finite, or an empty list.
+    pub fn heterogeneous(levels: Vec<f64>) -> Result<Self> {
+        Self::checked(Saturation::Symmetric {
+            levels: Levels::PerAgent(levels),
+        })
+    }
+
+    /// Asymmetric saturation `clamp(x, lo_i, hi_i)`.
+    ///
+    /// # Errors
+    /// Non-finite bounds, `lo_i >= hi_i`, or lengths that differ.
+    pub fn asymmetric(lo: Levels, hi: Levels) -> Result<Self> {
+        Self::checked(Saturation::Asymmetric { lo, hi })
+    }
+
+    /// Smooth saturation `s_i tanh(x / s_i)`.
+    ///
+    /// # Errors
+    /// As [`Saturation::heterogeneous`].
+    pub fn smooth(levels: Levels) -> Result<Self> {
+        Self::checked(Saturation::Smooth { levels })
+    }
+
+    fn checked(self) -> Result<Self> {
+        self.validate()?;
+        Ok(self)
+    }
+
+    /// Checks the parameters (used after deserialisation too).
+    ///
+    /// # Errors
+    /// As the constructors.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Saturation::Identity => Ok(()),
+            Saturation::Symmetric { levels } | Saturation::Smooth { levels } => levels.validate(),
+            Saturation::Asymmetric { lo, hi } => {
+                if let (Some(a), Some(b)) = (lo.len(), hi.len()) {
+                    check_len("hi", b, a)?;
+                }
+                let n = lo.len().or(hi.len()).unwrap_or(1);
+                for index in 0..n {
+                    let (l, h) = (lo.get(index), hi.get(index));
+                    if !(l.is_finite() && h.is_finite() && l < h) {
+                        return Err(Error::BadBounds { index, lo: l, hi: h });
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// The number of agents this nonlinearity is built for, if it fixes one.
+    pub fn len(&self) -> Option<usize> {
+        match self {
+            Saturation::Identity => None,
+            Saturation::Symmetric { levels } | Saturation::Smooth { levels } => levels.len(),
+            Saturation::Asymmetric { lo, hi } => lo.len().or(hi.len()),
+        }
+    }
+
+    /// Checks that this nonlinearity fits `n` agents.
+    ///
+    /// # Errors
+    /// A per-agent parameter list of another length.
+    pub fn check_agents(&self, n: usize) -> Result<()> {
+        match self.len() {
+            Some(m) => check_len("saturation levels", m, n),
+            None => Ok(()),
+        }
+    }
+
+    /// Whether every agent has the same nonlinearity.
+    pub fn is_homogeneous(&self) -> bool {
+        let same = |l: &Levels| l.values().windows(2).all(|w| w[0] == w[1]);
+        match self {
+            Saturation::Identity => true,
+            Saturation::Symmetric { levels } | Saturation::Smooth { levels } => same(levels),
+            Saturation::Asymmetric { lo, hi } => same(lo) && same(hi),
+        }
+    }
+
+    /// `sigma_i(x)`.
+    #[inline(always)]
+    pub fn value(&self, i: usize, x: f64) -> f64 {
+        match self {
+            Saturation::Identity => x,
+            Saturation::Symmetric { levels } => {
+                let s = levels.get(i);
+                x.clamp(-s, s)
+            }
+            Saturation::Asymmetric { lo, hi } => x.clamp(lo.get(i), hi.get(i)),
+            Saturation::Smooth { levels } => {
+                let s = levels.get(i);
+                s * (x / s).tanh()
+            }
+        }
+    }
+
+    /// `y_i = sigma_i(x_i)` for every agent: one tight loop, no allocation.
+    /// `x` and `y` must have the same length (extra entries are ignored).
+    pub fn apply(&self, x: &[f64], y: &mut [f64]) {
+        match self {
+            Saturation::Identity => y.copy_from_slice(x),
+            Saturation::Symmetric {
+                levels: Levels::Uniform(s),
+            } => {
+                let s = *s;
+                for (yi, &xi) in y.iter_mut().zip(x) {
+                    *yi = xi.clamp(-s, s);
+                }
+            }
+            Saturation::Symmetric {
+                levels: Levels::PerAgent(s),
+            } => {
+                for ((yi, &xi), &si) in y.iter_mut().zip(x).zip(s) {
+                    *yi = xi.clamp(-si, si);
+                }
+            }
+            _ => {
+                for (i, (yi, &xi)) in y.iter_mut().zip(x).enumerate() {
+                    *yi = self.value(i, xi);
+                }
+            }
+        }
+    }
+
+    /// `Phi_i(x) = int_0^x sigma_i(w) dw`, in closed form.
+    pub fn antiderivative(&self, i: usize, x: f64) -> f64 {
+        // F(x) = c x - c^2 / 2 with c = clamp(x, lo, hi) is an antiderivative
+        // of the clamp on the whole line (x^2/2 inside, linear outside);
+        // Phi = F(x) - F(0).
+        let clamp_phi = |lo: f64, hi: f64| {
+            let c = x.clamp(lo, hi);
+            let z = 0.0f64.clamp(lo, hi);
+            c * x - 0.5 * c * c + 0.5 * z * z
+        };
+        match self {
+            Saturation::Identity => 0.5 * x * x,
+            Saturation::Symmetric { levels } => {
+                let s = levels.get(i);
+                clamp_phi(-s, s)
+            }
+            Saturation::Asymmetric { lo, hi } => clamp_phi(lo.get(i), hi.get(i)),
+            Saturation::Smooth { levels } => {
+                // int s tanh(w/s) dw = s^2 ln cosh(x/s), written to avoid overflow.
+                let s = levels.get(i);
+                let u = (x / s).abs();
+                s * s * (u + (-2.0 * u).exp().ln_1p() - std::f64::consts::LN_2)
+            }
+        }
+    }
+
+    /// The points where `sigma_i` is not differentiable.
+    pub fn kinks(&self, i: usize) -> Vec<f64> {
+        match self {
+            Saturation::Identity | Saturation::Smooth { .. } => vec![],
+            Saturation::Symmetric { levels } => vec![-levels.get(i), levels.get(i)],
+            Saturation::Asymmetric { lo, hi } => vec![lo.get(i), hi.get(i)],
+        }
+    }
+
+    /// Where `sigma_i` is the identity (empty `lo = hi = 0` for the smooth
+    /// one, which is never exactly linear except at 0).
+    pub fn linear_region(&self, i: usize) -> LinearRegion {
+        match self {
+            Saturation::Identity => LinearRegion {
+                lo: f64::NEG_INFINITY,
+                hi: f64::INFINITY,
+            },
+            Saturation::Symmetric { levels } => LinearRegion {
+                lo: -levels.get(i),
+                hi: levels.get(i),
+            },
+            Saturation::Asymmetric { lo, hi } => LinearRegion {
+                lo: lo.get(i),
+                hi: hi.get(i),
+            },
+            Saturation::Smooth { .. } => LinearRegion { lo: 0.0, hi: 0.0 },
+        }
+    }
+
+    /// The output bounds of agent `i`: `sigma_i` maps into `[lo, hi]`.
+    pub fn bounds(&self, i: usize) -> (f64, f64) {
+        match self {
+            Saturation::Identity => (f64::NEG_INFINITY, f64::INFINITY),
+            Saturation::Symmetric { levels } | Saturation::Smooth { levels } => {
+                (-levels.get(i), levels.get(i))
+            }
+            Saturation::Asymmetric { lo, hi } => (lo.get(i), hi.get(i)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn all() -> Vec<Saturation> {
+        vec![
+            Saturation::Identity,
+            Saturation::symmetric(1.5).unwrap(),
+            Saturation::heterogeneous(vec![1.0, 2.0, 0.5]).unwrap(),
+            Saturation::asymmetric(Levels::PerAgent(vec![-1.0, 0.5, -3.0]), Levels::Uniform(2.0))
+                .unwrap(),
+            Saturation::smooth(Levels::PerAgent(vec![1.0, 2.0, 0.3])).unwrap(),
+        ]
+    }
+
+    #[test]
+    fn phi_derivative_is_sigma() {
+        for sat in all() {
+            for i in 0..3 {
+                for k in -80..=80 {
+                    let x = k as f64 * 0.1 + 0.013;
+                    let h = 1e-5;
+                    let fd = (sat.antiderivative(i, x + h) - sat.antiderivative(i, x - h)) / (2.0 * h);
+                    assert!((fd - sat.value(i, x)).abs() < 1e-7, "{sat:?} i={i} x={x}");
+                }
+                assert_eq!(sat.antiderivative(i, 0.0), 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn closed_forms() {
+        let s = Saturation::symmetric(2.0).unwrap();
+        assert_eq!(s.antiderivative(0, 1.0), 0.5);
+        assert_eq!(s.antiderivative(0, -5.0), 2.0 * 5.0 - 2.0);
+        let t = Saturation::smooth(Levels::Uniform(2.0)).unwrap();
+        let want = 4.0 * (1.5f64 / 2.0).cosh().ln();
+        assert!((t.antiderivative(0, 1.5) - want).abs() < 1e-14);
+        // Large arguments do not overflow.
+        assert!(t.antiderivative(0, 1e4).is_finite());
+    }
+
+    #[test]
+    fn apply_matches_value() {
+        let x = [-3.0, 0.7, 2.5];
+        for sat in all() {
+            let mut y = [0.0; 3];
+            sat.apply(&x, &mut y);
+            for i in 0..3 {
+                assert_eq!(y[i], sat.value(i, x[i]));
+            }
+        }
+    }
+
+    #[test]
+    fn rejects_bad_parameters() {
+        assert!(matches!(Saturation::symmetric(0.0), Err(Error::BadLevel { .. })));
+        assert!(matches!(Saturation::symmetric(f64::NAN), Err(Error::BadLevel { .. })));
+        assert!(matches!(
+            Saturation::heterogeneous(vec![1.0, -2.0]),
+            Err(Error::BadLevel { index: 1, .. })
+        ));
+        assert!(matches!(
+            Saturation::asymmetric(Levels::Uniform(1.0), Levels::Uniform(1.0)),
+            Err(Error::BadBounds { .. })
+        ));
+        assert!(matches!(
+            Saturation::asymmetric(Levels::PerAgent(vec![0.0; 2]), Levels::PerAgent(vec![1.0; 3])),
+            Err(Error::LengthMismatch { .. })
+        ));
+    }
+}

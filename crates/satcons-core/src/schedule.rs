@@ -1,0 +1,477 @@
+//! Time-varying undirected topologies: a sequence of segments, each with its
+//! own edges and weight laws, optionally repeated with a period.
+//!
+//! Segment boundaries are discontinuities in `t`; [`Schedule::breakpoints`]
+//! lists them so the integrator can stop on each exactly.
+//!
+//! ```
+//! use satcons_core::schedule::{Schedule, Segment, WeightLaw};
+//! // The paper's Section 6.2 example (agents 1..4 of the paper are 0..3 here).
+//! let s = Schedule::paper_section_6_2();
+//! assert!(s.is_integrally_connected());
+//! assert_eq!(s.breakpoints(0.0, 20.0), vec![3.0, 6.0, 10.0, 13.0, 16.0]);
+//! ```
+
+use std::f64::consts::FRAC_PI_2;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::graph::Graph;
+
+/// A weight as a function of time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
+pub enum WeightLaw {
+    /// `a`.
+    Const {
+        /// The weight.
+        a: f64,
+    },
+    /// `offset + amplitude * sin(omega * t + phase)`.
+    Sine {
+        /// Mean weight.
+        offset: f64,
+        /// Amplitude.
+        amplitude: f64,
+        /// Angular frequency (rad per time unit).
+        #[serde(default = "one")]
+        omega: f64,
+        /// Phase (rad).
+        #[serde(default)]
+        phase: f64,
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl WeightLaw {
+    /// The weight at time `t`.
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        match *self {
+            WeightLaw::Const { a } => a,
+            WeightLaw::Sine {
+                offset,
+                amplitude,
+                omega,
+                phase,
+            } => offset + amplitude * (omega * t + phase).sin(),
+        }
+    }
+
+    /// Lower and upper bounds over all time.
+    pub fn bounds(&self) -> (f64, f64) {
+        match *self {
+            WeightLaw::Const { a } => (a, a),
+            WeightLaw::Sine {
+                offset,
+                amplitude,
+                omega,
+                ..
+            } => {
+                if omega == 0.0 {
+                    let w = self.at(0.0);
+                    (w, w)
+                } else {
+                    (offset - amplitude.abs(), offset + amplitude.abs())
+                }
+            }
+        }
+    }
+
+    /// `int_a^b w(t) dt`, in closed form.
+    pub fn integral(&self, a: f64, b: f64) -> f64 {
+        match *self {
+            WeightLaw::Const { a: w } => w * (b - a),
+            WeightLaw::Sine {
+                offset,
+                amplitude,
+                omega,
+                phase,
+            } => {
+                if omega == 0.0 {
+                    self.at(0.0) * (b - a)
+                } else {
+                    offset * (b - a)
+                        - amplitude / omega * ((omega * b + phase).cos() - (omega * a + phase).cos())
+                }
+            }
+        }
+    }
+
+    fn check(&self) -> std::result::Result<(), String> {
+        let finite = match *self {
+            WeightLaw::Const { a } => a.is_finite(),
+            WeightLaw::Sine {
+                offset,
+                amplitude,
+                omega,
+                phase,
+            } => [offset, amplitude, omega, phase].iter().all(|v| v.is_finite()),
+        };
+        if !finite {
+            return Err("has a non-finite parameter".into());
+        }
+        let (lo, hi) = self.bounds();
+        if lo < 0.0 {
+            return Err(format!("goes negative (its minimum is {lo})"));
+        }
+        if hi <= 0.0 {
+            return Err("is never positive".into());
+        }
+        Ok(())
+    }
+}
+
+/// One stretch of time with a fixed edge set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Segment {
+    /// How long the segment lasts (> 0).
+    pub duration: f64,
+    /// Undirected edges `(i, j, law)`.
+    pub edges: Vec<(usize, usize, WeightLaw)>,
+}
+
+/// A time-varying undirected topology over `n` agents.
+///
+/// Time starts at 0 with the first segment. A periodic schedule repeats with
+/// period `sum durations`; a finite one keeps its last segment forever.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ScheduleData", into = "ScheduleData")]
+pub struct Schedule {
+    n: usize,
+    segments: Vec<Segment>,
+    periodic: bool,
+    /// Segment start times within one pass, plus the end: `starts[k]..starts[k+1]`.
+    starts: Vec<f64>,
+    /// Upper bound on each agent's weighted degree over all time.
+    max_degree: Vec<f64>,
+}
+
+/// Serialised form of a [`Schedule`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleData {
+    /// Number of agents.
+    pub n: usize,
+    /// The segments, in order.
+    pub segments: Vec<Segment>,
+    /// Whether the sequence repeats.
+    #[serde(default)]
+    pub periodic: bool,
+}
+
+impl TryFrom<ScheduleData> for Schedule {
+    type Error = Error;
+    fn try_from(d: ScheduleData) -> Result<Self> {
+        Schedule::new(d.n, d.segments, d.periodic)
+    }
+}
+
+impl From<Schedule> for ScheduleData {
+    fn from(s: Schedule) -> Self {
+        ScheduleData {
+            n: s.n,
+            segments: s.segments,
+            periodic: s.periodic,
+        }
+    }
+}
+
+impl Schedule {
+    /// Builds and checks a schedule.
+    ///
+    /// # Errors
+    /// No agents or segments, a duration not positive and finite, an edge out
+    /// of range, a self-loop, a duplicate edge within a segment, or a weight
+    /// law that is not finite or goes negative.
+    pub fn new(n: usize, segments: Vec<Segment>, periodic: bool) -> Result<Self> {
+        if n == 0 {
+            return Err(Error::EmptyGraph);
+        }
+        if segments.is_empty() {
+            return Err(Error::BadParameter {
+                name: "segments",
+                value: "[]".into(),
+                why: "a schedule needs at least one segment".into(),
+            });
+        }
+        let mut starts = vec![0.0];
+        let mut max_degree = vec![0.0; n];
+        for (k, seg) in segments.iter().enumerate() {
+            if !(seg.duration.is_finite() && seg.duration > 0.0) {
+                return Err(Error::BadParameter {
+                    name: "duration",
+                    value: seg.duration.to_string(),
+                    why: format!("segment {k} needs a positive finite duration"),
+                });
+            }
+            starts.push(starts[k] + seg.duration);
+            let mut seen = std::collections::HashSet::new();
+            let mut deg = vec![0.0; n];
+            for &(i, j, law) in &seg.edges {
+                if i >= n || j >= n {
+                    return Err(Error::EdgeOutOfRange { i, j, n });
+                }
+                if i == j {
+                    return Err(Error::SelfLoop { i });
+                }
+                if !seen.insert((i.min(j), i.max(j))) {
+                    return Err(Error::DuplicateEdge { i, j });
+                }
+                law.check().map_err(|why| Error::BadWeightLaw {
+                    segment: k,
+                    i,
+                    j,
+                    why,
+                })?;
+                let hi = law.bounds().1;
+                deg[i] += hi;
+                deg[j] += hi;
+            }
+            for (m, d) in max_degree.iter_mut().zip(deg) {
+                *m = f64::max(*m, d);
+            }
+        }
+        Ok(Schedule {
+            n,
+            segments,
+            periodic,
+            starts,
+            max_degree,
+        })
+    }
+
+    /// The paper's Section 6.2 example: period 10, `[0,3)` edge (0,1) with
+    /// weight `3 + sin t`, `[3,6)` edge (0,2) with `2 - cos t`, `[6,10)` edge
+    /// (1,3) with `1.5 - sin t`.
+    pub fn paper_section_6_2() -> Self {
+        let sine = |offset, amplitude, phase| WeightLaw::Sine {
+            offset,
+            amplitude,
+            omega: 1.0,
+            phase,
+        };
+        let segs = vec![
+            Segment {
+                duration: 3.0,
+                edges: vec![(0, 1, sine(3.0, 1.0, 0.0))],
+            },
+            Segment {
+                duration: 3.0,
+                edges: vec![(0, 2, sine(2.0, -1.0, FRAC_PI_2))],
+            },
+            Segment {
+                duration: 4.0,
+                edges: vec![(1, 3, sine(1.5, -1.0, 0.0))],
+            },
+        ];
+        Schedule::new(4, segs, true).expect("the paper's schedule is valid")
+    }
+
+    /// Number of agents.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// The segments of one pass.
+    pub fn segments(&self) -> &[Segment] {
+        &self.segments
+    }
+
+    /// Whether the sequence repeats.
+    pub fn periodic(&self) -> bool {
+        self.periodic
+    }
+
+    /// Length of one pass through the segments.
+    pub fn period(&self) -> f64 {
+        self.starts[self.segments.len()]
+    }
+
+    /// Upper bound on each agent's weighted degree over all time (for
+    /// stiffness estimates).
+    pub fn max_degree(&self) -> &[f64] {
+        &self.max_degree
+    }
+
+    /// The segment active at time `t` (right-continuous: at a boundary the
+    /// new segment is active). Times before 0 use the first segment.
+    pub fn segment_at(&self, t: f64) -> &Segment {
+        &self.segments[self.segment_index(t)]
+    }
+
+    fn segment_index(&self, t: f64) -> usize {
+        let p = self.period();
+        let last = self.segments.len() - 1;
+        let tau = if self.periodic {
+            t - p * (t / p).floor()
+        } else if t >= p {
+            return last;
+        } else {
+            t
+        };
+        // starts is sorted; find the last start <= tau.
+        self.starts[1..=last].partition_point(|&s| s <= tau)
+    }
+
+    /// Segment boundaries strictly inside `(t0, t1)`, ascending.
+    pub fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
+        let mut out = Vec::new();
+        if !(t1 > t0) {
+            return out;
+        }
+        let p = self.period();
+        let k0 = if self.periodic { (t0 / p).floor().max(0.0) } else { 0.0 };
+        let mut k = k0;
+        loop {
+            let base = k * p;
+            if base >= t1 {
+                break;
+            }
+            for s in &self.starts[..] {
+                let b = base + s;
+                if b > t0 && b < t1 && out.last().is_none_or(|&l: &f64| b > l) {
+                    out.push(b);
+                }
+            }
+            if !self.periodic {
+                break;
+            }
+            k += 1.0;
+        }
+        // A finite schedule's end is no switch if it was the last segment.
+        if !self.periodic {
+            let end = p;
+            out.retain(|&b| b != end);
+        }
+        out
+    }
+
+    /// `(min, max)` over all active edges of their weight bounds: Assumption
+    /// 4.2 holds when `min > 0`.
+    pub fn weight_bounds(&self) -> (f64, f64) {
+        let mut lo = f64::INFINITY;
+        let mut hi: f64 = 0.0;
+        for seg in &self.segments {
+            for &(_, _, law) in &seg.edges {
+                let (a, b) = law.bounds();
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// The integral graph (Def. 2.1): unit edges whose weight integral over
+    /// `[0, inf)` diverges. Periodic: positive integral over one period;
+    /// finite: edges of the last segment with positive mean.
+    pub fn integral_graph(&self) -> Graph {
+        let mut pairs = std::collections::BTreeSet::new();
+        for (k, seg) in self.segments.iter().enumerate() {
+            if !self.periodic && k + 1 != self.segments.len() {
+                continue;
+            }
+            for &(i, j, law) in &seg.edges {
+                let positive = if self.periodic {
+                    law.integral(self.starts[k], self.starts[k + 1]) > 0.0
+                } else {
+                    law.bounds().1 > 0.0 && law.integral(0.0, 1e3 * self.period().max(1.0)) > 0.0
+                };
+                if positive {
+                    pairs.insert((i.min(j), i.max(j)));
+                }
+            }
+        }
+        let edges: Vec<_> = pairs.into_iter().map(|(i, j)| (i, j, 1.0)).collect();
+        Graph::from_edges(self.n, &edges, false).expect("checked edges")
+    }
+
+    /// Integral connectivity (Def. 2.3): the integral graph is connected.
+    pub fn is_integrally_connected(&self) -> bool {
+        self.integral_graph().is_connected()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_schedule_weights_and_segments() {
+        let s = Schedule::paper_section_6_2();
+        assert_eq!(s.period(), 10.0);
+        let t = 1.3;
+        assert_eq!(s.segment_at(t).edges[0].0, 0);
+        assert!((s.segment_at(t).edges[0].2.at(t) - (3.0 + t.sin())).abs() < 1e-15);
+        let t = 14.0; // second pass, segment 2
+        let (i, j, law) = s.segment_at(t).edges[0];
+        assert_eq!((i, j), (0, 2));
+        assert!((law.at(t) - (2.0 - t.cos())).abs() < 1e-14);
+        let t = 27.0;
+        let (i, j, law) = s.segment_at(t).edges[0];
+        assert_eq!((i, j), (1, 3));
+        assert!((law.at(t) - (1.5 - t.sin())).abs() < 1e-15);
+        // Boundaries are right-continuous.
+        assert_eq!(s.segment_at(3.0).edges[0].1, 2);
+        assert_eq!(s.segment_at(10.0).edges[0].1, 1);
+        assert_eq!(s.weight_bounds(), (0.5, 4.0));
+        assert!(s.is_integrally_connected());
+        // Disconnected at every instant.
+        for k in 0..3 {
+            assert_eq!(s.segments()[k].edges.len(), 1);
+        }
+    }
+
+    #[test]
+    fn integral_matches_quadrature() {
+        let law = WeightLaw::Sine {
+            offset: 2.0,
+            amplitude: -1.0,
+            omega: 1.7,
+            phase: 0.4,
+        };
+        let (a, b) = (0.3, 4.1);
+        let m = 20000;
+        let h = (b - a) / m as f64;
+        let q: f64 = (0..m).map(|k| law.at(a + (k as f64 + 0.5) * h) * h).sum();
+        assert!((q - law.integral(a, b)).abs() < 1e-7);
+    }
+
+    #[test]
+    fn rejects_negative_laws() {
+        let seg = Segment {
+            duration: 1.0,
+            edges: vec![(
+                0,
+                1,
+                WeightLaw::Sine {
+                    offset: 1.0,
+                    amplitude: 2.0,
+                    omega: 1.0,
+                    phase: 0.0,
+                },
+            )],
+        };
+        assert!(matches!(
+            Schedule::new(2, vec![seg], true),
+            Err(Error::BadWeightLaw { segment: 0, .. })
+        ));
+    }
+
+    #[test]
+    fn finite_schedule_keeps_last_segment() {
+        let seg = |i, j| Segment {
+            duration: 2.0,
+            edges: vec![(i, j, WeightLaw::Const { a: 1.0 })],
+        };
+        let s = Schedule::new(3, vec![seg(0, 1), seg(1, 2)], false).unwrap();
+        assert_eq!(s.breakpoints(0.0, 10.0), vec![2.0]);
+        assert_eq!(s.segment_at(100.0).edges[0].0, 1);
+        assert!(!s.is_integrally_connected());
+    }
+}

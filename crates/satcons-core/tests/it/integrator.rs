@@ -1,0 +1,340 @@
+//! The integrator against closed forms, Hairer's counts and theorems.
+
+use nalgebra::DVector;
+use satcons_core::graph::Graph;
+use satcons_core::model::{DoubleIntegrator, SingleIntegrator};
+use satcons_core::ode::{solve, OdeSystem, Options, StopReason};
+use satcons_core::saturation::Saturation;
+use satcons_core::schedule::Schedule;
+
+use crate::problems::*;
+
+fn tol(rtol: f64, atol: f64) -> Options {
+    Options {
+        rtol,
+        atol,
+        ..Options::default()
+    }
+}
+
+#[test]
+fn arenstorf_step_counts_match_hairers_dopri5() {
+    // Hairer's dr_dopri5.f log: 238 steps, 217 accepted, 21 rejected and
+    // NFCN = 1430 -- which counts the hinit call even when, as in that
+    // driver's log, the initial step is given (h = 1e-4): one call fewer here.
+    let opts = Options {
+        first_step: Some(1e-4),
+        ..tol(1e-7, 1e-7)
+    };
+    let sol = solve(&Arenstorf, (0.0, ARENSTORF_PERIOD), &ARENSTORF_X0, &opts).unwrap();
+    assert_eq!(sol.stats.nstep, 238);
+    assert_eq!(sol.stats.naccept, 217);
+    assert_eq!(sol.stats.nreject, 21);
+    assert_eq!(sol.stats.nfev, 1429);
+    // With hinit choosing the first step we take scipy's ode('dopri5') count.
+    let sol = solve(&Arenstorf, (0.0, ARENSTORF_PERIOD), &ARENSTORF_X0, &tol(1e-7, 1e-7)).unwrap();
+    assert_eq!(sol.stats.nfev, 1442);
+}
+
+#[test]
+fn arenstorf_orbit_closes_to_the_tolerance() {
+    for (rtol, bound) in [(1e-7, 1e-4), (1e-10, 1e-7), (1e-12, 1e-9)] {
+        let sol = solve(&Arenstorf, (0.0, ARENSTORF_PERIOD), &ARENSTORF_X0, &tol(rtol, rtol)).unwrap();
+        // Position error, as in Hairer's demonstration.
+        let err = max_diff(&sol.last()[..2], &ARENSTORF_X0[..2]);
+        assert!(err < bound, "rtol {rtol}: returns within {err:e}, wanted < {bound:e}");
+    }
+}
+
+#[test]
+fn global_error_is_proportional_to_the_tolerance() {
+    let t1 = 10.0;
+    let errs: Vec<f64> = [1e-4, 1e-6, 1e-8, 1e-10]
+        .iter()
+        .map(|&r| {
+            let sol = solve(&Smooth, (0.0, t1), &Smooth::X0, &tol(r, r * 1e-3)).unwrap();
+            max_diff(sol.last(), &Smooth::exact(t1))
+        })
+        .collect();
+    for w in errs.windows(2) {
+        let ratio = w[0] / w[1];
+        // 100x tighter tolerance: error falls by 30x..3000x.
+        assert!((30.0..3000.0).contains(&ratio), "errors {errs:?}");
+    }
+    assert!(errs[3] < 1e-8, "{errs:?}");
+}
+
+/// Fixed steps of size `h` (a loose tolerance, `max_step = first_step = h`).
+fn fixed_step(h: f64, t1: f64) -> Options {
+    Options {
+        first_step: Some(h),
+        max_step: Some(h),
+        rtol: 0.5,
+        atol: 1e6,
+        check_invariants: false,
+        ..Options::default()
+    }
+}
+
+#[test]
+fn fixed_step_order_is_five() {
+    let t1 = 4.0;
+    let err = |steps: usize| {
+        let sol = solve(&Smooth, (0.0, t1), &Smooth::X0, &fixed_step(t1 / steps as f64, t1)).unwrap();
+        assert_eq!(sol.stats.naccept, steps);
+        max_diff(sol.last(), &Smooth::exact(t1))
+    };
+    let (e1, e2) = (err(40), err(80));
+    let order = (e1 / e2).log2();
+    assert!((4.6..5.5).contains(&order), "observed order {order}");
+}
+
+#[test]
+fn dense_output_has_order_four() {
+    // One step from the exact state: the interpolant's local error at the
+    // midpoint is O(h^5) (order 4), the step's own O(h^6) (order 5).
+    let local = |h: f64| {
+        let opts = Options {
+            t_eval: Some(vec![0.5 * h, h]),
+            ..fixed_step(h, h)
+        };
+        let sol = solve(&Smooth, (0.0, h), &Smooth::X0, &opts).unwrap();
+        (
+            max_diff(sol.state(0), &Smooth::exact(0.5 * h)),
+            max_diff(sol.state(1), &Smooth::exact(h)),
+        )
+    };
+    let (m1, e1) = local(0.4);
+    let (m2, e2) = local(0.2);
+    let dense_order = (m1 / m2).log2() - 1.0;
+    let step_order = (e1 / e2).log2() - 1.0;
+    assert!((3.6..4.6).contains(&dense_order), "dense output order {dense_order}");
+    assert!((4.5..5.6).contains(&step_order), "step order {step_order}");
+}
+
+#[test]
+fn t_eval_and_dense_output_cost_no_evaluations() {
+    let plain = solve(&Smooth, (0.0, 10.0), &Smooth::X0, &tol(1e-8, 1e-10)).unwrap();
+    let te: Vec<f64> = (0..=1000).map(|k| k as f64 * 0.01).collect();
+    let opts = Options {
+        t_eval: Some(te.clone()),
+        dense_output: true,
+        ..tol(1e-8, 1e-10)
+    };
+    let sol = solve(&Smooth, (0.0, 10.0), &Smooth::X0, &opts).unwrap();
+    assert_eq!(sol.stats.nfev, plain.stats.nfev);
+    assert_eq!(sol.t, te);
+    for (k, &t) in te.iter().enumerate() {
+        assert!(max_diff(sol.state(k), &Smooth::exact(t)) < 1e-6);
+        assert!(max_diff(&sol.interpolate(t).unwrap(), sol.state(k)) < 1e-12);
+    }
+    assert!(sol.interpolate(10.5).is_err());
+}
+
+#[test]
+fn linear_consensus_matches_the_matrix_exponential() {
+    let graphs = [
+        Graph::path(6).unwrap(),
+        Graph::watts_strogatz(12, 2, 0.2, 3).unwrap(),
+        connected_er(20, 0.2, 1),
+        Graph::from_edges(4, &[(0, 1, 2.0), (1, 2, 0.5), (2, 3, 1.0), (3, 0, 3.0)], true).unwrap(),
+    ];
+    for g in graphs {
+        let n = g.n();
+        let x0 = states_with_mean(n, -5.0, 5.0, 0.7, n as u64);
+        let t1 = 2.0;
+        let l = g.laplacian_dense().unwrap();
+        let exact = (-l * t1).exp() * DVector::from_column_slice(&x0);
+        let m = SingleIntegrator::fixed(g, Saturation::Identity).unwrap();
+        let sol = solve(&m, (0.0, t1), &x0, &tol(1e-11, 1e-13)).unwrap();
+        let err = max_diff(sol.last(), exact.as_slice());
+        assert!(err < 1e-9, "n = {n}: error {err:e}");
+    }
+}
+
+#[test]
+fn sum_x_is_kept_to_round_off_over_ten_thousand_steps() {
+    let g = connected_er(50, 0.1, 7);
+    let x0 = states_with_mean(50, -10.0, 10.0, 1.306, 2024);
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let opts = Options {
+        max_step: Some(0.01),
+        ..tol(1e-8, 1e-10)
+    };
+    let sol = solve(&m, (0.0, 100.0), &x0, &opts).unwrap();
+    assert!(sol.stats.naccept >= 10_000);
+    let (name, abs, rel) = &sol.invariants.linear[0];
+    assert_eq!(name, "sum x");
+    // A few hundred ulps of sum |x|.
+    assert!(*rel < 300.0 * f64::EPSILON, "drift {abs:e}, relative {rel:e}");
+    // Homogeneous: max never rises, min never falls (up to round-off).
+    assert!(sol.invariants.order_violation.unwrap() < 1e-9);
+    // The storage function never rises by more than the local error.
+    assert!(sol.invariants.storage_increase.unwrap() < 1e-7);
+}
+
+#[test]
+fn energy_balance_closes() {
+    let g = connected_er(30, 0.15, 3);
+    let x0 = states_with_mean(30, -4.0, 4.0, 0.3, 5);
+    let m = SingleIntegrator::fixed(g.clone(), Saturation::heterogeneous((0..30).map(|i| 1.0 + (i % 4) as f64).collect()).unwrap()).unwrap();
+    let opts = Options {
+        energy_balance: true,
+        ..tol(1e-10, 1e-12)
+    };
+    let sol = solve(&m, (0.0, 20.0), &x0, &opts).unwrap();
+    let w0 = sol.invariants.storage_initial.unwrap();
+    let res = sol.invariants.energy_residual.unwrap();
+    assert!(res.abs() < 1e-6 * w0, "residual {res:e} of W0 = {w0}");
+    // Double integrators: E is non-increasing and its balance closes too.
+    let d = DoubleIntegrator::new(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let mut z0 = states_with_mean(30, -3.0, 3.0, 0.0, 8);
+    z0.extend(states_with_mean(30, -3.0, 3.0, 0.5, 9));
+    let sol = solve(&d, (0.0, 20.0), &z0, &opts).unwrap();
+    let e0 = sol.invariants.storage_initial.unwrap();
+    assert!(sol.invariants.storage_increase.unwrap() < 1e-8 * e0);
+    assert!(sol.invariants.energy_residual.unwrap().abs() < 1e-6 * e0);
+    for (name, _, rel) in &sol.invariants.linear {
+        assert!(*rel < 1e-12, "{name}: {rel:e}");
+    }
+}
+
+#[test]
+fn paper_schedule_boundaries_are_hit_and_match_a_reference() {
+    let s = Schedule::paper_section_6_2();
+    let t1 = 40.0;
+    for sat in [
+        Saturation::symmetric(1.0).unwrap(),
+        Saturation::heterogeneous(vec![1.0, 2.0, 3.0, 4.0]).unwrap(),
+    ] {
+        let m = SingleIntegrator::switching(s.clone(), sat).unwrap();
+        let x0 = [6.0, -3.0, 4.0, -2.0]; // mean 1.25
+        let sol = solve(&m, (0.0, t1), &x0, &tol(1e-10, 1e-12)).unwrap();
+        let bps = m.breakpoints(0.0, t1);
+        assert_eq!(bps.len(), 11);
+        for b in &bps {
+            assert!(sol.t.contains(b), "boundary {b} not in the step sequence");
+        }
+        assert_eq!(sol.stats.nbreakpoints, bps.len());
+        // RK4 on a 1e-3 grid lands on every boundary too.
+        let reference = rk4(&m, 0.0, t1, &x0, 40_000);
+        let err = max_diff(sol.last(), &reference);
+        assert!(err < 1e-6, "error against RK4 reference: {err:e}");
+        assert!(sol.invariants.linear[0].2 < 1e-13);
+    }
+}
+
+#[test]
+fn kink_location_lands_on_the_saturation_levels() {
+    let g = connected_er(50, 0.1, 7);
+    let x0 = states_with_mean(50, -10.0, 10.0, -0.9821, 11);
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let reference = solve(&m, (0.0, 30.0), &x0, &tol(1e-13, 1e-15)).unwrap();
+    for locate in [false, true] {
+        let opts = Options {
+            locate_kinks: locate,
+            ..tol(1e-8, 1e-10)
+        };
+        let sol = solve(&m, (0.0, 30.0), &x0, &opts).unwrap();
+        let err = max_diff(sol.last(), reference.last());
+        assert!(err < 1e-6, "locate_kinks = {locate}: error {err:e}");
+        assert_eq!(sol.stats.nkinks > 0, locate);
+    }
+}
+
+#[test]
+fn failures_keep_the_trajectory_and_say_when() {
+    // Blow-up: x' = x^2, x(0) = 1 explodes at t = 1.
+    struct Blow;
+    impl OdeSystem for Blow {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = x[0] * x[0];
+        }
+    }
+    let sol = solve(&Blow, (0.0, 2.0), &[1.0], &Options::default()).unwrap();
+    assert!(!sol.success());
+    match sol.status {
+        StopReason::StepSizeTooSmall { t, .. } | StopReason::NonFinite { t, .. } => {
+            assert!((t - 1.0).abs() < 1e-3, "stopped at {t}")
+        }
+        ref s => panic!("unexpected {s:?}"),
+    }
+    assert!(sol.t.len() > 10 && sol.x_final[0] > 1e3);
+    // Max steps.
+    let opts = Options {
+        max_steps: 5,
+        ..Options::default()
+    };
+    let sol = solve(&Smooth, (0.0, 100.0), &Smooth::X0, &opts).unwrap();
+    assert!(matches!(sol.status, StopReason::MaxSteps { max_steps: 5, .. }));
+    assert_eq!(sol.t.len(), sol.stats.naccept + 1);
+    assert!(sol.status.message().contains("max_steps"));
+}
+
+#[test]
+fn steady_state_stops_early() {
+    let g = Graph::complete(5).unwrap();
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let opts = Options {
+        steady_tol: Some(1e-5),
+        ..Options::default()
+    };
+    let sol = solve(&m, (0.0, 1e4), &[3.0, -1.0, 0.5, 0.0, -2.0], &opts).unwrap();
+    let StopReason::SteadyState { t } = sol.status else {
+        panic!("{:?}", sol.status)
+    };
+    assert!(t < 100.0);
+    assert!(sol.x_final.iter().all(|x| (x - 0.1).abs() < 1e-5));
+}
+
+#[test]
+fn stiffness_is_detected_and_only_warned_about() {
+    // Eigenvalues -1000 +- 1000i about a slowly moving target. (On a real
+    // negative eigenvalue the PI controller settles at h*lambda ~ 3.07, below
+    // Hairer's 3.25, and the test rightly stays quiet; see the notes.)
+    struct Stiff;
+    impl OdeSystem for Stiff {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+            let (u, v) = (x[0] - t.cos(), x[1] - t.sin());
+            dx[0] = 1000.0 * (-u + v);
+            dx[1] = 1000.0 * (-u - v);
+        }
+    }
+    let opts = Options {
+        stiffness_every: 1,
+        ..Options::default()
+    };
+    let sol = solve(&Stiff, (0.0, 10.0), &[1.0, 0.0], &opts).unwrap();
+    assert!(sol.success());
+    assert!(sol.stats.nstiff >= 1);
+    assert!(sol.warnings[0].contains("stiff"));
+    assert!((sol.last()[0] - 10f64.cos()).abs() < 1e-2);
+}
+
+#[test]
+fn bad_input_is_refused_with_a_clear_error() {
+    let o = Options::default();
+    assert!(solve(&Smooth, (0.0, 1.0), &[1.0, 2.0], &o).is_err());
+    assert!(solve(&Smooth, (0.0, 1.0), &[1.0, f64::NAN, 0.0], &o).is_err());
+    assert!(solve(&Smooth, (1.0, 0.0), &Smooth::X0, &o).is_err());
+    assert!(solve(&Smooth, (0.0, f64::INFINITY), &Smooth::X0, &o).is_err());
+    for bad in [
+        Options { rtol: -1.0, ..o.clone() },
+        Options { rtol: 2.0, ..o.clone() },
+        Options { atol: f64::NAN, ..o.clone() },
+        Options { max_steps: 0, ..o.clone() },
+        Options { t_eval: Some(vec![0.5, 0.2]), ..o.clone() },
+        Options { t_eval: Some(vec![2.0]), ..o.clone() },
+        Options { atol_vec: Some(vec![1e-9]), ..o.clone() },
+        Options { t_eval: Some((0..1000).map(|k| k as f64 * 1e-3).collect()), memory_budget: 1000, ..o.clone() },
+    ] {
+        let e = solve(&Smooth, (0.0, 1.0), &Smooth::X0, &bad).unwrap_err();
+        assert!(!e.to_string().is_empty());
+    }
+}

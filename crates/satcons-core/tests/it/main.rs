@@ -1,0 +1,4 @@
+//! Integration tests for satcons-core (one binary, several modules).
+
+mod problems;
+mod integrator;
