@@ -65,7 +65,7 @@ fn global_error_is_proportional_to_the_tolerance() {
 }
 
 /// Fixed steps of size `h` (a loose tolerance, `max_step = first_step = h`).
-fn fixed_step(h: f64, t1: f64) -> Options {
+fn fixed_step(h: f64) -> Options {
     Options {
         first_step: Some(h),
         max_step: Some(h),
@@ -80,7 +80,7 @@ fn fixed_step(h: f64, t1: f64) -> Options {
 fn fixed_step_order_is_five() {
     let t1 = 4.0;
     let err = |steps: usize| {
-        let sol = solve(&Smooth, (0.0, t1), &Smooth::X0, &fixed_step(t1 / steps as f64, t1)).unwrap();
+        let sol = solve(&Smooth, (0.0, t1), &Smooth::X0, &fixed_step(t1 / steps as f64)).unwrap();
         assert_eq!(sol.stats.naccept, steps);
         max_diff(sol.last(), &Smooth::exact(t1))
     };
@@ -96,7 +96,7 @@ fn dense_output_has_order_four() {
     let local = |h: f64| {
         let opts = Options {
             t_eval: Some(vec![0.5 * h, h]),
-            ..fixed_step(h, h)
+            ..fixed_step(h)
         };
         let sol = solve(&Smooth, (0.0, h), &Smooth::X0, &opts).unwrap();
         (

@@ -2,3 +2,4 @@
 
 mod problems;
 mod integrator;
+mod properties;
