@@ -59,7 +59,9 @@ pub enum Error {
         why: String,
     },
     /// An undirected graph built from a matrix that is not symmetric.
-    #[error("the adjacency is not symmetric at ({i}, {j}): {a_ij} != {a_ji}; pass directed = true")]
+    #[error(
+        "the adjacency is not symmetric at ({i}, {j}): {a_ij} != {a_ji}; pass directed = true"
+    )]
     NotSymmetric {
         /// Row.
         i: usize,

@@ -91,7 +91,11 @@ impl Graph {
                 return Err(Error::SelfLoop { i });
             }
             check_weight(i, j, w)?;
-            let key = if directed { (i, j) } else { (i.min(j), i.max(j)) };
+            let key = if directed {
+                (i, j)
+            } else {
+                (i.min(j), i.max(j))
+            };
             if !seen.insert(key) {
                 return Err(Error::DuplicateEdge { i, j });
             }
@@ -274,7 +278,10 @@ impl Graph {
                 why: format!("a ring of {n} agents needs 1 <= k and 2k < n"),
             });
         }
-        Self::unweighted(n, (0..n).flat_map(|i| (1..=k).map(move |d| (i, (i + d) % n))))
+        Self::unweighted(
+            n,
+            (0..n).flat_map(|i| (1..=k).map(move |d| (i, (i + d) % n))),
+        )
     }
 
     /// The star with centre `0`, unit weights.

@@ -84,7 +84,11 @@ impl Monitor {
                 .collect(),
             storage_increase: w0.map(|_| 0.0),
             storage_initial: w0,
-            energy_residual: if energy && w0.is_some() { Some(0.0) } else { None },
+            energy_residual: if energy && w0.is_some() {
+                Some(0.0)
+            } else {
+                None
+            },
             order_violation: order.as_ref().map(|_| 0.0),
         };
         Monitor {
@@ -94,7 +98,11 @@ impl Monitor {
             order_min0,
             storage_min: w0,
             dissipated: 0.0,
-            last_dissipation: if energy { sys.dissipation(t0, x0) } else { None },
+            last_dissipation: if energy {
+                sys.dissipation(t0, x0)
+            } else {
+                None
+            },
             report,
         }
     }
@@ -153,7 +161,8 @@ impl Monitor {
 }
 
 fn extremes(x: &[f64]) -> (f64, f64) {
-    x.iter().fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), &v| {
-        (a.max(v), b.min(v))
-    })
+    x.iter()
+        .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), &v| {
+            (a.max(v), b.min(v))
+        })
 }

@@ -25,6 +25,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod batch;
 pub mod error;
 pub mod graph;
 pub mod invariants;
@@ -32,6 +33,7 @@ pub mod model;
 pub mod ode;
 pub mod rng;
 pub mod saturation;
+pub mod scenario;
 pub mod schedule;
 pub mod theory;
 

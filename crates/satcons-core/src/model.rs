@@ -214,7 +214,12 @@ impl OdeSystem for SingleIntegrator {
     fn linear_invariants(&self) -> Vec<LinearInvariant> {
         match &self.p {
             Some(p) => vec![LinearInvariant {
-                name: if self.topology.directed() { "p . x" } else { "sum x" }.into(),
+                name: if self.topology.directed() {
+                    "p . x"
+                } else {
+                    "sum x"
+                }
+                .into(),
                 weights: p.clone(),
                 time_weights: None,
             }],
@@ -225,7 +230,11 @@ impl OdeSystem for SingleIntegrator {
     /// `W = 2 sum_i p_i Phi_i(x_i)`.
     fn storage(&self, _t: f64, x: &[f64]) -> Option<f64> {
         let p = self.p.as_ref()?;
-        Some(2.0 * (0..x.len()).map(|i| p[i] * self.sat.antiderivative(i, x[i])).sum::<f64>())
+        Some(
+            2.0 * (0..x.len())
+                .map(|i| p[i] * self.sat.antiderivative(i, x[i]))
+                .sum::<f64>(),
+        )
     }
 
     /// `-W' = sum_ij p_i a_ij (y_i - y_j)^2`.

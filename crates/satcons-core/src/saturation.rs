@@ -164,7 +164,11 @@ impl Saturation {
                 for index in 0..n {
                     let (l, h) = (lo.get(index), hi.get(index));
                     if !(l.is_finite() && h.is_finite() && l < h) {
-                        return Err(Error::BadBounds { index, lo: l, hi: h });
+                        return Err(Error::BadBounds {
+                            index,
+                            lo: l,
+                            hi: h,
+                        });
                     }
                 }
                 Ok(())
@@ -173,7 +177,7 @@ impl Saturation {
     }
 
     /// The number of agents this nonlinearity is built for, if it fixes one.
-    pub fn len(&self) -> Option<usize> {
+    pub fn agents(&self) -> Option<usize> {
         match self {
             Saturation::Identity => None,
             Saturation::Symmetric { levels } | Saturation::Smooth { levels } => levels.len(),
@@ -186,7 +190,7 @@ impl Saturation {
     /// # Errors
     /// A per-agent parameter list of another length.
     pub fn check_agents(&self, n: usize) -> Result<()> {
-        match self.len() {
+        match self.agents() {
             Some(m) => check_len("saturation levels", m, n),
             None => Ok(()),
         }
@@ -323,8 +327,11 @@ mod tests {
             Saturation::Identity,
             Saturation::symmetric(1.5).unwrap(),
             Saturation::heterogeneous(vec![1.0, 2.0, 0.5]).unwrap(),
-            Saturation::asymmetric(Levels::PerAgent(vec![-1.0, 0.5, -3.0]), Levels::Uniform(2.0))
-                .unwrap(),
+            Saturation::asymmetric(
+                Levels::PerAgent(vec![-1.0, 0.5, -3.0]),
+                Levels::Uniform(2.0),
+            )
+            .unwrap(),
             Saturation::smooth(Levels::PerAgent(vec![1.0, 2.0, 0.3])).unwrap(),
         ]
     }
@@ -336,7 +343,8 @@ mod tests {
                 for k in -80..=80 {
                     let x = k as f64 * 0.1 + 0.013;
                     let h = 1e-5;
-                    let fd = (sat.antiderivative(i, x + h) - sat.antiderivative(i, x - h)) / (2.0 * h);
+                    let fd =
+                        (sat.antiderivative(i, x + h) - sat.antiderivative(i, x - h)) / (2.0 * h);
                     assert!((fd - sat.value(i, x)).abs() < 1e-7, "{sat:?} i={i} x={x}");
                 }
                 assert_eq!(sat.antiderivative(i, 0.0), 0.0);
@@ -370,8 +378,14 @@ mod tests {
 
     #[test]
     fn rejects_bad_parameters() {
-        assert!(matches!(Saturation::symmetric(0.0), Err(Error::BadLevel { .. })));
-        assert!(matches!(Saturation::symmetric(f64::NAN), Err(Error::BadLevel { .. })));
+        assert!(matches!(
+            Saturation::symmetric(0.0),
+            Err(Error::BadLevel { .. })
+        ));
+        assert!(matches!(
+            Saturation::symmetric(f64::NAN),
+            Err(Error::BadLevel { .. })
+        ));
         assert!(matches!(
             Saturation::heterogeneous(vec![1.0, -2.0]),
             Err(Error::BadLevel { index: 1, .. })
@@ -381,7 +395,10 @@ mod tests {
             Err(Error::BadBounds { .. })
         ));
         assert!(matches!(
-            Saturation::asymmetric(Levels::PerAgent(vec![0.0; 2]), Levels::PerAgent(vec![1.0; 3])),
+            Saturation::asymmetric(
+                Levels::PerAgent(vec![0.0; 2]),
+                Levels::PerAgent(vec![1.0; 3])
+            ),
             Err(Error::LengthMismatch { .. })
         ));
     }

@@ -96,7 +96,8 @@ impl WeightLaw {
                     self.at(0.0) * (b - a)
                 } else {
                     offset * (b - a)
-                        - amplitude / omega * ((omega * b + phase).cos() - (omega * a + phase).cos())
+                        - amplitude / omega
+                            * ((omega * b + phase).cos() - (omega * a + phase).cos())
                 }
             }
         }
@@ -110,7 +111,9 @@ impl WeightLaw {
                 amplitude,
                 omega,
                 phase,
-            } => [offset, amplitude, omega, phase].iter().all(|v| v.is_finite()),
+            } => [offset, amplitude, omega, phase]
+                .iter()
+                .all(|v| v.is_finite()),
         };
         if !finite {
             return Err("has a non-finite parameter".into());
@@ -326,7 +329,11 @@ impl Schedule {
             return out;
         }
         let p = self.period();
-        let k0 = if self.periodic { (t0 / p).floor().max(0.0) } else { 0.0 };
+        let k0 = if self.periodic {
+            (t0 / p).floor().max(0.0)
+        } else {
+            0.0
+        };
         let mut k = k0;
         loop {
             let base = k * p;

@@ -119,7 +119,13 @@ fn non_consensus_limit(sat: &Saturation, x0: &[f64], c: f64) -> (Option<Vec<f64>
     if sat.is_homogeneous() {
         let limit: Vec<f64> = x0
             .iter()
-            .map(|&x| if sign * x <= s_min { sign * s_min } else { f64::NAN })
+            .map(|&x| {
+                if sign * x <= s_min {
+                    sign * s_min
+                } else {
+                    f64::NAN
+                }
+            })
             .collect();
         return (
             Some(limit),
@@ -188,8 +194,13 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
                     "no theorem applies: the directed graph is not strongly connected",
                 ));
             }
-            let p = m.invariant_weights().expect("strongly connected graphs have p");
-            (Theorem::T5_2, x0.iter().zip(p).map(|(x, p)| x * p * n as f64).collect())
+            let p = m
+                .invariant_weights()
+                .expect("strongly connected graphs have p");
+            (
+                Theorem::T5_2,
+                x0.iter().zip(p).map(|(x, p)| x * p * n as f64).collect(),
+            )
         }
         Topology::Switching(s) => {
             if !s.is_integrally_connected() {
@@ -217,7 +228,11 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
     };
     // `weighted` has mean p . x0 (directed) or mean x0 (undirected).
     let c = mean(&weighted);
-    let what = if theorem == Theorem::T5_2 { "p . x0" } else { "mean x0" };
+    let what = if theorem == Theorem::T5_2 {
+        "p . x0"
+    } else {
+        "mean x0"
+    };
     if all_equal(x0) {
         return Ok(Prediction {
             theorem: None,
@@ -295,7 +310,9 @@ fn predict_double(m: &crate::model::DoubleIntegrator, x0: &[f64]) -> Prediction 
     let g = m.graph();
     let sat = m.saturation();
     if g.directed() {
-        return Prediction::none("no theorem applies: double integrators are covered on undirected graphs only");
+        return Prediction::none(
+            "no theorem applies: double integrators are covered on undirected graphs only",
+        );
     }
     if !g.is_connected() {
         return Prediction::none("no theorem applies: the graph is not connected");
@@ -326,7 +343,11 @@ fn predict_double(m: &crate::model::DoubleIntegrator, x0: &[f64]) -> Prediction 
             "Theorem 5.1: |mean v0| = {} {} s = {s}{}",
             c.abs(),
             if ok { "<=" } else { ">" },
-            if ok { "; velocities agree on mean v0 and positions on each other" } else { "" }
+            if ok {
+                "; velocities agree on mean v0 and positions on each other"
+            } else {
+                ""
+            }
         ),
     }
 }

@@ -5,7 +5,7 @@ use crate::error::{check_finite, check_len, Error, Result};
 use crate::invariants::Monitor;
 
 use super::options::Options;
-use super::solution::{DenseOutput, Solution, StopReason, Stats};
+use super::solution::{DenseOutput, Solution, Stats, StopReason};
 use super::system::OdeSystem;
 use super::tableau::*;
 
@@ -53,7 +53,12 @@ impl Work {
             ydiff,
             bspl,
             ydiff - h * k[6][i] - bspl,
-            h * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i] + D6 * k[5][i] + D7 * k[6][i]),
+            h * (D1 * k[0][i]
+                + D3 * k[2][i]
+                + D4 * k[3][i]
+                + D5 * k[4][i]
+                + D6 * k[5][i]
+                + D7 * k[6][i]),
         ]
     }
 }
@@ -135,8 +140,16 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             monitor,
             warnings: Vec::new(),
             breakpoints,
-            kinks: if opts.locate_kinks { sys.kinks() } else { Vec::new() },
-            mid: if opts.energy_balance { vec![0.0; n] } else { Vec::new() },
+            kinks: if opts.locate_kinks {
+                sys.kinks()
+            } else {
+                Vec::new()
+            },
+            mid: if opts.energy_balance {
+                vec![0.0; n]
+            } else {
+                Vec::new()
+            },
         }
     }
 
@@ -195,7 +208,13 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         let k = &w.k;
         let mut sum = 0.0;
         for i in 0..self.n {
-            let e = h * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] + E7 * k[6][i]);
+            let e = h
+                * (E1 * k[0][i]
+                    + E3 * k[2][i]
+                    + E4 * k[3][i]
+                    + E5 * k[4][i]
+                    + E6 * k[5][i]
+                    + E7 * k[6][i]);
             w.err[i] = e;
             let sk = w.sk_a[i] + w.sk_r[i] * self.y[i].abs().max(w.y1[i].abs());
             let r = e / sk;
@@ -355,7 +374,11 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 hits_stop = true;
             }
             let is_break = hits_stop && bp + 1 < self.breakpoints.len();
-            let t_end = if is_break { t_stop.next_down() } else { self.t + h };
+            let t_end = if is_break {
+                t_stop.next_down()
+            } else {
+                self.t + h
+            };
             self.stats.nstep += 1;
             self.stages(h, t_end);
             let err = self.err_norm(h);
@@ -390,18 +413,25 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             kink_landing = false;
             if let Some(index) = self.w.y1.iter().position(|v| !v.is_finite()) {
                 self.finish_outputs_at_stop();
-                return StopReason::NonFinite { t: self.t + h, index };
+                return StopReason::NonFinite {
+                    t: self.t + h,
+                    index,
+                };
             }
             // Accepted.
             facold = err.max(1e-4);
             self.stats.naccept += 1;
-            if self.stats.naccept % opts.stiffness_every == 0 || iasti > 0 {
+            if self.stats.naccept.is_multiple_of(opts.stiffness_every) || iasti > 0 {
                 let (mut num, mut den) = (0.0, 0.0);
                 for i in 0..n {
                     num += (self.w.k[6][i] - self.w.k[5][i]).powi(2);
                     den += (self.w.y1[i] - self.w.ysti[i]).powi(2);
                 }
-                let hlamb = if den > 0.0 { h * (num / den).sqrt() } else { 0.0 };
+                let hlamb = if den > 0.0 {
+                    h * (num / den).sqrt()
+                } else {
+                    0.0
+                };
                 if hlamb > 3.25 {
                     nonsti = 0;
                     iasti += 1;
@@ -436,11 +466,19 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 bp += 1;
             }
             if let Some(m) = self.monitor.as_mut() {
-                let mid = if opts.energy_balance { Some(&self.mid[..]) } else { None };
+                let mid = if opts.energy_balance {
+                    Some(&self.mid[..])
+                } else {
+                    None
+                };
                 if let Some((name, amount)) = m.observe(self.sys, self.t, &self.y, h, mid) {
                     if let Some(tol) = opts.strict_invariants {
                         if amount > tol {
-                            return StopReason::InvariantViolated { t: self.t, name, amount };
+                            return StopReason::InvariantViolated {
+                                t: self.t,
+                                name,
+                                amount,
+                            };
                         }
                     }
                 }

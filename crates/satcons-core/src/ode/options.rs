@@ -95,7 +95,11 @@ impl Options {
                 return Err(bad(name, v, "a relative tolerance must be below 1"));
             }
             if rel && v > 0.0 && v < 1e-15 {
-                return Err(bad(name, v, "below 1e-15 is beneath double-precision round-off"));
+                return Err(bad(
+                    name,
+                    v,
+                    "below 1e-15 is beneath double-precision round-off",
+                ));
             }
             Ok(())
         };
@@ -104,7 +108,11 @@ impl Options {
         for (name, v) in [("rtol_vec", &self.rtol_vec), ("atol_vec", &self.atol_vec)] {
             if let Some(v) = v {
                 if v.len() != dim {
-                    return Err(bad(name, v.len(), &format!("needs one entry per component ({dim})")));
+                    return Err(bad(
+                        name,
+                        v.len(),
+                        &format!("needs one entry per component ({dim})"),
+                    ));
                 }
             }
         }
@@ -164,7 +172,10 @@ impl Options {
                     ));
                 }
             }
-            let need = te.len().saturating_mul(dim.saturating_add(1)).saturating_mul(8);
+            let need = te
+                .len()
+                .saturating_mul(dim.saturating_add(1))
+                .saturating_mul(8);
             if need > self.memory_budget {
                 return Err(bad(
                     "t_eval",

@@ -172,7 +172,10 @@ impl DenseOutput {
         let c = &self.coeffs[5 * self.dim * k..5 * self.dim * (k + 1)];
         let d = self.dim;
         for (i, o) in out.iter_mut().enumerate() {
-            *o = contd5([c[i], c[d + i], c[2 * d + i], c[3 * d + i], c[4 * d + i]], theta);
+            *o = contd5(
+                [c[i], c[d + i], c[2 * d + i], c[3 * d + i], c[4 * d + i]],
+                theta,
+            );
         }
         Ok(())
     }

@@ -32,17 +32,32 @@ fn arenstorf_step_counts_match_hairers_dopri5() {
     assert_eq!(sol.stats.nreject, 21);
     assert_eq!(sol.stats.nfev, 1429);
     // With hinit choosing the first step we take scipy's ode('dopri5') count.
-    let sol = solve(&Arenstorf, (0.0, ARENSTORF_PERIOD), &ARENSTORF_X0, &tol(1e-7, 1e-7)).unwrap();
+    let sol = solve(
+        &Arenstorf,
+        (0.0, ARENSTORF_PERIOD),
+        &ARENSTORF_X0,
+        &tol(1e-7, 1e-7),
+    )
+    .unwrap();
     assert_eq!(sol.stats.nfev, 1442);
 }
 
 #[test]
 fn arenstorf_orbit_closes_to_the_tolerance() {
     for (rtol, bound) in [(1e-7, 1e-4), (1e-10, 1e-7), (1e-12, 1e-9)] {
-        let sol = solve(&Arenstorf, (0.0, ARENSTORF_PERIOD), &ARENSTORF_X0, &tol(rtol, rtol)).unwrap();
+        let sol = solve(
+            &Arenstorf,
+            (0.0, ARENSTORF_PERIOD),
+            &ARENSTORF_X0,
+            &tol(rtol, rtol),
+        )
+        .unwrap();
         // Position error, as in Hairer's demonstration.
         let err = max_diff(&sol.last()[..2], &ARENSTORF_X0[..2]);
-        assert!(err < bound, "rtol {rtol}: returns within {err:e}, wanted < {bound:e}");
+        assert!(
+            err < bound,
+            "rtol {rtol}: returns within {err:e}, wanted < {bound:e}"
+        );
     }
 }
 
@@ -80,7 +95,13 @@ fn fixed_step(h: f64) -> Options {
 fn fixed_step_order_is_five() {
     let t1 = 4.0;
     let err = |steps: usize| {
-        let sol = solve(&Smooth, (0.0, t1), &Smooth::X0, &fixed_step(t1 / steps as f64)).unwrap();
+        let sol = solve(
+            &Smooth,
+            (0.0, t1),
+            &Smooth::X0,
+            &fixed_step(t1 / steps as f64),
+        )
+        .unwrap();
         assert_eq!(sol.stats.naccept, steps);
         max_diff(sol.last(), &Smooth::exact(t1))
     };
@@ -108,7 +129,10 @@ fn dense_output_has_order_four() {
     let (m2, e2) = local(0.2);
     let dense_order = (m1 / m2).log2() - 1.0;
     let step_order = (e1 / e2).log2() - 1.0;
-    assert!((3.6..4.6).contains(&dense_order), "dense output order {dense_order}");
+    assert!(
+        (3.6..4.6).contains(&dense_order),
+        "dense output order {dense_order}"
+    );
     assert!((4.5..5.6).contains(&step_order), "step order {step_order}");
 }
 
@@ -137,7 +161,12 @@ fn linear_consensus_matches_the_matrix_exponential() {
         Graph::path(6).unwrap(),
         Graph::watts_strogatz(12, 2, 0.2, 3).unwrap(),
         connected_er(20, 0.2, 1),
-        Graph::from_edges(4, &[(0, 1, 2.0), (1, 2, 0.5), (2, 3, 1.0), (3, 0, 3.0)], true).unwrap(),
+        Graph::from_edges(
+            4,
+            &[(0, 1, 2.0), (1, 2, 0.5), (2, 3, 1.0), (3, 0, 3.0)],
+            true,
+        )
+        .unwrap(),
     ];
     for g in graphs {
         let n = g.n();
@@ -166,7 +195,10 @@ fn sum_x_is_kept_to_round_off_over_ten_thousand_steps() {
     let (name, abs, rel) = &sol.invariants.linear[0];
     assert_eq!(name, "sum x");
     // A few hundred ulps of sum |x|.
-    assert!(*rel < 300.0 * f64::EPSILON, "drift {abs:e}, relative {rel:e}");
+    assert!(
+        *rel < 300.0 * f64::EPSILON,
+        "drift {abs:e}, relative {rel:e}"
+    );
     // Homogeneous: max never rises, min never falls (up to round-off).
     assert!(sol.invariants.order_violation.unwrap() < 1e-9);
     // The storage function never rises by more than the local error.
@@ -177,7 +209,11 @@ fn sum_x_is_kept_to_round_off_over_ten_thousand_steps() {
 fn energy_balance_closes() {
     let g = connected_er(30, 0.15, 3);
     let x0 = states_with_mean(30, -4.0, 4.0, 0.3, 5);
-    let m = SingleIntegrator::fixed(g.clone(), Saturation::heterogeneous((0..30).map(|i| 1.0 + (i % 4) as f64).collect()).unwrap()).unwrap();
+    let m = SingleIntegrator::fixed(
+        g.clone(),
+        Saturation::heterogeneous((0..30).map(|i| 1.0 + (i % 4) as f64).collect()).unwrap(),
+    )
+    .unwrap();
     let opts = Options {
         energy_balance: true,
         ..tol(1e-10, 1e-12)
@@ -269,7 +305,10 @@ fn failures_keep_the_trajectory_and_say_when() {
         ..Options::default()
     };
     let sol = solve(&Smooth, (0.0, 100.0), &Smooth::X0, &opts).unwrap();
-    assert!(matches!(sol.status, StopReason::MaxSteps { max_steps: 5, .. }));
+    assert!(matches!(
+        sol.status,
+        StopReason::MaxSteps { max_steps: 5, .. }
+    ));
     assert_eq!(sol.t.len(), sol.stats.naccept + 1);
     assert!(sol.status.message().contains("max_steps"));
 }
@@ -325,14 +364,39 @@ fn bad_input_is_refused_with_a_clear_error() {
     assert!(solve(&Smooth, (1.0, 0.0), &Smooth::X0, &o).is_err());
     assert!(solve(&Smooth, (0.0, f64::INFINITY), &Smooth::X0, &o).is_err());
     for bad in [
-        Options { rtol: -1.0, ..o.clone() },
-        Options { rtol: 2.0, ..o.clone() },
-        Options { atol: f64::NAN, ..o.clone() },
-        Options { max_steps: 0, ..o.clone() },
-        Options { t_eval: Some(vec![0.5, 0.2]), ..o.clone() },
-        Options { t_eval: Some(vec![2.0]), ..o.clone() },
-        Options { atol_vec: Some(vec![1e-9]), ..o.clone() },
-        Options { t_eval: Some((0..1000).map(|k| k as f64 * 1e-3).collect()), memory_budget: 1000, ..o.clone() },
+        Options {
+            rtol: -1.0,
+            ..o.clone()
+        },
+        Options {
+            rtol: 2.0,
+            ..o.clone()
+        },
+        Options {
+            atol: f64::NAN,
+            ..o.clone()
+        },
+        Options {
+            max_steps: 0,
+            ..o.clone()
+        },
+        Options {
+            t_eval: Some(vec![0.5, 0.2]),
+            ..o.clone()
+        },
+        Options {
+            t_eval: Some(vec![2.0]),
+            ..o.clone()
+        },
+        Options {
+            atol_vec: Some(vec![1e-9]),
+            ..o.clone()
+        },
+        Options {
+            t_eval: Some((0..1000).map(|k| k as f64 * 1e-3).collect()),
+            memory_budget: 1000,
+            ..o.clone()
+        },
     ] {
         let e = solve(&Smooth, (0.0, 1.0), &Smooth::X0, &bad).unwrap_err();
         assert!(!e.to_string().is_empty());

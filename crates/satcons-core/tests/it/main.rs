@@ -1,5 +1,5 @@
 //! Integration tests for satcons-core (one binary, several modules).
 
-mod problems;
 mod integrator;
+mod problems;
 mod properties;

@@ -8,7 +8,9 @@ use satcons_core::rng::Draw;
 /// vol. I, §II.0): periodic with the period below.
 pub struct Arenstorf;
 
+#[allow(clippy::excessive_precision)]
 pub const ARENSTORF_PERIOD: f64 = 17.065_216_560_157_962_558_891_720_624_9;
+#[allow(clippy::excessive_precision)] // the value as Hairer prints it
 pub const ARENSTORF_X0: [f64; 4] = [0.994, 0.0, 0.0, -2.001_585_106_379_082_522_405_378_622_23];
 
 impl OdeSystem for Arenstorf {
@@ -51,7 +53,10 @@ impl Smooth {
 
 /// Largest absolute difference.
 pub fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 /// Uniform draws on `[lo, hi)` shifted so their mean is `mean`.
@@ -79,8 +84,13 @@ pub fn rk4<S: OdeSystem>(sys: &S, t0: f64, t1: f64, x0: &[f64], steps: usize) ->
     let n = x0.len();
     let h = (t1 - t0) / steps as f64;
     let mut x = x0.to_vec();
-    let (mut k1, mut k2, mut k3, mut k4, mut tmp) =
-        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+    );
     for s in 0..steps {
         let t = t0 + s as f64 * h;
         // Right-continuous schedules: evaluate the step's end just before it.

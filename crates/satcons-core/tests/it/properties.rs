@@ -45,9 +45,15 @@ fn levels(n: usize) -> impl Strategy<Value = Saturation> {
         prop::collection::vec(0.3f64..5.0, n).prop_map(|s| Saturation::heterogeneous(s).unwrap()),
         prop::collection::vec(0.3f64..5.0, n)
             .prop_map(|s| Saturation::smooth(Levels::PerAgent(s)).unwrap()),
-        (prop::collection::vec(-4.0f64..-0.1, n), prop::collection::vec(0.1f64..4.0, n)).prop_map(
-            |(lo, hi)| Saturation::asymmetric(Levels::PerAgent(lo), Levels::PerAgent(hi)).unwrap()
-        ),
+        (
+            prop::collection::vec(-4.0f64..-0.1, n),
+            prop::collection::vec(0.1f64..4.0, n)
+        )
+            .prop_map(|(lo, hi)| Saturation::asymmetric(
+                Levels::PerAgent(lo),
+                Levels::PerAgent(hi)
+            )
+            .unwrap()),
     ]
 }
 

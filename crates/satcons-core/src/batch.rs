@@ -1,0 +1,231 @@
+//! Many independent runs of one model on a rayon pool.
+//!
+//! Each run is integrated on its own, so results do not depend on the number
+//! of threads or on the order in which runs finish: they are bitwise the same
+//! as running them one by one. Only summaries are kept (final state, outcome,
+//! time to consensus, work counters and invariant drifts), so memory grows
+//! with the number of runs, not with their length.
+//!
+//! ```
+//! use satcons_core::{batch::{run_batch, BatchOptions}, graph::Graph};
+//! use satcons_core::{model::SingleIntegrator, saturation::Saturation};
+//! let m = SingleIntegrator::fixed(Graph::complete(3).unwrap(), Saturation::symmetric(1.0).unwrap()).unwrap();
+//! let x0s = [0.5, -0.2, 0.1, 5.0, 4.0, 3.0];               // two runs of three agents
+//! let out = run_batch(&m.into(), &x0s, (0.0, 20.0), &BatchOptions::default()).unwrap();
+//! assert!(out[0].consensus && !out[1].consensus);          // |mean| = 0.13 <= 1 < 4
+//! ```
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+use crate::error::{check_finite, Error, Result};
+use crate::model::Model;
+use crate::ode::{solve, OdeSystem, Options, Solution};
+use crate::theory::predict;
+
+/// How a batch runs.
+#[derive(Debug, Clone)]
+pub struct BatchOptions {
+    /// Integrator options for every run (`t_eval` and `dense_output` are
+    /// ignored: runs keep summaries only).
+    pub options: Options,
+    /// Consensus means a spread `max - min` at most this (positions, and for
+    /// double integrators velocities too).
+    pub consensus_tol: f64,
+    /// Worker threads; `None` uses rayon's default (one per core).
+    pub threads: Option<usize>,
+}
+
+impl Default for BatchOptions {
+    fn default() -> Self {
+        BatchOptions {
+            options: Options::default(),
+            consensus_tol: 1e-6,
+            threads: None,
+        }
+    }
+}
+
+/// What one run of a batch keeps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSummary {
+    /// State at `t_final`.
+    pub final_state: Vec<f64>,
+    /// The time reached.
+    pub t_final: f64,
+    /// `StopReason::code()`, or `"cancelled"` for runs never started.
+    pub status: &'static str,
+    /// The stop reason as a sentence.
+    pub message: String,
+    /// Whether the spread at `t_final` is within `consensus_tol`.
+    pub consensus: bool,
+    /// First accepted step time from which the spread stays within
+    /// `consensus_tol` to the end (`None`: never).
+    pub time_to_consensus: Option<f64>,
+    /// The theory's prediction (`None`: it does not say).
+    pub predicted: Option<bool>,
+    /// Right-hand-side evaluations.
+    pub nfev: usize,
+    /// Accepted steps.
+    pub naccept: usize,
+    /// Rejected steps.
+    pub nreject: usize,
+    /// Largest relative drift of any linear invariant.
+    pub max_linear_drift: f64,
+    /// Largest rise of the storage function.
+    pub storage_increase: f64,
+}
+
+/// Spread of the agents' positions (and velocities, for double integrators).
+pub fn spread(model: &Model, x: &[f64]) -> f64 {
+    let n = model.n();
+    let range = |v: &[f64]| {
+        let (mx, mn) = v
+            .iter()
+            .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), &x| (a.max(x), b.min(x)));
+        mx - mn
+    };
+    match model {
+        Model::Single(_) => range(x),
+        Model::Double(_) => range(&x[..n]).max(range(&x[n..])),
+    }
+}
+
+fn summarise(model: &Model, sol: Solution, tol: f64, predicted: Option<bool>) -> RunSummary {
+    let mut time_to_consensus = None;
+    for k in (0..sol.t.len()).rev() {
+        if spread(model, sol.state(k)) <= tol {
+            time_to_consensus = Some(sol.t[k]);
+        } else {
+            break;
+        }
+    }
+    let consensus = spread(model, &sol.x_final) <= tol;
+    if !consensus {
+        time_to_consensus = None;
+    }
+    RunSummary {
+        t_final: sol.t_final,
+        status: sol.status.code(),
+        message: sol.status.message(),
+        consensus,
+        time_to_consensus,
+        predicted,
+        nfev: sol.stats.nfev,
+        naccept: sol.stats.naccept,
+        nreject: sol.stats.nreject,
+        max_linear_drift: sol
+            .invariants
+            .linear
+            .iter()
+            .map(|l| l.2)
+            .fold(0.0, f64::max),
+        storage_increase: sol.invariants.storage_increase.unwrap_or(0.0),
+        final_state: sol.x_final,
+    }
+}
+
+fn cancelled(dim: usize) -> RunSummary {
+    RunSummary {
+        final_state: vec![f64::NAN; dim],
+        t_final: f64::NAN,
+        status: "cancelled",
+        message: "not run: the batch was cancelled".into(),
+        consensus: false,
+        time_to_consensus: None,
+        predicted: None,
+        nfev: 0,
+        naccept: 0,
+        nreject: 0,
+        max_linear_drift: 0.0,
+        storage_increase: 0.0,
+    }
+}
+
+/// Runs `model` from every initial state in `x0s` (row-major, `dim` per run).
+///
+/// # Errors
+/// `x0s` not a whole number of states, a non-finite entry (named by run and
+/// component), or invalid options.
+pub fn run_batch(
+    model: &Model,
+    x0s: &[f64],
+    span: (f64, f64),
+    opts: &BatchOptions,
+) -> Result<Vec<RunSummary>> {
+    run_batch_with(model, x0s, span, opts, None, None)
+}
+
+/// [`run_batch`] that can be cancelled (runs not yet started when `cancel`
+/// is set come back with status `"cancelled"`) and reports progress (the
+/// number of finished runs).
+///
+/// # Errors
+/// As [`run_batch`].
+pub fn run_batch_with(
+    model: &Model,
+    x0s: &[f64],
+    span: (f64, f64),
+    opts: &BatchOptions,
+    cancel: Option<&AtomicBool>,
+    progress: Option<&AtomicUsize>,
+) -> Result<Vec<RunSummary>> {
+    let dim = model.dim();
+    if x0s.len() % dim != 0 {
+        return Err(Error::BadShape(format!(
+            "x0s has {} entries, not a multiple of the state dimension {dim}",
+            x0s.len()
+        )));
+    }
+    if let Err(Error::NonFinite { index, value, .. }) = check_finite("x0s", x0s) {
+        return Err(Error::BadParameter {
+            name: "x0s",
+            value: format!("x0s[{}, {}] = {value}", index / dim, index % dim),
+            why: "initial states must be finite".into(),
+        });
+    }
+    if !(opts.consensus_tol.is_finite() && opts.consensus_tol > 0.0) {
+        return Err(Error::BadOption {
+            name: "consensus_tol",
+            value: opts.consensus_tol.to_string(),
+            why: "must be positive and finite".into(),
+        });
+    }
+    let mut options = opts.options.clone();
+    options.t_eval = None;
+    options.dense_output = false;
+    options.validate(dim, span.0, span.1)?;
+    if opts.threads == Some(0) {
+        return Err(Error::BadOption {
+            name: "threads",
+            value: "0".into(),
+            why: "use at least one thread".into(),
+        });
+    }
+    let one = |x0: &[f64]| -> Result<RunSummary> {
+        if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            return Ok(cancelled(dim));
+        }
+        let predicted = predict(model, x0)?.consensus;
+        let sol = solve(model, span, x0, &options)?;
+        let s = summarise(model, sol, opts.consensus_tol, predicted);
+        if let Some(p) = progress {
+            p.fetch_add(1, Ordering::Relaxed);
+        }
+        Ok(s)
+    };
+    let run = || x0s.par_chunks(dim).map(one).collect::<Result<Vec<_>>>();
+    match opts.threads {
+        None => run(),
+        Some(k) => rayon::ThreadPoolBuilder::new()
+            .num_threads(k)
+            .build()
+            .map_err(|e| Error::BadOption {
+                name: "threads",
+                value: k.to_string(),
+                why: e.to_string(),
+            })?
+            .install(run),
+    }
+}
