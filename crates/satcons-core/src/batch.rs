@@ -22,7 +22,7 @@ use rayon::prelude::*;
 use crate::error::{check_finite, Error, Result};
 use crate::model::Model;
 use crate::ode::{solve, OdeSystem, Options, Solution};
-use crate::theory::predict;
+use crate::theory::{predict, Prediction};
 
 /// How a batch runs.
 #[derive(Debug, Clone)]
@@ -33,7 +33,7 @@ pub struct BatchOptions {
     /// Consensus means a spread `max - min` at most this (positions, and for
     /// double integrators velocities too).
     pub consensus_tol: f64,
-    /// Worker threads; `None` uses rayon's default (one per core).
+    /// Worker threads; `None`: one per core.
     pub threads: Option<usize>,
 }
 
@@ -65,6 +65,9 @@ pub struct RunSummary {
     pub time_to_consensus: Option<f64>,
     /// The theory's prediction (`None`: it does not say).
     pub predicted: Option<bool>,
+    /// The quantity the theorem tests (`mean x0`, `p . x0` or `mean v0`),
+    /// NaN where no theorem applies.
+    pub decision_value: f64,
     /// Right-hand-side evaluations.
     pub nfev: usize,
     /// Accepted steps.
@@ -92,7 +95,7 @@ pub fn spread(model: &Model, x: &[f64]) -> f64 {
     }
 }
 
-fn summarise(model: &Model, sol: Solution, tol: f64, predicted: Option<bool>) -> RunSummary {
+fn summarise(model: &Model, sol: Solution, tol: f64, prediction: Prediction) -> RunSummary {
     let mut time_to_consensus = None;
     for k in (0..sol.t.len()).rev() {
         if spread(model, sol.state(k)) <= tol {
@@ -111,7 +114,8 @@ fn summarise(model: &Model, sol: Solution, tol: f64, predicted: Option<bool>) ->
         message: sol.status.message(),
         consensus,
         time_to_consensus,
-        predicted,
+        predicted: prediction.consensus,
+        decision_value: prediction.decision_value.unwrap_or(f64::NAN),
         nfev: sol.stats.nfev,
         naccept: sol.stats.naccept,
         nreject: sol.stats.nreject,
@@ -135,6 +139,7 @@ fn cancelled(dim: usize) -> RunSummary {
         consensus: false,
         time_to_consensus: None,
         predicted: None,
+        decision_value: f64::NAN,
         nfev: 0,
         naccept: 0,
         nreject: 0,
@@ -207,25 +212,26 @@ pub fn run_batch_with(
         if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             return Ok(cancelled(dim));
         }
-        let predicted = predict(model, x0)?.consensus;
+        let prediction = predict(model, x0)?;
         let sol = solve(model, span, x0, &options)?;
-        let s = summarise(model, sol, opts.consensus_tol, predicted);
+        let s = summarise(model, sol, opts.consensus_tol, prediction);
         if let Some(p) = progress {
             p.fetch_add(1, Ordering::Relaxed);
         }
         Ok(s)
     };
-    let run = || x0s.par_chunks(dim).map(one).collect::<Result<Vec<_>>>();
-    match opts.threads {
-        None => run(),
-        Some(k) => rayon::ThreadPoolBuilder::new()
-            .num_threads(k)
-            .build()
-            .map_err(|e| Error::BadOption {
-                name: "threads",
-                value: k.to_string(),
-                why: e.to_string(),
-            })?
-            .install(run),
-    }
+    // A pool of our own per batch, never rayon's global one: a process that
+    // forks after a sweep must not hand its child a pool whose threads are gone.
+    let k = opts
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(k)
+        .build()
+        .map_err(|e| Error::BadOption {
+            name: "threads",
+            value: k.to_string(),
+            why: e.to_string(),
+        })?;
+    pool.install(|| x0s.par_chunks(dim).map(one).collect::<Result<Vec<_>>>())
 }

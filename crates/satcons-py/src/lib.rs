@@ -1,1 +1,51 @@
-//! Python bindings (filled in by the Python-package issue).
+//! Python bindings for satcons: conversions and error mapping only; every
+//! number is computed in `satcons-core`.
+
+#![forbid(unsafe_code)]
+
+mod convert;
+mod error;
+mod graph;
+mod model;
+mod run;
+mod saturation;
+mod schedule;
+
+use pyo3::prelude::*;
+
+/// Rebuilds a pickled object from its kind and JSON.
+#[pyfunction]
+fn _unpickle(py: Python<'_>, kind: &str, json: &str) -> PyResult<Py<PyAny>> {
+    Ok(match kind {
+        "Graph" => Py::new(py, graph::PyGraph::from_json(json)?)?.into_any(),
+        "Schedule" => Py::new(py, schedule::PySchedule::from_json(json)?)?.into_any(),
+        "Segment" => Py::new(py, schedule::PySegment::from_json(json)?)?.into_any(),
+        "Saturation" | "AsymmetricSaturation" | "SmoothSaturation" | "Identity" => {
+            saturation::saturation_from_json(py, json)?
+        }
+        "SingleIntegrator" | "DoubleIntegrator" => model::model_from_json(py, json)?,
+        other => return Err(error::satcons_err(format!("cannot unpickle a '{other}'"))),
+    })
+}
+
+/// The compiled core of satcons.
+#[pymodule]
+mod _satcons {
+    #[pymodule_export]
+    use super::_unpickle;
+    #[pymodule_export]
+    use crate::error::{GraphError, OptionError, SatconsError, SaturationError, ScenarioError, StateError};
+    #[pymodule_export]
+    use crate::graph::PyGraph;
+    #[pymodule_export]
+    use crate::model::{PyDouble, PySingle};
+    #[pymodule_export]
+    use crate::run::{
+        PyDense, _default_locate_kinks, _dense_from_parts, _load_scenario, _predict, _simulate, _spread, _sweep,
+        _validate_scenario,
+    };
+    #[pymodule_export]
+    use crate::saturation::{PyAsymmetricSaturation, PyIdentity, PySaturation, PySmoothSaturation};
+    #[pymodule_export]
+    use crate::schedule::{PyConst, PySegment, PySchedule, PySine};
+}

@@ -136,6 +136,40 @@ impl DenseOutput {
         }
     }
 
+    /// Rebuilds a dense output from [`DenseOutput::times`] and
+    /// [`DenseOutput::coefficients`] (for serialisation).
+    ///
+    /// # Errors
+    /// Lengths that do not fit together.
+    pub fn from_parts(dim: usize, t: Vec<f64>, coeffs: Vec<f64>) -> Result<Self> {
+        if dim == 0 || t.is_empty() || coeffs.len() != 5 * dim * (t.len() - 1) {
+            return Err(Error::BadShape(format!(
+                "dense output needs 5 * dim * (len(t) - 1) coefficients, got {} for dim {dim} and {} times",
+                coeffs.len(),
+                t.len()
+            )));
+        }
+        if t.windows(2).any(|w| !(w[1] >= w[0])) {
+            return Err(Error::BadShape("dense output times must not decrease".into()));
+        }
+        Ok(DenseOutput { dim, t, coeffs })
+    }
+
+    /// State dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Step boundaries: the start of every step, then the final time.
+    pub fn times(&self) -> &[f64] {
+        &self.t
+    }
+
+    /// The five coefficient vectors of each step, step after step.
+    pub fn coefficients(&self) -> &[f64] {
+        &self.coeffs
+    }
+
     pub(crate) fn push(&mut self, t_new: f64, coeffs: impl Iterator<Item = f64>) {
         self.t.push(t_new);
         self.coeffs.extend(coeffs);

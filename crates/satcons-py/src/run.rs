@@ -1,0 +1,294 @@
+//! `simulate`, `predict`, `sweep` and scenario loading: argument conversion,
+//! the GIL released around the numerics, results handed over as numpy arrays.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Duration;
+
+use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use satcons_core::batch::{run_batch_with, spread, BatchOptions};
+use satcons_core::ode::{solve, DenseOutput, OdeSystem, Options};
+use satcons_core::scenario::Scenario;
+use satcons_core::theory::predict;
+
+use crate::convert::{array2, vec1, vec2};
+use crate::error::{satcons_err, CoreResult, PyCoreError};
+use crate::model::{model_of, model_to_py};
+
+/// The dense output of a run: call it with a time or an array of times.
+///
+/// Example: ``res.sol(2.5)`` or ``res.sol(np.linspace(0, 10, 101))``
+#[pyclass(name = "DenseSolution", module = "satcons._satcons", frozen)]
+pub struct PyDense {
+    inner: DenseOutput,
+}
+
+#[pymethods]
+impl PyDense {
+    /// The state at ``t`` (shape ``(dim,)``) or at each of ``t`` (``(dim, len(t))``).
+    fn __call__<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let dim = self.inner.dim();
+        if let Ok(t) = t.extract::<f64>() {
+            let v = self.inner.interpolate(t).map_err(PyCoreError::from)?;
+            return Ok(PyArray1::from_vec(py, v).into_any());
+        }
+        let np = py.import("numpy")?;
+        let ts: PyReadonlyArray1<'_, f64> = np.call_method1("ascontiguousarray", (t, "float64"))?.extract()?;
+        let ts = vec1("t", &ts)?;
+        let mut out = vec![0.0; ts.len() * dim];
+        for (k, &tk) in ts.iter().enumerate() {
+            self.inner
+                .interpolate_into(tk, &mut out[k * dim..(k + 1) * dim])
+                .map_err(PyCoreError::from)?;
+        }
+        Ok(array2(py, out, ts.len(), dim)?.getattr("T")?)
+    }
+
+    /// ``(t_min, t_max)`` covered.
+    #[getter]
+    fn span(&self) -> (f64, f64) {
+        self.inner.span()
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (usize, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>))> {
+        let f = py.import("satcons._satcons")?.getattr("_dense_from_parts")?;
+        let t = PyArray1::from_slice(py, self.inner.times());
+        let c = PyArray1::from_slice(py, self.inner.coefficients());
+        Ok((f, (self.inner.dim(), t, c)))
+    }
+}
+
+/// Rebuilds a pickled `DenseSolution`.
+#[pyfunction]
+pub fn _dense_from_parts(dim: usize, t: PyReadonlyArray1<'_, f64>, coeffs: PyReadonlyArray1<'_, f64>) -> PyResult<PyDense> {
+    let inner = DenseOutput::from_parts(dim, vec1("t", &t)?, vec1("coeffs", &coeffs)?).map_err(PyCoreError::from)?;
+    Ok(PyDense { inner })
+}
+
+/// Integrates a model; the Python `satcons.simulate` wraps this.
+#[pyfunction]
+#[pyo3(signature = (model, x0, t0, t1, rtol, atol, t_eval, dense_output, max_steps, steady_tol,
+                    locate_kinks, first_step, max_step, strict_invariants, energy_balance, memory_budget))]
+#[allow(clippy::too_many_arguments)]
+pub fn _simulate<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    x0: PyReadonlyArray1<'py, f64>,
+    t0: f64,
+    t1: f64,
+    rtol: f64,
+    atol: f64,
+    t_eval: Option<PyReadonlyArray1<'py, f64>>,
+    dense_output: bool,
+    max_steps: usize,
+    steady_tol: Option<f64>,
+    locate_kinks: Option<bool>,
+    first_step: Option<f64>,
+    max_step: Option<f64>,
+    strict_invariants: Option<f64>,
+    energy_balance: bool,
+    memory_budget: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = model_of(model)?;
+    let x0 = vec1("x0", &x0)?;
+    let t_eval = t_eval.map(|t| vec1("t_eval", &t)).transpose()?;
+    let d = Options::default();
+    let opts = Options {
+        rtol,
+        atol,
+        t_eval,
+        dense_output,
+        max_steps,
+        steady_tol,
+        locate_kinks: locate_kinks.unwrap_or(d.locate_kinks),
+        first_step,
+        max_step,
+        strict_invariants,
+        energy_balance,
+        memory_budget: memory_budget.unwrap_or(d.memory_budget),
+        ..d
+    };
+    let sol = py.detach(|| solve(m, (t0, t1), &x0, &opts)).map_err(PyCoreError::from)?;
+    let out = PyDict::new(py);
+    let k = sol.t.len();
+    let dim = sol.dim;
+    out.set_item("t", PyArray1::from_vec(py, sol.t))?;
+    out.set_item("y", array2(py, sol.y, k, dim)?.getattr("T")?)?;
+    out.set_item("t_final", sol.t_final)?;
+    out.set_item("x_final", PyArray1::from_vec(py, sol.x_final))?;
+    out.set_item("nfev", sol.stats.nfev)?;
+    out.set_item("nstep", sol.stats.nstep)?;
+    out.set_item("naccept", sol.stats.naccept)?;
+    out.set_item("nreject", sol.stats.nreject)?;
+    out.set_item("nbreakpoints", sol.stats.nbreakpoints)?;
+    out.set_item("nkinks", sol.stats.nkinks)?;
+    out.set_item("nstiff", sol.stats.nstiff)?;
+    out.set_item("status", sol.status.code())?;
+    out.set_item("message", sol.status.message())?;
+    out.set_item("success", sol.status.success())?;
+    let inv = PyDict::new(py);
+    for (name, amount) in sol.invariants.summary() {
+        inv.set_item(name, amount)?;
+    }
+    out.set_item("invariants", inv)?;
+    out.set_item("warnings", sol.warnings)?;
+    match sol.dense {
+        Some(dense) => out.set_item("sol", Py::new(py, PyDense { inner: dense })?)?,
+        None => out.set_item("sol", py.None())?,
+    }
+    Ok(out)
+}
+
+/// What the theory predicts; the Python `satcons.predict` wraps this.
+#[pyfunction]
+pub fn _predict<'py>(py: Python<'py>, model: &Bound<'py, PyAny>, x0: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
+    let m = model_of(model)?;
+    let x0 = vec1("x0", &x0)?;
+    let p = predict(m, &x0).map_err(PyCoreError::from)?;
+    let out = PyDict::new(py);
+    out.set_item("theorem", p.theorem.map(|t| t.label()))?;
+    out.set_item("consensus", p.consensus)?;
+    out.set_item("decision_value", p.decision_value)?;
+    out.set_item("limit", p.limit.map(|l| PyArray1::from_vec(py, l)))?;
+    out.set_item("reason", p.reason)?;
+    Ok(out)
+}
+
+/// Spread (max - min) of positions, and velocities for double integrators.
+#[pyfunction]
+pub fn _spread(model: &Bound<'_, PyAny>, x: PyReadonlyArray1<'_, f64>) -> PyResult<f64> {
+    let m = model_of(model)?;
+    let x = vec1("x", &x)?;
+    if x.len() != m.dim() {
+        return Err(satcons_err(format!("state has length {}, the model has {} states", x.len(), m.dim())));
+    }
+    Ok(spread(m, &x))
+}
+
+/// Runs a batch; the Python `satcons.sweep` wraps this. `progress(done)` is
+/// called about ten times a second; Ctrl-C cancels the runs not yet started.
+#[pyfunction]
+#[pyo3(signature = (model, x0s, t0, t1, rtol, atol, max_steps, locate_kinks, consensus_tol, threads, progress))]
+#[allow(clippy::too_many_arguments)]
+pub fn _sweep<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    x0s: PyReadonlyArray2<'py, f64>,
+    t0: f64,
+    t1: f64,
+    rtol: f64,
+    atol: f64,
+    max_steps: usize,
+    locate_kinks: Option<bool>,
+    consensus_tol: f64,
+    threads: Option<usize>,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = model_of(model)?;
+    let (rows, cols, data) = vec2("x0s", &x0s)?;
+    if cols != m.dim() {
+        return Err(satcons_err(format!("x0s has {cols} columns, the model has {} states", m.dim())));
+    }
+    let d = Options::default();
+    let bo = BatchOptions {
+        options: Options {
+            rtol,
+            atol,
+            max_steps,
+            locate_kinks: locate_kinks.unwrap_or(d.locate_kinks),
+            ..d
+        },
+        consensus_tol,
+        threads,
+    };
+    let cancel = AtomicBool::new(false);
+    let done = AtomicUsize::new(0);
+    let mut interrupted = false;
+    let result = std::thread::scope(|s| -> PyResult<_> {
+        let handle = s.spawn(|| run_batch_with(m, &data, (t0, t1), &bo, Some(&cancel), Some(&done)));
+        while !handle.is_finished() {
+            py.detach(|| std::thread::sleep(Duration::from_millis(20)));
+            if py.check_signals().is_err() {
+                cancel.store(true, Ordering::Relaxed);
+                interrupted = true;
+            }
+            if let Some(cb) = &progress {
+                cb.call1((done.load(Ordering::Relaxed),))?;
+            }
+        }
+        Ok(handle.join().map_err(|_| satcons_err("a sweep worker panicked"))?)
+    })?;
+    let runs = result.map_err(PyCoreError::from)?;
+    if let Some(cb) = &progress {
+        cb.call1((done.load(Ordering::Relaxed),))?;
+    }
+    let out = PyDict::new(py);
+    let col = |f: &dyn Fn(&satcons_core::batch::RunSummary) -> f64| -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, runs.iter().map(f).collect())
+    };
+    let final_states: Vec<f64> = runs.iter().flat_map(|r| r.final_state.iter().copied()).collect();
+    out.set_item("final", array2(py, final_states, rows, cols)?)?;
+    out.set_item("t_final", col(&|r| r.t_final))?;
+    out.set_item("consensus", PyArray1::from_vec(py, runs.iter().map(|r| r.consensus).collect::<Vec<bool>>()))?;
+    // Predictions: 1 consensus, 0 none, -1 the theory does not say.
+    out.set_item(
+        "predicted",
+        PyArray1::from_vec(py, runs.iter().map(|r| r.predicted.map_or(-1i8, |p| p as i8)).collect::<Vec<i8>>()),
+    )?;
+    out.set_item("decision_value", col(&|r| r.decision_value))?;
+    out.set_item("time_to_consensus", col(&|r| r.time_to_consensus.unwrap_or(f64::NAN)))?;
+    out.set_item("nfev", PyArray1::from_vec(py, runs.iter().map(|r| r.nfev as i64).collect::<Vec<i64>>()))?;
+    out.set_item("naccept", PyArray1::from_vec(py, runs.iter().map(|r| r.naccept as i64).collect::<Vec<i64>>()))?;
+    out.set_item("nreject", PyArray1::from_vec(py, runs.iter().map(|r| r.nreject as i64).collect::<Vec<i64>>()))?;
+    out.set_item("max_linear_drift", col(&|r| r.max_linear_drift))?;
+    out.set_item("storage_increase", col(&|r| r.storage_increase))?;
+    out.set_item("status", runs.iter().map(|r| r.status).collect::<Vec<&str>>())?;
+    out.set_item("interrupted", interrupted)?;
+    Ok(out)
+}
+
+/// Loads a scenario file into the pieces `satcons run` needs.
+#[pyfunction]
+pub fn _load_scenario<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Bound<'py, PyDict>> {
+    let s = CoreResult::from(Scenario::load(&path).map_err(Into::into))?;
+    let out = PyDict::new(py);
+    out.set_item("name", &s.name)?;
+    out.set_item("description", &s.description)?;
+    out.set_item("dim", s.model.dim())?;
+    out.set_item("model", model_to_py(py, s.model)?)?;
+    out.set_item("x0", PyArray1::from_vec(py, s.x0))?;
+    out.set_item("t_span", s.t_span)?;
+    let o = PyDict::new(py);
+    o.set_item("rtol", s.options.rtol)?;
+    o.set_item("atol", s.options.atol)?;
+    o.set_item("max_steps", s.options.max_steps)?;
+    o.set_item("locate_kinks", s.options.locate_kinks)?;
+    o.set_item("steady_tol", s.options.steady_tol)?;
+    o.set_item("max_step", s.options.max_step)?;
+    o.set_item("t_eval", s.options.t_eval.map(|t| PyArray1::from_vec(py, t)))?;
+    out.set_item("options", o)?;
+    let w = PyDict::new(py);
+    w.set_item("n_points", s.output.n_points)?;
+    w.set_item("format", &s.output.format)?;
+    w.set_item("plot", s.output.plot)?;
+    w.set_item("title", &s.output.title)?;
+    out.set_item("output", w)?;
+    Ok(out)
+}
+
+/// Every problem in a scenario file (empty when it is valid).
+#[pyfunction]
+pub fn _validate_scenario(path: std::path::PathBuf) -> Vec<String> {
+    match Scenario::load(&path) {
+        Ok(_) => Vec::new(),
+        Err(satcons_core::Error::Scenario(p)) => p,
+        Err(e) => vec![e.to_string()],
+    }
+}
+
+/// The default for `locate_kinks`, chosen from the work-precision measurements.
+#[pyfunction]
+pub fn _default_locate_kinks() -> bool {
+    Options::default().locate_kinks
+}

@@ -1,0 +1,53 @@
+"""satcons: consensus networks whose agents see each other through
+saturating outputs (Lim & Ahn, *Consensus with Output Saturations*).
+
+The numerics live in a Rust core (adaptive Dormand–Prince 5(4) with dense
+output, exact switching times, kink location and invariant checks); this
+package is the Python face: numpy in and out, the paper's theorems as
+:func:`predict`, plots in :mod:`satcons.plot`, sweeps on threads or Dask, and
+the ``satcons`` command line.
+
+Example::
+
+    >>> import satcons as sc
+    >>> g = sc.Graph.erdos_renyi(20, 0.3, seed=1)
+    >>> m = sc.SingleIntegrator(g, sc.Saturation(1.0))
+    >>> x0 = [0.1 * i - 0.9 for i in range(20)]          # mean 0.05
+    >>> sc.predict(m, x0).consensus
+    True
+    >>> sc.simulate(m, x0, (0, 30)).consensus(1e-4)
+    True
+"""
+
+from ._satcons import (
+    AsymmetricSaturation,
+    Const,
+    DenseSolution,
+    DoubleIntegrator,
+    Graph,
+    GraphError,
+    Identity,
+    OptionError,
+    Saturation,
+    SatconsError,
+    SaturationError,
+    ScenarioError,
+    Schedule,
+    Segment,
+    Sine,
+    SingleIntegrator,
+    SmoothSaturation,
+    StateError,
+)
+from ._api import Prediction, SimulationResult, predict, simulate
+from ._sweep import DomainResult, SweepResult, domain_of_attraction, sweep
+from ._scenario import Scenario, load_scenario, validate_scenario
+
+__all__ = [
+    "AsymmetricSaturation", "Const", "DenseSolution", "DoubleIntegrator", "DomainResult", "Graph",
+    "GraphError", "Identity", "OptionError", "Prediction", "Saturation", "SatconsError",
+    "SaturationError", "Scenario", "ScenarioError", "Schedule", "Segment", "SimulationResult", "Sine",
+    "SingleIntegrator", "SmoothSaturation", "StateError", "SweepResult", "domain_of_attraction",
+    "load_scenario", "predict", "simulate", "sweep", "validate_scenario",
+]
+__version__ = "0.1.0"

@@ -1,0 +1,240 @@
+"""sweep() and domain_of_attraction(): many runs at once on the Rust batch
+runner (rayon threads, GIL released), locally or on Dask."""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from dataclasses import dataclass, fields
+from typing import Any, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import _satcons
+from ._api import Model, _float, _span, predict
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """One row per initial state: final states ``(M, dim)`` and outcome columns.
+
+    ``predicted`` is 1 where the theory predicts consensus, 0 where it
+    predicts none, -1 where it does not say. ``time_to_consensus`` is the
+    first output time from which the spread stays within the tolerance (NaN
+    where never). ``status`` is ``"cancelled"`` for runs a Ctrl-C stopped.
+    """
+
+    x0: np.ndarray
+    final: np.ndarray
+    t_final: np.ndarray
+    consensus: np.ndarray
+    predicted: np.ndarray
+    decision_value: np.ndarray
+    time_to_consensus: np.ndarray
+    nfev: np.ndarray
+    naccept: np.ndarray
+    nreject: np.ndarray
+    max_linear_drift: np.ndarray
+    storage_increase: np.ndarray
+    status: np.ndarray
+    interrupted: bool = False
+
+    def __len__(self) -> int:
+        return len(self.consensus)
+
+    def agreement(self) -> dict:
+        """Counts of runs where prediction and observation agree, and the
+        indices where they disagree (runs with no prediction or that did not
+        finish are counted apart)."""
+        finished = self.status == "finished"
+        known = (self.predicted >= 0) & finished
+        agree = known & (self.consensus == (self.predicted == 1))
+        disagree = known & ~agree
+        return {
+            "agree": int(agree.sum()),
+            "disagree": int(disagree.sum()),
+            "no_prediction": int(((self.predicted < 0) & finished).sum()),
+            "not_finished": int((~finished).sum()),
+            "disagreements": np.flatnonzero(disagree).tolist(),
+        }
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, SweepResult):
+            return NotImplemented
+        return all(
+            np.array_equal(getattr(self, f.name), getattr(other, f.name), equal_nan=f.name not in ("status",))
+            if isinstance(getattr(self, f.name), np.ndarray) and getattr(self, f.name).dtype.kind == "f"
+            else np.array_equal(getattr(self, f.name), getattr(other, f.name))
+            for f in fields(self)
+        )
+
+    @staticmethod
+    def concat(parts: Sequence["SweepResult"]) -> "SweepResult":
+        """Joins results of consecutive chunks, in order."""
+        cols = {}
+        for f in fields(SweepResult):
+            if f.name == "interrupted":
+                cols[f.name] = any(p.interrupted for p in parts)
+            else:
+                cols[f.name] = np.concatenate([getattr(p, f.name) for p in parts])
+        return SweepResult(**cols)
+
+
+def _progress_bar(total: int, enabled: bool):
+    """A tqdm bar on a terminal, else nothing (never writes to a pipe)."""
+    if not enabled or not sys.stderr.isatty():
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, unit="run", file=sys.stderr)
+
+
+def _x0_matrix(model: Model, x0s: Any) -> np.ndarray:
+    try:
+        a = np.ascontiguousarray(x0s, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise _satcons.StateError(f"x0s must be a 2-D array of numbers: {e}") from None
+    if a.ndim != 2 or a.shape[1] != model.dim:
+        raise _satcons.StateError(f"x0s must have shape (M, {model.dim}), got {a.shape}")
+    return a
+
+
+def _run_chunk(model: Model, x0s: np.ndarray, t_span: Tuple[float, float], kw: dict,
+               progress: Any = None) -> SweepResult:
+    d = _satcons._sweep(
+        model, x0s, t_span[0], t_span[1], kw["rtol"], kw["atol"], kw["max_steps"],
+        kw["locate_kinks"], kw["consensus_tol"], kw["threads"], progress,
+    )
+    d["status"] = np.asarray(d["status"], dtype=object)
+    return SweepResult(x0=x0s, **d)
+
+
+def sweep(
+    model: Model,
+    x0s: Any,
+    t_span: Tuple[float, float] = (0.0, 50.0),
+    rtol: float = 1e-6,
+    atol: float = 1e-9,
+    max_steps: int = 10**6,
+    locate_kinks: Optional[bool] = None,
+    consensus_tol: float = 1e-6,
+    threads: Optional[int] = None,
+    progress: bool = True,
+    client: Any = None,
+    chunk_size: Optional[int] = None,
+) -> SweepResult:
+    """Run ``model`` from every row of ``x0s`` (shape ``(M, dim)``) in parallel.
+
+    Results are bitwise identical whatever ``threads`` is, and on Dask
+    (``client=distributed.Client(...)``, the batch split into chunks of
+    ``chunk_size`` runs) the same as locally. Ctrl-C stops the sweep and
+    returns what finished (``interrupted=True``, the rest ``"cancelled"``).
+
+    Example::
+
+        >>> import numpy as np, satcons as sc
+        >>> m = sc.SingleIntegrator(sc.Graph.complete(3), sc.Saturation(1.0))
+        >>> r = sc.sweep(m, np.array([[0.5, -0.2, 0.1], [5.0, 4.0, 3.0]]), (0, 20), progress=False)
+        >>> r.consensus.tolist(), r.agreement()["disagree"]
+        ([True, False], 0)
+    """
+    x = _x0_matrix(model, x0s)
+    t = _span(t_span)
+    kw = dict(rtol=_float("rtol", rtol), atol=_float("atol", atol), max_steps=int(max_steps),
+              locate_kinks=locate_kinks, consensus_tol=_float("consensus_tol", consensus_tol),
+              threads=threads)
+    if client is not None:
+        from .dask import sweep_on
+        return sweep_on(client, model, x, t, kw, chunk_size=chunk_size)
+    bar = _progress_bar(len(x), progress)
+    last = [0]
+
+    def tick(done: int) -> None:
+        if bar is not None and done > last[0]:
+            bar.update(done - last[0])
+            last[0] = done
+
+    try:
+        res = _run_chunk(model, x, t, kw, tick if bar is not None else None)
+    finally:
+        if bar is not None:
+            bar.close()
+    if res.interrupted:
+        warnings.warn(f"sweep interrupted: {int((res.status != 'cancelled').sum())} of {len(res)} runs finished",
+                      RuntimeWarning, stacklevel=2)
+    return res
+
+
+@dataclass(frozen=True)
+class DomainResult:
+    """A sweep over sampled initial states with the theory's region.
+
+    ``coordinate`` is what the theorem tests per run (``mean x0``, ``p . x0``
+    or ``mean v0``); ``bounds`` the interval in which it predicts consensus.
+    """
+
+    sweep: SweepResult
+    coordinate: np.ndarray
+    coordinate_name: str
+    bounds: Tuple[float, float]
+    theorem: Optional[str]
+    model: Any
+
+    def agreement(self, margin: float = 0.0) -> dict:
+        """As :meth:`SweepResult.agreement`, ignoring runs within ``margin``
+        of the region's boundary (where finite time decides nothing)."""
+        lo, hi = self.bounds
+        away = (np.abs(self.coordinate - lo) > margin) & (np.abs(self.coordinate - hi) > margin)
+        sub = SweepResult(**{f.name: (getattr(self.sweep, f.name)[away]
+                                      if isinstance(getattr(self.sweep, f.name), np.ndarray)
+                                      else getattr(self.sweep, f.name))
+                             for f in fields(SweepResult)})
+        out = sub.agreement()
+        idx = np.flatnonzero(away)
+        out["disagreements"] = idx[out["disagreements"]].tolist()
+        return out
+
+
+def _sample(n_samples: int, dim: int, sampler: str, box: Tuple[float, float], seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    lo, hi = box
+    if sampler == "uniform":
+        return rng.uniform(lo, hi, size=(n_samples, dim))
+    if sampler == "normal":
+        return rng.normal(0.5 * (lo + hi), 0.25 * (hi - lo), size=(n_samples, dim))
+    raise _satcons.SatconsError(f"unknown sampler {sampler!r} (uniform or normal)")
+
+
+def domain_of_attraction(
+    model: Model,
+    n_samples: int,
+    sampler: str = "uniform",
+    box: Tuple[float, float] = (-10.0, 10.0),
+    seed: int = 0,
+    t_span: Tuple[float, float] = (0.0, 100.0),
+    **sweep_kwargs: Any,
+) -> DomainResult:
+    """Sample ``n_samples`` initial states in ``box``, run them, and set the
+    outcomes against the theorem's region (``|mean x0| <= min s_i`` and kin).
+
+    Example::
+
+        >>> import satcons as sc
+        >>> m = sc.SingleIntegrator(sc.Graph.complete(3), sc.Saturation(1.0))
+        >>> d = sc.domain_of_attraction(m, 50, box=(-3, 3), progress=False)
+        >>> d.agreement(margin=0.05)["disagree"]
+        0
+    """
+    if not isinstance(n_samples, (int, np.integer)) or n_samples < 1:
+        raise _satcons.SatconsError(f"n_samples must be a positive integer, got {n_samples!r}")
+    x0s = _sample(int(n_samples), model.dim, sampler, box, seed)
+    res = sweep(model, x0s, t_span, **sweep_kwargs)
+    first = predict(model, x0s[0])
+    name = {"5.1": "mean v0", "5.2": "p . x0"}.get(first.theorem or "", "mean x0")
+    sat = model.saturation
+    lo = max(sat.bounds(i)[0] for i in range(model.n))
+    hi = min(sat.bounds(i)[1] for i in range(model.n))
+    return DomainResult(sweep=res, coordinate=res.decision_value, coordinate_name=name, bounds=(lo, hi),
+                        theorem=first.theorem, model=model)

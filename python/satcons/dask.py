@@ -1,0 +1,39 @@
+"""Sweeps on a Dask cluster: the batch is cut into chunks, each run on a
+worker by the same Rust batch runner, and gathered in order, so the result is
+bitwise the same as :func:`satcons.sweep` on one machine.
+
+Example::
+
+    from distributed import Client, LocalCluster
+    import satcons as sc
+    with Client(LocalCluster(n_workers=2, threads_per_worker=1)) as client:
+        res = sc.sweep(model, x0s, (0, 50), client=client)
+
+Needs the ``satcons[dask]`` extra.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional, Tuple
+
+import numpy as np
+
+from ._sweep import SweepResult, _run_chunk
+
+
+def _chunk(model: Any, x0s: np.ndarray, t_span: Tuple[float, float], kw: dict) -> SweepResult:
+    # One thread per task: Dask already runs tasks side by side.
+    return _run_chunk(model, x0s, t_span, dict(kw, threads=kw["threads"] or 1))
+
+
+def sweep_on(client: Any, model: Any, x0s: np.ndarray, t_span: Tuple[float, float], kw: dict,
+             chunk_size: Optional[int] = None) -> SweepResult:
+    """Runs the sweep on ``client`` (a ``distributed.Client``) in chunks."""
+    m = len(x0s)
+    if chunk_size is None:
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
+        chunk_size = max(1, -(-m // (4 * workers)))
+    model_f = client.scatter(model, broadcast=True)
+    futures = [client.submit(_chunk, model_f, x0s[a:a + chunk_size], t_span, kw, pure=False)
+               for a in range(0, m, chunk_size)]
+    return SweepResult.concat(client.gather(futures))
