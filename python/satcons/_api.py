@@ -71,6 +71,8 @@ class SimulationResult:
     warnings: list
     sol: Optional[Any]
     model: Any = field(repr=False)
+    x0: Optional[np.ndarray] = field(default=None, repr=False)
+    t_span: Optional[Tuple[float, float]] = None
 
     @property
     def final(self) -> np.ndarray:
@@ -80,6 +82,11 @@ class SimulationResult:
     def spread(self) -> float:
         """``max - min`` of the final positions (and velocities, double integrators)."""
         return _satcons._spread(self.model, self.x_final)
+
+    def decision_quantity(self) -> Optional[float]:
+        """``p . x`` (``mean x`` on undirected graphs) or ``mean v`` at the final
+        time: what the predicted decision value refers to."""
+        return _satcons._decision_quantity(self.model, self.x_final)
 
     def consensus(self, tol: float = 1e-6) -> bool:
         """Whether the agents agree to within ``tol`` at the final time."""
@@ -147,7 +154,7 @@ def simulate(
         _opt_float("first_step", first_step), _opt_float("max_step", max_step),
         _opt_float("strict_invariants", strict_invariants), bool(energy_balance), memory_budget,
     )
-    return SimulationResult(model=model, **d)
+    return SimulationResult(model=model, x0=x, t_span=(t0, t1), **d)
 
 
 def predict(model: Model, x0: Sequence[float]) -> Prediction:

@@ -41,7 +41,7 @@ mod _satcons {
     use crate::model::{PyDouble, PySingle};
     #[pymodule_export]
     use crate::run::{
-        PyDense, _default_locate_kinks, _dense_from_parts, _load_scenario, _predict, _simulate, _spread, _sweep,
+        PyDense, _decision_quantity, _default_locate_kinks, _dense_from_parts, _load_scenario, _predict, _simulate, _spread, _sweep,
         _validate_scenario,
     };
     #[pymodule_export]

@@ -7,7 +7,7 @@ use std::time::Duration;
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use satcons_core::batch::{run_batch_with, spread, BatchOptions};
+use satcons_core::batch::{decision_quantity, run_batch_with, spread, BatchOptions};
 use satcons_core::ode::{solve, DenseOutput, OdeSystem, Options};
 use satcons_core::scenario::Scenario;
 use satcons_core::theory::predict;
@@ -164,6 +164,18 @@ pub fn _spread(model: &Bound<'_, PyAny>, x: PyReadonlyArray1<'_, f64>) -> PyResu
         return Err(satcons_err(format!("state has length {}, the model has {} states", x.len(), m.dim())));
     }
     Ok(spread(m, &x))
+}
+
+/// `p . x` (single integrators; `mean x` when undirected) or `mean v`
+/// (double integrators) at `x`: what the decision value refers to.
+#[pyfunction]
+pub fn _decision_quantity(model: &Bound<'_, PyAny>, x: PyReadonlyArray1<'_, f64>) -> PyResult<Option<f64>> {
+    let m = model_of(model)?;
+    let x = vec1("x", &x)?;
+    if x.len() != m.dim() {
+        return Err(satcons_err(format!("state has length {}, the model has {} states", x.len(), m.dim())));
+    }
+    Ok(decision_quantity(m, &x))
 }
 
 /// Runs a batch; the Python `satcons.sweep` wraps this. `progress(done)` is

@@ -1,0 +1,272 @@
+"""The ``satcons`` command line: reproduce the paper, run, predict, validate
+and sweep scenario files."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import List, Optional
+
+import numpy as np
+
+from . import _satcons
+from ._api import predict
+from ._scenario import load_scenario, validate_scenario
+
+FORMAT_HELP = """\
+Scenario files are TOML: model, t_span, a [graph] or [schedule], [saturation],
+[initial], and optional [solver] and [output] sections. See README.md
+("Scenario files") or the shipped examples:
+  satcons paper --list
+"""
+
+
+def _formatter(prog: str) -> argparse.RawDescriptionHelpFormatter:
+    return argparse.RawDescriptionHelpFormatter(prog, max_help_position=28)
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    from . import paper
+
+    if args.list:
+        for key, section, panel in paper.CASES:
+            print(f"{panel:<11} Section {section}: {paper.scenario_dir() / (key + '.toml')}")
+        return 0
+    _need_matplotlib()
+    out = Path(args.out)
+    t = time.perf_counter()
+    say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
+    cases = paper.run(out, say)
+    print(paper.markdown_table(cases))
+    bad = [c.panel for c in cases if not c.agrees]
+    print(f"\n{len(cases) - len(bad)}/{len(cases)} observations agree with the theory "
+          f"({time.perf_counter() - t:.1f} s); figures and summary in {out}/")
+    if bad:
+        print("disagreements: " + ", ".join(bad), file=sys.stderr)
+        return 1
+    return 0
+
+
+def _need_matplotlib() -> None:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise SystemExit("error: this command draws figures and needs matplotlib: pip install 'satcons[plot]'")
+
+
+def _prediction_text(model, x0) -> str:
+    p = predict(model, x0)
+    lines = [f"theorem:        {p.theorem or 'none applies'}",
+             f"consensus:      {({True: 'yes', False: 'no', None: 'the theory does not say'})[p.consensus]}"]
+    if p.decision_value is not None:
+        lines.append(f"decision value: {p.decision_value:.6g}")
+    if p.limit is not None and p.consensus is False:
+        lim = ", ".join("open" if not np.isfinite(v) else f"{v:.6g}" for v in p.limit)
+        lines.append(f"limits:         [{lim}]")
+    lines.append(f"reason:         {p.reason}")
+    return "\n".join(lines)
+
+
+def cmd_predict(args: argparse.Namespace) -> int:
+    sc = load_scenario(args.scenario)
+    if args.json:
+        p = predict(sc.model, sc.x0)
+        print(json.dumps({"theorem": p.theorem, "consensus": p.consensus, "decision_value": p.decision_value,
+                          "limit": None if p.limit is None else [None if not np.isfinite(v) else v for v in p.limit],
+                          "reason": p.reason}, indent=2))
+    else:
+        print(f"{sc.name}: {sc.description}")
+        print(_prediction_text(sc.model, sc.x0))
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    status = 0
+    for path in args.scenario:
+        problems = validate_scenario(path)
+        if problems:
+            status = 1
+            print(f"{path}: {len(problems)} problem(s)")
+            for p in problems:
+                print(f"  {path}: {p}")
+        else:
+            print(f"{path}: ok")
+    return status
+
+
+def _columns(model) -> List[str]:
+    n = model.n
+    if isinstance(model, _satcons.DoubleIntegrator):
+        return [f"x{i}" for i in range(n)] + [f"v{i}" for i in range(n)]
+    return [f"x{i}" for i in range(n)]
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    sc = load_scenario(args.scenario)
+    fmt = args.format or sc.output["format"]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    res = sc.simulate()
+    stem = out / Path(args.scenario).stem
+    cols = _columns(sc.model)
+    if fmt == "csv":
+        path = stem.with_suffix(".csv")
+        with open(path, "w") as f:
+            f.write("t," + ",".join(cols) + "\n")
+            np.savetxt(f, np.column_stack([res.t, res.y.T]), delimiter=",", fmt="%.17g")
+    elif fmt == "npz":
+        path = stem.with_suffix(".npz")
+        np.savez(path, t=res.t, y=res.y, x0=sc.x0, status=res.status)
+    else:
+        path = stem.with_suffix(".json")
+        path.write_text(json.dumps({"name": sc.name, "columns": cols, "t": res.t.tolist(), "y": res.y.tolist(),
+                                    "status": res.status, "message": res.message, "nfev": res.nfev,
+                                    "invariants": res.invariants}))
+    print(f"{sc.name}: {res.message}; {res.nfev} evaluations, {res.naccept} steps; wrote {path}")
+    print(_prediction_text(sc.model, sc.x0))
+    print(f"observed:       final spread {res.spread():.3g}"
+          + ("" if res.decision_quantity() is None else f", value {res.decision_quantity():.6g}"))
+    if args.plot if args.plot is not None else sc.output["plot"]:
+        _need_matplotlib()
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from . import plot
+
+        ax = plot.trajectories(res, sc.model, title=sc.output["title"] or sc.name)
+        fig = (ax[0] if isinstance(ax, list) else ax).figure
+        fig.savefig(stem.with_suffix(".png"), dpi=120)
+        print(f"wrote {stem.with_suffix('.png')}")
+    return 0 if res.success else 1
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from ._sweep import domain_of_attraction
+
+    sc = load_scenario(args.scenario)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    lo, hi = args.box
+    t = time.perf_counter()
+    d = domain_of_attraction(sc.model, args.samples, box=(lo, hi), seed=args.seed, t_span=sc.t_span,
+                             rtol=sc.options["rtol"], atol=sc.options["atol"], threads=args.threads)
+    wall = time.perf_counter() - t
+    sw = d.sweep
+    cols = {"decision_value": sw.decision_value, "predicted": sw.predicted, "consensus": sw.consensus.astype(int),
+            "time_to_consensus": sw.time_to_consensus, "nfev": sw.nfev, "status": sw.status}
+    stem = out / (Path(args.scenario).stem + "_sweep")
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.table({k: (v.astype(str) if v.dtype == object else v) for k, v in cols.items()})
+        path = stem.with_suffix(".parquet")
+        pq.write_table(table, path)
+    except ImportError:
+        path = stem.with_suffix(".csv")
+        with open(path, "w") as f:
+            f.write(",".join(cols) + "\n")
+            for r in range(len(sw)):
+                f.write(",".join(str(cols[k][r]) for k in cols) + "\n")
+    a = d.agreement()
+    print(f"{args.samples} runs in {wall:.2f} s ({args.samples / wall:.0f} runs/s); wrote {path}")
+    print(f"agree {a['agree']}, disagree {a['disagree']}, no prediction {a['no_prediction']}, "
+          f"not finished {a['not_finished']}")
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from . import plot
+
+        axs = plot.domain_of_attraction(d, title=f"{sc.name}: {args.samples} sampled initial states")
+        fig = (axs[0] if isinstance(axs, list) else axs).figure
+        fig.savefig(stem.with_suffix(".png"), dpi=120)
+        print(f"wrote {stem.with_suffix('.png')}")
+    except ImportError:
+        print("(matplotlib not installed: no picture)")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="satcons", formatter_class=_formatter,
+        description="Consensus networks with output saturations (Lim & Ahn): simulate scenario files, "
+                    "predict their outcome from the paper's theorems, and reproduce the paper's Section 6.",
+        epilog="examples:\n  satcons paper --out paper-figures\n  satcons run examples/scenarios/fig6b.toml --plot\n"
+               "  satcons predict examples/scenarios/fig2b.toml\n  satcons validate my.toml\n"
+               "  satcons sweep examples/scenarios/fig2a.toml --samples 2000\n\n" + FORMAT_HELP)
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    q = sub.add_parser("paper", formatter_class=_formatter, help="reproduce Section 6 (figures and summary)",
+                       description="Run the twelve simulations of the paper's Section 6, draw one PNG per panel "
+                                   "of Figs. 2, 3, 5, 6, 7, 8 and 10 and the graphs of Figs. 4 and 9, and write "
+                                   "summary.md and summary.csv comparing each theorem's prediction with the "
+                                   "simulation. Exits with status 1 if any observation disagrees.",
+                       epilog="example:\n  satcons paper --out paper-figures")
+    q.add_argument("--out", default="paper-figures", metavar="DIR", help="output folder (default: paper-figures)")
+    q.add_argument("--quiet", action="store_true", help="print only the final table")
+    q.add_argument("--list", action="store_true", help="list the scenario files and exit")
+    q.set_defaults(func=cmd_paper)
+
+    q = sub.add_parser("run", formatter_class=_formatter, help="simulate a scenario file",
+                       description="Simulate SCENARIO and write its trajectory (t and every state component) "
+                                   "as CSV, NPZ or JSON, optionally with a plot; prints the theory's prediction "
+                                   "next to what was observed. Exits with status 1 if the run failed.",
+                       epilog="example:\n  satcons run examples/scenarios/fig6b.toml --out runs --format npz --plot\n\n"
+                              + FORMAT_HELP)
+    q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file")
+    q.add_argument("--out", default=".", metavar="DIR", help="output folder (default: current)")
+    q.add_argument("--format", choices=["csv", "npz", "json"], help="output format (default: the file's)")
+    q.add_argument("--plot", dest="plot", action="store_true", default=None, help="draw the trajectories (PNG)")
+    q.add_argument("--no-plot", dest="plot", action="store_false", help="do not draw")
+    q.set_defaults(func=cmd_run)
+
+    q = sub.add_parser("predict", formatter_class=_formatter, help="what the theory says for a scenario",
+                       description="Print the theorem that applies to SCENARIO, whether consensus is predicted, "
+                                   "the decision value and any closed-form limits (Section 4.3).",
+                       epilog="example:\n  satcons predict examples/scenarios/fig6b.toml --json")
+    q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file")
+    q.add_argument("--json", action="store_true", help="print JSON")
+    q.set_defaults(func=cmd_predict)
+
+    q = sub.add_parser("validate", formatter_class=_formatter, help="check scenario files",
+                       description="Check each SCENARIO and report every problem in it with its line and key "
+                                   "(unknown keys, wrong types, missing fields, invalid values). Exits with "
+                                   "status 1 if any file has a problem.",
+                       epilog="example:\n  satcons validate examples/scenarios/*.toml")
+    q.add_argument("scenario", nargs="+", metavar="SCENARIO", help="scenario TOML files")
+    q.set_defaults(func=cmd_validate)
+
+    q = sub.add_parser("sweep", formatter_class=_formatter, help="sample initial states, compare with the theory",
+                       description="Sample initial states uniformly in a box, run SCENARIO's model from each in "
+                                   "parallel, compare the outcomes with the theorem's region, and write a table "
+                                   "(Parquet if pyarrow is installed, else CSV) and a picture.",
+                       epilog="example:\n  satcons sweep examples/scenarios/fig2a.toml --samples 2000 --seed 1")
+    q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file (its model, span and tolerances)")
+    q.add_argument("--samples", type=int, required=True, metavar="M", help="number of initial states")
+    q.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
+    q.add_argument("--box", type=float, nargs=2, default=(-10.0, 10.0), metavar=("LO", "HI"),
+                   help="sampling box (default -10 10)")
+    q.add_argument("--threads", type=int, default=None, help="worker threads (default: one per core)")
+    q.add_argument("--out", default=".", metavar="DIR", help="output folder (default: current)")
+    q.set_defaults(func=cmd_sweep)
+    return p
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except _satcons.SatconsError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,292 @@
+"""Plots with matplotlib (the ``satcons[plot]`` extra), imported lazily.
+
+Every function draws into ``ax`` (a new figure when ``None``) and returns the
+axes, so figures compose. Example::
+
+    >>> import satcons as sc, satcons.plot as sp
+    >>> m = sc.SingleIntegrator(sc.Graph.ring(8), sc.Saturation(1.0))
+    >>> res = sc.simulate(m, [4, -3, 2, 0, 1, -1, 3, 2], (0, 30), t_eval=[0.1 * k for k in range(301)])
+    >>> ax = sp.trajectories(res)
+    >>> ax.figure.savefig("ring.png")     # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Optional, Sequence
+
+import numpy as np
+
+from . import _satcons
+from ._api import Prediction, SimulationResult, predict
+
+
+def _plt():
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise ImportError("satcons.plot needs matplotlib: pip install 'satcons[plot]'") from None
+    return plt
+
+
+def _axes(ax, nrows: int = 1, figsize=(8.0, 4.5)):
+    if ax is not None:
+        return ax if nrows == 1 else list(np.atleast_1d(ax))
+    plt = _plt()
+    fig, axs = plt.subplots(nrows, 1, figsize=(figsize[0], figsize[1] * (1 if nrows == 1 else 0.75 * nrows)),
+                            sharex=True, constrained_layout=True)
+    return axs if nrows == 1 else list(axs)
+
+
+def _agent_colours(n: int):
+    plt = _plt()
+    cmap = plt.get_cmap("viridis" if n > 10 else "tab10")
+    return [cmap(i / max(n - 1, 1)) if n > 10 else cmap(i % 10) for i in range(n)]
+
+
+def _level_bands(ax, sat: Any, n: int, t: np.ndarray) -> None:
+    """Shade where every agent is linear (``[max lo_i, min hi_i]``); draw each
+    distinct level as a dotted line when there are only a few."""
+    los = sorted({sat.bounds(i)[0] for i in range(n)})
+    his = sorted({sat.bounds(i)[1] for i in range(n)})
+    if not np.isfinite(los[0]):
+        return
+    lo, hi = los[-1], his[0]
+    same = len(los) == 1 and len(his) == 1
+    ax.axhspan(lo, hi, color="0.9", zorder=0,
+               label=f"linear region [{lo:g}, {hi:g}]" if same else f"all agents linear [{lo:g}, {hi:g}]")
+    levels = sorted(set(los) | set(his))
+    if len(levels) <= 8:
+        for k, v in enumerate(levels):
+            ax.axhline(v, color="0.55", lw=0.8, ls=":", zorder=1,
+                       label=None if same or k else "saturation levels")
+
+
+def _mark_prediction(ax, pred: Prediction, t_end: float, positions: bool = True) -> None:
+    if pred.consensus and pred.decision_value is not None:
+        ax.axhline(pred.decision_value, color="crimson", lw=1.4, ls="--", zorder=3,
+                   label=f"predicted decision value {pred.decision_value:.4g}")
+    if positions and pred.consensus is False and pred.limit is not None:
+        known = np.unique(pred.limit[np.isfinite(pred.limit)])
+        for k, v in enumerate(known):
+            ax.axhline(v, color="crimson", lw=1.2, ls="-.", zorder=3,
+                       label="predicted limits (Sec. 4.3)" if k == 0 else None)
+            ax.plot([t_end], [v], marker="<", color="crimson", ms=7, zorder=4, clip_on=False)
+
+
+def trajectories(
+    res: SimulationResult,
+    model: Any = None,
+    ax: Any = None,
+    prediction: Optional[Prediction] = None,
+    title: Optional[str] = None,
+) -> Any:
+    """Each agent over time, the saturation levels as bands, and the theory's
+    decision value (dashed) or Section 4.3 limits (dash-dot). Double
+    integrators get two panels (positions, velocities). Returns the axes."""
+    model = model if model is not None else res.model
+    n = model.n
+    double = isinstance(model, _satcons.DoubleIntegrator)
+    if prediction is None and res.x0 is not None:
+        prediction = predict(model, res.x0)
+    axs = _axes(ax, 2 if double else 1)
+    panels = [(axs[0], res.y[:n], "position $x_i$"), (axs[1], res.y[n:], "velocity $v_i$")] if double \
+        else [(axs, res.y, "state $x_i$")]
+    colours = _agent_colours(n)
+    sat = model.saturation
+    for k, (a, ys, label) in enumerate(panels):
+        for i in range(n):
+            a.plot(res.t, ys[i], color=colours[i], lw=1.1, zorder=2, label=f"agent {i}" if n <= 10 else None)
+        if not double or k == 1:
+            _level_bands(a, sat, n, res.t)
+        # Double integrators: the decision value is the velocities' common limit.
+        if prediction is not None and (not double or k == 1):
+            _mark_prediction(a, prediction, res.t[-1], positions=not double)
+        a.set_ylabel(label)
+        a.grid(True, alpha=0.3, lw=0.5)
+        a.set_xlim(res.t[0], res.t[-1])
+    last = panels[-1][0]
+    last.set_xlabel("time $t$")
+    first = panels[0][0]
+    if n <= 10:
+        first.legend(loc="upper right", fontsize=7, ncol=2 if n > 5 else 1, framealpha=0.85)
+    else:
+        plt = _plt()
+        sm = plt.cm.ScalarMappable(cmap="viridis", norm=plt.Normalize(0, n - 1))
+        cb = first.figure.colorbar(sm, ax=[p[0] for p in panels], pad=0.01, aspect=30)
+        cb.set_label("agent index")
+        handles, labels = last.get_legend_handles_labels()
+        if handles:
+            last.legend(loc="upper right", fontsize=7, framealpha=0.85)
+    if n <= 10:
+        handles, labels = last.get_legend_handles_labels()
+        extra = [(h, l) for h, l in zip(handles, labels) if not l.startswith("agent")]
+        if extra and last is not first:
+            last.legend(*zip(*extra), loc="upper right", fontsize=7, framealpha=0.85)
+    if title:
+        first.set_title(title, fontsize=10)
+    return axs
+
+
+def _layout(n: int, pos: Any) -> np.ndarray:
+    if pos is not None:
+        return np.asarray([pos[i] for i in range(n)], dtype=float)
+    ang = np.pi / 2 - 2 * np.pi * np.arange(n) / n
+    return np.c_[np.cos(ang), np.sin(ang)]
+
+
+def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[str]] = None,
+          edge_labels: Optional[bool] = None, title: Optional[str] = None) -> Any:
+    """Draws a graph (circular layout unless ``pos`` maps agents to (x, y)).
+    A directed edge ``(i, j)`` (agent ``i`` listens to ``j``) is an arrow from
+    ``i`` to ``j``, as in the paper's Fig. 9. Weights are written on edges when
+    there are few."""
+    plt = _plt()
+    ax = _axes(ax, figsize=(5.0, 5.0))
+    n = g.n
+    xy = _layout(n, pos)
+    edges = g.edges()
+    if edge_labels is None:
+        edge_labels = len(edges) <= 16 and any(w != 1.0 for _, _, w in edges)
+    r = 0.09 if n <= 12 else 0.04
+    for i, j, w in edges:
+        src, dst = xy[i], xy[j]
+        ax.annotate("", xy=dst, xytext=src, zorder=1,
+                    arrowprops=dict(arrowstyle="-|>" if g.directed else "-", color="0.35", lw=1.0,
+                                    shrinkA=r * 150, shrinkB=r * 150,
+                                    connectionstyle="arc3,rad=0.12" if g.directed else "arc3"))
+        if edge_labels:
+            mid = 0.5 * (src + dst)
+            ax.text(mid[0], mid[1], f"{w:g}", fontsize=8, ha="center", va="center", zorder=3,
+                    bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.9))
+    ax.scatter(xy[:, 0], xy[:, 1], s=(420 if n <= 12 else 60), c="white", edgecolors="0.1", zorder=2)
+    if n <= 60:
+        names = labels if labels is not None else [str(i) for i in range(n)]
+        for i in range(n):
+            ax.text(xy[i, 0], xy[i, 1], names[i], ha="center", va="center", fontsize=9 if n <= 12 else 6,
+                    zorder=4)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    ax.margins(0.12)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return ax
+
+
+def _law_text(law: Any) -> str:
+    """``Sine(3, 1)`` as ``3 + sin(t)``, ``Const(2)`` as ``2``."""
+    if isinstance(law, _satcons.Const):
+        return f"{law.a:g}"
+    arg = "t" if law.omega == 1 else f"{law.omega:g}t"
+    if law.phase:
+        arg += f" + {law.phase:.3g}"
+    sign = "+" if law.amplitude >= 0 else "-"
+    amp = "" if abs(law.amplitude) == 1 else f"{abs(law.amplitude):g} "
+    return f"{law.offset:g} {sign} {amp}sin({arg})"
+
+
+def schedule(sched: Any, t_span: Optional[Sequence[float]] = None, ax: Any = None,
+             labels: Optional[Sequence[str]] = None, title: Optional[str] = None) -> Any:
+    """Which edges are active when: one row per edge, bars over its active
+    intervals, shaded by the weight, with the weight law written on it."""
+    plt = _plt()
+    ax = _axes(ax, figsize=(8.0, 2.6))
+    t0, t1 = (0.0, 2 * sched.length) if t_span is None else (float(t_span[0]), float(t_span[1]))
+    names = labels if labels is not None else [str(i) for i in range(sched.n)]
+    rows: dict = {}
+    for seg in sched.segments:
+        for i, j, _ in seg.edges:
+            rows.setdefault((min(i, j), max(i, j)), len(rows))
+    cmap = plt.get_cmap("Blues")
+    wmax = max(sched.weight_bounds()[1], 1e-12)
+    length = sched.length
+    passes = range(int(t0 // length), int(t1 // length) + 1) if sched.periodic else [0]
+    for k in passes:
+        start = k * length
+        for s_idx, seg in enumerate(sched.segments):
+            last = s_idx == len(sched.segments) - 1
+            a = max(start, t0)
+            b = t1 if (last and not sched.periodic) else min(start + seg.duration, t1)
+            start += seg.duration
+            if b <= a:
+                continue
+            ts = np.linspace(a, b, 60)
+            for i, j, law in seg.edges:
+                r = rows[(min(i, j), max(i, j))]
+                w = np.array([law(t) for t in ts])
+                for q in range(len(ts) - 1):
+                    ax.fill_between(ts[q:q + 2], r - 0.35, r + 0.35, color=cmap(0.25 + 0.75 * w[q] / wmax), lw=0)
+                ax.plot([a, a], [r - 0.35, r + 0.35], color="0.2", lw=0.6)
+    bounds = [t0] + list(sched.breakpoints(t0, t1)) + [t1]
+    laws: dict = {}
+    for seg in sched.segments:
+        for i, j, law in seg.edges:
+            laws.setdefault((min(i, j), max(i, j)), _law_text(law))
+    ax.set_yticks(range(len(rows)))
+    ax.set_yticklabels([f"{names[i]}-{names[j]}: {laws[(i, j)]}" for (i, j) in rows])
+    ax.set_ylim(-0.6, len(rows) - 0.4)
+    ax.set_xlim(t0, t1)
+    ax.set_xlabel("time $t$")
+    ax.set_ylabel("edge")
+    for b in bounds[1:-1]:
+        ax.axvline(b, color="0.8", lw=0.5, zorder=0)
+    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, wmax))
+    ax.figure.colorbar(sm, ax=ax, pad=0.02, aspect=15).set_label("weight")
+    if title:
+        ax.set_title(title, fontsize=10)
+    return ax
+
+
+def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = None) -> Any:
+    """Observed outcome against the quantity the theorem tests (``mean x0``,
+    ``p . x0`` or ``mean v0``), with the theorem's bounds as vertical lines;
+    for two agents also the phase plane of initial states with the predicted
+    region shaded. ``result`` comes from :func:`satcons.domain_of_attraction`."""
+    plt = _plt()
+    sw = result.sweep
+    two = result.model.n == 2 and not isinstance(result.model, _satcons.DoubleIntegrator)
+    if ax is None:
+        fig, axs = plt.subplots(1, 2 if two else 1, figsize=(11 if two else 7.5, 4.2), constrained_layout=True)
+        axs = list(np.atleast_1d(axs))
+    else:
+        axs = list(np.atleast_1d(ax))
+    a = axs[0]
+    rng = np.random.default_rng(0)
+    jitter = 0.08 * rng.standard_normal(len(sw))
+    obs = sw.consensus.astype(float)
+    known = sw.predicted >= 0
+    agree = known & (sw.consensus == (sw.predicted == 1))
+    a.scatter(result.coordinate[agree], obs[agree] + jitter[agree], s=9, c="tab:blue", alpha=0.6,
+              label="agrees with the theorem")
+    if (~agree).any():
+        a.scatter(result.coordinate[~agree], obs[~agree] + jitter[~agree], s=22, c="tab:red", marker="x",
+                  label="disagrees / no prediction")
+    lo, hi = result.bounds
+    for k, v in enumerate((lo, hi)):
+        if np.isfinite(v):
+            a.axvline(v, color="k", ls="--", lw=1, label="theorem bounds" if k == 0 else None)
+    a.set_yticks([0, 1])
+    a.set_yticklabels(["no consensus", "consensus"])
+    a.set_xlabel(result.coordinate_name)
+    a.set_ylim(-0.5, 1.5)
+    a.grid(True, alpha=0.3)
+    a.legend(loc="center right", fontsize=8)
+    if two:
+        b = axs[1]
+        x = sw.x0
+        c = np.where(sw.consensus, "tab:blue", "tab:orange")
+        b.scatter(x[:, 0], x[:, 1], s=8, c=c, alpha=0.7)
+        lim = np.array(b.get_xlim())
+        if np.isfinite(lo) and np.isfinite(hi):
+            b.fill_between(lim, 2 * lo - lim, 2 * hi - lim, color="tab:blue", alpha=0.12,
+                           label="predicted consensus region")
+        b.set_xlim(*lim)
+        b.set_xlabel("$x_0(0)$")
+        b.set_ylabel("$x_1(0)$")
+        b.set_aspect("equal", adjustable="box")
+        b.scatter([], [], c="tab:blue", s=8, label="consensus reached")
+        b.scatter([], [], c="tab:orange", s=8, label="not reached")
+        b.legend(loc="upper right", fontsize=7)
+    if title:
+        axs[0].set_title(title, fontsize=10)
+    return axs if two else a
