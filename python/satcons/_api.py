@@ -17,7 +17,7 @@ Model = Union[_satcons.SingleIntegrator, _satcons.DoubleIntegrator]
 def _vector(name: str, x: Any) -> np.ndarray:
     """A contiguous float64 1-D array, or a SatconsError naming ``name``."""
     try:
-        a = np.ascontiguousarray(x, dtype=np.float64)
+        a = np.require(x, dtype=np.float64, requirements=["C", "A"])
     except (TypeError, ValueError) as e:
         raise StateError(f"{name} must be a 1-D array of numbers: {e}") from None
     if a.ndim != 1:

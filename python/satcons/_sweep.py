@@ -93,7 +93,7 @@ def _progress_bar(total: int, enabled: bool):
 
 def _x0_matrix(model: Model, x0s: Any) -> np.ndarray:
     try:
-        a = np.ascontiguousarray(x0s, dtype=np.float64)
+        a = np.require(x0s, dtype=np.float64, requirements=["C", "A"])
     except (TypeError, ValueError) as e:
         raise _satcons.StateError(f"x0s must be a 2-D array of numbers: {e}") from None
     if a.ndim != 2 or a.shape[1] != model.dim:
@@ -103,6 +103,9 @@ def _x0_matrix(model: Model, x0s: Any) -> np.ndarray:
 
 def _run_chunk(model: Model, x0s: np.ndarray, t_span: Tuple[float, float], kw: dict,
                progress: Any = None) -> SweepResult:
+    # Dask may hand a chunk over as an unaligned view of its message buffer;
+    # the Rust side needs aligned, C-contiguous memory.
+    x0s = np.require(x0s, dtype=np.float64, requirements=["C", "A"])
     d = _satcons._sweep(
         model, x0s, t_span[0], t_span[1], kw["rtol"], kw["atol"], kw["max_steps"],
         kw["locate_kinks"], kw["consensus_tol"], kw["threads"], progress,

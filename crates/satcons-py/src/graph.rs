@@ -123,27 +123,39 @@ impl PyGraph {
     }
 
     /// From a networkx graph; nodes are numbered in ``G.nodes`` order and
-    /// edges without the ``weight`` attribute get weight 1.
+    /// edges without the ``weight`` attribute (or all, with ``weight=None``)
+    /// get weight 1.
     ///
     /// Example: ``sc.Graph.from_networkx(nx.path_graph(4))``
     #[staticmethod]
-    #[pyo3(signature = (g, weight = "weight"))]
-    fn from_networkx(g: &Bound<'_, PyAny>, weight: &str) -> PyResult<Self> {
+    #[pyo3(signature = (g, weight = Some("weight")))]
+    fn from_networkx(g: &Bound<'_, PyAny>, weight: Option<&str>) -> PyResult<Self> {
         let directed: bool = g.call_method0("is_directed")?.extract()?;
         let nodes: Vec<Bound<'_, PyAny>> = g.getattr("nodes")?.try_iter()?.collect::<PyResult<_>>()?;
         let index = PyDict::new(g.py());
         for (k, node) in nodes.iter().enumerate() {
             index.set_item(node, k)?;
         }
+        let position = |node: &Bound<'_, PyAny>| -> PyResult<usize> {
+            index.get_item(node)?.ok_or_else(|| satcons_err(format!("edge endpoint {node} is not a node")))?.extract()
+        };
         let mut edges = Vec::new();
-        let kwargs = PyDict::new(g.py());
-        kwargs.set_item("data", weight)?;
-        kwargs.set_item("default", 1.0)?;
-        for e in g.call_method("edges", (), Some(&kwargs))?.try_iter()? {
-            let (u, v, w): (Bound<'_, PyAny>, Bound<'_, PyAny>, f64) = e?.extract()?;
-            let i: usize = index.get_item(&u)?.expect("node").extract()?;
-            let j: usize = index.get_item(&v)?.expect("node").extract()?;
-            edges.push((i, j, w));
+        match weight {
+            Some(w) => {
+                let kwargs = PyDict::new(g.py());
+                kwargs.set_item("data", w)?;
+                kwargs.set_item("default", 1.0)?;
+                for e in g.call_method("edges", (), Some(&kwargs))?.try_iter()? {
+                    let (u, v, w): (Bound<'_, PyAny>, Bound<'_, PyAny>, f64) = e?.extract()?;
+                    edges.push((position(&u)?, position(&v)?, w));
+                }
+            }
+            None => {
+                for e in g.call_method0("edges")?.try_iter()? {
+                    let (u, v): (Bound<'_, PyAny>, Bound<'_, PyAny>) = e?.extract()?;
+                    edges.push((position(&u)?, position(&v)?, 1.0));
+                }
+            }
         }
         let g = Graph::from_edges(nodes.len(), &edges, directed);
         Ok(PyGraph { inner: CoreResult::from(g.map_err(Into::into))? })

@@ -1,0 +1,50 @@
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+import satcons as sc
+
+
+def test_saturations():
+    s = sc.Saturation(1.0)
+    assert s(3.0) == 1.0 and s(-0.5) == -0.5
+    np.testing.assert_array_equal(s(np.array([-2.0, 0.3, 4.0])), [-1.0, 0.3, 1.0])
+    assert s.antiderivative(3.0) == pytest.approx(2.5)
+    assert s.kinks() == [-1.0, 1.0] and s.linear_region() == (-1.0, 1.0)
+    h = sc.Saturation([1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(h([5, 5, 5]), [1, 2, 3])
+    assert not h.is_homogeneous and h.n == 3
+    a = sc.AsymmetricSaturation(-1.0, 2.0)
+    assert (a(-5.0), a(5.0)) == (-1.0, 2.0)
+    t = sc.SmoothSaturation(2.0)
+    assert t(1.0) == pytest.approx(2 * math.tanh(0.5))
+    assert sc.Identity()(7.0) == 7.0
+    for obj in (s, h, a, t, sc.Identity()):
+        assert pickle.loads(pickle.dumps(obj)) == obj
+
+
+def test_models_and_rhs(paper_directed, paper_schedule):
+    m = sc.SingleIntegrator(paper_directed, sc.Saturation(1.0))
+    x = np.array([3.0, -1.0, 0.5, 2.0, -4.0, 0.0])
+    dx = m.rhs(0.0, x)
+    y = np.clip(x, -1, 1)
+    np.testing.assert_allclose(dx, -paper_directed.laplacian() @ y)
+    assert m.invariant_weights() @ dx == pytest.approx(0, abs=1e-15)
+    d = sc.DoubleIntegrator(sc.Graph.path(3), sc.Saturation(1.0))
+    assert d.dim == 6 and d.n == 3
+    s = sc.SingleIntegrator(paper_schedule, sc.Saturation([1, 2, 3, 4]))
+    assert isinstance(s.topology, sc.Schedule)
+    np.testing.assert_array_equal(s.breakpoints(0, 12), [3, 6, 10])
+    for obj in (m, d, s):
+        assert pickle.loads(pickle.dumps(obj)) == obj
+
+
+def test_schedule(paper_schedule):
+    assert paper_schedule.is_integrally_connected()
+    assert paper_schedule.length == 10.0 and paper_schedule.periodic
+    assert paper_schedule.weight_bounds() == (0.5, 4.0)
+    (i, j, w), = paper_schedule.active_edges(4.0)
+    assert (i, j) == (0, 2) and w == pytest.approx(2 - math.cos(4.0))
+    assert paper_schedule == sc.Schedule.paper_section_6_2()

@@ -1,0 +1,107 @@
+import pickle
+import threading
+import time
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.linalg import expm
+
+import satcons as sc
+
+
+def test_shapes_and_counters(small_case):
+    m, x0 = small_case
+    res = sc.simulate(m, x0, (0, 50))
+    assert res.success and res.status == "finished"
+    assert res.t.shape == (res.naccept + 1,) and res.y.shape == (50, res.naccept + 1)
+    np.testing.assert_array_equal(res.final, res.y[:, -1])
+    assert res.nfev == 6 * (res.naccept + res.nreject) + 2
+    assert res.invariants["sum x"] < 1e-13
+    assert res.invariants["storage increase"] < 1e-10
+    assert res.invariants["order bounds"] < 1e-12
+    assert not res.consensus()
+
+
+def test_linear_consensus_is_the_matrix_exponential():
+    g = sc.Graph.watts_strogatz(20, 2, 0.3, seed=2)
+    x0 = np.linspace(-3, 4, 20)
+    res = sc.simulate(sc.SingleIntegrator(g, sc.Identity()), x0, (0, 3), rtol=1e-11, atol=1e-13)
+    np.testing.assert_allclose(res.final, expm(-3 * g.laplacian()) @ x0, atol=1e-9)
+
+
+def test_against_scipy_tight_reference(small_case):
+    m, x0 = small_case
+    ref = solve_ivp(lambda t, x: m.rhs(t, x), (0, 20), x0, method="DOP853", rtol=1e-13, atol=1e-13)
+    res = sc.simulate(m, x0, (0, 20), rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(res.final, ref.y[:, -1], atol=1e-7)
+
+
+def test_t_eval_and_dense_output(small_case):
+    m, x0 = small_case
+    te = np.linspace(0, 10, 101)
+    res = sc.simulate(m, x0, (0, 10), t_eval=te, dense_output=True)
+    np.testing.assert_array_equal(res.t, te)
+    np.testing.assert_allclose(res.sol(te), res.y, atol=1e-12)
+    assert res.sol(2.5).shape == (50,)
+    plain = sc.simulate(m, x0, (0, 10))
+    assert plain.nfev == res.nfev
+    back = pickle.loads(pickle.dumps(res))
+    np.testing.assert_array_equal(back.sol(te), res.sol(te))
+    np.testing.assert_array_equal(back.y, res.y)
+
+
+def test_schedule_boundaries_hit_exactly(paper_schedule):
+    m = sc.SingleIntegrator(paper_schedule, sc.Saturation([1, 2, 3, 4]))
+    res = sc.simulate(m, [5.3, -1.6, 3.8, -2.5], (0, 400), rtol=1e-9, atol=1e-11)
+    assert set(m.breakpoints(0, 400)) <= set(res.t)
+    assert res.nbreakpoints == 119
+    np.testing.assert_allclose(res.final, [2, 1, 1, 1], atol=1e-4)
+
+
+def test_failed_run_keeps_its_trajectory(small_case):
+    m, x0 = small_case
+    res = sc.simulate(m, x0, (0, 50), max_steps=20)
+    assert not res.success and res.status == "max_steps"
+    assert "max_steps" in res.message and res.t_final < 50
+    assert res.t.size == res.naccept + 1 and np.isfinite(res.y).all()
+
+
+def test_steady_state(small_case):
+    m, x0 = small_case
+    res = sc.simulate(m, x0, (0, 1e5), steady_tol=1e-5)
+    assert res.status == "steady_state" and res.t_final < 1e3
+
+
+def test_strict_invariants(small_case):
+    m, x0 = small_case
+    res = sc.simulate(m, x0, (0, 5), strict_invariants=1e-300)
+    assert res.status == "invariant_violated" and not res.success
+
+
+def test_threads_overlap(small_case):
+    """The GIL is released: two simulations in two threads take clearly less than twice one."""
+    g = sc.Graph.random_regular(20000, 6, seed=1)
+    m = sc.SingleIntegrator(g, sc.Saturation(1.0))
+    x0 = np.random.default_rng(0).uniform(-5, 5, g.n)
+    run = lambda: sc.simulate(m, x0, (0, 5), t_eval=[5.0])
+
+    def pair():
+        threads = [threading.Thread(target=run) for _ in range(2)]
+        t = time.perf_counter()
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+        return time.perf_counter() - t
+
+    def single():
+        t = time.perf_counter()
+        run()
+        return time.perf_counter() - t
+
+    run()
+    # Best of three of each, so that a busy machine does not decide the test.
+    one = min(single() for _ in range(3))
+    two = min(pair() for _ in range(3))
+    assert two < 1.6 * one, f"one run {one:.3f} s, two in parallel {two:.3f} s"
