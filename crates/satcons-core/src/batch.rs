@@ -86,7 +86,9 @@ pub fn spread(model: &Model, x: &[f64]) -> f64 {
     let range = |v: &[f64]| {
         let (mx, mn) = v
             .iter()
-            .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), &x| (a.max(x), b.min(x)));
+            .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), &x| {
+                (a.max(x), b.min(x))
+            });
         mx - mn
     };
     match model {

@@ -238,7 +238,10 @@ struct Problems<'s> {
 
 impl<'s> Problems<'s> {
     fn line(&self, span: &Range<usize>) -> usize {
-        self.src[..span.start.min(self.src.len())].matches('\n').count() + 1
+        self.src[..span.start.min(self.src.len())]
+            .matches('\n')
+            .count()
+            + 1
     }
     fn add(&mut self, span: Option<Range<usize>>, key: &str, msg: impl std::fmt::Display) {
         let at = match span {
@@ -269,14 +272,18 @@ fn field<T: DeserializeOwned>(
 ) -> Option<(T, Range<usize>)> {
     let (_, v) = table.iter().find(|(k, _)| k.get_ref().as_ref() == key)?;
     let span = v.span();
-    match T::deserialize(ValueDeserializer::from(Spanned::new(span.clone(), v.get_ref().clone()))) {
+    match T::deserialize(ValueDeserializer::from(Spanned::new(
+        span.clone(),
+        v.get_ref().clone(),
+    ))) {
         Ok(t) => Some((t, span)),
         Err(e) => {
             let msg = e.message().trim().to_string();
             let (s, k) = match (e.span(), v.get_ref().as_table()) {
                 (Some(s), Some(t)) if s != span => {
                     let inner = t.iter().find(|(_, v)| v.span().contains(&s.start));
-                    let k = inner.map_or(key.to_string(), |(k, _)| format!("{key}.{}", k.get_ref()));
+                    let k =
+                        inner.map_or(key.to_string(), |(k, _)| format!("{key}.{}", k.get_ref()));
                     (s, k)
                 }
                 (Some(s), None) if s != span => (s, key.to_string()),
@@ -309,8 +316,13 @@ fn culprit(table: &DeTable<'_>, msg: &str) -> Option<(String, Range<usize>)> {
     })
 }
 
-fn read_csv_edges(path: &Path, directed: bool, n: Option<usize>) -> std::result::Result<Graph, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+fn read_csv_edges(
+    path: &Path,
+    directed: bool,
+    n: Option<usize>,
+) -> std::result::Result<Graph, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let mut edges = Vec::new();
     for (lineno, line) in text.lines().enumerate() {
         let line = line.split('#').next().unwrap_or("").trim();
@@ -318,18 +330,31 @@ fn read_csv_edges(path: &Path, directed: bool, n: Option<usize>) -> std::result:
             continue;
         }
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        let parsed: std::result::Result<Vec<f64>, _> = cells.iter().map(|c| c.parse::<f64>()).collect();
+        let parsed: std::result::Result<Vec<f64>, _> =
+            cells.iter().map(|c| c.parse::<f64>()).collect();
         let Ok(v) = parsed else {
             if lineno == 0 {
                 continue; // header
             }
-            return Err(format!("{}:{}: expected numbers 'i,j[,w]', got '{line}'", path.display(), lineno + 1));
+            return Err(format!(
+                "{}:{}: expected numbers 'i,j[,w]', got '{line}'",
+                path.display(),
+                lineno + 1
+            ));
         };
         let ok_index = |x: f64| x >= 0.0 && x.fract() == 0.0 && x < MAX_AGENTS as f64;
         if !(v.len() == 2 || v.len() == 3) || !ok_index(v[0]) || !ok_index(v[1]) {
-            return Err(format!("{}:{}: expected 'i,j[,w]' with non-negative integer i, j", path.display(), lineno + 1));
+            return Err(format!(
+                "{}:{}: expected 'i,j[,w]' with non-negative integer i, j",
+                path.display(),
+                lineno + 1
+            ));
         }
-        edges.push((v[0] as usize, v[1] as usize, v.get(2).copied().unwrap_or(1.0)));
+        edges.push((
+            v[0] as usize,
+            v[1] as usize,
+            v.get(2).copied().unwrap_or(1.0),
+        ));
     }
     let n = n.unwrap_or_else(|| edges.iter().map(|e| e.0.max(e.1) + 1).max().unwrap_or(0));
     Graph::from_edges(n, &edges, directed).map_err(|e| e.to_string())
@@ -346,7 +371,15 @@ fn build_graph(spec: GraphSpec, base: Option<&Path>) -> std::result::Result<Grap
             let e: Vec<_> = edges.into_iter().map(EdgeSpec::triple).collect();
             Graph::from_edges(n, &e, directed).map_err(|e| e.to_string())
         }
-        GraphSpec::Generator { generator, n, p, k, d, beta, seed } => {
+        GraphSpec::Generator {
+            generator,
+            n,
+            p,
+            k,
+            d,
+            beta,
+            seed,
+        } => {
             if n > MAX_AGENTS {
                 return Err(format!("n = {n} is above the limit of {MAX_AGENTS} agents"));
             }
@@ -392,21 +425,32 @@ fn initial_state(spec: InitialSpec, model: &Model) -> std::result::Result<Vec<f6
     match spec {
         InitialSpec::Explicit { values } => {
             if values.len() != dim {
-                return Err(format!("has {} values, the model has {dim} states", values.len()));
+                return Err(format!(
+                    "has {} values, the model has {dim} states",
+                    values.len()
+                ));
             }
             if let Some(k) = values.iter().position(|v| !v.is_finite()) {
                 return Err(format!("values[{k}] is not finite"));
             }
             Ok(values)
         }
-        InitialSpec::Uniform { lo, hi, seed, mean, weighted_mean, velocity_mean } => {
+        InitialSpec::Uniform {
+            lo,
+            hi,
+            seed,
+            mean,
+            weighted_mean,
+            velocity_mean,
+        } => {
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
                 return Err(format!("needs finite lo < hi, got lo = {lo}, hi = {hi}"));
             }
             let mut d = Draw::new(seed);
             let mut x: Vec<f64> = (0..dim).map(|_| d.uniform_in(lo, hi)).collect();
             let shift = |v: &mut [f64], w: &[f64], target: f64| {
-                let c: f64 = v.iter().zip(w).map(|(a, b)| a * b).sum::<f64>() / w.iter().sum::<f64>();
+                let c: f64 =
+                    v.iter().zip(w).map(|(a, b)| a * b).sum::<f64>() / w.iter().sum::<f64>();
                 for a in v.iter_mut() {
                     *a += target - c;
                 }
@@ -444,9 +488,8 @@ impl Scenario {
     /// # Errors
     /// An unreadable file, or [`Error::Scenario`] listing every problem.
     pub fn load(path: &Path) -> Result<Self> {
-        let src = std::fs::read_to_string(path).map_err(|e| {
-            Error::Scenario(vec![format!("cannot read {}: {e}", path.display())])
-        })?;
+        let src = std::fs::read_to_string(path)
+            .map_err(|e| Error::Scenario(vec![format!("cannot read {}: {e}", path.display())]))?;
         Self::parse(&src, path.parent())
     }
 
@@ -456,7 +499,10 @@ impl Scenario {
     /// # Errors
     /// [`Error::Scenario`] listing every problem with its line and key.
     pub fn parse(src: &str, base: Option<&Path>) -> Result<Self> {
-        let mut probs = Problems { src, list: Vec::new() };
+        let mut probs = Problems {
+            src,
+            list: Vec::new(),
+        };
         let root = match DeTable::parse(src) {
             Ok(t) => t,
             Err(e) => {
@@ -494,7 +540,10 @@ impl Scenario {
             probs.add(None, "graph", "give exactly one of [graph] or [schedule]");
         }
         let span_of = |k: &str| -> Option<Range<usize>> {
-            table.iter().find(|(key, _)| key.get_ref().as_ref() == k).map(|(key, _)| key.span())
+            table
+                .iter()
+                .find(|(key, _)| key.get_ref().as_ref() == k)
+                .map(|(key, _)| key.span())
         };
         // Semantic checks on what parsed.
         let topology = match (graph, schedule) {
@@ -523,24 +572,45 @@ impl Scenario {
             if a.is_finite() && b.is_finite() && b > a {
                 Some((a, b))
             } else {
-                probs.add(Some(span), "t_span", format!("needs finite start < end, got [{a}, {b}]"));
+                probs.add(
+                    Some(span),
+                    "t_span",
+                    format!("needs finite start < end, got [{a}, {b}]"),
+                );
                 None
             }
         });
         let output = output.map(|o| o.0).unwrap_or_default();
         if !["csv", "npz", "json"].contains(&output.format.as_str()) {
-            probs.add(span_of("output"), "output.format", format!("'{}' is not csv, npz or json", output.format));
+            probs.add(
+                span_of("output"),
+                "output.format",
+                format!("'{}' is not csv, npz or json", output.format),
+            );
         }
         if output.n_points > MAX_POINTS || output.n_points == 1 {
-            probs.add(span_of("output"), "output.n_points", format!("{} must be 0 (every step) or between 2 and {MAX_POINTS}", output.n_points));
+            probs.add(
+                span_of("output"),
+                "output.n_points",
+                format!(
+                    "{} must be 0 (every step) or between 2 and {MAX_POINTS}",
+                    output.n_points
+                ),
+            );
         }
         let model = match (kind, topology, sat) {
             (Some((k, kspan)), Some(top), Some((sat, sspan))) => {
                 let built = match (k, top) {
                     (ModelKind::Single, top) => SingleIntegrator::new(top, sat).map(Model::from),
-                    (ModelKind::Double, Topology::Fixed(g)) => DoubleIntegrator::new(g, sat).map(Model::from),
+                    (ModelKind::Double, Topology::Fixed(g)) => {
+                        DoubleIntegrator::new(g, sat).map(Model::from)
+                    }
                     (ModelKind::Double, Topology::Switching(_)) => {
-                        probs.add(Some(kspan), "model", "double integrators need a fixed [graph]");
+                        probs.add(
+                            Some(kspan),
+                            "model",
+                            "double integrators need a fixed [graph]",
+                        );
                         return Err(Error::Scenario(probs.list));
                     }
                 };
@@ -571,7 +641,13 @@ impl Scenario {
         let t_eval = (output.n_points >= 2).then(|| {
             let m = output.n_points - 1;
             (0..=m)
-                .map(|k| if k == m { t_span.1 } else { t_span.0 + (t_span.1 - t_span.0) * k as f64 / m as f64 })
+                .map(|k| {
+                    if k == m {
+                        t_span.1
+                    } else {
+                        t_span.0 + (t_span.1 - t_span.0) * k as f64 / m as f64
+                    }
+                })
                 .collect()
         });
         let options = Options {

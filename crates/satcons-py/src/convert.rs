@@ -23,7 +23,12 @@ pub fn vec2(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<(usize, usize
 }
 
 /// A flat vector as a `(rows, cols)` numpy array, without copying.
-pub fn array2<'py>(py: Python<'py>, v: Vec<f64>, rows: usize, cols: usize) -> PyResult<Bound<'py, PyAny>> {
+pub fn array2<'py>(
+    py: Python<'py>,
+    v: Vec<f64>,
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyAny>> {
     Ok(PyArray1::from_vec(py, v).reshape([rows, cols])?.into_any())
 }
 

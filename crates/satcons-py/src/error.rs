@@ -7,12 +7,42 @@ use pyo3::exceptions::PyValueError;
 use pyo3::PyErr;
 use satcons_core::Error;
 
-create_exception!(satcons, SatconsError, PyValueError, "Base of every satcons error (a ValueError).");
-create_exception!(satcons, GraphError, SatconsError, "A graph or schedule that cannot be built.");
-create_exception!(satcons, SaturationError, SatconsError, "Saturation parameters that are not valid.");
-create_exception!(satcons, StateError, SatconsError, "An initial state of the wrong length or with NaN/inf.");
-create_exception!(satcons, OptionError, SatconsError, "Integrator or sweep options that are not valid.");
-create_exception!(satcons, ScenarioError, SatconsError, "A scenario file with problems (all listed).");
+create_exception!(
+    satcons,
+    SatconsError,
+    PyValueError,
+    "Base of every satcons error (a ValueError)."
+);
+create_exception!(
+    satcons,
+    GraphError,
+    SatconsError,
+    "A graph or schedule that cannot be built."
+);
+create_exception!(
+    satcons,
+    SaturationError,
+    SatconsError,
+    "Saturation parameters that are not valid."
+);
+create_exception!(
+    satcons,
+    StateError,
+    SatconsError,
+    "An initial state of the wrong length or with NaN/inf."
+);
+create_exception!(
+    satcons,
+    OptionError,
+    SatconsError,
+    "Integrator or sweep options that are not valid."
+);
+create_exception!(
+    satcons,
+    ScenarioError,
+    SatconsError,
+    "A scenario file with problems (all listed)."
+);
 
 /// A core error on its way to Python.
 pub struct PyCoreError(pub Error);

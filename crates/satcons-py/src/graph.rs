@@ -4,10 +4,17 @@ use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 
 /// A numpy attribute of `obj` as a vector of `T`.
-fn attr_vec<T: numpy::Element + Copy>(obj: &Bound<'_, PyAny>, name: &str, dtype: &str) -> PyResult<Vec<T>> {
+fn attr_vec<T: numpy::Element + Copy>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    dtype: &str,
+) -> PyResult<Vec<T>> {
     let arr = obj.getattr(name)?.call_method1("astype", (dtype,))?;
     let arr: PyReadonlyArray1<'_, T> = arr.extract()?;
-    Ok(arr.as_slice().map_err(|_| satcons_err(format!("{name} is not contiguous")))?.to_vec())
+    Ok(arr
+        .as_slice()
+        .map_err(|_| satcons_err(format!("{name} is not contiguous")))?
+        .to_vec())
 }
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -36,17 +43,33 @@ fn edge_triples(edges: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, f64)>> 
     let mut out = Vec::new();
     for (k, item) in edges.try_iter()?.enumerate() {
         let item = item?;
-        let t = item.cast::<PyTuple>().ok().map(|t| t.to_owned()).or_else(|| {
-            item.extract::<Vec<Bound<'_, PyAny>>>()
-                .ok()
-                .map(|v| PyTuple::new(item.py(), v).expect("tuple"))
-        });
-        let bad = || satcons_err(format!("edges[{k}] must be (i, j) or (i, j, w), got {item}"));
+        let t = item
+            .cast::<PyTuple>()
+            .ok()
+            .map(|t| t.to_owned())
+            .or_else(|| {
+                item.extract::<Vec<Bound<'_, PyAny>>>()
+                    .ok()
+                    .map(|v| PyTuple::new(item.py(), v).expect("tuple"))
+            });
+        let bad = || {
+            satcons_err(format!(
+                "edges[{k}] must be (i, j) or (i, j, w), got {item}"
+            ))
+        };
         let t = t.ok_or_else(bad)?;
         let idx = |p: usize| -> PyResult<usize> {
-            t.get_item(p)?.extract::<i64>().ok().filter(|&v| v >= 0).map(|v| v as usize).ok_or_else(|| {
-                satcons_err(format!("edges[{k}]: endpoint {} must be a non-negative integer", p + 1))
-            })
+            t.get_item(p)?
+                .extract::<i64>()
+                .ok()
+                .filter(|&v| v >= 0)
+                .map(|v| v as usize)
+                .ok_or_else(|| {
+                    satcons_err(format!(
+                        "edges[{k}]: endpoint {} must be a non-negative integer",
+                        p + 1
+                    ))
+                })
         };
         match t.len() {
             2 => out.push((idx(0)?, idx(1)?, 1.0)),
@@ -69,7 +92,9 @@ impl PyGraph {
     #[pyo3(signature = (n, edges, directed = false))]
     fn from_edges(n: usize, edges: &Bound<'_, PyAny>, directed: bool) -> PyResult<Self> {
         let e = edge_triples(edges)?;
-        Ok(PyGraph { inner: CoreResult::from(Graph::from_edges(n, &e, directed).map_err(Into::into))? })
+        Ok(PyGraph {
+            inner: CoreResult::from(Graph::from_edges(n, &e, directed).map_err(Into::into))?,
+        })
     }
 
     /// From a numpy 2-D array or a scipy.sparse matrix with ``A[i, j] = a_ij``.
@@ -78,7 +103,11 @@ impl PyGraph {
     /// Example: ``sc.Graph.from_adjacency(np.array([[0, 1], [1, 0]]))``
     #[staticmethod]
     #[pyo3(signature = (a, directed = None))]
-    fn from_adjacency(py: Python<'_>, a: &Bound<'_, PyAny>, directed: Option<bool>) -> PyResult<Self> {
+    fn from_adjacency(
+        py: Python<'_>,
+        a: &Bound<'_, PyAny>,
+        directed: Option<bool>,
+    ) -> PyResult<Self> {
         let sparse = py.import("scipy.sparse").ok();
         let is_sparse = match &sparse {
             Some(sp) => sp.call_method1("issparse", (a,))?.extract::<bool>()?,
@@ -90,10 +119,19 @@ impl PyGraph {
             csr.call_method0("sum_duplicates")?;
             let shape: (usize, usize) = csr.getattr("shape")?.extract()?;
             if shape.0 != shape.1 {
-                return Err(satcons_err(format!("adjacency is {}x{}, it must be square", shape.0, shape.1)));
+                return Err(satcons_err(format!(
+                    "adjacency is {}x{}, it must be square",
+                    shape.0, shape.1
+                )));
             }
-            let indptr: Vec<usize> = attr_vec::<i64>(&csr, "indptr", "int64")?.into_iter().map(|v| v as usize).collect();
-            let indices: Vec<usize> = attr_vec::<i64>(&csr, "indices", "int64")?.into_iter().map(|v| v as usize).collect();
+            let indptr: Vec<usize> = attr_vec::<i64>(&csr, "indptr", "int64")?
+                .into_iter()
+                .map(|v| v as usize)
+                .collect();
+            let indices: Vec<usize> = attr_vec::<i64>(&csr, "indices", "int64")?
+                .into_iter()
+                .map(|v| v as usize)
+                .collect();
             let data: Vec<f64> = attr_vec(&csr, "data", "float64")?;
             let directed = match directed {
                 Some(d) => d,
@@ -103,7 +141,9 @@ impl PyGraph {
                 }
             };
             let g = Graph::from_csr(shape.0, &indptr, &indices, &data, directed);
-            return Ok(PyGraph { inner: CoreResult::from(g.map_err(Into::into))? });
+            return Ok(PyGraph {
+                inner: CoreResult::from(g.map_err(Into::into))?,
+            });
         }
         let np = py.import("numpy")?;
         let arr = np.call_method1("asarray", (a, "float64"))?;
@@ -113,13 +153,20 @@ impl PyGraph {
         }
         let shape: (usize, usize) = arr.getattr("shape")?.extract()?;
         if shape.0 != shape.1 {
-            return Err(satcons_err(format!("adjacency is {}x{}, it must be square", shape.0, shape.1)));
+            return Err(satcons_err(format!(
+                "adjacency is {}x{}, it must be square",
+                shape.0, shape.1
+            )));
         }
         let flat: PyReadonlyArray1<'_, f64> = np.call_method1("ravel", (arr,))?.extract()?;
-        let flat = flat.as_slice().map_err(|_| satcons_err("adjacency is not contiguous"))?;
+        let flat = flat
+            .as_slice()
+            .map_err(|_| satcons_err("adjacency is not contiguous"))?;
         let m = DMatrix::from_row_slice(shape.0, shape.1, flat);
         let directed = directed.unwrap_or_else(|| m != m.transpose());
-        Ok(PyGraph { inner: CoreResult::from(Graph::from_dense(&m, directed).map_err(Into::into))? })
+        Ok(PyGraph {
+            inner: CoreResult::from(Graph::from_dense(&m, directed).map_err(Into::into))?,
+        })
     }
 
     /// From a networkx graph; nodes are numbered in ``G.nodes`` order and
@@ -128,16 +175,20 @@ impl PyGraph {
     ///
     /// Example: ``sc.Graph.from_networkx(nx.path_graph(4))``
     #[staticmethod]
-    #[pyo3(signature = (g, weight = Some("weight")))]
+    #[pyo3(signature = (g, weight = Some("weight")), text_signature = "(g, weight='weight')")]
     fn from_networkx(g: &Bound<'_, PyAny>, weight: Option<&str>) -> PyResult<Self> {
         let directed: bool = g.call_method0("is_directed")?.extract()?;
-        let nodes: Vec<Bound<'_, PyAny>> = g.getattr("nodes")?.try_iter()?.collect::<PyResult<_>>()?;
+        let nodes: Vec<Bound<'_, PyAny>> =
+            g.getattr("nodes")?.try_iter()?.collect::<PyResult<_>>()?;
         let index = PyDict::new(g.py());
         for (k, node) in nodes.iter().enumerate() {
             index.set_item(node, k)?;
         }
         let position = |node: &Bound<'_, PyAny>| -> PyResult<usize> {
-            index.get_item(node)?.ok_or_else(|| satcons_err(format!("edge endpoint {node} is not a node")))?.extract()
+            index
+                .get_item(node)?
+                .ok_or_else(|| satcons_err(format!("edge endpoint {node} is not a node")))?
+                .extract()
         };
         let mut edges = Vec::new();
         match weight {
@@ -158,14 +209,23 @@ impl PyGraph {
             }
         }
         let g = Graph::from_edges(nodes.len(), &edges, directed);
-        Ok(PyGraph { inner: CoreResult::from(g.map_err(Into::into))? })
+        Ok(PyGraph {
+            inner: CoreResult::from(g.map_err(Into::into))?,
+        })
     }
 
     /// A networkx ``Graph`` (or ``DiGraph``) with ``weight`` edge attributes.
     fn to_networkx<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let nx = py.import("networkx")?;
-        let g = nx.call_method0(if self.inner.directed() { "DiGraph" } else { "Graph" })?;
-        g.call_method1("add_nodes_from", (pyo3::types::PyRange::new(py, 0, self.inner.n() as isize)?,))?;
+        let g = nx.call_method0(if self.inner.directed() {
+            "DiGraph"
+        } else {
+            "Graph"
+        })?;
+        g.call_method1(
+            "add_nodes_from",
+            (pyo3::types::PyRange::new(py, 0, self.inner.n() as isize)?,),
+        )?;
         let kwargs = PyDict::new(py);
         for (i, j, w) in self.inner.edges() {
             kwargs.set_item("weight", w)?;
@@ -177,40 +237,52 @@ impl PyGraph {
     /// The complete graph on ``n`` agents.
     #[staticmethod]
     fn complete(n: usize) -> CoreResult<Self> {
-        Ok(PyGraph { inner: Graph::complete(n)? })
+        Ok(PyGraph {
+            inner: Graph::complete(n)?,
+        })
     }
 
     /// The path ``0 - 1 - ... - (n-1)``.
     #[staticmethod]
     fn path(n: usize) -> CoreResult<Self> {
-        Ok(PyGraph { inner: Graph::path(n)? })
+        Ok(PyGraph {
+            inner: Graph::path(n)?,
+        })
     }
 
     /// A ring, each agent joined to its ``k`` nearest neighbours on each side.
     #[staticmethod]
     #[pyo3(signature = (n, k = 1))]
     fn ring(n: usize, k: usize) -> CoreResult<Self> {
-        Ok(PyGraph { inner: Graph::ring(n, k)? })
+        Ok(PyGraph {
+            inner: Graph::ring(n, k)?,
+        })
     }
 
     /// The star with centre 0.
     #[staticmethod]
     fn star(n: usize) -> CoreResult<Self> {
-        Ok(PyGraph { inner: Graph::star(n)? })
+        Ok(PyGraph {
+            inner: Graph::star(n)?,
+        })
     }
 
     /// Erdős–Rényi G(n, p) from ``seed`` (the same graph on every platform).
     #[staticmethod]
     #[pyo3(signature = (n, p, seed = 0))]
     fn erdos_renyi(n: usize, p: f64, seed: u64) -> CoreResult<Self> {
-        Ok(PyGraph { inner: Graph::erdos_renyi(n, p, seed)? })
+        Ok(PyGraph {
+            inner: Graph::erdos_renyi(n, p, seed)?,
+        })
     }
 
     /// A uniformly drawn simple ``d``-regular graph.
     #[staticmethod]
     #[pyo3(signature = (n, d, seed = 0))]
     fn random_regular(n: usize, d: usize, seed: u64) -> CoreResult<Self> {
-        Ok(PyGraph { inner: Graph::random_regular(n, d, seed)? })
+        Ok(PyGraph {
+            inner: Graph::random_regular(n, d, seed)?,
+        })
     }
 
     /// Watts–Strogatz: a ring with ``k`` neighbours per side, edges rewired
@@ -218,7 +290,9 @@ impl PyGraph {
     #[staticmethod]
     #[pyo3(signature = (n, k, beta, seed = 0))]
     fn watts_strogatz(n: usize, k: usize, beta: f64, seed: u64) -> CoreResult<Self> {
-        Ok(PyGraph { inner: Graph::watts_strogatz(n, k, beta, seed)? })
+        Ok(PyGraph {
+            inner: Graph::watts_strogatz(n, k, beta, seed)?,
+        })
     }
 
     /// Number of agents.
@@ -306,7 +380,11 @@ impl PyGraph {
             "Graph(n={}, num_edges={}, directed={})",
             self.inner.n(),
             self.inner.num_edges(),
-            if self.inner.directed() { "True" } else { "False" }
+            if self.inner.directed() {
+                "True"
+            } else {
+                "False"
+            }
         )
     }
 
@@ -318,7 +396,8 @@ impl PyGraph {
 
 impl PyGraph {
     pub fn from_json(s: &str) -> PyResult<Self> {
-        Ok(PyGraph { inner: from_json(s)? })
+        Ok(PyGraph {
+            inner: from_json(s)?,
+        })
     }
 }
-

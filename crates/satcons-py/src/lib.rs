@@ -34,18 +34,20 @@ mod _satcons {
     #[pymodule_export]
     use super::_unpickle;
     #[pymodule_export]
-    use crate::error::{GraphError, OptionError, SatconsError, SaturationError, ScenarioError, StateError};
+    use crate::error::{
+        GraphError, OptionError, SatconsError, SaturationError, ScenarioError, StateError,
+    };
     #[pymodule_export]
     use crate::graph::PyGraph;
     #[pymodule_export]
     use crate::model::{PyDouble, PySingle};
     #[pymodule_export]
     use crate::run::{
-        PyDense, _decision_quantity, _default_locate_kinks, _dense_from_parts, _load_scenario, _predict, _simulate, _spread, _sweep,
-        _validate_scenario,
+        _decision_quantity, _default_locate_kinks, _dense_from_parts, _load_scenario, _predict,
+        _simulate, _spread, _sweep, _validate_scenario, PyDense,
     };
     #[pymodule_export]
     use crate::saturation::{PyAsymmetricSaturation, PyIdentity, PySaturation, PySmoothSaturation};
     #[pymodule_export]
-    use crate::schedule::{PyConst, PySegment, PySchedule, PySine};
+    use crate::schedule::{PyConst, PySchedule, PySegment, PySine};
 }

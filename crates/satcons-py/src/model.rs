@@ -11,10 +11,20 @@ use crate::graph::PyGraph;
 use crate::saturation::{saturation_of, saturation_to_py};
 use crate::schedule::PySchedule;
 
-fn rhs_of<'py>(py: Python<'py>, m: &Model, t: f64, x: &PyReadonlyArray1<'_, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+fn rhs_of<'py>(
+    py: Python<'py>,
+    m: &Model,
+    t: f64,
+    x: &PyReadonlyArray1<'_, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let x = vec1("x", x)?;
     if x.len() != m.dim() {
-        return Err(PyCoreError(satcons_core::Error::LengthMismatch { what: "x", got: x.len(), expected: m.dim() }).into());
+        return Err(PyCoreError(satcons_core::Error::LengthMismatch {
+            what: "x",
+            got: x.len(),
+            expected: m.dim(),
+        })
+        .into());
     }
     let mut dx = vec![0.0; x.len()];
     m.rhs(t, &x, &mut dx);
@@ -41,17 +51,32 @@ macro_rules! model_common {
                 saturation_to_py(py, self.inner.saturation())
             }
             /// The right-hand side ``f(t, x)`` (for use with other solvers).
-            fn rhs<'py>(&self, py: Python<'py>, t: f64, x: PyReadonlyArray1<'_, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+            fn rhs<'py>(
+                &self,
+                py: Python<'py>,
+                t: f64,
+                x: PyReadonlyArray1<'_, f64>,
+            ) -> PyResult<Bound<'py, PyArray1<f64>>> {
                 rhs_of(py, &self.inner, t, &x)
             }
             /// Segment boundaries strictly inside ``(t0, t1)``.
-            fn breakpoints<'py>(&self, py: Python<'py>, t0: f64, t1: f64) -> Bound<'py, PyArray1<f64>> {
+            fn breakpoints<'py>(
+                &self,
+                py: Python<'py>,
+                t0: f64,
+                t1: f64,
+            ) -> Bound<'py, PyArray1<f64>> {
                 PyArray1::from_vec(py, self.inner.breakpoints(t0, t1))
             }
             fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-                other.cast::<$ty>().is_ok_and(|o| o.get().inner == self.inner)
+                other
+                    .cast::<$ty>()
+                    .is_ok_and(|o| o.get().inner == self.inner)
             }
-            fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+            fn __reduce__<'py>(
+                &self,
+                py: Python<'py>,
+            ) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
                 let f = py.import("satcons._satcons")?.getattr("_unpickle")?;
                 Ok((f, ($name.into(), to_json(&self.inner)?)))
             }
@@ -91,7 +116,9 @@ impl PySingle {
     /// The graph, or the schedule.
     #[getter]
     fn topology(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        let Model::Single(m) = &self.inner else { unreachable!() };
+        let Model::Single(m) = &self.inner else {
+            unreachable!()
+        };
         Ok(match m.topology() {
             Topology::Fixed(g) => Py::new(py, PyGraph { inner: g.clone() })?.into_any(),
             Topology::Switching(s) => Py::new(py, PySchedule { inner: s.clone() })?.into_any(),
@@ -100,12 +127,16 @@ impl PySingle {
 
     /// Weights ``p`` of the invariant ``p . x`` (``None`` when there is none).
     fn invariant_weights<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        let Model::Single(m) = &self.inner else { unreachable!() };
+        let Model::Single(m) = &self.inner else {
+            unreachable!()
+        };
         m.invariant_weights().map(|p| PyArray1::from_slice(py, p))
     }
 
     fn __repr__(&self) -> String {
-        let Model::Single(m) = &self.inner else { unreachable!() };
+        let Model::Single(m) = &self.inner else {
+            unreachable!()
+        };
         let top = match m.topology() {
             Topology::Fixed(g) => format!("Graph(n={}, directed={})", g.n(), g.directed()),
             Topology::Switching(s) => format!("Schedule(n={})", s.n()),
@@ -137,12 +168,18 @@ impl PyDouble {
     /// The graph.
     #[getter]
     fn topology(&self) -> PyGraph {
-        let Model::Double(m) = &self.inner else { unreachable!() };
-        PyGraph { inner: m.graph().clone() }
+        let Model::Double(m) = &self.inner else {
+            unreachable!()
+        };
+        PyGraph {
+            inner: m.graph().clone(),
+        }
     }
 
     fn __repr__(&self) -> String {
-        let Model::Double(m) = &self.inner else { unreachable!() };
+        let Model::Double(m) = &self.inner else {
+            unreachable!()
+        };
         format!("DoubleIntegrator(Graph(n={}), {:?})", m.n(), m.saturation())
     }
 }

@@ -34,7 +34,9 @@ impl PyDense {
             return Ok(PyArray1::from_vec(py, v).into_any());
         }
         let np = py.import("numpy")?;
-        let ts: PyReadonlyArray1<'_, f64> = np.call_method1("ascontiguousarray", (t, "float64"))?.extract()?;
+        let ts: PyReadonlyArray1<'_, f64> = np
+            .call_method1("ascontiguousarray", (t, "float64"))?
+            .extract()?;
         let ts = vec1("t", &ts)?;
         let mut out = vec![0.0; ts.len() * dim];
         for (k, &tk) in ts.iter().enumerate() {
@@ -51,8 +53,16 @@ impl PyDense {
         self.inner.span()
     }
 
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (usize, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>))> {
-        let f = py.import("satcons._satcons")?.getattr("_dense_from_parts")?;
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (usize, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>),
+    )> {
+        let f = py
+            .import("satcons._satcons")?
+            .getattr("_dense_from_parts")?;
         let t = PyArray1::from_slice(py, self.inner.times());
         let c = PyArray1::from_slice(py, self.inner.coefficients());
         Ok((f, (self.inner.dim(), t, c)))
@@ -61,8 +71,13 @@ impl PyDense {
 
 /// Rebuilds a pickled `DenseSolution`.
 #[pyfunction]
-pub fn _dense_from_parts(dim: usize, t: PyReadonlyArray1<'_, f64>, coeffs: PyReadonlyArray1<'_, f64>) -> PyResult<PyDense> {
-    let inner = DenseOutput::from_parts(dim, vec1("t", &t)?, vec1("coeffs", &coeffs)?).map_err(PyCoreError::from)?;
+pub fn _dense_from_parts(
+    dim: usize,
+    t: PyReadonlyArray1<'_, f64>,
+    coeffs: PyReadonlyArray1<'_, f64>,
+) -> PyResult<PyDense> {
+    let inner = DenseOutput::from_parts(dim, vec1("t", &t)?, vec1("coeffs", &coeffs)?)
+        .map_err(PyCoreError::from)?;
     Ok(PyDense { inner })
 }
 
@@ -109,7 +124,9 @@ pub fn _simulate<'py>(
         memory_budget: memory_budget.unwrap_or(d.memory_budget),
         ..d
     };
-    let sol = py.detach(|| solve(m, (t0, t1), &x0, &opts)).map_err(PyCoreError::from)?;
+    let sol = py
+        .detach(|| solve(m, (t0, t1), &x0, &opts))
+        .map_err(PyCoreError::from)?;
     let out = PyDict::new(py);
     let k = sol.t.len();
     let dim = sol.dim;
@@ -142,7 +159,11 @@ pub fn _simulate<'py>(
 
 /// What the theory predicts; the Python `satcons.predict` wraps this.
 #[pyfunction]
-pub fn _predict<'py>(py: Python<'py>, model: &Bound<'py, PyAny>, x0: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
+pub fn _predict<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    x0: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyDict>> {
     let m = model_of(model)?;
     let x0 = vec1("x0", &x0)?;
     let p = predict(m, &x0).map_err(PyCoreError::from)?;
@@ -161,7 +182,11 @@ pub fn _spread(model: &Bound<'_, PyAny>, x: PyReadonlyArray1<'_, f64>) -> PyResu
     let m = model_of(model)?;
     let x = vec1("x", &x)?;
     if x.len() != m.dim() {
-        return Err(satcons_err(format!("state has length {}, the model has {} states", x.len(), m.dim())));
+        return Err(satcons_err(format!(
+            "state has length {}, the model has {} states",
+            x.len(),
+            m.dim()
+        )));
     }
     Ok(spread(m, &x))
 }
@@ -169,11 +194,18 @@ pub fn _spread(model: &Bound<'_, PyAny>, x: PyReadonlyArray1<'_, f64>) -> PyResu
 /// `p . x` (single integrators; `mean x` when undirected) or `mean v`
 /// (double integrators) at `x`: what the decision value refers to.
 #[pyfunction]
-pub fn _decision_quantity(model: &Bound<'_, PyAny>, x: PyReadonlyArray1<'_, f64>) -> PyResult<Option<f64>> {
+pub fn _decision_quantity(
+    model: &Bound<'_, PyAny>,
+    x: PyReadonlyArray1<'_, f64>,
+) -> PyResult<Option<f64>> {
     let m = model_of(model)?;
     let x = vec1("x", &x)?;
     if x.len() != m.dim() {
-        return Err(satcons_err(format!("state has length {}, the model has {} states", x.len(), m.dim())));
+        return Err(satcons_err(format!(
+            "state has length {}, the model has {} states",
+            x.len(),
+            m.dim()
+        )));
     }
     Ok(decision_quantity(m, &x))
 }
@@ -200,7 +232,10 @@ pub fn _sweep<'py>(
     let m = model_of(model)?;
     let (rows, cols, data) = vec2("x0s", &x0s)?;
     if cols != m.dim() {
-        return Err(satcons_err(format!("x0s has {cols} columns, the model has {} states", m.dim())));
+        return Err(satcons_err(format!(
+            "x0s has {cols} columns, the model has {} states",
+            m.dim()
+        )));
     }
     let d = Options::default();
     let bo = BatchOptions {
@@ -218,7 +253,8 @@ pub fn _sweep<'py>(
     let done = AtomicUsize::new(0);
     let mut interrupted = false;
     let result = std::thread::scope(|s| -> PyResult<_> {
-        let handle = s.spawn(|| run_batch_with(m, &data, (t0, t1), &bo, Some(&cancel), Some(&done)));
+        let handle =
+            s.spawn(|| run_batch_with(m, &data, (t0, t1), &bo, Some(&cancel), Some(&done)));
         while !handle.is_finished() {
             py.detach(|| std::thread::sleep(Duration::from_millis(20)));
             if py.check_signals().is_err() {
@@ -229,7 +265,9 @@ pub fn _sweep<'py>(
                 cb.call1((done.load(Ordering::Relaxed),))?;
             }
         }
-        Ok(handle.join().map_err(|_| satcons_err("a sweep worker panicked"))?)
+        Ok(handle
+            .join()
+            .map_err(|_| satcons_err("a sweep worker panicked"))?)
     })?;
     let runs = result.map_err(PyCoreError::from)?;
     if let Some(cb) = &progress {
@@ -239,30 +277,65 @@ pub fn _sweep<'py>(
     let col = |f: &dyn Fn(&satcons_core::batch::RunSummary) -> f64| -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, runs.iter().map(f).collect())
     };
-    let final_states: Vec<f64> = runs.iter().flat_map(|r| r.final_state.iter().copied()).collect();
+    let final_states: Vec<f64> = runs
+        .iter()
+        .flat_map(|r| r.final_state.iter().copied())
+        .collect();
     out.set_item("final", array2(py, final_states, rows, cols)?)?;
     out.set_item("t_final", col(&|r| r.t_final))?;
-    out.set_item("consensus", PyArray1::from_vec(py, runs.iter().map(|r| r.consensus).collect::<Vec<bool>>()))?;
+    out.set_item(
+        "consensus",
+        PyArray1::from_vec(py, runs.iter().map(|r| r.consensus).collect::<Vec<bool>>()),
+    )?;
     // Predictions: 1 consensus, 0 none, -1 the theory does not say.
     out.set_item(
         "predicted",
-        PyArray1::from_vec(py, runs.iter().map(|r| r.predicted.map_or(-1i8, |p| p as i8)).collect::<Vec<i8>>()),
+        PyArray1::from_vec(
+            py,
+            runs.iter()
+                .map(|r| r.predicted.map_or(-1i8, |p| p as i8))
+                .collect::<Vec<i8>>(),
+        ),
     )?;
     out.set_item("decision_value", col(&|r| r.decision_value))?;
-    out.set_item("time_to_consensus", col(&|r| r.time_to_consensus.unwrap_or(f64::NAN)))?;
-    out.set_item("nfev", PyArray1::from_vec(py, runs.iter().map(|r| r.nfev as i64).collect::<Vec<i64>>()))?;
-    out.set_item("naccept", PyArray1::from_vec(py, runs.iter().map(|r| r.naccept as i64).collect::<Vec<i64>>()))?;
-    out.set_item("nreject", PyArray1::from_vec(py, runs.iter().map(|r| r.nreject as i64).collect::<Vec<i64>>()))?;
+    out.set_item(
+        "time_to_consensus",
+        col(&|r| r.time_to_consensus.unwrap_or(f64::NAN)),
+    )?;
+    out.set_item(
+        "nfev",
+        PyArray1::from_vec(py, runs.iter().map(|r| r.nfev as i64).collect::<Vec<i64>>()),
+    )?;
+    out.set_item(
+        "naccept",
+        PyArray1::from_vec(
+            py,
+            runs.iter().map(|r| r.naccept as i64).collect::<Vec<i64>>(),
+        ),
+    )?;
+    out.set_item(
+        "nreject",
+        PyArray1::from_vec(
+            py,
+            runs.iter().map(|r| r.nreject as i64).collect::<Vec<i64>>(),
+        ),
+    )?;
     out.set_item("max_linear_drift", col(&|r| r.max_linear_drift))?;
     out.set_item("storage_increase", col(&|r| r.storage_increase))?;
-    out.set_item("status", runs.iter().map(|r| r.status).collect::<Vec<&str>>())?;
+    out.set_item(
+        "status",
+        runs.iter().map(|r| r.status).collect::<Vec<&str>>(),
+    )?;
     out.set_item("interrupted", interrupted)?;
     Ok(out)
 }
 
 /// Loads a scenario file into the pieces `satcons run` needs.
 #[pyfunction]
-pub fn _load_scenario<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Bound<'py, PyDict>> {
+pub fn _load_scenario<'py>(
+    py: Python<'py>,
+    path: std::path::PathBuf,
+) -> PyResult<Bound<'py, PyDict>> {
     let s = CoreResult::from(Scenario::load(&path).map_err(Into::into))?;
     let out = PyDict::new(py);
     out.set_item("name", &s.name)?;
@@ -278,7 +351,10 @@ pub fn _load_scenario<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResul
     o.set_item("locate_kinks", s.options.locate_kinks)?;
     o.set_item("steady_tol", s.options.steady_tol)?;
     o.set_item("max_step", s.options.max_step)?;
-    o.set_item("t_eval", s.options.t_eval.map(|t| PyArray1::from_vec(py, t)))?;
+    o.set_item(
+        "t_eval",
+        s.options.t_eval.map(|t| PyArray1::from_vec(py, t)),
+    )?;
     out.set_item("options", o)?;
     let w = PyDict::new(py);
     w.set_item("n_points", s.output.n_points)?;

@@ -13,7 +13,11 @@ fn levels_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Levels> {
     }
     obj.extract::<Vec<f64>>()
         .map(Levels::PerAgent)
-        .map_err(|_| SaturationError::new_err(format!("{name} must be a number or a 1-D sequence of numbers, got {obj}")))
+        .map_err(|_| {
+            SaturationError::new_err(format!(
+                "{name} must be a number or a 1-D sequence of numbers, got {obj}"
+            ))
+        })
 }
 
 fn levels_to_py(py: Python<'_>, l: &Levels) -> Py<PyAny> {
@@ -35,7 +39,9 @@ fn map_values<'py>(
         let i = agent.unwrap_or(0);
         if let Some(n) = sat.agents() {
             if i >= n {
-                return Err(satcons_err(format!("agent {i} is out of range for {n} levels")));
+                return Err(satcons_err(format!(
+                    "agent {i} is out of range for {n} levels"
+                )));
             }
         }
         return Ok(f(i, v).into_pyobject(py)?.into_any().unbind());
@@ -45,10 +51,15 @@ fn map_values<'py>(
         .call_method1("ascontiguousarray", (x, "float64"))?
         .extract()
         .map_err(|_| satcons_err("x must be a number or a 1-D array"))?;
-    let xs = arr.as_slice().map_err(|_| satcons_err("x must be contiguous"))?;
+    let xs = arr
+        .as_slice()
+        .map_err(|_| satcons_err("x must be contiguous"))?;
     if let Some(n) = sat.agents() {
         if xs.len() != n {
-            return Err(satcons_err(format!("x has length {}, the saturation has {n} agents", xs.len())));
+            return Err(satcons_err(format!(
+                "x has length {}, the saturation has {n} agents",
+                xs.len()
+            )));
         }
     }
     let out: Vec<f64> = if sat.is_homogeneous() {
@@ -65,14 +76,26 @@ macro_rules! nonlinearity_methods {
         impl $ty {
             /// ``sigma(x)``: a number (of ``agent``, default 0) or a 1-D array (one entry per agent).
             #[pyo3(signature = (x, agent = None))]
-            fn __call__(&self, py: Python<'_>, x: &Bound<'_, PyAny>, agent: Option<usize>) -> PyResult<Py<PyAny>> {
+            fn __call__(
+                &self,
+                py: Python<'_>,
+                x: &Bound<'_, PyAny>,
+                agent: Option<usize>,
+            ) -> PyResult<Py<PyAny>> {
                 map_values(py, &self.inner, x, agent, |i, v| self.inner.value(i, v))
             }
 
             /// ``Phi(x) = int_0^x sigma``, in closed form; same arguments as calling.
             #[pyo3(signature = (x, agent = None))]
-            fn antiderivative(&self, py: Python<'_>, x: &Bound<'_, PyAny>, agent: Option<usize>) -> PyResult<Py<PyAny>> {
-                map_values(py, &self.inner, x, agent, |i, v| self.inner.antiderivative(i, v))
+            fn antiderivative(
+                &self,
+                py: Python<'_>,
+                x: &Bound<'_, PyAny>,
+                agent: Option<usize>,
+            ) -> PyResult<Py<PyAny>> {
+                map_values(py, &self.inner, x, agent, |i, v| {
+                    self.inner.antiderivative(i, v)
+                })
             }
 
             /// Points where ``sigma`` of ``agent`` is not differentiable.
@@ -107,10 +130,15 @@ macro_rules! nonlinearity_methods {
             }
 
             fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-                other.cast::<$ty>().is_ok_and(|o| o.get().inner == self.inner)
+                other
+                    .cast::<$ty>()
+                    .is_ok_and(|o| o.get().inner == self.inner)
             }
 
-            fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+            fn __reduce__<'py>(
+                &self,
+                py: Python<'py>,
+            ) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
                 let f = py.import("satcons._satcons")?.getattr("_unpickle")?;
                 Ok((f, ($name.into(), to_json(&self.inner)?)))
             }
@@ -147,8 +175,12 @@ impl PySaturation {
     }
     fn __repr__(&self) -> String {
         match &self.inner {
-            Saturation::Symmetric { levels: Levels::Uniform(s) } => format!("Saturation({s})"),
-            Saturation::Symmetric { levels: Levels::PerAgent(v) } => format!("Saturation({v:?})"),
+            Saturation::Symmetric {
+                levels: Levels::Uniform(s),
+            } => format!("Saturation({s})"),
+            Saturation::Symmetric {
+                levels: Levels::PerAgent(v),
+            } => format!("Saturation({v:?})"),
             _ => unreachable!(),
         }
     }
@@ -168,7 +200,8 @@ pub struct PyAsymmetricSaturation {
 impl PyAsymmetricSaturation {
     #[new]
     fn new(lo: &Bound<'_, PyAny>, hi: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let inner = Saturation::asymmetric(levels_of("lo", lo)?, levels_of("hi", hi)?).map_err(PyCoreError::from)?;
+        let inner = Saturation::asymmetric(levels_of("lo", lo)?, levels_of("hi", hi)?)
+            .map_err(PyCoreError::from)?;
         Ok(PyAsymmetricSaturation { inner })
     }
     fn __repr__(&self) -> String {
@@ -218,7 +251,9 @@ pub struct PyIdentity {
 impl PyIdentity {
     #[new]
     fn new() -> Self {
-        PyIdentity { inner: Saturation::Identity }
+        PyIdentity {
+            inner: Saturation::Identity,
+        }
     }
     fn __repr__(&self) -> String {
         "Identity()".into()

@@ -66,13 +66,21 @@ impl PySine {
     #[new]
     #[pyo3(signature = (offset, amplitude, omega = 1.0, phase = 0.0))]
     fn new(offset: f64, amplitude: f64, omega: f64, phase: f64) -> Self {
-        PySine { offset, amplitude, omega, phase }
+        PySine {
+            offset,
+            amplitude,
+            omega,
+            phase,
+        }
     }
     fn __call__(&self, t: f64) -> f64 {
         self.law().at(t)
     }
     fn __repr__(&self) -> String {
-        format!("Sine({}, {}, omega={}, phase={})", self.offset, self.amplitude, self.omega, self.phase)
+        format!(
+            "Sine({}, {}, omega={}, phase={})",
+            self.offset, self.amplitude, self.omega, self.phase
+        )
     }
     fn __getnewargs__(&self) -> (f64, f64, f64, f64) {
         (self.offset, self.amplitude, self.omega, self.phase)
@@ -89,15 +97,29 @@ fn law_of(obj: &Bound<'_, PyAny>) -> PyResult<WeightLaw> {
     if let Ok(a) = obj.extract::<f64>() {
         return Ok(WeightLaw::Const { a });
     }
-    Err(satcons_err(format!("a weight must be a number, sc.Const or sc.Sine, got {obj}")))
+    Err(satcons_err(format!(
+        "a weight must be a number, sc.Const or sc.Sine, got {obj}"
+    )))
 }
 
 fn law_to_py(py: Python<'_>, law: WeightLaw) -> PyResult<Py<PyAny>> {
     Ok(match law {
         WeightLaw::Const { a } => Py::new(py, PyConst { a })?.into_any(),
-        WeightLaw::Sine { offset, amplitude, omega, phase } => {
-            Py::new(py, PySine { offset, amplitude, omega, phase })?.into_any()
-        }
+        WeightLaw::Sine {
+            offset,
+            amplitude,
+            omega,
+            phase,
+        } => Py::new(
+            py,
+            PySine {
+                offset,
+                amplitude,
+                omega,
+                phase,
+            },
+        )?
+        .into_any(),
     })
 }
 
@@ -123,7 +145,12 @@ impl PySegment {
                 .map_err(|_| satcons_err(format!("edges[{k}] must be (i, j, weight), got {e}")))?;
             out.push((i, j, law_of(&w)?));
         }
-        Ok(PySegment { inner: Segment { duration, edges: out } })
+        Ok(PySegment {
+            inner: Segment {
+                duration,
+                edges: out,
+            },
+        })
     }
     #[getter]
     fn duration(&self) -> f64 {
@@ -131,10 +158,18 @@ impl PySegment {
     }
     #[getter]
     fn edges(&self, py: Python<'_>) -> PyResult<Vec<(usize, usize, Py<PyAny>)>> {
-        self.inner.edges.iter().map(|&(i, j, l)| Ok((i, j, law_to_py(py, l)?))).collect()
+        self.inner
+            .edges
+            .iter()
+            .map(|&(i, j, l)| Ok((i, j, law_to_py(py, l)?)))
+            .collect()
     }
     fn __repr__(&self) -> String {
-        format!("Segment({}, {} edges)", self.inner.duration, self.inner.edges.len())
+        format!(
+            "Segment({}, {} edges)",
+            self.inner.duration,
+            self.inner.edges.len()
+        )
     }
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
         let f = py.import("satcons._satcons")?.getattr("_unpickle")?;
@@ -165,13 +200,17 @@ impl PySchedule {
     #[pyo3(signature = (n, segments, period = false))]
     fn new(n: usize, segments: Vec<PyRef<'_, PySegment>>, period: bool) -> CoreResult<Self> {
         let segs = segments.iter().map(|s| s.inner.clone()).collect();
-        Ok(PySchedule { inner: Schedule::new(n, segs, period)? })
+        Ok(PySchedule {
+            inner: Schedule::new(n, segs, period)?,
+        })
     }
 
     /// The paper's Section 6.2 schedule.
     #[staticmethod]
     fn paper_section_6_2() -> Self {
-        PySchedule { inner: Schedule::paper_section_6_2() }
+        PySchedule {
+            inner: Schedule::paper_section_6_2(),
+        }
     }
 
     /// Number of agents.
@@ -195,7 +234,11 @@ impl PySchedule {
     /// The segments.
     #[getter]
     fn segments(&self) -> Vec<PySegment> {
-        self.inner.segments().iter().map(|s| PySegment { inner: s.clone() }).collect()
+        self.inner
+            .segments()
+            .iter()
+            .map(|s| PySegment { inner: s.clone() })
+            .collect()
     }
 
     /// Segment boundaries strictly inside ``(t0, t1)``.
@@ -215,7 +258,12 @@ impl PySchedule {
 
     /// The edges ``(i, j, weight)`` active at time ``t``.
     fn active_edges(&self, t: f64) -> Vec<(usize, usize, f64)> {
-        self.inner.segment_at(t).edges.iter().map(|&(i, j, l)| (i, j, l.at(t))).collect()
+        self.inner
+            .segment_at(t)
+            .edges
+            .iter()
+            .map(|&(i, j, l)| (i, j, l.at(t)))
+            .collect()
     }
 
     fn __repr__(&self) -> String {
@@ -223,7 +271,11 @@ impl PySchedule {
             "Schedule(n={}, {} segments, period={})",
             self.inner.n(),
             self.inner.segments().len(),
-            if self.inner.periodic() { "True" } else { "False" }
+            if self.inner.periodic() {
+                "True"
+            } else {
+                "False"
+            }
         )
     }
 
@@ -235,12 +287,16 @@ impl PySchedule {
 
 impl PySchedule {
     pub fn from_json(s: &str) -> PyResult<Self> {
-        Ok(PySchedule { inner: from_json(s)? })
+        Ok(PySchedule {
+            inner: from_json(s)?,
+        })
     }
 }
 
 impl PySegment {
     pub fn from_json(s: &str) -> PyResult<Self> {
-        Ok(PySegment { inner: from_json(s)? })
+        Ok(PySegment {
+            inner: from_json(s)?,
+        })
     }
 }

@@ -150,7 +150,9 @@ impl DenseOutput {
             )));
         }
         if t.windows(2).any(|w| !(w[1] >= w[0])) {
-            return Err(Error::BadShape("dense output times must not decrease".into()));
+            return Err(Error::BadShape(
+                "dense output times must not decrease".into(),
+            ));
         }
         Ok(DenseOutput { dim, t, coeffs })
     }
