@@ -195,7 +195,7 @@ pub fn run_batch_with(
     progress: Option<&AtomicUsize>,
 ) -> Result<Vec<RunSummary>> {
     let dim = model.dim();
-    if x0s.len() % dim != 0 {
+    if !x0s.len().is_multiple_of(dim) {
         return Err(Error::BadShape(format!(
             "x0s has {} entries, not a multiple of the state dimension {dim}",
             x0s.len()

@@ -44,7 +44,7 @@ impl PyDense {
                 .interpolate_into(tk, &mut out[k * dim..(k + 1) * dim])
                 .map_err(PyCoreError::from)?;
         }
-        Ok(array2(py, out, ts.len(), dim)?.getattr("T")?)
+        array2(py, out, ts.len(), dim)?.getattr("T")
     }
 
     /// ``(t_min, t_max)`` covered.
@@ -53,13 +53,7 @@ impl PyDense {
         self.inner.span()
     }
 
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(
-        Bound<'py, PyAny>,
-        (usize, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>),
-    )> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         let f = py
             .import("satcons._satcons")?
             .getattr("_dense_from_parts")?;
@@ -68,6 +62,12 @@ impl PyDense {
         Ok((f, (self.inner.dim(), t, c)))
     }
 }
+
+/// What `DenseSolution.__reduce__` returns: the rebuilder and its arguments.
+type Reduced<'py> = (
+    Bound<'py, PyAny>,
+    (usize, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>),
+);
 
 /// Rebuilds a pickled `DenseSolution`.
 #[pyfunction]
@@ -265,9 +265,9 @@ pub fn _sweep<'py>(
                 cb.call1((done.load(Ordering::Relaxed),))?;
             }
         }
-        Ok(handle
+        handle
             .join()
-            .map_err(|_| satcons_err("a sweep worker panicked"))?)
+            .map_err(|_| satcons_err("a sweep worker panicked"))
     })?;
     let runs = result.map_err(PyCoreError::from)?;
     if let Some(cb) = &progress {

@@ -1,0 +1,124 @@
+//! criterion benches: the RHS kernel and one Dormand–Prince step by network
+//! size, the small-case whole solve against ode_solvers on the identical RHS,
+//! and the machine's triad bandwidth measured in the same run.
+//!
+//! `cargo bench -p satcons-benches` (numbers in benches/README.md).
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use ode_solvers::{DVector, Dopri5, OutputType, System};
+use satcons_benches::{fixed_steps, regular_case, small_case};
+use satcons_core::model::SingleIntegrator;
+use satcons_core::ode::{solve, OdeSystem, Options};
+
+const SIZES: [usize; 3] = [10_000, 100_000, 1_000_000];
+
+fn rhs(c: &mut Criterion) {
+    let mut g = c.benchmark_group("rhs");
+    g.sample_size(20).measurement_time(Duration::from_secs(3));
+    for n in SIZES {
+        let (m, x) = regular_case(n);
+        let mut dx = vec![0.0; n];
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| m.rhs(0.0, black_box(&x), black_box(&mut dx)))
+        });
+    }
+}
+
+fn dp5_step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("dp5_step_x10");
+    g.sample_size(10).measurement_time(Duration::from_secs(4));
+    for n in SIZES {
+        let (m, x) = regular_case(n);
+        let opts = fixed_steps(0.02, 0.2);
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| solve(&m, (0.0, 0.2), black_box(&x), &opts).expect("valid run"))
+        });
+    }
+}
+
+/// ode_solvers' view of the same model: the identical right-hand side.
+struct Adapter<'a>(&'a SingleIntegrator);
+
+impl System<f64, DVector<f64>> for Adapter<'_> {
+    fn system(&self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
+        self.0.rhs(t, y.as_slice(), dy.as_mut_slice());
+    }
+}
+
+fn small(c: &mut Criterion) {
+    let (m, x0) = small_case();
+    let (rtol, atol, t1) = (1e-6, 1e-9, 50.0);
+    let opts = Options {
+        rtol,
+        atol,
+        t_eval: Some(vec![t1]),
+        ..Options::default()
+    };
+    let kinks = Options {
+        locate_kinks: true,
+        ..opts.clone()
+    };
+    let sol = solve(&m, (0.0, t1), &x0, &opts).expect("valid run");
+    println!("small case: satcons nfev = {}", sol.stats.nfev);
+    let mut g = c.benchmark_group("small_case");
+    g.bench_function("satcons", |b| {
+        b.iter(|| solve(&m, (0.0, t1), black_box(&x0), &opts).expect("valid run"))
+    });
+    g.bench_function("satcons_kinks", |b| {
+        b.iter(|| solve(&m, (0.0, t1), black_box(&x0), &kinks).expect("valid run"))
+    });
+    g.bench_function("ode_solvers_dopri5", |b| {
+        b.iter(|| {
+            let mut s = Dopri5::from_param(
+                Adapter(&m),
+                0.0,
+                t1,
+                t1,
+                DVector::from_column_slice(black_box(&x0)),
+                rtol,
+                atol,
+                0.9,
+                0.04,
+                0.2,
+                10.0,
+                t1,
+                0.0,
+                100_000,
+                1000,
+                OutputType::Sparse,
+            );
+            let stats = s.integrate().expect("valid run");
+            black_box((stats.num_eval, s.y_out().last().map(|y| y[0])))
+        })
+    });
+    let mut dx = vec![0.0; 50];
+    g.bench_function("one_rhs", |b| {
+        b.iter(|| m.rhs(0.0, black_box(&x0), black_box(&mut dx)))
+    });
+}
+
+fn triad(c: &mut Criterion) {
+    let mut g = c.benchmark_group("triad");
+    g.sample_size(10).measurement_time(Duration::from_secs(3));
+    for n in [100_000usize, 1_000_000, 10_000_000] {
+        let (mut a, b, d) = (vec![0.0f64; n], vec![1.0f64; n], vec![2.0f64; n]);
+        // Bytes moved: read b and d, write a (plus its write-allocate read).
+        g.throughput(Throughput::Bytes(32 * n as u64));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |bch, _| {
+            bch.iter(|| {
+                for ((ai, bi), di) in a.iter_mut().zip(&b).zip(&d) {
+                    *ai = bi + 3.0 * di;
+                }
+                black_box(&a);
+            })
+        });
+    }
+}
+
+criterion_group!(benches, small, rhs, dp5_step, triad);
+criterion_main!(benches);
