@@ -37,7 +37,7 @@ def levels(draw, n):
     return draw(st.sampled_from([0.0, -1.0, math.nan, [1.0, -2.0], "s"]))
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(edge_lists())
 def test_graph_construction_only_raises_satcons_errors(case):
     n, edges, directed = case
@@ -50,7 +50,7 @@ def test_graph_construction_only_raises_satcons_errors(case):
     np.testing.assert_allclose(L.sum(axis=1), 0, atol=1e-12)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_simulate_and_predict_only_raise_satcons_errors(data):
     n = data.draw(st.integers(2, 7))
@@ -76,8 +76,8 @@ def test_simulate_and_predict_only_raise_satcons_errors(data):
     assert res.t_final <= t1
     if res.success:
         assert res.invariants["sum x"] < 1e-12
-        if "storage increase" in res.invariants:
-            assert res.invariants["storage increase"] <= 1e-6 * (1 + abs(float(np.sum(np.abs(x0)))) ** 2)
+        # The storage function may rise by no more than the local error allows.
+        scale = 1.0 + float(np.sum(np.square(np.asarray(x0, dtype=float))))
+        assert res.invariants.get("storage increase", 0.0) <= 10 * rtol * scale
     if p.theorem is not None:
-        assert p.decision_value == np.mean(np.asarray(x0, dtype=float)) or abs(
-            p.decision_value - np.mean(x0)) < 1e-12
+        assert abs(p.decision_value - float(np.mean(x0))) < 1e-12

@@ -27,8 +27,11 @@
 
 pub mod batch;
 pub mod error;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod graph;
 pub mod invariants;
+pub mod kernel;
 pub mod model;
 pub mod ode;
 pub mod rng;

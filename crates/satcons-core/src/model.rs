@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::graph::Graph;
+use crate::kernel::Kernel;
 use crate::ode::{LinearInvariant, OdeSystem};
 use crate::saturation::Saturation;
 use crate::schedule::Schedule;
@@ -35,27 +36,24 @@ fn with_scratch<R>(n: usize, f: impl FnOnce(&mut [f64]) -> R) -> R {
     })
 }
 
-/// `out_i = sum_j a_ij z_j - d_i z_i` over the CSR rows of `g`.
-#[inline]
-fn laplacian_apply(g: &Graph, z: &[f64], out: &mut [f64]) {
-    let a = g.adjacency();
-    let (offsets, cols, vals) = (a.row_offsets(), a.col_indices(), a.values());
-    let deg = g.degrees();
-    for i in 0..out.len() {
-        let mut acc = 0.0;
-        for k in offsets[i]..offsets[i + 1] {
-            acc += vals[k] * z[cols[k]];
-        }
-        out[i] = acc - deg[i] * z[i];
-    }
-}
-
 /// `sum_ij a_ij (u_i - u_j)(z_i - z_j)` over the adjacency.
 fn pair_sum(g: &Graph, u: &[f64], z: &[f64]) -> f64 {
     g.adjacency()
         .triplet_iter()
         .map(|(i, j, &w)| w * (u[i] - u[j]) * (z[i] - z[j]))
         .sum()
+}
+
+/// The kernel indexes agents with `u32`.
+fn check_kernel_size(n: usize) -> Result<()> {
+    if n > u32::MAX as usize {
+        return Err(Error::TooLarge {
+            what: "a model",
+            n,
+            limit: u32::MAX as usize,
+        });
+    }
+    Ok(())
 }
 
 /// Who talks to whom: one graph for all time, or a schedule.
@@ -97,6 +95,8 @@ pub struct SingleIntegrator {
     sat: Saturation,
     /// Weights of the linear invariant `p . x`, where one exists.
     p: Option<Vec<f64>>,
+    /// The right-hand-side layout of a fixed graph.
+    kernel: Option<Kernel>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -129,6 +129,7 @@ impl SingleIntegrator {
     /// Saturation parameters that do not match the number of agents.
     pub fn new(topology: Topology, sat: Saturation) -> Result<Self> {
         let n = topology.n();
+        check_kernel_size(n)?;
         sat.validate()?;
         sat.check_agents(n)?;
         let p = match &topology {
@@ -136,7 +137,16 @@ impl SingleIntegrator {
             Topology::Fixed(g) if !g.directed() => Some(vec![1.0; n]),
             Topology::Fixed(g) => g.left_null_vector().ok(),
         };
-        Ok(SingleIntegrator { topology, sat, p })
+        let kernel = match &topology {
+            Topology::Fixed(g) => Some(Kernel::new(g)),
+            Topology::Switching(_) => None,
+        };
+        Ok(SingleIntegrator {
+            topology,
+            sat,
+            p,
+            kernel,
+        })
     }
 
     /// On a fixed graph.
@@ -183,12 +193,19 @@ impl OdeSystem for SingleIntegrator {
     }
 
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        match &self.topology {
-            Topology::Fixed(g) => with_scratch(x.len(), |y| {
-                self.sat.apply(x, y);
-                laplacian_apply(g, y, dx);
-            }),
-            Topology::Switching(s) => {
+        match (&self.topology, &self.kernel) {
+            (Topology::Fixed(_), Some(k)) => {
+                if k.apply_saturated(&self.sat, x, dx).is_none() {
+                    with_scratch(x.len(), |y| {
+                        self.sat.apply(x, y);
+                        k.apply(y, dx);
+                    })
+                }
+            }
+            (_, _) => {
+                let Topology::Switching(s) = &self.topology else {
+                    unreachable!("fixed graphs have a kernel")
+                };
                 dx.fill(0.0);
                 for &(i, j, law) in &s.segment_at(t).edges {
                     let w = law.at(t);
@@ -267,6 +284,7 @@ impl OdeSystem for SingleIntegrator {
 pub struct DoubleIntegrator {
     graph: Graph,
     sat: Saturation,
+    kernel: Kernel,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -298,9 +316,11 @@ impl DoubleIntegrator {
     /// # Errors
     /// Saturation parameters that do not match the number of agents.
     pub fn new(graph: Graph, sat: Saturation) -> Result<Self> {
+        check_kernel_size(graph.n())?;
         sat.validate()?;
         sat.check_agents(graph.n())?;
-        Ok(DoubleIntegrator { graph, sat })
+        let kernel = Kernel::new(&graph);
+        Ok(DoubleIntegrator { graph, sat, kernel })
     }
 
     /// The graph.
@@ -335,7 +355,7 @@ impl OdeSystem for DoubleIntegrator {
             for (zi, &xi) in z.iter_mut().zip(pos) {
                 *zi += xi;
             }
-            laplacian_apply(&self.graph, z, dvel);
+            self.kernel.apply(z, dvel);
         });
     }
 

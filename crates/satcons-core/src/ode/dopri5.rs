@@ -24,7 +24,6 @@ struct Work {
     k: [Vec<f64>; 7],
     y1: Vec<f64>,
     ysti: Vec<f64>,
-    err: Vec<f64>,
     sk_r: Vec<f64>,
     sk_a: Vec<f64>,
 }
@@ -36,7 +35,6 @@ impl Work {
             k: std::array::from_fn(|_| vec![0.0; n]),
             y1: vec![0.0; n],
             ysti: vec![0.0; n],
-            err: vec![0.0; n],
             sk_r: per(&opts.rtol_vec, opts.rtol),
             sk_a: per(&opts.atol_vec, opts.atol),
         }
@@ -204,7 +202,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     }
 
     fn err_norm(&mut self, h: f64) -> f64 {
-        let w = &mut self.w;
+        let w = &self.w;
         let k = &w.k;
         let mut sum = 0.0;
         for i in 0..self.n {
@@ -215,7 +213,6 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                     + E5 * k[4][i]
                     + E6 * k[5][i]
                     + E7 * k[6][i]);
-            w.err[i] = e;
             let sk = w.sk_a[i] + w.sk_r[i] * self.y[i].abs().max(w.y1[i].abs());
             let r = e / sk;
             sum += r * r;

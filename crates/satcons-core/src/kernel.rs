@@ -1,0 +1,90 @@
+//! The right-hand-side kernel: `out_i = sum_j a_ij y_j - d_i y_i` with
+//! `y = sigma(x)`, laid out for memory bandwidth.
+//!
+//! For large networks the right-hand side is limited by memory traffic, so
+//! the kernel keeps its own copy of the adjacency with `u32` column indices
+//! and, when every weight is 1, no weight array at all (4 bytes per nonzero
+//! instead of 16). Piecewise-linear saturations are applied inside the same
+//! pass (a clamp per nonzero costs less than another sweep over `y`).
+
+use crate::graph::Graph;
+use crate::saturation::{Levels, Saturation};
+
+/// The adjacency of a fixed graph, ready for the right-hand side.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Kernel {
+    offsets: Vec<usize>,
+    cols: Vec<u32>,
+    /// `None` when every weight is 1.
+    weights: Option<Vec<f64>>,
+    degrees: Vec<f64>,
+}
+
+impl Kernel {
+    /// Lays out `g` (which must have fewer than 2^32 agents).
+    pub fn new(g: &Graph) -> Self {
+        let a = g.adjacency();
+        let unit = a.values().iter().all(|&w| w == 1.0);
+        Kernel {
+            offsets: a.row_offsets().to_vec(),
+            cols: a.col_indices().iter().map(|&j| j as u32).collect(),
+            weights: (!unit).then(|| a.values().to_vec()),
+            degrees: g.degrees().to_vec(),
+        }
+    }
+
+    /// Rows of `out`: `sum_j a_ij f(j) - d_i f(i)`, with `f` evaluated on the fly.
+    #[inline(always)]
+    fn rows<const WEIGHTED: bool>(&self, out: &mut [f64], f: impl Fn(usize) -> f64) {
+        let w = self.weights.as_deref().unwrap_or(&[]);
+        for (i, o) in out.iter_mut().enumerate() {
+            let (a, b) = (self.offsets[i], self.offsets[i + 1]);
+            let mut acc = 0.0;
+            if WEIGHTED {
+                for (k, &j) in self.cols[a..b].iter().enumerate() {
+                    acc += w[a + k] * f(j as usize);
+                }
+            } else {
+                for &j in &self.cols[a..b] {
+                    acc += f(j as usize);
+                }
+            }
+            *o = acc - self.degrees[i] * f(i);
+        }
+    }
+
+    fn dispatch(&self, out: &mut [f64], f: impl Fn(usize) -> f64) {
+        if self.weights.is_some() {
+            self.rows::<true>(out, f)
+        } else {
+            self.rows::<false>(out, f)
+        }
+    }
+
+    /// `out = -L z`.
+    pub fn apply(&self, z: &[f64], out: &mut [f64]) {
+        self.dispatch(out, |j| z[j]);
+    }
+
+    /// `out = -L sigma(x)` in one pass when `sigma` is a clamp; `None` when
+    /// the nonlinearity needs `y` computed first (smooth saturations).
+    pub fn apply_saturated(&self, sat: &Saturation, x: &[f64], out: &mut [f64]) -> Option<()> {
+        match sat {
+            Saturation::Identity => self.dispatch(out, |j| x[j]),
+            Saturation::Symmetric {
+                levels: Levels::Uniform(s),
+            } => {
+                let s = *s;
+                self.dispatch(out, |j| x[j].clamp(-s, s))
+            }
+            Saturation::Symmetric {
+                levels: Levels::PerAgent(s),
+            } => self.dispatch(out, |j| x[j].clamp(-s[j], s[j])),
+            Saturation::Asymmetric { lo, hi } => {
+                self.dispatch(out, |j| x[j].clamp(lo.get(j), hi.get(j)))
+            }
+            Saturation::Smooth { .. } => return None,
+        }
+        Some(())
+    }
+}
