@@ -44,7 +44,7 @@ def _span(t_span: Any) -> Tuple[float, float]:
     return t0, t1
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class SimulationResult:
     """The outcome of :func:`simulate`, after ``scipy.integrate.solve_ivp``.
 
@@ -165,7 +165,7 @@ def predict(model: Model, x0: Sequence[float]) -> Prediction:
         >>> import satcons as sc
         >>> m = sc.SingleIntegrator(sc.Graph.path(3), sc.Saturation([1.0, 2.0, 3.0]))
         >>> p = sc.predict(m, [3.0, 2.0, 1.0])
-        >>> p.theorem, p.consensus, list(p.limit)
+        >>> p.theorem, p.consensus, p.limit.tolist()
         ('3.1', False, [4.0, 1.0, 1.0])
     """
     return Prediction(**_satcons._predict(model, _vector("x0", x0)))

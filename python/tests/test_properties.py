@@ -77,7 +77,8 @@ def test_simulate_and_predict_only_raise_satcons_errors(data):
     if res.success:
         assert res.invariants["sum x"] < 1e-12
         # The storage function may rise by no more than the local error allows.
-        scale = 1.0 + float(np.sum(np.square(np.asarray(x0, dtype=float))))
+        with np.errstate(over="ignore"):
+            scale = 1.0 + float(np.sum(np.square(np.asarray(x0, dtype=float))))
         assert res.invariants.get("storage increase", 0.0) <= 10 * rtol * scale
     if p.theorem is not None:
         assert abs(p.decision_value - float(np.mean(x0))) < 1e-12

@@ -86,3 +86,30 @@ def test_dask_matches_local(case):
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         remote = sc.sweep(m, x0s, (0, 20), client=client, chunk_size=7)
     assert remote == local
+
+
+INTERRUPT = """
+import numpy as np, satcons as sc, sys
+g = sc.Graph.erdos_renyi(50, 0.08, seed=1135)
+m = sc.SingleIntegrator(g, sc.Saturation(1.0))
+x0s = np.random.default_rng(0).uniform(-10, 10, size=(200000, 50))
+print("start", flush=True)
+r = sc.sweep(m, x0s, (0, 50), threads=1, progress=False)
+print(r.interrupted, int((r.status == "finished").sum()), int((r.status == "cancelled").sum()), flush=True)
+"""
+
+
+def test_ctrl_c_stops_cleanly_and_returns_what_finished():
+    import signal
+    import subprocess
+    import time
+
+    p = subprocess.Popen([sys.executable, "-c", INTERRUPT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "start"
+    time.sleep(1.5)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    interrupted, finished, cancelled = out.split()
+    assert interrupted == "True" and int(finished) > 0 and int(cancelled) > 0
+    assert int(finished) + int(cancelled) == 200000
+    assert "sweep interrupted" in err and "Traceback" not in err
