@@ -21,10 +21,24 @@ fn rhs(c: &mut Criterion) {
     for n in SIZES {
         let (m, x) = regular_case(n);
         let mut dx = vec![0.0; n];
+        let kernel = m.kernel().expect("fixed graph");
         g.throughput(Throughput::Elements(n as u64));
-        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
-            b.iter(|| m.rhs(0.0, black_box(&x), black_box(&mut dx)))
-        });
+        for threads in [1usize, 2] {
+            g.bench_with_input(
+                BenchmarkId::new(format!("threads_{threads}"), n),
+                &n,
+                |b, _| {
+                    b.iter(|| {
+                        kernel.apply_saturated_with(
+                            m.saturation(),
+                            black_box(&x),
+                            black_box(&mut dx),
+                            threads,
+                        )
+                    })
+                },
+            );
+        }
     }
 }
 

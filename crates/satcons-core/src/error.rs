@@ -151,7 +151,7 @@ pub enum Error {
     Scenario(Vec<String>),
 }
 
-/// Result with the crate's [`Error`].
+/// Result with the crate's [`enum@Error`].
 pub type Result<T> = std::result::Result<T, Error>;
 
 /// Checks that every entry of `x` is finite.

@@ -10,6 +10,12 @@
 use crate::graph::Graph;
 use crate::saturation::{Levels, Saturation};
 
+/// Networks with at least this many agents split the right-hand side over
+/// threads (measured: see benches/README.md).
+pub const PARALLEL_ROWS: usize = 200_000;
+/// At most this many threads for one right-hand side.
+const MAX_THREADS: usize = 4;
+
 /// The adjacency of a fixed graph, ready for the right-hand side.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Kernel {
@@ -33,11 +39,13 @@ impl Kernel {
         }
     }
 
-    /// Rows of `out`: `sum_j a_ij f(j) - d_i f(i)`, with `f` evaluated on the fly.
+    /// Rows `row0..row0 + out.len()`: `sum_j a_ij f(j) - d_i f(i)`, with `f`
+    /// evaluated on the fly.
     #[inline(always)]
-    fn rows<const WEIGHTED: bool>(&self, out: &mut [f64], f: impl Fn(usize) -> f64) {
+    fn rows<const WEIGHTED: bool>(&self, row0: usize, out: &mut [f64], f: &impl Fn(usize) -> f64) {
         let w = self.weights.as_deref().unwrap_or(&[]);
-        for (i, o) in out.iter_mut().enumerate() {
+        for (r, o) in out.iter_mut().enumerate() {
+            let i = row0 + r;
             let (a, b) = (self.offsets[i], self.offsets[i + 1]);
             let mut acc = 0.0;
             if WEIGHTED {
@@ -53,35 +61,70 @@ impl Kernel {
         }
     }
 
-    fn dispatch(&self, out: &mut [f64], f: impl Fn(usize) -> f64) {
-        if self.weights.is_some() {
-            self.rows::<true>(out, f)
+    /// Splits the rows over `threads` scoped threads (no pool outlives the
+    /// call, so forking stays safe). Each row is computed exactly as in one
+    /// thread: the result is bitwise the same.
+    fn dispatch(&self, out: &mut [f64], threads: usize, f: impl Fn(usize) -> f64 + Sync) {
+        let run = |row0: usize, chunk: &mut [f64]| {
+            if self.weights.is_some() {
+                self.rows::<true>(row0, chunk, &f)
+            } else {
+                self.rows::<false>(row0, chunk, &f)
+            }
+        };
+        if threads <= 1 {
+            return run(0, out);
+        }
+        let per = out.len().div_ceil(threads);
+        std::thread::scope(|s| {
+            for (k, chunk) in out.chunks_mut(per).enumerate() {
+                let run = &run;
+                s.spawn(move || run(k * per, chunk));
+            }
+        });
+    }
+
+    /// Threads worth using for a right-hand side over `n` rows.
+    fn threads_for(&self) -> usize {
+        if self.degrees.len() < PARALLEL_ROWS {
+            1
         } else {
-            self.rows::<false>(out, f)
+            std::thread::available_parallelism().map_or(1, |n| n.get().min(MAX_THREADS))
         }
     }
 
     /// `out = -L z`.
     pub fn apply(&self, z: &[f64], out: &mut [f64]) {
-        self.dispatch(out, |j| z[j]);
+        self.dispatch(out, self.threads_for(), |j| z[j]);
     }
 
     /// `out = -L sigma(x)` in one pass when `sigma` is a clamp; `None` when
     /// the nonlinearity needs `y` computed first (smooth saturations).
     pub fn apply_saturated(&self, sat: &Saturation, x: &[f64], out: &mut [f64]) -> Option<()> {
+        self.apply_saturated_with(sat, x, out, self.threads_for())
+    }
+
+    /// [`Kernel::apply_saturated`] on a given number of threads.
+    pub fn apply_saturated_with(
+        &self,
+        sat: &Saturation,
+        x: &[f64],
+        out: &mut [f64],
+        threads: usize,
+    ) -> Option<()> {
         match sat {
-            Saturation::Identity => self.dispatch(out, |j| x[j]),
+            Saturation::Identity => self.dispatch(out, threads, |j| x[j]),
             Saturation::Symmetric {
                 levels: Levels::Uniform(s),
             } => {
                 let s = *s;
-                self.dispatch(out, |j| x[j].clamp(-s, s))
+                self.dispatch(out, threads, |j| x[j].clamp(-s, s))
             }
             Saturation::Symmetric {
                 levels: Levels::PerAgent(s),
-            } => self.dispatch(out, |j| x[j].clamp(-s[j], s[j])),
+            } => self.dispatch(out, threads, |j| x[j].clamp(-s[j], s[j])),
             Saturation::Asymmetric { lo, hi } => {
-                self.dispatch(out, |j| x[j].clamp(lo.get(j), hi.get(j)))
+                self.dispatch(out, threads, |j| x[j].clamp(lo.get(j), hi.get(j)))
             }
             Saturation::Smooth { .. } => return None,
         }

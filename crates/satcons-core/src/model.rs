@@ -180,6 +180,11 @@ impl SingleIntegrator {
         self.topology.n()
     }
 
+    /// The right-hand-side kernel of a fixed graph (for benchmarks).
+    pub fn kernel(&self) -> Option<&Kernel> {
+        self.kernel.as_ref()
+    }
+
     /// The weights `p` of the invariant `p . x` (`1` for undirected graphs,
     /// the left null vector for strongly connected directed ones).
     pub fn invariant_weights(&self) -> Option<&[f64]> {

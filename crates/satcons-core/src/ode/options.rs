@@ -30,7 +30,9 @@ pub struct Options {
     pub min_step: f64,
     /// Stop once `||f(t, x)||_inf <= steady_tol` at an accepted step.
     pub steady_tol: Option<f64>,
-    /// Locate the system's kinks from the dense output and restart there.
+    /// Locate the system's kinks from the dense output and restart there
+    /// (default `false`: measured to cost more than it saves except where the
+    /// solution comes to rest on a kink; see the [`crate::ode`] docs).
     pub locate_kinks: bool,
     /// Evaluate the system's invariants at every accepted step.
     pub check_invariants: bool,
