@@ -77,11 +77,18 @@ fn small(c: &mut Criterion) {
         locate_kinks: true,
         ..opts.clone()
     };
+    let bare = Options {
+        check_invariants: false,
+        ..opts.clone()
+    };
     let sol = solve(&m, (0.0, t1), &x0, &opts).expect("valid run");
     println!("small case: satcons nfev = {}", sol.stats.nfev);
     let mut g = c.benchmark_group("small_case");
     g.bench_function("satcons", |b| {
         b.iter(|| solve(&m, (0.0, t1), black_box(&x0), &opts).expect("valid run"))
+    });
+    g.bench_function("satcons_no_invariant_checks", |b| {
+        b.iter(|| solve(&m, (0.0, t1), black_box(&x0), &bare).expect("valid run"))
     });
     g.bench_function("satcons_kinks", |b| {
         b.iter(|| solve(&m, (0.0, t1), black_box(&x0), &kinks).expect("valid run"))

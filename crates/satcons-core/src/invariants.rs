@@ -47,6 +47,15 @@ impl InvariantReport {
     }
 }
 
+/// Which invariant a violation concerns (named without allocating per step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Which {
+    /// The linear invariant with this index.
+    Linear(usize),
+    /// Another monitored property.
+    Named(&'static str),
+}
+
 /// Watches one run.
 pub struct Monitor {
     linear: Vec<(LinearInvariant, f64)>,
@@ -109,7 +118,7 @@ impl Monitor {
 
     /// Records an accepted state. `mid` is the dense-output midpoint of the
     /// step, given only when the energy balance is tracked. Returns the name
-    /// and size of the worst violation relative to its scale.
+    /// worst violation relative to its scale (see [`Monitor::name`]).
     pub fn observe<S: OdeSystem + ?Sized>(
         &mut self,
         sys: &S,
@@ -117,13 +126,15 @@ impl Monitor {
         x: &[f64],
         h: f64,
         mid: Option<&[f64]>,
-    ) -> Option<(String, f64)> {
-        let mut worst: Option<(String, f64)> = None;
-        let mut note = |name: &str, amount: f64| {
-            if worst.as_ref().is_none_or(|w| amount > w.1) {
-                worst = Some((name.to_string(), amount));
+    ) -> Option<(Which, f64)> {
+        // The worst violation relative to its scale, named only at the end.
+        let mut worst: Option<(&'static str, f64)> = None;
+        let mut note = |name: &'static str, amount: f64| {
+            if worst.is_none_or(|w| amount > w.1) {
+                worst = Some((name, amount));
             }
         };
+        let mut worst_linear: Option<(usize, f64)> = None;
         for (k, (inv, c0)) in self.linear.iter().enumerate() {
             let (c, scale) = inv.eval(t, x);
             let drift = (c - c0).abs();
@@ -131,7 +142,9 @@ impl Monitor {
             let entry = &mut self.report.linear[k];
             entry.1 = entry.1.max(drift);
             entry.2 = entry.2.max(rel);
-            note(&inv.name, rel);
+            if worst_linear.is_none_or(|w| rel > w.1) {
+                worst_linear = Some((k, rel));
+            }
         }
         if let (Some(w), Some(wmin)) = (sys.storage(t, x), self.storage_min) {
             let rise = (w - wmin).max(0.0);
@@ -156,7 +169,19 @@ impl Monitor {
             let o = self.report.order_violation.get_or_insert(0.0);
             *o = o.max(v);
         }
-        worst
+        match (worst_linear, worst) {
+            (Some((k, rel)), w) if w.is_none_or(|w| rel >= w.1) => Some((Which::Linear(k), rel)),
+            (_, Some((name, amount))) => Some((Which::Named(name), amount)),
+            _ => None,
+        }
+    }
+
+    /// The name of an invariant [`Monitor::observe`] pointed at.
+    pub fn name(&self, which: Which) -> String {
+        match which {
+            Which::Linear(k) => self.linear[k].0.name.clone(),
+            Which::Named(name) => name.to_string(),
+        }
     }
 }
 

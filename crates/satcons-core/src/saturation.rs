@@ -277,6 +277,29 @@ impl Saturation {
         }
     }
 
+    /// `sum_i p_i Phi_i(x_i)` (`p_i = 1` when `p` is `None`): the storage
+    /// function's sum, with a tight loop for the homogeneous clamp.
+    pub fn weighted_antiderivative_sum(&self, p: Option<&[f64]>, x: &[f64]) -> f64 {
+        let weight = |i: usize| p.map_or(1.0, |p| p[i]);
+        match self {
+            Saturation::Symmetric {
+                levels: Levels::Uniform(s),
+            } => {
+                // Phi = x^2/2 inside [-s, s], s|x| - s^2/2 outside: c x - c^2/2 with c = clamp(x).
+                let s = *s;
+                let mut acc = 0.0;
+                for (i, &xi) in x.iter().enumerate() {
+                    let c = xi.clamp(-s, s);
+                    acc += weight(i) * (c * xi - 0.5 * c * c);
+                }
+                acc
+            }
+            _ => (0..x.len())
+                .map(|i| weight(i) * self.antiderivative(i, x[i]))
+                .sum(),
+        }
+    }
+
     /// The points where `sigma_i` is not differentiable.
     pub fn kinks(&self, i: usize) -> Vec<f64> {
         match self {
@@ -349,6 +372,17 @@ mod tests {
                 }
                 assert_eq!(sat.antiderivative(i, 0.0), 0.0);
             }
+        }
+    }
+
+    #[test]
+    fn antiderivative_sum_matches_the_pointwise_one() {
+        let x = [-3.0, 0.7, 2.5];
+        let p = [0.2, 0.3, 0.5];
+        for sat in all() {
+            let want: f64 = (0..3).map(|i| p[i] * sat.antiderivative(i, x[i])).sum();
+            let got = sat.weighted_antiderivative_sum(Some(&p), &x);
+            assert!((got - want).abs() < 1e-14, "{sat:?}");
         }
     }
 

@@ -203,21 +203,26 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
 
     fn err_norm(&mut self, h: f64) -> f64 {
         let w = &self.w;
+        let n = self.n;
         let k = &w.k;
+        let (k0, k2, k3, k4, k5, k6) = (
+            &k[0][..n],
+            &k[2][..n],
+            &k[3][..n],
+            &k[4][..n],
+            &k[5][..n],
+            &k[6][..n],
+        );
+        let (y, y1, sa, sr) = (&self.y[..n], &w.y1[..n], &w.sk_a[..n], &w.sk_r[..n]);
         let mut sum = 0.0;
-        for i in 0..self.n {
-            let e = h
-                * (E1 * k[0][i]
-                    + E3 * k[2][i]
-                    + E4 * k[3][i]
-                    + E5 * k[4][i]
-                    + E6 * k[5][i]
-                    + E7 * k[6][i]);
-            let sk = w.sk_a[i] + w.sk_r[i] * self.y[i].abs().max(w.y1[i].abs());
+        for i in 0..n {
+            let e =
+                h * (E1 * k0[i] + E3 * k2[i] + E4 * k3[i] + E5 * k4[i] + E6 * k5[i] + E7 * k6[i]);
+            let sk = sa[i] + sr[i] * y[i].abs().max(y1[i].abs());
             let r = e / sk;
             sum += r * r;
         }
-        (sum / self.n as f64).sqrt()
+        (sum / n as f64).sqrt()
     }
 
     /// Hairer's `hinit`: one extra evaluation (into stage 1's slot).
@@ -257,14 +262,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// time used for the stages at the step's end (just before a breakpoint).
     fn stages(&mut self, h: f64, t_end: f64) {
         let t = self.t;
-        let n = self.n;
         let stage_t = |c: f64| (t + c * h).min(t_end);
         macro_rules! combo {
-            ($dst:ident, $( $a:expr => $k:expr ),+) => {
-                for i in 0..n {
-                    self.w.$dst[i] = self.y[i] + h * (0.0 $( + $a * self.w.k[$k][i] )+);
-                }
-            };
+            ($dst:ident, $( $a:expr => $k:expr ),+) => {{
+                let Work { k, $dst, .. } = &mut self.w;
+                combine($dst, &self.y, h, [$( ($a, &k[$k][..]) ),+]);
+            }};
         }
         combo!(y1, A21 => 0);
         self.f(stage_t(C2), 1, true);
@@ -468,15 +471,14 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 } else {
                     None
                 };
-                if let Some((name, amount)) = m.observe(self.sys, self.t, &self.y, h, mid) {
-                    if let Some(tol) = opts.strict_invariants {
-                        if amount > tol {
-                            return StopReason::InvariantViolated {
-                                t: self.t,
-                                name,
-                                amount,
-                            };
-                        }
+                if let Some((which, amount)) = m.observe(self.sys, self.t, &self.y, h, mid) {
+                    if opts.strict_invariants.is_some_and(|tol| amount > tol) {
+                        let name = m.name(which);
+                        return StopReason::InvariantViolated {
+                            t: self.t,
+                            name,
+                            amount,
+                        };
                     }
                 }
             }
@@ -547,6 +549,24 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// On an early stop nothing more is interpolated; the final state is
     /// kept in `Solution::x_final`.
     fn finish_outputs_at_stop(&mut self) {}
+}
+
+/// `dst = y + h * (a_1 k_1 + ... + a_S k_S)`, summed left to right as in
+/// Hairer's code; slices are cut to one length first so the loop runs
+/// without bounds checks.
+#[inline(always)]
+fn combine<const S: usize>(dst: &mut [f64], y: &[f64], h: f64, terms: [(f64, &[f64]); S]) {
+    let n = dst.len();
+    let y = &y[..n];
+    let a: [f64; S] = terms.map(|t| t.0);
+    let k: [&[f64]; S] = terms.map(|t| &t.1[..n]);
+    for i in 0..n {
+        let mut acc = 0.0;
+        for s in 0..S {
+            acc += a[s] * k[s][i];
+        }
+        dst[i] = y[i] + h * acc;
+    }
 }
 
 fn inf_norm(v: &[f64]) -> f64 {

@@ -18,15 +18,25 @@ impl LinearInvariant {
     /// `(value, scale)` at `(t, x)`: the value and `sum |w_i(t) x_i|`, the
     /// size against which round-off is measured.
     pub fn eval(&self, t: f64, x: &[f64]) -> (f64, f64) {
-        let mut v = 0.0;
-        let mut s = 0.0;
-        for (k, (&w, &xi)) in self.weights.iter().zip(x).enumerate() {
-            let w = match &self.time_weights {
-                Some(tw) => w + t * tw[k],
-                None => w,
-            };
-            v += w * xi;
-            s += (w * xi).abs();
+        let n = self.weights.len().min(x.len());
+        let (w, x) = (&self.weights[..n], &x[..n]);
+        let (mut v, mut s) = (0.0, 0.0);
+        match &self.time_weights {
+            None => {
+                for i in 0..n {
+                    let p = w[i] * x[i];
+                    v += p;
+                    s += p.abs();
+                }
+            }
+            Some(tw) => {
+                let tw = &tw[..n];
+                for i in 0..n {
+                    let p = (w[i] + t * tw[i]) * x[i];
+                    v += p;
+                    s += p.abs();
+                }
+            }
         }
         (v, s)
     }
