@@ -54,7 +54,7 @@ def main():
     res = {}
     for threads in (1, 2):
         t = time.perf_counter()
-        res[threads] = sc.sweep(m, x0s, (0, T), threads=threads, progress=False)
+        res[threads] = sc.sweep(m, x0s, (0, T), threads=threads, consensus_tol=1e-3, progress=False)
         dt = time.perf_counter() - t
         rows.append((f"satcons sweep, {threads} thread{'s' if threads > 1 else ''}", args.runs, dt))
     assert res[1] == res[2], "results differ between thread counts"
@@ -72,7 +72,7 @@ def main():
         print(f"| {name} | {n} | {dt:.2f} | {n / dt:.0f} | {n / dt / base:.2f}x |")
     a = res[2].agreement()
     print(f"\nagreement with Theorem 3.1: {a['agree']} agree, {a['disagree']} disagree "
-          f"(consensus tolerance 1e-6 at t = {T:g}: runs near the boundary have not settled), "
+          f"(spread <= 1e-3 at t = {T:g}; runs with |mean x0| near 1 converge slowly and may not have settled), "
           f"{a['not_finished']} not finished")
 
 

@@ -223,12 +223,12 @@ def run(out: Path, progress: Callable[[str], None] = print, figures: bool = True
     notes = [
         "# satcons paper: Section 6 reproduced",
         "",
-        f"Section 6.1 graph: G(50, 0.08) with seed 1135, lambda_2 = {l2:.4f} and lambda_50 = {lmax:.4f} "
+        f"- Section 6.1 graph: G(50, 0.08) with seed 1135, lambda_2 = {l2:.4f} and lambda_50 = {lmax:.4f} "
         "(the paper's: 0.5327 and 12.3631).",
-        "Section 6.4 uses s = 1 for every agent, as the text says (the caption of Fig. 10 says heterogeneous).",
-        f"Observed consensus: final spread max - min <= {CONSENSUS_TOL:g}; agents with a closed-form limit "
+        "- Section 6.4 uses s = 1 for every agent, as the text says (the caption of Fig. 10 says heterogeneous).",
+        f"- Observed consensus: final spread max - min <= {CONSENSUS_TOL:g}; agents with a closed-form limit "
         f"(Section 4.3) must end within {LIMIT_TOL:g} of it; 'open' agents are those the theory leaves free.",
-        "Invariant drift: largest relative drift of the linear invariant (sum x, p . x, sum v, sum x - t sum v);"
+        "- Invariant drift: largest relative drift of the linear invariant (sum x, p . x, sum v, sum x - t sum v);"
         " storage rise: largest increase of the storage function W (never rises in exact arithmetic).",
         "",
         markdown_table(cases),

@@ -156,7 +156,10 @@ def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[str
                                     shrinkA=r * 150, shrinkB=r * 150,
                                     connectionstyle="arc3,rad=0.12" if g.directed else "arc3"))
         if edge_labels:
-            mid = 0.5 * (src + dst)
+            # Midpoint of the drawn curve (matplotlib's arc3 control point is
+            # mid + rad * (dy, -dx); the quadratic's midpoint is half way there).
+            d = dst - src
+            mid = 0.5 * (src + dst) + (0.06 * np.array([d[1], -d[0]]) if g.directed else 0.0)
             ax.text(mid[0], mid[1], f"{w:g}", fontsize=8, ha="center", va="center", zorder=3,
                     bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.9))
     ax.scatter(xy[:, 0], xy[:, 1], s=(420 if n <= 12 else 60), c="white", edgecolors="0.1", zorder=2)
