@@ -97,22 +97,6 @@ pub fn spread(model: &Model, x: &[f64]) -> f64 {
     }
 }
 
-/// The quantity the theory's decision value refers to, at state `x`:
-/// `p . x` for single integrators with an invariant (`mean x` when
-/// undirected), `mean v` for double integrators; `None` when there is none.
-pub fn decision_quantity(model: &Model, x: &[f64]) -> Option<f64> {
-    match model {
-        Model::Single(m) => {
-            let p = m.invariant_weights()?;
-            Some(p.iter().zip(x).map(|(a, b)| a * b).sum::<f64>() / p.iter().sum::<f64>())
-        }
-        Model::Double(m) => {
-            let n = m.n();
-            Some(x[n..].iter().sum::<f64>() / n as f64)
-        }
-    }
-}
-
 fn summarise(model: &Model, sol: Solution, tol: f64, prediction: Prediction) -> RunSummary {
     let mut time_to_consensus = None;
     for k in (0..sol.t.len()).rev() {

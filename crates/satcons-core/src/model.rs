@@ -453,6 +453,23 @@ impl Model {
             Model::Double(m) => m.saturation(),
         }
     }
+
+    /// The quantity the theory's decision value refers to, at state `x`:
+    /// `p . x / sum p` for single integrators with an invariant (`mean x`
+    /// when undirected), `mean v` for double integrators; `None` when there
+    /// is none (a directed graph that is not strongly connected).
+    pub fn decision_quantity(&self, x: &[f64]) -> Option<f64> {
+        match self {
+            Model::Single(m) => {
+                let p = m.invariant_weights()?;
+                Some(p.iter().zip(x).map(|(a, b)| a * b).sum::<f64>() / p.iter().sum::<f64>())
+            }
+            Model::Double(m) => {
+                let n = m.n();
+                Some(x[n..].iter().sum::<f64>() / n as f64)
+            }
+        }
+    }
 }
 
 impl OdeSystem for Model {

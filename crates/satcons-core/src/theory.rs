@@ -79,6 +79,17 @@ pub struct Prediction {
 }
 
 impl Prediction {
+    /// Consensus on `c` for reasons outside the paper's theorems.
+    fn settled(c: f64, n: usize, reason: String) -> Self {
+        Prediction {
+            theorem: None,
+            consensus: Some(true),
+            decision_value: Some(c),
+            limit: Some(vec![c; n]),
+            reason,
+        }
+    }
+
     fn none(reason: impl Into<String>) -> Self {
         Prediction {
             theorem: None,
@@ -176,7 +187,7 @@ pub fn predict(model: &Model, x0: &[f64]) -> Result<Prediction> {
 fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Prediction> {
     let n = m.n();
     let sat = m.saturation();
-    let (theorem, weighted) = match m.topology() {
+    let theorem = match m.topology() {
         Topology::Fixed(g) if !g.directed() => {
             if !g.is_connected() {
                 return Ok(Prediction::none(
@@ -184,8 +195,8 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
                 ));
             }
             match sat {
-                Saturation::Asymmetric { .. } => (Theorem::T3_1Asym, x0.to_vec()),
-                _ => (Theorem::T3_1, x0.to_vec()),
+                Saturation::Asymmetric { .. } => Theorem::T3_1Asym,
+                _ => Theorem::T3_1,
             }
         }
         Topology::Fixed(g) => {
@@ -194,13 +205,7 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
                     "no theorem applies: the directed graph is not strongly connected",
                 ));
             }
-            let p = m
-                .invariant_weights()
-                .expect("strongly connected graphs have p");
-            (
-                Theorem::T5_2,
-                x0.iter().zip(p).map(|(x, p)| x * p * n as f64).collect(),
-            )
+            Theorem::T5_2
         }
         Topology::Switching(s) => {
             if !s.is_integrally_connected() {
@@ -214,7 +219,7 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
                 ));
             }
             if sat.is_homogeneous() {
-                (Theorem::T4_1, x0.to_vec())
+                Theorem::T4_1
             } else {
                 let (lo, _) = s.weight_bounds();
                 if lo <= 0.0 {
@@ -222,12 +227,17 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
                         "no theorem applies: heterogeneous levels need weights in {{0}} U [a_min, a_max] with a_min > 0 (Assumption 4.2), but a weight law reaches {lo}"
                     )));
                 }
-                (Theorem::T4_2, x0.to_vec())
+                Theorem::T4_2
             }
         }
     };
-    // `weighted` has mean p . x0 (directed) or mean x0 (undirected).
-    let c = mean(&weighted);
+    // p . x0 (directed) or mean x0 (undirected): the conserved average.
+    let Some(c) = Model::Single(m.clone()).decision_quantity(x0) else {
+        return Ok(Prediction::none(format!(
+            "no theorem applies: the left null vector p of this directed graph is not available (computed densely up to {} agents)",
+            crate::graph::DENSE_LIMIT
+        )));
+    };
     let what = if theorem == Theorem::T5_2 {
         "p . x0"
     } else {
@@ -244,26 +254,14 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
     }
     let (consensus, mut reason) = match sat {
         Saturation::Identity => {
-            return Ok(Prediction {
-                theorem: None,
-                consensus: Some(true),
-                decision_value: Some(c),
-                limit: Some(vec![c; n]),
-                reason: format!(
-                    "no saturation: classical linear consensus (Olfati-Saber & Murray 2004) reaches {what} = {c} on this graph; the paper's theorems are not needed"
-                ),
-            })
+            return Ok(Prediction::settled(c, n, format!(
+                "no saturation: classical linear consensus (Olfati-Saber & Murray 2004) reaches {what} = {c} on this graph; the paper's theorems are not needed"
+            )))
         }
         Saturation::Smooth { .. } => {
-            return Ok(Prediction {
-                theorem: None,
-                consensus: Some(true),
-                decision_value: Some(c),
-                limit: Some(vec![c; n]),
-                reason: format!(
-                    "s*tanh(x/s) is strictly increasing on the whole line, so every equilibrium is a consensus and the storage function (LaSalle) gives convergence to {what} = {c}; no theorem of the paper is needed (convergence can be very slow when |{what}| exceeds s)"
-                ),
-            })
+            return Ok(Prediction::settled(c, n, format!(
+                "s*tanh(x/s) is strictly increasing on the whole line, so every equilibrium is a consensus and the storage function (LaSalle) gives convergence to {what} = {c}; no theorem of the paper is needed (convergence can be very slow when |{what}| exceeds s)"
+            )))
         }
         Saturation::Asymmetric { .. } => {
             let lo = (0..n).map(|i| sat.bounds(i).0).fold(f64::NEG_INFINITY, f64::max);

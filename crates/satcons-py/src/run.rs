@@ -7,7 +7,8 @@ use std::time::Duration;
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use satcons_core::batch::{decision_quantity, run_batch_with, spread, BatchOptions};
+use satcons_core::batch::{run_batch_with, spread, BatchOptions};
+use satcons_core::model::Model;
 use satcons_core::ode::{solve, DenseOutput, OdeSystem, Options};
 use satcons_core::scenario::Scenario;
 use satcons_core::theory::predict;
@@ -176,18 +177,28 @@ pub fn _predict<'py>(
     Ok(out)
 }
 
+/// The core model and a state of its dimension.
+fn model_and_state<'a>(
+    model: &'a Bound<'_, PyAny>,
+    x: &PyReadonlyArray1<'_, f64>,
+) -> PyResult<(&'a Model, Vec<f64>)> {
+    let m = model_of(model)?;
+    let x = vec1("x", x)?;
+    if x.len() != m.dim() {
+        return Err(PyCoreError(satcons_core::Error::LengthMismatch {
+            what: "x",
+            got: x.len(),
+            expected: m.dim(),
+        })
+        .into());
+    }
+    Ok((m, x))
+}
+
 /// Spread (max - min) of positions, and velocities for double integrators.
 #[pyfunction]
 pub fn _spread(model: &Bound<'_, PyAny>, x: PyReadonlyArray1<'_, f64>) -> PyResult<f64> {
-    let m = model_of(model)?;
-    let x = vec1("x", &x)?;
-    if x.len() != m.dim() {
-        return Err(satcons_err(format!(
-            "state has length {}, the model has {} states",
-            x.len(),
-            m.dim()
-        )));
-    }
+    let (m, x) = model_and_state(model, &x)?;
     Ok(spread(m, &x))
 }
 
@@ -198,16 +209,8 @@ pub fn _decision_quantity(
     model: &Bound<'_, PyAny>,
     x: PyReadonlyArray1<'_, f64>,
 ) -> PyResult<Option<f64>> {
-    let m = model_of(model)?;
-    let x = vec1("x", &x)?;
-    if x.len() != m.dim() {
-        return Err(satcons_err(format!(
-            "state has length {}, the model has {} states",
-            x.len(),
-            m.dim()
-        )));
-    }
-    Ok(decision_quantity(m, &x))
+    let (m, x) = model_and_state(model, &x)?;
+    Ok(m.decision_quantity(&x))
 }
 
 /// Runs a batch; the Python `satcons.sweep` wraps this. `progress(done)` is

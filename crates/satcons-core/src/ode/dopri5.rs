@@ -185,8 +185,6 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     fn integrate(mut self) -> Solution {
         let status = self.run_loop();
         let (t_final, x_final) = (self.t, self.y.clone());
-        // A run that stops early still reports its final state as output
-        // when every step was being recorded.
         Solution {
             t: self.out_t,
             y: self.out_y,
@@ -340,7 +338,6 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         }
         if let Some(tol) = opts.steady_tol {
             if inf_norm(&self.w.k[0]) <= tol {
-                self.finish_outputs_at_stop();
                 return StopReason::SteadyState { t: t0 };
             }
         }
@@ -357,14 +354,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         let expo1 = 0.2 - BETA * 0.75;
         loop {
             if self.stats.nstep >= opts.max_steps {
-                self.finish_outputs_at_stop();
                 return StopReason::MaxSteps {
                     t: self.t,
                     max_steps: opts.max_steps,
                 };
             }
             if 0.1 * h.abs() <= self.t.abs() * UROUND || h < opts.min_step || !(h > 0.0) {
-                self.finish_outputs_at_stop();
                 return StopReason::StepSizeTooSmall { t: self.t, h };
             }
             let t_stop = self.breakpoints[bp];
@@ -412,7 +407,6 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             }
             kink_landing = false;
             if let Some(index) = self.w.y1.iter().position(|v| !v.is_finite()) {
-                self.finish_outputs_at_stop();
                 return StopReason::NonFinite {
                     t: self.t + h,
                     index,
@@ -493,7 +487,6 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             }
             if let Some(tol) = opts.steady_tol {
                 if inf_norm(&self.w.k[0]) <= tol {
-                    self.finish_outputs_at_stop();
                     return StopReason::SteadyState { t: self.t };
                 }
             }
@@ -545,10 +538,6 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             }
         }
     }
-
-    /// On an early stop nothing more is interpolated; the final state is
-    /// kept in `Solution::x_final`.
-    fn finish_outputs_at_stop(&mut self) {}
 }
 
 /// `dst = y + h * (a_1 k_1 + ... + a_S k_S)`, summed left to right as in
