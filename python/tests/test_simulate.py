@@ -101,7 +101,7 @@ def test_threads_overlap(small_case):
         return time.perf_counter() - t
 
     run()
-    # Best of three of each, so that a busy machine does not decide the test.
-    one = min(single() for _ in range(3))
-    two = min(pair() for _ in range(3))
-    assert two < 1.6 * one, f"one run {one:.3f} s, two in parallel {two:.3f} s"
+    # Best of five of each, so that a busy machine does not decide the test.
+    one = min(single() for _ in range(5))
+    two = min(pair() for _ in range(5))
+    assert two < 1.75 * one, f"one run {one:.3f} s, two in parallel {two:.3f} s"

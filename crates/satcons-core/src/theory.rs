@@ -2,11 +2,11 @@
 //!
 //! | Case | Theorem | Consensus iff | Decision value |
 //! |---|---|---|---|
-//! | fixed undirected connected, single, any levels | 3.1 | `|mean x0| <= min s_i` | `mean x0` |
-//! | time-varying undirected integrally connected, homogeneous | 4.1 | `|mean x0| <= s` | `mean x0` |
-//! | same, heterogeneous, weights in `{0} U [a_min, a_max]` | 4.2 | `|mean x0| <= min s_i` | `mean x0` |
-//! | fixed undirected connected, double, homogeneous | 5.1 | `|mean v0| <= s` | `v -> mean v0` |
-//! | fixed directed strongly connected, single | 5.2 | `|p . x0| <= min s_i` | `p . x0` |
+//! | fixed undirected connected, single, any levels | 3.1 | `\|mean x0\| <= min s_i` | `mean x0` |
+//! | time-varying undirected integrally connected, homogeneous | 4.1 | `\|mean x0\| <= s` | `mean x0` |
+//! | same, heterogeneous, weights in `{0} U [a_min, a_max]` | 4.2 | `\|mean x0\| <= min s_i` | `mean x0` |
+//! | fixed undirected connected, double, homogeneous | 5.1 | `\|mean v0\| <= s` | `v -> mean v0` |
+//! | fixed directed strongly connected, single | 5.2 | `\|p . x0\| <= min s_i` | `p . x0` |
 //! | asymmetric `clamp(lo_i, hi_i)`, fixed undirected connected | 3.1-asym | `max lo_i <= mean x0 <= min hi_i` | `mean x0` |
 //!
 //! Anything else gets `theorem = None` and the reason. Where consensus fails,

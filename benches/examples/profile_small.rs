@@ -1,0 +1,20 @@
+//! Runs the small-case solve in a loop, for profilers:
+//! `cargo build --release -p satcons-benches --example profile_small && perf record target/release/examples/profile_small`
+use satcons_benches::small_case;
+use satcons_core::ode::{solve, Options};
+
+fn main() {
+    let (m, x0) = small_case();
+    let opts = Options {
+        t_eval: Some(vec![50.0]),
+        ..Options::default()
+    };
+    let mut nfev = 0;
+    for _ in 0..3000 {
+        nfev += solve(&m, (0.0, 50.0), &x0, &opts)
+            .expect("valid run")
+            .stats
+            .nfev;
+    }
+    println!("{nfev} evaluations");
+}
