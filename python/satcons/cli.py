@@ -171,10 +171,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             f.write(",".join(cols) + "\n")
             for r in range(len(sw)):
                 f.write(",".join(str(cols[k][r]) for k in cols) + "\n")
-    a = d.agreement()
+    a, away = d.agreement(), d.agreement(margin=0.05)
     print(f"{args.samples} runs in {wall:.2f} s ({args.samples / wall:.0f} runs/s); wrote {path}")
     print(f"agree {a['agree']}, disagree {a['disagree']}, no prediction {a['no_prediction']}, "
           f"not finished {a['not_finished']}")
+    print(f"farther than 0.05 from the theorem's bounds {d.bounds} (where a finite span can decide): "
+          f"agree {away['agree']}, disagree {away['disagree']}")
     try:
         import matplotlib
 
@@ -266,6 +268,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # Output piped into `head` and the like: stop quietly.
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

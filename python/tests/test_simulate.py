@@ -105,3 +105,18 @@ def test_threads_overlap(small_case):
     one = min(single() for _ in range(5))
     two = min(pair() for _ in range(5))
     assert two < 1.75 * one, f"one run {one:.3f} s, two in parallel {two:.3f} s"
+
+
+def test_bitwise_deterministic_across_runs_and_pickling(small_case, paper_schedule):
+    m, x0 = small_case
+    cases = [(m, x0), (sc.SingleIntegrator(paper_schedule, sc.Saturation([1, 2, 3, 4])), np.array([5.3, -1.6, 3.8, -2.5])),
+             (sc.DoubleIntegrator(sc.Graph.path(5), sc.Saturation(1.0)), np.linspace(-2, 2, 10))]
+    for model, x in cases:
+        a = sc.simulate(model, x, (0, 30), dense_output=True)
+        b = sc.simulate(pickle.loads(pickle.dumps(model)), x, (0, 30), dense_output=True)
+        c = pickle.loads(pickle.dumps(a))
+        for r in (b, c):
+            np.testing.assert_array_equal(r.t, a.t)
+            np.testing.assert_array_equal(r.y, a.y)
+            assert r.nfev == a.nfev and r.invariants == a.invariants
+        np.testing.assert_array_equal(c.sol(np.linspace(0, 30, 7)), a.sol(np.linspace(0, 30, 7)))
