@@ -164,8 +164,9 @@ fn non_consensus_limit(sat: &Saturation, x0: &[f64], c: f64) -> (Option<Vec<f64>
         (
             Some(limit),
             format!(
-                "; agents {at_min:?} tie at the smallest level: the others tend to {}, the theory leaves the tied agents' individual limits open",
-                sign * s_min
+                "; agents {at_min:?} tie at the smallest level: the others tend to {}, the theory leaves the tied agents' individual limits open (together they keep N*mean - (N-k)*s_min = {} by the conserved sum)",
+                sign * s_min,
+                n as f64 * c - (n - at_min.len()) as f64 * sign * s_min
             ),
         )
     }
