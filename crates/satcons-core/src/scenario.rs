@@ -233,7 +233,8 @@ pub struct Scenario {
 /// A problem found in a file, with where it is.
 struct Problems<'s> {
     src: &'s str,
-    list: Vec<String>,
+    /// `(line, text)`; problems without a line sort last.
+    list: Vec<(usize, String)>,
 }
 
 impl<'s> Problems<'s> {
@@ -244,11 +245,20 @@ impl<'s> Problems<'s> {
             + 1
     }
     fn add(&mut self, span: Option<Range<usize>>, key: &str, msg: impl std::fmt::Display) {
-        let at = match span {
-            Some(s) => format!("line {}, key '{key}'", self.line(&s)),
-            None => format!("key '{key}'"),
+        let (line, at) = match span {
+            Some(s) => {
+                let line = self.line(&s);
+                (line, format!("line {line}, key '{key}'"))
+            }
+            None => (usize::MAX, format!("key '{key}'")),
         };
-        self.list.push(format!("{at}: {msg}"));
+        self.list.push((line, format!("{at}: {msg}")));
+    }
+
+    /// The problems in file order.
+    fn into_error(mut self) -> Error {
+        self.list.sort_by_key(|p| p.0);
+        Error::Scenario(self.list.into_iter().map(|p| p.1).collect())
     }
 }
 
@@ -265,6 +275,10 @@ const TOP_KEYS: [&str; 10] = [
     "output",
 ];
 
+/// Deserialises the top-level `key`, reporting every problem serde finds in
+/// it: after each error the offending entry is taken out of a copy of the
+/// section and the section is read again, so that one wrong type does not
+/// hide the next (a "missing field" for an entry taken out is not repeated).
 fn field<T: DeserializeOwned>(
     table: &DeTable<'_>,
     key: &str,
@@ -272,30 +286,48 @@ fn field<T: DeserializeOwned>(
 ) -> Option<(T, Range<usize>)> {
     let (_, v) = table.iter().find(|(k, _)| k.get_ref().as_ref() == key)?;
     let span = v.span();
-    match T::deserialize(ValueDeserializer::from(Spanned::new(
-        span.clone(),
-        v.get_ref().clone(),
-    ))) {
-        Ok(t) => Some((t, span)),
-        Err(e) => {
-            let msg = e.message().trim().to_string();
-            let (s, k) = match (e.span(), v.get_ref().as_table()) {
-                (Some(s), Some(t)) if s != span => {
-                    let inner = t.iter().find(|(_, v)| v.span().contains(&s.start));
-                    let k =
-                        inner.map_or(key.to_string(), |(k, _)| format!("{key}.{}", k.get_ref()));
-                    (s, k)
-                }
-                (Some(s), None) if s != span => (s, key.to_string()),
-                (_, Some(t)) => culprit(t, &msg)
-                    .map(|(k, s)| (s, format!("{key}.{k}")))
-                    .unwrap_or((span, key.to_string())),
-                _ => (span, key.to_string()),
-            };
-            probs.add(Some(s), &k, msg);
-            None
+    let mut value = v.get_ref().clone();
+    let mut removed: Vec<String> = Vec::new();
+    for _ in 0..64 {
+        let e = match T::deserialize(ValueDeserializer::from(Spanned::new(
+            span.clone(),
+            value.clone(),
+        ))) {
+            Ok(t) => return removed.is_empty().then_some((t, span)),
+            Err(e) => e,
+        };
+        let msg = e.message().trim().to_string();
+        let inner = value.as_table().and_then(|t| {
+            let by_span = e
+                .span()
+                .filter(|s| *s != span)
+                .and_then(|s| t.iter().find(|(_, v)| v.span().contains(&s.start)))
+                .map(|(k, v)| (k.get_ref().to_string(), v.span()));
+            by_span.or_else(|| culprit(t, &msg))
+        });
+        let missing_removed = msg
+            .strip_prefix("missing field `")
+            .and_then(|m| m.split('`').next())
+            .is_some_and(|f| removed.iter().any(|r| r == f));
+        let Some((inner_key, inner_span)) = inner else {
+            if !missing_removed {
+                probs.add(Some(e.span().unwrap_or(span.clone())), key, msg);
+            }
+            return None;
+        };
+        probs.add(Some(inner_span), &format!("{key}.{inner_key}"), msg);
+        if let DeValue::Table(t) = &mut value {
+            let k = t
+                .keys()
+                .find(|k| k.get_ref().as_ref() == inner_key)
+                .cloned();
+            if let Some(k) = k {
+                t.remove(&k);
+            }
         }
+        removed.push(inner_key);
     }
+    None
 }
 
 /// The key of `table` a serde message is about. Internally tagged sections
@@ -507,7 +539,7 @@ impl Scenario {
             Ok(t) => t,
             Err(e) => {
                 probs.add(e.span(), "(syntax)", e.message().trim());
-                return Err(Error::Scenario(probs.list));
+                return Err(probs.into_error());
             }
         };
         let table = root.get_ref();
@@ -611,7 +643,7 @@ impl Scenario {
                             "model",
                             "double integrators need a fixed [graph]",
                         );
-                        return Err(Error::Scenario(probs.list));
+                        return Err(probs.into_error());
                     }
                 };
                 match built {
@@ -636,7 +668,7 @@ impl Scenario {
         };
         let solver = solver.map(|s| s.0).unwrap_or_default();
         let (Some(model), Some(x0), Some(t_span)) = (model, x0, t_span) else {
-            return Err(Error::Scenario(probs.list));
+            return Err(probs.into_error());
         };
         let t_eval = (output.n_points >= 2).then(|| {
             let m = output.n_points - 1;
@@ -664,7 +696,7 @@ impl Scenario {
             probs.add(span_of("solver"), "solver", e);
         }
         if !probs.list.is_empty() {
-            return Err(Error::Scenario(probs.list));
+            return Err(probs.into_error());
         }
         Ok(Scenario {
             name: name.unwrap_or_else(|| "scenario".into()),
@@ -693,6 +725,29 @@ mod tests {
         assert!(all.contains("colour"), "{all}");
         assert!(all.contains("line 2, key 't_span'"), "{all}");
         assert!(p.len() >= 3, "{all}");
+    }
+
+    #[test]
+    fn every_problem_in_a_section_is_reported_in_file_order() {
+        let src = "model = \"single\"\nt_span = [0, 10]\n[graph]\nkind = \"generator\"\ngenerator = \"ring\"\nn = \"six\"\nk = -1\ncolour = \"red\"\n[saturation]\nkind = \"symmetric\"\nlevels = 1.0\n[initial]\nkind = \"explicit\"\nvalues = [1.0]\n[solver]\nrtol = \"tight\"\nshiny = true\n";
+        let Err(Error::Scenario(p)) = Scenario::parse(src, None) else {
+            panic!("should fail")
+        };
+        let lines: Vec<&str> = p
+            .iter()
+            .map(|s| s.split(':').next().unwrap_or(""))
+            .collect();
+        assert_eq!(
+            lines,
+            [
+                "line 6, key 'graph.n'",
+                "line 7, key 'graph.k'",
+                "line 8, key 'graph.colour'",
+                "line 16, key 'solver.rtol'",
+                "line 17, key 'solver.shiny'",
+            ],
+            "{p:?}"
+        );
     }
 
     #[test]
