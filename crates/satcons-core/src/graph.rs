@@ -546,10 +546,12 @@ impl Graph {
 
     /// The left null vector `p` of `L` (`p^T L = 0`, `sum p = 1`), which makes
     /// `p . x` invariant along the single-integrator flow. Uniform `1/n` for
-    /// undirected connected graphs.
+    /// undirected connected graphs; a dense LU solve up to [`DENSE_LIMIT`]
+    /// agents, power iteration above ([`Graph::left_null_vector_iterative`]).
     ///
     /// # Errors
-    /// A graph that is not (strongly) connected, or `n` above [`DENSE_LIMIT`].
+    /// A graph that is not (strongly) connected, or (large graphs) power
+    /// iteration that does not converge.
     pub fn left_null_vector(&self) -> Result<Vec<f64>> {
         let n = self.n();
         if !self.is_strongly_connected() {
@@ -559,6 +561,9 @@ impl Graph {
         }
         if !self.directed {
             return Ok(vec![1.0 / n as f64; n]);
+        }
+        if n > DENSE_LIMIT {
+            return self.left_null_vector_iterative(1e-15, 1_000_000);
         }
         // Solve L^T p = 0 with the last equation replaced by sum p = 1.
         let mut m = self.laplacian_dense()?.transpose();
@@ -571,6 +576,82 @@ impl Graph {
             Error::NotApplicable("the Laplacian's null space is not one-dimensional".into())
         })?;
         Ok(p.iter().copied().collect())
+    }
+}
+
+impl Graph {
+    /// The left null vector of a strongly connected directed graph by power
+    /// iteration, for graphs too large for the dense solve.
+    ///
+    /// `p^T L = 0` means `q_j = p_j d_j` is the stationary distribution of
+    /// the random walk `D^{-1} A`; the lazy walk `(I + D^{-1} A) / 2` has the
+    /// same one and converges whatever the period. Stops when an iteration
+    /// changes `q` by less than `tol` (l1), then checks the residual.
+    ///
+    /// # Errors
+    /// No convergence within `max_iter` iterations, or a residual that is
+    /// not small.
+    pub fn left_null_vector_iterative(&self, tol: f64, max_iter: usize) -> Result<Vec<f64>> {
+        let n = self.n();
+        let at = self.adjacency.transpose();
+        let d = &self.degrees;
+        let mut q = vec![1.0 / n as f64; n];
+        let mut next = vec![0.0; n];
+        let mut converged = n == 1;
+        for _ in 0..max_iter {
+            if converged {
+                break;
+            }
+            for (j, nj) in next.iter_mut().enumerate() {
+                let row = at.row(j);
+                let flow: f64 = row
+                    .col_indices()
+                    .iter()
+                    .zip(row.values())
+                    .map(|(&i, &a)| a * q[i] / d[i])
+                    .sum();
+                *nj = 0.5 * (q[j] + flow);
+            }
+            let total: f64 = next.iter().sum();
+            let mut change = 0.0;
+            for (qj, nj) in q.iter_mut().zip(&next) {
+                let v = nj / total;
+                change += (v - *qj).abs();
+                *qj = v;
+            }
+            converged = change < tol;
+        }
+        if !converged {
+            return Err(Error::NotApplicable(format!(
+                "the left null vector did not converge in {max_iter} power iterations (the graph mixes too slowly)"
+            )));
+        }
+        let mut p: Vec<f64> = q
+            .iter()
+            .zip(d)
+            .map(|(qj, dj)| if n == 1 { 1.0 } else { qj / dj })
+            .collect();
+        let sum: f64 = p.iter().sum();
+        p.iter_mut().for_each(|v| *v /= sum);
+        // Residual (p^T L)_j = p_j d_j - sum_i p_i a_ij, relative to p_j d_j.
+        let worst = (0..n)
+            .map(|j| {
+                let row = at.row(j);
+                let inflow: f64 = row
+                    .col_indices()
+                    .iter()
+                    .zip(row.values())
+                    .map(|(&i, &a)| p[i] * a)
+                    .sum();
+                (p[j] * d[j] - inflow).abs() / (p[j] * d[j]).max(f64::MIN_POSITIVE)
+            })
+            .fold(0.0, f64::max);
+        if n > 1 && worst > 1e-9 {
+            return Err(Error::NotApplicable(format!(
+                "the left null vector from power iteration has a relative residual of {worst:e}"
+            )));
+        }
+        Ok(p)
     }
 }
 
@@ -731,6 +812,35 @@ mod tests {
             Graph::random_regular(100, 6, 3).unwrap(),
             Graph::random_regular(100, 6, 3).unwrap()
         );
+    }
+
+    #[test]
+    fn iterative_left_null_vector_matches_the_dense_one() {
+        let g = paper_directed();
+        let dense = g.left_null_vector().unwrap();
+        let it = g.left_null_vector_iterative(1e-15, 100_000).unwrap();
+        for (a, b) in dense.iter().zip(&it) {
+            assert!((a - b).abs() < 1e-12, "{dense:?} vs {it:?}");
+        }
+        // A larger random strongly connected digraph: a directed ring plus chords.
+        let mut draw = Draw::new(3);
+        let n = 300;
+        let mut edges: Vec<(usize, usize, f64)> = (0..n).map(|i| (i, (i + 1) % n, 1.0)).collect();
+        for _ in 0..600 {
+            let (i, j) = (draw.below(n), draw.below(n));
+            if i != j && !edges.iter().any(|e| (e.0, e.1) == (i, j)) {
+                edges.push((i, j, 0.5 + draw.uniform()));
+            }
+        }
+        let g = Graph::from_edges(n, &edges, true).unwrap();
+        let dense = g.left_null_vector().unwrap();
+        let it = g.left_null_vector_iterative(1e-15, 100_000).unwrap();
+        let err = dense
+            .iter()
+            .zip(&it)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-12, "max difference {err:e}");
     }
 
     #[test]
