@@ -563,7 +563,10 @@ impl Graph {
             return Ok(vec![1.0 / n as f64; n]);
         }
         if n > DENSE_LIMIT {
-            return self.left_null_vector_iterative(1e-15, 1_000_000);
+            // About 5e8 multiply-adds at most (a second or two), so that a slowly
+            // mixing graph ends in an error instead of a hang.
+            let max_iter = (500_000_000 / self.adjacency.nnz().max(1)).clamp(1000, 1_000_000);
+            return self.left_null_vector_iterative(1e-15, max_iter);
         }
         // Solve L^T p = 0 with the last equation replaced by sum p = 1.
         let mut m = self.laplacian_dense()?.transpose();
