@@ -6,7 +6,7 @@ from __future__ import annotations
 import sys
 import warnings
 from dataclasses import dataclass, fields
-from typing import Any, List, Optional, Sequence, Tuple
+from typing import Any, Optional, Sequence, Tuple
 
 import numpy as np
 

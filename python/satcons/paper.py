@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import csv
 import math
-import os
-import sys
 import time
 from dataclasses import dataclass
 from importlib import resources

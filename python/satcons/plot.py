@@ -12,7 +12,6 @@ axes, so figures compose. Example::
 
 from __future__ import annotations
 
-import math
 from typing import Any, Optional, Sequence
 
 import numpy as np
@@ -44,7 +43,7 @@ def _agent_colours(n: int):
     return [cmap(i / max(n - 1, 1)) if n > 10 else cmap(i % 10) for i in range(n)]
 
 
-def _level_bands(ax, sat: Any, n: int, t: np.ndarray) -> None:
+def _level_bands(ax, sat: Any, n: int) -> None:
     """Shade where every agent is linear (``[max lo_i, min hi_i]``); draw each
     distinct level as a dotted line when there are only a few."""
     los = sorted({sat.bounds(i)[0] for i in range(n)})
@@ -98,7 +97,7 @@ def trajectories(
         for i in range(n):
             a.plot(res.t, ys[i], color=colours[i], lw=1.1, zorder=2, label=f"agent {i}" if n <= 10 else None)
         if not double or k == 1:
-            _level_bands(a, sat, n, res.t)
+            _level_bands(a, sat, n)
         # Double integrators: the decision value is the velocities' common limit.
         if prediction is not None and (not double or k == 1):
             _mark_prediction(a, prediction, res.t[-1], positions=not double)
@@ -110,19 +109,16 @@ def trajectories(
     first = panels[0][0]
     if n <= 10:
         first.legend(loc="upper right", fontsize=7, ncol=2 if n > 5 else 1, framealpha=0.85)
+        if last is not first:  # double integrators: the velocity panel's bands and prediction
+            extra = [(h, l) for h, l in zip(*last.get_legend_handles_labels()) if not l.startswith("agent")]
+            if extra:
+                last.legend(*zip(*extra), loc="upper right", fontsize=7, framealpha=0.85)
     else:
         plt = _plt()
         sm = plt.cm.ScalarMappable(cmap="viridis", norm=plt.Normalize(0, n - 1))
-        cb = first.figure.colorbar(sm, ax=[p[0] for p in panels], pad=0.01, aspect=30)
-        cb.set_label("agent index")
-        handles, labels = last.get_legend_handles_labels()
-        if handles:
+        first.figure.colorbar(sm, ax=[p[0] for p in panels], pad=0.01, aspect=30).set_label("agent index")
+        if last.get_legend_handles_labels()[0]:
             last.legend(loc="upper right", fontsize=7, framealpha=0.85)
-    if n <= 10:
-        handles, labels = last.get_legend_handles_labels()
-        extra = [(h, l) for h, l in zip(handles, labels) if not l.startswith("agent")]
-        if extra and last is not first:
-            last.legend(*zip(*extra), loc="upper right", fontsize=7, framealpha=0.85)
     if title:
         first.set_title(title, fontsize=10)
     return axs
@@ -141,7 +137,6 @@ def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[str
     A directed edge ``(i, j)`` (agent ``i`` listens to ``j``) is an arrow from
     ``i`` to ``j``, as in the paper's Fig. 9. Weights are written on edges when
     there are few."""
-    plt = _plt()
     ax = _axes(ax, figsize=(5.0, 5.0))
     n = g.n
     xy = _layout(n, pos)

@@ -2,11 +2,10 @@ import csv
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-from satcons import cli, paper
+from satcons import paper
 
 SCEN = paper.scenario_dir()
 

@@ -3,7 +3,6 @@ import threading
 import time
 
 import numpy as np
-import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 

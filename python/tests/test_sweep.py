@@ -1,4 +1,3 @@
-import io
 import multiprocessing as mp
 import pickle
 import sys
