@@ -13,6 +13,26 @@ pub fn vec1(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
         .map_err(|_| satcons_err(format!("{name} must be a contiguous 1-D float64 array")))
 }
 
+/// A state vector for `m`: contiguous, of the model's dimension.
+pub fn state_for(
+    m: &satcons_core::model::Model,
+    x: &PyReadonlyArray1<'_, f64>,
+) -> PyResult<Vec<f64>> {
+    use satcons_core::ode::OdeSystem;
+    let x = vec1("x", x)?;
+    if x.len() != m.dim() {
+        return Err(
+            crate::error::PyCoreError(satcons_core::Error::LengthMismatch {
+                what: "x",
+                got: x.len(),
+                expected: m.dim(),
+            })
+            .into(),
+        );
+    }
+    Ok(x)
+}
+
 /// A C-contiguous 2-D float array as `(rows, cols, data)`.
 pub fn vec2(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<(usize, usize, Vec<f64>)> {
     let shape = a.shape();

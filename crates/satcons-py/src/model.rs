@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 use satcons_core::model::{DoubleIntegrator, Model, SingleIntegrator, Topology};
 use satcons_core::ode::OdeSystem;
 
-use crate::convert::{from_json, to_json, vec1};
+use crate::convert::{from_json, state_for, to_json};
 use crate::error::{satcons_err, PyCoreError};
 use crate::graph::PyGraph;
 use crate::saturation::{saturation_of, saturation_to_py};
@@ -17,15 +17,7 @@ fn rhs_of<'py>(
     t: f64,
     x: &PyReadonlyArray1<'_, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let x = vec1("x", x)?;
-    if x.len() != m.dim() {
-        return Err(PyCoreError(satcons_core::Error::LengthMismatch {
-            what: "x",
-            got: x.len(),
-            expected: m.dim(),
-        })
-        .into());
-    }
+    let x = state_for(m, x)?;
     let mut dx = vec![0.0; x.len()];
     m.rhs(t, &x, &mut dx);
     Ok(PyArray1::from_vec(py, dx))

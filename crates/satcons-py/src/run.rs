@@ -13,7 +13,7 @@ use satcons_core::ode::{solve, DenseOutput, OdeSystem, Options};
 use satcons_core::scenario::Scenario;
 use satcons_core::theory::predict;
 
-use crate::convert::{array2, vec1, vec2};
+use crate::convert::{array2, state_for, vec1, vec2};
 use crate::error::{satcons_err, CoreResult, PyCoreError};
 use crate::model::{model_of, model_to_py};
 
@@ -183,15 +183,7 @@ fn model_and_state<'a>(
     x: &PyReadonlyArray1<'_, f64>,
 ) -> PyResult<(&'a Model, Vec<f64>)> {
     let m = model_of(model)?;
-    let x = vec1("x", x)?;
-    if x.len() != m.dim() {
-        return Err(PyCoreError(satcons_core::Error::LengthMismatch {
-            what: "x",
-            got: x.len(),
-            expected: m.dim(),
-        })
-        .into());
-    }
+    let x = state_for(m, x)?;
     Ok((m, x))
 }
 
