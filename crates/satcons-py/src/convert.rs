@@ -52,6 +52,20 @@ pub fn array2<'py>(
     Ok(PyArray1::from_vec(py, v).reshape([rows, cols])?.into_any())
 }
 
+/// What `__reduce__` returns for the JSON-pickled classes.
+pub type Reduce<'py> = (Bound<'py, PyAny>, (String, String));
+
+/// `__reduce__` for a class whose core value serialises: rebuilt by
+/// `_satcons._unpickle(kind, json)`.
+pub fn reduce_json<'py, T: Serialize>(
+    py: Python<'py>,
+    kind: &str,
+    value: &T,
+) -> PyResult<Reduce<'py>> {
+    let f = py.import("satcons._satcons")?.getattr("_unpickle")?;
+    Ok((f, (kind.to_string(), to_json(value)?)))
+}
+
 /// JSON for `__reduce__`.
 pub fn to_json<T: Serialize>(v: &T) -> PyResult<String> {
     serde_json::to_string(v).map_err(|e| satcons_err(format!("cannot serialise: {e}")))

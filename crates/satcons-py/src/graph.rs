@@ -20,7 +20,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use satcons_core::graph::Graph;
 
-use crate::convert::{from_json, to_json};
+use crate::convert::{from_json, reduce_json, Reduce};
 use crate::error::{satcons_err, CoreResult};
 
 /// A weighted graph over agents ``0..n-1``. An edge ``(i, j, w)`` means agent
@@ -388,9 +388,8 @@ impl PyGraph {
         )
     }
 
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
-        let f = py.import("satcons._satcons")?.getattr("_unpickle")?;
-        Ok((f, ("Graph".into(), to_json(&self.inner)?)))
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {
+        reduce_json(py, "Graph", &self.inner)
     }
 }
 

@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 use satcons_core::model::{DoubleIntegrator, Model, SingleIntegrator, Topology};
 use satcons_core::ode::OdeSystem;
 
-use crate::convert::{from_json, state_for, to_json};
+use crate::convert::{from_json, reduce_json, state_for, Reduce};
 use crate::error::{satcons_err, PyCoreError};
 use crate::graph::PyGraph;
 use crate::saturation::{saturation_of, saturation_to_py};
@@ -65,12 +65,8 @@ macro_rules! model_common {
                     .cast::<$ty>()
                     .is_ok_and(|o| o.get().inner == self.inner)
             }
-            fn __reduce__<'py>(
-                &self,
-                py: Python<'py>,
-            ) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
-                let f = py.import("satcons._satcons")?.getattr("_unpickle")?;
-                Ok((f, ($name.into(), to_json(&self.inner)?)))
+            fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {
+                reduce_json(py, $name, &self.inner)
             }
         }
     };

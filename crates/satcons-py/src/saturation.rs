@@ -4,7 +4,7 @@ use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use satcons_core::saturation::{Levels, Saturation};
 
-use crate::convert::{from_json, to_json};
+use crate::convert::{from_json, reduce_json, Reduce};
 use crate::error::{satcons_err, PyCoreError, SaturationError};
 
 fn levels_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Levels> {
@@ -135,12 +135,8 @@ macro_rules! nonlinearity_methods {
                     .is_ok_and(|o| o.get().inner == self.inner)
             }
 
-            fn __reduce__<'py>(
-                &self,
-                py: Python<'py>,
-            ) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
-                let f = py.import("satcons._satcons")?.getattr("_unpickle")?;
-                Ok((f, ($name.into(), to_json(&self.inner)?)))
+            fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {
+                reduce_json(py, $name, &self.inner)
             }
         }
     };

@@ -4,7 +4,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use satcons_core::schedule::{Schedule, Segment, WeightLaw};
 
-use crate::convert::{from_json, to_json};
+use crate::convert::{from_json, reduce_json, Reduce};
 use crate::error::{satcons_err, CoreResult};
 
 /// A constant weight ``a``.
@@ -171,9 +171,8 @@ impl PySegment {
             self.inner.edges.len()
         )
     }
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
-        let f = py.import("satcons._satcons")?.getattr("_unpickle")?;
-        Ok((f, ("Segment".into(), to_json(&self.inner)?)))
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {
+        reduce_json(py, "Segment", &self.inner)
     }
 }
 
@@ -279,9 +278,8 @@ impl PySchedule {
         )
     }
 
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
-        let f = py.import("satcons._satcons")?.getattr("_unpickle")?;
-        Ok((f, ("Schedule".into(), to_json(&self.inner)?)))
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {
+        reduce_json(py, "Schedule", &self.inner)
     }
 }
 
