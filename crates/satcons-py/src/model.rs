@@ -60,11 +60,6 @@ macro_rules! model_common {
             ) -> Bound<'py, PyArray1<f64>> {
                 PyArray1::from_vec(py, self.inner.breakpoints(t0, t1))
             }
-            fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-                other
-                    .cast::<$ty>()
-                    .is_ok_and(|o| o.get().inner == self.inner)
-            }
             fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {
                 reduce_json(py, $name, &self.inner)
             }
@@ -76,8 +71,8 @@ macro_rules! model_common {
 /// on a fixed ``Graph`` or a ``Schedule``.
 ///
 /// Example: ``sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))``
-#[pyclass(name = "SingleIntegrator", module = "satcons._satcons", frozen)]
-#[derive(Clone)]
+#[pyclass(name = "SingleIntegrator", module = "satcons._satcons", frozen, eq)]
+#[derive(Clone, PartialEq)]
 pub struct PySingle {
     pub inner: Model,
 }
@@ -138,8 +133,8 @@ model_common!(PySingle, "SingleIntegrator");
 /// ``x_i' = v_i``, ``v_i' = sum_j a_ij ((x_j - x_i) + (sigma(v_j) - sigma(v_i)))``.
 ///
 /// Example: ``sc.DoubleIntegrator(sc.Graph.path(10), sc.Saturation(1.0))``
-#[pyclass(name = "DoubleIntegrator", module = "satcons._satcons", frozen)]
-#[derive(Clone)]
+#[pyclass(name = "DoubleIntegrator", module = "satcons._satcons", frozen, eq)]
+#[derive(Clone, PartialEq)]
 pub struct PyDouble {
     pub inner: Model,
 }

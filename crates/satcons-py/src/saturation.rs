@@ -129,12 +129,6 @@ macro_rules! nonlinearity_methods {
                 self.inner.agents()
             }
 
-            fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-                other
-                    .cast::<$ty>()
-                    .is_ok_and(|o| o.get().inner == self.inner)
-            }
-
             fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {
                 reduce_json(py, $name, &self.inner)
             }
@@ -146,8 +140,8 @@ macro_rules! nonlinearity_methods {
 /// ``max`` is a typo for ``min``); one level or one per agent.
 ///
 /// Example: ``sc.Saturation(1.0)(3.0) == 1.0``; ``sc.Saturation([1, 2, 3])``
-#[pyclass(name = "Saturation", module = "satcons._satcons", frozen)]
-#[derive(Clone)]
+#[pyclass(name = "Saturation", module = "satcons._satcons", frozen, eq)]
+#[derive(Clone, PartialEq)]
 pub struct PySaturation {
     pub inner: Saturation,
 }
@@ -186,8 +180,8 @@ nonlinearity_methods!(PySaturation, "Saturation");
 /// Asymmetric saturation ``clamp(x, lo_i, hi_i)`` with ``lo_i < hi_i``.
 ///
 /// Example: ``sc.AsymmetricSaturation(-1.0, 2.0)``
-#[pyclass(name = "AsymmetricSaturation", module = "satcons._satcons", frozen)]
-#[derive(Clone)]
+#[pyclass(name = "AsymmetricSaturation", module = "satcons._satcons", frozen, eq)]
+#[derive(Clone, PartialEq)]
 pub struct PyAsymmetricSaturation {
     pub inner: Saturation,
 }
@@ -212,8 +206,8 @@ nonlinearity_methods!(PyAsymmetricSaturation, "AsymmetricSaturation");
 /// Smooth saturation ``s_i * tanh(x / s_i)``.
 ///
 /// Example: ``sc.SmoothSaturation(2.0)``
-#[pyclass(name = "SmoothSaturation", module = "satcons._satcons", frozen)]
-#[derive(Clone)]
+#[pyclass(name = "SmoothSaturation", module = "satcons._satcons", frozen, eq)]
+#[derive(Clone, PartialEq)]
 pub struct PySmoothSaturation {
     pub inner: Saturation,
 }
@@ -237,8 +231,8 @@ nonlinearity_methods!(PySmoothSaturation, "SmoothSaturation");
 /// No saturation: ``y = x`` (the linear baseline).
 ///
 /// Example: ``sc.Identity()``
-#[pyclass(name = "Identity", module = "satcons._satcons", frozen)]
-#[derive(Clone)]
+#[pyclass(name = "Identity", module = "satcons._satcons", frozen, eq)]
+#[derive(Clone, PartialEq)]
 pub struct PyIdentity {
     pub inner: Saturation,
 }
