@@ -1,5 +1,5 @@
 //! Runs the small-case solve in a loop, for profilers:
-//! `cargo build --release -p satcons-benches --example profile_small && perf record target/release/examples/profile_small`
+//! `cargo build --release -p satcons-benches --example profile_small && perf record target/release/examples/profile_small [LOOPS]`
 use satcons_benches::small_case;
 use satcons_core::ode::{solve, Options};
 
@@ -9,8 +9,11 @@ fn main() {
         t_eval: Some(vec![50.0]),
         ..Options::default()
     };
+    let loops: usize = std::env::args()
+        .nth(1)
+        .map_or(3000, |a| a.parse().expect("a loop count"));
     let mut nfev = 0;
-    for _ in 0..3000 {
+    for _ in 0..loops {
         nfev += solve(&m, (0.0, 50.0), &x0, &opts)
             .expect("valid run")
             .stats

@@ -7,6 +7,7 @@
 //! round-off; the storage function may rise by at most the local error.
 
 use crate::ode::{LinearInvariant, OdeSystem};
+use crate::sums::extremes;
 
 /// Largest violations seen during a run.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -183,11 +184,4 @@ impl Monitor {
             Which::Named(name) => name.to_string(),
         }
     }
-}
-
-fn extremes(x: &[f64]) -> (f64, f64) {
-    x.iter()
-        .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), &v| {
-            (a.max(v), b.min(v))
-        })
 }

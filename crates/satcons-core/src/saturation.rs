@@ -18,6 +18,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_len, Error, Result};
+use crate::sums::zip_sum;
 
 /// Levels that are either one value for all agents or one per agent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -287,12 +288,14 @@ impl Saturation {
             } => {
                 // Phi = x^2/2 inside [-s, s], s|x| - s^2/2 outside: c x - c^2/2 with c = clamp(x).
                 let s = *s;
-                let mut acc = 0.0;
-                for (i, &xi) in x.iter().enumerate() {
+                let phi = |xi: f64| {
                     let c = xi.clamp(-s, s);
-                    acc += weight(i) * (c * xi - 0.5 * c * c);
+                    c * xi - 0.5 * c * c
+                };
+                match p {
+                    Some(p) => zip_sum(p, x, |pi, xi| [pi * phi(xi)])[0],
+                    None => zip_sum(x, x, |xi, _| [phi(xi)])[0],
                 }
-                acc
             }
             _ => (0..x.len())
                 .map(|i| weight(i) * self.antiderivative(i, x[i]))

@@ -3,6 +3,7 @@
 
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::invariants::Monitor;
+use crate::sums::lane_sum;
 
 use super::options::Options;
 use super::solution::{DenseOutput, Solution, Stats, StopReason};
@@ -26,6 +27,8 @@ struct Work {
     ysti: Vec<f64>,
     sk_r: Vec<f64>,
     sk_a: Vec<f64>,
+    /// Squared scaled error terms of the step just computed.
+    err: Vec<f64>,
 }
 
 impl Work {
@@ -37,6 +40,7 @@ impl Work {
             ysti: vec![0.0; n],
             sk_r: per(&opts.rtol_vec, opts.rtol),
             sk_a: per(&opts.atol_vec, opts.atol),
+            err: vec![0.0; n],
         }
     }
 
@@ -200,7 +204,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     }
 
     fn err_norm(&mut self, h: f64) -> f64 {
-        let w = &self.w;
+        let w = &mut self.w;
         let n = self.n;
         let k = &w.k;
         let (k0, k2, k3, k4, k5, k6) = (
@@ -212,14 +216,15 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             &k[6][..n],
         );
         let (y, y1, sa, sr) = (&self.y[..n], &w.y1[..n], &w.sk_a[..n], &w.sk_r[..n]);
-        let mut sum = 0.0;
+        let sq = &mut w.err[..n];
         for i in 0..n {
             let e =
                 h * (E1 * k0[i] + E3 * k2[i] + E4 * k3[i] + E5 * k4[i] + E6 * k5[i] + E7 * k6[i]);
             let sk = sa[i] + sr[i] * y[i].abs().max(y1[i].abs());
             let r = e / sk;
-            sum += r * r;
+            sq[i] = r * r;
         }
+        let sum = lane_sum(sq);
         (sum / n as f64).sqrt()
     }
 
@@ -346,7 +351,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             Some(h) => h.min(h_max),
             None => self.hinit(h_max),
         };
-        let mut facold: f64 = 1e-4;
+        // Hairer's `facold ** beta`, computed once per accepted step.
+        let mut facold_beta: f64 = 1e-4f64.powf(BETA);
         let mut reject = false;
         let (mut iasti, mut nonsti) = (0usize, 0usize);
         let mut bp = 0usize;
@@ -385,7 +391,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 continue;
             }
             let fac11 = err.powf(expo1);
-            let fac = (fac11 / facold.powf(BETA) / SAFE).clamp(1.0 / FAC2, 1.0 / FAC1);
+            let fac = (fac11 / facold_beta / SAFE).clamp(1.0 / FAC2, 1.0 / FAC1);
             let mut h_new = h / fac;
             if err > 1.0 {
                 h_new = h / (1.0 / FAC1).min(fac11 / SAFE);
@@ -413,7 +419,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 };
             }
             // Accepted.
-            facold = err.max(1e-4);
+            facold_beta = err.max(1e-4).powf(BETA);
             self.stats.naccept += 1;
             if self.stats.naccept.is_multiple_of(opts.stiffness_every) || iasti > 0 {
                 let (mut num, mut den) = (0.0, 0.0);

@@ -2,6 +2,8 @@
 
 use std::ops::Range;
 
+use crate::sums::zip_sum;
+
 /// A linear first integral `c(t, x) = (w + t w_t) . x` that the exact flow
 /// keeps constant (for example `sum x_i`, or `sum x_i - t sum v_i`).
 #[derive(Debug, Clone, PartialEq)]
@@ -18,26 +20,23 @@ impl LinearInvariant {
     /// `(value, scale)` at `(t, x)`: the value and `sum |w_i(t) x_i|`, the
     /// size against which round-off is measured.
     pub fn eval(&self, t: f64, x: &[f64]) -> (f64, f64) {
-        let n = self.weights.len().min(x.len());
-        let (w, x) = (&self.weights[..n], &x[..n]);
-        let (mut v, mut s) = (0.0, 0.0);
-        match &self.time_weights {
-            None => {
-                for i in 0..n {
-                    let p = w[i] * x[i];
-                    v += p;
-                    s += p.abs();
-                }
-            }
+        let [v, s] = match &self.time_weights {
+            None => zip_sum(&self.weights, x, |w, x| {
+                let p = w * x;
+                [p, p.abs()]
+            }),
             Some(tw) => {
-                let tw = &tw[..n];
+                let n = self.weights.len().min(x.len()).min(tw.len());
+                let (w, tw, x) = (&self.weights[..n], &tw[..n], &x[..n]);
+                let (mut v, mut s) = (0.0, 0.0);
                 for i in 0..n {
                     let p = (w[i] + t * tw[i]) * x[i];
                     v += p;
                     s += p.abs();
                 }
+                [v, s]
             }
-        }
+        };
         (v, s)
     }
 }
