@@ -13,7 +13,7 @@ use satcons_benches::{fixed_steps, regular_case, small_case};
 use satcons_core::model::SingleIntegrator;
 use satcons_core::ode::{solve, OdeSystem, Options};
 
-const SIZES: [usize; 3] = [10_000, 100_000, 1_000_000];
+const SIZES: [usize; 4] = [50, 10_000, 100_000, 1_000_000];
 
 fn rhs(c: &mut Criterion) {
     let mut g = c.benchmark_group("rhs");

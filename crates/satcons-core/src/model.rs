@@ -9,7 +9,6 @@
 //! per-thread scratch buffer (so a model is `Sync` and allocation-free after
 //! the first call on a thread).
 
-use std::cell::RefCell;
 use std::ops::Range;
 
 use serde::{Deserialize, Serialize};
@@ -20,21 +19,6 @@ use crate::kernel::Kernel;
 use crate::ode::{LinearInvariant, OdeSystem};
 use crate::saturation::Saturation;
 use crate::schedule::Schedule;
-
-thread_local! {
-    static SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
-}
-
-/// Runs `f` with a scratch slice of length `n` owned by this thread.
-fn with_scratch<R>(n: usize, f: impl FnOnce(&mut [f64]) -> R) -> R {
-    SCRATCH.with(|cell| {
-        let mut buf = cell.borrow_mut();
-        if buf.len() < n {
-            buf.resize(n, 0.0);
-        }
-        f(&mut buf[..n])
-    })
-}
 
 /// `sum_ij a_ij (u_i - u_j)(z_i - z_j)` over the adjacency.
 fn pair_sum(g: &Graph, u: &[f64], z: &[f64]) -> f64 {
@@ -200,12 +184,7 @@ impl OdeSystem for SingleIntegrator {
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         match (&self.topology, &self.kernel) {
             (Topology::Fixed(_), Some(k)) => {
-                if k.apply_saturated(&self.sat, x, dx).is_none() {
-                    with_scratch(x.len(), |y| {
-                        self.sat.apply(x, y);
-                        k.apply(y, dx);
-                    })
-                }
+                k.apply_saturated(&self.sat, x, dx);
             }
             (_, _) => {
                 let Topology::Switching(s) = &self.topology else {
@@ -350,13 +329,12 @@ impl OdeSystem for DoubleIntegrator {
         let (pos, vel) = x.split_at(n);
         let (dpos, dvel) = dx.split_at_mut(n);
         dpos.copy_from_slice(vel);
-        with_scratch(n, |z| {
+        self.kernel.apply_filled(dvel, |z| {
             // z = x + sigma(v), so v' = sum_j a_ij (z_j - z_i).
             self.sat.apply(vel, z);
             for (zi, &xi) in z.iter_mut().zip(pos) {
                 *zi += xi;
             }
-            self.kernel.apply(z, dvel);
         });
     }
 

@@ -19,6 +19,8 @@ const UROUND: f64 = f64::EPSILON;
 /// A kink closer than this fraction of a step to its start is not located:
 /// it is the one the previous step just landed on.
 const KINK_MIN_THETA: f64 = 1e-6;
+/// Components per block of the error norm's sum.
+const ERR_BLOCK: usize = 256;
 
 /// Stage vectors and scratch, allocated once per run.
 struct Work {
@@ -27,8 +29,8 @@ struct Work {
     ysti: Vec<f64>,
     sk_r: Vec<f64>,
     sk_a: Vec<f64>,
-    /// Squared scaled error terms of the step just computed.
-    err: Vec<f64>,
+    /// One block of squared scaled errors (see `err_norm`).
+    sq: Vec<f64>,
 }
 
 impl Work {
@@ -40,7 +42,7 @@ impl Work {
             ysti: vec![0.0; n],
             sk_r: per(&opts.rtol_vec, opts.rtol),
             sk_a: per(&opts.atol_vec, opts.atol),
-            err: vec![0.0; n],
+            sq: vec![0.0; n.min(ERR_BLOCK)],
         }
     }
 
@@ -216,15 +218,35 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             &k[6][..n],
         );
         let (y, y1, sa, sr) = (&self.y[..n], &w.y1[..n], &w.sk_a[..n], &w.sk_r[..n]);
-        let sq = &mut w.err[..n];
-        for i in 0..n {
-            let e =
-                h * (E1 * k0[i] + E3 * k2[i] + E4 * k3[i] + E5 * k4[i] + E6 * k5[i] + E7 * k6[i]);
-            let sk = sa[i] + sr[i] * y[i].abs().max(y1[i].abs());
-            let r = e / sk;
-            sq[i] = r * r;
+        // Squares a block at a time into a small buffer that stays in L1,
+        // then sums the blocks in order: no vector-sized scratch to stream.
+        let mut sum = 0.0;
+        for start in (0..n).step_by(ERR_BLOCK) {
+            let end = (start + ERR_BLOCK).min(n);
+            let sq = &mut w.sq[..end - start];
+            let (k0, k2, k3, k4, k5, k6) = (
+                &k0[start..end],
+                &k2[start..end],
+                &k3[start..end],
+                &k4[start..end],
+                &k5[start..end],
+                &k6[start..end],
+            );
+            let (y, y1, sa, sr) = (
+                &y[start..end],
+                &y1[start..end],
+                &sa[start..end],
+                &sr[start..end],
+            );
+            for i in 0..sq.len() {
+                let e = h
+                    * (E1 * k0[i] + E3 * k2[i] + E4 * k3[i] + E5 * k4[i] + E6 * k5[i] + E7 * k6[i]);
+                let sk = sa[i] + sr[i] * y[i].abs().max(y1[i].abs());
+                let r = e / sk;
+                sq[i] = r * r;
+            }
+            sum += lane_sum(sq);
         }
-        let sum = lane_sum(sq);
         (sum / n as f64).sqrt()
     }
 
@@ -455,7 +477,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             let t_old = self.t;
             let t_new = if hits_stop { t_stop } else { self.t + h };
             self.record_step(t_old, t_new, h);
-            self.y.copy_from_slice(&self.w.y1);
+            // y1 is rewritten by the next step before it is read again.
+            std::mem::swap(&mut self.y, &mut self.w.y1);
             self.t = t_new;
             self.w.k.swap(0, 6);
             if is_break {
