@@ -6,6 +6,7 @@ work-precision PNG.
 
     python benches/compare.py                 # full run (a few minutes)
     python benches/compare.py --quick         # tiny sizes, for CI
+    python benches/compare.py --only small    # one section: small, overhead, work, large
 
 Needs numpy, scipy, networkx (and matplotlib for the PNG). Set
 OPENBLAS_NUM_THREADS=1 on small machines: BLAS threading only slows scipy here.
@@ -243,16 +244,23 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="tiny sizes (CI)")
     p.add_argument("--out", default="benches/results", help="output folder")
+    p.add_argument("--only", choices=["small", "overhead", "work", "large"],
+                   help="run one section and print it (compare.md is left alone)")
     args = p.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    sections = {"small": lambda: small_case_table(args.quick), "overhead": overhead,
+                "work": lambda: work_precision(args.quick, out), "large": lambda: large_n(args.quick)}
+    if args.only:
+        print(sections[args.only]())
+        return 0
     parts = [f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
              f"numpy {np.__version__}, satcons {sc.__version__}; command: `python benches/compare.py"
-             f"{' --quick' if args.quick else ''}`.",
-             small_case_table(args.quick), overhead(), work_precision(args.quick, out), large_n(args.quick)]
+             f"{' --quick' if args.quick else ''}`."] + [run() for run in sections.values()]
     text = "\n\n".join(parts) + "\n"
     (out / "compare.md").write_text(text)
     print(text)
+    return 0
 
 
 if __name__ == "__main__":
