@@ -3,16 +3,16 @@
 //!
 //! The kernel keeps its own copy of the adjacency with `u32` column indices
 //! and, when every weight is 1, no weight array at all (4 bytes per nonzero
-//! instead of 16). On one thread `y` is written first into a scratch vector
-//! whose length is a power of two, so the gather `y[j & mask]` needs no bounds
-//! check: three instructions per nonzero instead of seven (measured 10–20%
-//! faster from 50 to 10^6 agents). On several threads the clamp is applied
-//! inside the row pass instead, which spares the serial pass that writes `y`.
+//! instead of 16). `y` is written first into a scratch vector whose length is
+//! a power of two, so the gather `y[j & mask]` needs no bounds check: three
+//! instructions per nonzero instead of seven with the clamp and the check
+//! done per nonzero (measured 15–25% faster from 50 to 10^6 agents). Large
+//! networks split both passes, `y` and the rows, over scoped threads.
 
 use std::cell::RefCell;
 
 use crate::graph::Graph;
-use crate::saturation::{Levels, Saturation};
+use crate::saturation::Saturation;
 
 /// Networks with at least this many agents split the right-hand side over
 /// threads (measured: see benches/README.md).
@@ -48,10 +48,9 @@ impl Kernel {
         }
     }
 
-    /// Rows `row0..row0 + out.len()`: `sum_j a_ij f(j) - d_i f(i)`, with `f`
-    /// evaluated on the fly.
+    /// Rows `row0..row0 + out.len()`: `sum_j a_ij y(j) - d_i y(i)`.
     #[inline(always)]
-    fn rows<const WEIGHTED: bool>(&self, row0: usize, out: &mut [f64], f: &impl Fn(usize) -> f64) {
+    fn rows<const WEIGHTED: bool>(&self, row0: usize, out: &mut [f64], y: impl Fn(usize) -> f64) {
         let w = self.weights.as_deref().unwrap_or(&[]);
         for (r, o) in out.iter_mut().enumerate() {
             let i = row0 + r;
@@ -59,42 +58,19 @@ impl Kernel {
             let mut acc = 0.0;
             if WEIGHTED {
                 for (k, &j) in self.cols[a..b].iter().enumerate() {
-                    acc += w[a + k] * f(j as usize);
+                    acc += w[a + k] * y(j as usize);
                 }
             } else {
                 for &j in &self.cols[a..b] {
-                    acc += f(j as usize);
+                    acc += y(j as usize);
                 }
             }
-            *o = acc - self.degrees[i] * f(i);
+            *o = acc - self.degrees[i] * y(i);
         }
     }
 
-    /// Splits the rows over `threads` scoped threads (no pool outlives the
-    /// call, so forking stays safe). Each row is computed exactly as in one
-    /// thread: the result is bitwise the same.
-    fn dispatch(&self, out: &mut [f64], threads: usize, f: impl Fn(usize) -> f64 + Sync) {
-        let run = |row0: usize, chunk: &mut [f64]| {
-            if self.weights.is_some() {
-                self.rows::<true>(row0, chunk, &f)
-            } else {
-                self.rows::<false>(row0, chunk, &f)
-            }
-        };
-        if threads <= 1 {
-            return run(0, out);
-        }
-        let per = out.len().div_ceil(threads);
-        std::thread::scope(|s| {
-            for (k, chunk) in out.chunks_mut(per).enumerate() {
-                let run = &run;
-                s.spawn(move || run(k * per, chunk));
-            }
-        });
-    }
-
-    /// Threads worth using for a right-hand side over `n` rows.
-    fn threads_for(&self) -> usize {
+    /// Threads worth using for a right-hand side of this size.
+    fn threads(&self) -> usize {
         if self.degrees.len() < PARALLEL_ROWS {
             1
         } else {
@@ -104,34 +80,14 @@ impl Kernel {
 
     /// `out = -L z`.
     pub fn apply(&self, z: &[f64], out: &mut [f64]) {
-        self.apply_filled(out, |y| y.copy_from_slice(z));
-    }
-
-    /// `out = -L y` where `fill` writes `y` (one value per agent) into this
-    /// thread's padded scratch; for right-hand sides that build `y` first.
-    pub fn apply_filled(&self, out: &mut [f64], fill: impl FnOnce(&mut [f64])) {
-        self.filled(out, self.threads_for(), fill);
-    }
-
-    fn filled(&self, out: &mut [f64], threads: usize, fill: impl FnOnce(&mut [f64])) {
-        let n = self.degrees.len();
-        let cap = n.next_power_of_two();
-        PADDED.with(|cell| {
-            let mut buf = cell.borrow_mut();
-            if buf.len() != cap {
-                buf.clear();
-                buf.resize(cap, 0.0);
-            }
-            fill(&mut buf[..n]);
-            // Every column index is below n <= cap, so the mask never changes it.
-            let (y, mask) = (&buf[..cap], cap - 1);
-            self.dispatch(out, threads, |j| y[j & mask]);
-        })
+        self.apply_filled(out, |first, y| {
+            y.copy_from_slice(&z[first..first + y.len()])
+        });
     }
 
     /// `out = -L sigma(x)`.
     pub fn apply_saturated(&self, sat: &Saturation, x: &[f64], out: &mut [f64]) {
-        self.apply_saturated_with(sat, x, out, self.threads_for())
+        self.apply_saturated_with(sat, x, out, self.threads());
     }
 
     /// [`Kernel::apply_saturated`] on a given number of threads.
@@ -142,25 +98,60 @@ impl Kernel {
         out: &mut [f64],
         threads: usize,
     ) {
-        if threads > 1 {
-            // The clamp inside the row pass, on every thread.
-            match sat {
-                Saturation::Identity => return self.dispatch(out, threads, |j| x[j]),
-                Saturation::Symmetric {
-                    levels: Levels::Uniform(s),
-                } => {
-                    let s = *s;
-                    return self.dispatch(out, threads, |j| x[j].clamp(-s, s));
-                }
-                Saturation::Symmetric {
-                    levels: Levels::PerAgent(s),
-                } => return self.dispatch(out, threads, |j| x[j].clamp(-s[j], s[j])),
-                Saturation::Asymmetric { lo, hi } => {
-                    return self.dispatch(out, threads, |j| x[j].clamp(lo.get(j), hi.get(j)))
-                }
-                Saturation::Smooth { .. } => {}
-            }
-        }
-        self.filled(out, threads, |y| sat.apply(x, y));
+        self.filled(out, threads, |first, y| {
+            sat.apply_from(first, &x[first..first + y.len()], y)
+        });
     }
+
+    /// `out = -L y` where `fill(first, chunk)` writes the values of `y` for
+    /// the agents `first..first + chunk.len()` (for right-hand sides that
+    /// build `y` from the state, such as `x + sigma(v)`).
+    pub fn apply_filled(&self, out: &mut [f64], fill: impl Fn(usize, &mut [f64]) + Sync) {
+        self.filled(out, self.threads(), fill);
+    }
+
+    fn filled(&self, out: &mut [f64], threads: usize, fill: impl Fn(usize, &mut [f64]) + Sync) {
+        let n = self.degrees.len();
+        let cap = n.next_power_of_two();
+        PADDED.with(|cell| {
+            let mut buf = cell.borrow_mut();
+            if buf.len() != cap {
+                buf.clear();
+                buf.resize(cap, 0.0);
+            }
+            split(&mut buf[..n], threads, &fill);
+            // Every column index is below n <= cap, so the mask never changes it.
+            let (y, mask) = (&buf[..cap], cap - 1);
+            let y = |j: usize| y[j & mask];
+            let rows = |row0: usize, chunk: &mut [f64]| {
+                if self.weights.is_some() {
+                    self.rows::<true>(row0, chunk, y)
+                } else {
+                    self.rows::<false>(row0, chunk, y)
+                }
+            };
+            split(out, threads, &rows);
+        })
+    }
+}
+
+/// Runs `f(first, chunk)` over `threads` contiguous chunks of `v` on scoped
+/// threads (no pool outlives the call, so forking stays safe); each element
+/// is computed as on one thread, so the result is bitwise the same.
+fn split(v: &mut [f64], threads: usize, f: &(impl Fn(usize, &mut [f64]) + Sync)) {
+    if threads <= 1 {
+        return f(0, v);
+    }
+    let per = v.len().div_ceil(threads);
+    std::thread::scope(|s| {
+        let mut chunks = v.chunks_mut(per).enumerate();
+        let mine = chunks.next();
+        for (k, chunk) in chunks {
+            s.spawn(move || f(k * per, chunk));
+        }
+        // The calling thread takes the first chunk itself.
+        if let Some((_, chunk)) = mine {
+            f(0, chunk);
+        }
+    });
 }

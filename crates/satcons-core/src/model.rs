@@ -329,10 +329,11 @@ impl OdeSystem for DoubleIntegrator {
         let (pos, vel) = x.split_at(n);
         let (dpos, dvel) = dx.split_at_mut(n);
         dpos.copy_from_slice(vel);
-        self.kernel.apply_filled(dvel, |z| {
+        self.kernel.apply_filled(dvel, |first, z| {
             // z = x + sigma(v), so v' = sum_j a_ij (z_j - z_i).
-            self.sat.apply(vel, z);
-            for (zi, &xi) in z.iter_mut().zip(pos) {
+            let agents = first..first + z.len();
+            self.sat.apply_from(first, &vel[agents.clone()], z);
+            for (zi, &xi) in z.iter_mut().zip(&pos[agents]) {
                 *zi += xi;
             }
         });

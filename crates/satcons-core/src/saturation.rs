@@ -227,6 +227,12 @@ impl Saturation {
     /// `y_i = sigma_i(x_i)` for every agent: one tight loop, no allocation.
     /// `x` and `y` must have the same length (extra entries are ignored).
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
+        self.apply_from(0, x, y);
+    }
+
+    /// `y_k = sigma_{first + k}(x_k)`: [`Saturation::apply`] on the agents
+    /// from `first` on (for a vector split over threads).
+    pub fn apply_from(&self, first: usize, x: &[f64], y: &mut [f64]) {
         match self {
             Saturation::Identity => y.copy_from_slice(x),
             Saturation::Symmetric {
@@ -240,13 +246,13 @@ impl Saturation {
             Saturation::Symmetric {
                 levels: Levels::PerAgent(s),
             } => {
-                for ((yi, &xi), &si) in y.iter_mut().zip(x).zip(s) {
+                for ((yi, &xi), &si) in y.iter_mut().zip(x).zip(&s[first..]) {
                     *yi = xi.clamp(-si, si);
                 }
             }
             _ => {
-                for (i, (yi, &xi)) in y.iter_mut().zip(x).enumerate() {
-                    *yi = self.value(i, xi);
+                for (k, (yi, &xi)) in y.iter_mut().zip(x).enumerate() {
+                    *yi = self.value(first + k, xi);
                 }
             }
         }
