@@ -155,3 +155,81 @@ fn split(v: &mut [f64], threads: usize, f: &(impl Fn(usize, &mut [f64]) + Sync))
         }
     });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::DoubleIntegrator;
+    use crate::ode::OdeSystem;
+    use crate::rng::Draw;
+    use crate::saturation::Levels;
+
+    /// `-L sigma(x)` from the dense Laplacian, independently of the kernel.
+    fn dense_reference(g: &Graph, sat: &Saturation, x: &[f64]) -> Vec<f64> {
+        let l = g.laplacian_dense().expect("small graph");
+        let y: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| sat.value(i, v))
+            .collect();
+        (0..g.n())
+            .map(|i| -(0..g.n()).map(|j| l[(i, j)] * y[j]).sum::<f64>())
+            .collect()
+    }
+
+    #[test]
+    fn every_thread_count_gives_the_same_bits_and_the_dense_result() {
+        let mut d = Draw::new(3);
+        let n = 37;
+        let mut seen = std::collections::HashSet::new();
+        let edges: Vec<_> = (0..90)
+            .map(|_| (d.below(n), d.below(n), d.uniform_in(0.5, 2.0)))
+            .filter(|&(i, j, _)| i != j && seen.insert((i.min(j), i.max(j))))
+            .collect();
+        for directed in [false, true] {
+            let g = Graph::from_edges(n, &edges, directed).expect("valid edges");
+            let k = Kernel::new(&g);
+            let levels: Vec<f64> = (0..n).map(|_| d.uniform_in(0.5, 3.0)).collect();
+            let sats = [
+                Saturation::symmetric(1.0).expect("valid"),
+                Saturation::heterogeneous(levels.clone()).expect("valid"),
+                Saturation::smooth(Levels::PerAgent(levels)).expect("valid"),
+                Saturation::Identity,
+            ];
+            let x: Vec<f64> = (0..n).map(|_| d.uniform_in(-4.0, 4.0)).collect();
+            for sat in &sats {
+                let mut one = vec![0.0; n];
+                k.apply_saturated_with(sat, &x, &mut one, 1);
+                let want = dense_reference(&g, sat, &x);
+                for (a, b) in one.iter().zip(&want) {
+                    assert!((a - b).abs() < 1e-12, "{sat:?}: {a} vs {b}");
+                }
+                for threads in 2..=4 {
+                    let mut many = vec![0.0; n];
+                    k.apply_saturated_with(sat, &x, &mut many, threads);
+                    assert_eq!(many, one, "{threads} threads, {sat:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_large_double_integrator_ring_splits_its_fill_correctly() {
+        // Large enough for several threads, where z = x + sigma(v) is built in chunks.
+        let n = PARALLEL_ROWS + 7;
+        let sat = Saturation::symmetric(0.5).expect("valid");
+        let m = DoubleIntegrator::new(Graph::ring(n, 1).expect("valid"), sat.clone())
+            .expect("valid model");
+        let mut d = Draw::new(9);
+        let x: Vec<f64> = (0..2 * n).map(|_| d.uniform_in(-2.0, 2.0)).collect();
+        let mut dx = vec![0.0; 2 * n];
+        m.rhs(0.0, &x, &mut dx);
+        let z = |i: usize| x[i] + sat.value(i, x[n + i]);
+        for i in 0..n {
+            let (prev, next) = ((i + n - 1) % n, (i + 1) % n);
+            assert_eq!(dx[i], x[n + i]);
+            let want = z(prev) + z(next) - 2.0 * z(i);
+            assert!((dx[n + i] - want).abs() < 1e-12, "agent {i}");
+        }
+    }
+}
