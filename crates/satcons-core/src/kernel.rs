@@ -56,16 +56,20 @@ impl Kernel {
             let i = row0 + r;
             let (a, b) = (self.offsets[i], self.offsets[i + 1]);
             let mut acc = 0.0;
-            if WEIGHTED {
+            let degree = if WEIGHTED {
                 for (k, &j) in self.cols[a..b].iter().enumerate() {
                     acc += w[a + k] * y(j as usize);
                 }
+                self.degrees[i]
             } else {
                 for &j in &self.cols[a..b] {
                     acc += y(j as usize);
                 }
-            }
-            *o = acc - self.degrees[i] * y(i);
+                // With unit weights the degree is the row's length, exactly:
+                // one stream less to read.
+                (b - a) as f64
+            };
+            *o = acc - degree * y(i);
         }
     }
 
