@@ -12,25 +12,26 @@
 //! With [`Options::locate_kinks`] a step that crosses a declared kink (for a
 //! saturation, `x_i = ±s_i`) is shortened to end at the crossing, found by
 //! Illinois regula falsi on the dense output, so that no step straddles it.
-//! Each located kink costs one shortened step (6 evaluations). Measured on
-//! the 50-agent Section 6.1 network over `t in [0, 50]`, error against
-//! scipy's DOP853 at `1e-13` (`atol = rtol / 1000`; RHS evaluations / error):
+//! Each located kink costs one shortened step (6 evaluations). Measured with
+//! `benches/compare.py` on the performance issue's 50-agent network (networkx
+//! G(50, 0.09), seed 42) over `t in [0, 50]`, error against scipy's DOP853 at
+//! `1e-13` (`atol = rtol / 1000`; RHS evaluations / error):
 //!
 //! | case | rtol | plain | kinks located |
 //! |---|---|---|---|
-//! | homogeneous, consensus | 1e-6 | 2144 / 1.1e-6 | 3254 / 2.8e-6 |
-//! | homogeneous, consensus | 1e-10 | 8798 / 2.2e-10 | 9722 / 2.7e-10 |
-//! | homogeneous, no consensus | 1e-6 | 2060 / 2.9e-6 | 2708 / 8.4e-7 |
-//! | homogeneous, no consensus | 1e-10 | 7670 / 7.9e-11 | 8336 / 8.1e-11 |
-//! | heterogeneous, consensus | 1e-6 | 1748 / 5.3e-7 | 2204 / 1.2e-6 |
-//! | heterogeneous, consensus | 1e-10 | 5684 / 3.7e-10 | 6236 / 6.9e-11 |
-//! | heterogeneous, no consensus | 1e-6 | 1796 / 6.6e-5 | 2564 / 2.4e-6 |
-//! | heterogeneous, no consensus | 1e-10 | 6182 / 2.0e-8 | 6896 / 8.0e-11 |
+//! | homogeneous, consensus | 1e-6 | 2216 / 4.9e-7 | 3530 / 2.3e-6 |
+//! | homogeneous, consensus | 1e-10 | 9410 / 1.4e-10 | 10394 / 1.1e-10 |
+//! | homogeneous, no consensus | 1e-6 | 1886 / 6.0e-7 | 2984 / 1.4e-6 |
+//! | homogeneous, no consensus | 1e-10 | 8054 / 2.5e-10 | 9302 / 7.6e-11 |
+//! | heterogeneous, consensus | 1e-6 | 1844 / 6.5e-7 | 2588 / 5.1e-7 |
+//! | heterogeneous, consensus | 1e-10 | 6224 / 8.8e-11 | 6944 / 1.9e-10 |
+//! | heterogeneous, no consensus | 1e-6 | 1514 / 1.7e-6 | 2108 / 5.1e-7 |
+//! | heterogeneous, no consensus | 1e-10 | 5234 / 1.5e-8 | 5870 / 6.2e-11 |
 //!
 //! For a given accuracy plain stepping is cheaper in three cases of four;
 //! kink location pays where agents come to rest exactly on a kink (the
 //! heterogeneous non-consensus case, whose limit is `x_i = s_min`): there the
-//! plain error stops following the tolerance (2e-8 at `rtol = 1e-10`) while
+//! plain error stops following the tolerance (1.5e-8 at `rtol = 1e-10`) while
 //! located kinks keep it proportional. The default is therefore `false`;
 //! turn it on when the limit sits on a saturation level and accuracy
 //! matters. (`benches/compare.py` regenerates the comparison.)
