@@ -82,13 +82,6 @@ impl Kernel {
         }
     }
 
-    /// `out = -L z`.
-    pub fn apply(&self, z: &[f64], out: &mut [f64]) {
-        self.apply_filled(out, |first, y| {
-            y.copy_from_slice(&z[first..first + y.len()])
-        });
-    }
-
     /// `out = -L sigma(x)`.
     pub fn apply_saturated(&self, sat: &Saturation, x: &[f64], out: &mut [f64]) {
         self.apply_saturated_with(sat, x, out, self.threads());
