@@ -48,28 +48,37 @@ impl Kernel {
         }
     }
 
-    /// Rows `row0..row0 + out.len()`: `sum_j a_ij y(j) - d_i y(i)`.
+    /// Rows `row0..row0 + out.len()`: `sum_j a_ij y[j] - d_i y[i]`, where
+    /// `y` has a power-of-two length above every column index.
+    ///
+    /// Written so that the compiler can prove every index in bounds: the
+    /// row ranges come from `windows(2)` and the gather is `y[j & mask]`
+    /// with `mask = y.len() - 1`, which is below `y.len()` whatever `j` is.
     #[inline(always)]
-    fn rows<const WEIGHTED: bool>(&self, row0: usize, out: &mut [f64], y: impl Fn(usize) -> f64) {
+    fn rows<const WEIGHTED: bool>(&self, row0: usize, out: &mut [f64], y: &[f64]) {
+        assert!(y.len().is_power_of_two() && y.len() >= self.degrees.len());
+        let mask = y.len() - 1;
         let w = self.weights.as_deref().unwrap_or(&[]);
-        for (r, o) in out.iter_mut().enumerate() {
+        let ranges = self.offsets[row0..=row0 + out.len()].windows(2);
+        for ((r, o), ab) in out.iter_mut().enumerate().zip(ranges) {
+            let (a, b) = (ab[0], ab[1]);
             let i = row0 + r;
-            let (a, b) = (self.offsets[i], self.offsets[i + 1]);
             let mut acc = 0.0;
             let degree = if WEIGHTED {
-                for (k, &j) in self.cols[a..b].iter().enumerate() {
-                    acc += w[a + k] * y(j as usize);
+                for (&wk, &j) in w[a..b].iter().zip(&self.cols[a..b]) {
+                    acc += wk * y[j as usize & mask];
                 }
                 self.degrees[i]
             } else {
                 for &j in &self.cols[a..b] {
-                    acc += y(j as usize);
+                    acc += y[j as usize & mask];
                 }
                 // With unit weights the degree is the row's length, exactly:
-                // one stream less to read.
-                (b - a) as f64
+                // one stream less to read. (Through i64: one instruction
+                // on x86-64, where usize to f64 takes six.)
+                (b - a) as i64 as f64
             };
-            *o = acc - degree * y(i);
+            *o = acc - degree * y[i & mask];
         }
     }
 
@@ -117,9 +126,7 @@ impl Kernel {
                 buf.resize(cap, 0.0);
             }
             split(&mut buf[..n], threads, &fill);
-            // Every column index is below n <= cap, so the mask never changes it.
-            let (y, mask) = (&buf[..cap], cap - 1);
-            let y = |j: usize| y[j & mask];
+            let y = &buf[..];
             let rows = |row0: usize, chunk: &mut [f64]| {
                 if self.weights.is_some() {
                     self.rows::<true>(row0, chunk, y)
