@@ -38,6 +38,7 @@ pub mod rng;
 pub mod saturation;
 pub mod scenario;
 pub mod schedule;
+mod simd;
 mod sums;
 pub mod theory;
 

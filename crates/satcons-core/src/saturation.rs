@@ -18,6 +18,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_len, Error, Result};
+use crate::simd::wide;
 use crate::sums::zip_sum;
 
 /// Levels that are either one value for all agents or one per agent.
@@ -233,29 +234,32 @@ impl Saturation {
     /// `y_k = sigma_{first + k}(x_k)`: [`Saturation::apply`] on the agents
     /// from `first` on (for a vector split over threads).
     pub fn apply_from(&self, first: usize, x: &[f64], y: &mut [f64]) {
-        match self {
-            Saturation::Identity => y.copy_from_slice(x),
-            Saturation::Symmetric {
-                levels: Levels::Uniform(s),
-            } => {
-                let s = *s;
-                for (yi, &xi) in y.iter_mut().zip(x) {
-                    *yi = xi.clamp(-s, s);
+        wide(
+            #[inline(always)]
+            || match self {
+                Saturation::Identity => y.copy_from_slice(x),
+                Saturation::Symmetric {
+                    levels: Levels::Uniform(s),
+                } => {
+                    let s = *s;
+                    for (yi, &xi) in y.iter_mut().zip(x) {
+                        *yi = xi.clamp(-s, s);
+                    }
                 }
-            }
-            Saturation::Symmetric {
-                levels: Levels::PerAgent(s),
-            } => {
-                for ((yi, &xi), &si) in y.iter_mut().zip(x).zip(&s[first..]) {
-                    *yi = xi.clamp(-si, si);
+                Saturation::Symmetric {
+                    levels: Levels::PerAgent(s),
+                } => {
+                    for ((yi, &xi), &si) in y.iter_mut().zip(x).zip(&s[first..]) {
+                        *yi = xi.clamp(-si, si);
+                    }
                 }
-            }
-            _ => {
-                for (k, (yi, &xi)) in y.iter_mut().zip(x).enumerate() {
-                    *yi = self.value(first + k, xi);
+                _ => {
+                    for (k, (yi, &xi)) in y.iter_mut().zip(x).enumerate() {
+                        *yi = self.value(first + k, xi);
+                    }
                 }
-            }
-        }
+            },
+        )
     }
 
     /// `Phi_i(x) = int_0^x sigma_i(w) dw`, in closed form.

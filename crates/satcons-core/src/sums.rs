@@ -4,6 +4,8 @@
 //! each); four independent sums pipeline and vectorise. The result differs
 //! from the left-to-right sum only by round-off, and is the same on every run.
 
+use crate::simd::wide;
+
 /// `sum_i f(a_i, b_i)` for each of the `K` outputs of `f`, over the common
 /// length of `a` and `b`.
 #[inline(always)]
@@ -12,24 +14,29 @@ pub(crate) fn zip_sum<const K: usize>(
     b: &[f64],
     f: impl Fn(f64, f64) -> [f64; K],
 ) -> [f64; K] {
-    let n = a.len().min(b.len());
-    let (ca, cb) = (a[..n].chunks_exact(4), b[..n].chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    let mut acc = [[0.0; K]; 4];
-    let mut add = |lane: usize, t: [f64; K]| {
-        for (a, t) in acc[lane].iter_mut().zip(t) {
-            *a += t;
-        }
-    };
-    for (xa, xb) in ca.zip(cb) {
-        for l in 0..4 {
-            add(l, f(xa[l], xb[l]));
-        }
-    }
-    for (l, (&xa, &xb)) in ra.iter().zip(rb).enumerate() {
-        add(l, f(xa, xb));
-    }
-    std::array::from_fn(|k| (acc[0][k] + acc[1][k]) + (acc[2][k] + acc[3][k]))
+    wide(
+        #[inline(always)]
+        || {
+            let n = a.len().min(b.len());
+            let (ca, cb) = (a[..n].chunks_exact(4), b[..n].chunks_exact(4));
+            let (ra, rb) = (ca.remainder(), cb.remainder());
+            let mut acc = [[0.0; K]; 4];
+            let mut add = |lane: usize, t: [f64; K]| {
+                for (a, t) in acc[lane].iter_mut().zip(t) {
+                    *a += t;
+                }
+            };
+            for (xa, xb) in ca.zip(cb) {
+                for l in 0..4 {
+                    add(l, f(xa[l], xb[l]));
+                }
+            }
+            for (l, (&xa, &xb)) in ra.iter().zip(rb).enumerate() {
+                add(l, f(xa, xb));
+            }
+            std::array::from_fn(|k| (acc[0][k] + acc[1][k]) + (acc[2][k] + acc[3][k]))
+        },
+    )
 }
 
 /// `sum_i v_i`.
@@ -40,23 +47,28 @@ pub(crate) fn lane_sum(v: &[f64]) -> f64 {
 
 /// `(max_i v_i, min_i v_i)`, `(-inf, inf)` for an empty slice.
 pub(crate) fn extremes(v: &[f64]) -> (f64, f64) {
-    let mut hi = [f64::NEG_INFINITY; 4];
-    let mut lo = [f64::INFINITY; 4];
-    let chunks = v.chunks_exact(4);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for l in 0..4 {
-            hi[l] = hi[l].max(c[l]);
-            lo[l] = lo[l].min(c[l]);
-        }
-    }
-    for (l, &x) in rest.iter().enumerate() {
-        hi[l] = hi[l].max(x);
-        lo[l] = lo[l].min(x);
-    }
-    (
-        hi[0].max(hi[1]).max(hi[2].max(hi[3])),
-        lo[0].min(lo[1]).min(lo[2].min(lo[3])),
+    wide(
+        #[inline(always)]
+        || {
+            let mut hi = [f64::NEG_INFINITY; 4];
+            let mut lo = [f64::INFINITY; 4];
+            let chunks = v.chunks_exact(4);
+            let rest = chunks.remainder();
+            for c in chunks {
+                for l in 0..4 {
+                    hi[l] = hi[l].max(c[l]);
+                    lo[l] = lo[l].min(c[l]);
+                }
+            }
+            for (l, &x) in rest.iter().enumerate() {
+                hi[l] = hi[l].max(x);
+                lo[l] = lo[l].min(x);
+            }
+            (
+                hi[0].max(hi[1]).max(hi[2].max(hi[3])),
+                lo[0].min(lo[1]).min(lo[2].min(lo[3])),
+            )
+        },
     )
 }
 

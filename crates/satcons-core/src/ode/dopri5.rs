@@ -3,6 +3,7 @@
 
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::invariants::Monitor;
+use crate::simd::wide;
 use crate::sums::lane_sum;
 
 use super::options::Options;
@@ -220,34 +221,44 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         let (y, y1, sa, sr) = (&self.y[..n], &w.y1[..n], &w.sk_a[..n], &w.sk_r[..n]);
         // Squares a block at a time into a small buffer that stays in L1,
         // then sums the blocks in order: no vector-sized scratch to stream.
-        let mut sum = 0.0;
-        for start in (0..n).step_by(ERR_BLOCK) {
-            let end = (start + ERR_BLOCK).min(n);
-            let sq = &mut w.sq[..end - start];
-            let (k0, k2, k3, k4, k5, k6) = (
-                &k0[start..end],
-                &k2[start..end],
-                &k3[start..end],
-                &k4[start..end],
-                &k5[start..end],
-                &k6[start..end],
-            );
-            let (y, y1, sa, sr) = (
-                &y[start..end],
-                &y1[start..end],
-                &sa[start..end],
-                &sr[start..end],
-            );
-            for i in 0..sq.len() {
-                let e = h
-                    * (E1 * k0[i] + E3 * k2[i] + E4 * k3[i] + E5 * k4[i] + E6 * k5[i] + E7 * k6[i]);
-                let sk = sa[i] + sr[i] * y[i].abs().max(y1[i].abs());
-                let r = e / sk;
-                sq[i] = r * r;
-            }
-            sum += lane_sum(sq);
-        }
-        (sum / n as f64).sqrt()
+        wide(
+            #[inline(always)]
+            || {
+                let mut sum = 0.0;
+                for start in (0..n).step_by(ERR_BLOCK) {
+                    let end = (start + ERR_BLOCK).min(n);
+                    let sq = &mut w.sq[..end - start];
+                    let (k0, k2, k3, k4, k5, k6) = (
+                        &k0[start..end],
+                        &k2[start..end],
+                        &k3[start..end],
+                        &k4[start..end],
+                        &k5[start..end],
+                        &k6[start..end],
+                    );
+                    let (y, y1, sa, sr) = (
+                        &y[start..end],
+                        &y1[start..end],
+                        &sa[start..end],
+                        &sr[start..end],
+                    );
+                    for i in 0..sq.len() {
+                        let e = h
+                            * (E1 * k0[i]
+                                + E3 * k2[i]
+                                + E4 * k3[i]
+                                + E5 * k4[i]
+                                + E6 * k5[i]
+                                + E7 * k6[i]);
+                        let sk = sa[i] + sr[i] * y[i].abs().max(y1[i].abs());
+                        let r = e / sk;
+                        sq[i] = r * r;
+                    }
+                    sum += lane_sum(sq);
+                }
+                (sum / n as f64).sqrt()
+            },
+        )
     }
 
     /// Hairer's `hinit`: one extra evaluation (into stage 1's slot).
@@ -570,23 +581,59 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
 }
 
 /// `dst = y + h * (a_1 k_1 + ... + a_S k_S)`, summed left to right as in
-/// Hairer's code; slices are cut to one length first so the loop runs
-/// without bounds checks.
+/// Hairer's code. The slices are cut to one length inside the dispatched
+/// closure, so that the loop there runs without bounds checks.
 #[inline(always)]
 fn combine<const S: usize>(dst: &mut [f64], y: &[f64], h: f64, terms: [(f64, &[f64]); S]) {
-    let n = dst.len();
-    let y = &y[..n];
-    let a: [f64; S] = terms.map(|t| t.0);
-    let k: [&[f64]; S] = terms.map(|t| &t.1[..n]);
-    for i in 0..n {
-        let mut acc = 0.0;
-        for s in 0..S {
-            acc += a[s] * k[s][i];
-        }
-        dst[i] = y[i] + h * acc;
-    }
+    wide(
+        #[inline(always)]
+        move || {
+            let n = dst.len();
+            let y = &y[..n];
+            let a: [f64; S] = terms.map(|t| t.0);
+            let k: [&[f64]; S] = terms.map(|t| &t.1[..n]);
+            for i in 0..n {
+                let mut acc = 0.0;
+                for s in 0..S {
+                    acc += a[s] * k[s][i];
+                }
+                dst[i] = y[i] + h * acc;
+            }
+        },
+    )
 }
 
 fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m: f64, x| m.max(x.abs()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::Graph;
+    use crate::model::SingleIntegrator;
+    use crate::rng::Draw;
+    use crate::saturation::Saturation;
+    use crate::simd::{is_wider, narrow};
+
+    #[test]
+    fn wide_and_baseline_vector_code_give_the_same_bits() {
+        // 61 agents: the vector loops run their main part and a remainder.
+        let n = 61;
+        let g = Graph::erdos_renyi(n, 0.1, 4).expect("valid graph");
+        let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).expect("valid"))
+            .expect("valid model");
+        let mut d = Draw::new(11);
+        let x0: Vec<f64> = (0..n).map(|_| d.uniform_in(-5.0, 5.0)).collect();
+        let opts = Options {
+            dense_output: true,
+            locate_kinks: true,
+            ..Options::default()
+        };
+        let wide = solve(&m, (0.0, 20.0), &x0, &opts).expect("valid run");
+        let base = narrow(|| solve(&m, (0.0, 20.0), &x0, &opts).expect("valid run"));
+        eprintln!("wider vector instructions in use: {}", is_wider());
+        assert!(wide.stats.nkinks > 0, "{:?}", wide.stats);
+        assert_eq!(wide, base);
+    }
 }
