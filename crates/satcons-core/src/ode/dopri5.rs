@@ -581,26 +581,32 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
 }
 
 /// `dst = y + h * (a_1 k_1 + ... + a_S k_S)`, summed left to right as in
-/// Hairer's code. The slices are cut to one length inside the dispatched
-/// closure, so that the loop there runs without bounds checks.
+/// Hairer's code.
 #[inline(always)]
 fn combine<const S: usize>(dst: &mut [f64], y: &[f64], h: f64, terms: [(f64, &[f64]); S]) {
     wide(
         #[inline(always)]
-        move || {
-            let n = dst.len();
-            let y = &y[..n];
-            let a: [f64; S] = terms.map(|t| t.0);
-            let k: [&[f64]; S] = terms.map(|t| &t.1[..n]);
-            for i in 0..n {
-                let mut acc = 0.0;
-                for s in 0..S {
-                    acc += a[s] * k[s][i];
-                }
-                dst[i] = y[i] + h * acc;
-            }
-        },
+        move || combine_loop(dst, y, h, terms),
     )
+}
+
+/// The loop of [`combine`], a function of its own because only a `&mut`
+/// argument tells the compiler that `dst` overlaps nothing else (without it,
+/// the vector loop checks for overlap at run time); the slices are cut to one
+/// length first so the loop runs without bounds checks.
+#[inline(always)]
+fn combine_loop<const S: usize>(dst: &mut [f64], y: &[f64], h: f64, terms: [(f64, &[f64]); S]) {
+    let n = dst.len();
+    let y = &y[..n];
+    let a: [f64; S] = terms.map(|t| t.0);
+    let k: [&[f64]; S] = terms.map(|t| &t.1[..n]);
+    for i in 0..n {
+        let mut acc = 0.0;
+        for s in 0..S {
+            acc += a[s] * k[s][i];
+        }
+        dst[i] = y[i] + h * acc;
+    }
 }
 
 fn inf_norm(v: &[f64]) -> f64 {
