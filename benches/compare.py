@@ -55,14 +55,15 @@ def numpy_rhs(g, s):
     return f
 
 
-def timed(fn, repeat):
+def timed(fn, repeat, stat=statistics.median):
+    """`(stat of the wall times, last result)` over `repeat` calls."""
     times = []
     out = None
     for _ in range(repeat):
         t = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t)
-    return statistics.median(times), out
+    return stat(times), out
 
 
 def run_satcons(m, x0, T, rtol, atol, locate_kinks=None):
@@ -202,14 +203,14 @@ def triad_bandwidth(n, repeat=5):
         np.multiply(c, 3.0, out=a)
         np.add(a, b, out=a)
 
-    t, _ = timed(triad, repeat)
+    t, _ = timed(triad, repeat, min)
     return 40 * n / t / 1e9
 
 
 def large_n(quick):
     sizes = [10**4] if quick else [10**5, 10**6]
     lines = ["| N | satcons ms/step | scipy RK45 ms/step | RK45 / satcons | bandwidth bound ms/step "
-             "(920 B/agent at triad GB/s) | satcons / bound |", "|---|---|---|---|---|---|"]
+             "(920 B/agent at the same-footprint triad) | satcons / bound |", "|---|---|---|---|---|---|"]
     for n in sizes:
         g = sc.Graph.random_regular(n, 6, seed=1)
         m = sc.SingleIntegrator(g, sc.Saturation(1.0))
@@ -217,18 +218,25 @@ def large_n(quick):
         steps, h = (5, 0.02) if quick else (20, 0.02)
         T = steps * h
         opts = dict(first_step=h, max_step=h, rtol=0.5, atol=1e6, t_eval=[T])
-        t_sc, r = timed(lambda: sc.simulate(m, x0, (0, T), **opts), 3)
+        # Best of several, for every contender and the triad alike: on a
+        # shared machine the minimum is the repeatable statistic here.
+        t_sc, r = timed(lambda: sc.simulate(m, x0, (0, T), **opts), 5, min)
         assert r.naccept == steps, r.naccept
         f = numpy_rhs(g, np.ones(n))
         t_rk, sol = timed(lambda: solve_ivp(f, (0, T), x0, method="RK45", first_step=h, max_step=h, rtol=0.5,
-                                            atol=1e6), 1 if quick else 2)
+                                            atol=1e6), 1 if quick else 3, min)
         rk_steps = len(sol.t) - 1
-        bw = triad_bandwidth(n)
+        # The triad over the same memory the step touches (~150 B per agent:
+        # twelve state-sized vectors, two of weights, the kernel's offsets,
+        # columns and padded y), so that both run from the same cache level
+        # (L3 at 1e5, DRAM at 1e6).
+        bw = triad_bandwidth(150 * n // 24)
         bound = 920 * n / (bw * 1e9)
         lines.append(f"| {n:.0e} | {1e3 * t_sc / steps:.2f} | {1e3 * t_rk / rk_steps:.2f} | "
                      f"{(t_rk / rk_steps) / (t_sc / steps):.1f}x | {1e3 * bound:.2f} ({bw:.1f} GB/s) | "
                      f"{(t_sc / steps) / bound:.2f} |")
-    return ("Large sparse networks (random 6-regular, s = 1), fixed steps h = 0.02, time per step:\n\n"
+    return ("Large sparse networks (random 6-regular, s = 1), fixed steps h = 0.02, time per step "
+            "(best of 5 for satcons and the triad, of 3 for RK45):\n\n"
             + "\n".join(lines))
 
 
