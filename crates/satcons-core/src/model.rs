@@ -231,7 +231,9 @@ impl OdeSystem for SingleIntegrator {
     /// `W = 2 sum_i p_i Phi_i(x_i)`.
     fn storage(&self, _t: f64, x: &[f64]) -> Option<f64> {
         let p = self.p.as_ref()?;
-        Some(2.0 * self.sat.weighted_antiderivative_sum(Some(p), x))
+        // Undirected and switching graphs have p = 1: skip reading it.
+        let p = self.topology.directed().then_some(&p[..]);
+        Some(2.0 * self.sat.weighted_antiderivative_sum(p, x))
     }
 
     /// `-W' = sum_ij p_i a_ij (y_i - y_j)^2`.

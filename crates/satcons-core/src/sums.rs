@@ -45,7 +45,9 @@ pub(crate) fn lane_sum(v: &[f64]) -> f64 {
     zip_sum(v, v, |x, _| [x])[0]
 }
 
-/// `(max_i v_i, min_i v_i)`, `(-inf, inf)` for an empty slice.
+/// `(max_i v_i, min_i v_i)`, `(-inf, inf)` for an empty slice. For finite
+/// values only: the comparisons below compile to plain vector max and min,
+/// where `f64::max`'s care for NaN costs a compare and a blend per element.
 pub(crate) fn extremes(v: &[f64]) -> (f64, f64) {
     wide(
         #[inline(always)]
@@ -54,15 +56,17 @@ pub(crate) fn extremes(v: &[f64]) -> (f64, f64) {
             let mut lo = [f64::INFINITY; 4];
             let chunks = v.chunks_exact(4);
             let rest = chunks.remainder();
+            let mut take = |l: usize, x: f64| {
+                hi[l] = if x > hi[l] { x } else { hi[l] };
+                lo[l] = if x < lo[l] { x } else { lo[l] };
+            };
             for c in chunks {
                 for l in 0..4 {
-                    hi[l] = hi[l].max(c[l]);
-                    lo[l] = lo[l].min(c[l]);
+                    take(l, c[l]);
                 }
             }
             for (l, &x) in rest.iter().enumerate() {
-                hi[l] = hi[l].max(x);
-                lo[l] = lo[l].min(x);
+                take(l, x);
             }
             (
                 hi[0].max(hi[1]).max(hi[2].max(hi[3])),

@@ -206,57 +206,33 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         }
     }
 
-    fn err_norm(&mut self, h: f64) -> f64 {
+    /// Hairer's RMS error norm of the step just computed, and whether
+    /// every component of `y1` is finite (checked in the same pass: a
+    /// separate search costs as much again on small systems).
+    fn err_norm(&mut self, h: f64) -> (f64, bool) {
         let w = &mut self.w;
         let n = self.n;
         let k = &w.k;
-        let (k0, k2, k3, k4, k5, k6) = (
-            &k[0][..n],
-            &k[2][..n],
-            &k[3][..n],
-            &k[4][..n],
-            &k[5][..n],
-            &k[6][..n],
-        );
+        let ks = [&k[0], &k[2], &k[3], &k[4], &k[5], &k[6]].map(|v| &v[..n]);
         let (y, y1, sa, sr) = (&self.y[..n], &w.y1[..n], &w.sk_a[..n], &w.sk_r[..n]);
+        let sq = &mut w.sq;
         // Squares a block at a time into a small buffer that stays in L1,
         // then sums the blocks in order: no vector-sized scratch to stream.
         wide(
             #[inline(always)]
-            || {
-                let mut sum = 0.0;
+            move || {
+                let (mut sum, mut finite) = (0.0, true);
                 for start in (0..n).step_by(ERR_BLOCK) {
                     let end = (start + ERR_BLOCK).min(n);
-                    let sq = &mut w.sq[..end - start];
-                    let (k0, k2, k3, k4, k5, k6) = (
-                        &k0[start..end],
-                        &k2[start..end],
-                        &k3[start..end],
-                        &k4[start..end],
-                        &k5[start..end],
-                        &k6[start..end],
+                    finite &= err_block(
+                        h,
+                        &mut sq[..end - start],
+                        ks.map(|v| &v[start..end]),
+                        [y, y1, sa, sr].map(|v| &v[start..end]),
                     );
-                    let (y, y1, sa, sr) = (
-                        &y[start..end],
-                        &y1[start..end],
-                        &sa[start..end],
-                        &sr[start..end],
-                    );
-                    for i in 0..sq.len() {
-                        let e = h
-                            * (E1 * k0[i]
-                                + E3 * k2[i]
-                                + E4 * k3[i]
-                                + E5 * k4[i]
-                                + E6 * k5[i]
-                                + E7 * k6[i]);
-                        let sk = sa[i] + sr[i] * y[i].abs().max(y1[i].abs());
-                        let r = e / sk;
-                        sq[i] = r * r;
-                    }
-                    sum += lane_sum(sq);
+                    sum += lane_sum(&sq[..end - start]);
                 }
-                (sum / n as f64).sqrt()
+                ((sum / n as f64).sqrt(), finite)
             },
         )
     }
@@ -415,7 +391,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             };
             self.stats.nstep += 1;
             self.stages(h, t_end);
-            let err = self.err_norm(h);
+            let (err, y1_finite) = self.err_norm(h);
             if !err.is_finite() {
                 // Non-finite stages: shrink hard and retry.
                 h *= FAC1;
@@ -423,7 +399,10 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 self.stats.nreject += 1;
                 continue;
             }
-            let fac11 = err.powf(expo1);
+            // Hairer's err**expo1 and (next step's) max(err, 1e-4)**beta, from
+            // one logarithm: two pow calls were ~4% of a 50-agent solve.
+            let ln_err = err.ln();
+            let fac11 = (expo1 * ln_err).exp();
             let fac = (fac11 / facold_beta / SAFE).clamp(1.0 / FAC2, 1.0 / FAC1);
             let mut h_new = h / fac;
             if err > 1.0 {
@@ -445,14 +424,15 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 }
             }
             kink_landing = false;
-            if let Some(index) = self.w.y1.iter().position(|v| !v.is_finite()) {
+            if !y1_finite {
+                let index = self.w.y1.iter().position(|v| !v.is_finite());
                 return StopReason::NonFinite {
                     t: self.t + h,
-                    index,
+                    index: index.unwrap_or(0),
                 };
             }
             // Accepted.
-            facold_beta = err.max(1e-4).powf(BETA);
+            facold_beta = (BETA * ln_err.max(1e-4f64.ln())).exp();
             self.stats.naccept += 1;
             if self.stats.naccept.is_multiple_of(opts.stiffness_every) || iasti > 0 {
                 let (mut num, mut den) = (0.0, 0.0);
@@ -578,6 +558,25 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             }
         }
     }
+}
+
+/// One block of the error norm: `sq_i = (err_i / sk_i)^2`, and whether
+/// every `y1_i` is finite. (`sq` is a `&mut` argument so that the vector loop
+/// needs no run-time overlap checks.)
+#[inline(always)]
+fn err_block(h: f64, sq: &mut [f64], k: [&[f64]; 6], [y, y1, sa, sr]: [&[f64]; 4]) -> bool {
+    let n = sq.len();
+    let [k0, k2, k3, k4, k5, k6] = k.map(|v| &v[..n]);
+    let (y, y1, sa, sr) = (&y[..n], &y1[..n], &sa[..n], &sr[..n]);
+    let mut finite = true;
+    for i in 0..n {
+        let e = h * (E1 * k0[i] + E3 * k2[i] + E4 * k3[i] + E5 * k4[i] + E6 * k5[i] + E7 * k6[i]);
+        let sk = sa[i] + sr[i] * y[i].abs().max(y1[i].abs());
+        let r = e / sk;
+        sq[i] = r * r;
+        finite &= y1[i].is_finite();
+    }
+    finite
 }
 
 /// `dst = y + h * (a_1 k_1 + ... + a_S k_S)`, summed left to right as in
