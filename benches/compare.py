@@ -126,7 +126,34 @@ def small_case_table(quick):
             "against DOP853 at 1e-13; median wall time.")
     table = ["| contender | ms per solve | RHS calls | error | time / satcons |", "|---|---|---|---|---|"]
     table += ["| " + " | ".join(r) + " |" for r in rows]
-    return head + "\n\n" + "\n".join(table)
+    return head + "\n\n" + "\n".join(table) + "\n\n" + tolerance_band(m, f, x0, T, rtol, atol, ref, quick)
+
+
+def tolerance_band(m, f, x0, T, rtol, atol, ref, quick):
+    """Errors at tolerances within a fraction of a percent of `rtol`.
+
+    On this saturated problem the error at one tolerance is erratic: a step
+    that straddles a saturation kink has a local error that depends on where
+    the kink falls in it, so changing rtol by 0.1% moves the error by up to 3x
+    for every code. The median over a band of nearby tolerances is the
+    statistic that compares codes rather than luck.
+    """
+    ks = range(-1, 2) if quick else range(-6, 7)
+    runs = {"satcons": lambda r: run_satcons(m, x0, T, r, atol),
+            "Hairer DOPRI5": lambda r: run_dopri5(f, x0, T, r, atol),
+            "RK45": lambda r: run_rk45(f, x0, T, r, atol)}
+    lines = ["| contender | median error | min .. max error | median RHS calls |", "|---|---|---|---|"]
+    for name, run in runs.items():
+        errs, calls = [], []
+        for k in ks:
+            y, nfev = run(rtol * (1 + 1e-3 * k))
+            errs.append(float(np.max(np.abs(y - ref))))
+            calls.append(nfev)
+        lines.append(f"| {name} | {np.median(errs):.2e} | {min(errs):.1e} .. {max(errs):.1e} | "
+                     f"{int(np.median(calls))} |")
+    return (f"The same case at {len(ks)} tolerances rtol = {rtol:g} x (1 + k/1000), k = {ks.start} .. {ks.stop - 1} "
+            "(at a single tolerance the error is luck: within this band it spans a factor of 3 to 5 for every code):\n\n"
+            + "\n".join(lines))
 
 
 def work_precision(quick, out):
