@@ -19,14 +19,14 @@
 //!
 //! | case | rtol | plain | kinks located |
 //! |---|---|---|---|
-//! | homogeneous, consensus | 1e-6 | 2216 / 4.9e-7 | 3530 / 2.3e-6 |
-//! | homogeneous, consensus | 1e-10 | 9410 / 1.4e-10 | 10394 / 1.1e-10 |
-//! | homogeneous, no consensus | 1e-6 | 1886 / 6.0e-7 | 2984 / 1.4e-6 |
-//! | homogeneous, no consensus | 1e-10 | 8054 / 2.5e-10 | 9302 / 7.6e-11 |
-//! | heterogeneous, consensus | 1e-6 | 1844 / 6.5e-7 | 2588 / 5.1e-7 |
-//! | heterogeneous, consensus | 1e-10 | 6224 / 8.8e-11 | 6944 / 1.9e-10 |
-//! | heterogeneous, no consensus | 1e-6 | 1514 / 1.7e-6 | 2108 / 5.1e-7 |
-//! | heterogeneous, no consensus | 1e-10 | 5234 / 1.5e-8 | 5870 / 6.2e-11 |
+//! | homogeneous, consensus | 1e-6 | 2114 / 4.7e-7 | 3392 / 5.0e-7 |
+//! | homogeneous, consensus | 1e-10 | 9188 / 3.3e-10 | 10412 / 1.6e-10 |
+//! | homogeneous, no consensus | 1e-6 | 1886 / 9.4e-7 | 3044 / 1.5e-6 |
+//! | homogeneous, no consensus | 1e-10 | 8024 / 5.5e-11 | 8918 / 2.2e-10 |
+//! | heterogeneous, consensus | 1e-6 | 1868 / 1.7e-6 | 2498 / 1.2e-6 |
+//! | heterogeneous, consensus | 1e-10 | 6290 / 5.5e-11 | 7034 / 9.6e-11 |
+//! | heterogeneous, no consensus | 1e-6 | 1514 / 1.5e-6 | 2042 / 5.3e-7 |
+//! | heterogeneous, no consensus | 1e-10 | 5234 / 1.5e-8 | 5732 / 2.0e-10 |
 //!
 //! For a given accuracy plain stepping is cheaper in three cases of four;
 //! kink location pays where agents come to rest exactly on a kink (the
