@@ -45,9 +45,10 @@ pub(crate) fn lane_sum(v: &[f64]) -> f64 {
     zip_sum(v, v, |x, _| [x])[0]
 }
 
-/// `(max_i v_i, min_i v_i)`, `(-inf, inf)` for an empty slice. For finite
-/// values only: the comparisons below compile to plain vector max and min,
-/// where `f64::max`'s care for NaN costs a compare and a blend per element.
+/// `(max_i v_i, min_i v_i)`, `(-inf, inf)` for an empty slice; NaNs are
+/// skipped, as `f64::max` does. Written as comparisons, which compile to
+/// plain vector max and min, where `f64::max` costs a compare and a blend
+/// per element.
 pub(crate) fn extremes(v: &[f64]) -> (f64, f64) {
     wide(
         #[inline(always)]
@@ -98,6 +99,17 @@ mod tests {
                     (h.max(x), l.min(x))
                 });
             assert_eq!(extremes(&v), plain, "n = {n}");
+            // A NaN is skipped, as f64::max and f64::min skip it.
+            let mut with_nan = v.clone();
+            if let Some(x) = with_nan.get_mut(n / 2) {
+                *x = f64::NAN;
+            }
+            let plain = with_nan
+                .iter()
+                .fold((f64::NEG_INFINITY, f64::INFINITY), |(h, l), &x| {
+                    (h.max(x), l.min(x))
+                });
+            assert_eq!(extremes(&with_nan), plain, "n = {n}, with a NaN");
         }
     }
 }
