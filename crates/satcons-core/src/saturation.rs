@@ -237,7 +237,11 @@ impl Saturation {
         wide(
             #[inline(always)]
             || match self {
-                Saturation::Identity => y.copy_from_slice(x),
+                Saturation::Identity => {
+                    // Over the common length, as the other arms zip.
+                    let n = x.len().min(y.len());
+                    y[..n].copy_from_slice(&x[..n]);
+                }
                 Saturation::Symmetric {
                     levels: Levels::Uniform(s),
                 } => {
@@ -420,6 +424,10 @@ mod tests {
             for i in 0..3 {
                 assert_eq!(y[i], sat.value(i, x[i]));
             }
+            // Unequal lengths: the common prefix, for every kind alike.
+            let mut short = [0.0; 2];
+            sat.apply(&x, &mut short);
+            assert_eq!(short, [y[0], y[1]], "{sat:?}");
         }
     }
 
