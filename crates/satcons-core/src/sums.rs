@@ -6,68 +6,72 @@
 
 use crate::simd::wide;
 
+/// Four lanes of a vector loop.
+pub(crate) type Lanes = [f64; 4];
+
 /// `sum_i f(a_i, b_i)` for each of the `K` outputs of `f`, over the common
-/// length of `a` and `b`.
+/// length of `a` and `b`. `f` maps four lanes of `a` and `b` to four lanes
+/// of each output (write it with [`lanes`], so that it compiles to vector
+/// instructions); lane `l` sums elements `l, l + 4, l + 8, ...`.
 #[inline(always)]
 pub(crate) fn zip_sum<const K: usize>(
     a: &[f64],
     b: &[f64],
-    f: impl Fn(f64, f64) -> [f64; K],
+    f: impl Fn(&Lanes, &Lanes) -> [Lanes; K],
 ) -> [f64; K] {
     wide(
         #[inline(always)]
         || {
             let n = a.len().min(b.len());
-            let (ca, cb) = (a[..n].chunks_exact(4), b[..n].chunks_exact(4));
-            let (ra, rb) = (ca.remainder(), cb.remainder());
-            let mut acc = [[0.0; K]; 4];
-            let mut add = |lane: usize, t: [f64; K]| {
-                for (a, t) in acc[lane].iter_mut().zip(t) {
-                    *a += t;
-                }
-            };
-            for (xa, xb) in ca.zip(cb) {
-                for l in 0..4 {
-                    add(l, f(xa[l], xb[l]));
+            let (ca, ra) = a[..n].as_chunks::<4>();
+            let (cb, rb) = b[..n].as_chunks::<4>();
+            let mut acc = [[0.0; 4]; K];
+            for (xa, xb) in ca.iter().zip(cb) {
+                for (acc, t) in acc.iter_mut().zip(f(xa, xb)) {
+                    *acc = lanes(|l| acc[l] + t[l]);
                 }
             }
-            for (l, (&xa, &xb)) in ra.iter().zip(rb).enumerate() {
-                add(l, f(xa, xb));
+            // The last n % 4 elements, padded; the padding is not added.
+            let pad = |r: &[f64]| lanes(|l| r.get(l).copied().unwrap_or(0.0));
+            for (acc, t) in acc.iter_mut().zip(f(&pad(ra), &pad(rb))) {
+                *acc = lanes(|l| if l < ra.len() { acc[l] + t[l] } else { acc[l] });
             }
-            std::array::from_fn(|k| (acc[0][k] + acc[1][k]) + (acc[2][k] + acc[3][k]))
+            acc.map(|a| (a[0] + a[1]) + (a[2] + a[3]))
         },
     )
+}
+
+/// Four lanes from a function of the lane index.
+#[inline(always)]
+pub(crate) fn lanes(f: impl Fn(usize) -> f64) -> Lanes {
+    std::array::from_fn(f)
 }
 
 /// `sum_i v_i`.
 #[inline(always)]
 pub(crate) fn lane_sum(v: &[f64]) -> f64 {
-    zip_sum(v, v, |x, _| [x])[0]
+    zip_sum(v, v, |x, _| [*x])[0]
 }
 
 /// `(max_i v_i, min_i v_i)`, `(-inf, inf)` for an empty slice; NaNs are
-/// skipped, as `f64::max` does. Written as comparisons, which compile to
-/// plain vector max and min, where `f64::max` costs a compare and a blend
-/// per element.
+/// skipped, as `f64::max` does. Written as comparisons of whole four-lane
+/// arrays, which compile to one vector max and one min per four elements
+/// (`f64::max` costs a compare and a blend more, and updating one lane at a
+/// time compiled to blends and lane shuffles: 5x slower on 50 agents).
 pub(crate) fn extremes(v: &[f64]) -> (f64, f64) {
     wide(
         #[inline(always)]
         || {
             let mut hi = [f64::NEG_INFINITY; 4];
             let mut lo = [f64::INFINITY; 4];
-            let chunks = v.chunks_exact(4);
-            let rest = chunks.remainder();
-            let mut take = |l: usize, x: f64| {
-                hi[l] = if x > hi[l] { x } else { hi[l] };
-                lo[l] = if x < lo[l] { x } else { lo[l] };
-            };
+            let (chunks, rest) = v.as_chunks::<4>();
             for c in chunks {
-                for l in 0..4 {
-                    take(l, c[l]);
-                }
+                hi = std::array::from_fn(|l| if c[l] > hi[l] { c[l] } else { hi[l] });
+                lo = std::array::from_fn(|l| if c[l] < lo[l] { c[l] } else { lo[l] });
             }
             for (l, &x) in rest.iter().enumerate() {
-                take(l, x);
+                hi[l] = if x > hi[l] { x } else { hi[l] };
+                lo[l] = if x < lo[l] { x } else { lo[l] };
             }
             (
                 hi[0].max(hi[1]).max(hi[2].max(hi[3])),
@@ -87,7 +91,10 @@ mod tests {
             let v: Vec<f64> = (0..n).map(|i| (i * i) as f64 - 3.0).collect();
             let w: Vec<f64> = (0..n).map(|i| 0.5 * i as f64).collect();
             assert_eq!(lane_sum(&v), v.iter().sum::<f64>(), "n = {n}");
-            let [dot, abs] = zip_sum(&v, &w, |a, b| [a * b, (a * b).abs()]);
+            let [dot, abs] = zip_sum(&v, &w, |a, b| {
+                let p = lanes(|l| a[l] * b[l]);
+                [p, lanes(|l| p[l].abs())]
+            });
             assert_eq!(dot, v.iter().zip(&w).map(|(a, b)| a * b).sum::<f64>());
             assert_eq!(
                 abs,
