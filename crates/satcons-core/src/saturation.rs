@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_len, Error, Result};
 use crate::simd::wide;
-use crate::sums::{lanes, zip_sum};
+use crate::sums::zip_sum;
 
 /// Levels that are either one value for all agents or one per agent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -307,8 +307,8 @@ impl Saturation {
                     c * xi - 0.5 * c * c
                 };
                 match p {
-                    Some(p) => zip_sum(p, x, |pi, xi| [lanes(|l| pi[l] * phi(xi[l]))])[0],
-                    None => zip_sum(x, x, |xi, _| [lanes(|l| phi(xi[l]))])[0],
+                    Some(p) => zip_sum(p, x, |pi, xi| [pi * phi(xi)])[0],
+                    None => zip_sum(x, x, |xi, _| [phi(xi)])[0],
                 }
             }
             _ => (0..x.len())

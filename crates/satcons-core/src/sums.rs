@@ -6,51 +6,43 @@
 
 use crate::simd::wide;
 
-/// Four lanes of a vector loop.
-pub(crate) type Lanes = [f64; 4];
-
 /// `sum_i f(a_i, b_i)` for each of the `K` outputs of `f`, over the common
-/// length of `a` and `b`. `f` maps four lanes of `a` and `b` to four lanes
-/// of each output (write it with [`lanes`], so that it compiles to vector
-/// instructions); lane `l` sums elements `l, l + 4, l + 8, ...`.
+/// length of `a` and `b`.
 #[inline(always)]
 pub(crate) fn zip_sum<const K: usize>(
     a: &[f64],
     b: &[f64],
-    f: impl Fn(&Lanes, &Lanes) -> [Lanes; K],
+    f: impl Fn(f64, f64) -> [f64; K],
 ) -> [f64; K] {
     wide(
         #[inline(always)]
         || {
             let n = a.len().min(b.len());
-            let (ca, ra) = a[..n].as_chunks::<4>();
-            let (cb, rb) = b[..n].as_chunks::<4>();
-            let mut acc = [[0.0; 4]; K];
-            for (xa, xb) in ca.iter().zip(cb) {
-                for (acc, t) in acc.iter_mut().zip(f(xa, xb)) {
-                    *acc = lanes(|l| acc[l] + t[l]);
+            let (ca, cb) = (a[..n].chunks_exact(4), b[..n].chunks_exact(4));
+            let (ra, rb) = (ca.remainder(), cb.remainder());
+            let mut acc = [[0.0; K]; 4];
+            let mut add = |lane: usize, t: [f64; K]| {
+                for (a, t) in acc[lane].iter_mut().zip(t) {
+                    *a += t;
+                }
+            };
+            for (xa, xb) in ca.zip(cb) {
+                for l in 0..4 {
+                    add(l, f(xa[l], xb[l]));
                 }
             }
-            // The last n % 4 elements, padded; the padding is not added.
-            let pad = |r: &[f64]| lanes(|l| r.get(l).copied().unwrap_or(0.0));
-            for (acc, t) in acc.iter_mut().zip(f(&pad(ra), &pad(rb))) {
-                *acc = lanes(|l| if l < ra.len() { acc[l] + t[l] } else { acc[l] });
+            for (l, (&xa, &xb)) in ra.iter().zip(rb).enumerate() {
+                add(l, f(xa, xb));
             }
-            acc.map(|a| (a[0] + a[1]) + (a[2] + a[3]))
+            std::array::from_fn(|k| (acc[0][k] + acc[1][k]) + (acc[2][k] + acc[3][k]))
         },
     )
-}
-
-/// Four lanes from a function of the lane index.
-#[inline(always)]
-pub(crate) fn lanes(f: impl Fn(usize) -> f64) -> Lanes {
-    std::array::from_fn(f)
 }
 
 /// `sum_i v_i`.
 #[inline(always)]
 pub(crate) fn lane_sum(v: &[f64]) -> f64 {
-    zip_sum(v, v, |x, _| [*x])[0]
+    zip_sum(v, v, |x, _| [x])[0]
 }
 
 /// `(max_i v_i, min_i v_i)`, `(-inf, inf)` for an empty slice; NaNs are
@@ -91,10 +83,7 @@ mod tests {
             let v: Vec<f64> = (0..n).map(|i| (i * i) as f64 - 3.0).collect();
             let w: Vec<f64> = (0..n).map(|i| 0.5 * i as f64).collect();
             assert_eq!(lane_sum(&v), v.iter().sum::<f64>(), "n = {n}");
-            let [dot, abs] = zip_sum(&v, &w, |a, b| {
-                let p = lanes(|l| a[l] * b[l]);
-                [p, lanes(|l| p[l].abs())]
-            });
+            let [dot, abs] = zip_sum(&v, &w, |a, b| [a * b, (a * b).abs()]);
             assert_eq!(dot, v.iter().zip(&w).map(|(a, b)| a * b).sum::<f64>());
             assert_eq!(
                 abs,

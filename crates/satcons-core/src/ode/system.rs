@@ -2,7 +2,7 @@
 
 use std::ops::Range;
 
-use crate::sums::{lanes, zip_sum};
+use crate::sums::zip_sum;
 
 /// A linear first integral `c(t, x) = (w + t w_t) . x` that the exact flow
 /// keeps constant (for example `sum x_i`, or `sum x_i - t sum v_i`).
@@ -22,8 +22,8 @@ impl LinearInvariant {
     pub fn eval(&self, t: f64, x: &[f64]) -> (f64, f64) {
         let [v, s] = match &self.time_weights {
             None => zip_sum(&self.weights, x, |w, x| {
-                let p = lanes(|l| w[l] * x[l]);
-                [p, lanes(|l| p[l].abs())]
+                let p = w * x;
+                [p, p.abs()]
             }),
             Some(tw) => {
                 let n = self.weights.len().min(x.len()).min(tw.len());
