@@ -19,7 +19,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_len, Error, Result};
 use crate::simd::wide;
-use crate::sums::zip_sum;
+use crate::simd::Lanes;
+use crate::sums::{zip_sum, SumTerms};
 
 /// Levels that are either one value for all agents or one per agent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -300,15 +301,10 @@ impl Saturation {
             Saturation::Symmetric {
                 levels: Levels::Uniform(s),
             } => {
-                // Phi = x^2/2 inside [-s, s], s|x| - s^2/2 outside: c x - c^2/2 with c = clamp(x).
-                let s = *s;
-                let phi = |xi: f64| {
-                    let c = xi.clamp(-s, s);
-                    c * xi - 0.5 * c * c
-                };
+                let clamp = ClampPotential { s: *s };
                 match p {
-                    Some(p) => zip_sum(p, x, |pi, xi| [pi * phi(xi)])[0],
-                    None => zip_sum(x, x, |xi, _| [phi(xi)])[0],
+                    Some(p) => zip_sum(p, x, Weighted(clamp))[0],
+                    None => zip_sum(x, x, clamp)[0],
                 }
             }
             _ => (0..x.len())
@@ -355,6 +351,39 @@ impl Saturation {
             }
             Saturation::Asymmetric { lo, hi } => (lo.get(i), hi.get(i)),
         }
+    }
+}
+
+/// `Phi(x) = c x - c^2 / 2` with `c = clamp(x, -s, s)`: `x^2 / 2` inside
+/// `[-s, s]`, `s |x| - s^2 / 2` outside (the clamp's antiderivative).
+#[derive(Clone, Copy)]
+struct ClampPotential {
+    s: f64,
+}
+
+impl ClampPotential {
+    #[inline(always)]
+    fn phi<L: Lanes>(self, l: L, x: L::V) -> L::V {
+        let c = l.max(l.min(x, l.splat(self.s)), l.splat(-self.s));
+        l.sub(l.mul(c, x), l.mul(l.mul(l.splat(0.5), c), c))
+    }
+}
+
+impl SumTerms<1> for ClampPotential {
+    #[inline(always)]
+    fn terms<L: Lanes>(self, l: L, x: L::V, _: L::V) -> [L::V; 1] {
+        [self.phi(l, x)]
+    }
+}
+
+/// `p_i Phi(x_i)`, with the weights first.
+#[derive(Clone, Copy)]
+struct Weighted(ClampPotential);
+
+impl SumTerms<1> for Weighted {
+    #[inline(always)]
+    fn terms<L: Lanes>(self, l: L, p: L::V, x: L::V) -> [L::V; 1] {
+        [l.mul(p, self.0.phi(l, x))]
     }
 }
 

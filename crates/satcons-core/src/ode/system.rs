@@ -2,7 +2,7 @@
 
 use std::ops::Range;
 
-use crate::sums::zip_sum;
+use crate::sums::dot_and_scale;
 
 /// A linear first integral `c(t, x) = (w + t w_t) . x` that the exact flow
 /// keeps constant (for example `sum x_i`, or `sum x_i - t sum v_i`).
@@ -21,10 +21,7 @@ impl LinearInvariant {
     /// size against which round-off is measured.
     pub fn eval(&self, t: f64, x: &[f64]) -> (f64, f64) {
         let [v, s] = match &self.time_weights {
-            None => zip_sum(&self.weights, x, |w, x| {
-                let p = w * x;
-                [p, p.abs()]
-            }),
+            None => dot_and_scale(&self.weights, x),
             Some(tw) => {
                 let n = self.weights.len().min(x.len()).min(tw.len());
                 let (w, tw, x) = (&self.weights[..n], &tw[..n], &x[..n]);
