@@ -192,6 +192,20 @@ def work_precision(quick, out):
         for k, r in enumerate(rtols):
             cells = [f"{curves[c][k][1]} / {curves[c][k][2]:.1e}" for c in curves]
             lines.append(f"| {r:.0e} | " + " | ".join(cells) + " |")
+    lines.append("\nEvaluations to reach an error level: for each code, the fewest evaluations among its "
+                 "runs above whose error is at most the level (- if none reached it); the last column is "
+                 "satcons's default against Hairer's DOPRI5.\n")
+    levels = [10.0 ** -k for k in range(4, 11)]
+    names = list(next(iter(results.values())))
+    lines.append("| case | error level | " + " | ".join(names) + " | satcons / Hairer |")
+    lines.append("|---|---|" + "---|" * (len(names) + 1))
+    for title, curves in results.items():
+        for level in levels:
+            need = {c: min((nfev for _, nfev, err in curves[c] if err <= level), default=None) for c in names}
+            cells = ["-" if need[c] is None else str(need[c]) for c in names]
+            a, b = need["satcons"], need["Hairer DOPRI5 (scipy ode)"]
+            ratio = "-" if a is None or b is None else f"{a / b:.2f}"
+            lines.append(f"| {title.split(' (')[0]} | {level:.0e} | " + " | ".join(cells) + f" | {ratio} |")
     try:
         import matplotlib
 
