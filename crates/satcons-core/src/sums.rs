@@ -2,7 +2,10 @@
 //!
 //! One running sum makes every add wait for the one before it (four cycles
 //! each); four independent sums pipeline and vectorise. The result differs
-//! from the left-to-right sum only by round-off, and is the same on every run.
+//! from the left-to-right sum only by round-off, and is the same on every run
+//! and every CPU: the loops are written over [`Lanes`], one vector operation
+//! per four elements (see `crate::simd` for why the compiler's own
+//! vectorisation of these loops was not enough).
 
 use crate::simd::{with_lanes, Lanes, LanesOp, Portable};
 
