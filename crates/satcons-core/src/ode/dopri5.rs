@@ -28,21 +28,54 @@ struct Work {
     k: [Vec<f64>; 7],
     y1: Vec<f64>,
     ysti: Vec<f64>,
-    sk_r: Vec<f64>,
-    sk_a: Vec<f64>,
+    /// The error estimate's first five terms, `sum_{s<7} e_s k_s`, written
+    /// with stage 7 (which reads the same stages) so that the error norm
+    /// reads one vector instead of six.
+    err_part: Vec<f64>,
+    tol: Tolerances,
     /// One block of squared scaled errors (see `err_norm`).
     sq: Vec<f64>,
 }
 
+/// The error norm's tolerances: scalars unless the options give vectors, so
+/// that the common case streams no tolerance vectors.
+enum Tolerances {
+    Scalar { atol: f64, rtol: f64 },
+    PerComponent { atol: Vec<f64>, rtol: Vec<f64> },
+}
+
+impl Tolerances {
+    fn new(n: usize, opts: &Options) -> Self {
+        if opts.atol_vec.is_none() && opts.rtol_vec.is_none() {
+            return Tolerances::Scalar {
+                atol: opts.atol,
+                rtol: opts.rtol,
+            };
+        }
+        let per = |v: &Option<Vec<f64>>, s: f64| v.clone().unwrap_or_else(|| vec![s; n]);
+        Tolerances::PerComponent {
+            atol: per(&opts.atol_vec, opts.atol),
+            rtol: per(&opts.rtol_vec, opts.rtol),
+        }
+    }
+
+    /// `atol_i + rtol_i * size`.
+    fn scale(&self, i: usize, size: f64) -> f64 {
+        match self {
+            Tolerances::Scalar { atol, rtol } => atol + rtol * size,
+            Tolerances::PerComponent { atol, rtol } => atol[i] + rtol[i] * size,
+        }
+    }
+}
+
 impl Work {
     fn new(n: usize, opts: &Options) -> Self {
-        let per = |v: &Option<Vec<f64>>, s: f64| v.clone().unwrap_or_else(|| vec![s; n]);
         Work {
             k: std::array::from_fn(|_| vec![0.0; n]),
             y1: vec![0.0; n],
             ysti: vec![0.0; n],
-            sk_r: per(&opts.rtol_vec, opts.rtol),
-            sk_a: per(&opts.atol_vec, opts.atol),
+            err_part: vec![0.0; n],
+            tol: Tolerances::new(n, opts),
             sq: vec![0.0; n.min(ERR_BLOCK)],
         }
     }
@@ -212,10 +245,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     fn err_norm(&mut self, h: f64) -> (f64, bool) {
         let w = &mut self.w;
         let n = self.n;
-        let k = &w.k;
-        let ks = [&k[0], &k[2], &k[3], &k[4], &k[5], &k[6]].map(|v| &v[..n]);
-        let (y, y1, sa, sr) = (&self.y[..n], &w.y1[..n], &w.sk_a[..n], &w.sk_r[..n]);
-        let sq = &mut w.sq;
+        let vecs = [&self.y, &w.y1, &w.err_part, &w.k[6]].map(|v| &v[..n]);
+        let (tol, sq) = (&w.tol, &mut w.sq);
         // Squares a block at a time into a small buffer that stays in L1,
         // then sums the blocks in order: no vector-sized scratch to stream.
         wide(
@@ -224,13 +255,17 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 let (mut sum, mut finite) = (0.0, true);
                 for start in (0..n).step_by(ERR_BLOCK) {
                     let end = (start + ERR_BLOCK).min(n);
-                    finite &= err_block(
-                        h,
-                        &mut sq[..end - start],
-                        ks.map(|v| &v[start..end]),
-                        [y, y1, sa, sr].map(|v| &v[start..end]),
-                    );
-                    sum += lane_sum(&sq[..end - start]);
+                    let (sq, v) = (&mut sq[..end - start], vecs.map(|v| &v[start..end]));
+                    finite &= match tol {
+                        Tolerances::Scalar { atol, rtol } => {
+                            err_block(h, sq, v, |_, size| atol + rtol * size)
+                        }
+                        Tolerances::PerComponent { atol, rtol } => {
+                            let (sa, sr) = (&atol[start..end], &rtol[start..end]);
+                            err_block(h, sq, v, |i, size| sa[i] + sr[i] * size)
+                        }
+                    };
+                    sum += lane_sum(sq);
                 }
                 ((sum / n as f64).sqrt(), finite)
             },
@@ -241,7 +276,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     fn hinit(&mut self, h_max: f64) -> f64 {
         let (mut dnf, mut dny) = (0.0, 0.0);
         for i in 0..self.n {
-            let sk = self.w.sk_a[i] + self.w.sk_r[i] * self.y[i].abs();
+            let sk = self.w.tol.scale(i, self.y[i].abs());
             dnf += (self.w.k[0][i] / sk).powi(2);
             dny += (self.y[i] / sk).powi(2);
         }
@@ -257,7 +292,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         self.f(self.t + h, 1, true);
         let mut der2: f64 = 0.0;
         for i in 0..self.n {
-            let sk = self.w.sk_a[i] + self.w.sk_r[i] * self.y[i].abs();
+            let sk = self.w.tol.scale(i, self.y[i].abs());
             der2 += ((self.w.k[1][i] - self.w.k[0][i]) / sk).powi(2);
         }
         let der2 = der2.sqrt() / h;
@@ -291,7 +326,18 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         self.f(stage_t(C5), 4, true);
         combo!(ysti, A61 => 0, A62 => 1, A63 => 2, A64 => 3, A65 => 4);
         self.f(t_end, 5, false);
-        combo!(y1, A71 => 0, A73 => 2, A74 => 3, A75 => 4, A76 => 5);
+        let Work {
+            k, y1, err_part, ..
+        } = &mut self.w;
+        let ks = [&k[0], &k[2], &k[3], &k[4], &k[5]].map(|v| &v[..]);
+        combine_with_error(
+            [y1, err_part],
+            &self.y,
+            h,
+            ks,
+            [A71, A73, A74, A75, A76],
+            [E1, E3, E4, E5, E6],
+        );
         self.f(t_end, 6, true);
     }
 
@@ -560,23 +606,74 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     }
 }
 
-/// One block of the error norm: `sq_i = (err_i / sk_i)^2`, and whether
-/// every `y1_i` is finite. (`sq` is a `&mut` argument so that the vector loop
-/// needs no run-time overlap checks.)
+/// One block of the error norm: `sq_i = (err_i / sk_i)^2` with
+/// `err_i = h (err_part_i + E7 k7_i)` and `sk_i = scale(i, max(|y_i|,
+/// |y1_i|))`, and whether every `y1_i` is finite. (`sq` is a `&mut` argument
+/// so that the vector loop needs no run-time overlap checks.)
 #[inline(always)]
-fn err_block(h: f64, sq: &mut [f64], k: [&[f64]; 6], [y, y1, sa, sr]: [&[f64]; 4]) -> bool {
+fn err_block(
+    h: f64,
+    sq: &mut [f64],
+    [y, y1, err_part, k7]: [&[f64]; 4],
+    scale: impl Fn(usize, f64) -> f64,
+) -> bool {
     let n = sq.len();
-    let [k0, k2, k3, k4, k5, k6] = k.map(|v| &v[..n]);
-    let (y, y1, sa, sr) = (&y[..n], &y1[..n], &sa[..n], &sr[..n]);
+    let (y, y1, err_part, k7) = (&y[..n], &y1[..n], &err_part[..n], &k7[..n]);
     let mut finite = true;
     for i in 0..n {
-        let e = h * (E1 * k0[i] + E3 * k2[i] + E4 * k3[i] + E5 * k4[i] + E6 * k5[i] + E7 * k6[i]);
-        let sk = sa[i] + sr[i] * y[i].abs().max(y1[i].abs());
-        let r = e / sk;
+        let e = h * (err_part[i] + E7 * k7[i]);
+        let r = e / scale(i, y[i].abs().max(y1[i].abs()));
         sq[i] = r * r;
         finite &= y1[i].is_finite();
     }
     finite
+}
+
+/// Stage 7 and the error estimate's first five terms in one pass over the
+/// stages they share: `y1 = y + h * sum_s a_s k_s` as in [`combine`], and
+/// `err_part = sum_s e_s k_s` summed left to right from the first term, as
+/// the whole estimate `e_1 k_1 + ... + e_7 k_7` was.
+#[inline(always)]
+fn combine_with_error(
+    [y1, err_part]: [&mut [f64]; 2],
+    y: &[f64],
+    h: f64,
+    k: [&[f64]; 5],
+    a: [f64; 5],
+    e: [f64; 5],
+) {
+    wide(
+        #[inline(always)]
+        move || stage7_loop([y1, err_part], y, h, k, a, e),
+    )
+}
+
+/// The loop of [`combine_with_error`], a function of its own for the
+/// reason given at [`combine_loop`].
+#[inline(always)]
+fn stage7_loop(
+    [y1, err_part]: [&mut [f64]; 2],
+    y: &[f64],
+    h: f64,
+    k: [&[f64]; 5],
+    a: [f64; 5],
+    e: [f64; 5],
+) {
+    let n = y1.len();
+    let (y, err_part) = (&y[..n], &mut err_part[..n]);
+    let k = k.map(|v| &v[..n]);
+    for i in 0..n {
+        let mut acc = 0.0;
+        for s in 0..5 {
+            acc += a[s] * k[s][i];
+        }
+        y1[i] = y[i] + h * acc;
+        let mut part = e[0] * k[0][i];
+        for s in 1..5 {
+            part += e[s] * k[s][i];
+        }
+        err_part[i] = part;
+    }
 }
 
 /// `dst = y + h * (a_1 k_1 + ... + a_S k_S)`, summed left to right as in
@@ -640,5 +737,50 @@ mod tests {
         eprintln!("wider vector instructions in use: {}", is_wider());
         assert!(wide.stats.nkinks > 0, "{:?}", wide.stats);
         assert_eq!(wide, base);
+    }
+
+    #[test]
+    fn tolerance_vectors_equal_to_the_scalars_give_the_same_run() {
+        // Scalars and vectors take different paths through the error norm
+        // (no tolerance vectors are read in the scalar case); 300 agents
+        // make it run over two blocks.
+        let n = 300;
+        let g = Graph::random_regular(n, 4, 2).expect("valid graph");
+        let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).expect("valid"))
+            .expect("valid model");
+        let mut d = Draw::new(5);
+        let x0: Vec<f64> = (0..n).map(|_| d.uniform_in(-3.0, 3.0)).collect();
+        let scalar = Options {
+            rtol: 1e-7,
+            atol: 1e-10,
+            ..Options::default()
+        };
+        let vectors = Options {
+            rtol_vec: Some(vec![1e-7; n]),
+            atol_vec: Some(vec![1e-10; n]),
+            ..scalar.clone()
+        };
+        let a = solve(&m, (0.0, 5.0), &x0, &scalar).expect("valid run");
+        let b = solve(&m, (0.0, 5.0), &x0, &vectors).expect("valid run");
+        assert_eq!(a, b);
+        // A vector that loosens every component but the first changes the run.
+        let mut loose = vec![1e-3; n];
+        loose[0] = 1e-7;
+        let c = solve(
+            &m,
+            (0.0, 5.0),
+            &x0,
+            &Options {
+                rtol_vec: Some(loose),
+                ..vectors
+            },
+        )
+        .expect("valid run");
+        assert!(
+            c.stats.nfev < a.stats.nfev,
+            "{:?} vs {:?}",
+            c.stats,
+            a.stats
+        );
     }
 }
