@@ -13,7 +13,10 @@ use crate::sums::extremes;
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct InvariantReport {
     /// For each linear invariant: `(name, largest |c(t) - c(0)|, largest
-    /// relative drift |c(t) - c(0)| / max(scale, tiny))`.
+    /// relative drift)`. The drift is relative to the largest scale
+    /// `sum_i |w_i(t) x_i(t)|` seen so far: round-off enters at every step in
+    /// proportion to the terms summed then, so a state that contracts towards
+    /// zero (a consensus on a mean near 0) does not inflate it.
     pub linear: Vec<(String, f64, f64)>,
     /// Largest rise of the storage function above its running minimum.
     pub storage_increase: Option<f64>,
@@ -59,7 +62,8 @@ pub enum Which {
 
 /// Watches one run.
 pub struct Monitor {
-    linear: Vec<(LinearInvariant, f64)>,
+    /// Each invariant with its initial value and the largest scale so far.
+    linear: Vec<(LinearInvariant, f64, f64)>,
     order: Option<std::ops::Range<usize>>,
     order_max0: f64,
     order_min0: f64,
@@ -77,8 +81,8 @@ impl Monitor {
             .linear_invariants()
             .into_iter()
             .map(|inv| {
-                let c0 = inv.eval(t0, x0).0;
-                (inv, c0)
+                let (c0, scale0) = inv.eval(t0, x0);
+                (inv, c0, scale0)
             })
             .collect();
         let order = sys.order_range();
@@ -90,7 +94,7 @@ impl Monitor {
         let report = InvariantReport {
             linear: linear
                 .iter()
-                .map(|(inv, _)| (inv.name.clone(), 0.0, 0.0))
+                .map(|(inv, _, _)| (inv.name.clone(), 0.0, 0.0))
                 .collect(),
             storage_increase: w0.map(|_| 0.0),
             storage_initial: w0,
@@ -136,10 +140,11 @@ impl Monitor {
             }
         };
         let mut worst_linear: Option<(usize, f64)> = None;
-        for (k, (inv, c0)) in self.linear.iter().enumerate() {
+        for (k, (inv, c0, scale_max)) in self.linear.iter_mut().enumerate() {
             let (c, scale) = inv.eval(t, x);
-            let drift = (c - c0).abs();
-            let rel = drift / scale.max(f64::MIN_POSITIVE);
+            *scale_max = scale_max.max(scale);
+            let drift = (c - *c0).abs();
+            let rel = drift / scale_max.max(f64::MIN_POSITIVE);
             let entry = &mut self.report.linear[k];
             entry.1 = entry.1.max(drift);
             entry.2 = entry.2.max(rel);

@@ -402,3 +402,36 @@ fn bad_input_is_refused_with_a_clear_error() {
         assert!(!e.to_string().is_empty());
     }
 }
+
+#[test]
+fn invariant_drift_is_relative_to_the_largest_scale_seen() {
+    // Agents spread over [-9, 9] with a sum near zero reach a consensus near
+    // 0: the sum's round-off comes from the early steps, whose terms were
+    // ~9, while `sum |x|` at the end is ~1e-6. Measured against the current
+    // scale, that round-off read as a drift of 1e-10 and more, and
+    // `strict_invariants` stopped a correct run.
+    let g = Graph::ring(11, 2).unwrap();
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.9).unwrap()).unwrap();
+    let mut x0 = vec![
+        -8.27, 5.05, 5.78, 6.72, 5.77, 2.45, -9.48, -2.02, -1.59, 3.69, 0.0,
+    ];
+    x0[10] = -x0.iter().sum::<f64>() + 1e-7;
+    let opts = Options {
+        strict_invariants: Some(1e-12),
+        ..tol(1e-9, 1e-12)
+    };
+    let sol = solve(&m, (0.0, 40.0), &x0, &opts).unwrap();
+    assert!(sol.success(), "{:?}", sol.status);
+    let (_, drift, rel) = &sol.invariants.linear[0];
+    let scale_end: f64 = sol.last().iter().map(|v| v.abs()).sum();
+    let scale_0: f64 = x0.iter().map(|v| v.abs()).sum();
+    assert!(
+        scale_end < 1e-4 * scale_0,
+        "the state did not contract: {scale_end}"
+    );
+    assert!(
+        *rel <= drift / scale_0 * (1.0 + 1e-12),
+        "{rel} vs {drift} / {scale_0}"
+    );
+    assert!(*rel < 1e-14, "{rel}");
+}
