@@ -226,7 +226,8 @@ def run(out: Path, progress: Callable[[str], None] = print, figures: bool = True
         "- Section 6.4 uses s = 1 for every agent, as the text says (the caption of Fig. 10 says heterogeneous).",
         f"- Observed consensus: final spread max - min <= {CONSENSUS_TOL:g}; agents with a closed-form limit "
         f"(Section 4.3) must end within {LIMIT_TOL:g} of it; 'open' agents are those the theory leaves free.",
-        "- Invariant drift: largest relative drift of the linear invariant (sum x, p . x, sum v, sum x - t sum v);"
+        "- Invariant drift: largest drift of the linear invariant (sum x, p . x, sum v, sum x - t sum v), relative"
+        " to the largest sum |w_i x_i| seen during the run;"
         " storage rise: largest increase of the storage function W (never rises in exact arithmetic).",
         "",
         markdown_table(cases),
