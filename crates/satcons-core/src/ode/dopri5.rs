@@ -30,7 +30,7 @@ struct Work {
     ysti: Vec<f64>,
     /// The error estimate's first five terms, `sum_{s<7} e_s k_s`, written
     /// with stage 7 (which reads the same stages) so that the error norm
-    /// reads one vector instead of six.
+    /// reads two stage-sized vectors (this and `k_7`) instead of six.
     err_part: Vec<f64>,
     tol: Tolerances,
     /// One block of squared scaled errors (see `err_norm`).
