@@ -1,6 +1,7 @@
 //! criterion benches: the RHS kernel and one Dormand–Prince step by network
 //! size, the small-case whole solve against ode_solvers on the identical RHS,
-//! and the machine's triad bandwidth measured in the same run.
+//! the machine's triad bandwidth and the RHS's gather floor measured in the
+//! same run.
 //!
 //! `cargo bench -p satcons-benches` (numbers in benches/README.md).
 
@@ -9,7 +10,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use ode_solvers::{DVector, Dopri5, OutputType, System};
-use satcons_benches::{fixed_steps, regular_case, small_case};
+use satcons_benches::{fixed_steps, gather_floor, gather_inputs, regular_case, small_case};
 use satcons_core::model::SingleIntegrator;
 use satcons_core::ode::{solve, OdeSystem, Options};
 
@@ -141,5 +142,25 @@ fn triad(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, small, rhs, dp5_step, triad);
+/// The random gathers of one RHS on their own (see
+/// `satcons_benches::gather_floor`), on the threads the kernel uses: six of
+/// them plus the step's streams at the triad bound a DP5 step from below.
+fn gathers(c: &mut Criterion) {
+    let mut g = c.benchmark_group("gather_floor");
+    g.sample_size(10).measurement_time(Duration::from_secs(3));
+    for n in [100_000usize, 1_000_000] {
+        let graph = satcons_core::graph::Graph::random_regular(n, 6, 1).expect("valid parameters");
+        let (cols, y) = gather_inputs(&graph);
+        g.throughput(Throughput::Elements(cols.len() as u64));
+        for threads in [1usize, 2] {
+            g.bench_with_input(
+                BenchmarkId::new(format!("threads_{threads}"), n),
+                &n,
+                |b, _| b.iter(|| gather_floor(black_box(&cols), black_box(&y), threads)),
+            );
+        }
+    }
+}
+
+criterion_group!(benches, small, rhs, dp5_step, triad, gathers);
 criterion_main!(benches);

@@ -2,13 +2,16 @@
 //! the whole kernel, on random 6-regular networks (one thread, best of 20):
 //! `cargo run --release -p satcons-benches --example gather_floor`
 //!
-//! The floor sums `y[j]` over every column index in four independent sums
-//! (no row structure, no dependency chain), so it is the fastest any CSR
-//! kernel over this graph can visit its nonzeros; the streaming triad
-//! bound in benches/README.md does not describe this part of the step.
+//! The floor is [`satcons_benches::gather_floor`]: `y[j]` summed over every
+//! column index in four independent sums (no rows, no dependency chain), the
+//! fastest any CSR kernel over this graph can visit its nonzeros; the
+//! streaming triad bound in benches/README.md does not describe this part of
+//! the step. criterion's `gather_floor` group measures the same next to the
+//! step.
 use std::hint::black_box;
 use std::time::Instant;
 
+use satcons_benches::{gather_floor, gather_inputs};
 use satcons_core::graph::Graph;
 use satcons_core::kernel::Kernel;
 use satcons_core::saturation::Saturation;
@@ -27,26 +30,8 @@ fn main() {
     let sat = Saturation::symmetric(1.0).expect("valid level");
     for n in [10_000usize, 100_000, 1_000_000] {
         let g = Graph::random_regular(n, 6, 1).expect("valid parameters");
-        let cols: Vec<u32> = g
-            .adjacency()
-            .col_indices()
-            .iter()
-            .map(|&j| j as u32)
-            .collect();
-        let y: Vec<f64> = (0..n.next_power_of_two())
-            .map(|i| 1e-6 * i as f64)
-            .collect();
-        let mask = y.len() - 1;
-        let gathers = best(|| {
-            let mut s = [0.0; 4];
-            let (quads, _) = cols.as_chunks::<4>();
-            for q in quads {
-                for l in 0..4 {
-                    s[l] += y[q[l] as usize & mask];
-                }
-            }
-            (s[0] + s[1]) + (s[2] + s[3])
-        });
+        let (cols, y) = gather_inputs(&g);
+        let gathers = best(|| gather_floor(&cols, &y, 1));
         let kernel = Kernel::new(&g);
         let x = &y[..n];
         let mut out = vec![0.0; n];

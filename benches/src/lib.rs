@@ -46,3 +46,57 @@ pub fn fixed_steps(h: f64, end: f64) -> Options {
         ..Options::default()
     }
 }
+
+/// The column indices of `g` as `u32` and a power-of-two `y` above them: the
+/// inputs of [`gather_floor`].
+pub fn gather_inputs(g: &satcons_core::graph::Graph) -> (Vec<u32>, Vec<f64>) {
+    let cols = g
+        .adjacency()
+        .col_indices()
+        .iter()
+        .map(|&j| j as u32)
+        .collect();
+    let y = (0..g.n().next_power_of_two())
+        .map(|i| 1e-6 * i as f64)
+        .collect();
+    (cols, y)
+}
+
+/// `sum_k y[cols[k]]` in four independent sums on `threads` threads, with no
+/// rows, no saturation and no output: the fastest any CSR kernel over these
+/// columns can visit its nonzeros, the floor of the RHS's random gathers
+/// (the streaming triad does not describe them).
+pub fn gather_floor(cols: &[u32], y: &[f64], threads: usize) -> f64 {
+    assert!(y.len().is_power_of_two());
+    let mask = y.len() - 1;
+    let sum = |cols: &[u32]| {
+        let mut s = [0.0; 4];
+        let (quads, rest) = cols.as_chunks::<4>();
+        for q in quads {
+            for l in 0..4 {
+                s[l] += y[q[l] as usize & mask];
+            }
+        }
+        for (l, &j) in rest.iter().enumerate() {
+            s[l] += y[j as usize & mask];
+        }
+        (s[0] + s[1]) + (s[2] + s[3])
+    };
+    if threads <= 1 {
+        return sum(cols);
+    }
+    let per = cols.len().div_ceil(threads);
+    std::thread::scope(|sc| {
+        let parts: Vec<_> = cols
+            .chunks(per)
+            .skip(1)
+            .map(|c| sc.spawn(move || sum(c)))
+            .collect();
+        let first = sum(&cols[..per.min(cols.len())]);
+        first
+            + parts
+                .into_iter()
+                .map(|p| p.join().expect("no panic"))
+                .sum::<f64>()
+    })
+}
