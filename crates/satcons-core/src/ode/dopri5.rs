@@ -256,6 +256,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 for start in (0..n).step_by(ERR_BLOCK) {
                     let end = (start + ERR_BLOCK).min(n);
                     let (sq, v) = (&mut sq[..end - start], vecs.map(|v| &v[start..end]));
+                    // `Tolerances::scale`, with the match taken outside the
+                    // loop so that each case vectorises on its own.
                     finite &= match tol {
                         Tolerances::Scalar { atol, rtol } => {
                             err_block(h, sq, v, |_, size| atol + rtol * size)
@@ -718,15 +720,23 @@ mod tests {
     use crate::saturation::Saturation;
     use crate::simd::{is_wider, narrow};
 
+    /// Agents on `g` with s = 1, from a seeded uniform state on `[-r, r]`.
+    fn saturated(g: Graph, r: f64, seed: u64) -> (SingleIntegrator, Vec<f64>) {
+        let n = g.n();
+        let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).expect("valid"))
+            .expect("valid model");
+        let mut d = Draw::new(seed);
+        (m, (0..n).map(|_| d.uniform_in(-r, r)).collect())
+    }
+
     #[test]
     fn wide_and_baseline_vector_code_give_the_same_bits() {
         // 61 agents: the vector loops run their main part and a remainder.
-        let n = 61;
-        let g = Graph::erdos_renyi(n, 0.1, 4).expect("valid graph");
-        let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).expect("valid"))
-            .expect("valid model");
-        let mut d = Draw::new(11);
-        let x0: Vec<f64> = (0..n).map(|_| d.uniform_in(-5.0, 5.0)).collect();
+        let (m, x0) = saturated(
+            Graph::erdos_renyi(61, 0.1, 4).expect("valid graph"),
+            5.0,
+            11,
+        );
         let opts = Options {
             dense_output: true,
             locate_kinks: true,
@@ -745,11 +755,7 @@ mod tests {
         // (no tolerance vectors are read in the scalar case); 300 agents
         // make it run over two blocks.
         let n = 300;
-        let g = Graph::random_regular(n, 4, 2).expect("valid graph");
-        let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).expect("valid"))
-            .expect("valid model");
-        let mut d = Draw::new(5);
-        let x0: Vec<f64> = (0..n).map(|_| d.uniform_in(-3.0, 3.0)).collect();
+        let (m, x0) = saturated(Graph::random_regular(n, 4, 2).expect("valid graph"), 3.0, 5);
         let scalar = Options {
             rtol: 1e-7,
             atol: 1e-10,
