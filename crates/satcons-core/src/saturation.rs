@@ -18,8 +18,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_len, Error, Result};
-use crate::simd::wide;
-use crate::simd::Lanes;
+use crate::simd::{wide, Lanes};
 use crate::sums::{zip_sum, SumTerms};
 
 /// Levels that are either one value for all agents or one per agent.
