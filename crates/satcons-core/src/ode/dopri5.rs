@@ -332,13 +332,13 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             k, y1, err_part, ..
         } = &mut self.w;
         let ks = [&k[0], &k[2], &k[3], &k[4], &k[5]].map(|v| &v[..]);
-        combine_with_error(
-            [y1, err_part],
-            &self.y,
-            h,
-            ks,
-            [A71, A73, A74, A75, A76],
-            [E1, E3, E4, E5, E6],
+        let y = &self.y;
+        wide(
+            #[inline(always)]
+            move || {
+                let (a, e) = ([A71, A73, A74, A75, A76], [E1, E3, E4, E5, E6]);
+                stage7_with_error([y1, err_part], y, h, ks, a, e)
+            },
         );
         self.f(t_end, 6, true);
     }
@@ -632,28 +632,12 @@ fn err_block(
 }
 
 /// Stage 7 and the error estimate's first five terms in one pass over the
-/// stages they share: `y1 = y + h * sum_s a_s k_s` as in [`combine`], and
+/// stages they share: `y1 = y + h * sum_s a_s k_s` as in [`combine_loop`], and
 /// `err_part = sum_s e_s k_s` summed left to right from the first term, as
-/// the whole estimate `e_1 k_1 + ... + e_7 k_7` was.
+/// the whole estimate `e_1 k_1 + ... + e_7 k_7` was. (Its own function, run
+/// through `wide`, for the reason given at [`combine_loop`].)
 #[inline(always)]
-fn combine_with_error(
-    [y1, err_part]: [&mut [f64]; 2],
-    y: &[f64],
-    h: f64,
-    k: [&[f64]; 5],
-    a: [f64; 5],
-    e: [f64; 5],
-) {
-    wide(
-        #[inline(always)]
-        move || stage7_loop([y1, err_part], y, h, k, a, e),
-    )
-}
-
-/// The loop of [`combine_with_error`], a function of its own for the
-/// reason given at [`combine_loop`].
-#[inline(always)]
-fn stage7_loop(
+fn stage7_with_error(
     [y1, err_part]: [&mut [f64]; 2],
     y: &[f64],
     h: f64,
