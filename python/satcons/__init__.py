@@ -38,6 +38,8 @@ from ._satcons import (
     SingleIntegrator,
     SmoothSaturation,
     StateError,
+    memory_budget,
+    set_memory_budget,
 )
 from ._api import Prediction, SimulationResult, predict, simulate
 from ._sweep import DomainResult, SweepResult, domain_of_attraction, sweep
@@ -48,6 +50,7 @@ __all__ = [
     "GraphError", "Identity", "OptionError", "Prediction", "Saturation", "SatconsError",
     "SaturationError", "Scenario", "ScenarioError", "Schedule", "Segment", "SimulationResult", "Sine",
     "SingleIntegrator", "SmoothSaturation", "StateError", "SweepResult", "domain_of_attraction",
-    "load_scenario", "predict", "simulate", "sweep", "validate_scenario",
+    "load_scenario", "memory_budget", "predict", "set_memory_budget", "simulate", "sweep",
+    "validate_scenario",
 ]
 __version__ = "0.1.0"

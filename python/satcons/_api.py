@@ -154,7 +154,12 @@ def simulate(
         _opt_float("first_step", first_step), _opt_float("max_step", max_step),
         _opt_float("strict_invariants", strict_invariants), bool(energy_balance), memory_budget,
     )
-    return SimulationResult(model=model, x0=x, t_span=(t0, t1), **d)
+    stopped_by = d.pop("interrupt")
+    res = SimulationResult(model=model, x0=x, t_span=(t0, t1), **d)
+    if stopped_by is not None:
+        stopped_by.partial_result = res
+        raise stopped_by
+    return res
 
 
 def predict(model: Model, x0: Sequence[float]) -> Prediction:

@@ -146,6 +146,32 @@ pub enum Error {
         /// What it must satisfy.
         why: String,
     },
+    /// An allocation sized by input that does not fit the memory budget
+    /// (see [`crate::limits`]).
+    #[error("'{what}' would need {bytes} bytes, above the memory budget of {budget} bytes (raise it with satcons.set_memory_budget, or use a smaller size)")]
+    MemoryBudget {
+        /// The argument whose size it follows from.
+        what: String,
+        /// The bytes it would need.
+        bytes: usize,
+        /// The budget.
+        budget: usize,
+    },
+    /// A long computation stopped because its caller asked (Ctrl-C); see
+    /// [`crate::interrupt`].
+    #[error("{what} was interrupted")]
+    Interrupted {
+        /// What was running.
+        what: &'static str,
+    },
+    /// A file that may not or cannot be read.
+    #[error("file '{path}': {why}")]
+    File {
+        /// The path as given.
+        path: String,
+        /// Why it is refused.
+        why: String,
+    },
     /// A scenario file that cannot be used; every problem is listed.
     #[error("scenario has {} problem(s):\n{}", .0.len(), .0.iter().map(|p| format!("  - {p}")).collect::<Vec<_>>().join("\n"))]
     Scenario(Vec<String>),

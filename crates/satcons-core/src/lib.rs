@@ -30,8 +30,10 @@ pub mod error;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod graph;
+pub mod interrupt;
 pub mod invariants;
 pub mod kernel;
+pub mod limits;
 pub mod model;
 pub mod ode;
 pub mod rng;

@@ -75,3 +75,58 @@ pub fn to_json<T: Serialize>(v: &T) -> PyResult<String> {
 pub fn from_json<T: DeserializeOwned>(s: &str) -> PyResult<T> {
     serde_json::from_str(s).map_err(|e| satcons_err(format!("cannot deserialise: {e}")))
 }
+
+/// The Python type name of `v`, for messages.
+pub fn type_name(v: &Bound<'_, PyAny>) -> String {
+    v.get_type()
+        .name()
+        .map_or_else(|_| "?".to_string(), |n| n.to_string())
+}
+
+/// A non-negative integer argument (a Python or numpy integer; not a bool,
+/// a float or a string), as a `SatconsError` naming `name` otherwise.
+pub fn count(name: &str, v: &Bound<'_, PyAny>) -> PyResult<usize> {
+    integer(name, v)?
+        .try_into()
+        .map_err(|_| satcons_err(format!("{name} = {v} must be a non-negative integer")))
+}
+
+/// A seed: an integer in `0..2**64`.
+pub fn seed(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
+    integer(name, v)?
+        .try_into()
+        .map_err(|_| satcons_err(format!("{name} = {v} must be an integer in [0, 2**64)")))
+}
+
+/// An integer of any sign that fits 128 bits.
+fn integer(name: &str, v: &Bound<'_, PyAny>) -> PyResult<i128> {
+    let is_bool = v.is_instance_of::<pyo3::types::PyBool>()
+        || type_name(v) == "bool"
+        || type_name(v) == "bool_";
+    let is_int = !is_bool && v.hasattr("__index__")?;
+    if !is_int {
+        return Err(satcons_err(format!(
+            "{name} must be an integer, got {} ({v})",
+            type_name(v)
+        )));
+    }
+    let index = v.call_method0("__index__")?;
+    index
+        .extract::<i128>()
+        .map_err(|_| satcons_err(format!("{name} = {v} is out of range")))
+}
+
+/// A strict boolean argument: `True`/`False` (or a numpy bool), nothing
+/// that merely has a truth value, such as the string `'no'`.
+pub fn flag(name: &str, v: &Bound<'_, PyAny>) -> PyResult<bool> {
+    if v.is_instance_of::<pyo3::types::PyBool>()
+        || type_name(v) == "bool"
+        || type_name(v) == "bool_"
+    {
+        return v.is_truthy();
+    }
+    Err(satcons_err(format!(
+        "{name} must be True or False, got {} ({v})",
+        type_name(v)
+    )))
+}

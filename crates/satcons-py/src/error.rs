@@ -57,6 +57,9 @@ impl From<PyCoreError> for PyErr {
     fn from(e: PyCoreError) -> PyErr {
         let msg = e.0.to_string();
         match e.0 {
+            Error::Interrupted { what } => crate::interrupt::take(what),
+            Error::MemoryBudget { .. } => SatconsError::new_err(msg),
+            Error::File { .. } => ScenarioError::new_err(msg),
             Error::EmptyGraph
             | Error::EdgeOutOfRange { .. }
             | Error::SelfLoop { .. }

@@ -6,6 +6,7 @@
 mod convert;
 mod error;
 mod graph;
+mod interrupt;
 mod model;
 mod run;
 mod saturation;
@@ -28,11 +29,35 @@ fn _unpickle(py: Python<'_>, kind: &str, json: &str) -> PyResult<Py<PyAny>> {
     })
 }
 
+/// Sets the memory budget, in bytes, that every allocation sized by input is
+/// checked against; ``None`` restores the default (half of the memory
+/// available: free memory, the cgroup limit and ``ulimit -v``, whichever is
+/// smallest).
+#[pyfunction]
+#[pyo3(signature = (nbytes))]
+fn set_memory_budget(nbytes: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    let bytes = match nbytes {
+        None => None,
+        Some(v) => Some(convert::count("nbytes", v)?),
+    };
+    if bytes == Some(0) {
+        return Err(error::satcons_err("nbytes must be at least 1"));
+    }
+    satcons_core::limits::set_budget(bytes);
+    Ok(())
+}
+
+/// The memory budget in bytes in force now.
+#[pyfunction]
+fn memory_budget() -> usize {
+    satcons_core::limits::budget()
+}
+
 /// The compiled core of satcons.
 #[pymodule]
 mod _satcons {
     #[pymodule_export]
-    use super::_unpickle;
+    use super::{_unpickle, memory_budget, set_memory_budget};
     #[pymodule_export]
     use crate::error::{
         GraphError, OptionError, SatconsError, SaturationError, ScenarioError, StateError,

@@ -9,12 +9,13 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use satcons_core::batch::{run_batch_with, spread, BatchOptions};
 use satcons_core::model::Model;
-use satcons_core::ode::{solve, DenseOutput, OdeSystem, Options};
+use satcons_core::ode::{solve, DenseOutput, OdeSystem, Options, StopReason};
 use satcons_core::scenario::Scenario;
 use satcons_core::theory::predict;
 
 use crate::convert::{array2, state_for, vec1, vec2};
 use crate::error::{satcons_err, CoreResult, PyCoreError};
+use crate::interrupt::{self, interruptible};
 use crate::model::{model_of, model_to_py};
 
 /// The dense output of a run: call it with a time or an array of times.
@@ -122,13 +123,16 @@ pub fn _simulate<'py>(
         max_step,
         strict_invariants,
         energy_balance,
-        memory_budget: memory_budget.unwrap_or(d.memory_budget),
+        memory_budget,
         ..d
     };
-    let sol = py
-        .detach(|| solve(m, (t0, t1), &x0, &opts))
-        .map_err(PyCoreError::from)?;
+    let sol = interruptible(py, || solve(m, (t0, t1), &x0, &opts)).map_err(PyCoreError::from)?;
     let out = PyDict::new(py);
+    // Ctrl-C: the run keeps what it computed; `simulate` raises the
+    // signal's exception with the partial result attached.
+    let stopped_by = matches!(sol.status, StopReason::Interrupted { .. })
+        .then(|| interrupt::take("simulate").into_value(py));
+    out.set_item("interrupt", stopped_by)?;
     let k = sol.t.len();
     let dim = sol.dim;
     out.set_item("t", PyArray1::from_vec(py, sol.t))?;

@@ -2,6 +2,7 @@
 //! exact breakpoints, optional kink location and invariant monitoring.
 
 use crate::error::{check_finite, check_len, Error, Result};
+use crate::interrupt::Poll;
 use crate::invariants::Monitor;
 use crate::simd::wide;
 use crate::sums::lane_sum;
@@ -151,6 +152,8 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     breakpoints: Vec<f64>,
     kinks: Vec<(usize, f64)>,
     mid: Vec<f64>,
+    budget: usize,
+    poll: Poll,
 }
 
 impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
@@ -188,6 +191,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             } else {
                 Vec::new()
             },
+            budget: opts.budget(),
+            poll: Poll::new(),
         }
     }
 
@@ -416,6 +421,9 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         let mut kink_landing = false;
         let expo1 = 0.2 - BETA * 0.75;
         loop {
+            if self.poll.stop() {
+                return StopReason::Interrupted { t: self.t };
+            }
             if self.stats.nstep >= opts.max_steps {
                 return StopReason::MaxSteps {
                     t: self.t,
@@ -515,6 +523,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             }
             let t_old = self.t;
             let t_new = if hits_stop { t_stop } else { self.t + h };
+            if !self.reserve_output(t_new) {
+                return StopReason::MemoryBudget {
+                    t: self.t,
+                    budget: self.budget,
+                };
+            }
             self.record_step(t_old, t_new, h);
             // y1 is rewritten by the next step before it is read again.
             std::mem::swap(&mut self.y, &mut self.w.y1);
@@ -544,10 +558,10 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                     }
                 }
             }
-            if self.output_bytes() > opts.memory_budget {
+            if self.output_bytes() > self.budget {
                 return StopReason::MemoryBudget {
                     t: self.t,
-                    budget: opts.memory_budget,
+                    budget: self.budget,
                 };
             }
             if hits_stop && !is_break {
@@ -565,6 +579,25 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             reject = false;
             h = h_new;
         }
+    }
+
+    /// Makes room, without aborting, for what [`Self::record_step`] stores
+    /// for a step ending at `t_new`; `false` when the allocator says no.
+    fn reserve_output(&mut self, t_new: f64) -> bool {
+        let points = match &self.opts.t_eval {
+            None => 1,
+            Some(te) => te[self.t_eval_next.min(te.len())..]
+                .iter()
+                .take_while(|&&t| t <= t_new)
+                .count(),
+        };
+        let dense_ok = self.dense.as_mut().is_none_or(|d| d.try_reserve_step());
+        dense_ok
+            && self.out_t.try_reserve(points).is_ok()
+            && self
+                .out_y
+                .try_reserve(points.saturating_mul(self.n))
+                .is_ok()
     }
 
     /// Outputs and dense output for the accepted step `[t_old, t_new]`

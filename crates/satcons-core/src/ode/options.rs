@@ -45,8 +45,9 @@ pub struct Options {
     pub energy_balance: bool,
     /// Run Hairer's stiffness test every this many accepted steps.
     pub stiffness_every: usize,
-    /// Largest memory, in bytes, the stored output may take.
-    pub memory_budget: usize,
+    /// Largest memory, in bytes, the stored output may take; `None`: the
+    /// process budget of [`crate::limits`].
+    pub memory_budget: Option<usize>,
 }
 
 impl Default for Options {
@@ -68,7 +69,7 @@ impl Default for Options {
             strict_invariants: None,
             energy_balance: false,
             stiffness_every: 1000,
-            memory_budget: 4 << 30,
+            memory_budget: None,
         }
     }
 }
@@ -82,6 +83,11 @@ fn bad(name: &'static str, value: impl ToString, why: &str) -> Error {
 }
 
 impl Options {
+    /// The memory budget in bytes this run is held to.
+    pub fn budget(&self) -> usize {
+        self.memory_budget.unwrap_or_else(crate::limits::budget)
+    }
+
     /// Checks every option against the problem's dimension and span.
     ///
     /// # Errors
@@ -178,13 +184,13 @@ impl Options {
                 .len()
                 .saturating_mul(dim.saturating_add(1))
                 .saturating_mul(8);
-            if need > self.memory_budget {
+            let budget = self.budget();
+            if need > budget {
                 return Err(bad(
                     "t_eval",
                     format!("{} times", te.len()),
                     &format!(
-                        "the output would need {need} bytes, above the memory budget of {} bytes",
-                        self.memory_budget
+                        "the output would need {need} bytes, above the memory budget of {budget} bytes"
                     ),
                 ));
             }

@@ -72,6 +72,11 @@ pub enum StopReason {
         /// The budget, in bytes.
         budget: usize,
     },
+    /// The caller asked the run to stop (see [`crate::interrupt`]).
+    Interrupted {
+        /// When.
+        t: f64,
+    },
 }
 
 impl StopReason {
@@ -90,6 +95,7 @@ impl StopReason {
             StopReason::NonFinite { .. } => "non_finite",
             StopReason::InvariantViolated { .. } => "invariant_violated",
             StopReason::MemoryBudget { .. } => "memory_budget",
+            StopReason::Interrupted { .. } => "interrupted",
         }
     }
 
@@ -109,6 +115,9 @@ impl StopReason {
             }
             StopReason::InvariantViolated { t, name, amount } => {
                 format!("stopped at t = {t}: invariant '{name}' violated by {amount:e}")
+            }
+            StopReason::Interrupted { t } => {
+                format!("interrupted at t = {t}")
             }
             StopReason::MemoryBudget { t, budget } => {
                 format!("stopped at t = {t}: storing more output would exceed the memory budget of {budget} bytes")
@@ -142,7 +151,11 @@ impl DenseOutput {
     /// # Errors
     /// Lengths that do not fit together.
     pub fn from_parts(dim: usize, t: Vec<f64>, coeffs: Vec<f64>) -> Result<Self> {
-        if dim == 0 || t.is_empty() || coeffs.len() != 5 * dim * (t.len() - 1) {
+        let expected = t
+            .len()
+            .checked_sub(1)
+            .and_then(|steps| steps.checked_mul(dim)?.checked_mul(5));
+        if dim == 0 || expected != Some(coeffs.len()) {
             return Err(Error::BadShape(format!(
                 "dense output needs 5 * dim * (len(t) - 1) coefficients, got {} for dim {dim} and {} times",
                 coeffs.len(),
@@ -170,6 +183,12 @@ impl DenseOutput {
     /// The five coefficient vectors of each step, step after step.
     pub fn coefficients(&self) -> &[f64] {
         &self.coeffs
+    }
+
+    /// Makes room for one more step without aborting; `false` when the
+    /// allocator says no.
+    pub(crate) fn try_reserve_step(&mut self) -> bool {
+        self.t.try_reserve(1).is_ok() && self.coeffs.try_reserve(5 * self.dim).is_ok()
     }
 
     pub(crate) fn push(&mut self, t_new: f64, coeffs: impl Iterator<Item = f64>) {

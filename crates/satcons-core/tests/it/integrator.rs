@@ -394,7 +394,7 @@ fn bad_input_is_refused_with_a_clear_error() {
         },
         Options {
             t_eval: Some((0..1000).map(|k| k as f64 * 1e-3).collect()),
-            memory_budget: 1000,
+            memory_budget: Some(1000),
             ..o.clone()
         },
     ] {

@@ -1,0 +1,167 @@
+//! Interrupts: how a long loop learns that its caller wants it to stop.
+//!
+//! The core knows nothing of signals. A caller that can be interrupted (the
+//! Python layer, which checks for Ctrl-C; a batch, which cancels its runs)
+//! installs a check for the duration of a call with [`with_check`]; it
+//! applies to the calling thread only, so concurrent calls on other threads
+//! are not affected. Every loop that can run for longer than about 0.1 s
+//! holds a [`Poll`] and asks it once per iteration; the poll reads the clock
+//! only now and then and runs the check at most every [`Poll::PERIOD`], so
+//! asking costs a counter increment.
+//!
+//! A loop that is told to stop returns [`Error::Interrupted`] (builders,
+//! file reads) or a result with an `interrupted` status (the integrator,
+//! which keeps what it computed).
+//!
+//! ```
+//! use satcons_core::interrupt::{with_check, Poll};
+//! let stopped_after = with_check(|| true, || {
+//!     let mut poll = Poll::new();
+//!     (0..u64::MAX).find(|_| poll.stop())
+//! });
+//! assert!(stopped_after.is_some());
+//! ```
+
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+use crate::error::{Error, Result};
+
+type Check = Rc<dyn Fn() -> bool>;
+
+thread_local! {
+    static CHECK: RefCell<Option<Check>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` with `check` installed on this thread: loops inside `f` stop
+/// once `check()` returns `true`. The previous check is restored afterwards.
+pub fn with_check<R>(check: impl Fn() -> bool + 'static, f: impl FnOnce() -> R) -> R {
+    struct Restore(Option<Check>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            let previous = self.0.take();
+            CHECK.with(|c| *c.borrow_mut() = previous);
+        }
+    }
+    let previous = CHECK.with(|c| c.borrow_mut().replace(Rc::new(check)));
+    let _restore = Restore(previous);
+    f()
+}
+
+/// Runs the installed check now (`false` when none is installed).
+pub fn requested() -> bool {
+    let check = CHECK.with(|c| c.borrow().clone());
+    check.is_some_and(|c| c())
+}
+
+/// A cheap, throttled view of [`requested`] for one loop.
+#[derive(Debug)]
+pub struct Poll {
+    count: u32,
+    stride: u32,
+    last: Instant,
+    stopped: bool,
+}
+
+impl Default for Poll {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Poll {
+    /// The longest time between two checks while a loop runs.
+    pub const PERIOD: Duration = Duration::from_millis(20);
+
+    /// A poll whose first check comes after [`Poll::PERIOD`].
+    pub fn new() -> Self {
+        Poll {
+            count: 0,
+            stride: 1,
+            last: Instant::now(),
+            stopped: false,
+        }
+    }
+
+    /// Whether the loop should stop; call once per iteration. The clock is
+    /// read every `stride` calls, with the stride adapted so that reads come
+    /// about every millisecond whatever an iteration costs.
+    pub fn stop(&mut self) -> bool {
+        if self.stopped {
+            return true;
+        }
+        self.count += 1;
+        if self.count < self.stride {
+            return false;
+        }
+        self.count = 0;
+        let elapsed = self.last.elapsed();
+        if elapsed < Duration::from_millis(1) {
+            self.stride = (self.stride * 2).min(1 << 16);
+        } else if elapsed > Duration::from_millis(4) && self.stride > 1 {
+            self.stride /= 2;
+        }
+        if elapsed >= Self::PERIOD {
+            self.last = Instant::now();
+            self.stopped = requested();
+        }
+        self.stopped
+    }
+
+    /// [`Poll::stop`] as an error, for loops that return `Result`.
+    ///
+    /// # Errors
+    /// [`Error::Interrupted`] naming `what` when the loop should stop.
+    pub fn check(&mut self, what: &'static str) -> Result<()> {
+        if self.stop() {
+            Err(Error::Interrupted { what })
+        } else {
+            Ok(())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    #[test]
+    fn no_check_never_stops() {
+        let mut p = Poll::new();
+        assert!(!(0..100_000).any(|_| p.stop()));
+    }
+
+    #[test]
+    fn a_check_stops_a_loop_within_a_period_and_is_restored() {
+        let start = Instant::now();
+        let hit = with_check(
+            || true,
+            || {
+                let mut p = Poll::new();
+                (0..u64::MAX).find(|_| p.stop())
+            },
+        );
+        assert!(hit.is_some());
+        assert!(start.elapsed() < Poll::PERIOD * 10);
+        assert!(!requested(), "the check outlived its scope");
+    }
+
+    #[test]
+    fn nested_checks_restore_the_outer_one() {
+        let calls = Rc::new(Cell::new(0));
+        let c = calls.clone();
+        with_check(
+            move || {
+                c.set(c.get() + 1);
+                false
+            },
+            || {
+                assert!(with_check(|| true, requested));
+                assert!(!requested());
+            },
+        );
+        assert_eq!(calls.get(), 1);
+    }
+}
