@@ -33,7 +33,11 @@ def sweep_on(client: Any, model: Any, x0s: np.ndarray, t_span: Tuple[float, floa
     if chunk_size is None:
         workers = max(1, len(client.scheduler_info().get("workers", {})))
         chunk_size = max(1, -(-m // (4 * workers)))
-    model_f = client.scatter(model, broadcast=True)
+    # A fresh key per call (hash=False): with content-hashed keys a repeated
+    # sweep of the same model scatters under the key the previous call is
+    # releasing, and the scheduler drops the data its new tasks depend on
+    # ("lost dependencies").
+    model_f = client.scatter(model, broadcast=True, hash=False)
     futures = [client.submit(_chunk, model_f, x0s[a:a + chunk_size], t_span, kw, pure=False)
                for a in range(0, m, chunk_size)]
     return SweepResult.concat(client.gather(futures))
