@@ -43,5 +43,6 @@ pub mod schedule;
 mod simd;
 mod sums;
 pub mod theory;
+pub mod verdict;
 
 pub use error::{Error, Result};

@@ -1,0 +1,321 @@
+//! Consensus verdicts tied to the solver's accuracy.
+//!
+//! A numerical solution that has reached consensus does not have a spread of
+//! zero: its spread hovers at the level of the error the step control
+//! allows, about `atol + rtol * scale` per component, where `scale` is the
+//! size of the state. A fixed consensus test such as `spread <= 1e-6` at
+//! `rtol = 1e-6` therefore compares noise with noise, and its verdict flips
+//! from one initial state to the next. So a verdict here is one of three:
+//!
+//! - **consensus**: the spread is at most the consensus tolerance, and that
+//!   tolerance lies above the noise band;
+//! - **no consensus**: the spread is above the tolerance and above the noise
+//!   band, and the run's output shows that it has stopped shrinking;
+//! - **undecided**: anything else: the spread (or the tolerance) lies inside
+//!   the noise band, or the spread is still shrinking when the run ends.
+//!
+//! The noise band is [`NOISE_FACTOR`] times `atol + rtol * scale`; the
+//! default consensus tolerance is [`DEFAULT_FACTOR`] times the same, ten
+//! times above the band (at the default `rtol = 1e-6`, `atol = 1e-9` and a
+//! state of size 1: a band of 1e-5 and a tolerance of 1e-4).
+//!
+//! "Still shrinking" is read from the spread's history over the last tenth of
+//! the run: if it fell by more than the noise band and by more than
+//! [`SETTLED_CHANGE`] of its value, the run ended too soon to say. The rate
+//! of that fall gives the time still needed, `ln(spread / tol) / rate`.
+//!
+//! ```
+//! use satcons_core::verdict::{judge, Accuracy, Verdict};
+//! let acc = Accuracy { rtol: 1e-6, atol: 1e-9, scale: 1.0 };
+//! let tol = acc.default_tol();
+//! // A spread that fell from 1e-2 to 1e-3 over the last tenth: still shrinking.
+//! let j = judge(&[(0.0, 1.0), (90.0, 1e-2), (100.0, 1e-3)], tol, acc);
+//! assert_eq!(j.verdict, Verdict::Undecided);
+//! assert!(j.time_needed.unwrap() > 0.0);
+//! // Settled at 0.5: no consensus; at noise level: consensus.
+//! assert_eq!(judge(&[(0.0, 1.0), (90.0, 0.5), (100.0, 0.5)], tol, acc).verdict, Verdict::NoConsensus);
+//! assert_eq!(judge(&[(0.0, 1.0), (100.0, 2e-6)], tol, acc).verdict, Verdict::Consensus);
+//! ```
+
+/// The noise band, in multiples of `atol + rtol * scale`.
+pub const NOISE_FACTOR: f64 = 10.0;
+
+/// The default consensus tolerance, in multiples of `atol + rtol * scale`.
+pub const DEFAULT_FACTOR: f64 = 100.0;
+
+/// A spread whose relative fall over the last tenth of a run is at most this
+/// has settled.
+pub const SETTLED_CHANGE: f64 = 1e-3;
+
+/// The fraction of a run, at its end, over which "still shrinking" is read.
+pub const TAIL_FRACTION: f64 = 0.1;
+
+/// What the solver's accuracy says about a spread.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Accuracy {
+    /// Relative tolerance of the run.
+    pub rtol: f64,
+    /// Absolute tolerance of the run.
+    pub atol: f64,
+    /// Size of the state: the largest `|x_i|` at the end of the run.
+    pub scale: f64,
+}
+
+impl Accuracy {
+    /// `atol + rtol * scale`: the error the step control allows per
+    /// component.
+    pub fn unit(&self) -> f64 {
+        self.atol + self.rtol * self.scale.abs()
+    }
+
+    /// The band within which a spread is integration noise.
+    pub fn noise(&self) -> f64 {
+        NOISE_FACTOR * self.unit()
+    }
+
+    /// The consensus tolerance used when none is given.
+    pub fn default_tol(&self) -> f64 {
+        DEFAULT_FACTOR * self.unit()
+    }
+}
+
+/// One of the three verdicts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The agents agree to within the tolerance, above the noise band.
+    Consensus,
+    /// The spread has settled above the tolerance and the noise band.
+    NoConsensus,
+    /// The run cannot tell: inside the noise band, or still shrinking.
+    Undecided,
+}
+
+impl Verdict {
+    /// `"consensus"`, `"no consensus"` or `"undecided"`.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Verdict::Consensus => "consensus",
+            Verdict::NoConsensus => "no consensus",
+            Verdict::Undecided => "undecided",
+        }
+    }
+
+    /// `Some(true)`, `Some(false)`, or `None` when undecided.
+    pub fn decided(&self) -> Option<bool> {
+        match self {
+            Verdict::Consensus => Some(true),
+            Verdict::NoConsensus => Some(false),
+            Verdict::Undecided => None,
+        }
+    }
+}
+
+/// A verdict with the numbers behind it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Judgement {
+    /// The verdict.
+    pub verdict: Verdict,
+    /// The final spread.
+    pub spread: f64,
+    /// The tolerance it was held to.
+    pub tol: f64,
+    /// The noise band.
+    pub noise: f64,
+    /// How fast the spread fell over the last tenth of the run:
+    /// `-d ln(spread) / dt`, 0 when it did not fall.
+    pub rate: f64,
+    /// Time still needed to reach `tol` at that rate, when the run ended
+    /// while still shrinking.
+    pub time_needed: Option<f64>,
+    /// Why, in a sentence.
+    pub reason: String,
+}
+
+/// Judges a run from its spread history `(t, spread)`, in time order (the
+/// last entry is the end of the run), against the consensus tolerance `tol`.
+///
+/// An empty history, or a non-finite final spread, is undecided.
+pub fn judge(history: &[(f64, f64)], tol: f64, acc: Accuracy) -> Judgement {
+    let noise = acc.noise();
+    let Some(&(t_end, spread)) = history.last() else {
+        return undecided(
+            f64::NAN,
+            tol,
+            noise,
+            0.0,
+            None,
+            "the run has no output".into(),
+        );
+    };
+    if !spread.is_finite() {
+        return undecided(
+            spread,
+            tol,
+            noise,
+            0.0,
+            None,
+            format!("the final spread is {spread}"),
+        );
+    }
+    let (rate, fell) = tail_fall(history, t_end, spread);
+    if spread <= tol {
+        if tol < noise {
+            let why = format!(
+                "the tolerance {tol:.3e} lies inside the integration noise band {noise:.3e} \
+                 (atol + rtol * scale = {:.3e}); tighten rtol/atol or loosen the tolerance",
+                acc.unit()
+            );
+            return undecided(spread, tol, noise, rate, None, why);
+        }
+        return Judgement {
+            verdict: Verdict::Consensus,
+            spread,
+            tol,
+            noise,
+            rate,
+            time_needed: None,
+            reason: format!("spread {spread:.3e} <= tolerance {tol:.3e}"),
+        };
+    }
+    if spread <= noise {
+        let why = format!(
+            "spread {spread:.3e} is above the tolerance {tol:.3e} but inside the integration \
+             noise band {noise:.3e}; tighten rtol/atol"
+        );
+        return undecided(spread, tol, noise, rate, None, why);
+    }
+    if history.len() < 2 {
+        let why = format!(
+            "spread {spread:.3e} is above the tolerance {tol:.3e}, and one output time cannot \
+             show whether it has settled"
+        );
+        return undecided(spread, tol, noise, rate, None, why);
+    }
+    let shrinking = fell > noise && fell > SETTLED_CHANGE * spread;
+    if shrinking {
+        let time_needed = (rate > 0.0).then(|| (spread / tol).ln() / rate);
+        let why = format!(
+            "spread {spread:.3e} is still shrinking (rate {rate:.3e} per unit time) when the run \
+             ends; about {:.3e} more time units needed",
+            time_needed.unwrap_or(f64::INFINITY)
+        );
+        return undecided(spread, tol, noise, rate, time_needed, why);
+    }
+    Judgement {
+        verdict: Verdict::NoConsensus,
+        spread,
+        tol,
+        noise,
+        rate,
+        time_needed: None,
+        reason: format!("spread settled at {spread:.3e} > tolerance {tol:.3e}"),
+    }
+}
+
+fn undecided(
+    spread: f64,
+    tol: f64,
+    noise: f64,
+    rate: f64,
+    time_needed: Option<f64>,
+    reason: String,
+) -> Judgement {
+    Judgement {
+        verdict: Verdict::Undecided,
+        spread,
+        tol,
+        noise,
+        rate,
+        time_needed,
+        reason,
+    }
+}
+
+/// The spread's fall over the last [`TAIL_FRACTION`] of the history, and its
+/// logarithmic rate: `(rate, spread_then - spread_end)`.
+fn tail_fall(history: &[(f64, f64)], t_end: f64, spread: f64) -> (f64, f64) {
+    let t_start = history[0].0;
+    let t_from = t_end - TAIL_FRACTION * (t_end - t_start);
+    // The last entry at or before t_from, else the first one.
+    let k = history
+        .partition_point(|&(t, _)| t <= t_from)
+        .saturating_sub(1);
+    let (t_then, then) = history[k];
+    if !(t_end > t_then) || !then.is_finite() {
+        return (0.0, 0.0);
+    }
+    let fell = then - spread;
+    let rate = if fell > 0.0 && spread > 0.0 {
+        (then / spread).ln() / (t_end - t_then)
+    } else {
+        0.0
+    };
+    (rate, fell)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ACC: Accuracy = Accuracy {
+        rtol: 1e-6,
+        atol: 1e-9,
+        scale: 1.0,
+    };
+
+    #[test]
+    fn default_tolerance_is_above_the_noise_band() {
+        assert!(ACC.default_tol() > ACC.noise());
+        assert!((ACC.default_tol() - 1.001e-4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn spreads_inside_the_noise_band_are_never_no_consensus() {
+        // Spreads that wobble around 1e-6 at rtol 1e-6: consensus with the
+        // default tolerance, undecided with a tolerance inside the band.
+        for s in [3.5e-7, 1e-6, 1.9e-6] {
+            let h = [(0.0, 1.0), (100.0, s)];
+            assert_eq!(
+                judge(&h, ACC.default_tol(), ACC).verdict,
+                Verdict::Consensus
+            );
+            assert_eq!(judge(&h, 1e-6, ACC).verdict, Verdict::Undecided);
+        }
+        let h = [(0.0, 1.0), (100.0, 5e-6)];
+        assert_eq!(judge(&h, 1e-6, ACC).verdict, Verdict::Undecided);
+    }
+
+    #[test]
+    fn exponential_decay_is_undecided_with_the_time_it_still_needs() {
+        // spread = e^{-0.1 t}, ended at t = 50: to reach 1e-4 it needs
+        // ln(e^{-5} / 1e-4) / 0.1 = (9.21 - 5) / 0.1 = 42.1 more.
+        let h: Vec<_> = (0..=50)
+            .map(|t| (t as f64, (-0.1 * t as f64).exp()))
+            .collect();
+        let j = judge(&h, 1e-4, ACC);
+        assert_eq!(j.verdict, Verdict::Undecided);
+        assert!((j.rate - 0.1).abs() < 1e-9, "{}", j.rate);
+        let need = ((-5.0f64).exp() / 1e-4).ln() / 0.1;
+        assert!((j.time_needed.unwrap() - need).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_settled_spread_above_the_tolerance_is_no_consensus() {
+        // Approaching 0.3 from above, the remaining fall below 1e-3 relative.
+        let h: Vec<_> = (0..=100)
+            .map(|t| (t as f64, 0.3 + (-0.2 * t as f64).exp()))
+            .collect();
+        assert_eq!(judge(&h, 1e-4, ACC).verdict, Verdict::NoConsensus);
+    }
+
+    #[test]
+    fn nothing_to_judge_is_undecided() {
+        assert_eq!(judge(&[], 1e-4, ACC).verdict, Verdict::Undecided);
+        assert_eq!(
+            judge(&[(0.0, f64::NAN)], 1e-4, ACC).verdict,
+            Verdict::Undecided
+        );
+        // A single point above the band cannot show that the spread settled.
+        assert_eq!(judge(&[(0.0, 1.0)], 1e-4, ACC).verdict, Verdict::Undecided);
+    }
+}
