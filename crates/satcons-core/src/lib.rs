@@ -30,6 +30,7 @@ pub mod error;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod graph;
+pub mod horizon;
 pub mod interrupt;
 pub mod invariants;
 pub mod kernel;
