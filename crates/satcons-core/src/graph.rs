@@ -19,7 +19,9 @@ use nalgebra_sparse::{CooMatrix, CsrMatrix};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::rng::Draw;
+use crate::interrupt::Poll;
+use crate::limits;
+use crate::rng::{self, Draw};
 
 /// Largest `n` for which the dense eigen- and null-space routines run.
 pub const DENSE_LIMIT: usize = 3000;
@@ -70,65 +72,254 @@ fn check_weight(i: usize, j: usize, weight: f64) -> Result<()> {
     }
 }
 
+/// Bytes of a graph's CSR storage with `n` agents and `nnz` stored entries:
+/// row offsets (`n + 1`), column indices and values (`nnz` each) and degrees
+/// (`n`). Saturates, so that an impossible size fails the budget check.
+fn csr_bytes(n: usize, nnz: usize) -> usize {
+    limits::bytes::<usize>(n.saturating_add(1))
+        .saturating_add(limits::bytes::<usize>(nnz))
+        .saturating_add(limits::bytes::<f64>(nnz))
+        .saturating_add(limits::bytes::<f64>(n))
+}
+
+/// `a * b`, or a [`Error::BadParameter`] naming `name` when it overflows.
+fn mul(name: &'static str, value: usize, a: usize, b: usize) -> Result<usize> {
+    a.checked_mul(b).ok_or_else(|| Error::BadParameter {
+        name,
+        value: value.to_string(),
+        why: format!("the graph would have more than {} entries", usize::MAX),
+    })
+}
+
+/// `n(n - 1) / 2`, the number of agent pairs, checked.
+fn pairs_of(n: usize) -> Result<usize> {
+    Ok(mul("n", n, n, n.saturating_sub(1))? / 2)
+}
+
+/// Checks `1 <= k` and `2k < n` for a ring of `n` agents with `k`
+/// neighbours per side.
+fn check_ring(n: usize, k: usize) -> Result<()> {
+    if k == 0 || n == 0 || k > (n - 1) / 2 {
+        return Err(Error::BadParameter {
+            name: "k",
+            value: k.to_string(),
+            why: format!("a ring of {n} agents needs 1 <= k and 2k < n"),
+        });
+    }
+    Ok(())
+}
+
+fn check_probability(name: &'static str, p: f64) -> Result<()> {
+    if (0.0..=1.0).contains(&p) {
+        Ok(())
+    } else {
+        Err(Error::BadParameter {
+            name,
+            value: p.to_string(),
+            why: "a probability must lie in [0, 1]".into(),
+        })
+    }
+}
+
+/// Up to this many agent pairs, [`Graph::erdos_renyi`] draws one uniform per
+/// pair, in order: the stream its graphs have always come from (the paper's
+/// Section 6.1 graph among them). Above, it skips geometrically. 2^20 draws
+/// take a few milliseconds.
+pub const ER_PAIRWISE_LIMIT: usize = 1 << 20;
+
+/// Attempts of the pairing model in [`Graph::random_regular`] before it
+/// gives up (a bound never reached in tests: every feasible `(n, d)` up to
+/// `n = 40` succeeds on the first few).
+pub const REGULAR_ATTEMPTS: usize = 200;
+
+/// Re-pairing rounds within one attempt of [`Graph::random_regular`]: the
+/// leftover stubs shrink geometrically, so an attempt still short of a graph
+/// after this many rounds is abandoned.
+const REGULAR_ROUNDS: usize = 200;
+
+/// Rejection draws for a rewired endpoint in [`Graph::watts_strogatz`] before
+/// it picks uniformly among the remaining agents by a scan.
+const REWIRE_TRIES: usize = 64;
+
 impl Graph {
     /// Builds a graph from `(i, j, w)` triples (agent `i` listens to `j`).
+    ///
+    /// Memory: about `32` bytes per stored entry (`2` per undirected edge)
+    /// beyond the final graph, checked against the budget first.
     ///
     /// # Errors
     /// An empty graph, an endpoint out of range, a self-loop, an edge given
     /// twice (for undirected graphs `(i, j)` and `(j, i)` are the same edge),
-    /// or a weight that is not positive and finite.
+    /// a weight that is not positive and finite (the first bad edge in the
+    /// list is reported), or a size beyond the memory budget.
     pub fn from_edges(n: usize, edges: &[(usize, usize, f64)], directed: bool) -> Result<Self> {
         if n == 0 {
             return Err(Error::EmptyGraph);
         }
-        let mut seen = HashSet::with_capacity(edges.len());
-        let mut triplets = Vec::with_capacity(if directed { 1 } else { 2 } * edges.len());
-        for &(i, j, w) in edges {
-            if i >= n || j >= n {
-                return Err(Error::EdgeOutOfRange { i, j, n });
-            }
-            if i == j {
-                return Err(Error::SelfLoop { i });
-            }
-            check_weight(i, j, w)?;
-            let key = if directed {
-                (i, j)
+        let nnz = edges.len().saturating_mul(if directed { 1 } else { 2 });
+        // The final arrays plus the (column, edge) entries and a cursor per row.
+        let peak = csr_bytes(n, nnz)
+            .saturating_add(limits::bytes::<(usize, usize)>(nnz))
+            .saturating_add(limits::bytes::<usize>(n));
+        limits::check(if nnz > n { "edges" } else { "n" }, peak)?;
+        let mut poll = Poll::new();
+        let mut offsets = limits::vec_of("n", n + 1, 0usize)?;
+        for (k, &(i, j, w)) in edges.iter().enumerate() {
+            poll.check("building a graph")?;
+            let bad = if i >= n || j >= n {
+                Some(Error::EdgeOutOfRange { i, j, n })
+            } else if i == j {
+                Some(Error::SelfLoop { i })
             } else {
-                (i.min(j), i.max(j))
+                check_weight(i, j, w).err()
             };
-            if !seen.insert(key) {
-                return Err(Error::DuplicateEdge { i, j });
+            if let Some(e) = bad {
+                // A duplicate among the earlier edges is reported first.
+                Self::from_edges(n, &edges[..k], directed)?;
+                return Err(e);
             }
-            triplets.push((i, j, w));
+            offsets[i + 1] += 1;
             if !directed {
-                triplets.push((j, i, w));
+                offsets[j + 1] += 1;
             }
         }
-        Ok(Self::from_sorted_triplets(n, directed, triplets))
+        for r in 0..n {
+            offsets[r + 1] += offsets[r];
+        }
+        let mut next = limits::with_capacity("n", n)?;
+        next.extend_from_slice(&offsets[..n]);
+        // (column, index of the edge) per stored entry, grouped by row.
+        let mut entries = limits::vec_of("edges", nnz, (0usize, 0usize))?;
+        for (k, &(i, j, _)) in edges.iter().enumerate() {
+            entries[next[i]] = (j, k);
+            next[i] += 1;
+            if !directed {
+                entries[next[j]] = (i, k);
+                next[j] += 1;
+            }
+        }
+        drop(next);
+        // Sorted by (column, edge), equal columns are adjacent, the earlier
+        // edge first; the duplicate reported is the first one in the list.
+        let mut duplicate: Option<usize> = None;
+        for r in 0..n {
+            poll.check("building a graph")?;
+            let row = &mut entries[offsets[r]..offsets[r + 1]];
+            row.sort_unstable();
+            for w in row.windows(2) {
+                if w[0].0 == w[1].0 {
+                    duplicate = Some(duplicate.map_or(w[1].1, |d| d.min(w[1].1)));
+                }
+            }
+        }
+        if let Some(k) = duplicate {
+            let (i, j, _) = edges[k];
+            return Err(Error::DuplicateEdge { i, j });
+        }
+        let mut cols = limits::with_capacity("edges", nnz)?;
+        cols.extend(entries.iter().map(|e| e.0));
+        let mut vals = limits::with_capacity("edges", nnz)?;
+        vals.extend(entries.iter().map(|e| edges[e.1].2));
+        drop(entries);
+        Self::assemble(n, directed, offsets, cols, vals)
     }
 
-    /// Builds from checked triplets (no duplicates, no self-loops).
-    fn from_sorted_triplets(n: usize, directed: bool, mut t: Vec<(usize, usize, f64)>) -> Self {
-        t.sort_by_key(|&(i, j, _)| (i, j));
-        let mut offsets = vec![0usize; n + 1];
-        for &(i, _, _) in &t {
-            offsets[i + 1] += 1;
-        }
-        for k in 0..n {
-            offsets[k + 1] += offsets[k];
-        }
-        let cols: Vec<usize> = t.iter().map(|e| e.1).collect();
-        let vals: Vec<f64> = t.iter().map(|e| e.2).collect();
+    /// The graph from checked CSR arrays (rows sorted, no duplicates, no
+    /// self-loops, weights positive); computes the degrees.
+    fn assemble(
+        n: usize,
+        directed: bool,
+        offsets: Vec<usize>,
+        cols: Vec<usize>,
+        vals: Vec<f64>,
+    ) -> Result<Self> {
+        let mut degrees = limits::with_capacity("n", n)?;
+        degrees.extend(
+            offsets
+                .windows(2)
+                .map(|w| vals[w[0]..w[1]].iter().sum::<f64>()),
+        );
         let adjacency = CsrMatrix::try_from_csr_data(n, n, offsets, cols, vals)
-            .expect("triplets are sorted, in range and unique");
-        let degrees = (0..n)
-            .map(|i| adjacency.row(i).values().iter().sum())
-            .collect();
-        Graph {
+            .map_err(|e| Error::BadShape(e.to_string()))?;
+        Ok(Graph {
             directed,
             adjacency,
             degrees,
+        })
+    }
+
+    /// An undirected unit-weight graph from `m` pairs that are known to be
+    /// in range, distinct and loop-free. `pairs` is called twice (count,
+    /// then fill), so no edge list is held beside the final arrays; `what`
+    /// names the argument the size follows from.
+    fn from_unique_pairs<I: Iterator<Item = (usize, usize)>>(
+        n: usize,
+        m: usize,
+        what: &'static str,
+        pairs: impl Fn() -> I,
+    ) -> Result<Self> {
+        if n == 0 {
+            return Err(Error::EmptyGraph);
         }
+        let nnz = m.saturating_mul(2);
+        limits::check(
+            what,
+            csr_bytes(n, nnz).saturating_add(limits::bytes::<usize>(n)),
+        )?;
+        let mut poll = Poll::new();
+        let mut offsets = limits::vec_of(what, n + 1, 0usize)?;
+        for (i, j) in pairs() {
+            poll.check("building a graph")?;
+            offsets[i + 1] += 1;
+            offsets[j + 1] += 1;
+        }
+        for r in 0..n {
+            offsets[r + 1] += offsets[r];
+        }
+        let nnz = offsets[n];
+        let mut next = limits::with_capacity(what, n)?;
+        next.extend_from_slice(&offsets[..n]);
+        let mut cols = limits::vec_of(what, nnz, 0usize)?;
+        for (i, j) in pairs() {
+            poll.check("building a graph")?;
+            cols[next[i]] = j;
+            next[i] += 1;
+            cols[next[j]] = i;
+            next[j] += 1;
+        }
+        drop(next);
+        for r in 0..n {
+            poll.check("building a graph")?;
+            cols[offsets[r]..offsets[r + 1]].sort_unstable();
+        }
+        let vals = limits::vec_of(what, nnz, 1.0)?;
+        Self::assemble(n, false, offsets, cols, vals)
+    }
+
+    /// The complement of an undirected unit-weight graph.
+    fn complement(&self, what: &'static str) -> Result<Self> {
+        let n = self.n();
+        let nnz = mul(what, n, n, n - 1)? - self.adjacency.nnz();
+        limits::check(what, csr_bytes(n, nnz))?;
+        let mut poll = Poll::new();
+        let mut offsets = limits::with_capacity(what, n + 1)?;
+        let mut cols = limits::with_capacity(what, nnz)?;
+        offsets.push(0);
+        for i in 0..n {
+            poll.check("building a graph")?;
+            let row = self.adjacency.row(i);
+            let mut row = row.col_indices().iter().peekable();
+            for j in 0..n {
+                if row.peek() == Some(&&j) {
+                    row.next();
+                } else if j != i {
+                    cols.push(j);
+                }
+            }
+            offsets.push(cols.len());
+        }
+        let vals = limits::vec_of(what, cols.len(), 1.0)?;
+        Self::assemble(n, false, offsets, cols, vals)
     }
 
     /// Builds a graph from a dense adjacency `a[(i, j)] = a_ij` (zeros are no edge).
@@ -145,34 +336,57 @@ impl Graph {
                 a.ncols()
             )));
         }
-        let mut edges = Vec::new();
+        let mut poll = Poll::new();
+        let mut nonzero = 0usize;
         for i in 0..n {
-            for j in 0..n {
-                let w = a[(i, j)];
-                if w == 0.0 {
-                    continue;
-                }
-                if !directed {
-                    if a[(j, i)] != w {
-                        return Err(Error::NotSymmetric {
-                            i,
-                            j,
-                            a_ij: w,
-                            a_ji: a[(j, i)],
-                        });
-                    }
-                    if j < i {
-                        continue;
-                    }
-                }
-                edges.push((i, j, w));
+            poll.check("reading an adjacency")?;
+            nonzero += (0..n).filter(|&j| a[(i, j)] != 0.0).count();
+        }
+        let mut entries = limits::with_capacity("a", nonzero)?;
+        for i in 0..n {
+            poll.check("reading an adjacency")?;
+            entries.extend(
+                (0..n)
+                    .filter(|&j| a[(i, j)] != 0.0)
+                    .map(|j| (i, j, a[(i, j)])),
+            );
+        }
+        Self::from_entries(n, &entries, directed)
+    }
+
+    /// From the non-zero entries `(i, j, a_ij)` of an adjacency in row-major
+    /// order: directed as they are, undirected once checked symmetric.
+    fn from_entries(n: usize, entries: &[(usize, usize, f64)], directed: bool) -> Result<Self> {
+        let g = Self::from_edges(n, entries, true)?;
+        if directed {
+            return Ok(g);
+        }
+        let a = &g.adjacency;
+        let mut poll = Poll::new();
+        for (i, j, &w) in a.triplet_iter() {
+            poll.check("reading an adjacency")?;
+            let row = a.row(j);
+            let back = row
+                .col_indices()
+                .binary_search(&i)
+                .map_or(0.0, |k| row.values()[k]);
+            if back != w {
+                return Err(Error::NotSymmetric {
+                    i,
+                    j,
+                    a_ij: w,
+                    a_ji: back,
+                });
             }
         }
-        Self::from_edges(n, &edges, directed)
+        Ok(Graph {
+            directed: false,
+            ..g
+        })
     }
 
     /// Builds a graph from CSR arrays of the adjacency (row `i` lists whom
-    /// agent `i` listens to).
+    /// agent `i` listens to); explicit zeros are no edge.
     ///
     /// # Errors
     /// Arrays that do not form an `n x n` CSR matrix, and everything
@@ -184,11 +398,11 @@ impl Graph {
         values: &[f64],
         directed: bool,
     ) -> Result<Self> {
-        if row_offsets.len() != n + 1 {
+        if Some(row_offsets.len()) != n.checked_add(1) {
             return Err(Error::BadShape(format!(
                 "row_offsets has length {}, expected n + 1 = {}",
                 row_offsets.len(),
-                n + 1
+                n.saturating_add(1)
             )));
         }
         if col_indices.len() != values.len() {
@@ -206,141 +420,188 @@ impl Graph {
                 "row_offsets must start at 0, never decrease and end at nnz".into(),
             ));
         }
-        let mut t: BTreeMap<(usize, usize), f64> = BTreeMap::new();
+        let nonzero = values.iter().filter(|&&v| v != 0.0).count();
+        let mut entries = limits::with_capacity("a", nonzero)?;
+        let mut poll = Poll::new();
         for i in 0..n {
+            poll.check("reading an adjacency")?;
             for k in row_offsets[i]..row_offsets[i + 1] {
                 let j = col_indices[k];
                 if j >= n {
                     return Err(Error::EdgeOutOfRange { i, j, n });
                 }
-                if values[k] == 0.0 {
-                    continue;
-                }
-                if t.insert((i, j), values[k]).is_some() {
-                    return Err(Error::DuplicateEdge { i, j });
+                if values[k] != 0.0 {
+                    entries.push((i, j, values[k]));
                 }
             }
         }
-        let mut edges = Vec::with_capacity(t.len());
-        for (&(i, j), &w) in &t {
-            if !directed {
-                let back = t.get(&(j, i)).copied().unwrap_or(0.0);
-                if back != w {
-                    return Err(Error::NotSymmetric {
-                        i,
-                        j,
-                        a_ij: w,
-                        a_ji: back,
-                    });
-                }
-                if j < i {
-                    continue;
-                }
-            }
-            edges.push((i, j, w));
-        }
-        Self::from_edges(n, &edges, directed)
+        Self::from_entries(n, &entries, directed)
     }
 
     // ----- generators -------------------------------------------------------
 
-    fn unweighted(n: usize, pairs: impl IntoIterator<Item = (usize, usize)>) -> Result<Self> {
-        let edges: Vec<_> = pairs.into_iter().map(|(i, j)| (i, j, 1.0)).collect();
-        Self::from_edges(n, &edges, false)
-    }
-
     /// The complete graph `K_n`, unit weights.
     ///
     /// # Errors
-    /// `n = 0`.
+    /// `n = 0`, or a graph beyond the memory budget (`K_n` holds `n(n-1)`
+    /// entries of 16 bytes).
     pub fn complete(n: usize) -> Result<Self> {
-        Self::unweighted(n, (0..n).flat_map(|i| (i + 1..n).map(move |j| (i, j))))
+        let m = pairs_of(n)?;
+        Self::from_unique_pairs(n, m, "n", || {
+            (0..n).flat_map(move |i| (i + 1..n).map(move |j| (i, j)))
+        })
     }
 
     /// The path `0 - 1 - ... - (n-1)`, unit weights.
     ///
     /// # Errors
-    /// `n = 0`.
+    /// `n = 0`, or a graph beyond the memory budget.
     pub fn path(n: usize) -> Result<Self> {
-        Self::unweighted(n, (1..n).map(|i| (i - 1, i)))
+        Self::from_unique_pairs(n, n.saturating_sub(1), "n", || (1..n).map(|i| (i - 1, i)))
     }
 
     /// The ring where each agent is joined to its `k` nearest neighbours on
     /// each side, unit weights.
     ///
     /// # Errors
-    /// `k = 0` or `2k >= n` (the neighbourhoods would overlap).
+    /// `k = 0` or `2k >= n` (the neighbourhoods would overlap), or a graph
+    /// beyond the memory budget (`2nk` entries).
     pub fn ring(n: usize, k: usize) -> Result<Self> {
-        if k == 0 || 2 * k >= n {
-            return Err(Error::BadParameter {
-                name: "k",
-                value: k.to_string(),
-                why: format!("a ring of {n} agents needs 1 <= k and 2k < n"),
-            });
-        }
-        Self::unweighted(
-            n,
-            (0..n).flat_map(|i| (1..=k).map(move |d| (i, (i + d) % n))),
-        )
+        check_ring(n, k)?;
+        let m = mul("k", k, n, k)?;
+        Self::from_unique_pairs(n, m, "k", || {
+            (0..n).flat_map(move |i| (1..=k).map(move |d| (i, (i + d) % n)))
+        })
     }
 
     /// The star with centre `0`, unit weights.
     ///
     /// # Errors
-    /// `n = 0`.
+    /// `n = 0`, or a graph beyond the memory budget.
     pub fn star(n: usize) -> Result<Self> {
-        Self::unweighted(n, (1..n).map(|i| (0, i)))
+        Self::from_unique_pairs(n, n.saturating_sub(1), "n", || (1..n).map(|i| (0, i)))
     }
 
     /// Erdős–Rényi `G(n, p)`: each of the `n(n-1)/2` pairs is an edge with
     /// probability `p`, drawn from `seed`.
     ///
+    /// Up to [`ER_PAIRWISE_LIMIT`] pairs, one uniform is drawn per pair in
+    /// the order `(0, 1), (0, 2), ..., (1, 2), ...`. Above, the gaps between
+    /// edges are drawn as geometric variables (Batagelj and Brandes,
+    /// *Efficient generation of large random networks*, Phys. Rev. E 71,
+    /// 2005), one uniform per edge, in `O(n + m)` time. Both give the same
+    /// graph on every platform.
+    ///
     /// # Errors
-    /// `n = 0` or `p` outside `[0, 1]`.
+    /// `n = 0`, `p` outside `[0, 1]`, or an expected size beyond the memory
+    /// budget.
     pub fn erdos_renyi(n: usize, p: f64, seed: u64) -> Result<Self> {
-        if !(0.0..=1.0).contains(&p) {
-            return Err(Error::BadParameter {
-                name: "p",
-                value: p.to_string(),
-                why: "a probability must lie in [0, 1]".into(),
-            });
+        check_probability("p", p)?;
+        if n == 0 {
+            return Err(Error::EmptyGraph);
         }
+        let total = pairs_of(n)?;
+        // Room for the expected count plus six standard deviations.
+        let mean = p * total as f64;
+        let room = mean + 6.0 * (mean * (1.0 - p)).sqrt() + 64.0;
+        let room = if room < total as f64 {
+            room as usize
+        } else {
+            total
+        };
+        let peak = limits::bytes::<(usize, usize)>(room)
+            .saturating_add(csr_bytes(n, room.saturating_mul(2)))
+            .saturating_add(limits::bytes::<usize>(n));
+        limits::check("n", peak)?;
+        let mut pairs: Vec<(usize, usize)> = limits::with_capacity("n", room)?;
         let mut draw = Draw::new(seed);
-        let mut pairs = Vec::new();
-        for i in 0..n {
-            for j in i + 1..n {
-                if draw.uniform() < p {
-                    pairs.push((i, j));
+        let mut poll = Poll::new();
+        if total <= ER_PAIRWISE_LIMIT {
+            for i in 0..n {
+                for j in i + 1..n {
+                    if draw.uniform() < p {
+                        pairs.push((i, j));
+                    }
                 }
             }
+        } else if p > 0.0 {
+            let log_q = rng::ln_1p(-p);
+            // The next candidate pair is (w, v), w < v: pairs ordered by v, then w.
+            let (mut v, mut w) = (1usize, 0usize);
+            loop {
+                poll.check("erdos_renyi")?;
+                let skip = draw.geometric(log_q);
+                if skip >= total as f64 {
+                    break;
+                }
+                // skip < total and w < n, so this does not overflow.
+                w += skip as usize;
+                while v < n && w >= v {
+                    w -= v;
+                    v += 1;
+                }
+                if v >= n {
+                    break;
+                }
+                if pairs.len() == pairs.capacity() {
+                    let more = pairs.len() / 2 + 1;
+                    limits::try_reserve("n", &mut pairs, more)?;
+                }
+                pairs.push((w, v));
+                w += 1;
+            }
         }
-        Self::unweighted(n, pairs)
+        Self::from_unique_pairs(n, pairs.len(), "n", || pairs.iter().copied())
     }
 
     /// A uniformly drawn simple `d`-regular graph (pairing model with the
     /// Steger–Wormald repair step: stubs that would make a loop or a double
     /// edge are re-paired, and the draw restarts if no repair is possible).
     ///
+    /// For `2d > n - 1` it draws the `(n - 1 - d)`-regular complement, which
+    /// is uniform exactly when the complement is, so that dense degrees cost
+    /// no more than sparse ones. At most [`REGULAR_ATTEMPTS`] attempts of at
+    /// most 200 re-pairing rounds each.
+    ///
     /// # Errors
-    /// `d >= n` or `n d` odd.
+    /// `d >= n` or `n d` odd; a graph beyond the memory budget; no graph in
+    /// [`REGULAR_ATTEMPTS`] attempts (not seen for any feasible `(n, d)`).
     pub fn random_regular(n: usize, d: usize, seed: u64) -> Result<Self> {
-        if d >= n || (n * d) % 2 == 1 {
+        let nd = n.checked_mul(d);
+        if d >= n || nd.is_none_or(|nd| nd % 2 == 1) {
             return Err(Error::BadParameter {
                 name: "d",
                 value: d.to_string(),
                 why: format!("a {d}-regular graph on {n} agents needs d < n and n*d even"),
             });
         }
+        let nd = nd.unwrap_or(0);
+        let dense = d > (n - 1) / 2;
+        let drawn = if dense { n - 1 - d } else { d };
+        let nd_drawn = n * drawn;
+        // The pairing holds the stubs (8 bytes each), a hash set of the edges
+        // so far (about 40 bytes per edge) and their list (16); then the graph.
+        let mut peak = limits::bytes::<usize>(nd_drawn)
+            .saturating_add(nd_drawn.saturating_mul(28))
+            .saturating_add(csr_bytes(n, nd_drawn));
+        if dense {
+            peak = peak.max(csr_bytes(n, nd_drawn).saturating_add(csr_bytes(n, nd)));
+        }
+        limits::check("n", peak)?;
         let mut draw = Draw::new(seed);
-        for _attempt in 0..1000 {
-            if let Some(pairs) = try_regular(n, d, &mut draw) {
-                return Self::unweighted(n, pairs);
+        let mut poll = Poll::new();
+        for _attempt in 0..REGULAR_ATTEMPTS {
+            if let Some(pairs) = try_regular(n, drawn, &mut draw, &mut poll)? {
+                let g = Self::from_unique_pairs(n, pairs.len(), "n", || pairs.iter().copied())?;
+                return if dense { g.complement("n") } else { Ok(g) };
             }
         }
         Err(Error::BadParameter {
             name: "d",
             value: d.to_string(),
-            why: "no simple regular graph found in 1000 attempts".into(),
+            why: format!(
+                "no simple regular graph found in {REGULAR_ATTEMPTS} attempts; try another seed"
+            ),
         })
     }
 
@@ -348,19 +609,27 @@ impl Graph {
     /// each side whose edges `(i, i+d)` are each rewired with probability
     /// `beta` to `(i, w)`, `w` uniform among agents not yet joined to `i`.
     ///
+    /// Each rewiring draws at most 64 candidates, then picks among the
+    /// remaining agents by a scan (the same distribution).
+    ///
     /// # Errors
     /// As [`Graph::ring`], or `beta` outside `[0, 1]`.
     pub fn watts_strogatz(n: usize, k: usize, beta: f64, seed: u64) -> Result<Self> {
-        Self::ring(n, k)?;
-        if !(0.0..=1.0).contains(&beta) {
-            return Err(Error::BadParameter {
-                name: "beta",
-                value: beta.to_string(),
-                why: "a probability must lie in [0, 1]".into(),
-            });
-        }
-        let mut nb: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); n];
+        check_ring(n, k)?;
+        check_probability("beta", beta)?;
+        let m = mul("k", k, n, k)?;
+        // One B-tree entry per endpoint (about 48 bytes with the nodes'
+        // slack) and a set per agent, then the pairs and the graph.
+        let peak = m
+            .saturating_mul(2 * 48)
+            .saturating_add(n.saturating_mul(24))
+            .saturating_add(limits::bytes::<(usize, usize)>(m))
+            .saturating_add(csr_bytes(n, m.saturating_mul(2)));
+        limits::check("k", peak)?;
+        let mut poll = Poll::new();
+        let mut nb: Vec<BTreeSet<usize>> = limits::vec_of("n", n, BTreeSet::new())?;
         for i in 0..n {
+            poll.check("watts_strogatz")?;
             for d in 1..=k {
                 nb[i].insert((i + d) % n);
                 nb[(i + d) % n].insert(i);
@@ -369,12 +638,24 @@ impl Graph {
         let mut draw = Draw::new(seed);
         for d in 1..=k {
             for i in 0..n {
+                poll.check("watts_strogatz")?;
                 let j = (i + d) % n;
                 if draw.uniform() < beta && nb[i].len() < n - 1 {
-                    let w = loop {
+                    let joinable = |w: usize| w != i && !nb[i].contains(&w);
+                    let mut pick = None;
+                    for _ in 0..REWIRE_TRIES {
                         let w = draw.below(n);
-                        if w != i && !nb[i].contains(&w) {
-                            break w;
+                        if joinable(w) {
+                            pick = Some(w);
+                            break;
+                        }
+                    }
+                    let w = match pick {
+                        Some(w) => w,
+                        None => {
+                            // nb[i] has fewer than n - 1 members, so `free >= 1`.
+                            let r = draw.below(n - 1 - nb[i].len());
+                            (0..n).filter(|&w| joinable(w)).nth(r).unwrap_or(j)
                         }
                     };
                     nb[i].remove(&j);
@@ -384,10 +665,13 @@ impl Graph {
                 }
             }
         }
-        let pairs: Vec<_> = (0..n)
-            .flat_map(|i| nb[i].iter().filter(move |&&j| j > i).map(move |&j| (i, j)))
-            .collect();
-        Self::unweighted(n, pairs)
+        let mut pairs = limits::with_capacity("k", m)?;
+        for (i, set) in nb.iter().enumerate() {
+            poll.check("watts_strogatz")?;
+            pairs.extend(set.range(i + 1..).map(|&j| (i, j)));
+        }
+        drop(nb);
+        Self::from_unique_pairs(n, pairs.len(), "k", || pairs.iter().copied())
     }
 
     // ----- access -----------------------------------------------------------
@@ -658,12 +942,29 @@ impl Graph {
     }
 }
 
-/// One pairing attempt for [`Graph::random_regular`]; `None` when stuck.
-fn try_regular(n: usize, d: usize, draw: &mut Draw) -> Option<Vec<(usize, usize)>> {
-    let mut edges: HashSet<(usize, usize)> = HashSet::with_capacity(n * d / 2);
-    let mut order = Vec::with_capacity(n * d / 2);
-    let mut stubs: Vec<usize> = (0..n).flat_map(|v| std::iter::repeat_n(v, d)).collect();
-    while !stubs.is_empty() {
+/// One pairing attempt for [`Graph::random_regular`]: `Ok(None)` when
+/// stuck, or still short of a graph after [`REGULAR_ROUNDS`] rounds.
+fn try_regular(
+    n: usize,
+    d: usize,
+    draw: &mut Draw,
+    poll: &mut Poll,
+) -> Result<Option<Vec<(usize, usize)>>> {
+    let m = n * d / 2;
+    let mut edges: HashSet<(usize, usize)> = HashSet::new();
+    edges.try_reserve(m).map_err(|_| Error::MemoryBudget {
+        what: "n".into(),
+        bytes: m.saturating_mul(40),
+        budget: limits::budget(),
+    })?;
+    let mut order = limits::with_capacity("n", m)?;
+    let mut stubs: Vec<usize> = limits::with_capacity("n", n * d)?;
+    stubs.extend((0..n).flat_map(|v| std::iter::repeat_n(v, d)));
+    for _round in 0..REGULAR_ROUNDS {
+        if stubs.is_empty() {
+            return Ok(Some(order));
+        }
+        poll.check("random_regular")?;
         draw.shuffle(&mut stubs);
         let mut left: BTreeMap<usize, usize> = BTreeMap::new();
         for pair in stubs.chunks_exact(2) {
@@ -683,14 +984,15 @@ fn try_regular(n: usize, d: usize, draw: &mut Draw) -> Option<Vec<(usize, usize)
                 .any(|&b| !edges.contains(&(a.min(b), a.max(b))))
         });
         if !left.is_empty() && !repairable {
-            return None;
+            return Ok(None);
         }
-        stubs = left
-            .into_iter()
-            .flat_map(|(v, c)| std::iter::repeat_n(v, c))
-            .collect();
+        stubs.clear();
+        stubs.extend(
+            left.into_iter()
+                .flat_map(|(v, c)| std::iter::repeat_n(v, c)),
+        );
     }
-    Some(order)
+    Ok(stubs.is_empty().then_some(order))
 }
 
 #[cfg(test)]
@@ -854,5 +1156,239 @@ mod tests {
         assert!(d.is_connected());
         assert!(!d.is_strongly_connected());
         assert!(d.left_null_vector().is_err());
+    }
+
+    /// The memory budget's error naming `what`, whatever the machine.
+    fn over_budget(r: Result<Graph>, what: &str) {
+        match r {
+            Err(Error::MemoryBudget { what: w, bytes, .. }) => {
+                assert_eq!(w, what);
+                assert!(bytes > 1 << 40, "{bytes}");
+            }
+            other => panic!("expected a memory-budget error for '{what}', got {other:?}"),
+        }
+    }
+
+    fn bad_parameter(r: Result<Graph>, name: &str) {
+        match r {
+            Err(Error::BadParameter { name: n, .. }) => assert_eq!(n, name),
+            other => panic!("expected a bad '{name}', got {other:?}"),
+        }
+    }
+
+    /// A graph equal to the one rebuilt from its edges by the checking
+    /// builder: simple, sorted, with consistent degrees.
+    fn is_canonical(g: &Graph) -> bool {
+        Graph::from_edges(g.n(), &g.edges(), g.directed()).as_ref() == Ok(g)
+    }
+
+    #[test]
+    fn sizes_from_input_are_checked_before_allocating() {
+        // Each of these needs more than 2^40 bytes (10^13 and more).
+        over_budget(Graph::complete(10_000_000), "n");
+        over_budget(Graph::path(1 << 60), "n");
+        over_budget(Graph::star(1 << 60), "n");
+        over_budget(Graph::ring(10_000_000_000, 4_000_000), "k");
+        over_budget(Graph::erdos_renyi(1_000_000_000, 1.0, 0), "n");
+        over_budget(Graph::random_regular(1 << 40, 6, 0), "n");
+        over_budget(Graph::random_regular(1 << 30, (1 << 30) - 3, 0), "n");
+        over_budget(Graph::watts_strogatz(1 << 40, 3, 0.1, 0), "k");
+        over_budget(Graph::from_edges(1 << 60, &[], false), "n");
+        // A deserialised graph goes through the same builder.
+        let huge = "n = 1000000000000000000\ndirected = false\nedges = []\n";
+        let e = toml::from_str::<Graph>(huge).unwrap_err();
+        assert!(e.to_string().contains("'n' would need"), "{e}");
+        let bad = "n = 3\ndirected = false\nedges = [[0, 5, 1.0]]\n";
+        assert!(toml::from_str::<Graph>(bad).is_err());
+    }
+
+    #[test]
+    fn integer_arithmetic_on_inputs_is_checked() {
+        bad_parameter(Graph::ring(3, 1 << 63), "k");
+        bad_parameter(Graph::ring(usize::MAX, usize::MAX / 2), "k");
+        bad_parameter(
+            Graph::watts_strogatz(usize::MAX, usize::MAX / 2, 0.5, 0),
+            "k",
+        );
+        bad_parameter(Graph::complete(usize::MAX), "n");
+        bad_parameter(Graph::erdos_renyi(usize::MAX, 0.5, 0), "n");
+        bad_parameter(Graph::random_regular(1 << 33, (1 << 31) + 1, 0), "d");
+        bad_parameter(Graph::random_regular(usize::MAX, usize::MAX - 1, 0), "d");
+        assert!(matches!(
+            Graph::from_csr(usize::MAX, &[0], &[], &[], false),
+            Err(Error::BadShape(_))
+        ));
+    }
+
+    #[test]
+    fn the_first_bad_edge_is_reported() {
+        let e = [(0, 1, 1.0), (1, 0, 2.0), (5, 5, 1.0)];
+        assert_eq!(
+            Graph::from_edges(3, &e, false),
+            Err(Error::DuplicateEdge { i: 1, j: 0 })
+        );
+        let e = [(0, 1, 1.0), (2, 2, 1.0), (1, 0, 2.0)];
+        assert_eq!(
+            Graph::from_edges(3, &e, false),
+            Err(Error::SelfLoop { i: 2 })
+        );
+        let e = [(0, 1, 1.0), (1, 2, 1.0), (2, 1, 1.0), (0, 1, 1.0)];
+        assert_eq!(
+            Graph::from_edges(3, &e, false),
+            Err(Error::DuplicateEdge { i: 2, j: 1 })
+        );
+    }
+
+    #[test]
+    fn the_papers_erdos_renyi_graph_is_unchanged() {
+        // Section 6.1: 50 agents, p = 0.08, seed 1135 (README: lambda_2 =
+        // 0.5331, lambda_50 = 12.3237).
+        let g = Graph::erdos_renyi(50, 0.08, 1135).unwrap();
+        assert_eq!(g.num_edges(), 98);
+        let ev = g.laplacian_spectrum().unwrap();
+        assert!((ev[1] - 0.533146).abs() < 1e-6, "{}", ev[1]);
+        assert!((ev[49] - 12.323705).abs() < 1e-6, "{}", ev[49]);
+        assert!(is_canonical(&g));
+    }
+
+    #[test]
+    fn erdos_renyi_by_skipping_has_the_right_law() {
+        // Just above the pairwise limit: simple, reproducible, the right count.
+        let n = 1500;
+        assert!(n * (n - 1) / 2 > ER_PAIRWISE_LIMIT);
+        let g = Graph::erdos_renyi(n, 0.01, 5).unwrap();
+        assert!(is_canonical(&g));
+        assert_eq!(g, Graph::erdos_renyi(n, 0.01, 5).unwrap());
+        assert_ne!(g, Graph::erdos_renyi(n, 0.01, 6).unwrap());
+        let total = (n * (n - 1) / 2) as f64;
+        let (mean, sd) = (0.01 * total, (0.01 * 0.99 * total).sqrt());
+        assert!(
+            (g.num_edges() as f64 - mean).abs() < 5.0 * sd,
+            "{}",
+            g.num_edges()
+        );
+        assert_eq!(Graph::erdos_renyi(n, 0.0, 1).unwrap().num_edges(), 0);
+        assert_eq!(
+            Graph::erdos_renyi(n, 1.0, 1).unwrap(),
+            Graph::complete(n).unwrap()
+        );
+        // Large and sparse: cost O(n + m), where drawing every pair would
+        // take 5e11 draws.
+        let start = std::time::Instant::now();
+        let n = 1_000_000;
+        let g = Graph::erdos_renyi(n, 2e-7, 2).unwrap();
+        let total = (n * (n - 1) / 2) as f64;
+        let (mean, sd) = (2e-7 * total, (2e-7 * total).sqrt());
+        assert!(
+            (g.num_edges() as f64 - mean).abs() < 5.0 * sd,
+            "{}",
+            g.num_edges()
+        );
+        assert!(start.elapsed().as_secs() < 60, "{:?}", start.elapsed());
+        // The pairs are spread evenly: about as many below the diagonal's
+        // midpoint row as the law says (rows v < n/sqrt(2) hold half the pairs).
+        let low = g
+            .edges()
+            .iter()
+            .filter(|&&(_, j, _)| (j as f64) < n as f64 / 2f64.sqrt())
+            .count() as f64;
+        let m = g.num_edges() as f64;
+        assert!(
+            (low - m / 2.0).abs() < 5.0 * (m / 4.0).sqrt(),
+            "{low} of {m}"
+        );
+    }
+
+    #[test]
+    fn random_regular_works_for_every_feasible_size() {
+        for n in 1..=40 {
+            for d in 0..n {
+                if n * d % 2 == 1 {
+                    assert!(Graph::random_regular(n, d, 0).is_err());
+                    continue;
+                }
+                let g = Graph::random_regular(n, d, 0)
+                    .unwrap_or_else(|e| panic!("n = {n}, d = {d}: {e}"));
+                assert!(
+                    g.degrees().iter().all(|&x| x == d as f64),
+                    "n = {n}, d = {d}"
+                );
+                assert!(is_canonical(&g), "n = {n}, d = {d}");
+            }
+        }
+        for (n, d) in [(1000, 998), (200, 190), (300, 160)] {
+            let start = std::time::Instant::now();
+            let g = Graph::random_regular(n, d, 0).unwrap();
+            assert!(g.degrees().iter().all(|&x| x == d as f64));
+            assert!(
+                start.elapsed().as_secs() < 60,
+                "({n}, {d}): {:?}",
+                start.elapsed()
+            );
+        }
+        assert_eq!(
+            Graph::random_regular(40, 38, 7).unwrap(),
+            Graph::random_regular(40, 38, 7).unwrap()
+        );
+    }
+
+    #[test]
+    fn watts_strogatz_rewires_even_when_few_agents_are_free() {
+        // Degree 8 of 10 possible: rewiring often finds no free agent by
+        // rejection and falls back to the scan.
+        for seed in 0..30 {
+            let g = Graph::watts_strogatz(11, 4, 1.0, seed).unwrap();
+            assert_eq!(g.num_edges(), 44);
+            assert!(is_canonical(&g));
+        }
+        // k = (n - 1) / 2 on odd n is the complete graph: nothing to rewire.
+        let g = Graph::watts_strogatz(9, 4, 1.0, 0).unwrap();
+        assert_eq!(g, Graph::complete(9).unwrap());
+    }
+
+    #[test]
+    fn generators_stop_when_interrupted() {
+        use crate::interrupt::with_check;
+        type Build = fn() -> Result<Graph>;
+        let cases: [(&str, Build); 5] = [
+            ("erdos_renyi", || Graph::erdos_renyi(3_000_000, 1e-6, 1)),
+            ("complete", || Graph::complete(4000)),
+            ("ring", || Graph::ring(3_000_000, 2)),
+            ("random_regular", || Graph::random_regular(300_000, 6, 1)),
+            ("watts_strogatz", || {
+                Graph::watts_strogatz(1_000_000, 2, 0.1, 1)
+            }),
+        ];
+        for (name, build) in cases {
+            let start = std::time::Instant::now();
+            let r = with_check(|| true, build);
+            assert!(
+                matches!(r, Err(Error::Interrupted { .. })),
+                "{name}: {:?}",
+                r.map(|g| g.n())
+            );
+            assert!(
+                start.elapsed().as_secs_f64() < 2.0,
+                "{name}: {:?}",
+                start.elapsed()
+            );
+        }
+    }
+
+    #[test]
+    fn generated_graphs_are_canonical() {
+        for g in [
+            Graph::complete(9).unwrap(),
+            Graph::path(9).unwrap(),
+            Graph::ring(9, 3).unwrap(),
+            Graph::star(9).unwrap(),
+            Graph::erdos_renyi(30, 0.3, 2).unwrap(),
+            Graph::random_regular(30, 4, 2).unwrap(),
+            Graph::random_regular(30, 25, 2).unwrap(),
+            Graph::watts_strogatz(30, 3, 0.4, 2).unwrap(),
+            Graph::path(1).unwrap(),
+        ] {
+            assert!(is_canonical(&g), "{g:?}");
+        }
     }
 }
