@@ -2,26 +2,14 @@
 
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
-
-/// A numpy attribute of `obj` as a vector of `T`.
-fn attr_vec<T: numpy::Element + Copy>(
-    obj: &Bound<'_, PyAny>,
-    name: &str,
-    dtype: &str,
-) -> PyResult<Vec<T>> {
-    let arr = obj.getattr(name)?.call_method1("astype", (dtype,))?;
-    let arr: PyReadonlyArray1<'_, T> = arr.extract()?;
-    Ok(arr
-        .as_slice()
-        .map_err(|_| satcons_err(format!("{name} is not contiguous")))?
-        .to_vec())
-}
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use satcons_core::graph::Graph;
+use satcons_core::{limits, Error};
 
-use crate::convert::{from_json, reduce_json, Reduce};
-use crate::error::{satcons_err, CoreResult};
+use crate::convert::{self, from_json, reduce_json, type_name, Reduce};
+use crate::error::{satcons_err, CoreResult, PyCoreError};
+use crate::interrupt::interruptible;
 
 /// A weighted graph over agents ``0..n-1``. An edge ``(i, j, w)`` means agent
 /// ``i`` listens to agent ``j`` with weight ``w`` (``a_ij = w``); undirected
@@ -39,10 +27,237 @@ pub struct PyGraph {
     pub inner: Graph,
 }
 
+/// Runs a core builder without the GIL, stoppable by Ctrl-C.
+fn build(
+    py: Python<'_>,
+    f: impl FnOnce() -> satcons_core::Result<Graph> + Send,
+) -> CoreResult<PyGraph> {
+    Ok(PyGraph {
+        inner: interruptible(py, f)?,
+    })
+}
+
+/// A real number argument (not a bool, a string or a complex number).
+fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let kind = type_name(v);
+    if kind == "bool" || kind == "bool_" {
+        return Err(satcons_err(format!("{name} must be a number, got bool ({v})")));
+    }
+    v.extract::<f64>()
+        .map_err(|_| satcons_err(format!("{name} must be a real number, got {kind} ({v})")))
+}
+
+/// The name of the edge attribute `from_networkx` reads weights from:
+/// a string, or `None` for unit weights. Anything else is a `SatconsError`
+/// (PyO3 would raise a `TypeError`).
+struct WeightKey(Option<String>);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for WeightKey {
+    type Error = PyErr;
+    fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if obj.is_none() {
+            return Ok(WeightKey(None));
+        }
+        obj.extract::<String>().map(|s| WeightKey(Some(s))).map_err(|_| {
+            satcons_err(format!(
+                "weight must be the name of an edge attribute (a str) or None, got {} ({})",
+                type_name(&obj),
+                &*obj
+            ))
+        })
+    }
+}
+
+/// Refuses array dtypes that are not boolean, integer or real: complex
+/// values would lose their imaginary part, objects and strings have no
+/// weight.
+fn check_kind(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<()> {
+    let dtype = obj.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    match kind.as_str() {
+        "b" | "i" | "u" | "f" => Ok(()),
+        "c" => Err(satcons_err(format!(
+            "{name} is complex ({dtype}); an adjacency holds real weights (take .real explicitly if that is meant)"
+        ))),
+        _ => Err(satcons_err(format!(
+            "{name} has dtype {dtype}; an adjacency holds real numbers"
+        ))),
+    }
+}
+
+/// A numpy attribute of `obj` as a vector of `T`, converted by numpy.
+fn attr_vec<T: numpy::Element + Copy>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    dtype: &str,
+) -> PyResult<Vec<T>> {
+    let arr = obj.getattr(name)?.call_method1("astype", (dtype,))?;
+    let arr: PyReadonlyArray1<'_, T> = arr
+        .extract()
+        .map_err(|_| satcons_err(format!("the adjacency's {name} must be a 1-D array")))?;
+    Ok(arr
+        .as_slice()
+        .map_err(|_| satcons_err(format!("{name} is not contiguous")))?
+        .to_vec())
+}
+
+/// An index array of a sparse matrix as `i64`, refusing anything that is
+/// not a 1-D integer array.
+fn index_array(a: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<i64>> {
+    let np = a.py().import("numpy")?;
+    let arr = np.call_method1("asarray", (a.getattr(name)?,))?;
+    let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
+    let ndim: usize = arr.getattr("ndim")?.extract()?;
+    if ndim != 1 || !(kind == "i" || kind == "u") {
+        return Err(satcons_err(format!(
+            "the adjacency's {name} must be a 1-D integer array"
+        )));
+    }
+    let size: usize = arr.getattr("size")?.extract()?;
+    limits::check(name, limits::bytes::<i64>(size)).map_err(PyCoreError::from)?;
+    let arr = arr.call_method1("astype", ("int64",))?;
+    let arr: PyReadonlyArray1<'_, i64> = arr.extract()?;
+    Ok(arr.as_slice()?.to_vec())
+}
+
+/// The first axis length of the sparse matrix's `data`.
+fn data_len(a: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let shape: Vec<usize> = a.getattr("data")?.getattr("shape")?.extract()?;
+    shape
+        .first()
+        .copied()
+        .ok_or_else(|| satcons_err("the adjacency's data must be an array"))
+}
+
+/// Checks the structure of a compressed sparse matrix (CSR, CSC, BSR)
+/// before scipy indexes with it: `indptr` has `major + 1` entries, starts at
+/// 0, never decreases and ends at `nnz`, the length of `indices` and `data`;
+/// every index is in `0..minor`. scipy's own kernels trust these and read
+/// or write out of bounds otherwise.
+fn check_compressed(a: &Bound<'_, PyAny>, major: usize, minor: usize) -> PyResult<()> {
+    let indptr = index_array(a, "indptr")?;
+    let indices = index_array(a, "indices")?;
+    let nnz = data_len(a)?;
+    if indptr.len() != major + 1 {
+        return Err(satcons_err(format!(
+            "the adjacency's indptr has length {}, expected {}",
+            indptr.len(),
+            major + 1
+        )));
+    }
+    if indptr[0] != 0 {
+        return Err(satcons_err(format!(
+            "the adjacency's indptr[0] = {}, it must be 0",
+            indptr[0]
+        )));
+    }
+    if let Some(k) = indptr.windows(2).position(|w| w[0] > w[1]) {
+        return Err(satcons_err(format!(
+            "the adjacency's indptr decreases at index {}: {} > {}",
+            k + 1,
+            indptr[k],
+            indptr[k + 1]
+        )));
+    }
+    let last = indptr[major];
+    if usize::try_from(last).ok() != Some(indices.len()) || indices.len() != nnz {
+        return Err(satcons_err(format!(
+            "the adjacency's indptr ends at {last}, but indices has {} entries and data {nnz}",
+            indices.len()
+        )));
+    }
+    if let Some(k) = indices
+        .iter()
+        .position(|&j| usize::try_from(j).map_or(true, |j| j >= minor))
+    {
+        return Err(satcons_err(format!(
+            "the adjacency's indices[{k}] = {} is outside [0, {minor})",
+            indices[k]
+        )));
+    }
+    Ok(())
+}
+
+/// Checks a COO matrix's coordinates: as many rows and columns as values,
+/// all inside the shape.
+fn check_coo(a: &Bound<'_, PyAny>, n: usize) -> PyResult<()> {
+    let nnz = data_len(a)?;
+    for axis in ["row", "col"] {
+        let idx = index_array(a, axis)?;
+        if idx.len() != nnz {
+            return Err(satcons_err(format!(
+                "the adjacency's {axis} has {} entries but data has {nnz}",
+                idx.len()
+            )));
+        }
+        if let Some(k) = idx
+            .iter()
+            .position(|&j| usize::try_from(j).map_or(true, |j| j >= n))
+        {
+            return Err(satcons_err(format!(
+                "the adjacency's {axis}[{k}] = {} is outside [0, {n})",
+                idx[k]
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The square shape `n` of a matrix-like `a`.
+fn square(a: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let shape: Vec<usize> = a
+        .getattr("shape")?
+        .extract()
+        .map_err(|_| satcons_err("the adjacency's shape must be a tuple of sizes"))?;
+    match shape[..] {
+        [r, c] if r == c => Ok(r),
+        [r, c] => Err(satcons_err(format!(
+            "adjacency is {r}x{c}, it must be square"
+        ))),
+        _ => Err(satcons_err(format!(
+            "adjacency must be 2-D, got {}-D",
+            shape.len()
+        ))),
+    }
+}
+
+/// Builds undirected if `directed` is `None` and the matrix is symmetric,
+/// directed if it is not.
+fn undirected_if_symmetric(
+    directed: Option<bool>,
+    f: impl Fn(bool) -> satcons_core::Result<Graph>,
+) -> satcons_core::Result<Graph> {
+    match directed {
+        Some(d) => f(d),
+        None => match f(false) {
+            Err(Error::NotSymmetric { .. }) => f(true),
+            r => r,
+        },
+    }
+}
+
+/// An element of an edge, for messages.
+fn endpoint(k: usize, p: usize, v: &Bound<'_, PyAny>) -> PyResult<usize> {
+    convert::count(&format!("edges[{k}][{p}]"), v)
+}
+
 fn edge_triples(edges: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, f64)>> {
-    let mut out = Vec::new();
-    for (k, item) in edges.try_iter()?.enumerate() {
+    let py = edges.py();
+    let mut out: Vec<(usize, usize, f64)> = Vec::new();
+    if let Ok(len) = edges.len() {
+        limits::try_reserve("edges", &mut out, len).map_err(PyCoreError::from)?;
+    }
+    let iter = edges.try_iter().map_err(|_| {
+        satcons_err(format!(
+            "edges must be an iterable of (i, j) or (i, j, w), got {}",
+            type_name(edges)
+        ))
+    })?;
+    for (k, item) in iter.enumerate() {
         let item = item?;
+        if k % 65536 == 65535 {
+            py.check_signals()?;
+        }
         let t = item
             .cast::<PyTuple>()
             .ok()
@@ -50,7 +265,7 @@ fn edge_triples(edges: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, f64)>> 
             .or_else(|| {
                 item.extract::<Vec<Bound<'_, PyAny>>>()
                     .ok()
-                    .map(|v| PyTuple::new(item.py(), v).expect("tuple"))
+                    .and_then(|v| PyTuple::new(item.py(), v).ok())
             });
         let bad = || {
             satcons_err(format!(
@@ -58,27 +273,20 @@ fn edge_triples(edges: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, f64)>> 
             ))
         };
         let t = t.ok_or_else(bad)?;
-        let idx = |p: usize| -> PyResult<usize> {
-            t.get_item(p)?
-                .extract::<i64>()
-                .ok()
-                .filter(|&v| v >= 0)
-                .map(|v| v as usize)
-                .ok_or_else(|| {
-                    satcons_err(format!(
-                        "edges[{k}]: endpoint {} must be a non-negative integer",
-                        p + 1
-                    ))
-                })
-        };
-        match t.len() {
-            2 => out.push((idx(0)?, idx(1)?, 1.0)),
-            3 => {
-                let w = t.get_item(2)?.extract::<f64>().map_err(|_| bad())?;
-                out.push((idx(0)?, idx(1)?, w));
-            }
+        let edge = match t.len() {
+            2 => (endpoint(k, 0, &t.get_item(0)?)?, endpoint(k, 1, &t.get_item(1)?)?, 1.0),
+            3 => (
+                endpoint(k, 0, &t.get_item(0)?)?,
+                endpoint(k, 1, &t.get_item(1)?)?,
+                real(&format!("edges[{k}][2] (the weight)"), &t.get_item(2)?)?,
+            ),
             _ => return Err(bad()),
+        };
+        if out.len() == out.capacity() {
+            let more = out.len().max(16);
+            limits::try_reserve("edges", &mut out, more).map_err(PyCoreError::from)?;
         }
+        out.push(edge);
     }
     Ok(out)
 }
@@ -89,16 +297,27 @@ impl PyGraph {
     ///
     /// Example: ``sc.Graph.from_edges(3, [(0, 1), (1, 2, 0.5)], directed=False)``
     #[staticmethod]
-    #[pyo3(signature = (n, edges, directed = false))]
-    fn from_edges(n: usize, edges: &Bound<'_, PyAny>, directed: bool) -> PyResult<Self> {
+    #[pyo3(signature = (n, edges, directed = None), text_signature = "(n, edges, directed=False)")]
+    fn from_edges(
+        py: Python<'_>,
+        n: &Bound<'_, PyAny>,
+        edges: &Bound<'_, PyAny>,
+        directed: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let n = convert::count("n", n)?;
+        let directed = match directed {
+            Some(d) => convert::flag("directed", d)?,
+            None => false,
+        };
         let e = edge_triples(edges)?;
-        Ok(PyGraph {
-            inner: CoreResult::from(Graph::from_edges(n, &e, directed).map_err(Into::into))?,
-        })
+        Ok(build(py, || Graph::from_edges(n, &e, directed))?)
     }
 
     /// From a numpy 2-D array or a scipy.sparse matrix with ``A[i, j] = a_ij``.
     /// ``directed=None``: directed exactly when ``A`` is not symmetric.
+    /// Boolean, integer and real entries are taken; complex, object and
+    /// string arrays are refused. A sparse matrix's index arrays are checked
+    /// before scipy touches them.
     ///
     /// Example: ``sc.Graph.from_adjacency(np.array([[0, 1], [1, 0]]))``
     #[staticmethod]
@@ -106,81 +325,119 @@ impl PyGraph {
     fn from_adjacency(
         py: Python<'_>,
         a: &Bound<'_, PyAny>,
-        directed: Option<bool>,
+        directed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let directed = match directed {
+            Some(d) => Some(convert::flag("directed", d)?),
+            None => None,
+        };
         let sparse = py.import("scipy.sparse").ok();
         let is_sparse = match &sparse {
-            Some(sp) => sp.call_method1("issparse", (a,))?.extract::<bool>()?,
+            Some(sp) => sp.call_method1("issparse", (a,))?.is_truthy()?,
             None => false,
         };
         if is_sparse {
+            check_kind("the adjacency", a)?;
+            let n = square(a)?;
+            let format: String = a.getattr("format")?.extract()?;
+            match format.as_str() {
+                "csr" | "csc" => check_compressed(a, n, n)?,
+                "bsr" => {
+                    let (r, c): (usize, usize) = a.getattr("blocksize")?.extract()?;
+                    if r == 0 || c == 0 || n % r != 0 || n % c != 0 {
+                        return Err(satcons_err(format!(
+                            "the adjacency's blocksize ({r}, {c}) does not divide its shape"
+                        )));
+                    }
+                    check_compressed(a, n / r, n / c)?;
+                }
+                "coo" => check_coo(a, n)?,
+                // dok, lil and dia convert through Python-level code.
+                _ => {}
+            }
             let csr = a.call_method0("tocsr")?;
             let csr = csr.call_method0("copy")?;
             csr.call_method0("sum_duplicates")?;
-            let shape: (usize, usize) = csr.getattr("shape")?.extract()?;
-            if shape.0 != shape.1 {
-                return Err(satcons_err(format!(
-                    "adjacency is {}x{}, it must be square",
-                    shape.0, shape.1
-                )));
-            }
-            let indptr: Vec<usize> = attr_vec::<i64>(&csr, "indptr", "int64")?
-                .into_iter()
-                .map(|v| v as usize)
-                .collect();
-            let indices: Vec<usize> = attr_vec::<i64>(&csr, "indices", "int64")?
-                .into_iter()
-                .map(|v| v as usize)
-                .collect();
-            let data: Vec<f64> = attr_vec(&csr, "data", "float64")?;
-            let directed = match directed {
-                Some(d) => d,
-                None => {
-                    let diff = csr.call_method1("__sub__", (csr.getattr("T")?,))?;
-                    diff.call_method0("count_nonzero")?.extract::<usize>()? > 0
-                }
+            let nnz = data_len(&csr)?;
+            limits::check(
+                "a",
+                limits::bytes::<usize>(nnz.saturating_add(n).saturating_add(1))
+                    .saturating_add(limits::bytes::<f64>(nnz)),
+            )
+            .map_err(PyCoreError::from)?;
+            let to_usize = |v: Vec<i64>| -> Vec<usize> {
+                // Checked non-negative above (and by scipy's conversion).
+                v.into_iter().map(|x| usize::try_from(x).unwrap_or(usize::MAX)).collect()
             };
-            let g = Graph::from_csr(shape.0, &indptr, &indices, &data, directed);
-            return Ok(PyGraph {
-                inner: CoreResult::from(g.map_err(Into::into))?,
-            });
+            let indptr = to_usize(index_array(&csr, "indptr")?);
+            let indices = to_usize(index_array(&csr, "indices")?);
+            let data: Vec<f64> = attr_vec(&csr, "data", "float64")?;
+            return Ok(build(py, || {
+                undirected_if_symmetric(directed, |d| {
+                    Graph::from_csr(n, &indptr, &indices, &data, d)
+                })
+            })?);
         }
         let np = py.import("numpy")?;
-        let arr = np.call_method1("asarray", (a, "float64"))?;
-        let nd: usize = arr.getattr("ndim")?.extract()?;
-        if nd != 2 {
-            return Err(satcons_err(format!("adjacency must be 2-D, got {nd}-D")));
-        }
-        let shape: (usize, usize) = arr.getattr("shape")?.extract()?;
-        if shape.0 != shape.1 {
-            return Err(satcons_err(format!(
-                "adjacency is {}x{}, it must be square",
-                shape.0, shape.1
-            )));
-        }
+        let arr = np.call_method1("asarray", (a,)).map_err(|e| {
+            satcons_err(format!(
+                "the adjacency must be a 2-D array or a scipy.sparse matrix, got {} ({e})",
+                type_name(a)
+            ))
+        })?;
+        check_kind("the adjacency", &arr)?;
+        let n = square(&arr)?;
+        let cells = n
+            .checked_mul(n)
+            .ok_or_else(|| satcons_err(format!("adjacency of {n}x{n} is too large")))?;
+        limits::check("a", limits::bytes::<f64>(cells).saturating_mul(2))
+            .map_err(PyCoreError::from)?;
+        let arr = np.call_method1("ascontiguousarray", (arr, "float64"))?;
         let flat: PyReadonlyArray1<'_, f64> = np.call_method1("ravel", (arr,))?.extract()?;
         let flat = flat
             .as_slice()
             .map_err(|_| satcons_err("adjacency is not contiguous"))?;
-        let m = DMatrix::from_row_slice(shape.0, shape.1, flat);
-        let directed = directed.unwrap_or_else(|| m != m.transpose());
-        Ok(PyGraph {
-            inner: CoreResult::from(Graph::from_dense(&m, directed).map_err(Into::into))?,
-        })
+        let m = DMatrix::from_row_slice(n, n, flat);
+        Ok(build(py, || {
+            undirected_if_symmetric(directed, |d| Graph::from_dense(&m, d))
+        })?)
     }
 
     /// From a networkx graph; nodes are numbered in ``G.nodes`` order and
     /// edges without the ``weight`` attribute (or all, with ``weight=None``)
-    /// get weight 1.
+    /// get weight 1. A multigraph is refused: merge its parallel edges
+    /// first.
     ///
     /// Example: ``sc.Graph.from_networkx(nx.path_graph(4))``
     #[staticmethod]
-    #[pyo3(signature = (g, weight = Some("weight")), text_signature = "(g, weight='weight')")]
-    fn from_networkx(g: &Bound<'_, PyAny>, weight: Option<&str>) -> PyResult<Self> {
-        let directed: bool = g.call_method0("is_directed")?.extract()?;
-        let nodes: Vec<Bound<'_, PyAny>> =
-            g.getattr("nodes")?.try_iter()?.collect::<PyResult<_>>()?;
-        let index = PyDict::new(g.py());
+    #[pyo3(signature = (g, weight = WeightKey(Some("weight".to_string()))), text_signature = "(g, weight='weight')")]
+    fn from_networkx(py: Python<'_>, g: &Bound<'_, PyAny>, weight: WeightKey) -> PyResult<Self> {
+        let not_a_graph = |e: PyErr| {
+            satcons_err(format!(
+                "g must be a networkx Graph or DiGraph, got {} ({e})",
+                type_name(g)
+            ))
+        };
+        let is_multi = g
+            .call_method0("is_multigraph")
+            .and_then(|v| v.is_truthy())
+            .map_err(not_a_graph)?;
+        if is_multi {
+            return Err(satcons_err(
+                "g is a networkx multigraph; merge its parallel edges first, e.g. nx.Graph(G) \
+                 (keeps one edge per pair) or by summing their weights into a Graph",
+            ));
+        }
+        let directed = g
+            .call_method0("is_directed")
+            .and_then(|v| v.is_truthy())
+            .map_err(not_a_graph)?;
+        let nodes: Vec<Bound<'_, PyAny>> = g
+            .getattr("nodes")
+            .and_then(|n| n.try_iter())
+            .map_err(not_a_graph)?
+            .collect::<PyResult<_>>()?;
+        let index = PyDict::new(py);
         for (k, node) in nodes.iter().enumerate() {
             index.set_item(node, k)?;
         }
@@ -190,28 +447,38 @@ impl PyGraph {
                 .ok_or_else(|| satcons_err(format!("edge endpoint {node} is not a node")))?
                 .extract()
         };
-        let mut edges = Vec::new();
-        match weight {
-            Some(w) => {
-                let kwargs = PyDict::new(g.py());
-                kwargs.set_item("data", w)?;
-                kwargs.set_item("default", 1.0)?;
-                for e in g.call_method("edges", (), Some(&kwargs))?.try_iter()? {
-                    let (u, v, w): (Bound<'_, PyAny>, Bound<'_, PyAny>, f64) = e?.extract()?;
-                    edges.push((position(&u)?, position(&v)?, w));
-                }
-            }
-            None => {
-                for e in g.call_method0("edges")?.try_iter()? {
-                    let (u, v): (Bound<'_, PyAny>, Bound<'_, PyAny>) = e?.extract()?;
-                    edges.push((position(&u)?, position(&v)?, 1.0));
-                }
-            }
+        let kwargs = PyDict::new(py);
+        if let Some(w) = &weight.0 {
+            kwargs.set_item("data", w)?;
+            kwargs.set_item("default", 1.0)?;
         }
-        let g = Graph::from_edges(nodes.len(), &edges, directed);
-        Ok(PyGraph {
-            inner: CoreResult::from(g.map_err(Into::into))?,
-        })
+        let listed = g
+            .call_method("edges", (), Some(&kwargs))
+            .and_then(|e| e.try_iter())
+            .map_err(not_a_graph)?;
+        let mut edges = Vec::new();
+        for e in listed {
+            let e = e?;
+            let t = e
+                .cast::<PyTuple>()
+                .map_err(|_| satcons_err(format!("g.edges gave {e}, not a tuple")))?;
+            let expected = if weight.0.is_some() { 3 } else { 2 };
+            if t.len() != expected {
+                return Err(satcons_err(format!("g.edges gave {e}, not an edge")));
+            }
+            let (u, v) = (t.get_item(0)?, t.get_item(1)?);
+            let w = match &weight.0 {
+                Some(key) => real(&format!("the '{key}' of edge ({u}, {v})"), &t.get_item(2)?)?,
+                None => 1.0,
+            };
+            if edges.len() == edges.capacity() {
+                let more = edges.len().max(16);
+                limits::try_reserve("g", &mut edges, more).map_err(PyCoreError::from)?;
+            }
+            edges.push((position(&u)?, position(&v)?, w));
+        }
+        let n = nodes.len();
+        Ok(build(py, || Graph::from_edges(n, &edges, directed))?)
     }
 
     /// A networkx ``Graph`` (or ``DiGraph``) with ``weight`` edge attributes.
@@ -236,63 +503,82 @@ impl PyGraph {
 
     /// The complete graph on ``n`` agents.
     #[staticmethod]
-    fn complete(n: usize) -> CoreResult<Self> {
-        Ok(PyGraph {
-            inner: Graph::complete(n)?,
-        })
+    fn complete(py: Python<'_>, n: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let n = convert::count("n", n)?;
+        Ok(build(py, || Graph::complete(n))?)
     }
 
     /// The path ``0 - 1 - ... - (n-1)``.
     #[staticmethod]
-    fn path(n: usize) -> CoreResult<Self> {
-        Ok(PyGraph {
-            inner: Graph::path(n)?,
-        })
+    fn path(py: Python<'_>, n: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let n = convert::count("n", n)?;
+        Ok(build(py, || Graph::path(n))?)
     }
 
     /// A ring, each agent joined to its ``k`` nearest neighbours on each side.
     #[staticmethod]
-    #[pyo3(signature = (n, k = 1))]
-    fn ring(n: usize, k: usize) -> CoreResult<Self> {
-        Ok(PyGraph {
-            inner: Graph::ring(n, k)?,
-        })
+    #[pyo3(signature = (n, k = None), text_signature = "(n, k=1)")]
+    fn ring(py: Python<'_>, n: &Bound<'_, PyAny>, k: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let n = convert::count("n", n)?;
+        let k = k.map_or(Ok(1), |k| convert::count("k", k))?;
+        Ok(build(py, || Graph::ring(n, k))?)
     }
 
     /// The star with centre 0.
     #[staticmethod]
-    fn star(n: usize) -> CoreResult<Self> {
-        Ok(PyGraph {
-            inner: Graph::star(n)?,
-        })
+    fn star(py: Python<'_>, n: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let n = convert::count("n", n)?;
+        Ok(build(py, || Graph::star(n))?)
     }
 
-    /// Erdős–Rényi G(n, p) from ``seed`` (the same graph on every platform).
+    /// Erdős–Rényi G(n, p) from ``seed`` (the same graph on every platform),
+    /// in time O(n + m).
     #[staticmethod]
-    #[pyo3(signature = (n, p, seed = 0))]
-    fn erdos_renyi(n: usize, p: f64, seed: u64) -> CoreResult<Self> {
-        Ok(PyGraph {
-            inner: Graph::erdos_renyi(n, p, seed)?,
-        })
+    #[pyo3(signature = (n, p, seed = None), text_signature = "(n, p, seed=0)")]
+    fn erdos_renyi(
+        py: Python<'_>,
+        n: &Bound<'_, PyAny>,
+        p: &Bound<'_, PyAny>,
+        seed: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let n = convert::count("n", n)?;
+        let p = real("p", p)?;
+        let seed = seed.map_or(Ok(0), |s| convert::seed("seed", s))?;
+        Ok(build(py, || Graph::erdos_renyi(n, p, seed))?)
     }
 
-    /// A uniformly drawn simple ``d``-regular graph.
+    /// A uniformly drawn simple ``d``-regular graph (any ``d < n`` with
+    /// ``n * d`` even).
     #[staticmethod]
-    #[pyo3(signature = (n, d, seed = 0))]
-    fn random_regular(n: usize, d: usize, seed: u64) -> CoreResult<Self> {
-        Ok(PyGraph {
-            inner: Graph::random_regular(n, d, seed)?,
-        })
+    #[pyo3(signature = (n, d, seed = None), text_signature = "(n, d, seed=0)")]
+    fn random_regular(
+        py: Python<'_>,
+        n: &Bound<'_, PyAny>,
+        d: &Bound<'_, PyAny>,
+        seed: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let n = convert::count("n", n)?;
+        let d = convert::count("d", d)?;
+        let seed = seed.map_or(Ok(0), |s| convert::seed("seed", s))?;
+        Ok(build(py, || Graph::random_regular(n, d, seed))?)
     }
 
     /// Watts–Strogatz: a ring with ``k`` neighbours per side, edges rewired
     /// with probability ``beta``.
     #[staticmethod]
-    #[pyo3(signature = (n, k, beta, seed = 0))]
-    fn watts_strogatz(n: usize, k: usize, beta: f64, seed: u64) -> CoreResult<Self> {
-        Ok(PyGraph {
-            inner: Graph::watts_strogatz(n, k, beta, seed)?,
-        })
+    #[pyo3(signature = (n, k, beta, seed = None), text_signature = "(n, k, beta, seed=0)")]
+    fn watts_strogatz(
+        py: Python<'_>,
+        n: &Bound<'_, PyAny>,
+        k: &Bound<'_, PyAny>,
+        beta: &Bound<'_, PyAny>,
+        seed: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let n = convert::count("n", n)?;
+        let k = convert::count("k", k)?;
+        let beta = real("beta", beta)?;
+        let seed = seed.map_or(Ok(0), |s| convert::seed("seed", s))?;
+        Ok(build(py, || Graph::watts_strogatz(n, k, beta, seed))?)
     }
 
     /// Number of agents.
@@ -394,6 +680,8 @@ impl PyGraph {
 }
 
 impl PyGraph {
+    /// An unpickled graph: through serde's `try_from`, i.e. the checking
+    /// [`Graph::from_edges`] with its memory budget.
     pub fn from_json(s: &str) -> PyResult<Self> {
         Ok(PyGraph {
             inner: from_json(s)?,
