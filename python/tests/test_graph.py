@@ -1,4 +1,11 @@
 import pickle
+import re
+import resource
+import signal
+import subprocess
+import sys
+import textwrap
+import time
 
 import networkx as nx
 import numpy as np
@@ -74,17 +81,10 @@ def test_pickle(paper_directed, paper_schedule):
 
 # ----- bounded input -------------------------------------------------------
 
-import re
-import signal
-import subprocess
-import sys
-import textwrap
-import time
 
 
 def _run_child(code, limit_kb=4_000_000, timeout=60):
     """Runs `code` in a child under `ulimit -v`; returns (returncode, stdout, stderr)."""
-    import resource
 
     def limit():
         resource.setrlimit(resource.RLIMIT_AS, (limit_kb * 1024, limit_kb * 1024))

@@ -128,9 +128,16 @@ fn check_probability(name: &'static str, p: f64) -> Result<()> {
 pub const ER_PAIRWISE_LIMIT: usize = 1 << 20;
 
 /// Attempts of the pairing model in [`Graph::random_regular`] before it
-/// gives up (a bound never reached in tests: every feasible `(n, d)` up to
-/// `n = 40` succeeds on the first few).
-pub const REGULAR_ATTEMPTS: usize = 200;
+/// gives up (a bound not reached in tests: every feasible `(n, d)` up to
+/// `n = 40` succeeds within the first few).
+pub const REGULAR_ATTEMPTS: usize = 50;
+
+/// Attempts of [`Graph::random_regular`] that restart when stuck; later
+/// ones place their last stubs by switching.
+const REGULAR_PLAIN_ATTEMPTS: usize = 3;
+
+/// Random edges tried for one switch in [`Graph::random_regular`].
+const SWITCH_TRIES: usize = 1000;
 
 /// Re-pairing rounds within one attempt of [`Graph::random_regular`]: the
 /// leftover stubs shrink geometrically, so an attempt still short of a graph
@@ -554,14 +561,18 @@ impl Graph {
         Self::from_unique_pairs(n, pairs.len(), "n", || pairs.iter().copied())
     }
 
-    /// A uniformly drawn simple `d`-regular graph (pairing model with the
-    /// Steger–Wormald repair step: stubs that would make a loop or a double
-    /// edge are re-paired, and the draw restarts if no repair is possible).
+    /// A random simple `d`-regular graph: the pairing model with the
+    /// Steger–Wormald repair step (stubs that would make a loop or a double
+    /// edge are re-paired), which is uniform in the limit for sparse
+    /// degrees. An attempt that gets stuck restarts; after three such, the
+    /// stubs an attempt cannot pair are placed by switchings (an edge
+    /// `(c, e)` becomes `(a, c)`, `(b, e)`), which bounds the time for
+    /// dense degrees at a small cost in uniformity.
     ///
-    /// For `2d > n - 1` it draws the `(n - 1 - d)`-regular complement, which
-    /// is uniform exactly when the complement is, so that dense degrees cost
-    /// no more than sparse ones. At most [`REGULAR_ATTEMPTS`] attempts of at
-    /// most 200 re-pairing rounds each.
+    /// For `2d > n - 1` it draws the `(n - 1 - d)`-regular complement (the
+    /// complement of a uniform draw is uniform), so that dense degrees cost
+    /// no more than sparse ones. At most [`REGULAR_ATTEMPTS`] attempts, each
+    /// of at most 200 re-pairing rounds and 1000 tries per switch.
     ///
     /// # Errors
     /// `d >= n` or `n d` odd; a graph beyond the memory budget; no graph in
@@ -590,8 +601,9 @@ impl Graph {
         limits::check("n", peak)?;
         let mut draw = Draw::new(seed);
         let mut poll = Poll::new();
-        for _attempt in 0..REGULAR_ATTEMPTS {
-            if let Some(pairs) = try_regular(n, drawn, &mut draw, &mut poll)? {
+        for attempt in 0..REGULAR_ATTEMPTS {
+            let switch = attempt >= REGULAR_PLAIN_ATTEMPTS;
+            if let Some(pairs) = try_regular(n, drawn, switch, &mut draw, &mut poll)? {
                 let g = Self::from_unique_pairs(n, pairs.len(), "n", || pairs.iter().copied())?;
                 return if dense { g.complement("n") } else { Ok(g) };
             }
@@ -947,6 +959,7 @@ impl Graph {
 fn try_regular(
     n: usize,
     d: usize,
+    switch: bool,
     draw: &mut Draw,
     poll: &mut Poll,
 ) -> Result<Option<Vec<(usize, usize)>>> {
@@ -983,16 +996,74 @@ fn try_regular(
                 .iter()
                 .any(|&b| !edges.contains(&(a.min(b), a.max(b))))
         });
-        if !left.is_empty() && !repairable {
-            return Ok(None);
-        }
         stubs.clear();
         stubs.extend(
             left.into_iter()
                 .flat_map(|(v, c)| std::iter::repeat_n(v, c)),
         );
+        if !stubs.is_empty() && !repairable {
+            break;
+        }
     }
-    Ok(stubs.is_empty().then_some(order))
+    if stubs.is_empty() {
+        return Ok(Some(order));
+    }
+    if !switch {
+        return Ok(None);
+    }
+    draw.shuffle(&mut stubs);
+    for pair in stubs.chunks_exact(2) {
+        if !switch_in(pair[0], pair[1], &mut edges, &mut order, draw, poll)? {
+            return Ok(None);
+        }
+    }
+    Ok(Some(order))
+}
+
+/// Places the stubs of agents `a` and `b` that cannot simply be joined (the
+/// same agent, or already neighbours): a random edge `(c, e)` away from
+/// both, with `a - c` and `b - e` not yet edges, becomes `(a, c)` and
+/// `(b, e)`, which keeps every other degree. `Ok(false)` when
+/// [`SWITCH_TRIES`] random edges give no such switch.
+fn switch_in(
+    a: usize,
+    b: usize,
+    edges: &mut HashSet<(usize, usize)>,
+    order: &mut Vec<(usize, usize)>,
+    draw: &mut Draw,
+    poll: &mut Poll,
+) -> Result<bool> {
+    let key = |x: usize, y: usize| (x.min(y), x.max(y));
+    if a != b && edges.insert(key(a, b)) {
+        order.push(key(a, b));
+        return Ok(true);
+    }
+    if order.is_empty() {
+        return Ok(false);
+    }
+    for _ in 0..SWITCH_TRIES {
+        poll.check("random_regular")?;
+        let r = draw.below(order.len());
+        let (c, e) = if draw.below(2) == 0 {
+            order[r]
+        } else {
+            (order[r].1, order[r].0)
+        };
+        let clear = ![a, b].contains(&c)
+            && ![a, b].contains(&e)
+            && !edges.contains(&key(a, c))
+            && !edges.contains(&key(b, e));
+        if clear {
+            edges.remove(&key(c, e));
+            order.swap_remove(r);
+            for (x, y) in [(a, c), (b, e)] {
+                edges.insert(key(x, y));
+                order.push(key(x, y));
+            }
+            return Ok(true);
+        }
+    }
+    Ok(false)
 }
 
 #[cfg(test)]

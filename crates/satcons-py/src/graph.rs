@@ -41,7 +41,9 @@ fn build(
 fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
     let kind = type_name(v);
     if kind == "bool" || kind == "bool_" {
-        return Err(satcons_err(format!("{name} must be a number, got bool ({v})")));
+        return Err(satcons_err(format!(
+            "{name} must be a number, got bool ({v})"
+        )));
     }
     v.extract::<f64>()
         .map_err(|_| satcons_err(format!("{name} must be a real number, got {kind} ({v})")))
@@ -58,13 +60,15 @@ impl<'a, 'py> FromPyObject<'a, 'py> for WeightKey {
         if obj.is_none() {
             return Ok(WeightKey(None));
         }
-        obj.extract::<String>().map(|s| WeightKey(Some(s))).map_err(|_| {
-            satcons_err(format!(
-                "weight must be the name of an edge attribute (a str) or None, got {} ({})",
-                type_name(&obj),
-                &*obj
-            ))
-        })
+        obj.extract::<String>()
+            .map(|s| WeightKey(Some(s)))
+            .map_err(|_| {
+                satcons_err(format!(
+                    "weight must be the name of an edge attribute (a str) or None, got {} ({})",
+                    type_name(&obj),
+                    &*obj
+                ))
+            })
     }
 }
 
@@ -274,7 +278,11 @@ fn edge_triples(edges: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, f64)>> 
         };
         let t = t.ok_or_else(bad)?;
         let edge = match t.len() {
-            2 => (endpoint(k, 0, &t.get_item(0)?)?, endpoint(k, 1, &t.get_item(1)?)?, 1.0),
+            2 => (
+                endpoint(k, 0, &t.get_item(0)?)?,
+                endpoint(k, 1, &t.get_item(1)?)?,
+                1.0,
+            ),
             3 => (
                 endpoint(k, 0, &t.get_item(0)?)?,
                 endpoint(k, 1, &t.get_item(1)?)?,
@@ -367,7 +375,9 @@ impl PyGraph {
             .map_err(PyCoreError::from)?;
             let to_usize = |v: Vec<i64>| -> Vec<usize> {
                 // Checked non-negative above (and by scipy's conversion).
-                v.into_iter().map(|x| usize::try_from(x).unwrap_or(usize::MAX)).collect()
+                v.into_iter()
+                    .map(|x| usize::try_from(x).unwrap_or(usize::MAX))
+                    .collect()
             };
             let indptr = to_usize(index_array(&csr, "indptr")?);
             let indices = to_usize(index_array(&csr, "indices")?);
