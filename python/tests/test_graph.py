@@ -252,6 +252,9 @@ def test_sparse_formats_and_dtypes():
         sc.Graph.from_adjacency(np.zeros(3))
     with pytest.raises(sc.SatconsError, match="square"):
         sc.Graph.from_adjacency(sp.csr_array((2, 3)))
+    huge = sp.coo_array(([1.0], ([0], [1])), shape=(10**12, 10**12))
+    with pytest.raises(sc.SatconsError, match="'a' would need"):
+        sc.Graph.from_adjacency(huge)
 
 
 def test_networkx_errors_name_the_edge():

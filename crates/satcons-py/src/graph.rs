@@ -347,6 +347,12 @@ impl PyGraph {
         if is_sparse {
             check_kind("the adjacency", a)?;
             let n = square(a)?;
+            // scipy's CSR copy and ours each hold row offsets for n agents.
+            limits::check(
+                "a",
+                limits::bytes::<usize>(n.saturating_add(1)).saturating_mul(5),
+            )
+            .map_err(PyCoreError::from)?;
             let format: String = a.getattr("format")?.extract()?;
             match format.as_str() {
                 "csr" | "csc" => check_compressed(a, n, n)?,
