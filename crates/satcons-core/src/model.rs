@@ -169,6 +169,18 @@ impl SingleIntegrator {
         self.kernel.as_ref()
     }
 
+    /// The time discontinuities strictly inside `(t0, t1)`: a schedule's
+    /// segment boundaries, none for a fixed graph.
+    ///
+    /// # Errors
+    /// As [`Schedule::breakpoints`].
+    pub fn breakpoints(&self, t0: f64, t1: f64) -> Result<Vec<f64>> {
+        match &self.topology {
+            Topology::Fixed(_) => Ok(Vec::new()),
+            Topology::Switching(s) => s.breakpoints(t0, t1),
+        }
+    }
+
     /// The weights `p` of the invariant `p . x` (`1` for undirected graphs,
     /// the left null vector for strongly connected directed ones).
     pub fn invariant_weights(&self) -> Option<&[f64]> {
@@ -201,10 +213,17 @@ impl OdeSystem for SingleIntegrator {
         }
     }
 
-    fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
+    fn next_breakpoint(&self, after: f64) -> Option<f64> {
         match &self.topology {
-            Topology::Fixed(_) => Vec::new(),
-            Topology::Switching(s) => s.breakpoints(t0, t1),
+            Topology::Fixed(_) => None,
+            Topology::Switching(s) => s.next_breakpoint(after),
+        }
+    }
+
+    fn breakpoint_gap(&self, t0: f64, t1: f64) -> Option<f64> {
+        match &self.topology {
+            Topology::Fixed(_) => None,
+            Topology::Switching(s) => s.shortest_gap(t0, t1),
         }
     }
 
@@ -419,6 +438,18 @@ impl Model {
         }
     }
 
+    /// The time discontinuities strictly inside `(t0, t1)` (none for a
+    /// double integrator, whose graph is fixed).
+    ///
+    /// # Errors
+    /// As [`Schedule::breakpoints`].
+    pub fn breakpoints(&self, t0: f64, t1: f64) -> Result<Vec<f64>> {
+        match self {
+            Model::Single(m) => m.breakpoints(t0, t1),
+            Model::Double(_) => Ok(Vec::new()),
+        }
+    }
+
     /// The model as an [`OdeSystem`].
     pub fn system(&self) -> &dyn OdeSystem {
         match self {
@@ -463,8 +494,11 @@ impl OdeSystem for Model {
             Model::Double(m) => m.rhs(t, x, dx),
         }
     }
-    fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
-        self.system().breakpoints(t0, t1)
+    fn next_breakpoint(&self, after: f64) -> Option<f64> {
+        self.system().next_breakpoint(after)
+    }
+    fn breakpoint_gap(&self, t0: f64, t1: f64) -> Option<f64> {
+        self.system().breakpoint_gap(t0, t1)
     }
     fn kinks(&self) -> Vec<(usize, f64)> {
         self.system().kinks()

@@ -774,7 +774,7 @@ values = [1.0, 2.0, 3.0]
 n_points = 0
 "#;
         let s = Scenario::parse(src, None).unwrap();
-        assert_eq!(s.model.breakpoints(0.0, 3.0), vec![1.0, 2.0]);
+        assert_eq!(s.model.breakpoints(0.0, 3.0).unwrap(), vec![1.0, 2.0]);
         assert!(s.options.t_eval.is_none());
         let src = r#"
 model = "double"

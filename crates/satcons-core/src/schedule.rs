@@ -1,15 +1,19 @@
 //! Time-varying undirected topologies: a sequence of segments, each with its
 //! own edges and weight laws, optionally repeated with a period.
 //!
-//! Segment boundaries are discontinuities in `t`; [`Schedule::breakpoints`]
-//! lists them so the integrator can stop on each exactly.
+//! Segment boundaries are discontinuities in `t`; the integrator asks for
+//! them one at a time ([`Schedule::next_breakpoint`], computed by arithmetic
+//! in O(log segments)), so that a schedule switching every nanosecond over a
+//! long span costs no memory up front. [`Schedule::breakpoints`] lists those
+//! of a span, within the memory budget.
 //!
 //! ```
 //! use satcons_core::schedule::{Schedule, Segment, WeightLaw};
 //! // The paper's Section 6.2 example (agents 1..4 of the paper are 0..3 here).
 //! let s = Schedule::paper_section_6_2();
 //! assert!(s.is_integrally_connected());
-//! assert_eq!(s.breakpoints(0.0, 20.0), vec![3.0, 6.0, 10.0, 13.0, 16.0]);
+//! assert_eq!(s.breakpoints(0.0, 20.0).unwrap(), vec![3.0, 6.0, 10.0, 13.0, 16.0]);
+//! assert_eq!(s.next_breakpoint(16.0), Some(20.0));
 //! ```
 
 use std::f64::consts::FRAC_PI_2;
@@ -18,6 +22,20 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::graph::Graph;
+use crate::interrupt::Poll;
+use crate::limits;
+
+/// Names a budget refusal for segment `k`'s edge list.
+fn edges_of_segment(e: Error, k: usize) -> Error {
+    match e {
+        Error::MemoryBudget { bytes, budget, .. } => Error::MemoryBudget {
+            what: format!("segments[{k}].edges"),
+            bytes,
+            budget,
+        },
+        e => e,
+    }
+}
 
 /// A weight as a function of time.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -142,7 +160,8 @@ pub struct Segment {
 /// A time-varying undirected topology over `n` agents.
 ///
 /// Time starts at 0 with the first segment. A periodic schedule repeats with
-/// period `sum durations`; a finite one keeps its last segment forever.
+/// period `sum durations`, before 0 as after; a finite one keeps its first
+/// segment before 0 and its last segment forever.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "ScheduleData", into = "ScheduleData")]
 pub struct Schedule {
@@ -203,8 +222,15 @@ impl Schedule {
                 why: "a schedule needs at least one segment".into(),
             });
         }
-        let mut starts = vec![0.0];
-        let mut max_degree = vec![0.0; n];
+        let mut starts = limits::with_capacity("segments", segments.len() + 1)?;
+        starts.push(0.0);
+        let mut max_degree = limits::vec_of("n", n, 0.0)?;
+        // One degree vector for all segments, reset only where a segment
+        // touched it: the cost is O(n + edges), not O(n * segments).
+        let mut deg = limits::vec_of("n", n, 0.0)?;
+        let mut touched: Vec<usize> = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        let mut poll = Poll::new();
         for (k, seg) in segments.iter().enumerate() {
             if !(seg.duration.is_finite() && seg.duration > 0.0) {
                 return Err(Error::BadParameter {
@@ -213,10 +239,24 @@ impl Schedule {
                     why: format!("segment {k} needs a positive finite duration"),
                 });
             }
-            starts.push(starts[k] + seg.duration);
-            let mut seen = std::collections::HashSet::new();
-            let mut deg = vec![0.0; n];
+            let end = starts[k] + seg.duration;
+            if !end.is_finite() {
+                return Err(Error::BadParameter {
+                    name: "duration",
+                    value: seg.duration.to_string(),
+                    why: format!("segment {k} ends at {end}: the schedule's length must be finite"),
+                });
+            }
+            starts.push(end);
+            seen.clear();
+            // The set's and the touched list's sizes follow from the edge
+            // list: estimated (as 2 * 16 bytes and 2 * 8 bytes an edge) first.
+            limits::check("edges", limits::bytes::<[u64; 6]>(seg.edges.len()))
+                .map_err(|e| edges_of_segment(e, k))?;
+            seen.reserve(seg.edges.len());
+            touched.clear();
             for &(i, j, law) in &seg.edges {
+                poll.check("building a schedule")?;
                 if i >= n || j >= n {
                     return Err(Error::EdgeOutOfRange { i, j, n });
                 }
@@ -235,9 +275,14 @@ impl Schedule {
                 let hi = law.bounds().1;
                 deg[i] += hi;
                 deg[j] += hi;
+                touched.push(i);
+                touched.push(j);
             }
-            for (m, d) in max_degree.iter_mut().zip(deg) {
-                *m = f64::max(*m, d);
+            for &i in &touched {
+                max_degree[i] = f64::max(max_degree[i], deg[i]);
+            }
+            for &i in &touched {
+                deg[i] = 0.0;
             }
         }
         Ok(Schedule {
@@ -322,41 +367,99 @@ impl Schedule {
         self.starts[1..=last].partition_point(|&s| s <= tau)
     }
 
-    /// Segment boundaries strictly inside `(t0, t1)`, ascending.
-    pub fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
-        let mut out = Vec::new();
-        if !(t1 > t0) {
-            return out;
+    /// The first segment boundary strictly after `after`, if any: a finite
+    /// schedule switches at the ends of all its segments but the last; a
+    /// periodic one at `k * period + start_j` for every integer `k`.
+    ///
+    /// Computed by arithmetic: `k = floor(after / period)`, then a binary
+    /// search of the segment starts, over at most four periods (`k - 1` to
+    /// `k + 2`: rounding of `k * period` is less than a period). Never
+    /// returns a time `<= after`. Where the next boundary is not
+    /// representable above `after` (the segments are shorter than the spacing
+    /// of floats there), it is the next float, `after.next_up()`: the first
+    /// time at which the switch has happened. `None` for a non-finite `after`.
+    pub fn next_breakpoint(&self, after: f64) -> Option<f64> {
+        if !after.is_finite() {
+            return None;
+        }
+        let m = self.segments.len();
+        if !self.periodic {
+            // Boundaries starts[1..m] (the end of the last segment is no switch).
+            let inner = &self.starts[1..m];
+            let j = inner.partition_point(|&s| s <= after);
+            return inner.get(j).copied();
         }
         let p = self.period();
-        let k0 = if self.periodic {
-            (t0 / p).floor().max(0.0)
+        let k = (after / p).floor();
+        for dk in [-1.0, 0.0, 1.0, 2.0] {
+            let base = (k + dk) * p;
+            // Rounding keeps `base + s` non-decreasing in `s`.
+            let j = self.starts.partition_point(|&s| base + s <= after);
+            if let Some(&s) = self.starts.get(j) {
+                return Some(base + s);
+            }
+        }
+        Some(after.next_up())
+    }
+
+    /// The shortest gap between two consecutive boundaries in `[t0, t1]`,
+    /// when the span holds at least one (for the integrator's check that it
+    /// can step between them). O(segments) for a finite schedule, O(log
+    /// segments) plus one pass over the durations for a periodic one.
+    pub fn shortest_gap(&self, t0: f64, t1: f64) -> Option<f64> {
+        let first = self.next_breakpoint(t0)?;
+        if !(first < t1) {
+            return None;
+        }
+        let m = self.segments.len();
+        if self.periodic {
+            return self.segments.iter().map(|s| s.duration).reduce(f64::min);
+        }
+        // Finite: the segments between the boundaries that lie in the span
+        // (the last one lasts forever).
+        (0..m - 1)
+            .filter(|&k| self.starts[k + 1] >= t0 && self.starts[k] <= t1)
+            .map(|k| self.segments[k].duration)
+            .reduce(f64::min)
+    }
+
+    /// Segment boundaries strictly inside `(t0, t1)`, ascending.
+    ///
+    /// # Errors
+    /// [`Error::MemoryBudget`] naming `t_span` when the list would not fit
+    /// the memory budget (estimated up front: a periodic schedule has about
+    /// `segments * (t1 - t0) / period` of them), [`Error::Interrupted`].
+    pub fn breakpoints(&self, t0: f64, t1: f64) -> Result<Vec<f64>> {
+        let mut out = Vec::new();
+        if !(t1 > t0) || !t0.is_finite() {
+            return Ok(out);
+        }
+        let m = self.segments.len();
+        let estimate = if self.periodic {
+            ((t1 - t0) / self.period() + 2.0) * m as f64
         } else {
-            0.0
+            m as f64
         };
-        let mut k = k0;
-        loop {
-            let base = k * p;
-            if base >= t1 {
-                break;
+        let count = if estimate < usize::MAX as f64 {
+            estimate as usize
+        } else {
+            usize::MAX
+        };
+        limits::check("t_span", limits::bytes::<f64>(count))?;
+        let mut poll = Poll::new();
+        let mut t = t0;
+        // Strictly increasing, so at most as many iterations as floats in
+        // the span, and fewer than the budgeted count but for rounding.
+        while let Some(b) = self.next_breakpoint(t).filter(|&b| b < t1) {
+            poll.check("listing breakpoints")?;
+            if out.len() == out.capacity() {
+                let more = out.len().max(16).min(count.max(16));
+                limits::try_reserve("t_span", &mut out, more)?;
             }
-            for s in &self.starts[..] {
-                let b = base + s;
-                if b > t0 && b < t1 && out.last().is_none_or(|&l: &f64| b > l) {
-                    out.push(b);
-                }
-            }
-            if !self.periodic {
-                break;
-            }
-            k += 1.0;
+            out.push(b);
+            t = b;
         }
-        // A finite schedule's end is no switch if it was the last segment.
-        if !self.periodic {
-            let end = p;
-            out.retain(|&b| b != end);
-        }
-        out
+        Ok(out)
     }
 
     /// `(min, max)` over all active edges of their weight bounds: Assumption
@@ -477,7 +580,7 @@ mod tests {
             edges: vec![(i, j, WeightLaw::Const { a: 1.0 })],
         };
         let s = Schedule::new(3, vec![seg(0, 1), seg(1, 2)], false).unwrap();
-        assert_eq!(s.breakpoints(0.0, 10.0), vec![2.0]);
+        assert_eq!(s.breakpoints(0.0, 10.0).unwrap(), vec![2.0]);
         assert_eq!(s.segment_at(100.0).edges[0].0, 1);
         assert!(!s.is_integrally_connected());
     }

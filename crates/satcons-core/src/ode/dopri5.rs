@@ -23,6 +23,11 @@ const UROUND: f64 = f64::EPSILON;
 const KINK_MIN_THETA: f64 = 1e-6;
 /// Components per block of the error norm's sum.
 const ERR_BLOCK: usize = 256;
+/// Vectors of the state's length a run holds besides its output: the seven
+/// stages, `y1`, `ysti`, `err_part`, `y`, the energy midpoint, two tolerance
+/// vectors, a dense step's coefficients (5), the final state and up to four
+/// for the invariant monitor. Checked against the budget before any is made.
+const WORK_VECTORS: usize = 24;
 
 /// Stage vectors and scratch, allocated once per run.
 struct Work {
@@ -70,15 +75,18 @@ impl Tolerances {
 }
 
 impl Work {
-    fn new(n: usize, opts: &Options) -> Self {
-        Work {
-            k: std::array::from_fn(|_| vec![0.0; n]),
-            y1: vec![0.0; n],
-            ysti: vec![0.0; n],
-            err_part: vec![0.0; n],
+    /// The work vectors, allocated fallibly (their total was checked against
+    /// the budget by [`solve`]).
+    fn new(n: usize, opts: &Options) -> Result<Self> {
+        let v = || crate::limits::vec_of("x0", n, 0.0);
+        Ok(Work {
+            k: [v()?, v()?, v()?, v()?, v()?, v()?, v()?],
+            y1: v()?,
+            ysti: v()?,
+            err_part: v()?,
             tol: Tolerances::new(n, opts),
             sq: vec![0.0; n.min(ERR_BLOCK)],
-        }
+        })
     }
 
     /// Dense-output coefficients of component `i` for the step just taken.
@@ -131,7 +139,44 @@ pub fn solve<S: OdeSystem + ?Sized>(
         });
     }
     opts.validate(n, t0, t1)?;
-    Ok(Run::new(sys, t0, t1, x0, opts).integrate())
+    check_breakpoint_gap(sys, t0, t1)?;
+    let work = crate::limits::bytes::<f64>(n.saturating_mul(WORK_VECTORS));
+    let budget = opts.budget();
+    if work > budget {
+        return Err(Error::MemoryBudget {
+            what: "x0".into(),
+            bytes: work,
+            budget,
+        });
+    }
+    Ok(Run::new(sys, t0, t1, x0, opts)?.integrate())
+}
+
+/// The integrator's time resolution at `t`: the shortest step it takes
+/// there (a step `h` with `0.1 h <= |t| * UROUND` ends the run).
+fn time_resolution(t: f64) -> f64 {
+    10.0 * t.abs() * UROUND
+}
+
+/// Refuses a span whose breakpoints are closer together than the time
+/// resolution: the integrator could not step from one to the next (and at
+/// `t / period >= 2**53` the switching times are no longer representable).
+fn check_breakpoint_gap<S: OdeSystem + ?Sized>(sys: &S, t0: f64, t1: f64) -> Result<()> {
+    let Some(gap) = sys.breakpoint_gap(t0, t1) else {
+        return Ok(());
+    };
+    let far = if t1.abs() > t0.abs() { t1 } else { t0 };
+    let resolution = time_resolution(far);
+    if gap > resolution {
+        return Ok(());
+    }
+    Err(Error::BadParameter {
+        name: "t_span",
+        value: format!("({t0}, {t1})"),
+        why: format!(
+            "the schedule's segments (the shortest lasts {gap:e}) are shorter than the time resolution at t = {far:e} ({resolution:e}): no step could land between its switches; shift the span towards 0"
+        ),
+    })
 }
 
 struct Run<'a, S: OdeSystem + ?Sized> {
@@ -149,7 +194,9 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     dense: Option<DenseOutput>,
     monitor: Option<Monitor>,
     warnings: Vec<String>,
-    breakpoints: Vec<f64>,
+    /// The next breakpoint inside the span, asked of the system each time
+    /// one is passed.
+    next_break: Option<f64>,
     kinks: Vec<(usize, f64)>,
     mid: Vec<f64>,
     budget: usize,
@@ -157,20 +204,17 @@ struct Run<'a, S: OdeSystem + ?Sized> {
 }
 
 impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
-    fn new(sys: &'a S, t0: f64, t1: f64, x0: &[f64], opts: &'a Options) -> Self {
+    fn new(sys: &'a S, t0: f64, t1: f64, x0: &[f64], opts: &'a Options) -> Result<Self> {
         let n = sys.dim();
-        let mut breakpoints = sys.breakpoints(t0, t1);
-        breakpoints.retain(|&b| b > t0 && b < t1);
-        breakpoints.push(t1);
         let monitor = opts
             .check_invariants
             .then(|| Monitor::new(sys, t0, x0, opts.energy_balance));
-        Run {
+        Ok(Run {
             sys,
             opts,
             t1,
             n,
-            w: Work::new(n, opts),
+            w: Work::new(n, opts)?,
             t: t0,
             y: x0.to_vec(),
             stats: Stats::default(),
@@ -180,7 +224,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             dense: opts.dense_output.then(|| DenseOutput::new(n, t0)),
             monitor,
             warnings: Vec::new(),
-            breakpoints,
+            next_break: next_breakpoint(sys, t0, t1),
             kinks: if opts.locate_kinks {
                 sys.kinks()
             } else {
@@ -193,7 +237,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             },
             budget: opts.budget(),
             poll: Poll::new(),
-        }
+        })
     }
 
     fn f(&mut self, t: f64, stage: usize, from_y1: bool) {
@@ -248,6 +292,16 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// every component of `y1` is finite (checked in the same pass: a
     /// separate search costs as much again on small systems).
     fn err_norm(&mut self, h: f64) -> (f64, bool) {
+        let (err, finite) = self.err_norm_plain(h);
+        if err.is_infinite() {
+            return (self.err_norm_scaled(h), finite);
+        }
+        (err, finite)
+    }
+
+    /// [`Self::err_norm`] as a plain sum of squares.
+    #[inline(always)]
+    fn err_norm_plain(&mut self, h: f64) -> (f64, bool) {
         let w = &mut self.w;
         let n = self.n;
         let vecs = [&self.y, &w.y1, &w.err_part, &w.k[6]].map(|v| &v[..n]);
@@ -279,7 +333,23 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         )
     }
 
-    /// Hairer's `hinit`: one extra evaluation (into stage 1's slot).
+    /// [`Self::err_norm`] computed without squaring overflow, for when the
+    /// plain sum of squares is infinite: states of 1e155 and more have
+    /// scaled errors whose squares are not representable though the errors
+    /// themselves are.
+    #[cold]
+    fn err_norm_scaled(&self, h: f64) -> f64 {
+        let (w, y) = (&self.w, &self.y);
+        let r = |i: usize| {
+            let e = h * (w.err_part[i] + E7 * w.k[6][i]);
+            e / w.tol.scale(i, y[i].abs().max(w.y1[i].abs()))
+        };
+        rss(self.n, r) / (self.n as f64).sqrt()
+    }
+
+    /// Hairer's `hinit`: one extra evaluation (into stage 1's slot). Where
+    /// a sum of squares overflows (states of 1e155 and more), the same norms
+    /// are computed scaled (see [`rss`]); otherwise Hairer's expressions.
     fn hinit(&mut self, h_max: f64) -> f64 {
         let (mut dnf, mut dny) = (0.0, 0.0);
         for i in 0..self.n {
@@ -287,10 +357,27 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             dnf += (self.w.k[0][i] / sk).powi(2);
             dny += (self.y[i] / sk).powi(2);
         }
-        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
-            1e-6
+        let (w, y) = (&self.w, &self.y);
+        let scaled = |v: &[f64]| rss(self.n, |i| v[i] / w.tol.scale(i, y[i].abs()));
+        // `sqrt(dnf)`, without overflow.
+        let norm_f = if dnf.is_finite() {
+            dnf.sqrt()
         } else {
-            (dny / dnf).sqrt() * 0.01
+            scaled(&w.k[0])
+        };
+        let mut h = if dnf.is_finite() && dny.is_finite() {
+            if dnf <= 1e-10 || dny <= 1e-10 {
+                1e-6
+            } else {
+                (dny / dnf).sqrt() * 0.01
+            }
+        } else {
+            let norm_y = if dny.is_finite() { dny.sqrt() } else { scaled(y) };
+            if norm_f <= 1e-5 || norm_y <= 1e-5 {
+                1e-6
+            } else {
+                norm_y / norm_f * 0.01
+            }
         };
         h = h.min(h_max);
         for i in 0..self.n {
@@ -302,8 +389,13 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             let sk = self.w.tol.scale(i, self.y[i].abs());
             der2 += ((self.w.k[1][i] - self.w.k[0][i]) / sk).powi(2);
         }
-        let der2 = der2.sqrt() / h;
-        let der12 = der2.abs().max(dnf.sqrt());
+        let der2 = if der2.is_finite() {
+            der2.sqrt() / h
+        } else {
+            let (w, y) = (&self.w, &self.y);
+            rss(self.n, |i| (w.k[1][i] - w.k[0][i]) / w.tol.scale(i, y[i].abs())) / h
+        };
+        let der12 = der2.abs().max(norm_f);
         let h1 = if der12 <= 1e-15 || !der12.is_finite() {
             (h * 1e-3).max(1e-6)
         } else {
@@ -417,7 +509,6 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         let mut facold_beta: f64 = 1e-4f64.powf(BETA);
         let mut reject = false;
         let (mut iasti, mut nonsti) = (0usize, 0usize);
-        let mut bp = 0usize;
         let mut kink_landing = false;
         let expo1 = 0.2 - BETA * 0.75;
         loop {
@@ -433,13 +524,13 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             if 0.1 * h.abs() <= self.t.abs() * UROUND || h < opts.min_step || !(h > 0.0) {
                 return StopReason::StepSizeTooSmall { t: self.t, h };
             }
-            let t_stop = self.breakpoints[bp];
+            let t_stop = self.next_break.unwrap_or(self.t1);
             let mut hits_stop = false;
             if self.t + 1.01 * h >= t_stop {
                 h = t_stop - self.t;
                 hits_stop = true;
             }
-            let is_break = hits_stop && bp + 1 < self.breakpoints.len();
+            let is_break = hits_stop && self.next_break.is_some();
             let t_end = if is_break {
                 t_stop.next_down()
             } else {
@@ -496,7 +587,17 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                     num += (self.w.k[6][i] - self.w.k[5][i]).powi(2);
                     den += (self.w.y1[i] - self.w.ysti[i]).powi(2);
                 }
-                let hlamb = if den > 0.0 {
+                let hlamb = if !(num.is_finite() && den.is_finite()) {
+                    // Squares overflowed: the same ratio of norms, scaled.
+                    let w = &self.w;
+                    let num = rss(n, |i| w.k[6][i] - w.k[5][i]);
+                    let den = rss(n, |i| w.y1[i] - w.ysti[i]);
+                    if den > 0.0 {
+                        h * (num / den)
+                    } else {
+                        0.0
+                    }
+                } else if den > 0.0 {
                     h * (num / den).sqrt()
                 } else {
                     0.0
@@ -539,7 +640,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 self.sys.rhs(self.t, &self.y, &mut self.w.k[0]);
                 self.stats.nfev += 1;
                 self.stats.nbreakpoints += 1;
-                bp += 1;
+                self.next_break = next_breakpoint(self.sys, self.t, self.t1);
             }
             if let Some(m) = self.monitor.as_mut() {
                 let mid = if opts.energy_balance {
@@ -722,6 +823,35 @@ fn combine_loop<const S: usize>(dst: &mut [f64], y: &[f64], h: f64, terms: [(f64
         }
         dst[i] = y[i] + h * acc;
     }
+}
+
+/// The system's next breakpoint after `after`, if it lies before `t1`;
+/// answers not after `after` (or NaN) are ignored, so that the run advances.
+fn next_breakpoint<S: OdeSystem + ?Sized>(sys: &S, after: f64, t1: f64) -> Option<f64> {
+    sys.next_breakpoint(after).filter(|&b| b > after && b < t1)
+}
+
+/// `sqrt(sum_i v(i)^2)` without overflow or underflow of the squares:
+/// scaled by the largest `|v(i)|` first. Infinite when a term is; NaN when
+/// a term is NaN. Two passes; used only where the plain sum overflowed.
+fn rss(n: usize, v: impl Fn(usize) -> f64) -> f64 {
+    let mut big: f64 = 0.0;
+    for i in 0..n {
+        let a = v(i).abs();
+        if a.is_nan() {
+            return f64::NAN;
+        }
+        big = big.max(a);
+    }
+    if big == 0.0 || big.is_infinite() {
+        return big;
+    }
+    let mut sum = 0.0;
+    for i in 0..n {
+        let r = v(i) / big;
+        sum += r * r;
+    }
+    big * sum.sqrt()
 }
 
 fn inf_norm(v: &[f64]) -> f64 {

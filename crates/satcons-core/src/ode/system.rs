@@ -49,12 +49,21 @@ pub trait OdeSystem: Sync {
     /// not allocate: it is called six times per step.
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]);
 
-    /// Times in `(t0, t1)` where `f` is discontinuous in `t`, ascending; the
-    /// integrator lands on each exactly. At a breakpoint `f` is taken to be
+    /// The first time strictly after `after` where `f` is discontinuous in
+    /// `t`, if any; the integrator lands on each exactly, asking for the next
+    /// one when it passes one (so a system may have as many as it likes: none
+    /// is listed up front). At a breakpoint `f` is taken to be
     /// right-continuous: a step ending there evaluates its last stages just
-    /// before it.
-    fn breakpoints(&self, _t0: f64, _t1: f64) -> Vec<f64> {
-        Vec::new()
+    /// before it. An answer that is not after `after` is ignored.
+    fn next_breakpoint(&self, _after: f64) -> Option<f64> {
+        None
+    }
+
+    /// The shortest gap between consecutive breakpoints in `[t0, t1]`, when
+    /// there are any there. The integrator refuses a span where this is
+    /// below its time resolution (it could not step from one to the next).
+    fn breakpoint_gap(&self, _t0: f64, _t1: f64) -> Option<f64> {
+        None
     }
 
     /// Kinks of `f` in the state: `(component, value)` pairs such that `f` is

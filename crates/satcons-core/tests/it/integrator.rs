@@ -246,7 +246,7 @@ fn paper_schedule_boundaries_are_hit_and_match_a_reference() {
         let m = SingleIntegrator::switching(s.clone(), sat).unwrap();
         let x0 = [6.0, -3.0, 4.0, -2.0]; // mean 1.25
         let sol = solve(&m, (0.0, t1), &x0, &tol(1e-10, 1e-12)).unwrap();
-        let bps = m.breakpoints(0.0, t1);
+        let bps = m.breakpoints(0.0, t1).unwrap();
         assert_eq!(bps.len(), 11);
         for b in &bps {
             assert!(sol.t.contains(b), "boundary {b} not in the step sequence");
