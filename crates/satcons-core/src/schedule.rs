@@ -373,7 +373,9 @@ impl Schedule {
     ///
     /// Computed by arithmetic: `k = floor(after / period)`, then a binary
     /// search of the segment starts, over at most four periods (`k - 1` to
-    /// `k + 2`: rounding of `k * period` is less than a period). Never
+    /// `k + 2`: rounding of `k * period` is less than a period); the answers
+    /// form one fixed grid of floats, so consecutive calls never produce two
+    /// spellings of one switch. Never
     /// returns a time `<= after`. Where the next boundary is not
     /// representable above `after` (the segments are shorter than the spacing
     /// of floats there), it is the next float, `after.next_up()`: the first
@@ -391,11 +393,15 @@ impl Schedule {
         }
         let p = self.period();
         let k = (after / p).floor();
+        // Each switch has one spelling, `k * p + starts[j]` with `j < m`, so
+        // that the value landed on and the next one asked for come from the
+        // same grid (`(k - 1) * p + p` may round apart from `k * p`).
+        let starts = &self.starts[..m];
         for dk in [-1.0, 0.0, 1.0, 2.0] {
             let base = (k + dk) * p;
             // Rounding keeps `base + s` non-decreasing in `s`.
-            let j = self.starts.partition_point(|&s| base + s <= after);
-            if let Some(&s) = self.starts.get(j) {
+            let j = starts.partition_point(|&s| base + s <= after);
+            if let Some(&s) = starts.get(j) {
                 return Some(base + s);
             }
         }
@@ -583,5 +589,103 @@ mod tests {
         assert_eq!(s.breakpoints(0.0, 10.0).unwrap(), vec![2.0]);
         assert_eq!(s.segment_at(100.0).edges[0].0, 1);
         assert!(!s.is_integrally_connected());
+    }
+
+    fn blinking(d: f64) -> Schedule {
+        let on = Segment {
+            duration: d,
+            edges: vec![(0, 1, WeightLaw::Const { a: 1.0 })],
+        };
+        let off = Segment {
+            duration: d,
+            edges: vec![],
+        };
+        Schedule::new(2, vec![on, off], true).unwrap()
+    }
+
+    #[test]
+    fn next_breakpoint_is_arithmetic_and_always_advances() {
+        let s = Schedule::paper_section_6_2();
+        assert_eq!(s.next_breakpoint(0.0), Some(3.0));
+        assert_eq!(s.next_breakpoint(9.5), Some(10.0));
+        assert_eq!(s.next_breakpoint(10.0), Some(13.0));
+        assert_eq!(s.next_breakpoint(1e6 + 7.0), Some(1e6 + 10.0));
+        // Periodic before 0 as after (as segment_at is).
+        assert_eq!(s.next_breakpoint(-5.0), Some(-4.0));
+        assert_eq!(s.next_breakpoint(f64::NAN), None);
+        // At 1e17 the period is below the spacing of floats (16): the next
+        // switch is the next float, never `after` itself.
+        for t in [1e17, 1e300, -1e300, 2f64.powi(53) * 10.0] {
+            let b = s.next_breakpoint(t).unwrap();
+            assert!(b > t, "{b} after {t}");
+        }
+        // A nanosecond period over a long span: consecutive answers advance
+        // by one segment each, whatever the rounding of k * period.
+        let s = blinking(5e-10);
+        let mut t = 1e3;
+        for _ in 0..10_000 {
+            let b = s.next_breakpoint(t).unwrap();
+            assert!(b > t && b - t < 1e-9, "{b} after {t}");
+            t = b;
+        }
+        // A finite schedule stops switching after its last boundary.
+        let seg = |d| Segment {
+            duration: d,
+            edges: vec![(0, 1, WeightLaw::Const { a: 1.0 })],
+        };
+        let f = Schedule::new(2, vec![seg(2.0), seg(3.0), seg(1.0)], false).unwrap();
+        assert_eq!(f.next_breakpoint(-1e300), Some(2.0));
+        assert_eq!(f.next_breakpoint(2.0), Some(5.0));
+        assert_eq!(f.next_breakpoint(5.0), None);
+    }
+
+    #[test]
+    fn breakpoint_lists_are_held_to_the_budget() {
+        let s = blinking(5e-10);
+        // 2e12 of them: refused up front, naming the span.
+        let e = s.breakpoints(0.0, 1e3).unwrap_err();
+        assert!(
+            matches!(&e, Error::MemoryBudget { what, .. } if what == "t_span"),
+            "{e}"
+        );
+        assert_eq!(s.breakpoints(0.0, 1e-8).unwrap().len(), 19);
+        assert_eq!(s.shortest_gap(0.0, 1.0), Some(5e-10));
+        assert_eq!(Schedule::paper_section_6_2().shortest_gap(0.0, 2.0), None);
+    }
+
+    #[test]
+    fn sizes_are_checked_before_allocating() {
+        let seg = Segment {
+            duration: 1.0,
+            edges: vec![],
+        };
+        let e = Schedule::new(usize::MAX / 2, vec![seg], true).unwrap_err();
+        assert!(
+            matches!(&e, Error::MemoryBudget { what, .. } if what == "n"),
+            "{e}"
+        );
+        let long = Segment {
+            duration: 1e308,
+            edges: vec![],
+        };
+        let e = Schedule::new(1, vec![long.clone(), long], true).unwrap_err();
+        assert!(e.to_string().contains("finite"), "{e}");
+    }
+
+    #[test]
+    fn degree_bounds_reset_between_segments() {
+        let c = |a| WeightLaw::Const { a };
+        let segs = vec![
+            Segment {
+                duration: 1.0,
+                edges: vec![(0, 1, c(2.0)), (1, 2, c(1.0))],
+            },
+            Segment {
+                duration: 1.0,
+                edges: vec![(0, 2, c(5.0))],
+            },
+        ];
+        let s = Schedule::new(4, segs, true).unwrap();
+        assert_eq!(s.max_degree(), &[5.0, 3.0, 5.0, 0.0]);
     }
 }

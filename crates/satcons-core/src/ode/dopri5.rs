@@ -372,7 +372,11 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 (dny / dnf).sqrt() * 0.01
             }
         } else {
-            let norm_y = if dny.is_finite() { dny.sqrt() } else { scaled(y) };
+            let norm_y = if dny.is_finite() {
+                dny.sqrt()
+            } else {
+                scaled(y)
+            };
             if norm_f <= 1e-5 || norm_y <= 1e-5 {
                 1e-6
             } else {
@@ -393,7 +397,9 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             der2.sqrt() / h
         } else {
             let (w, y) = (&self.w, &self.y);
-            rss(self.n, |i| (w.k[1][i] - w.k[0][i]) / w.tol.scale(i, y[i].abs())) / h
+            rss(self.n, |i| {
+                (w.k[1][i] - w.k[0][i]) / w.tol.scale(i, y[i].abs())
+            }) / h
         };
         let der12 = der2.abs().max(norm_f);
         let h1 = if der12 <= 1e-15 || !der12.is_finite() {

@@ -435,3 +435,133 @@ fn invariant_drift_is_relative_to_the_largest_scale_seen() {
     );
     assert!(*rel < 1e-14, "{rel}");
 }
+
+/// A periodic schedule on two agents: segments of `d` with the edge on, off.
+fn blinking(d: f64) -> SingleIntegrator {
+    use satcons_core::schedule::{Segment, WeightLaw};
+    let on = Segment {
+        duration: d,
+        edges: vec![(0, 1, WeightLaw::Const { a: 1.0 })],
+    };
+    let off = Segment {
+        duration: d,
+        edges: vec![],
+    };
+    let s = Schedule::new(2, vec![on, off], true).unwrap();
+    SingleIntegrator::switching(s, Saturation::symmetric(1.0).unwrap()).unwrap()
+}
+
+#[test]
+fn a_schedule_switching_every_nanosecond_costs_no_memory_up_front() {
+    // 2e12 breakpoints in the span: listing them first needed 16 TB.
+    let m = blinking(5e-10);
+    let opts = Options {
+        max_steps: 2000,
+        ..Options::default()
+    };
+    let sol = solve(&m, (0.0, 1e3), &[1.0, -1.0], &opts).unwrap();
+    assert!(
+        matches!(sol.status, StopReason::MaxSteps { .. }),
+        "{:?}",
+        sol.status
+    );
+    // Every step but the first ended on a boundary, in order.
+    assert!(sol.stats.nbreakpoints >= 1990, "{:?}", sol.stats);
+    assert!(sol.t.windows(2).all(|w| w[1] > w[0]));
+    assert!((sol.t_final - 1e-9 * sol.stats.nbreakpoints as f64 / 2.0).abs() < 1e-9);
+}
+
+#[test]
+fn spans_beyond_the_schedules_time_resolution_are_refused() {
+    // At t = 1e17, t / period = 1e16: the old listing looped forever.
+    let m = SingleIntegrator::switching(
+        Schedule::paper_section_6_2(),
+        Saturation::symmetric(1.0).unwrap(),
+    )
+    .unwrap();
+    let x0 = [6.0, -3.0, 4.0, -2.0];
+    let e = solve(&m, (1e17, 1e17 + 100.0), &x0, &Options::default()).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("t_span") && msg.contains("time resolution"),
+        "{msg}"
+    );
+    // Where the segments are long enough, large times run.
+    let sol = solve(&m, (1e6, 1e6 + 40.0), &x0, &Options::default()).unwrap();
+    assert!(sol.success(), "{:?}", sol.status);
+    assert_eq!(sol.stats.nbreakpoints, 11);
+    assert!(solve(&m, (1e12, 1e12 + 40.0), &x0, &Options::default()).is_ok());
+    // A fixed graph has no breakpoints: nothing to refuse (the run ends on
+    // its own step-size floor, 22 at t = 1e17).
+    let g = SingleIntegrator::fixed(Graph::path(4).unwrap(), Saturation::symmetric(1.0).unwrap())
+        .unwrap();
+    assert!(solve(&g, (1e17, 1e17 + 1e4), &x0, &Options::default()).is_ok());
+}
+
+#[test]
+fn huge_velocities_are_integrated() {
+    // x' = v, v' = (x_j - x_i) + (sigma(v_j) - sigma(v_i)) with v ~ 1e150:
+    // the squares in hinit's norms overflowed and the first step was 0.
+    let m = DoubleIntegrator::new(Graph::path(3).unwrap(), Saturation::symmetric(1.0).unwrap())
+        .unwrap();
+    let x0 = [0.0, 1.0, -1.0, 1e150, -2e150, 1e150];
+    let sol = solve(&m, (0.0, 1.0), &x0, &tol(1e-8, 1e-10)).unwrap();
+    assert!(sol.success(), "{:?}", sol.status);
+    // sum v is invariant, and stays 0 to round-off of the 1e150 terms.
+    let v: f64 = sol.last()[3..].iter().sum();
+    assert!(v.abs() < 1e-10 * 4e150, "{v:e}");
+    // The same system scaled down by 1e150 (saturation level 1e-150).
+    let small: Vec<f64> = x0.iter().map(|v| v / 1e150).collect();
+    let m_lin = DoubleIntegrator::new(
+        Graph::path(3).unwrap(),
+        Saturation::symmetric(1e-150).unwrap(),
+    )
+    .unwrap();
+    let reference = solve(&m_lin, (0.0, 1.0), &small, &tol(1e-12, 1e-14)).unwrap();
+    for (a, b) in sol.last().iter().zip(reference.last()) {
+        assert!(
+            (a / 1e150 - b).abs() < 1e-6 * (1.0 + b.abs()),
+            "{a:e} vs {b:e}"
+        );
+    }
+}
+
+#[test]
+fn work_vectors_are_checked_against_the_budget() {
+    let g = Graph::path(100_000).unwrap();
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let opts = Options {
+        memory_budget: Some(1 << 20),
+        ..Options::default()
+    };
+    let e = solve(&m, (0.0, 1.0), &vec![0.5; 100_000], &opts).unwrap_err();
+    assert!(
+        matches!(&e, satcons_core::Error::MemoryBudget { what, .. } if what == "x0"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_system_whose_breakpoints_do_not_advance_still_finishes() {
+    // next_breakpoint answering `after` itself (or NaN) is ignored.
+    struct Stuck(f64);
+    impl OdeSystem for Stuck {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = -x[0];
+        }
+        fn next_breakpoint(&self, after: f64) -> Option<f64> {
+            Some(if self.0.is_nan() { f64::NAN } else { after })
+        }
+    }
+    for s in [Stuck(0.0), Stuck(f64::NAN)] {
+        let sol = solve(&s, (0.0, 1.0), &[1.0], &Options::default()).unwrap();
+        assert!(
+            sol.success() && sol.stats.nbreakpoints == 0,
+            "{:?}",
+            sol.status
+        );
+    }
+}
