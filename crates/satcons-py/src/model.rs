@@ -5,11 +5,12 @@ use pyo3::prelude::*;
 use satcons_core::model::{DoubleIntegrator, Model, SingleIntegrator, Topology};
 use satcons_core::ode::OdeSystem;
 
-use crate::convert::{from_json, reduce_json, state_for, Reduce};
+use crate::convert::{from_json, reduce_json, state_for, type_name, Reduce};
 use crate::error::{satcons_err, PyCoreError};
 use crate::graph::PyGraph;
+use crate::interrupt::interruptible;
 use crate::saturation::{saturation_of, saturation_to_py};
-use crate::schedule::PySchedule;
+use crate::schedule::{real, PySchedule};
 
 fn rhs_of<'py>(
     py: Python<'py>,
@@ -51,14 +52,18 @@ macro_rules! model_common {
             ) -> PyResult<Bound<'py, PyArray1<f64>>> {
                 rhs_of(py, &self.inner, t, &x)
             }
-            /// Segment boundaries strictly inside ``(t0, t1)``.
+            /// Segment boundaries strictly inside ``(t0, t1)`` (held to the
+            /// memory budget, interruptible).
             fn breakpoints<'py>(
                 &self,
                 py: Python<'py>,
-                t0: f64,
-                t1: f64,
-            ) -> Bound<'py, PyArray1<f64>> {
-                PyArray1::from_vec(py, self.inner.breakpoints(t0, t1))
+                t0: &Bound<'py, PyAny>,
+                t1: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                let (t0, t1) = (real("t0", t0)?, real("t1", t1)?);
+                let b = interruptible(py, || self.inner.breakpoints(t0, t1))
+                    .map_err(PyCoreError::from)?;
+                Ok(PyArray1::from_vec(py, b))
             }
             fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {
                 reduce_json(py, $name, &self.inner)
@@ -88,8 +93,8 @@ impl PySingle {
             Topology::Switching(s.get().inner.clone())
         } else {
             return Err(satcons_err(format!(
-                "the topology must be sc.Graph or sc.Schedule, got {}",
-                topology.get_type().name()?
+                "topology must be sc.Graph or sc.Schedule, got {}",
+                type_name(topology)
             )));
         };
         let m = SingleIntegrator::new(top, sat).map_err(PyCoreError::from)?;
@@ -142,9 +147,20 @@ pub struct PyDouble {
 #[pymethods]
 impl PyDouble {
     #[new]
-    fn new(graph: PyRef<'_, PyGraph>, saturation: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn new(graph: &Bound<'_, PyAny>, saturation: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let Ok(graph) = graph.cast::<PyGraph>() else {
+            let why = if graph.cast::<PySchedule>().is_ok() {
+                ": double integrators run on a fixed graph (schedules need sc.SingleIntegrator)"
+            } else {
+                ""
+            };
+            return Err(satcons_err(format!(
+                "graph must be sc.Graph, got {}{why}",
+                type_name(graph)
+            )));
+        };
         let sat = saturation_of(saturation)?;
-        let m = DoubleIntegrator::new(graph.inner.clone(), sat).map_err(PyCoreError::from)?;
+        let m = DoubleIntegrator::new(graph.get().inner.clone(), sat).map_err(PyCoreError::from)?;
         Ok(PyDouble { inner: m.into() })
     }
 

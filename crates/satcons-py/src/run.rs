@@ -8,6 +8,8 @@ use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use satcons_core::batch::{run_batch_with, spread, BatchOptions};
+use satcons_core::interrupt::Poll;
+use satcons_core::limits;
 use satcons_core::model::Model;
 use satcons_core::ode::{solve, DenseOutput, OdeSystem, Options, StopReason};
 use satcons_core::scenario::Scenario;
@@ -29,6 +31,10 @@ pub struct PyDense {
 #[pymethods]
 impl PyDense {
     /// The state at ``t`` (shape ``(dim,)``) or at each of ``t`` (``(dim, len(t))``).
+    ///
+    /// The output (``8 * dim * len(t)`` bytes) is checked against the memory
+    /// budget first, naming ``t``; many times are evaluated without the GIL
+    /// and stop on Ctrl-C.
     fn __call__<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let dim = self.inner.dim();
         if let Ok(t) = t.extract::<f64>() {
@@ -36,16 +42,33 @@ impl PyDense {
             return Ok(PyArray1::from_vec(py, v).into_any());
         }
         let np = py.import("numpy")?;
-        let ts: PyReadonlyArray1<'_, f64> = np
-            .call_method1("ascontiguousarray", (t, "float64"))?
-            .extract()?;
-        let ts = vec1("t", &ts)?;
-        let mut out = vec![0.0; ts.len() * dim];
-        for (k, &tk) in ts.iter().enumerate() {
-            self.inner
-                .interpolate_into(tk, &mut out[k * dim..(k + 1) * dim])
-                .map_err(PyCoreError::from)?;
+        let bad = |_| {
+            satcons_err(format!(
+                "t must be a real number or a 1-D array of real numbers, got {}",
+                crate::convert::type_name(t)
+            ))
+        };
+        if np.call_method1("iscomplexobj", (t,))?.is_truthy()? {
+            return Err(bad(()));
         }
+        let ts: PyReadonlyArray1<'_, f64> = np
+            .call_method1("ascontiguousarray", (t, "float64"))
+            .map_err(|_| bad(()))?
+            .extract()
+            .map_err(|_| bad(()))?;
+        let ts = ts.as_slice().map_err(|_| bad(()))?;
+        let cells = ts.len().saturating_mul(dim);
+        let dense = &self.inner;
+        let out = interruptible(py, || -> satcons_core::Result<Vec<f64>> {
+            let mut out = limits::vec_of("t", cells, 0.0)?;
+            let mut poll = Poll::new();
+            for (k, &tk) in ts.iter().enumerate() {
+                poll.check("dense output")?;
+                dense.interpolate_into(tk, &mut out[k * dim..(k + 1) * dim])?;
+            }
+            Ok(out)
+        })
+        .map_err(PyCoreError::from)?;
         array2(py, out, ts.len(), dim)?.getattr("T")
     }
 
@@ -71,14 +94,24 @@ type Reduced<'py> = (
     (usize, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>),
 );
 
-/// Rebuilds a pickled `DenseSolution`.
+/// Rebuilds a pickled `DenseSolution`, through the same checks as any
+/// (sizes with checked arithmetic, times in order, copies within the budget).
 #[pyfunction]
 pub fn _dense_from_parts(
-    dim: usize,
+    dim: &Bound<'_, PyAny>,
     t: PyReadonlyArray1<'_, f64>,
     coeffs: PyReadonlyArray1<'_, f64>,
 ) -> PyResult<PyDense> {
-    let inner = DenseOutput::from_parts(dim, vec1("t", &t)?, vec1("coeffs", &coeffs)?)
+    let dim = crate::convert::count("dim", dim)?;
+    let copy = |name: &str, a: &PyReadonlyArray1<'_, f64>| -> PyResult<Vec<f64>> {
+        let s = a
+            .as_slice()
+            .map_err(|_| satcons_err(format!("{name} must be a contiguous 1-D float64 array")))?;
+        let mut v = limits::with_capacity(name, s.len()).map_err(PyCoreError::from)?;
+        v.extend_from_slice(s);
+        Ok(v)
+    };
+    let inner = DenseOutput::from_parts(dim, copy("t", &t)?, copy("coeffs", &coeffs)?)
         .map_err(PyCoreError::from)?;
     Ok(PyDense { inner })
 }

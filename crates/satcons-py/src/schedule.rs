@@ -2,10 +2,36 @@
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
+use satcons_core::limits;
 use satcons_core::schedule::{Schedule, Segment, WeightLaw};
 
-use crate::convert::{from_json, reduce_json, Reduce};
-use crate::error::{satcons_err, CoreResult};
+use crate::convert::{count, flag, from_json, reduce_json, type_name, Reduce};
+use crate::error::{satcons_err, PyCoreError};
+use crate::interrupt::interruptible;
+
+/// Python objects handled between two looks at pending signals, in loops
+/// that hold the GIL.
+const SIGNAL_EVERY: usize = 1 << 14;
+
+/// A real-number argument (a Python or numpy float or integer; not a bool,
+/// a string or a complex number), as a `SatconsError` naming `name`
+/// otherwise.
+pub(crate) fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let ty = type_name(v);
+    let refused = v.is_instance_of::<pyo3::types::PyBool>()
+        || ty.starts_with("bool")
+        || ty.contains("complex")
+        || v.is_instance_of::<pyo3::types::PyString>()
+        || v.is_instance_of::<pyo3::types::PyBytes>();
+    if !refused {
+        if let Ok(x) = v.extract::<f64>() {
+            return Ok(x);
+        }
+    }
+    Err(satcons_err(format!(
+        "{name} must be a real number, got {ty} ({v})"
+    )))
+}
 
 /// A constant weight ``a``.
 ///
@@ -20,11 +46,11 @@ pub struct PyConst {
 #[pymethods]
 impl PyConst {
     #[new]
-    fn new(a: f64) -> Self {
-        PyConst { a }
+    fn new(a: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Ok(PyConst { a: real("a", a)? })
     }
-    fn __call__(&self, t: f64) -> f64 {
-        WeightLaw::Const { a: self.a }.at(t)
+    fn __call__(&self, t: &Bound<'_, PyAny>) -> PyResult<f64> {
+        Ok(WeightLaw::Const { a: self.a }.at(real("t", t)?))
     }
     fn __repr__(&self) -> String {
         format!("Const({})", self.a)
@@ -64,17 +90,22 @@ impl PySine {
 #[pymethods]
 impl PySine {
     #[new]
-    #[pyo3(signature = (offset, amplitude, omega = 1.0, phase = 0.0))]
-    fn new(offset: f64, amplitude: f64, omega: f64, phase: f64) -> Self {
-        PySine {
-            offset,
-            amplitude,
-            omega,
-            phase,
-        }
+    #[pyo3(signature = (offset, amplitude, omega = None, phase = None))]
+    fn new(
+        offset: &Bound<'_, PyAny>,
+        amplitude: &Bound<'_, PyAny>,
+        omega: Option<&Bound<'_, PyAny>>,
+        phase: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        Ok(PySine {
+            offset: real("offset", offset)?,
+            amplitude: real("amplitude", amplitude)?,
+            omega: omega.map_or(Ok(1.0), |v| real("omega", v))?,
+            phase: phase.map_or(Ok(0.0), |v| real("phase", v))?,
+        })
     }
-    fn __call__(&self, t: f64) -> f64 {
-        self.law().at(t)
+    fn __call__(&self, t: &Bound<'_, PyAny>) -> PyResult<f64> {
+        Ok(self.law().at(real("t", t)?))
     }
     fn __repr__(&self) -> String {
         format!(
@@ -87,19 +118,35 @@ impl PySine {
     }
 }
 
-fn law_of(obj: &Bound<'_, PyAny>) -> PyResult<WeightLaw> {
+/// The weight of edge `k`.
+fn law_of(k: usize, obj: &Bound<'_, PyAny>) -> PyResult<WeightLaw> {
     if let Ok(c) = obj.cast::<PyConst>() {
         return Ok(WeightLaw::Const { a: c.get().a });
     }
     if let Ok(s) = obj.cast::<PySine>() {
         return Ok(s.get().law());
     }
-    if let Ok(a) = obj.extract::<f64>() {
-        return Ok(WeightLaw::Const { a });
-    }
-    Err(satcons_err(format!(
-        "a weight must be a number, sc.Const or sc.Sine, got {obj}"
-    )))
+    real("w", obj).map(|a| WeightLaw::Const { a }).map_err(|_| {
+        satcons_err(format!(
+            "edges[{k}]: a weight must be a real number, sc.Const or sc.Sine, got {} ({obj})",
+            type_name(obj)
+        ))
+    })
+}
+
+/// One edge `(i, j, weight)`, the `k`-th of a segment.
+fn edge_of(k: usize, e: &Bound<'_, PyAny>) -> PyResult<(usize, usize, WeightLaw)> {
+    let bad = || {
+        satcons_err(format!(
+            "edges[{k}] must be (i, j, weight) with agent indices i, j >= 0, got {} ({e})",
+            type_name(e)
+        ))
+    };
+    let (i, j, w): (Bound<'_, PyAny>, Bound<'_, PyAny>, Bound<'_, PyAny>) =
+        e.extract().map_err(|_| bad())?;
+    let i = count("i", &i).map_err(|_| bad())?;
+    let j = count("j", &j).map_err(|_| bad())?;
+    Ok((i, j, law_of(k, &w)?))
 }
 
 fn law_to_py(py: Python<'_>, law: WeightLaw) -> PyResult<Py<PyAny>> {
@@ -135,15 +182,36 @@ pub struct PySegment {
 
 #[pymethods]
 impl PySegment {
+    /// The edge list is held to the memory budget (estimated from its
+    /// length when it has one, and checked as it grows otherwise); Ctrl-C
+    /// is looked at every few thousand edges.
     #[new]
-    fn new(duration: f64, edges: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let mut out = Vec::new();
-        for (k, e) in edges.try_iter()?.enumerate() {
-            let e = e?;
-            let (i, j, w): (usize, usize, Bound<'_, PyAny>) = e
-                .extract()
-                .map_err(|_| satcons_err(format!("edges[{k}] must be (i, j, weight), got {e}")))?;
-            out.push((i, j, law_of(&w)?));
+    fn new(
+        py: Python<'_>,
+        duration: &Bound<'_, PyAny>,
+        edges: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let duration = real("duration", duration)?;
+        let iter = edges.try_iter().map_err(|_| {
+            satcons_err(format!(
+                "edges must be a sequence of (i, j, weight), got {}",
+                type_name(edges)
+            ))
+        })?;
+        let mut out: Vec<(usize, usize, WeightLaw)> = Vec::new();
+        if let Ok(len) = edges.len() {
+            limits::try_reserve("edges", &mut out, len).map_err(PyCoreError::from)?;
+        }
+        for (k, e) in iter.enumerate() {
+            if k % SIGNAL_EVERY == SIGNAL_EVERY - 1 {
+                py.check_signals()?;
+            }
+            let e = edge_of(k, &e?)?;
+            if out.len() == out.capacity() {
+                let more = out.len().max(16);
+                limits::try_reserve("edges", &mut out, more).map_err(PyCoreError::from)?;
+            }
+            out.push(e);
         }
         Ok(PySegment {
             inner: Segment {
@@ -195,13 +263,50 @@ pub struct PySchedule {
 
 #[pymethods]
 impl PySchedule {
+    /// Each segment must be an `sc.Segment`; their copies are held to the
+    /// memory budget ("segments") before any is made.
     #[new]
-    #[pyo3(signature = (n, segments, period = false))]
-    fn new(n: usize, segments: Vec<PyRef<'_, PySegment>>, period: bool) -> CoreResult<Self> {
-        let segs = segments.iter().map(|s| s.inner.clone()).collect();
-        Ok(PySchedule {
-            inner: Schedule::new(n, segs, period)?,
-        })
+    #[pyo3(signature = (n, segments, period = None))]
+    fn new(
+        py: Python<'_>,
+        n: &Bound<'_, PyAny>,
+        segments: &Bound<'_, PyAny>,
+        period: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let n = count("n", n)?;
+        let period = period.map_or(Ok(false), |p| flag("period", p))?;
+        let iter = segments.try_iter().map_err(|_| {
+            satcons_err(format!(
+                "segments must be a sequence of sc.Segment, got {}",
+                type_name(segments)
+            ))
+        })?;
+        let mut refs: Vec<Bound<'_, PySegment>> = Vec::new();
+        let mut bytes = 0usize;
+        for (k, seg) in iter.enumerate() {
+            if k % SIGNAL_EVERY == SIGNAL_EVERY - 1 {
+                py.check_signals()?;
+            }
+            let seg = seg?;
+            let seg = seg.cast_into::<PySegment>().map_err(|e| {
+                let got = e.into_inner();
+                satcons_err(format!(
+                    "segments[{k}] must be a Segment, got {}",
+                    type_name(&got)
+                ))
+            })?;
+            let edges = seg.get().inner.edges.len();
+            bytes = bytes
+                .saturating_add(std::mem::size_of::<Segment>())
+                .saturating_add(limits::bytes::<(usize, usize, WeightLaw)>(edges));
+            limits::check("segments", bytes).map_err(PyCoreError::from)?;
+            refs.push(seg);
+        }
+        let mut segs = limits::with_capacity("segments", refs.len()).map_err(PyCoreError::from)?;
+        segs.extend(refs.iter().map(|s| s.get().inner.clone()));
+        let inner =
+            interruptible(py, || Schedule::new(n, segs, period)).map_err(PyCoreError::from)?;
+        Ok(PySchedule { inner })
     }
 
     /// The paper's Section 6.2 schedule.
@@ -240,9 +345,17 @@ impl PySchedule {
             .collect()
     }
 
-    /// Segment boundaries strictly inside ``(t0, t1)``.
-    fn breakpoints<'py>(&self, py: Python<'py>, t0: f64, t1: f64) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.inner.breakpoints(t0, t1))
+    /// Segment boundaries strictly inside ``(t0, t1)`` (held to the memory
+    /// budget, interruptible).
+    fn breakpoints<'py>(
+        &self,
+        py: Python<'py>,
+        t0: &Bound<'py, PyAny>,
+        t1: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (t0, t1) = (real("t0", t0)?, real("t1", t1)?);
+        let b = interruptible(py, || self.inner.breakpoints(t0, t1)).map_err(PyCoreError::from)?;
+        Ok(PyArray1::from_vec(py, b))
     }
 
     /// Integral connectivity (the paper's Def. 2.3).
@@ -256,13 +369,15 @@ impl PySchedule {
     }
 
     /// The edges ``(i, j, weight)`` active at time ``t``.
-    fn active_edges(&self, t: f64) -> Vec<(usize, usize, f64)> {
-        self.inner
+    fn active_edges(&self, t: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, f64)>> {
+        let t = real("t", t)?;
+        Ok(self
+            .inner
             .segment_at(t)
             .edges
             .iter()
             .map(|&(i, j, l)| (i, j, l.at(t)))
-            .collect()
+            .collect())
     }
 
     fn __repr__(&self) -> String {
