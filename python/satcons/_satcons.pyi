@@ -77,7 +77,9 @@ class Const:
 
 @final
 class Sine:
-    def __new__(cls, offset: float, amplitude: float, omega: float = 1.0, phase: float = 0.0) -> Sine: ...
+    def __new__(
+        cls, offset: float, amplitude: float, omega: Optional[float] = None, phase: Optional[float] = None
+    ) -> Sine: ...
     @property
     def offset(self) -> float: ...
     @property
@@ -100,7 +102,7 @@ class Segment:
 
 @final
 class Schedule:
-    def __new__(cls, n: int, segments: Sequence[Segment], period: bool = False) -> Schedule: ...
+    def __new__(cls, n: int, segments: Sequence[Segment], period: Optional[bool] = None) -> Schedule: ...
     @staticmethod
     def paper_section_6_2() -> Schedule: ...
     @property

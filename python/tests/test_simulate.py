@@ -1,8 +1,10 @@
 import pickle
+import signal
 import threading
 import time
 
 import numpy as np
+import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
@@ -119,3 +121,77 @@ def test_bitwise_deterministic_across_runs_and_pickling(small_case, paper_schedu
             np.testing.assert_array_equal(r.y, a.y)
             assert r.nfev == a.nfev and r.invariants == a.invariants
         np.testing.assert_array_equal(c.sol(np.linspace(0, 30, 7)), a.sol(np.linspace(0, 30, 7)))
+
+
+def test_dense_evaluation_is_held_to_the_budget(small_case):
+    m, x0 = small_case
+    res = sc.simulate(m, x0, (0, 5), dense_output=True)
+    sc.set_memory_budget(1 << 20)
+    try:
+        # 50 agents at 10**5 times: 40 MB of output, refused before it is made.
+        with pytest.raises(sc.SatconsError, match="'t'"):
+            res.sol(np.linspace(0, 5, 10**5))
+        assert res.sol(np.linspace(0, 5, 100)).shape == (50, 100)
+    finally:
+        sc.set_memory_budget(None)
+    with pytest.raises(sc.SatconsError, match="t must be"):
+        res.sol(np.array([1.0 + 2j]))
+    with pytest.raises(sc.SatconsError, match="dense output covers"):
+        res.sol(np.array([6.0]))
+
+
+def test_unpickled_dense_output_is_validated():
+    from satcons._satcons import _dense_from_parts
+
+    ok = _dense_from_parts(1, np.array([0.0, 1.0]), np.zeros(5))
+    assert ok.span == (0.0, 1.0)
+    for dim, t, c, name in [
+        (-1, [0.0, 1.0], np.zeros(5), "dim"),
+        (2**62, [0.0, 1.0], np.zeros(5), "coefficients"),
+        (1, [1.0, 0.0], np.zeros(5), "decrease"),
+        (1, [], np.zeros(0), "coefficients"),
+        ("1", [0.0, 1.0], np.zeros(5), "dim"),
+    ]:
+        with pytest.raises(sc.SatconsError, match=name):
+            _dense_from_parts(dim, np.array(t, dtype=float), c)
+
+
+def test_dense_evaluation_stops_on_ctrl_c():
+    # Two agents at 10**7 times: 160 MB and about a second of work, or more.
+    m = sc.SingleIntegrator(sc.Graph.path(2), sc.Saturation(1.0))
+    res = sc.simulate(m, [1.0, -1.0], (0, 1), dense_output=True)
+    ts = np.linspace(0, 1, 10**7)
+    timer = threading.Timer(0.1, lambda: signal.raise_signal(signal.SIGINT))
+    done = False
+    start = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            res.sol(ts)
+            done = True
+            time.sleep(5)
+    finally:
+        timer.cancel()
+    assert not done, "the evaluation ran to its end before the signal was seen"
+    assert time.perf_counter() - start < 2.0
+
+
+def test_schedules_at_huge_times_are_refused_not_hung(paper_schedule):
+    m = sc.SingleIntegrator(paper_schedule, sc.Saturation(1.0))
+    with pytest.raises(sc.SatconsError, match="t_span.*time resolution"):
+        sc.simulate(m, [1.0, 2.0, 3.0, 4.0], (1e17, 1e17 + 100))
+
+
+def test_nanosecond_schedules_run_within_max_steps():
+    on = sc.Segment(5e-10, [(0, 1, 1.0)])
+    off = sc.Segment(5e-10, [])
+    m = sc.SingleIntegrator(sc.Schedule(2, [on, off], period=True), sc.Saturation(1.0))
+    res = sc.simulate(m, [1.0, -1.0], (0, 1e3), max_steps=1000)
+    assert res.status == "max_steps" and res.nbreakpoints >= 990
+
+
+def test_huge_velocities_are_integrated():
+    m = sc.DoubleIntegrator(sc.Graph.path(3), sc.Saturation(1.0))
+    res = sc.simulate(m, [0.0, 1.0, -1.0, 1e150, -2e150, 1e150], (0, 1))
+    assert res.success, res.message
+    assert np.isfinite(res.final).all()

@@ -60,7 +60,8 @@ impl PyConst {
     }
 }
 
-/// A sinusoidal weight ``offset + amplitude * sin(omega * t + phase)``.
+/// A sinusoidal weight ``offset + amplitude * sin(omega * t + phase)``
+/// (``omega`` defaults to 1 and ``phase`` to 0).
 ///
 /// Example: the paper's ``2 - cos t`` is ``sc.Sine(2.0, -1.0, phase=math.pi / 2)``.
 #[pyclass(name = "Sine", module = "satcons._satcons", frozen, eq)]
@@ -245,7 +246,7 @@ impl PySegment {
 }
 
 /// A time-varying undirected topology: segments in order, repeated when
-/// ``period=True`` (otherwise the last segment lasts forever).
+/// ``period=True`` (otherwise, and by default, the last segment lasts forever).
 ///
 /// Example (the paper's Section 6.2)::
 ///
