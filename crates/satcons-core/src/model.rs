@@ -40,6 +40,22 @@ fn check_kernel_size(n: usize) -> Result<()> {
     Ok(())
 }
 
+/// `sum_i term(i) / total`, plainly when the sum is finite (the common
+/// case, bit for bit as before), and scaled by the largest `|term|` when it
+/// overflowed though every term is finite.
+fn weighted_mean(n: usize, term: impl Fn(usize) -> f64, total: f64) -> f64 {
+    let plain = (0..n).map(&term).sum::<f64>();
+    if plain.is_finite() {
+        return plain / total;
+    }
+    let big = (0..n).map(|i| term(i).abs()).fold(0.0, f64::max);
+    if !big.is_finite() {
+        return plain / total;
+    }
+    let scaled = (0..n).map(|i| term(i) / big).sum::<f64>();
+    scaled / total * big
+}
+
 /// Who talks to whom: one graph for all time, or a schedule.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -470,15 +486,21 @@ impl Model {
     /// `p . x / sum p` for single integrators with an invariant (`mean x`
     /// when undirected), `mean v` for double integrators; `None` when there
     /// is none (a directed graph that is not strongly connected).
+    /// A weighted sum that overflows (terms near `f64::MAX` of both signs)
+    /// is recomputed with the terms scaled by the largest first, so that
+    /// the mean of representable values is representable.
     pub fn decision_quantity(&self, x: &[f64]) -> Option<f64> {
         match self {
             Model::Single(m) => {
                 let p = m.invariant_weights()?;
-                Some(p.iter().zip(x).map(|(a, b)| a * b).sum::<f64>() / p.iter().sum::<f64>())
+                let n = p.len().min(x.len());
+                let psum = p.iter().sum::<f64>();
+                Some(weighted_mean(n, |i| p[i] * x[i], psum))
             }
             Model::Double(m) => {
                 let n = m.n();
-                Some(x[n..].iter().sum::<f64>() / n as f64)
+                let v = x.get(n..)?;
+                Some(weighted_mean(v.len(), |i| v[i], n as f64))
             }
         }
     }
@@ -514,5 +536,30 @@ impl OdeSystem for Model {
     }
     fn order_range(&self) -> Option<Range<usize>> {
         self.system().order_range()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decision_quantities_of_huge_states_do_not_overflow() {
+        let sat = Saturation::symmetric(1.0).unwrap();
+        let single: Model = SingleIntegrator::fixed(Graph::path(4).unwrap(), sat.clone())
+            .unwrap()
+            .into();
+        let big = 1.7e308;
+        for x in [[big, big, -big, -big], [big, -big, big, -big]] {
+            assert_eq!(single.decision_quantity(&x), Some(0.0));
+        }
+        assert_eq!(single.decision_quantity(&[big, big, big, big]), Some(big));
+        let double: Model = DoubleIntegrator::new(Graph::path(2).unwrap(), sat)
+            .unwrap()
+            .into();
+        assert_eq!(double.decision_quantity(&[0.0, 0.0, big, big]), Some(big));
+        // A state too short for the model has no decision quantity.
+        assert_eq!(double.decision_quantity(&[0.0]), None);
+        assert_eq!(single.decision_quantity(&[1.0, 2.0, 3.0, 6.0]), Some(3.0));
     }
 }

@@ -491,6 +491,9 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         best
     }
 
+    /// The stepping loop. Bounded: every pass (accepted, rejected, retried
+    /// after non-finite stages, or shortened to a kink) counts one step, and
+    /// the run ends at `max_steps`; each pass polls for an interrupt.
     fn run_loop(&mut self) -> StopReason {
         let n = self.n;
         let opts = self.opts;

@@ -196,9 +196,12 @@ impl DenseOutput {
         self.coeffs.extend(coeffs);
     }
 
-    /// The span covered.
+    /// The span covered (NaN for an empty default value).
     pub fn span(&self) -> (f64, f64) {
-        (self.t[0], self.t[self.t.len() - 1])
+        match (self.t.first(), self.t.last()) {
+            (Some(&a), Some(&b)) => (a, b),
+            _ => (f64::NAN, f64::NAN),
+        }
     }
 
     /// Bytes held.
@@ -240,7 +243,7 @@ impl DenseOutput {
     /// # Errors
     /// `t` outside the span.
     pub fn interpolate(&self, t: f64) -> Result<Vec<f64>> {
-        let mut out = vec![0.0; self.dim];
+        let mut out = crate::limits::vec_of("dim", self.dim, 0.0)?;
         self.interpolate_into(t, &mut out)?;
         Ok(out)
     }

@@ -565,3 +565,13 @@ fn a_system_whose_breakpoints_do_not_advance_still_finishes() {
         );
     }
 }
+
+#[test]
+fn an_empty_dense_output_answers_without_panicking() {
+    let d = satcons_core::ode::DenseOutput::default();
+    assert!(d.span().0.is_nan());
+    assert!(d.interpolate(0.0).is_err());
+    assert!(
+        satcons_core::ode::DenseOutput::from_parts(usize::MAX, vec![0.0, 1.0], vec![]).is_err()
+    );
+}
