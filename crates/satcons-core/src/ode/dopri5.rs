@@ -161,7 +161,11 @@ fn time_resolution(t: f64) -> f64 {
 /// Refuses a span whose breakpoints are closer together than the time
 /// resolution: the integrator could not step from one to the next (and at
 /// `t / period >= 2**53` the switching times are no longer representable).
-fn check_breakpoint_gap<S: OdeSystem + ?Sized>(sys: &S, t0: f64, t1: f64) -> Result<()> {
+/// [`solve`] calls it; validators of stored problems can too.
+///
+/// # Errors
+/// [`Error::BadParameter`] naming `t_span`.
+pub fn check_breakpoint_gap<S: OdeSystem + ?Sized>(sys: &S, t0: f64, t1: f64) -> Result<()> {
     let Some(gap) = sys.breakpoint_gap(t0, t1) else {
         return Ok(());
     };

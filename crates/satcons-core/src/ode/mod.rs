@@ -55,7 +55,7 @@ mod solution;
 mod system;
 mod tableau;
 
-pub use dopri5::solve;
+pub use dopri5::{check_breakpoint_gap, solve};
 pub use options::Options;
 pub use solution::{DenseOutput, Solution, Stats, StopReason};
 pub use system::{LinearInvariant, OdeSystem};
