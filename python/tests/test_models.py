@@ -71,6 +71,8 @@ def test_wrong_types_are_satcons_errors_naming_the_argument():
         (lambda: sc.Sine(1.0, 0.5, omega=True), "omega"),
         (lambda: sc.Schedule.paper_section_6_2().breakpoints("0", 10), "t0"),
         (lambda: sc.SingleIntegrator(sc.Schedule.paper_section_6_2(), sc.Saturation(1.0)).breakpoints(0, None), "t1"),
+        (lambda: sc.DoubleIntegrator(g, sc.Saturation(1.0)).rhs("0", np.zeros(6)), "t"),
+        (lambda: sc.SingleIntegrator(42, sc.Saturation(1.0)), "topology"),
     ]
     for make, name in cases:
         with pytest.raises(sc.SatconsError, match=re.escape(name)):

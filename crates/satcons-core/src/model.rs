@@ -133,8 +133,8 @@ impl SingleIntegrator {
         sat.validate()?;
         sat.check_agents(n)?;
         let p = match &topology {
-            Topology::Switching(_) => Some(vec![1.0; n]),
-            Topology::Fixed(g) if !g.directed() => Some(vec![1.0; n]),
+            Topology::Switching(_) => Some(crate::limits::vec_of("n", n, 1.0)?),
+            Topology::Fixed(g) if !g.directed() => Some(crate::limits::vec_of("n", n, 1.0)?),
             Topology::Fixed(g) => g.left_null_vector().ok(),
         };
         let kernel = match &topology {

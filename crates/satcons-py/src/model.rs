@@ -47,10 +47,10 @@ macro_rules! model_common {
             fn rhs<'py>(
                 &self,
                 py: Python<'py>,
-                t: f64,
+                t: &Bound<'py, PyAny>,
                 x: PyReadonlyArray1<'_, f64>,
             ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-                rhs_of(py, &self.inner, t, &x)
+                rhs_of(py, &self.inner, real("t", t)?, &x)
             }
             /// Segment boundaries strictly inside ``(t0, t1)`` (held to the
             /// memory budget, interruptible).

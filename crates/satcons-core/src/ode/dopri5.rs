@@ -25,9 +25,10 @@ const KINK_MIN_THETA: f64 = 1e-6;
 const ERR_BLOCK: usize = 256;
 /// Vectors of the state's length a run holds besides its output: the seven
 /// stages, `y1`, `ysti`, `err_part`, `y`, the energy midpoint, two tolerance
-/// vectors, a dense step's coefficients (5), the final state and up to four
-/// for the invariant monitor. Checked against the budget before any is made.
-const WORK_VECTORS: usize = 24;
+/// vectors, a dense step's coefficients (5), the final state, up to four
+/// for the invariant monitor and four for the kink list (two `(index,
+/// value)` pairs a component). Checked against the budget before any is made.
+const WORK_VECTORS: usize = 28;
 
 /// Stage vectors and scratch, allocated once per run.
 struct Work {
