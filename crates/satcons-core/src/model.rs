@@ -40,6 +40,22 @@ fn check_kernel_size(n: usize) -> Result<()> {
     Ok(())
 }
 
+/// `sum_i term(i) / total`, plainly when the sum is finite (the common
+/// case, bit for bit as before), and scaled by the largest `|term|` when it
+/// overflowed though every term is finite.
+fn weighted_mean(n: usize, term: impl Fn(usize) -> f64, total: f64) -> f64 {
+    let plain = (0..n).map(&term).sum::<f64>();
+    if plain.is_finite() {
+        return plain / total;
+    }
+    let big = (0..n).map(|i| term(i).abs()).fold(0.0, f64::max);
+    if !big.is_finite() {
+        return plain / total;
+    }
+    let scaled = (0..n).map(|i| term(i) / big).sum::<f64>();
+    scaled / total * big
+}
+
 /// Who talks to whom: one graph for all time, or a schedule.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -117,8 +133,8 @@ impl SingleIntegrator {
         sat.validate()?;
         sat.check_agents(n)?;
         let p = match &topology {
-            Topology::Switching(_) => Some(vec![1.0; n]),
-            Topology::Fixed(g) if !g.directed() => Some(vec![1.0; n]),
+            Topology::Switching(_) => Some(crate::limits::vec_of("n", n, 1.0)?),
+            Topology::Fixed(g) if !g.directed() => Some(crate::limits::vec_of("n", n, 1.0)?),
             Topology::Fixed(g) => g.left_null_vector().ok(),
         };
         let kernel = match &topology {
@@ -169,6 +185,18 @@ impl SingleIntegrator {
         self.kernel.as_ref()
     }
 
+    /// The time discontinuities strictly inside `(t0, t1)`: a schedule's
+    /// segment boundaries, none for a fixed graph.
+    ///
+    /// # Errors
+    /// As [`Schedule::breakpoints`].
+    pub fn breakpoints(&self, t0: f64, t1: f64) -> Result<Vec<f64>> {
+        match &self.topology {
+            Topology::Fixed(_) => Ok(Vec::new()),
+            Topology::Switching(s) => s.breakpoints(t0, t1),
+        }
+    }
+
     /// The weights `p` of the invariant `p . x` (`1` for undirected graphs,
     /// the left null vector for strongly connected directed ones).
     pub fn invariant_weights(&self) -> Option<&[f64]> {
@@ -201,10 +229,17 @@ impl OdeSystem for SingleIntegrator {
         }
     }
 
-    fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
+    fn next_breakpoint(&self, after: f64) -> Option<f64> {
         match &self.topology {
-            Topology::Fixed(_) => Vec::new(),
-            Topology::Switching(s) => s.breakpoints(t0, t1),
+            Topology::Fixed(_) => None,
+            Topology::Switching(s) => s.next_breakpoint(after),
+        }
+    }
+
+    fn breakpoint_gap(&self, t0: f64, t1: f64) -> Option<f64> {
+        match &self.topology {
+            Topology::Fixed(_) => None,
+            Topology::Switching(s) => s.shortest_gap(t0, t1),
         }
     }
 
@@ -419,6 +454,18 @@ impl Model {
         }
     }
 
+    /// The time discontinuities strictly inside `(t0, t1)` (none for a
+    /// double integrator, whose graph is fixed).
+    ///
+    /// # Errors
+    /// As [`Schedule::breakpoints`].
+    pub fn breakpoints(&self, t0: f64, t1: f64) -> Result<Vec<f64>> {
+        match self {
+            Model::Single(m) => m.breakpoints(t0, t1),
+            Model::Double(_) => Ok(Vec::new()),
+        }
+    }
+
     /// The model as an [`OdeSystem`].
     pub fn system(&self) -> &dyn OdeSystem {
         match self {
@@ -439,15 +486,21 @@ impl Model {
     /// `p . x / sum p` for single integrators with an invariant (`mean x`
     /// when undirected), `mean v` for double integrators; `None` when there
     /// is none (a directed graph that is not strongly connected).
+    /// A weighted sum that overflows (terms near `f64::MAX` of both signs)
+    /// is recomputed with the terms scaled by the largest first, so that
+    /// the mean of representable values is representable.
     pub fn decision_quantity(&self, x: &[f64]) -> Option<f64> {
         match self {
             Model::Single(m) => {
                 let p = m.invariant_weights()?;
-                Some(p.iter().zip(x).map(|(a, b)| a * b).sum::<f64>() / p.iter().sum::<f64>())
+                let n = p.len().min(x.len());
+                let psum = p.iter().sum::<f64>();
+                Some(weighted_mean(n, |i| p[i] * x[i], psum))
             }
             Model::Double(m) => {
                 let n = m.n();
-                Some(x[n..].iter().sum::<f64>() / n as f64)
+                let v = x.get(n..)?;
+                Some(weighted_mean(v.len(), |i| v[i], n as f64))
             }
         }
     }
@@ -463,8 +516,11 @@ impl OdeSystem for Model {
             Model::Double(m) => m.rhs(t, x, dx),
         }
     }
-    fn breakpoints(&self, t0: f64, t1: f64) -> Vec<f64> {
-        self.system().breakpoints(t0, t1)
+    fn next_breakpoint(&self, after: f64) -> Option<f64> {
+        self.system().next_breakpoint(after)
+    }
+    fn breakpoint_gap(&self, t0: f64, t1: f64) -> Option<f64> {
+        self.system().breakpoint_gap(t0, t1)
     }
     fn kinks(&self) -> Vec<(usize, f64)> {
         self.system().kinks()
@@ -480,5 +536,30 @@ impl OdeSystem for Model {
     }
     fn order_range(&self) -> Option<Range<usize>> {
         self.system().order_range()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decision_quantities_of_huge_states_do_not_overflow() {
+        let sat = Saturation::symmetric(1.0).unwrap();
+        let single: Model = SingleIntegrator::fixed(Graph::path(4).unwrap(), sat.clone())
+            .unwrap()
+            .into();
+        let big = 1.7e308;
+        for x in [[big, big, -big, -big], [big, -big, big, -big]] {
+            assert_eq!(single.decision_quantity(&x), Some(0.0));
+        }
+        assert_eq!(single.decision_quantity(&[big, big, big, big]), Some(big));
+        let double: Model = DoubleIntegrator::new(Graph::path(2).unwrap(), sat)
+            .unwrap()
+            .into();
+        assert_eq!(double.decision_quantity(&[0.0, 0.0, big, big]), Some(big));
+        // A state too short for the model has no decision quantity.
+        assert_eq!(double.decision_quantity(&[0.0]), None);
+        assert_eq!(single.decision_quantity(&[1.0, 2.0, 3.0, 6.0]), Some(3.0));
     }
 }
