@@ -32,16 +32,34 @@ class Scenario:
         return simulate(self.model, self.x0, self.t_span, **kw)
 
 
-def load_scenario(path: "str | os.PathLike[str]") -> Scenario:
+def _path(path: Any) -> str:
+    if not isinstance(path, (str, os.PathLike)):
+        raise _satcons.SatconsError(f"path must be a str or os.PathLike, got {type(path).__name__}")
+    p = os.fspath(path)
+    if not isinstance(p, str):
+        raise _satcons.SatconsError(f"path must be a str or os.PathLike of str, got {type(p).__name__}")
+    return p
+
+
+def load_scenario(path: "str | os.PathLike[str]", allow_outside: bool = False) -> Scenario:
     """Reads a scenario file; a ``ScenarioError`` lists every problem with its line and key.
+
+    An edge file it names (``[graph] kind = "file"``) must be a regular text
+    file inside the scenario's folder; ``allow_outside=True`` also admits
+    absolute paths and paths that leave the folder. Ctrl-C while a large edge
+    file is read raises ``KeyboardInterrupt``.
 
     Example: ``sc.load_scenario("examples/scenarios/6_2_hetero_b.toml").simulate()``
     """
-    d = _satcons._load_scenario(os.fspath(path))
+    p = _path(path)
+    d = _satcons._load_scenario(p, allow_outside)
     d.pop("dim")
-    return Scenario(path=os.fspath(path), **d)
+    return Scenario(path=p, **d)
 
 
-def validate_scenario(path: "str | os.PathLike[str]") -> List[str]:
-    """Every problem in a scenario file, as ``"line N, key 'k': what"`` (empty: valid)."""
-    return list(_satcons._validate_scenario(os.fspath(path)))
+def validate_scenario(path: "str | os.PathLike[str]", allow_outside: bool = False) -> List[str]:
+    """Every problem in a scenario file, as ``"line N, key 'k': what"`` (empty: valid).
+
+    ``allow_outside`` as for :func:`load_scenario`.
+    """
+    return list(_satcons._validate_scenario(_path(path), allow_outside))

@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
 import time
+import warnings
 from pathlib import Path
-from typing import List, Optional
+from typing import Any, List, Optional
 
 import numpy as np
 
@@ -24,8 +27,72 @@ Scenario files are TOML: model, t_span, a [graph] or [schedule], [saturation],
 """
 
 
+EXIT_CODES = """\
+exit status:
+  0    success
+  1    a run failed or disagrees with the theory (paper, run), or a file has
+       problems (validate)
+  2    bad input: a wrong option or scenario, a file that cannot be read or
+       written, a size above the memory budget (the message says which)
+  130  interrupted (Ctrl-C); sweep writes and counts only the runs that finished
+"""
+
+
+class UsageError(Exception):
+    """A command-line value that cannot be used (exit status 2)."""
+
+
+class Interrupted(Exception):
+    """A command stopped by Ctrl-C after reporting what it had done (exit status 130)."""
+
+
 def _formatter(prog: str) -> argparse.RawDescriptionHelpFormatter:
     return argparse.RawDescriptionHelpFormatter(prog, max_help_position=28)
+
+
+def _out_dir(path: str) -> Path:
+    """The output folder, created if needed; a clear error if it cannot be."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {path}: exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"--out {path}: cannot create the folder: {e.strerror or e}") from None
+    return out
+
+
+def _finite(x: Any) -> Optional[float]:
+    """``x`` as a float, or None where it is not finite (JSON has no Infinity or NaN)."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _json_safe(v: Any) -> Any:
+    """``v`` with every non-finite float replaced by None, for strict JSON."""
+    if isinstance(v, dict):
+        return {k: _json_safe(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_json_safe(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _json_safe(v.tolist())
+    if isinstance(v, (float, np.floating)):
+        return _finite(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v
+
+
+def _dumps(v: Any, **kw: Any) -> str:
+    return json.dumps(_json_safe(v), allow_nan=False, **kw)
+
+
+def _load(args: argparse.Namespace):
+    return load_scenario(args.scenario, allow_outside=args.allow_outside_files)
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
@@ -36,7 +103,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
             print(f"{panel:<11} Section {section}: {paper.scenario_dir() / (key + '.toml')}")
         return 0
     _need_matplotlib()
-    out = Path(args.out)
+    out = _out_dir(args.out)
     t = time.perf_counter()
     say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
     cases = paper.run(out, say)
@@ -71,12 +138,17 @@ def _prediction_text(model, x0) -> str:
 
 
 def cmd_predict(args: argparse.Namespace) -> int:
-    sc = load_scenario(args.scenario)
+    sc = _load(args)
     if args.json:
         p = predict(sc.model, sc.x0)
-        print(json.dumps({"theorem": p.theorem, "consensus": p.consensus, "decision_value": p.decision_value,
-                          "limit": None if p.limit is None else [None if not np.isfinite(v) else v for v in p.limit],
-                          "reason": p.reason}, indent=2))
+        d = {"theorem": p.theorem, "consensus": p.consensus, "decision_value": _finite(p.decision_value)}
+        if p.decision_value is not None and d["decision_value"] is None:
+            d["decision_value_note"] = f"not finite ({p.decision_value})"
+        d["limit"] = None if p.limit is None else [_finite(v) for v in p.limit]
+        if p.limit is not None and any(v is None for v in d["limit"]):
+            d["limit_note"] = "null entries are open (not finite)"
+        d["reason"] = p.reason
+        print(_dumps(d, indent=2))
     else:
         print(f"{sc.name}: {sc.description}")
         print(_prediction_text(sc.model, sc.x0))
@@ -86,7 +158,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
 def cmd_validate(args: argparse.Namespace) -> int:
     status = 0
     for path in args.scenario:
-        problems = validate_scenario(path)
+        problems = validate_scenario(path, allow_outside=args.allow_outside_files)
         if problems:
             status = 1
             print(f"{path}: {len(problems)} problem(s)")
@@ -105,11 +177,15 @@ def _columns(model) -> List[str]:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    sc = load_scenario(args.scenario)
+    sc = _load(args)
     fmt = args.format or sc.output["format"]
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    res = sc.simulate()
+    out = _out_dir(args.out)
+    try:
+        res = sc.simulate()
+    except KeyboardInterrupt as e:
+        part = getattr(e, "partial_result", None)
+        at = "" if part is None or len(part.t) == 0 else f" at t = {part.t[-1]:.6g}"
+        raise Interrupted(f"interrupted{at}; nothing written") from None
     stem = out / Path(args.scenario).stem
     cols = _columns(sc.model)
     if fmt == "csv":
@@ -122,9 +198,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         np.savez(path, t=res.t, y=res.y, x0=sc.x0, status=res.status)
     else:
         path = stem.with_suffix(".json")
-        path.write_text(json.dumps({"name": sc.name, "columns": cols, "t": res.t.tolist(), "y": res.y.tolist(),
-                                    "status": res.status, "message": res.message, "nfev": res.nfev,
-                                    "invariants": res.invariants}))
+        path.write_text(_dumps({"name": sc.name, "columns": cols, "t": res.t, "y": res.y,
+                                "status": res.status, "message": res.message, "nfev": res.nfev,
+                                "invariants": res.invariants}))
     print(f"{sc.name}: {res.message}; {res.nfev} evaluations, {res.naccept} steps; wrote {path}")
     print(_prediction_text(sc.model, sc.x0))
     print(f"observed:       final spread {res.spread():.3g}"
@@ -143,20 +219,45 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if res.success else 1
 
 
+def _sweep_args(args: argparse.Namespace, dim: int) -> None:
+    """Refuses sweep options that cannot be used, naming the option."""
+    if args.samples < 1:
+        raise UsageError(f"--samples {args.samples}: must be at least 1")
+    # The initial states and the final states, plus about 128 bytes of outcome columns a run.
+    need = args.samples * (2 * dim * 8 + 128)
+    budget = _satcons.memory_budget()
+    if need > budget:
+        raise UsageError(f"--samples {args.samples}: {args.samples} runs of {dim} states would need {need} bytes "
+                         f"(initial and final states, outcomes), above the memory budget of {budget} bytes")
+    if not 0 <= args.seed < 2**64:
+        raise UsageError(f"--seed {args.seed}: must be an integer in 0 .. 2**64 - 1")
+    lo, hi = args.box
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi and math.isfinite(hi - lo)):
+        raise UsageError(f"--box {lo:g} {hi:g}: needs finite LO < HI (with HI - LO finite)")
+    if args.threads is not None and not 1 <= args.threads <= 1024:
+        raise UsageError(f"--threads {args.threads}: must be between 1 and 1024")
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from ._sweep import domain_of_attraction
 
-    sc = load_scenario(args.scenario)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    sc = _load(args)
+    _sweep_args(args, sc.model.dim)
+    out = _out_dir(args.out)
     lo, hi = args.box
     t = time.perf_counter()
-    d = domain_of_attraction(sc.model, args.samples, box=(lo, hi), seed=args.seed, t_span=sc.t_span,
-                             rtol=sc.options["rtol"], atol=sc.options["atol"], threads=args.threads)
+    with warnings.catch_warnings():
+        # An interrupt is reported below, once.
+        warnings.filterwarnings("ignore", message="sweep interrupted", category=RuntimeWarning)
+        d = domain_of_attraction(sc.model, args.samples, box=(lo, hi), seed=args.seed, t_span=sc.t_span,
+                                 rtol=sc.options["rtol"], atol=sc.options["atol"], threads=args.threads)
     wall = time.perf_counter() - t
     sw = d.sweep
+    done = np.asarray(sw.status != "cancelled")
+    finished = int(done.sum())
     cols = {"decision_value": sw.decision_value, "predicted": sw.predicted, "consensus": sw.consensus.astype(int),
             "time_to_consensus": sw.time_to_consensus, "nfev": sw.nfev, "status": sw.status}
+    cols = {k: v[done] for k, v in cols.items()}
     stem = out / (Path(args.scenario).stem + "_sweep")
     try:
         import pyarrow as pa
@@ -169,14 +270,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         path = stem.with_suffix(".csv")
         with open(path, "w") as f:
             f.write(",".join(cols) + "\n")
-            for r in range(len(sw)):
+            for r in range(finished):
                 f.write(",".join(str(cols[k][r]) for k in cols) + "\n")
     a, away = d.agreement(), d.agreement(margin=0.05)
-    print(f"{args.samples} runs in {wall:.2f} s ({args.samples / wall:.0f} runs/s); wrote {path}")
+    rate = f" ({finished / wall:.0f} runs/s)" if wall > 0 else ""
+    print(f"{finished} runs in {wall:.2f} s{rate}; wrote {path}")
     print(f"agree {a['agree']}, disagree {a['disagree']}, no prediction {a['no_prediction']}, "
-          f"not finished {a['not_finished']}")
+          f"not finished {a['not_finished'] - (len(sw) - finished)}")
     print(f"farther than 0.05 from the theorem's bounds {d.bounds} (where a finite span can decide): "
           f"agree {away['agree']}, disagree {away['disagree']}")
+    if sw.interrupted:
+        raise Interrupted(f"interrupted: {finished} of {args.samples} runs finished; "
+                          f"{args.samples - finished} cancelled and not written")
     try:
         import matplotlib
 
@@ -199,7 +304,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "predict their outcome from the paper's theorems, and reproduce the paper's Section 6.",
         epilog="examples:\n  satcons paper --out paper-figures\n  satcons run examples/scenarios/fig6b.toml --plot\n"
                "  satcons predict examples/scenarios/fig2b.toml\n  satcons validate my.toml\n"
-               "  satcons sweep examples/scenarios/fig2a.toml --samples 2000\n\n" + FORMAT_HELP)
+               "  satcons sweep examples/scenarios/fig2a.toml --samples 2000\n\n" + FORMAT_HELP + "\n" + EXIT_CODES)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     q = sub.add_parser("paper", formatter_class=_formatter, help="reproduce Section 6 (figures and summary)",
@@ -220,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog="example:\n  satcons run examples/scenarios/fig6b.toml --out runs --format npz --plot\n\n"
                               + FORMAT_HELP)
     q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file")
+    _outside_flag(q)
     q.add_argument("--out", default=".", metavar="DIR", help="output folder (default: current)")
     q.add_argument("--format", choices=["csv", "npz", "json"], help="output format (default: the file's)")
     q.add_argument("--plot", dest="plot", action="store_true", default=None, help="draw the trajectories (PNG)")
@@ -231,6 +337,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "the decision value and any closed-form limits (Section 4.3).",
                        epilog="example:\n  satcons predict examples/scenarios/fig6b.toml --json")
     q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file")
+    _outside_flag(q)
     q.add_argument("--json", action="store_true", help="print JSON")
     q.set_defaults(func=cmd_predict)
 
@@ -240,6 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "status 1 if any file has a problem.",
                        epilog="example:\n  satcons validate examples/scenarios/*.toml")
     q.add_argument("scenario", nargs="+", metavar="SCENARIO", help="scenario TOML files")
+    _outside_flag(q)
     q.set_defaults(func=cmd_validate)
 
     q = sub.add_parser("sweep", formatter_class=_formatter, help="sample initial states, compare with the theory",
@@ -248,6 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(Parquet if pyarrow is installed, else CSV) and a picture.",
                        epilog="example:\n  satcons sweep examples/scenarios/fig2a.toml --samples 2000 --seed 1")
     q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file (its model, span and tolerances)")
+    _outside_flag(q)
     q.add_argument("--samples", type=int, required=True, metavar="M", help="number of initial states")
     q.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
     q.add_argument("--box", type=float, nargs=2, default=(-10.0, 10.0), metavar=("LO", "HI"),
@@ -258,22 +367,48 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _outside_flag(q: argparse.ArgumentParser) -> None:
+    q.add_argument("--allow-outside-files", action="store_true",
+                   help="let the scenario read files outside its folder (absolute paths, '..')")
+
+
+def _error(msg: object, code: int) -> int:
+    print(f"error: {msg}", file=sys.stderr)
+    return code
+
+
 def main(argv: Optional[List[str]] = None) -> int:
-    args = build_parser().parse_args(argv)
+    """Runs one command; the exit status follows EXIT_CODES (never a traceback)."""
     try:
+        args = build_parser().parse_args(argv)
         return args.func(args)
-    except _satcons.SatconsError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
+    except SystemExit as e:
+        # argparse (status 2 on a bad option, 0 for --help) and _need_matplotlib.
+        if isinstance(e.code, str):
+            print(e.code, file=sys.stderr)
+            return 2
+        return 0 if e.code is None else int(e.code)
+    except (UsageError, _satcons.SatconsError) as e:
+        return _error(e, 2)
+    except Interrupted as e:
+        print(e, file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
         # Output piped into `head` and the like: stop quietly.
-        import os
-
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as e:
+        where = f" {e.filename}" if getattr(e, "filename", None) else ""
+        return _error(f"cannot read or write{where}: {e.strerror or e}", 2)
+    except MemoryError:
+        return _error("out of memory (lower the sizes, or set satcons.set_memory_budget)", 2)
+    except (ValueError, TypeError, OverflowError) as e:
+        return _error(e, 2)
+    except Exception as e:  # noqa: BLE001 - a bug; still no traceback on the user's terminal
+        return _error(f"internal error ({type(e).__name__}: {e}); please report it", 1)
 
 
 if __name__ == "__main__":

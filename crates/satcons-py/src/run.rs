@@ -10,11 +10,11 @@ use pyo3::types::PyDict;
 use satcons_core::batch::{run_batch_with, spread, BatchOptions};
 use satcons_core::model::Model;
 use satcons_core::ode::{solve, DenseOutput, OdeSystem, Options, StopReason};
-use satcons_core::scenario::Scenario;
+use satcons_core::scenario::{LoadOptions, Scenario};
 use satcons_core::theory::predict;
 
 use crate::convert::{array2, state_for, vec1, vec2};
-use crate::error::{satcons_err, CoreResult, PyCoreError};
+use crate::error::{satcons_err, PyCoreError};
 use crate::interrupt::{self, interruptible};
 use crate::model::{model_of, model_to_py};
 
@@ -329,13 +329,34 @@ pub fn _sweep<'py>(
     Ok(out)
 }
 
+/// Reads a scenario with the GIL released and Ctrl-C checked (an edge file
+/// can be large).
+fn load_checked(
+    py: Python<'_>,
+    path: &Bound<'_, PyAny>,
+    allow_outside: &Bound<'_, PyAny>,
+) -> PyResult<satcons_core::Result<Scenario>> {
+    let opts = LoadOptions {
+        allow_outside: crate::convert::flag("allow_outside", allow_outside)?,
+    };
+    let path: std::path::PathBuf = path.extract().map_err(|_| {
+        satcons_err(format!(
+            "path must be a str or os.PathLike, got {}",
+            crate::convert::type_name(path)
+        ))
+    })?;
+    Ok(interruptible(py, || Scenario::load_with(&path, &opts)))
+}
+
 /// Loads a scenario file into the pieces `satcons run` needs.
 #[pyfunction]
+#[pyo3(signature = (path, allow_outside))]
 pub fn _load_scenario<'py>(
     py: Python<'py>,
-    path: std::path::PathBuf,
+    path: &Bound<'py, PyAny>,
+    allow_outside: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = CoreResult::from(Scenario::load(&path).map_err(Into::into))?;
+    let s = load_checked(py, path, allow_outside)?.map_err(PyCoreError::from)?;
     let out = PyDict::new(py);
     out.set_item("name", &s.name)?;
     out.set_item("description", &s.description)?;
@@ -364,13 +385,20 @@ pub fn _load_scenario<'py>(
     Ok(out)
 }
 
-/// Every problem in a scenario file (empty when it is valid).
+/// Every problem in a scenario file (empty when it is valid); an interrupt
+/// raises instead.
 #[pyfunction]
-pub fn _validate_scenario(path: std::path::PathBuf) -> Vec<String> {
-    match Scenario::load(&path) {
-        Ok(_) => Vec::new(),
-        Err(satcons_core::Error::Scenario(p)) => p,
-        Err(e) => vec![e.to_string()],
+#[pyo3(signature = (path, allow_outside))]
+pub fn _validate_scenario(
+    py: Python<'_>,
+    path: &Bound<'_, PyAny>,
+    allow_outside: &Bound<'_, PyAny>,
+) -> PyResult<Vec<String>> {
+    match load_checked(py, path, allow_outside)? {
+        Ok(_) => Ok(Vec::new()),
+        Err(satcons_core::Error::Scenario(p)) => Ok(p),
+        Err(e @ satcons_core::Error::Interrupted { .. }) => Err(PyCoreError::from(e).into()),
+        Err(e) => Ok(vec![e.to_string()]),
     }
 }
 
