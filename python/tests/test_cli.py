@@ -1,11 +1,16 @@
 import csv
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 
+import numpy as np
 import pytest
 
-from satcons import paper
+import satcons as sc
+from satcons import cli, paper
 
 SCEN = paper.scenario_dir()
 
@@ -70,7 +75,7 @@ def test_validate_good_and_broken(tmp_path):
     for where in ["line 3, key 'colour'", "line 7, key 'graph.n'", "key 'initial'", "s[0] = -1"]:
         assert where in r.stdout, r.stdout
     r = run("run", str(bad))
-    assert r.returncode == 1 and "error:" in r.stderr and "Traceback" not in r.stderr
+    assert r.returncode == 2 and "error:" in r.stderr and "Traceback" not in r.stderr
     (tmp_path / "syntax.toml").write_text("model = \n")
     r = run("validate", str(tmp_path / "syntax.toml"))
     assert r.returncode == 1 and "line 1" in r.stdout
@@ -87,3 +92,186 @@ def test_help_has_examples():
     for cmd in ["paper", "run", "predict", "validate", "sweep"]:
         r = run(cmd, "--help")
         assert r.returncode == 0 and "example" in r.stdout and "satcons " + cmd in r.stdout
+
+
+def test_help_documents_exit_statuses():
+    r = run("--help")
+    assert r.returncode == 0
+    for code in ["0 ", "1 ", "2 ", "130"]:
+        assert f"  {code}" in r.stdout, r.stdout
+    for cmd in ["run", "predict", "validate", "sweep"]:
+        assert "--allow-outside-files" in run(cmd, "--help").stdout
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cli")
+    (d / "afile").write_text("x")
+    (d / "adir").mkdir()
+    if hasattr(os, "mkfifo"):
+        os.mkfifo(d / "fifo.toml")
+    (d / "secret.csv").write_text("0,1\nTOP-SECRET,2\n")
+    (d / "inner").mkdir()
+    (d / "inner" / "escape.toml").write_text(EDGE_FILE.format(path="../secret.csv"))
+    return d
+
+
+EDGE_FILE = """model = "single"
+t_span = [0.0, 1.0]
+[graph]
+kind = "file"
+path = "{path}"
+[saturation]
+kind = "symmetric"
+levels = 1.0
+[initial]
+kind = "uniform"
+lo = -1
+hi = 1
+[output]
+n_points = 5
+plot = false
+"""
+
+BAD_INPUTS = [
+    ("sweep", "{fig10a}", "--samples", "1000000000000"),
+    ("sweep", "{fig10a}", "--samples", "0"),
+    ("sweep", "{fig10a}", "--samples", "-3"),
+    ("sweep", "{fig10a}", "--samples", "5", "--box", "5", "-5"),
+    ("sweep", "{fig10a}", "--samples", "5", "--box", "nan", "1"),
+    ("sweep", "{fig10a}", "--samples", "5", "--box", "0", "inf"),
+    ("sweep", "{fig10a}", "--samples", "5", "--seed", "-1"),
+    ("sweep", "{fig10a}", "--samples", "5", "--seed", str(2**64)),
+    ("sweep", "{fig10a}", "--samples", "5", "--threads", "0"),
+    ("sweep", "{fig10a}", "--samples", "5", "--threads", "1000000"),
+    ("sweep", "{fig10a}", "--samples", "5", "--out", "{d}/afile"),
+    ("sweep", "{fig10a}", "--samples", "many"),
+    ("run", "{fig6b}", "--out", "{d}/afile"),
+    ("run", "{fig6b}", "--out", "{d}/afile/sub"),
+    ("run", "{fig6b}", "--format", "xml"),
+    ("run", "{d}/missing.toml"),
+    ("run", "{d}/adir"),
+    ("run", "{d}/fifo.toml"),
+    ("run", "/dev/zero"),
+    ("run", "{d}/inner/escape.toml"),
+    ("predict", "{d}/missing.toml", "--json"),
+    ("predict", "{d}/fifo.toml"),
+    ("sweep", "{d}/adir", "--samples", "5"),
+    ("paper", "--out", "{d}/afile"),
+    ("run",),
+    ("frobnicate",),
+]
+
+
+@pytest.mark.parametrize("args", BAD_INPUTS, ids=lambda a: " ".join(a))
+def test_bad_input_exits_2_without_a_traceback(workdir, args):
+    if "{d}/fifo.toml" in args and not hasattr(os, "mkfifo"):
+        pytest.skip("needs FIFOs")
+    args = [a.format(d=workdir, fig10a=SCEN / "fig10a.toml", fig6b=SCEN / "fig6b.toml") for a in args]
+    t = time.monotonic()
+    r = subprocess.run([sys.executable, "-m", "satcons.cli", *args], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "error:" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert "TOP-SECRET" not in r.stdout + r.stderr
+    assert time.monotonic() - t < 30
+
+
+def test_messages_name_the_option(workdir):
+    r = run("sweep", str(SCEN / "fig10a.toml"), "--samples", "1000000000000")
+    assert "--samples" in r.stderr and "memory budget" in r.stderr
+    r = run("sweep", str(SCEN / "fig10a.toml"), "--samples", "5", "--box", "5", "-5")
+    assert "--box" in r.stderr
+    r = run("run", str(workdir / "inner" / "escape.toml"))
+    assert "graph.path" in r.stderr and "--allow-outside-files" in r.stderr
+
+
+def test_allow_outside_files(workdir, tmp_path):
+    (workdir / "ok.csv").write_text("0,1\n1,2\n")
+    (workdir / "inner" / "ok.toml").write_text(EDGE_FILE.format(path="../ok.csv"))
+    scen = str(workdir / "inner" / "ok.toml")
+    assert run("predict", scen).returncode == 2
+    r = run("predict", scen, "--allow-outside-files")
+    assert r.returncode == 0 and "theorem:" in r.stdout, r.stderr
+    r = run("run", scen, "--allow-outside-files", "--out", str(tmp_path))
+    assert r.returncode == 0 and (tmp_path / "ok.csv").exists(), r.stderr
+    r = run("validate", scen)
+    assert r.returncode == 1 and "leaves the scenario's folder" in r.stdout
+    assert run("validate", scen, "--allow-outside-files").returncode == 0
+
+
+def test_predict_json_is_strict_when_values_are_not_finite(monkeypatch, capsys):
+    fake = sc.Prediction(theorem="3.1", consensus=None, decision_value=float("inf"),
+                         limit=np.array([np.nan, 1.0]), reason="made up")
+    monkeypatch.setattr(cli, "predict", lambda model, x0: fake)
+    assert cli.main(["predict", str(SCEN / "fig6b.toml"), "--json"]) == 0
+    out = capsys.readouterr().out
+
+    def refuse(c):
+        raise AssertionError(f"not JSON: {c}")
+
+    d = json.loads(out, parse_constant=refuse)
+    assert d["decision_value"] is None and "not finite" in d["decision_value_note"]
+    assert d["limit"] == [None, 1.0]
+
+
+def interrupt(args, after, timeout=30):
+    """Runs the CLI, sends SIGINT after ``after`` seconds, and returns the result and how long it took to stop."""
+    p = subprocess.Popen([sys.executable, "-m", "satcons.cli", *args], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(after)
+        assert p.poll() is None, "finished before the signal"
+        p.send_signal(signal.SIGINT)
+        sent = time.monotonic()
+        out, err = p.communicate(timeout=timeout)
+        return p.returncode, out, err, time.monotonic() - sent
+    finally:
+        p.kill()
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="needs SIGINT")
+def test_ctrl_c_during_a_sweep_counts_only_finished_runs(tmp_path):
+    samples = 1_000_000
+    code, out, err, took = interrupt(["sweep", str(SCEN / "fig10a.toml"), "--samples", str(samples),
+                                      "--out", str(tmp_path)], after=6)
+    assert code == 130, out + err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    if " runs in " not in out:  # the signal came before the sweep began (a slow start)
+        assert err.strip() == "interrupted", err
+        return
+    finished = int(out.split(" runs in ")[0])
+    assert 0 <= finished < samples
+    assert f"interrupted: {finished} of {samples} runs finished" in err
+    rows = (tmp_path / "fig10a_sweep.csv").read_text().splitlines() if (tmp_path / "fig10a_sweep.csv").exists() \
+        else None
+    if rows is not None:
+        assert len(rows) == finished + 1
+    assert took < 10
+
+
+RING = """model = "single"
+t_span = [0.0, 100000.0]
+[graph]
+kind = "generator"
+generator = "ring"
+n = 200000
+[saturation]
+kind = "symmetric"
+levels = 1.0
+[initial]
+kind = "uniform"
+lo = -5
+hi = 5
+[output]
+n_points = 2
+plot = false
+"""
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="needs SIGINT")
+def test_ctrl_c_during_a_run_exits_130(tmp_path):
+    (tmp_path / "ring.toml").write_text(RING)
+    code, out, err, took = interrupt(["run", str(tmp_path / "ring.toml"), "--out", str(tmp_path)], after=4)
+    assert code == 130, out + err
+    assert "Traceback" not in err and err.startswith("interrupted"), err
+    assert took < 10
