@@ -247,3 +247,30 @@ def test_ctrl_c_stops_reading_a_large_edge_file(tmp_path):
         p.kill()
     assert "INTERRUPTED" in out, out + err
     assert time.monotonic() - sent < 5
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="needs SIGINT")
+def test_ctrl_c_stops_parsing_a_large_scenario(tmp_path):
+    # Parsing the TOML cannot poll; the load is abandoned and raises at once.
+    edges = ",".join(f"[{i},{i + 1}]" for i in range(400_000))
+    s = tmp_path / "big.toml"
+    s.write_text(GENERATOR.replace('kind = "generator"\ngenerator = "{gen}"', 'kind = "edges"')
+                 .format(n=400_001, extra=f"edges = [{edges}]", output=""))
+    code = ("import satcons as sc\n"
+            "print('READY', flush=True)\n"
+            "try:\n"
+            "    while True:\n"
+            f"        sc.load_scenario({str(s)!r})\n"
+            "except KeyboardInterrupt:\n"
+            "    print('INTERRUPTED', flush=True)\n")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "READY"
+        time.sleep(0.5)
+        p.send_signal(signal.SIGINT)
+        sent = time.monotonic()
+        out, err = p.communicate(timeout=20)
+    finally:
+        p.kill()
+    assert "INTERRUPTED" in out, out + err
+    assert time.monotonic() - sent < 2

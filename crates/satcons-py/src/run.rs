@@ -329,8 +329,11 @@ pub fn _sweep<'py>(
     Ok(out)
 }
 
-/// Reads a scenario with the GIL released and Ctrl-C checked (an edge file
-/// can be large).
+/// Reads a scenario on a worker thread while this one watches for Ctrl-C.
+/// An edge file's read polls the interrupt and stops within a poll period;
+/// parsing the TOML itself cannot be polled, so on Ctrl-C the worker is
+/// left to finish on its own (its result is dropped) and
+/// `KeyboardInterrupt` is raised at once.
 fn load_checked(
     py: Python<'_>,
     path: &Bound<'_, PyAny>,
@@ -345,7 +348,30 @@ fn load_checked(
             crate::convert::type_name(path)
         ))
     })?;
-    Ok(interruptible(py, || Scenario::load_with(&path, &opts)))
+    let cancel = std::sync::Arc::new(AtomicBool::new(false));
+    let stop = cancel.clone();
+    let handle = std::thread::Builder::new()
+        .name("satcons-load".into())
+        // Parsing recurses into nested arrays and tables: the main thread's
+        // stack, not a worker's default 2 MiB.
+        .stack_size(16 << 20)
+        .spawn(move || {
+            satcons_core::interrupt::with_check(
+                move || stop.load(Ordering::Relaxed),
+                || Scenario::load_with(&path, &opts),
+            )
+        })
+        .map_err(|e| satcons_err(format!("cannot start a thread to read the scenario: {e}")))?;
+    while !handle.is_finished() {
+        py.detach(|| std::thread::sleep(Duration::from_millis(10)));
+        if let Err(e) = py.check_signals() {
+            cancel.store(true, Ordering::Relaxed);
+            return Err(e);
+        }
+    }
+    handle
+        .join()
+        .map_err(|_| satcons_err("reading the scenario failed unexpectedly (a panic)"))
 }
 
 /// Loads a scenario file into the pieces `satcons run` needs.
