@@ -987,6 +987,14 @@ impl Scenario {
                     None
                 }
             },
+            (None, Some((s, span))) if s.n > MAX_AGENTS => {
+                probs.add(
+                    key_span(table, "schedule", "n").or(Some(span)),
+                    "schedule.n",
+                    format!("n = {} is above the limit of {MAX_AGENTS} agents", s.n),
+                );
+                None
+            }
             (None, Some((s, span))) => match Schedule::try_from(s) {
                 Ok(s) => Some(Topology::Switching(s)),
                 Err(e) => {
@@ -1372,6 +1380,12 @@ velocity_mean = 0.25
         let e = Scenario::parse(src, None).unwrap_err().to_string();
         assert!(
             e.contains("line 6, key 'graph.n'") && e.contains("memory budget"),
+            "{e}"
+        );
+        let src = "model = \"single\"\nt_span = [0.0, 1.0]\n[schedule]\nn = 1000000000000\n[[schedule.segments]]\nduration = 1.0\nedges = [[0, 1, { law = \"const\", a = 1.0 }]]\n[saturation]\nkind = \"symmetric\"\nlevels = 1.0\n[initial]\nkind = \"uniform\"\nlo = -1\nhi = 1\n";
+        let e = Scenario::parse(src, None).unwrap_err().to_string();
+        assert!(
+            e.contains("line 4, key 'schedule.n'") && e.contains("limit"),
             "{e}"
         );
     }
