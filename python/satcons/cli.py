@@ -141,7 +141,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     sc = _load(args)
     if args.json:
         p = predict(sc.model, sc.x0)
-        d = {"theorem": p.theorem, "consensus": p.consensus, "decision_value": _finite(p.decision_value)}
+        d: dict = {"theorem": p.theorem, "consensus": p.consensus, "decision_value": _finite(p.decision_value)}
         if p.decision_value is not None and d["decision_value"] is None:
             d["decision_value_note"] = f"not finite ({p.decision_value})"
         d["limit"] = None if p.limit is None else [_finite(v) for v in p.limit]
