@@ -12,11 +12,11 @@ use satcons_core::interrupt::Poll;
 use satcons_core::limits;
 use satcons_core::model::Model;
 use satcons_core::ode::{solve, DenseOutput, OdeSystem, Options, StopReason};
-use satcons_core::scenario::Scenario;
+use satcons_core::scenario::{LoadOptions, Scenario};
 use satcons_core::theory::predict;
 
 use crate::convert::{array2, state_for, vec1, vec2};
-use crate::error::{satcons_err, CoreResult, PyCoreError};
+use crate::error::{satcons_err, PyCoreError};
 use crate::interrupt::{self, interruptible};
 use crate::model::{model_of, model_to_py};
 
@@ -362,13 +362,60 @@ pub fn _sweep<'py>(
     Ok(out)
 }
 
+/// Reads a scenario on a worker thread while this one watches for Ctrl-C.
+/// An edge file's read polls the interrupt and stops within a poll period;
+/// parsing the TOML itself cannot be polled, so on Ctrl-C the worker is
+/// left to finish on its own (its result is dropped) and
+/// `KeyboardInterrupt` is raised at once.
+fn load_checked(
+    py: Python<'_>,
+    path: &Bound<'_, PyAny>,
+    allow_outside: &Bound<'_, PyAny>,
+) -> PyResult<satcons_core::Result<Scenario>> {
+    let opts = LoadOptions {
+        allow_outside: crate::convert::flag("allow_outside", allow_outside)?,
+    };
+    let path: std::path::PathBuf = path.extract().map_err(|_| {
+        satcons_err(format!(
+            "path must be a str or os.PathLike, got {}",
+            crate::convert::type_name(path)
+        ))
+    })?;
+    let cancel = std::sync::Arc::new(AtomicBool::new(false));
+    let stop = cancel.clone();
+    let handle = std::thread::Builder::new()
+        .name("satcons-load".into())
+        // Parsing recurses into nested arrays and tables: the main thread's
+        // stack, not a worker's default 2 MiB.
+        .stack_size(16 << 20)
+        .spawn(move || {
+            satcons_core::interrupt::with_check(
+                move || stop.load(Ordering::Relaxed),
+                || Scenario::load_with(&path, &opts),
+            )
+        })
+        .map_err(|e| satcons_err(format!("cannot start a thread to read the scenario: {e}")))?;
+    while !handle.is_finished() {
+        py.detach(|| std::thread::sleep(Duration::from_millis(10)));
+        if let Err(e) = py.check_signals() {
+            cancel.store(true, Ordering::Relaxed);
+            return Err(e);
+        }
+    }
+    handle
+        .join()
+        .map_err(|_| satcons_err("reading the scenario failed unexpectedly (a panic)"))
+}
+
 /// Loads a scenario file into the pieces `satcons run` needs.
 #[pyfunction]
+#[pyo3(signature = (path, allow_outside))]
 pub fn _load_scenario<'py>(
     py: Python<'py>,
-    path: std::path::PathBuf,
+    path: &Bound<'py, PyAny>,
+    allow_outside: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = CoreResult::from(Scenario::load(&path).map_err(Into::into))?;
+    let s = load_checked(py, path, allow_outside)?.map_err(PyCoreError::from)?;
     let out = PyDict::new(py);
     out.set_item("name", &s.name)?;
     out.set_item("description", &s.description)?;
@@ -397,13 +444,20 @@ pub fn _load_scenario<'py>(
     Ok(out)
 }
 
-/// Every problem in a scenario file (empty when it is valid).
+/// Every problem in a scenario file (empty when it is valid); an interrupt
+/// raises instead.
 #[pyfunction]
-pub fn _validate_scenario(path: std::path::PathBuf) -> Vec<String> {
-    match Scenario::load(&path) {
-        Ok(_) => Vec::new(),
-        Err(satcons_core::Error::Scenario(p)) => p,
-        Err(e) => vec![e.to_string()],
+#[pyo3(signature = (path, allow_outside))]
+pub fn _validate_scenario(
+    py: Python<'_>,
+    path: &Bound<'_, PyAny>,
+    allow_outside: &Bound<'_, PyAny>,
+) -> PyResult<Vec<String>> {
+    match load_checked(py, path, allow_outside)? {
+        Ok(_) => Ok(Vec::new()),
+        Err(satcons_core::Error::Scenario(p)) => Ok(p),
+        Err(e @ satcons_core::Error::Interrupted { .. }) => Err(PyCoreError::from(e).into()),
+        Err(e) => Ok(vec![e.to_string()]),
     }
 }
 
