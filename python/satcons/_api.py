@@ -14,33 +14,121 @@ from ._satcons import SatconsError, StateError
 Model = Union[_satcons.SingleIntegrator, _satcons.DoubleIntegrator]
 
 
-def _vector(name: str, x: Any) -> np.ndarray:
-    """A contiguous float64 1-D array, or a SatconsError naming ``name``."""
-    try:
-        a = np.require(x, dtype=np.float64, requirements=["C", "A"])
-    except (TypeError, ValueError) as e:
-        raise StateError(f"{name} must be a 1-D array of numbers: {e}") from None
-    if a.ndim != 1:
-        raise StateError(f"{name} must be 1-D, got shape {a.shape}")
-    return a
+# Argument checks. Each argument is checked once, here, and strictly: a value
+# of the wrong kind is an error naming the argument, never coerced (the
+# string 'no' is not False, 2.7 steps are not 2, True is not 1.0).
+
+#: The largest count an argument may hold (the core counts in 64 bits).
+_MAX_COUNT = 2**63 - 1
+
+
+def _type(v: Any) -> str:
+    return type(v).__name__
+
+
+def _is_bool(v: Any) -> bool:
+    return isinstance(v, (bool, np.bool_))
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, (int, np.integer)) and not _is_bool(v)
+
+
+def _is_real(v: Any) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not _is_bool(v)
+
+
+def _flag(name: str, v: Any) -> bool:
+    """``True`` or ``False`` (a numpy bool too), nothing else."""
+    if not _is_bool(v):
+        raise _satcons.OptionError(f"{name} must be True or False, got {_type(v)} ({v!r})")
+    return bool(v)
+
+
+def _opt_flag(name: str, v: Any) -> Optional[bool]:
+    return None if v is None else _flag(name, v)
+
+
+def _count(name: str, v: Any, minimum: int = 0, maximum: int = _MAX_COUNT) -> int:
+    """An integer in ``[minimum, maximum]`` (a Python or numpy integer; not a
+    bool, a float or a string)."""
+    if not _is_int(v):
+        raise _satcons.OptionError(f"{name} must be an integer, got {_type(v)} ({v!r})")
+    k = int(v)
+    if k < minimum:
+        what = "non-negative" if minimum == 0 else f">= {minimum}"
+        raise _satcons.OptionError(f"{name} must be {what}, got {k}")
+    if k > maximum:
+        raise _satcons.OptionError(f"{name} = {k} is too large (at most {maximum})")
+    return k
+
+
+def _opt_count(name: str, v: Any, minimum: int = 0, maximum: int = _MAX_COUNT) -> Optional[int]:
+    return None if v is None else _count(name, v, minimum, maximum)
 
 
 def _float(name: str, v: Any) -> float:
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        raise _satcons.OptionError(f"{name} must be a number, got {v!r}") from None
+    """A finite real number (a Python or numpy integer or float; not a bool
+    or a string)."""
+    if not _is_real(v):
+        raise _satcons.OptionError(f"{name} must be a number, got {_type(v)} ({v!r})")
+    f = float(v)
+    if not np.isfinite(f):
+        raise _satcons.OptionError(f"{name} must be finite, got {f}")
+    return f
 
 
 def _opt_float(name: str, v: Any) -> Optional[float]:
     return None if v is None else _float(name, v)
 
 
+def _model(v: Any) -> Any:
+    if not isinstance(v, (_satcons.SingleIntegrator, _satcons.DoubleIntegrator)):
+        raise SatconsError(f"model must be a sc.SingleIntegrator or sc.DoubleIntegrator, got {_type(v)}")
+    return v
+
+
+def _array(name: str, x: Any, ndim: int) -> np.ndarray:
+    """A C-contiguous float64 array of ``ndim`` dimensions from real numbers
+    only (bools, complex numbers, strings and objects are refused, not cast)."""
+    if isinstance(x, (str, bytes)):
+        raise StateError(f"{name} must be an array of numbers, got {_type(x)}")
+    try:
+        a = np.asarray(x)
+    except (TypeError, ValueError) as e:
+        raise StateError(f"{name} must be an array of numbers: {e}") from None
+    if a.dtype.kind not in "iuf":
+        if a.dtype.kind == "O" and a.size:
+            # A list mixing numpy and Python scalars; each must be real.
+            bad = [v for v in a.flat if not _is_real(v)]
+            if bad:
+                raise StateError(f"{name} must hold real numbers, got {_type(bad[0])} ({bad[0]!r})")
+        elif not (a.size == 0 and a.dtype.kind == "O"):
+            raise StateError(f"{name} must hold real numbers, got an array of dtype {a.dtype}")
+    if a.ndim != ndim:
+        raise StateError(f"{name} must be {ndim}-D, got shape {a.shape}")
+    try:
+        f = a.astype(np.float64, copy=False)
+    except (OverflowError, TypeError, ValueError) as e:
+        raise StateError(f"{name} must hold numbers that fit a float64: {e}") from None
+    return np.require(f, requirements=["C", "A"])
+
+
+def _vector(name: str, x: Any) -> np.ndarray:
+    """A contiguous float64 1-D array, or a SatconsError naming ``name``."""
+    return _array(name, x, 1)
+
+
 def _span(t_span: Any) -> Tuple[float, float]:
     try:
-        t0, t1 = (float(v) for v in t_span)
-    except (TypeError, ValueError):
-        raise SatconsError(f"t_span must be a pair (t0, t1) of numbers, got {t_span!r}") from None
+        pair = list(t_span) if not isinstance(t_span, (str, bytes)) else None
+    except TypeError:
+        pair = None
+    if pair is None or len(pair) != 2 or not all(_is_real(v) for v in pair):
+        raise SatconsError(f"t_span must be a pair (t0, t1) of numbers, got {t_span!r}")
+    t0, t1 = float(pair[0]), float(pair[1])
+    if not (np.isfinite(t0) and np.isfinite(t1)):
+        raise SatconsError(f"t_span = ({t0}, {t1}) must be finite")
     return t0, t1
 
 
@@ -143,16 +231,16 @@ def simulate(
         >>> res.success, res.consensus(1e-4)
         (True, True)
     """
+    _model(model)
     x = _vector("x0", x0)
     t0, t1 = _span(t_span)
     te = None if t_eval is None else _vector("t_eval", t_eval)
-    if not isinstance(max_steps, (int, np.integer)) or max_steps < 0:
-        raise _satcons.OptionError(f"max_steps must be a non-negative integer, got {max_steps!r}")
     d = _satcons._simulate(
-        model, x, t0, t1, _float("rtol", rtol), _float("atol", atol), te, bool(dense_output),
-        int(max_steps), _opt_float("steady_tol", steady_tol), locate_kinks,
-        _opt_float("first_step", first_step), _opt_float("max_step", max_step),
-        _opt_float("strict_invariants", strict_invariants), bool(energy_balance), memory_budget,
+        model, x, t0, t1, _float("rtol", rtol), _float("atol", atol), te, _flag("dense_output", dense_output),
+        _count("max_steps", max_steps), _opt_float("steady_tol", steady_tol),
+        _opt_flag("locate_kinks", locate_kinks), _opt_float("first_step", first_step),
+        _opt_float("max_step", max_step), _opt_float("strict_invariants", strict_invariants),
+        _flag("energy_balance", energy_balance), _opt_count("memory_budget", memory_budget),
     )
     stopped_by = d.pop("interrupt")
     res = SimulationResult(model=model, x0=x, t_span=(t0, t1), **d)
@@ -173,4 +261,4 @@ def predict(model: Model, x0: Sequence[float]) -> Prediction:
         >>> p.theorem, p.consensus, p.limit.tolist()
         ('3.1', False, [4.0, 1.0, 1.0])
     """
-    return Prediction(**_satcons._predict(model, _vector("x0", x0)))
+    return Prediction(**_satcons._predict(_model(model), _vector("x0", x0)))

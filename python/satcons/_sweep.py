@@ -4,14 +4,13 @@ runner (rayon threads, GIL released), locally or on Dask."""
 from __future__ import annotations
 
 import sys
-import warnings
 from dataclasses import dataclass, fields
 from typing import Any, Optional, Sequence, Tuple
 
 import numpy as np
 
 from . import _satcons
-from ._api import Model, _float, _span, predict
+from ._api import (Model, _array, _count, _flag, _float, _model, _opt_count, _opt_flag, _span, predict)
 
 
 @dataclass(frozen=True)
@@ -21,7 +20,13 @@ class SweepResult:
     ``predicted`` is 1 where the theory predicts consensus, 0 where it
     predicts none, -1 where it does not say. ``time_to_consensus`` is the
     first output time from which the spread stays within the tolerance (NaN
-    where never). ``status`` is ``"cancelled"`` for runs a Ctrl-C stopped.
+    where never).
+
+    After Ctrl-C (the ``partial_result`` of the ``KeyboardInterrupt`` that
+    :func:`sweep` raises) ``interrupted`` is true, runs stopped while they ran
+    have status ``"interrupted"`` (and keep the state they reached), and runs
+    never started ``"cancelled"`` (NaN states); :attr:`n_finished` counts the
+    others.
     """
 
     x0: np.ndarray
@@ -41,6 +46,22 @@ class SweepResult:
 
     def __len__(self) -> int:
         return len(self.consensus)
+
+    @property
+    def n_finished(self) -> int:
+        """Runs that ended on their own (whatever their status): neither
+        interrupted nor cancelled."""
+        return len(self) - self.n_interrupted - self.n_cancelled
+
+    @property
+    def n_interrupted(self) -> int:
+        """Runs stopped by Ctrl-C while they ran (status ``"interrupted"``)."""
+        return int((self.status == "interrupted").sum())
+
+    @property
+    def n_cancelled(self) -> int:
+        """Runs never started because of Ctrl-C (status ``"cancelled"``)."""
+        return int((self.status == "cancelled").sum())
 
     def agreement(self) -> dict:
         """Counts of runs where prediction and observation agree, and the
@@ -92,17 +113,26 @@ def _progress_bar(total: int, enabled: bool):
 
 
 def _x0_matrix(model: Model, x0s: Any) -> np.ndarray:
-    try:
-        a = np.require(x0s, dtype=np.float64, requirements=["C", "A"])
-    except (TypeError, ValueError) as e:
-        raise _satcons.StateError(f"x0s must be a 2-D array of numbers: {e}") from None
-    if a.ndim != 2 or a.shape[1] != model.dim:
+    a = _array("x0s", x0s, 2)
+    if a.shape[1] != model.dim:
         raise _satcons.StateError(f"x0s must have shape (M, {model.dim}), got {a.shape}")
     return a
 
 
+def _options(rtol: Any, atol: Any, max_steps: Any, locate_kinks: Any, consensus_tol: Any,
+             threads: Any) -> dict:
+    """The sweep options, each checked (the core refuses more threads than
+    it can use before it starts any)."""
+    return dict(rtol=_float("rtol", rtol), atol=_float("atol", atol), max_steps=_count("max_steps", max_steps),
+                locate_kinks=_opt_flag("locate_kinks", locate_kinks),
+                consensus_tol=_float("consensus_tol", consensus_tol),
+                threads=_opt_count("threads", threads, minimum=1))
+
+
 def _run_chunk(model: Model, x0s: np.ndarray, t_span: Tuple[float, float], kw: dict,
                progress: Any = None) -> SweepResult:
+    """One batch on the Rust runner. Ctrl-C raises the signal's exception
+    with the :class:`SweepResult` of what ran as ``partial_result``."""
     # Dask may hand a chunk over as an unaligned view of its message buffer;
     # the Rust side needs aligned, C-contiguous memory.
     x0s = np.require(x0s, dtype=np.float64, requirements=["C", "A"])
@@ -110,8 +140,25 @@ def _run_chunk(model: Model, x0s: np.ndarray, t_span: Tuple[float, float], kw: d
         model, x0s, t_span[0], t_span[1], kw["rtol"], kw["atol"], kw["max_steps"],
         kw["locate_kinks"], kw["consensus_tol"], kw["threads"], progress,
     )
+    stopped_by = d.pop("interrupt")
     d["status"] = np.asarray(d["status"], dtype=object)
-    return SweepResult(x0=x0s, **d)
+    res = SweepResult(x0=x0s, **d)
+    if stopped_by is not None:
+        stopped_by.partial_result = res
+        raise stopped_by
+    return res
+
+
+def _not_run(x0s: np.ndarray) -> SweepResult:
+    """Rows of a sweep that never started, as a cancelled sweep returns them."""
+    m, dim = x0s.shape
+    nan = np.full(m, np.nan)
+    zeros = np.zeros(m, dtype=np.int64)
+    return SweepResult(x0=x0s, final=np.full((m, dim), np.nan), t_final=nan, consensus=np.zeros(m, dtype=bool),
+                       predicted=np.full(m, -1, dtype=np.int8), decision_value=nan, time_to_consensus=nan,
+                       nfev=zeros, naccept=zeros, nreject=zeros, max_linear_drift=np.zeros(m),
+                       storage_increase=np.zeros(m), status=np.full(m, "cancelled", dtype=object),
+                       interrupted=True)
 
 
 def sweep(
@@ -132,8 +179,11 @@ def sweep(
 
     Results are bitwise identical whatever ``threads`` is, and on Dask
     (``client=distributed.Client(...)``, the batch split into chunks of
-    ``chunk_size`` runs) the same as locally. Ctrl-C stops the sweep and
-    returns what finished (``interrupted=True``, the rest ``"cancelled"``).
+    ``chunk_size`` runs) the same as locally. Ctrl-C stops the runs in
+    progress within about 0.1 s and raises ``KeyboardInterrupt``; its
+    ``partial_result`` is the :class:`SweepResult` of what ran, with
+    ``interrupted=True`` and the runs stopped or never started marked
+    ``"interrupted"`` and ``"cancelled"`` (see :attr:`SweepResult.n_finished`).
 
     Example::
 
@@ -143,15 +193,16 @@ def sweep(
         >>> r.consensus.tolist(), r.agreement()["disagree"]
         ([True, False], 0)
     """
+    _model(model)
     x = _x0_matrix(model, x0s)
     t = _span(t_span)
-    kw = dict(rtol=_float("rtol", rtol), atol=_float("atol", atol), max_steps=int(max_steps),
-              locate_kinks=locate_kinks, consensus_tol=_float("consensus_tol", consensus_tol),
-              threads=threads)
+    kw = _options(rtol, atol, max_steps, locate_kinks, consensus_tol, threads)
+    show = _flag("progress", progress)
+    chunk = _opt_count("chunk_size", chunk_size, minimum=1)
     if client is not None:
         from .dask import sweep_on
-        return sweep_on(client, model, x, t, kw, chunk_size=chunk_size)
-    bar = _progress_bar(len(x), progress)
+        return sweep_on(client, model, x, t, kw, chunk_size=chunk)
+    bar = _progress_bar(len(x), show)
     last = [0]
 
     def tick(done: int) -> None:
@@ -160,14 +211,10 @@ def sweep(
             last[0] = done
 
     try:
-        res = _run_chunk(model, x, t, kw, tick if bar is not None else None)
+        return _run_chunk(model, x, t, kw, tick if bar is not None else None)
     finally:
         if bar is not None:
             bar.close()
-    if res.interrupted:
-        warnings.warn(f"sweep interrupted: {int((res.status != 'cancelled').sum())} of {len(res)} runs finished",
-                      RuntimeWarning, stacklevel=2)
-    return res
 
 
 @dataclass(frozen=True)
@@ -205,9 +252,30 @@ def _sample(n_samples: int, dim: int, sampler: str, box: Tuple[float, float], se
     lo, hi = box
     if sampler == "uniform":
         return rng.uniform(lo, hi, size=(n_samples, dim))
-    if sampler == "normal":
-        return rng.normal(0.5 * (lo + hi), 0.25 * (hi - lo), size=(n_samples, dim))
-    raise _satcons.SatconsError(f"unknown sampler {sampler!r} (uniform or normal)")
+    return rng.normal(0.5 * (lo + hi), 0.25 * (hi - lo), size=(n_samples, dim))
+
+
+def _box(box: Any) -> Tuple[float, float]:
+    try:
+        pair = list(box) if not isinstance(box, (str, bytes)) else None
+    except TypeError:
+        pair = None
+    if pair is None or len(pair) != 2:
+        raise _satcons.SatconsError(f"box must be a pair (lo, hi) of numbers, got {box!r}")
+    lo, hi = _float("box[0]", pair[0]), _float("box[1]", pair[1])
+    if not lo < hi:
+        raise _satcons.SatconsError(f"box = ({lo:g}, {hi:g}) must have lo < hi")
+    return lo, hi
+
+
+def _domain(model: Model, res: SweepResult) -> DomainResult:
+    first = predict(model, res.x0[0])
+    name = {"5.1": "mean v0", "5.2": "p . x0"}.get(first.theorem or "", "mean x0")
+    sat = model.saturation
+    lo = max(sat.bounds(i)[0] for i in range(model.n))
+    hi = min(sat.bounds(i)[1] for i in range(model.n))
+    return DomainResult(sweep=res, coordinate=res.decision_value, coordinate_name=name, bounds=(lo, hi),
+                        theorem=first.theorem, model=model)
 
 
 def domain_of_attraction(
@@ -221,6 +289,8 @@ def domain_of_attraction(
 ) -> DomainResult:
     """Sample ``n_samples`` initial states in ``box``, run them, and set the
     outcomes against the theorem's region (``|mean x0| <= min s_i`` and kin).
+    Ctrl-C raises ``KeyboardInterrupt`` whose ``partial_result`` is the
+    :class:`DomainResult` of what ran.
 
     Example::
 
@@ -230,14 +300,24 @@ def domain_of_attraction(
         >>> d.agreement(margin=0.05)["disagree"]
         0
     """
-    if not isinstance(n_samples, (int, np.integer)) or n_samples < 1:
-        raise _satcons.SatconsError(f"n_samples must be a positive integer, got {n_samples!r}")
-    x0s = _sample(int(n_samples), model.dim, sampler, box, seed)
-    res = sweep(model, x0s, t_span, **sweep_kwargs)
-    first = predict(model, x0s[0])
-    name = {"5.1": "mean v0", "5.2": "p . x0"}.get(first.theorem or "", "mean x0")
-    sat = model.saturation
-    lo = max(sat.bounds(i)[0] for i in range(model.n))
-    hi = min(sat.bounds(i)[1] for i in range(model.n))
-    return DomainResult(sweep=res, coordinate=res.decision_value, coordinate_name=name, bounds=(lo, hi),
-                        theorem=first.theorem, model=model)
+    _model(model)
+    n = _count("n_samples", n_samples, minimum=1)
+    if sampler not in ("uniform", "normal"):
+        raise _satcons.SatconsError(f"unknown sampler {sampler!r} (uniform or normal)")
+    lo, hi = _box(box)
+    seed = _count("seed", seed)
+    # The samples, their copy for the runner and the results' final states.
+    need = 3 * 8 * n * model.dim
+    if need > _satcons.memory_budget():
+        raise _satcons.SatconsError(
+            f"n_samples = {n} of {model.dim} states would need {need} bytes, above the memory budget of "
+            f"{_satcons.memory_budget()} bytes (sc.set_memory_budget)")
+    x0s = _sample(n, model.dim, sampler, (lo, hi), seed)
+    try:
+        res = sweep(model, x0s, t_span, **sweep_kwargs)
+    except KeyboardInterrupt as e:
+        part = getattr(e, "partial_result", None)
+        if isinstance(part, SweepResult):
+            e.partial_result = _domain(model, part)
+        raise
+    return _domain(model, res)

@@ -16,10 +16,13 @@
 //! ```
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 
 use rayon::prelude::*;
 
 use crate::error::{check_finite, Error, Result};
+use crate::interrupt;
+use crate::limits;
 use crate::model::Model;
 use crate::ode::{solve, OdeSystem, Options, Solution};
 use crate::theory::{predict, Prediction};
@@ -54,7 +57,9 @@ pub struct RunSummary {
     pub final_state: Vec<f64>,
     /// The time reached.
     pub t_final: f64,
-    /// `StopReason::code()`, or `"cancelled"` for runs never started.
+    /// `StopReason::code()` (`"interrupted"` for a run stopped by the
+    /// batch's cancel flag while it ran), or `"cancelled"` for runs never
+    /// started.
     pub status: &'static str,
     /// The stop reason as a sentence.
     pub message: String,
@@ -164,18 +169,48 @@ pub fn run_batch(
     run_batch_with(model, x0s, span, opts, None, None)
 }
 
-/// [`run_batch`] that can be cancelled (runs not yet started when `cancel`
-/// is set come back with status `"cancelled"`) and reports progress (the
-/// number of finished runs).
+/// The most worker threads a batch accepts: four per core, at least 8 and
+/// at most 1024. More than the cores buys nothing for runs that only
+/// compute, and each thread costs a stack and a spawn: a huge count must be
+/// refused before any thread exists, not after minutes of spawning.
+pub fn max_threads() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    cores.saturating_mul(4).clamp(8, 1024)
+}
+
+/// Bytes a batch of `runs` runs of dimension `dim` keeps: each run's summary
+/// and final state, and once more the final states and the per-run columns
+/// that a caller builds from them (the Python layer's numpy arrays).
+pub fn batch_bytes(runs: usize, dim: usize) -> usize {
+    /// The outcome columns a caller copies out per run (t_final, counts,
+    /// drifts...) plus a status message.
+    const PER_RUN_EXTRA: usize = 16 * 8 + 64;
+    let per_run = limits::bytes::<f64>(dim)
+        .saturating_mul(2)
+        .saturating_add(std::mem::size_of::<RunSummary>())
+        .saturating_add(PER_RUN_EXTRA);
+    runs.saturating_mul(per_run)
+}
+
+/// [`run_batch`] that can be cancelled and reports progress (the number of
+/// runs that ended).
+///
+/// Once `cancel` is set, runs in progress stop within about
+/// [`interrupt::Poll::PERIOD`] and keep what they computed, with status
+/// `"interrupted"`; runs not yet started come back `"cancelled"`. The flag is
+/// shared (`Arc`) because each run installs a check that reads it on its
+/// worker thread ([`interrupt::with_check`] needs a `'static` closure).
 ///
 /// # Errors
-/// As [`run_batch`].
+/// As [`run_batch`]; also `threads` above [`max_threads`], and a batch
+/// whose summaries would not fit the memory budget (named `"x0s"`), both
+/// before any run starts or any thread is spawned.
 pub fn run_batch_with(
     model: &Model,
     x0s: &[f64],
     span: (f64, f64),
     opts: &BatchOptions,
-    cancel: Option<&AtomicBool>,
+    cancel: Option<Arc<AtomicBool>>,
     progress: Option<&AtomicUsize>,
 ) -> Result<Vec<RunSummary>> {
     let dim = model.dim();
@@ -210,12 +245,34 @@ pub fn run_batch_with(
             why: "use at least one thread".into(),
         });
     }
+    if let Some(k) = opts.threads.filter(|&k| k > max_threads()) {
+        return Err(Error::BadOption {
+            name: "threads",
+            value: k.to_string(),
+            why: format!(
+                "at most {} worker threads (four per core); more only add overhead",
+                max_threads()
+            ),
+        });
+    }
+    let runs = x0s.len() / dim.max(1);
+    limits::check("x0s", batch_bytes(runs, dim))?;
+    let is_set = |c: &Option<Arc<AtomicBool>>| c.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
     let one = |x0: &[f64]| -> Result<RunSummary> {
-        if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+        if is_set(&cancel) {
             return Ok(cancelled(dim));
         }
         let prediction = predict(model, x0)?;
-        let sol = solve(model, span, x0, &options)?;
+        let sol = match &cancel {
+            Some(c) => {
+                let c = Arc::clone(c);
+                interrupt::with_check(
+                    move || c.load(Ordering::Relaxed),
+                    || solve(model, span, x0, &options),
+                )?
+            }
+            None => solve(model, span, x0, &options)?,
+        };
         let s = summarise(model, sol, opts.consensus_tol, prediction);
         if let Some(p) = progress {
             p.fetch_add(1, Ordering::Relaxed);
@@ -236,4 +293,82 @@ pub fn run_batch_with(
             why: e.to_string(),
         })?;
     pool.install(|| x0s.par_chunks(dim).map(one).collect::<Result<Vec<_>>>())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::Graph;
+    use crate::model::SingleIntegrator;
+    use crate::saturation::Saturation;
+    use std::time::{Duration, Instant};
+
+    /// A ring whose runs take far longer than any test may wait: a random
+    /// start on a long span, with a step count that never runs out.
+    fn long_runs(n: usize, runs: usize) -> (Model, Vec<f64>, BatchOptions) {
+        let m = SingleIntegrator::fixed(
+            Graph::ring(n, 1).unwrap(),
+            Saturation::symmetric(1.0).unwrap(),
+        )
+        .unwrap();
+        let x0s: Vec<f64> = (0..n * runs)
+            .map(|k| ((k * 7919) % 1000) as f64 / 100.0 - 5.0)
+            .collect();
+        let mut opts = BatchOptions {
+            threads: Some(2),
+            ..BatchOptions::default()
+        };
+        opts.options.max_steps = usize::MAX / 2;
+        (m.into(), x0s, opts)
+    }
+
+    #[test]
+    fn cancelling_stops_runs_in_progress_promptly() {
+        let (m, x0s, opts) = long_runs(2000, 4);
+        let cancel = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&cancel);
+        let setter = std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_millis(50));
+            flag.store(true, Ordering::Relaxed);
+            Instant::now()
+        });
+        let out = run_batch_with(&m, &x0s, (0.0, 1e12), &opts, Some(cancel), None).unwrap();
+        let ended = Instant::now();
+        let set_at = setter.join().unwrap();
+        let lag = ended.saturating_duration_since(set_at);
+        assert!(lag < Duration::from_secs(2), "runs went on for {lag:?}");
+        let statuses: Vec<_> = out.iter().map(|r| r.status).collect();
+        assert!(
+            statuses
+                .iter()
+                .all(|s| *s == "interrupted" || *s == "cancelled"),
+            "{statuses:?}"
+        );
+        assert!(statuses.contains(&"interrupted"), "{statuses:?}");
+        for r in out.iter().filter(|r| r.status == "interrupted") {
+            assert!(r.t_final > 0.0 && r.t_final < 1e12 && r.naccept > 0);
+            assert!(r.final_state.iter().all(|x| x.is_finite()));
+        }
+    }
+
+    #[test]
+    fn a_huge_thread_count_is_refused_before_any_thread_starts() {
+        let (m, x0s, mut opts) = long_runs(10, 2);
+        opts.threads = Some(1_000_000);
+        let start = Instant::now();
+        let e = run_batch(&m, &x0s, (0.0, 1.0), &opts).unwrap_err();
+        assert!(start.elapsed() < Duration::from_secs(1));
+        assert!(e.to_string().contains("threads"), "{e}");
+        opts.threads = Some(max_threads());
+        assert!(run_batch(&m, &x0s, (0.0, 1.0), &opts).is_ok());
+    }
+
+    #[test]
+    fn the_batch_size_estimate_counts_every_run_and_saturates() {
+        // The refusal itself is tested from Python, where the process-wide
+        // budget can be lowered without racing other tests.
+        assert!(batch_bytes(1000, 50) >= 1000 * 2 * 50 * 8);
+        assert_eq!(batch_bytes(usize::MAX, 3), usize::MAX);
+        assert_eq!(batch_bytes(3, usize::MAX), usize::MAX);
+    }
 }

@@ -2,6 +2,7 @@
 //! the GIL released around the numerics, results handed over as numpy arrays.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
@@ -13,7 +14,7 @@ use satcons_core::ode::{solve, DenseOutput, OdeSystem, Options, StopReason};
 use satcons_core::scenario::Scenario;
 use satcons_core::theory::predict;
 
-use crate::convert::{array2, state_for, vec1, vec2};
+use crate::convert::{array2, type_name, vec1, vec2};
 use crate::error::{satcons_err, CoreResult, PyCoreError};
 use crate::interrupt::{self, interruptible};
 use crate::model::{model_of, model_to_py};
@@ -107,7 +108,7 @@ pub fn _simulate<'py>(
     energy_balance: bool,
     memory_budget: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let m = model_of(model)?;
+    let m = model_arg(model)?;
     let x0 = vec1("x0", &x0)?;
     let t_eval = t_eval.map(|t| vec1("t_eval", &t)).transpose()?;
     let d = Options::default();
@@ -162,15 +163,47 @@ pub fn _simulate<'py>(
     Ok(out)
 }
 
+/// The model argument, or a `SatconsError` naming it.
+fn model_arg<'a>(model: &'a Bound<'_, PyAny>) -> PyResult<&'a Model> {
+    model_of(model).map_err(|_| {
+        satcons_err(format!(
+            "model must be a sc.SingleIntegrator or sc.DoubleIntegrator, got {}",
+            type_name(model)
+        ))
+    })
+}
+
+/// A state argument: a 1-D float64 numpy array of the model's dimension,
+/// refused with a `SatconsError` naming `name` otherwise (no casting: the
+/// Python wrappers convert, strictly, before they call in).
+fn state_arg(name: &'static str, m: &Model, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let a: PyReadonlyArray1<'_, f64> = x.extract().map_err(|_| {
+        satcons_err(format!(
+            "{name} must be a 1-D float64 numpy array, got {}",
+            type_name(x)
+        ))
+    })?;
+    let v = vec1(name, &a)?;
+    if v.len() != m.dim() {
+        return Err(PyCoreError(satcons_core::Error::LengthMismatch {
+            what: name,
+            got: v.len(),
+            expected: m.dim(),
+        })
+        .into());
+    }
+    Ok(v)
+}
+
 /// What the theory predicts; the Python `satcons.predict` wraps this.
 #[pyfunction]
 pub fn _predict<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
-    x0: PyReadonlyArray1<'py, f64>,
+    x0: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let m = model_of(model)?;
-    let x0 = vec1("x0", &x0)?;
+    let m = model_arg(model)?;
+    let x0 = state_arg("x0", m, x0)?;
     let p = predict(m, &x0).map_err(PyCoreError::from)?;
     let out = PyDict::new(py);
     out.set_item("theorem", p.theorem.map(|t| t.label()))?;
@@ -181,36 +214,26 @@ pub fn _predict<'py>(
     Ok(out)
 }
 
-/// The core model and a state of its dimension.
-fn model_and_state<'a>(
-    model: &'a Bound<'_, PyAny>,
-    x: &PyReadonlyArray1<'_, f64>,
-) -> PyResult<(&'a Model, Vec<f64>)> {
-    let m = model_of(model)?;
-    let x = state_for(m, x)?;
-    Ok((m, x))
-}
-
 /// Spread (max - min) of positions, and velocities for double integrators.
 #[pyfunction]
-pub fn _spread(model: &Bound<'_, PyAny>, x: PyReadonlyArray1<'_, f64>) -> PyResult<f64> {
-    let (m, x) = model_and_state(model, &x)?;
-    Ok(spread(m, &x))
+pub fn _spread(model: &Bound<'_, PyAny>, x: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let m = model_arg(model)?;
+    Ok(spread(m, &state_arg("x", m, x)?))
 }
 
 /// `p . x` (single integrators; `mean x` when undirected) or `mean v`
 /// (double integrators) at `x`: what the decision value refers to.
 #[pyfunction]
-pub fn _decision_quantity(
-    model: &Bound<'_, PyAny>,
-    x: PyReadonlyArray1<'_, f64>,
-) -> PyResult<Option<f64>> {
-    let (m, x) = model_and_state(model, &x)?;
-    Ok(m.decision_quantity(&x))
+pub fn _decision_quantity(model: &Bound<'_, PyAny>, x: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    let m = model_arg(model)?;
+    Ok(m.decision_quantity(&state_arg("x", m, x)?))
 }
 
 /// Runs a batch; the Python `satcons.sweep` wraps this. `progress(done)` is
-/// called about ten times a second; Ctrl-C cancels the runs not yet started.
+/// called about ten times a second. Ctrl-C (or an exception from
+/// `progress`) stops the runs in progress within about 0.1 s and cancels the
+/// rest; the result then carries the exception under `"interrupt"`, for
+/// `sweep` to raise with the partial result attached.
 #[pyfunction]
 #[pyo3(signature = (model, x0s, t0, t1, rtol, atol, max_steps, locate_kinks, consensus_tol, threads, progress))]
 #[allow(clippy::too_many_arguments)]
@@ -228,7 +251,7 @@ pub fn _sweep<'py>(
     threads: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let m = model_of(model)?;
+    let m = model_arg(model)?;
     let (rows, cols, data) = vec2("x0s", &x0s)?;
     if cols != m.dim() {
         return Err(satcons_err(format!(
@@ -248,28 +271,40 @@ pub fn _sweep<'py>(
         consensus_tol,
         threads,
     };
-    let cancel = AtomicBool::new(false);
+    let cancel = Arc::new(AtomicBool::new(false));
     let done = AtomicUsize::new(0);
-    let mut interrupted = false;
-    let result = std::thread::scope(|s| -> PyResult<_> {
-        let handle =
-            s.spawn(|| run_batch_with(m, &data, (t0, t1), &bo, Some(&cancel), Some(&done)));
+    let mut stopped_by: Option<PyErr> = None;
+    let result = std::thread::scope(|s| {
+        let flag = Arc::clone(&cancel);
+        let handle = s.spawn(|| run_batch_with(m, &data, (t0, t1), &bo, Some(flag), Some(&done)));
+        let mut stop = |e: PyErr| {
+            cancel.store(true, Ordering::Relaxed);
+            stopped_by.get_or_insert(e);
+        };
         while !handle.is_finished() {
             py.detach(|| std::thread::sleep(Duration::from_millis(20)));
-            if py.check_signals().is_err() {
-                cancel.store(true, Ordering::Relaxed);
-                interrupted = true;
+            if let Err(e) = py.check_signals() {
+                stop(e);
             }
-            if let Some(cb) = &progress {
-                cb.call1((done.load(Ordering::Relaxed),))?;
+            if let Some(cb) = progress.as_ref().filter(|_| !cancel.load(Ordering::Relaxed)) {
+                if let Err(e) = cb.call1((done.load(Ordering::Relaxed),)) {
+                    stop(e);
+                }
             }
         }
-        handle
-            .join()
-            .map_err(|_| satcons_err("a sweep worker panicked"))
-    })?;
-    let runs = result.map_err(PyCoreError::from)?;
-    if let Some(cb) = &progress {
+        handle.join()
+    })
+    .map_err(|_| satcons_err("a sweep worker panicked"))?;
+    let runs = match (result, stopped_by.take()) {
+        (Ok(runs), stopped) => {
+            stopped_by = stopped;
+            runs
+        }
+        // Nothing to keep: the interrupt itself is what the caller sees.
+        (Err(_), Some(e)) => return Err(e),
+        (Err(e), None) => return Err(PyCoreError::from(e).into()),
+    };
+    if let Some(cb) = progress.as_ref().filter(|_| stopped_by.is_none()) {
         cb.call1((done.load(Ordering::Relaxed),))?;
     }
     let out = PyDict::new(py);
@@ -325,7 +360,8 @@ pub fn _sweep<'py>(
         "status",
         runs.iter().map(|r| r.status).collect::<Vec<&str>>(),
     )?;
-    out.set_item("interrupted", interrupted)?;
+    out.set_item("interrupted", stopped_by.is_some())?;
+    out.set_item("interrupt", stopped_by.map(|e| e.into_value(py)))?;
     Ok(out)
 }
 
