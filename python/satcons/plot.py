@@ -84,26 +84,53 @@ def trajectories(
     decision value (dashed) or Section 4.3 limits (dash-dot). Double
     integrators get two panels (positions, velocities). Returns the axes."""
     model = model if model is not None else res.model
+    if not isinstance(model, (_satcons.SingleIntegrator, _satcons.DoubleIntegrator)):
+        raise _satcons.SatconsError(f"model must be a sc.SingleIntegrator or sc.DoubleIntegrator, "
+                                    f"got {type(model).__name__}")
+    t, y = np.asarray(res.t, dtype=float), np.asarray(res.y, dtype=float)
+    if t.size == 0:
+        raise _satcons.SatconsError("res has no output times to plot (it was run with t_eval=[]); "
+                                    "pass t_eval with the times to draw, or leave it None")
+    if y.shape != (model.dim, t.size):
+        raise _satcons.SatconsError(f"res.y has shape {y.shape}, the model needs ({model.dim}, {t.size})")
     n = model.n
     double = isinstance(model, _satcons.DoubleIntegrator)
     if prediction is None and res.x0 is not None:
         prediction = predict(model, res.x0)
     axs = _axes(ax, 2 if double else 1)
-    panels = [(axs[0], res.y[:n], "position $x_i$"), (axs[1], res.y[n:], "velocity $v_i$")] if double \
-        else [(axs, res.y, "state $x_i$")]
+    panels = [(axs[0], y[:n], "position $x_i$"), (axs[1], y[n:], "velocity $v_i$")] if double \
+        else [(axs, y, "state $x_i$")]
+    # One output time draws as dots; a span of zero width gets a margin so
+    # that matplotlib has an interval to show.
+    marker = "o" if t.size == 1 else None
+    pad = 0.5 * max(abs(t[0]), 1.0) if t[0] == t[-1] else 0.0
     colours = _agent_colours(n)
     sat = model.saturation
     for k, (a, ys, label) in enumerate(panels):
+        finite = np.abs(ys[np.isfinite(ys)])
+        # States near the float range (a run that blew up) overflow
+        # matplotlib's limits and ticks: draw them in units of a power of ten
+        # (the saturation levels and predictions vanish at that scale).
+        scale = 10.0 ** np.floor(np.log10(finite.max())) if finite.size and finite.max() > _HUGE else 1.0
+        if scale != 1.0:
+            ys = ys / scale
+            label = f"{label} / {scale:.0e}"
         for i in range(n):
-            a.plot(res.t, ys[i], color=colours[i], lw=1.1, zorder=2, label=f"agent {i}" if n <= 10 else None)
-        if not double or k == 1:
+            a.plot(t, ys[i], color=colours[i], lw=1.1, marker=marker, zorder=2,
+                   label=f"agent {i}" if n <= 10 else None)
+        if (not double or k == 1) and scale == 1.0:
             _level_bands(a, sat, n)
         # Double integrators: the decision value is the velocities' common limit.
-        if prediction is not None and (not double or k == 1):
-            _mark_prediction(a, prediction, res.t[-1], positions=not double)
+        if prediction is not None and (not double or k == 1) and scale == 1.0:
+            _mark_prediction(a, prediction, t[-1], positions=not double)
         a.set_ylabel(label)
         a.grid(True, alpha=0.3, lw=0.5)
-        a.set_xlim(res.t[0], res.t[-1])
+        a.set_xlim(t[0] - pad, t[-1] + pad)
+        if not np.isfinite(ys).all():
+            # A run that failed (non_finite): the finite part is drawn; say
+            # where the rest went.
+            a.text(0.01, 0.02, f"non-finite values from t = {_first_bad_time(t, ys):.4g} not drawn",
+                   transform=a.transAxes, fontsize=7, color="crimson", va="bottom")
     last = panels[-1][0]
     last.set_xlabel("time $t$")
     first = panels[0][0]
@@ -122,6 +149,15 @@ def trajectories(
     if title:
         first.set_title(title, fontsize=10)
     return axs
+
+
+#: Above this magnitude states are drawn on a symmetric log axis.
+_HUGE = 1e100
+
+
+def _first_bad_time(t: np.ndarray, ys: np.ndarray) -> float:
+    bad = ~np.isfinite(ys).all(axis=0)
+    return float(t[np.argmax(bad)])
 
 
 def _layout(n: int, pos: Any) -> np.ndarray:
@@ -171,6 +207,10 @@ def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[str
     return ax
 
 
+#: The most periods :func:`schedule` draws.
+_MAX_PERIODS = 200
+
+
 def _law_text(law: Any) -> str:
     """``Sine(3, 1)`` as ``3 + sin(t)``, ``Const(2)`` as ``2``."""
     if isinstance(law, _satcons.Const):
@@ -187,9 +227,19 @@ def schedule(sched: Any, t_span: Optional[Sequence[float]] = None, ax: Any = Non
              labels: Optional[Sequence[str]] = None, title: Optional[str] = None) -> Any:
     """Which edges are active when: one row per edge, bars over its active
     intervals, shaded by the weight, with the weight law written on it."""
+    from ._api import _span
+
+    t0, t1 = (0.0, 2 * sched.length) if t_span is None else _span(t_span)
+    if not t0 < t1:
+        raise _satcons.SatconsError(f"t_span = ({t0:g}, {t1:g}) must have t0 < t1")
+    # Each period is drawn bar by bar: a span of millions of periods would
+    # never finish, and could not be read if it did.
+    passes = (t1 - t0) / sched.length if sched.periodic and sched.length > 0 else 1.0
+    if passes > _MAX_PERIODS:
+        raise _satcons.SatconsError(f"t_span covers {passes:.3g} periods of the schedule; "
+                                    f"plot at most {_MAX_PERIODS}")
     plt = _plt()
     ax = _axes(ax, figsize=(8.0, 2.6))
-    t0, t1 = (0.0, 2 * sched.length) if t_span is None else (float(t_span[0]), float(t_span[1]))
     names = labels if labels is not None else [str(i) for i in range(sched.n)]
     rows: dict = {}
     for seg in sched.segments:
@@ -235,13 +285,31 @@ def schedule(sched: Any, t_span: Optional[Sequence[float]] = None, ax: Any = Non
     return ax
 
 
+def _rows(sw: Any, keep: np.ndarray) -> Any:
+    """The sweep result restricted to the rows ``keep``."""
+    import dataclasses
+
+    return dataclasses.replace(sw, **{f.name: getattr(sw, f.name)[keep] for f in dataclasses.fields(sw)
+                                      if isinstance(getattr(sw, f.name), np.ndarray)})
+
+
 def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = None) -> Any:
     """Observed outcome against the quantity the theorem tests (``mean x0``,
     ``p . x0`` or ``mean v0``), with the theorem's bounds as vertical lines;
     for two agents also the phase plane of initial states with the predicted
     region shaded. ``result`` comes from :func:`satcons.domain_of_attraction`."""
     plt = _plt()
-    sw = result.sweep
+    # Only runs that ended on their own say anything: an interrupted sweep's
+    # stopped and cancelled runs are left out (and counted in the title).
+    ran = ~np.isin(result.sweep.status.astype(str), ["interrupted", "cancelled"])
+    if not ran.any():
+        raise _satcons.SatconsError(f"no run of the {len(result.sweep)} in the sweep finished "
+                                    "(all were interrupted or cancelled): nothing to plot")
+    sw = _rows(result.sweep, ran)
+    coordinate = np.asarray(result.coordinate)[ran]
+    left_out = int((~ran).sum())
+    if left_out:
+        title = (title + "; " if title else "") + f"{left_out} runs that did not finish left out"
     two = result.model.n == 2 and not isinstance(result.model, _satcons.DoubleIntegrator)
     if ax is None:
         fig, axs = plt.subplots(1, 2 if two else 1, figsize=(11 if two else 7.5, 4.2), constrained_layout=True)
@@ -254,10 +322,10 @@ def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = Non
     obs = sw.consensus.astype(float)
     known = sw.predicted >= 0
     agree = known & (sw.consensus == (sw.predicted == 1))
-    a.scatter(result.coordinate[agree], obs[agree] + jitter[agree], s=9, c="tab:blue", alpha=0.6,
+    a.scatter(coordinate[agree], obs[agree] + jitter[agree], s=9, c="tab:blue", alpha=0.6,
               label="agrees with the theorem")
     if (~agree).any():
-        a.scatter(result.coordinate[~agree], obs[~agree] + jitter[~agree], s=22, c="tab:red", marker="x",
+        a.scatter(coordinate[~agree], obs[~agree] + jitter[~agree], s=22, c="tab:red", marker="x",
                   label="disagrees / no prediction")
     lo, hi = result.bounds
     for k, v in enumerate((lo, hi)):

@@ -88,27 +88,174 @@ def test_dask_matches_local(case):
 
 
 INTERRUPT = """
-import numpy as np, satcons as sc, sys
-g = sc.Graph.erdos_renyi(50, 0.08, seed=1135)
-m = sc.SingleIntegrator(g, sc.Saturation(1.0))
-x0s = np.random.default_rng(0).uniform(-10, 10, size=(200000, 50))
-print("start", flush=True)
-r = sc.sweep(m, x0s, (0, 50), threads=1, progress=False)
-print(r.interrupted, int((r.status == "finished").sum()), int((r.status == "cancelled").sum()), flush=True)
+import numpy as np, satcons as sc, satcons._sweep as sw
+
+class Bar:
+    # Stands in for the progress bar: says when the three quick runs are done.
+    done = 0
+    def update(self, k):
+        Bar.done += k
+        if Bar.done == 3:
+            print("started", flush=True)
+    def close(self):
+        pass
+
+sw._progress_bar = lambda total, enabled: Bar()
+n = 2000
+m = sc.SingleIntegrator(sc.Graph.ring(n), sc.Saturation(1.0))
+x0s = np.zeros((6, n))                                     # three runs with nothing to do,
+x0s[3:] = np.random.default_rng(0).uniform(-5, 5, (3, n))  # then three that take hours
+try:
+    sc.sweep(m, x0s, (0, 1e9), threads=1, max_steps=10**12)
+except KeyboardInterrupt as e:
+    r = e.partial_result
+    print(r.interrupted, r.n_finished, r.n_interrupted, r.n_cancelled, *r.status, flush=True)
+    assert np.isfinite(r.final[:4]).all() and np.isnan(r.final[4:]).all()
+    raise
 """
 
 
-def test_ctrl_c_stops_cleanly_and_returns_what_finished():
+def test_ctrl_c_stops_runs_in_progress_and_raises_with_what_finished():
+    """A sweep of a few long runs stops promptly on a real SIGINT: the run in
+    progress is interrupted, not waited for."""
+    import os
     import signal
     import subprocess
     import time
 
     p = subprocess.Popen([sys.executable, "-c", INTERRUPT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert p.stdout.readline().strip() == "start"
-    time.sleep(1.5)
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=60)
-    interrupted, finished, cancelled = out.split()
-    assert interrupted == "True" and int(finished) > 0 and int(cancelled) > 0
-    assert int(finished) + int(cancelled) == 200000
-    assert "sweep interrupted" in err and "Traceback" not in err
+    try:
+        assert p.stdout.readline().strip() == "started"
+        time.sleep(0.3)  # well into the fourth run
+        sent = time.monotonic()
+        os.kill(p.pid, signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+        took = time.monotonic() - sent
+    finally:
+        p.kill()
+    assert took < 5, f"the sweep went on for {took:.1f} s after SIGINT"
+    assert out.split() == ["True", "3", "1", "2"] + ["finished"] * 3 + ["interrupted"] + ["cancelled"] * 2, err
+    assert p.returncode != 0 and "KeyboardInterrupt" in err, err
+
+
+def test_an_exception_in_the_progress_callback_stops_the_sweep(monkeypatch, case):
+    import time
+
+    import satcons._sweep as sw
+
+    class Bar:
+        def update(self, k):
+            raise RuntimeError("the bar broke")
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(sw, "_progress_bar", lambda total, enabled: Bar())
+    m = sc.SingleIntegrator(sc.Graph.ring(2000), sc.Saturation(1.0))
+    x0s = np.zeros((4, 2000))
+    x0s[1:] = np.random.default_rng(0).uniform(-5, 5, (3, 2000))
+    start = time.monotonic()
+    with pytest.raises(RuntimeError, match="the bar broke") as e:
+        sc.sweep(m, x0s, (0, 1e9), threads=1, max_steps=10**12)
+    assert time.monotonic() - start < 30
+    r = e.value.partial_result
+    assert r.interrupted and r.n_finished + r.n_interrupted + r.n_cancelled == 4 and r.n_finished < 4
+
+
+class FakeFuture:
+    def __init__(self, value, status):
+        self.value, self.status = value, status
+
+    def result(self):
+        return self.value
+
+
+class FakeClient:
+    """Enough of a ``distributed.Client`` for a sweep that Ctrl-C stops while
+    it waits: the first chunk is done, the others are not."""
+
+    def __init__(self):
+        self.cancelled = []
+        self.submitted = []
+
+    def scheduler_info(self):
+        return {"workers": {"a": {}}}
+
+    def scatter(self, model, broadcast):
+        return model
+
+    def submit(self, f, model, x0s, t_span, kw, pure):
+        status = "finished" if not self.submitted else "pending"
+        fut = FakeFuture(f(model, x0s, t_span, kw) if status == "finished" else None, status)
+        self.submitted.append(fut)
+        return fut
+
+    def gather(self, futures):
+        raise KeyboardInterrupt
+
+    def cancel(self, futures):
+        self.cancelled.extend(futures)
+
+
+def test_ctrl_c_on_dask_cancels_the_futures_and_keeps_what_finished(case):
+    m, x0s = case
+    client = FakeClient()
+    with pytest.raises(KeyboardInterrupt) as e:
+        sc.sweep(m, x0s, (0, 5), client=client, chunk_size=10)
+    assert client.cancelled == client.submitted[1:]
+    r = e.value.partial_result
+    local = sc.sweep(m, x0s[:10], (0, 5), progress=False)
+    assert r.interrupted and len(r) == 40 and r.n_finished == 10 and r.n_cancelled == 30
+    np.testing.assert_array_equal(r.final[:10], local.final)
+    assert np.isnan(r.final[10:]).all()
+
+
+def test_a_huge_thread_count_is_refused_at_once(case):
+    import time
+
+    m, x0s = case
+    start = time.monotonic()
+    with pytest.raises(sc.OptionError, match="threads"):
+        sc.sweep(m, x0s, (0, 1), threads=10**6, progress=False)
+    assert time.monotonic() - start < 5
+    for bad in (0, -1, 2.5, True, "2", 2**70):
+        with pytest.raises(sc.SatconsError, match="threads"):
+            sc.sweep(m, x0s, (0, 1), threads=bad, progress=False)
+
+
+def test_summaries_beyond_the_memory_budget_are_refused_naming_x0s():
+    m = sc.SingleIntegrator(sc.Graph.ring(100), sc.Saturation(1.0))
+    x0s = np.zeros((20000, 100))
+    sc.set_memory_budget(x0s.nbytes)
+    try:
+        with pytest.raises(sc.SatconsError, match="x0s"):
+            sc.sweep(m, x0s, (0, 1), progress=False)
+    finally:
+        sc.set_memory_budget(None)
+
+
+@pytest.mark.parametrize("kw, name", [
+    (dict(max_steps=2.7), "max_steps"), (dict(max_steps=True), "max_steps"), (dict(max_steps=-1), "max_steps"),
+    (dict(locate_kinks="no"), "locate_kinks"), (dict(rtol="1e-6"), "rtol"), (dict(atol=False), "atol"),
+    (dict(consensus_tol=[1e-3]), "consensus_tol"), (dict(progress="no"), "progress"),
+    (dict(chunk_size=2.0), "chunk_size"), (dict(t_span=("0", "1")), "t_span"), (dict(t_span=(0, 1, 2)), "t_span"),
+    (dict(x0s=[["a"] * 20]), "x0s"), (dict(x0s=np.ones((2, 20), dtype=complex)), "x0s"),
+    (dict(x0s=np.ones((2, 20), dtype=bool)), "x0s"), (dict(model="m"), "model"),
+])
+def test_sweep_arguments_are_checked_strictly(case, kw, name):
+    m, x0s = case
+    args = dict(model=m, x0s=x0s[:2], t_span=(0, 1), progress=False) | kw
+    with pytest.raises(sc.SatconsError, match=name):
+        sc.sweep(**args)
+
+
+@pytest.mark.parametrize("kw, name", [
+    (dict(n_samples=2.5), "n_samples"), (dict(n_samples=True), "n_samples"), (dict(seed=-1), "seed"),
+    (dict(box=(5, -5)), "box"), (dict(box=(0, "1")), "box"), (dict(sampler="sobol"), "sampler"),
+    (dict(n_samples=10**12), "n_samples"),
+])
+def test_domain_of_attraction_arguments_are_checked(case, kw, name):
+    m, _ = case
+    args = dict(model=m, n_samples=10, progress=False) | kw
+    with pytest.raises(sc.SatconsError, match=name):
+        sc.domain_of_attraction(**args)
