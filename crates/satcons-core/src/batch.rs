@@ -257,9 +257,8 @@ pub fn run_batch_with(
     }
     let runs = x0s.len() / dim.max(1);
     limits::check("x0s", batch_bytes(runs, dim))?;
-    let is_set = |c: &Option<Arc<AtomicBool>>| c.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
     let one = |x0: &[f64]| -> Result<RunSummary> {
-        if is_set(&cancel) {
+        if cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
             return Ok(cancelled(dim));
         }
         let prediction = predict(model, x0)?;

@@ -286,7 +286,10 @@ pub fn _sweep<'py>(
             if let Err(e) = py.check_signals() {
                 stop(e);
             }
-            if let Some(cb) = progress.as_ref().filter(|_| !cancel.load(Ordering::Relaxed)) {
+            if let Some(cb) = progress
+                .as_ref()
+                .filter(|_| !cancel.load(Ordering::Relaxed))
+            {
                 if let Err(e) = cb.call1((done.load(Ordering::Relaxed),)) {
                     stop(e);
                 }
