@@ -200,6 +200,8 @@ def sweep(
     show = _flag("progress", progress)
     chunk = _opt_count("chunk_size", chunk_size, minimum=1)
     if client is not None:
+        if not all(hasattr(client, a) for a in ("submit", "gather", "scatter", "cancel")):
+            raise _satcons.SatconsError(f"client must be a distributed.Client, got {type(client).__name__}")
         from .dask import sweep_on
         return sweep_on(client, model, x, t, kw, chunk_size=chunk)
     bar = _progress_bar(len(x), show)

@@ -4,6 +4,7 @@ ones raise SatconsError; nothing else is ever raised."""
 import math
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -82,3 +83,99 @@ def test_simulate_and_predict_only_raise_satcons_errors(data):
         assert res.invariants.get("storage increase", 0.0) <= 10 * rtol * scale
     if p.theorem is not None:
         assert abs(p.decision_value - float(np.mean(x0))) < 1e-12
+
+
+# Values of every kind a careless caller passes: wrong types, numbers that
+# look right but are not (bools, strings of numbers, 2.7 steps), containers,
+# arrays of the wrong dtype.
+junk = st.one_of(
+    st.none(), st.booleans(), st.just(np.bool_(True)), st.text(max_size=4), st.binary(max_size=4),
+    st.sampled_from(["no", "yes", "1e-6", "3", "", "nan"]),
+    st.integers(-2**70, 2**70), st.floats(), st.complex_numbers(max_magnitude=10),
+    st.just(2.7), st.just(np.float64(np.nan)), st.just(np.int64(-3)), st.just(object()),
+    st.lists(st.one_of(st.floats(-5, 5), st.text(max_size=2), st.booleans(), st.none()), max_size=5),
+    st.just({"a": 1}), st.just([[1.0, 2.0], [3.0]]), st.just(np.ones(3, dtype=complex)),
+    st.just(np.array(["1", "2", "3"])), st.just(np.ones((2, 3))), st.just(np.ones(3, dtype=bool)),
+    st.just(np.array([1, 2, 3], dtype="datetime64[s]")), st.just(sc.Graph.path(3)),
+)
+
+M3 = sc.SingleIntegrator(sc.Graph.complete(3), sc.Saturation(1.0))
+D3 = sc.DoubleIntegrator(sc.Graph.path(3), sc.Saturation(1.0))
+SIMULATE = dict(model=M3, x0=[0.5, -0.2, 0.1], t_span=(0.0, 1.0), rtol=1e-6, atol=1e-9, t_eval=None,
+                dense_output=False, max_steps=1000, steady_tol=None, locate_kinks=None, first_step=None,
+                max_step=None, strict_invariants=None, energy_balance=False, memory_budget=None)
+SWEEP = dict(model=M3, x0s=np.array([[0.5, -0.2, 0.1], [2.0, 1.0, 3.0]]), t_span=(0.0, 1.0), rtol=1e-6,
+             atol=1e-9, max_steps=1000, locate_kinks=None, consensus_tol=1e-6, threads=None, progress=False,
+             client=None, chunk_size=None)
+
+
+def _only_satcons_errors(f, kwargs):
+    try:
+        f(**kwargs)
+    except sc.SatconsError:
+        pass
+
+
+@settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.sampled_from(sorted(SIMULATE)), junk)
+def test_simulate_with_a_wrong_argument_raises_only_satcons_errors(name, value):
+    # One argument wrong at a time, the others valid and the run short.
+    kwargs = dict(SIMULATE, **{name: value})
+    _only_satcons_errors(sc.simulate, kwargs)
+    _only_satcons_errors(sc.predict, {"model": kwargs["model"], "x0": kwargs["x0"]})
+
+
+@settings(max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.sampled_from(sorted(SWEEP)), junk)
+def test_sweep_with_a_wrong_argument_raises_only_satcons_errors(name, value):
+    _only_satcons_errors(sc.sweep, dict(SWEEP, **{name: value}))
+
+
+@settings(max_examples=200, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(junk, junk)
+def test_predict_and_state_helpers_with_wrong_arguments_raise_only_satcons_errors(model, x):
+    for m in (model, M3, D3):
+        _only_satcons_errors(sc.predict, {"model": m, "x0": x})
+    for f in (sc._satcons._predict, sc._satcons._spread, sc._satcons._decision_quantity):
+        for m in (model, M3):
+            _only_satcons_errors(f, {"model": m, ("x0" if f is sc._satcons._predict else "x"): x})
+
+
+@pytest.mark.parametrize("kw, name", [
+    (dict(dense_output="no"), "dense_output"), (dict(dense_output=1), "dense_output"),
+    (dict(max_steps=2.7), "max_steps"), (dict(max_steps=True), "max_steps"), (dict(max_steps="10"), "max_steps"),
+    (dict(max_steps=2**70), "max_steps"), (dict(energy_balance="yes"), "energy_balance"),
+    (dict(locate_kinks="no"), "locate_kinks"), (dict(locate_kinks=0), "locate_kinks"),
+    (dict(rtol="1e-6"), "rtol"), (dict(rtol=True), "rtol"), (dict(atol=np.bool_(False)), "atol"),
+    (dict(first_step="0.1"), "first_step"), (dict(max_step=[1.0]), "max_step"),
+    (dict(steady_tol=True), "steady_tol"), (dict(strict_invariants="1e-9"), "strict_invariants"),
+    (dict(memory_budget=1.5e9), "memory_budget"), (dict(memory_budget=-1), "memory_budget"),
+    (dict(t_span=("0", "1")), "t_span"), (dict(t_span=(True, 2)), "t_span"), (dict(t_span="01"), "t_span"),
+    (dict(x0=[True, False, True]), "x0"), (dict(x0=["1", "2", "3"]), "x0"), (dict(x0=[1j, 2, 3]), "x0"),
+    (dict(x0=[1, None, 3]), "x0"), (dict(t_eval=[True]), "t_eval"), (dict(t_eval=["0.5"]), "t_eval"),
+    (dict(model=sc.Graph.path(3)), "model"),
+])
+def test_simulate_refuses_silent_coercions_naming_the_argument(kw, name):
+    with pytest.raises(sc.SatconsError, match=name):
+        sc.simulate(**dict(SIMULATE, **kw))
+
+
+@pytest.mark.parametrize("model, x, name", [
+    ("m", [1.0, 2.0, 3.0], "model"), (sc.Graph.path(3), [1.0, 2.0, 3.0], "model"),
+    (M3, [True, False, True], "x0"), (M3, "abc", "x0"), (M3, [[1.0, 2.0, 3.0]], "x0"), (M3, None, "x0"),
+    (M3, [1.0, 2.0], "x0"),
+])
+def test_predict_refuses_wrong_models_and_states(model, x, name):
+    with pytest.raises(sc.SatconsError, match=name):
+        sc.predict(model, x)
+
+
+@pytest.mark.parametrize("f", ["_spread", "_decision_quantity"])
+def test_state_helpers_name_their_arguments(f):
+    g = getattr(sc._satcons, f)
+    with pytest.raises(sc.SatconsError, match="model"):
+        g("m", np.zeros(3))
+    with pytest.raises(sc.SatconsError, match="x"):
+        g(M3, [1.0, 2.0, 3.0])
+    with pytest.raises(sc.SatconsError, match="x"):
+        g(M3, np.zeros(4))
