@@ -223,6 +223,11 @@ def simulate(
     ``steady_tol`` stops once ``||x'||_inf <= steady_tol``; ``strict_invariants``
     turns an invariant violation above it into a failed run.
 
+    Every argument is checked as it is, never coerced: a flag must be
+    ``True``/``False``, a count an integer, a tolerance a finite number, and
+    states real numbers (not bools, strings or complex numbers). Anything
+    else is an ``OptionError`` or ``StateError`` naming the argument.
+
     Example::
 
         >>> import satcons as sc
