@@ -246,14 +246,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     out = _out_dir(args.out)
     lo, hi = args.box
     t = time.perf_counter()
-    with warnings.catch_warnings():
-        # An interrupt is reported below, once.
-        warnings.filterwarnings("ignore", message="sweep interrupted", category=RuntimeWarning)
+    try:
         d = domain_of_attraction(sc.model, args.samples, box=(lo, hi), seed=args.seed, t_span=sc.t_span,
                                  rtol=sc.options["rtol"], atol=sc.options["atol"], threads=args.threads)
+    except KeyboardInterrupt as e:
+        # Ctrl-C: write and count the runs that finished, then exit 130.
+        d = getattr(e, "partial_result", None)
+        if d is None:
+            raise
     wall = time.perf_counter() - t
     sw = d.sweep
-    done = np.asarray(sw.status != "cancelled")
+    done = np.asarray(sw.status == "finished")
     finished = int(done.sum())
     cols = {"decision_value": sw.decision_value, "predicted": sw.predicted, "consensus": sw.consensus.astype(int),
             "time_to_consensus": sw.time_to_consensus, "nfev": sw.nfev, "status": sw.status}
@@ -281,7 +284,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
           f"agree {away['agree']}, disagree {away['disagree']}")
     if sw.interrupted:
         raise Interrupted(f"interrupted: {finished} of {args.samples} runs finished; "
-                          f"{args.samples - finished} cancelled and not written")
+                          f"{args.samples - finished} interrupted or cancelled and not written")
     try:
         import matplotlib
 

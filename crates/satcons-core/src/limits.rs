@@ -69,9 +69,14 @@ pub fn default_budget() -> usize {
             return b;
         }
     }
-    let b = available().map_or(FALLBACK, |a| a / 2);
+    let b = budget_from(available());
     *cached = Some((Instant::now(), b));
     b
+}
+
+/// The default budget for this much available memory.
+fn budget_from(available: Option<usize>) -> usize {
+    available.map_or(FALLBACK, |a| a / 2)
 }
 
 /// The memory available to this process, in bytes, if anything says.
@@ -209,10 +214,12 @@ mod tests {
     }
 
     #[test]
-    fn the_default_is_below_what_is_available() {
-        if let Some(a) = available() {
-            assert!(default_budget() <= a / 2 + (1 << 20));
-            assert!(a > 0);
+    fn the_default_is_half_of_what_is_available() {
+        assert_eq!(budget_from(Some(8 << 30)), 4 << 30);
+        assert_eq!(budget_from(None), FALLBACK);
+        if cfg!(target_os = "linux") {
+            let a = available().expect("/proc/meminfo is readable on Linux");
+            assert!(a > 0 && default_budget() > 0);
         }
     }
 
