@@ -9,7 +9,6 @@ import math
 import os
 import sys
 import time
-import warnings
 from pathlib import Path
 from typing import Any, List, Optional
 
@@ -256,7 +255,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             raise
     wall = time.perf_counter() - t
     sw = d.sweep
-    done = np.asarray(sw.status == "finished")
+    # Runs that ended (finished, or stopped with a status such as max_steps);
+    # interrupted and cancelled ones are neither written nor counted.
+    done = ~np.isin(sw.status, ["interrupted", "cancelled"])
     finished = int(done.sum())
     cols = {"decision_value": sw.decision_value, "predicted": sw.predicted, "consensus": sw.consensus.astype(int),
             "time_to_consensus": sw.time_to_consensus, "nfev": sw.nfev, "status": sw.status}
