@@ -67,7 +67,12 @@ impl Topology {
 
 fn symmetric_kinks(sat: &Saturation, n: usize, offset: usize) -> Vec<(usize, f64)> {
     (0..n)
-        .flat_map(|i| sat.kinks(i).into_iter().map(move |v| (offset + i, v)))
+        .flat_map(|i| {
+            sat.kinks(i)
+                .into_iter()
+                .flatten()
+                .map(move |v| (offset + i, v))
+        })
         .collect()
 }
 

@@ -18,10 +18,14 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_len, Error, Result};
+use crate::limits;
 use crate::simd::{wide, Lanes};
 use crate::sums::{zip_sum, SumTerms};
 
 /// Levels that are either one value for all agents or one per agent.
+///
+/// Deserialised as they come; the [`Saturation`] holding them checks them
+/// (a bare `Levels` has no constraint of its own: its sign depends on use).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Levels {
@@ -32,12 +36,29 @@ pub enum Levels {
 }
 
 impl Levels {
-    /// The level of agent `i` (caller guarantees `i` is in range).
+    /// The level of agent `i`.
+    ///
+    /// # Panics
+    /// `i` out of range for per-agent levels. Every caller in the crate
+    /// passes an agent of a model, whose saturation was checked to fit it
+    /// ([`Saturation::check_agents`]); indices from users go through
+    /// [`Saturation::check_agent`] first.
     #[inline(always)]
     pub fn get(&self, i: usize) -> f64 {
         match self {
             Levels::Uniform(s) => *s,
             Levels::PerAgent(v) => v[i],
+        }
+    }
+
+    /// Per-agent lists count against the memory budget: each model and
+    /// each run copies them.
+    fn check_size(&self) -> Result<()> {
+        match self {
+            Levels::Uniform(_) => Ok(()),
+            Levels::PerAgent(v) => {
+                limits::check("saturation levels", limits::bytes::<f64>(v.len()))
+            }
         }
     }
 
@@ -56,6 +77,7 @@ impl Levels {
     }
 
     fn validate(&self) -> Result<()> {
+        self.check_size()?;
         for (index, &value) in self.values().iter().enumerate() {
             if !(value.is_finite() && value > 0.0) {
                 return Err(Error::BadLevel { index, value });
@@ -75,8 +97,17 @@ impl Levels {
 }
 
 /// An output nonlinearity, one per agent or shared.
+///
+/// Deserialisation goes through [`Saturation::validate`] (via
+/// [`SaturationData`]), so a file or a pickle cannot build one that the
+/// constructors would refuse.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "snake_case",
+    deny_unknown_fields,
+    try_from = "SaturationData"
+)]
 pub enum Saturation {
     /// `y = x`: the unsaturated baseline.
     Identity,
@@ -97,6 +128,45 @@ pub enum Saturation {
         /// The levels `s_i > 0`.
         levels: Levels,
     },
+}
+
+/// The serialised form of a [`Saturation`], unchecked: deserialisation reads
+/// this, then [`Saturation::validate`] decides.
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[doc(hidden)]
+pub enum SaturationData {
+    /// As [`Saturation::Identity`].
+    Identity,
+    /// As [`Saturation::Symmetric`].
+    Symmetric {
+        /// The levels.
+        levels: Levels,
+    },
+    /// As [`Saturation::Asymmetric`].
+    Asymmetric {
+        /// Lower bounds.
+        lo: Levels,
+        /// Upper bounds.
+        hi: Levels,
+    },
+    /// As [`Saturation::Smooth`].
+    Smooth {
+        /// The levels.
+        levels: Levels,
+    },
+}
+
+impl TryFrom<SaturationData> for Saturation {
+    type Error = Error;
+    fn try_from(d: SaturationData) -> Result<Self> {
+        Saturation::checked(match d {
+            SaturationData::Identity => Saturation::Identity,
+            SaturationData::Symmetric { levels } => Saturation::Symmetric { levels },
+            SaturationData::Asymmetric { lo, hi } => Saturation::Asymmetric { lo, hi },
+            SaturationData::Smooth { levels } => Saturation::Smooth { levels },
+        })
+    }
 }
 
 /// Where a nonlinearity is the identity: `lo <= x <= hi`.
@@ -159,6 +229,17 @@ impl Saturation {
             Saturation::Identity => Ok(()),
             Saturation::Symmetric { levels } | Saturation::Smooth { levels } => levels.validate(),
             Saturation::Asymmetric { lo, hi } => {
+                lo.check_size()?;
+                hi.check_size()?;
+                for (name, l) in [("lo", lo), ("hi", hi)] {
+                    if l.len() == Some(0) {
+                        return Err(Error::BadParameter {
+                            name,
+                            value: "[]".into(),
+                            why: "give one bound or one per agent".into(),
+                        });
+                    }
+                }
                 if let (Some(a), Some(b)) = (lo.len(), hi.len()) {
                     check_len("hi", b, a)?;
                 }
@@ -198,6 +279,22 @@ impl Saturation {
         }
     }
 
+    /// Checks an agent index from a caller: below the number of per-agent
+    /// parameters (any index fits a shared nonlinearity).
+    ///
+    /// # Errors
+    /// [`Error::BadParameter`] naming `agent` and the valid range.
+    pub fn check_agent(&self, i: usize) -> Result<()> {
+        match self.agents() {
+            Some(n) if i >= n => Err(Error::BadParameter {
+                name: "agent",
+                value: i.to_string(),
+                why: format!("this saturation has agents 0..{n} (0 to {})", n - 1),
+            }),
+            _ => Ok(()),
+        }
+    }
+
     /// Whether every agent has the same nonlinearity.
     pub fn is_homogeneous(&self) -> bool {
         let same = |l: &Levels| l.values().windows(2).all(|w| w[0] == w[1]);
@@ -208,7 +305,8 @@ impl Saturation {
         }
     }
 
-    /// `sigma_i(x)`.
+    /// `sigma_i(x)`. `i` must be an agent of the saturation (see
+    /// [`Saturation::check_agent`]; models check theirs at construction).
     #[inline(always)]
     pub fn value(&self, i: usize, x: f64) -> f64 {
         match self {
@@ -253,7 +351,9 @@ impl Saturation {
                 Saturation::Symmetric {
                     levels: Levels::PerAgent(s),
                 } => {
-                    for ((yi, &xi), &si) in y.iter_mut().zip(x).zip(&s[first..]) {
+                    for ((yi, &xi), &si) in
+                        y.iter_mut().zip(x).zip(s.get(first..).unwrap_or_default())
+                    {
                         *yi = xi.clamp(-si, si);
                     }
                 }
@@ -266,7 +366,8 @@ impl Saturation {
         )
     }
 
-    /// `Phi_i(x) = int_0^x sigma_i(w) dw`, in closed form.
+    /// `Phi_i(x) = int_0^x sigma_i(w) dw`, in closed form; `i` as for
+    /// [`Saturation::value`].
     pub fn antiderivative(&self, i: usize, x: f64) -> f64 {
         // F(x) = c x - c^2 / 2 with c = clamp(x, lo, hi) is an antiderivative
         // of the clamp on the whole line (x^2/2 inside, linear outside);
@@ -295,7 +396,6 @@ impl Saturation {
     /// `sum_i p_i Phi_i(x_i)` (`p_i = 1` when `p` is `None`): the storage
     /// function's sum, with a tight loop for the homogeneous clamp.
     pub fn weighted_antiderivative_sum(&self, p: Option<&[f64]>, x: &[f64]) -> f64 {
-        let weight = |i: usize| p.map_or(1.0, |p| p[i]);
         match self {
             Saturation::Symmetric {
                 levels: Levels::Uniform(s),
@@ -306,25 +406,40 @@ impl Saturation {
                     None => zip_sum(x, x, clamp)[0],
                 }
             }
-            _ => (0..x.len())
-                .map(|i| weight(i) * self.antiderivative(i, x[i]))
-                .sum(),
+            _ => {
+                let phi = x
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &xi)| self.antiderivative(i, xi));
+                match p {
+                    Some(p) => phi.zip(p).map(|(f, &w)| w * f).sum(),
+                    None => phi.sum(),
+                }
+            }
         }
     }
 
     /// The points where `sigma_i` is not differentiable.
-    pub fn kinks(&self, i: usize) -> Vec<f64> {
-        match self {
+    ///
+    /// # Errors
+    /// `i` not an agent of the saturation ([`Saturation::check_agent`]).
+    pub fn kinks(&self, i: usize) -> Result<Vec<f64>> {
+        self.check_agent(i)?;
+        Ok(match self {
             Saturation::Identity | Saturation::Smooth { .. } => vec![],
             Saturation::Symmetric { levels } => vec![-levels.get(i), levels.get(i)],
             Saturation::Asymmetric { lo, hi } => vec![lo.get(i), hi.get(i)],
-        }
+        })
     }
 
     /// Where `sigma_i` is the identity (empty `lo = hi = 0` for the smooth
     /// one, which is never exactly linear except at 0).
-    pub fn linear_region(&self, i: usize) -> LinearRegion {
-        match self {
+    ///
+    /// # Errors
+    /// As [`Saturation::kinks`].
+    pub fn linear_region(&self, i: usize) -> Result<LinearRegion> {
+        self.check_agent(i)?;
+        Ok(match self {
             Saturation::Identity => LinearRegion {
                 lo: f64::NEG_INFINITY,
                 hi: f64::INFINITY,
@@ -338,11 +453,21 @@ impl Saturation {
                 hi: hi.get(i),
             },
             Saturation::Smooth { .. } => LinearRegion { lo: 0.0, hi: 0.0 },
-        }
+        })
     }
 
     /// The output bounds of agent `i`: `sigma_i` maps into `[lo, hi]`.
-    pub fn bounds(&self, i: usize) -> (f64, f64) {
+    ///
+    /// # Errors
+    /// As [`Saturation::kinks`].
+    pub fn bounds(&self, i: usize) -> Result<(f64, f64)> {
+        self.check_agent(i)?;
+        Ok(self.bounds_of(i))
+    }
+
+    /// [`Saturation::bounds`] for an agent known to be in range (one of a
+    /// model, whose saturation was checked to fit it).
+    pub(crate) fn bounds_of(&self, i: usize) -> (f64, f64) {
         match self {
             Saturation::Identity => (f64::NEG_INFINITY, f64::INFINITY),
             Saturation::Symmetric { levels } | Saturation::Smooth { levels } => {
@@ -484,5 +609,61 @@ mod tests {
             ),
             Err(Error::LengthMismatch { .. })
         ));
+    }
+    #[test]
+    fn agent_indices_are_checked() {
+        let sat = Saturation::heterogeneous(vec![1.0, 2.0, 3.0]).unwrap();
+        assert_eq!(sat.bounds(2).unwrap(), (-3.0, 3.0));
+        for bad in [3, 5, usize::MAX] {
+            let e = sat.bounds(bad).unwrap_err();
+            assert!(
+                matches!(e, Error::BadParameter { name: "agent", .. }),
+                "{e}"
+            );
+            assert!(e.to_string().contains("0..3"), "{e}");
+            assert!(sat.kinks(bad).is_err() && sat.linear_region(bad).is_err());
+        }
+        let asym = Saturation::asymmetric(Levels::PerAgent(vec![-1.0, 0.0]), Levels::Uniform(2.0))
+            .unwrap();
+        assert!(asym.bounds(2).is_err() && asym.bounds(1).is_ok());
+        // A shared nonlinearity fits any agent.
+        assert_eq!(
+            Saturation::symmetric(1.0)
+                .unwrap()
+                .bounds(usize::MAX)
+                .unwrap(),
+            (-1.0, 1.0)
+        );
+        assert!(Saturation::Identity.kinks(7).unwrap().is_empty());
+        // apply_from past the end writes nothing instead of panicking.
+        let mut y = [9.0; 2];
+        sat.apply_from(5, &[0.5, 0.5], &mut y);
+        assert_eq!(y, [9.0; 2]);
+    }
+
+    #[test]
+    fn deserialisation_validates() {
+        let de = |s: &str| toml::from_str::<Saturation>(s);
+        let ok = de("kind = \"asymmetric\"\nlo = -1.0\nhi = [1.0, 2.0]").unwrap();
+        assert_eq!(ok.agents(), Some(2));
+        for (bad, says) in [
+            ("kind = \"asymmetric\"\nlo = 2.0\nhi = 1.0", "needs lo < hi"),
+            (
+                "kind = \"asymmetric\"\nlo = [0.0, 0.0]\nhi = [1.0, 1.0, 1.0]",
+                "hi has length 3, expected 2",
+            ),
+            ("kind = \"asymmetric\"\nlo = []\nhi = []", "lo = []"),
+            ("kind = \"symmetric\"\nlevels = -1.0", "s[0] = -1"),
+            ("kind = \"symmetric\"\nlevels = []", "levels = []"),
+            ("kind = \"smooth\"\nlevels = [1.0, 0.0]", "s[1] = 0"),
+        ] {
+            let e = de(bad).expect_err(bad).to_string();
+            assert!(e.contains(says), "{bad}: {e}");
+        }
+        // The round trip keeps valid values as they are.
+        for sat in all() {
+            let text = toml::to_string(&sat).unwrap();
+            assert_eq!(de(&text).unwrap(), sat, "{text}");
+        }
     }
 }

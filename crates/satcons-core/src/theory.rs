@@ -24,11 +24,14 @@
 //! assert_eq!(p.limit.unwrap(), vec![4.0, 1.0, 1.0]);
 //! ```
 
+use std::cmp::Ordering;
+
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, check_len, Result};
 use crate::model::{Model, Topology};
 use crate::saturation::Saturation;
+use crate::sums::ExactSum;
 
 /// Which result of the paper applies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -80,12 +83,12 @@ pub struct Prediction {
 
 impl Prediction {
     /// Consensus on `c` for reasons outside the paper's theorems.
-    fn settled(c: f64, n: usize, reason: String) -> Self {
+    fn settled(c: Option<f64>, n: usize, reason: String) -> Self {
         Prediction {
             theorem: None,
             consensus: Some(true),
-            decision_value: Some(c),
-            limit: Some(vec![c; n]),
+            decision_value: c,
+            limit: c.map(|c| vec![c; n]),
             reason,
         }
     }
@@ -101,8 +104,79 @@ impl Prediction {
     }
 }
 
-fn mean(x: &[f64]) -> f64 {
-    x.iter().sum::<f64>() / x.len() as f64
+/// A conserved average `sum_i w_i x_i / sum_i w_i` (`w_i = 1` for a plain
+/// mean), held as exact sums.
+///
+/// Rounded sums would make the verdict depend on the order of the agents
+/// (and overflow: `1.7e308 + 1.7e308` is `inf`); the exact sums do neither.
+/// [`Average::cmp`] compares the exact average with a level, and
+/// [`Average::value`] rounds it once, so both depend on the multiset of
+/// terms alone: every permutation of `x0` gives the same bits.
+struct Average<'a> {
+    /// `sum_i w_i x_i`.
+    num: ExactSum,
+    /// `None` for the plain mean, else the weights `w`.
+    weights: Option<&'a [f64]>,
+    /// The number of terms (for the plain mean).
+    n: usize,
+}
+
+impl<'a> Average<'a> {
+    fn mean(x: &[f64]) -> Self {
+        Average {
+            num: ExactSum::of(x),
+            weights: None,
+            n: x.len(),
+        }
+    }
+
+    /// `p . x / sum p`, or `None` unless `sum p > 0`.
+    fn weighted(p: &'a [f64], x: &[f64]) -> Option<Self> {
+        (ExactSum::of(p).signum() == Ordering::Greater).then(|| Average {
+            num: ExactSum::dot(p, x),
+            weights: Some(p),
+            n: x.len(),
+        })
+    }
+
+    /// The average rounded to a double (`None` if it is out of range, which
+    /// a convex combination of finite numbers never is for the plain mean).
+    fn value(&self) -> Option<f64> {
+        match self.weights {
+            None => self.num.div_count(self.n as u64),
+            Some(p) => self.num.ratio(&ExactSum::of(p)),
+        }
+    }
+
+    /// `num - t * sum_i w_i`, exactly.
+    fn minus(&self, t: f64) -> ExactSum {
+        let mut d = self.num.clone();
+        match self.weights {
+            // n is below 2^53 (each agent takes memory), so `n as f64` is exact.
+            None => d.add_product(-t, self.n as f64),
+            Some(p) => {
+                for &w in p {
+                    d.add_product(-t, w);
+                }
+            }
+        }
+        d
+    }
+
+    /// The exact average against `t` (the weights sum to a positive number).
+    fn cmp(&self, t: f64) -> Ordering {
+        self.minus(t).signum()
+    }
+
+    /// `-s <= average <= s`, exactly.
+    fn within(&self, lo: f64, hi: f64) -> bool {
+        self.cmp(lo) != Ordering::Less && self.cmp(hi) != Ordering::Greater
+    }
+}
+
+/// An average for a reason string, `out of range` when not representable.
+fn show(c: Option<f64>) -> String {
+    c.map_or_else(|| "(beyond the range of doubles)".into(), |c| c.to_string())
 }
 
 fn all_equal(x: &[f64]) -> bool {
@@ -114,19 +188,31 @@ fn min_levels(sat: &Saturation, n: usize) -> Option<(f64, Vec<usize>)> {
     if !matches!(sat, Saturation::Symmetric { .. }) {
         return None;
     }
-    let s: Vec<f64> = (0..n).map(|i| sat.bounds(i).1).collect();
+    let s: Vec<f64> = (0..n).map(|i| sat.bounds_of(i).1).collect();
     let m = s.iter().copied().fold(f64::INFINITY, f64::min);
     Some((m, (0..n).filter(|&i| s[i] == m).collect()))
 }
 
 /// Section 4.3's closed-form limits for an undirected symmetric-saturation
 /// network whose average `c` lies outside `[-s_min, s_min]`.
-fn non_consensus_limit(sat: &Saturation, x0: &[f64], c: f64) -> (Option<Vec<f64>>, String) {
+/// The limits that follow from the conserved sum are computed from the exact
+/// sum too (`N mean - (N-1) s_min` overflows where the sum of `x0` does not).
+fn non_consensus_limit(sat: &Saturation, x0: &[f64], avg: &Average) -> (Option<Vec<f64>>, String) {
     let n = x0.len();
     let Some((s_min, at_min)) = min_levels(sat, n) else {
         return (None, String::new());
     };
-    let sign = c.signum();
+    let sign = if avg.cmp(0.0) == Ordering::Less {
+        -1.0
+    } else {
+        1.0
+    };
+    // sum x0 - k * sign * s_min, exactly, then rounded once.
+    let rest = |k: usize| {
+        let mut r = avg.num.clone();
+        r.add_product(-sign * s_min, k as f64);
+        r.value()
+    };
     if sat.is_homogeneous() {
         let limit: Vec<f64> = x0
             .iter()
@@ -150,11 +236,12 @@ fn non_consensus_limit(sat: &Saturation, x0: &[f64], c: f64) -> (Option<Vec<f64>
     }
     let mut limit = vec![sign * s_min; n];
     if let [m] = at_min[..] {
-        limit[m] = n as f64 * c - (n as f64 - 1.0) * sign * s_min;
+        let own = rest(n - 1);
+        limit[m] = own.unwrap_or(f64::NAN);
         let why = format!(
             "; agent {m} has the unique smallest level, so every other agent tends to {} and agent {m} to N*mean - (N-1)*s_min = {} (Section 4.3)",
             sign * s_min,
-            limit[m]
+            show(own)
         );
         (Some(limit), why)
     } else {
@@ -166,7 +253,7 @@ fn non_consensus_limit(sat: &Saturation, x0: &[f64], c: f64) -> (Option<Vec<f64>
             format!(
                 "; agents {at_min:?} tie at the smallest level: the others tend to {}, the theory leaves the tied agents' individual limits open (together they keep N*mean - (N-k)*s_min = {} by the conserved sum)",
                 sign * s_min,
-                n as f64 * c - (n - at_min.len()) as f64 * sign * s_min
+                show(rest(n - at_min.len()))
             ),
         )
     }
@@ -233,12 +320,19 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
         }
     };
     // p . x0 (directed) or mean x0 (undirected): the conserved average.
-    let Some(c) = Model::Single(m.clone()).decision_quantity(x0) else {
-        return Ok(Prediction::none(format!(
-            "no theorem applies: the left null vector p of this directed graph is not available (computed densely up to {} agents)",
-            crate::graph::DENSE_LIMIT
-        )));
+    let avg = if theorem == Theorem::T5_2 {
+        let Some(avg) = m.invariant_weights().and_then(|p| Average::weighted(p, x0)) else {
+            return Ok(Prediction::none(format!(
+                "no theorem applies: the left null vector p of this directed graph is not available (computed densely up to {} agents)",
+                crate::graph::DENSE_LIMIT
+            )));
+        };
+        avg
+    } else {
+        Average::mean(x0)
     };
+    let c = avg.value();
+    let shown = show(c);
     let what = if theorem == Theorem::T5_2 {
         "p . x0"
     } else {
@@ -248,7 +342,7 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
         return Ok(Prediction {
             theorem: None,
             consensus: Some(true),
-            decision_value: Some(x0[0]),
+            decision_value: x0.first().copied(),
             limit: Some(x0.to_vec()),
             reason: "x0 is already a consensus (the trivial case Assumption 3.1 sets aside)".into(),
         });
@@ -256,49 +350,49 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
     let (consensus, mut reason) = match sat {
         Saturation::Identity => {
             return Ok(Prediction::settled(c, n, format!(
-                "no saturation: classical linear consensus (Olfati-Saber & Murray 2004) reaches {what} = {c} on this graph; the paper's theorems are not needed"
+                "no saturation: classical linear consensus (Olfati-Saber & Murray 2004) reaches {what} = {shown} on this graph; the paper's theorems are not needed"
             )))
         }
         Saturation::Smooth { .. } => {
             return Ok(Prediction::settled(c, n, format!(
-                "s*tanh(x/s) is strictly increasing on the whole line, so every equilibrium is a consensus and the storage function (LaSalle) gives convergence to {what} = {c}; no theorem of the paper is needed (convergence can be very slow when |{what}| exceeds s)"
+                "s*tanh(x/s) is strictly increasing on the whole line, so every equilibrium is a consensus and the storage function (LaSalle) gives convergence to {what} = {shown}; no theorem of the paper is needed (convergence can be very slow when |{what}| exceeds s)"
             )))
         }
         Saturation::Asymmetric { .. } => {
-            let lo = (0..n).map(|i| sat.bounds(i).0).fold(f64::NEG_INFINITY, f64::max);
-            let hi = (0..n).map(|i| sat.bounds(i).1).fold(f64::INFINITY, f64::min);
-            let ok = lo <= c && c <= hi;
+            let lo = (0..n).map(|i| sat.bounds_of(i).0).fold(f64::NEG_INFINITY, f64::max);
+            let hi = (0..n).map(|i| sat.bounds_of(i).1).fold(f64::INFINITY, f64::min);
+            let ok = avg.within(lo, hi);
             (
                 ok,
                 format!(
-                    "{what} = {c} {} [max lo_i, min hi_i] = [{lo}, {hi}]",
+                    "{what} = {shown} {} [max lo_i, min hi_i] = [{lo}, {hi}]",
                     if ok { "lies in" } else { "lies outside" }
                 ),
             )
         }
         Saturation::Symmetric { .. } => {
-            let (s_min, _) = min_levels(sat, n).expect("symmetric");
-            let ok = c.abs() <= s_min;
+            let s_min = (0..n).map(|i| sat.bounds_of(i).1).fold(f64::INFINITY, f64::min);
+            let ok = avg.within(-s_min, s_min);
             (
                 ok,
                 format!(
                     "|{what}| = {} {} min s_i = {s_min}",
-                    c.abs(),
+                    show(c.map(f64::abs)),
                     if ok { "<=" } else { ">" }
                 ),
             )
         }
     };
-    let mut limit = consensus.then(|| vec![c; n]);
+    let mut limit = consensus.then(|| c.map(|c| vec![c; n])).flatten();
     if !consensus && theorem != Theorem::T5_2 && theorem != Theorem::T3_1Asym {
-        let (l, why) = non_consensus_limit(sat, x0, c);
+        let (l, why) = non_consensus_limit(sat, x0, &avg);
         limit = l;
         reason.push_str(&why);
     }
     Ok(Prediction {
         theorem: Some(theorem),
         consensus: Some(consensus),
-        decision_value: Some(c),
+        decision_value: c,
         limit,
         reason: format!("Theorem {}: {reason}", theorem.label()),
     })
@@ -321,26 +415,29 @@ fn predict_double(m: &crate::model::DoubleIntegrator, x0: &[f64]) -> Prediction 
             "no theorem applies: Theorem 5.1 covers homogeneous symmetric velocity saturations only",
         );
     };
-    let (pos, vel) = x0.split_at(n);
-    let c = mean(vel);
+    let Some((pos, vel)) = x0.split_at_checked(n) else {
+        return Prediction::none("x0 does not hold n positions and n velocities");
+    };
+    let avg = Average::mean(vel);
+    let c = avg.value();
     if all_equal(pos) && all_equal(vel) {
         return Prediction {
             theorem: None,
             consensus: Some(true),
-            decision_value: Some(c),
+            decision_value: c,
             limit: None,
             reason: "x0 is already a consensus (the trivial case Assumption 3.1 sets aside)".into(),
         };
     }
-    let ok = c.abs() <= s;
+    let ok = avg.within(-s, s);
     Prediction {
         theorem: Some(Theorem::T5_1),
         consensus: Some(ok),
-        decision_value: Some(c),
+        decision_value: c,
         limit: None,
         reason: format!(
             "Theorem 5.1: |mean v0| = {} {} s = {s}{}",
-            c.abs(),
+            show(c.map(f64::abs)),
             if ok { "<=" } else { ">" },
             if ok {
                 "; velocities agree on mean v0 and positions on each other"
@@ -348,5 +445,138 @@ fn predict_double(m: &crate::model::DoubleIntegrator, x0: &[f64]) -> Prediction 
                 ""
             }
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::Graph;
+    use crate::model::{DoubleIntegrator, SingleIntegrator};
+    use crate::rng::Draw;
+    use crate::saturation::Levels;
+    use proptest::prelude::*;
+
+    fn single(g: Graph, sat: Saturation) -> Model {
+        SingleIntegrator::fixed(g, sat).expect("valid model").into()
+    }
+
+    /// Verdict and decision value, as bits.
+    fn key(p: &Prediction) -> (Option<bool>, Option<u64>) {
+        (p.consensus, p.decision_value.map(f64::to_bits))
+    }
+
+    #[test]
+    fn huge_opposite_states_reach_zero_in_every_order() {
+        let m = single(Graph::path(4).unwrap(), Saturation::symmetric(1.0).unwrap());
+        let (a, b) = (1.7e308, -1.7e308);
+        for x0 in [[a, a, b, b], [a, b, a, b], [b, b, a, a], [a, b, b, a]] {
+            let p = predict(&m, &x0).unwrap();
+            assert_eq!(p.consensus, Some(true), "{x0:?}: {}", p.reason);
+            assert_eq!(p.decision_value, Some(0.0), "{x0:?}");
+        }
+        // Double integrators: the velocities' mean.
+        let d: Model =
+            DoubleIntegrator::new(Graph::path(4).unwrap(), Saturation::symmetric(1.0).unwrap())
+                .unwrap()
+                .into();
+        for v in [[a, a, b, b], [a, b, b, a]] {
+            let x0 = [0.0, 1.0, 2.0, 3.0, v[0], v[1], v[2], v[3]];
+            let p = predict(&d, &x0).unwrap();
+            assert_eq!(
+                key(&p),
+                (Some(true), Some(0.0f64.to_bits())),
+                "{}",
+                p.reason
+            );
+        }
+    }
+
+    #[test]
+    fn a_limit_beyond_the_doubles_is_nan_and_said() {
+        // The sum 4.8e308 is not a double, the mean 1.6e308 is; agent 0's
+        // limit sum - 2 s_min is not.
+        let sat = Saturation::heterogeneous(vec![1.0, 2.0, 3.0]).unwrap();
+        let m = single(Graph::path(3).unwrap(), sat);
+        let p = predict(&m, &[1.7e308, 1.6e308, 1.5e308]).unwrap();
+        assert_eq!(p.consensus, Some(false));
+        assert_eq!(p.decision_value, Some(1.6e308));
+        let limit = p.limit.unwrap();
+        assert!(
+            limit[0].is_nan() && limit[1] == 1.0 && limit[2] == 1.0,
+            "{limit:?}"
+        );
+        assert!(
+            p.reason.contains("beyond the range of doubles"),
+            "{}",
+            p.reason
+        );
+        // Within range, the exact sum gives the limit with one rounding.
+        let p = predict(&m, &[3.0, 2.0, 1.0]).unwrap();
+        assert_eq!(p.limit.unwrap(), vec![4.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn the_verdict_is_exact_at_the_level() {
+        // mean = 1 + 2^-52 / 3 rounds to 1.0 = s, but exceeds it.
+        let e = f64::EPSILON;
+        let m = single(Graph::path(3).unwrap(), Saturation::symmetric(1.0).unwrap());
+        let p = predict(&m, &[1.0, 1.0, 1.0 + e]).unwrap();
+        assert_eq!(p.decision_value, Some(1.0));
+        assert_eq!(p.consensus, Some(false), "{}", p.reason);
+        let p = predict(&m, &[1.0, 1.0 - e / 2.0, 1.0]).unwrap();
+        assert_eq!(p.consensus, Some(true), "{}", p.reason);
+        // Asymmetric bounds likewise.
+        let asym = Saturation::asymmetric(Levels::Uniform(-1.0), Levels::Uniform(1.0)).unwrap();
+        let m = single(Graph::path(3).unwrap(), asym);
+        let p = predict(&m, &[-1.0, -1.0, -1.0 - 2.0 * e]).unwrap();
+        assert_eq!(p.consensus, Some(false), "{}", p.reason);
+    }
+
+    fn directed_cycle(n: usize) -> Graph {
+        let edges: Vec<_> = (0..n).map(|i| (i, (i + 1) % n, 1.0 + i as f64)).collect();
+        Graph::from_edges(n, &edges, true).unwrap()
+    }
+
+    proptest! {
+        /// Permuting `x0` (and the levels with it, so the model is the same
+        /// up to relabelling) gives the same verdict and decision value, to
+        /// the bit; the entries mix huge values of both signs with small ones.
+        #[test]
+        fn predictions_do_not_depend_on_the_order_of_x0(
+            x0 in prop::collection::vec(
+                prop_oneof![
+                    (-1.0f64..1.0).prop_map(|u| u * 1.7e308),
+                    (-2.0f64..2.0),
+                    Just(1.7e308),
+                    Just(-1.7e308),
+                ],
+                2..12,
+            ),
+            seed in 0u64..1000,
+            s in 0.5f64..3.0,
+        ) {
+            let n = x0.len();
+            let mut y0 = x0.clone();
+            Draw::new(seed).shuffle(&mut y0);
+            let complete = single(Graph::complete(n).unwrap(), Saturation::symmetric(s).unwrap());
+            let (a, b) = (predict(&complete, &x0).unwrap(), predict(&complete, &y0).unwrap());
+            prop_assert_eq!(key(&a), key(&b), "{} / {}", a.reason, b.reason);
+            prop_assert!(a.decision_value.is_some_and(f64::is_finite));
+            // Directed: p . x0 with p and x0 permuted together is the same sum.
+            let g = directed_cycle(n);
+            let m: Model = SingleIntegrator::fixed(g, Saturation::symmetric(s).unwrap()).unwrap().into();
+            let Model::Single(ref sm) = m else { unreachable!() };
+            let p = sm.invariant_weights().unwrap().to_vec();
+            let base = predict(&m, &x0).unwrap();
+            let mut order: Vec<usize> = (0..n).collect();
+            Draw::new(seed).shuffle(&mut order);
+            let q: Vec<f64> = order.iter().map(|&i| p[i]).collect();
+            let z: Vec<f64> = order.iter().map(|&i| x0[i]).collect();
+            let (num, den) = (ExactSum::dot(&p, &x0), ExactSum::of(&p));
+            let (num2, den2) = (ExactSum::dot(&q, &z), ExactSum::of(&q));
+            prop_assert_eq!(num.ratio(&den).map(f64::to_bits), num2.ratio(&den2).map(f64::to_bits));
+            prop_assert_eq!(base.decision_value.map(f64::to_bits), num.ratio(&den).map(f64::to_bits));
+        }
     }
 }

@@ -142,14 +142,14 @@ proptest! {
         let p = predict(&model, &x).unwrap();
         match &sat {
             Saturation::Symmetric { .. } => {
-                let s_min = (0..n).map(|i| sat.bounds(i).1).fold(f64::INFINITY, f64::min);
+                let s_min = (0..n).map(|i| sat.bounds(i).unwrap().1).fold(f64::INFINITY, f64::min);
                 prop_assert_eq!(p.theorem, Some(Theorem::T3_1));
                 prop_assert_eq!(p.consensus, Some(c.abs() <= s_min));
                 prop_assert!((p.decision_value.unwrap() - c).abs() < 1e-12);
             }
             Saturation::Asymmetric { .. } => {
-                let lo = (0..n).map(|i| sat.bounds(i).0).fold(f64::NEG_INFINITY, f64::max);
-                let hi = (0..n).map(|i| sat.bounds(i).1).fold(f64::INFINITY, f64::min);
+                let lo = (0..n).map(|i| sat.bounds(i).unwrap().0).fold(f64::NEG_INFINITY, f64::max);
+                let hi = (0..n).map(|i| sat.bounds(i).unwrap().1).fold(f64::INFINITY, f64::min);
                 prop_assert_eq!(p.theorem, Some(Theorem::T3_1Asym));
                 prop_assert_eq!(p.consensus, Some(lo <= c && c <= hi));
             }
@@ -160,7 +160,7 @@ proptest! {
         let pd = predict(&m.into(), &dx0).unwrap();
         if matches!(dsat, Saturation::Symmetric { .. }) {
             let c: f64 = pw.iter().zip(&dx0).map(|(a, b)| a * b).sum();
-            let s_min = (0..dx0.len()).map(|i| dsat.bounds(i).1).fold(f64::INFINITY, f64::min);
+            let s_min = (0..dx0.len()).map(|i| dsat.bounds(i).unwrap().1).fold(f64::INFINITY, f64::min);
             prop_assert_eq!(pd.theorem, Some(Theorem::T5_2));
             prop_assert_eq!(pd.consensus, Some(c.abs() <= s_min));
         }
