@@ -44,6 +44,34 @@ CASES = [
     (lambda: sc.predict(M, [1.0] * 5), "length 5"),
     (lambda: sc.sweep(M, np.zeros((3, 5)), (0, 1), progress=False), "shape"),
     (lambda: sc.DoubleIntegrator(G, "strong"), "Saturation"),
+    # Agent indices and saturation arguments.
+    (lambda: sc.Saturation([1.0, 2.0, 3.0]).bounds(5), "agent = 5: this saturation has agents 0..3"),
+    (lambda: sc.Saturation([1.0, 2.0, 3.0]).kinks(3), "agents 0..3"),
+    (lambda: sc.Saturation([1.0, 2.0, 3.0]).linear_region(2**70), "agent = 1180591620717411303424"),
+    (lambda: sc.AsymmetricSaturation([-1.0, 0.0], 1.0).bounds(2), "agents 0..2"),
+    (lambda: sc.SmoothSaturation([1.0, 2.0])(1.0, agent=2), "agents 0..2"),
+    (lambda: sc.Saturation([1.0, 2.0]).antiderivative(1.0, agent=7), "agents 0..2"),
+    (lambda: sc.Saturation(1.0).bounds(-1), "agent = -1 must be a non-negative integer"),
+    (lambda: sc.Saturation(1.0).kinks(1.5), "agent must be an integer, got float"),
+    (lambda: sc.Saturation(1.0).bounds("0"), "agent must be an integer, got str"),
+    (lambda: sc.Saturation("1.0"), "levels must be a number or a 1-D sequence"),
+    (lambda: sc.Saturation(2 + 1j), "levels must be a real number, got complex"),
+    (lambda: sc.Saturation(True), "levels must be a real number, got bool"),
+    (lambda: sc.Saturation(None), "got NoneType"),
+    (lambda: sc.Saturation([1.0, [2.0]]), "levels[1] must be a real number, got list"),
+    (lambda: sc.Saturation([1.0, "2"]), "levels[1] must be a real number, got str"),
+    (lambda: sc.Saturation([1.0, 2.0, 3j]), "levels[2] must be a real number, got complex"),
+    (lambda: sc.Saturation(np.array([1.0, 2.0], dtype=complex)), "dtype complex128"),
+    (lambda: sc.Saturation(np.ones((2, 2))), "2-D array"),
+    (lambda: sc.Saturation([]), "levels = []"),
+    (lambda: sc.SmoothSaturation(np.array([])), "levels = []"),
+    (lambda: sc.AsymmetricSaturation([], 1.0), "lo = []"),
+    (lambda: sc.AsymmetricSaturation(-1.0, ["a"]), "hi[0] must be a real number"),
+    (lambda: sc.AsymmetricSaturation([0.0, 2.0], [1.0, 1.0]), "agent 1 needs lo < hi"),
+    (lambda: sc.Saturation(1.0)(1j), "x must be a real number"),
+    (lambda: sc.Saturation(1.0)("a"), "x must be a real number"),
+    (lambda: sc.Saturation(1.0)(np.array([1j, 2.0])), "x must be a real number"),
+    (lambda: sc.Saturation([1.0, 2.0])([1.0, 2.0], agent=1), "agent applies to a single number"),
 ]
 
 
@@ -53,3 +81,61 @@ def test_bad_input_is_a_clear_satcons_error(make, words):
         make()
     assert isinstance(e.value, ValueError)
     assert words.lower() in str(e.value).lower(), str(e.value)
+
+
+def _unpickle_edited(sat, **fields):
+    """Rebuilds ``sat`` from its pickle with some JSON fields replaced."""
+    import json
+
+    from satcons import _satcons
+
+    _, (kind, text) = sat.__reduce__()
+    data = json.loads(text)
+    data.update(fields)
+    return _satcons._unpickle(kind, json.dumps(data))
+
+
+@pytest.mark.parametrize(
+    "sat, fields, words",
+    [
+        (sc.AsymmetricSaturation(-1.0, 2.0), {"lo": 3.0, "hi": 1.0}, "lo < hi"),
+        (sc.AsymmetricSaturation([-1.0, 0.0], 2.0), {"lo": [-1.0, 0.0, 1.0], "hi": [2.0, 2.0]}, "length"),
+        (sc.AsymmetricSaturation(-1.0, 2.0), {"lo": []}, "lo = []"),
+        (sc.Saturation([1.0, 2.0]), {"levels": [1.0, -2.0]}, "s[1] = -2"),
+        (sc.Saturation(1.0), {"levels": []}, "levels = []"),
+        (sc.SmoothSaturation(1.0), {"levels": 0.0}, "s[0] = 0"),
+        (sc.Saturation(1.0), {"levels": "a"}, "cannot unpickle"),
+        (sc.Saturation(1.0), {"kind": "cubic"}, "cannot unpickle"),
+    ],
+)
+def test_unpickled_saturations_are_validated(sat, fields, words):
+    with pytest.raises(sc.SaturationError) as e:
+        _unpickle_edited(sat, **fields)
+    assert words in str(e.value), str(e.value)
+
+
+def test_an_unpickled_valid_saturation_works():
+    sat = _unpickle_edited(sc.AsymmetricSaturation(-1.0, 2.0), lo=-3.0)
+    assert sat.bounds() == (-3.0, 2.0) and sat(5.0) == 2.0
+
+
+def test_saturation_levels_count_against_the_memory_budget():
+    sc.set_memory_budget(1000)
+    try:
+        for make in (
+            lambda: sc.Saturation([1.0] * 1000),
+            lambda: sc.SmoothSaturation(np.ones(1000)),
+            lambda: sc.AsymmetricSaturation(np.zeros(1000), 1.0),
+        ):
+            with pytest.raises(sc.SatconsError, match="bytes"):
+                make()
+        assert sc.Saturation([1.0] * 10).n == 10
+    finally:
+        sc.set_memory_budget(None)
+
+
+def test_numpy_scalars_and_ints_are_real_numbers():
+    assert sc.Saturation(np.float32(2.0)).levels == 2.0
+    assert sc.Saturation(3).bounds() == (-3.0, 3.0)
+    assert list(sc.Saturation(np.array([1, 2])).levels) == [1.0, 2.0]
+    assert sc.Saturation((1.0, np.int64(2))).bounds(np.int64(1)) == (-2.0, 2.0)

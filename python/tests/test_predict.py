@@ -1,5 +1,9 @@
+import math
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import satcons as sc
 
@@ -61,3 +65,59 @@ def test_paper_section_6_4(paper_directed):
         res = sc.simulate(m, x0, (0, 60), rtol=1e-9, atol=1e-11)
         assert res.consensus(1e-4) is ok
         assert res.decision_quantity() == pytest.approx(target, abs=1e-12)
+
+
+def test_huge_states_give_one_verdict_for_every_order():
+    import itertools
+
+    m = sc.SingleIntegrator(sc.Graph.path(4), sc.Saturation(1.0))
+    seen = set()
+    for x0 in set(itertools.permutations([1.7e308, 1.7e308, -1.7e308, -1.7e308])):
+        p = sc.predict(m, list(x0))
+        seen.add((p.consensus, p.decision_value))
+    assert seen == {(True, 0.0)}
+    # Double integrators: the velocities' mean, likewise.
+    d = sc.DoubleIntegrator(sc.Graph.path(4), sc.Saturation(1.0))
+    for v in ([1.7e308, 1.7e308, -1.7e308, -1.7e308], [1.7e308, -1.7e308, -1.7e308, 1.7e308]):
+        p = sc.predict(d, [0.0, 1.0, 2.0, 3.0] + v)
+        assert (p.consensus, p.decision_value) == (True, 0.0), p.reason
+
+
+def test_a_limit_beyond_the_doubles_is_said_not_inf():
+    m = sc.SingleIntegrator(sc.Graph.path(3), sc.Saturation([1.0, 2.0, 3.0]))
+    p = sc.predict(m, [1.7e308, 1.6e308, 1.5e308])
+    assert p.consensus is False and p.decision_value == 1.6e308
+    assert np.isnan(p.limit[0]) and not np.isinf(p.limit).any()
+    assert "beyond the range of doubles" in p.reason
+
+
+def test_the_verdict_is_exact_at_the_level():
+    # The mean 1 + eps/3 rounds to 1.0 = s but exceeds it.
+    m = sc.SingleIntegrator(sc.Graph.path(3), sc.Saturation(1.0))
+    p = sc.predict(m, [1.0, 1.0, 1.0 + np.finfo(float).eps])
+    assert p.decision_value == 1.0 and p.consensus is False
+
+
+_finite = st.one_of(
+    st.floats(-1.7e308, 1.7e308, allow_nan=False, allow_infinity=False),
+    st.floats(-3.0, 3.0),
+    st.sampled_from([1.7e308, -1.7e308, 5e-324, 0.0]),
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(x0=st.lists(_finite, min_size=2, max_size=9), data=st.data())
+def test_predictions_do_not_depend_on_the_order_of_x0(x0, data):
+    order = data.draw(st.permutations(range(len(x0))))
+    y0 = [x0[i] for i in order]
+    n = len(x0)
+    for model in (
+        sc.SingleIntegrator(sc.Graph.complete(n), sc.Saturation(1.0)),
+        sc.SingleIntegrator(sc.Graph.complete(n), sc.AsymmetricSaturation(-1.0, 2.0)),
+        sc.DoubleIntegrator(sc.Graph.complete(n), sc.Saturation(1.0)),
+    ):
+        double = model.dim == 2 * n
+        a = sc.predict(model, x0 + x0 if double else x0)
+        b = sc.predict(model, x0 + y0 if double else y0)
+        assert (a.consensus, a.decision_value) == (b.consensus, b.decision_value)
+        assert a.decision_value is not None and math.isfinite(a.decision_value)

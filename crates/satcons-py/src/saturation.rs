@@ -1,30 +1,152 @@
 //! `satcons.Saturation`, `AsymmetricSaturation`, `SmoothSaturation`, `Identity`.
 
-use numpy::{PyArray1, PyReadonlyArray1};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyComplex, PyFloat, PyInt, PyList, PyString, PyTuple};
+use pyo3::Borrowed;
 use satcons_core::saturation::{Levels, Saturation};
 
-use crate::convert::{from_json, reduce_json, Reduce};
+use crate::convert::{count, reduce_json, type_name, Reduce};
 use crate::error::{satcons_err, PyCoreError, SaturationError};
 
-fn levels_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Levels> {
-    if let Ok(s) = obj.extract::<f64>() {
-        return Ok(Levels::Uniform(s));
+/// A real number given for `what` (`levels`, `lo[2]`, ...): a Python or
+/// numpy int or float. Bools, complex numbers, strings and containers are
+/// refused rather than coerced.
+fn real(what: &dyn Fn() -> String, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let name = type_name(obj);
+    let is_bool = obj.is_instance_of::<PyBool>() || name == "bool_";
+    let numeric = obj.is_instance_of::<PyFloat>()
+        || obj.is_instance_of::<PyInt>()
+        || is_numpy_real(obj)?;
+    if is_bool || !numeric {
+        return Err(SaturationError::new_err(format!(
+            "{} must be a real number, got {name} ({})",
+            what(),
+            short(obj)
+        )));
     }
-    obj.extract::<Vec<f64>>()
-        .map(Levels::PerAgent)
-        .map_err(|_| {
-            SaturationError::new_err(format!(
-                "{name} must be a number or a 1-D sequence of numbers, got {obj}"
-            ))
-        })
+    obj.extract::<f64>().map_err(|_| {
+        SaturationError::new_err(format!(
+            "{} = {} is not representable as a float",
+            what(),
+            short(obj)
+        ))
+    })
 }
 
-fn levels_to_py(py: Python<'_>, l: &Levels) -> Py<PyAny> {
-    match l {
-        Levels::Uniform(s) => s.into_pyobject(py).expect("float").into_any().unbind(),
-        Levels::PerAgent(v) => PyArray1::from_slice(py, v).into_any().unbind(),
+/// A numpy integer or floating scalar (not complex, not bool).
+fn is_numpy_real(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+    let ty = obj.get_type();
+    let module = ty.module().map(|m| m.to_string()).unwrap_or_default();
+    if module != "numpy" {
+        return Ok(false);
     }
+    let np = obj.py().import("numpy")?;
+    let integer = obj.is_instance(&np.getattr("integer")?)?;
+    let floating = obj.is_instance(&np.getattr("floating")?)?;
+    Ok(integer || floating)
+}
+
+/// `obj`'s repr, cut to a readable length for messages.
+fn short(obj: &Bound<'_, PyAny>) -> String {
+    let r = obj
+        .repr()
+        .map_or_else(|_| "?".to_string(), |r| r.to_string());
+    if r.chars().count() > 60 {
+        format!("{}...", r.chars().take(57).collect::<String>())
+    } else {
+        r
+    }
+}
+
+/// One level (or bound) for every agent, or a 1-D sequence of them: a list,
+/// a tuple or a 1-D numpy array of real numbers. Refused with the name and
+/// index of the first entry that is not a real number; a long list is
+/// checked against the memory budget before it is copied.
+fn levels_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Levels> {
+    let scalar = obj.is_instance_of::<PyFloat>()
+        || obj.is_instance_of::<PyInt>()
+        || obj.is_instance_of::<PyBool>()
+        || is_numpy_real(obj)?
+        || obj.is_instance_of::<PyComplex>();
+    if scalar {
+        return real(&|| name.to_string(), obj).map(Levels::Uniform);
+    }
+    if type_name(obj) == "ndarray" {
+        let ndim: usize = obj.getattr("ndim")?.extract()?;
+        let kind: String = obj.getattr("dtype")?.getattr("kind")?.extract()?;
+        if ndim != 1 || !matches!(kind.as_str(), "i" | "u" | "f") {
+            return Err(SaturationError::new_err(format!(
+                "{name} must be a number or a 1-D array of real numbers, got a {ndim}-D array of dtype {}",
+                obj.getattr("dtype")?.str()?
+            )));
+        }
+        let len: usize = obj.len()?;
+        budget(name, len)?;
+        let arr: PyReadonlyArray1<'_, f64> = obj
+            .call_method1("astype", ("float64",))?
+            .extract()
+            .map_err(|_| SaturationError::new_err(format!("{name} must be a 1-D array")))?;
+        let v = arr.to_vec().map_err(|_| {
+            SaturationError::new_err(format!("{name} must be a contiguous 1-D array"))
+        })?;
+        return Ok(Levels::PerAgent(v));
+    }
+    if !(obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>()) {
+        return Err(SaturationError::new_err(format!(
+            "{name} must be a number or a 1-D sequence of numbers (list, tuple or array), got {} ({})",
+            type_name(obj),
+            short(obj)
+        )));
+    }
+    let len = obj.len()?;
+    budget(name, len)?;
+    let mut v = Vec::with_capacity(len);
+    for (i, item) in obj.try_iter()?.enumerate() {
+        v.push(real(&|| format!("{name}[{i}]"), &item?)?);
+    }
+    Ok(Levels::PerAgent(v))
+}
+
+/// The memory budget for `len` levels, before they are copied.
+fn budget(name: &str, len: usize) -> PyResult<()> {
+    satcons_core::limits::check(name, satcons_core::limits::bytes::<f64>(len))
+        .map_err(|e| PyCoreError::from(e).into())
+}
+
+fn levels_to_py(py: Python<'_>, l: &Levels) -> PyResult<Py<PyAny>> {
+    Ok(match l {
+        Levels::Uniform(s) => PyFloat::new(py, *s).into_any().unbind(),
+        Levels::PerAgent(v) => PyArray1::from_slice(py, v).into_any().unbind(),
+    })
+}
+
+/// An agent index argument: a non-negative integer (checked against the
+/// saturation where it is used).
+#[derive(Clone, Copy)]
+struct Agent(usize);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Agent {
+    type Error = PyErr;
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        count("agent", &obj).map(Agent)
+    }
+}
+
+/// A core error from building a nonlinearity, as a `SaturationError`
+/// (whatever the variant: every one names the parameter at fault).
+fn sat_err(e: satcons_core::Error) -> PyErr {
+    match e {
+        satcons_core::Error::MemoryBudget { .. } => PyCoreError::from(e).into(),
+        e => SaturationError::new_err(e.to_string()),
+    }
+}
+
+/// `agent` checked against `sat`: a `SaturationError` naming the range.
+fn agent_of(sat: &Saturation, agent: Agent) -> PyResult<usize> {
+    sat.check_agent(agent.0)
+        .map_err(|e| SaturationError::new_err(e.to_string()))?;
+    Ok(agent.0)
 }
 
 /// Evaluates `f(agent, x)` on a scalar or a 1-D array (agent = position).
@@ -32,25 +154,37 @@ fn map_values<'py>(
     py: Python<'py>,
     sat: &Saturation,
     x: &Bound<'py, PyAny>,
-    agent: Option<usize>,
+    agent: Option<Agent>,
     f: impl Fn(usize, f64) -> f64,
 ) -> PyResult<Py<PyAny>> {
-    if let Ok(v) = x.extract::<f64>() {
-        let i = agent.unwrap_or(0);
-        if let Some(n) = sat.agents() {
-            if i >= n {
-                return Err(satcons_err(format!(
-                    "agent {i} is out of range for {n} levels"
-                )));
-            }
-        }
-        return Ok(f(i, v).into_pyobject(py)?.into_any().unbind());
+    if let Some(a) = agent {
+        agent_of(sat, a)?;
     }
     let np = py.import("numpy")?;
+    if obj_is_complex(&np, x)? || x.is_instance_of::<PyString>() || x.is_instance_of::<PyBool>() {
+        return Err(satcons_err(format!(
+            "x must be a real number or a 1-D array of real numbers, got {} ({})",
+            type_name(x),
+            short(x)
+        )));
+    }
+    if x.is_instance_of::<PyFloat>() || x.is_instance_of::<PyInt>() || is_numpy_real(x)? {
+        let v: f64 = x
+            .extract()
+            .map_err(|_| satcons_err(format!("x = {} is not representable as a float", short(x))))?;
+        // Agent 0 by default, as documented (checked above when given).
+        let i = agent.map_or(0, |a| a.0);
+        return Ok(f(i, v).into_pyobject(py)?.into_any().unbind());
+    }
+    if agent.is_some() {
+        return Err(satcons_err(
+            "agent applies to a single number x; an array x has one entry per agent",
+        ));
+    }
     let arr: PyReadonlyArray1<'_, f64> = np
-        .call_method1("ascontiguousarray", (x, "float64"))?
-        .extract()
-        .map_err(|_| satcons_err("x must be a number or a 1-D array"))?;
+        .call_method1("ascontiguousarray", (x, "float64"))
+        .and_then(|a| a.extract().map_err(PyErr::from))
+        .map_err(|_| satcons_err("x must be a real number or a 1-D array of real numbers"))?;
     let xs = arr
         .as_slice()
         .map_err(|_| satcons_err("x must be contiguous"))?;
@@ -70,6 +204,23 @@ fn map_values<'py>(
     Ok(PyArray1::from_vec(py, out).into_any().unbind())
 }
 
+/// Whether `x` holds complex numbers (numpy would drop their imaginary part).
+fn obj_is_complex(np: &Bound<'_, PyModule>, x: &Bound<'_, PyAny>) -> PyResult<bool> {
+    if x.is_instance_of::<PyComplex>() {
+        return Ok(true);
+    }
+    if type_name(x) == "ndarray" || is_numpy_scalar(x) {
+        return np.call_method1("iscomplexobj", (x,))?.extract();
+    }
+    Ok(false)
+}
+
+fn is_numpy_scalar(x: &Bound<'_, PyAny>) -> bool {
+    x.get_type()
+        .module()
+        .is_ok_and(|m| m.to_string() == "numpy")
+}
+
 macro_rules! nonlinearity_methods {
     ($ty:ident, $name:literal) => {
         #[pymethods]
@@ -80,7 +231,7 @@ macro_rules! nonlinearity_methods {
                 &self,
                 py: Python<'_>,
                 x: &Bound<'_, PyAny>,
-                agent: Option<usize>,
+                agent: Option<Agent>,
             ) -> PyResult<Py<PyAny>> {
                 map_values(py, &self.inner, x, agent, |i, v| self.inner.value(i, v))
             }
@@ -91,7 +242,7 @@ macro_rules! nonlinearity_methods {
                 &self,
                 py: Python<'_>,
                 x: &Bound<'_, PyAny>,
-                agent: Option<usize>,
+                agent: Option<Agent>,
             ) -> PyResult<Py<PyAny>> {
                 map_values(py, &self.inner, x, agent, |i, v| {
                     self.inner.antiderivative(i, v)
@@ -99,22 +250,25 @@ macro_rules! nonlinearity_methods {
             }
 
             /// Points where ``sigma`` of ``agent`` is not differentiable.
-            #[pyo3(signature = (agent = 0))]
-            fn kinks(&self, agent: usize) -> Vec<f64> {
-                self.inner.kinks(agent)
+            #[pyo3(signature = (agent = Agent(0)), text_signature = "($self, agent=0)")]
+            fn kinks(&self, agent: Agent) -> PyResult<Vec<f64>> {
+                let i = agent_of(&self.inner, agent)?;
+                self.inner.kinks(i).map_err(|e| PyCoreError::from(e).into())
             }
 
             /// ``(lo, hi)`` where ``sigma`` of ``agent`` is the identity.
-            #[pyo3(signature = (agent = 0))]
-            fn linear_region(&self, agent: usize) -> (f64, f64) {
-                let r = self.inner.linear_region(agent);
-                (r.lo, r.hi)
+            #[pyo3(signature = (agent = Agent(0)), text_signature = "($self, agent=0)")]
+            fn linear_region(&self, agent: Agent) -> PyResult<(f64, f64)> {
+                let i = agent_of(&self.inner, agent)?;
+                let r = self.inner.linear_region(i).map_err(PyCoreError::from)?;
+                Ok((r.lo, r.hi))
             }
 
             /// ``(lo, hi)`` bounds of the output of ``agent``.
-            #[pyo3(signature = (agent = 0))]
-            fn bounds(&self, agent: usize) -> (f64, f64) {
-                self.inner.bounds(agent)
+            #[pyo3(signature = (agent = Agent(0)), text_signature = "($self, agent=0)")]
+            fn bounds(&self, agent: Agent) -> PyResult<(f64, f64)> {
+                let i = agent_of(&self.inner, agent)?;
+                self.inner.bounds(i).map_err(|e| PyCoreError::from(e).into())
             }
 
             /// Whether every agent has the same nonlinearity.
@@ -152,15 +306,15 @@ impl PySaturation {
     fn new(levels: &Bound<'_, PyAny>) -> PyResult<Self> {
         let l = levels_of("levels", levels)?;
         let inner = Saturation::Symmetric { levels: l };
-        inner.validate().map_err(PyCoreError::from)?;
+        inner.validate().map_err(sat_err)?;
         Ok(PySaturation { inner })
     }
     /// The level(s) ``s``.
     #[getter]
-    fn levels(&self, py: Python<'_>) -> Py<PyAny> {
+    fn levels(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         match &self.inner {
             Saturation::Symmetric { levels } => levels_to_py(py, levels),
-            _ => unreachable!("PySaturation holds a symmetric saturation"),
+            other => Err(satcons_err(format!("not a symmetric saturation: {other:?}"))),
         }
     }
     fn __repr__(&self) -> String {
@@ -171,7 +325,7 @@ impl PySaturation {
             Saturation::Symmetric {
                 levels: Levels::PerAgent(v),
             } => format!("Saturation({v:?})"),
-            _ => unreachable!(),
+            other => format!("{other:?}"),
         }
     }
 }
@@ -190,14 +344,14 @@ pub struct PyAsymmetricSaturation {
 impl PyAsymmetricSaturation {
     #[new]
     fn new(lo: &Bound<'_, PyAny>, hi: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let inner = Saturation::asymmetric(levels_of("lo", lo)?, levels_of("hi", hi)?)
-            .map_err(PyCoreError::from)?;
+        let inner =
+            Saturation::asymmetric(levels_of("lo", lo)?, levels_of("hi", hi)?).map_err(sat_err)?;
         Ok(PyAsymmetricSaturation { inner })
     }
     fn __repr__(&self) -> String {
         match &self.inner {
             Saturation::Asymmetric { lo, hi } => format!("AsymmetricSaturation({lo:?}, {hi:?})"),
-            _ => unreachable!(),
+            other => format!("{other:?}"),
         }
     }
 }
@@ -216,13 +370,13 @@ pub struct PySmoothSaturation {
 impl PySmoothSaturation {
     #[new]
     fn new(levels: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let inner = Saturation::smooth(levels_of("levels", levels)?).map_err(PyCoreError::from)?;
+        let inner = Saturation::smooth(levels_of("levels", levels)?).map_err(sat_err)?;
         Ok(PySmoothSaturation { inner })
     }
     fn __repr__(&self) -> String {
         match &self.inner {
             Saturation::Smooth { levels } => format!("SmoothSaturation({levels:?})"),
-            _ => unreachable!(),
+            other => format!("{other:?}"),
         }
     }
 }
@@ -282,8 +436,10 @@ pub fn saturation_to_py(py: Python<'_>, s: &Saturation) -> PyResult<Py<PyAny>> {
     })
 }
 
-/// Rebuilds a nonlinearity from its pickled JSON.
+/// Rebuilds a nonlinearity from its pickled JSON, through the same checks as
+/// the constructors (the core's deserialisation validates).
 pub fn saturation_from_json(py: Python<'_>, s: &str) -> PyResult<Py<PyAny>> {
-    let sat: Saturation = from_json(s)?;
+    let sat: Saturation = serde_json::from_str(s)
+        .map_err(|e| SaturationError::new_err(format!("cannot unpickle a saturation: {e}")))?;
     saturation_to_py(py, &sat)
 }
