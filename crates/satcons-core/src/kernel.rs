@@ -11,7 +11,9 @@
 
 use std::cell::RefCell;
 
+use crate::error::{Error, Result};
 use crate::graph::Graph;
+use crate::limits;
 use crate::saturation::Saturation;
 
 /// Networks with at least this many agents split the right-hand side over
@@ -36,7 +38,8 @@ pub struct Kernel {
 }
 
 impl Kernel {
-    /// Lays out `g` (which must have fewer than 2^32 agents).
+    /// Lays out `g` (which must have fewer than 2^32 agents; models check).
+    /// Not checked against the memory budget: see [`Kernel::try_new`].
     pub fn new(g: &Graph) -> Self {
         let a = g.adjacency();
         let unit = a.values().iter().all(|&w| w == 1.0);
@@ -46,6 +49,41 @@ impl Kernel {
             weights: (!unit).then(|| a.values().to_vec()),
             degrees: g.degrees().to_vec(),
         }
+    }
+
+    /// The bytes a kernel for `g` takes, with the padded `y` that its
+    /// right-hand side allocates on first use.
+    pub fn bytes_for(g: &Graph) -> usize {
+        let n = g.n();
+        let nnz = g.adjacency().nnz();
+        let unit = g.adjacency().values().iter().all(|&w| w == 1.0);
+        [
+            limits::bytes::<usize>(n.saturating_add(1)),
+            limits::bytes::<u32>(nnz),
+            if unit { 0 } else { limits::bytes::<f64>(nnz) },
+            limits::bytes::<f64>(n),
+            limits::bytes::<f64>(n.checked_next_power_of_two().unwrap_or(usize::MAX)),
+        ]
+        .into_iter()
+        .fold(0, usize::saturating_add)
+    }
+
+    /// [`Kernel::new`], after checking the copy (and the padded `y`) against
+    /// the memory budget and the agent count against the `u32` columns.
+    ///
+    /// # Errors
+    /// [`Error::MemoryBudget`] naming the graph's size; [`Error::TooLarge`]
+    /// for 2^32 agents or more.
+    pub fn try_new(g: &Graph) -> Result<Self> {
+        if g.n() > u32::MAX as usize {
+            return Err(Error::TooLarge {
+                what: "a right-hand-side kernel",
+                n: g.n(),
+                limit: u32::MAX as usize,
+            });
+        }
+        limits::check("graph (right-hand-side layout)", Self::bytes_for(g))?;
+        Ok(Self::new(g))
     }
 
     /// Rows `row0..row0 + out.len()`: `sum_j a_ij y[j] - d_i y[i]`, where
@@ -215,6 +253,17 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_layout_is_sized_before_it_is_made() {
+        let g = Graph::ring(1000, 2).expect("valid");
+        // 1001 offsets, 4000 u32 columns, 1000 degrees, 1024 padded values.
+        assert_eq!(
+            Kernel::bytes_for(&g),
+            1001 * 8 + 4000 * 4 + 1000 * 8 + 1024 * 8
+        );
+        assert_eq!(Kernel::try_new(&g).expect("fits"), Kernel::new(&g));
     }
 
     #[test]

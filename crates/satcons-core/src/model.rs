@@ -127,7 +127,7 @@ impl SingleIntegrator {
             Topology::Fixed(g) => g.left_null_vector().ok(),
         };
         let kernel = match &topology {
-            Topology::Fixed(g) => Some(Kernel::new(g)),
+            Topology::Fixed(g) => Some(Kernel::try_new(g)?),
             Topology::Switching(_) => None,
         };
         Ok(SingleIntegrator {
@@ -306,7 +306,7 @@ impl DoubleIntegrator {
         check_kernel_size(graph.n())?;
         sat.validate()?;
         sat.check_agents(graph.n())?;
-        let kernel = Kernel::new(&graph);
+        let kernel = Kernel::try_new(&graph)?;
         Ok(DoubleIntegrator { graph, sat, kernel })
     }
 

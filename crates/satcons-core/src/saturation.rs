@@ -36,18 +36,18 @@ pub enum Levels {
 }
 
 impl Levels {
-    /// The level of agent `i`.
+    /// The level of agent `i`; NaN for an index past per-agent levels.
     ///
-    /// # Panics
-    /// `i` out of range for per-agent levels. Every caller in the crate
-    /// passes an agent of a model, whose saturation was checked to fit it
-    /// ([`Saturation::check_agents`]); indices from users go through
-    /// [`Saturation::check_agent`] first.
+    /// Every caller in the crate passes an agent of a model, whose saturation
+    /// was checked to fit it ([`Saturation::check_agents`]), and indices from
+    /// users go through [`Saturation::check_agent`] first. For anyone else
+    /// the NaN replaces a panic (a NaN bound clamps nothing), at the cost of
+    /// the bounds check that indexing makes anyway.
     #[inline(always)]
     pub fn get(&self, i: usize) -> f64 {
         match self {
             Levels::Uniform(s) => *s,
-            Levels::PerAgent(v) => v[i],
+            Levels::PerAgent(v) => v.get(i).copied().unwrap_or(f64::NAN),
         }
     }
 
@@ -166,6 +166,20 @@ impl TryFrom<SaturationData> for Saturation {
             SaturationData::Asymmetric { lo, hi } => Saturation::Asymmetric { lo, hi },
             SaturationData::Smooth { levels } => Saturation::Smooth { levels },
         })
+    }
+}
+
+/// `x` limited to `[lo, hi]`, as `f64::clamp` but without its panic when
+/// `lo > hi` or a bound is NaN (a `Saturation` built from its public
+/// variants skips validation): the same result whenever the bounds are
+/// valid, and NaN in `x` stays NaN.
+#[inline(always)]
+fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+    let x = if x < lo { lo } else { x };
+    if x > hi {
+        hi
+    } else {
+        x
     }
 }
 
@@ -289,7 +303,7 @@ impl Saturation {
             Some(n) if i >= n => Err(Error::BadParameter {
                 name: "agent",
                 value: i.to_string(),
-                why: format!("this saturation has agents 0..{n} (0 to {})", n - 1),
+                why: format!("this saturation has agents 0..{n} (an index below {n})"),
             }),
             _ => Ok(()),
         }
@@ -313,9 +327,9 @@ impl Saturation {
             Saturation::Identity => x,
             Saturation::Symmetric { levels } => {
                 let s = levels.get(i);
-                x.clamp(-s, s)
+                clamp(x, -s, s)
             }
-            Saturation::Asymmetric { lo, hi } => x.clamp(lo.get(i), hi.get(i)),
+            Saturation::Asymmetric { lo, hi } => clamp(x, lo.get(i), hi.get(i)),
             Saturation::Smooth { levels } => {
                 let s = levels.get(i);
                 s * (x / s).tanh()
@@ -345,7 +359,7 @@ impl Saturation {
                 } => {
                     let s = *s;
                     for (yi, &xi) in y.iter_mut().zip(x) {
-                        *yi = xi.clamp(-s, s);
+                        *yi = clamp(xi, -s, s);
                     }
                 }
                 Saturation::Symmetric {
@@ -354,7 +368,7 @@ impl Saturation {
                     for ((yi, &xi), &si) in
                         y.iter_mut().zip(x).zip(s.get(first..).unwrap_or_default())
                     {
-                        *yi = xi.clamp(-si, si);
+                        *yi = clamp(xi, -si, si);
                     }
                 }
                 _ => {
@@ -373,8 +387,8 @@ impl Saturation {
         // of the clamp on the whole line (x^2/2 inside, linear outside);
         // Phi = F(x) - F(0).
         let clamp_phi = |lo: f64, hi: f64| {
-            let c = x.clamp(lo, hi);
-            let z = 0.0f64.clamp(lo, hi);
+            let c = clamp(x, lo, hi);
+            let z = clamp(0.0, lo, hi);
             c * x - 0.5 * c * c + 0.5 * z * z
         };
         match self {
@@ -639,6 +653,31 @@ mod tests {
         let mut y = [9.0; 2];
         sat.apply_from(5, &[0.5, 0.5], &mut y);
         assert_eq!(y, [9.0; 2]);
+    }
+
+    #[test]
+    fn unvalidated_variants_do_not_panic() {
+        // Built from the public variants, past the constructors' checks.
+        let bad = Saturation::Asymmetric {
+            lo: Levels::Uniform(2.0),
+            hi: Levels::PerAgent(vec![1.0]),
+        };
+        assert!(bad.validate().is_err());
+        assert!(bad.value(0, 0.5).is_finite());
+        assert!(bad.antiderivative(0, 0.5).is_finite());
+        let mut y = [0.0; 3];
+        bad.apply(&[0.0, 1.0, 3.0], &mut y);
+        assert_eq!(y[0], 1.0, "{y:?}");
+        let empty = Saturation::Symmetric {
+            levels: Levels::PerAgent(vec![]),
+        };
+        assert_eq!(empty.value(4, 1.0), 1.0);
+        assert!(empty.bounds(0).is_err());
+        // NaN stays NaN, as with f64::clamp.
+        assert!(Saturation::symmetric(1.0)
+            .unwrap()
+            .value(0, f64::NAN)
+            .is_nan());
     }
 
     #[test]

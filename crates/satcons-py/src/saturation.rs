@@ -15,9 +15,8 @@ use crate::error::{satcons_err, PyCoreError, SaturationError};
 fn real(what: &dyn Fn() -> String, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
     let name = type_name(obj);
     let is_bool = obj.is_instance_of::<PyBool>() || name == "bool_";
-    let numeric = obj.is_instance_of::<PyFloat>()
-        || obj.is_instance_of::<PyInt>()
-        || is_numpy_real(obj)?;
+    let numeric =
+        obj.is_instance_of::<PyFloat>() || obj.is_instance_of::<PyInt>() || is_numpy_real(obj)?;
     if is_bool || !numeric {
         return Err(SaturationError::new_err(format!(
             "{} must be a real number, got {name} ({})",
@@ -169,9 +168,9 @@ fn map_values<'py>(
         )));
     }
     if x.is_instance_of::<PyFloat>() || x.is_instance_of::<PyInt>() || is_numpy_real(x)? {
-        let v: f64 = x
-            .extract()
-            .map_err(|_| satcons_err(format!("x = {} is not representable as a float", short(x))))?;
+        let v: f64 = x.extract().map_err(|_| {
+            satcons_err(format!("x = {} is not representable as a float", short(x)))
+        })?;
         // Agent 0 by default, as documented (checked above when given).
         let i = agent.map_or(0, |a| a.0);
         return Ok(f(i, v).into_pyobject(py)?.into_any().unbind());
@@ -268,7 +267,9 @@ macro_rules! nonlinearity_methods {
             #[pyo3(signature = (agent = Agent(0)), text_signature = "($self, agent=0)")]
             fn bounds(&self, agent: Agent) -> PyResult<(f64, f64)> {
                 let i = agent_of(&self.inner, agent)?;
-                self.inner.bounds(i).map_err(|e| PyCoreError::from(e).into())
+                self.inner
+                    .bounds(i)
+                    .map_err(|e| PyCoreError::from(e).into())
             }
 
             /// Whether every agent has the same nonlinearity.
@@ -314,7 +315,9 @@ impl PySaturation {
     fn levels(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         match &self.inner {
             Saturation::Symmetric { levels } => levels_to_py(py, levels),
-            other => Err(satcons_err(format!("not a symmetric saturation: {other:?}"))),
+            other => Err(satcons_err(format!(
+                "not a symmetric saturation: {other:?}"
+            ))),
         }
     }
     fn __repr__(&self) -> String {
