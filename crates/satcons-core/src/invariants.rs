@@ -88,8 +88,8 @@ impl Monitor {
         let order = sys.order_range();
         let (order_max0, order_min0) = order
             .clone()
-            .map(|r| extremes(&x0[r]))
-            .unwrap_or((0.0, 0.0));
+            .and_then(|r| x0.get(r))
+            .map_or((0.0, 0.0), extremes);
         let w0 = sys.storage(t0, x0);
         let report = InvariantReport {
             linear: linear
@@ -145,9 +145,11 @@ impl Monitor {
             *scale_max = scale_max.max(scale);
             let drift = (c - *c0).abs();
             let rel = drift / scale_max.max(f64::MIN_POSITIVE);
-            let entry = &mut self.report.linear[k];
-            entry.1 = entry.1.max(drift);
-            entry.2 = entry.2.max(rel);
+            // One report entry per invariant, made together in `new`.
+            if let Some(entry) = self.report.linear.get_mut(k) {
+                entry.1 = entry.1.max(drift);
+                entry.2 = entry.2.max(rel);
+            }
             if worst_linear.is_none_or(|w| rel > w.1) {
                 worst_linear = Some((k, rel));
             }
@@ -169,8 +171,10 @@ impl Monitor {
                 self.report.energy_residual = Some(w - w_init + self.dissipated);
             }
         }
-        if let Some(r) = &self.order {
-            let (mx, mn) = extremes(&x[r.clone()]);
+        // The system's order range lies within its dimension, the length of
+        // every state the integrator passes.
+        if let Some(xr) = self.order.clone().and_then(|r| x.get(r)) {
+            let (mx, mn) = extremes(xr);
             let v = (mx - self.order_max0).max(0.0) + (self.order_min0 - mn).max(0.0);
             let o = self.report.order_violation.get_or_insert(0.0);
             *o = o.max(v);
@@ -185,7 +189,10 @@ impl Monitor {
     /// The name of an invariant [`Monitor::observe`] pointed at.
     pub fn name(&self, which: Which) -> String {
         match which {
-            Which::Linear(k) => self.linear[k].0.name.clone(),
+            Which::Linear(k) => self
+                .linear
+                .get(k)
+                .map_or_else(|| format!("linear invariant {k}"), |l| l.0.name.clone()),
             Which::Named(name) => name.to_string(),
         }
     }

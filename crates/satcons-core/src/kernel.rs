@@ -129,7 +129,8 @@ impl Kernel {
         }
     }
 
-    /// `out = -L sigma(x)`.
+    /// `out = -L sigma(x)`; `x` and `out` have one entry per agent (other
+    /// lengths give NaN in `out`).
     pub fn apply_saturated(&self, sat: &Saturation, x: &[f64], out: &mut [f64]) {
         self.apply_saturated_with(sat, x, out, self.threads());
     }
@@ -142,8 +143,14 @@ impl Kernel {
         out: &mut [f64],
         threads: usize,
     ) {
+        if x.len() != self.degrees.len() {
+            // Not a state of this network: no answer, rather than a panic.
+            out.fill(f64::NAN);
+            return;
+        }
         self.filled(out, threads, |first, y| {
-            sat.apply_from(first, &x[first..first + y.len()], y)
+            let xs = x.get(first..first + y.len()).unwrap_or_default();
+            sat.apply_from(first, xs, y)
         });
     }
 
@@ -154,8 +161,14 @@ impl Kernel {
         self.filled(out, self.threads(), fill);
     }
 
+    /// `out` must have one entry per agent; any other length gets NaN (the
+    /// integrator's right-hand sides always pass the system's dimension).
     fn filled(&self, out: &mut [f64], threads: usize, fill: impl Fn(usize, &mut [f64]) + Sync) {
         let n = self.degrees.len();
+        if out.len() != n {
+            out.fill(f64::NAN);
+            return;
+        }
         let cap = n.next_power_of_two();
         PADDED.with(|cell| {
             let mut buf = cell.borrow_mut();
@@ -253,6 +266,23 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn wrong_lengths_give_nan_not_a_panic() {
+        let k = Kernel::new(&Graph::path(4).expect("valid"));
+        let sat = Saturation::symmetric(1.0).expect("valid");
+        for (nx, nout) in [(3, 4), (5, 4), (4, 3), (4, 6), (0, 0)] {
+            let mut out = vec![0.0; nout];
+            k.apply_saturated(&sat, &vec![1.0; nx], &mut out);
+            assert!(out.iter().all(|v| v.is_nan()), "{nx}, {nout}: {out:?}");
+        }
+        let mut out = vec![0.0; 2];
+        k.apply_filled(&mut out, |_, y| y.fill(1.0));
+        assert!(out.iter().all(|v| v.is_nan()));
+        let mut out = vec![1.0; 4];
+        k.apply_saturated(&sat, &[0.0, 1.0, 2.0, 3.0], &mut out);
+        assert_eq!(out, [1.0, -1.0, 0.0, 0.0]);
     }
 
     #[test]

@@ -35,9 +35,7 @@ fn real(what: &dyn Fn() -> String, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
 
 /// A numpy integer or floating scalar (not complex, not bool).
 fn is_numpy_real(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
-    let ty = obj.get_type();
-    let module = ty.module().map(|m| m.to_string()).unwrap_or_default();
-    if module != "numpy" {
+    if !is_numpy_scalar(obj) {
         return Ok(false);
     }
     let np = obj.py().import("numpy")?;
@@ -182,7 +180,7 @@ fn map_values<'py>(
     }
     let arr: PyReadonlyArray1<'_, f64> = np
         .call_method1("ascontiguousarray", (x, "float64"))
-        .and_then(|a| a.extract().map_err(PyErr::from))
+        .and_then(|a| a.extract())
         .map_err(|_| satcons_err("x must be a real number or a 1-D array of real numbers"))?;
     let xs = arr
         .as_slice()
@@ -214,10 +212,9 @@ fn obj_is_complex(np: &Bound<'_, PyModule>, x: &Bound<'_, PyAny>) -> PyResult<bo
     Ok(false)
 }
 
+/// Whether `x`'s type comes from numpy (its scalars and arrays).
 fn is_numpy_scalar(x: &Bound<'_, PyAny>) -> bool {
-    x.get_type()
-        .module()
-        .is_ok_and(|m| m.to_string() == "numpy")
+    x.get_type().module().is_ok_and(|m| m == "numpy")
 }
 
 macro_rules! nonlinearity_methods {

@@ -2,5 +2,6 @@
 
 mod fuzz_corpus;
 mod integrator;
+mod no_panics;
 mod problems;
 mod properties;
