@@ -64,6 +64,10 @@ CASES = [
     (lambda: sc.Saturation(np.array([1.0, 2.0], dtype=complex)), "dtype complex128"),
     (lambda: sc.Saturation(np.ones((2, 2))), "2-D array"),
     (lambda: sc.Saturation([]), "levels = []"),
+    (lambda: sc.Saturation(10**400), "not representable as a float"),
+    (lambda: sc.Saturation(b"12"), "got bytes"),
+    (lambda: sc.Saturation({1.0, 2.0}), "got set"),
+    (lambda: sc.Saturation(np.array([1.0, "a"], dtype=object)), "dtype object"),
     (lambda: sc.SmoothSaturation(np.array([])), "levels = []"),
     (lambda: sc.AsymmetricSaturation([], 1.0), "lo = []"),
     (lambda: sc.AsymmetricSaturation(-1.0, ["a"]), "hi[0] must be a real number"),
@@ -139,3 +143,4 @@ def test_numpy_scalars_and_ints_are_real_numbers():
     assert sc.Saturation(3).bounds() == (-3.0, 3.0)
     assert list(sc.Saturation(np.array([1, 2])).levels) == [1.0, 2.0]
     assert sc.Saturation((1.0, np.int64(2))).bounds(np.int64(1)) == (-2.0, 2.0)
+    assert sc.Saturation(range(1, 4)).n == 3

@@ -72,7 +72,9 @@ pub struct Prediction {
     /// Whether consensus is reached (`None`: the theory does not say).
     pub consensus: Option<bool>,
     /// The group decision value (or the conserved weighted average when
-    /// consensus fails; for double integrators the velocity average).
+    /// consensus fails; for double integrators the velocity average),
+    /// rounded once from exact sums; `None` when the theory does not say or
+    /// it is beyond the range of doubles (the reason then says so).
     pub decision_value: Option<f64>,
     /// Closed-form limit of each agent's position (single integrators),
     /// NaN where the theory leaves an agent open.
@@ -168,13 +170,13 @@ impl<'a> Average<'a> {
         self.minus(t).signum()
     }
 
-    /// `-s <= average <= s`, exactly.
+    /// `lo <= average <= hi`, exactly.
     fn within(&self, lo: f64, hi: f64) -> bool {
         self.cmp(lo) != Ordering::Less && self.cmp(hi) != Ordering::Greater
     }
 }
 
-/// An average for a reason string, `out of range` when not representable.
+/// An average for a reason string, saying so when it is not a double.
 fn show(c: Option<f64>) -> String {
     c.map_or_else(|| "(beyond the range of doubles)".into(), |c| c.to_string())
 }
@@ -195,8 +197,9 @@ fn min_levels(sat: &Saturation, n: usize) -> Option<(f64, Vec<usize>)> {
 
 /// Section 4.3's closed-form limits for an undirected symmetric-saturation
 /// network whose average `c` lies outside `[-s_min, s_min]`.
-/// The limits that follow from the conserved sum are computed from the exact
-/// sum too (`N mean - (N-1) s_min` overflows where the sum of `x0` does not).
+/// The limits that follow from the conserved sum come from the exact sum too
+/// (`N * mean` can overflow where `N * mean - (N-1) s_min` does not), and are
+/// NaN, with a word in the reason, when they are beyond the doubles' range.
 fn non_consensus_limit(sat: &Saturation, x0: &[f64], avg: &Average) -> (Option<Vec<f64>>, String) {
     let n = x0.len();
     let Some((s_min, at_min)) = min_levels(sat, n) else {

@@ -2,7 +2,7 @@
 
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyComplex, PyFloat, PyInt, PyList, PyString, PyTuple};
+use pyo3::types::{PyBool, PyBytes, PyComplex, PyFloat, PyInt, PyList, PySequence, PyString};
 use pyo3::Borrowed;
 use satcons_core::saturation::{Levels, Saturation};
 
@@ -69,7 +69,10 @@ fn levels_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Levels> {
     if scalar {
         return real(&|| name.to_string(), obj).map(Levels::Uniform);
     }
-    if type_name(obj) == "ndarray" {
+    let is_text = obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>();
+    if !is_text && !obj.is_instance_of::<PyList>() && obj.hasattr("__array__")? {
+        // numpy arrays and anything that converts to one (pandas, xarray).
+        let obj = obj.py().import("numpy")?.call_method1("asarray", (obj,))?;
         let ndim: usize = obj.getattr("ndim")?.extract()?;
         let kind: String = obj.getattr("dtype")?.getattr("kind")?.extract()?;
         if ndim != 1 || !matches!(kind.as_str(), "i" | "u" | "f") {
@@ -78,8 +81,7 @@ fn levels_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Levels> {
                 obj.getattr("dtype")?.str()?
             )));
         }
-        let len: usize = obj.len()?;
-        budget(name, len)?;
+        budget(name, obj.len()?)?;
         let arr: PyReadonlyArray1<'_, f64> = obj
             .call_method1("astype", ("float64",))?
             .extract()
@@ -89,16 +91,15 @@ fn levels_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Levels> {
         })?;
         return Ok(Levels::PerAgent(v));
     }
-    if !(obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>()) {
+    if is_text || obj.cast::<PySequence>().is_err() {
         return Err(SaturationError::new_err(format!(
             "{name} must be a number or a 1-D sequence of numbers (list, tuple or array), got {} ({})",
             type_name(obj),
             short(obj)
         )));
     }
-    let len = obj.len()?;
-    budget(name, len)?;
-    let mut v = Vec::with_capacity(len);
+    let mut v =
+        satcons_core::limits::with_capacity::<f64>(name, obj.len()?).map_err(PyCoreError::from)?;
     for (i, item) in obj.try_iter()?.enumerate() {
         v.push(real(&|| format!("{name}[{i}]"), &item?)?);
     }
