@@ -197,3 +197,22 @@ impl Monitor {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::Graph;
+    use crate::model::SingleIntegrator;
+    use crate::saturation::Saturation;
+
+    #[test]
+    fn a_name_past_the_monitored_invariants_is_a_name_not_a_panic() {
+        let g = Graph::path(3).expect("valid");
+        let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).expect("valid"))
+            .expect("valid model");
+        let mon = Monitor::new(&m, 0.0, &[1.0, 0.0, -1.0], false);
+        assert_eq!(mon.name(Which::Linear(99)), "linear invariant 99");
+        assert_eq!(mon.name(Which::Named("storage")), "storage");
+        assert!(!mon.name(Which::Linear(0)).is_empty());
+    }
+}

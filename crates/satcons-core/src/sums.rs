@@ -176,6 +176,7 @@ impl ExactSum {
     }
 
     /// The exact sum `sum_i a_i b_i`.
+    #[cfg(test)]
     pub(crate) fn dot(a: &[f64], b: &[f64]) -> Self {
         let mut s = Self::new();
         for (&u, &v) in a.iter().zip(b) {

@@ -29,6 +29,7 @@ use std::cmp::Ordering;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_finite, check_len, Result};
+use crate::interrupt::Poll;
 use crate::model::{Model, Topology};
 use crate::saturation::Saturation;
 use crate::sums::ExactSum;
@@ -123,22 +124,51 @@ struct Average<'a> {
     n: usize,
 }
 
+/// Terms summed between two polls for an interrupt (a few hundred
+/// microseconds of work).
+const CHUNK: usize = 1 << 15;
+
+/// Sums `add(chunk)` over `0..len` in chunks, polling between them, so that
+/// a very large `x0` still stops promptly on Ctrl-C.
+fn chunked(poll: &mut Poll, len: usize, mut add: impl FnMut(std::ops::Range<usize>)) -> Result<()> {
+    let mut start = 0;
+    while start < len {
+        let end = start.saturating_add(CHUNK).min(len);
+        add(start..end);
+        poll.check("predict")?;
+        start = end;
+    }
+    Ok(())
+}
+
 impl<'a> Average<'a> {
-    fn mean(x: &[f64]) -> Self {
-        Average {
-            num: ExactSum::of(x),
+    fn mean(x: &[f64], poll: &mut Poll) -> Result<Self> {
+        let mut num = ExactSum::new();
+        chunked(poll, x.len(), |r| x[r].iter().for_each(|&v| num.add(v)))?;
+        Ok(Average {
+            num,
             weights: None,
             n: x.len(),
-        }
+        })
     }
 
-    /// `p . x / sum p`, or `None` unless `sum p > 0`.
-    fn weighted(p: &'a [f64], x: &[f64]) -> Option<Self> {
-        (ExactSum::of(p).signum() == Ordering::Greater).then(|| Average {
-            num: ExactSum::dot(p, x),
+    /// `p . x / sum p`, or `None` unless `sum p > 0` (and `p` fits `x`).
+    fn weighted(p: &'a [f64], x: &[f64], poll: &mut Poll) -> Result<Option<Self>> {
+        if p.len() != x.len() {
+            return Ok(None);
+        }
+        let (mut num, mut den) = (ExactSum::new(), ExactSum::new());
+        chunked(poll, x.len(), |r| {
+            for (&w, &v) in p[r.clone()].iter().zip(&x[r]) {
+                num.add_product(w, v);
+                den.add(w);
+            }
+        })?;
+        Ok((den.signum() == Ordering::Greater).then_some(Average {
+            num,
             weights: Some(p),
             n: x.len(),
-        })
+        }))
     }
 
     /// The average rounded to a double (`None` if it is out of range, which
@@ -151,28 +181,26 @@ impl<'a> Average<'a> {
     }
 
     /// `num - t * sum_i w_i`, exactly.
-    fn minus(&self, t: f64) -> ExactSum {
+    fn minus(&self, t: f64, poll: &mut Poll) -> Result<ExactSum> {
         let mut d = self.num.clone();
         match self.weights {
             // n is below 2^53 (each agent takes memory), so `n as f64` is exact.
             None => d.add_product(-t, self.n as f64),
-            Some(p) => {
-                for &w in p {
-                    d.add_product(-t, w);
-                }
-            }
+            Some(p) => chunked(poll, p.len(), |r| {
+                p[r].iter().for_each(|&w| d.add_product(-t, w))
+            })?,
         }
-        d
+        Ok(d)
     }
 
     /// The exact average against `t` (the weights sum to a positive number).
-    fn cmp(&self, t: f64) -> Ordering {
-        self.minus(t).signum()
+    fn cmp(&self, t: f64, poll: &mut Poll) -> Result<Ordering> {
+        Ok(self.minus(t, poll)?.signum())
     }
 
     /// `lo <= average <= hi`, exactly.
-    fn within(&self, lo: f64, hi: f64) -> bool {
-        self.cmp(lo) != Ordering::Less && self.cmp(hi) != Ordering::Greater
+    fn within(&self, lo: f64, hi: f64, poll: &mut Poll) -> Result<bool> {
+        Ok(self.cmp(lo, poll)? != Ordering::Less && self.cmp(hi, poll)? != Ordering::Greater)
     }
 }
 
@@ -200,12 +228,17 @@ fn min_levels(sat: &Saturation, n: usize) -> Option<(f64, Vec<usize>)> {
 /// The limits that follow from the conserved sum come from the exact sum too
 /// (`N * mean` can overflow where `N * mean - (N-1) s_min` does not), and are
 /// NaN, with a word in the reason, when they are beyond the doubles' range.
-fn non_consensus_limit(sat: &Saturation, x0: &[f64], avg: &Average) -> (Option<Vec<f64>>, String) {
+fn non_consensus_limit(
+    sat: &Saturation,
+    x0: &[f64],
+    avg: &Average,
+    poll: &mut Poll,
+) -> Result<(Option<Vec<f64>>, String)> {
     let n = x0.len();
     let Some((s_min, at_min)) = min_levels(sat, n) else {
-        return (None, String::new());
+        return Ok((None, String::new()));
     };
-    let sign = if avg.cmp(0.0) == Ordering::Less {
+    let sign = if avg.cmp(0.0, poll)? == Ordering::Less {
         -1.0
     } else {
         1.0
@@ -227,7 +260,7 @@ fn non_consensus_limit(sat: &Saturation, x0: &[f64], avg: &Average) -> (Option<V
                 }
             })
             .collect();
-        return (
+        return Ok((
             Some(limit),
             format!(
                 "; agents starting at or {} {} tend to it, the others end between it and the {} initial state (Section 4.3)",
@@ -235,7 +268,7 @@ fn non_consensus_limit(sat: &Saturation, x0: &[f64], avg: &Average) -> (Option<V
                 sign * s_min,
                 if sign > 0.0 { "largest" } else { "smallest" }
             ),
-        );
+        ));
     }
     let mut limit = vec![sign * s_min; n];
     if let [m] = at_min[..] {
@@ -246,36 +279,39 @@ fn non_consensus_limit(sat: &Saturation, x0: &[f64], avg: &Average) -> (Option<V
             sign * s_min,
             show(own)
         );
-        (Some(limit), why)
+        Ok((Some(limit), why))
     } else {
         for &m in &at_min {
             limit[m] = f64::NAN;
         }
-        (
+        Ok((
             Some(limit),
             format!(
                 "; agents {at_min:?} tie at the smallest level: the others tend to {}, the theory leaves the tied agents' individual limits open (together they keep N*mean - (N-k)*s_min = {} by the conserved sum)",
                 sign * s_min,
                 show(rest(n - at_min.len()))
             ),
-        )
+        ))
     }
 }
 
 /// What the theory predicts for `model` started at `x0`.
 ///
 /// # Errors
-/// `x0` of the wrong length or with non-finite entries.
+/// `x0` of the wrong length or with non-finite entries;
+/// [`crate::Error::Interrupted`] when the caller's interrupt check fires
+/// while the averages are summed.
 pub fn predict(model: &Model, x0: &[f64]) -> Result<Prediction> {
     check_len("x0", x0.len(), model.system().dim())?;
     check_finite("x0", x0)?;
     match model {
         Model::Single(m) => predict_single(m, x0),
-        Model::Double(m) => Ok(predict_double(m, x0)),
+        Model::Double(m) => predict_double(m, x0),
     }
 }
 
 fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Prediction> {
+    let mut poll = Poll::new();
     let n = m.n();
     let sat = m.saturation();
     let theorem = match m.topology() {
@@ -324,7 +360,11 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
     };
     // p . x0 (directed) or mean x0 (undirected): the conserved average.
     let avg = if theorem == Theorem::T5_2 {
-        let Some(avg) = m.invariant_weights().and_then(|p| Average::weighted(p, x0)) else {
+        let weighted = match m.invariant_weights() {
+            Some(p) => Average::weighted(p, x0, &mut poll)?,
+            None => None,
+        };
+        let Some(avg) = weighted else {
             return Ok(Prediction::none(format!(
                 "no theorem applies: the left null vector p of this directed graph is not available (computed densely up to {} agents)",
                 crate::graph::DENSE_LIMIT
@@ -332,7 +372,7 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
         };
         avg
     } else {
-        Average::mean(x0)
+        Average::mean(x0, &mut poll)?
     };
     let c = avg.value();
     let shown = show(c);
@@ -364,7 +404,7 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
         Saturation::Asymmetric { .. } => {
             let lo = (0..n).map(|i| sat.bounds_of(i).0).fold(f64::NEG_INFINITY, f64::max);
             let hi = (0..n).map(|i| sat.bounds_of(i).1).fold(f64::INFINITY, f64::min);
-            let ok = avg.within(lo, hi);
+            let ok = avg.within(lo, hi, &mut poll)?;
             (
                 ok,
                 format!(
@@ -375,7 +415,7 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
         }
         Saturation::Symmetric { .. } => {
             let s_min = (0..n).map(|i| sat.bounds_of(i).1).fold(f64::INFINITY, f64::min);
-            let ok = avg.within(-s_min, s_min);
+            let ok = avg.within(-s_min, s_min, &mut poll)?;
             (
                 ok,
                 format!(
@@ -388,7 +428,7 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
     };
     let mut limit = consensus.then(|| c.map(|c| vec![c; n])).flatten();
     if !consensus && theorem != Theorem::T5_2 && theorem != Theorem::T3_1Asym {
-        let (l, why) = non_consensus_limit(sat, x0, &avg);
+        let (l, why) = non_consensus_limit(sat, x0, &avg, &mut poll)?;
         limit = l;
         reason.push_str(&why);
     }
@@ -401,39 +441,44 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
     })
 }
 
-fn predict_double(m: &crate::model::DoubleIntegrator, x0: &[f64]) -> Prediction {
+fn predict_double(m: &crate::model::DoubleIntegrator, x0: &[f64]) -> Result<Prediction> {
+    let mut poll = Poll::new();
     let n = m.n();
     let g = m.graph();
     let sat = m.saturation();
     if g.directed() {
-        return Prediction::none(
+        return Ok(Prediction::none(
             "no theorem applies: double integrators are covered on undirected graphs only",
-        );
+        ));
     }
     if !g.is_connected() {
-        return Prediction::none("no theorem applies: the graph is not connected");
+        return Ok(Prediction::none(
+            "no theorem applies: the graph is not connected",
+        ));
     }
     let Some((s, _)) = min_levels(sat, n).filter(|_| sat.is_homogeneous()) else {
-        return Prediction::none(
+        return Ok(Prediction::none(
             "no theorem applies: Theorem 5.1 covers homogeneous symmetric velocity saturations only",
-        );
+        ));
     };
     let Some((pos, vel)) = x0.split_at_checked(n) else {
-        return Prediction::none("x0 does not hold n positions and n velocities");
+        return Ok(Prediction::none(
+            "x0 does not hold n positions and n velocities",
+        ));
     };
-    let avg = Average::mean(vel);
+    let avg = Average::mean(vel, &mut poll)?;
     let c = avg.value();
     if all_equal(pos) && all_equal(vel) {
-        return Prediction {
+        return Ok(Prediction {
             theorem: None,
             consensus: Some(true),
             decision_value: c,
             limit: None,
             reason: "x0 is already a consensus (the trivial case Assumption 3.1 sets aside)".into(),
-        };
+        });
     }
-    let ok = avg.within(-s, s);
-    Prediction {
+    let ok = avg.within(-s, s, &mut poll)?;
+    Ok(Prediction {
         theorem: Some(Theorem::T5_1),
         consensus: Some(ok),
         decision_value: c,
@@ -448,7 +493,7 @@ fn predict_double(m: &crate::model::DoubleIntegrator, x0: &[f64]) -> Prediction 
                 ""
             }
         ),
-    }
+    })
 }
 
 #[cfg(test)]
@@ -534,6 +579,25 @@ mod tests {
         let m = single(Graph::path(3).unwrap(), asym);
         let p = predict(&m, &[-1.0, -1.0, -1.0 - 2.0 * e]).unwrap();
         assert_eq!(p.consensus, Some(false), "{}", p.reason);
+    }
+
+    #[test]
+    fn the_averages_stop_when_interrupted() {
+        let x = vec![1.0; 3 * CHUNK];
+        let got = crate::interrupt::with_check(
+            || true,
+            || {
+                let mut poll = Poll::new();
+                std::thread::sleep(Poll::PERIOD + std::time::Duration::from_millis(5));
+                Average::mean(&x, &mut poll).map(|a| a.n)
+            },
+        );
+        assert!(
+            matches!(got, Err(crate::Error::Interrupted { what: "predict" })),
+            "{got:?}"
+        );
+        let mut poll = Poll::new();
+        assert_eq!(Average::mean(&x, &mut poll).unwrap().value(), Some(1.0));
     }
 
     fn directed_cycle(n: usize) -> Graph {
