@@ -83,7 +83,12 @@ impl Topology {
 
 fn symmetric_kinks(sat: &Saturation, n: usize, offset: usize) -> Vec<(usize, f64)> {
     (0..n)
-        .flat_map(|i| sat.kinks(i).into_iter().map(move |v| (offset + i, v)))
+        .flat_map(|i| {
+            sat.kinks(i)
+                .into_iter()
+                .flatten()
+                .map(move |v| (offset + i, v))
+        })
         .collect()
 }
 
@@ -138,7 +143,7 @@ impl SingleIntegrator {
             Topology::Fixed(g) => g.left_null_vector().ok(),
         };
         let kernel = match &topology {
-            Topology::Fixed(g) => Some(Kernel::new(g)),
+            Topology::Fixed(g) => Some(Kernel::try_new(g)?),
             Topology::Switching(_) => None,
         };
         Ok(SingleIntegrator {
@@ -336,7 +341,7 @@ impl DoubleIntegrator {
         check_kernel_size(graph.n())?;
         sat.validate()?;
         sat.check_agents(graph.n())?;
-        let kernel = Kernel::new(&graph);
+        let kernel = Kernel::try_new(&graph)?;
         Ok(DoubleIntegrator { graph, sat, kernel })
     }
 

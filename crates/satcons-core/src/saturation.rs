@@ -18,10 +18,14 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_len, Error, Result};
+use crate::limits;
 use crate::simd::{wide, Lanes};
 use crate::sums::{zip_sum, SumTerms};
 
 /// Levels that are either one value for all agents or one per agent.
+///
+/// Deserialised as they come; the [`Saturation`] holding them checks them
+/// (a bare `Levels` has no constraint of its own: its sign depends on use).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Levels {
@@ -32,12 +36,29 @@ pub enum Levels {
 }
 
 impl Levels {
-    /// The level of agent `i` (caller guarantees `i` is in range).
+    /// The level of agent `i`; NaN for an index past per-agent levels.
+    ///
+    /// Every caller in the crate passes an agent of a model, whose saturation
+    /// was checked to fit it ([`Saturation::check_agents`]), and indices from
+    /// users go through [`Saturation::check_agent`] first. For anyone else
+    /// the NaN replaces a panic (a NaN bound clamps nothing), at the cost of
+    /// the bounds check that indexing makes anyway.
     #[inline(always)]
     pub fn get(&self, i: usize) -> f64 {
         match self {
             Levels::Uniform(s) => *s,
-            Levels::PerAgent(v) => v[i],
+            Levels::PerAgent(v) => v.get(i).copied().unwrap_or(f64::NAN),
+        }
+    }
+
+    /// Per-agent lists count against the memory budget: each model and
+    /// each run copies them.
+    fn check_size(&self) -> Result<()> {
+        match self {
+            Levels::Uniform(_) => Ok(()),
+            Levels::PerAgent(v) => {
+                limits::check("saturation levels", limits::bytes::<f64>(v.len()))
+            }
         }
     }
 
@@ -56,6 +77,7 @@ impl Levels {
     }
 
     fn validate(&self) -> Result<()> {
+        self.check_size()?;
         for (index, &value) in self.values().iter().enumerate() {
             if !(value.is_finite() && value > 0.0) {
                 return Err(Error::BadLevel { index, value });
@@ -75,8 +97,17 @@ impl Levels {
 }
 
 /// An output nonlinearity, one per agent or shared.
+///
+/// Deserialisation goes through [`Saturation::validate`] (via
+/// [`SaturationData`]), so a file or a pickle cannot build one that the
+/// constructors would refuse.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "snake_case",
+    deny_unknown_fields,
+    try_from = "SaturationData"
+)]
 pub enum Saturation {
     /// `y = x`: the unsaturated baseline.
     Identity,
@@ -97,6 +128,59 @@ pub enum Saturation {
         /// The levels `s_i > 0`.
         levels: Levels,
     },
+}
+
+/// The serialised form of a [`Saturation`], unchecked: deserialisation reads
+/// this, then [`Saturation::validate`] decides.
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[doc(hidden)]
+pub enum SaturationData {
+    /// As [`Saturation::Identity`].
+    Identity,
+    /// As [`Saturation::Symmetric`].
+    Symmetric {
+        /// The levels.
+        levels: Levels,
+    },
+    /// As [`Saturation::Asymmetric`].
+    Asymmetric {
+        /// Lower bounds.
+        lo: Levels,
+        /// Upper bounds.
+        hi: Levels,
+    },
+    /// As [`Saturation::Smooth`].
+    Smooth {
+        /// The levels.
+        levels: Levels,
+    },
+}
+
+impl TryFrom<SaturationData> for Saturation {
+    type Error = Error;
+    fn try_from(d: SaturationData) -> Result<Self> {
+        Saturation::checked(match d {
+            SaturationData::Identity => Saturation::Identity,
+            SaturationData::Symmetric { levels } => Saturation::Symmetric { levels },
+            SaturationData::Asymmetric { lo, hi } => Saturation::Asymmetric { lo, hi },
+            SaturationData::Smooth { levels } => Saturation::Smooth { levels },
+        })
+    }
+}
+
+/// `x` limited to `[lo, hi]`, as `f64::clamp` but without its panic when
+/// `lo > hi` or a bound is NaN (a `Saturation` built from its public
+/// variants skips validation): the same result whenever the bounds are
+/// valid, and NaN in `x` stays NaN.
+#[inline(always)]
+fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+    let x = if x < lo { lo } else { x };
+    if x > hi {
+        hi
+    } else {
+        x
+    }
 }
 
 /// Where a nonlinearity is the identity: `lo <= x <= hi`.
@@ -159,6 +243,17 @@ impl Saturation {
             Saturation::Identity => Ok(()),
             Saturation::Symmetric { levels } | Saturation::Smooth { levels } => levels.validate(),
             Saturation::Asymmetric { lo, hi } => {
+                lo.check_size()?;
+                hi.check_size()?;
+                for (name, l) in [("lo", lo), ("hi", hi)] {
+                    if l.len() == Some(0) {
+                        return Err(Error::BadParameter {
+                            name,
+                            value: "[]".into(),
+                            why: "give one bound or one per agent".into(),
+                        });
+                    }
+                }
                 if let (Some(a), Some(b)) = (lo.len(), hi.len()) {
                     check_len("hi", b, a)?;
                 }
@@ -198,6 +293,22 @@ impl Saturation {
         }
     }
 
+    /// Checks an agent index from a caller: below the number of per-agent
+    /// parameters (any index fits a shared nonlinearity).
+    ///
+    /// # Errors
+    /// [`Error::BadParameter`] naming `agent` and the valid range.
+    pub fn check_agent(&self, i: usize) -> Result<()> {
+        match self.agents() {
+            Some(n) if i >= n => Err(Error::BadParameter {
+                name: "agent",
+                value: i.to_string(),
+                why: format!("this saturation has agents 0..{n} (an index below {n})"),
+            }),
+            _ => Ok(()),
+        }
+    }
+
     /// Whether every agent has the same nonlinearity.
     pub fn is_homogeneous(&self) -> bool {
         let same = |l: &Levels| l.values().windows(2).all(|w| w[0] == w[1]);
@@ -208,16 +319,17 @@ impl Saturation {
         }
     }
 
-    /// `sigma_i(x)`.
+    /// `sigma_i(x)`. `i` must be an agent of the saturation (see
+    /// [`Saturation::check_agent`]; models check theirs at construction).
     #[inline(always)]
     pub fn value(&self, i: usize, x: f64) -> f64 {
         match self {
             Saturation::Identity => x,
             Saturation::Symmetric { levels } => {
                 let s = levels.get(i);
-                x.clamp(-s, s)
+                clamp(x, -s, s)
             }
-            Saturation::Asymmetric { lo, hi } => x.clamp(lo.get(i), hi.get(i)),
+            Saturation::Asymmetric { lo, hi } => clamp(x, lo.get(i), hi.get(i)),
             Saturation::Smooth { levels } => {
                 let s = levels.get(i);
                 s * (x / s).tanh()
@@ -247,14 +359,16 @@ impl Saturation {
                 } => {
                     let s = *s;
                     for (yi, &xi) in y.iter_mut().zip(x) {
-                        *yi = xi.clamp(-s, s);
+                        *yi = clamp(xi, -s, s);
                     }
                 }
                 Saturation::Symmetric {
                     levels: Levels::PerAgent(s),
                 } => {
-                    for ((yi, &xi), &si) in y.iter_mut().zip(x).zip(&s[first..]) {
-                        *yi = xi.clamp(-si, si);
+                    for ((yi, &xi), &si) in
+                        y.iter_mut().zip(x).zip(s.get(first..).unwrap_or_default())
+                    {
+                        *yi = clamp(xi, -si, si);
                     }
                 }
                 _ => {
@@ -266,14 +380,15 @@ impl Saturation {
         )
     }
 
-    /// `Phi_i(x) = int_0^x sigma_i(w) dw`, in closed form.
+    /// `Phi_i(x) = int_0^x sigma_i(w) dw`, in closed form; `i` as for
+    /// [`Saturation::value`].
     pub fn antiderivative(&self, i: usize, x: f64) -> f64 {
         // F(x) = c x - c^2 / 2 with c = clamp(x, lo, hi) is an antiderivative
         // of the clamp on the whole line (x^2/2 inside, linear outside);
         // Phi = F(x) - F(0).
         let clamp_phi = |lo: f64, hi: f64| {
-            let c = x.clamp(lo, hi);
-            let z = 0.0f64.clamp(lo, hi);
+            let c = clamp(x, lo, hi);
+            let z = clamp(0.0, lo, hi);
             c * x - 0.5 * c * c + 0.5 * z * z
         };
         match self {
@@ -295,7 +410,6 @@ impl Saturation {
     /// `sum_i p_i Phi_i(x_i)` (`p_i = 1` when `p` is `None`): the storage
     /// function's sum, with a tight loop for the homogeneous clamp.
     pub fn weighted_antiderivative_sum(&self, p: Option<&[f64]>, x: &[f64]) -> f64 {
-        let weight = |i: usize| p.map_or(1.0, |p| p[i]);
         match self {
             Saturation::Symmetric {
                 levels: Levels::Uniform(s),
@@ -306,25 +420,40 @@ impl Saturation {
                     None => zip_sum(x, x, clamp)[0],
                 }
             }
-            _ => (0..x.len())
-                .map(|i| weight(i) * self.antiderivative(i, x[i]))
-                .sum(),
+            _ => {
+                let phi = x
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &xi)| self.antiderivative(i, xi));
+                match p {
+                    Some(p) => phi.zip(p).map(|(f, &w)| w * f).sum(),
+                    None => phi.sum(),
+                }
+            }
         }
     }
 
     /// The points where `sigma_i` is not differentiable.
-    pub fn kinks(&self, i: usize) -> Vec<f64> {
-        match self {
+    ///
+    /// # Errors
+    /// `i` not an agent of the saturation ([`Saturation::check_agent`]).
+    pub fn kinks(&self, i: usize) -> Result<Vec<f64>> {
+        self.check_agent(i)?;
+        Ok(match self {
             Saturation::Identity | Saturation::Smooth { .. } => vec![],
             Saturation::Symmetric { levels } => vec![-levels.get(i), levels.get(i)],
             Saturation::Asymmetric { lo, hi } => vec![lo.get(i), hi.get(i)],
-        }
+        })
     }
 
     /// Where `sigma_i` is the identity (empty `lo = hi = 0` for the smooth
     /// one, which is never exactly linear except at 0).
-    pub fn linear_region(&self, i: usize) -> LinearRegion {
-        match self {
+    ///
+    /// # Errors
+    /// As [`Saturation::kinks`].
+    pub fn linear_region(&self, i: usize) -> Result<LinearRegion> {
+        self.check_agent(i)?;
+        Ok(match self {
             Saturation::Identity => LinearRegion {
                 lo: f64::NEG_INFINITY,
                 hi: f64::INFINITY,
@@ -338,11 +467,21 @@ impl Saturation {
                 hi: hi.get(i),
             },
             Saturation::Smooth { .. } => LinearRegion { lo: 0.0, hi: 0.0 },
-        }
+        })
     }
 
     /// The output bounds of agent `i`: `sigma_i` maps into `[lo, hi]`.
-    pub fn bounds(&self, i: usize) -> (f64, f64) {
+    ///
+    /// # Errors
+    /// As [`Saturation::kinks`].
+    pub fn bounds(&self, i: usize) -> Result<(f64, f64)> {
+        self.check_agent(i)?;
+        Ok(self.bounds_of(i))
+    }
+
+    /// [`Saturation::bounds`] for an agent known to be in range (one of a
+    /// model, whose saturation was checked to fit it).
+    pub(crate) fn bounds_of(&self, i: usize) -> (f64, f64) {
         match self {
             Saturation::Identity => (f64::NEG_INFINITY, f64::INFINITY),
             Saturation::Symmetric { levels } | Saturation::Smooth { levels } => {
@@ -484,5 +623,86 @@ mod tests {
             ),
             Err(Error::LengthMismatch { .. })
         ));
+    }
+    #[test]
+    fn agent_indices_are_checked() {
+        let sat = Saturation::heterogeneous(vec![1.0, 2.0, 3.0]).unwrap();
+        assert_eq!(sat.bounds(2).unwrap(), (-3.0, 3.0));
+        for bad in [3, 5, usize::MAX] {
+            let e = sat.bounds(bad).unwrap_err();
+            assert!(
+                matches!(e, Error::BadParameter { name: "agent", .. }),
+                "{e}"
+            );
+            assert!(e.to_string().contains("0..3"), "{e}");
+            assert!(sat.kinks(bad).is_err() && sat.linear_region(bad).is_err());
+        }
+        let asym = Saturation::asymmetric(Levels::PerAgent(vec![-1.0, 0.0]), Levels::Uniform(2.0))
+            .unwrap();
+        assert!(asym.bounds(2).is_err() && asym.bounds(1).is_ok());
+        // A shared nonlinearity fits any agent.
+        assert_eq!(
+            Saturation::symmetric(1.0)
+                .unwrap()
+                .bounds(usize::MAX)
+                .unwrap(),
+            (-1.0, 1.0)
+        );
+        assert!(Saturation::Identity.kinks(7).unwrap().is_empty());
+        // apply_from past the end writes nothing instead of panicking.
+        let mut y = [9.0; 2];
+        sat.apply_from(5, &[0.5, 0.5], &mut y);
+        assert_eq!(y, [9.0; 2]);
+    }
+
+    #[test]
+    fn unvalidated_variants_do_not_panic() {
+        // Built from the public variants, past the constructors' checks.
+        let bad = Saturation::Asymmetric {
+            lo: Levels::Uniform(2.0),
+            hi: Levels::PerAgent(vec![1.0]),
+        };
+        assert!(bad.validate().is_err());
+        assert!(bad.value(0, 0.5).is_finite());
+        assert!(bad.antiderivative(0, 0.5).is_finite());
+        let mut y = [0.0; 3];
+        bad.apply(&[0.0, 1.0, 3.0], &mut y);
+        assert_eq!(y[0], 1.0, "{y:?}");
+        let empty = Saturation::Symmetric {
+            levels: Levels::PerAgent(vec![]),
+        };
+        assert_eq!(empty.value(4, 1.0), 1.0);
+        assert!(empty.bounds(0).is_err());
+        // NaN stays NaN, as with f64::clamp.
+        assert!(Saturation::symmetric(1.0)
+            .unwrap()
+            .value(0, f64::NAN)
+            .is_nan());
+    }
+
+    #[test]
+    fn deserialisation_validates() {
+        let de = |s: &str| toml::from_str::<Saturation>(s);
+        let ok = de("kind = \"asymmetric\"\nlo = -1.0\nhi = [1.0, 2.0]").unwrap();
+        assert_eq!(ok.agents(), Some(2));
+        for (bad, says) in [
+            ("kind = \"asymmetric\"\nlo = 2.0\nhi = 1.0", "needs lo < hi"),
+            (
+                "kind = \"asymmetric\"\nlo = [0.0, 0.0]\nhi = [1.0, 1.0, 1.0]",
+                "hi has length 3, expected 2",
+            ),
+            ("kind = \"asymmetric\"\nlo = []\nhi = []", "lo = []"),
+            ("kind = \"symmetric\"\nlevels = -1.0", "s[0] = -1"),
+            ("kind = \"symmetric\"\nlevels = []", "levels = []"),
+            ("kind = \"smooth\"\nlevels = [1.0, 0.0]", "s[1] = 0"),
+        ] {
+            let e = de(bad).expect_err(bad).to_string();
+            assert!(e.contains(says), "{bad}: {e}");
+        }
+        // The round trip keeps valid values as they are.
+        for sat in all() {
+            let text = toml::to_string(&sat).unwrap();
+            assert_eq!(de(&text).unwrap(), sat, "{text}");
+        }
     }
 }
