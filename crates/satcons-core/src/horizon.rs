@@ -68,7 +68,7 @@ pub fn horizon_cap(model: &Model, x0: &[f64], tol: f64) -> Result<f64> {
     for (i, &x) in positions.iter().enumerate() {
         lo = lo.min(x);
         hi = hi.max(x);
-        let (a, b) = sat.bounds(i);
+        let (a, b) = sat.bounds(i)?;
         half_width = half_width.min(0.5 * (b - a));
         excess = excess.max(a - x).max(x - b);
     }
