@@ -208,7 +208,7 @@ def test_ctrl_c_stops_a_generator():
     ([0, 1, 2, 3], [1, -1, 0], "indices\\[1\\] = -1"),
 ])
 def test_inconsistent_csr_is_refused_before_scipy_reads_it(indptr, indices, what):
-    # In a child: the old code corrupted the heap on the first case.
+    # In a child: scipy corrupts the heap when it reads a non-monotone indptr.
     code, out, err = _run_child(f"""
         import numpy as np, scipy.sparse as sp, satcons as sc
         m = sp.csr_array((np.ones(1), np.zeros(1, dtype=np.int32), np.array([0, 1, 1, 1])), shape=(3, 3))

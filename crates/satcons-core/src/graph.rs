@@ -122,9 +122,9 @@ fn check_probability(name: &'static str, p: f64) -> Result<()> {
 }
 
 /// Up to this many agent pairs, [`Graph::erdos_renyi`] draws one uniform per
-/// pair, in order: the stream its graphs have always come from (the paper's
-/// Section 6.1 graph among them). Above, it skips geometrically. 2^20 draws
-/// take a few milliseconds.
+/// pair, in order, which fixes the small seeded graphs that results are
+/// quoted for (the paper's Section 6.1 graph among them); above, it skips
+/// geometrically. 2^20 draws take a few milliseconds.
 pub const ER_PAIRWISE_LIMIT: usize = 1 << 20;
 
 /// Attempts of the pairing model in [`Graph::random_regular`] before it
