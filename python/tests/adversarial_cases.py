@@ -1,0 +1,882 @@
+"""Hostile and careless inputs for test_adversarial.py, and the child-process
+runner that judges them.
+
+Each case runs in a fresh interpreter under an address-space limit and a
+timeout, so that an allocation failure shows up as SIGABRT, heap corruption
+as a signal, and an endless loop as a timeout, instead of taking the test
+run down with it. A Python case passes when its code finishes (``ok``) or
+raises a ``SatconsError``; a CLI case passes when the command exits with
+0, 1 or 2 and prints no traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Dict, List, Optional, Sequence, Union
+
+#: The child's address-space limit: the interpreter with numpy, scipy,
+#: networkx, matplotlib and the extension peaks near 0.5 GiB, so 3 GiB leaves
+#: room for every legitimate case while any input-sized allocation of tens
+#: of GiB fails.
+MEMORY_LIMIT = 3 * 2**30
+
+#: Seconds a case may run before it counts as a hang.
+TIMEOUT = 15.0
+
+Files = Dict[str, Union[str, bytes]]
+
+
+@dataclass
+class Case:
+    """One hostile input.
+
+    ``code`` is the body of a Python snippet (``sc``, ``np`` and ``scen`` are
+    in scope and the working directory holds ``files``); ``argv`` instead
+    makes it a ``satcons`` command line. ``expect`` is ``"ok"``, ``"error"``
+    (any ``SatconsError``), an error class name, or ``None`` (either a
+    result or a ``SatconsError``). ``match`` must occur in the error
+    message, ``forbid`` nowhere in the output. ``seconds`` bounds the time
+    the snippet itself may take (the interpreter's start-up excluded).
+    """
+
+    id: str
+    code: str = ""
+    argv: Optional[List[str]] = None
+    expect: Optional[str] = None
+    match: Optional[str] = None
+    forbid: Sequence[str] = ()
+    files: Files = field(default_factory=dict)
+    setup: Optional[Callable[[Path], None]] = None
+    seconds: Optional[float] = None
+    timeout: float = TIMEOUT
+    json_stdout: bool = False
+
+    def __repr__(self) -> str:
+        return self.id
+
+
+def scen(graph: str = 'kind = "generator"\ngenerator = "ring"\nn = 6', *, model: str = "single",
+         t_span: str = "[0.0, 5.0]", saturation: str = 'kind = "symmetric"\nlevels = 1.0',
+         initial: str = 'kind = "uniform"\nlo = -1.0\nhi = 1.0\nseed = 1', solver: str = "",
+         output: str = "", schedule: Optional[str] = None, top: str = "") -> str:
+    """A scenario file, valid unless a section is replaced by a bad one."""
+    parts = [f'name = "adv"\nmodel = "{model}"\nt_span = {t_span}\n{top}']
+    parts.append(f"[schedule]\n{schedule}" if schedule is not None else f"[graph]\n{graph}")
+    parts.append(f"[saturation]\n{saturation}")
+    parts.append(f"[initial]\n{initial}")
+    if solver:
+        parts.append(f"[solver]\n{solver}")
+    if output:
+        parts.append(f"[output]\n{output}")
+    return "\n\n".join(parts) + "\n"
+
+
+def _limits() -> None:
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+
+
+# The child: runs the case body, then prints one verdict line after a marker
+# (the body may print too). Exceptions other than SatconsError, including
+# pyo3's PanicException (a BaseException), are reported, not raised, so the
+# parent can tell them from a crash.
+_CHILD = r'''
+import sys, time, os
+t_import = time.perf_counter()
+import numpy as np
+import satcons as sc
+from satcons import _satcons
+CODE = sys.argv[1]
+def _verdict(s):
+    sys.stdout.write("\n@@verdict " + s.replace("\n", " ")[:2000] + "\n")
+    sys.stdout.flush()
+t = time.perf_counter()
+try:
+    exec(compile(CODE, "<case>", "exec"), {"sc": sc, "np": np, "_satcons": _satcons, "__name__": "__case__"})
+except sc.SatconsError as e:
+    _verdict(f"{time.perf_counter() - t:.3f} error {type(e).__name__}: {e}")
+except BaseException as e:
+    _verdict(f"{time.perf_counter() - t:.3f} exception {type(e).__module__}.{type(e).__name__}: {e}")
+else:
+    _verdict(f"{time.perf_counter() - t:.3f} ok")
+'''
+
+
+@dataclass
+class Outcome:
+    passed: bool
+    why: str
+    seconds: float
+
+
+def _write_files(tmp: Path, case: Case) -> None:
+    for name, content in case.files.items():
+        p = tmp / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        if isinstance(content, bytes):
+            p.write_bytes(content)
+        else:
+            p.write_text(content)
+    if case.setup is not None:
+        case.setup(tmp)
+
+
+def _signal_name(rc: int) -> str:
+    import signal
+
+    try:
+        return signal.Signals(-rc).name
+    except ValueError:
+        return f"signal {-rc}"
+
+
+def run_case(case: Case) -> Outcome:
+    """Runs one case in a child process and judges it."""
+    with tempfile.TemporaryDirectory(prefix="satcons-adv-") as d:
+        tmp = Path(d)
+        _write_files(tmp, case)
+        if case.argv is not None:
+            cmd = [sys.executable, "-m", "satcons.cli", *case.argv]
+        else:
+            cmd = [sys.executable, "-c", _CHILD, case.code]
+        env = dict(os.environ, MPLBACKEND="Agg", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+        env.pop("PYTHONFAULTHANDLER", None)
+        start = time.perf_counter()
+        try:
+            p = subprocess.run(cmd, cwd=tmp, env=env, preexec_fn=_limits, capture_output=True,
+                               timeout=case.timeout, stdin=subprocess.DEVNULL)
+        except subprocess.TimeoutExpired:
+            return Outcome(False, f"hang: no result after {case.timeout:.0f} s", case.timeout)
+        wall = time.perf_counter() - start
+        out = p.stdout.decode("utf-8", "replace")
+        err = p.stderr.decode("utf-8", "replace")
+        if p.returncode < 0:
+            tail = (err.strip().splitlines() or [""])[0][:300]
+            return Outcome(False, f"killed by {_signal_name(p.returncode)}: {tail}", wall)
+        for s in case.forbid:
+            if s in out or s in err:
+                return Outcome(False, f"output leaks {s!r}", wall)
+        if case.argv is not None:
+            return _judge_cli(case, p.returncode, out, err, wall)
+        return _judge_py(case, p.returncode, out, err, wall)
+
+
+def _judge_cli(case: Case, rc: int, out: str, err: str, wall: float) -> Outcome:
+    if "Traceback" in err:
+        last = err.strip().splitlines()[-1][:300]
+        return Outcome(False, f"traceback (exit {rc}): {last}", wall)
+    if rc not in (0, 1, 2):
+        return Outcome(False, f"exit code {rc}: {err.strip()[-300:]}", wall)
+    if case.expect == "error" and rc == 0:
+        return Outcome(False, f"exit 0, expected a refusal; stdout: {out.strip()[-200:]}", wall)
+    if case.match is not None and case.match not in err:
+        return Outcome(False, f"stderr does not mention {case.match!r}: {err.strip()[-300:]}", wall)
+    if case.json_stdout and rc == 0:
+        def no_constant(c: str) -> None:
+            raise ValueError(f"not JSON: {c}")
+        try:
+            json.loads(out, parse_constant=no_constant)
+        except ValueError as e:
+            return Outcome(False, f"stdout is not strict JSON ({e})", wall)
+    if case.seconds is not None and wall > case.seconds:
+        return Outcome(False, f"took {wall:.1f} s, the bound is {case.seconds} s", wall)
+    return Outcome(True, f"exit {rc}", wall)
+
+
+_VERDICT = re.compile(r"^@@verdict (\S+) (ok|error|exception)(.*)$", re.M)
+
+
+def _judge_py(case: Case, rc: int, out: str, err: str, wall: float) -> Outcome:
+    m = None
+    for m in _VERDICT.finditer(out):
+        pass
+    if m is None:
+        tail = (err.strip().splitlines() or [""])[-1][:300]
+        return Outcome(False, f"no verdict (exit {rc}): {tail}", wall)
+    body_s, kind, rest = float(m.group(1)), m.group(2), m.group(3).strip()
+    if kind == "exception":
+        name = rest.split(":", 1)[0]
+        what = "panic" if "PanicException" in name else "wrong exception"
+        return Outcome(False, f"{what}: {rest[:300]}", wall)
+    if rc != 0:
+        return Outcome(False, f"exit code {rc} after verdict {kind}", wall)
+    if case.expect == "ok" and kind != "ok":
+        return Outcome(False, f"expected a result, got {rest[:300]}", wall)
+    if case.expect not in (None, "ok") and kind != "error":
+        return Outcome(False, "expected a SatconsError, got a result (silently accepted)", wall)
+    if kind == "error" and case.expect not in (None, "ok", "error"):
+        cls = rest.split(":", 1)[0]
+        if cls != case.expect:
+            return Outcome(False, f"expected {case.expect}, got {rest[:300]}", wall)
+    if kind == "error" and case.match is not None and case.match not in rest:
+        return Outcome(False, f"message does not name {case.match!r}: {rest[:300]}", wall)
+    if case.seconds is not None and body_s > case.seconds:
+        return Outcome(False, f"took {body_s:.1f} s, the bound is {case.seconds} s", wall)
+    return Outcome(True, f"{kind} {rest[:200]}", wall)
+
+
+# ---------------------------------------------------------------------------
+# The cases.
+
+CASES: List[Case] = []
+
+
+def case(id: str, code: str = "", **kw) -> None:
+    CASES.append(Case(id=id, code=code, **kw))
+
+
+def cli(id: str, *argv: str, **kw) -> None:
+    CASES.append(Case(id=id, argv=list(argv), **kw))
+
+
+RING = "m = sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))\nx0 = np.linspace(-1, 1, 6)\n"
+SCHED = ("sched = sc.Schedule(4, [sc.Segment(1.0, [(0, 1, sc.Const(1.0)), (1, 2, sc.Const(1.0))]),"
+         " sc.Segment(1.0, [(2, 3, sc.Const(1.0)), (3, 0, sc.Const(1.0))])], period=True)\n"
+         "m = sc.SingleIntegrator(sched, sc.Saturation(1.0))\nx0 = np.array([1.0, -1.0, 0.5, 0.2])\n")
+SCHED_TOML = ('n = 4\nperiodic = true\n[[schedule.segments]]\nduration = 1.0\nedges = [[0, 1], [1, 2]]\n'
+              '[[schedule.segments]]\nduration = 1.0\nedges = [[2, 3], [3, 0]]')
+PASSWD = ("root:", "daemon:", "/bin/")
+
+# 1. Memory: sizes from input are checked against the budget before allocating.
+case("mem-path-1e9", "sc.Graph.path(10**9)", expect="error")
+case("mem-complete-1e5", "sc.Graph.complete(10**5)", expect="error")
+case("mem-erdos-renyi-1e5-p1", "sc.Graph.erdos_renyi(10**5, 1.0)", expect="error")
+case("mem-random-regular-1e7-d6", "sc.Graph.random_regular(10**7, 6)")
+case("mem-ring-1e9", "sc.Graph.ring(10**9)", expect="error")
+case("mem-star-1e9", "sc.Graph.star(10**9)", expect="error")
+case("mem-ring-1e7-k4e6", "sc.Graph.ring(10**7, 4 * 10**6)", expect="error")
+case("mem-watts-strogatz-1e8", "sc.Graph.watts_strogatz(10**8, 10, 0.1)", expect="error")
+case("mem-from-edges-n-1e12", "sc.Graph.from_edges(10**12, [(0, 1)])", expect="error")
+case("mem-schedule-n-1e12", "sc.Schedule(10**12, [sc.Segment(1.0, [(0, 1, sc.Const(1.0))])])", expect="error")
+case("mem-scenario-ring-1e7-k4e6", "sc.load_scenario('s.toml')", expect="error",
+     files={"s.toml": scen('kind = "generator"\ngenerator = "ring"\nn = 10000000\nk = 4000000')})
+case("mem-dense-eval-1e6-points-1000-agents",
+     "m = sc.SingleIntegrator(sc.Graph.ring(1000), sc.Saturation(1.0))\n"
+     "res = sc.simulate(m, np.random.default_rng(1).uniform(-1, 1, 1000), (0, 5), dense_output=True)\n"
+     "res.sol(np.linspace(0, 5, 10**6))", expect="error")
+case("mem-t-eval-1e8-points-100-agents",
+     "m = sc.SingleIntegrator(sc.Graph.ring(100), sc.Saturation(1.0))\n"
+     "sc.simulate(m, np.linspace(-1, 1, 100), (0, 1), t_eval=np.linspace(0, 1, 10**8))", expect="error")
+case("mem-laplacian-dense-1e5", "sc.Graph.ring(10**5).laplacian()", expect="error")
+case("mem-spectrum-dense-1e5", "sc.Graph.ring(10**5).laplacian_spectrum()", expect="error")
+case("mem-unpickle-graph-n-1e12",
+     "_satcons._unpickle('Graph', '{\"n\": 1000000000000, \"directed\": false, \"edges\": [[0, 1, 1.0]]}')",
+     expect="error")
+case("mem-unpickle-schedule-n-1e12",
+     "_satcons._unpickle('Schedule', '{\"n\": 1000000000000, \"segments\": [{\"duration\": 1.0, \"edges\": "
+     "[[0, 1, {\"law\": \"const\", \"a\": 1.0}]]}], \"periodic\": false}')", expect="error")
+case("mem-schedule-breakpoints-period-1e-9",
+     "s = sc.Schedule(2, [sc.Segment(1e-9, [(0, 1, sc.Const(1.0))])], period=True)\ns.breakpoints(0, 1e3)",
+     expect="error")
+case("mem-model-breakpoints-period-1e-9",
+     "s = sc.Schedule(2, [sc.Segment(1e-9, [(0, 1, sc.Const(1.0))])], period=True)\n"
+     "sc.SingleIntegrator(s, sc.Saturation(1.0)).breakpoints(0, 1e3)", expect="error")
+case("mem-simulate-period-1e-9",
+     "s = sc.Schedule(2, [sc.Segment(1e-9, [(0, 1, sc.Const(1.0))])], period=True)\n"
+     "sc.simulate(sc.SingleIntegrator(s, sc.Saturation(1.0)), [1.0, -1.0], (0, 1e3), max_steps=1000)")
+case("mem-domain-of-attraction-1e12-samples",
+     RING + "sc.domain_of_attraction(m, 10**12, progress=False)", expect="error")
+case("mem-budget-tiny-simulate",
+     RING + "sc.set_memory_budget(1000)\nsc.simulate(m, x0, (0, 5))")
+case("mem-simulate-memory-budget-arg-1",
+     RING + "r = sc.simulate(m, x0, (0, 50), memory_budget=1)\nassert r.status != 'finished' or True")
+
+# 2. No panics: indices, counts and arithmetic on input are checked.
+case("panic-saturation-bounds-5-of-3", "sc.Saturation([1.0, 2.0, 3.0]).bounds(5)", expect="error", match="agent")
+case("panic-saturation-kinks-5-of-3", "sc.Saturation([1.0, 2.0, 3.0]).kinks(5)", expect="error", match="agent")
+case("panic-saturation-linear-region-5-of-3", "sc.Saturation([1.0, 2.0, 3.0]).linear_region(5)",
+     expect="error", match="agent")
+case("panic-saturation-call-agent-5-of-3", "sc.Saturation([1.0, 2.0, 3.0])(0.5, agent=5)", expect="error",
+     match="agent")
+case("panic-smooth-antiderivative-agent-99", "sc.SmoothSaturation([1.0, 2.0])(np.zeros(3), agent=99)",
+     expect="error")
+case("panic-asym-bounds-agent-2**40", "sc.AsymmetricSaturation([-1.0, -1.0], [1.0, 1.0]).bounds(2**40)",
+     expect="error", match="agent")
+case("panic-saturation-call-agent-negative", "sc.Saturation(1.0)(0.5, agent=-1)", expect="error", match="agent")
+case("panic-saturation-vector-call-length-mismatch", "sc.Saturation([1.0, 2.0, 3.0])(np.zeros(5))")
+case("panic-ring-k-2**63", "sc.Graph.ring(3, 2**63)", expect="error")
+case("panic-ring-k-2**64-1", "sc.Graph.ring(3, 2**64 - 1)", expect="error")
+case("panic-random-regular-2**33-2**31+1", "sc.Graph.random_regular(2**33, 2**31 + 1)", expect="error")
+case("panic-watts-strogatz-k-2**62", "sc.Graph.watts_strogatz(10, 2**62, 0.1)", expect="error")
+case("panic-unpickle-asym-lo-above-hi",
+     "s = _satcons._unpickle('AsymmetricSaturation', '{\"kind\":\"asymmetric\",\"lo\":[1.0, 2.0],\"hi\":[-1.0, -2.0]}')\n"
+     "s(np.array([0.5, 0.5]))\ns.bounds(0)", expect="error")
+case("panic-unpickle-asym-length-mismatch",
+     "s = _satcons._unpickle('AsymmetricSaturation', '{\"kind\":\"asymmetric\",\"lo\":[-1.0],\"hi\":[1.0, 2.0, 3.0]}')\n"
+     "s(np.zeros(3))\ns.bounds(2)", expect="error")
+case("panic-unpickle-saturation-negative-level",
+     "s = _satcons._unpickle('Saturation', '{\"kind\":\"symmetric\",\"levels\":[-1.0, 0.0]}')\ns(np.ones(2))",
+     expect="error")
+case("panic-unpickle-graph-edge-out-of-range",
+     "g = _satcons._unpickle('Graph', '{\"n\": 3, \"directed\": false, \"edges\": [[0, 7, 1.0]]}')\n"
+     "g.laplacian(); g.degrees()", expect="error")
+case("panic-unpickle-graph-negative-n",
+     "_satcons._unpickle('Graph', '{\"n\": -3, \"directed\": false, \"edges\": []}')", expect="error")
+case("panic-unpickle-graph-nan-weight",
+     "g = _satcons._unpickle('Graph', '{\"n\": 2, \"directed\": false, \"edges\": [[0, 1, -1.0]]}')\n"
+     "g.laplacian_spectrum()", expect="error")
+case("panic-unpickle-model-mismatched-levels",
+     "m = _satcons._unpickle('SingleIntegrator', '{\"kind\":\"single\",\"topology\":{\"fixed\":{\"n\":4,\"directed\":false,"
+     "\"edges\":[[0,1,1.0],[1,2,1.0],[2,3,1.0]]}},\"saturation\":{\"kind\":\"symmetric\",\"levels\":[1.0, 2.0]}}')\n"
+     "m.rhs(0.0, np.zeros(4))\nsc.simulate(m, np.zeros(4), (0, 1))", expect="error")
+case("panic-unpickle-schedule-negative-duration",
+     "s = _satcons._unpickle('Schedule', '{\"n\": 2, \"segments\": [{\"duration\": -1.0, \"edges\": "
+     "[[0, 1, {\"law\": \"const\", \"a\": 1.0}]]}], \"periodic\": true}')\ns.breakpoints(0, 10)\ns.active_edges(0.5)",
+     expect="error")
+case("panic-unpickle-schedule-edge-out-of-range",
+     "s = _satcons._unpickle('Schedule', '{\"n\": 2, \"segments\": [{\"duration\": 1.0, \"edges\": "
+     "[[0, 9, {\"law\": \"const\", \"a\": 1.0}]]}], \"periodic\": true}')\n"
+     "sc.simulate(sc.SingleIntegrator(s, sc.Saturation(1.0)), [1.0, 0.0], (0, 3))", expect="error")
+case("panic-unpickle-schedule-no-segments",
+     "s = _satcons._unpickle('Schedule', '{\"n\": 2, \"segments\": [], \"periodic\": true}')\n"
+     "s.breakpoints(0, 10)\ns.active_edges(3.0)\ns.length", expect="error")
+case("panic-unpickle-garbage-json", "_satcons._unpickle('Graph', '[[[')", expect="error")
+case("panic-unpickle-unknown-kind", "_satcons._unpickle('Rocket', '{}')", expect="error")
+case("panic-unpickle-json-not-str", "_satcons._unpickle('Graph', 5)", expect="error")
+case("panic-rhs-wrong-length", RING + "m.rhs(0.0, np.zeros(2))", expect="error")
+case("panic-spread-wrong-length", RING + "_satcons._spread(m, np.zeros(1))", expect="error")
+case("panic-decision-quantity-empty", RING + "_satcons._decision_quantity(m, np.zeros(0))", expect="error")
+case("panic-dense-from-parts-mismatch",
+     "d = _satcons._dense_from_parts(3, np.array([0.0, 1.0]), np.zeros(5))\nd(0.5)", expect="error")
+case("panic-dense-from-parts-dim-huge",
+     "d = _satcons._dense_from_parts(2**62, np.array([0.0, 1.0]), np.zeros(5))\nd(0.5)", expect="error")
+case("panic-dense-from-parts-dim-zero",
+     "d = _satcons._dense_from_parts(0, np.array([0.0, 1.0]), np.zeros(5))\nd(np.linspace(0, 1, 3))")
+case("panic-dense-from-parts-unsorted-t",
+     "d = _satcons._dense_from_parts(1, np.array([1.0, 0.0, 2.0]), np.zeros(10))\nd(0.5); d(1.5)")
+case("panic-predict-wrong-length", RING + "sc.predict(m, np.zeros(3))", expect="error")
+case("panic-active-edges-nan", SCHED + "sched.active_edges(float('nan'))")
+case("panic-active-edges-inf", SCHED + "sched.active_edges(float('inf'))")
+case("panic-active-edges-negative-huge", SCHED + "sched.active_edges(-1e300)")
+case("panic-segment-self-loop", "sc.Schedule(2, [sc.Segment(1.0, [(0, 0, sc.Const(1.0))])])", expect="error")
+case("panic-segment-edge-out-of-range", "sc.Schedule(2, [sc.Segment(1.0, [(0, 5, sc.Const(1.0))])])",
+     expect="error")
+case("panic-segment-negative-duration", "sc.Schedule(2, [sc.Segment(-1.0, [(0, 1, sc.Const(1.0))])])",
+     expect="error")
+case("panic-segment-nan-duration", "sc.Schedule(2, [sc.Segment(float('nan'), [(0, 1, sc.Const(1.0))])])",
+     expect="error")
+case("panic-schedule-no-segments", "sc.Schedule(2, [], period=True).breakpoints(0, 5)")
+case("panic-graph-path-0", "g = sc.Graph.path(0)\ng.laplacian_spectrum()\ng.algebraic_connectivity()")
+case("panic-graph-single-agent",
+     "g = sc.Graph.path(1)\ng.laplacian_spectrum(); g.algebraic_connectivity(); g.lambda_max(); g.left_null_vector()\n"
+     "sc.simulate(sc.SingleIntegrator(g, sc.Saturation(1.0)), [0.5], (0, 1))")
+case("panic-left-null-vector-disconnected-directed",
+     "sc.Graph.from_edges(4, [(0, 1), (2, 3)], directed=True).left_null_vector()")
+case("panic-watts-strogatz-k-half-n", "sc.Graph.watts_strogatz(10, 5, 0.5)")
+case("panic-random-regular-odd-degree-sum", "sc.Graph.random_regular(5, 3)", expect="error")
+case("panic-random-regular-d-equals-n", "sc.Graph.random_regular(4, 4)", expect="error")
+case("panic-dense-solution-outside-span",
+     RING + "res = sc.simulate(m, x0, (0, 5), dense_output=True)\nres.sol(float('nan')); res.sol(1e300); res.sol(-5.0)")
+
+# 4. No unbounded loops.
+case("loop-periodic-span-1e17", SCHED + "sc.simulate(m, x0, (1e17, 1e17 + 100))", seconds=10)
+case("loop-periodic-span-1e300", SCHED + "sc.simulate(m, x0, (1e300, 1e300 * 1.0000001), max_steps=1000)",
+     seconds=10)
+case("loop-schedule-breakpoints-1e17", SCHED + "sched.breakpoints(1e17, 1e17 + 100)", seconds=5)
+case("loop-schedule-breakpoints-infinite", SCHED + "sched.breakpoints(0, float('inf'))", expect="error", seconds=5)
+case("loop-schedule-breakpoints-nan", SCHED + "sched.breakpoints(float('nan'), 1.0)", seconds=5)
+case("loop-periodic-span-1e308-max-steps", SCHED + "sc.simulate(m, x0, (0, 1e308), max_steps=1000)", seconds=10)
+case("loop-scenario-span-1e17", "sc.load_scenario('s.toml').simulate()", seconds=10,
+     files={"s.toml": scen(schedule=SCHED_TOML, t_span="[1e17, 100000000000000100.0]",
+                           initial='kind = "explicit"\nvalues = [1.0, -1.0, 0.5, 0.2]')})
+case("loop-scenario-span-1e17-validate", "sc.validate_scenario('s.toml'); sc.load_scenario('s.toml').simulate()",
+     seconds=10, files={"s.toml": scen(schedule=SCHED_TOML, t_span="[1e17, 1.00000000000001e17]",
+                                       initial='kind = "explicit"\nvalues = [1.0, -1.0, 0.5, 0.2]')})
+case("loop-random-regular-1000-998", "g = sc.Graph.random_regular(1000, 998)\nassert g.num_edges == 499000",
+     expect="ok", seconds=10)
+case("loop-random-regular-40-38", "g = sc.Graph.random_regular(40, 38, seed=3)\nassert g.num_edges == 760",
+     expect="ok", seconds=5)
+case("loop-random-regular-41-40", "g = sc.Graph.random_regular(41, 40)\nassert g.num_edges == 820",
+     expect="ok", seconds=5)
+case("loop-erdos-renyi-3e5-sparse", "g = sc.Graph.erdos_renyi(3 * 10**5, 1e-5)\nassert g.n == 3 * 10**5",
+     expect="ok", seconds=10)
+case("loop-erdos-renyi-p-nan", "sc.Graph.erdos_renyi(10, float('nan'))", expect="error", match="p")
+case("loop-erdos-renyi-p-2", "sc.Graph.erdos_renyi(10, 2.0)", expect="error", match="p")
+case("loop-erdos-renyi-p-negative", "sc.Graph.erdos_renyi(10, -0.1)", expect="error", match="p")
+case("loop-watts-strogatz-beta-nan", "sc.Graph.watts_strogatz(10, 2, float('nan'))", expect="error", match="beta")
+case("loop-simulate-tiny-max-step", RING + "sc.simulate(m, x0, (0, 1e6), max_step=1e-300, max_steps=2000)",
+     seconds=10)
+case("loop-simulate-span-infinite", RING + "sc.simulate(m, x0, (0, float('inf')))", expect="error", seconds=5)
+case("loop-simulate-span-nan", RING + "sc.simulate(m, x0, (float('nan'), 1.0))", expect="error")
+case("loop-sweep-periodic-1e17", SCHED + "sc.sweep(m, np.tile(x0, (4, 1)), (1e17, 1e17 + 100), progress=False)",
+     seconds=10)
+
+# 5. Files: confined, regular, bounded; no content of other files in errors.
+def _fifo(name: str) -> Callable[[Path], None]:
+    return lambda tmp: os.mkfifo(tmp / name)
+
+
+def _symlink(name: str, target: str) -> Callable[[Path], None]:
+    return lambda tmp: os.symlink(target, tmp / name)
+
+
+def _sparse(name: str, size: int) -> Callable[[Path], None]:
+    def make(tmp: Path) -> None:
+        with open(tmp / name, "wb") as f:
+            f.truncate(size)
+    return make
+
+
+def _file_graph(path: str) -> str:
+    return scen(f'kind = "file"\npath = "{path}"')
+
+
+for _id, _path in [("traversal", "../../../../../../../../etc/passwd"), ("absolute", "/etc/passwd")]:
+    case(f"file-graph-path-{_id}", "sc.load_scenario('s.toml')", expect="error", forbid=PASSWD,
+         files={"s.toml": _file_graph(_path)})
+    case(f"file-graph-path-{_id}-validate", "print(sc.validate_scenario('s.toml'))", forbid=PASSWD,
+         files={"s.toml": _file_graph(_path)})
+    cli(f"cli-run-graph-path-{_id}", "run", "s.toml", "--no-plot", expect="error", forbid=PASSWD,
+        files={"s.toml": _file_graph(_path)})
+    cli(f"cli-validate-graph-path-{_id}", "validate", "s.toml", expect="error", forbid=PASSWD,
+        files={"s.toml": _file_graph(_path)})
+case("file-graph-symlink-escaping", "sc.load_scenario('s.toml')", expect="error", forbid=PASSWD,
+     files={"s.toml": _file_graph("edges.csv")}, setup=_symlink("edges.csv", "/etc/passwd"))
+case("file-graph-fifo", "sc.load_scenario('s.toml')", expect="error", seconds=5,
+     files={"s.toml": _file_graph("pipe.csv")}, setup=_fifo("pipe.csv"))
+case("file-graph-dev-zero", "sc.load_scenario('s.toml')", expect="error", seconds=5,
+     files={"s.toml": _file_graph("/dev/zero")})
+case("file-graph-symlink-dev-zero", "sc.load_scenario('s.toml')", expect="error", seconds=5,
+     files={"s.toml": _file_graph("zero.csv")}, setup=_symlink("zero.csv", "/dev/zero"))
+case("file-graph-directory", "sc.load_scenario('s.toml')", expect="error",
+     files={"s.toml": _file_graph("sub"), "sub/x": "0,1\n"})
+case("file-graph-missing", "sc.load_scenario('s.toml')", expect="error", files={"s.toml": _file_graph("no.csv")})
+case("file-graph-nul-bytes-1mb", "sc.load_scenario('s.toml')", expect="error", forbid=("no agents",),
+     files={"s.toml": _file_graph("e.csv"), "e.csv": b"\0" * 2**20})
+case("file-graph-nul-bytes-2gb-sparse", "sc.load_scenario('s.toml')", expect="error", forbid=("no agents",),
+     seconds=5, files={"s.toml": _file_graph("e.csv")}, setup=_sparse("e.csv", 2 * 2**30))
+case("file-graph-invalid-utf8", "sc.load_scenario('s.toml')", expect="error",
+     files={"s.toml": _file_graph("e.csv"), "e.csv": bytes(range(256)) * 64})
+case("file-graph-huge-index", "sc.load_scenario('s.toml')", expect="error",
+     files={"s.toml": _file_graph("e.csv"), "e.csv": "0,1\n1,99999999999999\n"})
+case("file-graph-huge-n", "sc.load_scenario('s.toml')", expect="error",
+     files={"s.toml": scen('kind = "file"\npath = "e.csv"\nn = 100000000000'), "e.csv": "0,1\n"})
+case("file-graph-nan-weight", "sc.load_scenario('s.toml')", expect="error",
+     files={"s.toml": _file_graph("e.csv"), "e.csv": "0,1,nan\n1,2,1\n"})
+case("file-graph-empty", "sc.load_scenario('s.toml')", expect="error",
+     files={"s.toml": _file_graph("e.csv"), "e.csv": ""})
+case("file-graph-good-relative", "sc.load_scenario('s.toml').simulate()", expect="ok",
+     files={"s.toml": _file_graph("data/e.csv"), "data/e.csv": "i,j,w\n0,1\n1,2,0.5\n2,3\n3,4\n4,5\n"})
+case("file-scenario-fifo", "sc.load_scenario('s.toml')", expect="error", seconds=5, setup=_fifo("s.toml"))
+case("file-scenario-dev-zero", "sc.load_scenario('/dev/zero')", expect="error", seconds=5)
+case("file-scenario-validate-dev-zero", "print(sc.validate_scenario('/dev/zero'))", seconds=5)
+case("file-scenario-2gb-sparse", "sc.load_scenario('s.toml')", expect="error", seconds=5,
+     setup=_sparse("s.toml", 2 * 2**30))
+case("file-scenario-directory", "sc.load_scenario('.')", expect="error")
+case("file-scenario-nul-in-path", "sc.load_scenario('s\\x00.toml')", expect="error")
+case("file-scenario-path-int", "sc.load_scenario(123)", expect="error")
+case("file-scenario-path-none", "sc.validate_scenario(None)", expect="error")
+case("file-scenario-binary", "sc.load_scenario('s.toml')", expect="error", files={"s.toml": bytes(range(256))})
+cli("cli-run-graph-fifo", "run", "s.toml", "--no-plot", expect="error", seconds=8,
+    files={"s.toml": _file_graph("pipe.csv")}, setup=_fifo("pipe.csv"))
+cli("cli-validate-dev-zero", "validate", "/dev/zero", expect="error", seconds=8)
+cli("cli-validate-fifo", "validate", "s.toml", expect="error", seconds=8, setup=_fifo("s.toml"))
+
+# Scenario files with bad values (each must be a ScenarioError).
+for _id, _text in [
+    ("n-negative", scen('kind = "generator"\ngenerator = "ring"\nn = -5')),
+    ("n-huge", scen('kind = "generator"\ngenerator = "path"\nn = 9223372036854775807')),
+    ("n-float", scen('kind = "generator"\ngenerator = "path"\nn = 5.5')),
+    ("ring-k-huge", scen('kind = "generator"\ngenerator = "ring"\nn = 10\nk = 9223372036854775807')),
+    ("random-regular-huge", scen('kind = "generator"\ngenerator = "random_regular"\nn = 8589934592\nd = 2147483649')),
+    ("erdos-renyi-p-nan", scen('kind = "generator"\ngenerator = "erdos_renyi"\nn = 10\np = nan')),
+    ("watts-strogatz-k-huge", scen('kind = "generator"\ngenerator = "watts_strogatz"\nn = 10\nk = 4611686018427387904\nbeta = 0.1')),
+    ("seed-negative", scen('kind = "generator"\ngenerator = "erdos_renyi"\nn = 10\np = 0.5\nseed = -1')),
+    ("edges-index-huge", scen('kind = "edges"\nn = 3\nedges = [[0, 9223372036854775807]]')),
+    ("edges-index-negative", scen('kind = "edges"\nn = 3\nedges = [[0, -1]]')),
+    ("edges-weight-inf", scen('kind = "edges"\nn = 3\nedges = [[0, 1, inf], [1, 2]]')),
+    ("edges-wrong-arity", scen('kind = "edges"\nn = 3\nedges = [[0, 1, 2, 3]]')),
+    ("edges-n-huge", scen('kind = "edges"\nn = 1000000000000\nedges = [[0, 1]]')),
+    ("span-nan", scen(t_span="[nan, 1.0]")),
+    ("span-inf", scen(t_span="[0.0, inf]")),
+    ("span-reversed", scen(t_span="[5.0, 0.0]")),
+    ("span-one-value", scen(t_span="[5.0]")),
+    ("levels-negative", scen(saturation='kind = "symmetric"\nlevels = -1.0')),
+    ("levels-wrong-count", scen(saturation='kind = "symmetric"\nlevels = [1.0, 2.0]')),
+    ("asym-lo-above-hi", scen(saturation='kind = "asymmetric"\nlo = 1.0\nhi = -1.0')),
+    ("initial-uniform-lo-above-hi", scen(initial='kind = "uniform"\nlo = 5.0\nhi = -5.0')),
+    ("initial-uniform-inf", scen(initial='kind = "uniform"\nlo = -inf\nhi = inf')),
+    ("initial-explicit-nan", scen(initial='kind = "explicit"\nvalues = [nan, 1, 2, 3, 4, 5]')),
+    ("initial-mean-huge", scen(initial='kind = "uniform"\nlo = -1.0\nhi = 1.0\nmean = 1e308')),
+    ("solver-rtol-negative", scen(solver="rtol = -1.0")),
+    ("solver-rtol-nan", scen(solver="rtol = nan")),
+    ("solver-max-steps-negative", scen(solver="max_steps = -1")),
+    ("solver-max-step-zero", scen(solver="max_step = 0.0")),
+    ("output-n-points-huge", scen(output="n_points = 9223372036854775807")),
+    ("output-n-points-1e9", scen(output="n_points = 1000000000")),
+    ("output-format-unknown", scen(output='format = "xlsx"')),
+    ("schedule-period-tiny", scen(schedule='n = 2\nperiodic = true\n[[schedule.segments]]\nduration = 1e-300\nedges = [[0, 1]]')),
+    ("schedule-n-huge", scen(schedule='n = 1000000000000\n[[schedule.segments]]\nduration = 1.0\nedges = [[0, 1]]')),
+    ("schedule-law-nan", scen(schedule='n = 2\n[[schedule.segments]]\nduration = 1.0\nedges = [[0, 1, { law = "sine", offset = nan, amplitude = 1.0 }]]')),
+    ("deep-nesting", 'model = "single"\nt_span = [0.0, 1.0]\nx = ' + "[" * 5000 + "]" * 5000 + "\n"),
+    ("not-toml", "this is = = not toml [[[\n"),
+]:
+    case(f"scenario-{_id}", "sc.load_scenario('s.toml').simulate(max_steps=5000)", files={"s.toml": _text},
+         seconds=10)
+
+# 6. Numbers that overflow.
+case("overflow-predict-order-independent",
+     "m = sc.SingleIntegrator(sc.Graph.complete(4), sc.Saturation(1.0))\n"
+     "a = sc.predict(m, [1.7e308, 1.7e308, -1.7e308, -1.7e308])\n"
+     "b = sc.predict(m, [1.7e308, -1.7e308, 1.7e308, -1.7e308])\n"
+     "c = sc.predict(m, [-1.7e308, -1.7e308, 1.7e308, 1.7e308])\n"
+     "assert a.consensus == b.consensus == c.consensus, (a, b, c)\n"
+     "assert a.decision_value == b.decision_value == c.decision_value, (a, b, c)")
+case("overflow-predict-sum-overflows",
+     "m = sc.SingleIntegrator(sc.Graph.complete(3), sc.Saturation(1.0))\n"
+     "p = sc.predict(m, [1.7e308, 1.7e308, 1.7e308])\n"
+     "assert p.decision_value is None or np.isfinite(p.decision_value), p")
+case("overflow-double-integrator-velocity-1e150",
+     "m = sc.DoubleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))\n"
+     "r = sc.simulate(m, [0, 0, 0, 0, 1e150, -1e150, 1e150, -1e150], (0, 10))\n"
+     "assert r.success or r.t_final > 0, r.message")
+case("overflow-simulate-x0-1e308", RING + "sc.simulate(m, np.array([1e308, -1e308, 1e308, -1e308, 1e308, -1e308]), (0, 5), max_steps=10000)")
+case("overflow-simulate-span-full-range", RING + "sc.simulate(m, x0, (-1e308, 1e308), max_steps=1000)", seconds=10)
+case("overflow-sine-weights-huge",
+     "s = sc.Schedule(2, [sc.Segment(1.0, [(0, 1, sc.Sine(1e308, 1e308))])])\n"
+     "sc.simulate(sc.SingleIntegrator(s, sc.Saturation(1.0)), [1.0, -1.0], (0, 1), max_steps=1000)")
+case("overflow-graph-weights-1e308",
+     "g = sc.Graph.from_edges(3, [(0, 1, 1e308), (1, 2, 1e308), (0, 2, 1e308)])\n"
+     "g.laplacian_spectrum(); g.lambda_max()\nsc.simulate(sc.SingleIntegrator(g, sc.Saturation(1.0)), [1.0, 0.0, -1.0], (0, 1), max_steps=1000)")
+case("overflow-saturation-level-max", "s = sc.Saturation(1.7976931348623157e308)\ns.antiderivative(np.array([1e308, -1e308]))")
+case("overflow-sweep-x0-1e308",
+     RING + "sc.sweep(m, np.full((2, 6), 1e308) * np.array([1, -1, 1, -1, 1, -1]), (0, 5), max_steps=10000, progress=False)")
+case("overflow-set-memory-budget-2**64", "sc.set_memory_budget(2**64)", expect="error", match="nbytes")
+case("overflow-set-memory-budget-negative", "sc.set_memory_budget(-1)", expect="error", match="nbytes")
+case("overflow-simulate-memory-budget-negative", RING + "sc.simulate(m, x0, memory_budget=-1)", expect="error",
+     match="memory_budget")
+case("overflow-simulate-max-steps-2**64", RING + "sc.simulate(m, x0, max_steps=2**64)", expect="error",
+     match="max_steps")
+case("overflow-sweep-max-steps-negative", RING + "sc.sweep(m, np.tile(x0, (2, 1)), max_steps=-1, progress=False)",
+     expect="error", match="max_steps")
+
+# 7. One error type, naming the argument; no silent coercions.
+case("type-complete-negative", "sc.Graph.complete(-1)", expect="error", match="n")
+case("type-ring-negative", "sc.Graph.ring(-1)", expect="error", match="n")
+case("type-ring-k-negative", "sc.Graph.ring(5, -1)", expect="error", match="k")
+case("type-path-float", "sc.Graph.path(2.5)", expect="error", match="n")
+case("type-path-str", "sc.Graph.path('3')", expect="error", match="n")
+case("type-path-none", "sc.Graph.path(None)", expect="error", match="n")
+case("type-path-bool", "sc.Graph.path(True)", expect="error", match="n")
+case("type-star-2**64", "sc.Graph.star(2**64)", expect="error", match="n")
+case("type-erdos-renyi-seed-negative", "sc.Graph.erdos_renyi(5, 0.5, seed=-1)", expect="error", match="seed")
+case("type-erdos-renyi-seed-2**64", "sc.Graph.erdos_renyi(5, 0.5, seed=2**64)", expect="error", match="seed")
+case("type-erdos-renyi-p-str", "sc.Graph.erdos_renyi(5, '0.5')", expect="error", match="p")
+case("type-random-regular-seed-float", "sc.Graph.random_regular(6, 2, seed=1.5)", expect="error", match="seed")
+case("type-watts-strogatz-beta-complex", "sc.Graph.watts_strogatz(10, 2, 0.1j)", expect="error", match="beta")
+case("type-from-edges-n-negative", "sc.Graph.from_edges(-1, [])", expect="error", match="n")
+case("type-from-edges-str", "sc.Graph.from_edges(3, 'abc')", expect="error", match="edges")
+case("type-from-edges-none", "sc.Graph.from_edges(3, None)", expect="error", match="edges")
+case("type-from-edges-negative-index", "sc.Graph.from_edges(3, [(0, -1)])", expect="error")
+case("type-from-edges-index-2**64", "sc.Graph.from_edges(3, [(0, 2**64)])", expect="error")
+case("type-from-edges-float-index", "sc.Graph.from_edges(3, [(0, 1.5)])", expect="error")
+case("type-from-edges-str-weight", "sc.Graph.from_edges(3, [(0, 1, 'heavy')])", expect="error")
+case("type-from-edges-nan-weight", "sc.Graph.from_edges(3, [(0, 1, float('nan'))])", expect="error")
+case("type-from-edges-directed-str", "sc.Graph.from_edges(3, [(0, 1)], directed='no')", expect="error",
+     match="directed")
+case("type-from-edges-numpy-array", "sc.Graph.from_edges(3, np.array([[0, 1], [1, 2]]))")
+case("type-from-networkx-str-weight",
+     "import networkx as nx\nG = nx.path_graph(3)\nG[0][1]['weight'] = 'heavy'\nsc.Graph.from_networkx(G)",
+     expect="error", match="weight")
+case("type-from-networkx-not-a-graph", "sc.Graph.from_networkx([1, 2, 3])", expect="error")
+case("type-from-networkx-weight-int", "import networkx as nx\nsc.Graph.from_networkx(nx.path_graph(3), weight=5)",
+     expect="error", match="weight")
+case("type-from-networkx-multigraph",
+     "import networkx as nx\nG = nx.MultiGraph([(0, 1), (0, 1), (1, 2)])\nsc.Graph.from_networkx(G)")
+case("type-from-networkx-self-loop", "import networkx as nx\nG = nx.Graph([(0, 0), (0, 1)])\nsc.Graph.from_networkx(G)")
+case("type-double-integrator-on-schedule", SCHED + "sc.DoubleIntegrator(sched, sc.Saturation(1.0))",
+     expect="error")
+case("type-single-integrator-topology-str", "sc.SingleIntegrator('ring', sc.Saturation(1.0))", expect="error",
+     match="topology")
+case("type-single-integrator-saturation-none", "sc.SingleIntegrator(sc.Graph.ring(3), None)", expect="error",
+     match="saturation")
+case("type-single-integrator-levels-mismatch",
+     "sc.SingleIntegrator(sc.Graph.ring(3), sc.Saturation([1.0, 2.0]))", expect="error")
+case("type-graph-as-segment", "sc.Schedule(4, [sc.Graph.ring(4)])", expect="error", match="segment")
+case("type-schedule-segments-none", "sc.Schedule(4, None)", expect="error", match="segments")
+case("type-schedule-n-negative", "sc.Schedule(-1, [sc.Segment(1.0, [(0, 1, sc.Const(1.0))])])", expect="error",
+     match="n")
+case("type-schedule-period-str", "sc.Schedule(2, [sc.Segment(1.0, [(0, 1, sc.Const(1.0))])], period='no')",
+     expect="error", match="period")
+case("type-segment-edges-str", "sc.Segment(1.0, 'abc')", expect="error", match="edges")
+case("type-segment-law-str", "sc.Segment(1.0, [(0, 1, 'fast')])", expect="error")
+case("type-const-str", "sc.Const('a')", expect="error")
+case("type-sine-nan", "s = sc.Schedule(2, [sc.Segment(1.0, [(0, 1, sc.Sine(float('nan'), 1.0))])])", expect="error")
+case("type-saturation-negative", "sc.Saturation(-1.0)", expect="error", match="levels")
+case("type-saturation-nan", "sc.Saturation(float('nan'))", expect="error", match="levels")
+case("type-saturation-empty", "sc.Saturation([])", expect="error", match="levels")
+case("type-saturation-str", "sc.Saturation('1')", expect="error", match="levels")
+case("type-saturation-none", "sc.Saturation(None)", expect="error", match="levels")
+case("type-saturation-2d", "sc.Saturation([[1.0, 2.0], [3.0, 4.0]])", expect="error", match="levels")
+case("type-saturation-complex", "sc.Saturation(1 + 1j)", expect="error", match="levels")
+case("type-saturation-complex-array", "sc.Saturation(np.array([1 + 1j, 2]))", expect="error", match="levels")
+case("type-asym-lo-above-hi", "sc.AsymmetricSaturation(1.0, -1.0)", expect="error")
+case("type-asym-length-mismatch", "sc.AsymmetricSaturation([-1.0, -1.0], [1.0])", expect="error")
+case("type-saturation-call-str", "sc.Saturation(1.0)('x')", expect="error")
+case("type-saturation-call-none", "sc.Saturation(1.0)(None)", expect="error")
+case("type-saturation-call-2d", "sc.Saturation(1.0)(np.zeros((2, 2)))")
+case("type-saturation-call-agent-float", "sc.Saturation([1.0, 2.0])(0.5, agent=1.5)", expect="error",
+     match="agent")
+case("type-simulate-dense-output-str", RING + "sc.simulate(m, x0, dense_output='no')", expect="error",
+     match="dense_output")
+case("type-simulate-energy-balance-str", RING + "sc.simulate(m, x0, energy_balance='no')", expect="error",
+     match="energy_balance")
+case("type-simulate-locate-kinks-str", RING + "sc.simulate(m, x0, locate_kinks='no')", expect="error",
+     match="locate_kinks")
+case("type-simulate-max-steps-float", RING + "sc.simulate(m, x0, max_steps=2.7)", expect="error",
+     match="max_steps")
+case("type-simulate-max-steps-bool", RING + "sc.simulate(m, x0, max_steps=True)", expect="error",
+     match="max_steps")
+case("type-simulate-max-steps-negative", RING + "sc.simulate(m, x0, max_steps=-1)", expect="error",
+     match="max_steps")
+case("type-simulate-memory-budget-str", RING + "sc.simulate(m, x0, memory_budget='1GB')", expect="error",
+     match="memory_budget")
+case("type-simulate-model-none", "sc.simulate(None, [1.0, 2.0])", expect="error", match="model")
+case("type-simulate-model-graph", "sc.simulate(sc.Graph.ring(3), [1.0, 2.0, 3.0])", expect="error",
+     match="model")
+case("type-simulate-x0-complex", RING + "sc.simulate(m, x0 + 1j)", expect="error", match="x0")
+case("type-simulate-x0-nan", RING + "x0[2] = np.nan\nsc.simulate(m, x0)", expect="error", match="x0")
+case("type-simulate-x0-wrong-length", RING + "sc.simulate(m, x0[:4])", expect="error", match="x0")
+case("type-simulate-x0-0d", RING + "sc.simulate(m, np.float64(1.0))", expect="error", match="x0")
+case("type-simulate-x0-3d", RING + "sc.simulate(m, np.zeros((1, 2, 3)))", expect="error", match="x0")
+case("type-simulate-x0-ragged", RING + "sc.simulate(m, [1.0, [2.0, 3.0], 4.0, 5, 6, 7])", expect="error",
+     match="x0")
+case("type-simulate-x0-object-none", RING + "sc.simulate(m, np.array([None] * 6))", expect="error", match="x0")
+case("type-simulate-x0-str", RING + "sc.simulate(m, 'abcdef')", expect="error", match="x0")
+case("type-simulate-x0-uint64-2**63", RING + "sc.simulate(m, np.full(6, 2**63, dtype=np.uint64), max_steps=1000)")
+case("type-simulate-x0-int8", RING + "r = sc.simulate(m, np.arange(6, dtype=np.int8))\nassert r.success",
+     expect="ok")
+case("type-simulate-x0-non-contiguous", RING + "r = sc.simulate(m, np.linspace(-1, 1, 12)[::2])\nassert r.success",
+     expect="ok")
+case("type-simulate-x0-bool", RING + "sc.simulate(m, np.array([True, False] * 3))")
+case("type-simulate-t-span-str", RING + "sc.simulate(m, x0, t_span='0,5')", expect="error", match="t_span")
+case("type-simulate-t-span-triple", RING + "sc.simulate(m, x0, t_span=(0, 1, 2))", expect="error", match="t_span")
+case("type-simulate-t-span-complex", RING + "sc.simulate(m, x0, t_span=(0, 1j))", expect="error", match="t_span")
+case("type-simulate-t-span-zero-length", RING + "sc.simulate(m, x0, t_span=(1.0, 1.0))")
+case("type-simulate-t-span-reversed", RING + "sc.simulate(m, x0, t_span=(5.0, 0.0))")
+case("type-simulate-rtol-zero", RING + "sc.simulate(m, x0, rtol=0.0, atol=0.0)", expect="error")
+case("type-simulate-rtol-nan", RING + "sc.simulate(m, x0, rtol=float('nan'))", expect="error", match="rtol")
+case("type-simulate-atol-negative", RING + "sc.simulate(m, x0, atol=-1.0)", expect="error", match="atol")
+case("type-simulate-rtol-complex", RING + "sc.simulate(m, x0, rtol=1j)", expect="error", match="rtol")
+case("type-simulate-first-step-nan", RING + "sc.simulate(m, x0, first_step=float('nan'))", expect="error",
+     match="first_step")
+case("type-simulate-max-step-zero", RING + "sc.simulate(m, x0, max_step=0.0)", expect="error", match="max_step")
+case("type-simulate-max-step-negative", RING + "sc.simulate(m, x0, max_step=-1.0)", expect="error",
+     match="max_step")
+case("type-simulate-steady-tol-nan", RING + "sc.simulate(m, x0, steady_tol=float('nan'))", expect="error",
+     match="steady_tol")
+case("type-simulate-strict-invariants-negative", RING + "sc.simulate(m, x0, strict_invariants=-1.0)")
+case("type-simulate-t-eval-2d", RING + "sc.simulate(m, x0, (0, 5), t_eval=np.zeros((2, 2)))", expect="error",
+     match="t_eval")
+case("type-simulate-t-eval-unsorted", RING + "sc.simulate(m, x0, (0, 5), t_eval=[3.0, 1.0, 2.0])")
+case("type-simulate-t-eval-outside", RING + "sc.simulate(m, x0, (0, 5), t_eval=[-1.0, 10.0])")
+case("type-simulate-t-eval-nan", RING + "sc.simulate(m, x0, (0, 5), t_eval=[1.0, float('nan')])")
+case("type-simulate-t-eval-empty", RING + "sc.simulate(m, x0, (0, 5), t_eval=[])")
+case("type-simulate-t-eval-complex", RING + "sc.simulate(m, x0, (0, 5), t_eval=[1.0 + 1j])", expect="error",
+     match="t_eval")
+case("type-predict-x0-complex", RING + "sc.predict(m, x0 + 1j)", expect="error", match="x0")
+case("type-predict-model-str", "sc.predict('model', [1.0])", expect="error", match="model")
+case("type-dense-call-str", RING + "res = sc.simulate(m, x0, (0, 5), dense_output=True)\nres.sol('abc')",
+     expect="error")
+case("type-dense-call-none", RING + "res = sc.simulate(m, x0, (0, 5), dense_output=True)\nres.sol(None)",
+     expect="error")
+case("type-dense-call-2d", RING + "res = sc.simulate(m, x0, (0, 5), dense_output=True)\nres.sol(np.ones((2, 2)))")
+case("type-dense-call-complex", RING + "res = sc.simulate(m, x0, (0, 5), dense_output=True)\nres.sol(1j)",
+     expect="error")
+case("type-adjacency-complex", "sc.Graph.from_adjacency(np.array([[0, 1j], [1j, 0]]))", expect="error")
+case("type-adjacency-complex-real-part", "sc.Graph.from_adjacency(np.array([[0, 1 + 1j], [1 + 1j, 0]]))",
+     expect="error")
+case("type-adjacency-object", "sc.Graph.from_adjacency(np.array([[0, 'a'], ['a', 0]], dtype=object))",
+     expect="error")
+case("type-adjacency-str", "sc.Graph.from_adjacency('abc')", expect="error")
+case("type-adjacency-none", "sc.Graph.from_adjacency(None)", expect="error")
+case("type-adjacency-0d", "sc.Graph.from_adjacency(np.float64(1.0))", expect="error")
+case("type-adjacency-3d", "sc.Graph.from_adjacency(np.zeros((2, 2, 2)))", expect="error")
+case("type-adjacency-non-square", "sc.Graph.from_adjacency(np.zeros((2, 3)))", expect="error")
+case("type-adjacency-ragged", "sc.Graph.from_adjacency([[0, 1], [1]])", expect="error")
+case("type-adjacency-nan", "sc.Graph.from_adjacency(np.array([[0, np.nan], [np.nan, 0]]))", expect="error")
+case("type-adjacency-inf", "sc.Graph.from_adjacency(np.array([[0, np.inf], [np.inf, 0]]))", expect="error")
+case("type-adjacency-negative", "sc.Graph.from_adjacency(np.array([[0, -1.0], [-1.0, 0]]))")
+case("type-adjacency-fortran", "a = np.asfortranarray([[0, 1.0, 0], [0, 0, 2.0], [3.0, 0, 0]])\n"
+     "g = sc.Graph.from_adjacency(a)\nassert sorted(g.edges()) == [(0, 1, 1.0), (1, 2, 2.0), (2, 0, 3.0)], g.edges()",
+     expect="ok")
+case("type-adjacency-non-contiguous", "a = np.zeros((6, 6))\na[0, 2] = a[2, 0] = 1.0\n"
+     "g = sc.Graph.from_adjacency(a[::2, ::2])\nassert g.num_edges == 1", expect="ok")
+case("type-adjacency-int8", "assert sc.Graph.from_adjacency(np.array([[0, 1], [1, 0]], dtype=np.int8)).num_edges == 1",
+     expect="ok")
+case("type-adjacency-uint64-2**63", "sc.Graph.from_adjacency(np.array([[0, 2**63], [2**63, 0]], dtype=np.uint64))")
+case("type-adjacency-bool", "sc.Graph.from_adjacency(np.array([[False, True], [True, False]]))")
+case("type-adjacency-directed-str", "sc.Graph.from_adjacency(np.array([[0, 1.0], [1.0, 0]]), directed='no')",
+     expect="error", match="directed")
+case("type-adjacency-empty", "sc.Graph.from_adjacency(np.zeros((0, 0)))", expect="error")
+case("type-sweep-threads-1e6", RING + "sc.sweep(m, np.tile(x0, (2, 1)), threads=10**6, progress=False)",
+     expect="error", match="threads", seconds=2)
+case("type-sweep-threads-zero", RING + "sc.sweep(m, np.tile(x0, (2, 1)), threads=0, progress=False)",
+     expect="error", match="threads")
+case("type-sweep-threads-negative", RING + "sc.sweep(m, np.tile(x0, (2, 1)), threads=-1, progress=False)",
+     expect="error", match="threads")
+case("type-sweep-threads-float", RING + "sc.sweep(m, np.tile(x0, (2, 1)), threads=2.5, progress=False)",
+     expect="error", match="threads")
+case("type-sweep-threads-str", RING + "sc.sweep(m, np.tile(x0, (2, 1)), threads='4', progress=False)",
+     expect="error", match="threads")
+case("type-sweep-max-steps-float", RING + "sc.sweep(m, np.tile(x0, (2, 1)), max_steps=2.7, progress=False)",
+     expect="error", match="max_steps")
+case("type-sweep-locate-kinks-str", RING + "sc.sweep(m, np.tile(x0, (2, 1)), locate_kinks='no', progress=False)",
+     expect="error", match="locate_kinks")
+case("type-sweep-x0s-3d", RING + "sc.sweep(m, np.zeros((2, 6, 1)), progress=False)", expect="error", match="x0s")
+case("type-sweep-x0s-empty", RING + "sc.sweep(m, np.zeros((0, 6)), progress=False)")
+case("type-sweep-x0s-complex", RING + "sc.sweep(m, np.zeros((2, 6)) + 1j, progress=False)", expect="error",
+     match="x0s")
+case("type-sweep-x0s-nan", RING + "sc.sweep(m, np.full((2, 6), np.nan), progress=False)", expect="error")
+case("type-sweep-x0s-fortran", RING + "r = sc.sweep(m, np.asfortranarray(np.tile(x0, (3, 1))), (0, 5), progress=False)\n"
+     "assert len(r) == 3", expect="ok")
+case("type-sweep-consensus-tol-nan", RING + "sc.sweep(m, np.tile(x0, (2, 1)), consensus_tol=float('nan'), progress=False)",
+     expect="error", match="consensus_tol")
+case("type-sweep-model-none", "sc.sweep(None, np.zeros((2, 3)), progress=False)", expect="error", match="model")
+case("type-sweep-chunk-size-negative",
+     RING + "sc.sweep(m, np.tile(x0, (2, 1)), progress=False, chunk_size=-1)")
+case("type-doa-n-samples-bool", RING + "sc.domain_of_attraction(m, True, progress=False)", expect="error",
+     match="n_samples")
+case("type-doa-box-reversed-normal", RING + "sc.domain_of_attraction(m, 4, sampler='normal', box=(5, -5), progress=False)",
+     expect="error", match="box")
+case("type-doa-box-nan", RING + "sc.domain_of_attraction(m, 4, box=(float('nan'), 1), progress=False)",
+     expect="error", match="box")
+case("type-doa-seed-negative", RING + "sc.domain_of_attraction(m, 4, seed=-1, progress=False)", expect="error",
+     match="seed")
+case("type-doa-box-str", RING + "sc.domain_of_attraction(m, 4, box='wide', progress=False)", expect="error",
+     match="box")
+case("type-set-memory-budget-float", "sc.set_memory_budget(1.5e9)", expect="error", match="nbytes")
+case("type-set-memory-budget-zero", "sc.set_memory_budget(0)", expect="error", match="nbytes")
+case("type-pickle-roundtrip-everything",
+     "import pickle\n" + SCHED +
+     "objs = [sc.Graph.ring(5), sched, m, sc.AsymmetricSaturation([-1.0, -2.0], [1.0, 2.0]), sc.Identity(),\n"
+     "        sc.SmoothSaturation(2.0), sc.DoubleIntegrator(sc.Graph.path(3), sc.Saturation(1.0))]\n"
+     "for o in objs:\n    assert repr(pickle.loads(pickle.dumps(o))) == repr(o)", expect="ok")
+
+# 8. Inconsistent sparse input is refused before scipy sees it.
+_BAD_CSR = ("import scipy.sparse as sp\n"
+            "a = sp.csr_matrix((np.ones(4), np.array([0, 1, 2, 0]), np.array([0, 3, 1, 4])), shape=(3, 3))\n")
+for _k in range(5):
+    case(f"sparse-indptr-not-monotone-run{_k + 1}", _BAD_CSR + "sc.Graph.from_adjacency(a)", expect="error",
+         match="indptr")
+case("sparse-indptr-not-monotone-directed",
+     _BAD_CSR + "sc.Graph.from_adjacency(a, directed=True)", expect="error", match="indptr")
+case("sparse-indptr-past-nnz", "import scipy.sparse as sp\n"
+     "a = sp.csr_matrix(np.ones((3, 3)) - np.eye(3))\na.indptr[-1] = 100\nsc.Graph.from_adjacency(a)", expect="error")
+case("sparse-indptr-negative", "import scipy.sparse as sp\n"
+     "a = sp.csr_matrix(np.ones((3, 3)) - np.eye(3))\na.indptr[1] = -5\nsc.Graph.from_adjacency(a)", expect="error")
+case("sparse-indices-out-of-range", "import scipy.sparse as sp\n"
+     "a = sp.csr_matrix(np.ones((3, 3)) - np.eye(3))\na.indices[0] = 77\nsc.Graph.from_adjacency(a)", expect="error")
+case("sparse-indices-negative", "import scipy.sparse as sp\n"
+     "a = sp.csr_matrix(np.ones((3, 3)) - np.eye(3))\na.indices[0] = -2\nsc.Graph.from_adjacency(a)", expect="error")
+case("sparse-data-short", "import scipy.sparse as sp\n"
+     "a = sp.csr_matrix(np.ones((3, 3)) - np.eye(3))\na.data = a.data[:2]\nsc.Graph.from_adjacency(a)", expect="error")
+case("sparse-indptr-short", "import scipy.sparse as sp\n"
+     "a = sp.csr_matrix(np.ones((3, 3)) - np.eye(3))\na.indptr = a.indptr[:2]\nsc.Graph.from_adjacency(a)",
+     expect="error")
+case("sparse-csc-bad-indptr", "import scipy.sparse as sp\n"
+     "a = sp.csc_matrix((np.ones(4), np.array([0, 1, 2, 0]), np.array([0, 3, 1, 4])), shape=(3, 3))\n"
+     "sc.Graph.from_adjacency(a)", expect="error")
+case("sparse-complex", "import scipy.sparse as sp\nsc.Graph.from_adjacency(sp.csr_matrix(np.array([[0, 1j], [1j, 0]])))",
+     expect="error")
+case("sparse-nan", "import scipy.sparse as sp\n"
+     "sc.Graph.from_adjacency(sp.csr_matrix(np.array([[0, np.nan], [np.nan, 0]])))", expect="error")
+case("sparse-non-square", "import scipy.sparse as sp\nsc.Graph.from_adjacency(sp.csr_matrix(np.ones((2, 3))))",
+     expect="error")
+case("sparse-coo-duplicates", "import scipy.sparse as sp\n"
+     "a = sp.coo_matrix((np.ones(3), (np.array([0, 0, 1]), np.array([1, 1, 0]))), shape=(2, 2))\n"
+     "sc.Graph.from_adjacency(a)")
+case("sparse-shape-huge", "import scipy.sparse as sp\n"
+     "sc.Graph.from_adjacency(sp.csr_matrix((10**12, 10**12)))", expect="error")
+
+# 9. Plot helpers take every result a run can return.
+_PLOT = "import matplotlib\nmatplotlib.use('Agg')\nfrom satcons import plot\n"
+case("plot-empty-t-eval", _PLOT + RING + "res = sc.simulate(m, x0, (0, 5), t_eval=[])\nplot.trajectories(res, m)")
+case("plot-single-time-point", _PLOT + RING + "res = sc.simulate(m, x0, (0, 5), t_eval=[2.5])\nplot.trajectories(res, m)")
+case("plot-zero-length-span", _PLOT + RING + "res = sc.simulate(m, x0, (0, 0))\nplot.trajectories(res, m)")
+case("plot-non-finite-run", _PLOT +
+     "m = sc.SingleIntegrator(sc.Graph.from_edges(2, [(0, 1, 1e308)]), sc.Identity())\n"
+     "res = sc.simulate(m, [1e308, -1e308], (0, 10), max_steps=10000)\nprint(res.status)\nplot.trajectories(res, m)")
+case("plot-max-steps-run", _PLOT + RING + "res = sc.simulate(m, x0, (0, 50), max_steps=1)\nplot.trajectories(res, m)")
+case("plot-double-integrator-empty", _PLOT +
+     "m = sc.DoubleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))\n"
+     "res = sc.simulate(m, np.zeros(8), (0, 5), t_eval=[])\nplot.trajectories(res, m)")
+case("plot-schedule-zero-span", _PLOT + SCHED + "plot.schedule(sched, t_span=(0, 0))")
+case("plot-schedule-span-1e17", _PLOT + SCHED + "plot.schedule(sched, t_span=(1e17, 1e17 + 100))", seconds=10)
+case("plot-graph-empty-edges", _PLOT + "plot.graph(sc.Graph.from_edges(3, []))")
+case("plot-graph-labels-too-few", _PLOT + "plot.graph(sc.Graph.ring(4), labels=['a'])")
+case("plot-domain-empty-sweep", _PLOT + RING +
+     "d = sc.domain_of_attraction(m, 1, progress=False, t_span=(0, 0.1))\nplot.domain_of_attraction(d)")
+
+# CLI: exit 0, 1 or 2, never a traceback.
+_GOOD = {"s.toml": scen()}
+cli("cli-no-args", expect="error")
+cli("cli-unknown-command", "frobnicate", expect="error")
+cli("cli-run-missing-file", "run", "nope.toml", expect="error")
+cli("cli-run-out-is-file", "run", "s.toml", "--out", "s.toml", "--no-plot", expect="error", files=_GOOD)
+cli("cli-run-out-under-file", "run", "s.toml", "--out", "s.toml/sub", "--no-plot", expect="error", files=_GOOD)
+cli("cli-run-ok", "run", "s.toml", "--no-plot", "--format", "json", files=_GOOD)
+cli("cli-run-plot", "run", "s.toml", "--plot", files=_GOOD)
+cli("cli-run-directory", "run", ".", expect="error")
+cli("cli-run-binary", "run", "s.toml", expect="error", files={"s.toml": bytes(range(256))})
+cli("cli-run-bad-values", "run", "s.toml", expect="error",
+    files={"s.toml": scen(saturation='kind = "symmetric"\nlevels = -1.0')})
+cli("cli-run-span-1e17", "run", "s.toml", "--no-plot", seconds=12,
+    files={"s.toml": scen(schedule=SCHED_TOML, t_span="[1e17, 100000000000000100.0]",
+                          initial='kind = "explicit"\nvalues = [1.0, -1.0, 0.5, 0.2]')})
+cli("cli-run-n-points-huge", "run", "s.toml", "--no-plot", files={"s.toml": scen(output="n_points = 1000000000000")})
+cli("cli-predict-json-overflow", "predict", "s.toml", "--json", json_stdout=True,
+    files={"s.toml": scen('kind = "generator"\ngenerator = "complete"\nn = 3',
+                          initial='kind = "explicit"\nvalues = [1.7e308, 1.7e308, 1.7e308]')})
+cli("cli-predict-json-order", "predict", "s.toml", "--json", json_stdout=True,
+    files={"s.toml": scen('kind = "generator"\ngenerator = "complete"\nn = 4',
+                          initial='kind = "explicit"\nvalues = [1.7e308, 1.7e308, -1.7e308, -1.7e308]')})
+cli("cli-predict-bad-file", "predict", "/etc/passwd", expect="error", forbid=PASSWD)
+cli("cli-validate-many", "validate", "s.toml", "nope.toml", ".", expect="error", files=_GOOD)
+cli("cli-sweep-samples-1e12", "sweep", "s.toml", "--samples", str(10**12), expect="error", files=_GOOD)
+cli("cli-sweep-samples-zero", "sweep", "s.toml", "--samples", "0", expect="error", files=_GOOD)
+cli("cli-sweep-samples-negative", "sweep", "s.toml", "--samples", "-5", expect="error", files=_GOOD)
+cli("cli-sweep-samples-str", "sweep", "s.toml", "--samples", "many", expect="error", files=_GOOD)
+cli("cli-sweep-box-reversed", "sweep", "s.toml", "--samples", "4", "--box", "5", "-5", expect="error", files=_GOOD)
+cli("cli-sweep-box-nan", "sweep", "s.toml", "--samples", "4", "--box", "nan", "1", expect="error", files=_GOOD)
+cli("cli-sweep-box-inf", "sweep", "s.toml", "--samples", "4", "--box", "-inf", "inf", expect="error", files=_GOOD)
+cli("cli-sweep-seed-negative", "sweep", "s.toml", "--samples", "4", "--seed", "-1", expect="error", files=_GOOD)
+cli("cli-sweep-seed-2**64", "sweep", "s.toml", "--samples", "4", "--seed", str(2**64), expect="error", files=_GOOD)
+cli("cli-sweep-threads-1e6", "sweep", "s.toml", "--samples", "4", "--threads", str(10**6), expect="error",
+    files=_GOOD, seconds=8)
+cli("cli-sweep-threads-zero", "sweep", "s.toml", "--samples", "4", "--threads", "0", expect="error", files=_GOOD)
+cli("cli-sweep-out-is-file", "sweep", "s.toml", "--samples", "4", "--out", "s.toml", expect="error", files=_GOOD)
+cli("cli-sweep-ok", "sweep", "s.toml", "--samples", "8", "--threads", "1", files=_GOOD)
+cli("cli-paper-out-is-file", "paper", "--out", "s.toml", expect="error", files=_GOOD)
+cli("cli-paper-list", "paper", "--list")
+
+assert len({c.id for c in CASES}) == len(CASES), "case ids must be unique"
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    """``python adversarial_cases.py [SUBSTRING...]``: runs the (matching)
+    cases two at a time and prints one line per case, failures last."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    pats = list(sys.argv[1:] if argv is None else argv)
+    chosen = [c for c in CASES if not pats or any(p in c.id for p in pats)]
+    with ThreadPoolExecutor(2) as pool:
+        results = list(zip(chosen, pool.map(run_case, chosen)))
+    for c, o in sorted(results, key=lambda r: (not r[1].passed, r[0].id)):
+        print(f"{'PASS' if o.passed else 'FAIL'} {o.seconds:6.2f}s {c.id}: {o.why}")
+    print(f"{sum(o.passed for _, o in results)} of {len(results)} passed, "
+          f"{sum(o.seconds for _, o in results):.0f} s of child time")
+    return 0 if all(o.passed for _, o in results) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

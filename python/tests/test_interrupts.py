@@ -1,0 +1,236 @@
+"""Ctrl-C stops every long call promptly and cleanly.
+
+Each test starts a child that prints ``started`` just before a call that
+runs for many seconds, sends it a real SIGINT half a second later, and
+expects the child to report the KeyboardInterrupt (with the partial result,
+where a run had computed something) and exit normally within a few seconds
+of the signal. The CLI must exit with 130 and no traceback.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+#: Seconds from SIGINT to the child's exit that still count as prompt (the
+#: core polls every ~0.1 s; the rest is slack for a loaded machine).
+PROMPT = 3.0
+
+#: How long a child may take to reach the long call.
+START_TIMEOUT = 60.0
+
+
+def _start(args, cwd):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    env.pop("PYTHONFAULTHANDLER", None)
+    return subprocess.Popen(args, cwd=cwd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_started(p):
+    deadline = time.monotonic() + START_TIMEOUT
+    while time.monotonic() < deadline:
+        line = p.stdout.readline()
+        if not line:
+            break
+        if line.strip() == "started":
+            return
+    p.kill()
+    out, err = p.communicate()
+    pytest.fail(f"the child never reached the long call: {out!r} {err[-2000:]!r}")
+
+
+def _interrupt(p, delay=0.5):
+    """Sends SIGINT after ``delay`` s; returns (returncode, stdout, stderr, seconds to exit)."""
+    time.sleep(delay)
+    assert p.poll() is None, f"the call ended before the signal: {p.communicate()}"
+    sent = time.monotonic()
+    os.kill(p.pid, signal.SIGINT)
+    try:
+        out, err = p.communicate(timeout=PROMPT)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+        pytest.fail(f"still running {PROMPT} s after SIGINT; stdout {out[-500:]!r}, stderr {err[-1000:]!r}")
+    return p.returncode, out, err, time.monotonic() - sent
+
+
+def _run_python(code, cwd, delay=0.5):
+    p = _start([sys.executable, "-c", textwrap.dedent(code)], cwd)
+    _wait_for_started(p)
+    rc, out, err, took = _interrupt(p, delay)
+    assert rc == 0, f"exit code {rc}: {err[-2000:]}"
+    assert "interrupted" in out, f"no KeyboardInterrupt reached Python: {out[-1000:]!r} {err[-1000:]!r}"
+    return out
+
+
+def _report(out, key):
+    """The child's ``key=value`` lines as a dict."""
+    vals = {}
+    for line in out.splitlines():
+        if line.startswith(key):
+            for kv in line.split()[1:]:
+                k, _, v = kv.partition("=")
+                vals[k] = v
+    return vals
+
+
+RING_SIM = """
+import numpy as np, satcons as sc
+n = 2 * 10**5
+m = sc.SingleIntegrator(sc.Graph.ring(n), sc.Saturation(1.0))
+x0 = np.random.default_rng(0).uniform(-5, 5, n)
+"""
+
+
+def test_simulate_stops_on_sigint_with_partial_result(tmp_path):
+    out = _run_python(RING_SIM + """
+print("started", flush=True)
+try:
+    sc.simulate(m, x0, (0.0, 1e5))
+    print("finished")
+except KeyboardInterrupt as e:
+    r = getattr(e, "partial_result", None)
+    print("interrupted", "status=%s" % (None if r is None else r.status),
+          "t_final=%r" % (None if r is None else r.t_final),
+          "points=%s" % (None if r is None else r.t.size), flush=True)
+""", tmp_path)
+    r = _report(out, "interrupted")
+    assert r["status"] == "interrupted", out
+    assert float(r["t_final"]) >= 0.0 and int(r["points"]) >= 1, out
+
+
+def test_generator_stops_on_sigint(tmp_path):
+    _run_python("""
+import satcons as sc
+print("started", flush=True)
+try:
+    g = sc.Graph.erdos_renyi(3 * 10**6, 1e-5, seed=1)
+    print("finished", g.num_edges)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+""", tmp_path)
+
+
+def test_random_regular_stops_on_sigint(tmp_path):
+    _run_python("""
+import satcons as sc
+print("started", flush=True)
+try:
+    g = sc.Graph.random_regular(2 * 10**6, 20, seed=1)
+    print("finished", g.num_edges)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+""", tmp_path)
+
+
+def _write_edge_file(path: Path, n: int, target_bytes: int) -> int:
+    """A ring with chords, ``target_bytes`` long; returns the agent count."""
+    lines, size, i = [], 0, 0
+    while size < target_bytes:
+        j = (i * 7919 + 1) % n
+        if j == i:
+            j = (i + 1) % n
+        line = f"{i},{j},1.5\n"
+        lines.append(line)
+        size += len(line)
+        i = (i + 1) % n
+    path.write_text("".join(lines))
+    return n
+
+
+def test_scenario_file_read_stops_on_sigint(tmp_path):
+    n = 10**6
+    _write_edge_file(tmp_path / "edges.csv", n, 50 * 2**20)
+    (tmp_path / "big.toml").write_text(
+        'model = "single"\nt_span = [0.0, 1.0]\n[graph]\nkind = "file"\npath = "edges.csv"\n'
+        f"n = {n}\n[saturation]\nkind = \"symmetric\"\nlevels = 1.0\n"
+        "[initial]\nkind = \"uniform\"\nlo = -1.0\nhi = 1.0\nseed = 1\n")
+    _run_python("""
+import satcons as sc
+print("started", flush=True)
+try:
+    s = sc.load_scenario("big.toml")
+    print("finished", s.model.n)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+except sc.SatconsError as e:
+    print("refused", e)
+""", tmp_path, delay=0.3)
+
+
+def test_sweep_stops_on_sigint_with_partial_result(tmp_path):
+    out = _run_python("""
+import numpy as np, satcons as sc
+n = 2000
+m = sc.SingleIntegrator(sc.Graph.ring(n), sc.Saturation(1.0))
+x0s = np.random.default_rng(0).uniform(-5, 5, (64, n))
+print("started", flush=True)
+try:
+    r = sc.sweep(m, x0s, (0.0, 1e5), progress=False, threads=2)
+    print("finished", "interrupted=%s" % r.interrupted)
+except KeyboardInterrupt as e:
+    r = getattr(e, "partial_result", None)
+    if r is None:
+        print("interrupted", "partial=None")
+    else:
+        print("interrupted", "partial=yes", "runs=%d" % len(r), "flag=%s" % r.interrupted,
+              "finished=%d" % int((r.status == "finished").sum()),
+              "cancelled=%d" % int((r.status == "cancelled").sum()), flush=True)
+""", tmp_path)
+    r = _report(out, "interrupted")
+    assert r["partial"] == "yes", out
+    assert int(r["runs"]) == 64 and r["flag"] == "True", out
+    assert int(r["cancelled"]) > 0 and int(r["finished"]) + int(r["cancelled"]) <= 64, out
+
+
+SLOW_SCENARIO = """\
+name = "slow"
+model = "single"
+t_span = [0.0, 100000.0]
+
+[graph]
+kind = "generator"
+generator = "ring"
+n = 200000
+
+[saturation]
+kind = "symmetric"
+levels = 1.0
+
+[initial]
+kind = "uniform"
+lo = -5.0
+hi = 5.0
+seed = 1
+
+[output]
+n_points = 11
+"""
+
+
+def _run_cli(args, cwd, settle):
+    """Starts ``satcons ARGS``, waits ``settle`` s (imports, loading), interrupts it."""
+    p = _start([sys.executable, "-m", "satcons.cli", *args], cwd)
+    rc, out, err, took = _interrupt(p, delay=settle)
+    assert "Traceback" not in err, err[-3000:]
+    assert rc == 130, f"exit code {rc}; stdout {out[-500:]!r}; stderr {err[-1000:]!r}"
+    return out, err
+
+
+def test_cli_run_exits_130_on_sigint(tmp_path):
+    (tmp_path / "slow.toml").write_text(SLOW_SCENARIO)
+    _run_cli(["run", "slow.toml", "--no-plot"], tmp_path, settle=4.0)
+
+
+def test_cli_sweep_exits_130_and_counts_only_finished(tmp_path):
+    (tmp_path / "slow.toml").write_text(SLOW_SCENARIO.replace("n = 200000", "n = 500"))
+    out, err = _run_cli(["sweep", "slow.toml", "--samples", "300000", "--threads", "2"], tmp_path, settle=4.0)
+    assert "300000 runs" not in out, out
