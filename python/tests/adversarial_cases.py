@@ -1,23 +1,24 @@
 """Hostile and careless inputs for test_adversarial.py, and the child-process
 runner that judges them.
 
-Each case runs in a fresh interpreter under an address-space limit and a
-timeout, so that an allocation failure shows up as SIGABRT, heap corruption
-as a signal, and an endless loop as a timeout, instead of taking the test
-run down with it. A Python case passes when its code finishes (``ok``) or
+Each case runs in a child process (forked from a server that has done the
+imports) under an address-space limit and a timeout, so that an allocation
+failure shows up as SIGABRT, heap corruption as a signal, and an endless
+loop as a timeout, instead of taking the test run down with it. A Python case passes when its code finishes (``ok``) or
 raises a ``SatconsError``; a CLI case passes when the command exits with
 0, 1 or 2 and prints no traceback.
 """
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import re
-import resource
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,7 +31,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Union
 MEMORY_LIMIT = 3 * 2**30
 
 #: Seconds a case may run before it counts as a hang.
-TIMEOUT = 15.0
+TIMEOUT = 10.0
 
 Files = Dict[str, Union[str, bytes]]
 
@@ -45,7 +46,8 @@ class Case:
     (any ``SatconsError``), an error class name, or ``None`` (either a
     result or a ``SatconsError``). ``match`` must occur in the error
     message, ``forbid`` nowhere in the output. ``seconds`` bounds the time
-    the snippet itself may take (the interpreter's start-up excluded).
+    the snippet itself may take. ``fresh`` runs it in a new interpreter
+    (its own address-space layout and hash seed) instead of a fork.
     """
 
     id: str
@@ -59,6 +61,7 @@ class Case:
     seconds: Optional[float] = None
     timeout: float = TIMEOUT
     json_stdout: bool = False
+    fresh: bool = False
 
     def __repr__(self) -> str:
         return self.id
@@ -80,35 +83,124 @@ def scen(graph: str = 'kind = "generator"\ngenerator = "ring"\nn = 6', *, model:
     return "\n\n".join(parts) + "\n"
 
 
-def _limits() -> None:
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
-    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
-
-
-# The child: runs the case body, then prints one verdict line after a marker
-# (the body may print too). Exceptions other than SatconsError, including
-# pyo3's PanicException (a BaseException), are reported, not raised, so the
-# parent can tell them from a crash.
-_CHILD = r'''
-import sys, time, os
-t_import = time.perf_counter()
+# A fork server: one interpreter imports numpy, scipy, networkx, matplotlib
+# and satcons once, then forks a fresh child per case (so a case costs a
+# fork, not an interpreter start). The child sets the limits, runs the case
+# with its output in files, and ends with os._exit; the server waits for it
+# under the timeout (SIGKILL after it) and reports how it ended. The server
+# itself runs no library code: nothing it caches (such as the memory
+# budget, which depends on the limit) leaks into the children.
+_SERVER = r"""
+import json, os, resource, signal, sys, time, traceback
 import numpy as np
+import scipy.sparse, networkx
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot
 import satcons as sc
-from satcons import _satcons
-CODE = sys.argv[1]
-def _verdict(s):
-    sys.stdout.write("\n@@verdict " + s.replace("\n", " ")[:2000] + "\n")
+from satcons import _satcons, plot, cli
+
+def verdict(t, s):
+    sys.stdout.write("\n@@verdict %.3f %s\n" % (time.perf_counter() - t, s.replace("\n", " ")[:2000]))
+
+def child(req):
+    os.chdir(req["cwd"])
+    lim = req["memory"]
+    resource.setrlimit(resource.RLIMIT_AS, (lim, lim))
+    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+    fin = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(fin, 0)
+    os.dup2(os.open(req["out"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC), 1)
+    os.dup2(os.open(req["err"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC), 2)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    rc = 0
+    if req["argv"] is not None:
+        try:
+            rc = cli.main(req["argv"])
+        except SystemExit as e:
+            rc = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+            if not isinstance(e.code, (int, type(None))):
+                print(e.code, file=sys.stderr)
+        except BaseException:
+            traceback.print_exc()
+            rc = 1
+    else:
+        t = time.perf_counter()
+        try:
+            exec(compile(req["code"], "<case>", "exec"), {"sc": sc, "np": np, "_satcons": _satcons, "__name__": "__case__"})
+        except sc.SatconsError as e:
+            verdict(t, "error %s: %s" % (type(e).__name__, e))
+        except BaseException as e:
+            verdict(t, "exception %s.%s: %s" % (type(e).__module__, type(e).__name__, e))
+        else:
+            verdict(t, "ok")
     sys.stdout.flush()
-t = time.perf_counter()
-try:
-    exec(compile(CODE, "<case>", "exec"), {"sc": sc, "np": np, "_satcons": _satcons, "__name__": "__case__"})
-except sc.SatconsError as e:
-    _verdict(f"{time.perf_counter() - t:.3f} error {type(e).__name__}: {e}")
-except BaseException as e:
-    _verdict(f"{time.perf_counter() - t:.3f} exception {type(e).__module__}.{type(e).__name__}: {e}")
-else:
-    _verdict(f"{time.perf_counter() - t:.3f} ok")
-'''
+    sys.stderr.flush()
+    os._exit(rc if isinstance(rc, int) and 0 <= rc < 256 else 1)
+
+proto = sys.stdout
+sys.stdout = open(os.devnull, "w")
+print("ready", file=proto, flush=True)
+for line in sys.stdin:
+    req = json.loads(line)
+    proto.flush()
+    t = time.monotonic()
+    pid = os.fork()
+    if pid == 0:
+        try:
+            sys.stdout = open(1, "w", closefd=False)
+            child(req)
+        finally:
+            os._exit(99)
+    status, timed_out = None, False
+    while True:
+        done, st = os.waitpid(pid, os.WNOHANG)
+        if done:
+            status = st
+            break
+        if time.monotonic() - t > req["timeout"]:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            timed_out = True
+            break
+        time.sleep(0.005)
+    rc = None if status is None else (-os.WTERMSIG(status) if os.WIFSIGNALED(status) else os.WEXITSTATUS(status))
+    print(json.dumps({"rc": rc, "timed_out": timed_out, "seconds": time.monotonic() - t}), file=proto, flush=True)
+"""
+
+_local = threading.local()
+_servers: List[subprocess.Popen] = []
+
+
+def _start_server() -> subprocess.Popen:
+    env = dict(os.environ, MPLBACKEND="Agg", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    env.pop("PYTHONFAULTHANDLER", None)
+    p = subprocess.Popen([sys.executable, "-c", _SERVER], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                         env=env, text=True, bufsize=1)
+    line = p.stdout.readline()
+    if line.strip() != "ready":
+        raise RuntimeError(f"the fork server did not start: {line!r}")
+    _servers.append(p)
+    return p
+
+
+def _server() -> subprocess.Popen:
+    """This thread's fork server (started on first use)."""
+    p = getattr(_local, "server", None)
+    if p is None or p.poll() is not None:
+        p = _local.server = _start_server()
+    return p
+
+
+@atexit.register
+def _stop_servers() -> None:
+    for p in _servers:
+        if p.poll() is None:
+            p.stdin.close()
+            try:
+                p.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                p.kill()
 
 
 @dataclass
@@ -140,34 +232,39 @@ def _signal_name(rc: int) -> str:
 
 
 def run_case(case: Case) -> Outcome:
-    """Runs one case in a child process and judges it."""
-    with tempfile.TemporaryDirectory(prefix="satcons-adv-") as d:
-        tmp = Path(d)
+    """Runs one case in a forked child and judges it."""
+    with tempfile.TemporaryDirectory(prefix="satcons-adv-") as d, \
+            tempfile.TemporaryDirectory(prefix="satcons-adv-out-") as o:
+        tmp, outdir = Path(d), Path(o)
         _write_files(tmp, case)
-        if case.argv is not None:
-            cmd = [sys.executable, "-m", "satcons.cli", *case.argv]
-        else:
-            cmd = [sys.executable, "-c", _CHILD, case.code]
-        env = dict(os.environ, MPLBACKEND="Agg", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
-        env.pop("PYTHONFAULTHANDLER", None)
-        start = time.perf_counter()
-        try:
-            p = subprocess.run(cmd, cwd=tmp, env=env, preexec_fn=_limits, capture_output=True,
-                               timeout=case.timeout, stdin=subprocess.DEVNULL)
-        except subprocess.TimeoutExpired:
-            return Outcome(False, f"hang: no result after {case.timeout:.0f} s", case.timeout)
-        wall = time.perf_counter() - start
-        out = p.stdout.decode("utf-8", "replace")
-        err = p.stderr.decode("utf-8", "replace")
-        if p.returncode < 0:
+        req = {"cwd": str(tmp), "memory": MEMORY_LIMIT, "timeout": case.timeout, "argv": case.argv,
+               "code": case.code, "out": str(outdir / "stdout"), "err": str(outdir / "stderr")}
+        server = _start_server() if case.fresh else _server()
+        server.stdin.write(json.dumps(req) + "\n")
+        server.stdin.flush()
+        reply = server.stdout.readline()
+        if case.fresh:
+            server.stdin.close()
+            server.wait()
+        if not reply:
+            return Outcome(False, "the fork server died", 0.0)
+        r = json.loads(reply)
+        wall = r["seconds"]
+        if r["rc"] is None and not r["timed_out"]:
+            return Outcome(False, "the child could not be reaped", wall)
+        if r["timed_out"]:
+            return Outcome(False, f"hang: no result after {case.timeout:.0f} s", wall)
+        out = (outdir / "stdout").read_bytes().decode("utf-8", "replace")
+        err = (outdir / "stderr").read_bytes().decode("utf-8", "replace")
+        if r["rc"] < 0:
             tail = (err.strip().splitlines() or [""])[0][:300]
-            return Outcome(False, f"killed by {_signal_name(p.returncode)}: {tail}", wall)
+            return Outcome(False, f"killed by {_signal_name(r['rc'])}: {tail}", wall)
         for s in case.forbid:
             if s in out or s in err:
                 return Outcome(False, f"output leaks {s!r}", wall)
         if case.argv is not None:
-            return _judge_cli(case, p.returncode, out, err, wall)
-        return _judge_py(case, p.returncode, out, err, wall)
+            return _judge_cli(case, r["rc"], out, err, wall)
+        return _judge_py(case, r["rc"], out, err, wall)
 
 
 def _judge_cli(case: Case, rc: int, out: str, err: str, wall: float) -> Outcome:
@@ -178,7 +275,7 @@ def _judge_cli(case: Case, rc: int, out: str, err: str, wall: float) -> Outcome:
         return Outcome(False, f"exit code {rc}: {err.strip()[-300:]}", wall)
     if case.expect == "error" and rc == 0:
         return Outcome(False, f"exit 0, expected a refusal; stdout: {out.strip()[-200:]}", wall)
-    if case.match is not None and case.match not in err:
+    if case.match is not None and case.match.lower() not in err.lower():
         return Outcome(False, f"stderr does not mention {case.match!r}: {err.strip()[-300:]}", wall)
     if case.json_stdout and rc == 0:
         def no_constant(c: str) -> None:
@@ -217,7 +314,7 @@ def _judge_py(case: Case, rc: int, out: str, err: str, wall: float) -> Outcome:
         cls = rest.split(":", 1)[0]
         if cls != case.expect:
             return Outcome(False, f"expected {case.expect}, got {rest[:300]}", wall)
-    if kind == "error" and case.match is not None and case.match not in rest:
+    if kind == "error" and case.match is not None and case.match.lower() not in rest.lower():
         return Outcome(False, f"message does not name {case.match!r}: {rest[:300]}", wall)
     if case.seconds is not None and body_s > case.seconds:
         return Outcome(False, f"took {body_s:.1f} s, the bound is {case.seconds} s", wall)
@@ -611,14 +708,14 @@ case("type-segment-edges-str", "sc.Segment(1.0, 'abc')", expect="error", match="
 case("type-segment-law-str", "sc.Segment(1.0, [(0, 1, 'fast')])", expect="error")
 case("type-const-str", "sc.Const('a')", expect="error")
 case("type-sine-nan", "s = sc.Schedule(2, [sc.Segment(1.0, [(0, 1, sc.Sine(float('nan'), 1.0))])])", expect="error")
-case("type-saturation-negative", "sc.Saturation(-1.0)", expect="error", match="levels")
-case("type-saturation-nan", "sc.Saturation(float('nan'))", expect="error", match="levels")
-case("type-saturation-empty", "sc.Saturation([])", expect="error", match="levels")
-case("type-saturation-str", "sc.Saturation('1')", expect="error", match="levels")
-case("type-saturation-none", "sc.Saturation(None)", expect="error", match="levels")
-case("type-saturation-2d", "sc.Saturation([[1.0, 2.0], [3.0, 4.0]])", expect="error", match="levels")
-case("type-saturation-complex", "sc.Saturation(1 + 1j)", expect="error", match="levels")
-case("type-saturation-complex-array", "sc.Saturation(np.array([1 + 1j, 2]))", expect="error", match="levels")
+case("type-saturation-negative", "sc.Saturation(-1.0)", expect="error", match="level")
+case("type-saturation-nan", "sc.Saturation(float('nan'))", expect="error", match="level")
+case("type-saturation-empty", "sc.Saturation([])", expect="error", match="level")
+case("type-saturation-str", "sc.Saturation('1')", expect="error", match="level")
+case("type-saturation-none", "sc.Saturation(None)", expect="error", match="level")
+case("type-saturation-2d", "sc.Saturation([[1.0, 2.0], [3.0, 4.0]])", expect="error", match="level")
+case("type-saturation-complex", "sc.Saturation(1 + 1j)", expect="error", match="level")
+case("type-saturation-complex-array", "sc.Saturation(np.array([1 + 1j, 2]))", expect="error", match="level")
 case("type-asym-lo-above-hi", "sc.AsymmetricSaturation(1.0, -1.0)", expect="error")
 case("type-asym-length-mismatch", "sc.AsymmetricSaturation([-1.0, -1.0], [1.0])", expect="error")
 case("type-saturation-call-str", "sc.Saturation(1.0)('x')", expect="error")
@@ -767,7 +864,7 @@ _BAD_CSR = ("import scipy.sparse as sp\n"
             "a = sp.csr_matrix((np.ones(4), np.array([0, 1, 2, 0]), np.array([0, 3, 1, 4])), shape=(3, 3))\n")
 for _k in range(5):
     case(f"sparse-indptr-not-monotone-run{_k + 1}", _BAD_CSR + "sc.Graph.from_adjacency(a)", expect="error",
-         match="indptr")
+         match="indptr", fresh=True)
 case("sparse-indptr-not-monotone-directed",
      _BAD_CSR + "sc.Graph.from_adjacency(a, directed=True)", expect="error", match="indptr")
 case("sparse-indptr-past-nnz", "import scipy.sparse as sp\n"

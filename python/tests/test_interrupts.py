@@ -131,19 +131,18 @@ except KeyboardInterrupt:
 """, tmp_path)
 
 
-def _write_edge_file(path: Path, n: int, target_bytes: int) -> int:
-    """A ring with chords, ``target_bytes`` long; returns the agent count."""
-    lines, size, i = [], 0, 0
-    while size < target_bytes:
-        j = (i * 7919 + 1) % n
-        if j == i:
-            j = (i + 1) % n
-        line = f"{i},{j},1.5\n"
-        lines.append(line)
-        size += len(line)
-        i = (i + 1) % n
-    path.write_text("".join(lines))
-    return n
+def _write_edge_file(path: Path, n: int, target_bytes: int) -> None:
+    """Distinct undirected edges ``i, i + 1 + w`` (w = 0, 1, ...) until the file is ``target_bytes`` long."""
+    import numpy as np
+
+    i = np.arange(n)
+    size, w = 0, 0
+    with open(path, "w") as f:
+        while size < target_bytes:
+            block = "".join(map("{},{},1.5\n".format, i.tolist(), ((i + 1 + w) % n).tolist()))
+            f.write(block)
+            size += len(block)
+            w += 1
 
 
 def test_scenario_file_read_stops_on_sigint(tmp_path):
@@ -199,7 +198,7 @@ t_span = [0.0, 100000.0]
 [graph]
 kind = "generator"
 generator = "ring"
-n = 200000
+n = 5000
 
 [saturation]
 kind = "symmetric"
@@ -216,10 +215,14 @@ n_points = 11
 """
 
 
-def _run_cli(args, cwd, settle):
-    """Starts ``satcons ARGS``, waits ``settle`` s (imports, loading), interrupts it."""
-    p = _start([sys.executable, "-m", "satcons.cli", *args], cwd)
-    rc, out, err, took = _interrupt(p, delay=settle)
+def _run_cli(args, cwd):
+    """Runs ``satcons ARGS`` (``satcons.cli.main``, as the entry point does) and
+    interrupts it once the imports are done and the command has started."""
+    code = ("import sys, satcons.cli\nprint('started', flush=True)\n"
+            f"sys.exit(satcons.cli.main({list(args)!r}))\n")
+    p = _start([sys.executable, "-c", code], cwd)
+    _wait_for_started(p)
+    rc, out, err, took = _interrupt(p, delay=1.0)
     assert "Traceback" not in err, err[-3000:]
     assert rc == 130, f"exit code {rc}; stdout {out[-500:]!r}; stderr {err[-1000:]!r}"
     return out, err
@@ -227,10 +230,10 @@ def _run_cli(args, cwd, settle):
 
 def test_cli_run_exits_130_on_sigint(tmp_path):
     (tmp_path / "slow.toml").write_text(SLOW_SCENARIO)
-    _run_cli(["run", "slow.toml", "--no-plot"], tmp_path, settle=4.0)
+    _run_cli(["run", "slow.toml", "--no-plot"], tmp_path)
 
 
 def test_cli_sweep_exits_130_and_counts_only_finished(tmp_path):
-    (tmp_path / "slow.toml").write_text(SLOW_SCENARIO.replace("n = 200000", "n = 500"))
-    out, err = _run_cli(["sweep", "slow.toml", "--samples", "300000", "--threads", "2"], tmp_path, settle=4.0)
+    (tmp_path / "slow.toml").write_text(SLOW_SCENARIO.replace("n = 5000", "n = 50"))
+    out, err = _run_cli(["sweep", "slow.toml", "--samples", "300000", "--threads", "2"], tmp_path)
     assert "300000 runs" not in out, out
