@@ -173,7 +173,7 @@ _servers: List[subprocess.Popen] = []
 
 
 def _start_server() -> subprocess.Popen:
-    env = dict(os.environ, MPLBACKEND="Agg", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    env = dict(os.environ, MPLBACKEND="Agg", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", RUST_BACKTRACE="0")
     env.pop("PYTHONFAULTHANDLER", None)
     p = subprocess.Popen([sys.executable, "-c", _SERVER], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                          env=env, text=True, bufsize=1)
@@ -385,7 +385,7 @@ case("mem-domain-of-attraction-1e12-samples",
 case("mem-budget-tiny-simulate",
      RING + "sc.set_memory_budget(1000)\nsc.simulate(m, x0, (0, 5))")
 case("mem-simulate-memory-budget-arg-1",
-     RING + "r = sc.simulate(m, x0, (0, 50), memory_budget=1)\nassert r.status != 'finished' or True")
+     RING + "sc.simulate(m, x0, (0, 50), memory_budget=1)")
 
 # 2. No panics: indices, counts and arithmetic on input are checked.
 case("panic-saturation-bounds-5-of-3", "sc.Saturation([1.0, 2.0, 3.0]).bounds(5)", expect="error", match="agent")

@@ -28,7 +28,7 @@ START_TIMEOUT = 60.0
 
 
 def _start(args, cwd):
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    env = dict(os.environ, PYTHONUNBUFFERED="1", RUST_BACKTRACE="0")
     env.pop("PYTHONFAULTHANDLER", None)
     return subprocess.Popen(args, cwd=cwd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
