@@ -173,8 +173,10 @@ def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[str
     A directed edge ``(i, j)`` (agent ``i`` listens to ``j``) is an arrow from
     ``i`` to ``j``, as in the paper's Fig. 9. Weights are written on edges when
     there are few."""
-    ax = _axes(ax, figsize=(5.0, 5.0))
     n = g.n
+    if labels is not None and len(labels) != n:
+        raise _satcons.SatconsError(f"labels has {len(labels)} entries, the graph has {n} agents")
+    ax = _axes(ax, figsize=(5.0, 5.0))
     xy = _layout(n, pos)
     edges = g.edges()
     if edge_labels is None:

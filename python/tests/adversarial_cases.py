@@ -892,8 +892,10 @@ case("sparse-non-square", "import scipy.sparse as sp\nsc.Graph.from_adjacency(sp
 case("sparse-coo-duplicates", "import scipy.sparse as sp\n"
      "a = sp.coo_matrix((np.ones(3), (np.array([0, 0, 1]), np.array([1, 1, 0]))), shape=(2, 2))\n"
      "sc.Graph.from_adjacency(a)")
+# An empty COO matrix of a huge shape costs nothing to build (a CSR one
+# would allocate its indptr in the caller's own code).
 case("sparse-shape-huge", "import scipy.sparse as sp\n"
-     "sc.Graph.from_adjacency(sp.csr_matrix((10**12, 10**12)))", expect="error")
+     "sc.Graph.from_adjacency(sp.coo_matrix((10**12, 10**12)))", expect="error")
 
 # 9. Plot helpers take every result a run can return.
 _PLOT = "import matplotlib\nmatplotlib.use('Agg')\nfrom satcons import plot\n"

@@ -16,8 +16,22 @@ use pyo3::prelude::*;
 
 /// Rebuilds a pickled object from its kind and JSON.
 #[pyfunction]
-fn _unpickle(py: Python<'_>, kind: &str, json: &str) -> PyResult<Py<PyAny>> {
-    Ok(match kind {
+fn _unpickle(
+    py: Python<'_>,
+    kind: &Bound<'_, PyAny>,
+    json: &Bound<'_, PyAny>,
+) -> PyResult<Py<PyAny>> {
+    let text = |name: &str, v: &Bound<'_, PyAny>| -> PyResult<String> {
+        v.extract::<String>().map_err(|_| {
+            error::satcons_err(format!(
+                "{name} must be a str, got {}",
+                convert::type_name(v)
+            ))
+        })
+    };
+    let (kind, json) = (text("kind", kind)?, text("json", json)?);
+    let json = json.as_str();
+    Ok(match kind.as_str() {
         "Graph" => Py::new(py, graph::PyGraph::from_json(json)?)?.into_any(),
         "Schedule" => Py::new(py, schedule::PySchedule::from_json(json)?)?.into_any(),
         "Segment" => Py::new(py, schedule::PySegment::from_json(json)?)?.into_any(),

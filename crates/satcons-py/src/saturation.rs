@@ -159,7 +159,11 @@ fn map_values<'py>(
         agent_of(sat, a)?;
     }
     let np = py.import("numpy")?;
-    if obj_is_complex(&np, x)? || x.is_instance_of::<PyString>() || x.is_instance_of::<PyBool>() {
+    if x.is_none()
+        || obj_is_complex(&np, x)?
+        || x.is_instance_of::<PyString>()
+        || x.is_instance_of::<PyBool>()
+    {
         return Err(satcons_err(format!(
             "x must be a real number or a 1-D array of real numbers, got {} ({})",
             type_name(x),
