@@ -761,15 +761,7 @@ fn build_graph(
                 "path" => Graph::path(n),
                 "ring" => Graph::ring(n, k.unwrap_or(1)),
                 "star" => Graph::star(n),
-                "erdos_renyi" => {
-                    if n > 50_000 {
-                        return Err(GraphProblem::msg(
-                            "n",
-                            format!("erdos_renyi draws all n^2/2 pairs; n = {n} is too large"),
-                        ));
-                    }
-                    Graph::erdos_renyi(n, need(p, "p")?, seed)
-                }
+                "erdos_renyi" => Graph::erdos_renyi(n, need(p, "p")?, seed),
                 "random_regular" => Graph::random_regular(n, needu(d, "d")?, seed),
                 "watts_strogatz" => {
                     Graph::watts_strogatz(n, needu(k, "k")?, need(beta, "beta")?, seed)
@@ -1127,6 +1119,9 @@ impl Scenario {
         if let Err(e) = options.validate(model.dim(), t_span.0, t_span.1) {
             probs.add(span_of("solver"), "solver", e);
         }
+        if let Err(e) = crate::ode::check_breakpoint_gap(&model, t_span.0, t_span.1) {
+            probs.add(span_of("t_span"), "t_span", e);
+        }
         if !probs.list.is_empty() {
             return Err(probs.into_error());
         }
@@ -1208,6 +1203,17 @@ n_points = 0
         let s = Scenario::parse(src, None).unwrap();
         assert_eq!(s.model.breakpoints(0.0, 3.0).unwrap(), vec![1.0, 2.0]);
         assert!(s.options.t_eval.is_none());
+        // The same schedule at t = 1e17: segments of 1 are below the time
+        // resolution there, so the file is refused instead of running forever.
+        let far = src.replace(
+            "t_span = [0.0, 20.0]",
+            "t_span = [1e17, 1.000000000000001e17]",
+        );
+        let e = Scenario::parse(&far, None).unwrap_err().to_string();
+        assert!(
+            e.contains("key 't_span'") && e.contains("time resolution"),
+            "{e}"
+        );
         let src = r#"
 model = "double"
 t_span = [0.0, 5.0]

@@ -237,7 +237,7 @@ pub fn _predict<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model_arg(model)?;
     let x0 = state_arg("x0", m, x0)?;
-    let p = predict(m, &x0).map_err(PyCoreError::from)?;
+    let p = interruptible(py, || predict(m, &x0)).map_err(PyCoreError::from)?;
     let out = PyDict::new(py);
     out.set_item("theorem", p.theorem.map(|t| t.label()))?;
     out.set_item("consensus", p.consensus)?;

@@ -50,11 +50,6 @@ const ALLOWED: &[(&str, &str, &str)] = &[
         "a fuzz harness's property: panicking is how it reports a bug to the fuzzer; the library never calls it",
     ),
     (
-        "graph.rs",
-        ".expect(\"triplets are sorted, in range and unique\");",
-        "only from_edges calls from_sorted_triplets, after refusing endpoints out of range, self-loops and duplicates; the sort makes rows sorted",
-    ),
-    (
         "kernel.rs",
         "assert!(y.len().is_power_of_two() && y.len() >= self.degrees.len());",
         "rows is private and only called from filled, whose y is its buffer of n.next_power_of_two() entries; the assert lets the compiler drop the bounds checks",
