@@ -214,6 +214,36 @@ impl OdeSystem for SingleIntegrator {
         self.n()
     }
 
+    /// Fixed graphs: `||x'||_inf`. Schedules: for each agent, the sum over
+    /// every edge of every segment of its largest weight times the output
+    /// gap across it, so no segment to come can move any agent faster.
+    fn motion_bound(&self, _t: f64, x: &[f64], dx: &[f64]) -> f64 {
+        let Topology::Switching(s) = &self.topology else {
+            return dx.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        };
+        let mut rate = vec![0.0; x.len()];
+        for seg in s.segments() {
+            for &(i, j, law) in &seg.edges {
+                let push =
+                    law.bounds().1 * (self.sat.value(j, x[j]) - self.sat.value(i, x[i])).abs();
+                rate[i] += push;
+                rate[j] += push;
+            }
+        }
+        rate.into_iter().fold(0.0, f64::max)
+    }
+
+    /// `2 max_i d_i`: every saturation is 1-Lipschitz, and agent `i`'s
+    /// right-hand side moves by at most `d_i` times its own change plus the
+    /// weighted changes of its neighbours.
+    fn lipschitz_bound(&self) -> Option<f64> {
+        let degrees = match &self.topology {
+            Topology::Fixed(g) => g.degrees(),
+            Topology::Switching(s) => s.max_degree(),
+        };
+        Some(2.0 * degrees.iter().copied().fold(0.0, f64::max))
+    }
+
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         match (&self.topology, &self.kernel) {
             (Topology::Fixed(_), Some(k)) => {
@@ -364,6 +394,13 @@ impl DoubleIntegrator {
 impl OdeSystem for DoubleIntegrator {
     fn dim(&self) -> usize {
         2 * self.n()
+    }
+
+    /// `max(1, 4 max_i d_i)`: `x' = v`, and `v_i'` moves by at most `2 d_i`
+    /// times the change of the positions plus as much for the outputs.
+    fn lipschitz_bound(&self) -> Option<f64> {
+        let d = self.graph().degrees().iter().copied().fold(0.0, f64::max);
+        Some(f64::max(1.0, 4.0 * d))
     }
 
     fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
@@ -541,6 +578,12 @@ impl OdeSystem for Model {
     }
     fn order_range(&self) -> Option<Range<usize>> {
         self.system().order_range()
+    }
+    fn motion_bound(&self, t: f64, x: &[f64], dx: &[f64]) -> f64 {
+        self.system().motion_bound(t, x, dx)
+    }
+    fn lipschitz_bound(&self) -> Option<f64> {
+        self.system().lipschitz_bound()
     }
 }
 

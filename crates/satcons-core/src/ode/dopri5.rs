@@ -206,6 +206,38 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     mid: Vec<f64>,
     budget: usize,
     poll: Poll,
+    /// The steady-state test, when asked for.
+    steady: Option<Steady>,
+    /// Whether the stiffness warning has been given.
+    stiff_warned: bool,
+}
+
+/// Consecutive accepted steps over which the steady-state test must hold, so
+/// that a passing zero of the motion does not end a run.
+pub const STEADY_HOLD: usize = 10;
+
+/// The steady-state test: the tolerance in force (raised to the noise floor
+/// where needed) and how many accepted steps in a row it has held.
+struct Steady {
+    tol: f64,
+    held: usize,
+}
+
+/// The smallest steady-state tolerance the run's accuracy can resolve:
+/// `L (atol + rtol max|x0|)`, with `L` the system's Lipschitz bound. A state
+/// that carries errors of `atol + rtol |x|` (near the stability limit an
+/// explicit method's stiff modes oscillate at about that size) has a
+/// right-hand side that wobbles by up to `L` times as much.
+fn steady_floor<S: OdeSystem + ?Sized>(sys: &S, x0: &[f64], opts: &Options) -> Option<f64> {
+    let lip = sys.lipschitz_bound()?;
+    let max_of = |v: &Option<Vec<f64>>, scalar: f64| {
+        v.as_ref()
+            .map_or(scalar, |v| v.iter().copied().fold(0.0, f64::max))
+    };
+    let scale = x0.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+    let floor =
+        lip * (max_of(&opts.atol_vec, opts.atol) + max_of(&opts.rtol_vec, opts.rtol) * scale);
+    (floor.is_finite() && floor > 0.0).then_some(floor)
 }
 
 impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
@@ -242,6 +274,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             },
             budget: opts.budget(),
             poll: Poll::new(),
+            steady: None,
+            stiff_warned: false,
         })
     }
 
@@ -509,10 +543,18 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         if let Some(index) = self.w.k[0].iter().position(|v| !v.is_finite()) {
             return StopReason::NonFinite { t: t0, index };
         }
-        if let Some(tol) = opts.steady_tol {
-            if inf_norm(&self.w.k[0]) <= tol {
-                return StopReason::SteadyState { t: t0 };
+        if let Some(asked) = opts.steady_tol {
+            let floor = steady_floor(self.sys, &self.y, opts).unwrap_or(0.0);
+            if asked < floor {
+                self.warnings.push(format!(
+                    "steady_tol = {asked:e} is below what rtol and atol can resolve here (about {floor:.2e}: the system's Lipschitz bound times atol + rtol max|x0|); raised to {floor:.2e}"
+                ));
             }
+            self.steady = Some(Steady {
+                tol: asked.max(floor),
+                held: 0,
+            });
+            self.observe_steady(t0);
         }
         let h_max = opts.max_step.unwrap_or(self.t1 - t0).min(self.t1 - t0);
         let mut h = match opts.first_step {
@@ -621,9 +663,10 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                     iasti += 1;
                     if iasti == 15 {
                         self.stats.nstiff += 1;
-                        if self.stats.nstiff == 1 {
+                        if !self.stiff_warned && self.still_moving() {
+                            self.stiff_warned = true;
                             self.warnings.push(format!(
-                                "the problem seems to become stiff at t = {} (h*lambda > 3.25 for 15 steps); an implicit method may be cheaper",
+                                "the problem is stiff from t = {}: steps are held at the stability limit of this explicit method (h*lambda > 3.25 for 15 steps) while the state still moves; the run costs about 3.3/lambda_max per step whatever the tolerance; a shorter span, or steady_tol to stop once it settles, ends it sooner",
                                 self.t
                             ));
                         }
@@ -682,10 +725,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             if hits_stop && !is_break {
                 return StopReason::Finished;
             }
-            if let Some(tol) = opts.steady_tol {
-                if inf_norm(&self.w.k[0]) <= tol {
-                    return StopReason::SteadyState { t: self.t };
-                }
+            if self.observe_steady(self.t) {
+                return StopReason::SteadyState { t: self.t };
             }
             h_new = h_new.min(h_max);
             if reject {
@@ -694,6 +735,32 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             reject = false;
             h = h_new;
         }
+    }
+
+    /// Updates the steady-state test with the state at `t` (whose
+    /// right-hand side is in `k[0]`); `true` once it has held for
+    /// [`STEADY_HOLD`] accepted steps in a row.
+    fn observe_steady(&mut self, t: f64) -> bool {
+        let Some(steady) = self.steady.as_mut() else {
+            return false;
+        };
+        if self.sys.motion_bound(t, &self.y, &self.w.k[0]) <= steady.tol {
+            steady.held += 1;
+        } else {
+            steady.held = 0;
+        }
+        steady.held > STEADY_HOLD
+    }
+
+    /// Whether the accepted step still moved the state by more
+    /// than the error tolerance: a stiffness warning on a solution that has
+    /// settled would only be noise.
+    fn still_moving(&self) -> bool {
+        let w = &self.w;
+        (0..self.n).any(|i| {
+            let moved = (w.y1[i] - self.y[i]).abs();
+            moved > w.tol.scale(i, self.y[i].abs().max(w.y1[i].abs()))
+        })
     }
 
     /// Makes room, without aborting, for what [`Self::record_step`] stores
@@ -866,10 +933,6 @@ fn rss(n: usize, v: impl Fn(usize) -> f64) -> f64 {
         sum += r * r;
     }
     big * sum.sqrt()
-}
-
-fn inf_norm(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m: f64, x| m.max(x.abs()))
 }
 
 #[cfg(test)]

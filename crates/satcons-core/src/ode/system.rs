@@ -66,6 +66,25 @@ pub trait OdeSystem: Sync {
         None
     }
 
+    /// How fast the state can move from `x` at time `t` on, given `dx = f(t, x)`:
+    /// the steady-state test stops only when this is at most its tolerance.
+    /// The default, `||dx||_inf`, is right for a system that does not change
+    /// with time. A time-varying one must bound what any later right-hand
+    /// side would do at `x` (for a switching graph: every edge that can become
+    /// active, at its largest weight), since `f(t, x) = 0` at one instant says
+    /// nothing about the next segment.
+    fn motion_bound(&self, _t: f64, _x: &[f64], dx: &[f64]) -> f64 {
+        dx.iter().fold(0.0, |m: f64, v| m.max(v.abs()))
+    }
+
+    /// A bound on the Lipschitz constant of `f` in `x` (max norm), if known.
+    /// Errors of size `atol + rtol |x|` in the state move `f` by up to this
+    /// times as much, so a steady-state tolerance below that cannot be told
+    /// apart from noise.
+    fn lipschitz_bound(&self) -> Option<f64> {
+        None
+    }
+
     /// Kinks of `f` in the state: `(component, value)` pairs such that `f` is
     /// not smooth where `x[component] = value` (for a saturation, `x_i = ±s_i`).
     fn kinks(&self) -> Vec<(usize, f64)> {

@@ -575,3 +575,120 @@ fn an_empty_dense_output_answers_without_panicking() {
         satcons_core::ode::DenseOutput::from_parts(usize::MAX, vec![0.0, 1.0], vec![]).is_err()
     );
 }
+
+/// The paper's Fig. 5(a) scenario, as shipped.
+fn fig5a() -> satcons_core::scenario::Scenario {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/scenarios/fig5a.toml"
+    );
+    satcons_core::scenario::Scenario::load(std::path::Path::new(path)).unwrap()
+}
+
+#[test]
+fn steady_state_on_a_schedule_waits_for_every_edge_that_can_become_active() {
+    // At t = 2.71 the active edge joins agents 0 and 1, which agree, so
+    // x' = 0 there although agents 2 and 3 are far away; the test must
+    // look at the edges of the segments to come.
+    let s = fig5a();
+    let opts = Options {
+        steady_tol: Some(1e-6),
+        ..s.options.clone()
+    };
+    let sol = solve(&s.model, s.t_span, &s.x0, &opts).unwrap();
+    assert!(sol.success(), "{:?}", sol.status);
+    if let StopReason::SteadyState { t } = sol.status {
+        assert!(t > 10.0, "stopped at t = {t}");
+    }
+    for x in &sol.x_final {
+        assert!(
+            (x + 0.75).abs() < 1e-3,
+            "{:?} at {:?}",
+            sol.x_final,
+            sol.status
+        );
+    }
+}
+
+#[test]
+fn a_passing_zero_of_the_motion_does_not_stop_a_run() {
+    // x' = (t - 1)^2 vanishes at t = 1 only: with small steps the test sees
+    // |x'| <= 1e-3 on |t - 1| < 0.032, a few steps, not STEADY_HOLD of them.
+    struct Passing;
+    impl OdeSystem for Passing {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, t: f64, _x: &[f64], dx: &mut [f64]) {
+            dx[0] = (t - 1.0).powi(2);
+        }
+    }
+    let opts = Options {
+        steady_tol: Some(1e-3),
+        max_step: Some(0.01),
+        ..Options::default()
+    };
+    let sol = solve(&Passing, (0.0, 3.0), &[0.0], &opts).unwrap();
+    assert_eq!(sol.status, StopReason::Finished);
+}
+
+#[test]
+fn a_steady_tolerance_below_the_noise_floor_is_raised_with_a_warning() {
+    // rtol 1e-6 on a complete graph of 20 agents: the right-hand side cannot
+    // be resolved below about 2 * 19 * 1e-6 * 3; 1e-8 would run to max_steps.
+    let g = Graph::complete(20).unwrap();
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let x0: Vec<f64> = (0..20).map(|i| 0.3 * (i as f64 - 9.5)).collect();
+    let opts = Options {
+        steady_tol: Some(1e-8),
+        max_steps: 20_000,
+        ..Options::default()
+    };
+    let sol = solve(&m, (0.0, 1e6), &x0, &opts).unwrap();
+    assert!(
+        matches!(sol.status, StopReason::SteadyState { .. }),
+        "{:?}",
+        sol.status
+    );
+    assert!(
+        sol.warnings
+            .iter()
+            .any(|w| w.contains("steady_tol = 1e-8") && w.contains("raised")),
+        "{:?}",
+        sol.warnings
+    );
+    // A reachable tolerance gets no warning.
+    let opts = Options {
+        steady_tol: Some(1e-3),
+        ..opts
+    };
+    assert!(solve(&m, (0.0, 1e6), &x0, &opts)
+        .unwrap()
+        .warnings
+        .is_empty());
+}
+
+#[test]
+fn no_stiffness_warning_once_the_solution_has_settled() {
+    // A complete graph converges by t ~ 1; afterwards the step grows to the
+    // stability limit 3.3 / 50 and Hairer's test fires, but nothing moves.
+    let g = Graph::complete(50).unwrap();
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let x0: Vec<f64> = (0..50).map(|i| 0.02 * (i as f64 - 24.5)).collect();
+    let sol = solve(&m, (0.0, 2000.0), &x0, &Options::default()).unwrap();
+    assert!(sol.stats.nstiff > 0, "the test should fire here");
+    assert!(sol.warnings.is_empty(), "{:?}", sol.warnings);
+    // A long path still moving at the stability limit is warned about.
+    let p = SingleIntegrator::fixed(
+        Graph::path(200).unwrap(),
+        Saturation::symmetric(1.0).unwrap(),
+    )
+    .unwrap();
+    let x0: Vec<f64> = (0..200).map(|i| 0.005 * (i as f64 - 99.5)).collect();
+    let sol = solve(&p, (0.0, 3000.0), &x0, &Options::default()).unwrap();
+    assert!(
+        sol.warnings.iter().any(|w| w.contains("stiff")),
+        "{:?}",
+        sol.warnings
+    );
+}
