@@ -36,6 +36,22 @@
 //! turn it on when the limit sits on a saturation level and accuracy
 //! matters. (`benches/compare.py` regenerates the comparison.)
 //!
+//! # Steady state
+//!
+//! With [`Options::steady_tol`] a run stops once the state can no longer
+//! move by more than the tolerance, held for [`STEADY_HOLD`] accepted steps
+//! in a row so that a passing zero of `x'` does not end it. What "can no
+//! longer move" means is the system's to say
+//! ([`OdeSystem::motion_bound`]): for a system that does not change with
+//! time it is `||x'||_inf`; for a consensus network on a switching graph it
+//! is the motion that any edge of any segment, at its largest weight, would
+//! cause. That is sound because of the theory of time-varying graphs
+//! (Theorem 4.1): only the edges that are active often enough (integral
+//! connectivity) move the state, and each of them is in the bound, so a
+//! state where none of them moves it is at rest for every segment to come,
+//! whereas `x' = 0` at one instant (the active edge joins two agents that
+//! already agree) says nothing about the next segment.
+//!
 //! ```
 //! use satcons_core::ode::{solve, OdeSystem, Options};
 //! struct Decay;
@@ -55,7 +71,7 @@ mod solution;
 mod system;
 mod tableau;
 
-pub use dopri5::{check_breakpoint_gap, solve};
+pub use dopri5::{check_breakpoint_gap, solve, STEADY_HOLD};
 pub use options::Options;
 pub use solution::{DenseOutput, Solution, Stats, StopReason};
 pub use system::{LinearInvariant, OdeSystem};

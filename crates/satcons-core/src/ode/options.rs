@@ -28,7 +28,11 @@ pub struct Options {
     pub max_step: Option<f64>,
     /// Smallest step before the run stops (besides Hairer's round-off test).
     pub min_step: f64,
-    /// Stop once `||f(t, x)||_inf <= steady_tol` at an accepted step.
+    /// Stop once [`crate::ode::OdeSystem::motion_bound`] (`||f(t, x)||_inf`
+    /// for a system that does not change with time) has been at most this at
+    /// [`crate::ode::STEADY_HOLD`] accepted steps in a row. A value below what
+    /// the tolerances can resolve (the Lipschitz bound times
+    /// `atol + rtol max|x0|`) is raised to that floor, with a warning.
     pub steady_tol: Option<f64>,
     /// Locate the system's kinks from the dense output and restart there
     /// (default `false`: measured to cost more than it saves except where the
