@@ -170,16 +170,21 @@ fn check_compressed(a: &Bound<'_, PyAny>, major: usize, minor: usize) -> PyResul
             indices.len()
         )));
     }
-    if let Some(k) = indices
+    check_in_range("indices", &indices, minor)
+}
+
+/// Every entry of the index array `idx` (named `what`) lies in `[0, bound)`.
+fn check_in_range(what: &str, idx: &[i64], bound: usize) -> PyResult<()> {
+    match idx
         .iter()
-        .position(|&j| usize::try_from(j).map_or(true, |j| j >= minor))
+        .position(|&j| usize::try_from(j).map_or(true, |j| j >= bound))
     {
-        return Err(satcons_err(format!(
-            "the adjacency's indices[{k}] = {} is outside [0, {minor})",
-            indices[k]
-        )));
+        Some(k) => Err(satcons_err(format!(
+            "the adjacency's {what}[{k}] = {} is outside [0, {bound})",
+            idx[k]
+        ))),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Checks a COO matrix's coordinates: as many rows and columns as values,
@@ -194,15 +199,7 @@ fn check_coo(a: &Bound<'_, PyAny>, n: usize) -> PyResult<()> {
                 idx.len()
             )));
         }
-        if let Some(k) = idx
-            .iter()
-            .position(|&j| usize::try_from(j).map_or(true, |j| j >= n))
-        {
-            return Err(satcons_err(format!(
-                "the adjacency's {axis}[{k}] = {} is outside [0, {n})",
-                idx[k]
-            )));
-        }
+        check_in_range(axis, &idx, n)?;
     }
     Ok(())
 }
