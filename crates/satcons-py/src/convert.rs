@@ -130,3 +130,36 @@ pub fn flag(name: &str, v: &Bound<'_, PyAny>) -> PyResult<bool> {
         type_name(v)
     )))
 }
+
+/// `obj`'s repr, cut to a readable length for messages.
+pub fn short(obj: &Bound<'_, PyAny>) -> String {
+    let r = obj
+        .repr()
+        .map_or_else(|_| "?".to_string(), |r| r.to_string());
+    if r.chars().count() > 60 {
+        format!("{}...", r.chars().take(57).collect::<String>())
+    } else {
+        r
+    }
+}
+
+/// A real-number argument: a Python or numpy float or integer, or anything
+/// else that converts to a float (a 0-d array); not a bool, a string, bytes
+/// or a complex number. Otherwise a `SatconsError` naming `name`.
+pub fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let ty = type_name(v);
+    let refused = v.is_instance_of::<pyo3::types::PyBool>()
+        || ty.starts_with("bool")
+        || ty.contains("complex")
+        || v.is_instance_of::<pyo3::types::PyString>()
+        || v.is_instance_of::<pyo3::types::PyBytes>();
+    if !refused {
+        if let Ok(x) = v.extract::<f64>() {
+            return Ok(x);
+        }
+    }
+    Err(satcons_err(format!(
+        "{name} must be a real number, got {ty} ({})",
+        short(v)
+    )))
+}

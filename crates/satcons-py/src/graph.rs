@@ -7,7 +7,7 @@ use pyo3::types::{PyDict, PyTuple};
 use satcons_core::graph::Graph;
 use satcons_core::{limits, Error};
 
-use crate::convert::{self, from_json, reduce_json, type_name, Reduce};
+use crate::convert::{self, from_json, real, reduce_json, type_name, Reduce};
 use crate::error::{satcons_err, CoreResult, PyCoreError};
 use crate::interrupt::interruptible;
 
@@ -35,18 +35,6 @@ fn build(
     Ok(PyGraph {
         inner: interruptible(py, f)?,
     })
-}
-
-/// A real number argument (not a bool, a string or a complex number).
-fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
-    let kind = type_name(v);
-    if kind == "bool" || kind == "bool_" {
-        return Err(satcons_err(format!(
-            "{name} must be a number, got bool ({v})"
-        )));
-    }
-    v.extract::<f64>()
-        .map_err(|_| satcons_err(format!("{name} must be a real number, got {kind} ({v})")))
 }
 
 /// The name of the edge attribute `from_networkx` reads weights from:

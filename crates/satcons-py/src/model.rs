@@ -5,12 +5,12 @@ use pyo3::prelude::*;
 use satcons_core::model::{DoubleIntegrator, Model, SingleIntegrator, Topology};
 use satcons_core::ode::OdeSystem;
 
-use crate::convert::{from_json, reduce_json, state_for, type_name, Reduce};
+use crate::convert::{from_json, real, reduce_json, state_for, type_name, Reduce};
 use crate::error::{satcons_err, PyCoreError};
 use crate::graph::PyGraph;
 use crate::interrupt::interruptible;
 use crate::saturation::{saturation_of, saturation_to_py};
-use crate::schedule::{real, PySchedule};
+use crate::schedule::PySchedule;
 
 fn rhs_of<'py>(
     py: Python<'py>,

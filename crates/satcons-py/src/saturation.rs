@@ -6,7 +6,7 @@ use pyo3::types::{PyBool, PyBytes, PyComplex, PyFloat, PyInt, PyList, PySequence
 use pyo3::Borrowed;
 use satcons_core::saturation::{Levels, Saturation};
 
-use crate::convert::{count, reduce_json, type_name, Reduce};
+use crate::convert::{count, reduce_json, short, type_name, Reduce};
 use crate::error::{satcons_err, PyCoreError, SaturationError};
 
 /// A real number given for `what` (`levels`, `lo[2]`, ...): a Python or
@@ -42,18 +42,6 @@ fn is_numpy_real(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
     let integer = obj.is_instance(&np.getattr("integer")?)?;
     let floating = obj.is_instance(&np.getattr("floating")?)?;
     Ok(integer || floating)
-}
-
-/// `obj`'s repr, cut to a readable length for messages.
-fn short(obj: &Bound<'_, PyAny>) -> String {
-    let r = obj
-        .repr()
-        .map_or_else(|_| "?".to_string(), |r| r.to_string());
-    if r.chars().count() > 60 {
-        format!("{}...", r.chars().take(57).collect::<String>())
-    } else {
-        r
-    }
 }
 
 /// One level (or bound) for every agent, or a 1-D sequence of them: a list,

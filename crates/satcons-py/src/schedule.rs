@@ -5,33 +5,13 @@ use pyo3::prelude::*;
 use satcons_core::limits;
 use satcons_core::schedule::{Schedule, Segment, WeightLaw};
 
-use crate::convert::{count, flag, from_json, reduce_json, type_name, Reduce};
+use crate::convert::{count, flag, from_json, real, reduce_json, type_name, Reduce};
 use crate::error::{satcons_err, PyCoreError};
 use crate::interrupt::interruptible;
 
 /// Python objects handled between two looks at pending signals, in loops
 /// that hold the GIL.
 const SIGNAL_EVERY: usize = 1 << 14;
-
-/// A real-number argument (a Python or numpy float or integer; not a bool,
-/// a string or a complex number), as a `SatconsError` naming `name`
-/// otherwise.
-pub(crate) fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
-    let ty = type_name(v);
-    let refused = v.is_instance_of::<pyo3::types::PyBool>()
-        || ty.starts_with("bool")
-        || ty.contains("complex")
-        || v.is_instance_of::<pyo3::types::PyString>()
-        || v.is_instance_of::<pyo3::types::PyBytes>();
-    if !refused {
-        if let Ok(x) = v.extract::<f64>() {
-            return Ok(x);
-        }
-    }
-    Err(satcons_err(format!(
-        "{name} must be a real number, got {ty} ({v})"
-    )))
-}
 
 /// A constant weight ``a``.
 ///
