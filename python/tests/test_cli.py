@@ -46,7 +46,10 @@ def test_run(tmp_path, fmt):
 def test_predict():
     r = run("predict", str(SCEN / "fig6b.toml"), "--json")
     d = json.loads(r.stdout)
-    assert d["theorem"] == "4.2" and d["consensus"] is False and d["limit"] == [2.0, 1.0, 1.0, 1.0]
+    # The closed form N mean - (N - 1) s_min of the exact mean of x0 (whose
+    # entries are shifted to mean 1.25 in floating point).
+    assert d["theorem"] == "4.2" and d["consensus"] is False
+    assert d["limit"] == pytest.approx([2.0, 1.0, 1.0, 1.0], abs=1e-12)
 
 
 BROKEN = """model = "single"
