@@ -15,8 +15,8 @@ Example::
     >>> x0 = [0.1 * i - 0.9 for i in range(20)]          # mean 0.05
     >>> sc.predict(m, x0).consensus
     True
-    >>> sc.simulate(m, x0, (0, 30)).consensus(1e-4)
-    True
+    >>> sc.simulate(m, x0).consensus()
+    Verdict.CONSENSUS
 """
 
 from ._satcons import (
@@ -41,15 +41,15 @@ from ._satcons import (
     memory_budget,
     set_memory_budget,
 )
-from ._api import Prediction, SimulationResult, predict, simulate
+from ._api import Judgement, Prediction, SimulationResult, Verdict, predict, simulate
 from ._sweep import DomainResult, SweepResult, domain_of_attraction, sweep
 from ._scenario import Scenario, load_scenario, validate_scenario
 
 __all__ = [
     "AsymmetricSaturation", "Const", "DenseSolution", "DoubleIntegrator", "DomainResult", "Graph",
-    "GraphError", "Identity", "OptionError", "Prediction", "Saturation", "SatconsError",
+    "GraphError", "Identity", "Judgement", "OptionError", "Prediction", "Saturation", "SatconsError",
     "SaturationError", "Scenario", "ScenarioError", "Schedule", "Segment", "SimulationResult", "Sine",
-    "SingleIntegrator", "SmoothSaturation", "StateError", "SweepResult", "domain_of_attraction",
+    "SingleIntegrator", "SmoothSaturation", "StateError", "SweepResult", "Verdict", "domain_of_attraction",
     "load_scenario", "memory_budget", "predict", "set_memory_budget", "simulate", "sweep",
     "validate_scenario",
 ]

@@ -4,6 +4,7 @@ core and wrap what it returns. No numerics happen here."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -132,13 +133,73 @@ def _span(t_span: Any) -> Tuple[float, float]:
     return t0, t1
 
 
-@dataclass(slots=True)
+def _opt_tol(name: str, v: Any) -> Optional[float]:
+    """``None`` or a positive finite number, else an ``OptionError`` naming ``name``."""
+    if v is None:
+        return None
+    f = _float(name, v)
+    if not f > 0:
+        raise _satcons.OptionError(f"{name} must be positive, got {f}")
+    return f
+
+
+class Verdict(str, Enum):
+    """One of three answers to "did the agents agree?".
+
+    ``bool(v)`` is true only for :attr:`CONSENSUS`; :attr:`UNDECIDED` means the
+    run cannot tell (the spread or the tolerance lies inside the integration
+    noise band, or the spread was still shrinking when the run ended).
+    """
+
+    CONSENSUS = "consensus"
+    NO_CONSENSUS = "no consensus"
+    UNDECIDED = "undecided"
+
+    def __bool__(self) -> bool:
+        return self is Verdict.CONSENSUS
+
+    def __repr__(self) -> str:
+        return f"Verdict.{self.name}"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class Judgement:
+    """A verdict with the numbers behind it (see :meth:`SimulationResult.verdict`).
+
+    ``noise`` is the integration noise band (ten times ``atol + rtol * scale``),
+    ``rate`` how fast the spread fell over the last tenth of the run
+    (``-d ln(spread)/dt``), ``time_needed`` the time still needed to reach
+    ``tol`` at that rate when the run ended while still shrinking.
+    """
+
+    verdict: Verdict
+    spread: float
+    tol: float
+    noise: float
+    rate: float
+    time_needed: Optional[float]
+    reason: str
+
+    @staticmethod
+    def _of(d: dict) -> "Judgement":
+        d = dict(d)
+        d["verdict"] = Verdict(d["verdict"])
+        return Judgement(**d)
+
+
+@dataclass(slots=True, repr=False)
 class SimulationResult:
     """The outcome of :func:`simulate`, after ``scipy.integrate.solve_ivp``.
 
     ``t`` has shape ``(K,)`` and ``y`` shape ``(dim, K)``; ``sol`` is a callable
     dense output when ``dense_output=True``. A run that stopped early
     (``success`` false) keeps everything it computed up to ``t_final``.
+    ``settled`` is false when the spread was still shrinking at the end (the
+    verdict is then undecided, and a run given a ``t_span`` says so in
+    ``warnings``, with the rate and the time still needed).
     """
 
     t: np.ndarray
@@ -161,6 +222,17 @@ class SimulationResult:
     model: Any = field(repr=False)
     x0: Optional[np.ndarray] = field(default=None, repr=False)
     t_span: Optional[Tuple[float, float]] = None
+    settled: bool = True
+    rtol: float = 1e-6
+    atol: float = 1e-9
+
+    def __repr__(self) -> str:
+        j = self.verdict()
+        span = "" if self.t_span is None else f", t_span=({self.t_span[0]:g}, {self.t_span[1]:g})"
+        warn = f", {len(self.warnings)} warning(s)" if self.warnings else ""
+        return (f"SimulationResult(status={self.status!r}, success={self.success}, t_final={self.t_final:.6g}"
+                f"{span}, nfev={self.nfev}, verdict={j.verdict.value!r}, spread={j.spread:.3e}, "
+                f"settled={self.settled}{warn}, dim={self.x_final.shape[0]}, steps={len(self.t)})")
 
     @property
     def final(self) -> np.ndarray:
@@ -176,9 +248,24 @@ class SimulationResult:
         time: what the predicted decision value refers to."""
         return _satcons._decision_quantity(self.model, self.x_final)
 
-    def consensus(self, tol: float = 1e-6) -> bool:
-        """Whether the agents agree to within ``tol`` at the final time."""
-        return self.spread() <= tol
+    def verdict(self, tol: Optional[float] = None) -> Judgement:
+        """The verdict on the run, with its numbers and a reason.
+
+        ``tol`` is the consensus tolerance on the final spread; by default a
+        hundred times ``atol + rtol * scale`` (``scale`` the largest ``|x_i|``
+        at the end), ten times above the integration noise band. A ``tol``
+        inside the noise band gives an undecided verdict.
+        """
+        tol = _opt_tol("tol", tol)
+        y = np.ascontiguousarray(self.y.T, dtype=np.float64)
+        t = np.ascontiguousarray(self.t, dtype=np.float64)
+        return Judgement._of(_satcons._judge(self.model, t, y, self.rtol, self.atol, tol))
+
+    def consensus(self, tol: Optional[float] = None) -> Verdict:
+        """:attr:`Verdict.CONSENSUS`, :attr:`Verdict.NO_CONSENSUS` or
+        :attr:`Verdict.UNDECIDED` (see :meth:`verdict`); ``bool()`` of it is
+        true only for consensus."""
+        return self.verdict(tol).verdict
 
 
 @dataclass(frozen=True)
@@ -201,7 +288,7 @@ class Prediction:
 def simulate(
     model: Model,
     x0: Sequence[float],
-    t_span: Tuple[float, float] = (0.0, 50.0),
+    t_span: Optional[Tuple[float, float]] = None,
     rtol: float = 1e-6,
     atol: float = 1e-9,
     t_eval: Optional[Sequence[float]] = None,
@@ -223,6 +310,18 @@ def simulate(
     ``steady_tol`` stops once ``||x'||_inf <= steady_tol``; ``strict_invariants``
     turns an invariant violation above it into a failed run.
 
+    Without ``t_span`` the run goes from 0 until it settles, or until a cap
+    that follows from the network: ten times ``(ln(spread0 / tol) + 1) / rate``
+    plus the saturated phase ``excess / (s * rate)`` (``rate`` the
+    disagreement's decay rate, ``lambda_2`` on undirected graphs, and the
+    equivalents for digraphs and schedules, see ``satcons_core::horizon``;
+    ``tol`` the default consensus tolerance), with a steady stop at
+    ``steady_tol = 0.1 * rate * tol`` unless one is given. A model without
+    such a rate (a disconnected graph) needs an explicit ``t_span``. With a
+    ``t_span``, a run that ends while the spread is still shrinking has
+    ``settled = False`` and a warning with the spread, the rate and the time
+    still needed.
+
     Every argument is checked as it is, never coerced: a flag must be
     ``True``/``False``, a count an integer, a tolerance a finite number, and
     states real numbers (not bools, strings or complex numbers). Anything
@@ -232,23 +331,24 @@ def simulate(
 
         >>> import satcons as sc
         >>> m = sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))
-        >>> res = sc.simulate(m, [3, -2, 0.5, 1, -1.5, 0.2], t_span=(0, 60))
-        >>> res.success, res.consensus(1e-4)
-        (True, True)
+        >>> res = sc.simulate(m, [3, -2, 0.5, 1, -1.5, 0.2])
+        >>> res.success, res.settled, res.consensus()
+        (True, True, Verdict.CONSENSUS)
     """
     _model(model)
     x = _vector("x0", x0)
-    t0, t1 = _span(t_span)
+    t0, t1 = (0.0, None) if t_span is None else _span(t_span)
+    rtol_f, atol_f = _float("rtol", rtol), _float("atol", atol)
     te = None if t_eval is None else _vector("t_eval", t_eval)
     d = _satcons._simulate(
-        model, x, t0, t1, _float("rtol", rtol), _float("atol", atol), te, _flag("dense_output", dense_output),
+        model, x, t0, t1, rtol_f, atol_f, te, _flag("dense_output", dense_output),
         _count("max_steps", max_steps), _opt_float("steady_tol", steady_tol),
         _opt_flag("locate_kinks", locate_kinks), _opt_float("first_step", first_step),
         _opt_float("max_step", max_step), _opt_float("strict_invariants", strict_invariants),
         _flag("energy_balance", energy_balance), _opt_count("memory_budget", memory_budget),
     )
     stopped_by = d.pop("interrupt")
-    res = SimulationResult(model=model, x0=x, t_span=(t0, t1), **d)
+    res = SimulationResult(model=model, x0=x, rtol=rtol_f, atol=atol_f, **d)
     if stopped_by is not None:
         stopped_by.partial_result = res
         raise stopped_by

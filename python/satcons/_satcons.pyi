@@ -8,7 +8,7 @@ import numpy.typing as npt
 __all__ = [
     "_unpickle", "memory_budget", "set_memory_budget", "GraphError", "OptionError", "SatconsError", "SaturationError", "ScenarioError", "StateError",
     "Graph", "DoubleIntegrator", "SingleIntegrator", "DenseSolution", "_decision_quantity",
-    "_default_locate_kinks", "_dense_from_parts", "_load_scenario", "_predict", "_simulate", "_spread",
+    "_default_locate_kinks", "_dense_from_parts", "_judge", "_load_scenario", "_predict", "_simulate", "_spread",
     "_sweep", "_validate_scenario", "AsymmetricSaturation", "Identity", "Saturation", "SmoothSaturation",
     "Const", "Segment", "Schedule", "Sine",
 ]
@@ -187,17 +187,20 @@ _AnyModel = Union[SingleIntegrator, DoubleIntegrator]
 def _unpickle(kind: str, json: str) -> Any: ...
 def _dense_from_parts(dim: int, t: _Array, coeffs: _Array) -> DenseSolution: ...
 def _simulate(
-    model: _AnyModel, x0: _Array, t0: float, t1: float, rtol: float, atol: float, t_eval: Optional[_Array],
+    model: _AnyModel, x0: _Array, t0: float, t1: Optional[float], rtol: float, atol: float, t_eval: Optional[_Array],
     dense_output: bool, max_steps: int, steady_tol: Optional[float], locate_kinks: Optional[bool],
     first_step: Optional[float], max_step: Optional[float], strict_invariants: Optional[float],
     energy_balance: bool, memory_budget: Optional[int],
 ) -> dict[str, Any]: ...
 def _predict(model: _AnyModel, x0: _Array) -> dict[str, Any]: ...
 def _spread(model: _AnyModel, x: _Array) -> float: ...
+def _judge(
+    model: _AnyModel, t: _Array, y: npt.NDArray[np.float64], rtol: float, atol: float, tol: Optional[float],
+) -> dict[str, Any]: ...
 def _decision_quantity(model: _AnyModel, x: _Array) -> Optional[float]: ...
 def _sweep(
-    model: _AnyModel, x0s: npt.NDArray[np.float64], t0: float, t1: float, rtol: float, atol: float,
-    max_steps: int, locate_kinks: Optional[bool], consensus_tol: float, threads: Optional[int],
+    model: _AnyModel, x0s: npt.NDArray[np.float64], t0: float, t1: Optional[float], rtol: float, atol: float,
+    max_steps: int, locate_kinks: Optional[bool], consensus_tol: Optional[float], threads: Optional[int],
     progress: Optional[Callable[[int], Any]],
 ) -> dict[str, Any]: ...
 def _load_scenario(path: str, allow_outside: bool) -> dict[str, Any]: ...

@@ -10,14 +10,38 @@ from typing import Any, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _satcons
-from ._api import (Model, _array, _count, _flag, _float, _model, _opt_count, _opt_flag, _span, predict)
+from ._api import (Model, _array, _count, _flag, _float, _model, _opt_count, _opt_flag, _opt_tol, _span,
+                   predict)
+
+_VERDICTS = ("consensus", "no consensus", "undecided")
 
 
-@dataclass(frozen=True)
+def _counts(col: np.ndarray, names: Sequence[str] = ()) -> dict:
+    """``{value: count}`` for a column of strings, ``names`` first (even at 0)."""
+    out = {k: 0 for k in names}
+    vals, counts = np.unique(np.asarray(col, dtype=str), return_counts=True) if len(col) else ([], [])
+    for v, c in zip(vals, counts):
+        out[str(v)] = int(c)
+    return out
+
+
+def _summary(res: "SweepResult", agreement: dict) -> str:
+    v = ", ".join(f"{k}: {c}" for k, c in _counts(res.verdict, _VERDICTS).items())
+    st = ", ".join(f"{k}: {c}" for k, c in _counts(res.status).items())
+    a = agreement
+    return (f"{len(res)} runs; verdicts {{{v}}}; status {{{st}}}; agreement with the theory {{agree: {a['agree']}, "
+            f"disagree: {a['disagree']}, undecided: {a['undecided']}, no prediction: {a['no_prediction']}, "
+            f"not finished: {a['not_finished']}}}" + ("; interrupted" if res.interrupted else ""))
+
+
+@dataclass(frozen=True, repr=False)
 class SweepResult:
     """One row per initial state: final states ``(M, dim)`` and outcome columns.
 
-    ``predicted`` is 1 where the theory predicts consensus, 0 where it
+    ``verdict`` is ``"consensus"``, ``"no consensus"`` or ``"undecided"``
+    (the spread or the tolerance inside the integration noise band, or the
+    spread still shrinking at the end), and ``consensus`` is true where the
+    verdict is consensus. ``predicted`` is 1 where the theory predicts consensus, 0 where it
     predicts none, -1 where it does not say. ``time_to_consensus`` is the
     first output time from which the spread stays within the tolerance (NaN
     where never).
@@ -33,6 +57,7 @@ class SweepResult:
     final: np.ndarray
     t_final: np.ndarray
     consensus: np.ndarray
+    verdict: np.ndarray
     predicted: np.ndarray
     decision_value: np.ndarray
     time_to_consensus: np.ndarray
@@ -46,6 +71,9 @@ class SweepResult:
 
     def __len__(self) -> int:
         return len(self.consensus)
+
+    def __repr__(self) -> str:
+        return f"SweepResult({_summary(self, self.agreement())})"
 
     @property
     def n_finished(self) -> int:
@@ -65,15 +93,20 @@ class SweepResult:
 
     def agreement(self) -> dict:
         """Counts of runs where prediction and observation agree, and the
-        indices where they disagree (runs with no prediction or that did not
-        finish are counted apart)."""
-        finished = self.status == "finished"
-        known = (self.predicted >= 0) & finished
+        indices where they disagree. Only decided runs (verdict consensus or
+        no consensus) are compared; undecided runs, runs with no prediction
+        and runs that did not finish are counted apart (``undecided`` counts
+        the finished, predicted runs whose verdict is undecided)."""
+        finished = (self.status == "finished") | (self.status == "steady_state")
+        predicted = (self.predicted >= 0) & finished
+        decided = self.verdict != "undecided"
+        known = predicted & decided
         agree = known & (self.consensus == (self.predicted == 1))
         disagree = known & ~agree
         return {
             "agree": int(agree.sum()),
             "disagree": int(disagree.sum()),
+            "undecided": int((predicted & ~decided).sum()),
             "no_prediction": int(((self.predicted < 0) & finished).sum()),
             "not_finished": int((~finished).sum()),
             "disagreements": np.flatnonzero(disagree).tolist(),
@@ -83,7 +116,7 @@ class SweepResult:
         if not isinstance(other, SweepResult):
             return NotImplemented
         return all(
-            np.array_equal(getattr(self, f.name), getattr(other, f.name), equal_nan=f.name not in ("status",))
+            np.array_equal(getattr(self, f.name), getattr(other, f.name), equal_nan=f.name not in ("status", "verdict"))
             if isinstance(getattr(self, f.name), np.ndarray) and getattr(self, f.name).dtype.kind == "f"
             else np.array_equal(getattr(self, f.name), getattr(other, f.name))
             for f in fields(self)
@@ -125,11 +158,11 @@ def _options(rtol: Any, atol: Any, max_steps: Any, locate_kinks: Any, consensus_
     it can use before it starts any)."""
     return dict(rtol=_float("rtol", rtol), atol=_float("atol", atol), max_steps=_count("max_steps", max_steps),
                 locate_kinks=_opt_flag("locate_kinks", locate_kinks),
-                consensus_tol=_float("consensus_tol", consensus_tol),
+                consensus_tol=_opt_tol("consensus_tol", consensus_tol),
                 threads=_opt_count("threads", threads, minimum=1))
 
 
-def _run_chunk(model: Model, x0s: np.ndarray, t_span: Tuple[float, float], kw: dict,
+def _run_chunk(model: Model, x0s: np.ndarray, t_span: Optional[Tuple[float, float]], kw: dict,
                progress: Any = None) -> SweepResult:
     """One batch on the Rust runner. Ctrl-C raises the signal's exception
     with the :class:`SweepResult` of what ran as ``partial_result``."""
@@ -137,11 +170,12 @@ def _run_chunk(model: Model, x0s: np.ndarray, t_span: Tuple[float, float], kw: d
     # the Rust side needs aligned, C-contiguous memory.
     x0s = np.require(x0s, dtype=np.float64, requirements=["C", "A"])
     d = _satcons._sweep(
-        model, x0s, t_span[0], t_span[1], kw["rtol"], kw["atol"], kw["max_steps"],
+        model, x0s, 0.0 if t_span is None else t_span[0], None if t_span is None else t_span[1], kw["rtol"], kw["atol"], kw["max_steps"],
         kw["locate_kinks"], kw["consensus_tol"], kw["threads"], progress,
     )
     stopped_by = d.pop("interrupt")
     d["status"] = np.asarray(d["status"], dtype=object)
+    d["verdict"] = np.asarray(d["verdict"], dtype=object)
     res = SweepResult(x0=x0s, **d)
     if stopped_by is not None:
         stopped_by.partial_result = res
@@ -155,7 +189,7 @@ def _not_run(x0s: np.ndarray) -> SweepResult:
     nan = np.full(m, np.nan)
     zeros = np.zeros(m, dtype=np.int64)
     return SweepResult(x0=x0s, final=np.full((m, dim), np.nan), t_final=nan, consensus=np.zeros(m, dtype=bool),
-                       predicted=np.full(m, -1, dtype=np.int8), decision_value=nan, time_to_consensus=nan,
+                       verdict=np.full(m, "undecided", dtype=object), predicted=np.full(m, -1, dtype=np.int8), decision_value=nan, time_to_consensus=nan,
                        nfev=zeros, naccept=zeros, nreject=zeros, max_linear_drift=np.zeros(m),
                        storage_increase=np.zeros(m), status=np.full(m, "cancelled", dtype=object),
                        interrupted=True)
@@ -164,12 +198,12 @@ def _not_run(x0s: np.ndarray) -> SweepResult:
 def sweep(
     model: Model,
     x0s: Any,
-    t_span: Tuple[float, float] = (0.0, 50.0),
+    t_span: Optional[Tuple[float, float]] = None,
     rtol: float = 1e-6,
     atol: float = 1e-9,
     max_steps: int = 10**6,
     locate_kinks: Optional[bool] = None,
-    consensus_tol: float = 1e-6,
+    consensus_tol: Optional[float] = None,
     threads: Optional[int] = None,
     progress: bool = True,
     client: Any = None,
@@ -185,17 +219,23 @@ def sweep(
     ``interrupted=True`` and the runs stopped or never started marked
     ``"interrupted"`` and ``"cancelled"`` (see :attr:`SweepResult.n_finished`).
 
+    Each run's verdict is three-way (see :class:`SweepResult`), held to
+    ``consensus_tol``, by default a hundred times ``atol + rtol * scale``. Without
+    ``t_span`` every run gets its own horizon, from 0 to the cap
+    :func:`simulate` uses for that initial state, with the same steady stop;
+    a model without a decay rate (a disconnected graph) needs a ``t_span``.
+
     Example::
 
         >>> import numpy as np, satcons as sc
         >>> m = sc.SingleIntegrator(sc.Graph.complete(3), sc.Saturation(1.0))
-        >>> r = sc.sweep(m, np.array([[0.5, -0.2, 0.1], [5.0, 4.0, 3.0]]), (0, 20), progress=False)
-        >>> r.consensus.tolist(), r.agreement()["disagree"]
-        ([True, False], 0)
+        >>> r = sc.sweep(m, np.array([[0.5, -0.2, 0.1], [5.0, 4.0, 3.0]]), progress=False)
+        >>> r.verdict.tolist(), r.agreement()["disagree"]
+        (['consensus', 'no consensus'], 0)
     """
     _model(model)
     x = _x0_matrix(model, x0s)
-    t = _span(t_span)
+    t = None if t_span is None else _span(t_span)
     kw = _options(rtol, atol, max_steps, locate_kinks, consensus_tol, threads)
     show = _flag("progress", progress)
     chunk = _opt_count("chunk_size", chunk_size, minimum=1)
@@ -219,7 +259,7 @@ def sweep(
             bar.close()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class DomainResult:
     """A sweep over sampled initial states with the theory's region.
 
@@ -233,6 +273,11 @@ class DomainResult:
     bounds: Tuple[float, float]
     theorem: Optional[str]
     model: Any
+
+    def __repr__(self) -> str:
+        theorem = "no theorem" if self.theorem is None else f"Theorem {self.theorem}"
+        return (f"DomainResult({theorem}, consensus predicted for {self.bounds[0]:g} <= {self.coordinate_name} <= "
+                f"{self.bounds[1]:g}; {_summary(self.sweep, self.agreement())})")
 
     def agreement(self, margin: float = 0.0) -> dict:
         """As :meth:`SweepResult.agreement`, ignoring runs within ``margin``
@@ -286,11 +331,13 @@ def domain_of_attraction(
     sampler: str = "uniform",
     box: Tuple[float, float] = (-10.0, 10.0),
     seed: int = 0,
-    t_span: Tuple[float, float] = (0.0, 100.0),
+    t_span: Optional[Tuple[float, float]] = None,
     **sweep_kwargs: Any,
 ) -> DomainResult:
     """Sample ``n_samples`` initial states in ``box``, run them, and set the
     outcomes against the theorem's region (``|mean x0| <= min s_i`` and kin).
+    Without ``t_span`` each run has its own horizon, as in :func:`sweep`;
+    undecided runs are counted apart in :meth:`DomainResult.agreement`.
     Ctrl-C raises ``KeyboardInterrupt`` whose ``partial_result`` is the
     :class:`DomainResult` of what ran.
 

@@ -13,7 +13,16 @@
 //! let x0s = [0.5, -0.2, 0.1, 5.0, 4.0, 3.0];               // two runs of three agents
 //! let out = run_batch(&m.into(), &x0s, (0.0, 20.0), &BatchOptions::default()).unwrap();
 //! assert!(out[0].consensus && !out[1].consensus);          // |mean| = 0.13 <= 1 < 4
+//! assert_eq!(out[1].verdict.label(), "no consensus");
 //! ```
+//!
+//! Each run's verdict comes from [`crate::verdict::judge`] on the spread at
+//! every accepted step, held to `consensus_tol` (by default
+//! [`Accuracy::default_tol`], a hundred times `atol + rtol * scale` with
+//! `scale` the largest `|x_i|` at the end): consensus, no consensus, or
+//! undecided (inside the integration noise band, or still shrinking when the
+//! run ends). With [`BatchOptions::until_settled`] each run gets its own
+//! horizon from [`crate::horizon::horizon_cap`] instead of a fixed span.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -26,6 +35,7 @@ use crate::limits;
 use crate::model::Model;
 use crate::ode::{solve, OdeSystem, Options, Solution};
 use crate::theory::{predict, Prediction};
+use crate::verdict::{judge, Accuracy, Judgement, Verdict};
 
 /// How a batch runs.
 #[derive(Debug, Clone)]
@@ -34,8 +44,16 @@ pub struct BatchOptions {
     /// ignored: runs keep summaries only).
     pub options: Options,
     /// Consensus means a spread `max - min` at most this (positions, and for
-    /// double integrators velocities too).
-    pub consensus_tol: f64,
+    /// double integrators velocities too), above the integration noise band.
+    /// `None`: [`Accuracy::default_tol`] from the run's `rtol`, `atol` and
+    /// final state.
+    pub consensus_tol: Option<f64>,
+    /// Ignore the end of the span: each run goes from `span.0` to
+    /// `span.0 + horizon_cap(model, x0, tol)` ([`crate::horizon`]), with a
+    /// steady stop at `0.1 * rate * tol` unless `options.steady_tol` is set
+    /// (see [`settled_span`]). Models with no linear rate (disconnected
+    /// graphs) are refused.
+    pub until_settled: bool,
     /// Worker threads; `None`: one per core.
     pub threads: Option<usize>,
 }
@@ -44,7 +62,8 @@ impl Default for BatchOptions {
     fn default() -> Self {
         BatchOptions {
             options: Options::default(),
-            consensus_tol: 1e-6,
+            consensus_tol: None,
+            until_settled: false,
             threads: None,
         }
     }
@@ -63,7 +82,9 @@ pub struct RunSummary {
     pub status: &'static str,
     /// The stop reason as a sentence.
     pub message: String,
-    /// Whether the spread at `t_final` is within `consensus_tol`.
+    /// The three-way verdict ([`crate::verdict`]).
+    pub verdict: Verdict,
+    /// Whether the verdict is consensus.
     pub consensus: bool,
     /// First accepted step time from which the spread stays within
     /// `consensus_tol` to the end (`None`: never).
@@ -102,16 +123,123 @@ pub fn spread(model: &Model, x: &[f64]) -> f64 {
     }
 }
 
-fn summarise(model: &Model, sol: Solution, tol: f64, prediction: Prediction) -> RunSummary {
+/// The largest `|x_i|`: the scale of a state for [`Accuracy`].
+pub fn scale(x: &[f64]) -> f64 {
+    x.iter().fold(0.0f64, |a, &v| a.max(v.abs()))
+}
+
+/// The verdict on a run from its output: times `t` and states `y`
+/// (row-major, one state of `model.dim()` per time), solved with `rtol` and
+/// `atol`, held to `tol` (`None`: [`Accuracy::default_tol`] at the scale of
+/// the last state). This is what every batch run and `simulate` use.
+///
+/// # Errors
+/// `y` not `t.len()` states, or a tolerance that is not positive and finite.
+pub fn judge_run(
+    model: &Model,
+    t: &[f64],
+    y: &[f64],
+    rtol: f64,
+    atol: f64,
+    tol: Option<f64>,
+) -> Result<Judgement> {
+    let dim = model.dim();
+    if y.len() != t.len().saturating_mul(dim) {
+        return Err(Error::BadShape(format!(
+            "y has {} entries, not {} times of {dim} states",
+            y.len(),
+            t.len()
+        )));
+    }
+    check_tol(tol)?;
+    let history: Vec<(f64, f64)> = t
+        .iter()
+        .zip(y.chunks(dim.max(1)))
+        .map(|(&tk, x)| (tk, spread(model, x)))
+        .collect();
+    let last = if t.is_empty() {
+        &[][..]
+    } else {
+        &y[(t.len() - 1) * dim..]
+    };
+    let acc = Accuracy {
+        rtol,
+        atol,
+        scale: scale(last),
+    };
+    Ok(judge(&history, tol.unwrap_or_else(|| acc.default_tol()), acc))
+}
+
+fn check_tol(tol: Option<f64>) -> Result<()> {
+    match tol {
+        Some(v) if !(v.is_finite() && v > 0.0) => Err(Error::BadOption {
+            name: "consensus_tol",
+            value: v.to_string(),
+            why: "must be positive and finite".into(),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// The span and steady stop of a run "until settled": `(t0, t0 + cap)` with
+/// `cap = horizon_cap(model, x0, tol)` and a steady tolerance of
+/// `0.1 * rate * tol`, where `rate = linear_rate(model)` and `tol` is
+/// `consensus_tol`, else [`Accuracy::default_tol`] at scale 0 (`100 atol`:
+/// the final state's scale is not known before the run, and the smallest
+/// tolerance it can set is the safe one for the stop).
+///
+/// # Errors
+/// As [`crate::horizon::linear_rate`]: no rate, no cap.
+pub fn settled_span(
+    model: &Model,
+    x0: &[f64],
+    t0: f64,
+    options: &Options,
+    consensus_tol: Option<f64>,
+) -> Result<((f64, f64), f64)> {
+    let tol = consensus_tol.unwrap_or_else(|| {
+        Accuracy {
+            rtol: options.rtol,
+            atol: options.atol,
+            scale: 0.0,
+        }
+        .default_tol()
+    });
+    let rate = crate::horizon::linear_rate(model)?;
+    let cap = crate::horizon::horizon_cap(model, x0, tol)?;
+    Ok(((t0, t0 + cap), 0.1 * rate * tol))
+}
+
+fn summarise(
+    model: &Model,
+    sol: Solution,
+    options: &Options,
+    tol: Option<f64>,
+    prediction: Prediction,
+) -> RunSummary {
+    let j = match judge_run(model, &sol.t, &sol.y, options.rtol, options.atol, tol) {
+        Ok(j) => j,
+        // The output and tolerance were checked before the run.
+        Err(e) => judge(
+            &[],
+            f64::NAN,
+            Accuracy {
+                rtol: options.rtol,
+                atol: options.atol,
+                scale: f64::NAN,
+            },
+        )
+        .with_reason(e.to_string()),
+    };
+    let consensus = j.verdict == Verdict::Consensus;
     let mut time_to_consensus = None;
     for k in (0..sol.t.len()).rev() {
-        if spread(model, sol.state(k)) <= tol {
+        if spread(model, sol.state(k)) <= j.tol {
             time_to_consensus = Some(sol.t[k]);
         } else {
             break;
         }
     }
-    let consensus = spread(model, &sol.x_final) <= tol;
     if !consensus {
         time_to_consensus = None;
     }
@@ -119,6 +247,7 @@ fn summarise(model: &Model, sol: Solution, tol: f64, prediction: Prediction) -> 
         t_final: sol.t_final,
         status: sol.status.code(),
         message: sol.status.message(),
+        verdict: j.verdict,
         consensus,
         time_to_consensus,
         predicted: prediction.consensus,
@@ -143,6 +272,7 @@ fn cancelled(dim: usize) -> RunSummary {
         t_final: f64::NAN,
         status: "cancelled",
         message: "not run: the batch was cancelled".into(),
+        verdict: Verdict::Undecided,
         consensus: false,
         time_to_consensus: None,
         predicted: None,
@@ -227,17 +357,20 @@ pub fn run_batch_with(
             why: "initial states must be finite".into(),
         });
     }
-    if !(opts.consensus_tol.is_finite() && opts.consensus_tol > 0.0) {
-        return Err(Error::BadOption {
-            name: "consensus_tol",
-            value: opts.consensus_tol.to_string(),
-            why: "must be positive and finite".into(),
-        });
+    check_tol(opts.consensus_tol)?;
+    if opts.until_settled {
+        // Refused up front, not run by run.
+        crate::horizon::linear_rate(model)?;
     }
     let mut options = opts.options.clone();
     options.t_eval = None;
     options.dense_output = false;
-    options.validate(dim, span.0, span.1)?;
+    let end = if opts.until_settled {
+        span.0 + 1.0
+    } else {
+        span.1
+    };
+    options.validate(dim, span.0, end)?;
     if opts.threads == Some(0) {
         return Err(Error::BadOption {
             name: "threads",
@@ -262,17 +395,27 @@ pub fn run_batch_with(
             return Ok(cancelled(dim));
         }
         let prediction = predict(model, x0)?;
+        let settled_options;
+        let (run_span, run_options) = if opts.until_settled {
+            let (s, steady) = settled_span(model, x0, span.0, &options, opts.consensus_tol)?;
+            let mut o = options.clone();
+            o.steady_tol = o.steady_tol.or(Some(steady));
+            settled_options = o;
+            (s, &settled_options)
+        } else {
+            (span, &options)
+        };
         let sol = match &cancel {
             Some(c) => {
                 let c = Arc::clone(c);
                 interrupt::with_check(
                     move || c.load(Ordering::Relaxed),
-                    || solve(model, span, x0, &options),
+                    || solve(model, run_span, x0, run_options),
                 )?
             }
-            None => solve(model, span, x0, &options)?,
+            None => solve(model, run_span, x0, run_options)?,
         };
-        let s = summarise(model, sol, opts.consensus_tol, prediction);
+        let s = summarise(model, sol, run_options, opts.consensus_tol, prediction);
         if let Some(p) = progress {
             p.fetch_add(1, Ordering::Relaxed);
         }

@@ -131,6 +131,14 @@ pub struct Judgement {
     pub reason: String,
 }
 
+impl Judgement {
+    /// The same judgement with another reason.
+    pub fn with_reason(mut self, reason: String) -> Self {
+        self.reason = reason;
+        self
+    }
+}
+
 /// Judges a run from its spread history `(t, spread)`, in time order (the
 /// last entry is the end of the run), against the consensus tolerance `tol`.
 ///

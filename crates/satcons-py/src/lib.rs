@@ -82,8 +82,8 @@ mod _satcons {
     use crate::model::{PyDouble, PySingle};
     #[pymodule_export]
     use crate::run::{
-        _decision_quantity, _default_locate_kinks, _dense_from_parts, _load_scenario, _predict,
-        _simulate, _spread, _sweep, _validate_scenario, PyDense,
+        _decision_quantity, _default_locate_kinks, _dense_from_parts, _judge, _load_scenario,
+        _predict, _simulate, _spread, _sweep, _validate_scenario, PyDense,
     };
     #[pymodule_export]
     use crate::saturation::{PyAsymmetricSaturation, PyIdentity, PySaturation, PySmoothSaturation};

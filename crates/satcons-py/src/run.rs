@@ -8,7 +8,8 @@ use std::time::Duration;
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use satcons_core::batch::{run_batch_with, spread, BatchOptions};
+use satcons_core::batch::{judge_run, run_batch_with, settled_span, spread, BatchOptions};
+use satcons_core::verdict::Judgement;
 use satcons_core::interrupt::Poll;
 use satcons_core::limits;
 use satcons_core::model::Model;
@@ -127,7 +128,7 @@ pub fn _simulate<'py>(
     model: &Bound<'py, PyAny>,
     x0: PyReadonlyArray1<'py, f64>,
     t0: f64,
-    t1: f64,
+    t1: Option<f64>,
     rtol: f64,
     atol: f64,
     t_eval: Option<PyReadonlyArray1<'py, f64>>,
@@ -160,8 +161,37 @@ pub fn _simulate<'py>(
         memory_budget,
         ..d
     };
-    let sol = interruptible(py, || solve(m, (t0, t1), &x0, &opts)).map_err(PyCoreError::from)?;
+    let (span, opts) = match t1 {
+        Some(t1) => ((t0, t1), opts),
+        None => {
+            let (span, steady) = settled_span(m, &x0, t0, &opts, None).map_err(|e| {
+                satcons_err(format!(
+                    "simulate cannot choose a horizon for this model ({e}); give an explicit t_span"
+                ))
+            })?;
+            let steady_tol = opts.steady_tol.or(Some(steady));
+            (span, Options { steady_tol, ..opts })
+        }
+    };
+    let sol = interruptible(py, || solve(m, span, &x0, &opts)).map_err(PyCoreError::from)?;
+    let judgement = judge_run(m, &sol.t, &sol.y, rtol, atol, None).map_err(PyCoreError::from)?;
+    let settled = judgement.time_needed.is_none();
+    let mut warnings = sol.warnings;
+    if !settled && t1.is_some() {
+        warnings.push(format!(
+            "the run ended unsettled at t = {}: the spread {:.3e} is still shrinking at rate \
+             {:.3e} per unit time; about {:.3e} more time units are needed to reach {:.3e} \
+             (lengthen t_span, or leave it out to run until settled)",
+            sol.t_final,
+            judgement.spread,
+            judgement.rate,
+            judgement.time_needed.unwrap_or(f64::INFINITY),
+            judgement.tol
+        ));
+    }
     let out = PyDict::new(py);
+    out.set_item("t_span", span)?;
+    out.set_item("settled", settled)?;
     // Ctrl-C: the run keeps what it computed; `simulate` raises the
     // signal's exception with the partial result attached.
     let stopped_by = matches!(sol.status, StopReason::Interrupted { .. })
@@ -188,12 +218,46 @@ pub fn _simulate<'py>(
         inv.set_item(name, amount)?;
     }
     out.set_item("invariants", inv)?;
-    out.set_item("warnings", sol.warnings)?;
+    out.set_item("warnings", warnings)?;
     match sol.dense {
         Some(dense) => out.set_item("sol", Py::new(py, PyDense { inner: dense })?)?,
         None => out.set_item("sol", py.None())?,
     }
     Ok(out)
+}
+
+/// A judgement as the dict `satcons.Judgement` is built from.
+fn judgement_dict<'py>(py: Python<'py>, j: Judgement) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("verdict", j.verdict.label())?;
+    d.set_item("spread", j.spread)?;
+    d.set_item("tol", j.tol)?;
+    d.set_item("noise", j.noise)?;
+    d.set_item("rate", j.rate)?;
+    d.set_item("time_needed", j.time_needed)?;
+    d.set_item("reason", j.reason)?;
+    Ok(d)
+}
+
+/// The verdict on a run's output (`t`, `y` of shape `(len(t), dim)`, solved
+/// at `rtol`, `atol`) against `tol` (`None`: the default from the solver's
+/// accuracy); `SimulationResult.verdict` wraps this.
+#[pyfunction]
+#[pyo3(signature = (model, t, y, rtol, atol, tol))]
+pub fn _judge<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    t: PyReadonlyArray1<'py, f64>,
+    y: PyReadonlyArray2<'py, f64>,
+    rtol: f64,
+    atol: f64,
+    tol: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = model_arg(model)?;
+    let t = vec1("t", &t)?;
+    let (_, _, y) = vec2("y", &y)?;
+    let j = judge_run(m, &t, &y, rtol, atol, tol).map_err(PyCoreError::from)?;
+    judgement_dict(py, j)
 }
 
 /// The model argument, or a `SatconsError` naming it.
@@ -275,12 +339,12 @@ pub fn _sweep<'py>(
     model: &Bound<'py, PyAny>,
     x0s: PyReadonlyArray2<'py, f64>,
     t0: f64,
-    t1: f64,
+    t1: Option<f64>,
     rtol: f64,
     atol: f64,
     max_steps: usize,
     locate_kinks: Option<bool>,
-    consensus_tol: f64,
+    consensus_tol: Option<f64>,
     threads: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -302,8 +366,10 @@ pub fn _sweep<'py>(
             ..d
         },
         consensus_tol,
+        until_settled: t1.is_none(),
         threads,
     };
+    let t1 = t1.unwrap_or(t0 + 1.0);
     let cancel = Arc::new(AtomicBool::new(false));
     let done = AtomicUsize::new(0);
     let mut stopped_by: Option<PyErr> = None;
@@ -338,6 +404,11 @@ pub fn _sweep<'py>(
         }
         // Nothing to keep: the interrupt itself is what the caller sees.
         (Err(_), Some(e)) => return Err(e),
+        (Err(e @ satcons_core::Error::NotApplicable(_)), None) if bo.until_settled => {
+            return Err(satcons_err(format!(
+                "the sweep cannot choose a horizon for this model ({e}); give an explicit t_span"
+            )))
+        }
         (Err(e), None) => return Err(PyCoreError::from(e).into()),
     };
     if let Some(cb) = progress.as_ref().filter(|_| stopped_by.is_none()) {
@@ -356,6 +427,10 @@ pub fn _sweep<'py>(
     out.set_item(
         "consensus",
         PyArray1::from_vec(py, runs.iter().map(|r| r.consensus).collect::<Vec<bool>>()),
+    )?;
+    out.set_item(
+        "verdict",
+        runs.iter().map(|r| r.verdict.label()).collect::<Vec<&str>>(),
     )?;
     // Predictions: 1 consensus, 0 none, -1 the theory does not say.
     out.set_item(
