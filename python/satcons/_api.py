@@ -259,7 +259,8 @@ class SimulationResult:
         tol = _opt_tol("tol", tol)
         y = np.ascontiguousarray(self.y.T, dtype=np.float64)
         t = np.ascontiguousarray(self.t, dtype=np.float64)
-        return Judgement._of(_satcons._judge(self.model, t, y, self.rtol, self.atol, tol))
+        return Judgement._of(_satcons._judge(self.model, t, y, self.rtol, self.atol, tol,
+                                            self.status == "steady_state"))
 
     def consensus(self, tol: Optional[float] = None) -> Verdict:
         """:attr:`Verdict.CONSENSUS`, :attr:`Verdict.NO_CONSENSUS` or

@@ -202,8 +202,11 @@ def cmd_run(args: argparse.Namespace) -> int:
                                 "invariants": res.invariants}))
     print(f"{sc.name}: {res.message}; {res.nfev} evaluations, {res.naccept} steps; wrote {path}")
     print(_prediction_text(sc.model, sc.x0))
-    print(f"observed:       final spread {res.spread():.3g}"
+    j = res.verdict()
+    print(f"observed:       {j.verdict.value}, final spread {j.spread:.3g} (tolerance {j.tol:.3g})"
           + ("" if res.decision_quantity() is None else f", value {res.decision_quantity():.6g}"))
+    for w in res.warnings:
+        print(f"warning: {w}", file=sys.stderr)
     if args.plot if args.plot is not None else sc.output["plot"]:
         _need_matplotlib()
         import matplotlib
@@ -260,7 +263,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     done = ~np.isin(sw.status, ["interrupted", "cancelled"])
     finished = int(done.sum())
     cols = {"decision_value": sw.decision_value, "predicted": sw.predicted, "consensus": sw.consensus.astype(int),
-            "time_to_consensus": sw.time_to_consensus, "nfev": sw.nfev, "status": sw.status}
+            "verdict": sw.verdict, "time_to_consensus": sw.time_to_consensus, "nfev": sw.nfev, "status": sw.status}
     cols = {k: v[done] for k, v in cols.items()}
     stem = out / (Path(args.scenario).stem + "_sweep")
     try:
@@ -279,7 +282,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     a, away = d.agreement(), d.agreement(margin=0.05)
     rate = f" ({finished / wall:.0f} runs/s)" if wall > 0 else ""
     print(f"{finished} runs in {wall:.2f} s{rate}; wrote {path}")
-    print(f"agree {a['agree']}, disagree {a['disagree']}, no prediction {a['no_prediction']}, "
+    print(f"agree {a['agree']}, disagree {a['disagree']}, undecided {a['undecided']}, "
+          f"no prediction {a['no_prediction']}, "
           f"not finished {a['not_finished'] - (len(sw) - finished)}")
     print(f"farther than 0.05 from the theorem's bounds {d.bounds} (where a finite span can decide): "
           f"agree {away['agree']}, disagree {away['disagree']}")

@@ -33,9 +33,9 @@ use crate::error::{check_finite, Error, Result};
 use crate::interrupt;
 use crate::limits;
 use crate::model::Model;
-use crate::ode::{solve, OdeSystem, Options, Solution};
+use crate::ode::{solve, OdeSystem, Options, Solution, StopReason};
 use crate::theory::{predict, Prediction};
-use crate::verdict::{judge, Accuracy, Judgement, Verdict};
+use crate::verdict::{judge, judge_stopped, Accuracy, Judgement, Verdict};
 
 /// How a batch runs.
 #[derive(Debug, Clone)]
@@ -131,7 +131,8 @@ pub fn scale(x: &[f64]) -> f64 {
 /// The verdict on a run from its output: times `t` and states `y`
 /// (row-major, one state of `model.dim()` per time), solved with `rtol` and
 /// `atol`, held to `tol` (`None`: [`Accuracy::default_tol`] at the scale of
-/// the last state). This is what every batch run and `simulate` use.
+/// the last state). `steady`: the run stopped at a steady state
+/// ([`judge_stopped`]). This is what every batch run and `simulate` use.
 ///
 /// # Errors
 /// `y` not `t.len()` states, or a tolerance that is not positive and finite.
@@ -142,6 +143,7 @@ pub fn judge_run(
     rtol: f64,
     atol: f64,
     tol: Option<f64>,
+    steady: bool,
 ) -> Result<Judgement> {
     let dim = model.dim();
     if y.len() != t.len().saturating_mul(dim) {
@@ -167,7 +169,12 @@ pub fn judge_run(
         atol,
         scale: scale(last),
     };
-    Ok(judge(&history, tol.unwrap_or_else(|| acc.default_tol()), acc))
+    Ok(judge_stopped(
+        &history,
+        tol.unwrap_or_else(|| acc.default_tol()),
+        acc,
+        steady,
+    ))
 }
 
 fn check_tol(tol: Option<f64>) -> Result<()> {
@@ -217,7 +224,8 @@ fn summarise(
     tol: Option<f64>,
     prediction: Prediction,
 ) -> RunSummary {
-    let j = match judge_run(model, &sol.t, &sol.y, options.rtol, options.atol, tol) {
+    let steady = matches!(sol.status, StopReason::SteadyState { .. });
+    let j = match judge_run(model, &sol.t, &sol.y, options.rtol, options.atol, tol, steady) {
         Ok(j) => j,
         // The output and tolerance were checked before the run.
         Err(e) => judge(
@@ -503,6 +511,82 @@ mod tests {
         assert!(e.to_string().contains("threads"), "{e}");
         opts.threads = Some(max_threads());
         assert!(run_batch(&m, &x0s, (0.0, 1.0), &opts).is_ok());
+    }
+
+    fn ring(n: usize) -> Model {
+        SingleIntegrator::fixed(
+            Graph::ring(n, 1).unwrap(),
+            Saturation::symmetric(1.0).unwrap(),
+        )
+        .unwrap()
+        .into()
+    }
+
+    /// Three runs on a ring of 6: mean 0.2 (consensus), mean 3 (none), and
+    /// mean -0.4 from a wide start.
+    const X0S: [f64; 18] = [
+        3.0, -2.0, 0.5, 1.0, -1.5, 0.2, 3.0, 3.5, 2.5, 3.0, 2.8, 3.2, -6.0, 5.0, -4.0, 3.0, 0.0,
+        -0.4,
+    ];
+
+    #[test]
+    fn verdicts_until_settled_are_decided_and_agree_with_the_theory() {
+        let opts = BatchOptions {
+            until_settled: true,
+            ..BatchOptions::default()
+        };
+        let out = run_batch(&ring(6), &X0S, (0.0, f64::NAN), &opts).unwrap();
+        let got: Vec<_> = out.iter().map(|r| r.verdict).collect();
+        assert_eq!(
+            got,
+            [Verdict::Consensus, Verdict::NoConsensus, Verdict::Consensus]
+        );
+        for r in &out {
+            assert_eq!(r.consensus, r.predicted.unwrap(), "{r:?}");
+            assert!(r.t_final >= 0.0 && r.t_final.is_finite());
+        }
+    }
+
+    #[test]
+    fn a_short_span_is_undecided_and_a_tolerance_in_the_noise_band_too() {
+        let m = ring(6);
+        let out = run_batch(&m, &X0S[..6], (0.0, 1.0), &BatchOptions::default()).unwrap();
+        assert_eq!(out[0].verdict, Verdict::Undecided);
+        assert!(!out[0].consensus && out[0].time_to_consensus.is_none());
+        // At rtol 1e-6 the noise band is about 1e-5: a tolerance of 1e-7
+        // lies inside it, however long the run.
+        let opts = BatchOptions {
+            consensus_tol: Some(1e-7),
+            ..BatchOptions::default()
+        };
+        let out = run_batch(&m, &X0S[..6], (0.0, 300.0), &opts).unwrap();
+        assert_eq!(out[0].verdict, Verdict::Undecided);
+        let out = run_batch(&m, &X0S[..6], (0.0, 300.0), &BatchOptions::default()).unwrap();
+        assert_eq!(out[0].verdict, Verdict::Consensus);
+        assert!(out[0].time_to_consensus.unwrap() < 300.0);
+    }
+
+    #[test]
+    fn bad_tolerances_and_models_without_a_horizon_are_refused() {
+        let m = ring(6);
+        for tol in [-1.0, 0.0, f64::NAN, f64::INFINITY] {
+            let opts = BatchOptions {
+                consensus_tol: Some(tol),
+                ..BatchOptions::default()
+            };
+            let e = run_batch(&m, &X0S[..6], (0.0, 1.0), &opts).unwrap_err();
+            assert!(e.to_string().contains("consensus_tol"), "{e}");
+        }
+        let g = Graph::from_edges(4, &[(0, 1, 1.0), (2, 3, 1.0)], false).unwrap();
+        let m: Model = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap())
+            .unwrap()
+            .into();
+        let opts = BatchOptions {
+            until_settled: true,
+            ..BatchOptions::default()
+        };
+        let e = run_batch(&m, &[0.0, 1.0, 2.0, 3.0], (0.0, 1.0), &opts).unwrap_err();
+        assert!(e.to_string().contains("connected"), "{e}");
     }
 
     #[test]

@@ -144,6 +144,15 @@ impl Judgement {
 ///
 /// An empty history, or a non-finite final spread, is undecided.
 pub fn judge(history: &[(f64, f64)], tol: f64, acc: Accuracy) -> Judgement {
+    judge_stopped(history, tol, acc, false)
+}
+
+/// [`judge`] for a run that may have stopped at a steady state
+/// (`steady = true`: the integrator's steady-state test held at the end).
+/// The state then no longer moves, so a spread above the tolerance and the
+/// noise band is no consensus even when the history is too short to show
+/// it settling (an equilibrium from the start stops after one output).
+pub fn judge_stopped(history: &[(f64, f64)], tol: f64, acc: Accuracy, steady: bool) -> Judgement {
     let noise = acc.noise();
     let Some(&(t_end, spread)) = history.last() else {
         return undecided(
@@ -191,6 +200,19 @@ pub fn judge(history: &[(f64, f64)], tol: f64, acc: Accuracy) -> Judgement {
              noise band {noise:.3e}; tighten rtol/atol"
         );
         return undecided(spread, tol, noise, rate, None, why);
+    }
+    if steady {
+        return Judgement {
+            verdict: Verdict::NoConsensus,
+            spread,
+            tol,
+            noise,
+            rate,
+            time_needed: None,
+            reason: format!(
+                "the run stopped at a steady state with spread {spread:.3e} > tolerance {tol:.3e}"
+            ),
+        };
     }
     if history.len() < 2 {
         let why = format!(

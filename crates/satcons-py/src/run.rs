@@ -174,7 +174,9 @@ pub fn _simulate<'py>(
         }
     };
     let sol = interruptible(py, || solve(m, span, &x0, &opts)).map_err(PyCoreError::from)?;
-    let judgement = judge_run(m, &sol.t, &sol.y, rtol, atol, None).map_err(PyCoreError::from)?;
+    let steady = matches!(sol.status, StopReason::SteadyState { .. });
+    let judgement =
+        judge_run(m, &sol.t, &sol.y, rtol, atol, None, steady).map_err(PyCoreError::from)?;
     let settled = judgement.time_needed.is_none();
     let mut warnings = sol.warnings;
     if !settled && t1.is_some() {
@@ -241,9 +243,10 @@ fn judgement_dict<'py>(py: Python<'py>, j: Judgement) -> PyResult<Bound<'py, PyD
 
 /// The verdict on a run's output (`t`, `y` of shape `(len(t), dim)`, solved
 /// at `rtol`, `atol`) against `tol` (`None`: the default from the solver's
-/// accuracy); `SimulationResult.verdict` wraps this.
+/// accuracy); `steady`: the run stopped at a steady state.
+/// `SimulationResult.verdict` wraps this.
 #[pyfunction]
-#[pyo3(signature = (model, t, y, rtol, atol, tol))]
+#[pyo3(signature = (model, t, y, rtol, atol, tol, steady))]
 pub fn _judge<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
@@ -252,11 +255,12 @@ pub fn _judge<'py>(
     rtol: f64,
     atol: f64,
     tol: Option<f64>,
+    steady: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model_arg(model)?;
     let t = vec1("t", &t)?;
     let (_, _, y) = vec2("y", &y)?;
-    let j = judge_run(m, &t, &y, rtol, atol, tol).map_err(PyCoreError::from)?;
+    let j = judge_run(m, &t, &y, rtol, atol, tol, steady).map_err(PyCoreError::from)?;
     judgement_dict(py, j)
 }
 
