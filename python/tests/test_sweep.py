@@ -22,7 +22,7 @@ def test_sweep_equals_single_runs(case):
     for k in (0, 7, 39):
         s = sc.simulate(m, x0s[k], (0, 40))
         np.testing.assert_array_equal(r.final[k], s.x_final)
-        assert r.nfev[k] == s.nfev and r.consensus[k] == s.consensus()
+        assert r.nfev[k] == s.nfev and r.verdict[k] == s.consensus() and r.consensus[k] == bool(s.consensus())
     a = r.agreement()
     assert a["agree"] + a["disagree"] + a["no_prediction"] + a["not_finished"] == len(r)
 
@@ -181,7 +181,7 @@ class FakeClient:
     def scheduler_info(self):
         return {"workers": {"a": {}}}
 
-    def scatter(self, model, broadcast):
+    def scatter(self, model, broadcast, hash=True):
         return model
 
     def submit(self, f, model, x0s, t_span, kw, pure):

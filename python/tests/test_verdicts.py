@@ -1,0 +1,118 @@
+"""Three-way verdicts, the default tolerance, unsettled runs and readable reprs (issue 15)."""
+
+import numpy as np
+import pytest
+
+import satcons as sc
+
+RING = sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))
+X0 = [3, -2, 0.5, 1, -1.5, 0.2]  # mean 0.2: consensus
+
+
+def _decided_disagreements(d: sc.DomainResult, margin: float = 1e-3) -> dict:
+    a = d.agreement(margin=margin)
+    assert a["not_finished"] == 0, a
+    return a
+
+
+def test_the_issue_case_has_no_disagreement_among_decided_runs():
+    # Section 6.1's graph, every default (no t_span, default tolerances).
+    m = sc.SingleIntegrator(sc.Graph.erdos_renyi(50, 0.08, seed=1135), sc.Saturation(1.0))
+    d = sc.domain_of_attraction(m, 200, progress=False)
+    a = _decided_disagreements(d)
+    assert a["disagree"] == 0, a
+    assert a["undecided"] <= 5, a
+    assert a["agree"] + a["undecided"] >= 190
+
+
+@pytest.mark.parametrize("graph", [sc.Graph.ring(30), sc.Graph.erdos_renyi(50, 0.08, seed=1135)])
+def test_agreement_over_a_few_hundred_states(graph):
+    m = sc.SingleIntegrator(graph, sc.Saturation(1.0))
+    d = sc.domain_of_attraction(m, 150, seed=7, box=(-4, 4), progress=False)
+    a = _decided_disagreements(d)
+    assert a["disagree"] == 0, a
+    verdicts = set(d.sweep.verdict.tolist())
+    assert verdicts <= {"consensus", "no consensus", "undecided"}
+    assert {"consensus", "no consensus"} <= verdicts
+
+
+def test_consensus_is_a_verdict():
+    res = sc.simulate(RING, X0)
+    v = res.consensus()
+    assert v is sc.Verdict.CONSENSUS and bool(v) and v == "consensus"
+    assert repr(v) == "Verdict.CONSENSUS" and str(v) == "consensus"
+    assert not sc.Verdict.NO_CONSENSUS and not sc.Verdict.UNDECIDED
+    j = res.verdict()
+    assert isinstance(j, sc.Judgement) and j.verdict is v
+    assert j.spread <= j.tol and j.noise < j.tol and j.time_needed is None and "tolerance" in j.reason
+    # Equilibrium from the start (every agent saturated): no consensus.
+    far = sc.simulate(RING, [3.0, 3.5, 2.5, 3.0, 2.8, 3.2])
+    assert far.consensus() is sc.Verdict.NO_CONSENSUS
+
+
+def test_a_tolerance_inside_the_noise_band_is_undecided():
+    res = sc.simulate(RING, X0, (0, 300))
+    j = res.verdict()
+    assert j.verdict is sc.Verdict.CONSENSUS
+    inside = j.noise / 10
+    u = res.verdict(inside)
+    assert u.verdict is sc.Verdict.UNDECIDED and "noise band" in u.reason
+    sw = sc.sweep(RING, np.array([X0, X0]), (0, 300), consensus_tol=inside, progress=False)
+    assert sw.verdict.tolist() == ["undecided", "undecided"] and not sw.consensus.any()
+    assert sw.agreement()["undecided"] == 2 and sw.agreement()["disagree"] == 0
+
+
+def test_a_spread_inside_the_noise_band_is_undecided():
+    # Loose tolerances put the final spread inside the band, above a tight tol.
+    res = sc.simulate(RING, X0, (0, 300), rtol=1e-3, atol=1e-3)
+    j = res.verdict()
+    assert j.verdict is sc.Verdict.CONSENSUS
+    k = res.verdict(j.spread * 0.5) if j.spread > 0 else None
+    if k is not None:
+        assert k.verdict is sc.Verdict.UNDECIDED
+
+
+def test_an_unsettled_run_warns_and_a_settled_one_does_not():
+    short = sc.simulate(RING, X0, (0, 1))
+    assert short.success and not short.settled
+    assert short.consensus() is sc.Verdict.UNDECIDED
+    [w] = [w for w in short.warnings if "unsettled" in w]
+    assert "still shrinking" in w and "rate" in w and "more time units" in w
+    j = short.verdict()
+    assert j.rate > 0 and j.time_needed > 0
+    long = sc.simulate(RING, X0, (0, 300))
+    assert long.settled and not any("unsettled" in w for w in long.warnings)
+    auto = sc.simulate(RING, X0)
+    assert auto.settled and not any("unsettled" in w for w in auto.warnings)
+    assert auto.t_span[0] == 0 and auto.t_span[1] > 10
+
+
+def test_no_span_on_a_disconnected_graph_asks_for_one():
+    g = sc.Graph.from_edges(4, [(0, 1), (2, 3)])
+    m = sc.SingleIntegrator(g, sc.Saturation(1.0))
+    with pytest.raises(sc.SatconsError, match="t_span"):
+        sc.simulate(m, [0, 1, 2, 3])
+    with pytest.raises(sc.SatconsError, match="t_span"):
+        sc.sweep(m, np.zeros((2, 4)), progress=False)
+    assert sc.simulate(m, [0, 1, 2, 3], (0, 5)).success
+
+
+@pytest.mark.parametrize("bad", [-1.0, 0.0, float("nan"), float("inf"), "1e-4", True])
+def test_bad_consensus_tol_is_an_option_error(bad):
+    with pytest.raises(sc.OptionError, match="consensus_tol"):
+        sc.sweep(RING, np.array([X0]), (0, 1), consensus_tol=bad, progress=False)
+    with pytest.raises(sc.OptionError, match="tol"):
+        sc.simulate(RING, X0, (0, 1)).consensus(bad)
+
+
+def test_reprs_are_short_summaries():
+    res = sc.simulate(RING, X0)
+    r = repr(res)
+    assert r.startswith("SimulationResult(") and "consensus" in r and "nfev=" in r and len(r) < 300, r
+    x0s = np.random.default_rng(0).uniform(-0.5, 0.5, size=(10_000, 6))
+    sw = sc.sweep(RING, x0s, (0, 2), progress=False)
+    r = repr(sw)
+    assert len(r) < 600 and "10000 runs" in r and "undecided" in r and "[" not in r, r
+    d = sc.domain_of_attraction(RING, 20, box=(-3, 3), progress=False)
+    r = repr(d)
+    assert len(r) < 600 and "Theorem 3.1" in r and "-1 <= mean x0 <= 1" in r and "agree" in r, r
