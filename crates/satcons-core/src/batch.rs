@@ -37,8 +37,9 @@ use crate::ode::{solve, OdeSystem, Options, Solution, StopReason};
 use crate::theory::{predict, Prediction};
 use crate::verdict::{judge, judge_stopped, Accuracy, Judgement, Verdict};
 
-/// How a batch runs.
-#[derive(Debug, Clone)]
+/// How a batch runs (by default: the integrator's defaults, the default
+/// consensus tolerance, the given span, one thread per core).
+#[derive(Debug, Clone, Default)]
 pub struct BatchOptions {
     /// Integrator options for every run (`t_eval` and `dense_output` are
     /// ignored: runs keep summaries only).
@@ -58,16 +59,6 @@ pub struct BatchOptions {
     pub threads: Option<usize>,
 }
 
-impl Default for BatchOptions {
-    fn default() -> Self {
-        BatchOptions {
-            options: Options::default(),
-            consensus_tol: None,
-            until_settled: false,
-            threads: None,
-        }
-    }
-}
 
 /// What one run of a batch keeps.
 #[derive(Debug, Clone, PartialEq)]
@@ -225,7 +216,15 @@ fn summarise(
     prediction: Prediction,
 ) -> RunSummary {
     let steady = matches!(sol.status, StopReason::SteadyState { .. });
-    let j = match judge_run(model, &sol.t, &sol.y, options.rtol, options.atol, tol, steady) {
+    let j = match judge_run(
+        model,
+        &sol.t,
+        &sol.y,
+        options.rtol,
+        options.atol,
+        tol,
+        steady,
+    ) {
         Ok(j) => j,
         // The output and tolerance were checked before the run.
         Err(e) => judge(

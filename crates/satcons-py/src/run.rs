@@ -9,13 +9,13 @@ use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use satcons_core::batch::{judge_run, run_batch_with, settled_span, spread, BatchOptions};
-use satcons_core::verdict::Judgement;
 use satcons_core::interrupt::Poll;
 use satcons_core::limits;
 use satcons_core::model::Model;
 use satcons_core::ode::{solve, DenseOutput, OdeSystem, Options, StopReason};
 use satcons_core::scenario::{LoadOptions, Scenario};
 use satcons_core::theory::predict;
+use satcons_core::verdict::Judgement;
 
 use crate::convert::{array2, type_name, vec1, vec2};
 use crate::error::{satcons_err, PyCoreError};
@@ -247,6 +247,7 @@ fn judgement_dict<'py>(py: Python<'py>, j: Judgement) -> PyResult<Bound<'py, PyD
 /// `SimulationResult.verdict` wraps this.
 #[pyfunction]
 #[pyo3(signature = (model, t, y, rtol, atol, tol, steady))]
+#[allow(clippy::too_many_arguments)]
 pub fn _judge<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
@@ -434,7 +435,9 @@ pub fn _sweep<'py>(
     )?;
     out.set_item(
         "verdict",
-        runs.iter().map(|r| r.verdict.label()).collect::<Vec<&str>>(),
+        runs.iter()
+            .map(|r| r.verdict.label())
+            .collect::<Vec<&str>>(),
     )?;
     // Predictions: 1 consensus, 0 none, -1 the theory does not say.
     out.set_item(
