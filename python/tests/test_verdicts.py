@@ -25,10 +25,13 @@ def test_the_issue_case_has_no_disagreement_among_decided_runs():
     assert a["agree"] + a["undecided"] >= 190
 
 
-@pytest.mark.parametrize("graph", [sc.Graph.ring(30), sc.Graph.erdos_renyi(50, 0.08, seed=1135)])
-def test_agreement_over_a_few_hundred_states(graph):
+@pytest.mark.parametrize("graph, box", [(sc.Graph.ring(30), (-4, 4)),
+                                        (sc.Graph.random_regular(100, 3, seed=2), (-12, 12))])
+def test_agreement_over_a_few_hundred_states(graph, box):
+    # Boxes chosen so that both outcomes occur (|mean x0| beyond 1 is rarer
+    # the more agents there are).
     m = sc.SingleIntegrator(graph, sc.Saturation(1.0))
-    d = sc.domain_of_attraction(m, 150, seed=7, box=(-4, 4), progress=False)
+    d = sc.domain_of_attraction(m, 150, seed=7, box=box, progress=False)
     a = _decided_disagreements(d)
     assert a["disagree"] == 0, a
     verdicts = set(d.sweep.verdict.tolist())
