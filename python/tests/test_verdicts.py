@@ -119,3 +119,24 @@ def test_reprs_are_short_summaries():
     d = sc.domain_of_attraction(RING, 20, box=(-3, 3), progress=False)
     r = repr(d)
     assert len(r) < 600 and "Theorem 3.1" in r and "-1 <= mean x0 <= 1" in r and "agree" in r, r
+
+
+def _cli(*args):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-m", "satcons.cli", *args], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("t1, warns", [(1.0, True), (150.0, False)])
+def test_satcons_run_prints_the_unsettled_warning_on_stderr(tmp_path, t1, warns):
+    from satcons import paper
+    text = (paper.scenario_dir() / "fig2a.toml").read_text().replace("t_span = [0.0, 150.0]", f"t_span = [0.0, {t1}]")
+    scen = tmp_path / "short.toml"
+    scen.write_text(text)
+    r = _cli("run", str(scen), "--out", str(tmp_path), "--format", "csv")
+    assert r.returncode == 0, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if "unsettled" in ln]
+    assert len(lines) == (1 if warns else 0), r.stderr
+    assert ("undecided" if warns else "consensus") in r.stdout, r.stdout
+    if warns:
+        assert lines[0].startswith("warning: ") and "more time units" in lines[0]
