@@ -59,7 +59,6 @@ pub struct BatchOptions {
     pub threads: Option<usize>,
 }
 
-
 /// What one run of a batch keeps.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSummary {
