@@ -321,20 +321,26 @@ def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = Non
     a = axs[0]
     rng = np.random.default_rng(0)
     jitter = 0.08 * rng.standard_normal(len(sw))
-    obs = sw.consensus.astype(float)
-    known = sw.predicted >= 0
+    # Undecided runs sit at 0.5, between the two verdicts, in grey.
+    undecided = sw.verdict == "undecided"
+    obs = np.where(undecided, 0.5, sw.consensus.astype(float))
+    known = (sw.predicted >= 0) & ~undecided
     agree = known & (sw.consensus == (sw.predicted == 1))
+    other = ~agree & ~undecided
     a.scatter(coordinate[agree], obs[agree] + jitter[agree], s=9, c="tab:blue", alpha=0.6,
               label="agrees with the theorem")
-    if (~agree).any():
-        a.scatter(coordinate[~agree], obs[~agree] + jitter[~agree], s=22, c="tab:red", marker="x",
+    if undecided.any():
+        a.scatter(coordinate[undecided], obs[undecided] + jitter[undecided], s=12, c="0.55",
+                  label="undecided")
+    if other.any():
+        a.scatter(coordinate[other], obs[other] + jitter[other], s=22, c="tab:red", marker="x",
                   label="disagrees / no prediction")
     lo, hi = result.bounds
     for k, v in enumerate((lo, hi)):
         if np.isfinite(v):
             a.axvline(v, color="k", ls="--", lw=1, label="theorem bounds" if k == 0 else None)
-    a.set_yticks([0, 1])
-    a.set_yticklabels(["no consensus", "consensus"])
+    a.set_yticks([0, 0.5, 1])
+    a.set_yticklabels(["no consensus", "undecided", "consensus"])
     a.set_xlabel(result.coordinate_name)
     a.set_ylim(-0.5, 1.5)
     a.grid(True, alpha=0.3)

@@ -180,7 +180,8 @@ fn check_tol(tol: Option<f64>) -> Result<()> {
 
 /// The span and steady stop of a run "until settled": `(t0, t0 + cap)` with
 /// `cap = horizon_cap(model, x0, tol)` and a steady tolerance of
-/// `0.1 * rate * tol`, where `rate = linear_rate(model)` and `tol` is
+/// `0.1 * rate * tol` (none where that is below what the run's tolerances
+/// can resolve, [`crate::ode::steady_floor`]), where `rate = linear_rate(model)` and `tol` is
 /// `consensus_tol`, else [`Accuracy::default_tol`] at scale 0 (`100 atol`:
 /// the final state's scale is not known before the run, and the smallest
 /// tolerance it can set is the safe one for the stop).
@@ -193,7 +194,7 @@ pub fn settled_span(
     t0: f64,
     options: &Options,
     consensus_tol: Option<f64>,
-) -> Result<((f64, f64), f64)> {
+) -> Result<((f64, f64), Option<f64>)> {
     let tol = consensus_tol.unwrap_or_else(|| {
         Accuracy {
             rtol: options.rtol,
@@ -204,7 +205,12 @@ pub fn settled_span(
     });
     let rate = crate::horizon::linear_rate(model)?;
     let cap = crate::horizon::horizon_cap(model, x0, tol)?;
-    Ok(((t0, t0 + cap), 0.1 * rate * tol))
+    // A steady stop coarser than the consensus tolerance would end
+    // consensus runs before they decide; where the tolerances cannot
+    // resolve one that fine, the run goes to the cap instead.
+    let steady = 0.1 * rate * tol;
+    let floor = crate::ode::steady_floor(model, x0, options).unwrap_or(0.0);
+    Ok(((t0, t0 + cap), (steady >= floor).then_some(steady)))
 }
 
 fn summarise(
@@ -405,7 +411,7 @@ pub fn run_batch_with(
         let (run_span, run_options) = if opts.until_settled {
             let (s, steady) = settled_span(model, x0, span.0, &options, opts.consensus_tol)?;
             let mut o = options.clone();
-            o.steady_tol = o.steady_tol.or(Some(steady));
+            o.steady_tol = o.steady_tol.or(steady);
             settled_options = o;
             (s, &settled_options)
         } else {

@@ -151,7 +151,9 @@ pub fn judge(history: &[(f64, f64)], tol: f64, acc: Accuracy) -> Judgement {
 /// (`steady = true`: the integrator's steady-state test held at the end).
 /// The state then no longer moves, so a spread above the tolerance and the
 /// noise band is no consensus even when the history is too short to show
-/// it settling (an equilibrium from the start stops after one output).
+/// it settling (an equilibrium from the start stops after one output);
+/// unless the history shows it still falling (a steady-state tolerance
+/// coarser than the motion that remains): then it is undecided.
 pub fn judge_stopped(history: &[(f64, f64)], tol: f64, acc: Accuracy, steady: bool) -> Judgement {
     let noise = acc.noise();
     let Some(&(t_end, spread)) = history.last() else {
@@ -201,7 +203,8 @@ pub fn judge_stopped(history: &[(f64, f64)], tol: f64, acc: Accuracy, steady: bo
         );
         return undecided(spread, tol, noise, rate, None, why);
     }
-    if steady {
+    let shrinking = history.len() >= 2 && fell > noise && fell > SETTLED_CHANGE * spread;
+    if steady && !shrinking {
         return Judgement {
             verdict: Verdict::NoConsensus,
             spread,
@@ -221,7 +224,6 @@ pub fn judge_stopped(history: &[(f64, f64)], tol: f64, acc: Accuracy, steady: bo
         );
         return undecided(spread, tol, noise, rate, None, why);
     }
-    let shrinking = fell > noise && fell > SETTLED_CHANGE * spread;
     if shrinking {
         let time_needed = (rate > 0.0).then(|| (spread / tol).ln() / rate);
         let why = format!(

@@ -169,7 +169,7 @@ pub fn _simulate<'py>(
                     "simulate cannot choose a horizon for this model ({e}); give an explicit t_span"
                 ))
             })?;
-            let steady_tol = opts.steady_tol.or(Some(steady));
+            let steady_tol = opts.steady_tol.or(steady);
             (span, Options { steady_tol, ..opts })
         }
     };

@@ -228,7 +228,7 @@ struct Steady {
 /// that carries errors of `atol + rtol |x|` (near the stability limit an
 /// explicit method's stiff modes oscillate at about that size) has a
 /// right-hand side that wobbles by up to `L` times as much.
-fn steady_floor<S: OdeSystem + ?Sized>(sys: &S, x0: &[f64], opts: &Options) -> Option<f64> {
+pub fn steady_floor<S: OdeSystem + ?Sized>(sys: &S, x0: &[f64], opts: &Options) -> Option<f64> {
     let lip = sys.lipschitz_bound()?;
     let max_of = |v: &Option<Vec<f64>>, scalar: f64| {
         v.as_ref()

@@ -71,7 +71,7 @@ mod solution;
 mod system;
 mod tableau;
 
-pub use dopri5::{check_breakpoint_gap, solve, STEADY_HOLD};
+pub use dopri5::{check_breakpoint_gap, solve, steady_floor, STEADY_HOLD};
 pub use options::Options;
 pub use solution::{DenseOutput, Solution, Stats, StopReason};
 pub use system::{LinearInvariant, OdeSystem};
