@@ -1,4 +1,4 @@
-"""Three-way verdicts, the default tolerance, unsettled runs and readable reprs (issue 15)."""
+"""Three-way verdicts, the default tolerance, unsettled runs and readable reprs."""
 
 import numpy as np
 import pytest
@@ -15,7 +15,7 @@ def _decided_disagreements(d: sc.DomainResult, margin: float = 1e-3) -> dict:
     return a
 
 
-def test_the_issue_case_has_no_disagreement_among_decided_runs():
+def test_the_section_6_1_graph_has_no_disagreement_among_decided_runs():
     # Section 6.1's graph, every default (no t_span, default tolerances).
     m = sc.SingleIntegrator(sc.Graph.erdos_renyi(50, 0.08, seed=1135), sc.Saturation(1.0))
     d = sc.domain_of_attraction(m, 200, progress=False)
