@@ -58,10 +58,10 @@ def test_paper_section_6_4(paper_directed):
     m = sc.SingleIntegrator(paper_directed, sc.Saturation(1.0))
     p = paper_directed.left_null_vector()
     base = np.array([3.0, -4.0, 1.0, 2.0, -2.5, 0.5])
-    for target, ok in ((0.3455, True), (-1.8450, False)):
+    for target, ok in ((0.3455, sc.Verdict.CONSENSUS), (-1.8450, sc.Verdict.NO_CONSENSUS)):
         x0 = base + (target - p @ base)
         pred = sc.predict(m, x0)
-        assert pred.consensus is ok and pred.decision_value == pytest.approx(target)
+        assert pred.consensus is bool(ok) and pred.decision_value == pytest.approx(target)
         res = sc.simulate(m, x0, (0, 60), rtol=1e-9, atol=1e-11)
         assert res.consensus(1e-4) is ok
         assert res.decision_quantity() == pytest.approx(target, abs=1e-12)

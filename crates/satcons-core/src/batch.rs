@@ -195,6 +195,8 @@ pub fn settled_span(
     options: &Options,
     consensus_tol: Option<f64>,
 ) -> Result<((f64, f64), Option<f64>)> {
+    // The cap and the stop read the tolerances: refuse bad ones first.
+    options.validate(model.dim(), t0, f64::MAX)?;
     let tol = consensus_tol.unwrap_or_else(|| {
         Accuracy {
             rtol: options.rtol,

@@ -981,6 +981,7 @@ fn try_regular(
         draw.shuffle(&mut stubs);
         let mut left: BTreeMap<usize, usize> = BTreeMap::new();
         for pair in stubs.chunks_exact(2) {
+            poll.check("random_regular")?;
             let (a, b) = (pair[0].min(pair[1]), pair[0].max(pair[1]));
             if a != b && edges.insert((a, b)) {
                 order.push((a, b));
