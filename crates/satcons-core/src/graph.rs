@@ -977,8 +977,7 @@ fn try_regular(
         if stubs.is_empty() {
             return Ok(Some(order));
         }
-        poll.check("random_regular")?;
-        draw.shuffle(&mut stubs);
+        draw.shuffle_or_stop(&mut stubs, || poll.check("random_regular"))?;
         let mut left: BTreeMap<usize, usize> = BTreeMap::new();
         for pair in stubs.chunks_exact(2) {
             poll.check("random_regular")?;
@@ -1012,7 +1011,7 @@ fn try_regular(
     if !switch {
         return Ok(None);
     }
-    draw.shuffle(&mut stubs);
+    draw.shuffle_or_stop(&mut stubs, || poll.check("random_regular"))?;
     for pair in stubs.chunks_exact(2) {
         if !switch_in(pair[0], pair[1], &mut edges, &mut order, draw, poll)? {
             return Ok(None);

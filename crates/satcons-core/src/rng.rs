@@ -57,10 +57,24 @@ impl Draw {
 
     /// Fisher–Yates shuffle.
     pub fn shuffle<T>(&mut self, items: &mut [T]) {
+        let never = || Ok::<(), std::convert::Infallible>(());
+        let Ok(()) = self.shuffle_or_stop(items, never);
+    }
+
+    /// [`Draw::shuffle`] that asks `go_on` before every swap and stops with
+    /// its error (the order is then partly shuffled). The same draws as
+    /// `shuffle`, so a seed gives the same order either way.
+    pub fn shuffle_or_stop<T, E>(
+        &mut self,
+        items: &mut [T],
+        mut go_on: impl FnMut() -> Result<(), E>,
+    ) -> Result<(), E> {
         for i in (1..items.len()).rev() {
+            go_on()?;
             let j = self.below(i + 1);
             items.swap(i, j);
         }
+        Ok(())
     }
 }
 
