@@ -12,7 +12,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use ode_solvers::{DVector, Dopri5, OutputType, System};
 use satcons_benches::{fixed_steps, gather_floor, gather_inputs, regular_case, small_case};
 use satcons_core::model::SingleIntegrator;
-use satcons_core::ode::{solve, OdeSystem, Options};
+use satcons_core::ode::{solve, Monitors, OdeSystem, Options, Output, StepControl};
 
 const SIZES: [usize; 4] = [50, 10_000, 100_000, 1_000_000];
 
@@ -71,15 +71,24 @@ fn small(c: &mut Criterion) {
     let opts = Options {
         rtol,
         atol,
-        t_eval: Some(vec![t1]),
+        output: Output {
+            t_eval: Some(vec![t1]),
+            ..Output::default()
+        },
         ..Options::default()
     };
     let kinks = Options {
-        locate_kinks: true,
+        step: StepControl {
+            locate_kinks: true,
+            ..StepControl::default()
+        },
         ..opts.clone()
     };
     let bare = Options {
-        check_invariants: false,
+        monitor: Monitors {
+            check_invariants: false,
+            ..Monitors::default()
+        },
         ..opts.clone()
     };
     let sol = solve(&m, (0.0, t1), &x0, &opts).expect("valid run");

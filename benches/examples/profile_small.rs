@@ -1,12 +1,15 @@
 //! Runs the small-case solve in a loop, for profilers:
 //! `cargo build --release -p satcons-benches --example profile_small && perf record target/release/examples/profile_small [LOOPS]`
 use satcons_benches::small_case;
-use satcons_core::ode::{solve, Options};
+use satcons_core::ode::{solve, Options, Output};
 
 fn main() {
     let (m, x0) = small_case();
     let opts = Options {
-        t_eval: Some(vec![50.0]),
+        output: Output {
+            t_eval: Some(vec![50.0]),
+            ..Output::default()
+        },
         ..Options::default()
     };
     let loops: usize = std::env::args()

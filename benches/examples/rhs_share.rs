@@ -7,7 +7,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use satcons_benches::small_case;
-use satcons_core::ode::{solve, OdeSystem, Options};
+use satcons_core::ode::{solve, Monitors, OdeSystem, Options, Output};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -25,8 +25,14 @@ fn main() {
         ("monitors off", false),
     ] {
         let opts = Options {
-            t_eval: Some(vec![50.0]),
-            check_invariants,
+            output: Output {
+                t_eval: Some(vec![50.0]),
+                ..Output::default()
+            },
+            monitor: Monitors {
+                check_invariants,
+                ..Monitors::default()
+            },
             ..Options::default()
         };
         let nfev = solve(&m, (0.0, 50.0), &x0, &opts)

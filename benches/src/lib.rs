@@ -2,7 +2,7 @@
 
 use satcons_core::graph::Graph;
 use satcons_core::model::SingleIntegrator;
-use satcons_core::ode::Options;
+use satcons_core::ode::{Options, Output, StepControl};
 use satcons_core::rng::Draw;
 use satcons_core::saturation::Saturation;
 
@@ -38,11 +38,17 @@ pub fn regular_case(n: usize) -> (SingleIntegrator, Vec<f64>) {
 /// Options for `steps` fixed steps of size `h` (tolerances too loose to reject).
 pub fn fixed_steps(h: f64, end: f64) -> Options {
     Options {
-        first_step: Some(h),
-        max_step: Some(h),
         rtol: 0.5,
         atol: 1e6,
-        t_eval: Some(vec![end]),
+        step: StepControl {
+            first_step: Some(h),
+            max_step: Some(h),
+            ..StepControl::default()
+        },
+        output: Output {
+            t_eval: Some(vec![end]),
+            ..Output::default()
+        },
         ..Options::default()
     }
 }

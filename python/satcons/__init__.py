@@ -38,9 +38,11 @@ from ._satcons import (
     SingleIntegrator,
     SmoothSaturation,
     StateError,
+    default_options,
     memory_budget,
     set_memory_budget,
 )
+from ._options import SolverOptions
 from ._api import Judgement, Prediction, SimulationResult, Verdict, predict, simulate
 from ._sweep import DomainResult, SweepResult, domain_of_attraction, sweep
 from ._scenario import Scenario, load_scenario, validate_scenario
@@ -49,8 +51,8 @@ __all__ = [
     "AsymmetricSaturation", "Const", "DenseSolution", "DoubleIntegrator", "DomainResult", "Graph",
     "GraphError", "Identity", "Judgement", "OptionError", "Prediction", "Saturation", "SatconsError",
     "SaturationError", "Scenario", "ScenarioError", "Schedule", "Segment", "SimulationResult", "Sine",
-    "SingleIntegrator", "SmoothSaturation", "StateError", "SweepResult", "Verdict", "domain_of_attraction",
-    "load_scenario", "memory_budget", "predict", "set_memory_budget", "simulate", "sweep",
+    "SingleIntegrator", "SmoothSaturation", "SolverOptions", "StateError", "SweepResult", "Verdict", "default_options",
+    "domain_of_attraction", "load_scenario", "memory_budget", "predict", "set_memory_budget", "simulate", "sweep",
     "validate_scenario",
 ]
 __version__ = "0.1.0"

@@ -5,12 +5,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, Optional, Sequence, Tuple, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _satcons
+from ._options import SolverOptions, _given
 from ._satcons import SatconsError, StateError
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
 
 Model = Union[_satcons.SingleIntegrator, _satcons.DoubleIntegrator]
 
@@ -223,8 +228,8 @@ class SimulationResult:
     x0: Optional[np.ndarray] = field(default=None, repr=False)
     t_span: Optional[Tuple[float, float]] = None
     settled: bool = True
-    rtol: float = 1e-6
-    atol: float = 1e-9
+    #: Every solver option the run used (see ``sc.default_options()``).
+    options: dict = field(default_factory=dict, repr=False)
 
     def __repr__(self) -> str:
         j = self.verdict()
@@ -259,7 +264,8 @@ class SimulationResult:
         tol = _opt_tol("tol", tol)
         y = np.ascontiguousarray(self.y.T, dtype=np.float64)
         t = np.ascontiguousarray(self.t, dtype=np.float64)
-        return Judgement._of(_satcons._judge(self.model, t, y, self.rtol, self.atol, tol,
+        o = self.options or _satcons.default_options()
+        return Judgement._of(_satcons._judge(self.model, t, y, o["rtol"], o["atol"], tol,
                                             self.status == "steady_state"))
 
     def consensus(self, tol: Optional[float] = None) -> Verdict:
@@ -288,45 +294,64 @@ class Prediction:
 
 def simulate(
     model: Model,
-    x0: Sequence[float],
+    x0: ArrayLike,
     t_span: Optional[Tuple[float, float]] = None,
-    rtol: float = 1e-6,
-    atol: float = 1e-9,
-    t_eval: Optional[Sequence[float]] = None,
-    dense_output: bool = False,
-    max_steps: int = 10**6,
-    steady_tol: Optional[float] = None,
-    locate_kinks: Optional[bool] = None,
-    first_step: Optional[float] = None,
-    max_step: Optional[float] = None,
-    strict_invariants: Optional[float] = None,
-    energy_balance: bool = False,
-    memory_budget: Optional[int] = None,
+    t_eval: Optional[ArrayLike] = None,
+    **options: Unpack[SolverOptions],
 ) -> SimulationResult:
-    """Integrate ``model`` from ``x0`` over ``t_span`` with adaptive Dormand–Prince 5(4).
+    """Integrate ``model`` from ``x0`` with adaptive Dormand–Prince 5(4).
 
-    The GIL is released for the whole integration. Segment boundaries of a
-    schedule are hit exactly; ``locate_kinks`` (default chosen from the
-    project's work-precision measurements) restarts steps at saturation kinks.
-    ``steady_tol`` stops once ``||x'||_inf <= steady_tol``; ``strict_invariants``
-    turns an invariant violation above it into a failed run.
+    The GIL is released for the whole integration, and Ctrl-C stops it (the
+    ``KeyboardInterrupt`` carries the run so far as ``partial_result``).
+    Segment boundaries of a schedule are hit exactly.
 
-    Without ``t_span`` the run goes from 0 until it settles, or until a cap
-    that follows from the network: ten times ``(ln(spread0 / tol) + 1) / rate``
-    plus the saturated phase ``excess / (s * rate)`` (``rate`` the
-    disagreement's decay rate, ``lambda_2`` on undirected graphs, and the
-    equivalents for digraphs and schedules, see ``satcons_core::horizon``;
-    ``tol`` the default consensus tolerance), with a steady stop at
-    ``steady_tol = 0.1 * rate * tol`` unless one is given. A model without
-    such a rate (a disconnected graph) needs an explicit ``t_span``. With a
-    ``t_span``, a run that ends while the spread is still shrinking has
-    ``settled = False`` and a warning with the spread, the rate and the time
-    still needed.
+    Parameters
+    ----------
+    model : SingleIntegrator or DoubleIntegrator
+        The network to run.
+    x0 : array_like, shape (dim,)
+        The initial state (positions, then velocities for double integrators).
+    t_span : (float, float), optional
+        Start and end time. Without it the run goes from 0 until it
+        settles, or until a cap that follows from the network: ten times
+        ``(ln(spread0 / tol) + 1) / rate`` plus the saturated phase
+        ``excess / (s * rate)`` (``rate`` the disagreement's decay rate,
+        ``lambda_2`` on undirected graphs), with a steady stop at
+        ``steady_tol = 0.1 * rate * tol`` unless one is given. A model
+        without such a rate (a disconnected graph) needs a ``t_span``.
+    t_eval : array_like, optional
+        Output times, increasing, inside the span (default: every step).
+    **options
+        Solver options by name (:class:`SolverOptions`; every default is in
+        ``sc.default_options()``): the tolerances ``rtol``, ``atol``,
+        ``rtol_vec``, ``atol_vec``; step control ``first_step``,
+        ``max_step``, ``min_step``, ``locate_kinks``; output
+        ``dense_output``; monitors ``steady_tol`` (stop once
+        ``||x'||_inf <= steady_tol`` held for a while; raised, with a
+        warning, to what the tolerances can resolve), ``check_invariants``,
+        ``strict_invariants`` (an invariant violation above it fails the
+        run), ``energy_balance``, ``stiffness_every``; limits
+        ``max_steps``, ``memory_budget``. ``None`` means the default.
 
-    Every argument is checked as it is, never coerced: a flag must be
-    ``True``/``False``, a count an integer, a tolerance a finite number, and
-    states real numbers (not bools, strings or complex numbers). Anything
-    else is an ``OptionError`` or ``StateError`` naming the argument.
+    Returns
+    -------
+    SimulationResult
+        The trajectory, the statistics, the status, the invariants and the
+        warnings; ``res.consensus()`` is the verdict. With a ``t_span``, a
+        run that ends while the spread is still shrinking has
+        ``settled = False`` and a warning with the time still needed.
+
+    Raises
+    ------
+    OptionError
+        An unknown option, an option of the wrong type (a flag must be
+        ``True``/``False``, a count an integer; nothing is coerced) or out
+        of range, each named.
+    StateError
+        ``x0`` or ``t_eval`` not real numbers of the right shape.
+    SatconsError
+        A span the schedule cannot resolve, no horizon without a
+        ``t_span``, or an output above the memory budget.
 
     Example::
 
@@ -339,17 +364,10 @@ def simulate(
     _model(model)
     x = _vector("x0", x0)
     t0, t1 = (0.0, None) if t_span is None else _span(t_span)
-    rtol_f, atol_f = _float("rtol", rtol), _float("atol", atol)
     te = None if t_eval is None else _vector("t_eval", t_eval)
-    d = _satcons._simulate(
-        model, x, t0, t1, rtol_f, atol_f, te, _flag("dense_output", dense_output),
-        _count("max_steps", max_steps), _opt_float("steady_tol", steady_tol),
-        _opt_flag("locate_kinks", locate_kinks), _opt_float("first_step", first_step),
-        _opt_float("max_step", max_step), _opt_float("strict_invariants", strict_invariants),
-        _flag("energy_balance", energy_balance), _opt_count("memory_budget", memory_budget),
-    )
+    d = _satcons._simulate(model, x, t0, t1, te, _given(dict(options)))
     stopped_by = d.pop("interrupt")
-    res = SimulationResult(model=model, x0=x, rtol=rtol_f, atol=atol_f, **d)
+    res = SimulationResult(model=model, x0=x, **d)
     if stopped_by is not None:
         stopped_by.partial_result = res
         raise stopped_by

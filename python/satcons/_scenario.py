@@ -49,7 +49,7 @@ def load_scenario(path: "str | os.PathLike[str]", allow_outside: bool = False) -
     absolute paths and paths that leave the folder. Ctrl-C while a large edge
     file is read raises ``KeyboardInterrupt``.
 
-    Example: ``sc.load_scenario("examples/scenarios/6_2_hetero_b.toml").simulate()``
+    Example: ``sc.load_scenario("examples/scenarios/fig5a.toml").simulate()``
     """
     p = _path(path)
     d = _satcons._load_scenario(p, allow_outside)

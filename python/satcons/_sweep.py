@@ -5,13 +5,17 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass, fields
-from typing import Any, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Any, Optional, Sequence, Tuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _satcons
-from ._api import (Model, _array, _count, _flag, _float, _model, _opt_count, _opt_flag, _opt_tol, _span,
-                   predict)
+from ._api import Model, _array, _count, _flag, _float, _model, _opt_count, _opt_tol, _span, predict
+from ._options import SolverOptions, _given
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
 
 _VERDICTS = ("consensus", "no consensus", "undecided")
 
@@ -152,12 +156,11 @@ def _x0_matrix(model: Model, x0s: Any) -> np.ndarray:
     return a
 
 
-def _options(rtol: Any, atol: Any, max_steps: Any, locate_kinks: Any, consensus_tol: Any,
-             threads: Any) -> dict:
-    """The sweep options, each checked (the core refuses more threads than
-    it can use before it starts any)."""
-    return dict(rtol=_float("rtol", rtol), atol=_float("atol", atol), max_steps=_count("max_steps", max_steps),
-                locate_kinks=_opt_flag("locate_kinks", locate_kinks),
+def _options(model: Model, options: dict, consensus_tol: Any, threads: Any) -> dict:
+    """The sweep's settings, each checked before any run starts: the solver
+    options by the core (every one, with its default filled in), the rest
+    here (the core refuses more threads than it can use)."""
+    return dict(options=_satcons._check_options(_given(options), model.dim),
                 consensus_tol=_opt_tol("consensus_tol", consensus_tol),
                 threads=_opt_count("threads", threads, minimum=1))
 
@@ -170,8 +173,8 @@ def _run_chunk(model: Model, x0s: np.ndarray, t_span: Optional[Tuple[float, floa
     # the Rust side needs aligned, C-contiguous memory.
     x0s = np.require(x0s, dtype=np.float64, requirements=["C", "A"])
     d = _satcons._sweep(
-        model, x0s, 0.0 if t_span is None else t_span[0], None if t_span is None else t_span[1], kw["rtol"], kw["atol"], kw["max_steps"],
-        kw["locate_kinks"], kw["consensus_tol"], kw["threads"], progress,
+        model, x0s, 0.0 if t_span is None else t_span[0], None if t_span is None else t_span[1], kw["options"],
+        kw["consensus_tol"], kw["threads"], progress,
     )
     stopped_by = d.pop("interrupt")
     d["status"] = np.asarray(d["status"], dtype=object)
@@ -197,33 +200,65 @@ def _not_run(x0s: np.ndarray) -> SweepResult:
 
 def sweep(
     model: Model,
-    x0s: Any,
+    x0s: ArrayLike,
     t_span: Optional[Tuple[float, float]] = None,
-    rtol: float = 1e-6,
-    atol: float = 1e-9,
-    max_steps: int = 10**6,
-    locate_kinks: Optional[bool] = None,
+    *,
     consensus_tol: Optional[float] = None,
     threads: Optional[int] = None,
     progress: bool = True,
     client: Any = None,
     chunk_size: Optional[int] = None,
+    **options: Unpack[SolverOptions],
 ) -> SweepResult:
-    """Run ``model`` from every row of ``x0s`` (shape ``(M, dim)``) in parallel.
+    """Run ``model`` from every row of ``x0s`` in parallel.
 
-    Results are bitwise identical whatever ``threads`` is, and on Dask
-    (``client=distributed.Client(...)``, the batch split into chunks of
-    ``chunk_size`` runs) the same as locally. Ctrl-C stops the runs in
-    progress within about 0.1 s and raises ``KeyboardInterrupt``; its
-    ``partial_result`` is the :class:`SweepResult` of what ran, with
-    ``interrupted=True`` and the runs stopped or never started marked
-    ``"interrupted"`` and ``"cancelled"`` (see :attr:`SweepResult.n_finished`).
+    Results are bitwise identical whatever ``threads`` is, and on Dask the
+    same as locally. Each run's verdict is three-way (see
+    :class:`SweepResult`).
 
-    Each run's verdict is three-way (see :class:`SweepResult`), held to
-    ``consensus_tol``, by default a hundred times ``atol + rtol * scale``. Without
-    ``t_span`` every run gets its own horizon, from 0 to the cap
-    :func:`simulate` uses for that initial state, with the same steady stop;
-    a model without a decay rate (a disconnected graph) needs a ``t_span``.
+    Parameters
+    ----------
+    model : SingleIntegrator or DoubleIntegrator
+        The network to run.
+    x0s : array_like, shape (M, dim)
+        One initial state per row.
+    t_span : (float, float), optional
+        Start and end time of every run. Without it every run gets its own
+        horizon, from 0 to the cap :func:`simulate` uses for that initial
+        state, with the same steady stop; a model without a decay rate (a
+        disconnected graph) needs a ``t_span``.
+    consensus_tol : float, optional
+        The tolerance on each run's final spread; by default a hundred times
+        ``atol + rtol * scale``.
+    threads : int, optional
+        Worker threads (default: one per core).
+    progress : bool
+        Show a progress bar (when tqdm is installed).
+    client : distributed.Client, optional
+        Run on Dask, the batch split into chunks of ``chunk_size`` runs.
+    chunk_size : int, optional
+        Runs per Dask task.
+    **options
+        Every solver option :func:`simulate` takes (:class:`SolverOptions`,
+        defaults in ``sc.default_options()``). Output options have no
+        effect: a sweep keeps each run's final state only.
+
+    Returns
+    -------
+    SweepResult
+        One row per initial state.
+
+    Raises
+    ------
+    OptionError
+        A bad option, named, before any run starts.
+    StateError
+        ``x0s`` not real numbers of shape ``(M, dim)``.
+    KeyboardInterrupt
+        On Ctrl-C, which stops the runs in progress within about 0.1 s; its
+        ``partial_result`` is the :class:`SweepResult` of what ran, with
+        ``interrupted=True`` and the runs stopped or never started marked
+        ``"interrupted"`` and ``"cancelled"`` (see :attr:`SweepResult.n_finished`).
 
     Example::
 
@@ -236,7 +271,7 @@ def sweep(
     _model(model)
     x = _x0_matrix(model, x0s)
     t = None if t_span is None else _span(t_span)
-    kw = _options(rtol, atol, max_steps, locate_kinks, consensus_tol, threads)
+    kw = _options(model, dict(options), consensus_tol, threads)
     show = _flag("progress", progress)
     chunk = _opt_count("chunk_size", chunk_size, minimum=1)
     if client is not None:

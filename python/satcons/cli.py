@@ -249,8 +249,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     lo, hi = args.box
     t = time.perf_counter()
     try:
+        solver = {k: v for k, v in sc.options.items() if k != "t_eval"}
         d = domain_of_attraction(sc.model, args.samples, box=(lo, hi), seed=args.seed, t_span=sc.t_span,
-                                 rtol=sc.options["rtol"], atol=sc.options["atol"], threads=args.threads)
+                                 threads=args.threads, **solver)
     except KeyboardInterrupt as e:
         # Ctrl-C: write and count the runs that finished, then exit 130.
         d = getattr(e, "partial_result", None)

@@ -51,7 +51,7 @@ pub struct BatchOptions {
     pub consensus_tol: Option<f64>,
     /// Ignore the end of the span: each run goes from `span.0` to
     /// `span.0 + horizon_cap(model, x0, tol)` ([`crate::horizon`]), with a
-    /// steady stop at `0.1 * rate * tol` unless `options.steady_tol` is set
+    /// steady stop at `0.1 * rate * tol` unless `options.monitor.steady_tol` is set
     /// (see [`settled_span`]). Models with no linear rate (disconnected
     /// graphs) are refused.
     pub until_settled: bool,
@@ -377,8 +377,8 @@ pub fn run_batch_with(
         crate::horizon::linear_rate(model)?;
     }
     let mut options = opts.options.clone();
-    options.t_eval = None;
-    options.dense_output = false;
+    options.output.t_eval = None;
+    options.output.dense_output = false;
     let end = if opts.until_settled {
         span.0 + 1.0
     } else {
@@ -413,7 +413,7 @@ pub fn run_batch_with(
         let (run_span, run_options) = if opts.until_settled {
             let (s, steady) = settled_span(model, x0, span.0, &options, opts.consensus_tol)?;
             let mut o = options.clone();
-            o.steady_tol = o.steady_tol.or(steady);
+            o.monitor.steady_tol = o.monitor.steady_tol.or(steady);
             settled_options = o;
             (s, &settled_options)
         } else {
@@ -474,7 +474,7 @@ mod tests {
             threads: Some(2),
             ..BatchOptions::default()
         };
-        opts.options.max_steps = usize::MAX / 2;
+        opts.options.limits.max_steps = usize::MAX / 2;
         (m.into(), x0s, opts)
     }
 

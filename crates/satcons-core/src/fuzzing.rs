@@ -4,7 +4,7 @@
 
 use crate::graph::Graph;
 use crate::model::SingleIntegrator;
-use crate::ode::{solve, Options};
+use crate::ode::{solve, Limits, Options, StepControl};
 use crate::saturation::Saturation;
 use crate::scenario::Scenario;
 
@@ -16,8 +16,8 @@ pub fn scenario(data: &[u8]) {
     };
     if let Ok(mut s) = Scenario::parse(text, None) {
         if s.model.n() <= 64 {
-            s.options.max_steps = 200;
-            s.options.t_eval = None;
+            s.options.limits.max_steps = 200;
+            s.options.output.t_eval = None;
             let _ = solve(&s.model, s.t_span, &s.x0, &s.options);
         }
     }
@@ -56,8 +56,14 @@ pub fn graph_and_run(data: &[u8]) {
     };
     let x0: Vec<f64> = (0..n).map(|i| (i as f64 - 3.0) * level).collect();
     let opts = Options {
-        max_steps: 500,
-        locate_kinks: data[1] & 2 == 2,
+        step: StepControl {
+            locate_kinks: data[1] & 2 == 2,
+            ..StepControl::default()
+        },
+        limits: Limits {
+            max_steps: 500,
+            ..Limits::default()
+        },
         ..Options::default()
     };
     if let Ok(sol) = solve(&m, (0.0, 5.0), &x0, &opts) {

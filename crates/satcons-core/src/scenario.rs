@@ -42,7 +42,7 @@ use toml::Spanned;
 use crate::error::{Error, Result};
 use crate::graph::Graph;
 use crate::model::{DoubleIntegrator, Model, SingleIntegrator, Topology};
-use crate::ode::{OdeSystem, Options};
+use crate::ode::{OdeSystem, Options, Setting};
 use crate::rng::Draw;
 use crate::saturation::Saturation;
 use crate::schedule::{Schedule, ScheduleData};
@@ -152,38 +152,6 @@ pub enum InitialSpec {
         /// Shift velocities to this average (double integrators).
         velocity_mean: Option<f64>,
     },
-}
-
-/// The `[solver]` section.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SolverSpec {
-    /// Relative tolerance.
-    pub rtol: f64,
-    /// Absolute tolerance.
-    pub atol: f64,
-    /// Step limit.
-    pub max_steps: usize,
-    /// Locate kinks.
-    pub locate_kinks: bool,
-    /// Stop at steady state.
-    pub steady_tol: Option<f64>,
-    /// Largest step.
-    pub max_step: Option<f64>,
-}
-
-impl Default for SolverSpec {
-    fn default() -> Self {
-        let o = Options::default();
-        SolverSpec {
-            rtol: o.rtol,
-            atol: o.atol,
-            max_steps: o.max_steps,
-            locate_kinks: o.locate_kinks,
-            steady_tol: None,
-            max_step: None,
-        }
-    }
 }
 
 /// The `[output]` section.
@@ -364,6 +332,66 @@ fn culprit(table: &DeTable<'_>, msg: &str) -> Option<(String, Range<usize>)> {
             _ => false,
         };
         (named == Some(key) || quoted).then(|| (key.to_string(), k.span()))
+    })
+}
+
+/// The `[solver]` section: flat option settings read by
+/// [`Options::from_settings`], each wrong one reported at its own line
+/// (`None` then). No section: the defaults.
+fn solver_options(table: &DeTable<'_>, probs: &mut Problems<'_>) -> Option<Options> {
+    let Some((_, section)) = table.iter().find(|(k, _)| k.get_ref().as_ref() == "solver") else {
+        return Some(Options::default());
+    };
+    let Some(entries) = section.get_ref().as_table() else {
+        probs.add(
+            Some(section.span()),
+            "solver",
+            "must be a table of settings",
+        );
+        return None;
+    };
+    let mut settings = Vec::with_capacity(entries.len());
+    let mut unreadable = false;
+    for (k, v) in entries.iter() {
+        let name = k.get_ref().to_string();
+        match setting(v) {
+            Some(s) => settings.push((name, s)),
+            None => {
+                probs.add(
+                    Some(v.span()),
+                    &format!("solver.{name}"),
+                    "expected a number, a boolean or a list of numbers",
+                );
+                unreadable = true;
+            }
+        }
+    }
+    match Options::from_settings(settings) {
+        Ok(o) => (!unreadable).then_some(o),
+        Err(problems) => {
+            for p in problems {
+                let at = key_span(table, "solver", &p.name).or_else(|| Some(section.span()));
+                probs.add(at, &format!("solver.{}", p.name), p);
+            }
+            None
+        }
+    }
+}
+
+/// A TOML value as a setting; `None` for dates and tables.
+fn setting(v: &Spanned<DeValue<'_>>) -> Option<Setting> {
+    let value = toml::Value::deserialize(ValueDeserializer::from(v.clone())).ok()?;
+    Some(match value {
+        toml::Value::Boolean(b) => Setting::Bool(b),
+        toml::Value::Integer(i) => Setting::Int(i),
+        toml::Value::Float(x) => Setting::Float(x),
+        toml::Value::String(s) => Setting::Str(s),
+        toml::Value::Array(xs) => Setting::List(
+            xs.iter()
+                .map(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64)))
+                .collect::<Option<_>>()?,
+        ),
+        _ => return None,
     })
 }
 
@@ -947,7 +975,7 @@ impl Scenario {
         let schedule = field::<ScheduleData>(table, "schedule", &mut probs);
         let sat = field::<Saturation>(table, "saturation", &mut probs);
         let initial = field::<InitialSpec>(table, "initial", &mut probs);
-        let solver = field::<SolverSpec>(table, "solver", &mut probs);
+        let solver = solver_options(table, &mut probs);
         let output = field::<OutputSpec>(table, "output", &mut probs);
         let has = |k: &str| table.iter().any(|(key, _)| key.get_ref().as_ref() == k);
         for key in ["model", "t_span", "saturation", "initial"] {
@@ -1082,7 +1110,6 @@ impl Scenario {
                 );
             }
         }
-        let solver = solver.map(|s| s.0).unwrap_or_default();
         let (Some(model), Some(x0), Some(t_span)) = (model, x0, t_span) else {
             return Err(probs.into_error());
         };
@@ -1106,18 +1133,22 @@ impl Scenario {
         } else {
             None
         };
-        let options = Options {
-            rtol: solver.rtol,
-            atol: solver.atol,
-            max_steps: solver.max_steps,
-            locate_kinks: solver.locate_kinks,
-            steady_tol: solver.steady_tol,
-            max_step: solver.max_step,
-            t_eval,
-            ..Options::default()
+        let Some(mut options) = solver else {
+            return Err(probs.into_error());
         };
+        options.output.t_eval = t_eval;
         if let Err(e) = options.validate(model.dim(), t_span.0, t_span.1) {
-            probs.add(span_of("solver"), "solver", e);
+            let (key, at) = match &e {
+                Error::BadOption { name: "t_eval", .. } => {
+                    ("output.n_points".to_string(), span_of("output"))
+                }
+                Error::BadOption { name, .. } => (
+                    format!("solver.{name}"),
+                    key_span(table, "solver", name).or_else(|| span_of("solver")),
+                ),
+                _ => ("solver".to_string(), span_of("solver")),
+            };
+            probs.add(at, &key, e);
         }
         if let Err(e) = crate::ode::check_breakpoint_gap(&model, t_span.0, t_span.1) {
             probs.add(span_of("t_span"), "t_span", e);
@@ -1202,7 +1233,7 @@ n_points = 0
 "#;
         let s = Scenario::parse(src, None).unwrap();
         assert_eq!(s.model.breakpoints(0.0, 3.0).unwrap(), vec![1.0, 2.0]);
-        assert!(s.options.t_eval.is_none());
+        assert!(s.options.output.t_eval.is_none());
         // The same schedule at t = 1e17: segments of 1 are below the time
         // resolution there, so the file is refused instead of running forever.
         let far = src.replace(
@@ -1234,7 +1265,7 @@ velocity_mean = 0.25
         let s = Scenario::parse(src, None).unwrap();
         assert_eq!(s.x0.len(), 6);
         assert!((s.x0[3..].iter().sum::<f64>() / 3.0 - 0.25).abs() < 1e-12);
-        assert_eq!(s.options.t_eval.as_ref().unwrap().len(), 501);
+        assert_eq!(s.options.output.t_eval.as_ref().unwrap().len(), 501);
     }
 
     /// A fresh folder under the system's temporary folder.

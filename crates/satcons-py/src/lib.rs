@@ -8,6 +8,7 @@ mod error;
 mod graph;
 mod interrupt;
 mod model;
+mod options;
 mod run;
 mod saturation;
 mod schedule;
@@ -81,9 +82,11 @@ mod _satcons {
     #[pymodule_export]
     use crate::model::{PyDouble, PySingle};
     #[pymodule_export]
+    use crate::options::{_check_options, default_options};
+    #[pymodule_export]
     use crate::run::{
-        _decision_quantity, _default_locate_kinks, _dense_from_parts, _judge, _load_scenario,
-        _predict, _simulate, _spread, _sweep, _validate_scenario, PyDense,
+        _decision_quantity, _dense_from_parts, _judge, _load_scenario, _predict, _simulate,
+        _spread, _sweep, _validate_scenario, PyDense,
     };
     #[pymodule_export]
     use crate::saturation::{PyAsymmetricSaturation, PyIdentity, PySaturation, PySmoothSaturation};

@@ -12,7 +12,7 @@ use satcons_core::batch::{judge_run, run_batch_with, settled_span, spread, Batch
 use satcons_core::interrupt::Poll;
 use satcons_core::limits;
 use satcons_core::model::Model;
-use satcons_core::ode::{solve, DenseOutput, OdeSystem, Options, StopReason};
+use satcons_core::ode::{solve, DenseOutput, OdeSystem, StopReason};
 use satcons_core::scenario::{LoadOptions, Scenario};
 use satcons_core::theory::predict;
 use satcons_core::verdict::Judgement;
@@ -21,6 +21,7 @@ use crate::convert::{array2, type_name, vec1, vec2};
 use crate::error::{satcons_err, PyCoreError};
 use crate::interrupt::{self, interruptible};
 use crate::model::{model_of, model_to_py};
+use crate::options::{options_arg, options_to_py};
 
 /// The dense output of a run: call it with a time or an array of times.
 ///
@@ -119,48 +120,22 @@ pub fn _dense_from_parts(
 }
 
 /// Integrates a model; the Python `satcons.simulate` wraps this.
+/// `options` holds the solver options by name (see `default_options`).
 #[pyfunction]
-#[pyo3(signature = (model, x0, t0, t1, rtol, atol, t_eval, dense_output, max_steps, steady_tol,
-                    locate_kinks, first_step, max_step, strict_invariants, energy_balance, memory_budget))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (model, x0, t0, t1, t_eval, options))]
 pub fn _simulate<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
     x0: PyReadonlyArray1<'py, f64>,
     t0: f64,
     t1: Option<f64>,
-    rtol: f64,
-    atol: f64,
     t_eval: Option<PyReadonlyArray1<'py, f64>>,
-    dense_output: bool,
-    max_steps: usize,
-    steady_tol: Option<f64>,
-    locate_kinks: Option<bool>,
-    first_step: Option<f64>,
-    max_step: Option<f64>,
-    strict_invariants: Option<f64>,
-    energy_balance: bool,
-    memory_budget: Option<usize>,
+    options: Option<Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model_arg(model)?;
     let x0 = vec1("x0", &x0)?;
-    let t_eval = t_eval.map(|t| vec1("t_eval", &t)).transpose()?;
-    let d = Options::default();
-    let opts = Options {
-        rtol,
-        atol,
-        t_eval,
-        dense_output,
-        max_steps,
-        steady_tol,
-        locate_kinks: locate_kinks.unwrap_or(d.locate_kinks),
-        first_step,
-        max_step,
-        strict_invariants,
-        energy_balance,
-        memory_budget,
-        ..d
-    };
+    let mut opts = options_arg(options.as_ref(), m.dim())?;
+    opts.output.t_eval = t_eval.map(|t| vec1("t_eval", &t)).transpose()?;
     let (span, opts) = match t1 {
         Some(t1) => ((t0, t1), opts),
         None => {
@@ -169,14 +144,15 @@ pub fn _simulate<'py>(
                     "simulate cannot choose a horizon for this model ({e}); give an explicit t_span"
                 ))
             })?;
-            let steady_tol = opts.steady_tol.or(steady);
-            (span, Options { steady_tol, ..opts })
+            let mut opts = opts;
+            opts.monitor.steady_tol = opts.monitor.steady_tol.or(steady);
+            (span, opts)
         }
     };
     let sol = interruptible(py, || solve(m, span, &x0, &opts)).map_err(PyCoreError::from)?;
     let steady = matches!(sol.status, StopReason::SteadyState { .. });
-    let judgement =
-        judge_run(m, &sol.t, &sol.y, rtol, atol, None, steady).map_err(PyCoreError::from)?;
+    let judgement = judge_run(m, &sol.t, &sol.y, opts.rtol, opts.atol, None, steady)
+        .map_err(PyCoreError::from)?;
     let settled = judgement.time_needed.is_none();
     let mut warnings = sol.warnings;
     if !settled && t1.is_some() {
@@ -193,6 +169,7 @@ pub fn _simulate<'py>(
     }
     let out = PyDict::new(py);
     out.set_item("t_span", span)?;
+    out.set_item("options", options_to_py(py, &opts)?)?;
     out.set_item("settled", settled)?;
     // Ctrl-C: the run keeps what it computed; `simulate` raises the
     // signal's exception with the partial result attached.
@@ -337,18 +314,15 @@ pub fn _decision_quantity(model: &Bound<'_, PyAny>, x: &Bound<'_, PyAny>) -> PyR
 /// rest; the result then carries the exception under `"interrupt"`, for
 /// `sweep` to raise with the partial result attached.
 #[pyfunction]
-#[pyo3(signature = (model, x0s, t0, t1, rtol, atol, max_steps, locate_kinks, consensus_tol, threads, progress))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (model, x0s, t0, t1, options, consensus_tol, threads, progress))]
+#[allow(clippy::too_many_arguments)] // each argument is its own concept
 pub fn _sweep<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
     x0s: PyReadonlyArray2<'py, f64>,
     t0: f64,
     t1: Option<f64>,
-    rtol: f64,
-    atol: f64,
-    max_steps: usize,
-    locate_kinks: Option<bool>,
+    options: Option<Bound<'py, PyDict>>,
     consensus_tol: Option<f64>,
     threads: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
@@ -361,15 +335,8 @@ pub fn _sweep<'py>(
             m.dim()
         )));
     }
-    let d = Options::default();
     let bo = BatchOptions {
-        options: Options {
-            rtol,
-            atol,
-            max_steps,
-            locate_kinks: locate_kinks.unwrap_or(d.locate_kinks),
-            ..d
-        },
+        options: options_arg(options.as_ref(), m.dim())?,
         consensus_tol,
         until_settled: t1.is_none(),
         threads,
@@ -544,16 +511,10 @@ pub fn _load_scenario<'py>(
     out.set_item("model", model_to_py(py, s.model)?)?;
     out.set_item("x0", PyArray1::from_vec(py, s.x0))?;
     out.set_item("t_span", s.t_span)?;
-    let o = PyDict::new(py);
-    o.set_item("rtol", s.options.rtol)?;
-    o.set_item("atol", s.options.atol)?;
-    o.set_item("max_steps", s.options.max_steps)?;
-    o.set_item("locate_kinks", s.options.locate_kinks)?;
-    o.set_item("steady_tol", s.options.steady_tol)?;
-    o.set_item("max_step", s.options.max_step)?;
+    let o = options_to_py(py, &s.options)?;
     o.set_item(
         "t_eval",
-        s.options.t_eval.map(|t| PyArray1::from_vec(py, t)),
+        s.options.output.t_eval.map(|t| PyArray1::from_vec(py, t)),
     )?;
     out.set_item("options", o)?;
     let w = PyDict::new(py);
@@ -580,10 +541,4 @@ pub fn _validate_scenario(
         Err(e @ satcons_core::Error::Interrupted { .. }) => Err(PyCoreError::from(e).into()),
         Err(e) => Ok(vec![e.to_string()]),
     }
-}
-
-/// The default for `locate_kinks`, chosen from the work-precision measurements.
-#[pyfunction]
-pub fn _default_locate_kinks() -> bool {
-    Options::default().locate_kinks
 }

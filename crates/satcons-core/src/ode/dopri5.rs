@@ -244,8 +244,9 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     fn new(sys: &'a S, t0: f64, t1: f64, x0: &[f64], opts: &'a Options) -> Result<Self> {
         let n = sys.dim();
         let monitor = opts
+            .monitor
             .check_invariants
-            .then(|| Monitor::new(sys, t0, x0, opts.energy_balance));
+            .then(|| Monitor::new(sys, t0, x0, opts.monitor.energy_balance));
         Ok(Run {
             sys,
             opts,
@@ -258,16 +259,16 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             out_t: Vec::new(),
             out_y: Vec::new(),
             t_eval_next: 0,
-            dense: opts.dense_output.then(|| DenseOutput::new(n, t0)),
+            dense: opts.output.dense_output.then(|| DenseOutput::new(n, t0)),
             monitor,
             warnings: Vec::new(),
             next_break: next_breakpoint(sys, t0, t1),
-            kinks: if opts.locate_kinks {
+            kinks: if opts.step.locate_kinks {
                 sys.kinks()
             } else {
                 Vec::new()
             },
-            mid: if opts.energy_balance {
+            mid: if opts.monitor.energy_balance {
                 vec![0.0; n]
             } else {
                 Vec::new()
@@ -287,7 +288,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
 
     fn first_output(&mut self) {
         let t0 = self.t;
-        match &self.opts.t_eval {
+        match &self.opts.output.t_eval {
             None => self.push_output(t0, None),
             Some(te) => {
                 if te.first() == Some(&t0) {
@@ -543,7 +544,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         if let Some(index) = self.w.k[0].iter().position(|v| !v.is_finite()) {
             return StopReason::NonFinite { t: t0, index };
         }
-        if let Some(asked) = opts.steady_tol {
+        if let Some(asked) = opts.monitor.steady_tol {
             let floor = steady_floor(self.sys, &self.y, opts).unwrap_or(0.0);
             if asked < floor {
                 self.warnings.push(format!(
@@ -556,8 +557,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             });
             self.observe_steady(t0);
         }
-        let h_max = opts.max_step.unwrap_or(self.t1 - t0).min(self.t1 - t0);
-        let mut h = match opts.first_step {
+        let h_max = opts.step.max_step.unwrap_or(self.t1 - t0).min(self.t1 - t0);
+        let mut h = match opts.step.first_step {
             Some(h) => h.min(h_max),
             None => self.hinit(h_max),
         };
@@ -571,13 +572,13 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             if self.poll.stop() {
                 return StopReason::Interrupted { t: self.t };
             }
-            if self.stats.nstep >= opts.max_steps {
+            if self.stats.nstep >= opts.limits.max_steps {
                 return StopReason::MaxSteps {
                     t: self.t,
-                    max_steps: opts.max_steps,
+                    max_steps: opts.limits.max_steps,
                 };
             }
-            if 0.1 * h.abs() <= self.t.abs() * UROUND || h < opts.min_step || !(h > 0.0) {
+            if 0.1 * h.abs() <= self.t.abs() * UROUND || h < opts.step.min_step || !(h > 0.0) {
                 return StopReason::StepSizeTooSmall { t: self.t, h };
             }
             let t_stop = self.next_break.unwrap_or(self.t1);
@@ -637,7 +638,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             // Accepted.
             facold_beta = (BETA * ln_err.max(1e-4f64.ln())).exp();
             self.stats.naccept += 1;
-            if self.stats.naccept.is_multiple_of(opts.stiffness_every) || iasti > 0 {
+            if self
+                .stats
+                .naccept
+                .is_multiple_of(opts.monitor.stiffness_every)
+                || iasti > 0
+            {
                 let (mut num, mut den) = (0.0, 0.0);
                 for i in 0..n {
                     num += (self.w.k[6][i] - self.w.k[5][i]).powi(2);
@@ -700,13 +706,17 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 self.next_break = next_breakpoint(self.sys, self.t, self.t1);
             }
             if let Some(m) = self.monitor.as_mut() {
-                let mid = if opts.energy_balance {
+                let mid = if opts.monitor.energy_balance {
                     Some(&self.mid[..])
                 } else {
                     None
                 };
                 if let Some((which, amount)) = m.observe(self.sys, self.t, &self.y, h, mid) {
-                    if opts.strict_invariants.is_some_and(|tol| amount > tol) {
+                    if opts
+                        .monitor
+                        .strict_invariants
+                        .is_some_and(|tol| amount > tol)
+                    {
                         let name = m.name(which);
                         return StopReason::InvariantViolated {
                             t: self.t,
@@ -766,7 +776,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// Makes room, without aborting, for what [`Self::record_step`] stores
     /// for a step ending at `t_new`; `false` when the allocator says no.
     fn reserve_output(&mut self, t_new: f64) -> bool {
-        let points = match &self.opts.t_eval {
+        let points = match &self.opts.output.t_eval {
             None => 1,
             Some(te) => te[self.t_eval_next.min(te.len())..]
                 .iter()
@@ -786,7 +796,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// (called before `y` is advanced).
     fn record_step(&mut self, t_old: f64, t_new: f64, h: f64) {
         let n = self.n;
-        if self.opts.energy_balance {
+        if self.opts.monitor.energy_balance {
             for i in 0..n {
                 self.mid[i] = contd5(self.w.dense(&self.y, i, h), 0.5);
             }
@@ -797,7 +807,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             let coeffs: Vec<[f64; 5]> = (0..n).map(|i| w.dense(y, i, h)).collect();
             d.push(t_new, (0..5).flat_map(|j| coeffs.iter().map(move |c| c[j])));
         }
-        match &self.opts.t_eval {
+        match &self.opts.output.t_eval {
             None => {
                 self.out_t.push(t_new);
                 self.out_y.extend_from_slice(&self.w.y1);
@@ -940,6 +950,7 @@ mod tests {
     use super::*;
     use crate::graph::Graph;
     use crate::model::SingleIntegrator;
+    use crate::ode::{Output, StepControl};
     use crate::rng::Draw;
     use crate::saturation::Saturation;
     use crate::simd::{is_wider, narrow};
@@ -962,8 +973,14 @@ mod tests {
             11,
         );
         let opts = Options {
-            dense_output: true,
-            locate_kinks: true,
+            output: Output {
+                dense_output: true,
+                ..Output::default()
+            },
+            step: StepControl {
+                locate_kinks: true,
+                ..StepControl::default()
+            },
             ..Options::default()
         };
         let wide = solve(&m, (0.0, 20.0), &x0, &opts).expect("valid run");

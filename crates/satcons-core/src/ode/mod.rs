@@ -67,11 +67,13 @@
 
 mod dopri5;
 mod options;
+mod settings;
 mod solution;
 mod system;
 mod tableau;
 
 pub use dopri5::{check_breakpoint_gap, solve, steady_floor, STEADY_HOLD};
-pub use options::Options;
+pub use options::{Limits, Monitors, Options, Output, StepControl};
+pub use settings::{Setting, SettingProblem};
 pub use solution::{DenseOutput, Solution, Stats, StopReason};
 pub use system::{LinearInvariant, OdeSystem};

@@ -1,11 +1,32 @@
-//! Integrator options, with defaults that follow Hairer's `dopri5.f`.
+//! Integrator options, grouped as the run uses them: tolerances (top level,
+//! the setting changed most), step control, output, monitors and limits.
+//!
+//! The defaults live in the groups' `Default` impls and the checks in their
+//! `validate`, nowhere else: a scenario's `[solver]` section and Python's
+//! keyword arguments reach these structs through serde, in the flat form
+//! `name = value` (each group is flattened), so every option has one name
+//! and one default in every language.
+
+use serde::de::{self, Deserializer, Visitor};
+use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
 /// How [`crate::ode::solve`] runs. Defaults follow Hairer's DOPRI5 (safety
 /// factor 0.9, step ratio in `[0.2, 10]`, Lund stabilisation `beta = 0.04`,
 /// stiffness test every 1000 accepted steps).
-#[derive(Debug, Clone, PartialEq)]
+///
+/// ```
+/// use satcons_core::ode::{Options, StepControl};
+/// let o = Options {
+///     rtol: 1e-9,
+///     step: StepControl { max_step: Some(0.1), ..StepControl::default() },
+///     ..Options::default()
+/// };
+/// assert_eq!(o.limits.max_steps, 1_000_000);
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Options {
     /// Relative tolerance (scalar).
     pub rtol: f64,
@@ -15,29 +36,76 @@ pub struct Options {
     pub rtol_vec: Option<Vec<f64>>,
     /// Per-component absolute tolerances; overrides `atol` when set.
     pub atol_vec: Option<Vec<f64>>,
-    /// Output times (sorted, inside the span). `None`: every accepted step.
-    pub t_eval: Option<Vec<f64>>,
-    /// Keep the dense output of every step so the solution can be
-    /// interpolated anywhere in the span.
-    pub dense_output: bool,
-    /// Largest number of steps (accepted plus rejected).
-    pub max_steps: usize,
+    /// Where steps start, how large they may be, and kink landing.
+    #[serde(flatten)]
+    pub step: StepControl,
+    /// What the solution keeps.
+    #[serde(flatten)]
+    pub output: Output,
+    /// What is watched along the way: steady state, invariants, stiffness.
+    #[serde(flatten)]
+    pub monitor: Monitors,
+    /// Bounds on work and memory.
+    #[serde(flatten)]
+    pub limits: Limits,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            rtol: 1e-6,
+            atol: 1e-9,
+            rtol_vec: None,
+            atol_vec: None,
+            step: StepControl::default(),
+            output: Output::default(),
+            monitor: Monitors::default(),
+            limits: Limits::default(),
+        }
+    }
+}
+
+/// Step-size control.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct StepControl {
     /// Initial step; `None` chooses it with Hairer's `hinit`.
     pub first_step: Option<f64>,
     /// Largest step; `None` means the whole span.
     pub max_step: Option<f64>,
     /// Smallest step before the run stops (besides Hairer's round-off test).
     pub min_step: f64,
+    /// Locate the system's kinks from the dense output and restart there.
+    /// Off by default: a restart costs a fresh first stage and a smaller
+    /// step, which the error controller already pays for where a kink
+    /// matters, except where the solution comes to rest on a kink (see the
+    /// [`crate::ode`] docs).
+    pub locate_kinks: bool,
+}
+
+/// What the solution keeps.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Output {
+    /// Output times (sorted, inside the span). `None`: every accepted step.
+    /// Data rather than a setting, so it is not read from files.
+    #[serde(skip)]
+    pub t_eval: Option<Vec<f64>>,
+    /// Keep the dense output of every step so the solution can be
+    /// interpolated anywhere in the span.
+    pub dense_output: bool,
+}
+
+/// What is watched along the way.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Monitors {
     /// Stop once [`crate::ode::OdeSystem::motion_bound`] (`||f(t, x)||_inf`
     /// for a system that does not change with time) has been at most this at
     /// [`crate::ode::STEADY_HOLD`] accepted steps in a row. A value below what
     /// the tolerances can resolve (the Lipschitz bound times
     /// `atol + rtol max|x0|`) is raised to that floor, with a warning.
     pub steady_tol: Option<f64>,
-    /// Locate the system's kinks from the dense output and restart there
-    /// (default `false`: measured to cost more than it saves except where the
-    /// solution comes to rest on a kink; see the [`crate::ode`] docs).
-    pub locate_kinks: bool,
     /// Evaluate the system's invariants at every accepted step.
     pub check_invariants: bool,
     /// Turn an invariant violation larger than this (relative drift of a
@@ -48,34 +116,69 @@ pub struct Options {
     /// report the energy-balance residual `W(t) - W(0) + int dissipation`.
     pub energy_balance: bool,
     /// Run Hairer's stiffness test every this many accepted steps.
+    #[serde(deserialize_with = "count")]
     pub stiffness_every: usize,
-    /// Largest memory, in bytes, the stored output may take; `None`: the
-    /// process budget of [`crate::limits`].
-    pub memory_budget: Option<usize>,
 }
 
-impl Default for Options {
+impl Default for Monitors {
     fn default() -> Self {
-        Options {
-            rtol: 1e-6,
-            atol: 1e-9,
-            rtol_vec: None,
-            atol_vec: None,
-            t_eval: None,
-            dense_output: false,
-            max_steps: 1_000_000,
-            first_step: None,
-            max_step: None,
-            min_step: 0.0,
+        Monitors {
             steady_tol: None,
-            locate_kinks: false,
             check_invariants: true,
             strict_invariants: None,
             energy_balance: false,
             stiffness_every: 1000,
+        }
+    }
+}
+
+/// Bounds on work and memory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Limits {
+    /// Largest number of steps (accepted plus rejected).
+    #[serde(deserialize_with = "count")]
+    pub max_steps: usize,
+    /// Largest memory, in bytes, the stored output may take; `None`: the
+    /// process budget of [`crate::limits`].
+    #[serde(deserialize_with = "optional_count")]
+    pub memory_budget: Option<usize>,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_steps: 1_000_000,
             memory_budget: None,
         }
     }
+}
+
+/// Reads a count, with a message that does not speak of machine types.
+struct Count;
+
+impl Visitor<'_> for Count {
+    type Value = usize;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a whole number >= 0")
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> std::result::Result<usize, E> {
+        usize::try_from(v).map_err(|_| E::invalid_value(de::Unexpected::Unsigned(v), &self))
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> std::result::Result<usize, E> {
+        usize::try_from(v).map_err(|_| E::invalid_value(de::Unexpected::Signed(v), &self))
+    }
+}
+
+fn count<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<usize, D::Error> {
+    d.deserialize_u64(Count)
+}
+
+fn optional_count<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<Option<usize>, D::Error> {
+    d.deserialize_u64(Count).map(Some)
 }
 
 fn bad(name: &'static str, value: impl ToString, why: &str) -> Error {
@@ -89,7 +192,9 @@ fn bad(name: &'static str, value: impl ToString, why: &str) -> Error {
 impl Options {
     /// The memory budget in bytes this run is held to.
     pub fn budget(&self) -> usize {
-        self.memory_budget.unwrap_or_else(crate::limits::budget)
+        self.limits
+            .memory_budget
+            .unwrap_or_else(crate::limits::budget)
     }
 
     /// Checks every option against the problem's dimension and span.
@@ -99,105 +204,136 @@ impl Options {
     /// vectors, unsorted or out-of-span `t_eval`, `max_steps = 0`, bad step
     /// bounds, or an output that would exceed the memory budget.
     pub fn validate(&self, dim: usize, t0: f64, t1: f64) -> Result<()> {
-        let check_tol = |name: &'static str, v: f64, rel: bool| {
-            if !v.is_finite() || v < 0.0 {
-                return Err(bad(name, v, "must be finite and >= 0"));
-            }
-            if rel && v >= 1.0 {
-                return Err(bad(name, v, "a relative tolerance must be below 1"));
-            }
-            if rel && v > 0.0 && v < 1e-15 {
+        self.validate_tolerances(dim)?;
+        self.step.validate()?;
+        self.monitor.validate()?;
+        self.limits.validate()?;
+        self.output.validate(dim, t0, t1, self.budget())
+    }
+
+    fn validate_tolerances(&self, dim: usize) -> Result<()> {
+        for (name, v) in [("rtol_vec", &self.rtol_vec), ("atol_vec", &self.atol_vec)] {
+            if let Some(v) = v.as_ref().filter(|v| v.len() != dim) {
                 return Err(bad(
                     name,
-                    v,
-                    "below 1e-15 is beneath double-precision round-off",
+                    v.len(),
+                    &format!("needs one entry per component ({dim})"),
                 ));
             }
-            Ok(())
-        };
-        let rtols = self.rtol_vec.clone().unwrap_or_else(|| vec![self.rtol]);
-        let atols = self.atol_vec.clone().unwrap_or_else(|| vec![self.atol]);
-        for (name, v) in [("rtol_vec", &self.rtol_vec), ("atol_vec", &self.atol_vec)] {
-            if let Some(v) = v {
-                if v.len() != dim {
-                    return Err(bad(
-                        name,
-                        v.len(),
-                        &format!("needs one entry per component ({dim})"),
-                    ));
-                }
-            }
         }
-        for &r in &rtols {
-            check_tol("rtol", r, true)?;
+        let rtols = self
+            .rtol_vec
+            .as_deref()
+            .unwrap_or(std::slice::from_ref(&self.rtol));
+        let atols = self
+            .atol_vec
+            .as_deref()
+            .unwrap_or(std::slice::from_ref(&self.atol));
+        for &r in rtols {
+            check_tolerance("rtol", r, true)?;
         }
-        for &a in &atols {
-            check_tol("atol", a, false)?;
+        for &a in atols {
+            check_tolerance("atol", a, false)?;
         }
-        for k in 0..dim.max(1) {
-            let r = rtols[k.min(rtols.len() - 1)];
-            let a = atols[k.min(atols.len() - 1)];
-            if r == 0.0 && a == 0.0 {
-                return Err(bad("rtol", r, "rtol and atol cannot both be zero"));
-            }
+        let at = |v: &[f64], k: usize| v.get(k).or(v.last()).copied().unwrap_or(0.0);
+        if (0..dim.max(1)).any(|k| at(rtols, k) == 0.0 && at(atols, k) == 0.0) {
+            return Err(bad("rtol", 0.0, "rtol and atol cannot both be zero"));
         }
-        if self.max_steps == 0 {
-            return Err(bad("max_steps", 0, "must be at least 1"));
-        }
-        for (name, v) in [("first_step", self.first_step), ("max_step", self.max_step)] {
-            if let Some(h) = v {
-                if !(h.is_finite() && h > 0.0) {
-                    return Err(bad(name, h, "must be positive and finite"));
-                }
-            }
-        }
+        Ok(())
+    }
+}
+
+fn check_tolerance(name: &'static str, v: f64, relative: bool) -> Result<()> {
+    if !v.is_finite() || v < 0.0 {
+        return Err(bad(name, v, "must be finite and >= 0"));
+    }
+    if relative && v >= 1.0 {
+        return Err(bad(name, v, "a relative tolerance must be below 1"));
+    }
+    if relative && v > 0.0 && v < 1e-15 {
+        return Err(bad(
+            name,
+            v,
+            "below 1e-15 is beneath double-precision round-off",
+        ));
+    }
+    Ok(())
+}
+
+fn check_positive(name: &'static str, v: Option<f64>) -> Result<()> {
+    match v {
+        Some(x) if !(x.is_finite() && x > 0.0) => Err(bad(name, x, "must be positive and finite")),
+        _ => Ok(()),
+    }
+}
+
+fn check_nonzero(name: &'static str, v: usize) -> Result<()> {
+    if v == 0 {
+        return Err(bad(name, 0, "must be at least 1"));
+    }
+    Ok(())
+}
+
+impl StepControl {
+    fn validate(&self) -> Result<()> {
+        check_positive("first_step", self.first_step)?;
+        check_positive("max_step", self.max_step)?;
         if !(self.min_step.is_finite() && self.min_step >= 0.0) {
             return Err(bad("min_step", self.min_step, "must be finite and >= 0"));
         }
-        if let Some(s) = self.steady_tol {
-            if !(s.is_finite() && s > 0.0) {
-                return Err(bad("steady_tol", s, "must be positive and finite"));
-            }
-        }
-        if let Some(s) = self.strict_invariants {
-            if !(s.is_finite() && s > 0.0) {
-                return Err(bad("strict_invariants", s, "must be positive and finite"));
-            }
-        }
-        if self.stiffness_every == 0 {
-            return Err(bad("stiffness_every", 0, "must be at least 1"));
-        }
-        if let Some(te) = &self.t_eval {
-            for (k, &t) in te.iter().enumerate() {
-                if !t.is_finite() || t < t0 || t > t1 {
-                    return Err(bad(
-                        "t_eval",
-                        format!("t_eval[{k}] = {t}"),
-                        &format!("output times must lie in the span [{t0}, {t1}]"),
-                    ));
-                }
-                if k > 0 && t <= te[k - 1] {
-                    return Err(bad(
-                        "t_eval",
-                        format!("t_eval[{k}] = {t} after t_eval[{}] = {}", k - 1, te[k - 1]),
-                        "output times must be strictly increasing",
-                    ));
-                }
-            }
-            let need = te
-                .len()
-                .saturating_mul(dim.saturating_add(1))
-                .saturating_mul(8);
-            let budget = self.budget();
-            if need > budget {
+        Ok(())
+    }
+}
+
+impl Monitors {
+    fn validate(&self) -> Result<()> {
+        check_positive("steady_tol", self.steady_tol)?;
+        check_positive("strict_invariants", self.strict_invariants)?;
+        check_nonzero("stiffness_every", self.stiffness_every)
+    }
+}
+
+impl Limits {
+    fn validate(&self) -> Result<()> {
+        check_nonzero("max_steps", self.max_steps)
+    }
+}
+
+impl Output {
+    fn validate(&self, dim: usize, t0: f64, t1: f64, budget: usize) -> Result<()> {
+        let Some(te) = &self.t_eval else {
+            return Ok(());
+        };
+        let mut previous = None;
+        for (k, &t) in te.iter().enumerate() {
+            if !t.is_finite() || t < t0 || t > t1 {
                 return Err(bad(
                     "t_eval",
-                    format!("{} times", te.len()),
-                    &format!(
-                        "the output would need {need} bytes, above the memory budget of {budget} bytes"
-                    ),
+                    format!("t_eval[{k}] = {t}"),
+                    &format!("output times must lie in the span [{t0}, {t1}]"),
                 ));
             }
+            if let Some(p) = previous.filter(|&p| t <= p) {
+                return Err(bad(
+                    "t_eval",
+                    format!("t_eval[{k}] = {t} after t_eval[{}] = {p}", k - 1),
+                    "output times must be strictly increasing",
+                ));
+            }
+            previous = Some(t);
+        }
+        let need = te
+            .len()
+            .saturating_mul(dim.saturating_add(1))
+            .saturating_mul(8);
+        if need > budget {
+            return Err(bad(
+                "t_eval",
+                format!("{} times", te.len()),
+                &format!(
+                    "the output would need {need} bytes, above the memory budget of {budget} bytes"
+                ),
+            ));
         }
         Ok(())
     }

@@ -3,7 +3,9 @@
 use nalgebra::DVector;
 use satcons_core::graph::Graph;
 use satcons_core::model::{DoubleIntegrator, SingleIntegrator};
-use satcons_core::ode::{solve, OdeSystem, Options, StopReason};
+use satcons_core::ode::{
+    solve, Limits, Monitors, OdeSystem, Options, Output, StepControl, StopReason,
+};
 use satcons_core::saturation::Saturation;
 use satcons_core::schedule::Schedule;
 
@@ -23,7 +25,10 @@ fn arenstorf_step_counts_match_hairers_dopri5() {
     // NFCN = 1430 -- which counts the hinit call even when, as in that
     // driver's log, the initial step is given (h = 1e-4): one call fewer here.
     let opts = Options {
-        first_step: Some(1e-4),
+        step: StepControl {
+            first_step: Some(1e-4),
+            ..StepControl::default()
+        },
         ..tol(1e-7, 1e-7)
     };
     let sol = solve(&Arenstorf, (0.0, ARENSTORF_PERIOD), &ARENSTORF_X0, &opts).unwrap();
@@ -82,11 +87,17 @@ fn global_error_is_proportional_to_the_tolerance() {
 /// Fixed steps of size `h` (a loose tolerance, `max_step = first_step = h`).
 fn fixed_step(h: f64) -> Options {
     Options {
-        first_step: Some(h),
-        max_step: Some(h),
         rtol: 0.5,
         atol: 1e6,
-        check_invariants: false,
+        step: StepControl {
+            first_step: Some(h),
+            max_step: Some(h),
+            ..StepControl::default()
+        },
+        monitor: Monitors {
+            check_invariants: false,
+            ..Monitors::default()
+        },
         ..Options::default()
     }
 }
@@ -116,7 +127,10 @@ fn dense_output_has_order_four() {
     // midpoint is O(h^5) (order 4), the step's own O(h^6) (order 5).
     let local = |h: f64| {
         let opts = Options {
-            t_eval: Some(vec![0.5 * h, h]),
+            output: Output {
+                t_eval: Some(vec![0.5 * h, h]),
+                ..Output::default()
+            },
             ..fixed_step(h)
         };
         let sol = solve(&Smooth, (0.0, h), &Smooth::X0, &opts).unwrap();
@@ -141,8 +155,11 @@ fn t_eval_and_dense_output_cost_no_evaluations() {
     let plain = solve(&Smooth, (0.0, 10.0), &Smooth::X0, &tol(1e-8, 1e-10)).unwrap();
     let te: Vec<f64> = (0..=1000).map(|k| k as f64 * 0.01).collect();
     let opts = Options {
-        t_eval: Some(te.clone()),
-        dense_output: true,
+        output: Output {
+            t_eval: Some(te.clone()),
+            dense_output: true,
+            ..Output::default()
+        },
         ..tol(1e-8, 1e-10)
     };
     let sol = solve(&Smooth, (0.0, 10.0), &Smooth::X0, &opts).unwrap();
@@ -187,7 +204,10 @@ fn sum_x_is_kept_to_round_off_over_ten_thousand_steps() {
     let x0 = states_with_mean(50, -10.0, 10.0, 1.306, 2024);
     let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
     let opts = Options {
-        max_step: Some(0.01),
+        step: StepControl {
+            max_step: Some(0.01),
+            ..StepControl::default()
+        },
         ..tol(1e-8, 1e-10)
     };
     let sol = solve(&m, (0.0, 100.0), &x0, &opts).unwrap();
@@ -215,7 +235,10 @@ fn energy_balance_closes() {
     )
     .unwrap();
     let opts = Options {
-        energy_balance: true,
+        monitor: Monitors {
+            energy_balance: true,
+            ..Monitors::default()
+        },
         ..tol(1e-10, 1e-12)
     };
     let sol = solve(&m, (0.0, 20.0), &x0, &opts).unwrap();
@@ -268,7 +291,10 @@ fn kink_location_lands_on_the_saturation_levels() {
     let reference = solve(&m, (0.0, 30.0), &x0, &tol(1e-13, 1e-15)).unwrap();
     for locate in [false, true] {
         let opts = Options {
-            locate_kinks: locate,
+            step: StepControl {
+                locate_kinks: locate,
+                ..StepControl::default()
+            },
             ..tol(1e-8, 1e-10)
         };
         let sol = solve(&m, (0.0, 30.0), &x0, &opts).unwrap();
@@ -301,7 +327,10 @@ fn failures_keep_the_trajectory_and_say_when() {
     assert!(sol.t.len() > 10 && sol.x_final[0] > 1e3);
     // Max steps.
     let opts = Options {
-        max_steps: 5,
+        limits: Limits {
+            max_steps: 5,
+            ..Limits::default()
+        },
         ..Options::default()
     };
     let sol = solve(&Smooth, (0.0, 100.0), &Smooth::X0, &opts).unwrap();
@@ -318,7 +347,10 @@ fn steady_state_stops_early() {
     let g = Graph::complete(5).unwrap();
     let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
     let opts = Options {
-        steady_tol: Some(1e-5),
+        monitor: Monitors {
+            steady_tol: Some(1e-5),
+            ..Monitors::default()
+        },
         ..Options::default()
     };
     let sol = solve(&m, (0.0, 1e4), &[3.0, -1.0, 0.5, 0.0, -2.0], &opts).unwrap();
@@ -346,7 +378,10 @@ fn stiffness_is_detected_and_only_warned_about() {
         }
     }
     let opts = Options {
-        stiffness_every: 1,
+        monitor: Monitors {
+            stiffness_every: 1,
+            ..Monitors::default()
+        },
         ..Options::default()
     };
     let sol = solve(&Stiff, (0.0, 10.0), &[1.0, 0.0], &opts).unwrap();
@@ -377,15 +412,24 @@ fn bad_input_is_refused_with_a_clear_error() {
             ..o.clone()
         },
         Options {
-            max_steps: 0,
+            limits: Limits {
+                max_steps: 0,
+                ..Limits::default()
+            },
             ..o.clone()
         },
         Options {
-            t_eval: Some(vec![0.5, 0.2]),
+            output: Output {
+                t_eval: Some(vec![0.5, 0.2]),
+                ..Output::default()
+            },
             ..o.clone()
         },
         Options {
-            t_eval: Some(vec![2.0]),
+            output: Output {
+                t_eval: Some(vec![2.0]),
+                ..Output::default()
+            },
             ..o.clone()
         },
         Options {
@@ -393,8 +437,14 @@ fn bad_input_is_refused_with_a_clear_error() {
             ..o.clone()
         },
         Options {
-            t_eval: Some((0..1000).map(|k| k as f64 * 1e-3).collect()),
-            memory_budget: Some(1000),
+            output: Output {
+                t_eval: Some((0..1000).map(|k| k as f64 * 1e-3).collect()),
+                ..Output::default()
+            },
+            limits: Limits {
+                memory_budget: Some(1000),
+                ..Limits::default()
+            },
             ..o.clone()
         },
     ] {
@@ -417,7 +467,10 @@ fn invariant_drift_is_relative_to_the_largest_scale_seen() {
     ];
     x0[10] = -x0.iter().sum::<f64>() + 1e-7;
     let opts = Options {
-        strict_invariants: Some(1e-12),
+        monitor: Monitors {
+            strict_invariants: Some(1e-12),
+            ..Monitors::default()
+        },
         ..tol(1e-9, 1e-12)
     };
     let sol = solve(&m, (0.0, 40.0), &x0, &opts).unwrap();
@@ -456,7 +509,10 @@ fn a_schedule_switching_every_nanosecond_costs_no_memory_up_front() {
     // 2e12 breakpoints in the span: listing them first needed 16 TB.
     let m = blinking(5e-10);
     let opts = Options {
-        max_steps: 2000,
+        limits: Limits {
+            max_steps: 2000,
+            ..Limits::default()
+        },
         ..Options::default()
     };
     let sol = solve(&m, (0.0, 1e3), &[1.0, -1.0], &opts).unwrap();
@@ -531,7 +587,10 @@ fn work_vectors_are_checked_against_the_budget() {
     let g = Graph::path(100_000).unwrap();
     let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
     let opts = Options {
-        memory_budget: Some(1 << 20),
+        limits: Limits {
+            memory_budget: Some(1 << 20),
+            ..Limits::default()
+        },
         ..Options::default()
     };
     let e = solve(&m, (0.0, 1.0), &vec![0.5; 100_000], &opts).unwrap_err();
@@ -592,7 +651,10 @@ fn steady_state_on_a_schedule_waits_for_every_edge_that_can_become_active() {
     // look at the edges of the segments to come.
     let s = fig5a();
     let opts = Options {
-        steady_tol: Some(1e-6),
+        monitor: Monitors {
+            steady_tol: Some(1e-6),
+            ..Monitors::default()
+        },
         ..s.options.clone()
     };
     let sol = solve(&s.model, s.t_span, &s.x0, &opts).unwrap();
@@ -624,8 +686,14 @@ fn a_passing_zero_of_the_motion_does_not_stop_a_run() {
         }
     }
     let opts = Options {
-        steady_tol: Some(1e-3),
-        max_step: Some(0.01),
+        monitor: Monitors {
+            steady_tol: Some(1e-3),
+            ..Monitors::default()
+        },
+        step: StepControl {
+            max_step: Some(0.01),
+            ..StepControl::default()
+        },
         ..Options::default()
     };
     let sol = solve(&Passing, (0.0, 3.0), &[0.0], &opts).unwrap();
@@ -640,8 +708,14 @@ fn a_steady_tolerance_below_the_noise_floor_is_raised_with_a_warning() {
     let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
     let x0: Vec<f64> = (0..20).map(|i| 0.3 * (i as f64 - 9.5)).collect();
     let opts = Options {
-        steady_tol: Some(1e-8),
-        max_steps: 20_000,
+        monitor: Monitors {
+            steady_tol: Some(1e-8),
+            ..Monitors::default()
+        },
+        limits: Limits {
+            max_steps: 20_000,
+            ..Limits::default()
+        },
         ..Options::default()
     };
     let sol = solve(&m, (0.0, 1e6), &x0, &opts).unwrap();
@@ -659,7 +733,10 @@ fn a_steady_tolerance_below_the_noise_floor_is_raised_with_a_warning() {
     );
     // A reachable tolerance gets no warning.
     let opts = Options {
-        steady_tol: Some(1e-3),
+        monitor: Monitors {
+            steady_tol: Some(1e-3),
+            ..Monitors::default()
+        },
         ..opts
     };
     assert!(solve(&m, (0.0, 1e6), &x0, &opts)

@@ -3,7 +3,7 @@
 use proptest::prelude::*;
 use satcons_core::graph::Graph;
 use satcons_core::model::{DoubleIntegrator, Model, SingleIntegrator};
-use satcons_core::ode::{solve, OdeSystem, Options};
+use satcons_core::ode::{solve, OdeSystem, Options, StepControl};
 use satcons_core::saturation::{Levels, Saturation};
 use satcons_core::theory::{predict, Theorem};
 
@@ -171,7 +171,15 @@ proptest! {
         let n = g.n();
         let x0 = &x[..n];
         let m = SingleIntegrator::fixed(g, Saturation::symmetric(s).unwrap()).unwrap();
-        let opts = Options { rtol: 1e-8, atol: 1e-10, locate_kinks: true, ..Options::default() };
+        let opts = Options {
+            rtol: 1e-8,
+            atol: 1e-10,
+            step: StepControl {
+                locate_kinks: true,
+                ..StepControl::default()
+            },
+            ..Options::default()
+        };
         let a = solve(&m, (0.0, 20.0), x0, &opts).unwrap();
         let b = solve(&m, (0.0, 20.0), x0, &opts).unwrap();
         prop_assert_eq!(&a, &b);

@@ -1,0 +1,55 @@
+"""The solver options' names and types, for type checkers and readers.
+
+The names, defaults and checks belong to the Rust core (``sc.default_options()``
+lists every option with its default); this ``TypedDict`` only tells type
+checkers which keyword arguments ``simulate``, ``sweep`` and
+``domain_of_attraction`` take, and the test suite holds it to the core's list.
+``None`` for any option means its default.
+"""
+
+from __future__ import annotations
+
+from typing import Optional, Sequence, TypedDict
+
+
+class SolverOptions(TypedDict, total=False):
+    """Solver options by name. Tolerances first, then the groups the core
+    keeps them in: step control, output, monitors and limits."""
+
+    #: Relative tolerance.
+    rtol: Optional[float]
+    #: Absolute tolerance.
+    atol: Optional[float]
+    #: Per-component relative tolerances (one per state; overrides ``rtol``).
+    rtol_vec: Optional[Sequence[float]]
+    #: Per-component absolute tolerances (one per state; overrides ``atol``).
+    atol_vec: Optional[Sequence[float]]
+    #: Initial step (default: chosen as Hairer's ``hinit`` does).
+    first_step: Optional[float]
+    #: Largest step (default: the whole span).
+    max_step: Optional[float]
+    #: Smallest step before the run stops.
+    min_step: Optional[float]
+    #: Locate saturation kinks and restart the step there.
+    locate_kinks: Optional[bool]
+    #: Keep the dense output (``res.sol``).
+    dense_output: Optional[bool]
+    #: Stop once ``||x'||_inf`` has stayed at most this for a while.
+    steady_tol: Optional[float]
+    #: Evaluate the invariants at every accepted step.
+    check_invariants: Optional[bool]
+    #: Turn an invariant violation above this into a failed run.
+    strict_invariants: Optional[float]
+    #: Report the storage function's energy-balance residual.
+    energy_balance: Optional[bool]
+    #: Run the stiffness test every this many accepted steps.
+    stiffness_every: Optional[int]
+    #: Largest number of steps.
+    max_steps: Optional[int]
+    #: Largest memory, in bytes, the stored output may take.
+    memory_budget: Optional[int]
+
+
+def _given(options: dict) -> dict:
+    """The options the caller set (``None`` means the default)."""
+    return {k: v for k, v in options.items() if v is not None}
