@@ -14,7 +14,7 @@
 //! let bad = Options::from_settings([("max_steps", Setting::Float(1.5)), ("shiny", Setting::Bool(true))])
 //!     .unwrap_err();
 //! assert_eq!(bad[0].name, "max_steps");
-//! assert!(bad[1].unknown);
+//! assert!(bad[1].message.contains("shiny"));
 //! ```
 
 use std::fmt;
