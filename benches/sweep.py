@@ -2,7 +2,7 @@
 """Sweep throughput: M runs of the 50-agent paper graph (Section 6.1's
 G(50, 0.08), s = 1, t in [0, 50], rtol 1e-6) with satcons on 1 and 2
 threads, against the best a Python user can do without satcons: scipy's
-solve_ivp (RK45, sparse RHS) in a multiprocessing.Pool of 2, measured in the
+solve_ivp (RK45, sparse RHS) in a multiprocessing.Pool of 2, timed in the
 same run (on fewer runs: it is slow) and reported as runs per second.
 
     python benches/sweep.py [--runs 10000] [--scipy-runs 200]

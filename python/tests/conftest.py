@@ -25,7 +25,7 @@ def paper_schedule():
 
 @pytest.fixture
 def small_case():
-    """The 50-agent benchmark case of the performance issue."""
+    """A 50-agent case: Section 6.1's graph, s = 1, mean x0 = 1.306."""
     g = sc.Graph.erdos_renyi(50, 0.08, seed=1135)
     x0 = np.random.default_rng(2024).uniform(-10, 10, 50)
     x0 += 1.306 - x0.mean()

@@ -1,7 +1,7 @@
 //! Weighted graphs in CSR form: builders, seeded generators, connectivity and
 //! spectra.
 //!
-//! Edge convention (DESIGN.md §1): an edge `(i, j, w)` means **agent `i`
+//! Edge convention (see `docs/theory.md`): an edge `(i, j, w)` means **agent `i`
 //! listens to agent `j`** with weight `w`, i.e. `a_ij = w`. An undirected edge
 //! also sets `a_ji = w`. The Laplacian is `L = D - A` with `D = diag(A 1)`.
 //!

@@ -6,7 +6,7 @@
 //! `ln(spread0 / tol) / rate`. Before that, saturated agents move at a
 //! bounded speed; at the same rate, the excess `max_i (|x_i| - s_i)` of the
 //! initial state over the linear region takes about `excess / (s * rate)`
-//! more, measured in the smallest half-width `s` of the linear regions.
+//! more, in units of the smallest half-width `s` of the linear regions.
 //! [`horizon_cap`] adds the two and multiplies by [`CAP_FACTOR`]: it is a
 //! safety net for runs that stop once they settle, not a prediction.
 //!

@@ -1,5 +1,5 @@
 //! Monitors for what the exact flow preserves: linear first integrals, a
-//! storage function that never rises, and order bounds (DESIGN.md §1).
+//! storage function that never rises, and order bounds (see `docs/theory.md`).
 //!
 //! The integrator feeds every accepted state to a [`Monitor`]; the report
 //! says how far each property was from holding. Explicit Runge–Kutta methods

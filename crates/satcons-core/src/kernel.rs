@@ -6,8 +6,8 @@
 //! instead of 16). `y` is written first into a scratch vector whose length is
 //! a power of two, so the gather `y[j & mask]` needs no bounds check: three
 //! instructions per nonzero instead of seven with the clamp and the check
-//! done per nonzero (measured 15–25% faster from 50 to 10^6 agents). Large
-//! networks split both passes, `y` and the rows, over scoped threads.
+//! done per nonzero, at every size from 50 to 10^6 agents. Large networks
+//! split both passes, `y` and the rows, over scoped threads.
 
 use std::cell::RefCell;
 
@@ -17,7 +17,9 @@ use crate::limits;
 use crate::saturation::Saturation;
 
 /// Networks with at least this many agents split the right-hand side over
-/// threads (measured: see benches/README.md).
+/// threads; below it, starting threads costs more than the second core saves
+/// (the `rhs/threads_k/N` group of `cargo bench -p satcons-benches` compares
+/// both).
 pub const PARALLEL_ROWS: usize = 200_000;
 /// At most this many threads for one right-hand side.
 const MAX_THREADS: usize = 4;

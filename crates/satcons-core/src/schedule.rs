@@ -483,7 +483,7 @@ impl Schedule {
         (lo, hi)
     }
 
-    /// The integral graph (Def. 2.1): unit edges whose weight integral over
+    /// The integral graph (Def. 2.2): unit edges whose weight integral over
     /// `[0, inf)` diverges. Periodic: positive integral over one period;
     /// finite: edges of the last segment with positive mean.
     pub fn integral_graph(&self) -> Graph {

@@ -1,4 +1,4 @@
-//! The paper's theorems as predictions (DESIGN.md §1 table).
+//! The paper's theorems as predictions (the mathematics: `docs/theory.md`).
 //!
 //! | Case | Theorem | Consensus iff | Decision value |
 //! |---|---|---|---|

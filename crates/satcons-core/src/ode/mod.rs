@@ -7,34 +7,22 @@
 //! `h * lambda > 3.25` stiffness test. On top of it: exact stops at declared
 //! breakpoints, optional location of declared kinks, and invariant monitors.
 //!
-//! # Kink location: measured, and off by default
+//! # Kink location, off by default
 //!
 //! With [`Options::locate_kinks`] a step that crosses a declared kink (for a
 //! saturation, `x_i = ±s_i`) is shortened to end at the crossing, found by
 //! Illinois regula falsi on the dense output, so that no step straddles it.
-//! Each located kink costs one shortened step (6 evaluations). Measured with
-//! `benches/compare.py` on the performance issue's 50-agent network (networkx
-//! G(50, 0.09), seed 42) over `t in [0, 50]`, error against scipy's DOP853 at
-//! `1e-13` (`atol = rtol / 1000`; RHS evaluations / error):
-//!
-//! | case | rtol | plain | kinks located |
-//! |---|---|---|---|
-//! | homogeneous, consensus | 1e-6 | 2114 / 4.7e-7 | 3392 / 5.0e-7 |
-//! | homogeneous, consensus | 1e-10 | 9188 / 3.3e-10 | 10412 / 1.6e-10 |
-//! | homogeneous, no consensus | 1e-6 | 1886 / 9.4e-7 | 3044 / 1.5e-6 |
-//! | homogeneous, no consensus | 1e-10 | 8024 / 5.5e-11 | 8918 / 2.2e-10 |
-//! | heterogeneous, consensus | 1e-6 | 1868 / 1.7e-6 | 2498 / 1.2e-6 |
-//! | heterogeneous, consensus | 1e-10 | 6290 / 5.5e-11 | 7034 / 9.6e-11 |
-//! | heterogeneous, no consensus | 1e-6 | 1514 / 1.5e-6 | 2042 / 5.3e-7 |
-//! | heterogeneous, no consensus | 1e-10 | 5234 / 1.5e-8 | 5732 / 2.0e-10 |
-//!
-//! For a given accuracy plain stepping is cheaper in three cases of four;
-//! kink location pays where agents come to rest exactly on a kink (the
-//! heterogeneous non-consensus case, whose limit is `x_i = s_min`): there the
-//! plain error stops following the tolerance (1.5e-8 at `rtol = 1e-10`) while
-//! located kinks keep it proportional. The default is therefore `false`;
-//! turn it on when the limit sits on a saturation level and accuracy
-//! matters. (`benches/compare.py` regenerates the comparison.)
+//! Each located kink costs one shortened step (6 evaluations). Where every
+//! agent ends inside its linear region, so that the solution leaves the
+//! kinks behind, those steps cost more evaluations than they save for a
+//! given accuracy. Kink location pays where agents come to rest
+//! exactly on a kink (a heterogeneous network that misses consensus, whose
+//! limit has `x_i = s_min`): there the error of plain stepping stops
+//! following the tolerance at tight tolerances, while located kinks keep it
+//! proportional. The default is therefore `false`; turn it on when the limit
+//! sits on a saturation level and accuracy matters. `benches/compare.py`
+//! compares both on saturated 50-agent networks (the numbers are in
+//! `benches/results/compare.md`).
 //!
 //! # Steady state
 //!
@@ -46,9 +34,10 @@
 //! time it is `||x'||_inf`; for a consensus network on a switching graph it
 //! is the motion that any edge of any segment, at its largest weight, would
 //! cause. That is sound because of the theory of time-varying graphs
-//! (Theorem 4.1): only the edges that are active often enough (integral
-//! connectivity) move the state, and each of them is in the bound, so a
-//! state where none of them moves it is at rest for every segment to come,
+//! (Theorem 4.1; `docs/theory.md`): only the edges that are active often
+//! enough (integral connectivity) move the state, and each of them is in the
+//! bound, so a state where none of them moves it is at rest for every
+//! segment to come,
 //! whereas `x' = 0` at one instant (the active edge joins two agents that
 //! already agree) says nothing about the next segment.
 //!
