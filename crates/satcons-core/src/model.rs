@@ -41,7 +41,7 @@ fn check_kernel_size(n: usize) -> Result<()> {
 }
 
 /// `sum_i term(i) / total`, plainly when the sum is finite (the common
-/// case, bit for bit as before), and scaled by the largest `|term|` when it
+/// case: the plain sum's bits), and scaled by the largest `|term|` when it
 /// overflowed though every term is finite.
 fn weighted_mean(n: usize, term: impl Fn(usize) -> f64, total: f64) -> f64 {
     let plain = (0..n).map(&term).sum::<f64>();

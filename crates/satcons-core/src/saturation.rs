@@ -2,7 +2,7 @@
 //!
 //! The paper's eq. (4) prints `sign(x) max{|x|, s}`; that is a typo for
 //! `min` (its proofs use "`x_i >= s` implies `y_i = s`"). Here the symmetric
-//! saturation is `clamp(x, -s_i, s_i)`. Remark 2.2 extends the results to any
+//! saturation is `clamp(x, -s_i, s_i)`. Remark 2.3 extends the results to any
 //! bounded nonlinearity strictly increasing within its bounds, hence the
 //! asymmetric and smooth variants.
 //!

@@ -47,7 +47,7 @@ pub enum Theorem {
     T5_1,
     /// Directed fixed graph (Theorem 5.2).
     T5_2,
-    /// Asymmetric saturation on a fixed undirected graph (Remark 2.2 applied to 3.1).
+    /// Asymmetric saturation on a fixed undirected graph (Remark 2.3 applied to 3.1).
     T3_1Asym,
 }
 

@@ -18,7 +18,7 @@ pub struct LinearInvariant {
 
 impl LinearInvariant {
     /// `(value, scale)` at `(t, x)`: the value and `sum |w_i(t) x_i|`, the
-    /// size against which round-off is measured.
+    /// size to which round-off is compared.
     pub fn eval(&self, t: f64, x: &[f64]) -> (f64, f64) {
         let [v, s] = match &self.time_weights {
             None => dot_and_scale(&self.weights, x),
