@@ -1,4 +1,4 @@
-//! The paper's theorems as predictions (DESIGN.md §1 table).
+//! The paper's theorems as predictions (the mathematics: `docs/theory.md`).
 //!
 //! | Case | Theorem | Consensus iff | Decision value |
 //! |---|---|---|---|
@@ -47,7 +47,7 @@ pub enum Theorem {
     T5_1,
     /// Directed fixed graph (Theorem 5.2).
     T5_2,
-    /// Asymmetric saturation on a fixed undirected graph (Remark 2.2 applied to 3.1).
+    /// Asymmetric saturation on a fixed undirected graph (Remark 2.3 applied to 3.1).
     T3_1Asym,
 }
 
