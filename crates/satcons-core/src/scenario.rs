@@ -411,8 +411,8 @@ pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
 pub const MAX_EDGE_FILE_BYTES: u64 = 256 << 20;
 /// Longest line of an edge file, in bytes.
 const MAX_EDGE_LINE: usize = 4096;
-/// Bytes of parsed TOML per byte of scenario text, as measured on edge
-/// lists (the worst case: many small arrays), with room for one copy.
+/// Bytes of parsed TOML per byte of scenario text, an upper bound for
+/// edge lists (the worst case: many small arrays), with room for one copy.
 const PARSE_BYTES_PER_BYTE: usize = 128;
 
 fn file_error(path: &Path, why: impl Into<String>) -> Error {

@@ -603,8 +603,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 self.stats.nreject += 1;
                 continue;
             }
-            // Hairer's err**expo1 and (next step's) max(err, 1e-4)**beta, from
-            // one logarithm: two pow calls were ~4% of a 50-agent solve.
+            // Hairer's err**expo1 and (next step's) max(err, 1e-4)**beta from
+            // one logarithm and two exponentials, cheaper than two pow calls.
             let ln_err = err.ln();
             let fac11 = (expo1 * ln_err).exp();
             let fac = (fac11 / facold_beta / SAFE).clamp(1.0 / FAC2, 1.0 / FAC1);

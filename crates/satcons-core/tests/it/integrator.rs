@@ -158,7 +158,6 @@ fn t_eval_and_dense_output_cost_no_evaluations() {
         output: Output {
             t_eval: Some(te.clone()),
             dense_output: true,
-            ..Output::default()
         },
         ..tol(1e-8, 1e-10)
     };
