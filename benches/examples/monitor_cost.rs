@@ -5,7 +5,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use satcons_benches::small_case;
-use satcons_core::invariants::Monitor;
+use satcons_core::ode::monitor::Monitor;
 use satcons_core::ode::OdeSystem;
 
 fn per_call(label: &str, mut f: impl FnMut()) {

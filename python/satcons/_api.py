@@ -374,7 +374,7 @@ def simulate(
     return res
 
 
-def predict(model: Model, x0: Sequence[float]) -> Prediction:
+def predict(model: Model, x0: ArrayLike) -> Prediction:
     """What the paper's theorems predict for ``model`` started at ``x0``.
 
     Example::

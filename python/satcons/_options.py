@@ -9,7 +9,9 @@ checkers which keyword arguments ``simulate``, ``sweep`` and
 
 from __future__ import annotations
 
-from typing import Optional, Sequence, TypedDict
+from typing import Optional, TypedDict
+
+from numpy.typing import ArrayLike
 
 
 class SolverOptions(TypedDict, total=False):
@@ -21,9 +23,9 @@ class SolverOptions(TypedDict, total=False):
     #: Absolute tolerance.
     atol: Optional[float]
     #: Per-component relative tolerances (one per state; overrides ``rtol``).
-    rtol_vec: Optional[Sequence[float]]
+    rtol_vec: Optional[ArrayLike]
     #: Per-component absolute tolerances (one per state; overrides ``atol``).
-    atol_vec: Optional[Sequence[float]]
+    atol_vec: Optional[ArrayLike]
     #: Initial step (default: chosen as Hairer's ``hinit`` does).
     first_step: Optional[float]
     #: Largest step (default: the whole span).

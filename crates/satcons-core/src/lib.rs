@@ -32,7 +32,8 @@ pub mod fuzzing;
 pub mod graph;
 pub mod horizon;
 pub mod interrupt;
-pub mod invariants;
+/// The invariant monitors under their earlier path; they live in [`ode::monitor`].
+pub use ode::monitor as invariants;
 pub mod kernel;
 pub mod limits;
 pub mod model;

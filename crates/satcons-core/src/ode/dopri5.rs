@@ -1,9 +1,9 @@
 //! The Dormand–Prince 5(4) stepping loop, after Hairer's `dopri5.f`, with
 //! exact breakpoints, optional kink location and invariant monitoring.
 
+use super::monitor::Monitor;
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::interrupt::Poll;
-use crate::invariants::Monitor;
 use crate::simd::wide;
 use crate::sums::lane_sum;
 

@@ -55,6 +55,7 @@
 //! ```
 
 mod dopri5;
+pub mod monitor;
 mod options;
 mod settings;
 mod solution;

@@ -1,7 +1,7 @@
 //! What a run returns: output, dense output, statistics and why it stopped.
 
+use super::monitor::InvariantReport;
 use crate::error::{Error, Result};
-use crate::invariants::InvariantReport;
 
 use super::tableau::contd5;
 

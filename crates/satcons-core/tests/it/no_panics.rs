@@ -36,7 +36,7 @@
 //! - The integrator checks `x0` against the system's dimension and sizes
 //!   every stage by it, so a model's right-hand side sees `x` and `dx` of
 //!   length `dim`; `predict` checks `x0` the same way before reading it.
-//! - `invariants::Monitor` reads the order range with `get`, and its report
+//! - `ode::monitor::Monitor` reads the order range with `get`, and its report
 //!   has one entry per invariant, made with them.
 //! - `sums` works over the common length of its inputs (`as_chunks`, zips).
 

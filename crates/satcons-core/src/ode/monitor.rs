@@ -6,7 +6,7 @@
 //! keep linear invariants exactly in exact arithmetic, so their drift is pure
 //! round-off; the storage function may rise by at most the local error.
 
-use crate::ode::{LinearInvariant, OdeSystem};
+use super::system::{LinearInvariant, OdeSystem};
 use crate::sums::extremes;
 
 /// Largest violations seen during a run.
