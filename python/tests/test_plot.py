@@ -110,8 +110,8 @@ def test_domain_plot_of_an_interrupted_or_cancelled_sweep(tmp_path):
     none_ran = sw._domain(m, sw._not_run(d.sweep.x0))
     with pytest.raises(sc.SatconsError, match="no run"):
         sp.domain_of_attraction(none_ran)
-    half = sw.SweepResult.concat([sw._run_chunk(m, d.sweep.x0[:20], (0, 100), dict(
-        rtol=1e-6, atol=1e-9, max_steps=10**6, locate_kinks=None, consensus_tol=1e-6, threads=1)),
+    half = sw.SweepResult.concat([sw._run_chunk(m, d.sweep.x0[:20], (0, 100), sw._options(
+        m, {}, consensus_tol=1e-6, threads=1)),
         sw._not_run(d.sweep.x0[20:])])
     axs = sp.domain_of_attraction(sw._domain(m, half), title="half")
     assert "20 runs that did not finish" in axs[0].get_title()
