@@ -210,7 +210,45 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     steady: Option<Steady>,
     /// Whether the stiffness warning has been given.
     stiff_warned: bool,
+    stiff: Stiffness,
 }
+
+/// Step-size control carried from step to step.
+struct Control {
+    /// The step to try next.
+    h: f64,
+    /// The largest step.
+    h_max: f64,
+    /// Hairer's `facold ** beta` (Lund stabilisation), from the last
+    /// accepted step.
+    facold_beta: f64,
+    /// Whether the last attempt was rejected (the next step may not grow).
+    reject: bool,
+    /// Whether this attempt was already shortened to a kink.
+    kink_landing: bool,
+}
+
+/// One attempt: its step, where it must stop and the time its last stages see.
+struct Plan {
+    h: f64,
+    t_stop: f64,
+    t_end: f64,
+    /// The step ends at `t_stop` (a breakpoint or the span's end).
+    hits_stop: bool,
+    /// ... and `t_stop` is a breakpoint.
+    is_break: bool,
+}
+
+/// Hairer's stiffness detector: steps in a row with `h lambda > 3.25`
+/// (`iasti`), and without (`nonsti`).
+#[derive(Default)]
+struct Stiffness {
+    suspect: usize,
+    clear: usize,
+}
+
+/// Hairer's `expo1 = 0.2 - beta * 0.75`.
+const EXPO1: f64 = 0.2 - BETA * 0.75;
 
 /// Consecutive accepted steps over which the steady-state test must hold, so
 /// that a passing zero of the motion does not end a run.
@@ -277,6 +315,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             poll: Poll::new(),
             steady: None,
             stiff_warned: false,
+            stiff: Stiffness::default(),
         })
     }
 
@@ -535,216 +574,288 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// after non-finite stages, or shortened to a kink) counts one step, and
     /// the run ends at `max_steps`; each pass polls for an interrupt.
     fn run_loop(&mut self) -> StopReason {
-        let n = self.n;
+        let mut c = match self.start() {
+            Ok(c) => c,
+            Err(stop) => return stop,
+        };
+        loop {
+            if let Some(stop) = self.check_limits(c.h) {
+                return stop;
+            }
+            let plan = self.plan(c.h);
+            c.h = plan.h;
+            self.stats.nstep += 1;
+            self.stages(plan.h, plan.t_end);
+            let (err, y1_finite) = self.err_norm(plan.h);
+            let Some((h_new, ln_err)) = self.control(&mut c, err) else {
+                continue;
+            };
+            if self.land_on_kink(&mut c) {
+                continue;
+            }
+            if !y1_finite {
+                let index = self.w.y1.iter().position(|v| !v.is_finite());
+                return StopReason::NonFinite {
+                    t: self.t + plan.h,
+                    index: index.unwrap_or(0),
+                };
+            }
+            c.facold_beta = (BETA * ln_err.max(1e-4f64.ln())).exp();
+            self.stats.naccept += 1;
+            self.test_stiffness(plan.h);
+            if let Some(stop) = self.accept(&plan) {
+                return stop;
+            }
+            c.h = if c.reject {
+                h_new.min(c.h_max).min(plan.h)
+            } else {
+                h_new.min(c.h_max)
+            };
+            c.reject = false;
+        }
+    }
+
+    /// The first output, the first stage, the steady-state test and the
+    /// initial step; a stop if the right-hand side is not finite at `t0`.
+    fn start(&mut self) -> std::result::Result<Control, StopReason> {
         let opts = self.opts;
         let t0 = self.t;
         self.first_output();
         self.sys.rhs(t0, &self.y, &mut self.w.k[0]);
         self.stats.nfev += 1;
         if let Some(index) = self.w.k[0].iter().position(|v| !v.is_finite()) {
-            return StopReason::NonFinite { t: t0, index };
+            return Err(StopReason::NonFinite { t: t0, index });
         }
         if let Some(asked) = opts.monitor.steady_tol {
-            let floor = steady_floor(self.sys, &self.y, opts).unwrap_or(0.0);
-            if asked < floor {
-                self.warnings.push(format!(
-                    "steady_tol = {asked:e} is below what rtol and atol can resolve here (about {floor:.2e}: the system's Lipschitz bound times atol + rtol max|x0|); raised to {floor:.2e}"
-                ));
-            }
-            self.steady = Some(Steady {
-                tol: asked.max(floor),
-                held: 0,
-            });
-            self.observe_steady(t0);
+            self.start_steady(asked);
         }
         let h_max = opts.step.max_step.unwrap_or(self.t1 - t0).min(self.t1 - t0);
-        let mut h = match opts.step.first_step {
+        let h = match opts.step.first_step {
             Some(h) => h.min(h_max),
             None => self.hinit(h_max),
         };
-        // Hairer's `facold ** beta`, computed once per accepted step.
-        let mut facold_beta: f64 = 1e-4f64.powf(BETA);
-        let mut reject = false;
-        let (mut iasti, mut nonsti) = (0usize, 0usize);
-        let mut kink_landing = false;
-        let expo1 = 0.2 - BETA * 0.75;
-        loop {
-            if self.poll.stop() {
-                return StopReason::Interrupted { t: self.t };
-            }
-            if self.stats.nstep >= opts.limits.max_steps {
-                return StopReason::MaxSteps {
-                    t: self.t,
-                    max_steps: opts.limits.max_steps,
-                };
-            }
-            if 0.1 * h.abs() <= self.t.abs() * UROUND || h < opts.step.min_step || !(h > 0.0) {
-                return StopReason::StepSizeTooSmall { t: self.t, h };
-            }
-            let t_stop = self.next_break.unwrap_or(self.t1);
-            let mut hits_stop = false;
-            if self.t + 1.01 * h >= t_stop {
-                h = t_stop - self.t;
-                hits_stop = true;
-            }
-            let is_break = hits_stop && self.next_break.is_some();
-            let t_end = if is_break {
-                t_stop.next_down()
-            } else {
-                self.t + h
-            };
-            self.stats.nstep += 1;
-            self.stages(h, t_end);
-            let (err, y1_finite) = self.err_norm(h);
-            if !err.is_finite() {
-                // Non-finite stages: shrink hard and retry.
-                h *= FAC1;
-                reject = true;
-                self.stats.nreject += 1;
-                continue;
-            }
-            // Hairer's err**expo1 and (next step's) max(err, 1e-4)**beta from
-            // one logarithm and two exponentials, cheaper than two pow calls.
-            let ln_err = err.ln();
-            let fac11 = (expo1 * ln_err).exp();
-            let fac = (fac11 / facold_beta / SAFE).clamp(1.0 / FAC2, 1.0 / FAC1);
-            let mut h_new = h / fac;
-            if err > 1.0 {
-                h_new = h / (1.0 / FAC1).min(fac11 / SAFE);
-                reject = true;
-                if self.stats.naccept >= 1 {
-                    self.stats.nreject += 1;
-                }
-                h = h_new;
-                continue;
-            }
-            // A good step; shorten it to the first kink it crosses, if asked.
-            if !self.kinks.is_empty() && !kink_landing {
-                if let Some(th) = self.earliest_kink(h) {
-                    h *= th;
-                    kink_landing = true;
-                    self.stats.nkinks += 1;
-                    continue;
-                }
-            }
-            kink_landing = false;
-            if !y1_finite {
-                let index = self.w.y1.iter().position(|v| !v.is_finite());
-                return StopReason::NonFinite {
-                    t: self.t + h,
-                    index: index.unwrap_or(0),
-                };
-            }
-            // Accepted.
-            facold_beta = (BETA * ln_err.max(1e-4f64.ln())).exp();
-            self.stats.naccept += 1;
-            if self
-                .stats
-                .naccept
-                .is_multiple_of(opts.monitor.stiffness_every)
-                || iasti > 0
-            {
-                let (mut num, mut den) = (0.0, 0.0);
-                for i in 0..n {
-                    num += (self.w.k[6][i] - self.w.k[5][i]).powi(2);
-                    den += (self.w.y1[i] - self.w.ysti[i]).powi(2);
-                }
-                let hlamb = if !(num.is_finite() && den.is_finite()) {
-                    // Squares overflowed: the same ratio of norms, scaled.
-                    let w = &self.w;
-                    let num = rss(n, |i| w.k[6][i] - w.k[5][i]);
-                    let den = rss(n, |i| w.y1[i] - w.ysti[i]);
-                    if den > 0.0 {
-                        h * (num / den)
-                    } else {
-                        0.0
-                    }
-                } else if den > 0.0 {
-                    h * (num / den).sqrt()
-                } else {
-                    0.0
-                };
-                if hlamb > 3.25 {
-                    nonsti = 0;
-                    iasti += 1;
-                    if iasti == 15 {
-                        self.stats.nstiff += 1;
-                        if !self.stiff_warned && self.still_moving() {
-                            self.stiff_warned = true;
-                            self.warnings.push(format!(
-                                "the problem is stiff from t = {}: steps are held at the stability limit of this explicit method (h*lambda > 3.25 for 15 steps) while the state still moves; the run costs about 3.3/lambda_max per step whatever the tolerance; a shorter span, or steady_tol to stop once it settles, ends it sooner",
-                                self.t
-                            ));
-                        }
-                        iasti = 0;
-                    }
-                } else {
-                    nonsti += 1;
-                    if nonsti == 6 {
-                        iasti = 0;
-                    }
-                }
-            }
-            let t_old = self.t;
-            let t_new = if hits_stop { t_stop } else { self.t + h };
-            if !self.reserve_output(t_new) {
-                return StopReason::MemoryBudget {
-                    t: self.t,
-                    budget: self.budget,
-                };
-            }
-            self.record_step(t_old, t_new, h);
-            // y1 is rewritten by the next step before it is read again.
-            std::mem::swap(&mut self.y, &mut self.w.y1);
-            self.t = t_new;
-            self.w.k.swap(0, 6);
-            if is_break {
-                // Right-hand side changes here: fresh first stage.
-                self.sys.rhs(self.t, &self.y, &mut self.w.k[0]);
-                self.stats.nfev += 1;
-                self.stats.nbreakpoints += 1;
-                self.next_break = next_breakpoint(self.sys, self.t, self.t1);
-            }
-            if let Some(m) = self.monitor.as_mut() {
-                let mid = if opts.monitor.energy_balance {
-                    Some(&self.mid[..])
-                } else {
-                    None
-                };
-                if let Some((which, amount)) = m.observe(self.sys, self.t, &self.y, h, mid) {
-                    if opts
-                        .monitor
-                        .strict_invariants
-                        .is_some_and(|tol| amount > tol)
-                    {
-                        let name = m.name(which);
-                        return StopReason::InvariantViolated {
-                            t: self.t,
-                            name,
-                            amount,
-                        };
-                    }
-                }
-            }
-            if self.output_bytes() > self.budget {
-                return StopReason::MemoryBudget {
-                    t: self.t,
-                    budget: self.budget,
-                };
-            }
-            if hits_stop && !is_break {
-                return StopReason::Finished;
-            }
-            if self.observe_steady(self.t) {
-                return StopReason::SteadyState { t: self.t };
-            }
-            h_new = h_new.min(h_max);
-            if reject {
-                h_new = h_new.min(h);
-            }
-            reject = false;
-            h = h_new;
+        Ok(Control {
+            h,
+            h_max,
+            facold_beta: 1e-4f64.powf(BETA),
+            reject: false,
+            kink_landing: false,
+        })
+    }
+
+    /// Sets up the steady-state test at `asked`, raised (with a warning) to
+    /// what the tolerances can resolve.
+    fn start_steady(&mut self, asked: f64) {
+        let floor = steady_floor(self.sys, &self.y, self.opts).unwrap_or(0.0);
+        if asked < floor {
+            self.warnings.push(format!(
+                "steady_tol = {asked:e} is below what rtol and atol can resolve here (about {floor:.2e}: the system's Lipschitz bound times atol + rtol max|x0|); raised to {floor:.2e}"
+            ));
         }
+        self.steady = Some(Steady {
+            tol: asked.max(floor),
+            held: 0,
+        });
+        self.observe_steady(self.t);
+    }
+
+    /// A stop before the next attempt: an interrupt, the step limit, or a
+    /// step too small to move `t` (Hairer's round-off test) or below `min_step`.
+    fn check_limits(&mut self, h: f64) -> Option<StopReason> {
+        let limits = &self.opts.limits;
+        if self.poll.stop() {
+            return Some(StopReason::Interrupted { t: self.t });
+        }
+        if self.stats.nstep >= limits.max_steps {
+            return Some(StopReason::MaxSteps {
+                t: self.t,
+                max_steps: limits.max_steps,
+            });
+        }
+        if 0.1 * h.abs() <= self.t.abs() * UROUND || h < self.opts.step.min_step || !(h > 0.0) {
+            return Some(StopReason::StepSizeTooSmall { t: self.t, h });
+        }
+        None
+    }
+
+    /// The next attempt: `h`, stretched or cut to end exactly at the next
+    /// breakpoint or the span's end when it comes within 1% of it.
+    fn plan(&self, h: f64) -> Plan {
+        let t_stop = self.next_break.unwrap_or(self.t1);
+        let hits_stop = self.t + 1.01 * h >= t_stop;
+        let h = if hits_stop { t_stop - self.t } else { h };
+        let is_break = hits_stop && self.next_break.is_some();
+        // Stages at a breakpoint see the right-hand side from before it.
+        let t_end = if is_break {
+            t_stop.next_down()
+        } else {
+            self.t + h
+        };
+        Plan {
+            h,
+            t_stop,
+            t_end,
+            hits_stop,
+            is_break,
+        }
+    }
+
+    /// Hairer's controller on the error `err` of a step of `c.h`:
+    /// `Some((next step, ln err))` when the step is accepted; `None` with
+    /// `c.h` set for the retry when it is rejected (or its stages were not
+    /// finite: then shrunk hard).
+    fn control(&mut self, c: &mut Control, err: f64) -> Option<(f64, f64)> {
+        if !err.is_finite() {
+            c.h *= FAC1;
+            c.reject = true;
+            self.stats.nreject += 1;
+            return None;
+        }
+        // Hairer's err**expo1 and (next step's) max(err, 1e-4)**beta from
+        // one logarithm and two exponentials, cheaper than two pow calls.
+        let ln_err = err.ln();
+        let fac11 = (EXPO1 * ln_err).exp();
+        if err > 1.0 {
+            c.h /= (1.0 / FAC1).min(fac11 / SAFE);
+            c.reject = true;
+            if self.stats.naccept >= 1 {
+                self.stats.nreject += 1;
+            }
+            return None;
+        }
+        let fac = (fac11 / c.facold_beta / SAFE).clamp(1.0 / FAC2, 1.0 / FAC1);
+        Some((c.h / fac, ln_err))
+    }
+
+    /// Shortens a good step to the first kink it crosses (when kinks are
+    /// located); `true` when it did, and the shortened step is to be taken.
+    fn land_on_kink(&mut self, c: &mut Control) -> bool {
+        if !self.kinks.is_empty() && !c.kink_landing {
+            if let Some(th) = self.earliest_kink(c.h) {
+                c.h *= th;
+                c.kink_landing = true;
+                self.stats.nkinks += 1;
+                return true;
+            }
+        }
+        c.kink_landing = false;
+        false
+    }
+
+    /// Hairer's stiffness test, every `stiffness_every` accepted steps and
+    /// then at every step while it suspects stiffness: stiff after 15
+    /// steps with `h lambda > 3.25`, cleared after 6 without.
+    fn test_stiffness(&mut self, h: f64) {
+        let every = self.opts.monitor.stiffness_every;
+        if !(self.stats.naccept.is_multiple_of(every) || self.stiff.suspect > 0) {
+            return;
+        }
+        if self.stiffness_ratio(h) > 3.25 {
+            self.stiff.clear = 0;
+            self.stiff.suspect += 1;
+            if self.stiff.suspect == 15 {
+                self.stats.nstiff += 1;
+                if !self.stiff_warned && self.still_moving() {
+                    self.stiff_warned = true;
+                    self.warnings.push(format!(
+                        "the problem is stiff from t = {}: steps are held at the stability limit of this explicit method (h*lambda > 3.25 for 15 steps) while the state still moves; the run costs about 3.3/lambda_max per step whatever the tolerance; a shorter span, or steady_tol to stop once it settles, ends it sooner",
+                        self.t
+                    ));
+                }
+                self.stiff.suspect = 0;
+            }
+        } else {
+            self.stiff.clear += 1;
+            if self.stiff.clear == 6 {
+                self.stiff.suspect = 0;
+            }
+        }
+    }
+
+    /// `h lambda` estimated from the last two stages (Hairer's
+    /// `||k7 - k6|| / ||y1 - ysti||`), scaled where the squares overflow.
+    fn stiffness_ratio(&self, h: f64) -> f64 {
+        let (n, w) = (self.n, &self.w);
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..n {
+            num += (w.k[6][i] - w.k[5][i]).powi(2);
+            den += (w.y1[i] - w.ysti[i]).powi(2);
+        }
+        if !(num.is_finite() && den.is_finite()) {
+            let num = rss(n, |i| w.k[6][i] - w.k[5][i]);
+            let den = rss(n, |i| w.y1[i] - w.ysti[i]);
+            if den > 0.0 {
+                h * (num / den)
+            } else {
+                0.0
+            }
+        } else if den > 0.0 {
+            h * (num / den).sqrt()
+        } else {
+            0.0
+        }
+    }
+
+    /// Takes the accepted step of `plan`: output, the new state, a fresh
+    /// first stage after a breakpoint, the monitors; a stop when the run
+    /// ends here (finished, steady, out of memory, an invariant broken).
+    fn accept(&mut self, plan: &Plan) -> Option<StopReason> {
+        let h = plan.h;
+        let t_old = self.t;
+        let t_new = if plan.hits_stop {
+            plan.t_stop
+        } else {
+            self.t + h
+        };
+        if !self.reserve_output(t_new) {
+            return Some(self.out_of_memory());
+        }
+        self.record_step(t_old, t_new, h);
+        // y1 is rewritten by the next step before it is read again.
+        std::mem::swap(&mut self.y, &mut self.w.y1);
+        self.t = t_new;
+        self.w.k.swap(0, 6);
+        if plan.is_break {
+            // Right-hand side changes here: fresh first stage.
+            self.sys.rhs(self.t, &self.y, &mut self.w.k[0]);
+            self.stats.nfev += 1;
+            self.stats.nbreakpoints += 1;
+            self.next_break = next_breakpoint(self.sys, self.t, self.t1);
+        }
+        if let Some(stop) = self.observe_invariants(h) {
+            return Some(stop);
+        }
+        if self.output_bytes() > self.budget {
+            return Some(self.out_of_memory());
+        }
+        if plan.hits_stop && !plan.is_break {
+            return Some(StopReason::Finished);
+        }
+        self.observe_steady(self.t)
+            .then_some(StopReason::SteadyState { t: self.t })
+    }
+
+    fn out_of_memory(&self) -> StopReason {
+        StopReason::MemoryBudget {
+            t: self.t,
+            budget: self.budget,
+        }
+    }
+
+    /// Feeds the new state to the invariant monitor; a stop when a
+    /// violation exceeds `strict_invariants`.
+    fn observe_invariants(&mut self, h: f64) -> Option<StopReason> {
+        let m = self.monitor.as_mut()?;
+        let mid = self.opts.monitor.energy_balance.then_some(&self.mid[..]);
+        let (which, amount) = m.observe(self.sys, self.t, &self.y, h, mid)?;
+        let strict = self.opts.monitor.strict_invariants;
+        strict
+            .is_some_and(|tol| amount > tol)
+            .then(|| StopReason::InvariantViolated {
+                t: self.t,
+                name: m.name(which),
+                amount,
+            })
     }
 
     /// Updates the steady-state test with the state at `t` (whose
