@@ -314,68 +314,15 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
     let mut poll = Poll::new();
     let n = m.n();
     let sat = m.saturation();
-    let theorem = match m.topology() {
-        Topology::Fixed(g) if !g.directed() => {
-            if !g.is_connected() {
-                return Ok(Prediction::none(
-                    "no theorem applies: the graph is not connected",
-                ));
-            }
-            match sat {
-                Saturation::Asymmetric { .. } => Theorem::T3_1Asym,
-                _ => Theorem::T3_1,
-            }
-        }
-        Topology::Fixed(g) => {
-            if !g.is_strongly_connected() {
-                return Ok(Prediction::none(
-                    "no theorem applies: the directed graph is not strongly connected",
-                ));
-            }
-            Theorem::T5_2
-        }
-        Topology::Switching(s) => {
-            if !s.is_integrally_connected() {
-                return Ok(Prediction::none(
-                    "no theorem applies: the schedule is not integrally connected (Def. 2.3)",
-                ));
-            }
-            if !matches!(sat, Saturation::Symmetric { .. }) {
-                return Ok(Prediction::none(
-                    "no theorem applies: time-varying graphs are covered for symmetric saturations only",
-                ));
-            }
-            if sat.is_homogeneous() {
-                Theorem::T4_1
-            } else {
-                let (lo, _) = s.weight_bounds();
-                if lo <= 0.0 {
-                    return Ok(Prediction::none(format!(
-                        "no theorem applies: heterogeneous levels need weights in {{0}} U [a_min, a_max] with a_min > 0 (Assumption 4.2), but a weight law reaches {lo}"
-                    )));
-                }
-                Theorem::T4_2
-            }
-        }
+    let theorem = match single_theorem(m) {
+        Ok(t) => t,
+        Err(none) => return Ok(none),
     };
-    // p . x0 (directed) or mean x0 (undirected): the conserved average.
-    let avg = if theorem == Theorem::T5_2 {
-        let weighted = match m.invariant_weights() {
-            Some(p) => Average::weighted(p, x0, &mut poll)?,
-            None => None,
-        };
-        let Some(avg) = weighted else {
-            return Ok(Prediction::none(format!(
-                "no theorem applies: the left null vector p of this directed graph is not available (computed densely up to {} agents)",
-                crate::graph::DENSE_LIMIT
-            )));
-        };
-        avg
-    } else {
-        Average::mean(x0, &mut poll)?
+    let avg = match conserved_average(m, theorem, x0, &mut poll)? {
+        Ok(avg) => avg,
+        Err(none) => return Ok(none),
     };
     let c = avg.value();
-    let shown = show(c);
     let what = if theorem == Theorem::T5_2 {
         "p . x0"
     } else {
@@ -390,41 +337,9 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
             reason: "x0 is already a consensus (the trivial case Assumption 3.1 sets aside)".into(),
         });
     }
-    let (consensus, mut reason) = match sat {
-        Saturation::Identity => {
-            return Ok(Prediction::settled(c, n, format!(
-                "no saturation: classical linear consensus (Olfati-Saber & Murray 2004) reaches {what} = {shown} on this graph; the paper's theorems are not needed"
-            )))
-        }
-        Saturation::Smooth { .. } => {
-            return Ok(Prediction::settled(c, n, format!(
-                "s*tanh(x/s) is strictly increasing on the whole line, so every equilibrium is a consensus and the storage function (LaSalle) gives convergence to {what} = {shown}; no theorem of the paper is needed (convergence can be very slow when |{what}| exceeds s)"
-            )))
-        }
-        Saturation::Asymmetric { .. } => {
-            let lo = (0..n).map(|i| sat.bounds_of(i).0).fold(f64::NEG_INFINITY, f64::max);
-            let hi = (0..n).map(|i| sat.bounds_of(i).1).fold(f64::INFINITY, f64::min);
-            let ok = avg.within(lo, hi, &mut poll)?;
-            (
-                ok,
-                format!(
-                    "{what} = {shown} {} [max lo_i, min hi_i] = [{lo}, {hi}]",
-                    if ok { "lies in" } else { "lies outside" }
-                ),
-            )
-        }
-        Saturation::Symmetric { .. } => {
-            let s_min = (0..n).map(|i| sat.bounds_of(i).1).fold(f64::INFINITY, f64::min);
-            let ok = avg.within(-s_min, s_min, &mut poll)?;
-            (
-                ok,
-                format!(
-                    "|{what}| = {} {} min s_i = {s_min}",
-                    show(c.map(f64::abs)),
-                    if ok { "<=" } else { ">" }
-                ),
-            )
-        }
+    let (consensus, mut reason) = match region_test(sat, n, &avg, what, &mut poll)? {
+        Ok(verdict) => verdict,
+        Err(settled) => return Ok(settled),
     };
     let mut limit = consensus.then(|| c.map(|c| vec![c; n])).flatten();
     if !consensus && theorem != Theorem::T5_2 && theorem != Theorem::T3_1Asym {
@@ -439,6 +354,114 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
         limit,
         reason: format!("Theorem {}: {reason}", theorem.label()),
     })
+}
+
+/// The theorem whose hypotheses the single-integrator model meets, or the
+/// prediction that none applies, with the hypothesis that fails.
+fn single_theorem(m: &crate::model::SingleIntegrator) -> std::result::Result<Theorem, Prediction> {
+    let sat = m.saturation();
+    let none = |why: String| Err(Prediction::none(format!("no theorem applies: {why}")));
+    match m.topology() {
+        Topology::Fixed(g) if !g.directed() => {
+            if !g.is_connected() {
+                return none("the graph is not connected".into());
+            }
+            Ok(match sat {
+                Saturation::Asymmetric { .. } => Theorem::T3_1Asym,
+                _ => Theorem::T3_1,
+            })
+        }
+        Topology::Fixed(g) => {
+            if !g.is_strongly_connected() {
+                return none("the directed graph is not strongly connected".into());
+            }
+            Ok(Theorem::T5_2)
+        }
+        Topology::Switching(s) => {
+            if !s.is_integrally_connected() {
+                return none("the schedule is not integrally connected (Def. 2.3)".into());
+            }
+            if !matches!(sat, Saturation::Symmetric { .. }) {
+                return none(
+                    "time-varying graphs are covered for symmetric saturations only".into(),
+                );
+            }
+            if sat.is_homogeneous() {
+                return Ok(Theorem::T4_1);
+            }
+            let (lo, _) = s.weight_bounds();
+            if lo <= 0.0 {
+                return none(format!(
+                    "heterogeneous levels need weights in {{0}} U [a_min, a_max] with a_min > 0 (Assumption 4.2), but a weight law reaches {lo}"
+                ));
+            }
+            Ok(Theorem::T4_2)
+        }
+    }
+}
+
+/// The average the flow conserves: `p . x0` for Theorem 5.2 (directed
+/// graphs), `mean x0` otherwise; the prediction that no theorem applies
+/// where `p` is not available.
+fn conserved_average<'m>(
+    m: &'m crate::model::SingleIntegrator,
+    theorem: Theorem,
+    x0: &[f64],
+    poll: &mut Poll,
+) -> Result<std::result::Result<Average<'m>, Prediction>> {
+    if theorem != Theorem::T5_2 {
+        return Ok(Ok(Average::mean(x0, poll)?));
+    }
+    let weighted = match m.invariant_weights() {
+        Some(p) => Average::weighted(p, x0, poll)?,
+        None => None,
+    };
+    Ok(weighted.ok_or_else(|| {
+        Prediction::none(format!(
+            "no theorem applies: the left null vector p of this directed graph is not available (computed densely up to {} agents)",
+            crate::graph::DENSE_LIMIT
+        ))
+    }))
+}
+
+/// Whether the conserved average `avg` (named `what`) lies in the region
+/// where the theorem predicts consensus, with the comparison as text; or,
+/// for saturations under which every run reaches consensus (none, or a
+/// smooth one), the settled prediction.
+fn region_test(
+    sat: &Saturation,
+    n: usize,
+    avg: &Average<'_>,
+    what: &str,
+    poll: &mut Poll,
+) -> Result<std::result::Result<(bool, String), Prediction>> {
+    let c = avg.value();
+    let shown = show(c);
+    Ok(Ok(match sat {
+        Saturation::Identity => {
+            return Ok(Err(Prediction::settled(c, n, format!(
+                "no saturation: classical linear consensus (Olfati-Saber & Murray 2004) reaches {what} = {shown} on this graph; the paper's theorems are not needed"
+            ))))
+        }
+        Saturation::Smooth { .. } => {
+            return Ok(Err(Prediction::settled(c, n, format!(
+                "s*tanh(x/s) is strictly increasing on the whole line, so every equilibrium is a consensus and the storage function (LaSalle) gives convergence to {what} = {shown}; no theorem of the paper is needed (convergence can be very slow when |{what}| exceeds s)"
+            ))))
+        }
+        Saturation::Asymmetric { .. } => {
+            let lo = (0..n).map(|i| sat.bounds_of(i).0).fold(f64::NEG_INFINITY, f64::max);
+            let hi = (0..n).map(|i| sat.bounds_of(i).1).fold(f64::INFINITY, f64::min);
+            let ok = avg.within(lo, hi, poll)?;
+            let rel = if ok { "lies in" } else { "lies outside" };
+            (ok, format!("{what} = {shown} {rel} [max lo_i, min hi_i] = [{lo}, {hi}]"))
+        }
+        Saturation::Symmetric { .. } => {
+            let s_min = (0..n).map(|i| sat.bounds_of(i).1).fold(f64::INFINITY, f64::min);
+            let ok = avg.within(-s_min, s_min, poll)?;
+            let rel = if ok { "<=" } else { ">" };
+            (ok, format!("|{what}| = {} {rel} min s_i = {s_min}", show(c.map(f64::abs))))
+        }
+    }))
 }
 
 fn predict_double(m: &crate::model::DoubleIntegrator, x0: &[f64]) -> Result<Prediction> {
