@@ -37,6 +37,7 @@ pub mod kernel;
 pub mod limits;
 pub mod model;
 pub mod ode;
+pub mod problems;
 pub mod rng;
 pub mod saturation;
 pub mod scenario;

@@ -183,9 +183,9 @@ fn linear_consensus_matches_the_matrix_exponential() {
 
 #[test]
 fn sum_x_is_kept_to_round_off_over_ten_thousand_steps() {
-    let g = connected_er(50, 0.1, 7);
-    let x0 = states_with_mean(50, -10.0, 10.0, 1.306, 2024);
-    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    // The small case (Fig. 2(b)), over [0, 100] in steps of at most 0.01.
+    let p = satcons_core::problems::small_case().unwrap();
+    let (m, x0) = (p.model, p.x0);
     let opts = Options {
         max_step: Some(0.01),
         ..tol(1e-8, 1e-10)
@@ -262,9 +262,9 @@ fn paper_schedule_boundaries_are_hit_and_match_a_reference() {
 
 #[test]
 fn kink_location_lands_on_the_saturation_levels() {
-    let g = connected_er(50, 0.1, 7);
-    let x0 = states_with_mean(50, -10.0, 10.0, -0.9821, 11);
-    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    // Fig. 2(a) (consensus, mean -0.9821) over [0, 30].
+    let p = satcons_core::problems::paper_fig2a().unwrap();
+    let (m, x0) = (p.model, p.x0);
     let reference = solve(&m, (0.0, 30.0), &x0, &tol(1e-13, 1e-15)).unwrap();
     for locate in [false, true] {
         let opts = Options {

@@ -2,54 +2,10 @@
 
 use satcons_core::graph::Graph;
 use satcons_core::ode::OdeSystem;
-use satcons_core::rng::Draw;
 
-/// The restricted three-body Arenstorf orbit (Hairer, Nørsett & Wanner,
-/// vol. I, §II.0): periodic with the period below.
-pub struct Arenstorf;
-
-#[allow(clippy::excessive_precision)]
-pub const ARENSTORF_PERIOD: f64 = 17.065_216_560_157_962_558_891_720_624_9;
-#[allow(clippy::excessive_precision)] // the value as Hairer prints it
-pub const ARENSTORF_X0: [f64; 4] = [0.994, 0.0, 0.0, -2.001_585_106_379_082_522_405_378_622_23];
-
-impl OdeSystem for Arenstorf {
-    fn dim(&self) -> usize {
-        4
-    }
-    fn rhs(&self, _t: f64, y: &[f64], f: &mut [f64]) {
-        let mu = 0.012_277_471;
-        let mup = 1.0 - mu;
-        let r1 = ((y[0] + mu).powi(2) + y[1] * y[1]).powf(1.5);
-        let r2 = ((y[0] - mup).powi(2) + y[1] * y[1]).powf(1.5);
-        f[0] = y[2];
-        f[1] = y[3];
-        f[2] = y[0] + 2.0 * y[3] - mup * (y[0] + mu) / r1 - mu * (y[0] - mup) / r2;
-        f[3] = y[1] - 2.0 * y[2] - mup * y[1] / r1 - mu * y[1] / r2;
-    }
-}
-
-/// A smooth problem with a closed form: `x' = cos(t) x` (so `x = exp(sin t)`)
-/// and a harmonic oscillator.
-pub struct Smooth;
-
-impl OdeSystem for Smooth {
-    fn dim(&self) -> usize {
-        3
-    }
-    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        dx[0] = t.cos() * x[0];
-        dx[1] = x[2];
-        dx[2] = -x[1];
-    }
-}
-
-impl Smooth {
-    pub const X0: [f64; 3] = [1.0, 0.0, 1.0];
-    pub fn exact(t: f64) -> [f64; 3] {
-        [t.sin().exp(), t.sin(), t.cos()]
-    }
-}
+// The named problems live in the library (`satcons_core::problems`), where
+// the benches and `benches/compare.py` draw on them too.
+pub use satcons_core::problems::{Arenstorf, Smooth, ARENSTORF_PERIOD, ARENSTORF_X0};
 
 /// Largest absolute difference.
 pub fn max_diff(a: &[f64], b: &[f64]) -> f64 {
@@ -59,15 +15,10 @@ pub fn max_diff(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Uniform draws on `[lo, hi)` shifted so their mean is `mean`.
+/// Uniform draws on `[lo, hi)` shifted so their mean is `mean`
+/// ([`satcons_core::problems::uniform_state`]).
 pub fn states_with_mean(n: usize, lo: f64, hi: f64, mean: f64, seed: u64) -> Vec<f64> {
-    let mut d = Draw::new(seed);
-    let mut x: Vec<f64> = (0..n).map(|_| d.uniform_in(lo, hi)).collect();
-    let m = x.iter().sum::<f64>() / n as f64;
-    for v in &mut x {
-        *v += mean - m;
-    }
-    x
+    satcons_core::problems::uniform_state(n, lo, hi, mean, seed)
 }
 
 /// A connected G(n, p) graph: the first seed from `seed` on that is connected.
@@ -113,4 +64,69 @@ pub fn rk4<S: OdeSystem>(sys: &S, t0: f64, t1: f64, x0: &[f64], steps: usize) ->
         }
     }
     x
+}
+
+/// The named problems that are scenario files build the same problem as the
+/// file, bit for bit: the Python side (`benches/compare.py`, the Python
+/// tests' `small_case`) loads the file, the Rust side calls the module.
+#[test]
+fn the_paper_problems_are_their_scenario_files() {
+    use satcons_core::model::Model;
+    use satcons_core::problems;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenarios");
+    for p in [
+        problems::paper_fig2a(),
+        problems::paper_fig2b(),
+        problems::paper_fig3a(),
+        problems::paper_fig3b(),
+    ] {
+        let p = p.unwrap();
+        let s =
+            satcons_core::scenario::Scenario::load(&dir.join(format!("{}.toml", p.name))).unwrap();
+        assert_eq!(s.name, p.name);
+        assert_eq!(s.model, Model::from(p.model.clone()), "{}", p.name);
+        assert_eq!(s.t_span, p.t_span, "{}", p.name);
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&s.x0), bits(&p.x0), "{}", p.name);
+    }
+    assert_eq!(problems::small_case().unwrap().name, "fig2b");
+}
+
+#[test]
+fn the_named_problems_carry_their_references() {
+    use satcons_core::ode::{solve, Options};
+    use satcons_core::problems;
+    use satcons_core::theory::Theorem;
+    let g = problems::paper_graph().unwrap();
+    assert!((g.algebraic_connectivity().unwrap() - 0.5331).abs() < 5e-5);
+    for (p, consensus) in [
+        (problems::paper_fig2a().unwrap(), true),
+        (problems::paper_fig2b().unwrap(), false),
+        (problems::paper_fig3a().unwrap(), true),
+        (problems::paper_fig3b().unwrap(), false),
+        (problems::regular(1000).unwrap(), true),
+    ] {
+        let pred = p.prediction().unwrap();
+        assert_eq!(pred.theorem, Some(Theorem::T3_1), "{}", p.name);
+        assert_eq!(pred.consensus, Some(consensus), "{}", p.name);
+        let mean = p.x0.iter().sum::<f64>() / p.x0.len() as f64;
+        assert!((pred.decision_value.unwrap() - mean).abs() < 1e-12);
+    }
+    // Fig. 2(a) reaches the predicted consensus within its span.
+    let p = problems::paper_fig2a().unwrap();
+    let sol = solve(&p.model, p.t_span, &p.x0, &Options::default()).unwrap();
+    let c = p.prediction().unwrap().decision_value.unwrap();
+    assert!(max_diff(sol.last(), &vec![c; 50]) < 1e-4);
+    // The closed forms.
+    let tight = Options {
+        rtol: 1e-10,
+        atol: 1e-10,
+        ..Options::default()
+    };
+    let p = problems::arenstorf();
+    let sol = solve(&p.model, p.t_span, &p.x0, &tight).unwrap();
+    assert!(max_diff(&sol.last()[..2], &p.exact_final().unwrap()[..2]) < 1e-7);
+    let p = problems::smooth();
+    let sol = solve(&p.model, p.t_span, &p.x0, &tight).unwrap();
+    assert!(max_diff(sol.last(), p.exact_final().unwrap()) < 1e-8);
 }
