@@ -66,8 +66,10 @@ impl System<f64, DVector<f64>> for Adapter<'_> {
 }
 
 fn small(c: &mut Criterion) {
-    let (m, x0) = small_case();
-    let (rtol, atol, t1) = (1e-6, 1e-9, 50.0);
+    let p = small_case();
+    let (m, x0) = (&p.model, &p.x0);
+    let (t0, t1) = p.t_span;
+    let (rtol, atol) = (1e-6, 1e-9);
     let opts = Options {
         rtol,
         atol,
@@ -82,33 +84,33 @@ fn small(c: &mut Criterion) {
         check_invariants: false,
         ..opts.clone()
     };
-    let sol = solve(&m, (0.0, t1), &x0, &opts).expect("valid run");
-    println!("small case: satcons nfev = {}", sol.stats.nfev);
+    let sol = solve(m, p.t_span, x0, &opts).expect("valid run");
+    println!("small case ({}): satcons nfev = {}", p.name, sol.stats.nfev);
     let mut g = c.benchmark_group("small_case");
     g.bench_function("satcons", |b| {
-        b.iter(|| solve(&m, (0.0, t1), black_box(&x0), &opts).expect("valid run"))
+        b.iter(|| solve(m, p.t_span, black_box(x0), &opts).expect("valid run"))
     });
     g.bench_function("satcons_no_invariant_checks", |b| {
-        b.iter(|| solve(&m, (0.0, t1), black_box(&x0), &bare).expect("valid run"))
+        b.iter(|| solve(m, p.t_span, black_box(x0), &bare).expect("valid run"))
     });
     g.bench_function("satcons_kinks", |b| {
-        b.iter(|| solve(&m, (0.0, t1), black_box(&x0), &kinks).expect("valid run"))
+        b.iter(|| solve(m, p.t_span, black_box(x0), &kinks).expect("valid run"))
     });
     g.bench_function("ode_solvers_dopri5", |b| {
         b.iter(|| {
             let mut s = Dopri5::from_param(
-                Adapter(&m),
-                0.0,
+                Adapter(m),
+                t0,
                 t1,
-                t1,
-                DVector::from_column_slice(black_box(&x0)),
+                t1 - t0,
+                DVector::from_column_slice(black_box(x0)),
                 rtol,
                 atol,
                 0.9,
                 0.04,
                 0.2,
                 10.0,
-                t1,
+                t1 - t0,
                 0.0,
                 100_000,
                 1000,
@@ -118,9 +120,9 @@ fn small(c: &mut Criterion) {
             black_box((stats.num_eval, s.y_out().last().map(|y| y[0])))
         })
     });
-    let mut dx = vec![0.0; 50];
+    let mut dx = vec![0.0; x0.len()];
     g.bench_function("one_rhs", |b| {
-        b.iter(|| m.rhs(0.0, black_box(&x0), black_box(&mut dx)))
+        b.iter(|| m.rhs(t0, black_box(x0), black_box(&mut dx)))
     });
 }
 

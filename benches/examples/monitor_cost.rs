@@ -23,7 +23,8 @@ fn per_call(label: &str, mut f: impl FnMut()) {
 }
 
 fn main() {
-    let (m, x0) = small_case();
+    let p = small_case();
+    let (m, x0) = (p.model, p.x0);
     let sum_x = &m.linear_invariants()[0];
     per_call("linear invariant (sum x and its scale)", || {
         black_box(sum_x.eval(0.0, black_box(&x0)));

@@ -4,9 +4,10 @@ use satcons_benches::small_case;
 use satcons_core::ode::{solve, Options};
 
 fn main() {
-    let (m, x0) = small_case();
+    let p = small_case();
+    let (m, x0, span) = (&p.model, &p.x0, p.t_span);
     let opts = Options {
-        t_eval: Some(vec![50.0]),
+        t_eval: Some(vec![span.1]),
         ..Options::default()
     };
     let loops: usize = std::env::args()
@@ -14,10 +15,7 @@ fn main() {
         .map_or(3000, |a| a.parse().expect("a loop count"));
     let mut nfev = 0;
     for _ in 0..loops {
-        nfev += solve(&m, (0.0, 50.0), &x0, &opts)
-            .expect("valid run")
-            .stats
-            .nfev;
+        nfev += solve(m, span, x0, &opts).expect("valid run").stats.nfev;
     }
     println!("{nfev} evaluations");
 }

@@ -18,29 +18,27 @@ fn main() {
     let rounds: usize = std::env::args()
         .nth(1)
         .map_or(400, |a| a.parse().expect("a round count"));
-    let (m, x0) = small_case();
+    let p = small_case();
+    let (m, x0, span) = (&p.model, &p.x0, p.t_span);
     let mut dx = vec![0.0; x0.len()];
     for (label, check_invariants) in [
         ("invariant monitors on (default)", true),
         ("monitors off", false),
     ] {
         let opts = Options {
-            t_eval: Some(vec![50.0]),
+            t_eval: Some(vec![span.1]),
             check_invariants,
             ..Options::default()
         };
-        let nfev = solve(&m, (0.0, 50.0), &x0, &opts)
-            .expect("valid run")
-            .stats
-            .nfev;
+        let nfev = solve(m, span, x0, &opts).expect("valid run").stats.nfev;
         let (mut whole, mut rhs) = (Vec::new(), Vec::new());
         for _ in 0..rounds {
             let t = Instant::now();
-            black_box(solve(&m, (0.0, 50.0), black_box(&x0), &opts).expect("valid run"));
+            black_box(solve(m, span, black_box(x0), &opts).expect("valid run"));
             whole.push(t.elapsed().as_secs_f64());
             let t = Instant::now();
             for _ in 0..nfev {
-                m.rhs(0.0, black_box(&x0), black_box(&mut dx));
+                m.rhs(span.0, black_box(x0), black_box(&mut dx));
             }
             rhs.push(t.elapsed().as_secs_f64());
         }

@@ -1,38 +1,22 @@
 //! Shared fixtures for the criterion benches (`cargo bench -p satcons-benches`).
 
-use satcons_core::graph::Graph;
 use satcons_core::model::SingleIntegrator;
 use satcons_core::ode::Options;
-use satcons_core::rng::Draw;
-use satcons_core::saturation::Saturation;
+use satcons_core::problems::{self, Problem};
 
-/// Uniform draws on `[lo, hi)` shifted to mean `mean`.
-pub fn state(n: usize, lo: f64, hi: f64, mean: f64, seed: u64) -> Vec<f64> {
-    let mut d = Draw::new(seed);
-    let mut x: Vec<f64> = (0..n).map(|_| d.uniform_in(lo, hi)).collect();
-    let m = x.iter().sum::<f64>() / n as f64;
-    x.iter_mut().for_each(|v| *v += mean - m);
-    x
+/// The small case: the named problem `fig2b` of [`satcons_core::problems`]
+/// (the paper's Section 6.1 graph ER(50, 0.08, seed 1135), s = 1, x0 uniform
+/// on [-10, 10] with seed 2024 shifted to mean 1.306, t in [0, 150]), the
+/// same problem `benches/compare.py` and the tests integrate.
+pub fn small_case() -> Problem<SingleIntegrator> {
+    problems::small_case().expect("the named problem builds")
 }
 
-/// The small case of the performance issue: 50 agents on a seeded G(50, 0.09)
-/// (the first connected draw from seed 42), s = 1, mean x0 = 1.3060.
-pub fn small_case() -> (SingleIntegrator, Vec<f64>) {
-    let g = (42u64..)
-        .map(|s| Graph::erdos_renyi(50, 0.09, s).expect("valid parameters"))
-        .find(Graph::is_connected)
-        .expect("a connected draw exists");
-    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).expect("valid level"))
-        .expect("valid model");
-    (m, state(50, -10.0, 10.0, 1.306, 2024))
-}
-
-/// A random 6-regular network of `n` saturated agents.
+/// The named problem `regular6` of [`satcons_core::problems`]: a random
+/// 6-regular network of `n` saturated agents.
 pub fn regular_case(n: usize) -> (SingleIntegrator, Vec<f64>) {
-    let g = Graph::random_regular(n, 6, 1).expect("valid parameters");
-    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).expect("valid level"))
-        .expect("valid model");
-    (m, state(n, -5.0, 5.0, 0.3, 0))
+    let p = problems::regular(n).expect("the named problem builds");
+    (p.model, p.x0)
 }
 
 /// Options for `steps` fixed steps of size `h` (tolerances too loose to reject).
