@@ -1,15 +1,26 @@
 #!/usr/bin/env python3
 """Side-by-side benchmarks: satcons against scipy's solve_ivp (RK45), scipy's
-ode('dopri5') (Hairer's Fortran DOPRI5) and, where installed, diffrax, on the
-same problems, on the same machine, in one run. Writes a markdown table and a
-work-precision PNG.
+ode('dopri5') (Hairer's Fortran DOPRI5) and, with --diffrax, diffrax's Dopri5
+(JAX), on the same problems, on the same machine, in one run. Writes a
+markdown table and a work-precision PNG.
 
     python benches/compare.py                 # full run (a few minutes)
     python benches/compare.py --quick         # tiny sizes, for CI
     python benches/compare.py --only small    # one section: small, overhead, work, large
+    python benches/compare.py --diffrax       # adds the diffrax row (pip install diffrax)
 
-Needs numpy, scipy, networkx (and matplotlib for the PNG). Set
-OPENBLAS_NUM_THREADS=1 on small machines: BLAS threading only slows scipy here.
+The problems are the named problems of satcons-core's `problems` module
+(crates/satcons-core/src/problems.rs), which the Rust benches and tests use
+too: the small case is `fig2b` (the paper's Section 6.1 graph ER(50, 0.08,
+seed 1135), s = 1, x0 uniform on [-10, 10] with seed 2024 shifted to mean
+1.306, t in [0, 150]). Here they are loaded from the scenario files that build
+the identical problems (a Rust test holds the two together bit for bit), and
+the scipy and diffrax right-hand sides are built from satcons's own edge list,
+so every solver integrates the same problem.
+
+Needs numpy and scipy (matplotlib for the PNG; jax and diffrax for
+--diffrax). Set OPENBLAS_NUM_THREADS=1 on small machines: BLAS threading only
+slows scipy here.
 """
 
 from __future__ import annotations
@@ -24,28 +35,64 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import networkx as nx  # noqa: E402
+import tempfile  # noqa: E402
+
 import numpy as np  # noqa: E402
 import scipy.sparse as sp  # noqa: E402
 from scipy.integrate import ode, solve_ivp  # noqa: E402
 
 import satcons as sc  # noqa: E402
+from satcons.paper import scenario_dir  # noqa: E402
+
+#: The small case's name in satcons_core::problems (and its scenario file).
+SMALL_CASE = "fig2b"
 
 
-def small_case(levels=None, mean=1.3060):
-    """The issue's case: networkx G(50, 0.09, seed 42), x0 uniform on [-10, 10]
-    (numpy seed 2024) shifted to the given mean."""
-    G = nx.gnp_random_graph(50, 0.09, seed=42)
-    g = sc.Graph.from_networkx(G)
-    x0 = np.random.default_rng(2024).uniform(-10, 10, 50)
-    x0 += mean - x0.mean()
-    s = np.full(50, 1.0) if levels is None else np.asarray(levels, float)
-    return g, s, x0
+def problem(name):
+    """The named problem `name` of satcons_core::problems (`fig2a`, `fig2b`,
+    `fig3a`, `fig3b`): `(model, graph, levels, x0, t_span)`, from the scenario
+    file that builds it."""
+    scn = sc.load_scenario(scenario_dir() / f"{name}.toml")
+    g = scn.model.topology
+    # The Section 6.1 graph, as Graph.erdos_renyi draws it.
+    assert g.edges() == sc.Graph.erdos_renyi(50, 0.08, seed=1135).edges(), name
+    return scn.model, g, levels_of(scn.model), np.array(scn.x0), tuple(scn.t_span)
+
+
+def levels_of(m):
+    """The saturation levels of `m`, one per agent."""
+    return np.broadcast_to(np.asarray(m.saturation.levels, float), (m.n,)).copy()
+
+
+def regular6(n):
+    """satcons_core::problems::regular(n): a random 6-regular graph (seed 1), s
+    = 1, x0 uniform on [-5, 5] (seed 0) shifted to mean 0.3, through a scenario
+    file written on the fly."""
+    text = (f'name = "regular6"\nmodel = "single"\nt_span = [0.0, 0.2]\n'
+            f'[graph]\nkind = "generator"\ngenerator = "random_regular"\nn = {n}\nd = 6\nseed = 1\n'
+            '[saturation]\nkind = "symmetric"\nlevels = 1.0\n'
+            '[initial]\nkind = "uniform"\nlo = -5.0\nhi = 5.0\nseed = 0\nmean = 0.3\n')
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "regular6.toml"
+        path.write_text(text)
+        scn = sc.load_scenario(path)
+    return scn.model, scn.model.topology, np.array(scn.x0)
+
+
+def csr_from_edges(g):
+    """The adjacency as a scipy CSR matrix, built from satcons's edge list."""
+    e = g.edges()
+    i = np.array([a for a, _, _ in e], dtype=np.int64)
+    j = np.array([b for _, b, _ in e], dtype=np.int64)
+    w = np.array([c for _, _, c in e], dtype=float)
+    if not g.directed:
+        i, j, w = np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([w, w])
+    return sp.csr_matrix((w, (i, j)), shape=(g.n, g.n))
 
 
 def numpy_rhs(g, s):
     """The best plain numpy/scipy right-hand side: one sparse mat-vec."""
-    A = sp.csr_matrix(g.adjacency())
+    A = csr_from_edges(g)
     d = np.asarray(A.sum(axis=1)).ravel()
 
     def f(t, x):
@@ -94,11 +141,59 @@ def reference(f, x0, T):
     return solve_ivp(f, (0, T), x0, method="DOP853", rtol=1e-13, atol=1e-13).y[:, -1]
 
 
-def small_case_table(quick):
-    g, s, x0 = small_case()
-    m = sc.SingleIntegrator(g, sc.Saturation(1.0))
+def diffrax_dopri5(g, s, x0, T, rtol, atol):
+    """A jitted diffrax Dopri5 solve of the same problem: JAX in float64, the
+    right-hand side from satcons's edge list (a dense mat-vec, which is what
+    XLA does best at N = 50), a PIDController with the same rtol and atol
+    (its defaults otherwise: an I controller), the state saved at T alone.
+    Compiled and run once here, so that the timing sees the solve alone.
+    Returns a callable giving `(x(T), RHS calls)`, the calls counted as 6 per
+    step attempt from diffrax's own `num_steps` (FSAL Dopri5)."""
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    import diffrax
+    import jax.numpy as jnp
+
+    A = jnp.asarray(csr_from_edges(g).toarray())
+    d = A.sum(axis=1)
+    lv = jnp.asarray(s)
+
+    def vf(t, x, args):
+        y = jnp.clip(x, -lv, lv)
+        return A @ y - d * y
+
+    term, solver = diffrax.ODETerm(vf), diffrax.Dopri5()
+    controller = diffrax.PIDController(rtol=rtol, atol=atol)
+
+    @jax.jit
+    def solve(y0):
+        sol = diffrax.diffeqsolve(term, solver, 0.0, T, None, y0, stepsize_controller=controller,
+                                  saveat=diffrax.SaveAt(t1=True), max_steps=100_000)
+        return sol.ys[-1], sol.stats["num_steps"]
+
+    y0 = jnp.asarray(x0, dtype=jnp.float64)
+    jax.block_until_ready(solve(y0))  # compile and warm up
+
+    def run():
+        y, steps = jax.block_until_ready(solve(y0))
+        return np.asarray(y), 6 * int(steps)
+
+    return run
+
+
+def have_diffrax():
+    """Whether jax and diffrax can be imported (without importing them)."""
+    from importlib.util import find_spec
+
+    return find_spec("jax") is not None and find_spec("diffrax") is not None
+
+
+def small_case_table(quick, with_diffrax=False):
+    m, g, s, x0, (t0, T) = problem(SMALL_CASE)
+    assert t0 == 0.0
     f = numpy_rhs(g, s)
-    T, rtol, atol = 50.0, 1e-6, 1e-9
+    rtol, atol = 1e-6, 1e-9
     ref = reference(f, x0, T)
     rows = []
     contenders = [
@@ -106,24 +201,34 @@ def small_case_table(quick):
         ("scipy solve_ivp RK45", lambda: run_rk45(f, x0, T, rtol, atol), 1 if quick else 7),
         ("scipy ode dopri5 (Hairer)", lambda: run_dopri5(f, x0, T, rtol, atol), 1 if quick else 7),
     ]
-    try:
-        import diffrax  # noqa: F401
-        contenders.append(("diffrax", None, 0))
-    except ImportError:
-        pass
+    note = ""
+    if with_diffrax:
+        contenders.append(("diffrax Dopri5 (JAX, jit, x64)", diffrax_dopri5(g, s, x0, T, rtol, atol),
+                           5 if quick else 50))
     base = None
+    finals = {}
     for name, fn, rep in contenders:
-        if fn is None:
-            rows.append((name, "installed but not wired up", "", "", ""))
-            continue
         t, (y, nfev) = timed(fn, rep)
+        finals[name] = y
         err = float(np.max(np.abs(y - ref)))
         base = base or t
         rows.append((name, f"{1e3 * t:.3f}", str(nfev), f"{err:.1e}", f"{t / base:.1f}x"))
+    if with_diffrax:
+        # The same problem at the same tolerances: diffrax must end where satcons does.
+        gap = float(np.max(np.abs(finals["diffrax Dopri5 (JAX, jit, x64)"] - finals["satcons (Python API)"])))
+        # Each code's global error here is a few (atol + rtol max|x(T)|); twenty of them allow for luck.
+        bound = 20 * (atol + rtol * float(np.max(np.abs(ref))))
+        if not gap <= bound:
+            raise SystemExit(f"diffrax ends {gap:.1e} from satcons on {SMALL_CASE}, more than {bound:.1e}")
+        note = (f" diffrax's x(T) is within {gap:.1e} of satcons's (allowed: 20 (atol + rtol max|x(T)|) = "
+                f"{bound:.1e}); its RHS calls are 6 per step attempt, from its num_steps; its time excludes "
+                "the one-off compilation.")
     lam = g.laplacian_spectrum()
-    head = (f"Small case: networkx G(50, 0.09, seed 42) (lambda_2 = {lam[1]:.3f}, lambda_max = {lam[-1]:.2f}), "
-            f"s = 1, mean x0 = 1.3060, t in [0, {T:g}], rtol {rtol:g}, atol {atol:g}; error = max |x(T) - ref| "
-            "against DOP853 at 1e-13; median wall time.")
+    head = (f"Small case `{SMALL_CASE}` (satcons_core::problems::small_case, the paper's Fig. 2(b)): "
+            f"ER(50, 0.08, seed 1135) (lambda_2 = {lam[1]:.4f}, lambda_max = {lam[-1]:.2f}), "
+            f"s = 1, x0 uniform on [-10, 10] (seed 2024) shifted to mean {x0.mean():.4f}, t in [0, {T:g}], "
+            f"rtol {rtol:g}, atol {atol:g}; error = max |x(T) - ref| against DOP853 at 1e-13; median wall time."
+            + note)
     table = ["| contender | ms per solve | RHS calls | error | time / satcons |", "|---|---|---|---|---|"]
     table += ["| " + " | ".join(r) + " |" for r in rows]
     return head + "\n\n" + "\n".join(table) + "\n\n" + tolerance_band(m, f, x0, T, rtol, atol, ref, quick)
@@ -157,20 +262,16 @@ def tolerance_band(m, f, x0, T, rtol, atol, ref, quick):
 
 
 def work_precision(quick, out):
-    rng = np.random.default_rng(7)
-    het = rng.uniform(1.0, 7.0, 50)
-    het[rng.choice(50, 3, replace=False)] = 1.0
-    cases = [("homogeneous, consensus (mean -0.9821)", None, -0.9821),
-             ("homogeneous, no consensus (mean 1.3060)", None, 1.3060),
-             ("heterogeneous, consensus (mean -0.9821)", het, -0.9821),
-             ("heterogeneous, no consensus (mean 1.3060)", het, 1.3060)]
+    cases = [("fig2a: homogeneous, consensus (mean -0.9821)", "fig2a"),
+             ("fig2b: homogeneous, no consensus (mean 1.306)", "fig2b"),
+             ("fig3a: heterogeneous, consensus (mean -0.9821)", "fig3a"),
+             ("fig3b: heterogeneous, no consensus (mean 1.306)", "fig3b")]
     rtols = [1e-4, 1e-6] if quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
-    T = 50.0
     results = {}
-    for title, lv, mean in (cases[:1] if quick else cases):
-        g, s, x0 = small_case(lv, mean)
-        sat = sc.Saturation(1.0) if lv is None else sc.Saturation(list(lv))
-        m = sc.SingleIntegrator(g, sat)
+    spans = {}
+    for title, name in (cases[:1] if quick else cases):
+        m, g, s, x0, (_, T) = problem(name)
+        spans[title] = T
         f = numpy_rhs(g, s)
         ref = reference(f, x0, T)
         curves = {"satcons": [], "satcons + kink location": [], "Hairer DOPRI5 (scipy ode)": [],
@@ -221,19 +322,21 @@ def work_precision(quick, out):
                 c, st = styles[name]
                 ax.loglog([p[2] for p in pts], [p[1] for p in pts], st, color=c, label=name, ms=4)
             ax.set_title(title, fontsize=9)
-            ax.set_xlabel("error max |x(50) - ref|")
+            ax.set_xlabel(f"error max |x({spans[title]:g}) - ref|")
             ax.grid(True, which="both", alpha=0.3)
             ax.invert_xaxis()
         axs[0][0].set_ylabel("right-hand-side evaluations")
         axs[0][0].legend(fontsize=7)
-        fig.suptitle("Work-precision, 50 saturated agents, t in [0, 50] (rtol 1e-3 .. 1e-10, atol = rtol/1000)",
-                     fontsize=10)
+        fig.suptitle("Work-precision, the paper's Section 6.1 problems (satcons_core::problems), "
+                     "t in [0, 150] (fig2) and [0, 400] (fig3), rtol 1e-3 .. 1e-10, atol = rtol/1000", fontsize=10)
         path = out / "work_precision.png"
         fig.savefig(path, dpi=110)
         lines.append(f"\n![work-precision]({path.name})")
     except ImportError:
         pass
-    return "Work-precision (RHS evaluations and error against DOP853 at 1e-13):\n" + "\n".join(lines)
+    return ("Work-precision on the named problems fig2a, fig2b, fig3a, fig3b of satcons_core::problems (the "
+            "paper's Section 6.1 graph and x0, each over its own span; RHS evaluations and error against DOP853 "
+            "at 1e-13):\n" + "\n".join(lines))
 
 
 def triad_bandwidth(n, repeat=5):
@@ -253,9 +356,7 @@ def large_n(quick):
     lines = ["| N | satcons ms/step | scipy RK45 ms/step | RK45 / satcons | bandwidth bound ms/step "
              "(920 B/agent at the same-footprint triad) | satcons / bound |", "|---|---|---|---|---|---|"]
     for n in sizes:
-        g = sc.Graph.random_regular(n, 6, seed=1)
-        m = sc.SingleIntegrator(g, sc.Saturation(1.0))
-        x0 = np.random.default_rng(0).uniform(-5, 5, n)
+        m, g, x0 = regular6(n)
         steps, h = (5, 0.02) if quick else (20, 0.02)
         T = steps * h
         opts = dict(first_step=h, max_step=h, rtol=0.5, atol=1e6, t_eval=[T])
@@ -276,7 +377,8 @@ def large_n(quick):
         lines.append(f"| {n:.0e} | {1e3 * t_sc / steps:.2f} | {1e3 * t_rk / rk_steps:.2f} | "
                      f"{(t_rk / rk_steps) / (t_sc / steps):.1f}x | {1e3 * bound:.2f} ({bw:.1f} GB/s) | "
                      f"{(t_sc / steps) / bound:.2f} |")
-    return ("Large sparse networks (random 6-regular, s = 1), fixed steps h = 0.02, time per step "
+    return ("Large sparse networks: the named problem `regular6` of satcons_core::problems (random 6-regular, "
+            "seed 1, s = 1, x0 uniform on [-5, 5], seed 0, mean 0.3), fixed steps h = 0.02, time per step "
             "(best of 5 for satcons and the triad, of 3 for RK45):\n\n"
             + "\n".join(lines))
 
@@ -295,17 +397,24 @@ def main():
     p.add_argument("--out", default="benches/results", help="output folder")
     p.add_argument("--only", choices=["small", "overhead", "work", "large"],
                    help="run one section and print it (compare.md is left alone)")
+    p.add_argument("--diffrax", action="store_true",
+                   help="add a diffrax Dopri5 row to the small case (needs jax and diffrax: pip install diffrax)")
     args = p.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    sections = {"small": lambda: small_case_table(args.quick), "overhead": overhead,
+    with_diffrax = args.diffrax and have_diffrax()
+    if args.diffrax and not with_diffrax:
+        print("compare.py: --diffrax given but jax or diffrax is not installed; the diffrax row is skipped",
+              file=sys.stderr)
+    sections = {"small": lambda: small_case_table(args.quick, with_diffrax), "overhead": overhead,
                 "work": lambda: work_precision(args.quick, out), "large": lambda: large_n(args.quick)}
     if args.only:
         print(sections[args.only]())
         return 0
     parts = [f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
              f"numpy {np.__version__}, satcons {sc.__version__}; command: `python benches/compare.py"
-             f"{' --quick' if args.quick else ''}`."] + [run() for run in sections.values()]
+             f"{' --quick' if args.quick else ''}{' --diffrax' if with_diffrax else ''}`."]
+    parts += [run() for run in sections.values()]
     text = "\n\n".join(parts) + "\n"
     (out / "compare.md").write_text(text)
     print(text)
