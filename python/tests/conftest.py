@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import satcons as sc
+from satcons.paper import scenario_dir
 
 
 @pytest.fixture
@@ -25,8 +26,12 @@ def paper_schedule():
 
 @pytest.fixture
 def small_case():
-    """The 50-agent benchmark case of the performance issue."""
-    g = sc.Graph.erdos_renyi(50, 0.08, seed=1135)
-    x0 = np.random.default_rng(2024).uniform(-10, 10, 50)
-    x0 += 1.306 - x0.mean()
-    return sc.SingleIntegrator(g, sc.Saturation(1.0)), x0
+    """The 50-agent benchmark case: the named problem ``fig2b`` of
+    satcons-core's ``problems`` module (``problems::small_case``), which the
+    Rust benches and tests and ``benches/compare.py`` use too: the paper's
+    Section 6.1 graph ER(50, 0.08, seed 1135), s = 1, x0 uniform on [-10, 10]
+    (seed 2024) shifted to mean 1.306. The scenario file ``fig2b.toml``
+    builds the identical problem (a Rust test holds the two together)."""
+    scn = sc.load_scenario(scenario_dir() / "fig2b.toml")
+    assert scn.model.topology.edges() == sc.Graph.erdos_renyi(50, 0.08, seed=1135).edges()
+    return scn.model, np.array(scn.x0)
