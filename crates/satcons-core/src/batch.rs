@@ -357,6 +357,34 @@ pub fn run_batch_with(
     cancel: Option<Arc<AtomicBool>>,
     progress: Option<&AtomicUsize>,
 ) -> Result<Vec<RunSummary>> {
+    let options = checked_batch(model, x0s, span, opts)?;
+    let one = |x0: &[f64]| -> Result<RunSummary> {
+        if cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
+            return Ok(cancelled(model.dim()));
+        }
+        let s = run_one(model, x0, span, opts, &options, cancel.as_ref())?;
+        if let Some(p) = progress {
+            p.fetch_add(1, Ordering::Relaxed);
+        }
+        Ok(s)
+    };
+    let pool = batch_pool(opts.threads)?;
+    pool.install(|| {
+        x0s.par_chunks(model.dim())
+            .map(one)
+            .collect::<Result<Vec<_>>>()
+    })
+}
+
+/// Every check a batch makes before its first run (shape, finite states,
+/// tolerances, a horizon where runs go until settled, threads, memory), and
+/// the options each run uses: those of `opts` without output.
+fn checked_batch(
+    model: &Model,
+    x0s: &[f64],
+    span: (f64, f64),
+    opts: &BatchOptions,
+) -> Result<Options> {
     let dim = model.dim();
     if !x0s.len().is_multiple_of(dim) {
         return Err(Error::BadShape(format!(
@@ -385,14 +413,21 @@ pub fn run_batch_with(
         span.1
     };
     options.validate(dim, span.0, end)?;
-    if opts.threads == Some(0) {
+    check_threads(opts.threads)?;
+    let runs = x0s.len() / dim.max(1);
+    limits::check("x0s", batch_bytes(runs, dim))?;
+    Ok(options)
+}
+
+fn check_threads(threads: Option<usize>) -> Result<()> {
+    if threads == Some(0) {
         return Err(Error::BadOption {
             name: "threads",
             value: "0".into(),
             why: "use at least one thread".into(),
         });
     }
-    if let Some(k) = opts.threads.filter(|&k| k > max_threads()) {
+    if let Some(k) = threads.filter(|&k| k > max_threads()) {
         return Err(Error::BadOption {
             name: "threads",
             value: k.to_string(),
@@ -402,53 +437,61 @@ pub fn run_batch_with(
             ),
         });
     }
-    let runs = x0s.len() / dim.max(1);
-    limits::check("x0s", batch_bytes(runs, dim))?;
-    let one = |x0: &[f64]| -> Result<RunSummary> {
-        if cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
-            return Ok(cancelled(dim));
-        }
-        let prediction = predict(model, x0)?;
-        let settled_options;
-        let (run_span, run_options) = if opts.until_settled {
-            let (s, steady) = settled_span(model, x0, span.0, &options, opts.consensus_tol)?;
-            let mut o = options.clone();
-            o.monitor.steady_tol = o.monitor.steady_tol.or(steady);
-            settled_options = o;
-            (s, &settled_options)
-        } else {
-            (span, &options)
-        };
-        let sol = match &cancel {
-            Some(c) => {
-                let c = Arc::clone(c);
-                interrupt::with_check(
-                    move || c.load(Ordering::Relaxed),
-                    || solve(model, run_span, x0, run_options),
-                )?
-            }
-            None => solve(model, run_span, x0, run_options)?,
-        };
-        let s = summarise(model, sol, run_options, opts.consensus_tol, prediction);
-        if let Some(p) = progress {
-            p.fetch_add(1, Ordering::Relaxed);
-        }
-        Ok(s)
+    Ok(())
+}
+
+/// One run of a batch from `x0`: its own horizon and steady stop when runs
+/// go until settled, the batch's cancel flag as its interrupt check.
+fn run_one(
+    model: &Model,
+    x0: &[f64],
+    span: (f64, f64),
+    opts: &BatchOptions,
+    options: &Options,
+    cancel: Option<&Arc<AtomicBool>>,
+) -> Result<RunSummary> {
+    let prediction = predict(model, x0)?;
+    let settled_options;
+    let (run_span, run_options) = if opts.until_settled {
+        let (s, steady) = settled_span(model, x0, span.0, options, opts.consensus_tol)?;
+        let mut o = options.clone();
+        o.monitor.steady_tol = o.monitor.steady_tol.or(steady);
+        settled_options = o;
+        (s, &settled_options)
+    } else {
+        (span, options)
     };
-    // A pool of our own per batch, never rayon's global one: a process that
-    // forks after a sweep must not hand its child a pool whose threads are gone.
-    let k = opts
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let pool = rayon::ThreadPoolBuilder::new()
+    let sol = match cancel {
+        Some(c) => {
+            let c = Arc::clone(c);
+            interrupt::with_check(
+                move || c.load(Ordering::Relaxed),
+                || solve(model, run_span, x0, run_options),
+            )?
+        }
+        None => solve(model, run_span, x0, run_options)?,
+    };
+    Ok(summarise(
+        model,
+        sol,
+        run_options,
+        opts.consensus_tol,
+        prediction,
+    ))
+}
+
+/// A pool of our own per batch, never rayon's global one: a process that
+/// forks after a sweep must not hand its child a pool whose threads are gone.
+fn batch_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let k = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    rayon::ThreadPoolBuilder::new()
         .num_threads(k)
         .build()
         .map_err(|e| Error::BadOption {
             name: "threads",
             value: k.to_string(),
             why: e.to_string(),
-        })?;
-    pool.install(|| x0s.par_chunks(dim).map(one).collect::<Result<Vec<_>>>())
+        })
 }
 
 #[cfg(test)]

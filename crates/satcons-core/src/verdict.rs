@@ -177,70 +177,111 @@ pub fn judge_stopped(history: &[(f64, f64)], tol: f64, acc: Accuracy, steady: bo
         );
     }
     let (rate, fell) = tail_fall(history, t_end, spread);
+    let end = End {
+        spread,
+        tol,
+        noise,
+        rate,
+    };
     if spread <= tol {
+        return end.within_tolerance(acc);
+    }
+    if spread <= noise {
+        return end.undecided(
+            None,
+            format!(
+                "spread {spread:.3e} is above the tolerance {tol:.3e} but inside the \
+                 integration noise band {noise:.3e}; tighten rtol/atol"
+            ),
+        );
+    }
+    let shrinking = history.len() >= 2 && fell > noise && fell > SETTLED_CHANGE * spread;
+    end.above_tolerance(history.len(), shrinking, steady)
+}
+
+/// The numbers at the end of a run that a verdict is given on.
+struct End {
+    spread: f64,
+    tol: f64,
+    noise: f64,
+    rate: f64,
+}
+
+impl End {
+    fn decided(&self, verdict: Verdict, reason: String) -> Judgement {
+        Judgement {
+            verdict,
+            spread: self.spread,
+            tol: self.tol,
+            noise: self.noise,
+            rate: self.rate,
+            time_needed: None,
+            reason,
+        }
+    }
+
+    fn undecided(&self, time_needed: Option<f64>, reason: String) -> Judgement {
+        undecided(
+            self.spread,
+            self.tol,
+            self.noise,
+            self.rate,
+            time_needed,
+            reason,
+        )
+    }
+
+    /// A spread within the tolerance: consensus, unless the tolerance is
+    /// itself inside the noise band.
+    fn within_tolerance(&self, acc: Accuracy) -> Judgement {
+        let (spread, tol, noise) = (self.spread, self.tol, self.noise);
         if tol < noise {
             let why = format!(
                 "the tolerance {tol:.3e} lies inside the integration noise band {noise:.3e} \
                  (atol + rtol * scale = {:.3e}); tighten rtol/atol or loosen the tolerance",
                 acc.unit()
             );
-            return undecided(spread, tol, noise, rate, None, why);
+            return self.undecided(None, why);
         }
-        return Judgement {
-            verdict: Verdict::Consensus,
-            spread,
-            tol,
-            noise,
-            rate,
-            time_needed: None,
-            reason: format!("spread {spread:.3e} <= tolerance {tol:.3e}"),
-        };
+        self.decided(
+            Verdict::Consensus,
+            format!("spread {spread:.3e} <= tolerance {tol:.3e}"),
+        )
     }
-    if spread <= noise {
-        let why = format!(
-            "spread {spread:.3e} is above the tolerance {tol:.3e} but inside the integration \
-             noise band {noise:.3e}; tighten rtol/atol"
-        );
-        return undecided(spread, tol, noise, rate, None, why);
-    }
-    let shrinking = history.len() >= 2 && fell > noise && fell > SETTLED_CHANGE * spread;
-    if steady && !shrinking {
-        return Judgement {
-            verdict: Verdict::NoConsensus,
-            spread,
-            tol,
-            noise,
-            rate,
-            time_needed: None,
-            reason: format!(
-                "the run stopped at a steady state with spread {spread:.3e} > tolerance {tol:.3e}"
-            ),
-        };
-    }
-    if history.len() < 2 {
-        let why = format!(
-            "spread {spread:.3e} is above the tolerance {tol:.3e}, and one output time cannot \
-             show whether it has settled"
-        );
-        return undecided(spread, tol, noise, rate, None, why);
-    }
-    if shrinking {
-        let time_needed = (rate > 0.0).then(|| (spread / tol).ln() / rate);
-        let why = format!(
-            "spread {spread:.3e} is still shrinking (rate {rate:.3e} per unit time) when the run \
-             ends; about {:.3e} more time units needed",
-            time_needed.unwrap_or(f64::INFINITY)
-        );
-        return undecided(spread, tol, noise, rate, time_needed, why);
-    }
-    Judgement {
-        verdict: Verdict::NoConsensus,
-        spread,
-        tol,
-        noise,
-        rate,
-        time_needed: None,
-        reason: format!("spread settled at {spread:.3e} > tolerance {tol:.3e}"),
+
+    /// A spread above the tolerance and the noise band (from a history of
+    /// `len` outputs): no consensus once it has stopped falling or the run
+    /// stopped steady; undecided while it still shrinks, or from one output.
+    fn above_tolerance(&self, len: usize, shrinking: bool, steady: bool) -> Judgement {
+        let (spread, tol, rate) = (self.spread, self.tol, self.rate);
+        if steady && !shrinking {
+            return self.decided(
+                Verdict::NoConsensus,
+                format!(
+                    "the run stopped at a steady state with spread {spread:.3e} > tolerance {tol:.3e}"
+                ),
+            );
+        }
+        if len < 2 {
+            let why = format!(
+                "spread {spread:.3e} is above the tolerance {tol:.3e}, and one output time \
+                 cannot show whether it has settled"
+            );
+            return self.undecided(None, why);
+        }
+        if shrinking {
+            let time_needed = (rate > 0.0).then(|| (spread / tol).ln() / rate);
+            let why = format!(
+                "spread {spread:.3e} is still shrinking (rate {rate:.3e} per unit time) when the \
+                 run ends; about {:.3e} more time units needed",
+                time_needed.unwrap_or(f64::INFINITY)
+            );
+            return self.undecided(time_needed, why);
+        }
+        self.decided(
+            Verdict::NoConsensus,
+            format!("spread settled at {spread:.3e} > tolerance {tol:.3e}"),
+        )
     }
 }
 
