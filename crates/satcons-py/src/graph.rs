@@ -330,78 +330,9 @@ impl PyGraph {
             None => false,
         };
         if is_sparse {
-            check_kind("the adjacency", a)?;
-            let n = square(a)?;
-            // scipy's CSR copy and ours each hold row offsets for n agents.
-            limits::check(
-                "a",
-                limits::bytes::<usize>(n.saturating_add(1)).saturating_mul(5),
-            )
-            .map_err(PyCoreError::from)?;
-            let format: String = a.getattr("format")?.extract()?;
-            match format.as_str() {
-                "csr" | "csc" => check_compressed(a, n, n)?,
-                "bsr" => {
-                    let (r, c): (usize, usize) = a.getattr("blocksize")?.extract()?;
-                    if r == 0 || c == 0 || n % r != 0 || n % c != 0 {
-                        return Err(satcons_err(format!(
-                            "the adjacency's blocksize ({r}, {c}) does not divide its shape"
-                        )));
-                    }
-                    check_compressed(a, n / r, n / c)?;
-                }
-                "coo" => check_coo(a, n)?,
-                // dok, lil and dia convert through Python-level code.
-                _ => {}
-            }
-            let csr = a.call_method0("tocsr")?;
-            let csr = csr.call_method0("copy")?;
-            csr.call_method0("sum_duplicates")?;
-            let nnz = data_len(&csr)?;
-            limits::check(
-                "a",
-                limits::bytes::<usize>(nnz.saturating_add(n).saturating_add(1))
-                    .saturating_add(limits::bytes::<f64>(nnz)),
-            )
-            .map_err(PyCoreError::from)?;
-            let to_usize = |v: Vec<i64>| -> Vec<usize> {
-                // Checked non-negative above (and by scipy's conversion).
-                v.into_iter()
-                    .map(|x| usize::try_from(x).unwrap_or(usize::MAX))
-                    .collect()
-            };
-            let indptr = to_usize(index_array(&csr, "indptr")?);
-            let indices = to_usize(index_array(&csr, "indices")?);
-            let data: Vec<f64> = attr_vec(&csr, "data", "float64")?;
-            return Ok(build(py, || {
-                undirected_if_symmetric(directed, |d| {
-                    Graph::from_csr(n, &indptr, &indices, &data, d)
-                })
-            })?);
+            return from_sparse_adjacency(py, a, directed);
         }
-        let np = py.import("numpy")?;
-        let arr = np.call_method1("asarray", (a,)).map_err(|e| {
-            satcons_err(format!(
-                "the adjacency must be a 2-D array or a scipy.sparse matrix, got {} ({e})",
-                type_name(a)
-            ))
-        })?;
-        check_kind("the adjacency", &arr)?;
-        let n = square(&arr)?;
-        let cells = n
-            .checked_mul(n)
-            .ok_or_else(|| satcons_err(format!("adjacency of {n}x{n} is too large")))?;
-        limits::check("a", limits::bytes::<f64>(cells).saturating_mul(2))
-            .map_err(PyCoreError::from)?;
-        let arr = np.call_method1("ascontiguousarray", (arr, "float64"))?;
-        let flat: PyReadonlyArray1<'_, f64> = np.call_method1("ravel", (arr,))?.extract()?;
-        let flat = flat
-            .as_slice()
-            .map_err(|_| satcons_err("adjacency is not contiguous"))?;
-        let m = DMatrix::from_row_slice(n, n, flat);
-        Ok(build(py, || {
-            undirected_if_symmetric(directed, |d| Graph::from_dense(&m, d))
-        })?)
+        from_dense_adjacency(py, a, directed)
     }
 
     /// From a networkx graph; nodes are numbered in ``G.nodes`` order and
@@ -688,4 +619,92 @@ impl PyGraph {
             inner: from_json(s)?,
         })
     }
+}
+
+/// A graph from a scipy.sparse adjacency: its index arrays checked before
+/// scipy converts it (a malformed matrix must not crash scipy), copied to
+/// CSR within the memory budget.
+fn from_sparse_adjacency(
+    py: Python<'_>,
+    a: &Bound<'_, PyAny>,
+    directed: Option<bool>,
+) -> PyResult<PyGraph> {
+    check_kind("the adjacency", a)?;
+    let n = square(a)?;
+    // scipy's CSR copy and ours each hold row offsets for n agents.
+    limits::check(
+        "a",
+        limits::bytes::<usize>(n.saturating_add(1)).saturating_mul(5),
+    )
+    .map_err(PyCoreError::from)?;
+    let format: String = a.getattr("format")?.extract()?;
+    match format.as_str() {
+        "csr" | "csc" => check_compressed(a, n, n)?,
+        "bsr" => {
+            let (r, c): (usize, usize) = a.getattr("blocksize")?.extract()?;
+            if r == 0 || c == 0 || n % r != 0 || n % c != 0 {
+                return Err(satcons_err(format!(
+                    "the adjacency's blocksize ({r}, {c}) does not divide its shape"
+                )));
+            }
+            check_compressed(a, n / r, n / c)?;
+        }
+        "coo" => check_coo(a, n)?,
+        // dok, lil and dia convert through Python-level code.
+        _ => {}
+    }
+    let csr = a.call_method0("tocsr")?;
+    let csr = csr.call_method0("copy")?;
+    csr.call_method0("sum_duplicates")?;
+    let nnz = data_len(&csr)?;
+    limits::check(
+        "a",
+        limits::bytes::<usize>(nnz.saturating_add(n).saturating_add(1))
+            .saturating_add(limits::bytes::<f64>(nnz)),
+    )
+    .map_err(PyCoreError::from)?;
+    let to_usize = |v: Vec<i64>| -> Vec<usize> {
+        // Checked non-negative above (and by scipy's conversion).
+        v.into_iter()
+            .map(|x| usize::try_from(x).unwrap_or(usize::MAX))
+            .collect()
+    };
+    let indptr = to_usize(index_array(&csr, "indptr")?);
+    let indices = to_usize(index_array(&csr, "indices")?);
+    let data: Vec<f64> = attr_vec(&csr, "data", "float64")?;
+    Ok(build(py, || {
+        undirected_if_symmetric(directed, |d| {
+            Graph::from_csr(n, &indptr, &indices, &data, d)
+        })
+    })?)
+}
+
+/// A graph from a dense 2-D array of real numbers, within the memory budget.
+fn from_dense_adjacency(
+    py: Python<'_>,
+    a: &Bound<'_, PyAny>,
+    directed: Option<bool>,
+) -> PyResult<PyGraph> {
+    let np = py.import("numpy")?;
+    let arr = np.call_method1("asarray", (a,)).map_err(|e| {
+        satcons_err(format!(
+            "the adjacency must be a 2-D array or a scipy.sparse matrix, got {} ({e})",
+            type_name(a)
+        ))
+    })?;
+    check_kind("the adjacency", &arr)?;
+    let n = square(&arr)?;
+    let cells = n
+        .checked_mul(n)
+        .ok_or_else(|| satcons_err(format!("adjacency of {n}x{n} is too large")))?;
+    limits::check("a", limits::bytes::<f64>(cells).saturating_mul(2)).map_err(PyCoreError::from)?;
+    let arr = np.call_method1("ascontiguousarray", (arr, "float64"))?;
+    let flat: PyReadonlyArray1<'_, f64> = np.call_method1("ravel", (arr,))?.extract()?;
+    let flat = flat
+        .as_slice()
+        .map_err(|_| satcons_err("adjacency is not contiguous"))?;
+    let m = DMatrix::from_row_slice(n, n, flat);
+    Ok(build(py, || {
+        undirected_if_symmetric(directed, |d| Graph::from_dense(&m, d))
+    })?)
 }

@@ -156,16 +156,7 @@ pub fn _simulate<'py>(
     let settled = judgement.time_needed.is_none();
     let mut warnings = sol.warnings;
     if !settled && t1.is_some() {
-        warnings.push(format!(
-            "the run ended unsettled at t = {}: the spread {:.3e} is still shrinking at rate \
-             {:.3e} per unit time; about {:.3e} more time units are needed to reach {:.3e} \
-             (lengthen t_span, or leave it out to run until settled)",
-            sol.t_final,
-            judgement.spread,
-            judgement.rate,
-            judgement.time_needed.unwrap_or(f64::INFINITY),
-            judgement.tol
-        ));
+        warnings.push(unsettled_warning(sol.t_final, &judgement));
     }
     let out = PyDict::new(py);
     out.set_item("t_span", span)?;
@@ -274,6 +265,19 @@ fn state_arg(name: &'static str, m: &Model, x: &Bound<'_, PyAny>) -> PyResult<Ve
     Ok(v)
 }
 
+/// The warning for a run given a span that ended while still converging.
+fn unsettled_warning(t_final: f64, j: &Judgement) -> String {
+    format!(
+        "the run ended unsettled at t = {t_final}: the spread {:.3e} is still shrinking at rate \
+         {:.3e} per unit time; about {:.3e} more time units are needed to reach {:.3e} \
+         (lengthen t_span, or leave it out to run until settled)",
+        j.spread,
+        j.rate,
+        j.time_needed.unwrap_or(f64::INFINITY),
+        j.tol
+    )
+}
+
 /// What the theory predicts; the Python `satcons.predict` wraps this.
 #[pyfunction]
 pub fn _predict<'py>(
@@ -342,12 +346,46 @@ pub fn _sweep<'py>(
         threads,
     };
     let t1 = t1.unwrap_or(t0 + 1.0);
+    let (result, stopped_by) = watch_batch(py, progress.as_ref(), |cancel, done| {
+        run_batch_with(m, &data, (t0, t1), &bo, Some(cancel), Some(done))
+    })?;
+    match (result, stopped_by) {
+        (Ok(runs), stopped) => {
+            if let Some(cb) = progress.as_ref().filter(|_| stopped.is_none()) {
+                cb.call1((runs.len(),))?;
+            }
+            summaries_to_py(py, &runs, rows, cols, stopped)
+        }
+        // Nothing to keep: the interrupt itself is what the caller sees.
+        (Err(_), Some(e)) => Err(e),
+        (Err(e @ satcons_core::Error::NotApplicable(_)), None) if bo.until_settled => {
+            Err(satcons_err(format!(
+                "the sweep cannot choose a horizon for this model ({e}); give an explicit t_span"
+            )))
+        }
+        (Err(e), None) => Err(PyCoreError::from(e).into()),
+    }
+}
+
+/// What a watched batch gives: its result, and the exception that stopped
+/// it (Ctrl-C, or one raised by `progress`), if any.
+type Watched<T> = (satcons_core::Result<T>, Option<PyErr>);
+
+/// Runs `batch` on a worker thread while this one, every 20 ms with the GIL
+/// released in between, checks for signals and reports progress; the first
+/// exception sets the cancel flag, which stops the runs within a poll period.
+fn watch_batch<T: Send>(
+    py: Python<'_>,
+    progress: Option<&Bound<'_, PyAny>>,
+    batch: impl FnOnce(Arc<AtomicBool>, &AtomicUsize) -> satcons_core::Result<T> + Send,
+) -> PyResult<Watched<T>> {
     let cancel = Arc::new(AtomicBool::new(false));
     let done = AtomicUsize::new(0);
     let mut stopped_by: Option<PyErr> = None;
     let result = std::thread::scope(|s| {
         let flag = Arc::clone(&cancel);
-        let handle = s.spawn(|| run_batch_with(m, &data, (t0, t1), &bo, Some(flag), Some(&done)));
+        let done = &done;
+        let handle = s.spawn(move || batch(flag, done));
         let mut stop = |e: PyErr| {
             cancel.store(true, Ordering::Relaxed);
             stopped_by.get_or_insert(e);
@@ -357,10 +395,7 @@ pub fn _sweep<'py>(
             if let Err(e) = py.check_signals() {
                 stop(e);
             }
-            if let Some(cb) = progress
-                .as_ref()
-                .filter(|_| !cancel.load(Ordering::Relaxed))
-            {
+            if let Some(cb) = progress.filter(|_| !cancel.load(Ordering::Relaxed)) {
                 if let Err(e) = cb.call1((done.load(Ordering::Relaxed),)) {
                     stop(e);
                 }
@@ -369,26 +404,23 @@ pub fn _sweep<'py>(
         handle.join()
     })
     .map_err(|_| satcons_err("a sweep worker panicked"))?;
-    let runs = match (result, stopped_by.take()) {
-        (Ok(runs), stopped) => {
-            stopped_by = stopped;
-            runs
-        }
-        // Nothing to keep: the interrupt itself is what the caller sees.
-        (Err(_), Some(e)) => return Err(e),
-        (Err(e @ satcons_core::Error::NotApplicable(_)), None) if bo.until_settled => {
-            return Err(satcons_err(format!(
-                "the sweep cannot choose a horizon for this model ({e}); give an explicit t_span"
-            )))
-        }
-        (Err(e), None) => return Err(PyCoreError::from(e).into()),
-    };
-    if let Some(cb) = progress.as_ref().filter(|_| stopped_by.is_none()) {
-        cb.call1((done.load(Ordering::Relaxed),))?;
-    }
+    Ok((result, stopped_by))
+}
+
+/// A batch's summaries as the columns `SweepResult` is built from.
+fn summaries_to_py<'py>(
+    py: Python<'py>,
+    runs: &[satcons_core::batch::RunSummary],
+    rows: usize,
+    cols: usize,
+    stopped_by: Option<PyErr>,
+) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
     let col = |f: &dyn Fn(&satcons_core::batch::RunSummary) -> f64| -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, runs.iter().map(f).collect())
+    };
+    let count = |f: &dyn Fn(&satcons_core::batch::RunSummary) -> usize| {
+        PyArray1::from_vec(py, runs.iter().map(|r| f(r) as i64).collect::<Vec<i64>>())
     };
     let final_states: Vec<f64> = runs
         .iter()
@@ -421,24 +453,9 @@ pub fn _sweep<'py>(
         "time_to_consensus",
         col(&|r| r.time_to_consensus.unwrap_or(f64::NAN)),
     )?;
-    out.set_item(
-        "nfev",
-        PyArray1::from_vec(py, runs.iter().map(|r| r.nfev as i64).collect::<Vec<i64>>()),
-    )?;
-    out.set_item(
-        "naccept",
-        PyArray1::from_vec(
-            py,
-            runs.iter().map(|r| r.naccept as i64).collect::<Vec<i64>>(),
-        ),
-    )?;
-    out.set_item(
-        "nreject",
-        PyArray1::from_vec(
-            py,
-            runs.iter().map(|r| r.nreject as i64).collect::<Vec<i64>>(),
-        ),
-    )?;
+    out.set_item("nfev", count(&|r| r.nfev))?;
+    out.set_item("naccept", count(&|r| r.naccept))?;
+    out.set_item("nreject", count(&|r| r.nreject))?;
     out.set_item("max_linear_drift", col(&|r| r.max_linear_drift))?;
     out.set_item("storage_increase", col(&|r| r.storage_increase))?;
     out.set_item(
