@@ -1,0 +1,276 @@
+//! What a scenario's sections build once they parse: the graph (from an
+//! edge list, a generator or a file) and the initial state.
+
+use std::path::Path;
+
+use super::files::{confine, read_csv_edges};
+use super::{EdgeSpec, GraphSpec, InitialSpec, LoadOptions, MAX_AGENTS};
+use crate::error::{Error, Result};
+use crate::graph::Graph;
+use crate::model::Model;
+use crate::ode::OdeSystem;
+use crate::rng::Draw;
+
+/// A problem with the graph section: the key it is about and what.
+pub(super) struct GraphProblem {
+    pub(super) key: String,
+    pub(super) error: Error,
+}
+
+impl GraphProblem {
+    fn new(key: &str, error: Error) -> Self {
+        GraphProblem {
+            key: format!("graph.{key}"),
+            error,
+        }
+    }
+    fn msg(key: &str, msg: impl Into<String>) -> Self {
+        Self::new(key, Error::NotApplicable(msg.into()))
+    }
+}
+
+/// Bytes a graph of `n` agents and `entries` directed edges takes while it
+/// is built: the edge list (24 bytes an edge) and the CSR arrays (16 an
+/// entry, 16 an agent).
+fn graph_bytes(n: usize, entries: usize) -> usize {
+    entries
+        .saturating_mul(40)
+        .saturating_add(n.saturating_mul(16))
+}
+
+/// Checks a generator's size against the memory budget before it runs.
+fn check_generator_size(
+    generator: &str,
+    n: usize,
+    p: Option<f64>,
+    k: Option<usize>,
+    d: Option<usize>,
+) -> std::result::Result<(), GraphProblem> {
+    let pairs = n.saturating_mul(n.saturating_sub(1));
+    let (key, entries) = match generator {
+        "complete" => ("n", pairs),
+        "erdos_renyi" => {
+            let p = p.filter(|p| p.is_finite()).unwrap_or(0.0).clamp(0.0, 1.0);
+            ("p", (pairs as f64 * p).min(usize::MAX as f64) as usize)
+        }
+        "ring" | "watts_strogatz" => ("k", n.saturating_mul(k.unwrap_or(1)).saturating_mul(2)),
+        "random_regular" => ("d", n.saturating_mul(d.unwrap_or(0))),
+        _ => ("n", n.saturating_mul(2)),
+    };
+    let what = format!("graph.{key}");
+    crate::limits::check(&what, graph_bytes(n, entries)).map_err(|e| GraphProblem::new(key, e))
+}
+
+/// The key a generator's error is about.
+fn generator_key(e: &Error) -> &str {
+    let named = match e {
+        Error::BadParameter { name, .. } => *name,
+        Error::MemoryBudget { what, .. } => what.as_str(),
+        _ => "n",
+    };
+    ["n", "p", "k", "d", "beta", "seed"]
+        .into_iter()
+        .find(|k| named == *k || named.ends_with(&format!(".{k}")))
+        .unwrap_or("n")
+}
+
+/// The graph of a `[graph]` section; edge files are resolved against
+/// `base` under the rules of `opts`.
+pub(super) fn build_graph(
+    spec: GraphSpec,
+    base: Option<&Path>,
+    opts: &LoadOptions,
+) -> std::result::Result<Graph, GraphProblem> {
+    match spec {
+        GraphSpec::Edges { n, directed, edges } => edge_list(n, directed, edges),
+        GraphSpec::Generator {
+            generator,
+            n,
+            p,
+            k,
+            d,
+            beta,
+            seed,
+        } => {
+            check_agents(n)?;
+            check_generator_size(&generator, n, p, k, d)?;
+            generate(&generator, n, p, k, d, beta, seed).map_err(|e| match e {
+                Generated::Problem(p) => p,
+                Generated::Core(e) => {
+                    let key = generator_key(&e).to_string();
+                    GraphProblem::new(&key, e)
+                }
+            })
+        }
+        GraphSpec::File { path, n, directed } => {
+            let full = confine(&path, base, opts).map_err(|e| GraphProblem::new("path", e))?;
+            read_csv_edges(&full, &path, directed, n).map_err(|e| GraphProblem::new("path", e))
+        }
+    }
+}
+
+/// Refuses more than [`MAX_AGENTS`] agents.
+fn check_agents(n: usize) -> std::result::Result<(), GraphProblem> {
+    if n > MAX_AGENTS {
+        return Err(GraphProblem::msg(
+            "n",
+            format!("n = {n} is above the limit of {MAX_AGENTS} agents"),
+        ));
+    }
+    Ok(())
+}
+
+/// The graph of `kind = "edges"`, its size checked first.
+fn edge_list(
+    n: usize,
+    directed: bool,
+    edges: Vec<EdgeSpec>,
+) -> std::result::Result<Graph, GraphProblem> {
+    check_agents(n)?;
+    let mut e = crate::limits::with_capacity("graph.edges", edges.len())
+        .map_err(|e| GraphProblem::new("edges", e))?;
+    e.extend(edges.into_iter().map(EdgeSpec::triple));
+    crate::limits::check("graph.n", graph_bytes(n, e.len().saturating_mul(2)))
+        .map_err(|e| GraphProblem::new("n", e))?;
+    Graph::from_edges(n, &e, directed).map_err(|e| GraphProblem::new("edges", e))
+}
+
+/// Why a generator gave no graph: a parameter of the section (missing, or
+/// an unknown generator), or the generator's own error.
+enum Generated {
+    Problem(GraphProblem),
+    Core(Error),
+}
+
+/// Runs the generator `generator` with the section's parameters.
+fn generate(
+    generator: &str,
+    n: usize,
+    p: Option<f64>,
+    k: Option<usize>,
+    d: Option<usize>,
+    beta: Option<f64>,
+    seed: u64,
+) -> std::result::Result<Graph, Generated> {
+    fn need<T>(v: Option<T>, name: &str) -> std::result::Result<T, Generated> {
+        v.ok_or_else(|| {
+            Generated::Problem(GraphProblem::msg(name, format!("generator needs '{name}'")))
+        })
+    }
+    let g = match generator {
+        "complete" => Graph::complete(n),
+        "path" => Graph::path(n),
+        "ring" => Graph::ring(n, k.unwrap_or(1)),
+        "star" => Graph::star(n),
+        "erdos_renyi" => Graph::erdos_renyi(n, need(p, "p")?, seed),
+        "random_regular" => Graph::random_regular(n, need(d, "d")?, seed),
+        "watts_strogatz" => Graph::watts_strogatz(n, need(k, "k")?, need(beta, "beta")?, seed),
+        other => {
+            return Err(Generated::Problem(GraphProblem::msg(
+                "generator",
+                format!(
+                    "unknown generator '{other}' (complete, path, ring, star, erdos_renyi, random_regular, watts_strogatz)"
+                ),
+            )))
+        }
+    };
+    g.map_err(Generated::Core)
+}
+
+/// The initial state of an `[initial]` section for `model`.
+///
+/// # Errors
+/// [`Error::NotApplicable`] saying what is wrong with the section.
+pub(super) fn initial_state(spec: InitialSpec, model: &Model) -> Result<Vec<f64>> {
+    match spec {
+        InitialSpec::Explicit { values } => explicit_state(values, model.dim()),
+        InitialSpec::Uniform {
+            lo,
+            hi,
+            seed,
+            mean,
+            weighted_mean,
+            velocity_mean,
+        } => {
+            let shifts = Shifts {
+                mean,
+                weighted_mean,
+                velocity_mean,
+            };
+            uniform_state(lo, hi, seed, &shifts, model)
+        }
+    }
+}
+
+/// A problem with `[initial]`.
+fn bad(msg: impl Into<String>) -> Error {
+    Error::NotApplicable(msg.into())
+}
+
+/// Given values: one per state, all finite.
+fn explicit_state(values: Vec<f64>, dim: usize) -> Result<Vec<f64>> {
+    if values.len() != dim {
+        return Err(bad(format!(
+            "has {} values, the model has {dim} states",
+            values.len()
+        )));
+    }
+    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+        return Err(bad(format!("values[{k}] is not finite")));
+    }
+    Ok(values)
+}
+
+/// The averages a uniform draw is shifted to.
+struct Shifts {
+    mean: Option<f64>,
+    weighted_mean: Option<f64>,
+    velocity_mean: Option<f64>,
+}
+
+/// Uniform draws on `[lo, hi)`, then shifted to the averages asked for.
+fn uniform_state(lo: f64, hi: f64, seed: u64, s: &Shifts, model: &Model) -> Result<Vec<f64>> {
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(bad(format!(
+            "needs finite lo < hi, got lo = {lo}, hi = {hi}"
+        )));
+    }
+    if s.mean.is_some() && s.weighted_mean.is_some() {
+        return Err(bad("give mean or weighted_mean, not both"));
+    }
+    let (dim, n) = (model.dim(), model.n());
+    let mut d = Draw::new(seed);
+    let mut x: Vec<f64> = crate::limits::with_capacity("initial", dim)?;
+    x.extend((0..dim).map(|_| d.uniform_in(lo, hi)));
+    if let Some(m) = s.mean {
+        shift(&mut x[..n], None, m);
+    }
+    if let Some(m) = s.weighted_mean {
+        let Model::Single(single) = model else {
+            return Err(bad("weighted_mean applies to single integrators"));
+        };
+        let p = single
+            .invariant_weights()
+            .ok_or_else(|| bad("weighted_mean needs a strongly connected graph"))?;
+        shift(&mut x, Some(p), m);
+    }
+    if let Some(m) = s.velocity_mean {
+        if !matches!(model, Model::Double(_)) {
+            return Err(bad("velocity_mean applies to double integrators"));
+        }
+        shift(&mut x[n..], None, m);
+    }
+    Ok(x)
+}
+
+/// Shifts `v` so that its (weighted) average is `target`; no weights means
+/// equal ones, without allocating them.
+fn shift(v: &mut [f64], w: Option<&[f64]>, target: f64) {
+    let c = match w {
+        Some(w) => v.iter().zip(w).map(|(a, b)| a * b).sum::<f64>() / w.iter().sum::<f64>(),
+        None => v.iter().sum::<f64>() / v.len().max(1) as f64,
+    };
+    for a in v.iter_mut() {
+        *a += target - c;
+    }
+}
