@@ -216,6 +216,9 @@ pub(super) const WEIGHT_LAW: Tagged = Tagged {
 
 /// What to write for a weight law.
 pub(super) const LAW_FORMS: &str = "{ law = \"const\", a = 1.5 } or { law = \"sine\", offset = 2.0, amplitude = 1.0 } (a sine also takes omega = 1.0 and phase = 0.0)";
+/// What to write for a weight law varying in time.
+const SINE_FORM: &str =
+    "{ law = \"sine\", offset = 2.0, amplitude = 1.0 } (omega = 1.0 and phase = 0.0 optional)";
 
 /// Checks `v` by deserialising it as a `T` on its own, reporting serde's
 /// message at the value.
@@ -277,7 +280,11 @@ pub(super) fn table(
     probs: &mut Problems<'_>,
 ) -> bool {
     let Some(t) = v.get_ref().as_table() else {
-        probs.add(Some(at.clone()), path, "must be a table");
+        probs.add(
+            Some(at.clone()),
+            path,
+            format!("must be a table, got {}", shape(v)),
+        );
         return false;
     };
     let needs = format!(
@@ -343,7 +350,11 @@ pub(super) fn tagged(
     probs: &mut Problems<'_>,
 ) -> bool {
     let Some(t) = v.get_ref().as_table() else {
-        probs.add(Some(at.clone()), path, "must be a table");
+        probs.add(
+            Some(at.clone()),
+            path,
+            format!("must be a table, got {}", shape(v)),
+        );
         return false;
     };
     let variants = spec
@@ -492,7 +503,7 @@ fn weight_law(v: &Node<'_>, path: &str, probs: &mut Problems<'_>) -> bool {
     };
     let msg = match plain {
         Some(w) => format!(
-            "a plain number is not a weight law: write {{ law = \"const\", a = {w} }} for a constant weight, or a law such as {LAW_FORMS}"
+            "a plain number is not a weight law: write {{ law = \"const\", a = {w} }} for a constant weight, or a law varying in time such as {SINE_FORM}"
         ),
         None => format!(
             "expected a weight law such as {LAW_FORMS}, got {}",

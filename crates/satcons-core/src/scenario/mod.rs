@@ -1175,7 +1175,7 @@ output_extra = 1
             ],
             "{p:#?}"
         );
-        assert!(p[0].ends_with("must be a table"), "{p:#?}");
+        assert!(p[0].ends_with("must be a table, got an integer"), "{p:#?}");
         assert!(p[1].contains("missing key 'kind'"), "{p:#?}");
         assert!(p[2].contains("'gaussian' is not a known kind"), "{p:#?}");
     }
