@@ -237,13 +237,9 @@ fn typed<T: DeserializeOwned>(
     }
 }
 
-/// `path.key`, or `key` at the top level.
+/// The dotted key of `key` inside the table at `path`.
 fn join(path: &str, key: &str) -> String {
-    if path.is_empty() {
-        key.to_string()
-    } else {
-        format!("{path}.{key}")
-    }
+    format!("{path}.{key}")
 }
 
 /// The names of `keys`, for messages.
@@ -271,7 +267,7 @@ pub(super) fn top(t: &DeTable<'_>, probs: &mut Problems<'_>) -> Vec<&'static str
 
 /// Checks a table against the keys it takes: each key's value, unknown
 /// keys (at their own line) and missing required ones (at `at`, the
-/// table's key). `skip` is a tag already checked by the caller.
+/// table's key or, for an array element, the table itself).
 pub(super) fn table(
     v: &Node<'_>,
     at: &Range<usize>,
@@ -287,10 +283,7 @@ pub(super) fn table(
         );
         return false;
     };
-    let needs = format!(
-        "required in {}",
-        if path.is_empty() { "the file" } else { path }
-    );
+    let needs = format!("required in {path}");
     entries(t, at, path, keys, None, &needs, probs)
 }
 
