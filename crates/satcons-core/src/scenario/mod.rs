@@ -42,7 +42,7 @@ use toml::Spanned;
 use crate::error::{Error, Result};
 use crate::model::{DoubleIntegrator, Model, SingleIntegrator, Topology};
 use crate::ode::{OdeSystem, Options, Setting};
-use crate::saturation::Saturation;
+use crate::saturation::{Saturation, SaturationData};
 use crate::schedule::{Schedule, ScheduleData};
 
 mod build;
@@ -473,7 +473,7 @@ fn read_sections(table: &DeTable<'_>, probs: &mut Problems<'_>) -> Sections {
         t_span: read(table, good, "t_span", probs),
         graph: read(table, good, "graph", probs),
         schedule: read(table, good, "schedule", probs),
-        sat: read(table, good, "saturation", probs),
+        sat: read_saturation(table, good, probs),
         initial: read(table, good, "initial", probs),
         solver: solver_options(table, probs),
         output: read::<OutputSpec>(table, good, "output", probs)
@@ -503,6 +503,31 @@ fn read<T: DeserializeOwned>(
             None
         }
     }
+}
+
+/// The `[saturation]` section: read unchecked, then checked, so that a bad
+/// level or an empty list is reported at the key holding it (bounds out of
+/// order at the section: they are about `lo` and `hi` together).
+fn read_saturation(
+    table: &DeTable<'_>,
+    good: &[&str],
+    probs: &mut Problems<'_>,
+) -> Option<(Saturation, Range<usize>)> {
+    let (data, span) = read::<SaturationData>(table, good, "saturation", probs)?;
+    let e = match Saturation::try_from(data) {
+        Ok(s) => return Some((s, span)),
+        Err(e) => e,
+    };
+    let key = match &e {
+        Error::BadLevel { .. } => Some("levels"),
+        Error::BadParameter { name, .. } => Some(*name),
+        _ => None,
+    };
+    match key.and_then(|k| Some((k, key_span(table, "saturation", k)?))) {
+        Some((k, at)) => probs.add(Some(at), &format!("saturation.{k}"), e),
+        None => probs.add(Some(span), "saturation", e),
+    }
+    None
 }
 
 /// The span of the top-level key `key`.
@@ -1180,6 +1205,22 @@ output_extra = 1
         assert!(p[2].contains("'gaussian' is not a known kind"), "{p:#?}");
     }
 
+    #[test]
+    fn bad_saturation_values_are_reported_at_their_key() {
+        let src = "model = \"single\"\nt_span = [0.0, 1.0]\n[graph]\nkind = \"generator\"\ngenerator = \"ring\"\nn = 3\n[saturation]\nkind = \"symmetric\"\nlevels = [1.0, -1.0, 2.0]\n[initial]\nkind = \"uniform\"\nlo = -1\nhi = 1\n";
+        let p = problems(src);
+        assert_eq!(places(&p), ["line 9, key 'saturation.levels'"], "{p:#?}");
+        assert!(p[0].contains("s[1] = -1"), "{p:#?}");
+        let p = problems(&src.replace("[1.0, -1.0, 2.0]", "[]"));
+        assert_eq!(places(&p), ["line 9, key 'saturation.levels'"], "{p:#?}");
+        // Bounds out of order are about both keys: the section.
+        let asym = src.replace(
+            "kind = \"symmetric\"\nlevels = [1.0, -1.0, 2.0]",
+            "kind = \"asymmetric\"\nlo = 1.0\nhi = -1.0",
+        );
+        assert_eq!(places(&problems(&asym)), ["line 7, key 'saturation'"]);
+    }
+
     /// Checks `text` (a table) with `check` and deserialises it as `T`:
     /// whether each accepted it.
     fn both<T: DeserializeOwned>(
@@ -1228,7 +1269,6 @@ output_extra = 1
 
     #[test]
     fn the_key_lists_agree_with_the_serde_types() {
-        use crate::saturation::SaturationData;
         use crate::schedule::{Segment, WeightLaw};
         let graph: fn(&check::Node<'_>, &mut Problems<'_>) -> bool =
             |v, p| check::tagged(v, &v.span(), "graph", &check::GRAPH, p);
