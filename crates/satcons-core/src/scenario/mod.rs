@@ -2,7 +2,11 @@
 //! topology, nonlinearity, initial state, span, solver settings, outputs).
 //!
 //! Parsing collects **every** problem in a file, each with its line and key,
-//! instead of stopping at the first. Unknown keys are errors.
+//! instead of stopping at the first. Unknown keys are errors. Lines come
+//! from the parser's spans: every key is checked on its own against what
+//! its section takes (for `kind`- and `law`-tagged tables, what the chosen
+//! variant takes), down to each list element, before a section is
+//! deserialised whole.
 //!
 //! ```
 //! use satcons_core::scenario::Scenario;
