@@ -30,7 +30,7 @@ for name, make in CASES.items():
     d = sc.domain_of_attraction(m, N, progress=False)
     wall = time.perf_counter() - t
     a = d.agreement(margin=1e-3)
-    near = int((np.abs(np.abs(d.coordinate) - 1.0) <= 1e-3).sum())
+    near = int((np.abs(np.abs(d.decision_value) - 1.0) <= 1e-3).sum())
     verdicts = collections.Counter(d.sweep.verdict.tolist())
     rows.append(f"| {name} | {N} | {near} | {a['agree']} | {a['disagree']} | {a['undecided']} | "
                 f"{verdicts.get('consensus', 0)} / {verdicts.get('no consensus', 0)} | "

@@ -115,7 +115,7 @@ def timed(fn, repeat, stat=statistics.median):
 
 def run_satcons(m, x0, T, rtol, atol, locate_kinks=None):
     r = sc.simulate(m, x0, (0, T), rtol=rtol, atol=atol, t_eval=[T], locate_kinks=locate_kinks)
-    return r.final, r.nfev
+    return r.x_final, r.nfev
 
 
 def run_rk45(f, x0, T, rtol, atol):

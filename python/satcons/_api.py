@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _satcons
-from ._options import SolverOptions, _given
+from ._options import SolverOptions, _given, _renamed
 from ._satcons import SatconsError, StateError
 
 if TYPE_CHECKING:
@@ -241,17 +241,23 @@ class SimulationResult:
 
     @property
     def final(self) -> np.ndarray:
-        """The state at the end of the run (``y[:, -1]`` when every step is output)."""
+        """Deprecated name of :attr:`x_final`."""
+        _renamed("SimulationResult.final", "x_final")
         return self.x_final
 
     def spread(self) -> float:
         """``max - min`` of the final positions (and velocities, double integrators)."""
         return _satcons._spread(self.model, self.x_final)
 
-    def decision_quantity(self) -> Optional[float]:
+    def decision_value(self) -> Optional[float]:
         """``p . x`` (``mean x`` on undirected graphs) or ``mean v`` at the final
-        time: what the predicted decision value refers to."""
-        return _satcons._decision_quantity(self.model, self.x_final)
+        time: the conserved quantity the predicted decision value is."""
+        return _satcons._decision_value(self.model, self.x_final)
+
+    def decision_quantity(self) -> Optional[float]:
+        """Deprecated name of :meth:`decision_value`."""
+        _renamed("SimulationResult.decision_quantity()", "decision_value()")
+        return self.decision_value()
 
     def verdict(self, tol: Optional[float] = None) -> Judgement:
         """The verdict on the run, with its numbers and a reason.

@@ -7,7 +7,7 @@ import numpy.typing as npt
 
 __all__ = [
     "_unpickle", "memory_budget", "set_memory_budget", "GraphError", "OptionError", "SatconsError", "SaturationError", "ScenarioError", "StateError",
-    "Graph", "DoubleIntegrator", "SingleIntegrator", "DenseSolution", "_decision_quantity",
+    "Graph", "DoubleIntegrator", "SingleIntegrator", "DenseSolution", "_decision_value",
     "_check_options", "default_options", "_dense_from_parts", "_judge", "_load_scenario", "_predict", "_simulate", "_spread",
     "_sweep", "_validate_scenario", "AsymmetricSaturation", "Identity", "Saturation", "SmoothSaturation",
     "Const", "Segment", "Schedule", "Sine",
@@ -102,7 +102,9 @@ class Segment:
 
 @final
 class Schedule:
-    def __new__(cls, n: int, segments: Sequence[Segment], period: Optional[bool] = None) -> Schedule: ...
+    def __new__(
+        cls, n: int, segments: Sequence[Segment], periodic: Optional[bool] = None, period: Optional[bool] = None,
+    ) -> Schedule: ...
     @staticmethod
     def paper_section_6_2() -> Schedule: ...
     @property
@@ -196,7 +198,7 @@ def _judge(
     model: _AnyModel, t: _Array, y: npt.NDArray[np.float64], rtol: float, atol: float, tol: Optional[float],
     steady: bool,
 ) -> dict[str, Any]: ...
-def _decision_quantity(model: _AnyModel, x: _Array) -> Optional[float]: ...
+def _decision_value(model: _AnyModel, x: _Array) -> Optional[float]: ...
 def _sweep(
     model: _AnyModel, x0s: npt.NDArray[np.float64], t0: float, t1: Optional[float],
     options: Optional[dict[str, Any]], consensus_tol: Optional[float], threads: Optional[int],

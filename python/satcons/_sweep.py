@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike
 
 from . import _satcons
 from ._api import Model, _array, _count, _flag, _float, _model, _opt_count, _opt_tol, _span, predict
-from ._options import SolverOptions, _given
+from ._options import SolverOptions, _given, _renamed
 
 if TYPE_CHECKING:
     from typing_extensions import Unpack
@@ -58,7 +58,7 @@ class SweepResult:
     """
 
     x0: np.ndarray
-    final: np.ndarray
+    x_final: np.ndarray
     t_final: np.ndarray
     consensus: np.ndarray
     verdict: np.ndarray
@@ -75,6 +75,12 @@ class SweepResult:
 
     def __len__(self) -> int:
         return len(self.consensus)
+
+    @property
+    def final(self) -> np.ndarray:
+        """Deprecated name of :attr:`x_final`."""
+        _renamed("SweepResult.final", "x_final")
+        return self.x_final
 
     def __repr__(self) -> str:
         return f"SweepResult({_summary(self, self.agreement())})"
@@ -191,7 +197,7 @@ def _not_run(x0s: np.ndarray) -> SweepResult:
     m, dim = x0s.shape
     nan = np.full(m, np.nan)
     zeros = np.zeros(m, dtype=np.int64)
-    return SweepResult(x0=x0s, final=np.full((m, dim), np.nan), t_final=nan, consensus=np.zeros(m, dtype=bool),
+    return SweepResult(x0=x0s, x_final=np.full((m, dim), np.nan), t_final=nan, consensus=np.zeros(m, dtype=bool),
                        verdict=np.full(m, "undecided", dtype=object), predicted=np.full(m, -1, dtype=np.int8), decision_value=nan, time_to_consensus=nan,
                        nfev=zeros, naccept=zeros, nreject=zeros, max_linear_drift=np.zeros(m),
                        storage_increase=np.zeros(m), status=np.full(m, "cancelled", dtype=object),
@@ -298,27 +304,40 @@ def sweep(
 class DomainResult:
     """A sweep over sampled initial states with the theory's region.
 
-    ``coordinate`` is what the theorem tests per run (``mean x0``, ``p . x0``
-    or ``mean v0``); ``bounds`` the interval in which it predicts consensus.
+    ``decision_value`` is what the theorem tests per run (``mean x0``,
+    ``p . x0`` or ``mean v0``, named by ``decision_name``); ``bounds`` the
+    interval in which it predicts consensus.
     """
 
     sweep: SweepResult
-    coordinate: np.ndarray
-    coordinate_name: str
+    decision_value: np.ndarray
+    decision_name: str
     bounds: Tuple[float, float]
     theorem: Optional[str]
     model: Any
 
     def __repr__(self) -> str:
         theorem = "no theorem" if self.theorem is None else f"Theorem {self.theorem}"
-        return (f"DomainResult({theorem}, consensus predicted for {self.bounds[0]:g} <= {self.coordinate_name} <= "
+        return (f"DomainResult({theorem}, consensus predicted for {self.bounds[0]:g} <= {self.decision_name} <= "
                 f"{self.bounds[1]:g}; {_summary(self.sweep, self.agreement())})")
+
+    @property
+    def coordinate(self) -> np.ndarray:
+        """Deprecated name of :attr:`decision_value`."""
+        _renamed("DomainResult.coordinate", "decision_value")
+        return self.decision_value
+
+    @property
+    def coordinate_name(self) -> str:
+        """Deprecated name of :attr:`decision_name`."""
+        _renamed("DomainResult.coordinate_name", "decision_name")
+        return self.decision_name
 
     def agreement(self, margin: float = 0.0) -> dict:
         """As :meth:`SweepResult.agreement`, ignoring runs within ``margin``
         of the region's boundary (where finite time decides nothing)."""
         lo, hi = self.bounds
-        away = (np.abs(self.coordinate - lo) > margin) & (np.abs(self.coordinate - hi) > margin)
+        away = (np.abs(self.decision_value - lo) > margin) & (np.abs(self.decision_value - hi) > margin)
         sub = SweepResult(**{f.name: (getattr(self.sweep, f.name)[away]
                                       if isinstance(getattr(self.sweep, f.name), np.ndarray)
                                       else getattr(self.sweep, f.name))
@@ -356,7 +375,7 @@ def _domain(model: Model, res: SweepResult) -> DomainResult:
     sat = model.saturation
     lo = max(sat.bounds(i)[0] for i in range(model.n))
     hi = min(sat.bounds(i)[1] for i in range(model.n))
-    return DomainResult(sweep=res, coordinate=res.decision_value, coordinate_name=name, bounds=(lo, hi),
+    return DomainResult(sweep=res, decision_value=res.decision_value, decision_name=name, bounds=(lo, hi),
                         theorem=first.theorem, model=model)
 
 

@@ -33,7 +33,7 @@ exit status:
        problems (validate)
   2    bad input: a wrong option or scenario, a file that cannot be read or
        written, a size above the memory budget (the message says which)
-  130  interrupted (Ctrl-C); sweep writes and counts only the runs that finished
+  130  interrupted (Ctrl-C); domain writes and counts only the runs that finished
 """
 
 
@@ -204,7 +204,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(_prediction_text(sc.model, sc.x0))
     j = res.verdict()
     print(f"observed:       {j.verdict.value}, final spread {j.spread:.3g} (tolerance {j.tol:.3g})"
-          + ("" if res.decision_quantity() is None else f", value {res.decision_quantity():.6g}"))
+          + ("" if res.decision_value() is None else f", value {res.decision_value():.6g}"))
     for w in res.warnings:
         print(f"warning: {w}", file=sys.stderr)
     if args.plot if args.plot is not None else sc.output["plot"]:
@@ -313,7 +313,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "predict their outcome from the paper's theorems, and reproduce the paper's Section 6.",
         epilog="examples:\n  satcons paper --out paper-figures\n  satcons run examples/scenarios/fig6b.toml --plot\n"
                "  satcons predict examples/scenarios/fig2b.toml\n  satcons validate my.toml\n"
-               "  satcons sweep examples/scenarios/fig2a.toml --samples 2000\n\n" + FORMAT_HELP + "\n" + EXIT_CODES)
+               "  satcons domain examples/scenarios/fig2a.toml --samples 2000\n\n" + FORMAT_HELP + "\n" + EXIT_CODES)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     q = sub.add_parser("paper", formatter_class=_formatter, help="reproduce Section 6 (figures and summary)",
@@ -359,11 +359,14 @@ def build_parser() -> argparse.ArgumentParser:
     _outside_flag(q)
     q.set_defaults(func=cmd_validate)
 
-    q = sub.add_parser("sweep", formatter_class=_formatter, help="sample initial states, compare with the theory",
+    q = sub.add_parser("domain", aliases=["sweep"], formatter_class=_formatter,
+                       help="sample initial states, compare with the theory (domain of attraction; "
+                            "'sweep' is its earlier name)",
                        description="Sample initial states uniformly in a box, run SCENARIO's model from each in "
-                                   "parallel, compare the outcomes with the theorem's region, and write a table "
-                                   "(Parquet if pyarrow is installed, else CSV) and a picture.",
-                       epilog="example:\n  satcons sweep examples/scenarios/fig2a.toml --samples 2000 --seed 1")
+                                   "parallel, compare the outcomes with the theorem's region (what "
+                                   "sc.domain_of_attraction does), and write a table (Parquet if pyarrow is "
+                                   "installed, else CSV) and a picture.",
+                       epilog="example:\n  satcons domain examples/scenarios/fig2a.toml --samples 2000 --seed 1")
     q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file (its model, span and tolerances)")
     _outside_flag(q)
     q.add_argument("--samples", type=int, required=True, metavar="M", help="number of initial states")

@@ -72,7 +72,7 @@ def _limits_text(limit: Optional[np.ndarray]) -> str:
 def observe(sc: Scenario, res: SimulationResult, pred: Prediction) -> tuple:
     """(observed consensus, observed value, limit error, agrees)."""
     observed = res.success and res.spread() <= CONSENSUS_TOL
-    value = res.decision_quantity()
+    value = res.decision_value()
     limit_err = None
     if not res.success or pred.consensus is None:
         return observed, value, limit_err, False

@@ -308,7 +308,7 @@ def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = Non
         raise _satcons.SatconsError(f"no run of the {len(result.sweep)} in the sweep finished "
                                     "(all were interrupted or cancelled): nothing to plot")
     sw = _rows(result.sweep, ran)
-    coordinate = np.asarray(result.coordinate)[ran]
+    coordinate = np.asarray(result.decision_value)[ran]
     left_out = int((~ran).sum())
     if left_out:
         title = (title + "; " if title else "") + f"{left_out} runs that did not finish left out"
@@ -341,7 +341,7 @@ def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = Non
             a.axvline(v, color="k", ls="--", lw=1, label="theorem bounds" if k == 0 else None)
     a.set_yticks([0, 0.5, 1])
     a.set_yticklabels(["no consensus", "undecided", "consensus"])
-    a.set_xlabel(result.coordinate_name)
+    a.set_xlabel(result.decision_name)
     a.set_ylim(-0.5, 1.5)
     a.grid(True, alpha=0.3)
     a.legend(loc="center right", fontsize=8)

@@ -337,7 +337,7 @@ def cli(id: str, *argv: str, **kw) -> None:
 
 RING = "m = sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))\nx0 = np.linspace(-1, 1, 6)\n"
 SCHED = ("sched = sc.Schedule(4, [sc.Segment(1.0, [(0, 1, sc.Const(1.0)), (1, 2, sc.Const(1.0))]),"
-         " sc.Segment(1.0, [(2, 3, sc.Const(1.0)), (3, 0, sc.Const(1.0))])], period=True)\n"
+         " sc.Segment(1.0, [(2, 3, sc.Const(1.0)), (3, 0, sc.Const(1.0))])], periodic=True)\n"
          "m = sc.SingleIntegrator(sched, sc.Saturation(1.0))\nx0 = np.array([1.0, -1.0, 0.5, 0.2])\n")
 SCHED_TOML = ('n = 4\nperiodic = true\n[[schedule.segments]]\nduration = 1.0\nedges = [[0, 1], [1, 2]]\n'
               '[[schedule.segments]]\nduration = 1.0\nedges = [[2, 3], [3, 0]]')
@@ -372,13 +372,13 @@ case("mem-unpickle-schedule-n-1e12",
      "_satcons._unpickle('Schedule', '{\"n\": 1000000000000, \"segments\": [{\"duration\": 1.0, \"edges\": "
      "[[0, 1, {\"law\": \"const\", \"a\": 1.0}]]}], \"periodic\": false}')", expect="error")
 case("mem-schedule-breakpoints-period-1e-9",
-     "s = sc.Schedule(2, [sc.Segment(1e-9, [(0, 1, sc.Const(1.0))])], period=True)\ns.breakpoints(0, 1e3)",
+     "s = sc.Schedule(2, [sc.Segment(1e-9, [(0, 1, sc.Const(1.0))])], periodic=True)\ns.breakpoints(0, 1e3)",
      expect="error")
 case("mem-model-breakpoints-period-1e-9",
-     "s = sc.Schedule(2, [sc.Segment(1e-9, [(0, 1, sc.Const(1.0))])], period=True)\n"
+     "s = sc.Schedule(2, [sc.Segment(1e-9, [(0, 1, sc.Const(1.0))])], periodic=True)\n"
      "sc.SingleIntegrator(s, sc.Saturation(1.0)).breakpoints(0, 1e3)", expect="error")
 case("mem-simulate-period-1e-9",
-     "s = sc.Schedule(2, [sc.Segment(1e-9, [(0, 1, sc.Const(1.0))])], period=True)\n"
+     "s = sc.Schedule(2, [sc.Segment(1e-9, [(0, 1, sc.Const(1.0))])], periodic=True)\n"
      "sc.simulate(sc.SingleIntegrator(s, sc.Saturation(1.0)), [1.0, -1.0], (0, 1e3), max_steps=1000)")
 case("mem-domain-of-attraction-1e12-samples",
      RING + "sc.domain_of_attraction(m, 10**12, progress=False)", expect="error")
@@ -441,7 +441,7 @@ case("panic-unpickle-unknown-kind", "_satcons._unpickle('Rocket', '{}')", expect
 case("panic-unpickle-json-not-str", "_satcons._unpickle('Graph', 5)", expect="error")
 case("panic-rhs-wrong-length", RING + "m.rhs(0.0, np.zeros(2))", expect="error")
 case("panic-spread-wrong-length", RING + "_satcons._spread(m, np.zeros(1))", expect="error")
-case("panic-decision-quantity-empty", RING + "_satcons._decision_quantity(m, np.zeros(0))", expect="error")
+case("panic-decision-value-empty", RING + "_satcons._decision_value(m, np.zeros(0))", expect="error")
 case("panic-dense-from-parts-mismatch",
      "d = _satcons._dense_from_parts(3, np.array([0.0, 1.0]), np.zeros(5))\nd(0.5)", expect="error")
 case("panic-dense-from-parts-dim-huge",
@@ -461,7 +461,7 @@ case("panic-segment-negative-duration", "sc.Schedule(2, [sc.Segment(-1.0, [(0, 1
      expect="error")
 case("panic-segment-nan-duration", "sc.Schedule(2, [sc.Segment(float('nan'), [(0, 1, sc.Const(1.0))])])",
      expect="error")
-case("panic-schedule-no-segments", "sc.Schedule(2, [], period=True).breakpoints(0, 5)")
+case("panic-schedule-no-segments", "sc.Schedule(2, [], periodic=True).breakpoints(0, 5)")
 case("panic-graph-path-0", "g = sc.Graph.path(0)\ng.laplacian_spectrum()\ng.algebraic_connectivity()")
 case("panic-graph-single-agent",
      "g = sc.Graph.path(1)\ng.laplacian_spectrum(); g.algebraic_connectivity(); g.lambda_max(); g.left_null_vector()\n"
@@ -702,7 +702,7 @@ case("type-graph-as-segment", "sc.Schedule(4, [sc.Graph.ring(4)])", expect="erro
 case("type-schedule-segments-none", "sc.Schedule(4, None)", expect="error", match="segments")
 case("type-schedule-n-negative", "sc.Schedule(-1, [sc.Segment(1.0, [(0, 1, sc.Const(1.0))])])", expect="error",
      match="n")
-case("type-schedule-period-str", "sc.Schedule(2, [sc.Segment(1.0, [(0, 1, sc.Const(1.0))])], period='no')",
+case("type-schedule-period-str", "sc.Schedule(2, [sc.Segment(1.0, [(0, 1, sc.Const(1.0))])], periodic='no')",
      expect="error", match="period")
 case("type-segment-edges-str", "sc.Segment(1.0, 'abc')", expect="error", match="edges")
 case("type-segment-law-str", "sc.Segment(1.0, [(0, 1, 'fast')])", expect="error")

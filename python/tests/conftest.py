@@ -21,7 +21,7 @@ def paper_schedule():
         sc.Segment(3.0, [(0, 1, sc.Sine(3.0, 1.0))]),
         sc.Segment(3.0, [(0, 2, sc.Sine(2.0, -1.0, phase=math.pi / 2))]),
         sc.Segment(4.0, [(1, 3, sc.Sine(1.5, -1.0))]),
-    ], period=True)
+    ], periodic=True)
 
 
 @pytest.fixture

@@ -92,7 +92,7 @@ def test_sweep_cli(tmp_path):
 
 
 def test_help_has_examples():
-    for cmd in ["paper", "run", "predict", "validate", "sweep"]:
+    for cmd in ["paper", "run", "predict", "validate", "domain"]:
         r = run(cmd, "--help")
         assert r.returncode == 0 and "example" in r.stdout and "satcons " + cmd in r.stdout
 
@@ -278,3 +278,8 @@ def test_ctrl_c_during_a_run_exits_130(tmp_path):
     assert code == 130, out + err
     assert "Traceback" not in err and err.startswith("interrupted"), err
     assert took < 10
+
+
+def test_sweep_is_the_earlier_name_of_domain():
+    r = run("sweep", "--help")
+    assert r.returncode == 0 and "satcons domain" in r.stdout

@@ -61,7 +61,7 @@ def test_wrong_types_are_satcons_errors_naming_the_argument():
         (lambda: sc.Schedule(3, 5), "segments"),
         (lambda: sc.Schedule(-1, [sc.Segment(1.0, [])]), "n"),
         (lambda: sc.Schedule([g], [sc.Segment(1.0, [])]), "n"),
-        (lambda: sc.Schedule(3, [sc.Segment(1.0, [])], period="yes"), "period"),
+        (lambda: sc.Schedule(3, [sc.Segment(1.0, [])], periodic="yes"), "period"),
         (lambda: sc.Segment("1", []), "duration"),
         (lambda: sc.Segment(1.0, 7), "edges"),
         (lambda: sc.Segment(1.0, [(0, 1, 1.0), (0, -1, 1.0)]), "edges[1]"),
@@ -92,7 +92,7 @@ def test_schedule_sizes_are_held_to_the_budget():
         seg = sc.Segment(1.0, [(0, 1, 1.0)])
         with pytest.raises(sc.SatconsError, match="segments"):
             sc.Schedule(2, [seg] * 10_000)
-        blink = sc.Schedule(2, [sc.Segment(1e-9, [(0, 1, 1.0)]), sc.Segment(1e-9, [])], period=True)
+        blink = sc.Schedule(2, [sc.Segment(1e-9, [(0, 1, 1.0)]), sc.Segment(1e-9, [])], periodic=True)
         with pytest.raises(sc.SatconsError, match="t_span"):
             blink.breakpoints(0, 1e3)
     finally:

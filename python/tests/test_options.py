@@ -65,7 +65,7 @@ def test_a_sweep_row_is_the_simulate_run_with_the_same_options(options):
     m = _model()
     one = sc.simulate(m, X0, (0.0, 20.0), **options)
     many = sc.sweep(m, np.vstack([X0, -X0]), (0.0, 20.0), progress=False, **options)
-    np.testing.assert_array_equal(many.final[0], one.x_final)
+    np.testing.assert_array_equal(many.x_final[0], one.x_final)
     assert many.status[0] == one.status
     assert many.nfev[0] == one.nfev
 

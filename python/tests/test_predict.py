@@ -27,7 +27,7 @@ def test_theorems_4_1_and_4_2(paper_schedule):
     p = sc.predict(sc.SingleIntegrator(paper_schedule, sc.Saturation([1, 2, 3, 4])), x)
     assert p.theorem == "4.2" and p.consensus is False
     np.testing.assert_allclose(p.limit, [2, 1, 1, 1])
-    touching = sc.Schedule(2, [sc.Segment(1.0, [(0, 1, sc.Sine(1.0, 1.0))])], period=True)
+    touching = sc.Schedule(2, [sc.Segment(1.0, [(0, 1, sc.Sine(1.0, 1.0))])], periodic=True)
     p = sc.predict(sc.SingleIntegrator(touching, sc.Saturation([1.0, 2.0])), [3.0, 0.0])
     assert p.theorem is None and "Assumption 4.2" in p.reason
 
@@ -64,7 +64,7 @@ def test_paper_section_6_4(paper_directed):
         assert pred.consensus is bool(ok) and pred.decision_value == pytest.approx(target)
         res = sc.simulate(m, x0, (0, 60), rtol=1e-9, atol=1e-11)
         assert res.consensus(1e-4) is ok
-        assert res.decision_quantity() == pytest.approx(target, abs=1e-12)
+        assert res.decision_value() == pytest.approx(target, abs=1e-12)
 
 
 def test_huge_states_give_one_verdict_for_every_order():

@@ -136,7 +136,7 @@ def test_sweep_with_a_wrong_argument_raises_only_satcons_errors(name, value):
 def test_predict_and_state_helpers_with_wrong_arguments_raise_only_satcons_errors(model, x):
     for m in (model, M3, D3):
         _only_satcons_errors(sc.predict, {"model": m, "x0": x})
-    for f in (sc._satcons._predict, sc._satcons._spread, sc._satcons._decision_quantity):
+    for f in (sc._satcons._predict, sc._satcons._spread, sc._satcons._decision_value):
         for m in (model, M3):
             _only_satcons_errors(f, {"model": m, ("x0" if f is sc._satcons._predict else "x"): x})
 
@@ -170,7 +170,7 @@ def test_predict_refuses_wrong_models_and_states(model, x, name):
         sc.predict(model, x)
 
 
-@pytest.mark.parametrize("f", ["_spread", "_decision_quantity"])
+@pytest.mark.parametrize("f", ["_spread", "_decision_value"])
 def test_state_helpers_name_their_arguments(f):
     g = getattr(sc._satcons, f)
     with pytest.raises(sc.SatconsError, match="model"):

@@ -16,7 +16,7 @@ def test_shapes_and_counters(small_case):
     res = sc.simulate(m, x0, (0, 50))
     assert res.success and res.status == "finished"
     assert res.t.shape == (res.naccept + 1,) and res.y.shape == (50, res.naccept + 1)
-    np.testing.assert_array_equal(res.final, res.y[:, -1])
+    np.testing.assert_array_equal(res.x_final, res.y[:, -1])
     assert res.nfev == 6 * (res.naccept + res.nreject) + 2
     assert res.invariants["sum x"] < 1e-13
     assert res.invariants["storage increase"] < 1e-10
@@ -28,14 +28,14 @@ def test_linear_consensus_is_the_matrix_exponential():
     g = sc.Graph.watts_strogatz(20, 2, 0.3, seed=2)
     x0 = np.linspace(-3, 4, 20)
     res = sc.simulate(sc.SingleIntegrator(g, sc.Identity()), x0, (0, 3), rtol=1e-11, atol=1e-13)
-    np.testing.assert_allclose(res.final, expm(-3 * g.laplacian()) @ x0, atol=1e-9)
+    np.testing.assert_allclose(res.x_final, expm(-3 * g.laplacian()) @ x0, atol=1e-9)
 
 
 def test_against_scipy_tight_reference(small_case):
     m, x0 = small_case
     ref = solve_ivp(lambda t, x: m.rhs(t, x), (0, 20), x0, method="DOP853", rtol=1e-13, atol=1e-13)
     res = sc.simulate(m, x0, (0, 20), rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(res.final, ref.y[:, -1], atol=1e-7)
+    np.testing.assert_allclose(res.x_final, ref.y[:, -1], atol=1e-7)
 
 
 def test_t_eval_and_dense_output(small_case):
@@ -57,7 +57,7 @@ def test_schedule_boundaries_hit_exactly(paper_schedule):
     res = sc.simulate(m, [5.3, -1.6, 3.8, -2.5], (0, 400), rtol=1e-9, atol=1e-11)
     assert set(m.breakpoints(0, 400)) <= set(res.t)
     assert res.nbreakpoints == 119
-    np.testing.assert_allclose(res.final, [2, 1, 1, 1], atol=1e-4)
+    np.testing.assert_allclose(res.x_final, [2, 1, 1, 1], atol=1e-4)
 
 
 def test_failed_run_keeps_its_trajectory(small_case):
@@ -185,7 +185,7 @@ def test_schedules_at_huge_times_are_refused_not_hung(paper_schedule):
 def test_nanosecond_schedules_run_within_max_steps():
     on = sc.Segment(5e-10, [(0, 1, 1.0)])
     off = sc.Segment(5e-10, [])
-    m = sc.SingleIntegrator(sc.Schedule(2, [on, off], period=True), sc.Saturation(1.0))
+    m = sc.SingleIntegrator(sc.Schedule(2, [on, off], periodic=True), sc.Saturation(1.0))
     res = sc.simulate(m, [1.0, -1.0], (0, 1e3), max_steps=1000)
     assert res.status == "max_steps" and res.nbreakpoints >= 990
 
@@ -194,4 +194,4 @@ def test_huge_velocities_are_integrated():
     m = sc.DoubleIntegrator(sc.Graph.path(3), sc.Saturation(1.0))
     res = sc.simulate(m, [0.0, 1.0, -1.0, 1e150, -2e150, 1e150], (0, 1))
     assert res.success, res.message
-    assert np.isfinite(res.final).all()
+    assert np.isfinite(res.x_final).all()

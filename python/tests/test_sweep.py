@@ -21,7 +21,7 @@ def test_sweep_equals_single_runs(case):
     r = sc.sweep(m, x0s, (0, 40), progress=False)
     for k in (0, 7, 39):
         s = sc.simulate(m, x0s[k], (0, 40))
-        np.testing.assert_array_equal(r.final[k], s.x_final)
+        np.testing.assert_array_equal(r.x_final[k], s.x_final)
         assert r.nfev[k] == s.nfev and r.verdict[k] == s.consensus() and r.consensus[k] == bool(s.consensus())
     a = r.agreement()
     assert a["agree"] + a["disagree"] + a["no_prediction"] + a["not_finished"] == len(r)
@@ -32,7 +32,7 @@ def test_bitwise_identical_across_threads(case):
     one = sc.sweep(m, x0s, (0, 40), threads=1, progress=False)
     two = sc.sweep(m, x0s, (0, 40), threads=2, progress=False)
     assert one == two
-    np.testing.assert_array_equal(one.final, two.final)
+    np.testing.assert_array_equal(one.x_final, two.x_final)
     assert pickle.loads(pickle.dumps(one)) == one
 
 
@@ -63,14 +63,14 @@ def test_progress_bar_silent_when_not_a_terminal(case, capsys):
 
 def _child(payload):
     m, x0s = pickle.loads(payload)
-    return sc.sweep(m, x0s, (0, 10), progress=False).final.sum()
+    return sc.sweep(m, x0s, (0, 10), progress=False).x_final.sum()
 
 
 @pytest.mark.parametrize("method", ["fork", "spawn"])
 def test_process_pools(case, method):
     """Models pickle into worker processes; a forked child after a sweep does not hang."""
     m, x0s = case
-    local = sc.sweep(m, x0s, (0, 10), progress=False).final.sum()
+    local = sc.sweep(m, x0s, (0, 10), progress=False).x_final.sum()
     ctx = mp.get_context(method)
     with ctx.Pool(2) as pool:
         got = pool.map(_child, [pickle.dumps((m, x0s))] * 2)
@@ -110,7 +110,7 @@ try:
 except KeyboardInterrupt as e:
     r = e.partial_result
     print(r.interrupted, r.n_finished, r.n_interrupted, r.n_cancelled, *r.status, flush=True)
-    assert np.isfinite(r.final[:4]).all() and np.isnan(r.final[4:]).all()
+    assert np.isfinite(r.x_final[:4]).all() and np.isnan(r.x_final[4:]).all()
     raise
 """
 
@@ -206,8 +206,8 @@ def test_ctrl_c_on_dask_cancels_the_futures_and_keeps_what_finished(case):
     r = e.value.partial_result
     local = sc.sweep(m, x0s[:10], (0, 5), progress=False)
     assert r.interrupted and len(r) == 40 and r.n_finished == 10 and r.n_cancelled == 30
-    np.testing.assert_array_equal(r.final[:10], local.final)
-    assert np.isnan(r.final[10:]).all()
+    np.testing.assert_array_equal(r.x_final[:10], local.x_final)
+    assert np.isnan(r.x_final[10:]).all()
 
 
 def test_a_huge_thread_count_is_refused_at_once(case):

@@ -63,7 +63,7 @@ pub struct BatchOptions {
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSummary {
     /// State at `t_final`.
-    pub final_state: Vec<f64>,
+    pub x_final: Vec<f64>,
     /// The time reached.
     pub t_final: f64,
     /// `StopReason::code()` (`"interrupted"` for a run stopped by the
@@ -276,13 +276,13 @@ fn summarise(
             .map(|l| l.2)
             .fold(0.0, f64::max),
         storage_increase: sol.invariants.storage_increase.unwrap_or(0.0),
-        final_state: sol.x_final,
+        x_final: sol.x_final,
     }
 }
 
 fn cancelled(dim: usize) -> RunSummary {
     RunSummary {
-        final_state: vec![f64::NAN; dim],
+        x_final: vec![f64::NAN; dim],
         t_final: f64::NAN,
         status: "cancelled",
         message: "not run: the batch was cancelled".into(),
@@ -546,7 +546,7 @@ mod tests {
         assert!(statuses.contains(&"interrupted"), "{statuses:?}");
         for r in out.iter().filter(|r| r.status == "interrupted") {
             assert!(r.t_final > 0.0 && r.t_final < 1e12 && r.naccept > 0);
-            assert!(r.final_state.iter().all(|x| x.is_finite()));
+            assert!(r.x_final.iter().all(|x| x.is_finite()));
         }
     }
 

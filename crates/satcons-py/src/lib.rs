@@ -85,8 +85,8 @@ mod _satcons {
     use crate::options::{_check_options, default_options};
     #[pymodule_export]
     use crate::run::{
-        _decision_quantity, _dense_from_parts, _judge, _load_scenario, _predict, _simulate,
-        _spread, _sweep, _validate_scenario, PyDense,
+        _decision_value, _dense_from_parts, _judge, _load_scenario, _predict, _simulate, _spread,
+        _sweep, _validate_scenario, PyDense,
     };
     #[pymodule_export]
     use crate::saturation::{PyAsymmetricSaturation, PyIdentity, PySaturation, PySmoothSaturation};

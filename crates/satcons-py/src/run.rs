@@ -307,7 +307,7 @@ pub fn _spread(model: &Bound<'_, PyAny>, x: &Bound<'_, PyAny>) -> PyResult<f64> 
 /// `p . x` (single integrators; `mean x` when undirected) or `mean v`
 /// (double integrators) at `x`: what the decision value refers to.
 #[pyfunction]
-pub fn _decision_quantity(model: &Bound<'_, PyAny>, x: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+pub fn _decision_value(model: &Bound<'_, PyAny>, x: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
     let m = model_arg(model)?;
     Ok(m.decision_quantity(&state_arg("x", m, x)?))
 }
@@ -424,9 +424,9 @@ fn summaries_to_py<'py>(
     };
     let final_states: Vec<f64> = runs
         .iter()
-        .flat_map(|r| r.final_state.iter().copied())
+        .flat_map(|r| r.x_final.iter().copied())
         .collect();
-    out.set_item("final", array2(py, final_states, rows, cols)?)?;
+    out.set_item("x_final", array2(py, final_states, rows, cols)?)?;
     out.set_item("t_final", col(&|r| r.t_final))?;
     out.set_item(
         "consensus",

@@ -226,14 +226,15 @@ impl PySegment {
 }
 
 /// A time-varying undirected topology: segments in order, repeated when
-/// ``period=True`` (otherwise, and by default, the last segment lasts forever).
+/// ``periodic=True`` (otherwise, and by default, the last segment lasts
+/// forever). ``period=`` is the deprecated name of ``periodic=``.
 ///
 /// Example (the paper's Section 6.2)::
 ///
 ///     >>> import math, satcons as sc
 ///     >>> s = sc.Schedule(4, [sc.Segment(3.0, [(0, 1, sc.Sine(3.0, 1.0))]),
 ///     ...                     sc.Segment(3.0, [(0, 2, sc.Sine(2.0, -1.0, phase=math.pi / 2))]),
-///     ...                     sc.Segment(4.0, [(1, 3, sc.Sine(1.5, -1.0))])], period=True)
+///     ...                     sc.Segment(4.0, [(1, 3, sc.Sine(1.5, -1.0))])], periodic=True)
 ///     >>> s.is_integrally_connected(), list(s.breakpoints(0, 12))
 ///     (True, [3.0, 6.0, 10.0])
 #[pyclass(name = "Schedule", module = "satcons._satcons", frozen, eq)]
@@ -247,15 +248,34 @@ impl PySchedule {
     /// Each segment must be an `sc.Segment`; their copies are held to the
     /// memory budget ("segments") before any is made.
     #[new]
-    #[pyo3(signature = (n, segments, period = None))]
+    #[pyo3(signature = (n, segments, periodic = None, period = None))]
     fn new(
         py: Python<'_>,
         n: &Bound<'_, PyAny>,
         segments: &Bound<'_, PyAny>,
+        periodic: Option<&Bound<'_, PyAny>>,
         period: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let n = count("n", n)?;
-        let period = period.map_or(Ok(false), |p| flag("period", p))?;
+        let periodic = match (periodic, period) {
+            (Some(_), Some(_)) => {
+                return Err(satcons_err(
+                    "give periodic= only (period= is its deprecated name)",
+                ))
+            }
+            (Some(p), None) => flag("periodic", p)?,
+            (None, Some(p)) => {
+                let warning = py.get_type::<pyo3::exceptions::PyDeprecationWarning>();
+                PyErr::warn(
+                    py,
+                    &warning,
+                    c"Schedule(period=...) is renamed Schedule(periodic=...); the old name will go in a later release",
+                    1,
+                )?;
+                flag("period", p)?
+            }
+            (None, None) => false,
+        };
         let iter = segments.try_iter().map_err(|_| {
             satcons_err(format!(
                 "segments must be a sequence of sc.Segment, got {}",
@@ -286,7 +306,7 @@ impl PySchedule {
         let mut segs = limits::with_capacity("segments", refs.len()).map_err(PyCoreError::from)?;
         segs.extend(refs.iter().map(|s| s.get().inner.clone()));
         let inner =
-            interruptible(py, || Schedule::new(n, segs, period)).map_err(PyCoreError::from)?;
+            interruptible(py, || Schedule::new(n, segs, periodic)).map_err(PyCoreError::from)?;
         Ok(PySchedule { inner })
     }
 
@@ -363,7 +383,7 @@ impl PySchedule {
 
     fn __repr__(&self) -> String {
         format!(
-            "Schedule(n={}, {} segments, period={})",
+            "Schedule(n={}, {} segments, periodic={})",
             self.inner.n(),
             self.inner.segments().len(),
             if self.inner.periodic() {
