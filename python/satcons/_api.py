@@ -276,8 +276,8 @@ class SimulationResult:
 
     def consensus(self, tol: Optional[float] = None) -> Verdict:
         """:attr:`Verdict.CONSENSUS`, :attr:`Verdict.NO_CONSENSUS` or
-        :attr:`Verdict.UNDECIDED` (see :meth:`verdict`); ``bool()`` of it is
-        true only for consensus."""
+        :attr:`Verdict.UNDECIDED` (see :meth:`verdict`, which ``tol`` is
+        passed to); ``bool()`` of it is true only for consensus."""
         return self.verdict(tol).verdict
 
 

@@ -26,7 +26,8 @@ class Scenario:
     output: dict
 
     def simulate(self, **overrides: Any) -> SimulationResult:
-        """Runs the scenario (keyword arguments override its solver settings)."""
+        """Runs the scenario; ``overrides`` (keyword arguments of
+        :func:`satcons.simulate`) replace its solver settings."""
         kw = dict(self.options)
         kw.update(overrides)
         return simulate(self.model, self.x0, self.t_span, **kw)
@@ -58,7 +59,7 @@ def load_scenario(path: "str | os.PathLike[str]", allow_outside: bool = False) -
 
 
 def validate_scenario(path: "str | os.PathLike[str]", allow_outside: bool = False) -> List[str]:
-    """Every problem in a scenario file, as ``"line N, key 'k': what"`` (empty: valid).
+    """Every problem in the scenario file at ``path``, as ``"line N, key 'k': what"`` (empty: valid).
 
     ``allow_outside`` as for :func:`load_scenario`.
     """

@@ -134,7 +134,7 @@ class SweepResult:
 
     @staticmethod
     def concat(parts: Sequence["SweepResult"]) -> "SweepResult":
-        """Joins results of consecutive chunks, in order."""
+        """Joins the results ``parts`` of consecutive chunks, in order."""
         cols = {}
         for f in fields(SweepResult):
             if f.name == "interrupted":
@@ -390,10 +390,38 @@ def domain_of_attraction(
 ) -> DomainResult:
     """Sample ``n_samples`` initial states in ``box``, run them, and set the
     outcomes against the theorem's region (``|mean x0| <= min s_i`` and kin).
-    Without ``t_span`` each run has its own horizon, as in :func:`sweep`;
-    undecided runs are counted apart in :meth:`DomainResult.agreement`.
-    Ctrl-C raises ``KeyboardInterrupt`` whose ``partial_result`` is the
-    :class:`DomainResult` of what ran.
+
+    Parameters
+    ----------
+    model : SingleIntegrator or DoubleIntegrator
+        The network to run.
+    n_samples : int
+        How many initial states to draw.
+    sampler : {"uniform", "normal"}
+        Uniform in ``box``, or normal around its middle with a standard
+        deviation of a quarter of its width.
+    box : (float, float)
+        The sampling box for every component.
+    seed : int
+        The sampling seed (numpy's ``default_rng``).
+    t_span : (float, float), optional
+        As for :func:`sweep`: without it each run has its own horizon.
+    **sweep_kwargs
+        Everything else :func:`sweep` takes: ``consensus_tol``, ``threads``,
+        ``progress``, ``client``, ``chunk_size`` and every solver option.
+
+    Returns
+    -------
+    DomainResult
+        The sweep, each run's decision value and the theorem's bounds;
+        undecided runs are counted apart in :meth:`DomainResult.agreement`.
+
+    Raises
+    ------
+    SatconsError
+        A bad sampler, box or size (the samples are held to the memory budget).
+    KeyboardInterrupt
+        On Ctrl-C, with the :class:`DomainResult` of what ran as ``partial_result``.
 
     Example::
 

@@ -70,7 +70,8 @@ def _limits_text(limit: Optional[np.ndarray]) -> str:
 
 
 def observe(sc: Scenario, res: SimulationResult, pred: Prediction) -> tuple:
-    """(observed consensus, observed value, limit error, agrees)."""
+    """What the run ``res`` of scenario ``sc`` shows, set against the
+    prediction ``pred``: (observed consensus, observed value, limit error, agrees)."""
     observed = res.success and res.spread() <= CONSENSUS_TOL
     value = res.decision_value()
     limit_err = None
@@ -97,6 +98,8 @@ def observe(sc: Scenario, res: SimulationResult, pred: Prediction) -> tuple:
 
 
 def run_case(key: str, section: str, panel: str, directory: Path) -> CaseResult:
+    """Runs the scenario ``key`` (from ``directory``) of the paper's
+    ``section`` and figure ``panel``, and predicts its outcome."""
     sc = load_scenario(directory / f"{key}.toml")
     t = time.perf_counter()
     res = sc.simulate()
@@ -111,7 +114,8 @@ def _labels(n: int) -> List[str]:
 
 
 def draw_figures(cases: List[CaseResult], out: Path) -> List[Path]:
-    """One PNG per trajectory panel, plus the graph drawings of Figs. 4 and 9."""
+    """One PNG per trajectory panel of ``cases``, plus the graph drawings of
+    Figs. 4 and 9, written into ``out``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -177,6 +181,7 @@ HEADER = ["case", "panel", "theorem", "predicted", "observed", "predicted value 
 
 
 def rows(cases: List[CaseResult]) -> List[List[str]]:
+    """The summary table's rows, one per case of ``cases``."""
     out = []
     for c in cases:
         p = c.prediction
@@ -196,13 +201,15 @@ def rows(cases: List[CaseResult]) -> List[List[str]]:
 
 
 def markdown_table(cases: List[CaseResult]) -> str:
+    """The summary table of ``cases`` in Markdown."""
     lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
     lines += ["| " + " | ".join(r) + " |" for r in rows(cases)]
     return "\n".join(lines)
 
 
 def run(out: Path, progress: Callable[[str], None] = print, figures: bool = True) -> List[CaseResult]:
-    """Runs all twelve cases, writes the figures and the summaries into ``out``."""
+    """Runs all twelve cases, writes the summaries (and with ``figures`` the
+    figures) into ``out``, and reports each case through ``progress``."""
     out.mkdir(parents=True, exist_ok=True)
     directory = scenario_dir()
     g61 = load_scenario(directory / "fig2a.toml").model.topology

@@ -81,8 +81,25 @@ def trajectories(
     title: Optional[str] = None,
 ) -> Any:
     """Each agent over time, the saturation levels as bands, and the theory's
-    decision value (dashed) or Section 4.3 limits (dash-dot). Double
-    integrators get two panels (positions, velocities). Returns the axes."""
+    decision value (dashed) or Section 4.3 limits (dash-dot).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run to draw (its output times; use ``t_eval`` for a smooth line).
+    model : SingleIntegrator or DoubleIntegrator, optional
+        The model whose levels are drawn (default: ``res.model``).
+    ax : matplotlib Axes, optional
+        Where to draw (two axes for double integrators); a new figure if ``None``.
+    prediction : Prediction, optional
+        The theory's prediction to mark (default: computed from ``res.x0``).
+    title : str, optional
+        The title.
+
+    Returns
+    -------
+    Axes, or a list of two (positions, velocities) for double integrators.
+    """
     model = model if model is not None else res.model
     if not isinstance(model, (_satcons.SingleIntegrator, _satcons.DoubleIntegrator)):
         raise _satcons.SatconsError(f"model must be a sc.SingleIntegrator or sc.DoubleIntegrator, "
@@ -169,10 +186,28 @@ def _layout(n: int, pos: Any) -> np.ndarray:
 
 def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[str]] = None,
           edge_labels: Optional[bool] = None, title: Optional[str] = None) -> Any:
-    """Draws a graph (circular layout unless ``pos`` maps agents to (x, y)).
-    A directed edge ``(i, j)`` (agent ``i`` listens to ``j``) is an arrow from
-    ``i`` to ``j``, as in the paper's Fig. 9. Weights are written on edges when
-    there are few."""
+    """Draws a graph. A directed edge ``(i, j)`` (agent ``i`` listens to
+    ``j``) is an arrow from ``i`` to ``j``, as in the paper's Fig. 9.
+
+    Parameters
+    ----------
+    g : Graph
+        The graph.
+    ax : matplotlib Axes, optional
+        Where to draw; a new figure if ``None``.
+    pos : mapping or array, optional
+        Agent positions ``(x, y)`` (default: a circle).
+    labels : sequence of str, optional
+        One label per agent (default: the indices).
+    edge_labels : bool, optional
+        Write the weights on the edges (default: when there are few edges).
+    title : str, optional
+        The title.
+
+    Returns
+    -------
+    Axes
+    """
     n = g.n
     if labels is not None and len(labels) != n:
         raise _satcons.SatconsError(f"labels has {len(labels)} entries, the graph has {n} agents")
@@ -228,7 +263,26 @@ def _law_text(law: Any) -> str:
 def schedule(sched: Any, t_span: Optional[Sequence[float]] = None, ax: Any = None,
              labels: Optional[Sequence[str]] = None, title: Optional[str] = None) -> Any:
     """Which edges are active when: one row per edge, bars over its active
-    intervals, shaded by the weight, with the weight law written on it."""
+    intervals, shaded by the weight, with the weight law written on it.
+
+    Parameters
+    ----------
+    sched : Schedule
+        The schedule.
+    t_span : (float, float), optional
+        The times shown (default: two passes through the segments); at most
+        a few hundred periods.
+    ax : matplotlib Axes, optional
+        Where to draw; a new figure if ``None``.
+    labels : sequence of str, optional
+        One label per agent, used in the row names (default: the indices).
+    title : str, optional
+        The title.
+
+    Returns
+    -------
+    Axes
+    """
     from ._api import _span
 
     t0, t1 = (0.0, 2 * sched.length) if t_span is None else _span(t_span)
@@ -299,7 +353,22 @@ def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = Non
     """Observed outcome against the quantity the theorem tests (``mean x0``,
     ``p . x0`` or ``mean v0``), with the theorem's bounds as vertical lines;
     for two agents also the phase plane of initial states with the predicted
-    region shaded. ``result`` comes from :func:`satcons.domain_of_attraction`."""
+    region shaded. Runs that were interrupted or cancelled are left out and
+    counted in the title.
+
+    Parameters
+    ----------
+    result : DomainResult
+        From :func:`satcons.domain_of_attraction`.
+    ax : matplotlib Axes or a list of them, optional
+        Where to draw (two for two agents); a new figure if ``None``.
+    title : str, optional
+        The title.
+
+    Returns
+    -------
+    list of Axes
+    """
     plt = _plt()
     # Only runs that ended on their own say anything: an interrupted sweep's
     # stopped and cancelled runs are left out (and counted in the title).

@@ -286,7 +286,7 @@ fn edge_triples(edges: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, f64)>> 
 
 #[pymethods]
 impl PyGraph {
-    /// Builds a graph from ``(i, j)`` or ``(i, j, w)`` edges.
+    /// Builds a graph of ``n`` agents from ``(i, j)`` or ``(i, j, w)`` edges.
     ///
     /// Example: ``sc.Graph.from_edges(3, [(0, 1), (1, 2, 0.5)], directed=False)``
     #[staticmethod]
@@ -479,8 +479,9 @@ impl PyGraph {
         Ok(build(py, || Graph::erdos_renyi(n, p, seed))?)
     }
 
-    /// A uniformly drawn simple ``d``-regular graph (any ``d < n`` with
-    /// ``n * d`` even).
+    /// A uniformly drawn simple ``d``-regular graph on ``n`` agents (any
+    /// ``d < n`` with ``n * d`` even), the same for the same ``seed`` on every
+    /// platform.
     #[staticmethod]
     #[pyo3(signature = (n, d, seed = None), text_signature = "(n, d, seed=0)")]
     fn random_regular(
@@ -495,8 +496,8 @@ impl PyGraph {
         Ok(build(py, || Graph::random_regular(n, d, seed))?)
     }
 
-    /// Watts–Strogatz: a ring with ``k`` neighbours per side, edges rewired
-    /// with probability ``beta``.
+    /// Watts–Strogatz: a ring of ``n`` agents with ``k`` neighbours per side,
+    /// edges rewired with probability ``beta`` (draws from ``seed``).
     #[staticmethod]
     #[pyo3(signature = (n, k, beta, seed = None), text_signature = "(n, k, beta, seed=0)")]
     fn watts_strogatz(

@@ -44,7 +44,7 @@ fn _unpickle(
     })
 }
 
-/// Sets the memory budget, in bytes, that every allocation sized by input is
+/// Sets the memory budget, ``nbytes``, that every allocation sized by input is
 /// checked against; ``None`` restores the default (half of the memory
 /// available: free memory, the cgroup limit and ``ulimit -v``, whichever is
 /// smallest).

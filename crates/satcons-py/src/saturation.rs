@@ -225,7 +225,8 @@ macro_rules! nonlinearity_methods {
                 map_values(py, &self.inner, x, agent, |i, v| self.inner.value(i, v))
             }
 
-            /// ``Phi(x) = int_0^x sigma``, in closed form; same arguments as calling.
+            /// ``Phi(x) = int_0^x sigma``, in closed form; same arguments as
+            /// calling (``x``, and ``agent`` for one agent's level).
             #[pyo3(signature = (x, agent = None))]
             fn antiderivative(
                 &self,
