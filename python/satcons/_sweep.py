@@ -5,143 +5,18 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING, Any, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Any, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _satcons
 from ._api import Model, _array, _count, _flag, _float, _model, _opt_count, _opt_tol, _span, predict
+from ._batch import SweepResult, _not_run, _run_chunk, _summary  # noqa: F401  (_not_run: for tests)
 from ._options import SolverOptions, _given, _renamed
 
 if TYPE_CHECKING:
     from typing_extensions import Unpack
-
-_VERDICTS = ("consensus", "no consensus", "undecided")
-
-
-def _counts(col: np.ndarray, names: Sequence[str] = ()) -> dict:
-    """``{value: count}`` for a column of strings, ``names`` first (even at 0)."""
-    out = {k: 0 for k in names}
-    vals, counts = np.unique(np.asarray(col, dtype=str), return_counts=True) if len(col) else ([], [])
-    for v, c in zip(vals, counts):
-        out[str(v)] = int(c)
-    return out
-
-
-def _summary(res: "SweepResult", agreement: dict) -> str:
-    v = ", ".join(f"{k}: {c}" for k, c in _counts(res.verdict, _VERDICTS).items())
-    st = ", ".join(f"{k}: {c}" for k, c in _counts(res.status).items())
-    a = agreement
-    return (f"{len(res)} runs; verdicts {{{v}}}; status {{{st}}}; agreement with the theory {{agree: {a['agree']}, "
-            f"disagree: {a['disagree']}, undecided: {a['undecided']}, no prediction: {a['no_prediction']}, "
-            f"not finished: {a['not_finished']}}}" + ("; interrupted" if res.interrupted else ""))
-
-
-@dataclass(frozen=True, repr=False)
-class SweepResult:
-    """One row per initial state: final states ``(M, dim)`` and outcome columns.
-
-    ``verdict`` is ``"consensus"``, ``"no consensus"`` or ``"undecided"``
-    (the spread or the tolerance inside the integration noise band, or the
-    spread still shrinking at the end), and ``consensus`` is true where the
-    verdict is consensus. ``predicted`` is 1 where the theory predicts consensus, 0 where it
-    predicts none, -1 where it does not say. ``time_to_consensus`` is the
-    first output time from which the spread stays within the tolerance (NaN
-    where never).
-
-    After Ctrl-C (the ``partial_result`` of the ``KeyboardInterrupt`` that
-    :func:`sweep` raises) ``interrupted`` is true, runs stopped while they ran
-    have status ``"interrupted"`` (and keep the state they reached), and runs
-    never started ``"cancelled"`` (NaN states); :attr:`n_finished` counts the
-    others.
-    """
-
-    x0: np.ndarray
-    x_final: np.ndarray
-    t_final: np.ndarray
-    consensus: np.ndarray
-    verdict: np.ndarray
-    predicted: np.ndarray
-    decision_value: np.ndarray
-    time_to_consensus: np.ndarray
-    nfev: np.ndarray
-    naccept: np.ndarray
-    nreject: np.ndarray
-    max_linear_drift: np.ndarray
-    storage_increase: np.ndarray
-    status: np.ndarray
-    interrupted: bool = False
-
-    def __len__(self) -> int:
-        return len(self.consensus)
-
-    @property
-    def final(self) -> np.ndarray:
-        """Deprecated name of :attr:`x_final`."""
-        _renamed("SweepResult.final", "x_final")
-        return self.x_final
-
-    def __repr__(self) -> str:
-        return f"SweepResult({_summary(self, self.agreement())})"
-
-    @property
-    def n_finished(self) -> int:
-        """Runs that ended on their own (whatever their status): neither
-        interrupted nor cancelled."""
-        return len(self) - self.n_interrupted - self.n_cancelled
-
-    @property
-    def n_interrupted(self) -> int:
-        """Runs stopped by Ctrl-C while they ran (status ``"interrupted"``)."""
-        return int((self.status == "interrupted").sum())
-
-    @property
-    def n_cancelled(self) -> int:
-        """Runs never started because of Ctrl-C (status ``"cancelled"``)."""
-        return int((self.status == "cancelled").sum())
-
-    def agreement(self) -> dict:
-        """Counts of runs where prediction and observation agree, and the
-        indices where they disagree. Only decided runs (verdict consensus or
-        no consensus) are compared; undecided runs, runs with no prediction
-        and runs that did not finish are counted apart (``undecided`` counts
-        the finished, predicted runs whose verdict is undecided)."""
-        finished = (self.status == "finished") | (self.status == "steady_state")
-        predicted = (self.predicted >= 0) & finished
-        decided = self.verdict != "undecided"
-        known = predicted & decided
-        agree = known & (self.consensus == (self.predicted == 1))
-        disagree = known & ~agree
-        return {
-            "agree": int(agree.sum()),
-            "disagree": int(disagree.sum()),
-            "undecided": int((predicted & ~decided).sum()),
-            "no_prediction": int(((self.predicted < 0) & finished).sum()),
-            "not_finished": int((~finished).sum()),
-            "disagreements": np.flatnonzero(disagree).tolist(),
-        }
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, SweepResult):
-            return NotImplemented
-        return all(
-            np.array_equal(getattr(self, f.name), getattr(other, f.name), equal_nan=f.name not in ("status", "verdict"))
-            if isinstance(getattr(self, f.name), np.ndarray) and getattr(self, f.name).dtype.kind == "f"
-            else np.array_equal(getattr(self, f.name), getattr(other, f.name))
-            for f in fields(self)
-        )
-
-    @staticmethod
-    def concat(parts: Sequence["SweepResult"]) -> "SweepResult":
-        """Joins the results ``parts`` of consecutive chunks, in order."""
-        cols = {}
-        for f in fields(SweepResult):
-            if f.name == "interrupted":
-                cols[f.name] = any(p.interrupted for p in parts)
-            else:
-                cols[f.name] = np.concatenate([getattr(p, f.name) for p in parts])
-        return SweepResult(**cols)
 
 
 def _progress_bar(total: int, enabled: bool):
@@ -169,39 +44,6 @@ def _options(model: Model, options: dict, consensus_tol: Any, threads: Any) -> d
     return dict(options=_satcons._check_options(_given(options), model.dim),
                 consensus_tol=_opt_tol("consensus_tol", consensus_tol),
                 threads=_opt_count("threads", threads, minimum=1))
-
-
-def _run_chunk(model: Model, x0s: np.ndarray, t_span: Optional[Tuple[float, float]], kw: dict,
-               progress: Any = None) -> SweepResult:
-    """One batch on the Rust runner. Ctrl-C raises the signal's exception
-    with the :class:`SweepResult` of what ran as ``partial_result``."""
-    # Dask may hand a chunk over as an unaligned view of its message buffer;
-    # the Rust side needs aligned, C-contiguous memory.
-    x0s = np.require(x0s, dtype=np.float64, requirements=["C", "A"])
-    d = _satcons._sweep(
-        model, x0s, 0.0 if t_span is None else t_span[0], None if t_span is None else t_span[1], kw["options"],
-        kw["consensus_tol"], kw["threads"], progress,
-    )
-    stopped_by = d.pop("interrupt")
-    d["status"] = np.asarray(d["status"], dtype=object)
-    d["verdict"] = np.asarray(d["verdict"], dtype=object)
-    res = SweepResult(x0=x0s, **d)
-    if stopped_by is not None:
-        stopped_by.partial_result = res
-        raise stopped_by
-    return res
-
-
-def _not_run(x0s: np.ndarray) -> SweepResult:
-    """Rows of a sweep that never started, as a cancelled sweep returns them."""
-    m, dim = x0s.shape
-    nan = np.full(m, np.nan)
-    zeros = np.zeros(m, dtype=np.int64)
-    return SweepResult(x0=x0s, x_final=np.full((m, dim), np.nan), t_final=nan, consensus=np.zeros(m, dtype=bool),
-                       verdict=np.full(m, "undecided", dtype=object), predicted=np.full(m, -1, dtype=np.int8), decision_value=nan, time_to_consensus=nan,
-                       nfev=zeros, naccept=zeros, nreject=zeros, max_linear_drift=np.zeros(m),
-                       storage_increase=np.zeros(m), status=np.full(m, "cancelled", dtype=object),
-                       interrupted=True)
 
 
 def sweep(

@@ -19,7 +19,7 @@ from typing import Any, Optional, Tuple
 
 import numpy as np
 
-from ._sweep import SweepResult, _not_run, _run_chunk
+from ._batch import SweepResult, _not_run, _run_chunk
 
 
 def _chunk(model: Any, x0s: np.ndarray, t_span: Tuple[float, float], kw: dict) -> SweepResult:
