@@ -19,8 +19,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_len, Error, Result};
 use crate::limits;
-use crate::simd::{wide, Lanes};
-use crate::sums::{zip_sum, SumTerms};
+use crate::simd::wide;
+use crate::sums::zip_sum;
 
 /// Levels that are either one value for all agents or one per agent.
 ///
@@ -181,6 +181,16 @@ fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
     } else {
         x
     }
+}
+
+/// `Phi(x) = F(x) - F(0)` for the clamp to `[lo, hi]`, where
+/// `F(x) = c x - c^2 / 2` with `c = clamp(x, lo, hi)` is an antiderivative of
+/// the clamp on the whole line (`x^2 / 2` inside, linear outside).
+#[inline(always)]
+fn clamp_antiderivative(x: f64, lo: f64, hi: f64) -> f64 {
+    let c = clamp(x, lo, hi);
+    let z = clamp(0.0, lo, hi);
+    c * x - 0.5 * c * c + 0.5 * z * z
 }
 
 /// Where a nonlinearity is the identity: `lo <= x <= hi`.
@@ -383,21 +393,13 @@ impl Saturation {
     /// `Phi_i(x) = int_0^x sigma_i(w) dw`, in closed form; `i` as for
     /// [`Saturation::value`].
     pub fn antiderivative(&self, i: usize, x: f64) -> f64 {
-        // F(x) = c x - c^2 / 2 with c = clamp(x, lo, hi) is an antiderivative
-        // of the clamp on the whole line (x^2/2 inside, linear outside);
-        // Phi = F(x) - F(0).
-        let clamp_phi = |lo: f64, hi: f64| {
-            let c = clamp(x, lo, hi);
-            let z = clamp(0.0, lo, hi);
-            c * x - 0.5 * c * c + 0.5 * z * z
-        };
         match self {
             Saturation::Identity => 0.5 * x * x,
             Saturation::Symmetric { levels } => {
                 let s = levels.get(i);
-                clamp_phi(-s, s)
+                clamp_antiderivative(x, -s, s)
             }
-            Saturation::Asymmetric { lo, hi } => clamp_phi(lo.get(i), hi.get(i)),
+            Saturation::Asymmetric { lo, hi } => clamp_antiderivative(x, lo.get(i), hi.get(i)),
             Saturation::Smooth { levels } => {
                 // int s tanh(w/s) dw = s^2 ln cosh(x/s), written to avoid overflow.
                 let s = levels.get(i);
@@ -408,16 +410,18 @@ impl Saturation {
     }
 
     /// `sum_i p_i Phi_i(x_i)` (`p_i = 1` when `p` is `None`): the storage
-    /// function's sum, with a tight loop for the homogeneous clamp.
+    /// function's sum, with a tight loop in four partial sums
+    /// ([`crate::sums`]) for the homogeneous clamp.
     pub fn weighted_antiderivative_sum(&self, p: Option<&[f64]>, x: &[f64]) -> f64 {
         match self {
             Saturation::Symmetric {
                 levels: Levels::Uniform(s),
             } => {
-                let clamp = ClampPotential { s: *s };
+                let s = *s;
+                let phi = |x: f64| clamp_antiderivative(x, -s, s);
                 match p {
-                    Some(p) => zip_sum(p, x, Weighted(clamp))[0],
-                    None => zip_sum(x, x, clamp)[0],
+                    Some(p) => zip_sum(p, x, |p, x| p * phi(x)),
+                    None => zip_sum(x, x, |x, _| phi(x)),
                 }
             }
             _ => {
@@ -489,39 +493,6 @@ impl Saturation {
             }
             Saturation::Asymmetric { lo, hi } => (lo.get(i), hi.get(i)),
         }
-    }
-}
-
-/// `Phi(x) = c x - c^2 / 2` with `c = clamp(x, -s, s)`: `x^2 / 2` inside
-/// `[-s, s]`, `s |x| - s^2 / 2` outside (the clamp's antiderivative).
-#[derive(Clone, Copy)]
-struct ClampPotential {
-    s: f64,
-}
-
-impl ClampPotential {
-    #[inline(always)]
-    fn phi<L: Lanes>(self, l: L, x: L::V) -> L::V {
-        let c = l.max(l.min(x, l.splat(self.s)), l.splat(-self.s));
-        l.sub(l.mul(c, x), l.mul(l.mul(l.splat(0.5), c), c))
-    }
-}
-
-impl SumTerms<1> for ClampPotential {
-    #[inline(always)]
-    fn terms<L: Lanes>(self, l: L, x: L::V, _: L::V) -> [L::V; 1] {
-        [self.phi(l, x)]
-    }
-}
-
-/// `p_i Phi(x_i)`, with the weights first.
-#[derive(Clone, Copy)]
-struct Weighted(ClampPotential);
-
-impl SumTerms<1> for Weighted {
-    #[inline(always)]
-    fn terms<L: Lanes>(self, l: L, p: L::V, x: L::V) -> [L::V; 1] {
-        [l.mul(p, self.0.phi(l, x))]
     }
 }
 

@@ -3,113 +3,99 @@
 //! One running sum makes every add wait for the one before it (four cycles
 //! each); four independent sums pipeline and vectorise. The result differs
 //! from the left-to-right sum only by round-off, and is the same on every run
-//! and every CPU: the loops are written over [`Lanes`], one vector operation
-//! per four elements (see `crate::simd` for why the compiler's own
-//! vectorisation of these loops was not enough).
+//! and every CPU: the order of the additions is written out (lane `l` of a
+//! `[f64; 4]` sums elements `l, l + 4, l + 8, ...`), and Rust neither
+//! reassociates nor fuses floating-point operations, so the wider
+//! instructions that [`wide`] picks change the speed, not the bits.
 
-use crate::simd::{with_lanes, Lanes, LanesOp, Portable};
+use crate::simd::wide;
 
-/// Per-element terms to be summed, `K` of them, written over four lanes of
-/// the two inputs.
-pub(crate) trait SumTerms<const K: usize>: Copy {
-    /// The terms for four elements `a`, `b` at once.
-    fn terms<L: Lanes>(self, lanes: L, a: L::V, b: L::V) -> [L::V; K];
-}
-
-/// `sum_i terms(a_i, b_i)` for each of the `K` terms, over the common length
-/// of `a` and `b`. Lane `l` sums elements `l, l + 4, l + 8, ...`; the last
-/// `n % 4` elements go into the first lanes; then `(l0 + l1) + (l2 + l3)`.
+/// `sum_i term(a_i, b_i)` for each of the `K` terms, over the common length
+/// of `a` and `b`, in four running sums: lane `l` takes elements
+/// `l, l + 4, l + 8, ...`, the last `n % 4` elements go into the first
+/// lanes, then `(l0 + l1) + (l2 + l3)`. Call it inside [`wide`].
 #[inline(always)]
-pub(crate) fn zip_sum<const K: usize>(a: &[f64], b: &[f64], t: impl SumTerms<K>) -> [f64; K] {
-    struct Op<'a, T, const K: usize>(&'a [f64], &'a [f64], T);
-    impl<const K: usize, T: SumTerms<K>> LanesOp for Op<'_, T, K> {
-        type Output = [f64; K];
-        #[inline(always)]
-        fn run<L: Lanes>(self, lanes: L) -> [f64; K] {
-            let Op(a, b, t) = self;
-            let n = a.len().min(b.len());
-            let (ca, ra) = a[..n].as_chunks::<4>();
-            let (cb, rb) = b[..n].as_chunks::<4>();
-            let mut acc = [lanes.splat(0.0); K];
-            for (xa, xb) in ca.iter().zip(cb) {
-                let terms = t.terms(lanes, lanes.load(xa), lanes.load(xb));
-                for (acc, term) in acc.iter_mut().zip(terms) {
-                    *acc = lanes.add(*acc, term);
-                }
-            }
-            // The remainder, padded to four lanes; only its real lanes are added.
-            let pad = |r: &[f64]| std::array::from_fn(|l| r.get(l).copied().unwrap_or(0.0));
-            let rest = t.terms(Portable, pad(ra), pad(rb));
-            std::array::from_fn(|k| {
-                let mut v = lanes.array(acc[k]);
-                for (v, term) in v.iter_mut().zip(rest[k]).take(ra.len()) {
-                    *v += term;
-                }
-                (v[0] + v[1]) + (v[2] + v[3])
-            })
+fn sum4<const K: usize>(a: &[f64], b: &[f64], term: impl Fn(f64, f64) -> [f64; K]) -> [f64; K] {
+    let n = a.len().min(b.len());
+    let (ca, ra) = a[..n].as_chunks::<4>();
+    let (cb, rb) = b[..n].as_chunks::<4>();
+    let mut acc = [[0.0; 4]; K];
+    let mut add = |lane: usize, x: f64, y: f64| {
+        for (acc, t) in acc.iter_mut().zip(term(x, y)) {
+            acc[lane] += t;
+        }
+    };
+    for (xa, xb) in ca.iter().zip(cb) {
+        for lane in 0..4 {
+            add(lane, xa[lane], xb[lane]);
         }
     }
-    with_lanes(Op::<_, K>(a, b, t))
+    for (lane, (&x, &y)) in ra.iter().zip(rb).enumerate() {
+        add(lane, x, y);
+    }
+    acc.map(|[l0, l1, l2, l3]| (l0 + l1) + (l2 + l3))
+}
+
+/// `sum_i term(a_i, b_i)` in four partial sums ([`sum4`]'s order), on the
+/// widest instructions the CPU has.
+#[inline(always)]
+pub(crate) fn zip_sum(a: &[f64], b: &[f64], term: impl Fn(f64, f64) -> f64) -> f64 {
+    let [s] = wide(
+        #[inline(always)]
+        || sum4(a, b, |x, y| [term(x, y)]),
+    );
+    s
 }
 
 /// `sum_i v_i`.
 #[inline(always)]
 pub(crate) fn lane_sum(v: &[f64]) -> f64 {
-    #[derive(Clone, Copy)]
-    struct Plain;
-    impl SumTerms<1> for Plain {
-        #[inline(always)]
-        fn terms<L: Lanes>(self, _: L, a: L::V, _: L::V) -> [L::V; 1] {
-            [a]
-        }
-    }
-    zip_sum(v, v, Plain)[0]
+    zip_sum(v, v, |x, _| x)
 }
 
 /// `(sum_i w_i x_i, sum_i |w_i x_i|)`: a weighted sum and the size of its
 /// round-off.
 #[inline(always)]
 pub(crate) fn dot_and_scale(w: &[f64], x: &[f64]) -> [f64; 2] {
-    #[derive(Clone, Copy)]
-    struct DotAbs;
-    impl SumTerms<2> for DotAbs {
+    wide(
         #[inline(always)]
-        fn terms<L: Lanes>(self, l: L, w: L::V, x: L::V) -> [L::V; 2] {
-            let p = l.mul(w, x);
-            [p, l.abs(p)]
-        }
-    }
-    zip_sum(w, x, DotAbs)
+        || {
+            sum4(w, x, |w, x| {
+                let p = w * x;
+                [p, p.abs()]
+            })
+        },
+    )
 }
 
 /// `(max_i v_i, min_i v_i)`, `(-inf, inf)` for an empty slice; NaNs are
 /// skipped, as `f64::max` does (`max(x, hi)` keeps `hi` when `x` is NaN).
+/// Four running extremes, lane `l` taking elements `l, l + 4, ...`.
 pub(crate) fn extremes(v: &[f64]) -> (f64, f64) {
-    struct Op<'a>(&'a [f64]);
-    impl LanesOp for Op<'_> {
-        type Output = (f64, f64);
+    wide(
         #[inline(always)]
-        fn run<L: Lanes>(self, l: L) -> (f64, f64) {
-            let (chunks, rest) = self.0.as_chunks::<4>();
-            let mut hi = l.splat(f64::NEG_INFINITY);
-            let mut lo = l.splat(f64::INFINITY);
+        || {
+            let (chunks, rest) = v.as_chunks::<4>();
+            let mut hi = [f64::NEG_INFINITY; 4];
+            let mut lo = [f64::INFINITY; 4];
+            let mut see = |lane: usize, x: f64| {
+                hi[lane] = if x > hi[lane] { x } else { hi[lane] };
+                lo[lane] = if x < lo[lane] { x } else { lo[lane] };
+            };
             for c in chunks {
-                let x = l.load(c);
-                hi = l.max(x, hi);
-                lo = l.min(x, lo);
+                for lane in 0..4 {
+                    see(lane, c[lane]);
+                }
             }
-            let (mut hi, mut lo) = (l.array(hi), l.array(lo));
-            for (l, &x) in rest.iter().enumerate() {
-                hi[l] = if x > hi[l] { x } else { hi[l] };
-                lo[l] = if x < lo[l] { x } else { lo[l] };
+            for (lane, &x) in rest.iter().enumerate() {
+                see(lane, x);
             }
             (
                 hi[0].max(hi[1]).max(hi[2].max(hi[3])),
                 lo[0].min(lo[1]).min(lo[2].min(lo[3])),
             )
-        }
-    }
-    with_lanes(Op(v))
+        },
+    )
 }
 
 /// An exact sum of doubles and of products of two doubles, whatever their
