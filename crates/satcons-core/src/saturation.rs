@@ -670,6 +670,34 @@ mod tests {
             let e = de(bad).expect_err(bad).to_string();
             assert!(e.contains(says), "{bad}: {e}");
         }
+        // The same error as the constructor, word for word.
+        let cases = [
+            (
+                "kind = \"asymmetric\"\nlo = 2.0\nhi = 1.0",
+                Saturation::asymmetric(Levels::Uniform(2.0), Levels::Uniform(1.0)),
+            ),
+            (
+                "kind = \"symmetric\"\nlevels = -1.0",
+                Saturation::symmetric(-1.0),
+            ),
+            (
+                "kind = \"symmetric\"\nlevels = nan",
+                Saturation::symmetric(f64::NAN),
+            ),
+            (
+                "kind = \"symmetric\"\nlevels = [1.0, nan]",
+                Saturation::heterogeneous(vec![1.0, f64::NAN]),
+            ),
+            (
+                "kind = \"smooth\"\nlevels = -0.5",
+                Saturation::smooth(Levels::Uniform(-0.5)),
+            ),
+        ];
+        for (text, built) in cases {
+            let want = built.expect_err(text).to_string();
+            let got = de(text).expect_err(text).to_string();
+            assert!(got.contains(&want), "{text}: {got} vs {want}");
+        }
         // The round trip keeps valid values as they are.
         for sat in all() {
             let text = toml::to_string(&sat).unwrap();
