@@ -10,6 +10,7 @@
 //! the first call on a thread).
 
 use std::ops::Range;
+use std::sync::OnceLock;
 
 use serde::{Deserialize, Serialize};
 
@@ -100,8 +101,12 @@ pub struct SingleIntegrator {
     sat: Saturation,
     /// Weights of the linear invariant `p . x`, where one exists.
     p: Option<Vec<f64>>,
-    /// The right-hand-side layout of a fixed graph.
-    kernel: Option<Kernel>,
+    /// The right-hand-side layout of a fixed graph: a cache of a function
+    /// of the graph, made by [`SingleIntegrator::new`] (which checks its
+    /// size) and read through [`SingleIntegrator::layout`], which makes it
+    /// from the graph if it is missing. Only the fixed-graph arms read it,
+    /// so it cannot disagree with the topology.
+    kernel: OnceLock<Kernel>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -143,8 +148,8 @@ impl SingleIntegrator {
             Topology::Fixed(g) => g.left_null_vector().ok(),
         };
         let kernel = match &topology {
-            Topology::Fixed(g) => Some(Kernel::try_new(g)?),
-            Topology::Switching(_) => None,
+            Topology::Fixed(g) => OnceLock::from(Kernel::try_new(g)?),
+            Topology::Switching(_) => OnceLock::new(),
         };
         Ok(SingleIntegrator {
             topology,
@@ -187,7 +192,15 @@ impl SingleIntegrator {
 
     /// The right-hand-side kernel of a fixed graph (for benchmarks).
     pub fn kernel(&self) -> Option<&Kernel> {
-        self.kernel.as_ref()
+        match &self.topology {
+            Topology::Fixed(g) => Some(self.layout(g)),
+            Topology::Switching(_) => None,
+        }
+    }
+
+    /// The kernel of the fixed graph `g`, which is this model's.
+    fn layout(&self, g: &Graph) -> &Kernel {
+        self.kernel.get_or_init(|| Kernel::new(g))
     }
 
     /// The time discontinuities strictly inside `(t0, t1)`: a schedule's
@@ -245,14 +258,9 @@ impl OdeSystem for SingleIntegrator {
     }
 
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        match (&self.topology, &self.kernel) {
-            (Topology::Fixed(_), Some(k)) => {
-                k.apply_saturated(&self.sat, x, dx);
-            }
-            (_, _) => {
-                let Topology::Switching(s) = &self.topology else {
-                    unreachable!("fixed graphs have a kernel")
-                };
+        match &self.topology {
+            Topology::Fixed(g) => self.layout(g).apply_saturated(&self.sat, x, dx),
+            Topology::Switching(s) => {
                 dx.fill(0.0);
                 for &(i, j, law) in &s.segment_at(t).edges {
                     let w = law.at(t);
@@ -609,5 +617,24 @@ mod tests {
         // A state too short for the model has no decision quantity.
         assert_eq!(double.decision_quantity(&[0.0]), None);
         assert_eq!(single.decision_quantity(&[1.0, 2.0, 3.0, 6.0]), Some(3.0));
+    }
+
+    #[test]
+    fn a_fixed_graph_without_its_kernel_yet_makes_it_from_the_graph() {
+        let g = Graph::path(5).unwrap();
+        let built = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+        let bare = SingleIntegrator {
+            kernel: OnceLock::new(),
+            ..built.clone()
+        };
+        let x = [-2.0, 0.5, 3.0, -0.25, 1.0];
+        let (mut a, mut b) = ([0.0; 5], [0.0; 5]);
+        built.rhs(0.0, &x, &mut a);
+        bare.rhs(0.0, &x, &mut b);
+        assert_eq!(a, b);
+        assert_eq!(bare.kernel(), built.kernel());
+        let schedule = crate::schedule::Schedule::paper_section_6_2();
+        let switching = SingleIntegrator::switching(schedule, Saturation::Identity).unwrap();
+        assert!(switching.kernel().is_none());
     }
 }

@@ -55,11 +55,6 @@ const ALLOWED: &[(&str, &str, &str)] = &[
         "rows is private and only called from filled, whose y is its buffer of n.next_power_of_two() entries; the assert lets the compiler drop the bounds checks",
     ),
     (
-        "model.rs",
-        "unreachable!(\"fixed graphs have a kernel\")",
-        "the fields are private and SingleIntegrator::new (also behind deserialisation) builds a kernel for every fixed graph",
-    ),
-    (
         "schedule.rs",
         "Schedule::new(4, segs, true).expect(\"the paper's schedule is valid\")",
         "a constant schedule with no input (paper_section_6_2); its unit test builds it",
@@ -88,112 +83,140 @@ const PATTERNS: &[&str] = &[
 fn code_only(text: &str) -> String {
     let c: Vec<char> = text.chars().collect();
     let mut out = String::with_capacity(text.len());
-    let blank = |ch: char| if ch == '\n' { '\n' } else { ' ' };
     let mut i = 0;
     while i < c.len() {
         let next = c.get(i + 1).copied();
-        if c[i] == '/' && next == Some('/') {
+        i = if c[i] == '/' && next == Some('/') {
             while i < c.len() && c[i] != '\n' {
                 out.push(' ');
                 i += 1;
             }
+            i
         } else if c[i] == '/' && next == Some('*') {
-            let mut depth = 0;
-            while i < c.len() {
-                if c[i] == '/' && c.get(i + 1) == Some(&'*') {
-                    depth += 1;
-                    out.push_str("  ");
-                    i += 2;
-                } else if c[i] == '*' && c.get(i + 1) == Some(&'/') {
-                    depth -= 1;
-                    out.push_str("  ");
-                    i += 2;
-                    if depth == 0 {
-                        break;
-                    }
-                } else {
-                    out.push(blank(c[i]));
-                    i += 1;
-                }
-            }
+            block_comment(&c, i, &mut out)
         } else if c[i] == 'r'
             && (next == Some('"') || next == Some('#'))
             && !ident(c.get(i.wrapping_sub(1)))
         {
-            // A raw string r#"..."#: find the opening quote, then the closing
-            // quote followed by as many hashes.
-            let mut j = i + 1;
-            let mut hashes = 0;
-            while c.get(j) == Some(&'#') {
-                hashes += 1;
-                j += 1;
-            }
-            if c.get(j) != Some(&'"') {
-                out.push(c[i]);
-                i += 1;
-                continue;
-            }
-            out.push('"');
-            for _ in i + 1..=j {
-                out.push(' ');
-            }
-            i = j + 1;
-            while i < c.len() {
-                if c[i] == '"' && (0..hashes).all(|h| c.get(i + 1 + h) == Some(&'#')) {
-                    out.push('"');
-                    for _ in 0..hashes {
-                        out.push(' ');
-                    }
-                    i += 1 + hashes;
-                    break;
-                }
-                out.push(blank(c[i]));
-                i += 1;
-            }
+            raw_string(&c, i, &mut out)
         } else if c[i] == '"' {
-            out.push('"');
-            i += 1;
-            while i < c.len() && c[i] != '"' {
-                if c[i] == '\\' {
-                    out.push(' ');
-                    i += 1;
-                }
-                if i < c.len() {
-                    out.push(blank(c[i]));
-                    i += 1;
-                }
-            }
-            out.push('"');
-            i += 1;
+            string(&c, i, &mut out)
         } else if c[i] == '\'' {
-            // A char literal ('x', '\n', '\u{..}'), not a lifetime ('a).
-            let end = if next == Some('\\') {
-                (i + 2..c.len().min(i + 12)).find(|&k| c[k] == '\'')
-            } else if c.get(i + 2) == Some(&'\'') {
-                Some(i + 2)
-            } else {
-                None
-            };
-            match end {
-                Some(e) => {
-                    out.push('\'');
-                    for _ in i + 1..e {
-                        out.push(' ');
-                    }
-                    out.push('\'');
-                    i = e + 1;
-                }
-                None => {
-                    out.push('\'');
-                    i += 1;
-                }
-            }
+            char_literal(&c, i, &mut out)
         } else {
             out.push(c[i]);
+            i + 1
+        };
+    }
+    out
+}
+
+/// A newline stays a newline; anything else becomes a space.
+fn blank(ch: char) -> char {
+    if ch == '\n' {
+        '\n'
+    } else {
+        ' '
+    }
+}
+
+/// Blanks the (nested) block comment opening at `c[i]`; returns the index
+/// after it.
+fn block_comment(c: &[char], mut i: usize, out: &mut String) -> usize {
+    let mut depth = 0;
+    while i < c.len() {
+        if c[i] == '/' && c.get(i + 1) == Some(&'*') {
+            depth += 1;
+            out.push_str("  ");
+            i += 2;
+        } else if c[i] == '*' && c.get(i + 1) == Some(&'/') {
+            depth -= 1;
+            out.push_str("  ");
+            i += 2;
+            if depth == 0 {
+                break;
+            }
+        } else {
+            out.push(blank(c[i]));
             i += 1;
         }
     }
-    out
+    i
+}
+
+/// A raw string r#"..."# at `c[i]` (the `r`): finds the opening quote, then
+/// the closing quote followed by as many hashes, and blanks what is between;
+/// an `r` that opens none is copied. Returns the index after it.
+fn raw_string(c: &[char], mut i: usize, out: &mut String) -> usize {
+    let mut j = i + 1;
+    let mut hashes = 0;
+    while c.get(j) == Some(&'#') {
+        hashes += 1;
+        j += 1;
+    }
+    if c.get(j) != Some(&'"') {
+        out.push(c[i]);
+        return i + 1;
+    }
+    out.push('"');
+    for _ in i + 1..=j {
+        out.push(' ');
+    }
+    i = j + 1;
+    while i < c.len() {
+        if c[i] == '"' && (0..hashes).all(|h| c.get(i + 1 + h) == Some(&'#')) {
+            out.push('"');
+            for _ in 0..hashes {
+                out.push(' ');
+            }
+            return i + 1 + hashes;
+        }
+        out.push(blank(c[i]));
+        i += 1;
+    }
+    i
+}
+
+/// The string literal opening at `c[i]`, its contents blanked; returns the
+/// index after it.
+fn string(c: &[char], mut i: usize, out: &mut String) -> usize {
+    out.push('"');
+    i += 1;
+    while i < c.len() && c[i] != '"' {
+        if c[i] == '\\' {
+            out.push(' ');
+            i += 1;
+        }
+        if i < c.len() {
+            out.push(blank(c[i]));
+            i += 1;
+        }
+    }
+    out.push('"');
+    i + 1
+}
+
+/// A char literal ('x', '\n', '\u{..}') at `c[i]`, its contents blanked, or
+/// the quote of a lifetime ('a) copied; returns the index after it.
+fn char_literal(c: &[char], i: usize, out: &mut String) -> usize {
+    let end = if c.get(i + 1) == Some(&'\\') {
+        (i + 2..c.len().min(i + 12)).find(|&k| c[k] == '\'')
+    } else if c.get(i + 2) == Some(&'\'') {
+        Some(i + 2)
+    } else {
+        None
+    };
+    out.push('\'');
+    match end {
+        Some(e) => {
+            for _ in i + 1..e {
+                out.push(' ');
+            }
+            out.push('\'');
+            e + 1
+        }
+        None => i + 1,
+    }
 }
 
 fn ident(c: Option<&char>) -> bool {
