@@ -7,6 +7,12 @@
 //! `[f64; 4]` sums elements `l, l + 4, l + 8, ...`), and Rust neither
 //! reassociates nor fuses floating-point operations, so the wider
 //! instructions that [`wide`] picks change the speed, not the bits.
+//!
+//! The compiler vectorises these loops two lanes at a time, not four. Loops
+//! written on explicit four-lane AVX2 vectors did the same sums in ~2% fewer
+//! instructions of a 50-agent solve, all of it in the invariant monitors
+//! (storage, `p . x`, the order extremes); not worth a second
+//! implementation of every reduction.
 
 use crate::simd::wide;
 
@@ -436,6 +442,45 @@ mod tests {
             assert_eq!(extremes(&with_nan), plain, "n = {n}, with a NaN");
         }
     }
+    #[test]
+    fn sums_keep_their_documented_order() {
+        // Terms of very different sizes, so that another order of the
+        // additions (or a fused multiply-add) gives other bits.
+        let mut d = crate::rng::Draw::new(5);
+        let mut draw = || d.uniform_in(-1.0, 1.0) * 10f64.powi((d.below(17) as i32) - 8);
+        let x: Vec<f64> = (0..45).map(|_| draw()).collect();
+        let p: Vec<f64> = (0..45).map(|_| draw().abs()).collect();
+        let sat = Saturation::symmetric(0.3).expect("valid level");
+        // Lane i % 4 takes element i, then (l0 + l1) + (l2 + l3).
+        let ordered = |n: usize, term: &dyn Fn(usize) -> f64| {
+            let mut acc = [0.0; 4];
+            for i in 0..n {
+                acc[i % 4] += term(i);
+            }
+            ((acc[0] + acc[1]) + (acc[2] + acc[3])).to_bits()
+        };
+        for n in 0..x.len() {
+            let (xs, ps) = (&x[..n], &p[..n]);
+            let [dot, scale] = dot_and_scale(ps, xs);
+            let got = [
+                lane_sum(xs),
+                dot,
+                scale,
+                sat.weighted_antiderivative_sum(None, xs),
+                sat.weighted_antiderivative_sum(Some(ps), xs),
+            ]
+            .map(f64::to_bits);
+            let want = [
+                ordered(n, &|i| x[i]),
+                ordered(n, &|i| p[i] * x[i]),
+                ordered(n, &|i| (p[i] * x[i]).abs()),
+                ordered(n, &|i| sat.antiderivative(i, x[i])),
+                ordered(n, &|i| p[i] * sat.antiderivative(i, x[i])),
+            ];
+            assert_eq!(got, want, "n = {n}");
+        }
+    }
+
     /// `m 2^e` exactly (`m` below 2^53 in magnitude, `e` in the normal range).
     fn scaled(m: i64, e: i32) -> f64 {
         m as f64 * pow2(e)
