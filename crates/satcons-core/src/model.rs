@@ -94,7 +94,7 @@ fn symmetric_kinks(sat: &Saturation, n: usize, offset: usize) -> Vec<(usize, f64
 }
 
 /// Single-integrator agents on a fixed graph or a schedule (paper eq. 3).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "SingleData", into = "SingleData")]
 pub struct SingleIntegrator {
     topology: Topology,
@@ -114,6 +114,13 @@ pub struct SingleIntegrator {
 struct SingleData {
     topology: Topology,
     saturation: Saturation,
+}
+
+/// The kernel is a function of the topology, made or not yet: not compared.
+impl PartialEq for SingleIntegrator {
+    fn eq(&self, other: &Self) -> bool {
+        self.topology == other.topology && self.sat == other.sat && self.p == other.p
+    }
 }
 
 impl TryFrom<SingleData> for SingleIntegrator {
@@ -627,6 +634,7 @@ mod tests {
             kernel: OnceLock::new(),
             ..built.clone()
         };
+        assert_eq!(bare, built);
         let x = [-2.0, 0.5, 3.0, -0.25, 1.0];
         let (mut a, mut b) = ([0.0; 5], [0.0; 5]);
         built.rhs(0.0, &x, &mut a);
