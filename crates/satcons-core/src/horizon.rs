@@ -80,7 +80,7 @@ pub fn horizon_cap(model: &Model, x0: &[f64], tol: f64) -> Result<f64> {
     };
     let extra_period = match model {
         Model::Single(m) => match m.topology() {
-            Topology::Switching(s) => s.period(),
+            Topology::Switching(s) => s.length(),
             Topology::Fixed(_) => 0.0,
         },
         Model::Double(_) => 0.0,
@@ -152,7 +152,7 @@ fn averaged_graph(s: &Schedule) -> Result<Graph> {
     let mut weights = std::collections::BTreeMap::new();
     let mut start = 0.0;
     let (first, span) = if s.periodic() {
-        (0, s.period())
+        (0, s.length())
     } else {
         let last = segments.len() - 1;
         (last, segments[last].duration)

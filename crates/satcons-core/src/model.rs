@@ -546,7 +546,7 @@ impl Model {
     /// A weighted sum that overflows (terms near `f64::MAX` of both signs)
     /// is recomputed with the terms scaled by the largest first, so that
     /// the mean of representable values is representable.
-    pub fn decision_quantity(&self, x: &[f64]) -> Option<f64> {
+    pub fn decision_value(&self, x: &[f64]) -> Option<f64> {
         match self {
             Model::Single(m) => {
                 let p = m.invariant_weights()?;
@@ -560,6 +560,12 @@ impl Model {
                 Some(weighted_mean(v.len(), |i| v[i], n as f64))
             }
         }
+    }
+
+    /// The earlier name of [`Model::decision_value`].
+    #[deprecated(note = "renamed `decision_value`")]
+    pub fn decision_quantity(&self, x: &[f64]) -> Option<f64> {
+        self.decision_value(x)
     }
 }
 
@@ -614,16 +620,16 @@ mod tests {
             .into();
         let big = 1.7e308;
         for x in [[big, big, -big, -big], [big, -big, big, -big]] {
-            assert_eq!(single.decision_quantity(&x), Some(0.0));
+            assert_eq!(single.decision_value(&x), Some(0.0));
         }
-        assert_eq!(single.decision_quantity(&[big, big, big, big]), Some(big));
+        assert_eq!(single.decision_value(&[big, big, big, big]), Some(big));
         let double: Model = DoubleIntegrator::new(Graph::path(2).unwrap(), sat)
             .unwrap()
             .into();
-        assert_eq!(double.decision_quantity(&[0.0, 0.0, big, big]), Some(big));
+        assert_eq!(double.decision_value(&[0.0, 0.0, big, big]), Some(big));
         // A state too short for the model has no decision quantity.
-        assert_eq!(double.decision_quantity(&[0.0]), None);
-        assert_eq!(single.decision_quantity(&[1.0, 2.0, 3.0, 6.0]), Some(3.0));
+        assert_eq!(double.decision_value(&[0.0]), None);
+        assert_eq!(single.decision_value(&[1.0, 2.0, 3.0, 6.0]), Some(3.0));
     }
 
     #[test]

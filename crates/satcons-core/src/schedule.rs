@@ -337,8 +337,14 @@ impl Schedule {
     }
 
     /// Length of one pass through the segments.
-    pub fn period(&self) -> f64 {
+    pub fn length(&self) -> f64 {
         self.starts[self.segments.len()]
+    }
+
+    /// The earlier name of [`Schedule::length`].
+    #[deprecated(note = "renamed `length`")]
+    pub fn period(&self) -> f64 {
+        self.length()
     }
 
     /// Upper bound on each agent's weighted degree over all time (for
@@ -354,7 +360,7 @@ impl Schedule {
     }
 
     fn segment_index(&self, t: f64) -> usize {
-        let p = self.period();
+        let p = self.length();
         let last = self.segments.len() - 1;
         let tau = if self.periodic {
             t - p * (t / p).floor()
@@ -391,7 +397,7 @@ impl Schedule {
             let j = inner.partition_point(|&s| s <= after);
             return inner.get(j).copied();
         }
-        let p = self.period();
+        let p = self.length();
         let k = (after / p).floor();
         // Each switch has one spelling, `k * p + starts[j]` with `j < m`, so
         // that the value landed on and the next one asked for come from the
@@ -442,7 +448,7 @@ impl Schedule {
         }
         let m = self.segments.len();
         let estimate = if self.periodic {
-            ((t1 - t0) / self.period() + 2.0) * m as f64
+            ((t1 - t0) / self.length() + 2.0) * m as f64
         } else {
             m as f64
         };
@@ -496,7 +502,7 @@ impl Schedule {
                 let positive = if self.periodic {
                     law.integral(self.starts[k], self.starts[k + 1]) > 0.0
                 } else {
-                    law.bounds().1 > 0.0 && law.integral(0.0, 1e3 * self.period().max(1.0)) > 0.0
+                    law.bounds().1 > 0.0 && law.integral(0.0, 1e3 * self.length().max(1.0)) > 0.0
                 };
                 if positive {
                     pairs.insert((i.min(j), i.max(j)));
@@ -520,7 +526,7 @@ mod tests {
     #[test]
     fn paper_schedule_weights_and_segments() {
         let s = Schedule::paper_section_6_2();
-        assert_eq!(s.period(), 10.0);
+        assert_eq!(s.length(), 10.0);
         let t = 1.3;
         assert_eq!(s.segment_at(t).edges[0].0, 0);
         assert!((s.segment_at(t).edges[0].2.at(t) - (3.0 + t.sin())).abs() < 1e-15);

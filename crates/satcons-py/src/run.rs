@@ -309,7 +309,7 @@ pub fn _spread(model: &Bound<'_, PyAny>, x: &Bound<'_, PyAny>) -> PyResult<f64> 
 #[pyfunction]
 pub fn _decision_value(model: &Bound<'_, PyAny>, x: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
     let m = model_arg(model)?;
-    Ok(m.decision_quantity(&state_arg("x", m, x)?))
+    Ok(m.decision_value(&state_arg("x", m, x)?))
 }
 
 /// Runs a batch; the Python `satcons.sweep` wraps this. `progress(done)` is

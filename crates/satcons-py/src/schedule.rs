@@ -333,7 +333,7 @@ impl PySchedule {
     /// Length of one pass through the segments.
     #[getter]
     fn length(&self) -> f64 {
-        self.inner.period()
+        self.inner.length()
     }
 
     /// The segments.
