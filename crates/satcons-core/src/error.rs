@@ -12,6 +12,9 @@ pub enum Error {
     /// A graph or model with no agents.
     #[error("the graph has no agents (n = 0)")]
     EmptyGraph,
+    /// A system of differential equations with no components.
+    #[error("the system has no components (dim = 0)")]
+    EmptySystem,
     /// An edge whose endpoint is not an agent.
     #[error("edge ({i}, {j}) is out of range for a graph of {n} agents")]
     EdgeOutOfRange {

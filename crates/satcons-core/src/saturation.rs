@@ -411,7 +411,7 @@ impl Saturation {
 
     /// `sum_i p_i Phi_i(x_i)` (`p_i = 1` when `p` is `None`): the storage
     /// function's sum, with a tight loop in four partial sums
-    /// ([`crate::sums`]) for the homogeneous clamp.
+    /// (`sums`) for the homogeneous clamp.
     pub fn weighted_antiderivative_sum(&self, p: Option<&[f64]>, x: &[f64]) -> f64 {
         match self {
             Saturation::Symmetric {

@@ -53,6 +53,12 @@ impl From<Error> for PyCoreError {
     }
 }
 
+impl From<satcons_core::ode::Error> for PyCoreError {
+    fn from(e: satcons_core::ode::Error) -> Self {
+        PyCoreError(e.into())
+    }
+}
+
 impl From<PyCoreError> for PyErr {
     fn from(e: PyCoreError) -> PyErr {
         let msg = e.0.to_string();

@@ -1,8 +1,8 @@
 //! The Dormand–Prince 5(4) stepping loop, after Hairer's `dopri5.f`, with
 //! exact breakpoints, optional kink location and invariant monitoring.
 
+use super::error::{check_finite, check_len, Error, Result};
 use super::monitor::Monitor;
-use crate::error::{check_finite, check_len, Error, Result};
 use crate::interrupt::Poll;
 use crate::simd::wide;
 use crate::sums::lane_sum;
@@ -121,7 +121,7 @@ pub fn solve<S: OdeSystem + ?Sized>(
     let (t0, t1) = span;
     let n = sys.dim();
     if n == 0 {
-        return Err(Error::EmptyGraph);
+        return Err(Error::EmptySystem);
     }
     check_len("x0", x0.len(), n)?;
     check_finite("x0", x0)?;

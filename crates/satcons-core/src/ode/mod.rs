@@ -9,7 +9,7 @@
 //!
 //! # Kink location, off by default
 //!
-//! With [`Options::locate_kinks`] a step that crosses a declared kink (for a
+//! With [`StepControl::locate_kinks`] a step that crosses a declared kink (for a
 //! saturation, `x_i = ±s_i`) is shortened to end at the crossing, found by
 //! Illinois regula falsi on the dense output, so that no step straddles it.
 //! Each located kink costs one shortened step (6 evaluations). Where every
@@ -26,7 +26,7 @@
 //!
 //! # Steady state
 //!
-//! With [`Options::steady_tol`] a run stops once the state can no longer
+//! With [`Monitors::steady_tol`] a run stops once the state can no longer
 //! move by more than the tolerance, held for [`STEADY_HOLD`] accepted steps
 //! in a row so that a passing zero of `x'` does not end it. What "can no
 //! longer move" means is the system's to say
@@ -55,6 +55,7 @@
 //! ```
 
 mod dopri5;
+pub mod error;
 pub mod monitor;
 mod options;
 mod settings;
@@ -63,6 +64,7 @@ mod system;
 mod tableau;
 
 pub use dopri5::{check_breakpoint_gap, solve, steady_floor, STEADY_HOLD};
+pub use error::{Error, Result};
 pub use options::{Limits, Monitors, Options, Output, StepControl};
 pub use settings::{Setting, SettingProblem};
 pub use solution::{DenseOutput, Solution, Stats, StopReason};

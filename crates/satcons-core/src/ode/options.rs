@@ -10,7 +10,7 @@
 use serde::de::{self, Deserializer, Visitor};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use super::error::{Error, Result};
 
 /// How [`crate::ode::solve`] runs. Defaults follow Hairer's DOPRI5 (safety
 /// factor 0.9, step ratio in `[0.2, 10]`, Lund stabilisation `beta = 0.04`,

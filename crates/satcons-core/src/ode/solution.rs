@@ -1,7 +1,7 @@
 //! What a run returns: output, dense output, statistics and why it stopped.
 
+use super::error::{Error, Result};
 use super::monitor::InvariantReport;
-use crate::error::{Error, Result};
 
 use super::tableau::contd5;
 
@@ -222,7 +222,7 @@ impl DenseOutput {
                 why: format!("dense output covers [{a}, {b}]"),
             });
         }
-        crate::error::check_len("out", out.len(), self.dim)?;
+        super::error::check_len("out", out.len(), self.dim)?;
         let steps = self.t.len() - 1;
         let k = (self.t.partition_point(|&s| s <= t).max(1) - 1).min(steps - 1);
         let (ts, te) = (self.t[k], self.t[k + 1]);

@@ -741,7 +741,10 @@ fn check_run(
     table: &DeTable<'_>,
     probs: &mut Problems<'_>,
 ) {
-    if let Err(e) = options.validate(model.dim(), t_span.0, t_span.1) {
+    if let Err(e) = options
+        .validate(model.dim(), t_span.0, t_span.1)
+        .map_err(Error::from)
+    {
         let (key, at) = match &e {
             Error::BadOption { name: "t_eval", .. } => {
                 ("output.n_points".to_string(), top_span(table, "output"))

@@ -594,7 +594,7 @@ fn work_vectors_are_checked_against_the_budget() {
     };
     let e = solve(&m, (0.0, 1.0), &vec![0.5; 100_000], &opts).unwrap_err();
     assert!(
-        matches!(&e, satcons_core::Error::MemoryBudget { what, .. } if what == "x0"),
+        matches!(&e, satcons_core::ode::Error::MemoryBudget { what, .. } if what == "x0"),
         "{e}"
     );
 }
