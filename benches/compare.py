@@ -134,6 +134,10 @@ def run_dopri5(f, x0, T, rtol, atol):
     solver = ode(counted).set_integrator("dopri5", rtol=rtol, atol=atol, nsteps=10**7, beta=0.04)
     solver.set_initial_value(x0, 0.0)
     y = solver.integrate(T)
+    if not solver.successful():
+        # Hairer's code ends a run where its stiffness test fires (scipy warns
+        # "problem is probably stiff"); the state is then not x(T).
+        return np.full(len(x0), np.nan), calls[0]
     return np.array(y), calls[0]
 
 
@@ -293,6 +297,9 @@ def work_precision(quick, out):
         for k, r in enumerate(rtols):
             cells = [f"{curves[c][k][1]} / {curves[c][k][2]:.1e}" for c in curves]
             lines.append(f"| {r:.0e} | " + " | ".join(cells) + " |")
+    lines.append("\nAn error of nan marks a run that stopped before T: Hairer's DOPRI5 ends a run where its "
+                 "stiffness test fires (satcons warns and goes on), so its evaluations there cover part of "
+                 "the span only.\n")
     lines.append("\nEvaluations to reach an error level: for each code, the fewest evaluations among its "
                  "runs above whose error is at most the level (- if none reached it); the last column is "
                  "satcons's default against Hairer's DOPRI5.\n")
