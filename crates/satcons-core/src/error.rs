@@ -183,27 +183,14 @@ pub enum Error {
 /// Result with the crate's [`enum@Error`].
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// Checks that every entry of `x` is finite.
+/// Checks that every entry of `x` is finite (the integrator's check, in the
+/// crate's error).
 pub(crate) fn check_finite(what: &'static str, x: &[f64]) -> Result<()> {
-    match x.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(Error::NonFinite {
-            what,
-            index,
-            value: x[index],
-        }),
-        None => Ok(()),
-    }
+    crate::ode::error::check_finite(what, x).map_err(Error::from)
 }
 
-/// Checks that `x` has `expected` entries.
+/// Checks that `x` has `expected` entries (the integrator's check, in the
+/// crate's error).
 pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Result<()> {
-    if got == expected {
-        Ok(())
-    } else {
-        Err(Error::LengthMismatch {
-            what,
-            got,
-            expected,
-        })
-    }
+    crate::ode::error::check_len(what, got, expected).map_err(Error::from)
 }

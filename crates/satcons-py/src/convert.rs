@@ -100,10 +100,7 @@ pub fn seed(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
 
 /// An integer of any sign that fits 128 bits.
 fn integer(name: &str, v: &Bound<'_, PyAny>) -> PyResult<i128> {
-    let is_bool = v.is_instance_of::<pyo3::types::PyBool>()
-        || type_name(v) == "bool"
-        || type_name(v) == "bool_";
-    let is_int = !is_bool && v.hasattr("__index__")?;
+    let is_int = !is_bool(v) && v.hasattr("__index__")?;
     if !is_int {
         return Err(satcons_err(format!(
             "{name} must be an integer, got {} ({v})",
@@ -116,13 +113,16 @@ fn integer(name: &str, v: &Bound<'_, PyAny>) -> PyResult<i128> {
         .map_err(|_| satcons_err(format!("{name} = {v} is out of range")))
 }
 
+/// A Python or numpy bool (which Python counts as an integer, but no
+/// argument here takes as one).
+pub fn is_bool(v: &Bound<'_, PyAny>) -> bool {
+    v.is_instance_of::<pyo3::types::PyBool>() || matches!(type_name(v).as_str(), "bool" | "bool_")
+}
+
 /// A strict boolean argument: `True`/`False` (or a numpy bool), nothing
 /// that merely has a truth value, such as the string `'no'`.
 pub fn flag(name: &str, v: &Bound<'_, PyAny>) -> PyResult<bool> {
-    if v.is_instance_of::<pyo3::types::PyBool>()
-        || type_name(v) == "bool"
-        || type_name(v) == "bool_"
-    {
+    if is_bool(v) {
         return v.is_truthy();
     }
     Err(satcons_err(format!(

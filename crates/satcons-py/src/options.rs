@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyList, PyString, PyTuple};
 use satcons_core::ode::{Options, Setting};
 
-use crate::convert::{short, type_name};
+use crate::convert::{is_bool, short, type_name};
 use crate::error::{OptionError, PyCoreError};
 
 /// Longest list setting (per-component tolerances) read from Python.
@@ -17,7 +17,7 @@ const MAX_LIST: usize = 1 << 24;
 /// array of reals a list. `None` for anything else.
 fn setting(v: &Bound<'_, PyAny>) -> Option<Setting> {
     let ty = type_name(v);
-    if v.is_instance_of::<PyBool>() || ty == "bool_" {
+    if is_bool(v) {
         return v.is_truthy().ok().map(Setting::Bool);
     }
     if v.is_instance_of::<PyString>() {
