@@ -481,6 +481,54 @@ impl Graph {
         })
     }
 
+    /// The rectangular lattice with `shape[0] x shape[1] x ...` agents, each
+    /// joined to its neighbours one step along each axis (no wrap-around),
+    /// unit weights. Agent `(i_0, i_1, ...)` has index
+    /// `i_0 * shape[1] * shape[2] ... + i_1 * shape[2] ... + ...` (row-major,
+    /// as numpy's `ravel`).
+    ///
+    /// ```
+    /// # use satcons_core::graph::Graph;
+    /// let g = Graph::grid(&[3, 4]).unwrap();
+    /// assert_eq!((g.n(), g.num_edges()), (12, 2 * 4 + 3 * 3));
+    /// ```
+    ///
+    /// # Errors
+    /// An empty shape, a zero side, or a graph beyond the memory budget.
+    pub fn grid(shape: &[usize]) -> Result<Self> {
+        let bad = |why: &str| Error::BadParameter {
+            name: "shape",
+            value: format!("{shape:?}"),
+            why: why.into(),
+        };
+        if shape.is_empty() || shape.contains(&0) {
+            return Err(bad(
+                "a grid needs at least one axis, and every side at least 1",
+            ));
+        }
+        let too_big = || bad("the grid would have more agents than an index can hold");
+        let n = shape
+            .iter()
+            .try_fold(1usize, |a, &s| a.checked_mul(s))
+            .ok_or_else(too_big)?;
+        // Stride of each axis in the row-major index.
+        let strides: Vec<usize> = (0..shape.len())
+            .map(|d| shape[d + 1..].iter().product())
+            .collect();
+        let m = shape
+            .iter()
+            .try_fold(0usize, |a, &s| a.checked_add(n / s * (s - 1)))
+            .ok_or_else(too_big)?;
+        Self::from_unique_pairs(n, m, "shape", || {
+            let (shape, strides) = (shape, &strides);
+            (0..n).flat_map(move |i| {
+                (0..shape.len())
+                    .filter(move |&d| (i / strides[d]) % shape[d] + 1 < shape[d])
+                    .map(move |d| (i, i + strides[d]))
+            })
+        })
+    }
+
     /// The star with centre `0`, unit weights.
     ///
     /// # Errors
@@ -1444,6 +1492,31 @@ mod tests {
                 start.elapsed()
             );
         }
+    }
+
+    #[test]
+    fn grids_join_each_agent_to_its_axis_neighbours() {
+        // A 1-D grid is the path.
+        assert_eq!(Graph::grid(&[7]).unwrap(), Graph::path(7).unwrap());
+        let g = Graph::grid(&[3, 4, 5]).unwrap();
+        assert_eq!(g.n(), 60);
+        assert_eq!(g.num_edges(), 2 * 4 * 5 + 3 * 3 * 5 + 3 * 4 * 4);
+        // Agent (i, j, k) = 20 i + 5 j + k: neighbours differ by one step on one axis.
+        let coords = |a: usize| [a / 20, (a / 5) % 4, a % 5];
+        for (a, b, w) in g.edges() {
+            let (ca, cb) = (coords(a), coords(b));
+            let steps: usize = (0..3).map(|d| ca[d].abs_diff(cb[d])).sum();
+            assert_eq!((steps, w), (1, 1.0), "edge {a}-{b}");
+        }
+        let corner_and_centre = [g.degrees()[0], g.degrees()[20 + 5 + 1]];
+        assert_eq!(corner_and_centre, [3.0, 6.0]);
+        for bad in [&[][..], &[3, 0][..]] {
+            assert!(matches!(
+                Graph::grid(bad),
+                Err(Error::BadParameter { name: "shape", .. })
+            ));
+        }
+        assert!(Graph::grid(&[usize::MAX, 3]).is_err());
     }
 
     #[test]

@@ -456,6 +456,29 @@ impl PyGraph {
         Ok(build(py, || Graph::ring(n, k))?)
     }
 
+    /// The rectangular lattice of ``shape`` (for example ``(100, 100)``),
+    /// each agent joined to its neighbours along each axis, no wrap-around.
+    /// Agent ``(i, j, ...)`` has the row-major index (as ``numpy.ravel``).
+    #[staticmethod]
+    fn grid(py: Python<'_>, shape: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let bad = || satcons_err("shape must be a sequence of whole numbers, such as (100, 100)");
+        let items: Vec<Bound<'_, PyAny>> = shape
+            .try_iter()
+            .map_err(|_| bad())?
+            .take(65)
+            .collect::<PyResult<_>>()
+            .map_err(|_| bad())?;
+        if items.len() > 64 {
+            return Err(satcons_err("shape has more than 64 axes"));
+        }
+        let sides = items
+            .iter()
+            .enumerate()
+            .map(|(d, s)| convert::count(&format!("shape[{d}]"), s))
+            .collect::<PyResult<Vec<usize>>>()?;
+        Ok(build(py, || Graph::grid(&sides))?)
+    }
+
     /// The star with centre 0.
     #[staticmethod]
     fn star(py: Python<'_>, n: &Bound<'_, PyAny>) -> PyResult<Self> {
