@@ -95,7 +95,12 @@ impl Kernel {
     /// row ranges come from `windows(2)` and the gather is `y[j & mask]`
     /// with `mask = y.len() - 1`, which is below `y.len()` whatever `j` is.
     #[inline(always)]
-    fn rows<const WEIGHTED: bool>(&self, row0: usize, out: &mut [f64], y: &[f64]) {
+    fn rows<const WEIGHTED: bool, const DIFF: bool>(
+        &self,
+        row0: usize,
+        out: &mut [f64],
+        y: &[f64],
+    ) {
         assert!(y.len().is_power_of_two() && y.len() >= self.degrees.len());
         let mask = y.len() - 1;
         let w = self.weights.as_deref().unwrap_or(&[]);
@@ -104,6 +109,15 @@ impl Kernel {
             let (a, b) = (ab[0], ab[1]);
             let i = row0 + r;
             let mut acc = 0.0;
+            let yi = y[i & mask];
+            if DIFF {
+                for (k, &j) in self.cols[a..b].iter().enumerate() {
+                    let wk = if WEIGHTED { w[a + k] } else { 1.0 };
+                    acc += wk * (y[j as usize & mask] - yi);
+                }
+                *o = acc;
+                continue;
+            }
             let degree = if WEIGHTED {
                 for (&wk, &j) in w[a..b].iter().zip(&self.cols[a..b]) {
                     acc += wk * y[j as usize & mask];
@@ -118,7 +132,7 @@ impl Kernel {
                 // on x86-64, where usize to f64 takes six.)
                 (b - a) as i64 as f64
             };
-            *o = acc - degree * y[i & mask];
+            *o = acc - degree * yi;
         }
     }
 
@@ -166,6 +180,32 @@ impl Kernel {
     /// `out` must have one entry per agent; any other length gets NaN (the
     /// integrator's right-hand sides always pass the system's dimension).
     fn filled(&self, out: &mut [f64], threads: usize, fill: impl Fn(usize, &mut [f64]) + Sync) {
+        self.filled_as(out, threads, false, fill);
+    }
+
+    /// `out = -L z` as `sum_j a_ij (z_j - z_i)`: slower by a subtraction
+    /// per nonzero than the right-hand side's `sum_j a_ij z_j - d_i z_i`,
+    /// but its round-off is relative to the differences, not to the
+    /// values, so that near consensus (`z_i` all close to `c`) the products
+    /// and their powers are not swamped by `u |c|` noise.
+    pub fn apply_differences(&self, z: &[f64], out: &mut [f64]) {
+        if z.len() != self.degrees.len() {
+            out.fill(f64::NAN);
+            return;
+        }
+        self.filled_as(out, self.threads(), true, |first, y| {
+            y.copy_from_slice(&z[first..first + y.len()]);
+        });
+    }
+
+    /// [`Self::filled`], in difference form when `diff`.
+    fn filled_as(
+        &self,
+        out: &mut [f64],
+        threads: usize,
+        diff: bool,
+        fill: impl Fn(usize, &mut [f64]) + Sync,
+    ) {
         let n = self.degrees.len();
         if out.len() != n {
             out.fill(f64::NAN);
@@ -180,12 +220,11 @@ impl Kernel {
             }
             split(&mut buf[..n], threads, &fill);
             let y = &buf[..];
-            let rows = |row0: usize, chunk: &mut [f64]| {
-                if self.weights.is_some() {
-                    self.rows::<true>(row0, chunk, y)
-                } else {
-                    self.rows::<false>(row0, chunk, y)
-                }
+            let rows = |row0: usize, chunk: &mut [f64]| match (self.weights.is_some(), diff) {
+                (true, false) => self.rows::<true, false>(row0, chunk, y),
+                (false, false) => self.rows::<false, false>(row0, chunk, y),
+                (true, true) => self.rows::<true, true>(row0, chunk, y),
+                (false, true) => self.rows::<false, true>(row0, chunk, y),
             };
             split(out, threads, &rows);
         })

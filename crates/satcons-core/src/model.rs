@@ -19,7 +19,7 @@ use crate::graph::Graph;
 use crate::kernel::Kernel;
 use crate::ode::{LinearInvariant, OdeSystem};
 use crate::saturation::Saturation;
-use crate::schedule::Schedule;
+use crate::schedule::{Schedule, WeightLaw};
 
 /// `sum_ij a_ij (u_i - u_j)(z_i - z_j)` over the adjacency.
 fn pair_sum(g: &Graph, u: &[f64], z: &[f64]) -> f64 {
@@ -93,6 +93,27 @@ fn symmetric_kinks(sat: &Saturation, n: usize, offset: usize) -> Vec<(usize, f64
         .collect()
 }
 
+/// `[max_i lo_i, min_i hi_i]` of the agents' linear regions, if it is an
+/// interval where the saturation is exactly the identity.
+fn common_linear_region(sat: &Saturation, n: usize) -> Option<(f64, f64)> {
+    if matches!(sat, Saturation::Smooth { .. }) {
+        return None;
+    }
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for i in 0..n {
+        let r = sat.linear_region(i).ok()?;
+        lo = lo.max(r.lo);
+        hi = hi.min(r.hi);
+    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// Twice the largest weighted degree, which bounds the spectral radius of
+/// a Laplacian (Gershgorin), raised by a few ulps against rounding.
+fn laplacian_radius(max_degree: f64) -> f64 {
+    2.0 * max_degree * (1.0 + 1e-12)
+}
+
 /// Single-integrator agents on a fixed graph or a schedule (paper eq. 3).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "SingleData", into = "SingleData")]
@@ -101,6 +122,9 @@ pub struct SingleIntegrator {
     sat: Saturation,
     /// Weights of the linear invariant `p . x`, where one exists.
     p: Option<Vec<f64>>,
+    /// The interval on which every agent's saturation is the identity
+    /// (none for the smooth one, or when the agents' regions do not meet).
+    linear: Option<(f64, f64)>,
     /// The right-hand-side layout of a fixed graph: a cache of a function
     /// of the graph, made by [`SingleIntegrator::new`] (which checks its
     /// size) and read through [`SingleIntegrator::layout`], which makes it
@@ -158,10 +182,12 @@ impl SingleIntegrator {
             Topology::Fixed(g) => OnceLock::from(Kernel::try_new(g)?),
             Topology::Switching(_) => OnceLock::new(),
         };
+        let linear = common_linear_region(&sat, n);
         Ok(SingleIntegrator {
             topology,
             sat,
             p,
+            linear,
             kernel,
         })
     }
@@ -342,6 +368,56 @@ impl OdeSystem for SingleIntegrator {
 
     fn order_range(&self) -> Option<Range<usize>> {
         self.sat.is_homogeneous().then_some(0..self.n())
+    }
+
+    /// Linear from the moment every agent is inside the region where every
+    /// saturation is the identity: there the model is the Laplacian flow,
+    /// which never raises the largest state nor lowers the smallest, so no
+    /// agent leaves the region again. On undirected graphs, and on schedule
+    /// segments of constant weights (each segment is asked for itself).
+    fn linear_tail(&self, t: f64, x: &[f64]) -> Option<f64> {
+        let (lo, hi) = self.linear?;
+        if !x.iter().all(|&v| v >= lo && v <= hi) {
+            return None;
+        }
+        match &self.topology {
+            Topology::Fixed(g) if g.directed() => None,
+            Topology::Fixed(g) => Some(laplacian_radius(
+                g.degrees().iter().copied().fold(0.0, f64::max),
+            )),
+            Topology::Switching(s) => {
+                let seg = s.segment_at(t);
+                if !seg
+                    .edges
+                    .iter()
+                    .all(|(_, _, law)| matches!(law, WeightLaw::Const { .. }))
+                {
+                    return None;
+                }
+                let mut degree = vec![0.0; self.n()];
+                for &(i, j, law) in &seg.edges {
+                    degree[i] += law.at(t);
+                    degree[j] += law.at(t);
+                }
+                Some(laplacian_radius(degree.into_iter().fold(0.0, f64::max)))
+            }
+        }
+    }
+
+    /// `-L z`, the right-hand side with every saturation the identity, in
+    /// difference form ([`Kernel::apply_differences`]).
+    fn apply_linear(&self, t: f64, z: &[f64], out: &mut [f64]) {
+        match &self.topology {
+            Topology::Fixed(g) => self.layout(g).apply_differences(z, out),
+            Topology::Switching(s) => {
+                out.fill(0.0);
+                for &(i, j, law) in &s.segment_at(t).edges {
+                    let d = law.at(t) * (z[j] - z[i]);
+                    out[i] += d;
+                    out[j] -= d;
+                }
+            }
+        }
     }
 }
 
@@ -605,6 +681,12 @@ impl OdeSystem for Model {
     }
     fn lipschitz_bound(&self) -> Option<f64> {
         self.system().lipschitz_bound()
+    }
+    fn linear_tail(&self, t: f64, x: &[f64]) -> Option<f64> {
+        self.system().linear_tail(t, x)
+    }
+    fn apply_linear(&self, t: f64, z: &[f64], out: &mut [f64]) {
+        self.system().apply_linear(t, z, out)
     }
 }
 

@@ -17,6 +17,7 @@
 //! | `fig3a` | heterogeneous levels in [1, 7], mean x0 = -0.9821 | [0, 400] | Theorem 3.1: consensus |
 //! | `fig3b` | heterogeneous levels in [1, 7], mean x0 = 1.306 | [0, 400] | Theorem 3.1: no consensus |
 //! | `regular6` | [`regular`]: random 6-regular graph of `n` agents, s = 1 | [0, 0.2] | Theorem 3.1: consensus on 0.3 |
+//! | `grid` | [`grid`]: a lattice, s = 1, x0 uniform on [-5, 5] (seed 0) shifted to a mean | given | Theorem 3.1 |
 //! | `arenstorf` | the restricted three-body orbit (Hairer I, §II.0) | one period | `x(T) = x0` |
 //! | `smooth` | `x' = cos(t) x` and a harmonic oscillator | [0, 10] | closed form |
 //!
@@ -243,6 +244,28 @@ pub fn regular(n: usize) -> Result<Problem<SingleIntegrator>> {
         model,
         x0,
         (0.0, 0.2),
+    )
+}
+
+/// `grid`: the `shape` lattice ([`Graph::grid`]), s = 1, x0 uniform on
+/// [-5, 5] (seed 0) shifted to `mean`, t in [0, `t_end`]. The geometric
+/// network where an explicit method is stability-bound: `lambda_max` near
+/// `4 d` for `d` axes while `lambda_2 = 2 - 2 cos(pi / side)` is small.
+/// Theorem 3.1: consensus on `mean` when `|mean| < 1`, otherwise not.
+///
+/// # Errors
+/// A shape [`Graph::grid`] refuses, or beyond the memory budget.
+pub fn grid(shape: &[usize], mean: f64, t_end: f64) -> Result<Problem<SingleIntegrator>> {
+    let g = Graph::grid(shape)?;
+    let n = g.n();
+    let model = SingleIntegrator::fixed(g, Saturation::symmetric(1.0)?)?;
+    let x0 = uniform_state(n, -5.0, 5.0, mean, 0);
+    consensus_problem(
+        "grid",
+        "rectangular lattice, s = 1, x0 uniform on [-5, 5] (seed 0) shifted to the mean",
+        model,
+        x0,
+        (0.0, t_end),
     )
 }
 

@@ -7,10 +7,12 @@ use crate::interrupt::Poll;
 use crate::simd::wide;
 use crate::sums::lane_sum;
 
-use super::options::Options;
+use super::options::{Method, Options};
 use super::solution::{DenseOutput, Solution, Stats, StopReason};
 use super::system::OdeSystem;
 use super::tableau::*;
+
+mod tail;
 
 /// Hairer's controller constants.
 const SAFE: f64 = 0.9;
@@ -42,6 +44,9 @@ struct Work {
     tol: Tolerances,
     /// One block of squared scaled errors (see `err_norm`).
     sq: Vec<f64>,
+    /// The step just taken is the linear propagator's, whose dense output
+    /// is the cubic Hermite interpolant of its ends (no fifth coefficient).
+    hermite: bool,
 }
 
 /// The error norm's tolerances: scalars unless the options give vectors, so
@@ -87,6 +92,7 @@ impl Work {
             err_part: v()?,
             tol: Tolerances::new(n, opts),
             sq: vec![0.0; n.min(ERR_BLOCK)],
+            hermite: false,
         })
     }
 
@@ -96,11 +102,15 @@ impl Work {
         let k = &self.k;
         let ydiff = self.y1[i] - y[i];
         let bspl = h * k[0][i] - ydiff;
+        let hermite = ydiff - h * k[6][i] - bspl;
+        if self.hermite {
+            return [y[i], ydiff, bspl, hermite, 0.0];
+        }
         [
             y[i],
             ydiff,
             bspl,
-            ydiff - h * k[6][i] - bspl,
+            hermite,
             h * (D1 * k[0][i]
                 + D3 * k[2][i]
                 + D4 * k[3][i]
@@ -211,6 +221,8 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     /// Whether the stiffness warning has been given.
     stiff_warned: bool,
     stiff: Stiffness,
+    /// When the run handed over to the linear propagator.
+    linear_from: Option<f64>,
 }
 
 /// Step-size control carried from step to step.
@@ -316,6 +328,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             steady: None,
             stiff_warned: false,
             stiff: Stiffness::default(),
+            linear_from: None,
         })
     }
 
@@ -364,6 +377,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             invariants: self.monitor.map(|m| m.report).unwrap_or_default(),
             warnings: self.warnings,
             dense: self.dense,
+            linear_from: self.linear_from,
         }
     }
 
@@ -579,6 +593,11 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             Err(stop) => return stop,
         };
         loop {
+            if !c.reject && self.opts.method == Method::Auto {
+                if let Some(stop) = self.hand_over(c.h) {
+                    return stop;
+                }
+            }
             if let Some(stop) = self.check_limits(c.h) {
                 return stop;
             }

@@ -56,6 +56,7 @@
 
 mod dopri5;
 pub mod error;
+pub mod expmv;
 pub mod monitor;
 mod options;
 mod settings;
@@ -65,7 +66,7 @@ mod tableau;
 
 pub use dopri5::{check_breakpoint_gap, solve, steady_floor, STEADY_HOLD};
 pub use error::{Error, Result};
-pub use options::{Limits, Monitors, Options, Output, StepControl};
+pub use options::{Limits, Method, Monitors, Options, Output, StepControl};
 pub use settings::{Setting, SettingProblem};
 pub use solution::{DenseOutput, Solution, Stats, StopReason};
 pub use system::{LinearInvariant, OdeSystem};

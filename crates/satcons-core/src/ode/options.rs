@@ -36,6 +36,8 @@ pub struct Options {
     pub rtol_vec: Option<Vec<f64>>,
     /// Per-component absolute tolerances; overrides `atol` when set.
     pub atol_vec: Option<Vec<f64>>,
+    /// Which integrator runs (see [`Method`]).
+    pub method: Method,
     /// Where steps start, how large they may be, and kink landing.
     #[serde(flatten)]
     pub step: StepControl,
@@ -57,10 +59,35 @@ impl Default for Options {
             atol: 1e-9,
             rtol_vec: None,
             atol_vec: None,
+            method: Method::default(),
             step: StepControl::default(),
             output: Output::default(),
             monitor: Monitors::default(),
             limits: Limits::default(),
+        }
+    }
+}
+
+/// The integrator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Dormand–Prince 5(4), handing over to the exact linear propagator
+    /// ([`crate::ode::expmv`]) from the moment the system proves that the
+    /// rest of its flow is linear ([`crate::ode::OdeSystem::linear_tail`]).
+    /// Where it never does, the run is the `dopri5` run, step for step.
+    #[default]
+    Auto,
+    /// Dormand–Prince 5(4) throughout, as Hairer's DOPRI5.
+    Dopri5,
+}
+
+impl Method {
+    /// The name used in options and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Auto => "auto",
+            Method::Dopri5 => "dopri5",
         }
     }
 }

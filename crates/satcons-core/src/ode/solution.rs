@@ -22,6 +22,12 @@ pub struct Stats {
     pub nkinks: usize,
     /// Times Hairer's stiffness test fired (15 suspicious steps in a row).
     pub nstiff: usize,
+    /// Steps of the exact linear propagator (counted in `nstep` and
+    /// `naccept` too).
+    pub nlinear: usize,
+    /// Products with the linear operator taken by those steps (not counted
+    /// in `nfev`).
+    pub nmatvec: usize,
 }
 
 /// Why a run ended.
@@ -272,6 +278,8 @@ pub struct Solution {
     pub warnings: Vec<String>,
     /// Dense output, when asked for.
     pub dense: Option<DenseOutput>,
+    /// When the run handed over to the exact linear propagator, if it did.
+    pub linear_from: Option<f64>,
 }
 
 impl Solution {
@@ -287,6 +295,15 @@ impl Solution {
     /// Output state `k`.
     pub fn state(&self, k: usize) -> &[f64] {
         &self.y[k * self.dim..(k + 1) * self.dim]
+    }
+
+    /// What integrated the run, in words: `"dopri5"`, or `"dopri5, then
+    /// the exact linear propagator from t = ..."`.
+    pub fn method(&self) -> String {
+        match self.linear_from {
+            None => "dopri5".into(),
+            Some(t) => format!("dopri5, then the exact linear propagator from t = {t}"),
+        }
     }
 
     /// Whether the run ended as asked.

@@ -110,4 +110,27 @@ pub trait OdeSystem: Sync {
     fn order_range(&self) -> Option<Range<usize>> {
         None
     }
+
+    /// Whether the rest of the flow from `(t, x)`, up to the next
+    /// breakpoint, is provably the linear flow `x' = M x` of a constant,
+    /// symmetric, negative semidefinite `M` (the one of
+    /// [`OdeSystem::apply_linear`]): then the answer is an upper bound on
+    /// the spectral radius of `M`, and the integrator may propagate the
+    /// state exactly instead of stepping. Answer only where it is proven for
+    /// every state the exact flow reaches (for consensus: every agent
+    /// inside the linear region common to all, which the flow cannot leave
+    /// because a Laplacian flow never raises its maximum nor lowers its
+    /// minimum). The default proves nothing.
+    fn linear_tail(&self, _t: f64, _x: &[f64]) -> Option<f64> {
+        None
+    }
+
+    /// `out = M z` for the `M` of [`OdeSystem::linear_tail`] at `t`, for
+    /// any `z` (also far outside the states the flow reaches: the
+    /// propagator's intermediate vectors are). Called only where
+    /// `linear_tail` answered; the default is `rhs`, right only for a
+    /// system that is linear everywhere.
+    fn apply_linear(&self, t: f64, z: &[f64], out: &mut [f64]) {
+        self.rhs(t, z, out);
+    }
 }

@@ -4,7 +4,7 @@ use nalgebra::DVector;
 use satcons_core::graph::Graph;
 use satcons_core::model::{DoubleIntegrator, SingleIntegrator};
 use satcons_core::ode::{
-    solve, Limits, Monitors, OdeSystem, Options, Output, StepControl, StopReason,
+    solve, Limits, Method, Monitors, OdeSystem, Options, Output, StepControl, StopReason,
 };
 use satcons_core::saturation::Saturation;
 use satcons_core::schedule::Schedule;
@@ -751,7 +751,13 @@ fn no_stiffness_warning_once_the_solution_has_settled() {
     let g = Graph::complete(50).unwrap();
     let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
     let x0: Vec<f64> = (0..50).map(|i| 0.02 * (i as f64 - 24.5)).collect();
-    let sol = solve(&m, (0.0, 2000.0), &x0, &Options::default()).unwrap();
+    // Dormand–Prince alone: the auto method hands the linear rest over to
+    // the exact propagator, which has no stability limit to warn about.
+    let dp5 = Options {
+        method: Method::Dopri5,
+        ..Options::default()
+    };
+    let sol = solve(&m, (0.0, 2000.0), &x0, &dp5).unwrap();
     assert!(sol.stats.nstiff > 0, "the test should fire here");
     assert!(sol.warnings.is_empty(), "{:?}", sol.warnings);
     // A long path still moving at the stability limit is warned about.
@@ -761,10 +767,28 @@ fn no_stiffness_warning_once_the_solution_has_settled() {
     )
     .unwrap();
     let x0: Vec<f64> = (0..200).map(|i| 0.005 * (i as f64 - 99.5)).collect();
-    let sol = solve(&p, (0.0, 3000.0), &x0, &Options::default()).unwrap();
+    let sol = solve(&p, (0.0, 3000.0), &x0, &dp5).unwrap();
     assert!(
         sol.warnings.iter().any(|w| w.contains("stiff")),
         "{:?}",
         sol.warnings
     );
+    // Every agent starts inside its level: the auto method propagates the
+    // whole run exactly, in a few dozen steps instead of thousands.
+    let auto = solve(&p, (0.0, 3000.0), &x0, &Options::default()).unwrap();
+    assert_eq!(auto.linear_from, Some(0.0));
+    assert!(auto.warnings.is_empty(), "{:?}", auto.warnings);
+    assert!(
+        auto.stats.nstep * 20 < sol.stats.nstep,
+        "{:?} vs {:?}",
+        auto.stats,
+        sol.stats
+    );
+    let gap = auto
+        .x_final
+        .iter()
+        .zip(&sol.x_final)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(gap < 1e-6, "auto and dopri5 differ by {gap:e}");
 }

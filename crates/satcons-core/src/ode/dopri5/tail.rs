@@ -1,0 +1,179 @@
+//! The exact linear tail: once the system proves that the rest of its flow
+//! is `x' = M x` ([`OdeSystem::linear_tail`]), steps are taken with the
+//! Chebyshev propagator `exp(h M)` ([`crate::ode::expmv`]) instead of
+//! Dormand–Prince stages, whose step the stability limit `3.3 / |M|` would
+//! hold however smooth the solution.
+//!
+//! Each step is exact up to the expansion's cut, which is kept below a
+//! hundredth of the tolerance. Its length is set by what the run records:
+//! the output between the step's ends (dense output, `t_eval`, the energy
+//! midpoint) is the cubic Hermite interpolant, whose error is at most
+//! `h^4 / 384 max |x''''|`, and `x'''' = M^4 x(t)` has a 2-norm that never
+//! grows along a flow with `M` symmetric and negative semidefinite; so
+//! `h^4 / 384 ||M^4 x(t_n)||_2 <= min_i (atol_i + rtol_i |x_i|)` bounds
+//! every component's interpolation error by its tolerance. The same holds
+//! with the `q`-th derivative for `q = 1, 2, 3` (the Peano kernels of the
+//! Hermite cubic give the constants in [`PEANO`]), and a step may take the
+//! longest that any of the four allows: near consensus the fourth
+//! derivative only sees the round-off of the state in its fastest modes
+//! (`|M|^4 u ||x||`), which barely moves it, and the lower derivatives see
+//! that the solution has settled.
+
+use super::super::expmv::{self, MAX_Z};
+use super::{OdeSystem, Plan, Run, StopReason};
+
+/// The share of the tolerance the expansion's cut may take.
+const CUT_SHARE: f64 = 0.01;
+/// How much a step may grow on the last where nothing is interpolated: the
+/// recorded states are exact, and this keeps them at least one per
+/// doubling of the step.
+const GROWTH: f64 = 2.0;
+/// Safety factor on the interpolation bounds' step.
+const SAFE: f64 = 0.9;
+/// `sup_theta int |K_q(theta, s)| ds` for the Peano kernels `K_q` of cubic
+/// Hermite interpolation on `[0, 1]`, `q = 1..4` (with the end slopes'
+/// weights for `q = 1`): the interpolant errs by at most
+/// `PEANO[q-1] h^q sup |x^(q)|`.
+const PEANO: [f64; 4] = [3.0 / 4.0, 1.0 / 16.0, 1.0 / 96.0, 1.0 / 384.0];
+
+impl<S: OdeSystem + ?Sized> Run<'_, S> {
+    /// Runs the linear propagator from the current state while the system
+    /// proves its flow linear: a stop when the run ends, `None` when it
+    /// hands back to Dormand–Prince (a segment it cannot propagate, with a
+    /// fresh first stage in `k[0]`) or never started.
+    pub(super) fn hand_over(&mut self, h_last: f64) -> Option<StopReason> {
+        let mut radius = self.sys.linear_tail(self.t, &self.y)?;
+        let mut h_prev = h_last;
+        self.linear_from.get_or_insert(self.t);
+        self.w.hermite = true;
+        let t = self.t;
+        self.sys.apply_linear(t, &self.y, &mut self.w.k[0]);
+        self.stats.nmatvec += 1;
+        let stop = loop {
+            let h = self.tail_step(radius, h_prev);
+            h_prev = h;
+            if let Some(stop) = self.check_limits(h) {
+                break Some(stop);
+            }
+            let plan = self.plan(h);
+            self.stats.nstep += 1;
+            if !self.propagate(radius, &plan) {
+                break Some(StopReason::Interrupted { t: self.t });
+            }
+            self.stats.naccept += 1;
+            self.stats.nlinear += 1;
+            if let Some(stop) = self.accept(&plan) {
+                break Some(stop);
+            }
+            if self.settled_for_good() {
+                break Some(StopReason::SteadyState { t: self.t });
+            }
+            if plan.is_break {
+                match self.sys.linear_tail(self.t, &self.y) {
+                    Some(r) => {
+                        radius = r;
+                        let t = self.t;
+                        self.sys.apply_linear(t, &self.y, &mut self.w.k[0]);
+                        self.stats.nmatvec += 1;
+                    }
+                    // `accept` left the right-hand side after the breakpoint in k[0].
+                    None => break None,
+                }
+            }
+        };
+        self.w.hermite = false;
+        stop
+    }
+
+    /// The next step: as long as the interpolation bounds allow where the
+    /// run interpolates (dense output, the energy midpoint), else up to
+    /// [`GROWTH`] times the last; never past the next `t_eval` point, and
+    /// cut so that one expansion covers it.
+    fn tail_step(&mut self, radius: f64, h_prev: f64) -> f64 {
+        let h = if self.dense.is_some() || self.opts.monitor.energy_balance {
+            SAFE * self.interpolation_step()
+        } else {
+            GROWTH * h_prev
+        };
+        let h_cut = 2.0 * MAX_Z / radius;
+        let h_max = self.opts.step.max_step.unwrap_or(f64::INFINITY);
+        let to_output = match &self.opts.output.t_eval {
+            Some(te) if self.t_eval_next < te.len() => te[self.t_eval_next] - self.t,
+            _ => f64::INFINITY,
+        };
+        h.min(h_cut).min(h_max).min(to_output).min(self.t1 - self.t)
+    }
+
+    /// The longest step any of the interpolation bounds allows from here
+    /// (see the module docs): `max_q (tol / (PEANO_q ||M^q y||_2))^(1/q)`.
+    fn interpolation_step(&mut self) -> f64 {
+        let n = self.n;
+        let t = self.t;
+        // ||M^q y||_2 for q = 1..4, from f = M y in k[0], in two stage vectors.
+        let mut norms = [norm2(&self.w.k[0][..n]), 0.0, 0.0, 0.0];
+        let [k0, a, b, ..] = &mut self.w.k;
+        self.sys.apply_linear(t, &k0[..n], a);
+        norms[1] = norm2(a);
+        self.sys.apply_linear(t, a, b);
+        norms[2] = norm2(b);
+        self.sys.apply_linear(t, b, a);
+        norms[3] = norm2(a);
+        self.stats.nmatvec += 3;
+        let tol = self.tail_tolerance();
+        (1..=4)
+            .map(|q| (tol / (PEANO[q - 1] * norms[q - 1])).powf(1.0 / q as f64))
+            .fold(0.0, f64::max)
+    }
+
+    /// The accuracy the tail's steps keep, in the max norm:
+    /// `atol + rtol max_i |y_i|` (the smallest of each where they are per
+    /// component). Relative to the state's size, not to each component's:
+    /// a component passing through 0 would otherwise hold every step to
+    /// `atol`.
+    fn tail_tolerance(&self) -> f64 {
+        let size = self.y.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        (0..self.n)
+            .map(|i| self.w.tol.scale(i, size))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// `y1 = exp(h M) y` and `k[6] = M y1` for the step of `plan`; `false`
+    /// when interrupted.
+    fn propagate(&mut self, radius: f64, plan: &Plan) -> bool {
+        let t = self.t;
+        let tol = self.tail_tolerance();
+        let eps = (CUT_SHARE * tol / norm2(&self.y)).max(f64::EPSILON * 1e-3);
+        let c = expmv::coefficients(plan.h * radius / 2.0, eps);
+        let sys = self.sys;
+        let [_, p, q, r, .., k6] = &mut self.w.k;
+        let scratch = [&mut p[..], &mut q[..], &mut r[..]];
+        let apply = |z: &[f64], out: &mut [f64]| sys.apply_linear(t, z, out);
+        let y1 = &mut self.w.y1;
+        let Some(used) = expmv::propagate(apply, radius, &c, &self.y, y1, scratch, &mut self.poll)
+        else {
+            return false;
+        };
+        sys.apply_linear(plan.t_end, y1, k6);
+        self.stats.nmatvec += used + 1;
+        true
+    }
+
+    /// With no breakpoint ahead, `M` is fixed for the rest of the run and
+    /// `||M x(t)||_2` never grows: once it is within the steady-state
+    /// tolerance, so is every later `||x'||_inf`, and no hold is needed.
+    fn settled_for_good(&self) -> bool {
+        let Some(steady) = &self.steady else {
+            return false;
+        };
+        self.next_break.is_none() && norm2(&self.w.k[0]) <= steady.tol
+    }
+}
+
+/// The 2-norm, scaled against overflow.
+fn norm2(v: &[f64]) -> f64 {
+    let big = v.iter().fold(0.0, |m: f64, x| m.max(x.abs()));
+    if big == 0.0 || !big.is_finite() {
+        return big;
+    }
+    big * v.iter().map(|x| (x / big).powi(2)).sum::<f64>().sqrt()
+}
