@@ -2,6 +2,7 @@
 
 mod fuzz_corpus;
 mod integrator;
+mod linear_tail;
 mod no_panics;
 mod problems;
 mod properties;

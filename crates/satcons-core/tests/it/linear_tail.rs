@@ -1,0 +1,327 @@
+//! The auto method's exact linear tail: where it hands over, what it
+//! computes, and that it leaves Dormand–Prince runs alone where it cannot.
+
+use nalgebra::{DMatrix, DVector};
+use satcons_core::graph::Graph;
+use satcons_core::interrupt;
+use satcons_core::model::SingleIntegrator;
+use satcons_core::ode::{solve, Limits, Method, Monitors, Options, Output, Solution, StopReason};
+use satcons_core::problems;
+use satcons_core::saturation::{Levels, Saturation};
+use satcons_core::schedule::{Schedule, Segment, WeightLaw};
+
+fn with_method(method: Method, opts: &Options) -> Options {
+    Options {
+        method,
+        ..opts.clone()
+    }
+}
+
+fn max_gap(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// `exp(-L t) x0` by the eigen-decomposition of the dense Laplacian.
+fn exact_flow(g: &Graph, x0: &[f64], t: f64) -> Vec<f64> {
+    let eig = g.laplacian_dense().unwrap().symmetric_eigen();
+    let decay = DMatrix::from_diagonal(&eig.eigenvalues.map(|l| (-l * t).exp()));
+    let x =
+        &eig.eigenvectors * decay * eig.eigenvectors.transpose() * DVector::from_column_slice(x0);
+    x.as_slice().to_vec()
+}
+
+fn grid_state(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| ((i * 7919) % 23) as f64 / 11.0 - 1.0)
+        .collect()
+}
+
+#[test]
+fn unsaturated_consensus_matches_the_matrix_exponential() {
+    let g = Graph::grid(&[6, 7]).unwrap();
+    let m = SingleIntegrator::fixed(g.clone(), Saturation::Identity).unwrap();
+    let x0 = grid_state(g.n());
+    let times = [0.0, 0.3, 2.0, 17.0, 140.0, 600.0];
+    let opts = Options {
+        rtol: 1e-9,
+        atol: 1e-12,
+        output: Output {
+            t_eval: Some(times.to_vec()),
+            dense_output: true,
+        },
+        ..Options::default()
+    };
+    let sol = solve(&m, (0.0, 600.0), &x0, &opts).unwrap();
+    assert_eq!(sol.status, StopReason::Finished);
+    assert_eq!(sol.linear_from, Some(0.0), "{}", sol.method());
+    // The first stage and the initial step's: nothing else before the handover.
+    assert!(sol.stats.nfev <= 2, "{:?}", sol.stats);
+    assert_eq!(sol.t, times);
+    let size = 1.0;
+    for (k, &t) in times.iter().enumerate() {
+        let err = max_gap(sol.state(k), &exact_flow(&g, &x0, t));
+        assert!(err < 1e-9 * size, "t = {t}: error {err:e}");
+    }
+    // The dense output between steps keeps the tolerance too (max norm,
+    // relative to the state's size).
+    for t in [0.01, 0.77, 5.5, 33.3, 299.0, 599.9] {
+        let err = max_gap(&sol.interpolate(t).unwrap(), &exact_flow(&g, &x0, t));
+        assert!(
+            err <= 1e-12 + 1e-9 * size,
+            "t = {t}: interpolation error {err:e}"
+        );
+    }
+    let (name, drift) = sol.invariants.summary()[0].clone();
+    assert_eq!(name, "sum x");
+    assert!(drift < 1e-14, "sum x drifted by {drift:e}");
+}
+
+#[test]
+fn the_handover_waits_until_every_agent_is_inside_its_level() {
+    // One agent starts just above the level s = 1: nothing is linear yet.
+    let g = Graph::path(30).unwrap();
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let mut x0: Vec<f64> = (0..30).map(|i| 0.9 * ((i as f64) * 0.7).sin()).collect();
+    x0[12] = 1.0 + 1e-9;
+    let opts = Options {
+        rtol: 1e-10,
+        atol: 1e-12,
+        ..Options::default()
+    };
+    let sol = solve(&m, (0.0, 400.0), &x0, &opts).unwrap();
+    let from = sol.linear_from.expect("the agent comes inside");
+    assert!(from > 0.0);
+    let k = sol.t.iter().position(|&t| t == from).unwrap();
+    assert!(sol.state(k).iter().all(|v| v.abs() <= 1.0));
+    assert!(
+        sol.state(k - 1).iter().any(|v| v.abs() > 1.0),
+        "handed over late, not early"
+    );
+    // Against Dormand–Prince at the same tolerance: the same answer.
+    let dp5 = solve(&m, (0.0, 400.0), &x0, &with_method(Method::Dopri5, &opts)).unwrap();
+    assert!(dp5.linear_from.is_none());
+    let gap = max_gap(&sol.x_final, &dp5.x_final);
+    assert!(gap < 1e-8, "auto and dopri5 differ by {gap:e}");
+}
+
+#[test]
+fn runs_that_never_become_linear_are_dormand_prince_bit_for_bit() {
+    // Mean 1.306 above the level: some agents stay saturated (Theorem 3.1).
+    let p = problems::paper_fig2b().unwrap();
+    let smooth = SingleIntegrator::fixed(
+        problems::paper_graph().unwrap(),
+        Saturation::smooth(Levels::Uniform(1.0)).unwrap(),
+    )
+    .unwrap();
+    let directed = SingleIntegrator::fixed(
+        Graph::from_edges(
+            4,
+            &[(0, 1, 1.0), (1, 2, 1.0), (2, 3, 1.0), (3, 0, 1.0)],
+            true,
+        )
+        .unwrap(),
+        Saturation::symmetric(1.0).unwrap(),
+    )
+    .unwrap();
+    let x_directed = [0.1, -0.2, 0.3, 0.05];
+    let runs: [(&SingleIntegrator, &[f64]); 3] = [
+        (&p.model, &p.x0),
+        (&smooth, &p.x0),
+        (&directed, &x_directed),
+    ];
+    for (model, x0) in runs {
+        let auto = solve(model, (0.0, 150.0), x0, &Options::default()).unwrap();
+        let dp5 = solve(
+            model,
+            (0.0, 150.0),
+            x0,
+            &with_method(Method::Dopri5, &Options::default()),
+        )
+        .unwrap();
+        assert!(auto.linear_from.is_none());
+        assert_eq!(auto, dp5);
+    }
+    // The paper's switching schedule has time-varying weights: no tail.
+    let sw = SingleIntegrator::switching(
+        Schedule::paper_section_6_2(),
+        Saturation::symmetric(1.0).unwrap(),
+    )
+    .unwrap();
+    let x0 = [0.2, -0.1, 0.4, 0.0];
+    let auto = solve(&sw, (0.0, 60.0), &x0, &Options::default()).unwrap();
+    let dp5 = solve(
+        &sw,
+        (0.0, 60.0),
+        &x0,
+        &with_method(Method::Dopri5, &Options::default()),
+    )
+    .unwrap();
+    assert_eq!(auto, dp5);
+}
+
+/// The error of `sol`'s final state against `reference`'s.
+fn final_error(sol: &Solution, reference: &Solution) -> f64 {
+    max_gap(&sol.x_final, &reference.x_final)
+}
+
+#[test]
+fn the_paper_consensus_case_keeps_its_accuracy_and_its_prediction() {
+    let p = problems::paper_fig2a().unwrap();
+    let tight = Options {
+        rtol: 1e-12,
+        atol: 1e-14,
+        method: Method::Dopri5,
+        ..Options::default()
+    };
+    let reference = solve(&p.model, p.t_span, &p.x0, &tight).unwrap();
+    let auto = solve(&p.model, p.t_span, &p.x0, &Options::default()).unwrap();
+    let dp5 = solve(
+        &p.model,
+        p.t_span,
+        &p.x0,
+        &with_method(Method::Dopri5, &Options::default()),
+    )
+    .unwrap();
+    assert!(
+        auto.linear_from.is_some(),
+        "fig2a reaches its linear region"
+    );
+    let (e_auto, e_dp5) = (
+        final_error(&auto, &reference),
+        final_error(&dp5, &reference),
+    );
+    assert!(
+        e_auto <= e_dp5.max(1e-9),
+        "auto {e_auto:e} against dopri5 {e_dp5:e}"
+    );
+    let consensus = p.prediction().unwrap().decision_value.unwrap();
+    assert!(auto.x_final.iter().all(|v| (v - consensus).abs() < 1e-6));
+    assert!(auto.stats.nfev < dp5.stats.nfev);
+}
+
+/// Two segments of constant weights on 8 agents, repeating.
+fn constant_schedule() -> Schedule {
+    let c = |a| WeightLaw::Const { a };
+    let ring: Vec<_> = (0..8).map(|i| (i, (i + 1) % 8, c(1.0))).collect();
+    let chords = vec![
+        (0, 4, c(2.0)),
+        (1, 5, c(0.5)),
+        (2, 6, c(1.0)),
+        (3, 7, c(3.0)),
+    ];
+    let segments = vec![
+        Segment {
+            duration: 0.7,
+            edges: ring,
+        },
+        Segment {
+            duration: 1.3,
+            edges: chords,
+        },
+    ];
+    Schedule::new(8, segments, true).unwrap()
+}
+
+#[test]
+fn constant_weight_schedules_are_propagated_segment_by_segment() {
+    let m = SingleIntegrator::switching(constant_schedule(), Saturation::symmetric(1.0).unwrap())
+        .unwrap();
+    let x0 = [1.8, -0.4, 0.3, -1.5, 0.9, 0.2, -0.7, 0.1];
+    let opts = Options {
+        rtol: 1e-10,
+        atol: 1e-12,
+        ..Options::default()
+    };
+    let auto = solve(&m, (0.0, 40.0), &x0, &opts).unwrap();
+    let tight = Options {
+        rtol: 1e-13,
+        atol: 1e-15,
+        method: Method::Dopri5,
+        ..Options::default()
+    };
+    let reference = solve(&m, (0.0, 40.0), &x0, &tight).unwrap();
+    assert!(auto.linear_from.is_some());
+    assert!(auto.stats.nlinear > 0);
+    assert_eq!(auto.stats.nbreakpoints, reference.stats.nbreakpoints);
+    let err = final_error(&auto, &reference);
+    assert!(err < 1e-9, "error {err:e}");
+    // Every breakpoint is an output time, as with Dormand–Prince.
+    for k in 1..20 {
+        let bp = [0.7, 2.0][k % 2] + 2.0 * (k / 2) as f64;
+        assert!(auto.t.contains(&bp), "breakpoint {bp} missing");
+    }
+}
+
+#[test]
+fn the_tail_stops_at_a_steady_state_when_asked() {
+    let p = problems::grid(&[12, 12], 0.3, 1e5).unwrap();
+    let opts = Options {
+        monitor: Monitors {
+            steady_tol: Some(1e-6),
+            ..Monitors::default()
+        },
+        ..Options::default()
+    };
+    let sol = solve(&p.model, p.t_span, &p.x0, &opts).unwrap();
+    let StopReason::SteadyState { t } = sol.status else {
+        panic!("{:?}", sol.status)
+    };
+    assert!(t < 1e5 && sol.linear_from.is_some());
+    // It really is steady: the right-hand side is within the tolerance.
+    let mut dx = vec![0.0; p.x0.len()];
+    satcons_core::ode::OdeSystem::rhs(&p.model, t, &sol.x_final, &mut dx);
+    assert!(dx.iter().all(|v| v.abs() <= 1e-6));
+}
+
+#[test]
+fn an_interrupted_or_limited_tail_keeps_what_it_computed() {
+    let p = problems::grid(&[20, 20], 0.3, 1e5).unwrap();
+    let opts = Options::default();
+    let free = solve(&p.model, p.t_span, &p.x0, &opts).unwrap();
+    let from = free
+        .linear_from
+        .expect("the grid reaches its linear region");
+    // Limited to a few steps past the handover.
+    let k = free.t.iter().position(|&t| t == from).unwrap();
+    let short = Options {
+        limits: Limits {
+            max_steps: free.stats.nstep - free.stats.nlinear + 3,
+            ..Limits::default()
+        },
+        ..opts.clone()
+    };
+    let cut = solve(&p.model, p.t_span, &p.x0, &short).unwrap();
+    assert!(
+        matches!(cut.status, StopReason::MaxSteps { .. }),
+        "{:?}",
+        cut.status
+    );
+    assert!(cut.t.len() > k);
+    assert_eq!(cut.t[..], free.t[..cut.t.len()]);
+    assert_eq!(cut.x_final, cut.state(cut.t.len() - 1));
+    // Interrupted inside an expansion (an unsaturated run is all tail, and
+    // with dense output its steps are many): the last step's state stays.
+    let g = Graph::grid(&[60, 60]).unwrap();
+    let m = SingleIntegrator::fixed(g, Saturation::Identity).unwrap();
+    let x0 = grid_state(3600);
+    let dense = Options {
+        output: Output {
+            dense_output: true,
+            ..Output::default()
+        },
+        ..Options::default()
+    };
+    let stopped = interrupt::with_check(|| true, || solve(&m, (0.0, 1e7), &x0, &dense).unwrap());
+    assert!(
+        matches!(stopped.status, StopReason::Interrupted { .. }),
+        "{:?}",
+        stopped.status
+    );
+    assert_eq!(stopped.linear_from, Some(0.0));
+    assert_eq!(stopped.x_final, stopped.state(stopped.t.len() - 1));
+    let d = stopped.dense.as_ref().unwrap();
+    assert_eq!(d.span().1, stopped.t_final);
+}
