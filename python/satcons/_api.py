@@ -230,6 +230,15 @@ class SimulationResult:
     settled: bool = True
     #: Every solver option the run used (see ``sc.default_options()``).
     options: dict = field(default_factory=dict, repr=False)
+    #: What integrated the run, in words (``"dopri5"``, or ``"dopri5, then
+    #: the exact linear propagator from t = ..."`` under ``method="auto"``).
+    method: str = "dopri5"
+    #: When the run handed over to the exact linear propagator, if it did.
+    linear_from: Optional[float] = None
+    #: Steps of the linear propagator (counted in ``nstep`` too).
+    nlinear: int = 0
+    #: Products with the linear operator those steps took (not in ``nfev``).
+    nmatvec: int = 0
 
     def __repr__(self) -> str:
         j = self.verdict()
@@ -305,9 +314,16 @@ def simulate(
     t_eval: Optional[ArrayLike] = None,
     **options: Unpack[SolverOptions],
 ) -> SimulationResult:
-    """Integrate ``model`` from ``x0`` with adaptive Dormand–Prince 5(4).
+    """Integrate ``model`` from ``x0`` with adaptive Dormand–Prince 5(4),
+    handing over to the exact linear propagator where that is proven.
 
-    The GIL is released for the whole integration, and Ctrl-C stops it (the
+    Under the default ``method="auto"``, once every agent is inside the
+    linear region common to all (where no saturation is active, and which a
+    Laplacian flow never leaves) on an undirected graph, the rest of the run
+    is ``x' = -L x``, propagated exactly by a Chebyshev expansion of
+    ``exp(-h L)`` instead of by stability-limited steps; ``res.method``
+    says whether and when. ``method="dopri5"`` keeps Dormand–Prince
+    throughout. The GIL is released for the whole integration, and Ctrl-C stops it (the
     ``KeyboardInterrupt`` carries the run so far as ``partial_result``).
     Segment boundaries of a schedule are hit exactly.
 
@@ -330,7 +346,7 @@ def simulate(
     **options
         Solver options by name (:class:`SolverOptions`; every default is in
         ``sc.default_options()``): the tolerances ``rtol``, ``atol``,
-        ``rtol_vec``, ``atol_vec``; step control ``first_step``,
+        ``rtol_vec``, ``atol_vec``; the integrator ``method``; step control ``first_step``,
         ``max_step``, ``min_step``, ``locate_kinks``; output
         ``dense_output``; monitors ``steady_tol`` (stop once
         ``||x'||_inf <= steady_tol`` held for a while; raised, with a

@@ -10,7 +10,7 @@ checkers which keyword arguments ``simulate``, ``sweep`` and
 from __future__ import annotations
 
 import warnings
-from typing import Optional, TypedDict
+from typing import Literal, Optional, TypedDict
 
 from numpy.typing import ArrayLike
 
@@ -27,6 +27,9 @@ class SolverOptions(TypedDict, total=False):
     rtol_vec: Optional[ArrayLike]
     #: Per-component absolute tolerances (one per state; overrides ``atol``).
     atol_vec: Optional[ArrayLike]
+    #: The integrator: ``"auto"`` (Dormand–Prince, then the exact linear
+    #: propagator once every agent is inside its linear region) or ``"dopri5"``.
+    method: Optional[Literal["auto", "dopri5"]]
     #: Initial step (default: chosen as Hairer's ``hinit`` does).
     first_step: Optional[float]
     #: Largest step (default: the whole span).

@@ -112,6 +112,7 @@ pub fn options_to_py<'py>(py: Python<'py>, options: &Options) -> PyResult<Bound<
             serde_json::Value::Array(xs) => {
                 PyList::new(py, xs.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)))?.into_any()
             }
+            serde_json::Value::String(s) => s.into_pyobject(py)?.into_any(),
             other => other.to_string().into_pyobject(py)?.into_any(),
         };
         out.set_item(k, value)?;

@@ -150,6 +150,7 @@ pub fn _simulate<'py>(
         }
     };
     let sol = interruptible(py, || solve(m, span, &x0, &opts)).map_err(PyCoreError::from)?;
+    let method = sol.method();
     let steady = matches!(sol.status, StopReason::SteadyState { .. });
     let judgement = judge_run(m, &sol.t, &sol.y, opts.rtol, opts.atol, None, steady)
         .map_err(PyCoreError::from)?;
@@ -180,6 +181,10 @@ pub fn _simulate<'py>(
     out.set_item("nbreakpoints", sol.stats.nbreakpoints)?;
     out.set_item("nkinks", sol.stats.nkinks)?;
     out.set_item("nstiff", sol.stats.nstiff)?;
+    out.set_item("nlinear", sol.stats.nlinear)?;
+    out.set_item("nmatvec", sol.stats.nmatvec)?;
+    out.set_item("method", method)?;
+    out.set_item("linear_from", sol.linear_from)?;
     out.set_item("status", sol.status.code())?;
     out.set_item("message", sol.status.message())?;
     out.set_item("success", sol.status.success())?;

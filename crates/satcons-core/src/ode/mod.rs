@@ -7,6 +7,16 @@
 //! `h * lambda > 3.25` stiffness test. On top of it: exact stops at declared
 //! breakpoints, optional location of declared kinks, and invariant monitors.
 //!
+//! # The exact linear tail, on by default
+//!
+//! Under [`Method::Auto`] the run asks the system, after every accepted
+//! step, whether the rest of its flow is provably linear
+//! ([`OdeSystem::linear_tail`]); from the first state where it is, steps are
+//! taken with the Chebyshev propagator of `exp(h M)` ([`expmv`]), which has
+//! no stability limit (`docs/linear-tail.md` has the argument and the step
+//! rule). A system that never says so is integrated by Dormand–Prince alone,
+//! bit for bit as under [`Method::Dopri5`].
+//!
 //! # Kink location, off by default
 //!
 //! With [`StepControl::locate_kinks`] a step that crosses a declared kink (for a

@@ -80,6 +80,9 @@ impl de::Error for Problem {
         // serde names the float type as Rust spells it.
         let expected = match expected.to_string() {
             e if e == "f64" => "a real number".to_string(),
+            e if e.starts_with("enum ") => {
+                "the name of one of its choices, as a string".to_string()
+            }
             e => e,
         };
         Self::custom(format_args!("expected {expected}, not {got}"))
@@ -113,10 +116,23 @@ impl<'de> de::Deserializer<'de> for Reader {
         v.visit_some(self)
     }
 
+    /// A choice among names (`method = "dopri5"`) is a string.
+    fn deserialize_enum<V: Visitor<'de>>(
+        self,
+        _name: &'static str,
+        _variants: &'static [&'static str],
+        v: V,
+    ) -> Result<V::Value, Problem> {
+        match self.0 {
+            Setting::Str(s) => v.visit_enum(s.into_deserializer()),
+            other => Reader(other).deserialize_any(v),
+        }
+    }
+
     serde::forward_to_deserialize_any! {
         bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
         bytes byte_buf unit unit_struct newtype_struct seq tuple
-        tuple_struct map struct enum identifier ignored_any
+        tuple_struct map struct identifier ignored_any
     }
 }
 

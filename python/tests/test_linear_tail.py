@@ -1,0 +1,71 @@
+"""The ``method`` option and the exact linear tail, from Python."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from scipy.sparse.linalg import expm_multiply
+
+import satcons as sc
+
+
+def grid_case(side=30, mean=0.3):
+    g = sc.Graph.grid((side, side))
+    m = sc.SingleIntegrator(g, sc.Saturation(1.0))
+    x0 = np.random.default_rng(0).uniform(-5, 5, g.n)
+    return m, x0 + mean - x0.mean()
+
+
+def test_the_default_method_is_auto_and_says_what_it_did():
+    assert sc.default_options()["method"] == "auto"
+    m, x0 = grid_case()
+    res = sc.simulate(m, x0, (0.0, 3000.0))
+    assert res.options["method"] == "auto"
+    assert res.linear_from is not None and 0 < res.linear_from < 3000
+    assert res.method == f"dopri5, then the exact linear propagator from t = {res.linear_from!r}"
+    assert res.nlinear > 0 and res.nmatvec > 0
+    dp5 = sc.simulate(m, x0, (0.0, 3000.0), method="dopri5")
+    assert dp5.method == "dopri5" and dp5.linear_from is None and dp5.nmatvec == 0
+    assert np.max(np.abs(res.x_final - dp5.x_final)) < 1e-6
+    assert res.consensus() and dp5.consensus()
+    assert res.nfev + res.nmatvec < dp5.nfev / 5
+
+
+def test_unsaturated_runs_match_scipy_expm_multiply():
+    g = sc.Graph.grid((8, 9))
+    m = sc.SingleIntegrator(g, sc.Identity())
+    x0 = np.sin(np.arange(g.n) * 0.37)
+    times = np.array([0.0, 0.5, 3.0, 40.0, 500.0])
+    res = sc.simulate(m, x0, (0.0, 500.0), t_eval=times, rtol=1e-10, atol=1e-12)
+    assert res.linear_from == 0.0
+    laplacian = sp.csr_matrix(g.laplacian())
+    exact = expm_multiply(-laplacian, x0, start=0.0, stop=500.0, num=2, endpoint=True)
+    assert np.max(np.abs(res.y[:, -1] - exact[-1])) < 1e-9
+    for k, t in enumerate(times):
+        want = expm_multiply(-laplacian * t, x0) if t > 0 else x0
+        assert np.max(np.abs(res.y[:, k] - want)) < 1e-9, t
+
+
+@pytest.mark.parametrize("bad", ["rk4", "DOPRI5", 3, True, 1.5])
+def test_a_bad_method_is_refused_by_name(bad):
+    m, x0 = grid_case(5)
+    with pytest.raises(sc.OptionError, match="method"):
+        sc.simulate(m, x0, (0.0, 1.0), method=bad)
+
+
+def test_sweeps_and_scenarios_take_the_method(tmp_path):
+    m, x0 = grid_case(6)
+    x0s = np.stack([x0, -x0])
+    auto = sc.sweep(m, x0s, (0.0, 400.0))
+    dp5 = sc.sweep(m, x0s, (0.0, 400.0), method="dopri5")
+    assert np.max(np.abs(auto.x_final - dp5.x_final)) < 1e-6
+    text = (sc.__path__[0] + "/scenarios/fig2a.toml")
+    body = open(text).read().replace('[solver]\n', '[solver]\nmethod = "dopri5"\n')
+    path = tmp_path / "fig2a_dp5.toml"
+    path.write_text(body)
+    scen = sc.load_scenario(path)
+    assert scen.options["method"] == "dopri5"
+    assert scen.simulate().method == "dopri5"
+    bad = tmp_path / "bad.toml"
+    bad.write_text(body.replace('method = "dopri5"', 'method = "euler"'))
+    with pytest.raises(sc.SatconsError, match="euler"):
+        sc.load_scenario(bad)
