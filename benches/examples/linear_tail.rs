@@ -13,7 +13,18 @@ fn main() {
     let side: usize = args.get(1).map_or(100, |s| s.parse().unwrap());
     let mean: f64 = args.get(2).map_or(0.3, |s| s.parse().unwrap());
     let t_end: f64 = args.get(3).map_or(15000.0, |s| s.parse().unwrap());
-    let p = problems::grid(&[side, side], mean, t_end).unwrap();
+    // GRAPH=ring runs a ring of side agents instead of a side x side grid.
+    let p = match std::env::var("GRAPH").as_deref() {
+        Ok("ring") => {
+            let g = satcons_core::graph::Graph::ring(side, 1).unwrap();
+            let s = satcons_core::saturation::Saturation::symmetric(1.0).unwrap();
+            let mut p = problems::grid(&[2], mean, t_end).unwrap();
+            p.model = satcons_core::model::SingleIntegrator::fixed(g, s).unwrap();
+            p.x0 = problems::uniform_state(side, -5.0, 5.0, mean, 0);
+            p
+        }
+        _ => problems::grid(&[side, side], mean, t_end).unwrap(),
+    };
     let mut last = None;
     let methods = match std::env::var("ONLY").as_deref() {
         Ok("auto") => vec![Method::Auto],

@@ -22,7 +22,7 @@ use crate::interrupt::Poll;
 
 /// The largest `z = h b / 2` one expansion takes (degree about 2000 at
 /// `eps = 1e-14`); callers cut their step to stay below it.
-pub const MAX_Z: f64 = 2.0e4;
+pub const MAX_Z: f64 = 1.0e8;
 
 /// The Chebyshev coefficients of `exp(-z (1 + s))` on `[-1, 1]`, cut where
 /// the rest sums to at most `eps`, and rescaled to equal 1 at `s = -1`.
