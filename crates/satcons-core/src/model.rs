@@ -343,6 +343,14 @@ impl OdeSystem for SingleIntegrator {
     fn order_range(&self) -> Option<Range<usize>> {
         self.sat.is_homogeneous().then_some(0..self.n())
     }
+
+    /// `2 max_i d_i` (over all segments of a schedule, each weight at its
+    /// largest): the Jacobian is `-L(t) diag(sigma'(x))` with every slope
+    /// `sigma'` in `[0, 1]`, so each row's absolute sum (Gershgorin) is at
+    /// most `d_i sigma'_i + sum_j a_ij sigma'_j <= 2 d_i`.
+    fn spectral_radius(&self, _t: f64) -> Option<f64> {
+        self.lipschitz_bound()
+    }
 }
 
 /// Double-integrator agents on a fixed graph (§5.1); state `[x, v]`.
@@ -478,6 +486,15 @@ impl OdeSystem for DoubleIntegrator {
         let y: Vec<f64> = (0..n).map(|i| self.sat.value(i, vel[i])).collect();
         Some(pair_sum(&self.graph, vel, &y))
     }
+
+    /// `max(1, 4 max_i d_i)`, the max-norm of the Jacobian `[[0, I], [-L,
+    /// -L diag(sigma'(v))]]` with slopes in `[0, 1]`. Only a bound: its
+    /// eigenvalues are complex (`lambda^2 + mu sigma' lambda + mu = 0` for a
+    /// Laplacian eigenvalue `mu` in the linear region), off the negative real
+    /// axis a Chebyshev method is built for.
+    fn spectral_radius(&self, _t: f64) -> Option<f64> {
+        self.lipschitz_bound()
+    }
 }
 
 /// Either model, for code that handles both (predictions, scenarios, Python).
@@ -605,6 +622,9 @@ impl OdeSystem for Model {
     }
     fn lipschitz_bound(&self) -> Option<f64> {
         self.system().lipschitz_bound()
+    }
+    fn spectral_radius(&self, t: f64) -> Option<f64> {
+        self.system().spectral_radius(t)
     }
 }
 

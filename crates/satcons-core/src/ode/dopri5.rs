@@ -1,6 +1,9 @@
 //! The Dormand–Prince 5(4) stepping loop, after Hairer's `dopri5.f`, with
 //! exact breakpoints, optional kink location and invariant monitoring.
 
+use super::common::{
+    next_breakpoint, rss, steady_floor, time_resolution, Steady, Tolerances, STEADY_HOLD, UROUND,
+};
 use super::error::{check_finite, check_len, Error, Result};
 use super::monitor::Monitor;
 use crate::interrupt::Poll;
@@ -17,7 +20,6 @@ const SAFE: f64 = 0.9;
 const FAC1: f64 = 0.2;
 const FAC2: f64 = 10.0;
 const BETA: f64 = 0.04;
-const UROUND: f64 = f64::EPSILON;
 /// A kink closer than this fraction of a step to its start is not located:
 /// it is the one the previous step just landed on.
 const KINK_MIN_THETA: f64 = 1e-6;
@@ -42,37 +44,6 @@ struct Work {
     tol: Tolerances,
     /// One block of squared scaled errors (see `err_norm`).
     sq: Vec<f64>,
-}
-
-/// The error norm's tolerances: scalars unless the options give vectors, so
-/// that the common case streams no tolerance vectors.
-enum Tolerances {
-    Scalar { atol: f64, rtol: f64 },
-    PerComponent { atol: Vec<f64>, rtol: Vec<f64> },
-}
-
-impl Tolerances {
-    fn new(n: usize, opts: &Options) -> Self {
-        if opts.atol_vec.is_none() && opts.rtol_vec.is_none() {
-            return Tolerances::Scalar {
-                atol: opts.atol,
-                rtol: opts.rtol,
-            };
-        }
-        let per = |v: &Option<Vec<f64>>, s: f64| v.clone().unwrap_or_else(|| vec![s; n]);
-        Tolerances::PerComponent {
-            atol: per(&opts.atol_vec, opts.atol),
-            rtol: per(&opts.rtol_vec, opts.rtol),
-        }
-    }
-
-    /// `atol_i + rtol_i * size`.
-    fn scale(&self, i: usize, size: f64) -> f64 {
-        match self {
-            Tolerances::Scalar { atol, rtol } => atol + rtol * size,
-            Tolerances::PerComponent { atol, rtol } => atol[i] + rtol[i] * size,
-        }
-    }
 }
 
 impl Work {
@@ -151,12 +122,6 @@ pub fn solve<S: OdeSystem + ?Sized>(
         });
     }
     Ok(Run::new(sys, t0, t1, x0, opts)?.integrate())
-}
-
-/// The integrator's time resolution at `t`: the shortest step it takes
-/// there (a step `h` with `0.1 h <= |t| * UROUND` ends the run).
-fn time_resolution(t: f64) -> f64 {
-    10.0 * t.abs() * UROUND
 }
 
 /// Refuses a span whose breakpoints are closer together than the time
@@ -249,34 +214,6 @@ struct Stiffness {
 
 /// Hairer's `expo1 = 0.2 - beta * 0.75`.
 const EXPO1: f64 = 0.2 - BETA * 0.75;
-
-/// Consecutive accepted steps over which the steady-state test must hold, so
-/// that a passing zero of the motion does not end a run.
-pub const STEADY_HOLD: usize = 10;
-
-/// The steady-state test: the tolerance in force (raised to the noise floor
-/// where needed) and how many accepted steps in a row it has held.
-struct Steady {
-    tol: f64,
-    held: usize,
-}
-
-/// The smallest steady-state tolerance the run's accuracy can resolve:
-/// `L (atol + rtol max|x0|)`, with `L` the system's Lipschitz bound. A state
-/// that carries errors of `atol + rtol |x|` (near the stability limit an
-/// explicit method's stiff modes oscillate at about that size) has a
-/// right-hand side that wobbles by up to `L` times as much.
-pub fn steady_floor<S: OdeSystem + ?Sized>(sys: &S, x0: &[f64], opts: &Options) -> Option<f64> {
-    let lip = sys.lipschitz_bound()?;
-    let max_of = |v: &Option<Vec<f64>>, scalar: f64| {
-        v.as_ref()
-            .map_or(scalar, |v| v.iter().copied().fold(0.0, f64::max))
-    };
-    let scale = x0.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
-    let floor =
-        lip * (max_of(&opts.atol_vec, opts.atol) + max_of(&opts.rtol_vec, opts.rtol) * scale);
-    (floor.is_finite() && floor > 0.0).then_some(floor)
-}
 
 impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     fn new(sys: &'a S, t0: f64, t1: f64, x0: &[f64], opts: &'a Options) -> Result<Self> {
@@ -1025,35 +962,6 @@ fn combine_loop<const S: usize>(dst: &mut [f64], y: &[f64], h: f64, terms: [(f64
         }
         dst[i] = y[i] + h * acc;
     }
-}
-
-/// The system's next breakpoint after `after`, if it lies before `t1`;
-/// answers not after `after` (or NaN) are ignored, so that the run advances.
-fn next_breakpoint<S: OdeSystem + ?Sized>(sys: &S, after: f64, t1: f64) -> Option<f64> {
-    sys.next_breakpoint(after).filter(|&b| b > after && b < t1)
-}
-
-/// `sqrt(sum_i v(i)^2)` without overflow or underflow of the squares:
-/// scaled by the largest `|v(i)|` first. Infinite when a term is; NaN when
-/// a term is NaN. Two passes; used only where the plain sum overflowed.
-fn rss(n: usize, v: impl Fn(usize) -> f64) -> f64 {
-    let mut big: f64 = 0.0;
-    for i in 0..n {
-        let a = v(i).abs();
-        if a.is_nan() {
-            return f64::NAN;
-        }
-        big = big.max(a);
-    }
-    if big == 0.0 || big.is_infinite() {
-        return big;
-    }
-    let mut sum = 0.0;
-    for i in 0..n {
-        let r = v(i) / big;
-        sum += r * r;
-    }
-    big * sum.sqrt()
 }
 
 #[cfg(test)]

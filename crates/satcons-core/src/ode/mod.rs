@@ -54,18 +54,22 @@
 //! assert!(sol.stats.nfev > 0 && sol.success());
 //! ```
 
+mod common;
 mod dopri5;
 pub mod error;
 pub mod monitor;
 mod options;
+pub mod rkc;
 mod settings;
 mod solution;
 mod system;
 mod tableau;
 
-pub use dopri5::{check_breakpoint_gap, solve, steady_floor, STEADY_HOLD};
+pub use common::{steady_floor, STEADY_HOLD};
+pub use dopri5::{check_breakpoint_gap, solve};
 pub use error::{Error, Result};
 pub use options::{Limits, Monitors, Options, Output, StepControl};
+pub use rkc::solve_rkc;
 pub use settings::{Setting, SettingProblem};
 pub use solution::{DenseOutput, Solution, Stats, StopReason};
 pub use system::{LinearInvariant, OdeSystem};

@@ -110,4 +110,14 @@ pub trait OdeSystem: Sync {
     fn order_range(&self) -> Option<Range<usize>> {
         None
     }
+
+    /// An upper bound on the spectral radius of the Jacobian `df/dx`, valid
+    /// at every state for `t` and until the next breakpoint after it, if
+    /// known. A stabilised explicit method (see [`crate::ode::solve_rkc`])
+    /// sizes its stability interval from it; without one it estimates the
+    /// radius by a power iteration on `f`. Too small a bound makes its steps
+    /// unstable, too large wastes stages.
+    fn spectral_radius(&self, _t: f64) -> Option<f64> {
+        None
+    }
 }

@@ -1,0 +1,102 @@
+//! Helpers shared by the integrators: tolerances, scaled norms,
+//! breakpoints, the time resolution and the steady-state test.
+
+use super::options::Options;
+use super::system::OdeSystem;
+
+/// The unit round-off.
+pub(super) const UROUND: f64 = f64::EPSILON;
+
+/// The error norm's tolerances: scalars unless the options give vectors, so
+/// that the common case streams no tolerance vectors.
+pub(super) enum Tolerances {
+    Scalar { atol: f64, rtol: f64 },
+    PerComponent { atol: Vec<f64>, rtol: Vec<f64> },
+}
+
+impl Tolerances {
+    pub(super) fn new(n: usize, opts: &Options) -> Self {
+        if opts.atol_vec.is_none() && opts.rtol_vec.is_none() {
+            return Tolerances::Scalar {
+                atol: opts.atol,
+                rtol: opts.rtol,
+            };
+        }
+        let per = |v: &Option<Vec<f64>>, s: f64| v.clone().unwrap_or_else(|| vec![s; n]);
+        Tolerances::PerComponent {
+            atol: per(&opts.atol_vec, opts.atol),
+            rtol: per(&opts.rtol_vec, opts.rtol),
+        }
+    }
+
+    /// `atol_i + rtol_i * size`.
+    pub(super) fn scale(&self, i: usize, size: f64) -> f64 {
+        match self {
+            Tolerances::Scalar { atol, rtol } => atol + rtol * size,
+            Tolerances::PerComponent { atol, rtol } => atol[i] + rtol[i] * size,
+        }
+    }
+}
+
+/// The integrator's time resolution at `t`: the shortest step it takes
+/// there (a step `h` with `0.1 h <= |t| * UROUND` ends the run).
+pub(super) fn time_resolution(t: f64) -> f64 {
+    10.0 * t.abs() * UROUND
+}
+
+/// Consecutive accepted steps over which the steady-state test must hold, so
+/// that a passing zero of the motion does not end a run.
+pub const STEADY_HOLD: usize = 10;
+
+/// The steady-state test: the tolerance in force (raised to the noise floor
+/// where needed) and how many accepted steps in a row it has held.
+pub(super) struct Steady {
+    pub(super) tol: f64,
+    pub(super) held: usize,
+}
+
+/// The smallest steady-state tolerance the run's accuracy can resolve:
+/// `L (atol + rtol max|x0|)`, with `L` the system's Lipschitz bound. A state
+/// that carries errors of `atol + rtol |x|` (near the stability limit an
+/// explicit method's stiff modes oscillate at about that size) has a
+/// right-hand side that wobbles by up to `L` times as much.
+pub fn steady_floor<S: OdeSystem + ?Sized>(sys: &S, x0: &[f64], opts: &Options) -> Option<f64> {
+    let lip = sys.lipschitz_bound()?;
+    let max_of = |v: &Option<Vec<f64>>, scalar: f64| {
+        v.as_ref()
+            .map_or(scalar, |v| v.iter().copied().fold(0.0, f64::max))
+    };
+    let scale = x0.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+    let floor =
+        lip * (max_of(&opts.atol_vec, opts.atol) + max_of(&opts.rtol_vec, opts.rtol) * scale);
+    (floor.is_finite() && floor > 0.0).then_some(floor)
+}
+
+/// The system's next breakpoint after `after`, if it lies before `t1`;
+/// answers not after `after` (or NaN) are ignored, so that the run advances.
+pub(super) fn next_breakpoint<S: OdeSystem + ?Sized>(sys: &S, after: f64, t1: f64) -> Option<f64> {
+    sys.next_breakpoint(after).filter(|&b| b > after && b < t1)
+}
+
+/// `sqrt(sum_i v(i)^2)` without overflow or underflow of the squares:
+/// scaled by the largest `|v(i)|` first. Infinite when a term is; NaN when
+/// a term is NaN. Two passes; used only where the plain sum overflowed.
+pub(super) fn rss(n: usize, v: impl Fn(usize) -> f64) -> f64 {
+    let mut big: f64 = 0.0;
+    for i in 0..n {
+        let a = v(i).abs();
+        if a.is_nan() {
+            return f64::NAN;
+        }
+        big = big.max(a);
+    }
+    if big == 0.0 || big.is_infinite() {
+        return big;
+    }
+    let mut sum = 0.0;
+    for i in 0..n {
+        let r = v(i) / big;
+        sum += r * r;
+    }
+    big * sum.sqrt()
+}
