@@ -5,3 +5,4 @@ mod integrator;
 mod no_panics;
 mod problems;
 mod properties;
+mod rkc;
