@@ -38,8 +38,9 @@
 //! The spectral radius comes from [`OdeSystem::spectral_radius`] at every
 //! step when the system gives one; otherwise from `rkc.f`'s nonlinear power
 //! iteration on `f` (at most 50 evaluations, 1.2 times the converged
-//! estimate), redone every 25 accepted steps, after a rejected step not
-//! preceded by one, and after each breakpoint (where `f` changes).
+//! estimate), redone every 25 accepted steps, after a rejected step unless
+//! it was redone since the last accepted one, and after each breakpoint
+//! (where `f` changes).
 //!
 //! # When to use it
 //!
@@ -52,7 +53,9 @@
 //! horizon of order `1 / lambda_2`. Not for eigenvalues far off the axis
 //! (directed graphs, double integrators, oscillations): the stability
 //! region is a thin strip around the interval. Being of second order, it is
-//! meant for modest accuracy.
+//! meant for modest accuracy: the tolerance bounds the error of each step
+//! (`h ~ rtol^(1/3)`), so the global error falls only like `rtol^(2/3)` as
+//! the tolerance is tightened.
 //!
 //! # Options
 //!
@@ -62,9 +65,7 @@
 //! stay 0. `first_step` replaces `rkc.f`'s initial step estimate.
 //! Evaluations of the power iteration count in `nfev`.
 
-use super::common::{
-    next_breakpoint, rss, steady_floor, Steady, Tolerances, STEADY_HOLD, UROUND,
-};
+use super::common::{next_breakpoint, rss, steady_floor, Steady, Tolerances, STEADY_HOLD, UROUND};
 use super::dopri5::check_breakpoint_gap;
 use super::error::{check_finite, check_len, Error, Result};
 use super::monitor::Monitor;
@@ -606,10 +607,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             self.sys.rhs(stage_t(c_jm1), yjm1, y1);
             let keep = 1.0 - mu - nu;
             for i in 0..y.len() {
-                y1[i] = mu * yjm1[i]
-                    + nu * yjm2[i]
-                    + keep * y[i]
-                    + h * mu_t * (y1[i] - a_jm1 * f0[i]);
+                y1[i] =
+                    mu * yjm1[i] + nu * yjm2[i] + keep * y[i] + h * mu_t * (y1[i] - a_jm1 * f0[i]);
             }
             let c = mu * c_jm1 + nu * c_jm2 + mu_t * (1.0 - a_jm1);
             if j < s {
@@ -647,14 +646,22 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     fn power_iteration(&mut self, h_max: f64) -> Option<f64> {
         let n = self.n;
         let Work {
-            f0, yjm1: v, yjm2: fv, eig, ..
+            f0,
+            yjm1: v,
+            yjm2: fv,
+            eig,
+            ..
         } = &mut self.w;
         let y = &self.y;
         let guess: &[f64] = if self.radius.have_eig { eig } else { f0 };
         let y_norm = norm2(|i| y[i], n);
         let g_norm = norm2(|i| guess[i], n);
         let sqrt_u = UROUND.sqrt();
-        let dy_norm = if y_norm != 0.0 { y_norm * sqrt_u } else { UROUND };
+        let dy_norm = if y_norm != 0.0 {
+            y_norm * sqrt_u
+        } else {
+            UROUND
+        };
         for i in 0..n {
             v[i] = match (y_norm != 0.0, g_norm != 0.0) {
                 (_, true) => y[i] + guess[i] * (dy_norm / g_norm),
@@ -835,7 +842,10 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         }
         if let Some(d) = self.dense.as_mut() {
             let n = self.n;
-            d.push(t_new, (0..5).flat_map(|j| (0..n).map(move |i| coeffs(i)[j])));
+            d.push(
+                t_new,
+                (0..5).flat_map(|j| (0..n).map(move |i| coeffs(i)[j])),
+            );
         }
         match &self.opts.output.t_eval {
             None => {
@@ -933,11 +943,14 @@ mod tests {
                     (s as f64 * x.acos()).cos()
                 } else {
                     let (t, _, _) = chebyshev_closed(s, x.abs());
-                    t * if s % 2 == 0 { 1.0 } else { x.signum() }
+                    t * if s.is_multiple_of(2) { 1.0 } else { x.signum() }
                 };
                 let want = 1.0 - b * ts + b * tx;
                 let got = stability(s, z);
-                assert!((got - want).abs() < 1e-9, "s = {s}, z = {z}: {got} vs {want}");
+                assert!(
+                    (got - want).abs() < 1e-9,
+                    "s = {s}, z = {z}: {got} vs {want}"
+                );
             }
         }
     }

@@ -151,7 +151,7 @@ impl Polynomial {
         let t = if x <= 1.0 {
             (self.s as f64 * (-x).acos()).cos()
         } else {
-            let sign = if self.s % 2 == 0 { 1.0 } else { -1.0 };
+            let sign = if self.s.is_multiple_of(2) { 1.0 } else { -1.0 };
             sign * chebyshev(self.s, x).0
         };
         self.a + self.b * t
@@ -160,7 +160,7 @@ impl Polynomial {
     /// The most negative `z` with `|R| <= 1` on `[z, 0]`: where `R = 1`
     /// (even `s`) or `R = -1` (odd `s`) beyond `w = -1`.
     fn edge(&self) -> f64 {
-        let target = if self.s % 2 == 0 {
+        let target = if self.s.is_multiple_of(2) {
             (1.0 - self.a) / self.b
         } else {
             (1.0 + self.a) / self.b
@@ -179,7 +179,10 @@ fn the_stability_interval_ends_where_the_polynomial_says() {
         // for large s.
         let ratio = beta / (s * s) as f64;
         let approx = 2.0 / 3.0 * (1.0 - 1.0 / (s * s) as f64) * (1.0 - 2.0 * RKC_DAMPING / 15.0);
-        assert!((ratio / approx - 1.0).abs() < 0.01, "s = {s}: {ratio} {approx}");
+        assert!(
+            (ratio / approx - 1.0).abs() < 0.01,
+            "s = {s}: {ratio} {approx}"
+        );
         let edge = p.edge();
         assert!(edge <= -beta, "s = {s}");
         // A declared radius whose stage rule gives exactly s stages at h = 1.
@@ -193,12 +196,19 @@ fn the_stability_interval_ends_where_the_polynomial_says() {
             let sys = Linear { lambda: z, rho };
             let t1 = steps as f64;
             let sol = solve_rkc(&sys, (0.0, t1), &[1.0], &fixed(1.0, t1)).unwrap();
-            assert_eq!(sol.stats.naccept, steps, "s = {s}, {scale}: {:?}", sol.stats);
+            assert_eq!(
+                sol.stats.naccept, steps,
+                "s = {s}, {scale}: {:?}",
+                sol.stats
+            );
             let y = sol.last()[0];
             assert_eq!(y.abs() <= 1.0, stable, "s = {s}, z = {z}: y = {y}");
             // The step is that polynomial: y_N = R(z)^N.
             let want = steps as f64 * r.abs().ln();
-            assert!((y.abs().ln() - want).abs() < 1e-6 * want.abs().max(1.0), "s = {s}");
+            assert!(
+                (y.abs().ln() - want).abs() < 1e-6 * want.abs().max(1.0),
+                "s = {s}"
+            );
         }
     }
 }
@@ -254,7 +264,10 @@ fn unsaturated_consensus_matches_the_matrix_exponential() {
 
 #[test]
 fn saturated_consensus_matches_dopri5_at_tight_tolerance() {
-    for p in [problems::paper_fig2a().unwrap(), problems::small_case().unwrap()] {
+    for p in [
+        problems::paper_fig2a().unwrap(),
+        problems::small_case().unwrap(),
+    ] {
         let times: Vec<f64> = (1..=15).map(|k| 10.0 * k as f64).collect();
         let with = |o: Options| Options {
             output: Output {
@@ -278,7 +291,11 @@ fn saturated_consensus_matches_dopri5_at_tight_tolerance() {
         assert!(inv.linear[0].2 < 1e-13, "{}: {inv:?}", p.name);
         assert!(inv.storage_increase.unwrap() < 1e-9, "{}: {inv:?}", p.name);
         let residual = inv.energy_residual.unwrap().abs();
-        assert!(residual < 1e-6 * inv.storage_initial.unwrap(), "{}: {inv:?}", p.name);
+        assert!(
+            residual < 1e-6 * inv.storage_initial.unwrap(),
+            "{}: {inv:?}",
+            p.name
+        );
     }
 }
 
@@ -345,13 +362,23 @@ fn stopped_runs_return_what_they_computed() {
         ..Options::default()
     };
     let sol = solve_rkc(&m, (0.0, t1), &x0, &limited).unwrap();
-    assert!(matches!(sol.status, StopReason::MaxSteps { max_steps: 7, .. }));
+    assert!(matches!(
+        sol.status,
+        StopReason::MaxSteps { max_steps: 7, .. }
+    ));
     assert_eq!(sol.stats.nstep, 7);
     check_partial(&sol, t1);
 
-    let sol = with_check(|| true, || solve_rkc(&m, (0.0, t1), &x0, &Options::default()));
+    let sol = with_check(
+        || true,
+        || solve_rkc(&m, (0.0, t1), &x0, &Options::default()),
+    );
     let sol = sol.unwrap();
-    assert!(matches!(sol.status, StopReason::Interrupted { .. }), "{:?}", sol.status);
+    assert!(
+        matches!(sol.status, StopReason::Interrupted { .. }),
+        "{:?}",
+        sol.status
+    );
     check_partial(&sol, t1);
 
     let budget = 8 * x0.len() * 40;
@@ -363,7 +390,11 @@ fn stopped_runs_return_what_they_computed() {
         ..Options::default()
     };
     let sol = solve_rkc(&m, (0.0, t1), &x0, &small).unwrap();
-    assert!(matches!(sol.status, StopReason::MemoryBudget { .. }), "{:?}", sol.status);
+    assert!(
+        matches!(sol.status, StopReason::MemoryBudget { .. }),
+        "{:?}",
+        sol.status
+    );
     assert!(sol.stats.naccept > 0);
     check_partial(&sol, t1);
 }
@@ -395,7 +426,10 @@ fn bad_arguments_give_the_errors_of_dopri5() {
         solve(&m, (0.0, 1.0), &x0, &tiny).unwrap_err(),
         solve_rkc(&m, (0.0, 1.0), &x0, &tiny).unwrap_err(),
     ] {
-        assert!(matches!(e, Error::MemoryBudget { budget: 100, .. }), "{e:?}");
+        assert!(
+            matches!(e, Error::MemoryBudget { budget: 100, .. }),
+            "{e:?}"
+        );
     }
 }
 
@@ -446,7 +480,10 @@ fn the_heat_equation_matches_its_closed_form() {
     let u0: Vec<f64> = m1.iter().zip(&m3).map(|(a, b)| a + 0.5 * b).collect();
     let exact = |t: f64, r1: f64, r3: f64| -> Vec<f64> {
         let (e1, e3) = ((-r1 * t).exp(), (-r3 * t).exp());
-        m1.iter().zip(&m3).map(|(a, b)| e1 * a + 0.5 * e3 * b).collect()
+        m1.iter()
+            .zip(&m3)
+            .map(|(a, b)| e1 * a + 0.5 * e3 * b)
+            .collect()
     };
     let (t1, times) = (0.2, vec![0.01, 0.05, 0.2]);
     let opts = Options {
