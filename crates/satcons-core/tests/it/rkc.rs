@@ -511,3 +511,21 @@ fn the_heat_equation_matches_its_closed_form() {
     // 6 * 0.2 * 1.6e5 / 3.3 = 58000 evaluations for Dormand–Prince.
     assert!(sol.stats.nfev < 6000, "{:?}", sol.stats);
 }
+
+#[test]
+fn a_double_integrator_still_meets_the_tolerance_off_the_real_axis() {
+    // Complex eigenvalues: outside what the method is for, but the error
+    // control still holds it to the reference.
+    use satcons_core::model::DoubleIntegrator;
+    let g = Graph::grid(&[4, 3]).unwrap();
+    let n = g.n();
+    let m = DoubleIntegrator::new(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let mut x0 = uniform_state(n, -2.0, 2.0, 0.0, 3);
+    x0.extend(uniform_state(n, -2.0, 2.0, 0.5, 4));
+    let span = (0.0, 30.0);
+    let reference = solve(&m, span, &x0, &tol(1e-12, 1e-14)).unwrap();
+    let sol = solve_rkc(&m, span, &x0, &tol(1e-8, 1e-10)).unwrap();
+    assert!(sol.success(), "{:?}", sol.status);
+    let err = max_diff(&sol.x_final, &reference.x_final);
+    assert!(err < 5e-6, "{err} {:?}", sol.stats);
+}
