@@ -6,7 +6,7 @@ markdown table and a work-precision PNG.
 
     python benches/compare.py                 # full run (a few minutes)
     python benches/compare.py --quick         # tiny sizes, for CI
-    python benches/compare.py --only small    # one section: small, overhead, work, large
+    python benches/compare.py --only small    # one section: small, overhead, work, large, stiff
     python benches/compare.py --diffrax       # adds the diffrax row (pip install diffrax)
 
 The problems are the named problems of satcons-core's `problems` module
@@ -42,6 +42,7 @@ import scipy.sparse as sp  # noqa: E402
 from scipy.integrate import ode, solve_ivp  # noqa: E402
 
 import satcons as sc  # noqa: E402
+import stiff  # noqa: E402  (benches/stiff.py: the long-horizon tables)
 from satcons.paper import scenario_dir  # noqa: E402
 
 #: The small case's name in satcons_core::problems (and its scenario file).
@@ -402,7 +403,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="tiny sizes (CI)")
     p.add_argument("--out", default="benches/results", help="output folder")
-    p.add_argument("--only", choices=["small", "overhead", "work", "large"],
+    p.add_argument("--only", choices=["small", "overhead", "work", "large", "stiff"],
                    help="run one section and print it (compare.md is left alone)")
     p.add_argument("--diffrax", action="store_true",
                    help="add a diffrax Dopri5 row to the small case (needs jax and diffrax: pip install diffrax)")
@@ -414,7 +415,8 @@ def main():
         print("compare.py: --diffrax given but jax or diffrax is not installed; the diffrax row is skipped",
               file=sys.stderr)
     sections = {"small": lambda: small_case_table(args.quick, with_diffrax), "overhead": overhead,
-                "work": lambda: work_precision(args.quick, out), "large": lambda: large_n(args.quick)}
+                "work": lambda: work_precision(args.quick, out), "large": lambda: large_n(args.quick),
+                "stiff": lambda: "\n\n".join(stiff.tables(args.quick))}
     if args.only:
         print(sections[args.only]())
         return 0

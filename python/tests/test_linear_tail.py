@@ -45,6 +45,17 @@ def test_unsaturated_runs_match_scipy_expm_multiply():
         assert np.max(np.abs(res.y[:, k] - want)) < 1e-9, t
 
 
+def test_rkc_agrees_with_dopri5_on_a_stiff_saturated_grid():
+    g = sc.Graph.grid((12, 12))
+    m = sc.SingleIntegrator(g, sc.SmoothSaturation(1.0))
+    x0 = np.random.default_rng(1).uniform(-5, 5, g.n)
+    rkc = sc.simulate(m, x0, (0.0, 200.0), method="rkc", rtol=1e-8, atol=1e-10)
+    ref = sc.simulate(m, x0, (0.0, 200.0), method="dopri5", rtol=1e-11, atol=1e-13)
+    assert rkc.method == "rkc" and rkc.success
+    assert np.max(np.abs(rkc.x_final - ref.x_final)) < 1e-5
+    assert rkc.nfev < ref.nfev
+
+
 @pytest.mark.parametrize("bad", ["rk4", "DOPRI5", 3, True, 1.5])
 def test_a_bad_method_is_refused_by_name(bad):
     m, x0 = grid_case(5)

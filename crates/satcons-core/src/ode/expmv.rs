@@ -20,9 +20,17 @@
 
 use crate::interrupt::Poll;
 
-/// The largest `z = h b / 2` one expansion takes (degree about 2000 at
-/// `eps = 1e-14`); callers cut their step to stay below it.
+/// The largest `z = h b / 2` one expansion takes (degree about 1.4e5);
+/// callers cut their step to stay below it, and below [`round_off_z`].
 pub const MAX_Z: f64 = 1.0e8;
+
+/// The largest `z` whose round-off stays within `share` of the relative
+/// accuracy `rel`: the three-term recurrence carries errors of about `k u`
+/// into `T_k` near the spectrum's ends, and the coefficients, spread over
+/// `k ~ sqrt(z)`, weigh them to about `z u` in all.
+pub fn round_off_z(rel: f64, share: f64) -> f64 {
+    (share * rel / (4.0 * f64::EPSILON)).clamp(1.0, MAX_Z)
+}
 
 /// The Chebyshev coefficients of `exp(-z (1 + s))` on `[-1, 1]`, cut where
 /// the rest sums to at most `eps`, and rescaled to equal 1 at `s = -1`.
@@ -151,14 +159,19 @@ mod tests {
 
     #[test]
     fn the_series_is_the_exponential_on_the_interval() {
-        for z in [1e-3, 0.5, 3.0, 40.0, 900.0, MAX_Z] {
+        for z in [1e-3, 0.5, 3.0, 40.0, 900.0, 1e5, MAX_Z] {
             let c = coefficients(z, 1e-14);
+            // Round-off of the sum grows like z u (see `round_off_z`).
+            let roundoff = 1e-14 + 4.0 * z * f64::EPSILON;
             let at_zero = series(&c, -1.0);
-            assert!((at_zero - 1.0).abs() < 1e-13, "z {z}: p(0) = {at_zero}");
+            assert!((at_zero - 1.0).abs() < roundoff, "z {z}: p(0) = {at_zero}");
             for s in [-1.0, -0.999, -0.5, 0.0, 0.3, 1.0] {
                 let exact = (-z * (1.0 + s)).exp();
                 let got = series(&c, s);
-                assert!((got - exact).abs() < 3e-14, "z {z} s {s}: {got} vs {exact}");
+                assert!(
+                    (got - exact).abs() < roundoff + 2e-14,
+                    "z {z} s {s}: {got} vs {exact}"
+                );
             }
             // The degree grows like sqrt(z), not like z.
             assert!(

@@ -64,19 +64,45 @@
 //! assert!(sol.stats.nfev > 0 && sol.success());
 //! ```
 
+mod common;
 mod dopri5;
 pub mod error;
 pub mod expmv;
 pub mod monitor;
 mod options;
+pub mod rkc;
 mod settings;
 mod solution;
 mod system;
 mod tableau;
 
-pub use dopri5::{check_breakpoint_gap, solve, steady_floor, STEADY_HOLD};
+pub use common::{steady_floor, STEADY_HOLD};
+pub use dopri5::check_breakpoint_gap;
 pub use error::{Error, Result};
 pub use options::{Limits, Method, Monitors, Options, Output, StepControl};
+pub use rkc::solve_rkc;
 pub use settings::{Setting, SettingProblem};
 pub use solution::{DenseOutput, Solution, Stats, StopReason};
 pub use system::{LinearInvariant, OdeSystem};
+
+/// Integrates `sys` over `span` from `x0` with the integrator of
+/// `opts.method` (see [`Method`]): Dormand–Prince, with the exact linear tail
+/// under [`Method::Auto`], or [`solve_rkc`].
+///
+/// # Errors
+/// An empty system, `x0` of the wrong length or not finite, a span that is
+/// not finite or not increasing, a bad option, breakpoints closer than the
+/// time resolution, or work vectors beyond the memory budget. A run that
+/// starts returns a [`Solution`] whatever happens next: how it ended is its
+/// [`StopReason`].
+pub fn solve<S: OdeSystem + ?Sized>(
+    sys: &S,
+    span: (f64, f64),
+    x0: &[f64],
+    opts: &Options,
+) -> Result<Solution> {
+    match opts.method {
+        Method::Auto | Method::Dopri5 => dopri5::solve_dopri5(sys, span, x0, opts),
+        Method::Rkc => solve_rkc(sys, span, x0, opts),
+    }
+}

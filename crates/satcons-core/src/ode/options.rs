@@ -80,6 +80,10 @@ pub enum Method {
     Auto,
     /// Dormand–Prince 5(4) throughout, as Hairer's DOPRI5.
     Dopri5,
+    /// The stabilised explicit Runge–Kutta–Chebyshev method of order 2
+    /// ([`crate::ode::rkc`]): for long stiff runs whose Jacobian has a real
+    /// spectrum (undirected graphs) that never become linear.
+    Rkc,
 }
 
 impl Method {
@@ -88,6 +92,7 @@ impl Method {
         match self {
             Method::Auto => "auto",
             Method::Dopri5 => "dopri5",
+            Method::Rkc => "rkc",
         }
     }
 }

@@ -278,6 +278,8 @@ pub struct Solution {
     pub warnings: Vec<String>,
     /// Dense output, when asked for.
     pub dense: Option<DenseOutput>,
+    /// The integrator that stepped the run: `"dopri5"` or `"rkc"`.
+    pub integrator: &'static str,
     /// When the run handed over to the exact linear propagator, if it did.
     pub linear_from: Option<f64>,
 }
@@ -297,12 +299,15 @@ impl Solution {
         &self.y[k * self.dim..(k + 1) * self.dim]
     }
 
-    /// What integrated the run, in words: `"dopri5"`, or `"dopri5, then
-    /// the exact linear propagator from t = ..."`.
+    /// What integrated the run, in words: the integrator (`"dopri5"`,
+    /// `"rkc"`), or `"dopri5, then the exact linear propagator from t = ..."`.
     pub fn method(&self) -> String {
         match self.linear_from {
-            None => "dopri5".into(),
-            Some(t) => format!("dopri5, then the exact linear propagator from t = {t}"),
+            None => self.integrator.into(),
+            Some(t) => format!(
+                "{}, then the exact linear propagator from t = {t}",
+                self.integrator
+            ),
         }
     }
 

@@ -133,4 +133,14 @@ pub trait OdeSystem: Sync {
     fn apply_linear(&self, t: f64, z: &[f64], out: &mut [f64]) {
         self.rhs(t, z, out);
     }
+
+    /// An upper bound on the spectral radius of the Jacobian `df/dx`, valid
+    /// at every state for `t` and until the next breakpoint after it, if
+    /// known. A stabilised explicit method (see [`crate::ode::solve_rkc`])
+    /// sizes its stability interval from it; without one it estimates the
+    /// radius by a power iteration on `f`. Too small a bound makes its steps
+    /// unstable, too large wastes stages.
+    fn spectral_radius(&self, _t: f64) -> Option<f64> {
+        None
+    }
 }

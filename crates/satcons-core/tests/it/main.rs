@@ -6,3 +6,4 @@ mod linear_tail;
 mod no_panics;
 mod problems;
 mod properties;
+mod rkc;

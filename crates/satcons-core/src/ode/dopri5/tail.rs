@@ -19,7 +19,7 @@
 //! (`|M|^4 u ||x||`), which barely moves it, and the lower derivatives see
 //! that the solution has settled.
 
-use super::super::expmv::{self, MAX_Z};
+use super::super::expmv;
 use super::{OdeSystem, Plan, Run, StopReason};
 
 /// The share of the tolerance the expansion's cut may take.
@@ -85,23 +85,31 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         stop
     }
 
-    /// The next step: as long as the interpolation bounds allow where the
-    /// run interpolates (dense output, the energy midpoint), else up to
-    /// [`GROWTH`] times the last; never past the next `t_eval` point, and
-    /// cut so that one expansion covers it.
+    /// The next step. Where the run interpolates everywhere (dense output,
+    /// the energy midpoint), as long as the interpolation bounds allow.
+    /// Otherwise up to [`GROWTH`] times the last; a `t_eval` point inside
+    /// that is either interpolated within the bounds or landed on exactly,
+    /// whichever allows the longer step. Always cut so that one expansion
+    /// covers it.
     fn tail_step(&mut self, radius: f64, h_prev: f64) -> f64 {
-        let h = if self.dense.is_some() || self.opts.monitor.energy_balance {
-            SAFE * self.interpolation_step()
-        } else {
-            GROWTH * h_prev
-        };
-        let h_cut = 2.0 * MAX_Z / radius;
-        let h_max = self.opts.step.max_step.unwrap_or(f64::INFINITY);
+        let size = self.y.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        let rel = self.tail_tolerance() / size.max(f64::MIN_POSITIVE);
+        let limit = (2.0 * expmv::round_off_z(rel, CUT_SHARE) / radius)
+            .min(self.opts.step.max_step.unwrap_or(f64::INFINITY))
+            .min(self.t1 - self.t);
+        let free = GROWTH * h_prev;
         let to_output = match &self.opts.output.t_eval {
             Some(te) if self.t_eval_next < te.len() => te[self.t_eval_next] - self.t,
             _ => f64::INFINITY,
         };
-        h.min(h_cut).min(h_max).min(to_output).min(self.t1 - self.t)
+        let h = if self.dense.is_some() || self.opts.monitor.energy_balance {
+            SAFE * self.interpolation_step()
+        } else if to_output < free.min(limit) {
+            (SAFE * self.interpolation_step()).max(to_output).min(free)
+        } else {
+            free
+        };
+        h.min(limit)
     }
 
     /// The longest step any of the interpolation bounds allows from here
