@@ -46,13 +46,14 @@ from ._options import SolverOptions
 from ._api import Judgement, Prediction, SimulationResult, Verdict, predict, simulate
 from ._sweep import DomainResult, SweepResult, domain_of_attraction, sweep
 from ._scenario import Scenario, load_scenario, validate_scenario
+from ._io import load_result
 
 __all__ = [
     "AsymmetricSaturation", "Const", "DenseSolution", "DoubleIntegrator", "DomainResult", "Graph",
     "GraphError", "Identity", "Judgement", "OptionError", "Prediction", "Saturation", "SatconsError",
     "SaturationError", "Scenario", "ScenarioError", "Schedule", "Segment", "SimulationResult", "Sine",
     "SingleIntegrator", "SmoothSaturation", "SolverOptions", "StateError", "SweepResult", "Verdict", "default_options",
-    "domain_of_attraction", "load_scenario", "memory_budget", "predict", "set_memory_budget", "simulate", "sweep",
+    "domain_of_attraction", "load_result", "load_scenario", "memory_budget", "predict", "set_memory_budget", "simulate", "sweep",
     "validate_scenario",
 ]
 __version__ = "0.1.0"

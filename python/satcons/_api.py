@@ -195,6 +195,17 @@ class Judgement:
         return Judgement(**d)
 
 
+def _label_array(labels: Sequence[Any]) -> np.ndarray:
+    """Agent labels as a 1-D array: of their own dtype when all are strings
+    or all integers, else of objects (tuples stay tuples)."""
+    if all(isinstance(v, str) for v in labels) or all(_is_int(v) for v in labels):
+        return np.asarray(labels)
+    out = np.empty(len(labels), dtype=object)
+    for i, v in enumerate(labels):
+        out[i] = v
+    return out
+
+
 @dataclass(slots=True, repr=False)
 class SimulationResult:
     """The outcome of :func:`simulate`, after ``scipy.integrate.solve_ivp``.
@@ -238,6 +249,64 @@ class SimulationResult:
         return (f"SimulationResult(status={self.status!r}, success={self.success}, t_final={self.t_final:.6g}"
                 f"{span}, nfev={self.nfev}, verdict={j.verdict.value!r}, spread={j.spread:.3e}, "
                 f"settled={self.settled}{warn}, dim={self.x_final.shape[0]}, steps={len(self.t)})")
+
+    def save(self, path: Any, compress: bool = False) -> None:
+        """Writes the whole result to ``path`` (``.npz``; numpy adds the
+        suffix), read back by :func:`satcons.load_result`: ``t``, ``y``, the
+        statistics, status, message, warnings, invariants, options, the model
+        (with its agent labels) and the dense output. Arrays go in as arrays,
+        the rest as JSON text, never as a pickle, so loading a file runs no
+        code from it. ``compress=True`` deflates the arrays.
+
+        Example::
+
+            >>> import os, tempfile, satcons as sc
+            >>> m = sc.SingleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))
+            >>> res = sc.simulate(m, [1.0, -1.0, 0.5, 0.0], dense_output=True)
+            >>> path = os.path.join(tempfile.mkdtemp(), "ring.npz")
+            >>> res.save(path)
+            >>> back = sc.load_result(path)
+            >>> bool((back.y == res.y).all()), bool((back.sol(0.7) == res.sol(0.7)).all())
+            (True, True)
+        """
+        from ._io import save
+
+        save(self, path, compress=_flag("compress", compress))
+
+    def to_xarray(self) -> Any:
+        """The trajectory as an ``xarray.Dataset`` with dimensions ``time``
+        and ``agent`` (the agent labels as coordinates when the model has
+        them): ``x`` (and ``v`` for double integrators), the initial state as
+        ``x0`` (``v0``), and the status, message, statistics, invariants and
+        options as attributes. Needs xarray (``pip install 'satcons[xarray]'``).
+        """
+        try:
+            import xarray as xr
+        except ImportError:
+            raise ImportError("SimulationResult.to_xarray needs xarray: pip install 'satcons[xarray]'") from None
+        import json
+
+        n = self.model.n
+        labels = getattr(self.model, "labels", None)
+        agent = np.arange(n) if labels is None else _label_array(labels)
+        double = isinstance(self.model, _satcons.DoubleIntegrator)
+        data = {"x": (("time", "agent"), self.y[:n].T)}
+        if double:
+            data["v"] = (("time", "agent"), self.y[n:].T)
+        if self.x0 is not None:
+            data["x0"] = (("agent",), self.x0[:n])
+            if double:
+                data["v0"] = (("agent",), self.x0[n:])
+        attrs = {"model": type(self.model).__name__, "status": self.status, "message": self.message,
+                 "success": int(self.success), "settled": int(self.settled), "t_final": self.t_final,
+                 "nfev": self.nfev, "nstep": self.nstep, "naccept": self.naccept, "nreject": self.nreject,
+                 "nbreakpoints": self.nbreakpoints, "nkinks": self.nkinks, "nstiff": self.nstiff,
+                 "warnings": "\n".join(self.warnings),
+                 "invariants": json.dumps(self.invariants, default=float),
+                 "options": json.dumps(self.options, default=lambda v: np.asarray(v).tolist())}
+        if self.t_span is not None:
+            attrs["t_span"] = list(self.t_span)
+        return xr.Dataset(data, coords={"time": self.t, "agent": agent}, attrs=attrs)
 
     @property
     def final(self) -> np.ndarray:

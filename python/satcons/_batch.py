@@ -71,6 +71,16 @@ class SweepResult:
     def __len__(self) -> int:
         return len(self.consensus)
 
+    def save(self, path: Any, compress: bool = False) -> None:
+        """Writes every column, each run's ``x0`` included, to ``path``
+        (``.npz``), read back by :func:`satcons.load_result` (see
+        :meth:`SimulationResult.save`: data only, no pickle); ``compress=True``
+        deflates the arrays."""
+        from ._api import _flag
+        from ._io import save
+
+        save(self, path, compress=_flag("compress", compress))
+
     @property
     def final(self) -> np.ndarray:
         """Deprecated name of :attr:`x_final`."""

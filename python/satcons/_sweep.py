@@ -163,6 +163,15 @@ class DomainResult:
         return (f"DomainResult({theorem}, consensus predicted for {self.bounds[0]:g} <= {self.decision_name} <= "
                 f"{self.bounds[1]:g}; {_summary(self.sweep, self.agreement())})")
 
+    def save(self, path: Any, compress: bool = False) -> None:
+        """Writes the sweep (each run's ``x0`` included), the decision values,
+        the bounds and the model to ``path`` (``.npz``), read back by
+        :func:`satcons.load_result` (see :meth:`SimulationResult.save`: data
+        only, no pickle); ``compress=True`` deflates the arrays."""
+        from ._io import save
+
+        save(self, path, compress=_flag("compress", compress))
+
     @property
     def coordinate(self) -> np.ndarray:
         """Deprecated name of :attr:`decision_value`."""

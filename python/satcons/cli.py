@@ -194,7 +194,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             np.savetxt(f, np.column_stack([res.t, res.y.T]), delimiter=",", fmt="%.17g")
     elif fmt == "npz":
         path = stem.with_suffix(".npz")
-        np.savez(path, t=res.t, y=res.y, x0=sc.x0, status=res.status)
+        res.save(path)
     else:
         path = stem.with_suffix(".json")
         path.write_text(_dumps({"name": sc.name, "columns": cols, "t": res.t, "y": res.y,
@@ -240,6 +240,11 @@ def _sweep_args(args: argparse.Namespace, dim: int) -> None:
         raise UsageError(f"--threads {args.threads}: must be between 1 and 1024")
 
 
+def _cell(v: Any) -> str:
+    """A CSV cell; floats with every digit (``repr``), so values read back exactly."""
+    return repr(float(v)) if isinstance(v, (float, np.floating)) else str(v)
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from ._sweep import domain_of_attraction
 
@@ -265,6 +270,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     finished = int(done.sum())
     cols = {"decision_value": sw.decision_value, "predicted": sw.predicted, "consensus": sw.consensus.astype(int),
             "verdict": sw.verdict, "time_to_consensus": sw.time_to_consensus, "nfev": sw.nfev, "status": sw.status}
+    # Each run's initial state, so that any row can be run again.
+    for name, k in zip(_columns(sc.model), range(sc.model.dim)):
+        cols[f"{name[0]}0_{name[1:]}"] = sw.x0[:, k]
     cols = {k: v[done] for k, v in cols.items()}
     stem = out / (Path(args.scenario).stem + "_sweep")
     try:
@@ -279,7 +287,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         with open(path, "w") as f:
             f.write(",".join(cols) + "\n")
             for r in range(finished):
-                f.write(",".join(str(cols[k][r]) for k in cols) + "\n")
+                f.write(",".join(_cell(cols[k][r]) for k in cols) + "\n")
     a, away = d.agreement(), d.agreement(margin=0.05)
     rate = f" ({finished / wall:.0f} runs/s)" if wall > 0 else ""
     print(f"{finished} runs in {wall:.2f} s{rate}; wrote {path}")
@@ -336,7 +344,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file")
     _outside_flag(q)
     q.add_argument("--out", default=".", metavar="DIR", help="output folder (default: current)")
-    q.add_argument("--format", choices=["csv", "npz", "json"], help="output format (default: the file's)")
+    q.add_argument("--format", choices=["csv", "npz", "json"], help="output format (default: the file's); npz holds the whole result, "
+                                                             "read back with sc.load_result")
     q.add_argument("--plot", dest="plot", action="store_true", default=None, help="draw the trajectories (PNG)")
     q.add_argument("--no-plot", dest="plot", action="store_false", help="do not draw")
     q.set_defaults(func=cmd_run)
@@ -365,7 +374,10 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Sample initial states uniformly in a box, run SCENARIO's model from each in "
                                    "parallel, compare the outcomes with the theorem's region (what "
                                    "sc.domain_of_attraction does), and write a table (Parquet if pyarrow is "
-                                   "installed, else CSV) and a picture.",
+                                   "installed, else CSV) and a picture. The table has one row per run: its "
+                                   "decision value, prediction, verdict, status, and its initial state as "
+                                   "columns x0_0, x0_1, ... (and v0_0, ... for double integrators), so any "
+                                   "run can be repeated with sc.simulate.",
                        epilog="example:\n  satcons domain examples/scenarios/fig2a.toml --samples 2000 --seed 1")
     q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file (its model, span and tolerances)")
     _outside_flag(q)

@@ -1,0 +1,311 @@
+"""Saving and loading results (res.save, sc.load_result) and to_xarray."""
+
+import dataclasses
+import io
+import json
+import os
+import pickle
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import satcons as sc
+
+SCEN = Path(__file__).resolve().parents[1] / "satcons" / "scenarios"
+
+
+def _same(a, b):
+    """Equal bit for bit (arrays: dtype, shape and every byte, NaN included)."""
+    if isinstance(a, np.ndarray):
+        return isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape and \
+            (a.tobytes() == b.tobytes() if a.dtype.kind != "O" else a.tolist() == b.tolist())
+    if isinstance(a, sc.DenseSolution):
+        return isinstance(b, sc.DenseSolution) and a.__reduce__()[1][0] == b.__reduce__()[1][0] and \
+            all(_same(x, y) for x, y in zip(a.__reduce__()[1][1:], b.__reduce__()[1][1:]))
+    if isinstance(a, float) and np.isnan(a):
+        return isinstance(b, float) and np.isnan(b)
+    if dataclasses.is_dataclass(a):
+        return type(a) is type(b) and all(_same(getattr(a, f.name), getattr(b, f.name))
+                                          for f in dataclasses.fields(a))
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)):
+        return type(a) is type(b) and len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return type(a) is type(b) and a == b
+
+
+def _single():
+    return sc.SingleIntegrator(sc.Graph.erdos_renyi(12, 0.4, seed=3), sc.Saturation(np.linspace(1, 2, 12)))
+
+
+def _double():
+    return sc.DoubleIntegrator(sc.Graph.ring(5), sc.Saturation(1.0))
+
+
+@pytest.mark.parametrize("kind", ["single", "double", "schedule"])
+@pytest.mark.parametrize("dense", [False, True])
+def test_simulation_round_trip(tmp_path, kind, dense):
+    if kind == "single":
+        m, x0 = _single(), np.linspace(-3, 4, 12)
+    elif kind == "double":
+        m, x0 = _double(), np.r_[np.linspace(-1, 1, 5), np.linspace(2, -1, 5)]
+    else:
+        m, x0 = sc.SingleIntegrator(sc.Schedule.paper_section_6_2(), sc.Saturation(1.0)), [3.0, -1.0, 0.5, 2.0]
+    res = sc.simulate(m, x0, (0, 7.5), dense_output=dense, rtol=1e-8)
+    path = tmp_path / "r.npz"
+    res.save(path)
+    back = sc.load_result(path)
+    assert type(back) is sc.SimulationResult
+    # Every field, whatever fields the class has, comes back as it was.
+    for f in dataclasses.fields(sc.SimulationResult):
+        assert _same(getattr(res, f.name), getattr(back, f.name)), f.name
+    assert back.model == m and back.options == res.options and back.warnings == res.warnings
+    assert back.consensus() == res.consensus() and back.spread() == res.spread()
+    if dense:
+        ts = np.linspace(0, 7.5, 37)
+        assert back.sol(ts).tobytes() == res.sol(ts).tobytes()
+
+
+def test_suffix_and_compress(tmp_path):
+    res = sc.simulate(_single(), np.linspace(-3, 4, 12), (0, 2))
+    res.save(tmp_path / "plain", compress=True)
+    assert _same(sc.load_result(tmp_path / "plain.npz").y, res.y)
+    with pytest.raises(sc.OptionError, match="compress"):
+        res.save(tmp_path / "x.npz", compress="yes")
+
+
+def test_nonfinite_and_failed_run(tmp_path):
+    m = sc.SingleIntegrator(sc.Graph.path(3), sc.Identity())
+    res = sc.simulate(m, [1e308, -1e308, 1e308], (0, 1e3), max_steps=5)
+    res.save(tmp_path / "f.npz")
+    back = sc.load_result(tmp_path / "f.npz")
+    assert back.status == res.status and _same(back.y, res.y) and back.invariants.keys() == res.invariants.keys()
+
+
+def test_sweep_and_domain_round_trip(tmp_path):
+    m = sc.SingleIntegrator(sc.Graph.complete(3), sc.Saturation(1.0))
+    d = sc.domain_of_attraction(m, 40, box=(-3, 3), progress=False, seed=2)
+    d.save(tmp_path / "d.npz")
+    d.sweep.save(tmp_path / "s.npz")
+    back = sc.load_result(tmp_path / "d.npz")
+    sw = sc.load_result(tmp_path / "s.npz")
+    assert type(back) is sc.DomainResult and type(sw) is sc.SweepResult
+    assert _same(back, d) and _same(sw, d.sweep) and sw == d.sweep
+    assert back.agreement() == d.agreement() and back.model == m and back.bounds == d.bounds
+    # Each row's x0 repeats its run.
+    k = 7
+    again = sc.simulate(m, sw.x0[k])
+    assert again.consensus().value == sw.verdict[k]
+
+
+def test_interrupted_sweep_round_trip(tmp_path):
+    from satcons._sweep import _not_run
+
+    part = _not_run(np.zeros((3, 2)))
+    part.save(tmp_path / "p.npz")
+    back = sc.load_result(tmp_path / "p.npz")
+    assert back.interrupted and back.n_cancelled == 3 and _same(back, part)
+
+
+# ----------------------------------------------------------- bad files
+
+
+@pytest.fixture
+def saved(tmp_path):
+    res = sc.simulate(_double(), np.r_[np.linspace(-1, 1, 5), np.linspace(2, -1, 5)], (0, 3), dense_output=True)
+    path = tmp_path / "good.npz"
+    res.save(path)
+    return path
+
+
+def _rewrite(src, dst, change):
+    """Copies the archive ``src`` to ``dst`` with ``change(members)`` applied
+    to the dict of member name -> bytes."""
+    with zipfile.ZipFile(src) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    change(members)
+    with zipfile.ZipFile(dst, "w") as z:
+        for n, b in members.items():
+            z.writestr(n, b)
+    return dst
+
+
+def _npy(a):
+    buf = io.BytesIO()
+    np.save(buf, a, allow_pickle=True)
+    return buf.getvalue()
+
+
+def _header(members):
+    return json.loads(np.load(io.BytesIO(members["satcons.json.npy"])).tobytes())
+
+
+def _set_header(members, h):
+    members["satcons.json.npy"] = _npy(np.frombuffer(json.dumps(h).encode(), dtype=np.uint8))
+
+
+def test_not_our_files(tmp_path):
+    (tmp_path / "a.txt").write_text("hello")
+    np.save(tmp_path / "b.npy", np.arange(3))
+    np.savez(tmp_path / "c.npz", t=np.arange(3))
+    (tmp_path / "d.npz").write_bytes(os.urandom(300))
+    for name, msg in [("a.txt", "not a satcons result"), ("b.npy", "single numpy array"),
+                      ("c.npz", "no satcons.json"), ("d.npz", "not a satcons result"), ("nope.npz", "no such file"),
+                      (".", "folder")]:
+        with pytest.raises(sc.SatconsError, match=msg):
+            sc.load_result(tmp_path / name)
+
+
+def test_pickle_is_never_run(tmp_path):
+    marker = tmp_path / "ran"
+
+    class Evil:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    (tmp_path / "evil.npz").write_bytes(pickle.dumps(Evil()))
+    with pytest.raises(sc.SatconsError):
+        sc.load_result(tmp_path / "evil.npz")
+    # An object array inside an otherwise good archive.
+    good = tmp_path / "g.npz"
+    sc.simulate(_single(), np.linspace(-3, 4, 12), (0, 1)).save(good)
+    arr = np.empty(1, dtype=object)
+    arr[0] = Evil()
+    bad = _rewrite(good, tmp_path / "e2.npz", lambda m: m.__setitem__("t.npy", _npy(arr)))
+    with pytest.raises(sc.SatconsError, match="objects"):
+        sc.load_result(bad)
+    assert not marker.exists()
+
+
+def test_truncated(saved, tmp_path):
+    data = saved.read_bytes()
+    for cut in (10, len(data) // 3, len(data) // 2, len(data) - 30):
+        p = tmp_path / f"cut{cut}.npz"
+        p.write_bytes(data[:cut])
+        with pytest.raises(sc.SatconsError):
+            sc.load_result(p)
+
+
+def test_tampered(saved, tmp_path):
+    def header_edit(f):
+        def change(m):
+            h = _header(m)
+            f(h)
+            _set_header(m, h)
+        return change
+
+    fields = lambda h: h["value"]["fields"]  # noqa: E731
+    cases = {
+        "not JSON": lambda m: m.__setitem__("satcons.json.npy", _npy(np.frombuffer(b"{oops", np.uint8))),
+        "does not describe": header_edit(lambda h: h.update(format="other")),
+        "version 99": header_edit(lambda h: h.update(version=99)),
+        "no field": header_edit(lambda h: fields(h).update(colour="blue")),
+        "cannot be rebuilt": header_edit(lambda h: fields(h).pop("t")),
+        "missing array": header_edit(lambda h: fields(h).update(y={"array": "../etc/passwd"})),
+        "unknown model kind": header_edit(lambda h: fields(h)["model"]["model"].update(kind="os.system")),
+        "unknown value": header_edit(lambda h: fields(h).update(status={"eval": "1"})),
+        "y should have shape": lambda m: m.__setitem__("y.npy", _npy(np.zeros((3, 2)))),
+        "x_final' has dtype complex": lambda m: m.__setitem__("x_final.npy", _npy(np.zeros(10, dtype=np.complex128))),
+        "the model cannot be rebuilt": lambda m: m.__setitem__(
+            "model.json.npy", _npy(np.frombuffer(b'{"graph": 1}', np.uint8))),
+        "dense output cannot be rebuilt": lambda m: m.__setitem__(
+            "sol.coefficients.npy", _npy(np.zeros(3))),
+        "status is not a string": header_edit(lambda h: fields(h).update(status=3)),
+        "damaged header": lambda m: m.__setitem__("t.npy", b"\x93NUMPY garbage"),
+    }
+    for k, (msg, change) in enumerate(cases.items()):
+        p = _rewrite(saved, tmp_path / f"t{k}.npz", change)
+        with pytest.raises(sc.SatconsError, match=msg):
+            sc.load_result(p)
+
+
+def test_sizes_checked_before_reading(saved):
+    old = sc.memory_budget()
+    try:
+        sc.set_memory_budget(200)
+        with pytest.raises(sc.SatconsError, match="memory budget"):
+            sc.load_result(saved)
+    finally:
+        sc.set_memory_budget(None)
+    assert sc.memory_budget() >= old or sc.memory_budget() > 0
+
+
+def test_huge_shape_in_header(saved, tmp_path):
+    # An .npy header claiming 10^15 floats over a few bytes of data.
+    hdr = b"{'descr': '<f8', 'fortran_order': False, 'shape': (1000000000000000,), }"
+    hdr = hdr + b" " * (118 - len(hdr)) + b"\n"
+    fake = b"\x93NUMPY\x01\x00" + len(hdr).to_bytes(2, "little") + hdr + b"\0" * 64
+    p = _rewrite(saved, tmp_path / "huge.npz", lambda m: m.__setitem__("t.npy", fake))
+    with pytest.raises(sc.SatconsError, match="memory budget"):
+        sc.load_result(p)
+
+
+# ----------------------------------------------------------- xarray
+
+
+def test_to_xarray():
+    xr = pytest.importorskip("xarray")
+    m = _double()
+    x0 = np.r_[np.linspace(-1, 1, 5), np.linspace(2, -1, 5)]
+    res = sc.simulate(m, x0, (0, 3), t_eval=np.linspace(0, 3, 31))
+    ds = res.to_xarray()
+    assert isinstance(ds, xr.Dataset)
+    assert ds["x"].dims == ("time", "agent") and ds["x"].shape == (31, 5)
+    assert ds["x"].values.tobytes() == np.ascontiguousarray(res.y[:5].T).tobytes()
+    assert ds["v"].values.tolist() == res.y[5:].T.tolist()
+    assert ds["x0"].values.tolist() == x0[:5].tolist() and ds["v0"].values.tolist() == x0[5:].tolist()
+    assert ds["time"].values.tolist() == res.t.tolist() and ds["agent"].values.tolist() == list(range(5))
+    assert ds.attrs["status"] == res.status and ds.attrs["nfev"] == res.nfev
+    assert json.loads(ds.attrs["options"])["rtol"] == res.options["rtol"]
+    assert float(ds["x"].sel(agent=2).isel(time=-1)) == res.y[2, -1]
+
+
+def test_to_xarray_without_xarray():
+    code = ("import sys; sys.modules['xarray'] = None\n"
+            "import satcons as sc\n"
+            "m = sc.SingleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))\n"
+            "r = sc.simulate(m, [1, 2, 3, 4])\n"
+            "try:\n    r.to_xarray()\nexcept ImportError as e:\n    print(e)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=os.environ)
+    assert "pip install 'satcons[xarray]'" in out.stdout, out.stderr
+
+
+# ----------------------------------------------------------- command line
+
+
+def test_cli_domain_writes_x0(tmp_path):
+    from satcons.cli import main
+
+    assert main(["domain", str(SCEN / "fig7.toml"), "--samples", "6", "--seed", "3", "--out", str(tmp_path)]) == 0
+    table = tmp_path / "fig7_sweep.parquet"
+    if table.exists():
+        import pyarrow.parquet as pq
+
+        cols = pq.read_table(table).to_pydict()
+    else:
+        lines = (tmp_path / "fig7_sweep.csv").read_text().splitlines()
+        head = lines[0].split(",")
+        cols = {h: [r.split(",")[k] for r in lines[1:]] for k, h in enumerate(head)}
+    m = sc.load_scenario(SCEN / "fig7.toml").model
+    names = [f"x0_{i}" for i in range(m.n)] + [f"v0_{i}" for i in range(m.n)]
+    assert all(n in cols for n in names)
+    # Each row, run again from its columns, repeats its verdict and value.
+    sc_ = sc.load_scenario(SCEN / "fig7.toml")
+    opts = {k: v for k, v in sc_.options.items() if k != "t_eval"}
+    for r in range(6):
+        x0 = np.array([float(cols[n][r]) for n in names])
+        res = sc.simulate(m, x0, sc_.t_span, **opts)
+        assert res.consensus().value == cols["verdict"][r]
+        assert res.decision_value() == pytest.approx(float(cols["decision_value"][r]), rel=1e-9)
+
+
+def test_cli_run_npz_loads(tmp_path):
+    from satcons.cli import main
+
+    assert main(["run", str(SCEN / "fig6b.toml"), "--out", str(tmp_path), "--format", "npz", "--no-plot"]) == 0
+    res = sc.load_result(tmp_path / "fig6b.npz")
+    assert res.model == sc.load_scenario(SCEN / "fig6b.toml").model and res.success
