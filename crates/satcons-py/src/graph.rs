@@ -3,17 +3,25 @@
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 use satcons_core::graph::Graph;
 use satcons_core::{limits, Error};
+use std::collections::HashMap;
+use std::sync::Arc;
 
-use crate::convert::{self, from_json, real, reduce_json, type_name, Reduce};
+use crate::convert::{self, from_json, real, reduce_json, type_name};
 use crate::error::{satcons_err, CoreResult, PyCoreError};
 use crate::interrupt::interruptible;
 
 /// A weighted graph over agents ``0..n-1``. An edge ``(i, j, w)`` means agent
 /// ``i`` listens to agent ``j`` with weight ``w`` (``a_ij = w``); undirected
 /// edges also set ``a_ji``.
+///
+/// ``labels`` names the agents (``None``: they are ``0..n-1``): the node
+/// names of a networkx graph, or any given with :meth:`with_labels`. They
+/// follow the graph into ``to_networkx``, pickles, models built on it
+/// (``model.labels``), saved results, ``to_xarray`` and plots; the numerics
+/// never see them. Graphs are equal when their edges and labels are.
 ///
 /// Example::
 ///
@@ -25,8 +33,125 @@ use crate::interrupt::interruptible;
 #[derive(Clone, PartialEq)]
 pub struct PyGraph {
     pub inner: Graph,
+    /// The agents' names (`None`: `0..n-1`).
+    pub labels: Option<Labels>,
 }
 
+/// Agent labels: one hashable Python object per agent, all different,
+/// shared by the graphs and models that carry them.
+#[derive(Clone)]
+pub struct Labels(pub Arc<Py<PyTuple>>);
+
+impl PartialEq for Labels {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+            || Python::attach(|py| {
+                self.0
+                    .bind(py)
+                    .as_any()
+                    .eq(other.0.bind(py))
+                    .unwrap_or(false)
+            })
+    }
+}
+
+impl Labels {
+    /// The labels as a new list.
+    pub fn to_list<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        PyList::new(py, self.0.bind(py).iter())
+    }
+
+    /// Checked agent labels for `n` agents: `None`, or a sequence of `n`
+    /// hashable, distinct objects (not a string). `0, 1, ..., n-1` (Python
+    /// ints) are the default and give `None`.
+    pub fn from_arg(
+        py: Python<'_>,
+        n: usize,
+        obj: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Option<Self>> {
+        let Some(obj) = obj.filter(|o| !o.is_none()) else {
+            return Ok(None);
+        };
+        if obj.is_instance_of::<PyString>() || obj.is_instance_of::<pyo3::types::PyBytes>() {
+            return Err(satcons_err(format!(
+                "labels must be a sequence of {n} agent names, got a {}",
+                type_name(obj)
+            )));
+        }
+        let iter = obj.try_iter().map_err(|_| {
+            satcons_err(format!(
+                "labels must be a sequence of {n} agent names (or None), got {}",
+                type_name(obj)
+            ))
+        })?;
+        let mut items: Vec<Bound<'_, PyAny>> = Vec::new();
+        for item in iter {
+            if items.len() == n {
+                return Err(satcons_err(format!(
+                    "labels has more than {n} entries; the graph has {n} agents"
+                )));
+            }
+            items.push(item?);
+        }
+        if items.len() != n {
+            return Err(satcons_err(format!(
+                "labels has {} entries; the graph has {n} agents",
+                items.len()
+            )));
+        }
+        let seen = PyDict::new(py);
+        let mut default = true;
+        for (k, v) in items.iter().enumerate() {
+            if let Some(j) = seen.get_item(v).map_err(|_| {
+                satcons_err(format!(
+                    "labels[{k}] = {} is not hashable (labels must be hashable, as networkx nodes)",
+                    convert::short(v)
+                ))
+            })? {
+                return Err(satcons_err(format!(
+                    "labels[{k}] = {} repeats labels[{j}]; each agent needs its own label",
+                    convert::short(v)
+                )));
+            }
+            seen.set_item(v, k)?;
+            default = default
+                && v.is_exact_instance_of::<pyo3::types::PyInt>()
+                && v.extract::<usize>().ok() == Some(k);
+        }
+        if default {
+            return Ok(None);
+        }
+        Ok(Some(Labels(Arc::new(PyTuple::new(py, items)?.unbind()))))
+    }
+}
+
+/// `__reduce__` for an object with labels: `cls.with_labels(plain, labels)`,
+/// the plain object pickling as before.
+pub fn reduce_labelled<'py>(
+    cls: Bound<'py, pyo3::types::PyType>,
+    plain: Bound<'py, PyAny>,
+    labels: &Labels,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let py = cls.py();
+    let f = cls.getattr("with_labels")?;
+    let args = PyTuple::new(py, [plain, labels.0.bind(py).clone().into_any()])?;
+    PyTuple::new(py, [f, args.into_any()])
+}
+
+/// `satcons._repr.<func>(obj)`: the Python side formats reprs and HTML;
+/// `fallback` if that fails (the compiled module used on its own).
+pub fn python_repr(
+    obj: &Bound<'_, PyAny>,
+    func: &str,
+    fallback: impl FnOnce() -> String,
+) -> String {
+    obj.py()
+        .import("satcons._repr")
+        .and_then(|m| m.getattr(func))
+        .and_then(|f| f.call1((obj,)))
+        .and_then(|r| r.extract::<String>())
+        .unwrap_or_else(|_| fallback())
+}
 /// Runs a core builder without the GIL, stoppable by Ctrl-C.
 fn build(
     py: Python<'_>,
@@ -34,6 +159,7 @@ fn build(
 ) -> CoreResult<PyGraph> {
     Ok(PyGraph {
         inner: interruptible(py, f)?,
+        labels: None,
     })
 }
 
@@ -335,29 +461,68 @@ impl PyGraph {
         from_dense_adjacency(py, a, directed)
     }
 
-    /// From a networkx graph; nodes are numbered in ``G.nodes`` order and
-    /// edges without the ``weight`` attribute (or all, with ``weight=None``)
-    /// get weight 1. A multigraph is refused: merge its parallel edges
-    /// first.
+    /// From a networkx graph. Nodes are numbered in ``G.nodes`` order and
+    /// their names kept as :attr:`labels` (``None`` when they are
+    /// ``0..n-1`` in order). Edges without the ``weight`` attribute (or
+    /// all, with ``weight=None``) get weight 1.
     ///
-    /// Example: ``sc.Graph.from_networkx(nx.path_graph(4))``
+    /// A ``DiGraph`` edge ``u -> v`` reads "``u`` listens to ``v``"
+    /// (``a_uv = w``), so ``g.laplacian()`` is networkx's out-degree
+    /// ``laplacian_matrix(G)``; for edges that mean "``u`` informs ``v``",
+    /// pass ``G.reverse()``. Weights must be positive: an edge of weight 0 is
+    /// an error unless ``drop_zero_weights=True`` leaves it out. A
+    /// multigraph is refused unless ``multiedges="sum"``, which adds up the
+    /// weights of parallel edges. Self-loops are refused (an agent does not
+    /// listen to itself).
+    ///
+    /// Example::
+    ///
+    ///     >>> import networkx as nx, satcons as sc
+    ///     >>> g = sc.Graph.from_networkx(nx.path_graph(["a", "b", "c"]))
+    ///     >>> g.labels, g.edges()
+    ///     (['a', 'b', 'c'], [(0, 1, 1.0), (1, 2, 1.0)])
     #[staticmethod]
-    #[pyo3(signature = (g, weight = WeightKey(Some("weight".to_string()))), text_signature = "(g, weight='weight')")]
-    fn from_networkx(py: Python<'_>, g: &Bound<'_, PyAny>, weight: WeightKey) -> PyResult<Self> {
+    #[pyo3(signature = (g, weight = WeightKey(Some("weight".to_string())), multiedges = None, drop_zero_weights = None),
+           text_signature = "(g, weight='weight', multiedges=None, drop_zero_weights=False)")]
+    fn from_networkx(
+        py: Python<'_>,
+        g: &Bound<'_, PyAny>,
+        weight: WeightKey,
+        multiedges: Option<&Bound<'_, PyAny>>,
+        drop_zero_weights: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let not_a_graph = |e: PyErr| {
             satcons_err(format!(
                 "g must be a networkx Graph or DiGraph, got {} ({e})",
                 type_name(g)
             ))
         };
+        let sum = match multiedges {
+            None => false,
+            Some(m) if m.is_none() => false,
+            Some(m) => match m.extract::<String>().ok().as_deref() {
+                Some("sum") => true,
+                _ => {
+                    return Err(satcons_err(format!(
+                        "multiedges must be None (refuse multigraphs) or 'sum', got {}",
+                        convert::short(m)
+                    )))
+                }
+            },
+        };
+        let drop_zero = match drop_zero_weights {
+            Some(d) => convert::flag("drop_zero_weights", d)?,
+            None => false,
+        };
         let is_multi = g
             .call_method0("is_multigraph")
             .and_then(|v| v.is_truthy())
             .map_err(not_a_graph)?;
-        if is_multi {
+        if is_multi && !sum {
             return Err(satcons_err(
-                "g is a networkx multigraph; merge its parallel edges first, e.g. nx.Graph(G) \
-                 (keeps one edge per pair) or by summing their weights into a Graph",
+                "g is a networkx multigraph; merge its parallel edges first: \
+                 sc.Graph.from_networkx(G, multiedges='sum') adds up their weights, \
+                 nx.Graph(G) (or nx.DiGraph(G)) keeps one edge per pair",
             ));
         }
         let directed = g
@@ -388,7 +553,12 @@ impl PyGraph {
             .call_method("edges", (), Some(&kwargs))
             .and_then(|e| e.try_iter())
             .map_err(not_a_graph)?;
-        let mut edges = Vec::new();
+        let name = |v: &Bound<'_, PyAny>| v.to_string();
+        let mut edges: Vec<(usize, usize, f64)> = Vec::new();
+        // Where each (ordered; undirected: sorted) pair is in `edges`, when
+        // parallel edges are summed.
+        let mut seen: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut names: Vec<(Bound<'_, PyAny>, Bound<'_, PyAny>)> = Vec::new();
         for e in listed {
             let e = e?;
             let t = e
@@ -400,20 +570,70 @@ impl PyGraph {
             }
             let (u, v) = (t.get_item(0)?, t.get_item(1)?);
             let w = match &weight.0 {
-                Some(key) => real(&format!("the '{key}' of edge ({u}, {v})"), &t.get_item(2)?)?,
+                Some(key) => real(
+                    &format!("the '{key}' of edge ({}, {})", name(&u), name(&v)),
+                    &t.get_item(2)?,
+                )?,
                 None => 1.0,
             };
+            let (i, j) = (position(&u)?, position(&v)?);
+            if i == j {
+                return Err(crate::error::GraphError::new_err(format!(
+                    "g has a self-loop on node {}; agents do not listen to themselves \
+                     (remove them with G.remove_edges_from(list(nx.selfloop_edges(G))))",
+                    name(&u)
+                )));
+            }
             if edges.len() == edges.capacity() {
                 let more = edges.len().max(16);
                 limits::try_reserve("g", &mut edges, more).map_err(PyCoreError::from)?;
             }
-            edges.push((position(&u)?, position(&v)?, w));
+            if sum {
+                let key = if directed {
+                    (i, j)
+                } else {
+                    (i.min(j), i.max(j))
+                };
+                if let Some(&k) = seen.get(&key) {
+                    edges[k].2 += w;
+                    continue;
+                }
+                seen.insert(key, edges.len());
+            }
+            edges.push((i, j, w));
+            names.push((u, v));
+        }
+        let mut kept = Vec::with_capacity(edges.len());
+        for (&(i, j, w), (u, v)) in edges.iter().zip(&names) {
+            if w == 0.0 && drop_zero {
+                continue;
+            }
+            if w == 0.0 {
+                return Err(crate::error::GraphError::new_err(format!(
+                    "edge ({}, {}) of g has weight 0; satcons edges have positive weights \
+                     (pass drop_zero_weights=True to leave such edges out)",
+                    name(u),
+                    name(v)
+                )));
+            }
+            if !(w > 0.0 && w.is_finite()) {
+                return Err(crate::error::GraphError::new_err(format!(
+                    "edge ({}, {}) of g has weight {w}; weights must be positive and finite",
+                    name(u),
+                    name(v)
+                )));
+            }
+            kept.push((i, j, w));
         }
         let n = nodes.len();
-        Ok(build(py, || Graph::from_edges(n, &edges, directed))?)
+        let labels = Labels::from_arg(py, n, Some(&PyList::new(py, &nodes)?.into_any()))?;
+        let mut out = build(py, || Graph::from_edges(n, &kept, directed))?;
+        out.labels = labels;
+        Ok(out)
     }
 
-    /// A networkx ``Graph`` (or ``DiGraph``) with ``weight`` edge attributes.
+    /// A networkx ``Graph`` (or ``DiGraph``) with ``weight`` edge
+    /// attributes, its nodes named by :attr:`labels` (else ``0..n-1``).
     fn to_networkx<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let nx = py.import("networkx")?;
         let g = nx.call_method0(if self.inner.directed() {
@@ -421,16 +641,50 @@ impl PyGraph {
         } else {
             "Graph"
         })?;
-        g.call_method1(
-            "add_nodes_from",
-            (pyo3::types::PyRange::new(py, 0, self.inner.n() as isize)?,),
-        )?;
         let kwargs = PyDict::new(py);
-        for (i, j, w) in self.inner.edges() {
-            kwargs.set_item("weight", w)?;
-            g.call_method("add_edge", (i, j), Some(&kwargs))?;
+        match &self.labels {
+            Some(l) => {
+                let l = l.0.bind(py);
+                g.call_method1("add_nodes_from", (l,))?;
+                for (i, j, w) in self.inner.edges() {
+                    kwargs.set_item("weight", w)?;
+                    g.call_method("add_edge", (l.get_item(i)?, l.get_item(j)?), Some(&kwargs))?;
+                }
+            }
+            None => {
+                g.call_method1(
+                    "add_nodes_from",
+                    (pyo3::types::PyRange::new(py, 0, self.inner.n() as isize)?,),
+                )?;
+                for (i, j, w) in self.inner.edges() {
+                    kwargs.set_item("weight", w)?;
+                    g.call_method("add_edge", (i, j), Some(&kwargs))?;
+                }
+            }
         }
         Ok(g)
+    }
+
+    /// The agents' names as a list, or ``None`` when they are ``0..n-1``.
+    #[getter]
+    fn labels<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyList>>> {
+        self.labels.as_ref().map(|l| l.to_list(py)).transpose()
+    }
+
+    /// The same graph with its agents named ``labels`` (``n`` distinct,
+    /// hashable objects; ``None`` removes the names).
+    ///
+    /// Example::
+    ///
+    ///     >>> import satcons as sc
+    ///     >>> sc.Graph.path(3).with_labels(["x", "y", "z"]).labels
+    ///     ['x', 'y', 'z']
+    #[pyo3(signature = (labels))]
+    fn with_labels(&self, py: Python<'_>, labels: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        Ok(PyGraph {
+            inner: self.inner.clone(),
+            labels: Labels::from_arg(py, self.inner.n(), labels)?,
+        })
     }
 
     /// The complete graph on ``n`` agents.
@@ -617,21 +871,40 @@ impl PyGraph {
         Ok(PyArray1::from_vec(py, self.inner.left_null_vector()?))
     }
 
-    fn __repr__(&self) -> String {
-        format!(
-            "Graph(n={}, num_edges={}, directed={})",
-            self.inner.n(),
-            self.inner.num_edges(),
-            if self.inner.directed() {
-                "True"
-            } else {
-                "False"
-            }
-        )
+    fn __repr__(slf: &Bound<'_, Self>) -> String {
+        python_repr(slf.as_any(), "graph_repr", || {
+            let g = &slf.get().inner;
+            format!(
+                "Graph(n={}, num_edges={}, directed={})",
+                g.n(),
+                g.num_edges(),
+                g.directed()
+            )
+        })
     }
 
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {
-        reduce_json(py, "Graph", &self.inner)
+    fn _repr_html_(slf: &Bound<'_, Self>) -> String {
+        python_repr(slf.as_any(), "graph_html", || {
+            "<pre>Graph</pre>".to_string()
+        })
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let me = slf.get();
+        match &me.labels {
+            None => reduce_json(py, "Graph", &me.inner)?.into_pyobject(py),
+            Some(l) => {
+                let plain = Bound::new(
+                    py,
+                    PyGraph {
+                        inner: me.inner.clone(),
+                        labels: None,
+                    },
+                )?;
+                reduce_labelled(py.get_type::<PyGraph>(), plain.into_any(), l)
+            }
+        }
     }
 }
 
@@ -641,6 +914,7 @@ impl PyGraph {
     pub fn from_json(s: &str) -> PyResult<Self> {
         Ok(PyGraph {
             inner: from_json(s)?,
+            labels: None,
         })
     }
 }

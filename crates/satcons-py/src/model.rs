@@ -2,12 +2,13 @@
 
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
+use pyo3::types::{PyList, PyTuple};
 use satcons_core::model::{DoubleIntegrator, Model, SingleIntegrator, Topology};
 use satcons_core::ode::OdeSystem;
 
-use crate::convert::{from_json, real, reduce_json, state_for, type_name, Reduce};
+use crate::convert::{from_json, real, reduce_json, state_for, type_name};
 use crate::error::{satcons_err, PyCoreError};
-use crate::graph::PyGraph;
+use crate::graph::{python_repr, reduce_labelled, Labels, PyGraph};
 use crate::interrupt::interruptible;
 use crate::saturation::{saturation_of, saturation_to_py};
 use crate::schedule::PySchedule;
@@ -65,8 +66,49 @@ macro_rules! model_common {
                     .map_err(PyCoreError::from)?;
                 Ok(PyArray1::from_vec(py, b))
             }
-            fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {
-                reduce_json(py, $name, &self.inner)
+            /// The agents' names as a list (from the graph the model was
+            /// built on, or :meth:`with_labels`), or ``None`` for ``0..n-1``.
+            #[getter]
+            fn labels<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyList>>> {
+                self.labels.as_ref().map(|l| l.to_list(py)).transpose()
+            }
+            /// The same model with its agents named ``labels`` (``None``
+            /// removes the names); see ``Graph.with_labels``.
+            #[pyo3(signature = (labels))]
+            fn with_labels(
+                &self,
+                py: Python<'_>,
+                labels: Option<&Bound<'_, PyAny>>,
+            ) -> PyResult<Self> {
+                Ok($ty {
+                    inner: self.inner.clone(),
+                    labels: Labels::from_arg(py, self.inner.n(), labels)?,
+                })
+            }
+            fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+                let py = slf.py();
+                let me = slf.get();
+                match &me.labels {
+                    None => reduce_json(py, $name, &me.inner)?.into_pyobject(py),
+                    Some(l) => {
+                        let plain = Bound::new(
+                            py,
+                            $ty {
+                                inner: me.inner.clone(),
+                                labels: None,
+                            },
+                        )?;
+                        reduce_labelled(py.get_type::<$ty>(), plain.into_any(), l)
+                    }
+                }
+            }
+            fn __repr__(slf: &Bound<'_, Self>) -> String {
+                python_repr(slf.as_any(), "model_repr", || slf.get().fallback_repr())
+            }
+            fn _repr_html_(slf: &Bound<'_, Self>) -> String {
+                python_repr(slf.as_any(), "model_html", || {
+                    format!("<pre>{}</pre>", $name)
+                })
             }
         }
     };
@@ -80,6 +122,8 @@ macro_rules! model_common {
 #[derive(Clone, PartialEq)]
 pub struct PySingle {
     pub inner: Model,
+    /// The agents' names (`None`: `0..n-1`).
+    pub labels: Option<Labels>,
 }
 
 #[pymethods]
@@ -87,7 +131,9 @@ impl PySingle {
     #[new]
     fn new(topology: &Bound<'_, PyAny>, saturation: &Bound<'_, PyAny>) -> PyResult<Self> {
         let sat = saturation_of(saturation)?;
+        let mut labels = None;
         let top = if let Ok(g) = topology.cast::<PyGraph>() {
+            labels = g.get().labels.clone();
             Topology::Fixed(g.get().inner.clone())
         } else if let Ok(s) = topology.cast::<PySchedule>() {
             Topology::Switching(s.get().inner.clone())
@@ -98,7 +144,10 @@ impl PySingle {
             )));
         };
         let m = SingleIntegrator::new(top, sat).map_err(PyCoreError::from)?;
-        Ok(PySingle { inner: m.into() })
+        Ok(PySingle {
+            inner: m.into(),
+            labels,
+        })
     }
 
     /// The graph, or the schedule.
@@ -108,7 +157,14 @@ impl PySingle {
             unreachable!()
         };
         Ok(match m.topology() {
-            Topology::Fixed(g) => Py::new(py, PyGraph { inner: g.clone() })?.into_any(),
+            Topology::Fixed(g) => Py::new(
+                py,
+                PyGraph {
+                    inner: g.clone(),
+                    labels: self.labels.clone(),
+                },
+            )?
+            .into_any(),
             Topology::Switching(s) => Py::new(py, PySchedule { inner: s.clone() })?.into_any(),
         })
     }
@@ -120,16 +176,11 @@ impl PySingle {
         };
         m.invariant_weights().map(|p| PyArray1::from_slice(py, p))
     }
+}
 
-    fn __repr__(&self) -> String {
-        let Model::Single(m) = &self.inner else {
-            unreachable!()
-        };
-        let top = match m.topology() {
-            Topology::Fixed(g) => format!("Graph(n={}, directed={})", g.n(), g.directed()),
-            Topology::Switching(s) => format!("Schedule(n={})", s.n()),
-        };
-        format!("SingleIntegrator({top}, {:?})", m.saturation())
+impl PySingle {
+    fn fallback_repr(&self) -> String {
+        format!("SingleIntegrator(n={})", self.inner.n())
     }
 }
 model_common!(PySingle, "SingleIntegrator");
@@ -142,6 +193,8 @@ model_common!(PySingle, "SingleIntegrator");
 #[derive(Clone, PartialEq)]
 pub struct PyDouble {
     pub inner: Model,
+    /// The agents' names (`None`: `0..n-1`).
+    pub labels: Option<Labels>,
 }
 
 #[pymethods]
@@ -161,7 +214,10 @@ impl PyDouble {
         };
         let sat = saturation_of(saturation)?;
         let m = DoubleIntegrator::new(graph.get().inner.clone(), sat).map_err(PyCoreError::from)?;
-        Ok(PyDouble { inner: m.into() })
+        Ok(PyDouble {
+            inner: m.into(),
+            labels: graph.get().labels.clone(),
+        })
     }
 
     /// The graph.
@@ -172,14 +228,14 @@ impl PyDouble {
         };
         PyGraph {
             inner: m.graph().clone(),
+            labels: self.labels.clone(),
         }
     }
+}
 
-    fn __repr__(&self) -> String {
-        let Model::Double(m) = &self.inner else {
-            unreachable!()
-        };
-        format!("DoubleIntegrator(Graph(n={}), {:?})", m.n(), m.saturation())
+impl PyDouble {
+    fn fallback_repr(&self) -> String {
+        format!("DoubleIntegrator(n={})", self.inner.n())
     }
 }
 model_common!(PyDouble, "DoubleIntegrator");
@@ -201,8 +257,22 @@ pub fn model_of<'a>(obj: &'a Bound<'_, PyAny>) -> PyResult<&'a Model> {
 /// The Python object for a core model.
 pub fn model_to_py(py: Python<'_>, m: Model) -> PyResult<Py<PyAny>> {
     Ok(match m {
-        Model::Single(_) => Py::new(py, PySingle { inner: m })?.into_any(),
-        Model::Double(_) => Py::new(py, PyDouble { inner: m })?.into_any(),
+        Model::Single(_) => Py::new(
+            py,
+            PySingle {
+                inner: m,
+                labels: None,
+            },
+        )?
+        .into_any(),
+        Model::Double(_) => Py::new(
+            py,
+            PyDouble {
+                inner: m,
+                labels: None,
+            },
+        )?
+        .into_any(),
     })
 }
 

@@ -381,17 +381,17 @@ impl PySchedule {
             .collect())
     }
 
-    fn __repr__(&self) -> String {
-        format!(
-            "Schedule(n={}, {} segments, periodic={})",
-            self.inner.n(),
-            self.inner.segments().len(),
-            if self.inner.periodic() {
-                "True"
-            } else {
-                "False"
-            }
-        )
+    fn __repr__(slf: &Bound<'_, Self>) -> String {
+        crate::graph::python_repr(slf.as_any(), "schedule_repr", || {
+            let s = &slf.get().inner;
+            format!("Schedule(n={}, {} segments)", s.n(), s.segments().len())
+        })
+    }
+
+    fn _repr_html_(slf: &Bound<'_, Self>) -> String {
+        crate::graph::python_repr(slf.as_any(), "schedule_html", || {
+            "<pre>Schedule</pre>".to_string()
+        })
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {

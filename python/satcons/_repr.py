@@ -1,0 +1,129 @@
+"""One-line reprs and small HTML tables (``_repr_html_``, shown by Jupyter)
+for the compiled classes and the results. Each says what an object is in a
+few numbers and never prints a whole array, whatever its size."""
+
+from __future__ import annotations
+
+import html
+from typing import Any, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import _satcons
+
+#: Labels shown before "...".
+_SHOWN = 3
+
+
+def _labels(labels: Optional[Sequence[Any]]) -> str:
+    if labels is None:
+        return ""
+    head = ", ".join(_short(v) for v in labels[:_SHOWN])
+    more = f", ... ({len(labels)})" if len(labels) > _SHOWN else ""
+    return f", labels=[{head}{more}]"
+
+
+def _short(v: Any, width: int = 24) -> str:
+    r = repr(v)
+    return r if len(r) <= width else r[: width - 3] + "..."
+
+
+def _range(lo: float, hi: float) -> str:
+    return f"{lo:g}" if lo == hi else f"{lo:g}..{hi:g}"
+
+
+def _weights(edges: Sequence[Tuple[int, int, float]]) -> str:
+    if not edges:
+        return ""
+    w = [e[2] for e in edges]
+    lo, hi = min(w), max(w)
+    return "" if lo == hi == 1.0 else f", weights {_range(lo, hi)}"
+
+
+def graph_repr(g: Any) -> str:
+    """``Graph(n=77, num_edges=254, directed=False, weights 1..31, labels=[...])``"""
+    return (f"Graph(n={g.n}, num_edges={g.num_edges}, directed={g.directed}"
+            f"{_weights(g.edges())}{_labels(g.labels)})")
+
+
+def saturation_text(sat: Any) -> str:
+    """A saturation in a few words: its kind and level range."""
+    kind = type(sat).__name__
+    if isinstance(sat, _satcons.Identity):
+        return "Identity()"
+    n = sat.n
+    agents = 1 if n is None else n
+    if isinstance(sat, _satcons.AsymmetricSaturation):
+        lo = [sat.bounds(i)[0] for i in range(agents)]
+        hi = [sat.bounds(i)[1] for i in range(agents)]
+        return f"{kind}(lo {_range(min(lo), max(lo))}, hi {_range(min(hi), max(hi))})"
+    levels = np.atleast_1d(np.asarray(sat.levels if hasattr(sat, "levels") else
+                                      [sat.bounds(i)[1] for i in range(agents)], dtype=float))
+    if n is None:
+        return f"{kind}({levels[0]:g})"
+    return f"{kind}(levels {_range(levels.min(), levels.max())} for {n} agents)"
+
+
+def _topology_text(m: Any) -> str:
+    top = m.topology
+    if isinstance(top, _satcons.Schedule):
+        return schedule_repr(top)
+    return f"Graph(n={top.n}, num_edges={top.num_edges}, directed={top.directed})"
+
+
+def model_repr(m: Any) -> str:
+    """``SingleIntegrator(Graph(n=50, ...), Saturation(1), labels=[...])``"""
+    return f"{type(m).__name__}({_topology_text(m)}, {saturation_text(m.saturation)}{_labels(m.labels)})"
+
+
+def schedule_repr(s: Any) -> str:
+    return f"Schedule(n={s.n}, {len(s.segments)} segments, length={s.length:g}, periodic={s.periodic})"
+
+
+def table(title: str, rows: List[Tuple[str, Any]]) -> str:
+    """A two-column HTML table under a bold title; every cell escaped."""
+    body = "".join(f"<tr><th style='text-align:left'>{html.escape(str(k))}</th>"
+                   f"<td style='text-align:left'>{html.escape(str(v))}</td></tr>" for k, v in rows)
+    return f"<div><b>{html.escape(title)}</b><table>{body}</table></div>"
+
+
+def _labels_row(labels: Optional[Sequence[Any]]) -> List[Tuple[str, Any]]:
+    if labels is None:
+        return []
+    head = ", ".join(_short(v) for v in labels[:5])
+    return [("labels", head + (f", ... ({len(labels)} in all)" if len(labels) > 5 else ""))]
+
+
+def graph_html(g: Any) -> str:
+    edges = g.edges()
+    rows: List[Tuple[str, Any]] = [("agents", g.n), ("edges", g.num_edges), ("directed", g.directed)]
+    if edges:
+        w = [e[2] for e in edges]
+        rows.append(("weights", _range(min(w), max(w))))
+    d = g.degrees()
+    if len(d):
+        rows.append(("degrees", _range(float(d.min()), float(d.max()))))
+    rows.append(("strongly connected" if g.directed else "connected",
+                 g.is_strongly_connected() if g.directed else g.is_connected()))
+    return table("satcons.Graph", rows + _labels_row(g.labels))
+
+
+def model_html(m: Any) -> str:
+    top = m.topology
+    rows: List[Tuple[str, Any]] = [("agents", m.n), ("state dimension", m.dim), ("topology", _topology_text(m)),
+                                   ("saturation", saturation_text(m.saturation))]
+    if isinstance(top, _satcons.Graph):
+        rows.append(("strongly connected" if top.directed else "connected",
+                     top.is_strongly_connected() if top.directed else top.is_connected()))
+    return table(f"satcons.{type(m).__name__}", rows + _labels_row(m.labels))
+
+
+def schedule_html(s: Any) -> str:
+    rows: List[Tuple[str, Any]] = [("agents", s.n), ("segments", len(s.segments)), ("length", f"{s.length:g}"),
+                                   ("periodic", s.periodic), ("weights", _range(*s.weight_bounds())),
+                                   ("integrally connected", s.is_integrally_connected())]
+    for k, seg in enumerate(s.segments[:6]):
+        rows.append((f"segment {k}", f"{seg.duration:g} long, {len(seg.edges)} edge(s)"))
+    if len(s.segments) > 6:
+        rows.append(("...", f"{len(s.segments) - 6} more segments"))
+    return table("satcons.Schedule", rows)
