@@ -1,7 +1,10 @@
 """Plots with matplotlib (the ``satcons[plot]`` extra), imported lazily.
 
 Every function draws into ``ax`` (a new figure when ``None``) and returns the
-axes, so figures compose. Example::
+axes, so figures compose; where there are several (a double integrator's
+positions and velocities) they come as an :class:`AxesList`, which has a
+``.figure`` too, so ``.figure.savefig`` works for every model. Agents are
+named by the model's labels (``model.labels``) where it has them. Example::
 
     >>> import satcons as sc, satcons.plot as sp
     >>> m = sc.SingleIntegrator(sc.Graph.ring(8), sc.Saturation(1.0))
@@ -20,6 +23,22 @@ from . import _satcons
 from ._api import Prediction, SimulationResult, predict
 
 
+class AxesList(list):
+    """The axes of a figure with several panels, in order; ``.figure`` is
+    the figure they share (so that ``trajectories(res).figure.savefig(...)``
+    works whatever the model)."""
+
+    @property
+    def figure(self) -> Any:
+        return self[0].figure
+
+
+def _names(model: Any, n: int) -> list:
+    """The agents' names for legends: their labels, or ``agent i``."""
+    labels = getattr(model, "labels", None)
+    return [f"agent {i}" for i in range(n)] if labels is None else [str(v) for v in labels]
+
+
 def _plt():
     try:
         import matplotlib.pyplot as plt
@@ -30,11 +49,11 @@ def _plt():
 
 def _axes(ax, nrows: int = 1, figsize=(8.0, 4.5)):
     if ax is not None:
-        return ax if nrows == 1 else list(np.atleast_1d(ax))
+        return ax if nrows == 1 else AxesList(np.atleast_1d(ax))
     plt = _plt()
     fig, axs = plt.subplots(nrows, 1, figsize=(figsize[0], figsize[1] * (1 if nrows == 1 else 0.75 * nrows)),
                             sharex=True, constrained_layout=True)
-    return axs if nrows == 1 else list(axs)
+    return axs if nrows == 1 else AxesList(axs)
 
 
 def _agent_colours(n: int):
@@ -98,7 +117,8 @@ def trajectories(
 
     Returns
     -------
-    Axes, or a list of two (positions, velocities) for double integrators.
+    Axes, or for double integrators an :class:`AxesList` of two (positions,
+    velocities); either has ``.figure``.
     """
     model = model if model is not None else res.model
     if not isinstance(model, (_satcons.SingleIntegrator, _satcons.DoubleIntegrator)):
@@ -122,6 +142,7 @@ def trajectories(
     marker = "o" if t.size == 1 else None
     pad = 0.5 * max(abs(t[0]), 1.0) if t[0] == t[-1] else 0.0
     colours = _agent_colours(n)
+    names = _names(model, n)
     sat = model.saturation
     for k, (a, ys, label) in enumerate(panels):
         finite = np.abs(ys[np.isfinite(ys)])
@@ -134,7 +155,7 @@ def trajectories(
             label = f"{label} / {scale:.0e}"
         for i in range(n):
             a.plot(t, ys[i], color=colours[i], lw=1.1, marker=marker, zorder=2,
-                   label=f"agent {i}" if n <= 10 else None)
+                   label=names[i] if n <= 10 else None)
         if (not double or k == 1) and scale == 1.0:
             _level_bands(a, sat, n)
         # Double integrators: the decision value is the velocities' common limit.
@@ -154,7 +175,7 @@ def trajectories(
     if n <= 10:
         first.legend(loc="upper right", fontsize=7, ncol=2 if n > 5 else 1, framealpha=0.85)
         if last is not first:  # double integrators: the velocity panel's bands and prediction
-            extra = [(h, l) for h, l in zip(*last.get_legend_handles_labels()) if not l.startswith("agent")]
+            extra = [(h, l) for h, l in zip(*last.get_legend_handles_labels()) if l not in names]
             if extra:
                 last.legend(*zip(*extra), loc="upper right", fontsize=7, framealpha=0.85)
     else:
@@ -177,17 +198,40 @@ def _first_bad_time(t: np.ndarray, ys: np.ndarray) -> float:
     return float(t[np.argmax(bad)])
 
 
-def _layout(n: int, pos: Any) -> np.ndarray:
+def _layout(n: int, pos: Any, labels: Optional[Sequence[Any]] = None) -> np.ndarray:
     if pos is not None:
-        return np.asarray([pos[i] for i in range(n)], dtype=float)
+        # A networkx layout of a labelled graph is keyed by the labels.
+        keys = labels if labels is not None and hasattr(pos, "keys") and all(k in pos for k in labels) \
+            else range(n)
+        try:
+            xy = np.asarray([pos[k] for k in keys], dtype=float)
+        except (KeyError, IndexError, TypeError, ValueError) as e:
+            raise _satcons.SatconsError(f"pos must give an (x, y) for every agent: {e!r}") from None
+        if xy.shape != (n, 2):
+            raise _satcons.SatconsError(f"pos must give an (x, y) for each of the {n} agents, got shape {xy.shape}")
+        return xy
     ang = np.pi / 2 - 2 * np.pi * np.arange(n) / n
     return np.c_[np.cos(ang), np.sin(ang)]
 
 
-def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[str]] = None,
-          edge_labels: Optional[bool] = None, title: Optional[str] = None) -> Any:
+#: Up to this many agents, names are written inside the nodes.
+_INSIDE = 12
+#: Up to this many agents on the default circle, names are written outside
+#: it along the radius (each takes one line height of the circumference).
+_RADIAL = 80
+
+
+def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[Any]] = None,
+          edge_labels: Optional[bool] = None, title: Optional[str] = None,
+          show_labels: Optional[bool] = None) -> Any:
     """Draws a graph. A directed edge ``(i, j)`` (agent ``i`` listens to
     ``j``) is an arrow from ``i`` to ``j``, as in the paper's Fig. 9.
+
+    Names never overlap: up to 12 agents they are written inside the nodes;
+    on the default circle, up to 80 are written outside it along the radius;
+    beyond that (or with ``pos`` and more than 12 agents) none are written
+    unless ``show_labels=True``. Where weights differ, line widths follow
+    them (the legend gives the range) and, with few edges, each is written.
 
     Parameters
     ----------
@@ -196,31 +240,42 @@ def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[str
     ax : matplotlib Axes, optional
         Where to draw; a new figure if ``None``.
     pos : mapping or array, optional
-        Agent positions ``(x, y)`` (default: a circle).
-    labels : sequence of str, optional
-        One label per agent (default: the indices).
+        Agent positions ``(x, y)``, by index or, for a labelled graph, by
+        label (as ``nx.spring_layout(G)`` gives them); default: a circle.
+    labels : sequence, optional
+        One name per agent (default: ``g.labels``, else the indices).
     edge_labels : bool, optional
-        Write the weights on the edges (default: when there are few edges).
+        Write the weights on the edges (default: when they differ and there
+        are at most 16 edges).
     title : str, optional
         The title.
+    show_labels : bool, optional
+        Write the agents' names (default: when they fit, as above).
 
     Returns
     -------
     Axes
     """
     n = g.n
+    if labels is None:
+        labels = g.labels
     if labels is not None and len(labels) != n:
         raise _satcons.SatconsError(f"labels has {len(labels)} entries, the graph has {n} agents")
     ax = _axes(ax, figsize=(5.0, 5.0))
-    xy = _layout(n, pos)
+    xy = _layout(n, pos, labels)
     edges = g.edges()
+    weights = np.array([w for _, _, w in edges]) if edges else np.ones(0)
+    varies = weights.size > 0 and weights.min() != weights.max()
     if edge_labels is None:
-        edge_labels = len(edges) <= 16 and any(w != 1.0 for _, _, w in edges)
-    r = 0.09 if n <= 12 else 0.04
+        edge_labels = len(edges) <= 16 and varies
+    small = n <= _INSIDE
+    r = 0.09 if small else 0.04
+    wlo, whi = (weights.min(), weights.max()) if varies else (1.0, 1.0)
     for i, j, w in edges:
         src, dst = xy[i], xy[j]
+        lw = 0.6 + 2.4 * (w - wlo) / (whi - wlo) if varies else 1.0
         ax.annotate("", xy=dst, xytext=src, zorder=1,
-                    arrowprops=dict(arrowstyle="-|>" if g.directed else "-", color="0.35", lw=1.0,
+                    arrowprops=dict(arrowstyle="-|>" if g.directed else "-", color="0.35", lw=lw,
                                     shrinkA=r * 150, shrinkB=r * 150,
                                     connectionstyle="arc3,rad=0.12" if g.directed else "arc3"))
         if edge_labels:
@@ -230,15 +285,35 @@ def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[str
             mid = 0.5 * (src + dst) + (0.06 * np.array([d[1], -d[0]]) if g.directed else 0.0)
             ax.text(mid[0], mid[1], f"{w:g}", fontsize=8, ha="center", va="center", zorder=3,
                     bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.9))
-    ax.scatter(xy[:, 0], xy[:, 1], s=(420 if n <= 12 else 60), c="white", edgecolors="0.1", zorder=2)
-    if n <= 60:
-        names = labels if labels is not None else [str(i) for i in range(n)]
+    if varies and not edge_labels:
+        ax.plot([], [], color="0.35", lw=0.6, label=f"weight {wlo:g}")
+        ax.plot([], [], color="0.35", lw=3.0, label=f"weight {whi:g}")
+        ax.legend(loc="lower right", fontsize=7, framealpha=0.85)
+    ax.scatter(xy[:, 0], xy[:, 1], s=(420 if small else 60 if n <= 40 else 25 if n <= 200 else 10), c="white", edgecolors="0.1",
+               zorder=2, linewidths=1.0 if n <= 200 else 0.5)
+    names = [str(v) for v in labels] if labels is not None else [str(i) for i in range(n)]
+    circle = pos is None
+    if show_labels is None:
+        show_labels = small or (circle and n <= _RADIAL)
+    if show_labels and small:
         for i in range(n):
-            ax.text(xy[i, 0], xy[i, 1], names[i], ha="center", va="center", fontsize=9 if n <= 12 else 6,
-                    zorder=4)
+            ax.text(xy[i, 0], xy[i, 1], names[i], ha="center", va="center", fontsize=9, zorder=4)
+    elif show_labels and circle:
+        size = 7 if n <= 40 else 5
+        for i in range(n):
+            ang = np.degrees(np.arctan2(xy[i, 1], xy[i, 0]))
+            left = 90 < ang % 360 < 270
+            ax.text(1.08 * xy[i, 0], 1.08 * xy[i, 1], names[i], fontsize=size, zorder=4,
+                    rotation=ang + 180 if left else ang, rotation_mode="anchor",
+                    ha="right" if left else "left", va="center")
+        ax.margins(0.35)
+    elif show_labels:
+        for i in range(n):
+            ax.annotate(names[i], xy[i], xytext=(3, 3), textcoords="offset points", fontsize=6, zorder=4)
     ax.set_aspect("equal")
     ax.axis("off")
-    ax.margins(0.12)
+    if not (show_labels and circle and not small):
+        ax.margins(0.12)
     if title:
         ax.set_title(title, fontsize=10)
     return ax
@@ -367,7 +442,7 @@ def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = Non
 
     Returns
     -------
-    list of Axes
+    Axes, or an :class:`AxesList` of two for two agents; either has ``.figure``.
     """
     plt = _plt()
     # Only runs that ended on their own say anything: an interrupted sweep's
@@ -384,9 +459,9 @@ def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = Non
     two = result.model.n == 2 and not isinstance(result.model, _satcons.DoubleIntegrator)
     if ax is None:
         fig, axs = plt.subplots(1, 2 if two else 1, figsize=(11 if two else 7.5, 4.2), constrained_layout=True)
-        axs = list(np.atleast_1d(axs))
+        axs = AxesList(np.atleast_1d(axs))
     else:
-        axs = list(np.atleast_1d(ax))
+        axs = AxesList(np.atleast_1d(ax))
     a = axs[0]
     rng = np.random.default_rng(0)
     jitter = 0.08 * rng.standard_normal(len(sw))
