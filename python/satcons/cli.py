@@ -21,8 +21,8 @@ from ._scenario import load_scenario, validate_scenario
 FORMAT_HELP = """\
 Scenario files are TOML: model, t_span, a [graph] or [schedule], [saturation],
 [initial], and optional [solver] and [output] sections. See README.md
-("Scenario files") or the shipped examples:
-  satcons paper --list
+("Scenario files") or the shipped examples (a SCENARIO may be one's name):
+  satcons examples
 """
 
 
@@ -90,8 +90,54 @@ def _dumps(v: Any, **kw: Any) -> str:
     return json.dumps(_json_safe(v), allow_nan=False, **kw)
 
 
+def _shipped() -> dict:
+    """The scenarios shipped in the package, ``{name: path}``, paper order first."""
+    from . import paper
+
+    folder = paper.scenario_dir()
+    found = {p.stem: p for p in sorted(folder.glob("*.toml"))}
+    order = [k for k, _, _ in paper.CASES if k in found]
+    return {k: found[k] for k in order + sorted(set(found) - set(order))}
+
+
+def _scenario_path(arg: str) -> str:
+    """``arg`` if it is a file; else the shipped scenario of that name
+    (``fig5a`` or ``fig5a.toml``; a bare name only, so nothing outside the
+    package's folder can be reached); else a clear error listing them."""
+    if os.path.exists(arg):
+        return arg
+    shipped = _shipped()
+    name = arg[:-5] if arg.endswith(".toml") else arg
+    if name in shipped and os.sep not in arg and "/" not in arg:
+        return str(shipped[name])
+    raise UsageError(f"{arg}: no such file, and no shipped scenario of that name "
+                     f"(shipped: {', '.join(shipped)}; see satcons examples)")
+
+
 def _load(args: argparse.Namespace):
-    return load_scenario(args.scenario, allow_outside=args.allow_outside_files)
+    return load_scenario(_scenario_path(args.scenario), allow_outside=args.allow_outside_files)
+
+
+def cmd_examples(args: argparse.Namespace) -> int:
+    shipped = _shipped()
+    if args.copy is None:
+        from . import paper
+
+        panels = {k: (panel, section) for k, section, panel in paper.CASES}
+        for name, path in shipped.items():
+            sc = load_scenario(path)
+            panel = f"{panels[name][0]}: " if name in panels else ""
+            print(f"{name:<7} {panel}{sc.description}")
+        print(f"\nrun one with: satcons run {next(iter(shipped))} --plot; copy them with: satcons examples --copy DIR")
+        return 0
+    out = _out_dir(args.copy)
+    clash = [p.name for p in shipped.values() if (out / p.name).exists()]
+    if clash and not args.force:
+        raise UsageError(f"--copy {args.copy}: {', '.join(clash)} already there (--force overwrites)")
+    for p in shipped.values():
+        (out / p.name).write_bytes(p.read_bytes())
+    print(f"copied {len(shipped)} scenarios to {out}/")
+    return 0
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
@@ -157,7 +203,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
 def cmd_validate(args: argparse.Namespace) -> int:
     status = 0
     for path in args.scenario:
-        problems = validate_scenario(path, allow_outside=args.allow_outside_files)
+        problems = validate_scenario(_scenario_path(path), allow_outside=args.allow_outside_files)
         if problems:
             status = 1
             print(f"{path}: {len(problems)} problem(s)")
@@ -319,7 +365,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="satcons", formatter_class=_formatter,
         description="Consensus networks with output saturations (Lim & Ahn): simulate scenario files, "
                     "predict their outcome from the paper's theorems, and reproduce the paper's Section 6.",
-        epilog="examples:\n  satcons paper --out paper-figures\n  satcons run examples/scenarios/fig6b.toml --plot\n"
+        epilog="examples:\n  satcons paper --out paper-figures\n  satcons examples\n  satcons run fig6b --plot\n"
+               "  satcons run examples/scenarios/fig6b.toml --plot\n"
                "  satcons predict examples/scenarios/fig2b.toml\n  satcons validate my.toml\n"
                "  satcons domain examples/scenarios/fig2a.toml --samples 2000\n\n" + FORMAT_HELP + "\n" + EXIT_CODES)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -335,13 +382,23 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--list", action="store_true", help="list the scenario files and exit")
     q.set_defaults(func=cmd_paper)
 
+    q = sub.add_parser("examples", formatter_class=_formatter, help="list the shipped scenarios, or copy them",
+                       description="List the scenario files shipped with satcons (the paper's Section 6 runs), "
+                                   "one line each with what it shows, or copy them into a folder to edit. "
+                                   "Every command that takes a SCENARIO also takes a shipped one by name.",
+                       epilog="examples:\n  satcons examples\n  satcons examples --copy my-scenarios\n"
+                              "  satcons run fig5a --plot")
+    q.add_argument("--copy", metavar="DIR", help="copy the scenario files into DIR (created if needed)")
+    q.add_argument("--force", action="store_true", help="with --copy: overwrite files already in DIR")
+    q.set_defaults(func=cmd_examples)
+
     q = sub.add_parser("run", formatter_class=_formatter, help="simulate a scenario file",
                        description="Simulate SCENARIO and write its trajectory (t and every state component) "
                                    "as CSV, NPZ or JSON, optionally with a plot; prints the theory's prediction "
                                    "next to what was observed. Exits with status 1 if the run failed.",
                        epilog="example:\n  satcons run examples/scenarios/fig6b.toml --out runs --format npz --plot\n\n"
                               + FORMAT_HELP)
-    q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file")
+    q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file, or a shipped one's name (fig5a)")
     _outside_flag(q)
     q.add_argument("--out", default=".", metavar="DIR", help="output folder (default: current)")
     q.add_argument("--format", choices=["csv", "npz", "json"], help="output format (default: the file's); npz holds the whole result, "
@@ -354,7 +411,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Print the theorem that applies to SCENARIO, whether consensus is predicted, "
                                    "the decision value and any closed-form limits (Section 4.3).",
                        epilog="example:\n  satcons predict examples/scenarios/fig6b.toml --json")
-    q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file")
+    q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file, or a shipped one's name (fig5a)")
     _outside_flag(q)
     q.add_argument("--json", action="store_true", help="print JSON")
     q.set_defaults(func=cmd_predict)
@@ -364,7 +421,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(unknown keys, wrong types, missing fields, invalid values). Exits with "
                                    "status 1 if any file has a problem.",
                        epilog="example:\n  satcons validate examples/scenarios/*.toml")
-    q.add_argument("scenario", nargs="+", metavar="SCENARIO", help="scenario TOML files")
+    q.add_argument("scenario", nargs="+", metavar="SCENARIO", help="scenario TOML files (or shipped names)")
     _outside_flag(q)
     q.set_defaults(func=cmd_validate)
 
@@ -379,7 +436,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "columns x0_0, x0_1, ... (and v0_0, ... for double integrators), so any "
                                    "run can be repeated with sc.simulate.",
                        epilog="example:\n  satcons domain examples/scenarios/fig2a.toml --samples 2000 --seed 1")
-    q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file (its model, span and tolerances)")
+    q.add_argument("scenario", metavar="SCENARIO",
+                   help="a scenario TOML file or a shipped one's name (its model, span and tolerances)")
     _outside_flag(q)
     q.add_argument("--samples", type=int, required=True, metavar="M", help="number of initial states")
     q.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
