@@ -308,6 +308,11 @@ class SimulationResult:
             attrs["t_span"] = list(self.t_span)
         return xr.Dataset(data, coords={"time": self.t, "agent": agent}, attrs=attrs)
 
+    def _repr_html_(self) -> str:
+        from ._repr import result_html
+
+        return result_html(self)
+
     @property
     def final(self) -> np.ndarray:
         """Deprecated name of :attr:`x_final`."""
@@ -350,7 +355,7 @@ class SimulationResult:
         return self.verdict(tol).verdict
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Prediction:
     """What the paper's theory says for a model and initial state.
 
@@ -365,6 +370,16 @@ class Prediction:
     decision_value: Optional[float]
     limit: Optional[np.ndarray]
     reason: str
+
+    def __repr__(self) -> str:
+        from ._repr import prediction_repr
+
+        return prediction_repr(self)
+
+    def _repr_html_(self) -> str:
+        from ._repr import prediction_html
+
+        return prediction_html(self)
 
 
 def simulate(

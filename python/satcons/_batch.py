@@ -90,6 +90,11 @@ class SweepResult:
     def __repr__(self) -> str:
         return f"SweepResult({_summary(self, self.agreement())})"
 
+    def _repr_html_(self) -> str:
+        from ._repr import sweep_html
+
+        return sweep_html(self)
+
     @property
     def n_finished(self) -> int:
         """Runs that ended on their own (whatever their status): neither

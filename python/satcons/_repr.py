@@ -40,10 +40,14 @@ def _weights(edges: Sequence[Tuple[int, int, float]]) -> str:
     return "" if lo == hi == 1.0 else f", weights {_range(lo, hi)}"
 
 
+#: Above this many edges a repr does not list them to find the weights.
+_MAX_SCAN = 100_000
+
+
 def graph_repr(g: Any) -> str:
     """``Graph(n=77, num_edges=254, directed=False, weights 1..31, labels=[...])``"""
-    return (f"Graph(n={g.n}, num_edges={g.num_edges}, directed={g.directed}"
-            f"{_weights(g.edges())}{_labels(g.labels)})")
+    w = _weights(g.edges()) if g.num_edges <= _MAX_SCAN else ""
+    return f"Graph(n={g.n}, num_edges={g.num_edges}, directed={g.directed}{w}{_labels(g.labels)})"
 
 
 def saturation_text(sat: Any) -> str:
@@ -95,7 +99,7 @@ def _labels_row(labels: Optional[Sequence[Any]]) -> List[Tuple[str, Any]]:
 
 
 def graph_html(g: Any) -> str:
-    edges = g.edges()
+    edges = g.edges() if g.num_edges <= _MAX_SCAN else []
     rows: List[Tuple[str, Any]] = [("agents", g.n), ("edges", g.num_edges), ("directed", g.directed)]
     if edges:
         w = [e[2] for e in edges]
@@ -127,3 +131,65 @@ def schedule_html(s: Any) -> str:
     if len(s.segments) > 6:
         rows.append(("...", f"{len(s.segments) - 6} more segments"))
     return table("satcons.Schedule", rows)
+
+
+def _values(a: Optional[np.ndarray]) -> str:
+    """A numeric array in a few words: its length, range and NaN count."""
+    if a is None:
+        return "None"
+    a = np.asarray(a, dtype=float)
+    finite = a[np.isfinite(a)]
+    rng = f" in [{finite.min():.4g}, {finite.max():.4g}]" if finite.size else ""
+    nan = f", {a.size - finite.size} open" if finite.size < a.size else ""
+    return f"{a.size} values{rng}{nan}"
+
+
+def prediction_repr(p: Any) -> str:
+    value = "None" if p.decision_value is None else f"{p.decision_value:.6g}"
+    return (f"Prediction(theorem={p.theorem!r}, consensus={p.consensus}, decision_value={value}, "
+            f"limit={_values(p.limit)}, reason={p.reason!r})")
+
+
+def prediction_html(p: Any) -> str:
+    return table("satcons.Prediction", [("theorem", p.theorem or "none applies"), ("consensus", p.consensus),
+                                        ("decision value", p.decision_value), ("limit", _values(p.limit)),
+                                        ("reason", p.reason)])
+
+
+def result_html(r: Any) -> str:
+    j = r.verdict()
+    rows: List[Tuple[str, Any]] = [
+        ("model", model_repr(r.model)), ("status", f"{r.status}: {r.message}"), ("verdict", j.verdict.value),
+        ("reason", j.reason), ("final spread", f"{j.spread:.3e} (tolerance {j.tol:.3e})"),
+        ("t_final", f"{r.t_final:.6g}"), ("output times", len(r.t)), ("state dimension", r.x_final.shape[0]),
+        ("evaluations", r.nfev), ("steps", f"{r.naccept} accepted, {r.nreject} rejected"),
+        ("dense output", r.sol is not None)]
+    rows += [(f"invariant: {k}", f"{v:.3g}" if isinstance(v, float) else v) for k, v in r.invariants.items()]
+    rows += [("warning", w) for w in r.warnings[:5]]
+    return table("satcons.SimulationResult", rows)
+
+
+def _counts_text(d: dict) -> str:
+    return ", ".join(f"{k}: {v}" for k, v in d.items())
+
+
+def sweep_html(s: Any, agreement: Optional[dict] = None, title: str = "satcons.SweepResult",
+               extra: Sequence[Tuple[str, Any]] = ()) -> str:
+    from ._batch import _VERDICTS, _counts
+
+    a = s.agreement() if agreement is None else agreement
+    rows: List[Tuple[str, Any]] = list(extra) + [
+        ("runs", len(s)), ("state dimension", s.x0.shape[1] if s.x0.ndim == 2 else "?"),
+        ("verdicts", _counts_text(_counts(s.verdict, _VERDICTS))), ("status", _counts_text(_counts(s.status))),
+        ("agree with the theory", a["agree"]), ("disagree", a["disagree"]), ("undecided", a["undecided"]),
+        ("no prediction", a["no_prediction"]), ("not finished", a["not_finished"])]
+    if s.interrupted:
+        rows.append(("interrupted", True))
+    return table(title, rows)
+
+
+def domain_html(d: Any) -> str:
+    theorem = "none" if d.theorem is None else d.theorem
+    extra = [("model", model_repr(d.model)), ("theorem", theorem),
+             ("consensus predicted for", f"{d.bounds[0]:g} <= {d.decision_name} <= {d.bounds[1]:g}")]
+    return sweep_html(d.sweep, d.agreement(), "satcons.DomainResult", extra)

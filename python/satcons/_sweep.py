@@ -172,6 +172,11 @@ class DomainResult:
 
         save(self, path, compress=_flag("compress", compress))
 
+    def _repr_html_(self) -> str:
+        from ._repr import domain_html
+
+        return domain_html(self)
+
     @property
     def coordinate(self) -> np.ndarray:
         """Deprecated name of :attr:`decision_value`."""
