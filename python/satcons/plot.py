@@ -271,11 +271,14 @@ def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[Any
     small = n <= _INSIDE
     r = 0.09 if small else 0.04
     wlo, whi = (weights.min(), weights.max()) if varies else (1.0, 1.0)
+    # Many edges: thinner and lighter, so that the drawing stays readable.
+    thin = 1.0 if len(edges) <= 200 else max(0.25, (200 / len(edges)) ** 0.5)
+    alpha = 1.0 if len(edges) <= 200 else 0.5
     for i, j, w in edges:
         src, dst = xy[i], xy[j]
-        lw = 0.6 + 2.4 * (w - wlo) / (whi - wlo) if varies else 1.0
+        lw = thin * (0.6 + 2.4 * (w - wlo) / (whi - wlo) if varies else 1.0)
         ax.annotate("", xy=dst, xytext=src, zorder=1,
-                    arrowprops=dict(arrowstyle="-|>" if g.directed else "-", color="0.35", lw=lw,
+                    arrowprops=dict(arrowstyle="-|>" if g.directed else "-", color="0.35", lw=lw, alpha=alpha,
                                     shrinkA=r * 150, shrinkB=r * 150,
                                     connectionstyle="arc3,rad=0.12" if g.directed else "arc3"))
         if edge_labels:
