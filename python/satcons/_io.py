@@ -24,7 +24,6 @@ import json
 import math
 import os
 import warnings
-import zipfile
 from typing import Any, Dict, Union
 
 import numpy as np
@@ -387,27 +386,34 @@ def load_result(path: PathLike) -> Any:
         raise SatconsError(f"{p} is a folder, not a satcons result file") from None
     except OSError as e:
         raise SatconsError(f"cannot read {p}: {e.strerror or e}") from None
-    except (ValueError, EOFError, zipfile.BadZipFile) as e:
+    except Exception as e:  # noqa: BLE001 - whatever numpy or zipfile make of a foreign file
         raise SatconsError(f"{p} is not a satcons result file (an .npz written by res.save): {e}") from None
     if not isinstance(npz, np.lib.npyio.NpzFile):
         raise SatconsError(f"{p} is a single numpy array, not a satcons result file (an .npz written by res.save)")
     with npz:
         r = _Reader(npz, p)
-        if HEADER not in npz.files:
-            raise SatconsError(f"{p} is an .npz file but not a satcons result (it has no {HEADER}; "
-                               f"its arrays: {', '.join(npz.files[:8])})")
-        head = r.json(HEADER)
-        if not isinstance(head, dict) or head.get("format") != FORMAT:
-            raise r.bad(f"{HEADER} does not describe a satcons result")
-        version = head.get("version")
-        if not isinstance(version, int) or isinstance(version, bool) or version < 1:
-            raise r.bad(f"version {version!r:.20} is not a version")
-        if version > VERSION:
-            raise SatconsError(f"{p} was written in format version {version}; this satcons reads up to "
-                               f"version {VERSION} (upgrade satcons)")
         try:
-            return r.result(head.get("value"))
+            return _read(r, npz, p)
+        except SatconsError:
+            raise
         except RecursionError:
             raise r.bad("its description nests too deeply") from None
-        except (zipfile.BadZipFile, EOFError, OSError) as e:
+        except Exception as e:  # noqa: BLE001 - a damaged archive fails in zipfile or numpy in many ways
             raise r.bad(f"it is damaged ({type(e).__name__}: {e})") from None
+
+
+def _read(r: _Reader, npz: Any, p: str) -> Any:
+    """The result in the open archive ``npz``, every member checked."""
+    if HEADER not in npz.files:
+        raise SatconsError(f"{p} is an .npz file but not a satcons result (it has no {HEADER}; "
+                           f"its arrays: {', '.join(npz.files[:8])})")
+    head = r.json(HEADER)
+    if not isinstance(head, dict) or head.get("format") != FORMAT:
+        raise r.bad(f"{HEADER} does not describe a satcons result")
+    version = head.get("version")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise r.bad(f"version {version!r:.20} is not a version")
+    if version > VERSION:
+        raise SatconsError(f"{p} was written in format version {version}; this satcons reads up to "
+                           f"version {VERSION} (upgrade satcons)")
+    return r.result(head.get("value"))

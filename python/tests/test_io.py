@@ -309,3 +309,27 @@ def test_cli_run_npz_loads(tmp_path):
     assert main(["run", str(SCEN / "fig6b.toml"), "--out", str(tmp_path), "--format", "npz", "--no-plot"]) == 0
     res = sc.load_result(tmp_path / "fig6b.npz")
     assert res.model == sc.load_scenario(SCEN / "fig6b.toml").model and res.success
+
+
+def test_random_damage_gives_satcons_error(saved, tmp_path):
+    """Random byte changes and cuts: every load either succeeds (the change
+    hit nothing that matters) or raises SatconsError, never anything else."""
+    data = saved.read_bytes()
+    rng = np.random.default_rng(7)
+    p = tmp_path / "damaged.npz"
+    outcomes = {"ok": 0, "error": 0}
+    for k in range(400):
+        b = bytearray(data)
+        for _ in range(int(rng.integers(1, 4))):
+            b[int(rng.integers(len(b)))] = int(rng.integers(256))
+        if k % 3 == 0:
+            b = b[: int(rng.integers(len(b)))]
+        p.write_bytes(bytes(b))
+        try:
+            back = sc.load_result(p)
+        except sc.SatconsError:
+            outcomes["error"] += 1
+        else:
+            outcomes["ok"] += 1
+            assert isinstance(back, sc.SimulationResult)
+    assert outcomes["error"] > 300
