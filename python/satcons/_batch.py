@@ -71,6 +71,16 @@ class SweepResult:
     def __len__(self) -> int:
         return len(self.consensus)
 
+    def save(self, path: Any, compress: bool = False) -> None:
+        """Writes every column, each run's ``x0`` included, to ``path``
+        (``.npz``), read back by :func:`satcons.load_result` (see
+        :meth:`SimulationResult.save`: data only, no pickle); ``compress=True``
+        deflates the arrays."""
+        from ._api import _flag
+        from ._io import save
+
+        save(self, path, compress=_flag("compress", compress))
+
     @property
     def final(self) -> np.ndarray:
         """Deprecated name of :attr:`x_final`."""
@@ -79,6 +89,11 @@ class SweepResult:
 
     def __repr__(self) -> str:
         return f"SweepResult({_summary(self, self.agreement())})"
+
+    def _repr_html_(self) -> str:
+        from ._repr import sweep_html
+
+        return sweep_html(self)
 
     @property
     def n_finished(self) -> int:
