@@ -229,6 +229,15 @@ class SimulationResult:
     nbreakpoints: int
     nkinks: int
     nstiff: int
+    #: Steps of the exact linear propagator (counted in ``nstep`` too).
+    nlinear: int
+    #: Products with the linear operator those steps took (not in ``nfev``).
+    nmatvec: int
+    #: What integrated the run, in words (``"dopri5"``, ``"rkc"``, or
+    #: ``"dopri5, then the exact linear propagator from t = ..."``).
+    method: str
+    #: When the run handed over to the exact linear propagator, if it did.
+    linear_from: Optional[float]
     status: str
     message: str
     success: bool
@@ -241,15 +250,6 @@ class SimulationResult:
     settled: bool = True
     #: Every solver option the run used (see ``sc.default_options()``).
     options: dict = field(default_factory=dict, repr=False)
-    #: What integrated the run, in words (``"dopri5"``, or ``"dopri5, then
-    #: the exact linear propagator from t = ..."`` under ``method="auto"``).
-    method: str = "dopri5"
-    #: When the run handed over to the exact linear propagator, if it did.
-    linear_from: Optional[float] = None
-    #: Steps of the linear propagator (counted in ``nstep`` too).
-    nlinear: int = 0
-    #: Products with the linear operator those steps took (not in ``nfev``).
-    nmatvec: int = 0
 
     def __repr__(self) -> str:
         j = self.verdict()

@@ -46,14 +46,16 @@ def test_unsaturated_runs_match_scipy_expm_multiply():
 
 
 def test_rkc_agrees_with_dopri5_on_a_stiff_saturated_grid():
-    g = sc.Graph.grid((12, 12))
+    # A smooth saturation is never exactly linear: no tail, and stiff.
+    g = sc.Graph.grid((30, 30))
     m = sc.SingleIntegrator(g, sc.SmoothSaturation(1.0))
     x0 = np.random.default_rng(1).uniform(-5, 5, g.n)
-    rkc = sc.simulate(m, x0, (0.0, 200.0), method="rkc", rtol=1e-8, atol=1e-10)
-    ref = sc.simulate(m, x0, (0.0, 200.0), method="dopri5", rtol=1e-11, atol=1e-13)
-    assert rkc.method == "rkc" and rkc.success
-    assert np.max(np.abs(rkc.x_final - ref.x_final)) < 1e-5
-    assert rkc.nfev < ref.nfev
+    rkc = sc.simulate(m, x0, (0.0, 1000.0), method="rkc")
+    dp5 = sc.simulate(m, x0, (0.0, 1000.0), method="dopri5")
+    ref = sc.simulate(m, x0, (0.0, 1000.0), method="dopri5", rtol=1e-10, atol=1e-12)
+    assert rkc.method == "rkc" and rkc.success and dp5.linear_from is None
+    assert np.max(np.abs(rkc.x_final - ref.x_final)) < 1e-4
+    assert rkc.nfev * 2 < dp5.nfev
 
 
 @pytest.mark.parametrize("bad", ["rk4", "DOPRI5", 3, True, 1.5])

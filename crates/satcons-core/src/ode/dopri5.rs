@@ -108,7 +108,7 @@ pub fn solve_dopri5<S: OdeSystem + ?Sized>(
 /// Refuses a span whose breakpoints are closer together than the time
 /// resolution: the integrator could not step from one to the next (and at
 /// `t / period >= 2**53` the switching times are no longer representable).
-/// [`solve`] calls it; validators of stored problems can too.
+/// [`crate::ode::solve`] calls it; validators of stored problems can too.
 ///
 /// # Errors
 /// [`Error::BadParameter`] naming `t_span`.
