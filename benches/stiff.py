@@ -48,7 +48,12 @@ def state(n, mean):
 
 
 def laplacian(g):
-    return sp.csr_matrix(g.laplacian())
+    """L = D - A as a scipy CSR matrix, from satcons's edge list (undirected)."""
+    e = np.array(g.edges(), dtype=float).reshape(-1, 3)
+    i, j, w = e[:, 0].astype(np.int64), e[:, 1].astype(np.int64), e[:, 2]
+    a = sp.csr_matrix((np.concatenate([w, w]), (np.concatenate([i, j]), np.concatenate([j, i]))),
+                      shape=(g.n, g.n))
+    return (sp.diags(np.asarray(a.sum(axis=1)).ravel()) - a).tocsr()
 
 
 def run(m, x0, T, method, rtol=RTOL, atol=ATOL):
