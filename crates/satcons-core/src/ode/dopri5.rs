@@ -686,7 +686,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 if !self.stiff_warned && self.still_moving() {
                     self.stiff_warned = true;
                     self.warnings.push(format!(
-                        "the problem is stiff from t = {}: steps are held at the stability limit of this explicit method (h*lambda > 3.25 for 15 steps) while the state still moves; the run costs about 3.3/lambda_max per step whatever the tolerance; a shorter span, or steady_tol to stop once it settles, ends it sooner",
+                        "the problem is stiff from t = {}: steps are held at the stability limit of this explicit method (h*lambda > 3.25 for 15 steps) while the state still moves; the run costs about 3.3/lambda_max per step whatever the tolerance; method = \"rkc\" (a stabilised explicit method, for undirected graphs) steps past that limit, and a shorter span, or steady_tol to stop once it settles, ends it sooner",
                         self.t
                     ));
                 }
