@@ -325,3 +325,60 @@ fn an_interrupted_or_limited_tail_keeps_what_it_computed() {
     let d = stopped.dense.as_ref().unwrap();
     assert_eq!(d.span().1, stopped.t_final);
 }
+
+#[test]
+fn a_run_ending_on_a_switch_interpolates_with_its_own_segment() {
+    // The second segment has no edges: the state stands still over [1, 2].
+    let c = |a| WeightLaw::Const { a };
+    let segments = vec![
+        Segment {
+            duration: 1.0,
+            edges: vec![(0, 1, c(1.0)), (1, 2, c(1.0)), (2, 3, c(1.0))],
+        },
+        Segment {
+            duration: 1.0,
+            edges: vec![],
+        },
+    ];
+    let s = Schedule::new(4, segments, true).unwrap();
+    let m = SingleIntegrator::switching(s, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let opts = Options {
+        rtol: 1e-10,
+        atol: 1e-12,
+        output: Output {
+            dense_output: true,
+            ..Output::default()
+        },
+        ..Options::default()
+    };
+    let sol = solve(&m, (0.0, 2.0), &[0.5, -0.5, 0.2, -0.1], &opts).unwrap();
+    assert!(sol.linear_from.is_some());
+    let at_switch = sol.interpolate(1.0).unwrap();
+    for t in [1.25, 1.5, 1.99, 2.0] {
+        let gap = max_gap(&sol.interpolate(t).unwrap(), &at_switch);
+        assert!(
+            gap < 1e-12,
+            "t = {t}: moved by {gap:e} on a segment without edges"
+        );
+    }
+}
+
+#[test]
+fn a_settled_state_crosses_any_horizon_in_one_step() {
+    let g = Graph::grid(&[5, 6]).unwrap();
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let x0: Vec<f64> = (0..30)
+        .map(|i| 0.3 * ((i * 37 % 11) as f64 / 5.0 - 1.0))
+        .collect();
+    let short = solve(&m, (0.0, 1e4), &x0, &Options::default()).unwrap();
+    let long = solve(&m, (0.0, 1e12), &x0, &Options::default()).unwrap();
+    assert_eq!(long.status, StopReason::Finished);
+    assert!(
+        long.stats.nmatvec < 2 * short.stats.nmatvec + 1000,
+        "{:?}",
+        long.stats
+    );
+    assert!(max_gap(&long.x_final, &short.x_final) < 1e-9);
+    let (_, drift) = long.invariants.summary()[0].clone();
+    assert!(drift < 1e-13, "sum x drifted by {drift:e}");
+}

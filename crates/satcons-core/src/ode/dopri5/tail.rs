@@ -45,19 +45,28 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         let mut radius = self.sys.linear_tail(self.t, &self.y)?;
         let mut h_prev = h_last;
         self.linear_from.get_or_insert(self.t);
+        // Linear invariants w (w^T M = 0, so M w = 0 for a symmetric M):
+        // directions the flow never moves, for the energy in `stands`.
+        let kernel: Vec<Vec<f64>> = self
+            .sys
+            .linear_invariants()
+            .into_iter()
+            .filter(|inv| inv.time_weights.is_none() && inv.weights.len() == self.n)
+            .map(|inv| inv.weights)
+            .collect();
         self.w.hermite = true;
         let t = self.t;
         self.sys.apply_linear(t, &self.y, &mut self.w.k[0]);
         self.stats.nmatvec += 1;
         let stop = loop {
-            let h = self.tail_step(radius, h_prev);
+            let h = self.tail_step(radius, h_prev, &kernel);
             h_prev = h;
             if let Some(stop) = self.check_limits(h) {
                 break Some(stop);
             }
             let plan = self.plan(h);
             self.stats.nstep += 1;
-            if !self.propagate(radius, &plan) {
+            if !self.propagate(radius, &plan, &kernel) {
                 break Some(StopReason::Interrupted { t: self.t });
             }
             self.stats.naccept += 1;
@@ -91,7 +100,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// that is either interpolated within the bounds or landed on exactly,
     /// whichever allows the longer step. Always cut so that one expansion
     /// covers it.
-    fn tail_step(&mut self, radius: f64, h_prev: f64) -> f64 {
+    fn tail_step(&mut self, radius: f64, h_prev: f64, kernel: &[Vec<f64>]) -> f64 {
         let size = self.y.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
         let rel = self.tail_tolerance() / size.max(f64::MIN_POSITIVE);
         let limit = (2.0 * expmv::round_off_z(rel, CUT_SHARE) / radius)
@@ -102,6 +111,11 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             Some(te) if self.t_eval_next < te.len() => te[self.t_eval_next] - self.t,
             _ => f64::INFINITY,
         };
+        let stop = (self.next_break.unwrap_or(self.t1) - self.t)
+            .min(self.opts.step.max_step.unwrap_or(f64::INFINITY));
+        if self.stands(stop, kernel) {
+            return stop;
+        }
         let h = if self.dense.is_some() || self.opts.monitor.energy_balance {
             SAFE * self.interpolation_step()
         } else if to_output < free.min(limit) {
@@ -147,9 +161,18 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
 
     /// `y1 = exp(h M) y` and `k[6] = M y1` for the step of `plan`; `false`
     /// when interrupted.
-    fn propagate(&mut self, radius: f64, plan: &Plan) -> bool {
+    fn propagate(&mut self, radius: f64, plan: &Plan, kernel: &[Vec<f64>]) -> bool {
         let t = self.t;
         let tol = self.tail_tolerance();
+        if self.stands(plan.h, kernel) {
+            // The state stands to within the expansion's own allowance: no
+            // expansion, and a constant interpolant (both slopes 0).
+            self.w.y1.copy_from_slice(&self.y);
+            let [k0, .., k6] = &mut self.w.k;
+            k0.fill(0.0);
+            k6.fill(0.0);
+            return true;
+        }
         let eps = (CUT_SHARE * tol / norm2(&self.y)).max(f64::EPSILON * 1e-3);
         let c = expmv::coefficients(plan.h * radius / 2.0, eps);
         let sys = self.sys;
@@ -161,9 +184,38 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         else {
             return false;
         };
-        sys.apply_linear(plan.t_end, y1, k6);
+        // The operator of the step's own segment, also where the step ends
+        // on the span's end and that end is a switch.
+        sys.apply_linear(t, y1, k6);
         self.stats.nmatvec += used + 1;
         true
+    }
+
+    /// Whether no component can move by more than the expansion's share of
+    /// the tolerance over the next `h`. Two bounds on the distance
+    /// travelled, `int_0^h ||M x||_2`: `h ||M y||_2`, since `||M x(t)||_2`
+    /// never grows; and `sqrt(h E / 2)` by Cauchy–Schwarz, since
+    /// `int_0^inf ||M x||^2 = E / 2` with the energy `E = -y^T M y`,
+    /// computed as `-d^T M y` from `d`, `y` with its components along the
+    /// invariants removed (which changes nothing in exact arithmetic, and
+    /// keeps the round-off of a settled state out of it).
+    fn stands(&mut self, h: f64, kernel: &[Vec<f64>]) -> bool {
+        let allowed = CUT_SHARE * self.tail_tolerance();
+        let [f, d, ..] = &mut self.w.k;
+        if h * norm2(f) <= allowed {
+            return true;
+        }
+        d.copy_from_slice(&self.y);
+        for w in kernel {
+            let ww: f64 = w.iter().map(|v| v * v).sum();
+            if ww > 0.0 {
+                let c = w.iter().zip(d.iter()).map(|(a, b)| a * b).sum::<f64>() / ww;
+                d.iter_mut().zip(w).for_each(|(di, wi)| *di -= c * wi);
+            }
+        }
+        let energy = -d.iter().zip(f.iter()).map(|(a, b)| a * b).sum::<f64>();
+        // E >= 0 in exact arithmetic; its size is what round-off leaves.
+        (0.5 * h * energy.abs()).sqrt() <= allowed
     }
 
     /// With no breakpoint ahead, `M` is fixed for the rest of the run and
