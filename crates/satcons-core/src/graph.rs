@@ -22,8 +22,11 @@ use crate::error::{Error, Result};
 use crate::interrupt::Poll;
 use crate::limits;
 use crate::rng::{self, Draw};
+use crate::spectra;
 
-/// Largest `n` for which the dense eigen- and null-space routines run.
+/// Largest `n` for which the dense Laplacian and the full spectrum are
+/// computed (the partial spectra and the left null vector go sparse from
+/// [`spectra::SPARSE_FROM`] agents on).
 pub const DENSE_LIMIT: usize = 3000;
 
 /// A weighted, directed or undirected graph over agents `0..n`.
@@ -854,48 +857,91 @@ impl Graph {
         self.reach(0, false).into_iter().all(|s| s) && self.reach(0, true).into_iter().all(|s| s)
     }
 
-    /// Eigenvalues of the Laplacian of an undirected graph, ascending.
+    /// Eigenvalues of the Laplacian of an undirected graph, ascending (the
+    /// whole spectrum, so dense).
     ///
     /// # Errors
     /// A directed graph, or `n` above [`DENSE_LIMIT`].
     pub fn laplacian_spectrum(&self) -> Result<Vec<f64>> {
-        if self.directed {
-            return Err(Error::NotApplicable(
-                "the Laplacian spectrum is computed for undirected graphs only".into(),
-            ));
-        }
+        self.check_undirected("the Laplacian spectrum")?;
         let l = self.laplacian_dense()?;
         let mut ev: Vec<f64> = l.symmetric_eigenvalues().iter().copied().collect();
         ev.sort_by(f64::total_cmp);
         Ok(ev)
     }
 
-    /// Algebraic connectivity `lambda_2` of an undirected graph (0 for `n = 1`).
-    ///
-    /// # Errors
-    /// As [`Graph::laplacian_spectrum`].
-    pub fn algebraic_connectivity(&self) -> Result<f64> {
-        let ev = self.laplacian_spectrum()?;
-        Ok(ev.get(1).copied().unwrap_or(0.0))
+    fn check_undirected(&self, what: &str) -> Result<()> {
+        if self.directed {
+            return Err(Error::NotApplicable(format!(
+                "{what} is computed for undirected graphs only"
+            )));
+        }
+        Ok(())
     }
 
-    /// Largest Laplacian eigenvalue `lambda_max` of an undirected graph.
+    /// The `k` smallest Laplacian eigenvalues of an undirected graph,
+    /// ascending: dense below [`spectra::SPARSE_FROM`] agents, sparse
+    /// (shift-invert Lanczos, see [`spectra`]) above. A graph of `c`
+    /// components has `c` zeros first.
     ///
     /// # Errors
-    /// As [`Graph::laplacian_spectrum`].
+    /// A directed graph, `k` not in `1..=n`, or an iteration that does not
+    /// converge.
+    pub fn smallest_eigenvalues(&self, k: usize) -> Result<Vec<f64>> {
+        self.check_undirected("the Laplacian spectrum")?;
+        if k == 0 || k > self.n() {
+            return Err(Error::BadParameter {
+                name: "k",
+                value: k.to_string(),
+                why: format!("must be in 1..={} (the number of agents)", self.n()),
+            });
+        }
+        if self.n() < spectra::SPARSE_FROM {
+            let mut ev = self.laplacian_spectrum()?;
+            ev.truncate(k);
+            return Ok(ev);
+        }
+        spectra::smallest_eigenvalues(self, k)
+    }
+
+    /// Algebraic connectivity `lambda_2` of an undirected graph (0 for `n = 1`
+    /// and for a disconnected graph), dense or sparse as
+    /// [`Graph::smallest_eigenvalues`].
+    ///
+    /// # Errors
+    /// As [`Graph::smallest_eigenvalues`].
+    pub fn algebraic_connectivity(&self) -> Result<f64> {
+        if self.n() == 1 {
+            self.check_undirected("the Laplacian spectrum")?;
+            return Ok(0.0);
+        }
+        Ok(self.smallest_eigenvalues(2)?[1])
+    }
+
+    /// Largest Laplacian eigenvalue `lambda_max` of an undirected graph,
+    /// dense below [`spectra::SPARSE_FROM`] agents, Lanczos above.
+    ///
+    /// # Errors
+    /// A directed graph, or an iteration that does not converge.
     pub fn lambda_max(&self) -> Result<f64> {
+        self.check_undirected("the Laplacian spectrum")?;
+        if self.n() >= spectra::SPARSE_FROM {
+            return spectra::lambda_max(self);
+        }
         let ev = self.laplacian_spectrum()?;
         Ok(ev[ev.len() - 1])
     }
 
     /// The left null vector `p` of `L` (`p^T L = 0`, `sum p = 1`), which makes
     /// `p . x` invariant along the single-integrator flow. Uniform `1/n` for
-    /// undirected connected graphs; a dense LU solve up to [`DENSE_LIMIT`]
-    /// agents, power iteration above ([`Graph::left_null_vector_iterative`]).
+    /// undirected connected graphs; a dense LU solve below
+    /// [`spectra::SPARSE_FROM`] agents; above, a sparse LU solve, or power
+    /// iteration ([`Graph::left_null_vector_iterative`]) where the LU would
+    /// fill in too much (see [`spectra`]).
     ///
     /// # Errors
-    /// A graph that is not (strongly) connected, or (large graphs) power
-    /// iteration that does not converge.
+    /// A graph that is not (strongly) connected, or (large graphs) no
+    /// method that reaches a small residual.
     pub fn left_null_vector(&self) -> Result<Vec<f64>> {
         let n = self.n();
         if !self.is_strongly_connected() {
@@ -906,11 +952,8 @@ impl Graph {
         if !self.directed {
             return Ok(vec![1.0 / n as f64; n]);
         }
-        if n > DENSE_LIMIT {
-            // About 5e8 multiply-adds at most (a second or two), so that a slowly
-            // mixing graph ends in an error instead of a hang.
-            let max_iter = (500_000_000 / self.adjacency.nnz().max(1)).clamp(1000, 1_000_000);
-            return self.left_null_vector_iterative(1e-15, max_iter);
+        if n >= spectra::SPARSE_FROM {
+            return self.left_null_vector_sparse();
         }
         // Solve L^T p = 0 with the last equation replaced by sum p = 1.
         let mut m = self.laplacian_dense()?.transpose();
@@ -923,6 +966,19 @@ impl Graph {
             Error::NotApplicable("the Laplacian's null space is not one-dimensional".into())
         })?;
         Ok(p.iter().copied().collect())
+    }
+
+    /// Sparse LU, checked by its residual; power iteration otherwise.
+    fn left_null_vector_sparse(&self) -> Result<Vec<f64>> {
+        if let Some(p) = spectra::left_null_vector_lu(self)? {
+            if spectra::left_residual(self, &p) <= 1e-9 {
+                return Ok(p);
+            }
+        }
+        // About 5e8 multiply-adds at most (a second or two), so that a slowly
+        // mixing graph ends in an error instead of a hang.
+        let max_iter = (500_000_000 / self.adjacency.nnz().max(1)).clamp(1000, 1_000_000);
+        self.left_null_vector_iterative(1e-15, max_iter)
     }
 }
 

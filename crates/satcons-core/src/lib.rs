@@ -42,6 +42,7 @@ pub mod problems;
 pub mod rng;
 pub mod saturation;
 pub mod scenario;
+pub mod spectra;
 pub mod schedule;
 mod simd;
 mod sums;

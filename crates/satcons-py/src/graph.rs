@@ -595,26 +595,46 @@ impl PyGraph {
         self.inner.is_strongly_connected()
     }
 
-    /// Laplacian eigenvalues of an undirected graph, ascending.
+    /// Laplacian eigenvalues of an undirected graph, ascending (the whole
+    /// spectrum, dense: up to 3000 agents).
     fn laplacian_spectrum<'py>(&self, py: Python<'py>) -> CoreResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_vec(py, self.inner.laplacian_spectrum()?))
+        let ev = interruptible(py, || self.inner.laplacian_spectrum())?;
+        Ok(PyArray1::from_vec(py, ev))
     }
 
-    /// The algebraic connectivity ``lambda_2`` (undirected graphs).
-    fn algebraic_connectivity(&self) -> CoreResult<f64> {
-        Ok(self.inner.algebraic_connectivity()?)
+    /// The ``k`` smallest Laplacian eigenvalues of an undirected graph,
+    /// ascending (one zero per connected component first). Dense for small
+    /// graphs, sparse shift-invert Lanczos for large ones; ``k`` is a whole
+    /// number from 1 to ``n``.
+    fn smallest_eigenvalues<'py>(
+        &self,
+        py: Python<'py>,
+        k: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let k = convert::count("k", k)?;
+        let ev = interruptible(py, || self.inner.smallest_eigenvalues(k)).map_err(PyCoreError::from)?;
+        Ok(PyArray1::from_vec(py, ev))
     }
 
-    /// The largest Laplacian eigenvalue (undirected graphs).
-    fn lambda_max(&self) -> CoreResult<f64> {
-        Ok(self.inner.lambda_max()?)
+    /// The algebraic connectivity ``lambda_2`` (undirected graphs; 0 when
+    /// disconnected), sparse for large graphs.
+    fn algebraic_connectivity(&self, py: Python<'_>) -> CoreResult<f64> {
+        Ok(interruptible(py, || self.inner.algebraic_connectivity())?)
     }
 
-    /// ``p`` with ``p^T L = 0`` and ``sum p = 1`` (strongly connected graphs).
+    /// The largest Laplacian eigenvalue (undirected graphs), sparse for
+    /// large graphs.
+    fn lambda_max(&self, py: Python<'_>) -> CoreResult<f64> {
+        Ok(interruptible(py, || self.inner.lambda_max())?)
+    }
+
+    /// ``p`` with ``p^T L = 0`` and ``sum p = 1`` (strongly connected graphs;
+    /// a sparse LU solve for large directed graphs).
     ///
     /// Example: the paper's Fig. 9 graph gives ``[0.0678, 0.0339, 0.2373, 0.1186, 0.2712, 0.2712]``.
     fn left_null_vector<'py>(&self, py: Python<'py>) -> CoreResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_vec(py, self.inner.left_null_vector()?))
+        let p = interruptible(py, || self.inner.left_null_vector())?;
+        Ok(PyArray1::from_vec(py, p))
     }
 
     fn __repr__(&self) -> String {
