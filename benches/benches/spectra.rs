@@ -10,6 +10,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use satcons_core::graph::Graph;
+use satcons_core::spectra;
 
 fn spectra(c: &mut Criterion) {
     let mut g = c.benchmark_group("spectra");
@@ -34,5 +35,25 @@ fn spectra(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, spectra);
+/// Dense against sparse `lambda_2` by size: where `spectra::SPARSE_FROM` comes from.
+fn crossover(c: &mut Criterion) {
+    let mut g = c.benchmark_group("crossover");
+    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    for side in [10usize, 14, 20, 28] {
+        let grid = Graph::grid(&[side, side]).expect("grid");
+        let n = side * side;
+        let regular = Graph::random_regular(n, 6, 1).expect("random regular graph");
+        for (name, graph) in [("grid", &grid), ("regular6", &regular)] {
+            g.bench_function(format!("dense_{name}_{n}"), |b| {
+                b.iter(|| graph.laplacian_spectrum().expect("spectrum")[1])
+            });
+            g.bench_function(format!("sparse_{name}_{n}"), |b| {
+                b.iter(|| spectra::smallest_eigenvalues(graph, 2).expect("lambda_2")[1])
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, spectra, crossover);
 criterion_main!(benches);

@@ -20,8 +20,10 @@
 //! assert!(sol.last().iter().all(|x| (x - c).abs() < 1e-4));
 //! ```
 //!
-//! Limits: spectra and the directed left null vector use dense linear
-//! algebra and are refused above [`graph::DENSE_LIMIT`] agents.
+//! Limits: the full Laplacian spectrum is dense and refused above
+//! [`graph::DENSE_LIMIT`] agents; `lambda_2`, `lambda_max`, the smallest
+//! eigenvalues and the directed left null vector go sparse for large graphs
+//! (see [`spectra`]).
 
 #![forbid(unsafe_code)]
 
@@ -42,9 +44,9 @@ pub mod problems;
 pub mod rng;
 pub mod saturation;
 pub mod scenario;
-pub mod spectra;
 pub mod schedule;
 mod simd;
+pub mod spectra;
 mod sums;
 pub mod theory;
 pub mod verdict;

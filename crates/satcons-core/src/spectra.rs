@@ -164,7 +164,14 @@ fn reorthogonalise(basis: &[f64], n: usize, j: usize, w: &mut [f64], h: &mut [f6
 
 /// A random unit vector in the deflated subspace, orthogonal to the first
 /// `cols` columns of `basis`.
-fn fresh_vector(draw: &mut Draw, defl: &Deflation, basis: &[f64], n: usize, cols: usize, w: &mut [f64]) {
+fn fresh_vector(
+    draw: &mut Draw,
+    defl: &Deflation,
+    basis: &[f64],
+    n: usize,
+    cols: usize,
+    w: &mut [f64],
+) {
     let mut h = vec![0.0; cols.max(1)];
     for _ in 0..3 {
         w.iter_mut().for_each(|v| *v = draw.uniform_in(-1.0, 1.0));
@@ -182,15 +189,30 @@ fn fresh_vector(draw: &mut Draw, defl: &Deflation, basis: &[f64], n: usize, cols
 /// thick-restart Lanczos with full reorthogonalisation.
 /// Stops after about `max_ops` applications of `op` with the best estimate
 /// so far when `strict` is false, with an error when it is true.
-fn lanczos(op: &mut Op<'_>, defl: &Deflation, n: usize, k: usize, what: &'static str, max_ops: usize, strict: bool) -> Result<Pairs> {
+fn lanczos(
+    op: &mut Op<'_>,
+    defl: &Deflation,
+    n: usize,
+    k: usize,
+    what: &'static str,
+    max_ops: usize,
+    strict: bool,
+) -> Result<Pairs> {
     let dim = defl.dim(n);
     let k = k.min(dim);
     if k == 0 {
-        return Ok(Pairs { values: vec![], vectors: vec![], worst: 0.0 });
+        return Ok(Pairs {
+            values: vec![],
+            vectors: vec![],
+            worst: 0.0,
+        });
     }
     let m = (2 * k + 30).min(dim);
     let keep = (k + (m - k) / 3).min(m - 1);
-    limits::check("n (Lanczos basis)", limits::bytes::<f64>(n).saturating_mul(m + 1 + keep))?;
+    limits::check(
+        "n (Lanczos basis)",
+        limits::bytes::<f64>(n).saturating_mul(m + 1 + keep + k),
+    )?;
     let mut basis = limits::vec_of("n (Lanczos basis)", n * (m + 1), 0.0)?;
     let mut ritz = limits::vec_of("n (Ritz vectors)", n * keep.max(k), 0.0)?;
     let mut w = vec![0.0; n];
@@ -202,7 +224,9 @@ fn lanczos(op: &mut Op<'_>, defl: &Deflation, n: usize, k: usize, what: &'static
     basis[..n].copy_from_slice(&w);
     let (mut start, mut ops) = (0, 0);
     loop {
-        let beta = expand(op, defl, &mut basis, &mut t, &mut h, &mut w, start, m, &mut draw, &mut poll, what)?;
+        let beta = expand(
+            op, defl, &mut basis, &mut t, &mut h, &mut w, start, m, &mut draw, &mut poll, what,
+        )?;
         ops += m - start;
         let eig = SymmetricEigen::new(t.clone());
         let mut order: Vec<usize> = (0..m).collect();
@@ -213,18 +237,15 @@ fn lanczos(op: &mut Op<'_>, defl: &Deflation, n: usize, k: usize, what: &'static
             .fold(0.0, f64::max);
         let done = worst <= TOL || m == dim || (!strict && ops >= max_ops);
         let l = if done { k } else { keep };
-        // Ritz vectors of the columns kept, then the residual direction after them.
-        for (c, &i) in order[..l].iter().enumerate() {
-            let x = &mut ritz[c * n..(c + 1) * n];
-            x.iter_mut().for_each(|v| *v = 0.0);
-            for j in 0..m {
-                axpy(eig.eigenvectors[(j, i)], &basis[j * n..(j + 1) * n], x);
-            }
-        }
+        ritz_vectors(&basis, &eig.eigenvectors, &order[..l], &mut ritz);
         if done {
             let values = order[..k].iter().map(|&i| eig.eigenvalues[i]).collect();
             let vectors = (0..k).map(|c| ritz[c * n..(c + 1) * n].to_vec()).collect();
-            return Ok(Pairs { values, vectors, worst });
+            return Ok(Pairs {
+                values,
+                vectors,
+                worst,
+            });
         }
         if ops >= max_ops {
             return Err(Error::NotApplicable(format!(
@@ -238,6 +259,19 @@ fn lanczos(op: &mut Op<'_>, defl: &Deflation, n: usize, k: usize, what: &'static
             t[(c, c)] = eig.eigenvalues[i];
         }
         start = l;
+    }
+}
+
+/// The Ritz vectors `V s_i` of the eigenvector columns `cols` of `s`.
+fn ritz_vectors(basis: &[f64], s: &DMatrix<f64>, cols: &[usize], out: &mut [f64]) {
+    let m = s.nrows();
+    let n = basis.len() / (m + 1);
+    for (c, &i) in cols.iter().enumerate() {
+        let x = &mut out[c * n..(c + 1) * n];
+        x.iter_mut().for_each(|v| *v = 0.0);
+        for j in 0..m {
+            axpy(s[(j, i)], &basis[j * n..(j + 1) * n], x);
+        }
     }
 }
 
@@ -287,7 +321,13 @@ fn expand(
 
 /// The `k` largest eigenvalues of `op` on the complement of `defl`, with a
 /// check for copies of a multiple eigenvalue that one Krylov sequence missed.
-fn largest_complete(op: &mut Op<'_>, defl: Deflation, n: usize, k: usize, what: &'static str) -> Result<Vec<f64>> {
+fn largest_complete(
+    op: &mut Op<'_>,
+    defl: Deflation,
+    n: usize,
+    k: usize,
+    what: &'static str,
+) -> Result<Vec<f64>> {
     let mut defl = defl;
     let found = lanczos(op, &defl, n, k, what, MAX_OPS, true)?;
     let (mut values, vectors) = (found.values, found.vectors);
@@ -312,12 +352,27 @@ fn largest_complete(op: &mut Op<'_>, defl: Deflation, n: usize, k: usize, what: 
     Ok(values)
 }
 
+/// The symmetric routines' precondition.
+fn check(g: &Graph) -> Result<()> {
+    if g.directed() {
+        return Err(Error::NotApplicable(
+            "the Laplacian spectrum is computed for undirected graphs only".into(),
+        ));
+    }
+    Ok(())
+}
+
 /// `y = L x` for an undirected graph.
 fn laplacian_apply(g: &Graph, x: &[f64], y: &mut [f64]) {
     let adj = g.adjacency();
     for (i, (yi, &d)) in y.iter_mut().zip(g.degrees()).enumerate() {
         let row = adj.row(i);
-        let ax: f64 = row.col_indices().iter().zip(row.values()).map(|(&j, &a)| a * x[j]).sum();
+        let ax: f64 = row
+            .col_indices()
+            .iter()
+            .zip(row.values())
+            .map(|(&j, &a)| a * x[j])
+            .sum();
         *yi = d * x[i] - ax;
     }
 }
@@ -327,7 +382,10 @@ fn laplacian_apply(g: &Graph, x: &[f64], y: &mut [f64]) {
 fn shifted_laplacian(g: &Graph, shift: f64) -> Result<SparseColMat<usize, f64>> {
     let n = g.n();
     let nnz = g.adjacency().nnz() + n;
-    limits::check("n (sparse Laplacian)", limits::bytes::<f64>(nnz).saturating_mul(4))?;
+    limits::check(
+        "n (sparse Laplacian)",
+        limits::bytes::<f64>(nnz).saturating_mul(4),
+    )?;
     let (ptr, idx, mut val) = g.laplacian().disassemble();
     for i in 0..n {
         for k in ptr[i]..ptr[i + 1] {
@@ -344,9 +402,17 @@ fn shifted_laplacian(g: &Graph, shift: f64) -> Result<SparseColMat<usize, f64>> 
 /// have more than [`FILL_RATIO`] times the entries of `a`.
 fn symbolic_cholesky(a: &SparseColMat<usize, f64>) -> Result<Option<SymbolicCholesky<usize>>> {
     let nnz = a.compute_nnz();
-    limits::check("n (Cholesky ordering)", limits::bytes::<usize>(nnz + a.nrows()).saturating_mul(12))?;
-    let sym = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Amd, Default::default())
-        .map_err(|e| Error::NotApplicable(format!("sparse Cholesky ordering failed: {e:?}")))?;
+    limits::check(
+        "n (Cholesky ordering)",
+        limits::bytes::<usize>(nnz + a.nrows()).saturating_mul(12),
+    )?;
+    let sym = factorize_symbolic_cholesky(
+        a.symbolic(),
+        Side::Lower,
+        SymmetricOrdering::Amd,
+        Default::default(),
+    )
+    .map_err(|e| Error::NotApplicable(format!("sparse Cholesky ordering failed: {e:?}")))?;
     Ok((sym.len_val() <= FILL_RATIO.saturating_mul(nnz)).then_some(sym))
 }
 
@@ -359,40 +425,82 @@ struct ShiftInvert {
 
 impl ShiftInvert {
     /// Factors `a` numerically; `None` if it is not positive definite.
-    fn new(symbolic: SymbolicCholesky<usize>, a: &SparseColMat<usize, f64>) -> Result<Option<Self>> {
+    fn new(
+        symbolic: SymbolicCholesky<usize>,
+        a: &SparseColMat<usize, f64>,
+    ) -> Result<Option<Self>> {
         let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
         let solve = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
         let bytes = limits::bytes::<f64>(symbolic.len_val()).saturating_add(req.size_bytes());
         limits::check("n (Cholesky factor)", bytes)?;
         let mut values = limits::vec_of("n (Cholesky factor)", symbolic.len_val(), 0.0)?;
-        let budget = |_| Error::MemoryBudget { what: "n (Cholesky workspace)".into(), bytes, budget: limits::budget() };
+        let budget = |_| Error::MemoryBudget {
+            what: "n (Cholesky workspace)".into(),
+            bytes,
+            budget: limits::budget(),
+        };
         let mut work = MemBuffer::try_new(req).map_err(budget)?;
         let ok = symbolic
-            .factorize_numeric_llt::<f64>(&mut values, a.as_ref(), Side::Lower, Default::default(), Par::Seq, MemStack::new(&mut work), Default::default())
+            .factorize_numeric_llt::<f64>(
+                &mut values,
+                a.as_ref(),
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut work),
+                Default::default(),
+            )
             .is_ok();
         if !ok {
             return Ok(None);
         }
         let stack = MemBuffer::try_new(solve).map_err(budget)?;
-        Ok(Some(Self { symbolic, values, stack }))
+        Ok(Some(Self {
+            symbolic,
+            values,
+            stack,
+        }))
     }
 
     fn solve(&mut self, x: &[f64], y: &mut [f64]) {
         y.copy_from_slice(x);
         let n = y.len();
         let llt = faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, &self.values);
-        llt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(y, n, 1), Par::Seq, MemStack::new(&mut self.stack));
+        llt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(y, n, 1),
+            Par::Seq,
+            MemStack::new(&mut self.stack),
+        );
     }
 }
 
 /// The `k` smallest Laplacian eigenvalues of an undirected graph, ascending:
 /// one exact zero per connected component, then the smallest nonzero ones.
-pub(crate) fn smallest_eigenvalues(g: &Graph, k: usize) -> Result<Vec<f64>> {
+///
+/// Always sparse, whatever `n` ([`Graph::smallest_eigenvalues`] picks the
+/// dense path for small graphs).
+///
+/// # Errors
+/// A directed graph, `k` not in `1..=n`, a budget that the factor or the
+/// Lanczos basis does not fit, or no convergence.
+pub fn smallest_eigenvalues(g: &Graph, k: usize) -> Result<Vec<f64>> {
     let n = g.n();
+    check(g)?;
+    if k == 0 || k > n {
+        return Err(Error::BadParameter {
+            name: "k",
+            value: k.to_string(),
+            why: format!("must be in 1..={n} (the number of agents)"),
+        });
+    }
     let mut poll = Poll::new();
     let (label, sizes) = components(g, &mut poll)?;
     let zeros = sizes.len().min(k);
-    let defl = Deflation { labels: Some((label, sizes)), locked: vec![] };
+    let defl = Deflation {
+        labels: Some((label, sizes)),
+        locked: vec![],
+    };
     let want = (k - zeros).min(defl.dim(n));
     let mut out = vec![0.0; zeros];
     if want == 0 {
@@ -429,13 +537,21 @@ pub(crate) fn smallest_eigenvalues(g: &Graph, k: usize) -> Result<Vec<f64>> {
 /// The largest Laplacian eigenvalue of an undirected graph: Lanczos on `L`,
 /// and where the top of the spectrum is too clustered for it to converge
 /// (rings, lattices), shift-invert about a shift just above the estimate.
-pub(crate) fn lambda_max(g: &Graph) -> Result<f64> {
+///
+/// # Errors
+/// A directed graph, a budget that the factor or the Lanczos basis does not
+/// fit, or no convergence.
+pub fn lambda_max(g: &Graph) -> Result<f64> {
+    check(g)?;
     let what = "the largest Laplacian eigenvalue";
     let mut op = |x: &[f64], y: &mut [f64]| -> Result<()> {
         laplacian_apply(g, x, y);
         Ok(())
     };
-    let none = || Deflation { labels: None, locked: vec![] };
+    let none = || Deflation {
+        labels: None,
+        locked: vec![],
+    };
     let plain = lanczos(&mut op, &none(), g.n(), 1, what, PLAIN_OPS, false)?;
     let theta = plain.values.first().copied().unwrap_or(0.0);
     if plain.worst <= TOL || theta == 0.0 {
@@ -447,8 +563,15 @@ pub(crate) fn lambda_max(g: &Graph) -> Result<f64> {
     for _ in 0..12 {
         let sigma = theta + offset;
         let a = shifted_laplacian(g, -sigma)?;
-        let a = SparseColMat::new(a.symbolic().to_owned().map_err(|e| Error::NotApplicable(format!("{e:?}")))?, a.val().iter().map(|v| -v).collect());
-        let Some(symbolic) = symbolic_cholesky(&a)? else { break };
+        let a = SparseColMat::new(
+            a.symbolic()
+                .to_owned()
+                .map_err(|e| Error::NotApplicable(format!("{e:?}")))?,
+            a.val().iter().map(|v| -v).collect(),
+        );
+        let Some(symbolic) = symbolic_cholesky(&a)? else {
+            break;
+        };
         if let Some(mut si) = ShiftInvert::new(symbolic, &a)? {
             drop(a);
             let mut op = |x: &[f64], y: &mut [f64]| -> Result<()> {
@@ -483,7 +606,10 @@ fn reduced_transpose(g: &Graph) -> Result<(SparseColMat<usize, f64>, Vec<f64>)> 
     let n = g.n();
     let r = n - 1;
     let nnz = g.adjacency().nnz() + n;
-    limits::check("n (reduced Laplacian)", limits::bytes::<f64>(nnz).saturating_mul(4))?;
+    limits::check(
+        "n (reduced Laplacian)",
+        limits::bytes::<f64>(nnz).saturating_mul(4),
+    )?;
     let (ptr, idx, val) = g.laplacian().disassemble();
     let mut cp = limits::with_capacity("n (reduced Laplacian)", n)?;
     let mut ri = limits::with_capacity("n (reduced Laplacian)", nnz)?;
@@ -514,15 +640,27 @@ fn reduced_transpose(g: &Graph) -> Result<(SparseColMat<usize, f64>, Vec<f64>)> 
 fn lu_is_sparse(g: &Graph) -> Result<bool> {
     let n = g.n();
     let nnz = g.adjacency().nnz() + n;
-    limits::check("n (LU ordering)", limits::bytes::<usize>(nnz + n).saturating_mul(16))?;
+    limits::check(
+        "n (LU ordering)",
+        limits::bytes::<usize>(nnz + n).saturating_mul(16),
+    )?;
     let l = g.laplacian();
     let (ptr, idx, _) = (&l + &l.transpose()).disassemble();
     let nnz = idx.len();
     let pattern = SymbolicSparseColMat::new_checked(n, n, ptr, None, idx);
-    let sym = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, SymmetricOrdering::Amd, Default::default())
-        .map_err(|e| Error::NotApplicable(format!("sparse LU ordering failed: {e:?}")))?;
+    let sym = factorize_symbolic_cholesky(
+        pattern.as_ref(),
+        Side::Lower,
+        SymmetricOrdering::Amd,
+        Default::default(),
+    )
+    .map_err(|e| Error::NotApplicable(format!("sparse LU ordering failed: {e:?}")))?;
     let estimate = sym.len_val().saturating_mul(2);
-    let fits = limits::check("n (LU factor)", limits::bytes::<f64>(estimate).saturating_mul(3)).is_ok();
+    let fits = limits::check(
+        "n (LU factor)",
+        limits::bytes::<f64>(estimate).saturating_mul(3),
+    )
+    .is_ok();
     Ok(fits && estimate <= FILL_RATIO.saturating_mul(nnz))
 }
 
@@ -569,7 +707,11 @@ mod tests {
             }
         }
         let top = lambda_max(g).unwrap();
-        assert!(rel(top, dense[dense.len() - 1]) < 1e-10, "lambda_max {top} vs {}", dense[dense.len() - 1]);
+        assert!(
+            rel(top, dense[dense.len() - 1]) < 1e-10,
+            "lambda_max {top} vs {}",
+            dense[dense.len() - 1]
+        );
     }
 
     #[test]
@@ -606,12 +748,19 @@ mod tests {
         let n = 25;
         let g = Graph::grid(&[n, n]).unwrap();
         let path = |a: usize| 2.0 - 2.0 * (std::f64::consts::PI * a as f64 / n as f64).cos();
-        let mut exact: Vec<f64> = (0..n).flat_map(|a| (0..n).map(move |b| path(a) + path(b))).collect();
+        let mut exact: Vec<f64> = (0..n)
+            .flat_map(|a| (0..n).map(move |b| path(a) + path(b)))
+            .collect();
         exact.sort_by(f64::total_cmp);
         let got = smallest_eigenvalues(&g, 7).unwrap();
         assert_eq!(got[0], 0.0);
         for i in 1..7 {
-            assert!(rel(got[i], exact[i]) < 1e-10, "{i}: {} vs {}", got[i], exact[i]);
+            assert!(
+                rel(got[i], exact[i]) < 1e-10,
+                "{i}: {} vs {}",
+                got[i],
+                exact[i]
+            );
         }
     }
 
@@ -622,12 +771,19 @@ mod tests {
         let path = smallest_eigenvalues(&Graph::path(n).unwrap(), 3).unwrap();
         for k in 1..3 {
             let exact = 2.0 - 2.0 * (std::f64::consts::PI * k as f64 / n as f64).cos();
-            assert!(rel(path[k], exact) < 1e-8, "path {k}: {} vs {exact}", path[k]);
+            assert!(
+                rel(path[k], exact) < 1e-8,
+                "path {k}: {} vs {exact}",
+                path[k]
+            );
         }
         let ring = Graph::ring(n, 1).unwrap();
         let l2 = smallest_eigenvalues(&ring, 3).unwrap();
         let exact = 2.0 - 2.0 * (2.0 * std::f64::consts::PI / n as f64).cos();
-        assert!(rel(l2[1], exact) < 1e-8 && rel(l2[2], exact) < 1e-8, "{l2:?} vs {exact}");
+        assert!(
+            rel(l2[1], exact) < 1e-8 && rel(l2[2], exact) < 1e-8,
+            "{l2:?} vs {exact}"
+        );
         let top = lambda_max(&ring).unwrap();
         assert!(rel(top, 4.0) < 1e-10, "{top}");
     }
@@ -647,6 +803,15 @@ mod tests {
         edges.dedup_by_key(|e| (e.0, e.1));
         let g = Graph::from_edges(n, &edges, true).unwrap();
         let p = left_null_vector_lu(&g).unwrap().expect("a sparse LU");
+        // The dense solve: L^T with its last row replaced by sum p = 1.
+        let mut m = g.laplacian_dense().unwrap().transpose();
+        m.row_mut(n - 1).fill(1.0);
+        let mut b = nalgebra::DVector::zeros(n);
+        b[n - 1] = 1.0;
+        let dense = m.lu().solve(&b).unwrap();
+        for (s, d) in p.iter().zip(dense.iter()) {
+            assert!(rel(*s, *d) < 1e-10, "{s} vs dense {d}");
+        }
         assert!(left_residual(&g, &p) < 1e-12);
         assert!(p.iter().all(|&v| v > 0.0));
         assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);

@@ -612,7 +612,8 @@ impl PyGraph {
         k: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let k = convert::count("k", k)?;
-        let ev = interruptible(py, || self.inner.smallest_eigenvalues(k)).map_err(PyCoreError::from)?;
+        let ev =
+            interruptible(py, || self.inner.smallest_eigenvalues(k)).map_err(PyCoreError::from)?;
         Ok(PyArray1::from_vec(py, ev))
     }
 

@@ -1,0 +1,114 @@
+#!/usr/bin/env python3
+"""Times satcons's sparse lambda_2 (and lambda_max) against scipy's eigsh
+(ARPACK) on the same graphs, in one run on one machine, and writes
+benches/results/spectra.md.
+
+    python benches/spectra.py            # the 300 x 300 grid, random 6-regular of 10^5
+    python benches/spectra.py --quick    # small sizes, for a smoke run
+
+scipy is given its best route for each graph: shift-invert about -1e-3 (a
+sparse LU of L + 1e-3 I) where that LU stays sparse (the grid), and plain
+Lanczos for the smallest values (which='SA') where it does not (the random
+regular graph, whose LU fills in). Both are asked for full accuracy
+(tol=1e-14); the agreement column is |satcons - scipy| / scipy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+
+import satcons as sc
+
+
+def laplacian(g):
+    a = g.adjacency().tocsr()
+    return (sp.diags(np.asarray(a.sum(axis=1)).ravel()) - a).tocsc()
+
+
+def best_of(f, repeat):
+    times, value = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        value = f()
+        times.append(time.perf_counter() - t)
+    return min(times), value
+
+
+def scipy_lambda2(l, route):
+    if route == "shift-invert":
+        vals = sla.eigsh(l, k=2, sigma=-1e-3, which="LM", tol=1e-14, return_eigenvectors=False)
+    else:
+        vals = sla.eigsh(l, k=2, which="SA", tol=1e-14, return_eigenvectors=False)
+    return float(np.sort(vals)[1])
+
+
+def scipy_lambda_max(l):
+    return float(sla.eigsh(l, k=1, which="LA", tol=1e-14, return_eigenvectors=False)[0])
+
+
+def rows(cases, repeat):
+    out = []
+    for name, g, route in cases:
+        l = laplacian(g)
+        t_sc, lam2 = best_of(g.algebraic_connectivity, repeat)
+        t_sp, ref2 = best_of(lambda: scipy_lambda2(l, route), repeat)
+        out.append((f"lambda_2, {name}", g.n, t_sc, t_sp, f"eigsh {route}", lam2, ref2))
+        t_sc, top = best_of(g.lambda_max, repeat)
+        t_sp, ref = best_of(lambda: scipy_lambda_max(l), repeat)
+        out.append((f"lambda_max, {name}", g.n, t_sc, t_sp, "eigsh LA", top, ref))
+    return out
+
+
+def table(out):
+    lines = [
+        "| quantity, graph | n | satcons (s) | scipy (s) | scipy route | scipy / satcons | value | rel. diff |",
+        "| --- | ---: | ---: | ---: | --- | ---: | ---: | ---: |",
+    ]
+    for what, n, t_sc, t_sp, route, v, ref in out:
+        lines.append(
+            f"| {what} | {n} | {t_sc:.3f} | {t_sp:.3f} | {route} | {t_sp / t_sc:.1f} | {v:.12g} | {abs(v - ref) / abs(ref):.1e} |"
+        )
+    return "\n".join(lines)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="small graphs, one repetition")
+    p.add_argument("--out", default="benches/results", help="output folder")
+    args = p.parse_args()
+    side, n = (60, 5000) if args.quick else (300, 100_000)
+    cases = [
+        (f"grid {side} x {side}", sc.Graph.grid((side, side)), "shift-invert"),
+        (f"random 6-regular, seed 1", sc.Graph.random_regular(n, 6, seed=1), "SA"),
+    ]
+    repeat = 1 if args.quick else 3
+    text = "\n".join([
+        "# Sparse spectra: satcons against scipy's eigsh",
+        "",
+        "Written by `benches/spectra.py`"
+        + (" --quick" if args.quick else "")
+        + f"; best of {repeat}, wall time through Python, one thread each.",
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores; numpy {np.__version__}, scipy {scipy.__version__}, satcons {sc.__version__}.",
+        "",
+        table(rows(cases, repeat)),
+        "",
+        "scipy / satcons above 1 means satcons is faster.",
+        "",
+    ])
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "spectra.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
