@@ -84,13 +84,14 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="small graphs, one repetition")
     p.add_argument("--out", default="benches/results", help="output folder")
+    p.add_argument("--repeat", type=int, default=1, help="runs per timing (the best is kept)")
     args = p.parse_args()
     side, n = (60, 5000) if args.quick else (300, 100_000)
     cases = [
         (f"grid {side} x {side}", sc.Graph.grid((side, side)), "shift-invert"),
         (f"random 6-regular, seed 1", sc.Graph.random_regular(n, 6, seed=1), "SA"),
     ]
-    repeat = 1 if args.quick else 3
+    repeat = args.repeat
     text = "\n".join([
         "# Sparse spectra: satcons against scipy's eigsh",
         "",

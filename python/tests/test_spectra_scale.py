@@ -22,6 +22,11 @@ def eigsh_smallest(g, k):
     return np.sort(vals)
 
 
+def eigsh_smallest_plain(g, k):
+    """Plain Lanczos for graphs whose LU fills in (expanders)."""
+    return np.sort(sla.eigsh(laplacian(g), k=k, which="SA", tol=1e-14, return_eigenvectors=False))
+
+
 def eigsh_largest(g):
     return sla.eigsh(laplacian(g), k=1, which="LA", tol=1e-14, return_eigenvectors=False)[0]
 
@@ -40,7 +45,7 @@ def test_grid_300x300_against_eigsh_and_the_closed_form():
 
 def test_random_regular_against_eigsh():
     g = sc.Graph.random_regular(20_000, 6, seed=1)
-    assert g.algebraic_connectivity() == pytest.approx(eigsh_smallest(g, 2)[1], rel=1e-8)
+    assert g.algebraic_connectivity() == pytest.approx(eigsh_smallest_plain(g, 2)[1], rel=1e-8)
     assert g.lambda_max() == pytest.approx(eigsh_largest(g), rel=1e-8)
 
 
