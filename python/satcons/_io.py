@@ -47,7 +47,13 @@ def _classes() -> Dict[str, type]:
 
 
 def _json_bytes(v: Any) -> np.ndarray:
-    return np.frombuffer(json.dumps(v, allow_nan=False).encode("utf-8"), dtype=np.uint8)
+    try:
+        text = json.dumps(v, allow_nan=False)
+    except (ValueError, TypeError) as e:
+        # NaN or infinite values (a NaN agent label, say) have no JSON form.
+        raise SatconsError(f"cannot save: a value has no JSON form ({e}); agent labels must be finite "
+                           "numbers or strings") from None
+    return np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
 
 
 # ---------------------------------------------------------------- labels

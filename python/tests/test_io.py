@@ -333,3 +333,10 @@ def test_random_damage_gives_satcons_error(saved, tmp_path):
             outcomes["ok"] += 1
             assert isinstance(back, sc.SimulationResult)
     assert outcomes["error"] > 300
+
+
+def test_a_nan_label_is_refused_when_saving(tmp_path):
+    m = sc.SingleIntegrator(sc.Graph.ring(4).with_labels([float("nan"), 1, 2, 3]), sc.Saturation(1.0))
+    res = sc.simulate(m, [0.1, -0.2, 0.3, 0.0], (0.0, 1.0))
+    with pytest.raises(sc.SatconsError, match="JSON"):
+        res.save(tmp_path / "nan.npz")
