@@ -364,7 +364,7 @@ fn a_run_ending_on_a_switch_interpolates_with_its_own_segment() {
 }
 
 #[test]
-fn a_settled_state_crosses_any_horizon_in_one_step() {
+fn a_settled_state_crosses_any_horizon_in_a_few_steps() {
     let g = Graph::grid(&[5, 6]).unwrap();
     let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
     let x0: Vec<f64> = (0..30)
@@ -373,11 +373,14 @@ fn a_settled_state_crosses_any_horizon_in_one_step() {
     let short = solve(&m, (0.0, 1e4), &x0, &Options::default()).unwrap();
     let long = solve(&m, (0.0, 1e12), &x0, &Options::default()).unwrap();
     assert_eq!(long.status, StopReason::Finished);
+    // Once the energy bound holds for the rest of the span, one step ends
+    // it: a few dozen steps for 1e12 time units, not one per 1e7.
     assert!(
-        long.stats.nmatvec < 2 * short.stats.nmatvec + 1000,
+        long.stats.nlinear < 3 * short.stats.nlinear + 30,
         "{:?}",
         long.stats
     );
+    assert!(long.stats.nmatvec < 20_000, "{:?}", long.stats);
     assert!(max_gap(&long.x_final, &short.x_final) < 1e-9);
     let (_, drift) = long.invariants.summary()[0].clone();
     assert!(drift < 1e-13, "sum x drifted by {drift:e}");

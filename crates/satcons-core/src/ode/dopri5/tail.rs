@@ -10,8 +10,8 @@
 //! midpoint) is the cubic Hermite interpolant, whose error is at most
 //! `h^4 / 384 max |x''''|`, and `x'''' = M^4 x(t)` has a 2-norm that never
 //! grows along a flow with `M` symmetric and negative semidefinite; so
-//! `h^4 / 384 ||M^4 x(t_n)||_2 <= min_i (atol_i + rtol_i |x_i|)` bounds
-//! every component's interpolation error by its tolerance. The same holds
+//! `h^4 / 384 ||M^4 x(t_n)||_2 <= atol + rtol max_i |x_i|` bounds every
+//! component's interpolation error by the tolerance at the state's size. The same holds
 //! with the `q`-th derivative for `q = 1, 2, 3` (the Peano kernels of the
 //! Hermite cubic give the constants in [`PEANO`]), and a step may take the
 //! longest that any of the four allows: near consensus the fourth
@@ -66,13 +66,19 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             }
             let plan = self.plan(h);
             self.stats.nstep += 1;
-            if !self.propagate(radius, &plan, &kernel) {
+            let Some(stood) = self.propagate(radius, &plan, &kernel) else {
                 break Some(StopReason::Interrupted { t: self.t });
-            }
+            };
             self.stats.naccept += 1;
             self.stats.nlinear += 1;
             if let Some(stop) = self.accept(&plan) {
                 break Some(stop);
+            }
+            if stood && !plan.is_break {
+                // The step recorded zero slopes; the next one needs M y.
+                let t = self.t;
+                self.sys.apply_linear(t, &self.y, &mut self.w.k[0]);
+                self.stats.nmatvec += 1;
             }
             if self.settled_for_good() {
                 break Some(StopReason::SteadyState { t: self.t });
@@ -159,9 +165,11 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// `y1 = exp(h M) y` and `k[6] = M y1` for the step of `plan`; `false`
-    /// when interrupted.
-    fn propagate(&mut self, radius: f64, plan: &Plan, kernel: &[Vec<f64>]) -> bool {
+    /// `y1 = exp(h M) y` and `k[6] = M y1` for the step of `plan`:
+    /// `Some(false)` after an expansion, `Some(true)` where the state stood
+    /// (no expansion; zero slopes in `k[0]` and `k[6]`), `None` when
+    /// interrupted.
+    fn propagate(&mut self, radius: f64, plan: &Plan, kernel: &[Vec<f64>]) -> Option<bool> {
         let t = self.t;
         let tol = self.tail_tolerance();
         if self.stands(plan.h, kernel) {
@@ -171,7 +179,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             let [k0, .., k6] = &mut self.w.k;
             k0.fill(0.0);
             k6.fill(0.0);
-            return true;
+            return Some(true);
         }
         let eps = (CUT_SHARE * tol / norm2(&self.y)).max(f64::EPSILON * 1e-3);
         let c = expmv::coefficients(plan.h * radius / 2.0, eps);
@@ -182,13 +190,13 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         let y1 = &mut self.w.y1;
         let Some(used) = expmv::propagate(apply, radius, &c, &self.y, y1, scratch, &mut self.poll)
         else {
-            return false;
+            return None;
         };
         // The operator of the step's own segment, also where the step ends
         // on the span's end and that end is a switch.
         sys.apply_linear(t, y1, k6);
         self.stats.nmatvec += used + 1;
-        true
+        Some(false)
     }
 
     /// Whether no component can move by more than the expansion's share of
