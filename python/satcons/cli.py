@@ -226,7 +226,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     fmt = args.format or sc.output["format"]
     out = _out_dir(args.out)
     try:
-        res = sc.simulate()
+        res = sc.simulate(**_method_override(args))
     except KeyboardInterrupt as e:
         part = getattr(e, "partial_result", None)
         at = "" if part is None or len(part.t) == 0 else f" at t = {part.t[-1]:.6g}"
@@ -301,6 +301,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     t = time.perf_counter()
     try:
         solver = {k: v for k, v in sc.options.items() if k != "t_eval"}
+        solver.update(_method_override(args))
         d = domain_of_attraction(sc.model, args.samples, box=(lo, hi), seed=args.seed, t_span=sc.t_span,
                                  threads=args.threads, **solver)
     except KeyboardInterrupt as e:
@@ -405,6 +406,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                              "read back with sc.load_result")
     q.add_argument("--plot", dest="plot", action="store_true", default=None, help="draw the trajectories (PNG)")
     q.add_argument("--no-plot", dest="plot", action="store_false", help="do not draw")
+    _method_flag(q)
     q.set_defaults(func=cmd_run)
 
     q = sub.add_parser("predict", formatter_class=_formatter, help="what the theory says for a scenario",
@@ -445,8 +447,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="sampling box (default -10 10)")
     q.add_argument("--threads", type=int, default=None, help="worker threads (default: one per core)")
     q.add_argument("--out", default=".", metavar="DIR", help="output folder (default: current)")
+    _method_flag(q)
     q.set_defaults(func=cmd_sweep)
     return p
+
+
+def _method_flag(q: argparse.ArgumentParser) -> None:
+    q.add_argument("--method", choices=["auto", "dopri5", "rkc"], default=None,
+                   help="the integrator, over the scenario's [solver] method (default: the file's, else auto)")
+
+
+def _method_override(args: argparse.Namespace) -> dict:
+    """``{"method": ...}`` when ``--method`` was given, else nothing."""
+    return {} if getattr(args, "method", None) is None else {"method": args.method}
 
 
 def _outside_flag(q: argparse.ArgumentParser) -> None:

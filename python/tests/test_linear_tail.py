@@ -82,3 +82,20 @@ def test_sweeps_and_scenarios_take_the_method(tmp_path):
     bad.write_text(body.replace('method = "dopri5"', 'method = "euler"'))
     with pytest.raises(sc.SatconsError, match="euler"):
         sc.load_scenario(bad)
+
+
+def test_the_command_line_takes_the_method(tmp_path):
+    import subprocess
+    import sys
+
+    for method in ["dopri5", "auto"]:
+        out = tmp_path / method
+        run = subprocess.run([sys.executable, "-m", "satcons.cli", "run", "fig2a", "--out", str(out),
+                              "--format", "npz", "--no-plot", "--method", method],
+                             capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, run.stderr
+        res = sc.load_result(next(out.glob("*.npz")))
+        assert res.options["method"] == method
+    bad = subprocess.run([sys.executable, "-m", "satcons.cli", "run", "fig2a", "--method", "euler"],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode != 0 and "euler" in bad.stderr
