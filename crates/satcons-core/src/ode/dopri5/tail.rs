@@ -188,10 +188,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         let scratch = [&mut p[..], &mut q[..], &mut r[..]];
         let apply = |z: &[f64], out: &mut [f64]| sys.apply_linear(t, z, out);
         let y1 = &mut self.w.y1;
-        let Some(used) = expmv::propagate(apply, radius, &c, &self.y, y1, scratch, &mut self.poll)
-        else {
-            return None;
-        };
+        let used = expmv::propagate(apply, radius, &c, &self.y, y1, scratch, &mut self.poll)?;
         // The operator of the step's own segment, also where the step ends
         // on the span's end and that end is a switch.
         sys.apply_linear(t, y1, k6);
