@@ -210,6 +210,11 @@ lo = -5.0
 hi = 5.0
 seed = 1
 
+[solver]
+# Dormand-Prince throughout: the run must last long enough to be interrupted
+# (the auto method's exact linear tail would end it in about a second).
+method = "dopri5"
+
 [output]
 n_points = 11
 """
