@@ -17,6 +17,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::graph::Graph;
 use crate::kernel::Kernel;
+use nalgebra_sparse::{CooMatrix, CscMatrix};
+
 use crate::ode::{LinearInvariant, OdeSystem};
 use crate::saturation::Saturation;
 use crate::schedule::{Schedule, WeightLaw};
@@ -420,6 +422,50 @@ impl OdeSystem for SingleIntegrator {
         }
     }
 
+    /// `-L(t) diag(sigma'(x))`: `d f_i / d x_j = a_ij sigma_j'(x_j)` for
+    /// `j != i` and `-d_i sigma_i'(x_i)` on the diagonal, with the weights
+    /// of the segment active at `t` on a schedule. None where its
+    /// assembly (triplets, then the compressed copy) would not fit the
+    /// memory budget.
+    fn jacobian(&self, t: f64, x: &[f64]) -> Option<CscMatrix<f64>> {
+        let n = self.n();
+        let nnz = match &self.topology {
+            Topology::Fixed(g) => g.adjacency().nnz(),
+            Topology::Switching(s) => 2 * s.segment_at(t).edges.len(),
+        }
+        .saturating_add(n);
+        let per_entry = 2 * (2 * std::mem::size_of::<usize>() + std::mem::size_of::<f64>());
+        if x.len() != n || crate::limits::check("jacobian", nnz.saturating_mul(per_entry)).is_err()
+        {
+            return None;
+        }
+        let slope: Vec<f64> = (0..n).map(|i| self.sat.slope(i, x[i])).collect();
+        let mut coo = CooMatrix::new(n, n);
+        let mut diagonal = vec![0.0; n];
+        let mut push = |i: usize, j: usize, w: f64| {
+            coo.push(i, j, w * slope[j]);
+            diagonal[i] -= w;
+        };
+        match &self.topology {
+            Topology::Fixed(g) => {
+                for (i, j, &w) in g.adjacency().triplet_iter() {
+                    push(i, j, w);
+                }
+            }
+            Topology::Switching(s) => {
+                for &(i, j, law) in &s.segment_at(t).edges {
+                    let w = law.at(t);
+                    push(i, j, w);
+                    push(j, i, w);
+                }
+            }
+        }
+        for (i, d) in diagonal.into_iter().enumerate() {
+            coo.push(i, i, d * slope[i]);
+        }
+        Some(CscMatrix::from(&coo))
+    }
+
     /// `2 max_i d_i` (over all segments of a schedule, each weight at its
     /// largest): the Jacobian is `-L(t) diag(sigma'(x))` with every slope
     /// `sigma'` in `[0, 1]`, so each row's absolute sum (Gershgorin) is at
@@ -708,6 +754,9 @@ impl OdeSystem for Model {
     fn spectral_radius(&self, t: f64) -> Option<f64> {
         self.system().spectral_radius(t)
     }
+    fn jacobian(&self, t: f64, x: &[f64]) -> Option<CscMatrix<f64>> {
+        self.system().jacobian(t, x)
+    }
 }
 
 #[cfg(test)]
@@ -732,6 +781,82 @@ mod tests {
         // A state too short for the model has no decision quantity.
         assert_eq!(double.decision_value(&[0.0]), None);
         assert_eq!(single.decision_value(&[1.0, 2.0, 3.0, 6.0]), Some(3.0));
+    }
+
+    /// Central differences of the right-hand side, column by column.
+    fn finite_difference_jacobian(m: &SingleIntegrator, t: f64, x: &[f64]) -> Vec<Vec<f64>> {
+        let n = x.len();
+        let (mut up, mut down) = (vec![0.0; n], vec![0.0; n]);
+        let mut cols = Vec::new();
+        for j in 0..n {
+            let h = 1e-6;
+            let mut z = x.to_vec();
+            z[j] = x[j] + h;
+            m.rhs(t, &z, &mut up);
+            z[j] = x[j] - h;
+            m.rhs(t, &z, &mut down);
+            cols.push((0..n).map(|i| (up[i] - down[i]) / (2.0 * h)).collect());
+        }
+        cols
+    }
+
+    #[test]
+    fn jacobians_match_differences_of_the_right_hand_side() {
+        let directed = Graph::from_edges(
+            4,
+            &[
+                (0, 1, 2.0),
+                (1, 2, 1.0),
+                (2, 3, 0.5),
+                (3, 0, 1.5),
+                (0, 2, 1.0),
+            ],
+            true,
+        )
+        .unwrap();
+        let schedule = crate::schedule::Schedule::paper_section_6_2();
+        let models = [
+            (
+                SingleIntegrator::fixed(
+                    Graph::path(4).unwrap(),
+                    Saturation::symmetric(1.0).unwrap(),
+                ),
+                0.0,
+            ),
+            (
+                SingleIntegrator::fixed(directed, Saturation::symmetric(1.0).unwrap()),
+                0.0,
+            ),
+            (
+                SingleIntegrator::fixed(
+                    Graph::ring(4, 1).unwrap(),
+                    Saturation::smooth(crate::saturation::Levels::Uniform(0.7)).unwrap(),
+                ),
+                0.0,
+            ),
+            (
+                SingleIntegrator::switching(schedule, Saturation::symmetric(1.0).unwrap()),
+                0.3,
+            ),
+        ];
+        for (m, t) in models {
+            let m = m.unwrap();
+            let x: Vec<f64> = (0..m.n())
+                .map(|i| [-2.0, 0.5, 0.9, -0.25, 1.7][i % 5])
+                .collect();
+            let j = m.jacobian(t, &x).unwrap();
+            let fd = finite_difference_jacobian(&m, t, &x);
+            let dense = nalgebra::DMatrix::from(&j);
+            for (c, col) in fd.iter().enumerate() {
+                for (r, v) in col.iter().enumerate() {
+                    assert!(
+                        (dense[(r, c)] - v).abs() < 1e-8,
+                        "({r}, {c}): {} vs {v}",
+                        dense[(r, c)]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -347,6 +347,26 @@ impl Saturation {
         }
     }
 
+    /// `sigma_i'(x)`, the slope. At a clamp's kink (`x` exactly at a level)
+    /// the slope from inside, 1: the Jacobian there is one of the two
+    /// one-sided ones, and from inside is the one a flow that stays in the
+    /// linear region sees. `i` as for [`Saturation::value`].
+    pub fn slope(&self, i: usize, x: f64) -> f64 {
+        let inside = |lo: f64, hi: f64| if x >= lo && x <= hi { 1.0 } else { 0.0 };
+        match self {
+            Saturation::Identity => 1.0,
+            Saturation::Symmetric { levels } => {
+                let s = levels.get(i);
+                inside(-s, s)
+            }
+            Saturation::Asymmetric { lo, hi } => inside(lo.get(i), hi.get(i)),
+            Saturation::Smooth { levels } => {
+                let c = (x / levels.get(i)).cosh();
+                1.0 / (c * c)
+            }
+        }
+    }
+
     /// `y_i = sigma_i(x_i)` for every agent: one tight loop, no allocation.
     /// `x` and `y` must have the same length (extra entries are ignored).
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {

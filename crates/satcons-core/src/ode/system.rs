@@ -2,6 +2,8 @@
 
 use std::ops::Range;
 
+use nalgebra_sparse::CscMatrix;
+
 use crate::sums::dot_and_scale;
 
 /// A linear first integral `c(t, x) = (w + t w_t) . x` that the exact flow
@@ -132,6 +134,14 @@ pub trait OdeSystem: Sync {
     /// system that is linear everywhere.
     fn apply_linear(&self, t: f64, z: &[f64], out: &mut [f64]) {
         self.rhs(t, z, out);
+    }
+
+    /// The Jacobian `df/dx` at `(t, x)` as a sparse matrix, if the system
+    /// can give one (an implicit method factors it; the linear tail takes
+    /// it as `M` where [`OdeSystem::linear_tail`] answered). Where `f` has a
+    /// kink at `x`, either one-sided Jacobian. The default gives none.
+    fn jacobian(&self, _t: f64, _x: &[f64]) -> Option<CscMatrix<f64>> {
+        None
     }
 
     /// An upper bound on the spectral radius of the Jacobian `df/dx`, valid
