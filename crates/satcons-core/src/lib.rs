@@ -36,6 +36,7 @@ pub mod horizon;
 pub mod interrupt;
 /// The invariant monitors under their earlier path; they live in [`ode::monitor`].
 pub use ode::monitor as invariants;
+pub(crate) mod cholesky;
 pub mod kernel;
 pub mod limits;
 pub mod model;

@@ -26,14 +26,12 @@
 //!
 //! The sparse factorisations are not interruptible; every iteration is.
 
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, SymbolicCholesky, SymmetricOrdering,
-};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{Conj, MatMut, Par, Side};
+use faer::{MatMut, Side};
 use nalgebra::{DMatrix, SymmetricEigen};
 
+use crate::cholesky::SparseCholesky;
 use crate::error::{Error, Result};
 use crate::graph::Graph;
 use crate::interrupt::Poll;
@@ -398,81 +396,13 @@ fn shifted_laplacian(g: &Graph, shift: f64) -> Result<SparseColMat<usize, f64>> 
     Ok(SparseColMat::new(sym, val))
 }
 
-/// The symbolic Cholesky factorisation of `a`, or `None` when its factor would
-/// have more than [`FILL_RATIO`] times the entries of `a`.
-fn symbolic_cholesky(a: &SparseColMat<usize, f64>) -> Result<Option<SymbolicCholesky<usize>>> {
-    let nnz = a.compute_nnz();
-    limits::check(
-        "n (Cholesky ordering)",
-        limits::bytes::<usize>(nnz + a.nrows()).saturating_mul(12),
-    )?;
-    let sym = factorize_symbolic_cholesky(
-        a.symbolic(),
-        Side::Lower,
-        SymmetricOrdering::Amd,
-        Default::default(),
-    )
-    .map_err(|e| Error::NotApplicable(format!("sparse Cholesky ordering failed: {e:?}")))?;
-    Ok((sym.len_val() <= FILL_RATIO.saturating_mul(nnz)).then_some(sym))
-}
-
-/// A solver for `(L + sigma I) x = b`.
-struct ShiftInvert {
-    symbolic: SymbolicCholesky<usize>,
-    values: Vec<f64>,
-    stack: MemBuffer,
-}
-
-impl ShiftInvert {
-    /// Factors `a` numerically; `None` if it is not positive definite.
-    fn new(
-        symbolic: SymbolicCholesky<usize>,
-        a: &SparseColMat<usize, f64>,
-    ) -> Result<Option<Self>> {
-        let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
-        let solve = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
-        let bytes = limits::bytes::<f64>(symbolic.len_val()).saturating_add(req.size_bytes());
-        limits::check("n (Cholesky factor)", bytes)?;
-        let mut values = limits::vec_of("n (Cholesky factor)", symbolic.len_val(), 0.0)?;
-        let budget = |_| Error::MemoryBudget {
-            what: "n (Cholesky workspace)".into(),
-            bytes,
-            budget: limits::budget(),
-        };
-        let mut work = MemBuffer::try_new(req).map_err(budget)?;
-        let ok = symbolic
-            .factorize_numeric_llt::<f64>(
-                &mut values,
-                a.as_ref(),
-                Side::Lower,
-                Default::default(),
-                Par::Seq,
-                MemStack::new(&mut work),
-                Default::default(),
-            )
-            .is_ok();
-        if !ok {
-            return Ok(None);
-        }
-        let stack = MemBuffer::try_new(solve).map_err(budget)?;
-        Ok(Some(Self {
-            symbolic,
-            values,
-            stack,
-        }))
-    }
-
-    fn solve(&mut self, x: &[f64], y: &mut [f64]) {
-        y.copy_from_slice(x);
-        let n = y.len();
-        let llt = faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, &self.values);
-        llt.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(y, n, 1),
-            Par::Seq,
-            MemStack::new(&mut self.stack),
-        );
-    }
+/// A factor of `a`, or `None` when it would fill in past [`FILL_RATIO`] or
+/// `a` is not positive definite.
+fn shift_invert(a: &SparseColMat<usize, f64>) -> Result<Option<SparseCholesky>> {
+    let Some(mut chol) = SparseCholesky::analyse(a, FILL_RATIO)? else {
+        return Ok(None);
+    };
+    Ok(chol.factor(a).then_some(chol))
 }
 
 /// The `k` smallest Laplacian eigenvalues of an undirected graph, ascending:
@@ -510,17 +440,15 @@ pub fn smallest_eigenvalues(g: &Graph, k: usize) -> Result<Vec<f64>> {
     let shift = 1e-10 * dmax;
     let a = shifted_laplacian(g, shift)?;
     let what = "the smallest Laplacian eigenvalues";
-    if let Some(symbolic) = symbolic_cholesky(&a)? {
-        if let Some(mut si) = ShiftInvert::new(symbolic, &a)? {
-            drop(a);
-            let mut op = |x: &[f64], y: &mut [f64]| -> Result<()> {
-                si.solve(x, y);
-                Ok(())
-            };
-            let mu = largest_complete(&mut op, defl, n, want, what)?;
-            out.extend(mu.iter().map(|m| (1.0 / m - shift).max(0.0)));
-            return Ok(out);
-        }
+    if let Some(mut si) = shift_invert(&a)? {
+        drop(a);
+        let mut op = |x: &[f64], y: &mut [f64]| -> Result<()> {
+            si.solve(x, y);
+            Ok(())
+        };
+        let mu = largest_complete(&mut op, defl, n, want, what)?;
+        out.extend(mu.iter().map(|m| (1.0 / m - shift).max(0.0)));
+        return Ok(out);
     }
     // Gershgorin: every eigenvalue is at most 2 dmax, so c I - L >= 0.
     let c = 2.0 * dmax;
@@ -569,10 +497,10 @@ pub fn lambda_max(g: &Graph) -> Result<f64> {
                 .map_err(|e| Error::NotApplicable(format!("{e:?}")))?,
             a.val().iter().map(|v| -v).collect(),
         );
-        let Some(symbolic) = symbolic_cholesky(&a)? else {
+        let Some(mut si) = SparseCholesky::analyse(&a, FILL_RATIO)? else {
             break;
         };
-        if let Some(mut si) = ShiftInvert::new(symbolic, &a)? {
+        if si.factor(&a) {
             drop(a);
             let mut op = |x: &[f64], y: &mut [f64]| -> Result<()> {
                 si.solve(x, y);

@@ -12,7 +12,8 @@
 //! Under [`Method::Auto`] the run asks the system, after every accepted
 //! step, whether the rest of its flow is provably linear
 //! ([`OdeSystem::linear_tail`]); from the first state where it is, steps are
-//! taken with the Chebyshev propagator of `exp(h M)` ([`expmv`]), which has
+//! taken with the Chebyshev propagator of `exp(h M)` ([`expmv`]), or on long
+//! horizons the shift-and-invert Krylov one ([`shift_invert`]), which have
 //! no stability limit (`docs/linear-tail.md` has the argument and the step
 //! rule). A system that never says so is integrated by Dormand–Prince alone,
 //! bit for bit as under [`Method::Dopri5`].
@@ -72,6 +73,7 @@ pub mod monitor;
 mod options;
 pub mod rkc;
 mod settings;
+pub mod shift_invert;
 mod solution;
 mod system;
 mod tableau;

@@ -385,3 +385,52 @@ fn a_settled_state_crosses_any_horizon_in_a_few_steps() {
     let (_, drift) = long.invariants.summary()[0].clone();
     assert!(drift < 1e-13, "sum x drifted by {drift:e}");
 }
+
+#[test]
+fn long_horizons_take_the_shift_and_invert_propagator_and_keep_the_closed_form() {
+    let n = 300;
+    let g = Graph::ring(n, 1).unwrap();
+    let m = SingleIntegrator::fixed(g.clone(), Saturation::symmetric(1.0).unwrap()).unwrap();
+    let x0: Vec<f64> = (0..n)
+        .map(|i| 0.9 * ((i * 7919) % 23) as f64 / 23.0 - 0.2)
+        .collect();
+    let eig = g.laplacian_dense().unwrap().symmetric_eigen();
+    let modes = eig.eigenvectors.transpose() * DVector::from_column_slice(&x0);
+    let exact = |t: f64| -> Vec<f64> {
+        let decayed = modes.zip_map(&eig.eigenvalues, |c, l| c * (-l * t).exp());
+        (&eig.eigenvectors * decayed).as_slice().to_vec()
+    };
+    // lambda_2 = 4.4e-4: the spread falls by about e^-13 by the end.
+    let times = [0.0, 1.0, 50.0, 900.0, 7000.0, 30000.0];
+    for dense_output in [false, true] {
+        let opts = Options {
+            rtol: 1e-8,
+            atol: 1e-11,
+            output: Output {
+                t_eval: Some(times.to_vec()),
+                dense_output,
+            },
+            ..Options::default()
+        };
+        let sol = solve(&m, (0.0, 30000.0), &x0, &opts).unwrap();
+        assert_eq!(sol.status, StopReason::Finished);
+        assert_eq!(sol.linear_from, Some(0.0));
+        for (k, &t) in times.iter().enumerate() {
+            let err = max_gap(sol.state(k), &exact(t));
+            assert!(err < 1e-7, "t = {t}, dense {dense_output}: error {err:e}");
+        }
+        let drift = (sol.last().iter().sum::<f64>() - x0.iter().sum::<f64>()).abs();
+        assert!(drift < 1e-11, "sum x moved by {drift:e}");
+        if dense_output {
+            // Interpolation holds the steps short: the expansion takes them.
+            for t in [3.7, 420.0, 12345.0] {
+                let err = max_gap(&sol.interpolate(t).unwrap(), &exact(t));
+                assert!(err < 1e-7, "dense output at t = {t}: error {err:e}");
+            }
+        } else {
+            // The expansion alone needs about 3.4 sqrt(4 T 30) = 6500 products;
+            // it still takes the early steps, where it is the cheaper.
+            assert!(sol.stats.nmatvec < 2600, "{} products", sol.stats.nmatvec);
+        }
+    }
+}

@@ -1,8 +1,10 @@
 //! The exact linear tail: once the system proves that the rest of its flow
 //! is `x' = M x` ([`OdeSystem::linear_tail`]), steps are taken with the
-//! Chebyshev propagator `exp(h M)` ([`crate::ode::expmv`]) instead of
-//! Dormand–Prince stages, whose step the stability limit `3.3 / |M|` would
-//! hold however smooth the solution.
+//! Chebyshev propagator `exp(h M)` ([`crate::ode::expmv`]), or the
+//! shift-and-invert Krylov one ([`crate::ode::shift_invert`]) where the
+//! expansion would need many products, instead of Dormand–Prince stages,
+//! whose step the stability limit `3.3 / |M|` would hold however smooth
+//! the solution.
 //!
 //! Each step is exact up to the expansion's cut, which is kept below a
 //! hundredth of the tolerance. Its length is set by what the run records:
@@ -20,6 +22,7 @@
 //! that the solution has settled.
 
 use super::super::expmv;
+use super::super::shift_invert::{Outcome, ShiftInvert};
 use super::{OdeSystem, Plan, Run, StopReason};
 
 /// The share of the tolerance the expansion's cut may take.
@@ -35,6 +38,23 @@ const SAFE: f64 = 0.9;
 /// weights for `q = 1`): the interpolant errs by at most
 /// `PEANO[q-1] h^q sup |x^(q)|`.
 const PEANO: [f64; 4] = [3.0 / 4.0, 1.0 / 16.0, 1.0 / 96.0, 1.0 / 384.0];
+/// Chebyshev products over the rest of a segment from which a
+/// shift-and-invert propagator is worth trying (its factorisation costs
+/// about as much as a few hundred products on the graphs where it pays).
+const SHIFT_INVERT_FROM: f64 = 2000.0;
+/// Solves a shift-and-invert step is expected to take, for its cost.
+const SOLVES_PER_STEP: f64 = 30.0;
+
+/// What a step of the tail did.
+enum Propagated {
+    /// An expansion or a Krylov step moved the state.
+    Moved,
+    /// The state stood (no expansion; zero slopes).
+    Stood,
+    /// The shift-and-invert step failed and was dropped: take the step
+    /// again with the expansion.
+    Retry,
+}
 
 impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// Runs the linear propagator from the current state while the system
@@ -58,16 +78,25 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         let t = self.t;
         self.sys.apply_linear(t, &self.y, &mut self.w.k[0]);
         self.stats.nmatvec += 1;
+        let mut krylov = self.shift_invert_for(radius, &kernel);
         let stop = loop {
-            let h = self.tail_step(radius, h_prev, &kernel);
+            let h = self.tail_step(radius, h_prev, &kernel, krylov.is_some());
             h_prev = h;
             if let Some(stop) = self.check_limits(h) {
                 break Some(stop);
             }
             let plan = self.plan(h);
             self.stats.nstep += 1;
-            let Some(stood) = self.propagate(radius, &plan, &kernel) else {
+            let Some(step) = self.propagate(radius, &plan, &kernel, &mut krylov) else {
                 break Some(StopReason::Interrupted { t: self.t });
+            };
+            let stood = match step {
+                Propagated::Retry => {
+                    self.stats.nreject += 1;
+                    continue;
+                }
+                Propagated::Stood => true,
+                Propagated::Moved => false,
             };
             self.stats.naccept += 1;
             self.stats.nlinear += 1;
@@ -90,6 +119,8 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
                         let t = self.t;
                         self.sys.apply_linear(t, &self.y, &mut self.w.k[0]);
                         self.stats.nmatvec += 1;
+                        // A new segment, a new M.
+                        krylov = self.shift_invert_for(radius, &kernel);
                     }
                     // `accept` left the right-hand side after the breakpoint in k[0].
                     None => break None,
@@ -104,12 +135,17 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// the energy midpoint), as long as the interpolation bounds allow.
     /// Otherwise up to [`GROWTH`] times the last; a `t_eval` point inside
     /// that is either interpolated within the bounds or landed on exactly,
-    /// whichever allows the longer step. Always cut so that one expansion
-    /// covers it.
-    fn tail_step(&mut self, radius: f64, h_prev: f64, kernel: &[Vec<f64>]) -> f64 {
+    /// whichever allows the longer step. Cut so that one expansion covers
+    /// it, unless a shift-and-invert propagator takes it (`krylov`), which
+    /// has no such limit.
+    fn tail_step(&mut self, radius: f64, h_prev: f64, kernel: &[Vec<f64>], krylov: bool) -> f64 {
         let size = self.y.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
         let rel = self.tail_tolerance() / size.max(f64::MIN_POSITIVE);
-        let limit = (2.0 * expmv::round_off_z(rel, CUT_SHARE) / radius)
+        let expansion = match krylov {
+            true => f64::INFINITY,
+            false => 2.0 * expmv::round_off_z(rel, CUT_SHARE) / radius,
+        };
+        let limit = expansion
             .min(self.opts.step.max_step.unwrap_or(f64::INFINITY))
             .min(self.t1 - self.t);
         let free = GROWTH * h_prev;
@@ -165,11 +201,16 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// `y1 = exp(h M) y` and `k[6] = M y1` for the step of `plan`:
-    /// `Some(false)` after an expansion, `Some(true)` where the state stood
-    /// (no expansion; zero slopes in `k[0]` and `k[6]`), `None` when
-    /// interrupted.
-    fn propagate(&mut self, radius: f64, plan: &Plan, kernel: &[Vec<f64>]) -> Option<bool> {
+    /// `y1 = exp(h M) y` and `k[6] = M y1` for the step of `plan`, by the
+    /// shift-and-invert propagator where there is one and it is cheaper
+    /// than the expansion for this step; `None` when interrupted.
+    fn propagate(
+        &mut self,
+        radius: f64,
+        plan: &Plan,
+        kernel: &[Vec<f64>],
+        krylov: &mut Option<ShiftInvert>,
+    ) -> Option<Propagated> {
         let t = self.t;
         let tol = self.tail_tolerance();
         if self.stands(plan.h, kernel) {
@@ -179,11 +220,45 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             let [k0, .., k6] = &mut self.w.k;
             k0.fill(0.0);
             k6.fill(0.0);
-            return Some(true);
+            return Some(Propagated::Stood);
         }
+        let z = plan.h * radius / 2.0;
         let eps = (CUT_SHARE * tol / norm2(&self.y)).max(f64::EPSILON * 1e-3);
-        let c = expmv::coefficients(plan.h * radius / 2.0, eps);
+        let within = z <= 2.0 * expmv::round_off_z(tol / norm2(&self.y), CUT_SHARE);
+        let c = within.then(|| expmv::coefficients(z, eps));
+        let products = c.as_ref().map_or(f64::INFINITY, |c| c.len() as f64);
         let sys = self.sys;
+        if let Some(si) = krylov
+            .as_mut()
+            .filter(|si| products * self.product_cost(si) > self.solve_cost(si))
+        {
+            let outcome = si.propagate(
+                plan.h,
+                &self.y,
+                &mut self.w.y1,
+                CUT_SHARE * tol,
+                &mut self.poll,
+            );
+            match outcome {
+                Outcome::Done(solves) => {
+                    sys.apply_linear(t, &self.w.y1, &mut self.w.k[6]);
+                    // A solve counts as a product.
+                    self.stats.nmatvec += solves + 1;
+                    return Some(Propagated::Moved);
+                }
+                Outcome::Interrupted => return None,
+                Outcome::NotConverged | Outcome::NotDefinite => {
+                    *krylov = None;
+                    return Some(Propagated::Retry);
+                }
+            }
+        }
+        let Some(c) = c else {
+            // A step sized for the shift-and-invert propagator, which has
+            // been dropped: the next one is sized for the expansion.
+            *krylov = None;
+            return Some(Propagated::Retry);
+        };
         let [_, p, q, r, .., k6] = &mut self.w.k;
         let scratch = [&mut p[..], &mut q[..], &mut r[..]];
         let apply = |z: &[f64], out: &mut [f64]| sys.apply_linear(t, z, out);
@@ -193,7 +268,36 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         // on the span's end and that end is a switch.
         sys.apply_linear(t, y1, k6);
         self.stats.nmatvec += used + 1;
-        Some(false)
+        Some(Propagated::Moved)
+    }
+
+    /// The shift-and-invert propagator of the current `M`, where the
+    /// expansion would need many products to reach the segment's end (see
+    /// [`SHIFT_INVERT_FROM`]) and the system gives `M` as a sparse matrix
+    /// whose factor does not fill in; `None` otherwise (the expansion then
+    /// takes every step), also when the factor does not fit the memory
+    /// budget.
+    fn shift_invert_for(&mut self, radius: f64, kernel: &[Vec<f64>]) -> Option<ShiftInvert> {
+        let span = self.next_break.unwrap_or(self.t1) - self.t;
+        // Steps that double cost about 1 / (1 - 2^-1/2) = 3.4 times the last.
+        let products = 3.4 * (radius * span * 30.0).sqrt();
+        if products < SHIFT_INVERT_FROM {
+            return None;
+        }
+        let m = self.sys.jacobian(self.t, &self.y)?;
+        ShiftInvert::new(&m, kernel).ok().flatten()
+    }
+
+    /// The cost of one product with `M`, in flops: its entries and the
+    /// expansion's vector updates.
+    fn product_cost(&self, si: &ShiftInvert) -> f64 {
+        2.0 * si.matrix_len() as f64 + 6.0 * self.n as f64
+    }
+
+    /// The expected cost of one shift-and-invert step: its solves, and the
+    /// Gram–Schmidt passes against a basis that grows to about 30 vectors.
+    fn solve_cost(&self, si: &ShiftInvert) -> f64 {
+        SOLVES_PER_STEP * (4.0 * si.factor_len() as f64 + 4.0 * SOLVES_PER_STEP * self.n as f64)
     }
 
     /// Whether no component can move by more than the expansion's share of
