@@ -99,3 +99,21 @@ def test_the_command_line_takes_the_method(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "satcons.cli", "run", "fig2a", "--method", "euler"],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode != 0 and "euler" in bad.stderr
+
+
+def test_long_horizons_on_a_ring_match_the_fourier_solution_with_few_solves():
+    # lambda_2 = 1e-5: consensus takes t ~ 1e6, where the Chebyshev expansion
+    # alone would need about 3.4 sqrt(4 T 30) = 37000 products.
+    n = 2000
+    m = sc.SingleIntegrator(sc.Graph.ring(n), sc.Saturation(1.0))
+    x0 = 0.9 * np.cos(np.arange(n) * 2 * np.pi / n) + 0.1 * np.sin(np.arange(n) * 0.37)
+    times = np.array([0.0, 10.0, 1e3, 1e5, 1e6])
+    res = sc.simulate(m, x0, (0.0, 1e6), t_eval=times, rtol=1e-8, atol=1e-11)
+    assert res.linear_from == 0.0 and res.status == "finished"
+    lam = 2 - 2 * np.cos(2 * np.pi * np.arange(n) / n)
+    modes = np.fft.fft(x0)
+    for k, t in enumerate(times):
+        exact = np.real(np.fft.ifft(np.exp(-lam * t) * modes))
+        assert np.max(np.abs(res.y[:, k] - exact)) < 1e-7, t
+    assert abs(res.x_final.sum() - x0.sum()) < 1e-10
+    assert res.nmatvec < 3000

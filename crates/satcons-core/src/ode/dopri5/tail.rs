@@ -139,11 +139,9 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// it, unless a shift-and-invert propagator takes it (`krylov`), which
     /// has no such limit.
     fn tail_step(&mut self, radius: f64, h_prev: f64, kernel: &[Vec<f64>], krylov: bool) -> f64 {
-        let size = self.y.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
-        let rel = self.tail_tolerance() / size.max(f64::MIN_POSITIVE);
         let expansion = match krylov {
             true => f64::INFINITY,
-            false => 2.0 * expmv::round_off_z(rel, CUT_SHARE) / radius,
+            false => self.expansion_limit(radius),
         };
         let limit = expansion
             .min(self.opts.step.max_step.unwrap_or(f64::INFINITY))
@@ -166,6 +164,14 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             free
         };
         h.min(limit)
+    }
+
+    /// The longest step one expansion takes: the `z` whose round-off stays
+    /// within its share of the relative tolerance ([`expmv::round_off_z`]).
+    fn expansion_limit(&self, radius: f64) -> f64 {
+        let size = self.y.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        let rel = self.tail_tolerance() / size.max(f64::MIN_POSITIVE);
+        2.0 * expmv::round_off_z(rel, CUT_SHARE) / radius
     }
 
     /// The longest step any of the interpolation bounds allows from here
@@ -224,8 +230,11 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         }
         let z = plan.h * radius / 2.0;
         let eps = (CUT_SHARE * tol / norm2(&self.y)).max(f64::EPSILON * 1e-3);
-        let within = z <= 2.0 * expmv::round_off_z(tol / norm2(&self.y), CUT_SHARE);
-        let c = within.then(|| expmv::coefficients(z, eps));
+        // A step planned for the shift-and-invert propagator may be longer
+        // than one expansion takes (`plan` may stretch a step by 1% to
+        // land on a stop).
+        let fits = plan.h <= 1.02 * self.expansion_limit(radius);
+        let c = fits.then(|| expmv::coefficients(z, eps));
         let products = c.as_ref().map_or(f64::INFINITY, |c| c.len() as f64);
         let sys = self.sys;
         if let Some(si) = krylov
