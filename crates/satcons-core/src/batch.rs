@@ -35,7 +35,7 @@ use crate::limits;
 use crate::model::Model;
 use crate::ode::{solve, OdeSystem, Options, Solution, StopReason};
 use crate::theory::{predict, Prediction};
-use crate::verdict::{judge, judge_stopped, Accuracy, Judgement, Verdict};
+use crate::verdict::{judge, judge_moving, Accuracy, Judgement, Verdict};
 
 /// How a batch runs (by default: the integrator's defaults, the default
 /// consensus tolerance, the given span, one thread per core).
@@ -121,8 +121,9 @@ pub fn scale(x: &[f64]) -> f64 {
 /// The verdict on a run from its output: times `t` and states `y`
 /// (row-major, one state of `model.dim()` per time), solved with `rtol` and
 /// `atol`, held to `tol` (`None`: [`Accuracy::default_tol`] at the scale of
-/// the last state). `steady`: the run stopped at a steady state
-/// ([`judge_stopped`]). This is what every batch run and `simulate` use.
+/// the last state). `steady`: the run stopped at a steady state. The
+/// verdict is [`judge_moving`]'s, told how far the final state still moves.
+/// This is what every batch run and `simulate` use.
 ///
 /// # Errors
 /// `y` not `t.len()` states, or a tolerance that is not positive and finite.
@@ -159,12 +160,28 @@ pub fn judge_run(
         atol,
         scale: scale(last),
     };
-    Ok(judge_stopped(
+    Ok(judge_moving(
         &history,
         tol.unwrap_or_else(|| acc.default_tol()),
         acc,
         steady,
+        motion(model, t.last().copied().unwrap_or(0.0), last),
     ))
+}
+
+/// How far `x` still moves at `t` on the model's fastest time scale:
+/// `motion_bound / L` (see [`judge_moving`]); `None` without a Lipschitz
+/// bound or a state of the model's size.
+fn motion(model: &Model, t: f64, x: &[f64]) -> Option<f64> {
+    let lipschitz = model
+        .lipschitz_bound()
+        .filter(|&l| l > 0.0 && l.is_finite())?;
+    if x.len() != model.dim() {
+        return None;
+    }
+    let mut dx = vec![0.0; x.len()];
+    model.rhs(t, x, &mut dx);
+    Some(model.motion_bound(t, x, &dx) / lipschitz)
 }
 
 fn check_tol(tol: Option<f64>) -> Result<()> {
@@ -519,6 +536,27 @@ mod tests {
         };
         opts.options.limits.max_steps = usize::MAX / 2;
         (m.into(), x0s, opts)
+    }
+
+    #[test]
+    fn a_run_too_short_for_its_saturated_extremes_to_move_is_undecided() {
+        // The extreme agents are held by their saturation at first, so the
+        // spread is flat while the others move; the run reaches consensus later.
+        let m: Model =
+            SingleIntegrator::fixed(Graph::path(5).unwrap(), Saturation::symmetric(1.0).unwrap())
+                .unwrap()
+                .into();
+        let x0 = [-3.0, -1.0, 0.5, 2.0, 4.0];
+        let opts = crate::ode::Options::default();
+        for (t1, want) in [
+            (1e-6, Verdict::Undecided),
+            (1e-3, Verdict::Undecided),
+            (100.0, Verdict::Consensus),
+        ] {
+            let sol = crate::ode::solve(&m, (0.0, t1), &x0, &opts).unwrap();
+            let j = judge_run(&m, &sol.t, &sol.y, opts.rtol, opts.atol, None, false).unwrap();
+            assert_eq!(j.verdict, want, "t1 = {t1}: {}", j.reason);
+        }
     }
 
     #[test]

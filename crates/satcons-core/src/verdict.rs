@@ -155,6 +155,23 @@ pub fn judge(history: &[(f64, f64)], tol: f64, acc: Accuracy) -> Judgement {
 /// unless the history shows it still falling (a steady-state tolerance
 /// coarser than the motion that remains): then it is undecided.
 pub fn judge_stopped(history: &[(f64, f64)], tol: f64, acc: Accuracy, steady: bool) -> Judgement {
+    judge_moving(history, tol, acc, steady, None)
+}
+
+/// [`judge_stopped`], told how far the final state still moves on the
+/// system's fastest time scale (`|x'|_inf / L`, `L` a Lipschitz bound of
+/// the right-hand side): a spread that has not changed over the end of the
+/// run is no consensus only if that is at most [`SETTLED_CHANGE`] of the
+/// spread. A run too short for the dynamics (the extreme agents held by
+/// their saturation while the others still move) keeps a flat spread for a
+/// while, and is undecided. `None`: not known, not checked.
+pub fn judge_moving(
+    history: &[(f64, f64)],
+    tol: f64,
+    acc: Accuracy,
+    steady: bool,
+    moving: Option<f64>,
+) -> Judgement {
     let noise = acc.noise();
     let Some(&(t_end, spread)) = history.last() else {
         return undecided(
@@ -196,6 +213,16 @@ pub fn judge_stopped(history: &[(f64, f64)], tol: f64, acc: Accuracy, steady: bo
         );
     }
     let shrinking = history.len() >= 2 && fell > noise && fell > SETTLED_CHANGE * spread;
+    if let Some(m) = moving.filter(|&m| !steady && !shrinking && m > SETTLED_CHANGE * spread) {
+        return end.undecided(
+            None,
+            format!(
+                "spread {spread:.3e} has not changed over the end of the run, but the state \
+                 still moves ({m:.3e} per unit of the system's fastest time scale): the run \
+                 is too short to tell whether it has settled"
+            ),
+        );
+    }
     end.above_tolerance(history.len(), shrinking, steady)
 }
 
@@ -379,6 +406,19 @@ mod tests {
             .map(|t| (t as f64, 0.3 + (-0.2 * t as f64).exp()))
             .collect();
         assert_eq!(judge(&h, 1e-4, ACC).verdict, Verdict::NoConsensus);
+    }
+
+    #[test]
+    fn a_flat_spread_of_a_state_that_still_moves_is_undecided() {
+        let h = [(0.0, 7.0), (1e-6, 7.0)];
+        let moving = judge_moving(&h, 1e-4, ACC, false, Some(0.4));
+        assert_eq!(moving.verdict, Verdict::Undecided);
+        assert!(moving.reason.contains("still moves"), "{}", moving.reason);
+        // At rest on the system's time scale, or stopped steady: no consensus.
+        let rest = judge_moving(&h, 1e-4, ACC, false, Some(1e-5));
+        assert_eq!(rest.verdict, Verdict::NoConsensus);
+        let steady = judge_moving(&h, 1e-4, ACC, true, Some(0.4));
+        assert_eq!(steady.verdict, Verdict::NoConsensus);
     }
 
     #[test]
