@@ -1,0 +1,112 @@
+"""MkDocs hooks: the pages whose content comes from the package itself.
+
+- ``<!-- satcons:cli -->`` becomes the ``--help`` of every command, from
+  the argparse parser of ``satcons.cli`` (so the reference cannot drift);
+- ``<!-- satcons:readme SECTION -->`` becomes the README's section of that
+  title (the scenario-file reference is written once, there);
+- ``<!-- satcons:gallery -->`` becomes the figures of the paper's Section 6,
+  drawn at build time by ``satcons.paper`` with the package's own plotting,
+  and the summary table of the same runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import tempfile
+from pathlib import Path
+from typing import Any, List, Optional
+
+from mkdocs.structure.files import File, Files
+
+ROOT = Path(__file__).resolve().parents[2]
+_GALLERY_DIR: Optional[Path] = None
+_GALLERY_MD = ""
+
+
+def _cli_reference() -> str:
+    from satcons.cli import build_parser
+
+    parser = build_parser()
+    parts = ["## `satcons`", "", "```text", parser.format_help().rstrip(), "```", ""]
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    seen = set()
+    for name, q in sub.choices.items():
+        if id(q) in seen:
+            continue  # an alias ('sweep' for 'domain')
+        seen.add(id(q))
+        aliases = [a for a, p in sub.choices.items() if p is q and a != name]
+        parts += [f"## `satcons {name}`", ""]
+        if aliases:
+            parts += ["Also called " + ", ".join(f"`{a}`" for a in aliases) + ".", ""]
+        parts += ["```text", q.format_help().rstrip(), "```", ""]
+    return "\n".join(parts)
+
+
+def _readme_section(title: str) -> str:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    m = re.search(rf"^## {re.escape(title)}\n(.*?)(?=^## |\Z)", text, re.S | re.M)
+    if m is None:
+        raise ValueError(f"README.md has no section '## {title}'")
+    body = m.group(1)
+    # The README's links are relative to the repository root: pages of docs/
+    # become links between pages, other files of the repository plain text.
+    body = re.sub(r"\]\(docs/([^)]+\.md)\)", r"](\1)", body)
+    return re.sub(r"\[([^\]]+)\]\((?!https?:|#)(?![^)/]+\.md\))[^)]+\)", r"\1", body)
+
+
+def _draw_gallery() -> tuple[Path, str]:
+    """Runs Section 6 and draws its figures; returns the folder and the page body."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    import satcons as sc
+    import satcons.plot as sp
+    from satcons import paper
+
+    out = Path(tempfile.mkdtemp(prefix="satcons-gallery-"))
+    cases = paper.run(out, progress=lambda _msg: None, figures=True)
+    lines: List[str] = []
+    figures: dict = {}
+    for c in cases:  # panels side by side under their figure: Fig. 2(a), Fig. 2(b)
+        figures.setdefault(c.panel.split("(")[0].strip(), []).append(c)
+    for fig, panels in figures.items():
+        lines += [f"### {fig}", ""]
+        lines += [f"- **{c.panel}**: {c.scenario.description or c.scenario.name}" for c in panels] + [""]
+        width = "49%" if len(panels) > 1 else "80%"
+        lines += [" ".join(f'![{c.panel}](gallery/{c.key}.png){{ width="{width}" }}' for c in panels), ""]
+    lines += ["### Fig. 4: the switching graphs", "", "![Fig. 4](gallery/fig4_graphs.png)", "",
+              "![Fig. 4 as a timeline](gallery/fig4_schedule.png)", "",
+              "### Fig. 9: the directed graph", "", "![Fig. 9](gallery/fig9_graph.png)", ""]
+    # A domain of attraction: Theorem 3.1's region |mean x0| <= 1 on a ring.
+    m = sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))
+    d = sc.domain_of_attraction(m, 400, box=(-3, 3), seed=1, progress=False)
+    ax = sp.domain_of_attraction(d, title="Domain of attraction: 6 agents on a ring, s = 1")
+    ax.figure.savefig(out / "domain_ring.png", dpi=110)
+    plt.close(ax.figure)
+    lines += ["### Domain of attraction", "",
+              "400 initial states drawn in `[-3, 3]^6` for six agents on a ring with `s = 1`, each run "
+              "to its verdict and set against Theorem 3.1's region `|mean x0| <= 1` "
+              "(`sc.domain_of_attraction` and `satcons.plot.domain_of_attraction`).", "",
+              "![Domain of attraction on a ring](gallery/domain_ring.png)", ""]
+    lines += ["## What the runs show", "", "The theorem each case falls under, its prediction and what "
+              "the simulation did (the same table as `satcons paper` writes):", "",
+              paper.markdown_table(cases), ""]
+    return out, "\n".join(lines)
+
+
+def on_files(files: Files, config: Any) -> Files:
+    global _GALLERY_DIR, _GALLERY_MD
+    if _GALLERY_DIR is None:
+        _GALLERY_DIR, _GALLERY_MD = _draw_gallery()
+    for png in sorted(_GALLERY_DIR.glob("*.png")):
+        files.append(File.generated(config, f"gallery/{png.name}", abs_src_path=str(png)))
+    return files
+
+
+def on_page_markdown(markdown: str, page: Any, config: Any, files: Files) -> str:
+    markdown = markdown.replace("<!-- satcons:cli -->", _cli_reference())
+    markdown = markdown.replace("<!-- satcons:gallery -->", _GALLERY_MD)
+    return re.sub(r"<!-- satcons:readme (.+?) -->", lambda m: _readme_section(m.group(1)), markdown)

@@ -1,0 +1,94 @@
+site_name: satcons
+site_description: Consensus networks with output saturations (Lim & Ahn), simulated by a Rust core and driven from Python
+docs_dir: docs
+site_dir: site
+strict: true
+exclude_docs: |
+  _hooks/
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - search.highlight
+  palette:
+    - scheme: default
+      primary: indigo
+
+hooks:
+  - docs/_hooks/hooks.py
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.highlight
+  - pymdownx.superfences
+  - pymdownx.snippets:
+      base_path: [.]
+      check_paths: true
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [python]
+          options:
+            docstring_style: numpy
+            extensions:
+              - docs/_hooks/griffe_satcons.py:SatconsDocstrings
+            show_root_heading: true
+            show_root_full_path: false
+            show_source: false
+            show_signature_annotations: true
+            separate_signature: true
+            signature_crossrefs: false
+            members_order: source
+            merge_init_into_class: true
+            show_if_no_docstring: false
+            line_length: 88
+            filters: ["!^_"]
+            heading_level: 2
+
+validation:
+  links:
+    not_found: warn
+    anchors: warn
+    absolute_links: warn
+    unrecognized_links: warn
+
+nav:
+  - Home: index.md
+  - User guide:
+      - Install: guide/install.md
+      - A first simulation: guide/first-simulation.md
+      - Models and saturations: guide/models.md
+      - Graphs and schedules: guide/graphs.md
+      - Sweeps: guide/sweeps.md
+      - Domain of attraction: guide/domain.md
+      - Saving results: guide/saving.md
+  - Theory:
+      - The mathematics: theory.md
+      - The exact linear tail: linear-tail.md
+      - Stiff runs: stiff.md
+  - Gallery: gallery.md
+  - Reference:
+      - Solver options: options.md
+      - Command line: cli.md
+      - Scenario files: scenarios.md
+      - Names: names.md
+      - Bad input and errors: robustness.md
+  - API:
+      - simulate and predict: api/simulate.md
+      - Graphs and schedules: api/graphs.md
+      - Models and saturations: api/models.md
+      - Sweeps and domains: api/sweeps.md
+      - Results and files: api/results.md
+      - Plotting: api/plot.md
+      - Errors: api/errors.md

@@ -1,0 +1,54 @@
+"""The documentation site's sources: the guide's examples run, and the API
+reference covers every public name. (scripts/test builds the site itself,
+with warnings as errors.)"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import satcons
+
+DOCS = Path(__file__).resolve().parents[2] / "docs"
+PAGES = [DOCS / "index.md", *sorted((DOCS / "guide").glob("*.md"))]
+
+
+def _blocks(page: Path) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", page.read_text(encoding="utf-8"), re.S)
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+def test_the_guide_examples_run(page, tmp_path):
+    """Each page's Python blocks, run in order in one interpreter (a page
+    builds on its earlier blocks)."""
+    pytest.importorskip("matplotlib")
+    pytest.importorskip("scipy")
+    pytest.importorskip("networkx")
+    code = "\n".join(_blocks(page))
+    if not code:
+        pytest.skip(f"{page.name} has no Python example")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
+                         env={"MPLBACKEND": "Agg", "PATH": "", "PYTHONPATH": ":".join(sys.path)}, timeout=300)
+    assert out.returncode == 0, f"{page.name}:\n{out.stdout}{out.stderr}"
+
+
+def test_the_guide_has_examples():
+    assert sum(len(_blocks(p)) for p in PAGES) >= 10
+
+
+def test_the_api_reference_covers_every_public_name():
+    documented = set(re.findall(r"^::: satcons\.(\w+)", "\n".join(
+        p.read_text(encoding="utf-8") for p in (DOCS / "api").glob("*.md")), re.M))
+    missing = sorted(set(satcons.__all__) - documented - {"plot"})
+    assert not missing, f"not in docs/api/*.md: {missing}"
+
+
+def test_every_page_is_in_the_navigation():
+    nav = (DOCS.parent / "mkdocs.yml").read_text(encoding="utf-8")
+    pages = {str(p.relative_to(DOCS)) for p in DOCS.rglob("*.md") if "_hooks" not in p.parts}
+    missing = sorted(p for p in pages if f": {p}" not in nav)
+    assert not missing, f"pages not in mkdocs.yml's nav: {missing}"
