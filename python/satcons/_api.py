@@ -3,12 +3,15 @@ core and wrap what it returns. No numerics happen here."""
 
 from __future__ import annotations
 
+import sys
+import time
+import warnings
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import TYPE_CHECKING, Any, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from . import _satcons
 from ._options import SolverOptions, _given, _renamed
@@ -218,10 +221,10 @@ class SimulationResult:
     ``warnings``, with the rate and the time still needed).
     """
 
-    t: np.ndarray
-    y: np.ndarray
+    t: NDArray[np.float64]
+    y: NDArray[np.float64]
     t_final: float
-    x_final: np.ndarray
+    x_final: NDArray[np.float64]
     nfev: int
     nstep: int
     naccept: int
@@ -241,15 +244,15 @@ class SimulationResult:
     status: str
     message: str
     success: bool
-    invariants: dict
-    warnings: list
-    sol: Optional[Any]
+    invariants: Dict[str, float]
+    warnings: List[str]
+    sol: Optional[_satcons.DenseSolution]
     model: Any = field(repr=False)
-    x0: Optional[np.ndarray] = field(default=None, repr=False)
+    x0: Optional[NDArray[np.float64]] = field(default=None, repr=False)
     t_span: Optional[Tuple[float, float]] = None
     settled: bool = True
     #: Every solver option the run used (see ``sc.default_options()``).
-    options: dict = field(default_factory=dict, repr=False)
+    options: Dict[str, Any] = field(default_factory=dict, repr=False)
 
     def __repr__(self) -> str:
         j = self.verdict()
@@ -323,7 +326,7 @@ class SimulationResult:
         return result_html(self)
 
     @property
-    def final(self) -> np.ndarray:
+    def final(self) -> NDArray[np.float64]:
         """Deprecated name of :attr:`x_final`."""
         _renamed("SimulationResult.final", "x_final")
         return self.x_final
@@ -377,7 +380,7 @@ class Prediction:
     theorem: Optional[str]
     consensus: Optional[bool]
     decision_value: Optional[float]
-    limit: Optional[np.ndarray]
+    limit: Optional[NDArray[np.float64]]
     reason: str
 
     def __repr__(self) -> str:
@@ -391,11 +394,103 @@ class Prediction:
         return prediction_html(self)
 
 
+class _RunProgress:
+    """The progress bar of one :func:`simulate` call.
+
+    The core calls it with ``(t, t_end)``: once before the run, then with
+    the time the integration has reached at most every 0.1 s. In automatic
+    mode (``forced is None``) the bar opens only once the run has lasted
+    :attr:`DELAY` seconds, and only where someone watches (a terminal, or a
+    Jupyter kernel); ``forced=True`` opens it at once, on stderr.
+    """
+
+    #: Seconds before an automatic bar appears.
+    DELAY = 2.0
+
+    def __init__(self, forced: Optional[bool]) -> None:
+        self.forced = forced
+        self.wanted = forced is not False
+        self.start = time.perf_counter()
+        self.t0 = 0.0
+        self.t = 0.0
+        self.total = 0.0
+        self.bar: Any = None
+
+    def __call__(self, t: float, t_end: float) -> None:
+        if self.bar is None:
+            if self.total == 0.0 and t_end > t:
+                self.t0, self.t, self.total = t, t, t_end - t
+            if not self.wanted or (self.forced is None and time.perf_counter() - self.start < self.DELAY):
+                return
+            self.bar = self._open()
+            if self.bar is None:
+                self.wanted = False
+                return
+        self._move(t)
+
+    def _open(self) -> Any:
+        interactive = sys.stderr is not None and hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
+        jupyter = _in_jupyter()
+        if self.forced is None and not (interactive or jupyter):
+            return None
+        try:
+            if jupyter:
+                from tqdm.auto import tqdm
+            else:
+                from tqdm import tqdm
+        except ImportError:
+            if self.forced:
+                warnings.warn("simulate(progress=True) needs tqdm: pip install 'satcons[progress]'", stacklevel=3)
+            return None
+        bar = tqdm(total=self.total, desc=self._where(self.t), file=sys.stderr, leave=True, dynamic_ncols=True,
+                   bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]")
+        bar.update(self.t - self.t0)
+        return bar
+
+    def _where(self, t: float) -> str:
+        return f"simulate: t = {t:.6g} / {self.t0 + self.total:.6g}"
+
+    def _move(self, t: float) -> None:
+        if t > self.t:
+            self.bar.set_description_str(self._where(t), refresh=False)
+            self.bar.update(t - self.t)
+            self.t = t
+
+    def finish(self, t_final: float, success: bool) -> None:
+        """Moves an open bar to where the run ended: the end of the span,
+        or the time a steady state stopped it (the bar's end, then)."""
+        if self.bar is None:
+            return
+        if success and self.t0 + self.total != t_final:
+            self.total = t_final - self.t0
+            self.bar.total = self.total
+        self._move(t_final)
+
+    def close(self) -> None:
+        """Closes the bar, if one opened (a finished run has moved it to the
+        end of the span; an interrupted one leaves it where it stopped)."""
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def _in_jupyter() -> bool:
+    """Whether this runs in a Jupyter kernel (where tqdm draws a widget)."""
+    shell = sys.modules.get("IPython")
+    try:
+        ip = shell.get_ipython() if shell is not None else None  # type: ignore[attr-defined]
+    except Exception:  # an IPython too old or half torn down
+        return False
+    return ip is not None and hasattr(ip, "kernel")
+
+
 def simulate(
     model: Model,
     x0: ArrayLike,
     t_span: Optional[Tuple[float, float]] = None,
     t_eval: Optional[ArrayLike] = None,
+    *,
+    progress: Optional[bool] = None,
     **options: Unpack[SolverOptions],
 ) -> SimulationResult:
     """Integrate ``model`` from ``x0`` with adaptive Dormand–Prince 5(4),
@@ -427,6 +522,12 @@ def simulate(
         without such a rate (a disconnected graph) needs a ``t_span``.
     t_eval : array_like, optional
         Output times, increasing, inside the span (default: every step).
+    progress : bool, optional
+        A progress bar (tqdm, the ``progress`` extra) driven by how far the
+        integration has got towards the end of the span, updated at most
+        ten times a second. ``None`` (the default) shows it once a run has
+        lasted about 2 s, on a terminal or in Jupyter only; ``True`` shows
+        it from the start wherever stderr goes; ``False`` never.
     **options
         Solver options by name (:class:`SolverOptions`; every default is in
         ``sc.default_options()``): the tolerances ``rtol``, ``atol``,
@@ -471,9 +572,15 @@ def simulate(
     x = _vector("x0", x0)
     t0, t1 = (0.0, None) if t_span is None else _span(t_span)
     te = None if t_eval is None else _vector("t_eval", t_eval)
-    d = _satcons._simulate(model, x, t0, t1, te, _given(dict(options)))
-    stopped_by = d.pop("interrupt")
-    res = SimulationResult(model=model, x0=x, **d)
+    bar = _RunProgress(_opt_flag("progress", progress))
+    try:
+        d = _satcons._simulate(model, x, t0, t1, te, _given(dict(options)), bar if bar.wanted else None)
+        stopped_by = d.pop("interrupt")
+        res = SimulationResult(model=model, x0=x, **d)
+        if stopped_by is None:
+            bar.finish(res.t_final, res.success)
+    finally:
+        bar.close()
     if stopped_by is not None:
         stopped_by.partial_result = res
         raise stopped_by

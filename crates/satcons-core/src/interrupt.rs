@@ -13,6 +13,10 @@
 //! file reads) or a result with an `interrupted` status (the integrator,
 //! which keeps what it computed).
 //!
+//! An integrator also notes how far it has got with [`note_progress`] (one
+//! store to a thread-local per step); the check that was installed can read
+//! it with [`progress`] to drive a progress bar, at no cost to the loop.
+//!
 //! ```
 //! use satcons_core::interrupt::{with_check, Poll};
 //! let stopped_after = with_check(|| true, || {
@@ -22,7 +26,7 @@
 //! assert!(stopped_after.is_some());
 //! ```
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
@@ -32,20 +36,39 @@ type Check = Rc<dyn Fn() -> bool>;
 
 thread_local! {
     static CHECK: RefCell<Option<Check>> = const { RefCell::new(None) };
+    /// The latest time noted on this thread (NaN: none since the check was installed).
+    static PROGRESS: Cell<f64> = const { Cell::new(f64::NAN) };
+}
+
+/// Notes that the integration running on this thread has reached time `t`,
+/// for whoever installed the check ([`progress`]); call it once per step,
+/// next to [`Poll::stop`]. It stores one number and never fails.
+#[inline]
+pub fn note_progress(t: f64) {
+    PROGRESS.with(|p| p.set(t));
+}
+
+/// The latest time noted with [`note_progress`] on this thread since the
+/// current check was installed, if any: read by a check to report progress.
+pub fn progress() -> Option<f64> {
+    let t = PROGRESS.with(Cell::get);
+    (!t.is_nan()).then_some(t)
 }
 
 /// Runs `f` with `check` installed on this thread: loops inside `f` stop
-/// once `check()` returns `true`. The previous check is restored afterwards.
+/// once `check()` returns `true`. The previous check, and the progress noted
+/// under it, are restored afterwards; `f` starts with no progress noted.
 pub fn with_check<R>(check: impl Fn() -> bool + 'static, f: impl FnOnce() -> R) -> R {
-    struct Restore(Option<Check>);
+    struct Restore(Option<Check>, f64);
     impl Drop for Restore {
         fn drop(&mut self) {
             let previous = self.0.take();
             CHECK.with(|c| *c.borrow_mut() = previous);
+            PROGRESS.with(|p| p.set(self.1));
         }
     }
     let previous = CHECK.with(|c| c.borrow_mut().replace(Rc::new(check)));
-    let _restore = Restore(previous);
+    let _restore = Restore(previous, PROGRESS.with(|p| p.replace(f64::NAN)));
     f()
 }
 
@@ -146,6 +169,26 @@ mod tests {
         assert!(hit.is_some());
         assert!(start.elapsed() < Poll::PERIOD * 10);
         assert!(!requested(), "the check outlived its scope");
+    }
+
+    #[test]
+    fn progress_is_seen_by_the_check_and_scoped_to_it() {
+        let seen = Rc::new(Cell::new(f64::NAN));
+        let s = seen.clone();
+        note_progress(7.0);
+        with_check(
+            move || {
+                s.set(progress().unwrap_or(-1.0));
+                false
+            },
+            || {
+                assert_eq!(progress(), None, "a new check starts with no progress");
+                note_progress(2.5);
+                assert!(!requested());
+            },
+        );
+        assert_eq!(seen.get(), 2.5);
+        assert_eq!(progress(), Some(7.0), "the outer progress was not restored");
     }
 
     #[test]

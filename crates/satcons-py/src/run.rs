@@ -120,9 +120,12 @@ pub fn _dense_from_parts(
 }
 
 /// Integrates a model; the Python `satcons.simulate` wraps this.
-/// `options` holds the solver options by name (see `default_options`).
+/// `options` holds the solver options by name (see `default_options`);
+/// `progress(t, t_end)`, if given, is called once before the run and then
+/// at most ten times a second with the time reached.
 #[pyfunction]
-#[pyo3(signature = (model, x0, t0, t1, t_eval, options))]
+#[pyo3(signature = (model, x0, t0, t1, t_eval, options, progress))]
+#[allow(clippy::too_many_arguments)] // each argument is its own concept
 pub fn _simulate<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
@@ -131,6 +134,7 @@ pub fn _simulate<'py>(
     t1: Option<f64>,
     t_eval: Option<PyReadonlyArray1<'py, f64>>,
     options: Option<Bound<'py, PyDict>>,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model_arg(model)?;
     let x0 = vec1("x0", &x0)?;
@@ -149,7 +153,12 @@ pub fn _simulate<'py>(
             (span, opts)
         }
     };
-    let sol = interruptible(py, || solve(m, span, &x0, &opts)).map_err(PyCoreError::from)?;
+    if let Some(cb) = &progress {
+        cb.call1((span.0, span.1))?;
+    }
+    let report = progress.map(Bound::unbind);
+    let sol = interrupt::interruptible_reporting(py, report, span.1, || solve(m, span, &x0, &opts))
+        .map_err(PyCoreError::from)?;
     let method = sol.method();
     let steady = matches!(sol.status, StopReason::SteadyState { .. });
     let judgement = judge_run(m, &sol.t, &sol.y, opts.rtol, opts.atol, None, steady)

@@ -591,6 +591,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// step too small to move `t` (Hairer's round-off test) or below `min_step`.
     fn check_limits(&mut self, h: f64) -> Option<StopReason> {
         let limits = &self.opts.limits;
+        crate::interrupt::note_progress(self.t);
         if self.poll.stop() {
             return Some(StopReason::Interrupted { t: self.t });
         }

@@ -1,0 +1,126 @@
+"""simulate's progress bar: shown when forced, never when off, only where
+someone watches in automatic mode, and ending at the end of the span."""
+
+from __future__ import annotations
+
+import io
+import re
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import satcons as sc
+from satcons import _api
+
+pytest.importorskip("tqdm")
+
+T_END = 40.0
+
+
+def _long_run(**kw):
+    """Many small Dormand-Prince steps: long enough (about 0.5 s or more)
+    for several progress reports."""
+    m = sc.SingleIntegrator(sc.Graph.ring(20), sc.Saturation(1.0))
+    x0 = np.linspace(-3.0, 3.0, 20)
+    return sc.simulate(m, x0, (0.0, T_END), t_eval=[0.0, T_END], method="dopri5", max_step=2e-4, **kw)
+
+
+def _times(text: str) -> list[tuple[float, float]]:
+    """Every ``t = a / b`` the bar wrote."""
+    return [(float(a), float(b)) for a, b in re.findall(r"t = ([-0-9.e+]+) / ([-0-9.e+]+)", text)]
+
+
+def test_forced_bar_moves_and_ends_at_t_end(capsys):
+    start = time.perf_counter()
+    res = _long_run(progress=True)
+    wall = time.perf_counter() - start
+    err = capsys.readouterr().err
+    assert res.success and res.t_final == T_END
+    seen = _times(err)
+    assert seen, err
+    assert seen[-1] == (T_END, T_END), seen[-1]
+    assert "100%" in err.rsplit("simulate:", 1)[-1]
+    assert wall > 0.3, f"the run took {wall:.2f} s: too short to see reports"
+    between = [a for a, _ in seen if 0.0 < a < T_END]
+    assert between, f"no report while the run went on ({wall:.2f} s): {seen}"
+    assert between == sorted(between), "the reported time went backwards"
+
+
+def test_off_writes_nothing(capsys):
+    res = _long_run(progress=False)
+    assert res.success
+    assert capsys.readouterr().err == ""
+
+
+def test_auto_stays_quiet_when_nobody_watches(capsys, monkeypatch):
+    monkeypatch.setattr(_api._RunProgress, "DELAY", 0.0)
+    assert _long_run().success
+    assert capsys.readouterr().err == ""
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_auto_shows_a_bar_on_a_terminal_once_the_run_is_long(monkeypatch):
+    fake = _Terminal()
+    monkeypatch.setattr(sys, "stderr", fake)
+    monkeypatch.setattr(_api._RunProgress, "DELAY", 0.0)
+    assert _long_run().success
+    assert _times(fake.getvalue())[-1] == (T_END, T_END)
+
+
+def test_auto_shows_nothing_for_a_short_run_on_a_terminal(monkeypatch):
+    fake = _Terminal()
+    monkeypatch.setattr(sys, "stderr", fake)
+    m = sc.SingleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))
+    assert sc.simulate(m, [1.0, -1.0, 0.5, 0.0], (0.0, 1.0)).success
+    assert fake.getvalue() == ""
+
+
+def test_a_run_that_settles_ends_its_bar_full_at_its_last_time(capsys):
+    m = sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))
+    res = sc.simulate(m, [3.0, -2.0, 0.5, 1.0, -1.5, 0.2], (0.0, 100.0), steady_tol=1e-3, progress=True)
+    assert res.status == "steady_state" and res.t_final < 100.0
+    err = capsys.readouterr().err
+    first, last = _times(err)[0], _times(err)[-1]
+    assert first == (0.0, 100.0)
+    assert last[0] == last[1] == pytest.approx(res.t_final, rel=1e-5)
+    assert "100%" in err.rsplit("simulate:", 1)[-1]
+
+
+def test_a_run_without_a_span_ends_its_bar_at_the_horizon(capsys):
+    m = sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))
+    res = sc.simulate(m, [3.0, -2.0, 0.5, 1.0, -1.5, 0.2], progress=True)
+    assert res.success and res.t_span is not None
+    last = _times(capsys.readouterr().err)[-1]
+    assert last[0] == last[1] == pytest.approx(res.t_span[1], rel=1e-5)
+
+
+def test_progress_must_be_a_flag_or_none():
+    m = sc.SingleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))
+    with pytest.raises(sc.OptionError, match="progress must be True or False"):
+        sc.simulate(m, [1.0, 0.0, 0.0, 0.0], progress="yes")  # type: ignore[arg-type]
+
+
+def test_an_exception_in_the_bar_stops_the_run_and_keeps_what_it_had(monkeypatch):
+    class Broken(Exception):
+        pass
+
+    def move(self, t):
+        if t > 1.0:
+            raise Broken("bar failed")
+
+    class Quiet:
+        def close(self) -> None:
+            pass
+
+    monkeypatch.setattr(_api._RunProgress, "_move", move)
+    monkeypatch.setattr(_api._RunProgress, "_open", lambda self: Quiet())
+    with pytest.raises(Broken) as e:
+        _long_run(progress=True)
+    part = e.value.partial_result
+    assert part.status == "interrupted" and 1.0 < part.t_final < T_END
