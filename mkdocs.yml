@@ -17,6 +17,9 @@ theme:
     - scheme: default
       primary: indigo
 
+extra_css:
+  - stylesheets/extra.css
+
 hooks:
   - docs/_hooks/hooks.py
 

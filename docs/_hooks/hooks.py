@@ -76,7 +76,8 @@ def _draw_gallery() -> tuple[Path, str]:
         lines += [f"### {fig}", ""]
         lines += [f"- **{c.panel}**: {c.scenario.description or c.scenario.name}" for c in panels] + [""]
         width = "49%" if len(panels) > 1 else "80%"
-        lines += [" ".join(f'![{c.panel}](gallery/{c.key}.png){{ width="{width}" }}' for c in panels), ""]
+        lines += [" ".join(f'[![{c.panel}](gallery/{c.key}.png){{ width="{width}" }}](gallery/{c.key}.png)'
+                           for c in panels), ""]
     lines += ["### Fig. 4: the switching graphs", "", "![Fig. 4](gallery/fig4_graphs.png)", "",
               "![Fig. 4 as a timeline](gallery/fig4_schedule.png)", "",
               "### Fig. 9: the directed graph", "", "![Fig. 9](gallery/fig9_graph.png)", ""]

@@ -3,6 +3,7 @@ core and wrap what it returns. No numerics happen here."""
 
 from __future__ import annotations
 
+import importlib
 import sys
 import time
 import warnings
@@ -433,11 +434,8 @@ class _RunProgress:
         jupyter = _in_jupyter()
         if self.forced is None and not (interactive or jupyter):
             return None
-        try:
-            if jupyter:
-                from tqdm.auto import tqdm
-            else:
-                from tqdm import tqdm
+        try:  # tqdm.auto draws a widget in Jupyter
+            tqdm = importlib.import_module("tqdm.auto" if jupyter else "tqdm").tqdm
         except ImportError:
             if self.forced:
                 warnings.warn("simulate(progress=True) needs tqdm: pip install 'satcons[progress]'", stacklevel=3)
