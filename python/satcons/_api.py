@@ -408,6 +408,8 @@ class _RunProgress:
     #: Seconds before an automatic bar appears.
     DELAY = 2.0
 
+    __slots__ = ("forced", "wanted", "start", "t0", "t", "total", "bar")
+
     def __init__(self, forced: Optional[bool]) -> None:
         self.forced = forced
         self.wanted = forced is not False
