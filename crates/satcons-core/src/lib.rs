@@ -28,6 +28,7 @@
 #![forbid(unsafe_code)]
 
 pub mod batch;
+pub mod convergence;
 pub mod error;
 #[doc(hidden)]
 pub mod fuzzing;

@@ -1,5 +1,6 @@
 //! Integration tests for satcons-core (one binary, several modules).
 
+mod convergence;
 mod fuzz_corpus;
 mod integrator;
 mod linear_tail;
