@@ -56,4 +56,7 @@ __all__ = [
     "domain_of_attraction", "load_result", "load_scenario", "memory_budget", "predict", "set_memory_budget", "simulate", "sweep",
     "validate_scenario",
 ]
+from ._convergence import ConvergenceReport, StudyResult, convergence, convergence_study
+
+__all__ += ["ConvergenceReport", "StudyResult", "convergence", "convergence_study"]
 __version__ = "0.1.0"

@@ -363,6 +363,16 @@ class SimulationResult:
         passed to); ``bool()`` of it is true only for consensus."""
         return self.verdict(tol).verdict
 
+    def convergence(self, eps: Any = None, floor: Optional[float] = None, reference: bool = True) -> Any:
+        """How fast the run agreed, from its samples: the time to each
+        ``eps``, ``T_lin``, the saturated phase and the fitted rate beside
+        ``lambda_2``; see :func:`satcons.convergence`, which ``eps``,
+        ``floor`` and ``reference`` are passed to, and docs/convergence.md.
+        """
+        from ._convergence import convergence
+
+        return convergence(self, eps=eps, floor=floor, reference=reference)
+
 
 @dataclass(frozen=True, repr=False)
 class Prediction:

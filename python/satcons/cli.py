@@ -251,6 +251,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     j = res.verdict()
     print(f"observed:       {j.verdict.value}, final spread {j.spread:.3g} (tolerance {j.tol:.3g})"
           + ("" if res.decision_value() is None else f", value {res.decision_value():.6g}"))
+    _print_convergence(res)
     for w in res.warnings:
         print(f"warning: {w}", file=sys.stderr)
     if args.plot if args.plot is not None else sc.output["plot"]:
@@ -449,6 +450,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--out", default=".", metavar="DIR", help="output folder (default: current)")
     _method_flag(q)
     q.set_defaults(func=cmd_sweep)
+    _rates_parser(sub)
     return p
 
 
@@ -465,6 +467,120 @@ def _method_override(args: argparse.Namespace) -> dict:
 def _outside_flag(q: argparse.ArgumentParser) -> None:
     q.add_argument("--allow-outside-files", action="store_true",
                    help="let the scenario read files outside its folder (absolute paths, '..')")
+
+
+# The speed of convergence: `run`'s table and the `rates` study (docs/convergence.md).
+
+def _print_convergence(res: Any) -> None:
+    """The convergence table of a run, indented under a heading."""
+    rep = res.convergence()
+    print("convergence (measured from the samples; docs/convergence.md):")
+    for line in rep.table().splitlines():
+        print("  " + line)
+
+
+def _csv_list(kind: type, option: str):
+    """An argparse type: comma-separated values of ``kind``, named by ``option`` when bad."""
+    def parse(text: str) -> list:
+        try:
+            values = [kind(v) for v in text.split(",") if v.strip()]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{option} {text}: expected comma-separated "
+                                             f"{'integers' if kind is int else 'numbers'}") from None
+        if not values:
+            raise argparse.ArgumentTypeError(f"{option} {text!r}: give at least one value")
+        if kind is float and not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"{option} {text}: values must be finite")
+        return values
+    return parse
+
+
+def cmd_rates(args: argparse.Namespace) -> int:
+    from ._convergence import convergence_study
+
+    _need_matplotlib()
+    out = _out_dir(args.out)
+    for name in ("sizes", "seeds"):
+        bad = [v for v in getattr(args, name) if v < (2 if name == "sizes" else 0)]
+        if bad:
+            raise UsageError(f"--{name} {bad[0]}: must be at least {2 if name == 'sizes' else 0}")
+    if any(w < 0 for w in args.widths):
+        raise UsageError(f"--widths: must be at least 0, got {min(args.widths):g}")
+    if not (args.level > 0 and math.isfinite(args.level)):
+        raise UsageError(f"--level {args.level:g}: must be positive and finite")
+    if not (args.eps > 0 and math.isfinite(args.eps)):
+        raise UsageError(f"--eps {args.eps:g}: must be positive and finite")
+    if args.threads is not None and not 1 <= args.threads <= 1024:
+        raise UsageError(f"--threads {args.threads}: must be between 1 and 1024")
+    t = time.perf_counter()
+    try:
+        st = convergence_study(args.family, args.sizes, args.means, widths=args.widths, seeds=args.seeds,
+                               level=args.level, k=args.k, d=args.d, p=args.p, beta=args.beta,
+                               graph_seed=args.graph_seed, eps=args.eps, samples=args.samples,
+                               threads=args.threads, max_agent_steps=args.max_agent_steps,
+                               **_method_override(args))
+    except KeyboardInterrupt as e:
+        st = getattr(e, "partial_result", None)
+        if st is None:
+            raise
+        raise Interrupted(f"interrupted: {int((st.status != 'cancelled').sum())} of {len(st)} runs started; "
+                          "nothing written") from None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from ._plot_rates import rates_figures
+
+    paths = rates_figures(st, out, stem=args.stem)
+    reached = int(np.isfinite(st.t_consensus).sum())
+    print(f"{len(st)} runs in {time.perf_counter() - t:.1f} s; {reached} reached spread {args.eps:g}")
+    print("n, lambda_2, mean, time to eps, T_lin, fitted rate / lambda_2 (measurements, not theorems):")
+    for r in range(len(st)):
+        ratio = st.rate[r] / st.lambda_2[r] if st.lambda_2[r] > 0 else float("nan")
+        print(f"  {st.n[r]:>6} {st.lambda_2[r]:.4g} {st.mean[r]:>6g} {st.t_consensus[r]:.4g} "
+              f"{st.t_lin[r]:.4g} {ratio:.4f}")
+    for p in paths:
+        print(f"wrote {p}")
+    return 0
+
+
+def _rates_parser(sub: Any) -> None:
+    from ._convergence import FAMILIES
+
+    q = sub.add_parser("rates", formatter_class=_formatter, help="measure the speed of convergence over a graph family",
+                       description="Run single integrators with Saturation(level) on a family of graphs, from "
+                                   "initial states of given means (in units of the level) and widths, and measure "
+                                   "each run's time to consensus, T_lin (when every agent is linear for good) and "
+                                   "final rate (docs/convergence.md). Draws time against lambda_2, time against "
+                                   "the mean, and T_lin against the initial spread, each PNG with its CSV. These "
+                                   "are measurements, not theorems. Families: "
+                                   + "; ".join(f"{k}: {v}" for k, v in FAMILIES.items()) + ".",
+                       epilog="example:
+  satcons rates --family ring --sizes 10,20,40,80 "
+                              "--means 0,0.5,0.8,0.9,0.95 --widths 1,2,4 --out rates")
+    q.add_argument("--family", required=True, choices=list(FAMILIES), help="the graph generator")
+    q.add_argument("--sizes", required=True, type=_csv_list(int, "--sizes"), metavar="N,N,...",
+                   help="sizes (agents; the side for grid)")
+    q.add_argument("--means", required=True, type=_csv_list(float, "--means"), metavar="M,M,...",
+                   help="mean x0 / level (consensus needs |mean| <= 1)")
+    q.add_argument("--widths", type=_csv_list(float, "--widths"), default=[2.0], metavar="W,W,...",
+                   help="half-widths of the initial draw, in units of the level (default 2)")
+    q.add_argument("--seeds", type=_csv_list(int, "--seeds"), default=[0], metavar="S,S,...",
+                   help="seeds of the initial draws (default 0)")
+    q.add_argument("--level", type=float, default=1.0, help="the saturation level s (default 1)")
+    q.add_argument("--k", type=int, default=1, help="neighbours per side: ring, watts_strogatz (default 1)")
+    q.add_argument("--d", type=int, default=4, help="degree: random_regular (default 4)")
+    q.add_argument("--p", type=float, default=None, help="edge probability: erdos_renyi (default 2 ln(n)/n)")
+    q.add_argument("--beta", type=float, default=0.2, help="rewiring probability: watts_strogatz (default 0.2)")
+    q.add_argument("--graph-seed", type=int, default=0, help="seed of the random graphs (default 0)")
+    q.add_argument("--eps", type=float, default=1e-3, help="consensus: spread at most eps (default 1e-3)")
+    q.add_argument("--samples", type=int, default=2000, help="output times per run (default 2000)")
+    q.add_argument("--threads", type=int, default=None, help="worker threads (default: one per core)")
+    q.add_argument("--max-agent-steps", type=float, default=1e10,
+                   help="refuse a study whose estimated work is above this (default 1e10)")
+    q.add_argument("--out", default=".", metavar="DIR", help="output folder (default: current)")
+    q.add_argument("--stem", default="rates", help="prefix of the files written (default rates)")
+    _method_flag(q)
+    q.set_defaults(func=cmd_rates)
 
 
 def _error(msg: object, code: int) -> int:

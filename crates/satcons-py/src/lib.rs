@@ -3,6 +3,7 @@
 
 #![forbid(unsafe_code)]
 
+mod convergence;
 mod convert;
 mod error;
 mod graph;
@@ -92,4 +93,6 @@ mod _satcons {
     use crate::saturation::{PyAsymmetricSaturation, PyIdentity, PySaturation, PySmoothSaturation};
     #[pymodule_export]
     use crate::schedule::{PyConst, PySchedule, PySegment, PySine};
+    #[pymodule_export]
+    use crate::convergence::{_convergence, _convergence_study};
 }

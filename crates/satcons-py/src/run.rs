@@ -374,12 +374,12 @@ pub fn _sweep<'py>(
 
 /// What a watched batch gives: its result, and the exception that stopped
 /// it (Ctrl-C, or one raised by `progress`), if any.
-type Watched<T> = (satcons_core::Result<T>, Option<PyErr>);
+pub(crate) type Watched<T> = (satcons_core::Result<T>, Option<PyErr>);
 
 /// Runs `batch` on a worker thread while this one, every 20 ms with the GIL
 /// released in between, checks for signals and reports progress; the first
 /// exception sets the cancel flag, which stops the runs within a poll period.
-fn watch_batch<T: Send>(
+pub(crate) fn watch_batch<T: Send>(
     py: Python<'_>,
     progress: Option<&Bound<'_, PyAny>>,
     batch: impl FnOnce(Arc<AtomicBool>, &AtomicUsize) -> satcons_core::Result<T> + Send,

@@ -106,6 +106,10 @@ pub struct Row {
     pub fit_note: Option<String>,
     /// The theory's rate (`lambda_2`).
     pub reference: f64,
+    /// `ln(initial_spread / eps) / lambda_2`: the linear theory's time to
+    /// `eps` from a start with no agent saturated (exact for a spread
+    /// that is the slowest mode alone).
+    pub estimate: f64,
     /// How the measured run ended (`StopReason::code()`, or `"cancelled"`).
     pub status: &'static str,
     /// The measured run's end.
@@ -322,6 +326,7 @@ fn cancelled(case: Case) -> Row {
         rate: f64::NAN,
         fit_note: Some("not run: the study was cancelled".into()),
         reference: f64::NAN,
+        estimate: f64::NAN,
         status: "cancelled",
         t_end: f64::NAN,
     }
@@ -353,6 +358,7 @@ fn one(model: &Model, case: &Case, opts: &StudyOptions, reference: f64) -> Resul
     row.level = level(model)?;
     row.initial_spread = super::range(&x0);
     row.reference = reference;
+    row.estimate = (row.initial_spread / opts.eps).ln().max(0.0) / reference;
     row.linear_from = first.linear_from.unwrap_or(f64::NAN);
     row.fit_note = None;
     row.status = first.status.code();

@@ -1,0 +1,157 @@
+"""The figures of a convergence study (:func:`satcons.convergence_study`):
+time to consensus against lambda_2 and against the mean, T_lin against the
+initial spread. Each draws into ``ax`` (a new figure when ``None``) and
+returns it; :func:`rates_figures` writes all three with their CSV files.
+The points are measurements, one per run; nothing here is fitted."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, List
+
+import numpy as np
+
+from .plot import _axes, _plt
+
+
+def _series(ax: Any, x: np.ndarray, y: np.ndarray, label: str, marker: str, colour: Any, **kw: Any) -> None:
+    keep = np.isfinite(x) & np.isfinite(y) & (y > 0)
+    if not keep.any():
+        return
+    order = np.argsort(x[keep], kind="stable")
+    ax.plot(x[keep][order], y[keep][order], marker=marker, ms=5, lw=1.0, color=colour, label=label, **kw)
+
+
+def _colours(k: int) -> List[Any]:
+    cmap = _plt().get_cmap("viridis")
+    return [cmap(0.85 * i / max(k - 1, 1)) for i in range(k)]
+
+
+def time_vs_lambda2(study: Any, ax: Any = None) -> Any:
+    """Time to consensus against ``lambda_2`` (log-log), one line per mean,
+    with the linear theory's ``ln(spread0 / eps) / lambda_2`` dashed.
+
+    Parameters
+    ----------
+    study : StudyResult
+        What :func:`satcons.convergence_study` returned.
+    ax : matplotlib Axes, optional
+        Where to draw (default: a new figure).
+    """
+    ax = _axes(ax, figsize=(6.4, 4.6))
+    c = study.columns
+    means = sorted(set(c["mean"].tolist()))
+    for m, colour in zip(means, _colours(len(means))):
+        rows = c["mean"] == m
+        _series(ax, c["lambda_2"][rows], c["t_consensus"][rows], f"mean x0 / s = {m:g}", "o", colour)
+    rows = c["mean"] == means[0]
+    _series(ax, c["lambda_2"][rows], c["estimate"][rows], "ln(spread0 / eps) / lambda_2", "", "0.4", ls="--")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("lambda_2 of the graph")
+    ax.set_ylabel(f"time to spread <= {study.eps:g}")
+    ax.set_title(f"{study.family}: time to consensus against lambda_2 (measured)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def time_vs_mean(study: Any, ax: Any = None) -> Any:
+    """Time to consensus (solid) and ``T_lin`` (dotted) against
+    ``|mean x0| / s``, one colour per graph size: the slowing-down as the
+    mean nears the saturation level.
+
+    Parameters
+    ----------
+    study : StudyResult
+        What :func:`satcons.convergence_study` returned.
+    ax : matplotlib Axes, optional
+        Where to draw (default: a new figure).
+    """
+    ax = _axes(ax, figsize=(6.4, 4.6))
+    c = study.columns
+    ns = sorted(set(c["n"].tolist()))
+    x = np.abs(c["mean"])
+    for n, colour in zip(ns, _colours(len(ns))):
+        rows = c["n"] == n
+        _series(ax, x[rows], c["t_consensus"][rows], f"n = {n}: time to {study.eps:g}", "o", colour)
+        _series(ax, x[rows], c["t_lin"][rows], f"n = {n}: T_lin", "s", colour, ls=":")
+    ax.set_yscale("log")
+    ax.set_xlabel("|mean x0| / s")
+    ax.set_ylabel("time")
+    ax.set_title(f"{study.family}: slowing down as the mean nears the level (measured)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    return ax
+
+
+def tlin_vs_spread(study: Any, ax: Any = None) -> Any:
+    """``T_lin`` (the time after which every agent stays linear) against
+    the initial spread ``max x0 - min x0``, one colour per mean and one
+    marker per graph size.
+
+    Parameters
+    ----------
+    study : StudyResult
+        What :func:`satcons.convergence_study` returned.
+    ax : matplotlib Axes, optional
+        Where to draw (default: a new figure).
+    """
+    ax = _axes(ax, figsize=(6.4, 4.6))
+    c = study.columns
+    means = sorted(set(c["mean"].tolist()))
+    ns = sorted(set(c["n"].tolist()))
+    markers = "os^vD<>ph*"
+    for m, colour in zip(means, _colours(len(means))):
+        for j, n in enumerate(ns):
+            rows = (c["mean"] == m) & (c["n"] == n)
+            _series(ax, c["initial_spread"][rows], c["t_lin"][rows],
+                    f"mean {m:g}, n = {n}", markers[j % len(markers)], colour)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("initial spread max x0 - min x0")
+    ax.set_ylabel("T_lin")
+    ax.set_title(f"{study.family}: end of the saturated phase (measured)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    return ax
+
+
+#: Each figure, the columns its CSV holds.
+FIGURES = {
+    "time_vs_lambda2": (time_vs_lambda2, ["n", "lambda_2", "mean", "width", "seed", "initial_spread",
+                                          "t_consensus", "resolution", "estimate"]),
+    "time_vs_mean": (time_vs_mean, ["n", "lambda_2", "mean", "width", "seed", "t_consensus", "t_lin",
+                                    "linear_from", "resolution"]),
+    "tlin_vs_spread": (tlin_vs_spread, ["n", "mean", "width", "seed", "initial_spread", "t_lin",
+                                        "linear_from", "resolution"]),
+}
+
+
+def rates_figures(study: Any, out: Any, stem: str = "rates", dpi: int = 110) -> List[Path]:
+    """Draws the three figures of ``study`` into ``out`` as
+    ``{stem}_{figure}.png``, each with ``{stem}_{figure}.csv`` of the
+    numbers it shows, and returns the paths written.
+
+    Parameters
+    ----------
+    study : StudyResult
+        What :func:`satcons.convergence_study` returned.
+    out : str or os.PathLike
+        The folder (it must exist).
+    stem : str
+        The files' common prefix.
+    dpi : int
+        Resolution of the PNGs.
+    """
+    plt = _plt()
+    paths = []
+    for name, (draw, cols) in FIGURES.items():
+        ax = draw(study)
+        png = Path(out) / f"{stem}_{name}.png"
+        ax.figure.savefig(png, dpi=dpi)
+        plt.close(ax.figure)
+        csv = png.with_suffix(".csv")
+        study.to_csv(csv, cols)
+        paths += [png, csv]
+    return paths

@@ -1,0 +1,176 @@
+"""res.convergence(), convergence_study and `satcons rates`: the fitted rate
+of linear runs against lambda_2 (closed forms, numpy's eigenvalues), the
+saturated phase, honest refusals, and the study's figures."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import satcons as sc
+
+
+def _x0(n, mean, amp, seed):
+    u = np.random.default_rng(seed).uniform(-1, 1, n)
+    return mean + 0.5 * amp * (u - u.mean())
+
+
+def _rate(model, x0, exact, decades=24.0, samples=1500):
+    t_end = decades / exact
+    res = sc.simulate(model, x0, t_span=(0, t_end), t_eval=np.linspace(0, t_end, samples), rtol=1e-10, atol=1e-14)
+    rep = res.convergence()
+    assert rep.linear == "reached" and rep.t_lin == 0.0, rep
+    assert rep.fit is not None, rep.fit_note
+    return rep
+
+
+@pytest.mark.parametrize("name, graph, exact", [
+    ("ring", sc.Graph.ring(30), 2 * (1 - np.cos(2 * np.pi / 30))),
+    ("path", sc.Graph.path(25), 2 * (1 - np.cos(np.pi / 25))),
+    ("grid", sc.Graph.grid([7, 11]), 2 * (1 - np.cos(np.pi / 11))),
+    ("random_regular", sc.Graph.random_regular(60, 4, seed=5), None),
+])
+@pytest.mark.parametrize("sat", ["identity", "inside the clamp"])
+def test_the_fitted_rate_of_a_linear_run_is_lambda_2(name, graph, exact, sat):
+    if exact is None:
+        exact = np.sort(np.linalg.eigvalsh(np.asarray(graph.laplacian(), dtype=float)))[1]
+    if sat == "identity":
+        m, x0 = sc.SingleIntegrator(graph, sc.Identity()), _x0(graph.n, 0.0, 2.0, 1)
+    else:
+        m, x0 = sc.SingleIntegrator(graph, sc.Saturation(1.0)), _x0(graph.n, 0.3, 1.0, 2)
+    rep = _rate(m, x0, exact)
+    assert abs(rep.rate / exact - 1) < 0.02, (rep.rate, exact)
+    assert rep.reference["name"] == "lambda_2"
+    assert rep.reference_rate == pytest.approx(exact, rel=1e-8)
+
+
+def test_the_fitted_rate_on_a_directed_graph_is_re_lambda_2():
+    # Agents on a path listening forwards with weight 1, backwards 2.5:
+    # a real spectrum; numpy's nonsymmetric eigenvalues are the reference.
+    n = 20
+    edges = [(i, i + 1, 1.0) for i in range(n - 1)] + [(i + 1, i, 2.5) for i in range(n - 1)]
+    g = sc.Graph.from_edges(n, edges, directed=True)
+    ev = np.linalg.eigvals(np.asarray(g.laplacian(), dtype=float))
+    ev = ev[np.argsort(np.abs(ev))][1:]
+    exact = ev.real.min()
+    assert np.abs(ev.imag).max() < 1e-8
+    rep = _rate(sc.SingleIntegrator(g, sc.Saturation(1.0)), _x0(n, 0.2, 1.0, 7), exact)
+    assert abs(rep.rate / exact - 1) < 0.02, (rep.rate, exact)
+    assert rep.reference["name"] == "Re lambda_2"
+    assert rep.reference_rate == pytest.approx(exact, rel=1e-6)
+
+
+def test_a_saturated_run_has_its_phase_and_the_auto_bound():
+    n = 16
+    m = sc.SingleIntegrator(sc.Graph.ring(n), sc.Saturation(1.0))
+    exact = 2 * (1 - np.cos(2 * np.pi / n))
+    t_end = 60 + 24 / exact
+    res = sc.simulate(m, _x0(n, 0.5, 8.0, 8), t_span=(0, t_end), t_eval=np.linspace(0, t_end, 3000),
+                      rtol=1e-10, atol=1e-14)
+    rep = res.convergence()
+    assert rep.t_lin > 0 and rep.saturated_duration == rep.t_lin
+    assert res.linear_from is not None and rep.linear_from == res.linear_from
+    # The hand-over is proven: every agent is linear from then on.
+    assert rep.t_lin <= res.linear_from + rep.t_lin_resolution
+    assert abs(rep.rate / exact - 1) < 0.02
+    ts = [e.t for e in rep.eps_times]
+    assert [e.eps for e in rep.eps_times] == [1e-1, 1e-2, 1e-3, 1e-4, 1e-6]
+    assert ts == sorted(ts)
+    # The first sample at or below each eps, from the samples themselves.
+    spread = res.y.max(axis=0) - res.y.min(axis=0)
+    for e in rep.eps_times:
+        assert spread[e.sample] <= e.eps and spread[e.sample - 1] > e.eps
+    assert "T_lin" in rep.table() and "fitted rate" in repr(rep)
+
+
+def test_sparse_tails_and_smooth_saturations_are_said():
+    m = sc.SingleIntegrator(sc.Graph.ring(12), sc.Saturation(1.0))
+    rep = sc.simulate(m, _x0(12, 0.1, 1.0, 9), t_span=(0, 400)).convergence()
+    assert rep.fit is None and "too few samples" in rep.fit_note
+    ms = sc.SingleIntegrator(sc.Graph.ring(12), sc.SmoothSaturation(1.0))
+    rep = sc.simulate(ms, _x0(12, 0.1, 1.0, 9), t_span=(0, 100), t_eval=np.linspace(0, 100, 400)).convergence()
+    assert rep.linear == "no linear region" and rep.t_lin is None
+    assert any("smooth" in note for note in rep.notes)
+
+
+def test_switching_graphs_get_the_fitted_rate_alone():
+    sched = sc.Schedule(3, [sc.Segment(1.0, [(0, 1, 1.0)]), sc.Segment(1.0, [(1, 2, 1.0)])], periodic=True)
+    m = sc.SingleIntegrator(sched, sc.Saturation(1.0))
+    res = sc.simulate(m, [0.5, -0.3, 0.1], t_span=(0, 60), t_eval=np.linspace(0, 60, 600))
+    rep = res.convergence()
+    assert rep.reference["value"] is None and "switching" in rep.reference["note"]
+    assert rep.rate is not None and rep.rate > 0
+
+
+def test_bad_input_is_named():
+    m = sc.SingleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))
+    res = sc.simulate(m, [0.5, -0.5, 0.2, 0.0], t_span=(0, 5))
+    with pytest.raises(sc.SatconsError, match="eps"):
+        res.convergence(eps=[1e-3, -1.0])
+    with pytest.raises(sc.SatconsError, match="floor"):
+        res.convergence(floor="low")
+    with pytest.raises(sc.SatconsError, match="res must be"):
+        sc.convergence("not a result")
+
+
+def test_a_study_measures_and_slows_down_near_the_level():
+    st = sc.convergence_study("ring", [10, 20], [0.0, 0.6, 0.9], widths=[2.0], progress=False)
+    assert len(st) == 6 and (st.status == "finished").all()
+    exact = 2 * (1 - np.cos(2 * np.pi / st.n))
+    np.testing.assert_allclose(st.lambda_2, exact, rtol=1e-10)
+    assert np.all(np.abs(st.rate / exact - 1) < 0.02), st.rate / exact
+    for n in (10, 20):
+        t = st.t_consensus[st.n == n]
+        assert t[0] < t[1] < t[2]
+    assert np.all(st.t_lin <= st.t_consensus)
+
+
+def test_studies_refuse_bad_and_absurd_input():
+    with pytest.raises(sc.SatconsError, match="family"):
+        sc.convergence_study("hypercube", [4], [0.0], progress=False)
+    with pytest.raises(sc.SatconsError, match="max_agent_steps"):
+        sc.convergence_study("ring", [10], [0.0], max_agent_steps=100, progress=False)
+    with pytest.raises(sc.SatconsError, match=r"sizes\[1\]"):
+        sc.convergence_study("ring", [10, 1], [0.0], progress=False)
+    with pytest.raises(sc.SatconsError, match="not connected"):
+        sc.convergence_study("erdos_renyi", [30], [0.0], p=0.01, progress=False)
+    with pytest.raises(sc.SatconsError, match="means"):
+        sc.convergence_study("ring", [10], [], progress=False)
+
+
+def test_the_figures_and_their_csv(tmp_path):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from satcons._plot_rates import rates_figures
+
+    st = sc.convergence_study("path", [6, 12], [0.0, 0.8], widths=[1.0, 3.0], progress=False)
+    paths = rates_figures(st, tmp_path)
+    assert len(paths) == 6
+    for p in paths:
+        assert p.exists() and p.stat().st_size > 100
+    rows = (tmp_path / "rates_time_vs_lambda2.csv").read_text().splitlines()
+    assert rows[0].startswith("n,lambda_2") and len(rows) == 1 + len(st)
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "satcons.cli", *args], capture_output=True, text=True)
+
+
+def test_the_rates_command(tmp_path):
+    pytest.importorskip("matplotlib")
+    r = _cli("rates", "--family", "ring", "--sizes", "8,12", "--means", "0,0.8", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "rates_time_vs_mean.png").exists() and (tmp_path / "rates_tlin_vs_spread.csv").exists()
+    r = _cli("rates", "--family", "ring", "--sizes", "8,x", "--means", "0")
+    assert r.returncode == 2 and "--sizes" in r.stderr and "Traceback" not in r.stderr
+    r = _cli("rates", "--family", "ring", "--sizes", "8", "--means", "0", "--max-agent-steps", "10")
+    assert r.returncode == 2 and "max_agent_steps" in r.stderr
+
+
+def test_run_prints_a_convergence_table(tmp_path):
+    r = _cli("run", "fig2a", "--out", str(tmp_path), "--no-plot")
+    assert r.returncode == 0, r.stderr
+    assert "convergence (measured" in r.stdout and "T_lin" in r.stdout and "lambda_2" in r.stdout
