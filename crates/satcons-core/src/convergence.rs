@@ -244,7 +244,11 @@ pub fn report(model: &Model, t: &[f64], y: &[f64], opts: &ReportOptions) -> Resu
     }
     let n = model.n();
     let double = matches!(model, Model::Double(_));
-    let (pos, vel) = if double { (0..n, n..2 * n) } else { (0..n, 0..n) };
+    let (pos, vel) = if double {
+        (0..n, n..2 * n)
+    } else {
+        (0..n, 0..n)
+    };
     let k_len = t.len();
     let mut poll = Poll::new();
 
@@ -289,14 +293,9 @@ pub fn report(model: &Model, t: &[f64], y: &[f64], opts: &ReportOptions) -> Resu
     let scale = y[(k_len - 1) * dim..][pos]
         .iter()
         .fold(0.0f64, |a, &v| a.max(v.abs()));
-    let noise = opts.accuracy.map(|(rtol, atol)| {
-        Accuracy {
-            rtol,
-            atol,
-            scale,
-        }
-        .noise()
-    });
+    let noise = opts
+        .accuracy
+        .map(|(rtol, atol)| Accuracy { rtol, atol, scale }.noise());
     let floor = opts.floor.unwrap_or_else(|| {
         (FLOOR_ULPS * f64::EPSILON * scale)
             .max(noise.unwrap_or(0.0))
@@ -684,7 +683,14 @@ mod tests {
         assert!(e2.t >= 100f64.ln() && e2.t - e2.resolution < 100f64.ln());
         // e^{-20} = 2e-9 < 1e-6: every eps is reached.
         assert_eq!(r.eps_times.len(), 5);
-        assert_eq!(r.linear, LinearPhase::From { t: 0.0, sample: 0, resolution: 0.0 });
+        assert_eq!(
+            r.linear,
+            LinearPhase::From {
+                t: 0.0,
+                sample: 0,
+                resolution: 0.0
+            }
+        );
     }
 
     #[test]
@@ -696,7 +702,11 @@ mod tests {
         let r = report(&m, &t, &y, &ReportOptions::default()).unwrap();
         assert_eq!(
             r.linear,
-            LinearPhase::From { t: 2.0, sample: 2, resolution: 1.0 }
+            LinearPhase::From {
+                t: 2.0,
+                sample: 2,
+                resolution: 1.0
+            }
         );
         assert_eq!(r.saturated_duration, Some(2.0));
         assert!(r.fit.unwrap_err().contains("too few samples"));
@@ -727,7 +737,11 @@ mod tests {
     fn the_double_rate_matches_the_roots() {
         for l in [0.3, 2.0, 4.0, 5.0, 50.0] {
             let disc = l * l - 4.0 * l;
-            let slow = if disc < 0.0 { l / 2.0 } else { (l - disc.sqrt()) / 2.0 };
+            let slow = if disc < 0.0 {
+                l / 2.0
+            } else {
+                (l - disc.sqrt()) / 2.0
+            };
             assert!((double_rate(l) - slow).abs() < 1e-12 * l.max(1.0));
         }
     }

@@ -51,7 +51,8 @@ pub fn _convergence<'py>(
         linear_from,
         reference,
     };
-    let r = interruptible(py, || convergence::report(m, &t, &y, &opts)).map_err(PyCoreError::from)?;
+    let r =
+        interruptible(py, || convergence::report(m, &t, &y, &opts)).map_err(PyCoreError::from)?;
     let d = PyDict::new(py);
     d.set_item("quantity", r.quantity)?;
     d.set_item("samples", r.samples)?;
@@ -178,7 +179,10 @@ pub fn _convergence_study<'py>(
     let col = |f: &dyn Fn(&study::Row) -> f64| PyArray1::from_vec(py, rows.iter().map(f).collect());
     d.set_item(
         "model",
-        PyArray1::from_vec(py, rows.iter().map(|r| r.case.model as i64).collect::<Vec<_>>()),
+        PyArray1::from_vec(
+            py,
+            rows.iter().map(|r| r.case.model as i64).collect::<Vec<_>>(),
+        ),
     )?;
     d.set_item("mean", col(&|r| r.case.mean))?;
     d.set_item("width", col(&|r| r.case.width))?;

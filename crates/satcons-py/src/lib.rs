@@ -75,6 +75,8 @@ mod _satcons {
     #[pymodule_export]
     use super::{_unpickle, memory_budget, set_memory_budget};
     #[pymodule_export]
+    use crate::convergence::{_convergence, _convergence_study};
+    #[pymodule_export]
     use crate::error::{
         GraphError, OptionError, SatconsError, SaturationError, ScenarioError, StateError,
     };
@@ -93,6 +95,4 @@ mod _satcons {
     use crate::saturation::{PyAsymmetricSaturation, PyIdentity, PySaturation, PySmoothSaturation};
     #[pymodule_export]
     use crate::schedule::{PyConst, PySchedule, PySegment, PySine};
-    #[pymodule_export]
-    use crate::convergence::{_convergence, _convergence_study};
 }

@@ -415,15 +415,23 @@ mod tests {
     use crate::saturation::Saturation;
 
     fn ring(n: usize) -> Model {
-        SingleIntegrator::fixed(Graph::ring(n, 1).unwrap(), Saturation::symmetric(1.0).unwrap())
-            .unwrap()
-            .into()
+        SingleIntegrator::fixed(
+            Graph::ring(n, 1).unwrap(),
+            Saturation::symmetric(1.0).unwrap(),
+        )
+        .unwrap()
+        .into()
     }
 
     #[test]
     fn initial_states_have_the_mean_asked_for() {
         let m = ring(9);
-        let c = Case { model: 0, mean: 0.7, width: 2.0, seed: 3 };
+        let c = Case {
+            model: 0,
+            mean: 0.7,
+            width: 2.0,
+            seed: 3,
+        };
         let x0 = initial_state(&m, &c).unwrap();
         let mean = x0.iter().sum::<f64>() / 9.0;
         assert!((mean - 0.7).abs() < 1e-14);
@@ -432,25 +440,60 @@ mod tests {
 
     #[test]
     fn absurd_studies_and_bad_models_are_refused() {
-        let cases = [Case { model: 0, mean: 0.5, width: 1.0, seed: 0 }];
-        let small = StudyOptions { max_agent_steps: 10.0, ..StudyOptions::default() };
-        let e = run(&[ring(8)], &cases, &small, None, None).unwrap_err().to_string();
-        assert!(e.contains("max_agent_steps"), "{e}");
-        let e = run(&[ring(8)], &[Case { model: 1, ..cases[0] }], &StudyOptions::default(), None, None)
+        let cases = [Case {
+            model: 0,
+            mean: 0.5,
+            width: 1.0,
+            seed: 0,
+        }];
+        let small = StudyOptions {
+            max_agent_steps: 10.0,
+            ..StudyOptions::default()
+        };
+        let e = run(&[ring(8)], &cases, &small, None, None)
             .unwrap_err()
             .to_string();
+        assert!(e.contains("max_agent_steps"), "{e}");
+        let e = run(
+            &[ring(8)],
+            &[Case {
+                model: 1,
+                ..cases[0]
+            }],
+            &StudyOptions::default(),
+            None,
+            None,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("cases[0].model"), "{e}");
         let directed = Graph::from_edges(2, &[(0, 1, 1.0), (1, 0, 1.0)], true).unwrap();
-        let d: Model = SingleIntegrator::fixed(directed, Saturation::Identity).unwrap().into();
-        let e = run(&[d], &cases, &StudyOptions::default(), None, None).unwrap_err().to_string();
+        let d: Model = SingleIntegrator::fixed(directed, Saturation::Identity)
+            .unwrap()
+            .into();
+        let e = run(&[d], &cases, &StudyOptions::default(), None, None)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("models[0]"), "{e}");
     }
 
     #[test]
     fn a_cancelled_study_returns_cancelled_rows() {
-        let cases = [Case { model: 0, mean: 0.5, width: 1.0, seed: 0 }; 3];
+        let cases = [Case {
+            model: 0,
+            mean: 0.5,
+            width: 1.0,
+            seed: 0,
+        }; 3];
         let flag = Arc::new(AtomicBool::new(true));
-        let rows = run(&[ring(8)], &cases, &StudyOptions::default(), Some(flag), None).unwrap();
+        let rows = run(
+            &[ring(8)],
+            &cases,
+            &StudyOptions::default(),
+            Some(flag),
+            None,
+        )
+        .unwrap();
         assert!(rows.iter().all(|r| r.status == "cancelled"));
     }
 }

@@ -23,7 +23,12 @@ fn state(n: usize, mean: f64, amp: f64, seed: u64) -> Vec<f64> {
 
 /// The report of a run of `m` from `x0` over `[0, t_end]` at `samples`
 /// evenly spaced output times, tightly integrated.
-fn measured(m: &Model, x0: &[f64], t_end: f64, samples: usize) -> satcons_core::convergence::Report {
+fn measured(
+    m: &Model,
+    x0: &[f64],
+    t_end: f64,
+    samples: usize,
+) -> satcons_core::convergence::Report {
     let mut t_eval: Vec<f64> = (0..samples)
         .map(|k| t_end * k as f64 / (samples - 1) as f64)
         .collect();
@@ -53,13 +58,28 @@ fn single(g: Graph, sat: Saturation) -> Model {
 /// span is `decades / exact` so that the spread falls by `e^decades`.
 fn check_rate(m: &Model, x0: &[f64], exact: f64, decades: f64) -> f64 {
     let r = measured(m, x0, decades / exact, 1500);
-    assert!(matches!(r.linear, LinearPhase::From { sample: 0, .. }), "{:?}", r.linear);
+    assert!(
+        matches!(r.linear, LinearPhase::From { sample: 0, .. }),
+        "{:?}",
+        r.linear
+    );
     let fit = r.fit.as_ref().unwrap_or_else(|e| panic!("{e}"));
     let rel = fit.rate / exact - 1.0;
-    eprintln!("rate {:.6e} against {exact:.6e}: {rel:+.2e} (drift {:.1e})", fit.rate, fit.drift());
-    assert!(rel.abs() < 0.02, "rate {} vs {exact} ({rel:+.2e})", fit.rate);
+    eprintln!(
+        "rate {:.6e} against {exact:.6e}: {rel:+.2e} (drift {:.1e})",
+        fit.rate,
+        fit.drift()
+    );
+    assert!(
+        rel.abs() < 0.02,
+        "rate {} vs {exact} ({rel:+.2e})",
+        fit.rate
+    );
     if let Some(reference) = r.reference.as_ref().and_then(|p| p.value) {
-        assert!((reference / exact - 1.0).abs() < 1e-8, "{reference} vs {exact}");
+        assert!(
+            (reference / exact - 1.0).abs() < 1e-8,
+            "{reference} vs {exact}"
+        );
     }
     rel
 }
@@ -71,7 +91,10 @@ fn rate_on_a_ring_is_lambda_2() {
     let m = single(Graph::ring(n, 1).unwrap(), Saturation::Identity);
     check_rate(&m, &state(n, 0.0, 2.0, 1), exact, 28.0);
     // Inside the linear region of a clamp from t = 0: the same flow.
-    let m = single(Graph::ring(n, 1).unwrap(), Saturation::symmetric(1.0).unwrap());
+    let m = single(
+        Graph::ring(n, 1).unwrap(),
+        Saturation::symmetric(1.0).unwrap(),
+    );
     check_rate(&m, &state(n, 0.3, 1.0, 2), exact, 24.0);
 }
 
@@ -134,7 +157,10 @@ fn a_saturated_run_has_a_saturated_phase_and_the_same_final_rate() {
     // hand-over time is a proven bound on T_lin.
     let n = 16;
     let exact = 2.0 * (1.0 - (2.0 * PI / n as f64).cos());
-    let m = single(Graph::ring(n, 1).unwrap(), Saturation::symmetric(1.0).unwrap());
+    let m = single(
+        Graph::ring(n, 1).unwrap(),
+        Saturation::symmetric(1.0).unwrap(),
+    );
     let x0 = state(n, 0.5, 8.0, 8);
     let t_end = 60.0 + 24.0 / exact;
     let r = measured(&m, &x0, t_end, 3000);
@@ -144,7 +170,11 @@ fn a_saturated_run_has_a_saturated_phase_and_the_same_final_rate() {
     assert!(t_lin > 0.0);
     assert_eq!(r.saturated_duration, Some(t_lin));
     let fit = r.fit.unwrap();
-    assert!((fit.rate / exact - 1.0).abs() < 0.02, "{} vs {exact}", fit.rate);
+    assert!(
+        (fit.rate / exact - 1.0).abs() < 0.02,
+        "{} vs {exact}",
+        fit.rate
+    );
     // The times to eps increase with 1/eps.
     let ts: Vec<f64> = r.eps_times.iter().map(|e| e.t).collect();
     assert!(ts.windows(2).all(|w| w[0] <= w[1]), "{ts:?}");
@@ -154,7 +184,10 @@ fn a_saturated_run_has_a_saturated_phase_and_the_same_final_rate() {
 #[test]
 fn sparse_tails_get_a_note_not_a_rate() {
     // The auto method's exact tail records few samples without t_eval.
-    let m = single(Graph::ring(12, 1).unwrap(), Saturation::symmetric(1.0).unwrap());
+    let m = single(
+        Graph::ring(12, 1).unwrap(),
+        Saturation::symmetric(1.0).unwrap(),
+    );
     let x0 = state(12, 0.1, 1.0, 9);
     let sol = solve(&m, (0.0, 400.0), &x0, &Options::default()).unwrap();
     let r = report(&m, &sol.t, &sol.y, &ReportOptions::default()).unwrap();
@@ -172,7 +205,12 @@ fn a_study_measures_each_case() {
     let m = single(g, Saturation::symmetric(1.0).unwrap());
     let cases: Vec<_> = [0.0, 0.6, 0.9]
         .iter()
-        .map(|&mean| study::Case { model: 0, mean, width: 2.0, seed: 1 })
+        .map(|&mean| study::Case {
+            model: 0,
+            mean,
+            width: 2.0,
+            seed: 1,
+        })
         .collect();
     let rows = study::run(&[m], &cases, &study::StudyOptions::default(), None, None).unwrap();
     assert_eq!(rows.len(), 3);
