@@ -22,6 +22,11 @@ def _series(ax: Any, x: np.ndarray, y: np.ndarray, label: str, marker: str, colo
     ax.plot(x[keep][order], y[keep][order], marker=marker, ms=5, lw=1.0, color=colour, label=label, **kw)
 
 
+def _widest(c: dict) -> Any:
+    """The rows of the widest initial draw (the most saturated start)."""
+    return c["width"] == c["width"].max()
+
+
 def _colours(k: int) -> List[Any]:
     cmap = _plt().get_cmap("viridis")
     return [cmap(0.85 * i / max(k - 1, 1)) for i in range(k)]
@@ -29,7 +34,8 @@ def _colours(k: int) -> List[Any]:
 
 def time_vs_lambda2(study: Any, ax: Any = None) -> Any:
     """Time to consensus against ``lambda_2`` (log-log), one line per mean,
-    with the linear theory's ``ln(spread0 / eps) / lambda_2`` dashed.
+    with the linear theory's ``ln(spread0 / eps) / lambda_2`` dashed, for
+    the widest initial draw of the study.
 
     Parameters
     ----------
@@ -40,17 +46,19 @@ def time_vs_lambda2(study: Any, ax: Any = None) -> Any:
     """
     ax = _axes(ax, figsize=(6.4, 4.6))
     c = study.columns
+    wide = _widest(c)
     means = sorted(set(c["mean"].tolist()))
     for m, colour in zip(means, _colours(len(means))):
-        rows = c["mean"] == m
+        rows = wide & (c["mean"] == m)
         _series(ax, c["lambda_2"][rows], c["t_consensus"][rows], f"mean x0 / s = {m:g}", "o", colour)
-    rows = c["mean"] == means[0]
+    rows = wide & (c["mean"] == means[0])
     _series(ax, c["lambda_2"][rows], c["estimate"][rows], "ln(spread0 / eps) / lambda_2", "", "0.4", ls="--")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("lambda_2 of the graph")
     ax.set_ylabel(f"time to spread <= {study.eps:g}")
-    ax.set_title(f"{study.family}: time to consensus against lambda_2 (measured)")
+    ax.set_title(f"{study.family}: time to consensus against lambda_2 (measured, width {c['width'].max():g} s)",
+                 fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     return ax
@@ -58,8 +66,8 @@ def time_vs_lambda2(study: Any, ax: Any = None) -> Any:
 
 def time_vs_mean(study: Any, ax: Any = None) -> Any:
     """Time to consensus (solid) and ``T_lin`` (dotted) against
-    ``|mean x0| / s``, one colour per graph size: the slowing-down as the
-    mean nears the saturation level.
+    ``|mean x0| / s``, one colour per graph size, for the widest initial
+    draw: the slowing-down as the mean nears the saturation level.
 
     Parameters
     ----------
@@ -72,14 +80,16 @@ def time_vs_mean(study: Any, ax: Any = None) -> Any:
     c = study.columns
     ns = sorted(set(c["n"].tolist()))
     x = np.abs(c["mean"])
+    wide = _widest(c)
     for n, colour in zip(ns, _colours(len(ns))):
-        rows = c["n"] == n
+        rows = wide & (c["n"] == n)
         _series(ax, x[rows], c["t_consensus"][rows], f"n = {n}: time to {study.eps:g}", "o", colour)
         _series(ax, x[rows], c["t_lin"][rows], f"n = {n}: T_lin", "s", colour, ls=":")
     ax.set_yscale("log")
     ax.set_xlabel("|mean x0| / s")
     ax.set_ylabel("time")
-    ax.set_title(f"{study.family}: slowing down as the mean nears the level (measured)")
+    ax.set_title(f"{study.family}: slowing down as the mean nears the level (measured, width {c['width'].max():g} s)",
+                 fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     return ax
@@ -102,18 +112,23 @@ def tlin_vs_spread(study: Any, ax: Any = None) -> Any:
     means = sorted(set(c["mean"].tolist()))
     ns = sorted(set(c["n"].tolist()))
     markers = "os^vD<>ph*"
-    for m, colour in zip(means, _colours(len(means))):
+    colours = _colours(len(means))
+    for m, colour in zip(means, colours):
         for j, n in enumerate(ns):
             rows = (c["mean"] == m) & (c["n"] == n)
-            _series(ax, c["initial_spread"][rows], c["t_lin"][rows],
-                    f"mean {m:g}, n = {n}", markers[j % len(markers)], colour)
+            _series(ax, c["initial_spread"][rows], c["t_lin"][rows], "_", markers[j % len(markers)], colour)
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=col, lw=2, label=f"mean {m:g}") for m, col in zip(means, colours)]
+    handles += [Line2D([], [], color="0.3", ls="", marker=markers[j % len(markers)], label=f"n = {n}")
+                for j, n in enumerate(ns)]
+    ax.legend(handles=handles, fontsize=7, ncol=2)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("initial spread max x0 - min x0")
     ax.set_ylabel("T_lin")
-    ax.set_title(f"{study.family}: end of the saturated phase (measured)")
+    ax.set_title(f"{study.family}: end of the saturated phase (measured)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
     return ax
 
 

@@ -554,8 +554,7 @@ def _rates_parser(sub: Any) -> None:
                                    "the mean, and T_lin against the initial spread, each PNG with its CSV. These "
                                    "are measurements, not theorems. Families: "
                                    + "; ".join(f"{k}: {v}" for k, v in FAMILIES.items()) + ".",
-                       epilog="example:
-  satcons rates --family ring --sizes 10,20,40,80 "
+                       epilog="example:\n  satcons rates --family ring --sizes 10,20,40,80 "
                               "--means 0,0.5,0.8,0.9,0.95 --widths 1,2,4 --out rates")
     q.add_argument("--family", required=True, choices=list(FAMILIES), help="the graph generator")
     q.add_argument("--sizes", required=True, type=_csv_list(int, "--sizes"), metavar="N,N,...",

@@ -331,7 +331,7 @@ pub fn report(model: &Model, t: &[f64], y: &[f64], opts: &ReportOptions) -> Resu
         LinearPhase::From { sample, .. } => fit_tail(t, &env, sample, floor),
     };
     if let Ok(f) = &fit {
-        if f.drift() > 0.05 {
+        if f.drift() > 0.02 {
             notes.push(format!(
                 "the rate still drifts over the window ({:.4} early, {:.4} late): the \
                  slowest mode may not dominate yet; a longer run or more output times help",
