@@ -366,8 +366,21 @@ class SimulationResult:
     def convergence(self, eps: Any = None, floor: Optional[float] = None, reference: bool = True) -> Any:
         """How fast the run agreed, from its samples: the time to each
         ``eps``, ``T_lin``, the saturated phase and the fitted rate beside
-        ``lambda_2``; see :func:`satcons.convergence`, which ``eps``,
-        ``floor`` and ``reference`` are passed to, and docs/convergence.md.
+        ``lambda_2`` (docs/convergence.md).
+
+        Parameters
+        ----------
+        eps : float or sequence of float, optional
+            The spreads to time (default 1e-1, 1e-2, 1e-3, 1e-4, 1e-6).
+        floor : float, optional
+            Spreads at or below it are left out of the rate fit.
+        reference : bool
+            Compute the theory's rate (``lambda_2``, ``Re lambda_2``...).
+
+        Returns
+        -------
+        ConvergenceReport
+            As :func:`satcons.convergence`.
         """
         from ._convergence import convergence
 

@@ -310,8 +310,8 @@ pub fn report(model: &Model, t: &[f64], y: &[f64], opts: &ReportOptions) -> Resu
             .collect();
         if !blurred.is_empty() {
             notes.push(format!(
-                "eps = {} lie inside the integration noise band {noise:.1e} (10 (atol + \
-                 rtol max|x|)): their times are not resolved by the tolerances",
+                "the integration noise band is {noise:.1e} (10 (atol + rtol max|x|)): the \
+                 times to eps = {} are not resolved by the tolerances",
                 blurred.join(", ")
             ));
         }
