@@ -735,7 +735,7 @@ mod tests {
 
     #[test]
     fn the_double_rate_matches_the_roots() {
-        for l in [0.3, 2.0, 4.0, 5.0, 50.0] {
+        for l in [0.3f64, 2.0, 4.0, 5.0, 50.0] {
             let disc = l * l - 4.0 * l;
             let slow = if disc < 0.0 {
                 l / 2.0
