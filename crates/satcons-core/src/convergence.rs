@@ -29,10 +29,12 @@
 //! let g = Graph::ring(10, 1).unwrap();
 //! let m: Model = SingleIntegrator::fixed(g, Saturation::Identity).unwrap().into();
 //! let x0: Vec<f64> = (0..10).map(|i| (i as f64 * 0.7).sin()).collect();
-//! let t_eval = (0..=400).map(|k| k as f64 * 0.25).collect();
+//! let t_eval = (0..=240).map(|k| k as f64 * 0.25).collect();
 //! let o = Options { rtol: 1e-10, atol: 1e-14, output: Output { t_eval: Some(t_eval), ..Output::default() }, ..Options::default() };
-//! let sol = solve(&m, (0.0, 100.0), &x0, &o).unwrap();
-//! let r = report(&m, &sol.t, &sol.y, &ReportOptions::default()).unwrap();
+//! let sol = solve(&m, (0.0, 60.0), &x0, &o).unwrap();
+//! // The run's tolerances set the floor of the spreads the rate is fitted to.
+//! let ro = ReportOptions { accuracy: Some((o.rtol, o.atol)), ..ReportOptions::default() };
+//! let r = report(&m, &sol.t, &sol.y, &ro).unwrap();
 //! let lambda_2 = 2.0 * (1.0 - (2.0 * std::f64::consts::PI / 10.0).cos());
 //! let fit = r.fit.as_ref().unwrap();
 //! assert!((fit.rate / lambda_2 - 1.0).abs() < 0.02);
