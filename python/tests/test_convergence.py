@@ -174,3 +174,21 @@ def test_run_prints_a_convergence_table(tmp_path):
     r = _cli("run", "fig2a", "--out", str(tmp_path), "--no-plot")
     assert r.returncode == 0, r.stderr
     assert "convergence (measured" in r.stdout and "T_lin" in r.stdout and "lambda_2" in r.stdout
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a child process is POSIX")
+def test_ctrl_c_stops_a_study(tmp_path):
+    import signal
+    import time
+
+    p = subprocess.Popen([sys.executable, "-m", "satcons.cli", "rates", "--family", "ring", "--sizes", "1000,1500",
+                          "--means", "0.9,0.95", "--widths", "4", "--out", str(tmp_path)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(3)
+    start = time.monotonic()
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 130, (out, err)
+    assert "interrupted" in err and "nothing written" in err
+    assert time.monotonic() - start < 5
+    assert not list(tmp_path.glob("*.png"))
