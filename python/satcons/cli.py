@@ -471,9 +471,18 @@ def _outside_flag(q: argparse.ArgumentParser) -> None:
 
 # The speed of convergence: `run`'s table and the `rates` study (docs/convergence.md).
 
+#: Above this many agents `run` leaves lambda_2 out of its table (a sparse
+#: eigenvalue solve can take longer than the run).
+_RUN_REFERENCE_LIMIT = 3000
+
+
 def _print_convergence(res: Any) -> None:
     """The convergence table of a run, indented under a heading."""
-    rep = res.convergence()
+    try:
+        rep = res.convergence(reference=res.model.n <= _RUN_REFERENCE_LIMIT)
+    except _satcons.SatconsError as e:
+        print(f"convergence: not measured ({e})")
+        return
     print("convergence (measured from the samples; docs/convergence.md):")
     for line in rep.table().splitlines():
         print("  " + line)
