@@ -3,6 +3,7 @@
 
 #![forbid(unsafe_code)]
 
+mod convergence;
 mod convert;
 mod error;
 mod graph;
@@ -73,6 +74,8 @@ fn memory_budget() -> usize {
 mod _satcons {
     #[pymodule_export]
     use super::{_unpickle, memory_budget, set_memory_budget};
+    #[pymodule_export]
+    use crate::convergence::{_convergence, _convergence_study};
     #[pymodule_export]
     use crate::error::{
         GraphError, OptionError, SatconsError, SaturationError, ScenarioError, StateError,
