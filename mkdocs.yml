@@ -80,6 +80,7 @@ nav:
       - The mathematics: theory.md
       - The exact linear tail: linear-tail.md
       - Stiff runs: stiff.md
+      - Speed of convergence: convergence.md
   - Gallery: gallery.md
   - Reference:
       - Solver options: options.md
@@ -92,6 +93,7 @@ nav:
       - Graphs and schedules: api/graphs.md
       - Models and saturations: api/models.md
       - Sweeps and domains: api/sweeps.md
+      - Speed of convergence: api/convergence.md
       - Results and files: api/results.md
       - Plotting: api/plot.md
       - Errors: api/errors.md
