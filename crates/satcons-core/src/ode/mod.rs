@@ -71,6 +71,7 @@ pub mod expmv;
 pub mod monitor;
 mod options;
 pub mod rkc;
+mod run;
 mod settings;
 mod solution;
 mod system;

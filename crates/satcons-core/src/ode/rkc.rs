@@ -65,15 +65,12 @@
 //! stay 0. `first_step` replaces `rkc.f`'s initial step estimate.
 //! Evaluations of the power iteration count in `nfev`.
 
-use super::common::{
-    check_problem, next_breakpoint, rss, steady_floor, Steady, Tolerances, STEADY_HOLD, UROUND,
-};
+use super::common::{check_problem, rss, Tolerances, UROUND};
 use super::error::Result;
-use super::monitor::Monitor;
 use super::options::Options;
-use super::solution::{DenseOutput, Solution, Stats, StopReason};
+use super::run::Track;
+use super::solution::{Solution, StopReason};
 use super::system::OdeSystem;
-use crate::interrupt::Poll;
 
 /// The damping `eps` of the stability polynomial (`w0 = 1 + eps / s^2`).
 pub const RKC_DAMPING: f64 = 2.0 / 13.0;
@@ -191,12 +188,6 @@ fn hermite(y0: f64, y1: f64, hf0: f64, hf1: f64) -> [f64; 5] {
     [y0, d, b, d - hf1 - b, 0.0]
 }
 
-/// [`hermite`] evaluated at `theta`.
-#[inline]
-fn hermite_at(c: [f64; 5], theta: f64) -> f64 {
-    c[0] + theta * (c[1] + (1.0 - theta) * (c[2] + theta * c[3]))
-}
-
 /// Vectors allocated once per run.
 struct Work {
     /// `F_n = f(t_n, y_n)`.
@@ -263,66 +254,23 @@ struct Plan {
 }
 
 struct Run<'a, S: OdeSystem + ?Sized> {
-    sys: &'a S,
-    opts: &'a Options,
-    t1: f64,
-    n: usize,
+    tr: Track<'a, S>,
     w: Work,
-    t: f64,
-    y: Vec<f64>,
-    stats: Stats,
-    out_t: Vec<f64>,
-    out_y: Vec<f64>,
-    t_eval_next: usize,
-    dense: Option<DenseOutput>,
-    monitor: Option<Monitor>,
-    warnings: Vec<String>,
-    next_break: Option<f64>,
-    mid: Vec<f64>,
-    budget: usize,
-    poll: Poll,
-    steady: Option<Steady>,
     radius: Radius,
     /// The stage cap: [`MAX_STAGES`], or less at loose `rtol`.
     s_max: usize,
 }
 
 impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
-    fn new(sys: &'a S, (t0, t1): (f64, f64), x0: &[f64], opts: &'a Options) -> Result<Self> {
-        let n = sys.dim();
-        let monitor = opts
-            .monitor
-            .check_invariants
-            .then(|| Monitor::new(sys, t0, x0, opts.monitor.energy_balance));
+    fn new(sys: &'a S, span: (f64, f64), x0: &[f64], opts: &'a Options) -> Result<Self> {
         let rtol = opts
             .rtol_vec
             .as_ref()
             .map_or(opts.rtol, |v| v.iter().copied().fold(0.0, f64::max));
         let s_max = ((rtol / (10.0 * UROUND)).sqrt().round() as usize).clamp(2, MAX_STAGES);
         Ok(Run {
-            sys,
-            opts,
-            t1,
-            n,
-            w: Work::new(n, opts)?,
-            t: t0,
-            y: x0.to_vec(),
-            stats: Stats::default(),
-            out_t: Vec::new(),
-            out_y: Vec::new(),
-            t_eval_next: 0,
-            dense: opts.output.dense_output.then(|| DenseOutput::new(n, t0)),
-            monitor,
-            warnings: Vec::new(),
-            next_break: next_breakpoint(sys, t0, t1),
-            mid: if opts.monitor.energy_balance {
-                vec![0.0; n]
-            } else {
-                Vec::new()
-            },
-            budget: opts.budget(),
-            poll: Poll::new(),
-            steady: None,
+            w: Work::new(sys.dim(), opts)?,
+            tr: Track::new(sys, span, x0, opts),
             radius: Radius {
                 value: 0.0,
                 stale: true,
@@ -337,21 +285,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
 
     fn integrate(mut self) -> Solution {
         let status = self.run_loop();
-        let (t_final, x_final) = (self.t, self.y.clone());
-        Solution {
-            t: self.out_t,
-            y: self.out_y,
-            dim: self.n,
-            stats: self.stats,
-            status,
-            t_final,
-            x_final,
-            invariants: self.monitor.map(|m| m.report).unwrap_or_default(),
-            warnings: self.warnings,
-            dense: self.dense,
-            integrator: "rkc",
-            linear_from: None,
-        }
+        self.tr.finish(status, "rkc")
     }
 
     /// The stepping loop. Bounded: every attempt counts one step and the
@@ -362,20 +296,20 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             Err(stop) => return stop,
         };
         loop {
-            if let Some(stop) = self.check_limits(c.h) {
+            if let Some(stop) = self.tr.check_limits(c.h) {
                 return stop;
             }
             self.refresh_radius(c.h_max);
             let plan = self.plan(c.h);
             c.h = plan.h;
-            self.stats.nstep += 1;
+            self.tr.stats.nstep += 1;
             self.stages(plan.h, plan.s, plan.t_end);
-            self.sys.rhs(plan.t_end, &self.w.y1, &mut self.w.f1);
-            self.stats.nfev += 1;
+            self.tr.sys.rhs(plan.t_end, &self.w.y1, &mut self.w.f1);
+            self.tr.stats.nfev += 1;
             let err = self.err_norm(plan.h);
             if !(err <= 1.0) {
                 // Rejected (or not finite: cut hard).
-                self.stats.nreject += 1;
+                self.tr.stats.nreject += 1;
                 c.h *= if err.is_finite() {
                     SAFE / err.cbrt()
                 } else {
@@ -386,7 +320,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 }
                 continue;
             }
-            self.stats.naccept += 1;
+            self.tr.stats.naccept += 1;
             let h_new = next_step(&mut c, err);
             if let Some(stop) = self.accept(&plan) {
                 return stop;
@@ -398,20 +332,19 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// The first output, `F_0`, the steady-state test, the spectral radius
     /// and the initial step; a stop if `f` is not finite at `t0`.
     fn start(&mut self) -> std::result::Result<Control, StopReason> {
-        let t0 = self.t;
-        self.first_output();
-        self.sys.rhs(t0, &self.y, &mut self.w.f0);
-        self.stats.nfev += 1;
+        let t0 = self.tr.t;
+        self.tr.first_output();
+        self.tr.sys.rhs(t0, &self.tr.y, &mut self.w.f0);
+        self.tr.stats.nfev += 1;
         if let Some(index) = self.w.f0.iter().position(|v| !v.is_finite()) {
             return Err(StopReason::NonFinite { t: t0, index });
         }
-        if let Some(asked) = self.opts.monitor.steady_tol {
-            self.start_steady(asked);
+        if let Some(asked) = self.tr.opts.monitor.steady_tol {
+            self.tr.start_steady(asked, &self.w.f0);
         }
-        let step = &self.opts.step;
-        let h_max = step.max_step.unwrap_or(self.t1 - t0).min(self.t1 - t0);
+        let h_max = self.tr.h_max();
         self.refresh_radius(h_max);
-        let h = match step.first_step {
+        let h = match self.tr.opts.step.first_step {
             Some(h) => h.min(h_max),
             None => self.initial_step(h_max),
         };
@@ -425,23 +358,23 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// `rkc.f`'s initial step: `1 / rho` at most, then one explicit Euler
     /// step of that size to estimate the second derivative (one evaluation).
     fn initial_step(&mut self, h_max: f64) -> f64 {
-        let h_min = 10.0 * UROUND * self.t.abs().max(h_max);
+        let h_min = 10.0 * UROUND * self.tr.t.abs().max(h_max);
         let rho = self.radius.value;
         let mut h = if rho * h_max > 1.0 { 1.0 / rho } else { h_max };
         h = h.max(h_min);
-        let t_probe = match self.next_break {
-            Some(b) => (self.t + h).min(b.next_down()),
-            None => self.t + h,
+        let t_probe = match self.tr.next_break {
+            Some(b) => (self.tr.t + h).min(b.next_down()),
+            None => self.tr.t + h,
         };
         let w = &mut self.w;
-        for i in 0..self.n {
-            w.yjm1[i] = self.y[i] + h * w.f0[i];
+        for i in 0..self.tr.n {
+            w.yjm1[i] = self.tr.y[i] + h * w.f0[i];
         }
-        self.sys.rhs(t_probe, &w.yjm1, &mut w.yjm2);
-        self.stats.nfev += 1;
-        let (w, y) = (&self.w, &self.y);
+        self.tr.sys.rhs(t_probe, &w.yjm1, &mut w.yjm2);
+        self.tr.stats.nfev += 1;
+        let (w, y) = (&self.w, &self.tr.y);
         let scaled = |i: usize| (w.yjm2[i] - w.f0[i]) / w.tol.scale(i, y[i].abs());
-        let est = h * norm2(scaled, self.n) / (self.n as f64).sqrt();
+        let est = h * norm2(scaled, self.tr.n) / (self.tr.n as f64).sqrt();
         if !est.is_finite() {
             (FAC_MIN * h).max(h_min)
         } else if FAC_MIN * h < h_max * est.sqrt() {
@@ -451,47 +384,13 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         }
     }
 
-    /// Sets up the steady-state test at `asked`, raised (with a warning) to
-    /// what the tolerances can resolve, as [`crate::ode::solve`] does.
-    fn start_steady(&mut self, asked: f64) {
-        let floor = steady_floor(self.sys, &self.y, self.opts).unwrap_or(0.0);
-        if asked < floor {
-            self.warnings.push(format!(
-                "steady_tol = {asked:e} is below what rtol and atol can resolve here (about {floor:.2e}: the system's Lipschitz bound times atol + rtol max|x0|); raised to {floor:.2e}"
-            ));
-        }
-        self.steady = Some(Steady {
-            tol: asked.max(floor),
-            held: 0,
-        });
-        self.observe_steady(self.t);
-    }
-
-    /// A stop before the next attempt: an interrupt, the step limit, or a
-    /// step too small to move `t` or below `min_step`.
-    fn check_limits(&mut self, h: f64) -> Option<StopReason> {
-        let limits = &self.opts.limits;
-        if self.poll.stop() {
-            return Some(StopReason::Interrupted { t: self.t });
-        }
-        if self.stats.nstep >= limits.max_steps {
-            return Some(StopReason::MaxSteps {
-                t: self.t,
-                max_steps: limits.max_steps,
-            });
-        }
-        if 0.1 * h.abs() <= self.t.abs() * UROUND || h < self.opts.step.min_step || !(h > 0.0) {
-            return Some(StopReason::StepSizeTooSmall { t: self.t, h });
-        }
-        None
-    }
-
     /// The spectral radius for the next attempt: the system's bound, or a
     /// power iteration when the last estimate is stale.
     fn refresh_radius(&mut self, h_max: f64) {
         if let Some(r) = self
+            .tr
             .sys
-            .spectral_radius(self.t)
+            .spectral_radius(self.tr.t)
             .filter(|r| r.is_finite() && *r >= 0.0)
         {
             self.radius.value = r;
@@ -513,9 +412,9 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// stage count, and `h` shortened where that count would pass the cap.
     fn plan(&self, h: f64) -> Plan {
         let rho = self.radius.value;
-        let t_stop = self.next_break.unwrap_or(self.t1);
-        let mut hits_stop = self.t + STRETCH * h >= t_stop;
-        let mut h = if hits_stop { t_stop - self.t } else { h };
+        let t_stop = self.tr.next_break.unwrap_or(self.tr.t1);
+        let mut hits_stop = self.tr.t + STRETCH * h >= t_stop;
+        let mut h = if hits_stop { t_stop - self.tr.t } else { h };
         let s = match stage_count(h, rho, self.s_max) {
             Some(s) => s,
             None => {
@@ -524,12 +423,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 self.s_max
             }
         };
-        let is_break = hits_stop && self.next_break.is_some();
+        let is_break = hits_stop && self.tr.next_break.is_some();
         // Stages at a breakpoint see the right-hand side from before it.
         let t_end = if is_break {
             t_stop.next_down()
         } else {
-            self.t + h
+            self.tr.t + h
         };
         Plan {
             h,
@@ -545,12 +444,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// `f0`, the result in `y1`; stage times are held below `t_end`.
     fn stages(&mut self, h: f64, s: usize, t_end: f64) {
         let (w0, w1) = chebyshev_w(s);
-        let t = self.t;
+        let t = self.tr.t;
         let stage_t = |c: f64| (t + c * h).min(t_end);
         let Work {
             f0, y1, yjm1, yjm2, ..
         } = &mut self.w;
-        let y = &self.y[..];
+        let y = &self.tr.y[..];
         let (mut b_jm1, mut b_jm2) = (1.0 / (4.0 * w0 * w0), 1.0 / (4.0 * w0 * w0));
         let mut mu_t = w1 * b_jm1;
         yjm2.copy_from_slice(y);
@@ -569,7 +468,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             let mu = 2.0 * w0 * b / b_jm1;
             let nu = -b / b_jm2;
             mu_t = mu * w1 / w0;
-            self.sys.rhs(stage_t(c_jm1), yjm1, y1);
+            self.tr.sys.rhs(stage_t(c_jm1), yjm1, y1);
             let keep = 1.0 - mu - nu;
             for i in 0..y.len() {
                 y1[i] =
@@ -585,14 +484,14 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 (z2, z1, dz2, dz1, ddz2, ddz1) = (z1, z, dz1, dz, ddz1, ddz);
             }
         }
-        self.stats.nfev += s - 1;
+        self.tr.stats.nfev += s - 1;
     }
 
     /// The RMS norm of the paper's error estimate `0.8 (y_n - y_{n+1}) +
     /// 0.4 h (F_n + F_{n+1})`, scaled by `atol + rtol max(|y_n|, |y_{n+1}|)`;
     /// NaN or infinite when the step is not finite.
     fn err_norm(&self, h: f64) -> f64 {
-        let (w, y) = (&self.w, &self.y);
+        let (w, y) = (&self.w, &self.tr.y);
         let r = |i: usize| {
             let est = 0.8 * (y[i] - w.y1[i]) + 0.4 * h * (w.f0[i] + w.f1[i]);
             est / w.tol.scale(i, y[i].abs().max(w.y1[i].abs()))
@@ -601,7 +500,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         if !finite {
             return f64::NAN;
         }
-        norm2(r, self.n) / (self.n as f64).sqrt()
+        norm2(r, self.tr.n) / (self.tr.n as f64).sqrt()
     }
 
     /// `rkc.f`'s nonlinear power iteration for the spectral radius of the
@@ -609,7 +508,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// replaced by `f(v) - F_n`, rescaled; `1.2 |f(v) - F_n| / |v - y|` once
     /// that ratio settles. `None` when `f` stopped being finite.
     fn power_iteration(&mut self, h_max: f64) -> Option<f64> {
-        let n = self.n;
+        let n = self.tr.n;
         let Work {
             f0,
             yjm1: v,
@@ -617,7 +516,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             eig,
             ..
         } = &mut self.w;
-        let y = &self.y;
+        let y = &self.tr.y;
         let guess: &[f64] = if self.radius.have_eig { eig } else { f0 };
         let y_norm = norm2(|i| y[i], n);
         let g_norm = norm2(|i| guess[i], n);
@@ -637,8 +536,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         let small = 1.0 / h_max;
         let mut sigma = 0.0;
         for iter in 1..=POWER_ITERATIONS {
-            self.sys.rhs(self.t, v, fv);
-            self.stats.nfev += 1;
+            self.tr.sys.rhs(self.tr.t, v, fv);
+            self.tr.stats.nfev += 1;
             let df_norm = norm2(|i| fv[i] - f0[i], n);
             let sigma_last = sigma;
             sigma = df_norm / dy_norm;
@@ -653,9 +552,9 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 self.radius.have_eig = true;
                 if !settled && !self.radius.warned {
                     self.radius.warned = true;
-                    self.warnings.push(format!(
+                    self.tr.warnings.push(format!(
                         "the power iteration for the spectral radius did not settle in {POWER_ITERATIONS} evaluations at t = {}; its last estimate is used",
-                        self.t
+                        self.tr.t
                     ));
                 }
                 break;
@@ -676,19 +575,20 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// Takes the accepted step of `plan`: output, the new state, a fresh
     /// `F_n` after a breakpoint, the monitors; a stop when the run ends here.
     fn accept(&mut self, plan: &Plan) -> Option<StopReason> {
-        let (h, t_old) = (plan.h, self.t);
+        let h = plan.h;
         let t_new = if plan.hits_stop {
             plan.t_stop
         } else {
-            self.t + h
+            self.tr.t + h
         };
-        if !self.reserve_output(t_new) {
-            return Some(self.out_of_memory());
+        let w = &self.w;
+        let coeffs = |y: &[f64], i: usize| hermite(y[i], w.y1[i], h * w.f0[i], h * w.f1[i]);
+        if let Some(stop) = self.tr.record(t_new, h, &w.y1, coeffs) {
+            return Some(stop);
         }
-        self.record_step(t_old, t_new, h);
-        std::mem::swap(&mut self.y, &mut self.w.y1);
+        std::mem::swap(&mut self.tr.y, &mut self.w.y1);
         std::mem::swap(&mut self.w.f0, &mut self.w.f1);
-        self.t = t_new;
+        self.tr.t = t_new;
         let r = &mut self.radius;
         r.fresh = false;
         r.since += 1;
@@ -697,141 +597,13 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         }
         if plan.is_break {
             // The right-hand side changes here: fresh F_n, fresh radius.
-            self.sys.rhs(self.t, &self.y, &mut self.w.f0);
-            self.stats.nfev += 1;
-            self.stats.nbreakpoints += 1;
-            self.next_break = next_breakpoint(self.sys, self.t, self.t1);
+            self.tr.sys.rhs(self.tr.t, &self.tr.y, &mut self.w.f0);
+            self.tr.stats.nfev += 1;
+            self.tr.passed_breakpoint();
             self.radius.stale = true;
         }
-        if let Some(stop) = self.observe_invariants(h) {
-            return Some(stop);
-        }
-        if self.output_bytes() > self.budget {
-            return Some(self.out_of_memory());
-        }
-        if plan.hits_stop && !plan.is_break {
-            return Some(StopReason::Finished);
-        }
-        self.observe_steady(self.t)
-            .then_some(StopReason::SteadyState { t: self.t })
-    }
-
-    fn out_of_memory(&self) -> StopReason {
-        StopReason::MemoryBudget {
-            t: self.t,
-            budget: self.budget,
-        }
-    }
-
-    /// Feeds the new state to the invariant monitor; a stop when a
-    /// violation exceeds `strict_invariants`.
-    fn observe_invariants(&mut self, h: f64) -> Option<StopReason> {
-        let m = self.monitor.as_mut()?;
-        let mid = self.opts.monitor.energy_balance.then_some(&self.mid[..]);
-        let (which, amount) = m.observe(self.sys, self.t, &self.y, h, mid)?;
-        let strict = self.opts.monitor.strict_invariants;
-        strict
-            .is_some_and(|tol| amount > tol)
-            .then(|| StopReason::InvariantViolated {
-                t: self.t,
-                name: m.name(which),
-                amount,
-            })
-    }
-
-    /// Updates the steady-state test with the state at `t` (whose
-    /// right-hand side is in `f0`); `true` once it has held for more than
-    /// [`STEADY_HOLD`] accepted steps in a row, as in [`crate::ode::solve`].
-    fn observe_steady(&mut self, t: f64) -> bool {
-        let Some(steady) = self.steady.as_mut() else {
-            return false;
-        };
-        if self.sys.motion_bound(t, &self.y, &self.w.f0) <= steady.tol {
-            steady.held += 1;
-        } else {
-            steady.held = 0;
-        }
-        steady.held > STEADY_HOLD
-    }
-
-    fn first_output(&mut self) {
-        let t0 = self.t;
-        match &self.opts.output.t_eval {
-            None => self.push_state(t0),
-            Some(te) => {
-                if te.first() == Some(&t0) {
-                    self.push_state(t0);
-                    self.t_eval_next = 1;
-                }
-            }
-        }
-    }
-
-    fn push_state(&mut self, t: f64) {
-        self.out_t.push(t);
-        self.out_y.extend_from_slice(&self.y);
-    }
-
-    fn output_bytes(&self) -> usize {
-        8 * (self.out_t.len() + self.out_y.len()) + self.dense.as_ref().map_or(0, |d| d.bytes())
-    }
-
-    /// Makes room, without aborting, for what [`Self::record_step`] stores
-    /// for a step ending at `t_new`; `false` when the allocator says no.
-    fn reserve_output(&mut self, t_new: f64) -> bool {
-        let points = match &self.opts.output.t_eval {
-            None => 1,
-            Some(te) => te[self.t_eval_next.min(te.len())..]
-                .iter()
-                .take_while(|&&t| t <= t_new)
-                .count(),
-        };
-        let dense_ok = self.dense.as_mut().is_none_or(|d| d.try_reserve_step());
-        dense_ok
-            && self.out_t.try_reserve(points).is_ok()
-            && self
-                .out_y
-                .try_reserve(points.saturating_mul(self.n))
-                .is_ok()
-    }
-
-    /// Outputs, dense output and the energy midpoint for the accepted step
-    /// `[t_old, t_new]` (called before `y` is advanced).
-    fn record_step(&mut self, t_old: f64, t_new: f64, h: f64) {
-        let (w, y) = (&self.w, &self.y);
-        let coeffs = |i: usize| hermite(y[i], w.y1[i], h * w.f0[i], h * w.f1[i]);
-        if self.opts.monitor.energy_balance {
-            for (i, m) in self.mid.iter_mut().enumerate() {
-                *m = hermite_at(coeffs(i), 0.5);
-            }
-        }
-        if let Some(d) = self.dense.as_mut() {
-            let n = self.n;
-            d.push(
-                t_new,
-                (0..5).flat_map(|j| (0..n).map(move |i| coeffs(i)[j])),
-            );
-        }
-        match &self.opts.output.t_eval {
-            None => {
-                self.out_t.push(t_new);
-                self.out_y.extend_from_slice(&w.y1);
-            }
-            Some(te) => {
-                while self.t_eval_next < te.len() && te[self.t_eval_next] <= t_new {
-                    let te_k = te[self.t_eval_next];
-                    self.out_t.push(te_k);
-                    if te_k == t_new {
-                        self.out_y.extend_from_slice(&w.y1);
-                    } else {
-                        let theta = (te_k - t_old) / h;
-                        self.out_y
-                            .extend((0..self.n).map(|i| hermite_at(coeffs(i), theta)));
-                    }
-                    self.t_eval_next += 1;
-                }
-            }
-        }
+        let ended = plan.hits_stop && !plan.is_break;
+        self.tr.after_step(h, ended, &self.w.f0)
     }
 }
 
@@ -943,7 +715,9 @@ mod tests {
         let d = 1e-6;
         assert!(((p(d) - p(0.0)) / d - hf0).abs() < 1e-5);
         assert!(((p(1.0) - p(1.0 - d)) / d - hf1).abs() < 1e-5);
-        assert!((hermite_at(c, 0.37) - p(0.37)).abs() < 1e-15);
+        // The run evaluates it with `contd5`, exactly the Hermite form.
+        let th: f64 = 0.37;
+        assert_eq!(c[0] + th * (c[1] + (1.0 - th) * (c[2] + th * c[3])), p(th));
     }
 
     #[test]

@@ -1,0 +1,290 @@
+//! The bookkeeping of a run that every one-step integrator besides
+//! Dormand–Prince shares: the state and its time, the output (every step or
+//! `t_eval`, dense output, the memory budget), the invariant monitors, the
+//! steady-state test, breakpoints, the step limit and interrupts. The
+//! integrator computes a step and hands its end and interpolant here.
+
+use super::common::{next_breakpoint, steady_floor, Steady, STEADY_HOLD, UROUND};
+use super::monitor::Monitor;
+use super::options::Options;
+use super::solution::{DenseOutput, Solution, Stats, StopReason};
+use super::system::OdeSystem;
+use super::tableau::contd5;
+use crate::interrupt::Poll;
+
+/// A run's state and everything it records.
+pub(super) struct Track<'a, S: OdeSystem + ?Sized> {
+    pub(super) sys: &'a S,
+    pub(super) opts: &'a Options,
+    pub(super) t1: f64,
+    pub(super) n: usize,
+    /// The time and state reached.
+    pub(super) t: f64,
+    pub(super) y: Vec<f64>,
+    pub(super) stats: Stats,
+    pub(super) warnings: Vec<String>,
+    /// The next breakpoint before `t1`, if any.
+    pub(super) next_break: Option<f64>,
+    out_t: Vec<f64>,
+    out_y: Vec<f64>,
+    t_eval_next: usize,
+    dense: Option<DenseOutput>,
+    monitor: Option<Monitor>,
+    /// The dense output at the middle of the last step (energy balance).
+    mid: Vec<f64>,
+    budget: usize,
+    poll: Poll,
+    steady: Option<Steady>,
+}
+
+impl<'a, S: OdeSystem + ?Sized> Track<'a, S> {
+    pub(super) fn new(sys: &'a S, (t0, t1): (f64, f64), x0: &[f64], opts: &'a Options) -> Self {
+        let n = sys.dim();
+        let monitor = opts
+            .monitor
+            .check_invariants
+            .then(|| Monitor::new(sys, t0, x0, opts.monitor.energy_balance));
+        Track {
+            sys,
+            opts,
+            t1,
+            n,
+            t: t0,
+            y: x0.to_vec(),
+            stats: Stats::default(),
+            warnings: Vec::new(),
+            next_break: next_breakpoint(sys, t0, t1),
+            out_t: Vec::new(),
+            out_y: Vec::new(),
+            t_eval_next: 0,
+            dense: opts.output.dense_output.then(|| DenseOutput::new(n, t0)),
+            monitor,
+            mid: if opts.monitor.energy_balance {
+                vec![0.0; n]
+            } else {
+                Vec::new()
+            },
+            budget: opts.budget(),
+            poll: Poll::new(),
+            steady: None,
+        }
+    }
+
+    /// The [`Solution`] of a run that ended with `status`.
+    pub(super) fn finish(self, status: StopReason, integrator: &'static str) -> Solution {
+        Solution {
+            t: self.out_t,
+            y: self.out_y,
+            dim: self.n,
+            stats: self.stats,
+            status,
+            t_final: self.t,
+            x_final: self.y,
+            invariants: self.monitor.map(|m| m.report).unwrap_or_default(),
+            warnings: self.warnings,
+            dense: self.dense,
+            integrator,
+            linear_from: None,
+        }
+    }
+
+    /// The initial state as the first output, unless `t_eval` skips `t0`.
+    pub(super) fn first_output(&mut self) {
+        let t0 = self.t;
+        match &self.opts.output.t_eval {
+            None => self.push_state(t0),
+            Some(te) => {
+                if te.first() == Some(&t0) {
+                    self.push_state(t0);
+                    self.t_eval_next = 1;
+                }
+            }
+        }
+    }
+
+    fn push_state(&mut self, t: f64) {
+        self.out_t.push(t);
+        self.out_y.extend_from_slice(&self.y);
+    }
+
+    /// The largest step: `max_step`, at most the span.
+    pub(super) fn h_max(&self) -> f64 {
+        let span = self.t1 - self.t;
+        self.opts.step.max_step.unwrap_or(span).min(span)
+    }
+
+    /// Sets up the steady-state test at `asked`, raised (with a warning) to
+    /// what the tolerances can resolve, as [`crate::ode::solve`] does, and
+    /// feeds it the initial state (whose right-hand side is `f0`).
+    pub(super) fn start_steady(&mut self, asked: f64, f0: &[f64]) {
+        let floor = steady_floor(self.sys, &self.y, self.opts).unwrap_or(0.0);
+        if asked < floor {
+            self.warnings.push(format!(
+                "steady_tol = {asked:e} is below what rtol and atol can resolve here (about {floor:.2e}: the system's Lipschitz bound times atol + rtol max|x0|); raised to {floor:.2e}"
+            ));
+        }
+        self.steady = Some(Steady {
+            tol: asked.max(floor),
+            held: 0,
+        });
+        self.observe_steady(f0);
+    }
+
+    /// Updates the steady-state test with the current state (whose
+    /// right-hand side is `f0`); `true` once it has held for more than
+    /// [`STEADY_HOLD`] accepted steps in a row, as in [`crate::ode::solve`].
+    fn observe_steady(&mut self, f0: &[f64]) -> bool {
+        let Some(steady) = self.steady.as_mut() else {
+            return false;
+        };
+        if self.sys.motion_bound(self.t, &self.y, f0) <= steady.tol {
+            steady.held += 1;
+        } else {
+            steady.held = 0;
+        }
+        steady.held > STEADY_HOLD
+    }
+
+    /// A stop before the next attempt: an interrupt, the step limit, or a
+    /// step too small to move `t` or below `min_step`.
+    pub(super) fn check_limits(&mut self, h: f64) -> Option<StopReason> {
+        let limits = &self.opts.limits;
+        if self.poll.stop() {
+            return Some(StopReason::Interrupted { t: self.t });
+        }
+        if self.stats.nstep >= limits.max_steps {
+            return Some(StopReason::MaxSteps {
+                t: self.t,
+                max_steps: limits.max_steps,
+            });
+        }
+        if 0.1 * h.abs() <= self.t.abs() * UROUND || h < self.opts.step.min_step || !(h > 0.0) {
+            return Some(StopReason::StepSizeTooSmall { t: self.t, h });
+        }
+        None
+    }
+
+    pub(super) fn out_of_memory(&self) -> StopReason {
+        StopReason::MemoryBudget {
+            t: self.t,
+            budget: self.budget,
+        }
+    }
+
+    fn output_bytes(&self) -> usize {
+        8 * (self.out_t.len() + self.out_y.len()) + self.dense.as_ref().map_or(0, |d| d.bytes())
+    }
+
+    /// Records the accepted step `[t, t_new]` of size `h` ending at `y1`,
+    /// whose interpolant has the [`contd5`] coefficients `coeffs(y, i)` for
+    /// component `i` (`y` the state at its start): outputs, dense output and the energy midpoint. Called
+    /// before the state is advanced; a stop when the allocator refuses the
+    /// room for it.
+    pub(super) fn record(
+        &mut self,
+        t_new: f64,
+        h: f64,
+        y1: &[f64],
+        coeffs: impl Fn(&[f64], usize) -> [f64; 5],
+    ) -> Option<StopReason> {
+        if !self.reserve_output(t_new) {
+            return Some(self.out_of_memory());
+        }
+        let t_old = self.t;
+        let y0 = &self.y[..];
+        let coeffs = |i: usize| coeffs(y0, i);
+        if self.opts.monitor.energy_balance {
+            for (i, m) in self.mid.iter_mut().enumerate() {
+                *m = contd5(coeffs(i), 0.5);
+            }
+        }
+        if let Some(d) = self.dense.as_mut() {
+            let n = self.n;
+            let coeffs = &coeffs;
+            d.push(
+                t_new,
+                (0..5).flat_map(|j| (0..n).map(move |i| coeffs(i)[j])),
+            );
+        }
+        match &self.opts.output.t_eval {
+            None => {
+                self.out_t.push(t_new);
+                self.out_y.extend_from_slice(y1);
+            }
+            Some(te) => {
+                while self.t_eval_next < te.len() && te[self.t_eval_next] <= t_new {
+                    let te_k = te[self.t_eval_next];
+                    self.out_t.push(te_k);
+                    if te_k == t_new {
+                        self.out_y.extend_from_slice(y1);
+                    } else {
+                        let theta = (te_k - t_old) / h;
+                        self.out_y
+                            .extend((0..self.n).map(|i| contd5(coeffs(i), theta)));
+                    }
+                    self.t_eval_next += 1;
+                }
+            }
+        }
+        None
+    }
+
+    /// Makes room, without aborting, for what [`Self::record`] stores for a
+    /// step ending at `t_new`; `false` when the allocator says no.
+    fn reserve_output(&mut self, t_new: f64) -> bool {
+        let points = match &self.opts.output.t_eval {
+            None => 1,
+            Some(te) => te[self.t_eval_next.min(te.len())..]
+                .iter()
+                .take_while(|&&t| t <= t_new)
+                .count(),
+        };
+        let dense_ok = self.dense.as_mut().is_none_or(|d| d.try_reserve_step());
+        dense_ok
+            && self.out_t.try_reserve(points).is_ok()
+            && self
+                .out_y
+                .try_reserve(points.saturating_mul(self.n))
+                .is_ok()
+    }
+
+    /// Counts a breakpoint landed on and looks up the next one.
+    pub(super) fn passed_breakpoint(&mut self) {
+        self.stats.nbreakpoints += 1;
+        self.next_break = next_breakpoint(self.sys, self.t, self.t1);
+    }
+
+    /// What follows an accepted step of size `h`, once the state has
+    /// advanced (its right-hand side in `f0`): the invariant monitors, the
+    /// memory budget, the end of the span when the step `ended` there, and
+    /// the steady-state test. A stop when the run ends here.
+    pub(super) fn after_step(&mut self, h: f64, ended: bool, f0: &[f64]) -> Option<StopReason> {
+        if let Some(stop) = self.observe_invariants(h) {
+            return Some(stop);
+        }
+        if self.output_bytes() > self.budget {
+            return Some(self.out_of_memory());
+        }
+        if ended {
+            return Some(StopReason::Finished);
+        }
+        self.observe_steady(f0)
+            .then_some(StopReason::SteadyState { t: self.t })
+    }
+
+    /// Feeds the new state to the invariant monitor; a stop when a
+    /// violation exceeds `strict_invariants`.
+    fn observe_invariants(&mut self, h: f64) -> Option<StopReason> {
+        let m = self.monitor.as_mut()?;
+        let mid = self.opts.monitor.energy_balance.then_some(&self.mid[..]);
+        let (which, amount) = m.observe(self.sys, self.t, &self.y, h, mid)?;
+        let strict = self.opts.monitor.strict_invariants;
+        strict
+            .is_some_and(|tol| amount > tol)
+            .then(|| StopReason::InvariantViolated {
+                t: self.t,
+                name: m.name(which),
+                amount,
+            })
+    }
+}
