@@ -617,6 +617,38 @@ impl OdeSystem for DoubleIntegrator {
     fn spectral_radius(&self, _t: f64) -> Option<f64> {
         self.lipschitz_bound()
     }
+
+    /// `[[0, I], [-L, -L diag(sigma'(v))]]`: `x' = v`, and `v_i' = sum_j
+    /// a_ij (z_j - z_i)` with `z = x + sigma(v)`. None where its assembly
+    /// (triplets, then the compressed copy) would not fit the memory budget.
+    fn jacobian(&self, _t: f64, x: &[f64]) -> Option<CscMatrix<f64>> {
+        let n = self.n();
+        let nnz = 2usize
+            .saturating_mul(self.graph.adjacency().nnz().saturating_add(n))
+            .saturating_add(n);
+        let per_entry = 2 * (2 * std::mem::size_of::<usize>() + std::mem::size_of::<f64>());
+        if x.len() != 2 * n
+            || crate::limits::check("jacobian", nnz.saturating_mul(per_entry)).is_err()
+        {
+            return None;
+        }
+        let vel = &x[n..];
+        let mut coo = CooMatrix::new(2 * n, 2 * n);
+        let mut degree = vec![0.0; n];
+        for i in 0..n {
+            coo.push(i, n + i, 1.0);
+        }
+        for (i, j, &w) in self.graph.adjacency().triplet_iter() {
+            coo.push(n + i, j, w);
+            coo.push(n + i, n + j, w * self.sat.slope(j, vel[j]));
+            degree[i] += w;
+        }
+        for (i, d) in degree.into_iter().enumerate() {
+            coo.push(n + i, i, -d);
+            coo.push(n + i, n + i, -d * self.sat.slope(i, vel[i]));
+        }
+        Some(CscMatrix::from(&coo))
+    }
 }
 
 /// Either model, for code that handles both (predictions, scenarios, Python).
@@ -853,6 +885,45 @@ mod tests {
                         (dense[(r, c)] - v).abs() < 1e-8,
                         "({r}, {c}): {} vs {v}",
                         dense[(r, c)]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_double_integrator_jacobian_matches_differences_of_the_right_hand_side() {
+        let directed =
+            Graph::from_edges(3, &[(0, 1, 2.0), (1, 2, 1.0), (2, 0, 0.5)], true).unwrap();
+        for (g, sat) in [
+            (Graph::path(4).unwrap(), Saturation::symmetric(1.0).unwrap()),
+            (directed, Saturation::symmetric(0.8).unwrap()),
+            (
+                Graph::ring(4, 1).unwrap(),
+                Saturation::smooth(crate::saturation::Levels::Uniform(0.7)).unwrap(),
+            ),
+        ] {
+            let m = DoubleIntegrator::new(g, sat).unwrap();
+            let n = 2 * m.n();
+            // Velocities on both sides of the saturation levels.
+            let x: Vec<f64> = (0..n)
+                .map(|i| [-2.0, 0.5, 0.9, -0.25, 1.7, -0.6, 0.3][i % 7])
+                .collect();
+            let j = nalgebra::DMatrix::from(&m.jacobian(0.0, &x).unwrap());
+            let (mut up, mut down) = (vec![0.0; n], vec![0.0; n]);
+            for c in 0..n {
+                let h = 1e-6;
+                let mut z = x.clone();
+                z[c] = x[c] + h;
+                m.rhs(0.0, &z, &mut up);
+                z[c] = x[c] - h;
+                m.rhs(0.0, &z, &mut down);
+                for r in 0..n {
+                    let fd = (up[r] - down[r]) / (2.0 * h);
+                    assert!(
+                        (j[(r, c)] - fd).abs() < 1e-8,
+                        "({r}, {c}): {} vs {fd}",
+                        j[(r, c)]
                     );
                 }
             }

@@ -71,6 +71,7 @@ pub mod expmv;
 pub mod monitor;
 mod options;
 pub mod rkc;
+pub mod rosenbrock;
 mod run;
 mod settings;
 mod solution;
@@ -82,13 +83,14 @@ pub use dopri5::check_breakpoint_gap;
 pub use error::{Error, Result};
 pub use options::{Limits, Method, Monitors, Options, Output, StepControl};
 pub use rkc::solve_rkc;
+pub use rosenbrock::solve_rodas;
 pub use settings::{Setting, SettingProblem};
 pub use solution::{DenseOutput, Solution, Stats, StopReason};
 pub use system::{LinearInvariant, OdeSystem};
 
 /// Integrates `sys` over `span` from `x0` with the integrator of
 /// `opts.method` (see [`Method`]): Dormand–Prince, with the exact linear tail
-/// under [`Method::Auto`], or [`solve_rkc`].
+/// under [`Method::Auto`], [`solve_rkc`] or [`solve_rodas`].
 ///
 /// # Errors
 /// An empty system, `x0` of the wrong length or not finite, a span that is
@@ -105,5 +107,6 @@ pub fn solve<S: OdeSystem + ?Sized>(
     match opts.method {
         Method::Auto | Method::Dopri5 => dopri5::solve_dopri5(sys, span, x0, opts),
         Method::Rkc => solve_rkc(sys, span, x0, opts),
+        Method::Rodas => solve_rodas(sys, span, x0, opts),
     }
 }

@@ -84,6 +84,11 @@ pub enum Method {
     /// ([`crate::ode::rkc`]): for long stiff runs whose Jacobian has a real
     /// spectrum (undirected graphs) that never become linear.
     Rkc,
+    /// The linearly implicit Rosenbrock method RODAS of order 4(3)
+    /// ([`crate::ode::rosenbrock`]), with the system's sparse Jacobian: for
+    /// stiff runs that stay non-linear on any spectrum (directed graphs,
+    /// double integrators).
+    Rodas,
 }
 
 impl Method {
@@ -93,6 +98,7 @@ impl Method {
             Method::Auto => "auto",
             Method::Dopri5 => "dopri5",
             Method::Rkc => "rkc",
+            Method::Rodas => "rodas",
         }
     }
 }

@@ -28,6 +28,11 @@ pub struct Stats {
     /// Products with the linear operator taken by those steps (not counted
     /// in `nfev`).
     pub nmatvec: usize,
+    /// Jacobian evaluations (implicit methods; 0 for the explicit ones).
+    pub njev: usize,
+    /// Numeric LU factorisations of the implicit method's matrix (0 for
+    /// the explicit methods).
+    pub nlu: usize,
 }
 
 /// Why a run ended.
@@ -278,7 +283,7 @@ pub struct Solution {
     pub warnings: Vec<String>,
     /// Dense output, when asked for.
     pub dense: Option<DenseOutput>,
-    /// The integrator that stepped the run: `"dopri5"` or `"rkc"`.
+    /// The integrator that stepped the run: `"dopri5"`, `"rkc"` or `"rodas"`.
     pub integrator: &'static str,
     /// When the run handed over to the exact linear propagator, if it did.
     pub linear_from: Option<f64>,

@@ -7,3 +7,4 @@ mod no_panics;
 mod problems;
 mod properties;
 mod rkc;
+mod rosenbrock;

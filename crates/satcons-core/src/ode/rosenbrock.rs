@@ -1,0 +1,597 @@
+//! A linearly implicit integrator: the Rosenbrock method RODAS of Hairer &
+//! Wanner (*Solving ODEs II*, 2nd ed., §IV.7 and §VI.3), as in Hairer's
+//! `rodas.f`: six stages, order 4 with an embedded solution of order 3,
+//! stiffly accurate and L-stable, with a dense output of order 3.
+//!
+//! # Method
+//!
+//! Each stage solves one linear system with the same matrix `E = I / (h
+//! gamma) - J`, `gamma = 1/4`, `J` the system's sparse Jacobian
+//! ([`OdeSystem::jacobian`]) at the step's start; [`coeffs`] has the
+//! stages. `f_t` (for a right-hand side that depends on `t`) is a forward
+//! difference in `t`, one evaluation per step. The error estimate is the
+//! last stage `k_6`, its RMS norm scaled by `atol + rtol max(|y_n|,
+//! |y_{n+1}|)`; the step-size controller is `rodas.f`'s: `h <- h / fac`,
+//! `fac = clamp(err^(1/4) / 0.9, 1/6, 5)`, with Gustafsson's predictive
+//! rule after the first accepted step, no increase right after a rejection,
+//! and a step cut to a fifth when a stage is not finite or the matrix
+//! cannot be factored.
+//!
+//! # Reusing the Jacobian and its factors
+//!
+//! `E` is factored (faer's sparse LU: the fill-reducing analysis once per
+//! sparsity pattern, the numeric factorisation per new `h` or `J`) only
+//! when `h` or `J` changed. For a hard saturation `J = -L diag(sigma'(x))`
+//! is constant between kinks, so after an accepted step the Jacobian is
+//! kept when the system declares kinks ([`OdeSystem::kinks`]), no
+//! component crossed or reached one, no breakpoint was passed and `f_t`
+//! was exactly zero (the right-hand side does not move with `t`);
+//! otherwise it is evaluated again and the factors are redone only if its
+//! values changed. A step growth of at most 20% is not taken (the step is
+//! held), so that the factors are reused over long stretches.
+//!
+//! # When to use it
+//!
+//! For stiff runs that stay non-linear: saturated transients on large
+//! sparse graphs, directed graphs (complex spectra, where a Chebyshev
+//! method has no stability), double integrators. Each step costs seven
+//! evaluations, six solves and, when `h` or `J` changed, a factorisation;
+//! the step is limited by accuracy alone.
+//!
+//! # Options
+//!
+//! [`solve_rodas`] takes the same [`Options`] as [`crate::ode::solve`]
+//! and makes the same checks; `locate_kinks` and `stiffness_every` are
+//! ignored. `first_step` replaces the initial step estimate
+//! `0.01 ||y_0|| / ||f(t_0, y_0)||` (scaled norms). `njev` counts Jacobian
+//! evaluations, `nlu` numeric factorisations.
+
+mod coeffs;
+mod linsolve;
+
+use coeffs::{A, C, CC, D, DENSE, GAMMA};
+use linsolve::{Factored, LuFailure};
+
+use super::common::{check_problem, Tolerances, UROUND};
+use super::error::{Error, Result};
+use super::options::Options;
+use super::run::Track;
+use super::solution::{Solution, StopReason};
+use super::system::OdeSystem;
+
+/// Safety factor and bounds of the step ratio (`rodas.f`: the new step is
+/// `h / fac` with `fac` in `[1 / FAC_UP, FAC_DOWN]`).
+const SAFE: f64 = 0.9;
+const FAC_UP: f64 = 6.0;
+const FAC_DOWN: f64 = 5.0;
+/// Growth of the step up to this ratio is not taken, so that the factors
+/// of `E` stay valid.
+const HOLD: f64 = 1.2;
+/// The cut after a non-finite step or a failed factorisation.
+const FAC_FAIL: f64 = 0.2;
+/// A step this much shorter than the distance to a stop is stretched to it.
+const STRETCH: f64 = 1.1;
+/// Vectors of the state's length a run holds besides its output and the
+/// matrix: `y`, `F_n`, `f_t`, six stages, the stage argument, the stage
+/// evaluation, the new state, two tolerance vectors, the energy midpoint,
+/// the final state and up to four for the invariant monitor.
+const WORK_VECTORS: usize = 20;
+
+/// Integrates `sys` over `span` from `x0` with RODAS; see the [module
+/// docs](crate::ode::rosenbrock) for the method and [`crate::ode::solve`]
+/// for the arguments and checks, which are the same.
+///
+/// ```
+/// use nalgebra_sparse::{CooMatrix, CscMatrix};
+/// use satcons_core::ode::{solve_rodas, OdeSystem, Options};
+/// /// `x' = -1e6 (x - cos t)`: very stiff.
+/// struct Relax;
+/// impl OdeSystem for Relax {
+///     fn dim(&self) -> usize { 1 }
+///     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) { dx[0] = -1e6 * (x[0] - t.cos()); }
+///     fn jacobian(&self, _t: f64, _x: &[f64]) -> Option<CscMatrix<f64>> {
+///         let mut j = CooMatrix::new(1, 1);
+///         j.push(0, 0, -1e6);
+///         Some(CscMatrix::from(&j))
+///     }
+/// }
+/// let sol = solve_rodas(&Relax, (0.0, 10.0), &[1.0], &Options::default()).unwrap();
+/// let exact = (1e12 * 10f64.cos() + 1e6 * 10f64.sin()) / (1e12 + 1.0);
+/// assert!(sol.success() && (sol.last()[0] - exact).abs() < 1e-6);
+/// assert!(sol.stats.nstep < 200 && sol.stats.nlu > 0);
+/// ```
+///
+/// # Errors
+/// As [`crate::ode::solve`]; also a system that gives no Jacobian (or one
+/// of the wrong shape) at `(t0, x0)`, and a Jacobian whose matrix or LU
+/// factors would not fit the memory budget.
+pub fn solve_rodas<S: OdeSystem + ?Sized>(
+    sys: &S,
+    span: (f64, f64),
+    x0: &[f64],
+    opts: &Options,
+) -> Result<Solution> {
+    check_problem(sys, span, x0, opts, WORK_VECTORS)?;
+    let n = sys.dim();
+    let no_jacobian = |why: &str| {
+        Error::NotApplicable(format!(
+            "method = \"rodas\" needs the system's Jacobian (OdeSystem::jacobian): {why}"
+        ))
+    };
+    let j = sys.jacobian(span.0, x0).ok_or_else(|| {
+        no_jacobian("this system gives none (or its assembly would not fit the memory budget)")
+    })?;
+    if j.nrows() != n || j.ncols() != n {
+        return Err(no_jacobian(&format!(
+            "it is {} x {}, the system has {n} components",
+            j.nrows(),
+            j.ncols()
+        )));
+    }
+    let mut lu = Factored::new(n, opts.budget());
+    // The pattern and its analysis up front, so that a factor beyond the
+    // budget is an error before the run rather than a stop in it.
+    let analysed = lu.set_jacobian(&j).and_then(|_| lu.factor(1.0));
+    match analysed {
+        Err(LuFailure::Memory(e)) => return Err(e),
+        Err(LuFailure::Faer(_)) | Ok(()) => {}
+    }
+    lu.shift = None;
+    let mut run = Run::new(sys, span, x0, opts, lu)?;
+    run.tr.stats.njev = 1;
+    Ok(run.integrate())
+}
+
+/// Vectors allocated once per run.
+struct Work {
+    f0: Vec<f64>,
+    ft: Vec<f64>,
+    k: [Vec<f64>; 6],
+    arg: Vec<f64>,
+    dy: Vec<f64>,
+    y1: Vec<f64>,
+    tol: Tolerances,
+}
+
+/// Step-size control carried from step to step.
+struct Control {
+    h: f64,
+    h_max: f64,
+    /// The size and error of the last accepted step (`None` before one).
+    last: Option<(f64, f64)>,
+    /// The last attempt was rejected.
+    rejected: bool,
+}
+
+/// One attempt: its step, where it must stop and the time its last stages
+/// see.
+struct Plan {
+    h: f64,
+    t_stop: f64,
+    t_end: f64,
+    hits_stop: bool,
+    is_break: bool,
+}
+
+struct Run<'a, S: OdeSystem + ?Sized> {
+    tr: Track<'a, S>,
+    w: Work,
+    lu: Factored,
+    /// The system's kinks, sorted by component.
+    kinks: Vec<(usize, f64)>,
+    /// The Jacobian held is not the one at the current state.
+    jac_stale: bool,
+    /// Whether a failed factorisation has been reported.
+    lu_warned: bool,
+}
+
+impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
+    fn new(
+        sys: &'a S,
+        span: (f64, f64),
+        x0: &[f64],
+        opts: &'a Options,
+        lu: Factored,
+    ) -> Result<Self> {
+        let n = sys.dim();
+        let v = || crate::limits::vec_of("x0", n, 0.0);
+        let w = Work {
+            f0: v()?,
+            ft: v()?,
+            k: [v()?, v()?, v()?, v()?, v()?, v()?],
+            arg: v()?,
+            dy: v()?,
+            y1: v()?,
+            tol: Tolerances::new(n, opts),
+        };
+        let mut kinks = sys.kinks();
+        kinks.retain(|&(i, v)| i < n && v.is_finite());
+        kinks.sort_by_key(|&(i, _)| i);
+        Ok(Run {
+            tr: Track::new(sys, span, x0, opts),
+            w,
+            lu,
+            kinks,
+            jac_stale: false,
+            lu_warned: false,
+        })
+    }
+
+    fn integrate(mut self) -> Solution {
+        let status = self.run_loop();
+        self.tr.finish(status, "rodas")
+    }
+
+    /// The stepping loop. Bounded: every attempt counts one step and the
+    /// run ends at `max_steps`; each attempt polls for an interrupt.
+    fn run_loop(&mut self) -> StopReason {
+        let mut c = match self.start() {
+            Ok(c) => c,
+            Err(stop) => return stop,
+        };
+        loop {
+            if let Some(stop) = self.tr.check_limits(c.h) {
+                return stop;
+            }
+            let plan = self.plan(c.h);
+            c.h = plan.h;
+            self.tr.stats.nstep += 1;
+            if self.jac_stale {
+                if let Err(stop) = self.refresh_jacobian() {
+                    return stop;
+                }
+            }
+            self.time_derivative(&plan);
+            let shift = 1.0 / (plan.h * GAMMA);
+            let err = match self.factor(shift) {
+                Ok(()) => {
+                    self.stages(&plan);
+                    self.err_norm()
+                }
+                Err(LuFailure::Memory(_)) => return self.tr.out_of_memory(),
+                Err(LuFailure::Faer(why)) => {
+                    if !self.lu_warned {
+                        self.lu_warned = true;
+                        self.tr.warnings.push(format!(
+                            "the matrix I / (h gamma) - J could not be factored at t = {} ({why}); the step was cut",
+                            self.tr.t
+                        ));
+                    }
+                    f64::NAN
+                }
+            };
+            if !(err <= 1.0) {
+                self.tr.stats.nreject += 1;
+                c.h *= if err.is_finite() {
+                    1.0 / (err.powf(0.25) / SAFE).clamp(1.0 / FAC_UP, FAC_DOWN)
+                } else {
+                    FAC_FAIL
+                };
+                c.rejected = true;
+                continue;
+            }
+            self.tr.stats.naccept += 1;
+            let h_new = next_step(&mut c, err);
+            if let Some(stop) = self.accept(&plan) {
+                return stop;
+            }
+            c.h = h_new;
+        }
+    }
+
+    /// The first output, `F_0`, the steady-state test and the initial step;
+    /// a stop if `f` is not finite at `t0`.
+    fn start(&mut self) -> std::result::Result<Control, StopReason> {
+        let t0 = self.tr.t;
+        self.tr.first_output();
+        self.tr.sys.rhs(t0, &self.tr.y, &mut self.w.f0);
+        self.tr.stats.nfev += 1;
+        if let Some(index) = self.w.f0.iter().position(|v| !v.is_finite()) {
+            return Err(StopReason::NonFinite { t: t0, index });
+        }
+        if let Some(asked) = self.tr.opts.monitor.steady_tol {
+            self.tr.start_steady(asked, &self.w.f0);
+        }
+        let h_max = self.tr.h_max();
+        let h = match self.tr.opts.step.first_step {
+            Some(h) => h.min(h_max),
+            None => self.initial_step(h_max),
+        };
+        // The Jacobian at (t0, x0) was taken by `solve_rodas`; take it again
+        // (counted) only if the run's first state is not where it was taken.
+        self.jac_stale = true;
+        Ok(Control {
+            h,
+            h_max,
+            last: None,
+            rejected: false,
+        })
+    }
+
+    /// `0.01 ||y_0|| / ||F_0||` in the scaled RMS norm, `1e-6` when either
+    /// is tiny (Hairer's first guess), at most `h_max`.
+    fn initial_step(&self, h_max: f64) -> f64 {
+        let (w, y, n) = (&self.w, &self.tr.y, self.tr.n);
+        let norm = |v: &dyn Fn(usize) -> f64| {
+            ((0..n)
+                .map(|i| (v(i) / w.tol.scale(i, y[i].abs())).powi(2))
+                .sum::<f64>()
+                / n as f64)
+                .sqrt()
+        };
+        let d0 = norm(&|i| y[i]);
+        let d1 = norm(&|i| w.f0[i]);
+        let h = if d0 < 1e-5 || d1 < 1e-5 || !(d0 / d1).is_finite() {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
+        h.min(h_max)
+    }
+
+    /// Evaluates the Jacobian at the current state; the factors are kept
+    /// if its values did not change.
+    fn refresh_jacobian(&mut self) -> std::result::Result<(), StopReason> {
+        self.jac_stale = false;
+        let Some(j) = self.tr.sys.jacobian(self.tr.t, &self.tr.y) else {
+            // No Jacobian here (beyond the system's budget): keep the last.
+            self.tr.warnings.push(format!(
+                "the system gave no Jacobian at t = {}; the last one is used",
+                self.tr.t
+            ));
+            return Ok(());
+        };
+        self.tr.stats.njev += 1;
+        if j.nrows() != self.tr.n || j.ncols() != self.tr.n {
+            return Err(StopReason::NonFinite {
+                t: self.tr.t,
+                index: 0,
+            });
+        }
+        match self.lu.set_jacobian(&j) {
+            Ok(_) => Ok(()),
+            Err(_) => Err(self.tr.out_of_memory()),
+        }
+    }
+
+    /// Factors `E` for `shift = 1 / (h gamma)` unless its factors are held.
+    fn factor(&mut self, shift: f64) -> std::result::Result<(), LuFailure> {
+        if self.lu.shift == Some(shift) {
+            return Ok(());
+        }
+        self.tr.stats.nlu += 1;
+        self.lu.factor(shift)
+    }
+
+    /// `f_t` at `(t, y)` by a forward difference, zero where the difference
+    /// would reach the next breakpoint.
+    fn time_derivative(&mut self, plan: &Plan) {
+        let t = self.tr.t;
+        let delta = (UROUND * t.abs().max(1e-5)).sqrt();
+        let w = &mut self.w;
+        if plan.is_break && t + delta >= plan.t_stop {
+            w.ft.fill(0.0);
+            return;
+        }
+        self.tr.sys.rhs(t + delta, &self.tr.y, &mut w.ft);
+        self.tr.stats.nfev += 1;
+        for (ft, f0) in w.ft.iter_mut().zip(&w.f0) {
+            *ft = (*ft - f0) / delta;
+        }
+    }
+
+    /// The next attempt: `h` stretched or cut to end exactly at the next
+    /// breakpoint or the span's end when it comes within 10% of it.
+    fn plan(&self, h: f64) -> Plan {
+        let t = self.tr.t;
+        let t_stop = self.tr.next_break.unwrap_or(self.tr.t1);
+        let hits_stop = t + STRETCH * h >= t_stop;
+        let h = if hits_stop { t_stop - t } else { h };
+        let is_break = hits_stop && self.tr.next_break.is_some();
+        // Stages at a breakpoint see the right-hand side from before it.
+        let t_end = if is_break { t_stop.next_down() } else { t + h };
+        Plan {
+            h,
+            t_stop,
+            t_end,
+            hits_stop,
+            is_break,
+        }
+    }
+
+    /// The six stages from `(t, y)` with `F_n` in `f0`: `k_1 .. k_6`, and
+    /// the new state in `y1`.
+    fn stages(&mut self, plan: &Plan) {
+        let (h, t) = (plan.h, self.tr.t);
+        let times = [C[0], C[1], C[2], 1.0, 1.0];
+        let y = &self.tr.y;
+        let Work {
+            f0,
+            ft,
+            k,
+            arg,
+            dy,
+            y1,
+            ..
+        } = &mut self.w;
+        // k_1 = E^-1 (F_n + h d_1 f_t).
+        for i in 0..y.len() {
+            k[0][i] = f0[i] + h * D[0] * ft[i];
+        }
+        self.lu.solve(&mut k[0]);
+        for s in 1..6 {
+            // The stage argument y + sum_j a_sj k_j (row 6: row 5 and k_5).
+            let a: &[f64] = if s < 5 { A[s - 1] } else { A[3] };
+            let (done, rest) = k.split_at_mut(s);
+            for i in 0..y.len() {
+                let mut v = y[i];
+                for (j, aj) in a.iter().enumerate() {
+                    v += aj * done[j][i];
+                }
+                if s == 5 {
+                    v += done[4][i];
+                }
+                arg[i] = v;
+            }
+            let ts = (t + times[s - 1] * h).min(plan.t_end);
+            self.tr.sys.rhs(ts, arg, dy);
+            let d = if s < 4 { D[s] } else { 0.0 };
+            let cs = CC[s - 1];
+            let ks = &mut rest[0];
+            for i in 0..y.len() {
+                let mut v = dy[i] + h * d * ft[i];
+                for (j, cj) in cs.iter().enumerate() {
+                    v += cj / h * done[j][i];
+                }
+                ks[i] = v;
+            }
+            self.lu.solve(ks);
+        }
+        self.tr.stats.nfev += 5;
+        for i in 0..y.len() {
+            y1[i] = arg[i] + k[5][i];
+        }
+    }
+
+    /// The RMS norm of the estimate `k_6`, scaled by `atol + rtol
+    /// max(|y_n|, |y_{n+1}|)`; NaN when the step is not finite.
+    fn err_norm(&self) -> f64 {
+        let (w, y) = (&self.w, &self.tr.y);
+        if !w.y1.iter().all(|v| v.is_finite()) {
+            return f64::NAN;
+        }
+        let sum: f64 = (0..self.tr.n)
+            .map(|i| (w.k[5][i] / w.tol.scale(i, y[i].abs().max(w.y1[i].abs()))).powi(2))
+            .sum();
+        (sum / self.tr.n as f64).sqrt()
+    }
+
+    /// Whether any component crossed or reached a kink between `y` and `y1`.
+    fn crossed_kink(&self) -> bool {
+        let (y, y1) = (&self.tr.y, &self.w.y1);
+        self.kinks.iter().any(|&(i, v)| {
+            let (a, b) = (y[i] - v, y1[i] - v);
+            a == 0.0 || b == 0.0 || (a < 0.0) != (b < 0.0)
+        })
+    }
+
+    /// Takes the accepted step of `plan`: output, the new state, `F_n` there,
+    /// whether the Jacobian must be taken again, the monitors; a stop when
+    /// the run ends here.
+    fn accept(&mut self, plan: &Plan) -> Option<StopReason> {
+        let h = plan.h;
+        let t_new = if plan.hits_stop {
+            plan.t_stop
+        } else {
+            self.tr.t + h
+        };
+        let keep_jacobian = !self.kinks.is_empty()
+            && !plan.is_break
+            && self.w.ft.iter().all(|&v| v == 0.0)
+            && !self.crossed_kink();
+        let w = &self.w;
+        let coeffs = |y: &[f64], i: usize| {
+            let q = |d: &[f64; 5]| (0..5).map(|j| d[j] * w.k[j][i]).sum::<f64>();
+            [y[i], w.y1[i] - y[i], q(&DENSE[0]), q(&DENSE[1]), 0.0]
+        };
+        if let Some(stop) = self.tr.record(t_new, h, &w.y1, coeffs) {
+            return Some(stop);
+        }
+        std::mem::swap(&mut self.tr.y, &mut self.w.y1);
+        self.tr.t = t_new;
+        if plan.is_break {
+            self.tr.passed_breakpoint();
+        }
+        // F_n of the next step (after a breakpoint, of the new segment).
+        self.tr.sys.rhs(self.tr.t, &self.tr.y, &mut self.w.f0);
+        self.tr.stats.nfev += 1;
+        self.jac_stale = !keep_jacobian;
+        let ended = plan.hits_stop && !plan.is_break;
+        self.tr.after_step(h, ended, &self.w.f0)
+    }
+}
+
+/// `rodas.f`'s step-size rule after an accepted step of `c.h` with error
+/// `err` (see the module docs), and the hold of a small growth.
+fn next_step(c: &mut Control, err: f64) -> f64 {
+    let mut fac = (err.powf(0.25) / SAFE).clamp(1.0 / FAC_UP, FAC_DOWN);
+    if let Some((h_acc, err_acc)) = c.last {
+        let gus = (h_acc / c.h) * (err * err / err_acc).powf(0.25) / SAFE;
+        fac = fac.max(gus.clamp(1.0 / FAC_UP, FAC_DOWN));
+    }
+    c.last = Some((c.h, err.max(1e-2)));
+    let mut h_new = (c.h / fac).min(c.h_max);
+    if c.rejected {
+        h_new = h_new.min(c.h);
+    }
+    c.rejected = false;
+    if h_new >= c.h && h_new <= HOLD * c.h {
+        h_new = c.h;
+    }
+    h_new
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra_sparse::{CooMatrix, CscMatrix};
+
+    /// `y' = lambda y` with its Jacobian.
+    struct Linear(f64);
+    impl OdeSystem for Linear {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = self.0 * x[0];
+        }
+        fn jacobian(&self, _t: f64, _x: &[f64]) -> Option<CscMatrix<f64>> {
+            let mut j = CooMatrix::new(1, 1);
+            j.push(0, 0, self.0);
+            Some(CscMatrix::from(&j))
+        }
+    }
+
+    /// The stability function `R(z)`: one step of size 1 on `y' = z y`.
+    fn stability(z: f64) -> f64 {
+        let sys = Linear(z);
+        let opts = Options::default();
+        let mut lu = Factored::new(1, usize::MAX);
+        lu.set_jacobian(&sys.jacobian(0.0, &[1.0]).unwrap())
+            .unwrap();
+        let mut run = Run::new(&sys, (0.0, 1.0), &[1.0], &opts, lu).unwrap();
+        run.w.f0[0] = z;
+        run.factor(1.0 / GAMMA).unwrap();
+        let plan = run.plan(1.0);
+        run.stages(&plan);
+        run.w.y1[0]
+    }
+
+    #[test]
+    fn the_stability_function_is_l_stable_and_of_fourth_order() {
+        // R(z) - e^z = O(z^5): halving z divides the gap by 32.
+        let gap = |z: f64| stability(z) - z.exp();
+        let ratio = gap(-0.02) / gap(-0.01);
+        assert!((ratio - 32.0).abs() < 1.0, "{ratio}");
+        // L-stable: R(-inf) = 0, and |R| <= 1 on the left half-line.
+        assert!(stability(-1e12).abs() < 1e-9, "{}", stability(-1e12));
+        for z in [-0.5, -3.0, -40.0, -1e3, -1e6] {
+            assert!(stability(z).abs() <= 1.0, "R({z}) = {}", stability(z));
+        }
+    }
+
+    #[test]
+    fn the_hold_keeps_the_step_under_small_growth() {
+        let mut c = Control {
+            h: 1.0,
+            h_max: 10.0,
+            last: None,
+            rejected: false,
+        };
+        // err = (0.9 / 1.1)^4: the rule asks for 1.1 h, held at h.
+        assert_eq!(next_step(&mut c, (0.9f64 / 1.1).powi(4)), 1.0);
+        c.last = None;
+        // A tiny error grows the step sixfold.
+        assert!((next_step(&mut c, 1e-12) - 6.0).abs() < 1e-12);
+    }
+}

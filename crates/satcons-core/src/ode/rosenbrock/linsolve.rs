@@ -1,0 +1,307 @@
+//! The linear algebra of a Rosenbrock step: the matrix `E = I / (h gamma)
+//! - J` from the system's sparse Jacobian, its sparse LU factorisation
+//! (faer; the symbolic analysis once per sparsity pattern, the numeric one
+//! per new `h` or `J`) and solves with it.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
+use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+use nalgebra_sparse::CscMatrix;
+
+use super::super::error::Error;
+use crate::limits;
+
+/// Why a factorisation could not be made.
+#[derive(Debug)]
+pub(super) enum LuFailure {
+    /// The factor (estimated) or faer's workspace would not fit the budget.
+    Memory(Error),
+    /// faer refused the matrix (structurally singular, or out of memory).
+    Faer(String),
+}
+
+/// `E = I / (h gamma) - J` in compressed columns (the pattern of `J` with
+/// the whole diagonal) and its LU factors.
+pub(super) struct Factored {
+    n: usize,
+    /// The run's memory budget, in bytes.
+    budget: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    /// Where each column's diagonal entry sits in `row_idx`.
+    diag: Vec<usize>,
+    /// `-J` on the pattern (the diagonal shift is added per factorisation).
+    minus_j: Vec<f64>,
+    values: Vec<f64>,
+    symbolic: Option<SymbolicLu<usize>>,
+    numeric: NumericLu<usize, f64>,
+    solve_mem: Option<MemBuffer>,
+    /// The shift `1 / (h gamma)` of the factors held, if any.
+    pub(super) shift: Option<f64>,
+}
+
+impl Factored {
+    pub(super) fn new(n: usize, budget: usize) -> Self {
+        Factored {
+            n,
+            budget,
+            col_ptr: Vec::new(),
+            row_idx: Vec::new(),
+            diag: Vec::new(),
+            minus_j: Vec::new(),
+            values: Vec::new(),
+            symbolic: None,
+            numeric: NumericLu::new(),
+            solve_mem: None,
+            shift: None,
+        }
+    }
+
+    /// `Ok` when `bytes` for `what` fit the budget.
+    fn fits(&self, what: &str, bytes: usize) -> Result<(), LuFailure> {
+        if bytes > self.budget {
+            return Err(LuFailure::Memory(Error::MemoryBudget {
+                what: what.into(),
+                bytes,
+                budget: self.budget,
+            }));
+        }
+        Ok(())
+    }
+
+    /// Takes a new Jacobian `j` (`n x n`); `true` when it differs from the
+    /// one held (then the factors are dropped). A new sparsity pattern
+    /// drops the symbolic analysis too.
+    pub(super) fn set_jacobian(&mut self, j: &CscMatrix<f64>) -> Result<bool, LuFailure> {
+        let n = self.n;
+        let (ptr, idx, val) = (j.col_offsets(), j.row_indices(), j.values());
+        let same_pattern = self.has_pattern(ptr, idx);
+        if same_pattern {
+            let mut changed = false;
+            for c in 0..n {
+                let mut k_e = self.col_ptr[c];
+                for k in ptr[c]..ptr[c + 1] {
+                    while self.row_idx[k_e] != idx[k] {
+                        k_e += 1;
+                    }
+                    let v = -val[k];
+                    if self.minus_j[k_e].to_bits() != v.to_bits() {
+                        self.minus_j[k_e] = v;
+                        changed = true;
+                    }
+                }
+            }
+            if changed {
+                self.shift = None;
+            }
+            return Ok(changed);
+        }
+        let nnz = idx.len().saturating_add(n);
+        let bytes = limits::bytes::<f64>(nnz)
+            .saturating_mul(2)
+            .saturating_add(limits::bytes::<usize>(nnz.saturating_add(2 * n)));
+        self.fits("jacobian (Rosenbrock matrix)", bytes)?;
+        self.col_ptr.clear();
+        self.row_idx.clear();
+        self.diag.clear();
+        self.minus_j.clear();
+        self.col_ptr.push(0);
+        for c in 0..n {
+            let rows = &idx[ptr[c]..ptr[c + 1]];
+            let vals = &val[ptr[c]..ptr[c + 1]];
+            let mut placed = false;
+            for (&r, &v) in rows.iter().zip(vals) {
+                if !placed && r >= c {
+                    self.diag.push(self.row_idx.len());
+                    placed = true;
+                    if r > c {
+                        self.row_idx.push(c);
+                        self.minus_j.push(0.0);
+                    }
+                }
+                self.row_idx.push(r);
+                self.minus_j.push(-v);
+            }
+            if !placed {
+                self.diag.push(self.row_idx.len());
+                self.row_idx.push(c);
+                self.minus_j.push(0.0);
+            }
+            self.col_ptr.push(self.row_idx.len());
+        }
+        self.values = self.minus_j.clone();
+        self.symbolic = None;
+        self.solve_mem = None;
+        self.shift = None;
+        Ok(true)
+    }
+
+    /// Whether `j`'s pattern (plus the diagonal) is the one held.
+    fn has_pattern(&self, ptr: &[usize], idx: &[usize]) -> bool {
+        if self.col_ptr.len() != self.n + 1 || ptr.len() != self.n + 1 {
+            return false;
+        }
+        (0..self.n).all(|c| {
+            let e = &self.row_idx[self.col_ptr[c]..self.col_ptr[c + 1]];
+            let j = &idx[ptr[c]..ptr[c + 1]];
+            // `e` is `j` with the diagonal inserted where it was missing.
+            (e.len() == j.len() && e == j)
+                || (e.len() == j.len() + 1
+                    && e[self.diag[c] - self.col_ptr[c]] == c
+                    && !j.contains(&c)
+                    && e.iter().filter(|&&r| r != c).eq(j.iter()))
+        })
+    }
+
+    fn pattern(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx)
+    }
+
+    /// The fill-reducing analysis of the pattern, once per pattern, after
+    /// checking an estimate of the factors' size against the budget: twice
+    /// the Cholesky factor of the symmetrised pattern `E + E^T` (exact for
+    /// a symmetric pattern without pivoting).
+    fn analyse(&mut self) -> Result<(), LuFailure> {
+        if self.symbolic.is_some() {
+            return Ok(());
+        }
+        let faer = |e: &dyn std::fmt::Debug| LuFailure::Faer(format!("{e:?}"));
+        let nnz = self.row_idx.len();
+        self.fits(
+            "jacobian (LU ordering)",
+            limits::bytes::<usize>(nnz.saturating_mul(2) + self.n).saturating_mul(8),
+        )?;
+        // The symmetrised pattern, for the estimate.
+        let p = CscMatrix::try_from_pattern_and_values(
+            nalgebra_sparse::pattern::SparsityPattern::try_from_offsets_and_indices(
+                self.n,
+                self.n,
+                self.col_ptr.clone(),
+                self.row_idx.clone(),
+            )
+            .map_err(|e| faer(&e))?,
+            vec![1.0; nnz],
+        )
+        .map_err(|e| faer(&e))?;
+        let sym = &p + &p.transpose();
+        let (sp, si, _) = sym.disassemble();
+        let chol = factorize_symbolic_cholesky(
+            SymbolicSparseColMatRef::new_checked(self.n, self.n, &sp, None, &si),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .map_err(|e| faer(&e))?;
+        let estimate = chol.len_val().saturating_mul(2);
+        self.fits(
+            "jacobian (LU factor)",
+            limits::bytes::<f64>(estimate).saturating_mul(2),
+        )?;
+        let symbolic =
+            factorize_symbolic_lu(self.pattern(), Default::default()).map_err(|e| faer(&e))?;
+        let solve = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
+        self.fits("jacobian (LU solve workspace)", solve.size_bytes())?;
+        self.solve_mem = Some(MemBuffer::try_new(solve).map_err(|e| faer(&e))?);
+        self.symbolic = Some(symbolic);
+        Ok(())
+    }
+
+    /// Factors `E = shift I - J` for the Jacobian held.
+    pub(super) fn factor(&mut self, shift: f64) -> Result<(), LuFailure> {
+        self.analyse()?;
+        let faer = |e: &dyn std::fmt::Debug| LuFailure::Faer(format!("{e:?}"));
+        self.values.copy_from_slice(&self.minus_j);
+        for &k in &self.diag {
+            self.values[k] += shift;
+        }
+        let Some(symbolic) = self.symbolic.as_ref() else {
+            return Err(LuFailure::Faer("no symbolic analysis".into()));
+        };
+        let req = symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default());
+        self.fits("jacobian (LU workspace)", req.size_bytes())?;
+        let mut mem = MemBuffer::try_new(req).map_err(|e| faer(&e))?;
+        let a = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(
+                self.n,
+                self.n,
+                &self.col_ptr,
+                None,
+                &self.row_idx,
+            ),
+            &self.values,
+        );
+        self.shift = None;
+        symbolic
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                a,
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|e| faer(&e))?;
+        self.shift = Some(shift);
+        Ok(())
+    }
+
+    /// `b <- E^-1 b` with the factors held (made by [`Self::factor`]).
+    pub(super) fn solve(&mut self, b: &mut [f64]) {
+        let (Some(symbolic), Some(mem)) = (self.symbolic.as_ref(), self.solve_mem.as_mut()) else {
+            b.fill(f64::NAN);
+            return;
+        };
+        let lu = LuRef::new_unchecked(symbolic, &self.numeric);
+        lu.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(b, self.n, 1),
+            Par::Seq,
+            MemStack::new(mem),
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+    use nalgebra_sparse::CooMatrix;
+
+    #[test]
+    fn solves_agree_with_dense_ones_also_without_stored_diagonals() {
+        // A directed pattern, one column without its diagonal.
+        let n = 5;
+        let mut coo = CooMatrix::new(n, n);
+        for &(i, j, v) in &[
+            (0, 0, -2.0),
+            (1, 0, 1.0),
+            (2, 1, 0.7),
+            (1, 1, -1.5),
+            (3, 2, 2.0),
+            (4, 3, -0.3),
+            (3, 3, -1.0),
+            (0, 4, 1.1),
+            (4, 4, -0.5),
+        ] {
+            coo.push(i, j, v);
+        }
+        let j = CscMatrix::from(&coo);
+        let mut f = Factored::new(n, usize::MAX);
+        assert!(f.set_jacobian(&j).unwrap());
+        assert!(!f.set_jacobian(&j).unwrap(), "the same Jacobian again");
+        for shift in [4.0, 0.5] {
+            f.factor(shift).unwrap();
+            let e = DMatrix::identity(n, n) * shift - DMatrix::from(&j);
+            let b = DVector::from_fn(n, |i, _| (i as f64 + 1.0).sin());
+            let mut x: Vec<f64> = b.iter().copied().collect();
+            f.solve(&mut x);
+            let r = &e * DVector::from_vec(x) - &b;
+            assert!(r.amax() < 1e-13, "{r}");
+        }
+        let mut j2 = j.clone();
+        j2.values_mut()[0] = -3.0;
+        assert!(f.set_jacobian(&j2).unwrap());
+        assert!(f.shift.is_none(), "new values drop the factors");
+    }
+}
