@@ -17,7 +17,11 @@ mean; s = 1; rtol 1e-6, atol 1e-9):
   below 1e-6);
 - a random 6-regular graph of 10^5 agents, mean 0.3, t in [0, 30] (not stiff);
 - a 3-D grid of 10^6 agents, mean 0.3, t in [0, 1000] (dopri5 over [0, 10]
-  and reported per unit of simulated time).
+  and reported per unit of simulated time);
+- a directed 100x100 grid (each agent follows its right and lower
+  neighbours with weight 1, its left and upper ones with weight 0.5), mean
+  1.3, t in [0, 3000]: complex spectrum, agents that stay saturated, never
+  linear; rodas, dopri5 and scipy's BDF.
 
 Errors are max |x(T) - x_ref(T)| against dopri5 at rtol 1e-10, atol 1e-12.
 """
@@ -47,12 +51,16 @@ def state(n, mean):
     return x + mean - x.mean()
 
 
-def laplacian(g):
-    """L = D - A as a scipy CSR matrix, from satcons's edge list (undirected)."""
+def laplacian(g, directed=False):
+    """L = D - A as a scipy CSR matrix, from satcons's edge list (an edge
+    (i, j, w) of a directed graph: agent i follows agent j with weight w)."""
     e = np.array(g.edges(), dtype=float).reshape(-1, 3)
     i, j, w = e[:, 0].astype(np.int64), e[:, 1].astype(np.int64), e[:, 2]
-    a = sp.csr_matrix((np.concatenate([w, w]), (np.concatenate([i, j]), np.concatenate([j, i]))),
-                      shape=(g.n, g.n))
+    if directed:
+        a = sp.csr_matrix((w, (i, j)), shape=(g.n, g.n))
+    else:
+        a = sp.csr_matrix((np.concatenate([w, w]), (np.concatenate([i, j]), np.concatenate([j, i]))),
+                          shape=(g.n, g.n))
     return (sp.diags(np.asarray(a.sum(axis=1)).ravel()) - a).tocsr()
 
 
@@ -62,9 +70,9 @@ def run(m, x0, T, method, rtol=RTOL, atol=ATOL):
     return time.perf_counter() - t, r
 
 
-def bdf(g, x0, T):
+def bdf(g, x0, T, directed=False):
     """scipy's BDF with the exact sparse Jacobian -L diag(sigma'(x))."""
-    L = laplacian(g)
+    L = laplacian(g, directed)
 
     def f(t, x):
         return -(L @ np.clip(x, -1.0, 1.0))
@@ -90,10 +98,12 @@ def grid_case(side, mean, T, quick):
     lines = [f"{side}x{side} grid, mean x0 = {mean}, t in [0, {T:g}]:", "",
              "| method | seconds | work | error | |", "|---|---|---|---|---|"]
     times = {}
-    for method in ["auto", "dopri5", "rkc"]:
+    for method in ["auto", "dopri5", "rkc", "rodas"]:
         secs, r = run(m, x0, T, method)
         times[method] = secs
         work = f"{r.nfev} RHS + {r.nmatvec} products, {r.nstep} steps"
+        if method == "rodas":
+            work = f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU, {r.nstep} steps"
         lines.append(row(f"satcons {method}", secs, work, np.max(np.abs(r.x_final - xr)), r.method))
     secs, r = bdf(g, x0, T)
     times["bdf"] = secs
@@ -101,7 +111,45 @@ def grid_case(side, mean, T, quick):
                      np.max(np.abs(r.y[:, -1] - xr))))
     lines += ["", f"dopri5 / auto: {times['dopri5'] / times['auto']:.1f}x; BDF / auto: "
               f"{times['bdf'] / times['auto']:.1f}x; dopri5 / rkc: {times['dopri5'] / times['rkc']:.1f}x; "
-              f"BDF / rkc: {times['bdf'] / times['rkc']:.1f}x."]
+              f"BDF / rkc: {times['bdf'] / times['rkc']:.1f}x; dopri5 / rodas: "
+              f"{times['dopri5'] / times['rodas']:.1f}x; BDF / rodas: {times['bdf'] / times['rodas']:.1f}x."]
+    return "\n".join(lines)
+
+
+def directed_grid(side):
+    """A strongly connected directed side x side grid: each agent follows its
+    right and lower neighbours with weight 1, its left and upper ones with 0.5."""
+    edges = []
+    for r in range(side):
+        for c in range(side):
+            k = r * side + c
+            if c + 1 < side:
+                edges += [(k, k + 1, 1.0), (k + 1, k, 0.5)]
+            if r + 1 < side:
+                edges += [(k, k + side, 1.0), (k + side, k, 0.5)]
+    return sc.Graph.from_edges(side * side, edges, directed=True)
+
+
+def directed_case(side, mean, T):
+    g = directed_grid(side)
+    m = sc.SingleIntegrator(g, sc.Saturation(1.0))
+    x0 = state(g.n, mean)
+    _, ref = run(m, x0, T, "dopri5", 1e-10, 1e-12)
+    xr = ref.x_final
+    lines = [f"Directed {side}x{side} grid (weights 1 right and down, 0.5 back), mean x0 = {mean}, "
+             f"t in [0, {T:g}]:", "", "| method | seconds | work | error | |", "|---|---|---|---|---|"]
+    times = {}
+    for method in ["dopri5", "rodas"]:
+        secs, r = run(m, x0, T, method)
+        times[method] = secs
+        work = f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU, {r.nstep} steps"
+        lines.append(row(f"satcons {method}", secs, work, np.max(np.abs(r.x_final - xr)), r.message))
+    secs, r = bdf(g, x0, T, directed=True)
+    times["bdf"] = secs
+    lines.append(row("scipy BDF, sparse Jacobian", secs, f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU",
+                     np.max(np.abs(r.y[:, -1] - xr))))
+    lines += ["", f"dopri5 / rodas: {times['dopri5'] / times['rodas']:.1f}x; BDF / rodas: "
+              f"{times['bdf'] / times['rodas']:.1f}x."]
     return "\n".join(lines)
 
 
@@ -145,7 +193,8 @@ def tables(quick):
     if quick:
         return [grid_case(12, 0.3, 500.0, True)]
     return [grid_case(100, 0.3, 15000.0, False), grid_case(100, 1.3, 15000.0, False),
-            ring_case(10**4, False), regular_case(10**5), cube_case(100, 1000.0, 10.0)]
+            ring_case(10**4, False), regular_case(10**5), cube_case(100, 1000.0, 10.0),
+            directed_case(100, 1.3, 3000.0)]
 
 
 def main():

@@ -1,10 +1,10 @@
-//! criterion benches: the Runge–Kutta–Chebyshev integrator against
-//! Dormand–Prince on a large geometric network, where Dormand–Prince is held
+//! criterion benches: the Runge–Kutta–Chebyshev and RODAS integrators
+//! against Dormand–Prince on a large geometric network, where Dormand–Prince is held
 //! to its stability limit: a saturated 100 x 100 grid (s = 1), x0 uniform
 //! on [-5, 5] (seed 0) shifted to mean 0.3 (consensus) or 1.3 (no consensus:
 //! agents stay saturated), rtol 1e-6, atol 1e-9.
 //!
-//! `cargo bench -p satcons-benches --bench stiff` times both on [0, 1000].
+//! `cargo bench -p satcons-benches --bench stiff` times the three on [0, 1000].
 //! With `SATCONS_STIFF_TABLE=1` it instead prints, for each mean, a table of
 //! wall time, evaluations, steps and errors against a tight Dormand–Prince
 //! reference, on [0, 1000] and on [0, 15000].
@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 use criterion::{criterion_group, BenchmarkId, Criterion};
 use satcons_core::graph::Graph;
 use satcons_core::model::SingleIntegrator;
-use satcons_core::ode::{solve, solve_rkc, Monitors, Options, Output, Solution};
+use satcons_core::ode::{solve, solve_rkc, solve_rodas, Monitors, Options, Output, Solution};
 use satcons_core::problems::uniform_state;
 use satcons_core::saturation::Saturation;
 
@@ -57,6 +57,9 @@ fn grid(c: &mut Criterion) {
         });
         g.bench_with_input(BenchmarkId::new("dopri5", mean), &mean, |b, _| {
             b.iter(|| solve(&m, (0.0, 1000.0), black_box(&x0), &opts).expect("valid run"))
+        });
+        g.bench_with_input(BenchmarkId::new("rodas", mean), &mean, |b, _| {
+            b.iter(|| solve_rodas(&m, (0.0, 1000.0), black_box(&x0), &opts).expect("valid run"))
         });
     }
 }

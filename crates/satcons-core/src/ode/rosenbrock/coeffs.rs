@@ -19,6 +19,9 @@
 //! time-derivative weights against the row sums they must equal, and the
 //! stability function's L-stability.
 
+// The numbers as `rodas.f` prints them, digit for digit.
+#![allow(clippy::excessive_precision)]
+
 /// The diagonal `gamma`.
 pub(super) const GAMMA: f64 = 0.25;
 /// Stage times `c_2, c_3, c_4` (`c_1 = 0`, `c_5 = c_6 = 1`).
