@@ -233,7 +233,7 @@ class SimulationResult:
     nlinear: int
     #: Products with the linear operator those steps took (not in ``nfev``).
     nmatvec: int
-    #: What integrated the run, in words (``"dopri5"``, ``"rkc"``, or
+    #: What integrated the run, in words (``"dopri5"``, ``"rkc"``, ``"rodas"``, or
     #: ``"dopri5, then the exact linear propagator from t = ..."``).
     method: str
     #: When the run handed over to the exact linear propagator, if it did.
@@ -250,6 +250,10 @@ class SimulationResult:
     settled: bool = True
     #: Every solver option the run used (see ``sc.default_options()``).
     options: dict = field(default_factory=dict, repr=False)
+    #: Jacobian evaluations of the implicit method (0 for the explicit ones).
+    njev: int = 0
+    #: LU factorisations of the implicit method's matrix (0 for the explicit ones).
+    nlu: int = 0
 
     def __repr__(self) -> str:
         j = self.verdict()
@@ -310,6 +314,7 @@ class SimulationResult:
                  "success": int(self.success), "settled": int(self.settled), "t_final": self.t_final,
                  "nfev": self.nfev, "nstep": self.nstep, "naccept": self.naccept, "nreject": self.nreject,
                  "nbreakpoints": self.nbreakpoints, "nkinks": self.nkinks, "nstiff": self.nstiff,
+                 "njev": self.njev, "nlu": self.nlu,
                  "warnings": "\n".join(self.warnings),
                  "invariants": json.dumps(self.invariants, default=float),
                  "options": json.dumps(self.options, default=lambda v: np.asarray(v).tolist())}

@@ -28,9 +28,11 @@ class SolverOptions(TypedDict, total=False):
     #: Per-component absolute tolerances (one per state; overrides ``atol``).
     atol_vec: Optional[ArrayLike]
     #: The integrator: ``"auto"`` (Dormand–Prince, then the exact linear
-    #: propagator once every agent is inside its linear region), ``"dopri5"``
-    #: or ``"rkc"`` (stabilised explicit Runge–Kutta–Chebyshev, order 2).
-    method: Optional[Literal["auto", "dopri5", "rkc"]]
+    #: propagator once every agent is inside its linear region), ``"dopri5"``,
+    #: ``"rkc"`` (stabilised explicit Runge–Kutta–Chebyshev, order 2) or
+    #: ``"rodas"`` (the linearly implicit Rosenbrock method RODAS, order 4,
+    #: with the model's sparse Jacobian).
+    method: Optional[Literal["auto", "dopri5", "rkc", "rodas"]]
     #: Initial step (default: chosen as Hairer's ``hinit`` does).
     first_step: Optional[float]
     #: Largest step (default: the whole span).

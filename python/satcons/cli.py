@@ -453,7 +453,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _method_flag(q: argparse.ArgumentParser) -> None:
-    q.add_argument("--method", choices=["auto", "dopri5", "rkc"], default=None,
+    q.add_argument("--method", choices=["auto", "dopri5", "rkc", "rodas"], default=None,
                    help="the integrator, over the scenario's [solver] method (default: the file's, else auto)")
 
 

@@ -7,8 +7,10 @@
 //!
 //! Each stage solves one linear system with the same matrix `E = I / (h
 //! gamma) - J`, `gamma = 1/4`, `J` the system's sparse Jacobian
-//! ([`OdeSystem::jacobian`]) at the step's start; [`coeffs`] has the
-//! stages. `f_t` (for a right-hand side that depends on `t`) is a forward
+//! ([`OdeSystem::jacobian`]) at the step's start: in `rodas.f`'s
+//! transformed form and with its coefficients, `E k_i = f(t + c_i h, y +
+//! sum_j a_ij k_j) + sum_j (c_ij / h) k_j + h d_i f_t`, the solution `y +
+//! sum_j a_6j k_j + k_6` (stiffly accurate) and the estimate `k_6`. `f_t` (for a right-hand side that depends on `t`) is a forward
 //! difference in `t`, one evaluation per step. The error estimate is the
 //! last stage `k_6`, its RMS norm scaled by `atol + rtol max(|y_n|,
 //! |y_{n+1}|)`; the step-size controller is `rodas.f`'s: `h <- h / fac`,
