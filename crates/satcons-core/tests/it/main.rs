@@ -8,3 +8,4 @@ mod no_panics;
 mod problems;
 mod properties;
 mod rkc;
+mod rosenbrock;
