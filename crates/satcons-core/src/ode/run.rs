@@ -149,6 +149,7 @@ impl<'a, S: OdeSystem + ?Sized> Track<'a, S> {
     /// step too small to move `t` or below `min_step`.
     pub(super) fn check_limits(&mut self, h: f64) -> Option<StopReason> {
         let limits = &self.opts.limits;
+        crate::interrupt::note_progress(self.t);
         if self.poll.stop() {
             return Some(StopReason::Interrupted { t: self.t });
         }

@@ -25,13 +25,14 @@ pub struct Stats {
     /// Steps of the exact linear propagator (counted in `nstep` and
     /// `naccept` too).
     pub nlinear: usize,
-    /// Products with the linear operator taken by those steps (not counted
-    /// in `nfev`).
+    /// Products with the linear operator taken by those steps, and the
+    /// shift-and-invert propagator's solves (not counted in `nfev`).
     pub nmatvec: usize,
-    /// Jacobian evaluations (implicit methods; 0 for the explicit ones).
+    /// Jacobian evaluations (the implicit method's, and the linear tail's
+    /// sparse `M` for its shift-and-invert propagator).
     pub njev: usize,
-    /// Numeric LU factorisations of the implicit method's matrix (0 for
-    /// the explicit methods).
+    /// Numeric factorisations: the implicit method's LU, and the linear
+    /// tail's Cholesky factors of `I - gamma M`.
     pub nlu: usize,
 }
 

@@ -431,6 +431,8 @@ fn long_horizons_take_the_shift_and_invert_propagator_and_keep_the_closed_form()
             // The expansion alone needs about 3.4 sqrt(4 T 30) = 6500 products;
             // it still takes the early steps, where it is the cheaper.
             assert!(sol.stats.nmatvec < 2600, "{} products", sol.stats.nmatvec);
+            assert_eq!(sol.stats.njev, 1, "one sparse M for the one segment");
+            assert!(sol.stats.nlu >= 1, "{:?}", sol.stats);
         }
     }
 }

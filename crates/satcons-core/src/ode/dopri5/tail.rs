@@ -242,6 +242,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             .as_mut()
             .filter(|si| products * self.product_cost(si) > self.solve_cost(si))
         {
+            let before = si.factorisations;
             let outcome = si.propagate(
                 plan.h,
                 &self.y,
@@ -249,6 +250,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
                 CUT_SHARE * tol,
                 &mut self.poll,
             );
+            self.stats.nlu += si.factorisations - before;
             match outcome {
                 Outcome::Done(solves) => {
                     sys.apply_linear(t, &self.w.y1, &mut self.w.k[6]);
@@ -295,6 +297,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             return None;
         }
         let m = self.sys.jacobian(self.t, &self.y)?;
+        self.stats.njev += 1;
         ShiftInvert::new(&m, kernel).ok().flatten()
     }
 
