@@ -18,7 +18,8 @@ mean; s = 1; rtol 1e-6, atol 1e-9):
 - a random 6-regular graph of 10^5 agents, mean 0.3, t in [0, 30] (not stiff);
 - a 3-D grid of 10^6 agents, mean 0.3, t in [0, 1000] (dopri5 over [0, 10]
   and reported per unit of simulated time);
-- a directed 100x100 grid (each agent follows its right and lower
+- a 40x40 grid, mean 1.3, t in [0, 3000], with rodas too;
+- a directed 40x40 grid (each agent follows its right and lower
   neighbours with weight 1, its left and upper ones with weight 0.5), mean
   1.3, t in [0, 3000]: complex spectrum, agents that stay saturated, never
   linear; rodas, dopri5 and scipy's BDF.
@@ -89,7 +90,7 @@ def row(name, secs, work, err, note=""):
     return f"| {name} | {secs:.3g} | {work} | {err:.1e} | {note} |"
 
 
-def grid_case(side, mean, T, quick):
+def grid_case(side, mean, T, quick, methods=("auto", "dopri5", "rkc", "rodas")):
     g = sc.Graph.grid((side, side))
     m = sc.SingleIntegrator(g, sc.Saturation(1.0))
     x0 = state(g.n, mean)
@@ -98,7 +99,7 @@ def grid_case(side, mean, T, quick):
     lines = [f"{side}x{side} grid, mean x0 = {mean}, t in [0, {T:g}]:", "",
              "| method | seconds | work | error | |", "|---|---|---|---|---|"]
     times = {}
-    for method in ["auto", "dopri5", "rkc", "rodas"]:
+    for method in methods:
         secs, r = run(m, x0, T, method)
         times[method] = secs
         work = f"{r.nfev} RHS + {r.nmatvec} products, {r.nstep} steps"
@@ -109,10 +110,10 @@ def grid_case(side, mean, T, quick):
     times["bdf"] = secs
     lines.append(row("scipy BDF, sparse Jacobian", secs, f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU",
                      np.max(np.abs(r.y[:, -1] - xr))))
-    lines += ["", f"dopri5 / auto: {times['dopri5'] / times['auto']:.1f}x; BDF / auto: "
-              f"{times['bdf'] / times['auto']:.1f}x; dopri5 / rkc: {times['dopri5'] / times['rkc']:.1f}x; "
-              f"BDF / rkc: {times['bdf'] / times['rkc']:.1f}x; dopri5 / rodas: "
-              f"{times['dopri5'] / times['rodas']:.1f}x; BDF / rodas: {times['bdf'] / times['rodas']:.1f}x."]
+    ratios = [f"{a} / {b}: {times[a] / times[b]:.1f}x" for a, b in
+              [("dopri5", "auto"), ("bdf", "auto"), ("dopri5", "rkc"), ("bdf", "rkc"), ("dopri5", "rodas"),
+               ("bdf", "rodas")] if a in times and b in times]
+    lines += ["", "; ".join(ratios) + "."]
     return "\n".join(lines)
 
 
@@ -192,9 +193,13 @@ def cube_case(side, T, T_dp5):
 def tables(quick):
     if quick:
         return [grid_case(12, 0.3, 500.0, True)]
-    return [grid_case(100, 0.3, 15000.0, False), grid_case(100, 1.3, 15000.0, False),
+    # rodas factors the 10^4-agent matrix at most steps: far slower than the
+    # others there, so it runs on a 40x40 grid.
+    big = ("auto", "dopri5", "rkc")
+    return [grid_case(100, 0.3, 15000.0, False, big), grid_case(100, 1.3, 15000.0, False, big),
+            grid_case(40, 1.3, 3000.0, False),
             ring_case(10**4, False), regular_case(10**5), cube_case(100, 1000.0, 10.0),
-            directed_case(100, 1.3, 3000.0)]
+            directed_case(40, 1.3, 3000.0)]
 
 
 def main():
