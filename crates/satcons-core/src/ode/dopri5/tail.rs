@@ -39,9 +39,10 @@ const SAFE: f64 = 0.9;
 /// `PEANO[q-1] h^q sup |x^(q)|`.
 const PEANO: [f64; 4] = [3.0 / 4.0, 1.0 / 16.0, 1.0 / 96.0, 1.0 / 384.0];
 /// Chebyshev products over the rest of a segment from which a
-/// shift-and-invert propagator is worth trying (its factorisation costs
-/// about as much as a few hundred products on the graphs where it pays).
-const SHIFT_INVERT_FROM: f64 = 2000.0;
+/// shift-and-invert propagator is worth trying. Trying costs an assembly of
+/// `M` and a fill-reducing analysis, which on graphs whose factor fills in
+/// (3-D grids, expanders) is wasted: about as much as a thousand products.
+const SHIFT_INVERT_FROM: f64 = 5000.0;
 /// Solves a shift-and-invert step is expected to take, for its cost.
 const SOLVES_PER_STEP: f64 = 30.0;
 
