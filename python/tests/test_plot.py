@@ -63,7 +63,8 @@ def _interrupted_run():
     timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
     timer.start()
     try:
-        sc.simulate(m, x0, (0, 1e9), max_steps=10**12)
+        # Dormand-Prince throughout: the auto method's linear tail would end it soon.
+        sc.simulate(m, x0, (0, 1e9), max_steps=10**12, method="dopri5")
     except KeyboardInterrupt as e:
         return e.partial_result
     finally:

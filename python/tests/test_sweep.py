@@ -106,7 +106,8 @@ m = sc.SingleIntegrator(sc.Graph.ring(n), sc.Saturation(1.0))
 x0s = np.zeros((6, n))                                     # three runs with nothing to do,
 x0s[3:] = np.random.default_rng(0).uniform(-5, 5, (3, n))  # then three that take hours
 try:
-    sc.sweep(m, x0s, (0, 1e9), threads=1, max_steps=10**12)
+    # Dormand-Prince throughout: the auto method's linear tail would end them soon.
+    sc.sweep(m, x0s, (0, 1e9), threads=1, max_steps=10**12, method="dopri5")
 except KeyboardInterrupt as e:
     r = e.partial_result
     print(r.interrupted, r.n_finished, r.n_interrupted, r.n_cancelled, *r.status, flush=True)
@@ -156,7 +157,7 @@ def test_an_exception_in_the_progress_callback_stops_the_sweep(monkeypatch, case
     x0s[1:] = np.random.default_rng(0).uniform(-5, 5, (3, 2000))
     start = time.monotonic()
     with pytest.raises(RuntimeError, match="the bar broke") as e:
-        sc.sweep(m, x0s, (0, 1e9), threads=1, max_steps=10**12)
+        sc.sweep(m, x0s, (0, 1e9), threads=1, max_steps=10**12, method="dopri5")
     assert time.monotonic() - start < 30
     r = e.value.partial_result
     assert r.interrupted and r.n_finished + r.n_interrupted + r.n_cancelled == 4 and r.n_finished < 4

@@ -24,8 +24,15 @@ def _mypy(tmp_path: Path, source: Path) -> subprocess.CompletedProcess:
     (tmp_path / "mypy.ini").write_text("[mypy]\nstrict = True\n\n[mypy-satcons.*]\nignore_errors = True\n")
     return subprocess.run([sys.executable, "-m", "mypy", "--config-file", str(tmp_path / "mypy.ini"),
                            "--no-incremental", "--cache-dir", str(tmp_path / "cache"), str(source)],
-                          capture_output=True, text=True, cwd=tmp_path,
-                          env={"MYPYPATH": str(PACKAGE_ROOT), "PATH": ""})
+                          capture_output=True, text=True, cwd=tmp_path, env=_mypy_env())
+
+
+def _mypy_env() -> dict:
+    """An installed package mypy finds by itself (and refuses site-packages
+    on MYPYPATH); a source tree on the path it is pointed at."""
+    if PACKAGE_ROOT.name in ("site-packages", "dist-packages"):
+        return {"PATH": ""}
+    return {"MYPYPATH": str(PACKAGE_ROOT), "PATH": ""}
 
 
 def test_mypy_strict_accepts_typical_user_code(tmp_path):
