@@ -233,7 +233,7 @@ def _check_options(options: Optional[dict[str, Any]], dim: int) -> dict[str, Any
 # The convergence report and study (satcons._convergence wraps them).
 __all__ += ["_convergence", "_convergence_study"]
 def _convergence(
-    model: _AnyModel, t: _Array, y: npt.NDArray[np.float64], eps: Optional[list[float]], floor: Optional[float],
+    model: _AnyModel, t: npt.NDArray[np.float64], y: npt.NDArray[np.float64], eps: Optional[list[float]], floor: Optional[float],
     accuracy: Optional[tuple[float, float]], linear_from: Optional[float], reference: bool,
 ) -> dict[str, Any]: ...
 def _convergence_study(
