@@ -104,7 +104,6 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             if let Some(stop) = self.accept(&plan) {
                 break Some(stop);
             }
-            crate::interrupt::note_progress(self.t);
             if stood && !plan.is_break {
                 // The step recorded zero slopes; the next one needs M y.
                 let t = self.t;
