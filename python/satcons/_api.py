@@ -237,8 +237,10 @@ class SimulationResult:
     nlinear: int
     #: Products with the linear operator those steps took (not in ``nfev``).
     nmatvec: int
-    #: What integrated the run, in words (``"dopri5"``, ``"rkc"``, ``"rodas"``, or
-    #: ``"dopri5, then the exact linear propagator from t = ..."``).
+    #: What integrated the run, in words (``"dopri5"``, ``"rkc"``, ``"rodas"``,
+    #: ``"dopri5, then the exact linear propagator from t = ..."``, or
+    #: ``"dopri5, then rkc from t = ..., then the exact linear propagator
+    #: from t = ..."``).
     method: str
     #: When the run handed over to the exact linear propagator, if it did.
     linear_from: Optional[float]
@@ -528,9 +530,12 @@ def simulate(
     linear region common to all (where no saturation is active, and which a
     Laplacian flow never leaves) on an undirected graph, the rest of the run
     is ``x' = -L x``, propagated exactly by a Chebyshev expansion of
-    ``exp(-h L)`` instead of by stability-limited steps; ``res.method``
-    says whether and when. ``method="dopri5"`` keeps Dormand–Prince
-    throughout. The GIL is released for the whole integration, and Ctrl-C stops it (the
+    ``exp(-h L)`` instead of by stability-limited steps. Where
+    Dormand–Prince finds an undirected network stiff before that (its steps
+    held at the stability limit while the state still moves), the run goes
+    on with the stabilised method ``"rkc"`` (at ``rtol >= 1e-8``).
+    ``res.method`` says what stepped the run, and from when.
+    ``method="dopri5"`` keeps Dormand–Prince throughout. The GIL is released for the whole integration, and Ctrl-C stops it (the
     ``KeyboardInterrupt`` carries the run so far as ``partial_result``).
     Segment boundaries of a schedule are hit exactly.
 

@@ -473,6 +473,12 @@ impl OdeSystem for SingleIntegrator {
     fn spectral_radius(&self, _t: f64) -> Option<f64> {
         self.lipschitz_bound()
     }
+
+    /// Undirected edges: `L` symmetric, so `L diag(sigma')` (with every
+    /// slope in `[0, 1]`) has the eigenvalues of `D^(1/2) L D^(1/2)`.
+    fn real_spectrum(&self) -> bool {
+        !self.topology.directed()
+    }
 }
 
 /// Double-integrator agents on a fixed graph (§5.1); state `[x, v]`.
@@ -785,6 +791,9 @@ impl OdeSystem for Model {
     }
     fn spectral_radius(&self, t: f64) -> Option<f64> {
         self.system().spectral_radius(t)
+    }
+    fn real_spectrum(&self) -> bool {
+        self.system().real_spectrum()
     }
     fn jacobian(&self, t: f64, x: &[f64]) -> Option<CscMatrix<f64>> {
         self.system().jacobian(t, x)

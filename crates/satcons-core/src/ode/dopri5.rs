@@ -11,7 +11,9 @@ use crate::interrupt::Poll;
 use crate::simd::wide;
 use crate::sums::lane_sum;
 
+use super::auto::RKC_RTOL;
 use super::options::{Method, Options};
+use super::run::{Ended, Leg, Part};
 use super::solution::{DenseOutput, Solution, Stats, StopReason};
 use super::system::OdeSystem;
 use super::tableau::*;
@@ -101,8 +103,20 @@ pub fn solve_dopri5<S: OdeSystem + ?Sized>(
     x0: &[f64],
     opts: &Options,
 ) -> Result<Solution> {
+    Ok(run_part(sys, span, x0, opts, Leg::whole())?.sol)
+}
+
+/// One part of a run: the whole of it, or under [`Method::Auto`] a part
+/// that hands off (see [`super::auto`]) where the stiffness test fires.
+pub(super) fn run_part<S: OdeSystem + ?Sized>(
+    sys: &S,
+    span: (f64, f64),
+    x0: &[f64],
+    opts: &Options,
+    leg: Leg,
+) -> Result<Part> {
     check_problem(sys, span, x0, opts, WORK_VECTORS)?;
-    Ok(Run::new(sys, span.0, span.1, x0, opts)?.integrate())
+    Ok(Run::new(sys, span.0, span.1, x0, opts, leg)?.integrate())
 }
 
 /// Refuses a span whose breakpoints are closer together than the time
@@ -157,6 +171,13 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     /// Whether the stiffness warning has been given.
     stiff_warned: bool,
     stiff: Stiffness,
+    /// This part records the initial state (it is the run's first).
+    first: bool,
+    /// This part ends where the stiffness test fires while the state moves
+    /// (an auto run then goes on with a stabilised method) ...
+    hand_off_when_stiff: bool,
+    /// ... and it did.
+    stiff_now: bool,
     /// When the run handed over to the linear propagator.
     linear_from: Option<f64>,
 }
@@ -199,12 +220,13 @@ struct Stiffness {
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 
 impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
-    fn new(sys: &'a S, t0: f64, t1: f64, x0: &[f64], opts: &'a Options) -> Result<Self> {
+    fn new(sys: &'a S, t0: f64, t1: f64, x0: &[f64], opts: &'a Options, leg: Leg) -> Result<Self> {
         let n = sys.dim();
-        let monitor = opts
-            .monitor
-            .check_invariants
-            .then(|| Monitor::new(sys, t0, x0, opts.monitor.energy_balance));
+        let monitor = leg.monitor.or_else(|| {
+            opts.monitor
+                .check_invariants
+                .then(|| Monitor::new(sys, t0, x0, opts.monitor.energy_balance))
+        });
         Ok(Run {
             sys,
             opts,
@@ -236,6 +258,9 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             steady: None,
             stiff_warned: false,
             stiff: Stiffness::default(),
+            first: leg.first,
+            hand_off_when_stiff: leg.hand_off,
+            stiff_now: false,
             linear_from: None,
         })
     }
@@ -271,10 +296,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         8 * (self.out_t.len() + self.out_y.len()) + self.dense.as_ref().map_or(0, |d| d.bytes())
     }
 
-    fn integrate(mut self) -> Solution {
-        let status = self.run_loop();
+    fn integrate(mut self) -> Part {
+        let ended = self.run_loop();
+        let (status, handed_off) = ended.status();
         let (t_final, x_final) = (self.t, self.y.clone());
-        Solution {
+        let report = self.monitor.as_ref().map(|m| m.report.clone());
+        let sol = Solution {
             t: self.out_t,
             y: self.out_y,
             dim: self.n,
@@ -282,11 +309,17 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             status,
             t_final,
             x_final,
-            invariants: self.monitor.map(|m| m.report).unwrap_or_default(),
+            invariants: report.unwrap_or_default(),
             warnings: self.warnings,
             dense: self.dense,
             integrator: "dopri5",
             linear_from: self.linear_from,
+            switches: Vec::new(),
+        };
+        Part {
+            sol,
+            monitor: self.monitor,
+            handed_off,
         }
     }
 
@@ -496,19 +529,19 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// The stepping loop. Bounded: every pass (accepted, rejected, retried
     /// after non-finite stages, or shortened to a kink) counts one step, and
     /// the run ends at `max_steps`; each pass polls for an interrupt.
-    fn run_loop(&mut self) -> StopReason {
+    fn run_loop(&mut self) -> Ended {
         let mut c = match self.start() {
             Ok(c) => c,
-            Err(stop) => return stop,
+            Err(stop) => return Ended::Stop(stop),
         };
         loop {
             if !c.reject && self.opts.method == Method::Auto {
                 if let Some(stop) = self.hand_over(c.h) {
-                    return stop;
+                    return Ended::Stop(stop);
                 }
             }
             if let Some(stop) = self.check_limits(c.h) {
-                return stop;
+                return Ended::Stop(stop);
             }
             let plan = self.plan(c.h);
             c.h = plan.h;
@@ -523,16 +556,19 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             }
             if !y1_finite {
                 let index = self.w.y1.iter().position(|v| !v.is_finite());
-                return StopReason::NonFinite {
+                return Ended::Stop(StopReason::NonFinite {
                     t: self.t + plan.h,
                     index: index.unwrap_or(0),
-                };
+                });
             }
             c.facold_beta = (BETA * ln_err.max(1e-4f64.ln())).exp();
             self.stats.naccept += 1;
             self.test_stiffness(plan.h);
             if let Some(stop) = self.accept(&plan) {
-                return stop;
+                return Ended::Stop(stop);
+            }
+            if self.stiff_now {
+                return Ended::HandOff;
             }
             c.h = if c.reject {
                 h_new.min(c.h_max).min(plan.h)
@@ -548,7 +584,9 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     fn start(&mut self) -> std::result::Result<Control, StopReason> {
         let opts = self.opts;
         let t0 = self.t;
-        self.first_output();
+        if self.first {
+            self.first_output();
+        }
         self.sys.rhs(t0, &self.y, &mut self.w.k[0]);
         self.stats.nfev += 1;
         if let Some(index) = self.w.k[0].iter().position(|v| !v.is_finite()) {
@@ -684,10 +722,17 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             self.stiff.suspect += 1;
             if self.stiff.suspect == 15 {
                 self.stats.nstiff += 1;
-                if !self.stiff_warned && self.still_moving() {
+                if self.hand_off_when_stiff && self.still_moving() {
+                    self.stiff_now = true;
+                } else if !self.stiff_warned && self.still_moving() {
                     self.stiff_warned = true;
+                    let instead = if self.sys.real_spectrum() {
+                        format!("method = \"rkc\" (a stabilised explicit method, which method = \"auto\" switches to at rtol >= {RKC_RTOL:e}) steps past that limit")
+                    } else {
+                        "method = \"rodas\" (an implicit method) steps past that limit".into()
+                    };
                     self.warnings.push(format!(
-                        "the problem is stiff from t = {}: steps are held at the stability limit of this explicit method (h*lambda > 3.25 for 15 steps) while the state still moves; the run costs about 3.3/lambda_max per step whatever the tolerance; method = \"rkc\" (a stabilised explicit method, for undirected graphs) steps past that limit, and a shorter span, or steady_tol to stop once it settles, ends it sooner",
+                        "the problem is stiff from t = {}: steps are held at the stability limit of this explicit method (h*lambda > 3.25 for 15 steps) while the state still moves; the run costs about 3.3/lambda_max per step whatever the tolerance; {instead}, and a shorter span, or steady_tol to stop once it settles, ends it sooner",
                         self.t
                     ));
                 }

@@ -16,7 +16,12 @@
 //! horizons the shift-and-invert Krylov one ([`shift_invert`]), which have
 //! no stability limit (`docs/linear-tail.md` has the argument and the step
 //! rule). A system that never says so is integrated by Dormand–Prince alone,
-//! bit for bit as under [`Method::Dopri5`].
+//! bit for bit as under [`Method::Dopri5`], unless its stiffness test fires:
+//! on a system whose Jacobian has a real spectrum
+//! ([`OdeSystem::real_spectrum`]: consensus on undirected graphs) the run
+//! then goes on with RKC ([`solve_rkc`]), and back to the linear tail where
+//! that is proven. The parts share one output, one invariant monitor and
+//! the limits; [`Solution::method`] names them.
 //!
 //! # Kink location, off by default
 //!
@@ -65,6 +70,7 @@
 //! assert!(sol.stats.nfev > 0 && sol.success());
 //! ```
 
+mod auto;
 mod common;
 mod dopri5;
 pub mod error;
@@ -80,6 +86,7 @@ mod solution;
 mod system;
 mod tableau;
 
+pub use auto::RKC_RTOL;
 pub use common::{steady_floor, STEADY_HOLD};
 pub use dopri5::check_breakpoint_gap;
 pub use error::{Error, Result};
@@ -107,7 +114,8 @@ pub fn solve<S: OdeSystem + ?Sized>(
     opts: &Options,
 ) -> Result<Solution> {
     match opts.method {
-        Method::Auto | Method::Dopri5 => dopri5::solve_dopri5(sys, span, x0, opts),
+        Method::Auto => auto::solve_auto(sys, span, x0, opts),
+        Method::Dopri5 => dopri5::solve_dopri5(sys, span, x0, opts),
         Method::Rkc => solve_rkc(sys, span, x0, opts),
         Method::Rodas => solve_rodas(sys, span, x0, opts),
     }

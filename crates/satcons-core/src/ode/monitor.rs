@@ -61,6 +61,7 @@ pub enum Which {
 }
 
 /// Watches one run.
+#[derive(Clone)]
 pub struct Monitor {
     /// Each invariant with its initial value and the largest scale so far.
     linear: Vec<(LinearInvariant, f64, f64)>,

@@ -68,7 +68,7 @@
 use super::common::{check_problem, rss, Tolerances, UROUND};
 use super::error::Result;
 use super::options::Options;
-use super::run::Track;
+use super::run::{Ended, Leg, Part, Track};
 use super::solution::{Solution, StopReason};
 use super::system::OdeSystem;
 
@@ -137,8 +137,21 @@ pub fn solve_rkc<S: OdeSystem + ?Sized>(
     x0: &[f64],
     opts: &Options,
 ) -> Result<Solution> {
+    Ok(run_part(sys, span, x0, opts, Leg::whole())?.sol)
+}
+
+/// One part of a run: the whole of it, or under
+/// [`crate::ode::Method::Auto`] a part that hands off (see
+/// [`super::auto`]) where the exact linear tail is proven.
+pub(super) fn run_part<S: OdeSystem + ?Sized>(
+    sys: &S,
+    span: (f64, f64),
+    x0: &[f64],
+    opts: &Options,
+    leg: Leg,
+) -> Result<Part> {
     check_problem(sys, span, x0, opts, WORK_VECTORS)?;
-    Ok(Run::new(sys, span, x0, opts)?.integrate())
+    Ok(Run::new(sys, span, x0, opts, leg)?.integrate())
 }
 
 /// `w0` and `w1 = T_s'(w0) / T_s''(w0)` of an `s`-stage step, from the
@@ -259,10 +272,14 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     radius: Radius,
     /// The stage cap: [`MAX_STAGES`], or less at loose `rtol`.
     s_max: usize,
+    /// This part records the initial state (it is the run's first).
+    first: bool,
+    /// This part ends where the system proves the rest of its flow linear.
+    hand_off_when_linear: bool,
 }
 
 impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
-    fn new(sys: &'a S, span: (f64, f64), x0: &[f64], opts: &'a Options) -> Result<Self> {
+    fn new(sys: &'a S, span: (f64, f64), x0: &[f64], opts: &'a Options, leg: Leg) -> Result<Self> {
         let rtol = opts
             .rtol_vec
             .as_ref()
@@ -270,7 +287,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         let s_max = ((rtol / (10.0 * UROUND)).sqrt().round() as usize).clamp(2, MAX_STAGES);
         Ok(Run {
             w: Work::new(sys.dim(), opts)?,
-            tr: Track::new(sys, span, x0, opts),
+            tr: Track::new(sys, span, x0, opts, leg.monitor),
             radius: Radius {
                 value: 0.0,
                 stale: true,
@@ -280,24 +297,26 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 warned: false,
             },
             s_max,
+            first: leg.first,
+            hand_off_when_linear: leg.hand_off,
         })
     }
 
-    fn integrate(mut self) -> Solution {
-        let status = self.run_loop();
-        self.tr.finish(status, "rkc")
+    fn integrate(mut self) -> Part {
+        let ended = self.run_loop();
+        self.tr.finish_part(ended, "rkc")
     }
 
     /// The stepping loop. Bounded: every attempt counts one step and the
     /// run ends at `max_steps`; each attempt polls for an interrupt.
-    fn run_loop(&mut self) -> StopReason {
+    fn run_loop(&mut self) -> Ended {
         let mut c = match self.start() {
             Ok(c) => c,
-            Err(stop) => return stop,
+            Err(stop) => return Ended::Stop(stop),
         };
         loop {
             if let Some(stop) = self.tr.check_limits(c.h) {
-                return stop;
+                return Ended::Stop(stop);
             }
             self.refresh_radius(c.h_max);
             let plan = self.plan(c.h);
@@ -323,7 +342,11 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             self.tr.stats.naccept += 1;
             let h_new = next_step(&mut c, err);
             if let Some(stop) = self.accept(&plan) {
-                return stop;
+                return Ended::Stop(stop);
+            }
+            if self.hand_off_when_linear && self.tr.sys.linear_tail(self.tr.t, &self.tr.y).is_some()
+            {
+                return Ended::HandOff;
             }
             c.h = h_new;
         }
@@ -333,7 +356,9 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// and the initial step; a stop if `f` is not finite at `t0`.
     fn start(&mut self) -> std::result::Result<Control, StopReason> {
         let t0 = self.tr.t;
-        self.tr.first_output();
+        if self.first {
+            self.tr.first_output();
+        }
         self.tr.sys.rhs(t0, &self.tr.y, &mut self.w.f0);
         self.tr.stats.nfev += 1;
         if let Some(index) = self.w.f0.iter().position(|v| !v.is_finite()) {
@@ -649,7 +674,7 @@ mod tests {
         }
         let opts = Options::default();
         let sys = Linear(z);
-        let mut run = Run::new(&sys, (0.0, 1.0), &[1.0], &opts).expect("valid run");
+        let mut run = Run::new(&sys, (0.0, 1.0), &[1.0], &opts, Leg::whole()).expect("valid run");
         run.w.f0[0] = z;
         run.stages(1.0, s, 1.0);
         run.w.y1[0]

@@ -210,7 +210,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         kinks.retain(|&(i, v)| i < n && v.is_finite());
         kinks.sort_by_key(|&(i, _)| i);
         Ok(Run {
-            tr: Track::new(sys, span, x0, opts),
+            tr: Track::new(sys, span, x0, opts, None),
             w,
             lu,
             kinks,

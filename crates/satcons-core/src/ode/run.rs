@@ -12,6 +12,57 @@ use super::system::OdeSystem;
 use super::tableau::contd5;
 use crate::interrupt::Poll;
 
+/// Where a part of a run sits among the parts of an auto run (see
+/// [`super::auto`]).
+pub(super) struct Leg {
+    /// The part records the initial state: it is the run's first.
+    pub(super) first: bool,
+    /// The invariant monitor of the parts before, which keeps watching.
+    pub(super) monitor: Option<Monitor>,
+    /// The part ends where its integrator stops being the one to use
+    /// (Dormand–Prince where it finds the problem stiff, a stabilised
+    /// method where the exact linear tail is proven).
+    pub(super) hand_off: bool,
+}
+
+impl Leg {
+    /// A run of one part.
+    pub(super) fn whole() -> Self {
+        Leg {
+            first: true,
+            monitor: None,
+            hand_off: false,
+        }
+    }
+}
+
+/// What a part of a run returns: its solution, the monitor (to go on
+/// watching in the next part) and whether it handed off.
+pub(super) struct Part {
+    pub(super) sol: Solution,
+    pub(super) monitor: Option<Monitor>,
+    pub(super) handed_off: bool,
+}
+
+/// How a part's stepping loop ended.
+pub(super) enum Ended {
+    /// The run ends here.
+    Stop(StopReason),
+    /// Another integrator is to go on from the state reached.
+    HandOff,
+}
+
+impl Ended {
+    /// The part's status, and whether it handed off (whose status the next
+    /// part gives).
+    pub(super) fn status(self) -> (StopReason, bool) {
+        match self {
+            Ended::Stop(s) => (s, false),
+            Ended::HandOff => (StopReason::Finished, true),
+        }
+    }
+}
+
 /// A run's state and everything it records.
 pub(super) struct Track<'a, S: OdeSystem + ?Sized> {
     pub(super) sys: &'a S,
@@ -38,12 +89,19 @@ pub(super) struct Track<'a, S: OdeSystem + ?Sized> {
 }
 
 impl<'a, S: OdeSystem + ?Sized> Track<'a, S> {
-    pub(super) fn new(sys: &'a S, (t0, t1): (f64, f64), x0: &[f64], opts: &'a Options) -> Self {
+    pub(super) fn new(
+        sys: &'a S,
+        (t0, t1): (f64, f64),
+        x0: &[f64],
+        opts: &'a Options,
+        monitor: Option<Monitor>,
+    ) -> Self {
         let n = sys.dim();
-        let monitor = opts
-            .monitor
-            .check_invariants
-            .then(|| Monitor::new(sys, t0, x0, opts.monitor.energy_balance));
+        let monitor = monitor.or_else(|| {
+            opts.monitor
+                .check_invariants
+                .then(|| Monitor::new(sys, t0, x0, opts.monitor.energy_balance))
+        });
         Track {
             sys,
             opts,
@@ -72,7 +130,14 @@ impl<'a, S: OdeSystem + ?Sized> Track<'a, S> {
 
     /// The [`Solution`] of a run that ended with `status`.
     pub(super) fn finish(self, status: StopReason, integrator: &'static str) -> Solution {
-        Solution {
+        self.finish_part(Ended::Stop(status), integrator).sol
+    }
+
+    /// The [`Part`] of a run whose loop `ended` so.
+    pub(super) fn finish_part(self, ended: Ended, integrator: &'static str) -> Part {
+        let (status, handed_off) = ended.status();
+        let report = self.monitor.as_ref().map(|m| m.report.clone());
+        let sol = Solution {
             t: self.out_t,
             y: self.out_y,
             dim: self.n,
@@ -80,11 +145,17 @@ impl<'a, S: OdeSystem + ?Sized> Track<'a, S> {
             status,
             t_final: self.t,
             x_final: self.y,
-            invariants: self.monitor.map(|m| m.report).unwrap_or_default(),
+            invariants: report.unwrap_or_default(),
             warnings: self.warnings,
             dense: self.dense,
             integrator,
             linear_from: None,
+            switches: Vec::new(),
+        };
+        Part {
+            sol,
+            monitor: self.monitor,
+            handed_off,
         }
     }
 

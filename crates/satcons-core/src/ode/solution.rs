@@ -36,6 +36,23 @@ pub struct Stats {
     pub nlu: usize,
 }
 
+impl Stats {
+    /// Adds the counters of a later part of the same run.
+    pub(crate) fn add(&mut self, o: &Stats) {
+        self.nfev += o.nfev;
+        self.nstep += o.nstep;
+        self.naccept += o.naccept;
+        self.nreject += o.nreject;
+        self.nbreakpoints += o.nbreakpoints;
+        self.nkinks += o.nkinks;
+        self.nstiff += o.nstiff;
+        self.nlinear += o.nlinear;
+        self.nmatvec += o.nmatvec;
+        self.njev += o.njev;
+        self.nlu += o.nlu;
+    }
+}
+
 /// Why a run ended.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -208,6 +225,19 @@ impl DenseOutput {
         self.coeffs.extend(coeffs);
     }
 
+    /// Appends the steps of `later`, which starts where this one ends;
+    /// `false` (and nothing appended) when the allocator refuses the room.
+    pub(crate) fn try_append(&mut self, later: &DenseOutput) -> bool {
+        let more = later.t.len().saturating_sub(1);
+        if self.t.try_reserve(more).is_err() || self.coeffs.try_reserve(later.coeffs.len()).is_err()
+        {
+            return false;
+        }
+        self.t.extend_from_slice(&later.t[1.min(later.t.len())..]);
+        self.coeffs.extend_from_slice(&later.coeffs);
+        true
+    }
+
     /// The span covered (NaN for an empty default value).
     pub fn span(&self) -> (f64, f64) {
         match (self.t.first(), self.t.last()) {
@@ -288,6 +318,10 @@ pub struct Solution {
     pub integrator: &'static str,
     /// When the run handed over to the exact linear propagator, if it did.
     pub linear_from: Option<f64>,
+    /// The integrators that took over from `integrator` during the run, and
+    /// when ([`crate::ode::Method::Auto`] switches where Dormand–Prince
+    /// finds the problem stiff).
+    pub switches: Vec<(f64, &'static str)>,
 }
 
 impl Solution {
@@ -306,15 +340,58 @@ impl Solution {
     }
 
     /// What integrated the run, in words: the integrator (`"dopri5"`,
-    /// `"rkc"`), or `"dopri5, then the exact linear propagator from t = ..."`.
+    /// `"rkc"`), or `"dopri5, then rkc from t = ..., then the exact linear
+    /// propagator from t = ..."`.
     pub fn method(&self) -> String {
-        match self.linear_from {
-            None => self.integrator.into(),
-            Some(t) => format!(
-                "{}, then the exact linear propagator from t = {t}",
-                self.integrator
-            ),
+        let mut parts: Vec<(f64, &str)> = self.switches.clone();
+        if let Some(t) = self.linear_from {
+            parts.push((t, "the exact linear propagator"));
         }
+        parts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut out = String::from(self.integrator);
+        for (t, name) in parts {
+            out.push_str(&format!(", then {name} from t = {t}"));
+        }
+        out
+    }
+
+    /// Appends `later`, the same run continued from `(t_final, x_final)`
+    /// (by the integrator `switch`, recorded in [`Solution::switches`]):
+    /// its outputs, dense output, counters, warnings (each once) and how it
+    /// ended. A stop at the memory budget where the joined output does not
+    /// fit.
+    pub(crate) fn append(&mut self, later: Solution, switch: Option<&'static str>, budget: usize) {
+        let t_switch = self.t_final;
+        let fits = self.t.try_reserve(later.t.len()).is_ok()
+            && self.y.try_reserve(later.y.len()).is_ok()
+            && match (self.dense.as_mut(), later.dense.as_ref()) {
+                (Some(d), Some(e)) => d.try_append(e),
+                _ => true,
+            };
+        if !fits {
+            self.status = StopReason::MemoryBudget {
+                t: t_switch,
+                budget,
+            };
+            return;
+        }
+        self.t.extend_from_slice(&later.t);
+        self.y.extend_from_slice(&later.y);
+        self.stats.add(&later.stats);
+        // The monitor went on watching from the run's start.
+        self.invariants = later.invariants;
+        self.status = later.status;
+        self.t_final = later.t_final;
+        self.x_final = later.x_final;
+        for w in later.warnings {
+            if !self.warnings.contains(&w) {
+                self.warnings.push(w);
+            }
+        }
+        if let Some(name) = switch {
+            self.switches.push((t_switch, name));
+        }
+        self.linear_from = self.linear_from.or(later.linear_from);
     }
 
     /// Whether the run ended as asked.

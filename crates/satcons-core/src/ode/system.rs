@@ -153,4 +153,14 @@ pub trait OdeSystem: Sync {
     fn spectral_radius(&self, _t: f64) -> Option<f64> {
         None
     }
+
+    /// Whether the Jacobian's eigenvalues are real and nonpositive at every
+    /// state (for consensus on an undirected graph, `-L diag(sigma')` is
+    /// similar to a symmetric negative semidefinite matrix): where they
+    /// are, the automatic method may go on with the stabilised explicit
+    /// method when Dormand–Prince finds the problem stiff. The default
+    /// claims nothing.
+    fn real_spectrum(&self) -> bool {
+        false
+    }
 }

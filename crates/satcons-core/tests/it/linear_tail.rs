@@ -25,7 +25,7 @@ fn max_gap(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// `exp(-L t) x0` by the eigen-decomposition of the dense Laplacian.
-fn exact_flow(g: &Graph, x0: &[f64], t: f64) -> Vec<f64> {
+pub(crate) fn exact_flow(g: &Graph, x0: &[f64], t: f64) -> Vec<f64> {
     let eig = g.laplacian_dense().unwrap().symmetric_eigen();
     let decay = DMatrix::from_diagonal(&eig.eigenvalues.map(|l| (-l * t).exp()));
     let x =

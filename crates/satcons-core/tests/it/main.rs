@@ -1,5 +1,6 @@
 //! Integration tests for satcons-core (one binary, several modules).
 
+mod auto_switch;
 mod convergence;
 mod fuzz_corpus;
 mod integrator;

@@ -1,0 +1,169 @@
+//! The automatic method, [`Method::Auto`]: Dormand–Prince with the exact
+//! linear tail, and the stabilised Runge–Kutta–Chebyshev method for the
+//! stretches where Dormand–Prince is held at its stability limit.
+//!
+//! The run is a sequence of parts on one state, one output and one
+//! invariant monitor:
+//! - Dormand–Prince, which hands over to the linear tail as soon as the
+//!   system proves the rest of its flow linear, and hands off to RKC when
+//!   its stiffness test fires (`h lambda > 3.25` for 15 steps) while the
+//!   state still moves, on a system whose Jacobian has a real spectrum
+//!   ([`OdeSystem::real_spectrum`]) at a tolerance RKC's second order
+//!   serves ([`RKC_RTOL`]);
+//! - RKC, which hands back to Dormand–Prince, and so to the tail, when the
+//!   system proves the flow linear.
+//!
+//! A run that is never stiff is one Dormand–Prince part, bit for bit as
+//! under [`Method::Dopri5`]. [`Solution::switches`] and
+//! [`Solution::method`] say what stepped the run, and from when.
+
+use super::error::Result;
+use super::options::{Method, Options};
+use super::run::{Leg, Part};
+use super::solution::{Solution, StopReason};
+use super::system::OdeSystem;
+use super::{dopri5, rkc};
+
+/// The loosest `rtol` at which a stiff stretch goes to RKC: it is of
+/// second order, so below this its accuracy-limited steps (`h ~ rtol^(1/3)`)
+/// cost more stages than Dormand–Prince spends at its stability limit.
+pub const RKC_RTOL: f64 = 1e-8;
+
+/// Which integrator a part uses.
+#[derive(Clone, Copy, PartialEq)]
+enum Next {
+    Dopri5,
+    Rkc,
+}
+
+/// Integrates `sys` as [`crate::ode::solve`] does under [`Method::Auto`].
+///
+/// # Errors
+/// As [`crate::ode::solve`], from the first part; a later part that cannot
+/// start ends the run with what it had.
+pub(super) fn solve_auto<S: OdeSystem + ?Sized>(
+    sys: &S,
+    span: (f64, f64),
+    x0: &[f64],
+    opts: &Options,
+) -> Result<Solution> {
+    debug_assert_eq!(opts.method, Method::Auto);
+    let mut rkc_allowed = rkc_serves(sys, opts);
+    // RKC hands back where the tail is proven, until a Dormand–Prince part
+    // after it turns stiff again (a tail that could not take the flow):
+    // then RKC goes on to the end, and the parts do not alternate.
+    let mut rkc_hands_back = true;
+    let leg = Leg {
+        first: true,
+        monitor: None,
+        hand_off: rkc_allowed,
+    };
+    let Part {
+        mut sol,
+        mut monitor,
+        mut handed_off,
+    } = dopri5::run_part(sys, span, x0, opts, leg)?;
+    let mut next = Next::Rkc;
+    let budget = opts.budget();
+    // Each part takes at least one step, and the parts share `max_steps`.
+    while handed_off {
+        let t = sol.t_final;
+        let Some(rest) = rest_of_run(opts, &sol, budget) else {
+            sol.status = StopReason::MaxSteps {
+                t,
+                max_steps: opts.limits.max_steps,
+            };
+            break;
+        };
+        let leg = Leg {
+            first: false,
+            monitor: monitor.clone(),
+            hand_off: match next {
+                Next::Rkc => rkc_hands_back,
+                Next::Dopri5 => rkc_allowed,
+            },
+        };
+        let x = sol.x_final.clone();
+        let part = match next {
+            Next::Rkc => rkc::run_part(sys, (t, span.1), &x, &rest, leg),
+            Next::Dopri5 => dopri5::run_part(sys, (t, span.1), &x, &rest, leg),
+        };
+        let part = match part {
+            Ok(p) => p,
+            Err(e) => {
+                // Only the budget can refuse a part the first one passed;
+                // Dormand–Prince, with the least, goes on where RKC cannot.
+                sol.warnings.push(format!(
+                    "the run could not go on with {} at t = {t}: {e}",
+                    name(next)
+                ));
+                if next == Next::Dopri5 {
+                    sol.status = StopReason::MemoryBudget { t, budget };
+                    break;
+                }
+                rkc_allowed = false;
+                next = Next::Dopri5;
+                continue;
+            }
+        };
+        let recorded = match next {
+            Next::Rkc => Some("rkc"),
+            // A part that went straight into the tail shows as the tail.
+            Next::Dopri5 if part.sol.linear_from == Some(t) => None,
+            Next::Dopri5 => Some("dopri5"),
+        };
+        if next == Next::Dopri5 && part.handed_off {
+            rkc_hands_back = false;
+        }
+        handed_off = part.handed_off;
+        monitor = part.monitor;
+        sol.append(part.sol, recorded, budget);
+        // A later part's limits are what was left of the run's.
+        match &mut sol.status {
+            StopReason::MaxSteps { max_steps, .. } => *max_steps = opts.limits.max_steps,
+            StopReason::MemoryBudget { budget: b, .. } => *b = budget,
+            _ => {}
+        }
+        next = match next {
+            Next::Rkc => Next::Dopri5,
+            Next::Dopri5 => Next::Rkc,
+        };
+    }
+    Ok(sol)
+}
+
+fn name(next: Next) -> &'static str {
+    match next {
+        Next::Dopri5 => "dopri5",
+        Next::Rkc => "rkc",
+    }
+}
+
+/// Whether a stiff stretch of this run may go to RKC.
+fn rkc_serves<S: OdeSystem + ?Sized>(sys: &S, opts: &Options) -> bool {
+    let rtol = opts.rtol_vec.as_ref().map_or(opts.rtol, |v| {
+        v.iter().copied().fold(f64::INFINITY, f64::min)
+    });
+    sys.real_spectrum() && rtol >= RKC_RTOL
+}
+
+/// The options of the rest of a run that has got as far as `sol`: the
+/// output times still to come, the steps left (`None` when none are) and
+/// the memory budget less what the output holds; the first step is the
+/// next integrator's to choose.
+fn rest_of_run(opts: &Options, sol: &Solution, budget: usize) -> Option<Options> {
+    let steps_left = opts.limits.max_steps.checked_sub(sol.stats.nstep)?;
+    if steps_left == 0 {
+        return None;
+    }
+    let mut rest = opts.clone();
+    rest.step.first_step = None;
+    rest.limits.max_steps = steps_left;
+    let held = 8 * (sol.t.len() + sol.y.len()) + sol.dense.as_ref().map_or(0, |d| d.bytes());
+    rest.limits.memory_budget = Some(budget.saturating_sub(held));
+    if let Some(te) = &opts.output.t_eval {
+        let from = te.partition_point(|&s| s <= sol.t_final);
+        rest.output.t_eval = Some(te[from..].to_vec());
+    }
+    Some(rest)
+}
