@@ -96,7 +96,8 @@ pub struct RunSummary {
     pub storage_increase: f64,
 }
 
-/// Spread of the agents' positions (and velocities, for double integrators).
+/// Spread of the agents' positions (and velocities, for double integrators;
+/// for vector agents the largest spread of one component).
 pub fn spread(model: &Model, x: &[f64]) -> f64 {
     let n = model.n();
     let range = |v: &[f64]| {
@@ -110,6 +111,7 @@ pub fn spread(model: &Model, x: &[f64]) -> f64 {
     match model {
         Model::Single(_) => range(x),
         Model::Double(_) => range(&x[..n]).max(range(&x[n..])),
+        Model::Vector(m) => m.spread(x),
     }
 }
 

@@ -225,6 +225,13 @@ pub struct Report {
 /// non-finite sample, an `eps` or `floor` not positive and finite, or an
 /// interrupt.
 pub fn report(model: &Model, t: &[f64], y: &[f64], opts: &ReportOptions) -> Result<Report> {
+    if matches!(model, Model::Vector(_)) {
+        return Err(crate::Error::NotApplicable(
+            "convergence reports are for scalar agents; for agents in R^d, report each \
+             component of a componentwise model as its scalar model"
+                .into(),
+        ));
+    }
     let dim = model.dim();
     check_samples(t, y, dim)?;
     for &e in &opts.eps {
@@ -526,6 +533,12 @@ fn line(t: &[f64], e: &[f64]) -> (f64, f64) {
 /// converge, or an interrupt).
 pub fn reference(model: &Model) -> Result<Reference> {
     match model {
+        Model::Vector(_) => Ok(Reference {
+            name: "none",
+            value: None,
+            lambda_2: None,
+            note: "not computed for agents in R^d".into(),
+        }),
         Model::Single(m) => match m.topology() {
             Topology::Switching(_) => Ok(Reference {
                 name: "none",

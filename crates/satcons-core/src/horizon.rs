@@ -48,6 +48,8 @@ pub fn linear_rate(model: &Model) -> Result<f64> {
             let l2 = undirected_rate(m.graph())?;
             Ok(if l2 < 4.0 { l2 / 2.0 } else { 1.0 })
         }
+        Model::Vector(m) if m.graph().directed() => directed_rate(m.graph()),
+        Model::Vector(m) => undirected_rate(m.graph()),
     }
 }
 
@@ -56,11 +58,14 @@ pub fn linear_rate(model: &Model) -> Result<f64> {
 /// # Errors
 /// As [`linear_rate`].
 pub fn horizon_cap(model: &Model, x0: &[f64], tol: f64) -> Result<f64> {
+    if let Model::Vector(m) = model {
+        return vector_cap(m, x0, tol);
+    }
     let rate = linear_rate(model)?;
     let n = model.n();
     let sat = model.saturation();
     let positions = match model {
-        Model::Single(_) => x0,
+        Model::Single(_) | Model::Vector(_) => x0,
         Model::Double(_) => &x0[n.min(x0.len())..],
     };
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -83,10 +88,26 @@ pub fn horizon_cap(model: &Model, x0: &[f64], tol: f64) -> Result<f64> {
             Topology::Switching(s) => s.length(),
             Topology::Fixed(_) => 0.0,
         },
-        Model::Double(_) => 0.0,
+        Model::Double(_) | Model::Vector(_) => 0.0,
     };
     let estimate = ((spread0 / tol).ln() + 1.0 + saturated) / rate + extra_period;
     Ok(CAP_FACTOR * estimate)
+}
+
+/// Vector agents: the largest cap of one component, each taken as the
+/// scalar model on the same graph with the bounds of one output component
+/// (for the radial map, `±s_i`). For the radial map this is only an
+/// estimate: its rate is not known in closed form.
+fn vector_cap(m: &crate::vector_model::VectorIntegrator, x0: &[f64], tol: f64) -> Result<f64> {
+    let scalar = Model::Single(crate::model::SingleIntegrator::fixed(
+        m.graph().clone(),
+        m.saturation(),
+    )?);
+    let mut cap = 0.0f64;
+    for k in 0..m.components() {
+        cap = cap.max(horizon_cap(&scalar, &m.component(x0, k)?, tol)?);
+    }
+    Ok(cap)
 }
 
 fn undirected_rate(g: &Graph) -> Result<f64> {

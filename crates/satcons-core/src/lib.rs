@@ -51,6 +51,7 @@ mod simd;
 pub mod spectra;
 mod sums;
 pub mod theory;
+pub mod vector_model;
 pub mod verdict;
 
 pub use error::{Error, Result};

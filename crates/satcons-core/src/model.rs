@@ -659,6 +659,14 @@ pub enum Model {
     Single(SingleIntegrator),
     /// Double integrators.
     Double(DoubleIntegrator),
+    /// Single integrators with states in `R^d`.
+    Vector(crate::vector_model::VectorIntegrator),
+}
+
+impl From<crate::vector_model::VectorIntegrator> for Model {
+    fn from(m: crate::vector_model::VectorIntegrator) -> Self {
+        Model::Vector(m)
+    }
 }
 
 impl From<SingleIntegrator> for Model {
@@ -679,6 +687,7 @@ impl Model {
         match self {
             Model::Single(m) => m.n(),
             Model::Double(m) => m.n(),
+            Model::Vector(m) => m.n(),
         }
     }
 
@@ -690,7 +699,7 @@ impl Model {
     pub fn breakpoints(&self, t0: f64, t1: f64) -> Result<Vec<f64>> {
         match self {
             Model::Single(m) => m.breakpoints(t0, t1),
-            Model::Double(_) => Ok(Vec::new()),
+            Model::Double(_) | Model::Vector(_) => Ok(Vec::new()),
         }
     }
 
@@ -699,14 +708,17 @@ impl Model {
         match self {
             Model::Single(m) => m,
             Model::Double(m) => m,
+            Model::Vector(m) => m,
         }
     }
 
-    /// The nonlinearity.
+    /// The nonlinearity (for vector agents with radial saturation, the
+    /// scalar model's identity: see [`crate::vector_model`]).
     pub fn saturation(&self) -> &Saturation {
         match self {
             Model::Single(m) => m.saturation(),
             Model::Double(m) => m.saturation(),
+            Model::Vector(m) => m.scalar().saturation(),
         }
     }
 
@@ -730,6 +742,8 @@ impl Model {
                 let v = x.get(n..)?;
                 Some(weighted_mean(v.len(), |i| v[i], n as f64))
             }
+            // One value per component: see `VectorIntegrator::decision_values`.
+            Model::Vector(_) => None,
         }
     }
 
@@ -748,6 +762,7 @@ impl OdeSystem for Model {
         match self {
             Model::Single(m) => m.rhs(t, x, dx),
             Model::Double(m) => m.rhs(t, x, dx),
+            Model::Vector(m) => m.rhs(t, x, dx),
         }
     }
     fn next_breakpoint(&self, after: f64) -> Option<f64> {

@@ -307,6 +307,7 @@ pub fn predict(model: &Model, x0: &[f64]) -> Result<Prediction> {
     match model {
         Model::Single(m) => predict_single(m, x0),
         Model::Double(m) => predict_double(m, x0),
+        Model::Vector(m) => m.predict(x0),
     }
 }
 

@@ -10,9 +10,11 @@ mod graph;
 mod interrupt;
 mod model;
 mod options;
+mod radial;
 mod run;
 mod saturation;
 mod schedule;
+mod vector;
 
 use pyo3::prelude::*;
 
@@ -41,6 +43,7 @@ fn _unpickle(
             saturation::saturation_from_json(py, json)?
         }
         "SingleIntegrator" | "DoubleIntegrator" => model::model_from_json(py, json)?,
+        "RadialSaturation" => Py::new(py, radial::PyRadialSaturation::from_json(json)?)?.into_any(),
         other => return Err(error::satcons_err(format!("cannot unpickle a '{other}'"))),
     })
 }
@@ -86,6 +89,8 @@ mod _satcons {
     use crate::model::{PyDouble, PySingle};
     #[pymodule_export]
     use crate::options::{_check_options, default_options};
+    #[pymodule_export]
+    use crate::radial::PyRadialSaturation;
     #[pymodule_export]
     use crate::run::{
         _decision_value, _dense_from_parts, _judge, _load_scenario, _predict, _simulate, _spread,

@@ -42,7 +42,16 @@ macro_rules! model_common {
             /// The nonlinearity.
             #[getter]
             fn saturation(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+                if let Some(s) = crate::vector::output_to_py(py, &self.inner)? {
+                    return Ok(s);
+                }
                 saturation_to_py(py, self.inner.saturation())
+            }
+            /// Components per agent: ``d`` for agents in ``R^d``, 1 for
+            /// scalar agents (double integrators too).
+            #[getter]
+            fn agent_dim(&self) -> usize {
+                crate::vector::agent_dim(&self.inner)
             }
             /// The right-hand side ``f(t, x)`` (for use with other solvers).
             fn rhs<'py>(
@@ -129,7 +138,15 @@ pub struct PySingle {
 #[pymethods]
 impl PySingle {
     #[new]
-    fn new(topology: &Bound<'_, PyAny>, saturation: &Bound<'_, PyAny>) -> PyResult<Self> {
+    #[pyo3(signature = (topology, saturation, dim = None))]
+    fn new(
+        topology: &Bound<'_, PyAny>,
+        saturation: &Bound<'_, PyAny>,
+        dim: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        if let Some(v) = crate::vector::vector_single(topology, saturation, dim)? {
+            return Ok(v);
+        }
         let sat = saturation_of(saturation)?;
         let mut labels = None;
         let top = if let Ok(g) = topology.cast::<PyGraph>() {
@@ -153,6 +170,13 @@ impl PySingle {
     /// The graph, or the schedule.
     #[getter]
     fn topology(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        if let Model::Vector(m) = &self.inner {
+            let g = PyGraph {
+                inner: m.graph().clone(),
+                labels: self.labels.clone(),
+            };
+            return Ok(Py::new(py, g)?.into_any());
+        }
         let Model::Single(m) = &self.inner else {
             unreachable!()
         };
@@ -171,6 +195,9 @@ impl PySingle {
 
     /// Weights ``p`` of the invariant ``p . x`` (``None`` when there is none).
     fn invariant_weights<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        if let Model::Vector(m) = &self.inner {
+            return m.invariant_weights().map(|p| PyArray1::from_slice(py, p));
+        }
         let Model::Single(m) = &self.inner else {
             unreachable!()
         };
@@ -257,7 +284,7 @@ pub fn model_of<'a>(obj: &'a Bound<'_, PyAny>) -> PyResult<&'a Model> {
 /// The Python object for a core model.
 pub fn model_to_py(py: Python<'_>, m: Model) -> PyResult<Py<PyAny>> {
     Ok(match m {
-        Model::Single(_) => Py::new(
+        Model::Single(_) | Model::Vector(_) => Py::new(
             py,
             PySingle {
                 inner: m,

@@ -310,6 +310,7 @@ pub fn _predict<'py>(
     out.set_item("decision_value", p.decision_value)?;
     out.set_item("limit", p.limit.map(|l| PyArray1::from_vec(py, l)))?;
     out.set_item("reason", p.reason)?;
+    out.set_item("components", crate::vector::components(py, m, &x0)?)?;
     Ok(out)
 }
 

@@ -48,7 +48,7 @@ fn is_numpy_real(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
 /// a tuple or a 1-D numpy array of real numbers. Refused with the name and
 /// index of the first entry that is not a real number; a long list is
 /// checked against the memory budget before it is copied.
-fn levels_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Levels> {
+pub(crate) fn levels_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Levels> {
     let scalar = obj.is_instance_of::<PyFloat>()
         || obj.is_instance_of::<PyInt>()
         || obj.is_instance_of::<PyBool>()
@@ -100,7 +100,7 @@ fn budget(name: &str, len: usize) -> PyResult<()> {
         .map_err(|e| PyCoreError::from(e).into())
 }
 
-fn levels_to_py(py: Python<'_>, l: &Levels) -> PyResult<Py<PyAny>> {
+pub(crate) fn levels_to_py(py: Python<'_>, l: &Levels) -> PyResult<Py<PyAny>> {
     Ok(match l {
         Levels::Uniform(s) => PyFloat::new(py, *s).into_any().unbind(),
         Levels::PerAgent(v) => PyArray1::from_slice(py, v).into_any().unbind(),
@@ -121,7 +121,7 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Agent {
 
 /// A core error from building a nonlinearity, as a `SaturationError`
 /// (whatever the variant: every one names the parameter at fault).
-fn sat_err(e: satcons_core::Error) -> PyErr {
+pub(crate) fn sat_err(e: satcons_core::Error) -> PyErr {
     match e {
         satcons_core::Error::MemoryBudget { .. } => PyCoreError::from(e).into(),
         e => SaturationError::new_err(e.to_string()),

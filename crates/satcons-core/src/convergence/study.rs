@@ -246,7 +246,7 @@ fn check(models: &[Model], cases: &[Case], opts: &StudyOptions) -> Result<()> {
                 Topology::Fixed(g) => !g.directed() && g.is_connected(),
                 Topology::Switching(_) => false,
             },
-            Model::Double(_) => false,
+            Model::Double(_) | Model::Vector(_) => false,
         };
         if !ok {
             return Err(Error::BadParameter {

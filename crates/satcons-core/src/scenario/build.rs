@@ -242,6 +242,13 @@ fn uniform_state(lo: f64, hi: f64, seed: u64, s: &Shifts, model: &Model) -> Resu
     let mut d = Draw::new(seed);
     let mut x: Vec<f64> = crate::limits::with_capacity("initial", dim)?;
     x.extend((0..dim).map(|_| d.uniform_in(lo, hi)));
+    if let Model::Vector(m) = model {
+        if s.velocity_mean.is_some() {
+            return Err(bad("velocity_mean applies to double integrators"));
+        }
+        super::vector::shift_components(&mut x, m, s.mean, s.weighted_mean)?;
+        return Ok(x);
+    }
     if let Some(m) = s.mean {
         shift(&mut x[..n], None, m);
     }

@@ -77,6 +77,7 @@ pub(super) const TOP: &[Key] = &[
     opt("name", typed::<String>),
     opt("description", typed::<String>),
     opt("model", typed::<ModelKind>),
+    opt("dim", typed::<usize>),
     opt("t_span", typed::<[f64; 2]>),
     opt("graph", |v, at, p, probs| tagged(v, at, p, &GRAPH, probs)),
     opt("schedule", |v, at, p, probs| {
@@ -155,6 +156,7 @@ pub(super) const SATURATION: Tagged = Tagged {
         ("symmetric", &[req("levels", levels)]),
         ("asymmetric", &[req("lo", levels), req("hi", levels)]),
         ("smooth", &[req("levels", levels)]),
+        ("radial", &[req("levels", levels)]),
     ],
 };
 

@@ -52,6 +52,7 @@ use crate::schedule::{Schedule, ScheduleData};
 mod build;
 mod check;
 mod files;
+mod vector;
 
 use build::{build_graph, initial_state, GraphProblem};
 use files::{file_error, open_bounded, text_of};
@@ -412,7 +413,13 @@ impl Scenario {
         let topology = topology(s.graph, s.schedule, table, base, opts, &mut probs)?;
         let t_span = checked_span(s.t_span, &mut probs);
         check_output(&s.output, table, &mut probs);
-        let model = build_model(s.kind, topology, s.sat, &mut probs);
+        let model = match s.dim {
+            Some(dim) if dim >= 2 || s.radial => {
+                vector::build(dim, s.radial, s.kind, topology, s.sat, table, &mut probs)
+            }
+            None if s.radial => vector::build(1, true, s.kind, topology, s.sat, table, &mut probs),
+            _ => build_model(s.kind, topology, s.sat, &mut probs),
+        };
         let x0 = model
             .as_ref()
             .zip(s.initial)
@@ -459,6 +466,10 @@ struct Sections {
     graph: Option<(GraphSpec, Range<usize>)>,
     schedule: Option<(ScheduleData, Range<usize>)>,
     sat: Option<(Saturation, Range<usize>)>,
+    /// `dim = d`: agents in `R^d` ([`vector`]).
+    dim: Option<usize>,
+    /// `[saturation] kind = "radial"`.
+    radial: bool,
     initial: Option<(InitialSpec, Range<usize>)>,
     solver: Option<Options>,
     /// The defaults when absent or wrong.
@@ -477,7 +488,13 @@ fn read_sections(table: &DeTable<'_>, probs: &mut Problems<'_>) -> Sections {
         t_span: read(table, good, "t_span", probs),
         graph: read(table, good, "graph", probs),
         schedule: read(table, good, "schedule", probs),
-        sat: read_saturation(table, good, probs),
+        sat: if vector::is_radial(table) {
+            vector::read_radial(table, good, probs)
+        } else {
+            read_saturation(table, good, probs)
+        },
+        dim: read::<usize>(table, good, "dim", probs).map(|v| v.0),
+        radial: vector::is_radial(table),
         initial: read(table, good, "initial", probs),
         solver: solver_options(table, probs),
         output: read::<OutputSpec>(table, good, "output", probs)

@@ -1,0 +1,92 @@
+//! `satcons.RadialSaturation`: the norm saturation of agents in `R^d`.
+
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::prelude::*;
+use satcons_core::saturation::Levels;
+use satcons_core::vector_model::VectorOutput;
+
+use crate::convert::{from_json, reduce_json, Reduce};
+use crate::error::{satcons_err, SaturationError};
+use crate::saturation::{levels_of, levels_to_py, sat_err};
+
+/// Radial (norm) saturation of agents in ``R^d``:
+/// ``y_i = x_i * min(1, s_i / ||x_i||_2)``, the projection onto the ball of
+/// radius ``s_i``. For ``sc.SingleIntegrator(graph, sat, dim=d)`` with
+/// ``d >= 2``; no theorem of the paper covers it.
+///
+/// Example: ``sc.RadialSaturation(1.0)([3.0, 4.0])`` is ``[0.6, 0.8]``.
+#[pyclass(name = "RadialSaturation", module = "satcons._satcons", frozen, eq)]
+#[derive(Clone, PartialEq)]
+pub struct PyRadialSaturation {
+    pub inner: VectorOutput,
+}
+
+#[pymethods]
+impl PyRadialSaturation {
+    #[new]
+    fn new(levels: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let l = levels_of("levels", levels)?;
+        let inner = VectorOutput::radial(l).map_err(sat_err)?;
+        Ok(PyRadialSaturation { inner })
+    }
+
+    /// The radius (radii) ``s``.
+    #[getter]
+    fn levels(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        levels_to_py(py, self.levels_ref())
+    }
+
+    /// ``y = x * min(1, s / ||x||)`` for one agent's state ``x`` (a 1-D
+    /// array), with the radius of ``agent`` (default 0).
+    #[pyo3(signature = (x, agent = 0))]
+    fn __call__<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray1<'py, f64>,
+        agent: usize,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let x = x
+            .as_slice()
+            .map_err(|_| satcons_err("x must be a contiguous 1-D float64 array"))?;
+        let s = self.levels_ref().get(agent);
+        if s.is_nan() {
+            return Err(SaturationError::new_err(format!(
+                "agent {agent} is out of range for these radii"
+            )));
+        }
+        let r = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let c = if r <= s { 1.0 } else { s / r };
+        Ok(PyArray1::from_vec(py, x.iter().map(|v| c * v).collect()))
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {
+        reduce_json(py, "RadialSaturation", &self.inner)
+    }
+
+    fn __repr__(&self) -> String {
+        match self.levels_ref() {
+            Levels::Uniform(s) => format!("RadialSaturation({s})"),
+            Levels::PerAgent(v) => format!("RadialSaturation({v:?})"),
+        }
+    }
+}
+
+impl PyRadialSaturation {
+    fn levels_ref(&self) -> &Levels {
+        match &self.inner {
+            VectorOutput::Radial { levels } => levels,
+            VectorOutput::Componentwise { .. } => unreachable!("built radial"),
+        }
+    }
+
+    /// Back from its pickled JSON, through the constructor's checks.
+    pub fn from_json(s: &str) -> PyResult<Self> {
+        let inner: VectorOutput = from_json(s)?;
+        let VectorOutput::Radial { levels } = inner else {
+            return Err(satcons_err("not a radial saturation"));
+        };
+        Ok(PyRadialSaturation {
+            inner: VectorOutput::radial(levels).map_err(sat_err)?,
+        })
+    }
+}
