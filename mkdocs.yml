@@ -81,6 +81,8 @@ nav:
       - The exact linear tail: linear-tail.md
       - Stiff runs: stiff.md
       - Speed of convergence: convergence.md
+  - Beyond the paper:
+      - Agents in R^d: beyond/multidimensional.md
   - Gallery: gallery.md
   - Reference:
       - Solver options: options.md

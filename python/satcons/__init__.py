@@ -28,6 +28,7 @@ from ._satcons import (
     GraphError,
     Identity,
     OptionError,
+    RadialSaturation,
     Saturation,
     SatconsError,
     SaturationError,
@@ -50,7 +51,7 @@ from ._io import load_result
 
 __all__ = [
     "AsymmetricSaturation", "Const", "DenseSolution", "DoubleIntegrator", "DomainResult", "Graph",
-    "GraphError", "Identity", "Judgement", "OptionError", "Prediction", "Saturation", "SatconsError",
+    "GraphError", "Identity", "Judgement", "OptionError", "Prediction", "RadialSaturation", "Saturation", "SatconsError",
     "SaturationError", "Scenario", "ScenarioError", "Schedule", "Segment", "SimulationResult", "Sine",
     "SingleIntegrator", "SmoothSaturation", "SolverOptions", "StateError", "SweepResult", "Verdict", "default_options",
     "domain_of_attraction", "load_result", "load_scenario", "memory_budget", "predict", "set_memory_budget", "simulate", "sweep",

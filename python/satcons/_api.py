@@ -129,6 +129,36 @@ def _vector(name: str, x: Any) -> np.ndarray:
     return _array(name, x, 1)
 
 
+def _state(model: Any, name: str, x: Any) -> np.ndarray:
+    """A state of ``model`` as the flat float64 vector the core takes.
+
+    Scalar agents: a 1-D array of ``model.dim`` entries, as always. Agents
+    in ``R^d`` (``model.agent_dim = d > 1``): shape ``(n, d)``, or flat
+    ``(n * d,)`` in agent-major order (``x[i * d + k]``); any other shape is
+    a ``StateError`` naming it.
+    """
+    d = getattr(model, "agent_dim", 1)
+    if d == 1:
+        return _vector(name, x)
+    n = model.n
+    want = f"agents in R^{d}: give shape ({n}, {d}), or flat ({n * d},) in agent-major order"
+    try:
+        nd = np.ndim(x) if not isinstance(x, (str, bytes)) else 1
+    except (TypeError, ValueError):
+        nd = 1  # ragged input: let the array check name it
+    if nd == 2:
+        a = _array(name, x, 2)
+        if a.shape != (n, d):
+            raise StateError(f"{name} has shape {a.shape}; {want}")
+        return np.ascontiguousarray(a.reshape(-1))
+    if nd != 1:
+        raise StateError(f"{name} has shape {np.shape(x)}; {want}")
+    a = _array(name, x, 1)
+    if a.shape != (n * d,):
+        raise StateError(f"{name} has shape {a.shape}; {want}")
+    return a
+
+
 def _span(t_span: Any) -> Tuple[float, float]:
     try:
         pair = list(t_span) if not isinstance(t_span, (str, bytes)) else None
@@ -215,7 +245,9 @@ class SimulationResult:
     """The outcome of :func:`simulate`, after ``scipy.integrate.solve_ivp``.
 
     ``t`` has shape ``(K,)`` and ``y`` shape ``(dim, K)``; ``sol`` is a callable
-    dense output when ``dense_output=True``. A run that stopped early
+    dense output when ``dense_output=True``. For agents in ``R^d`` the state
+    is flat and agent-major (``y[i * d + k]``, ``x_final[i * d + k]``);
+    :attr:`x` gives it as ``(K, n, d)``. A run that stopped early
     (``success`` false) keeps everything it computed up to ``t_final``.
     ``settled`` is false when the spread was still shrinking at the end (the
     verdict is then undecided, and a run given a ``t_span`` says so in
@@ -307,10 +339,15 @@ class SimulationResult:
         labels = getattr(self.model, "labels", None)
         agent = np.arange(n) if labels is None else _label_array(labels)
         double = isinstance(self.model, _satcons.DoubleIntegrator)
-        data = {"x": (("time", "agent"), self.y[:n].T)}
+        d = getattr(self.model, "agent_dim", 1)
+        data: Dict[str, Any] = {"x": (("time", "agent"), self.y[:n].T)}
+        if d > 1:
+            data = {"x": (("time", "agent", "component"), self.x)}
         if double:
             data["v"] = (("time", "agent"), self.y[n:].T)
-        if self.x0 is not None:
+        if self.x0 is not None and d > 1:
+            data["x0"] = (("agent", "component"), self.x0.reshape(n, d))
+        elif self.x0 is not None:
             data["x0"] = (("agent",), self.x0[:n])
             if double:
                 data["v0"] = (("agent",), self.x0[n:])
@@ -337,14 +374,33 @@ class SimulationResult:
         _renamed("SimulationResult.final", "x_final")
         return self.x_final
 
+    @property
+    def x(self) -> NDArray[np.float64]:
+        """The positions over time: shape ``(K, n)`` for scalar agents (the
+        first ``n`` rows of ``y``, transposed), ``(K, n, d)`` for agents in
+        ``R^d`` (``x[t, i, k]`` is component ``k`` of agent ``i``)."""
+        n, d = self.model.n, getattr(self.model, "agent_dim", 1)
+        if d == 1:
+            return self.y[:n].T
+        return self.y.T.reshape(len(self.t), n, d)
+
     def spread(self) -> float:
-        """``max - min`` of the final positions (and velocities, double integrators)."""
+        """``max - min`` of the final positions (and velocities, double
+        integrators); for agents in ``R^d``, the largest such spread of one
+        component."""
         return _satcons._spread(self.model, self.x_final)
 
     def decision_value(self) -> Optional[float]:
         """``p . x`` (``mean x`` on undirected graphs) or ``mean v`` at the final
         time: the conserved quantity the predicted decision value is."""
         return _satcons._decision_value(self.model, self.x_final)
+
+    def decision_values(self) -> Optional[NDArray[np.float64]]:
+        """For agents in ``R^d``: the ``p``-weighted mean of each component
+        at the final time (``mean`` on undirected graphs), conserved
+        whatever the output map; ``None`` for scalar agents."""
+        v = _satcons._decision_values(self.model, self.x_final)
+        return None if v is None else np.array(v, dtype=np.float64)
 
     def decision_quantity(self) -> Optional[float]:
         """Deprecated name of :meth:`decision_value`."""
@@ -404,6 +460,15 @@ class Prediction:
     ``"3.1-asym"`` or ``None``; ``consensus`` is ``None`` when no result
     applies; ``limit`` holds closed-form limits with NaN where the theory
     leaves an agent open.
+
+    For agents in ``R^d`` with a componentwise saturation the theorems hold
+    per component: ``components`` holds one prediction per component (its
+    ``decision_value`` the ``p``-weighted mean of that component), and the
+    whole prediction says consensus when every component does, none when
+    one does not; ``limit`` then has shape ``(n, d)`` and
+    ``decision_value`` is ``None`` (see :attr:`decision_values`). For the
+    radial saturation no theorem applies (``theorem`` and ``consensus``
+    are ``None``, ``reason`` says why).
     """
 
     theorem: Optional[str]
@@ -411,6 +476,19 @@ class Prediction:
     decision_value: Optional[float]
     limit: Optional[NDArray[np.float64]]
     reason: str
+    components: Optional[List["Prediction"]] = None
+
+    @property
+    def decision_values(self) -> Optional[NDArray[np.float64]]:
+        """The per-component decision values (agents in ``R^d`` with a
+        componentwise saturation), ``None`` otherwise or where one is
+        unknown."""
+        if self.components is None:
+            return None
+        vals = [c.decision_value for c in self.components]
+        if any(v is None for v in vals):
+            return None
+        return np.array(vals, dtype=np.float64)
 
     def __repr__(self) -> str:
         from ._repr import prediction_repr
@@ -538,8 +616,10 @@ def simulate(
     ----------
     model : SingleIntegrator or DoubleIntegrator
         The network to run.
-    x0 : array_like, shape (dim,)
-        The initial state (positions, then velocities for double integrators).
+    x0 : array_like, shape (dim,) or (n, d)
+        The initial state (positions, then velocities for double
+        integrators). Agents in ``R^d`` (``SingleIntegrator(..., dim=d)``):
+        shape ``(n, d)``, or flat ``(n * d,)`` in agent-major order.
     t_span : (float, float), optional
         Start and end time. Without it the run goes from 0 until it
         settles, or until a cap that follows from the network: ten times
@@ -597,7 +677,7 @@ def simulate(
         (True, True, Verdict.CONSENSUS)
     """
     _model(model)
-    x = _vector("x0", x0)
+    x = _state(model, "x0", x0)
     t0, t1 = (0.0, None) if t_span is None else _span(t_span)
     te = None if t_eval is None else _vector("t_eval", t_eval)
     bar = _RunProgress(_opt_flag("progress", progress))
@@ -618,6 +698,19 @@ def simulate(
 def predict(model: Model, x0: ArrayLike) -> Prediction:
     """What the paper's theorems predict for ``model`` started at ``x0``.
 
+    Parameters
+    ----------
+    model : SingleIntegrator or DoubleIntegrator
+        The network.
+    x0 : array_like, shape (dim,) or (n, d)
+        The initial state, as for :func:`simulate`.
+
+    Returns
+    -------
+    Prediction
+        The theorem, the verdict, the decision value and the limits; per
+        component for agents in ``R^d`` with a componentwise saturation.
+
     Example::
 
         >>> import satcons as sc
@@ -626,4 +719,10 @@ def predict(model: Model, x0: ArrayLike) -> Prediction:
         >>> p.theorem, p.consensus, p.limit.tolist()
         ('3.1', False, [4.0, 1.0, 1.0])
     """
-    return Prediction(**_satcons._predict(_model(model), _vector("x0", x0)))
+    d = _satcons._predict(_model(model), _state(model, "x0", x0))
+    parts = d.pop("components")
+    if parts is not None:
+        d["components"] = [Prediction(**p) for p in parts]
+        if d["limit"] is not None:
+            d["limit"] = d["limit"].reshape(model.n, model.agent_dim)
+    return Prediction(**d)

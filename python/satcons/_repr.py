@@ -77,7 +77,9 @@ def _topology_text(m: Any) -> str:
 
 def model_repr(m: Any) -> str:
     """``SingleIntegrator(Graph(n=50, ...), Saturation(1), labels=[...])``"""
-    return f"{type(m).__name__}({_topology_text(m)}, {saturation_text(m.saturation)}{_labels(m.labels)})"
+    d = getattr(m, "agent_dim", 1)
+    dim = f", dim={d}" if d > 1 else ""
+    return f"{type(m).__name__}({_topology_text(m)}, {saturation_text(m.saturation)}{dim}{_labels(m.labels)})"
 
 
 def schedule_repr(s: Any) -> str:

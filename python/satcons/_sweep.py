@@ -31,6 +31,12 @@ def _progress_bar(total: int, enabled: bool):
 
 
 def _x0_matrix(model: Model, x0s: Any) -> np.ndarray:
+    d = model.agent_dim
+    if d > 1 and np.ndim(x0s) == 3:
+        a = _array("x0s", x0s, 3)
+        if a.shape[1:] != (model.n, d):
+            raise _satcons.StateError(f"x0s must have shape (M, {model.n}, {d}) or (M, {model.dim}), got {a.shape}")
+        return np.ascontiguousarray(a.reshape(len(a), -1))
     a = _array("x0s", x0s, 2)
     if a.shape[1] != model.dim:
         raise _satcons.StateError(f"x0s must have shape (M, {model.dim}), got {a.shape}")
@@ -68,8 +74,9 @@ def sweep(
     ----------
     model : SingleIntegrator or DoubleIntegrator
         The network to run.
-    x0s : array_like, shape (M, dim)
-        One initial state per row.
+    x0s : array_like, shape (M, dim) or (M, n, d)
+        One initial state per row; for agents in ``R^d`` each row flat and
+        agent-major, or ``(M, n, d)``.
     t_span : (float, float), optional
         Start and end time of every run. Without it every run gets its own
         horizon, from 0 to the cap :func:`simulate` uses for that initial
@@ -148,7 +155,9 @@ class DomainResult:
 
     ``decision_value`` is what the theorem tests per run (``mean x0``,
     ``p . x0`` or ``mean v0``, named by ``decision_name``); ``bounds`` the
-    interval in which it predicts consensus.
+    interval in which it predicts consensus. For agents in ``R^d`` it has
+    shape ``(M, d)``, one mean per component, and ``bounds`` hold for each
+    component (radial saturation: no theorem, the smallest radius).
     """
 
     sweep: SweepResult
@@ -194,6 +203,8 @@ class DomainResult:
         of the region's boundary (where finite time decides nothing)."""
         lo, hi = self.bounds
         away = (np.abs(self.decision_value - lo) > margin) & (np.abs(self.decision_value - hi) > margin)
+        if away.ndim == 2:  # agents in R^d: every component away from the bounds
+            away = away.all(axis=1)
         sub = SweepResult(**{f.name: (getattr(self.sweep, f.name)[away]
                                       if isinstance(getattr(self.sweep, f.name), np.ndarray)
                                       else getattr(self.sweep, f.name))
@@ -225,7 +236,31 @@ def _box(box: Any) -> Tuple[float, float]:
     return lo, hi
 
 
+def _vector_domain(model: Model, res: SweepResult) -> DomainResult:
+    """Agents in ``R^d``: each run's decision value is the point of
+    per-component means (``p``-weighted on directed graphs), conserved
+    whatever the output map; the bounds are the box every component's
+    mean must lie in (componentwise; for the radial map, which no theorem
+    covers, the interval of the smallest radius, drawn for reference)."""
+    values = [_satcons._decision_values(model, np.ascontiguousarray(x)) for x in res.x0]
+    nan = [float("nan")] * model.agent_dim
+    c = np.array([nan if v is None else v for v in values], dtype=np.float64).reshape(len(res.x0), model.agent_dim)
+    first = predict(model, res.x0[0])
+    name = "p . x0" if model.topology.directed else "mean x0"
+    sat = model.saturation
+    if isinstance(sat, _satcons.RadialSaturation):
+        r = float(np.min(sat.levels))
+        lo, hi = -r, r
+    else:
+        lo = max(sat.bounds(i)[0] for i in range(model.n))
+        hi = min(sat.bounds(i)[1] for i in range(model.n))
+    return DomainResult(sweep=res, decision_value=c, decision_name=name, bounds=(lo, hi),
+                        theorem=first.theorem, model=model)
+
+
 def _domain(model: Model, res: SweepResult) -> DomainResult:
+    if model.agent_dim > 1:
+        return _vector_domain(model, res)
     first = predict(model, res.x0[0])
     name = {"5.1": "mean v0", "5.2": "p . x0"}.get(first.theorem or "", "mean x0")
     sat = model.saturation

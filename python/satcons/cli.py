@@ -175,8 +175,10 @@ def _prediction_text(model, x0) -> str:
              f"consensus:      {({True: 'yes', False: 'no', None: 'the theory does not say'})[p.consensus]}"]
     if p.decision_value is not None:
         lines.append(f"decision value: {p.decision_value:.6g}")
+    if p.decision_values is not None:
+        lines.append("decision value: (" + ", ".join(f"{v:.6g}" for v in p.decision_values) + ") per component")
     if p.limit is not None and p.consensus is False:
-        lim = ", ".join("open" if not np.isfinite(v) else f"{v:.6g}" for v in p.limit)
+        lim = ", ".join("open" if not np.isfinite(v) else f"{v:.6g}" for v in np.ravel(p.limit))
         lines.append(f"limits:         [{lim}]")
     lines.append(f"reason:         {p.reason}")
     return "\n".join(lines)
@@ -189,7 +191,9 @@ def cmd_predict(args: argparse.Namespace) -> int:
         d: dict = {"theorem": p.theorem, "consensus": p.consensus, "decision_value": _finite(p.decision_value)}
         if p.decision_value is not None and d["decision_value"] is None:
             d["decision_value_note"] = f"not finite ({p.decision_value})"
-        d["limit"] = None if p.limit is None else [_finite(v) for v in p.limit]
+        if p.decision_values is not None:
+            d["decision_values"] = [_finite(v) for v in p.decision_values]
+        d["limit"] = None if p.limit is None else [_finite(v) for v in np.ravel(p.limit)]
         if p.limit is not None and any(v is None for v in d["limit"]):
             d["limit_note"] = "null entries are open (not finite)"
         d["reason"] = p.reason
@@ -218,6 +222,8 @@ def _columns(model) -> List[str]:
     n = model.n
     if isinstance(model, _satcons.DoubleIntegrator):
         return [f"x{i}" for i in range(n)] + [f"v{i}" for i in range(n)]
+    if model.agent_dim > 1:  # agent-major, as the state
+        return [f"x{i}_{k}" for i in range(n) for k in range(model.agent_dim)]
     return [f"x{i}" for i in range(n)]
 
 

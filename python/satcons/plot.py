@@ -119,11 +119,22 @@ def trajectories(
     -------
     Axes, or for double integrators an :class:`AxesList` of two (positions,
     velocities); either has ``.figure``.
+
+    Agents in the plane (``dim=2``) are drawn as paths in the plane instead,
+    start (hollow circle) and end (square) marked, with the saturation box
+    (componentwise) or disk (radial) and the predicted consensus point.
     """
     model = model if model is not None else res.model
     if not isinstance(model, (_satcons.SingleIntegrator, _satcons.DoubleIntegrator)):
         raise _satcons.SatconsError(f"model must be a sc.SingleIntegrator or sc.DoubleIntegrator, "
                                     f"got {type(model).__name__}")
+    if model.agent_dim > 1:
+        from ._plot_plane import trajectories_plane
+
+        if prediction is None and res.x0 is not None:
+            prediction = predict(model, res.x0)
+        return trajectories_plane(res, model, ax, prediction, title, _axes, _agent_colours,
+                                  _names(model, model.n))
     t, y = np.asarray(res.t, dtype=float), np.asarray(res.y, dtype=float)
     if t.size == 0:
         raise _satcons.SatconsError("res has no output times to plot (it was run with t_eval=[]); "
@@ -446,7 +457,16 @@ def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = Non
     Returns
     -------
     Axes, or an :class:`AxesList` of two for two agents; either has ``.figure``.
+
+    For agents in the plane (``dim=2``): one panel, each run's mean in the
+    plane coloured by its verdict, with the theorem's box (componentwise)
+    or the saturation disk (radial, where no theorem applies).
     """
+    if result.model.agent_dim > 1:
+        from ._plot_plane import domain_plane
+
+        _plt()
+        return domain_plane(result, ax, title)
     plt = _plt()
     # Only runs that ended on their own say anything: an interrupted sweep's
     # stopped and cancelled runs are left out (and counted in the title).

@@ -100,4 +100,6 @@ mod _satcons {
     use crate::saturation::{PyAsymmetricSaturation, PyIdentity, PySaturation, PySmoothSaturation};
     #[pymodule_export]
     use crate::schedule::{PyConst, PySchedule, PySegment, PySine};
+    #[pymodule_export]
+    use crate::vector::_decision_values;
 }

@@ -126,7 +126,14 @@ macro_rules! model_common {
 /// Single-integrator agents ``x_i' = sum_j a_ij(t) (sigma_j(x_j) - sigma_i(x_i))``
 /// on a fixed ``Graph`` or a ``Schedule``.
 ///
-/// Example: ``sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))``
+/// ``dim = d > 1`` makes each agent's state a point of ``R^d`` (a fixed
+/// ``Graph`` only; states of shape ``(n, d)``): ``saturation`` is applied
+/// to each component, or is a ``RadialSaturation``
+/// ``y_i = x_i min(1, s_i / ||x_i||)``. ``dim = 1`` (the default) is the
+/// scalar model.
+///
+/// Example: ``sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))``;
+/// ``sc.SingleIntegrator(sc.Graph.ring(6), sc.RadialSaturation(1.0), dim=2)``
 #[pyclass(name = "SingleIntegrator", module = "satcons._satcons", frozen, eq)]
 #[derive(Clone, PartialEq)]
 pub struct PySingle {

@@ -59,6 +59,15 @@ impl PyRadialSaturation {
         Ok(PyArray1::from_vec(py, x.iter().map(|v| c * v).collect()))
     }
 
+    /// Number of agents it is built for (``None``: any).
+    #[getter]
+    fn n(&self) -> Option<usize> {
+        match self.levels_ref() {
+            Levels::Uniform(_) => None,
+            Levels::PerAgent(v) => Some(v.len()),
+        }
+    }
+
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduce<'py>> {
         reduce_json(py, "RadialSaturation", &self.inner)
     }

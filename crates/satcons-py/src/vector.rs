@@ -108,3 +108,26 @@ pub fn components<'py>(
         .collect::<PyResult<Vec<_>>>()?;
     Ok(Some(PyList::new(py, dicts)?))
 }
+
+/// The `p`-weighted mean of each component at `x` (agents in `R^d`; `mean`
+/// when undirected), or `None` (scalar models, or no invariant weights):
+/// the point a componentwise model's per-component decision values form,
+/// and for any output map a conserved quantity.
+#[pyfunction]
+pub fn _decision_values(
+    model: &Bound<'_, PyAny>,
+    x: &Bound<'_, PyAny>,
+) -> PyResult<Option<Vec<f64>>> {
+    let m = crate::model::model_of(model)?;
+    let Model::Vector(v) = m else {
+        return Ok(None);
+    };
+    let a: numpy::PyReadonlyArray1<'_, f64> = x.extract().map_err(|_| {
+        satcons_err(format!(
+            "x must be a 1-D float64 numpy array, got {}",
+            type_name(x)
+        ))
+    })?;
+    let x = crate::convert::state_for(m, &a)?;
+    Ok(v.decision_values(&x))
+}

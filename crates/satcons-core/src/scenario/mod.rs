@@ -414,7 +414,7 @@ impl Scenario {
         let t_span = checked_span(s.t_span, &mut probs);
         check_output(&s.output, table, &mut probs);
         let model = match s.dim {
-            Some(dim) if dim >= 2 || s.radial => {
+            Some(dim) if dim != 1 || s.radial => {
                 vector::build(dim, s.radial, s.kind, topology, s.sat, table, &mut probs)
             }
             None if s.radial => vector::build(1, true, s.kind, topology, s.sat, table, &mut probs),

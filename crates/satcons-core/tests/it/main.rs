@@ -9,3 +9,4 @@ mod problems;
 mod properties;
 mod rkc;
 mod rosenbrock;
+mod vector_agents;
