@@ -76,7 +76,7 @@ def trajectories_plane(res: Any, model: Any, ax: Any, prediction: Any, title: Op
     a.set_ylabel("component 1")
     a.set_aspect("equal", adjustable="datalim")
     a.grid(True, alpha=0.3, lw=0.5)
-    a.legend(loc="upper right", fontsize=7, framealpha=0.85)
+    a.legend(loc="best", fontsize=7, framealpha=0.85)
     if title:
         a.set_title(title, fontsize=10)
     return a

@@ -258,3 +258,5 @@ def _convergence_study(
     eps: float, samples: int, threads: Optional[int], max_agent_steps: float,
     progress: Optional[Callable[[int], Any]],
 ) -> dict[str, Any]: ...
+
+__all__ += ["RadialSaturation", "_decision_values"]

@@ -169,8 +169,9 @@ class DomainResult:
 
     def __repr__(self) -> str:
         theorem = "no theorem" if self.theorem is None else f"Theorem {self.theorem}"
-        return (f"DomainResult({theorem}, consensus predicted for {self.bounds[0]:g} <= {self.decision_name} <= "
-                f"{self.bounds[1]:g}; {_summary(self.sweep, self.agreement())})")
+        region = (f"consensus predicted for {self.bounds[0]:g} <= {self.decision_name} <= {self.bounds[1]:g}"
+                  if self.theorem is not None else f"bounds {self.bounds[0]:g}, {self.bounds[1]:g} for reference")
+        return f"DomainResult({theorem}, {region}; {_summary(self.sweep, self.agreement())})"
 
     def save(self, path: Any, compress: bool = False) -> None:
         """Writes the sweep (each run's ``x0`` included), the decision values,

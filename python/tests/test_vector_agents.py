@@ -107,7 +107,7 @@ def test_radial_runs_conserve_the_mean_and_no_theorem_applies():
     res = sc.simulate(m, x0, (0, 60), rtol=1e-10, atol=1e-12)
     assert np.allclose(res.x[-1].mean(axis=0), x0.mean(axis=0), rtol=0, atol=1e-10)
     assert res.decision_values() == pytest.approx(x0.mean(axis=0), abs=1e-12)
-    assert res.invariants["storage_increase"] <= 1e-9
+    assert res.invariants["storage increase"] <= 1e-9
     # The outputs are the projection onto the disk.
     y = sc.RadialSaturation(1.0)(np.array([3.0, 4.0]))
     assert y.tolist() == pytest.approx([0.6, 0.8])
@@ -152,7 +152,7 @@ def test_pickles_and_saved_results_round_trip(tmp_path):
         loaded = sc.load_result(tmp_path / "r.npz")
         assert loaded.model == m and np.array_equal(loaded.x, res.x)
     r = sc.RadialSaturation(2.0)
-    assert pickle.loads(pickle.dumps(r)) == r and repr(r) == "RadialSaturation(2.0)"
+    assert pickle.loads(pickle.dumps(r)) == r and repr(r) == "RadialSaturation(2)"
 
 
 def test_sweeps_and_the_domain_of_attraction_in_the_plane():

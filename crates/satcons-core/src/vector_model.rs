@@ -757,7 +757,10 @@ mod tests {
         let m = VectorIntegrator::new(Graph::path(2).unwrap(), 2, radial(1.0)).unwrap();
         let mut y = [0.0; 2];
         m.output_of(0, &[3.0, 4.0], &mut y);
-        assert_eq!(y, [0.6, 0.8]);
+        assert!(
+            (y[0] - 0.6).abs() < 1e-15 && (y[1] - 0.8).abs() < 1e-15,
+            "{y:?}"
+        );
         m.output_of(0, &[0.3, -0.4], &mut y);
         assert_eq!(y, [0.3, -0.4]);
         // Huge entries do not overflow the norm.

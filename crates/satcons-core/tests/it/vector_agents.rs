@@ -12,10 +12,17 @@ use satcons_core::scenario::Scenario;
 use satcons_core::theory::{predict, Theorem};
 use satcons_core::vector_model::{VectorIntegrator, VectorOutput};
 
+/// Tight tolerances, kinks located (so that a run's step sequence does not
+/// decide its accuracy at the saturation's corners).
 fn tight(times: &[f64]) -> Options {
+    let step = satcons_core::ode::StepControl {
+        locate_kinks: true,
+        ..Default::default()
+    };
     Options {
         rtol: 1e-11,
         atol: 1e-13,
+        step,
         output: Output {
             t_eval: Some(times.to_vec()),
             dense_output: false,
@@ -107,7 +114,7 @@ fn a_componentwise_run_is_d_scalar_runs() {
                 let want = interleave(&[runs[0].state(k).to_vec(), runs[1].state(k).to_vec()]);
                 let gap = max_gap(sol.state(k), &want);
                 assert!(
-                    gap < 1e-8,
+                    gap < 1e-9,
                     "{sat:?} directed={}: t = {}: {gap}",
                     g.directed(),
                     times[k]
@@ -117,7 +124,9 @@ fn a_componentwise_run_is_d_scalar_runs() {
             let whole = predict(&vector.clone().into(), &x0).unwrap();
             let parts = vector.predict_components(&x0).unwrap().unwrap();
             for (k, c) in cols.iter().enumerate() {
-                assert_eq!(parts[k], predict(&scalar.clone().into(), c).unwrap());
+                // Compared as text: the limits hold NaN for open agents.
+                let want = predict(&scalar.clone().into(), c).unwrap();
+                assert_eq!(format!("{:?}", parts[k]), format!("{want:?}"));
             }
             let all = parts.iter().all(|p| p.consensus == Some(true));
             assert_eq!(whole.consensus == Some(true), all);
@@ -239,7 +248,7 @@ fn radial_agents_on_a_line_are_the_scalar_clamp_along_it() {
         saturated |= ak.iter().any(|v| v.abs() > 0.5);
         let want: Vec<f64> = ak.iter().flat_map(|&ai| u.map(|uk| ai * uk)).collect();
         let gap = max_gap(sol.state(k), &want);
-        assert!(gap < 1e-8, "t = {}: {gap}", times[k]);
+        assert!(gap < 1e-9, "t = {}: {gap}", times[k]);
     }
     assert!(saturated);
 }
