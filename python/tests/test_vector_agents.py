@@ -123,9 +123,10 @@ def test_bad_combinations_are_refused_with_their_names():
         sc.SingleIntegrator(g, sc.Saturation(1.0), dim=10**15)
     with pytest.raises(sc.SatconsError, match="schedules are not supported"):
         sc.SingleIntegrator(sc.Schedule.paper_section_6_2(), sc.Saturation(1.0), dim=2)
-    with pytest.raises(TypeError):
+    with pytest.raises(sc.SatconsError, match="dim = 2: double integrators are scalar"):
         sc.DoubleIntegrator(g, sc.Saturation(1.0), dim=2)
-    with pytest.raises(sc.SatconsError):
+    assert sc.DoubleIntegrator(g, sc.Saturation(1.0), dim=1) == sc.DoubleIntegrator(g, sc.Saturation(1.0))
+    with pytest.raises(sc.SatconsError, match="not for double integrators"):
         sc.DoubleIntegrator(g, sc.RadialSaturation(1.0))
     with pytest.raises(sc.SatconsError, match="dim"):
         sc.SingleIntegrator(g, sc.Saturation(1.0), dim=2.0)

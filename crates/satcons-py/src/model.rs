@@ -222,6 +222,9 @@ model_common!(PySingle, "SingleIntegrator");
 /// Double-integrator agents (state ``[x..., v...]``):
 /// ``x_i' = v_i``, ``v_i' = sum_j a_ij ((x_j - x_i) + (sigma(v_j) - sigma(v_i)))``.
 ///
+/// Agents are scalar: ``dim`` may only be 1 (agents in ``R^d`` are
+/// ``sc.SingleIntegrator(graph, saturation, dim=d)``).
+///
 /// Example: ``sc.DoubleIntegrator(sc.Graph.path(10), sc.Saturation(1.0))``
 #[pyclass(name = "DoubleIntegrator", module = "satcons._satcons", frozen, eq)]
 #[derive(Clone, PartialEq)]
@@ -234,7 +237,13 @@ pub struct PyDouble {
 #[pymethods]
 impl PyDouble {
     #[new]
-    fn new(graph: &Bound<'_, PyAny>, saturation: &Bound<'_, PyAny>) -> PyResult<Self> {
+    #[pyo3(signature = (graph, saturation, dim = None))]
+    fn new(
+        graph: &Bound<'_, PyAny>,
+        saturation: &Bound<'_, PyAny>,
+        dim: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        crate::vector::refuse_for_double(saturation, dim)?;
         let Ok(graph) = graph.cast::<PyGraph>() else {
             let why = if graph.cast::<PySchedule>().is_ok() {
                 ": double integrators run on a fixed graph (schedules need sc.SingleIntegrator)"

@@ -131,3 +131,25 @@ pub fn _decision_values(
     let x = crate::convert::state_for(m, &a)?;
     Ok(v.decision_values(&x))
 }
+
+/// Refuses what double integrators do not take: `dim` other than 1, and
+/// the radial saturation of agents in `R^d`.
+pub fn refuse_for_double(
+    saturation: &Bound<'_, PyAny>,
+    dim: Option<&Bound<'_, PyAny>>,
+) -> PyResult<()> {
+    let d = dim.map(|v| count("dim", v)).transpose()?.unwrap_or(1);
+    if d != 1 {
+        return Err(satcons_err(format!(
+            "dim = {d}: double integrators are scalar agents (agents in R^d are \
+             sc.SingleIntegrator(graph, saturation, dim=d))"
+        )));
+    }
+    if saturation.cast::<PyRadialSaturation>().is_ok() {
+        return Err(satcons_err(
+            "sc.RadialSaturation is for agents in R^d (sc.SingleIntegrator(graph, saturation, \
+             dim=d), d >= 2), not for double integrators",
+        ));
+    }
+    Ok(())
+}
