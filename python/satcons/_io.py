@@ -357,7 +357,8 @@ def _check(r: Any, bad: Any) -> None:
             raise bad("the domain result has no sweep")
         if not isinstance(r.model, (_satcons.SingleIntegrator, _satcons.DoubleIntegrator)):
             raise bad("the result has no model")
-        _shape(bad, "decision_value", r.decision_value, (len(r.sweep),))
+        d = r.model.agent_dim
+        _shape(bad, "decision_value", r.decision_value, (len(r.sweep),) if d == 1 else (len(r.sweep), d))
         if r.sweep.x0.shape[1] != r.model.dim:
             raise bad(f"the sweep's states have {r.sweep.x0.shape[1]} components, the model {r.model.dim}")
 

@@ -156,7 +156,7 @@ def test_pickles_and_saved_results_round_trip(tmp_path):
     assert pickle.loads(pickle.dumps(r)) == r and repr(r) == "RadialSaturation(2)"
 
 
-def test_sweeps_and_the_domain_of_attraction_in_the_plane():
+def test_sweeps_and_the_domain_of_attraction_in_the_plane(tmp_path):
     m = sc.SingleIntegrator(sc.Graph.complete(4), sc.Saturation(1.0), dim=2)
     x0s = np.stack([_x0(4, 2, 0.8), _x0(4, 2, 0.8) + [2.5, 0.0]])
     r = sc.sweep(m, x0s, progress=False)
@@ -172,6 +172,9 @@ def test_sweeps_and_the_domain_of_attraction_in_the_plane():
     assert np.allclose(d.decision_value, x0.mean(axis=1), atol=1e-12)
     # The theorem per component: consensus iff both means are in [-1, 1].
     assert d.agreement(margin=0.05)["disagree"] == 0
+    d.save(tmp_path / "d.npz")
+    back = sc.load_result(tmp_path / "d.npz")
+    assert np.array_equal(back.decision_value, d.decision_value) and back.model == m
     radial = sc.SingleIntegrator(sc.Graph.complete(4), sc.RadialSaturation(1.0), dim=2)
     d = sc.domain_of_attraction(radial, 30, box=(-3, 3), seed=2, progress=False)
     assert d.theorem is None and d.decision_value.shape == (30, 2)
