@@ -106,6 +106,8 @@ fn a_componentwise_run_is_d_scalar_runs() {
             let opts = tight(&times);
             let sol = solve(&vector, (0.0, 20.0), &x0, &opts).unwrap();
             assert_eq!(sol.status, StopReason::Finished);
+            // The storage W = 2 sum_i p_i sum_k Phi_i(x_ik) never rises.
+            assert!(sol.invariants.storage_increase.unwrap() <= 1e-9);
             let runs: Vec<_> = cols
                 .iter()
                 .map(|c| solve(&scalar, (0.0, 20.0), c, &opts).unwrap())
@@ -186,15 +188,19 @@ fn exact_flow(g: &Graph, d: usize, x0: &[f64], t: f64) -> Vec<f64> {
 }
 
 #[test]
-fn radial_agents_inside_the_ball_follow_the_linear_flow() {
+fn agents_inside_the_linear_region_follow_the_linear_flow() {
     let g = ring_with_chords();
     let n = g.n();
-    let m = VectorIntegrator::new(
-        g.clone(),
-        3,
+    for output in [
         VectorOutput::radial(Levels::Uniform(1.0)).unwrap(),
-    )
-    .unwrap();
+        VectorOutput::componentwise(Saturation::symmetric(1.0).unwrap()),
+    ] {
+        linear_flow_case(&g, n, output);
+    }
+}
+
+fn linear_flow_case(g: &Graph, n: usize, output: VectorOutput) {
+    let m = VectorIntegrator::new(g.clone(), 3, output).unwrap();
     // Every ||x_i|| < 1.
     let x0: Vec<f64> = (0..3 * n)
         .map(|c| ((c * 7) % 11) as f64 / 20.0 - 0.25)
@@ -216,7 +222,7 @@ fn radial_agents_inside_the_ball_follow_the_linear_flow() {
             assert_eq!(sol.linear_from, None);
         }
         for (k, &t) in times.iter().enumerate() {
-            let gap = max_gap(sol.state(k), &exact_flow(&g, 3, &x0, t));
+            let gap = max_gap(sol.state(k), &exact_flow(g, 3, &x0, t));
             assert!(gap < 1e-9, "{method:?} t = {t}: {gap}");
         }
     }
