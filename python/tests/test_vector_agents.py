@@ -109,8 +109,13 @@ def test_radial_runs_conserve_the_mean_and_no_theorem_applies():
     assert res.decision_values() == pytest.approx(x0.mean(axis=0), abs=1e-12)
     assert res.invariants["storage increase"] <= 1e-9
     # The outputs are the projection onto the disk.
-    y = sc.RadialSaturation(1.0)(np.array([3.0, 4.0]))
+    y = sc.RadialSaturation(1.0)([3.0, 4.0])
     assert y.tolist() == pytest.approx([0.6, 0.8])
+    assert sc.RadialSaturation([1.0, 2.0])([0.3, 0.4], agent=1).tolist() == pytest.approx([0.3, 0.4])
+    with pytest.raises(sc.SatconsError, match="real numbers"):
+        sc.RadialSaturation(1.0)(["a", "b"])
+    with pytest.raises(sc.SaturationError, match="agent 5"):
+        sc.RadialSaturation([1.0, 2.0])([0.3, 0.4], agent=5)
 
 
 def test_bad_combinations_are_refused_with_their_names():

@@ -117,8 +117,15 @@ fn norm(v: &[f64]) -> f64 {
     big * v.iter().map(|a| (a / big).powi(2)).sum::<f64>().sqrt()
 }
 
-/// The radial projection of one agent's state onto the ball of radius `s`.
-fn project(s: f64, x: &[f64], y: &mut [f64]) {
+/// The radial projection of one agent's state `x` onto the ball of radius
+/// `s`, into `y` (of the same length): `y = x min(1, s / ||x||_2)`.
+///
+/// ```
+/// let mut y = [0.0; 2];
+/// satcons_core::vector_model::project(1.0, &[3e200, 4e200], &mut y);
+/// assert!((y[0] - 0.6).abs() < 1e-15 && (y[1] - 0.8).abs() < 1e-15);
+/// ```
+pub fn project(s: f64, x: &[f64], y: &mut [f64]) {
     let r = norm(x);
     if r <= s {
         y.copy_from_slice(x);

@@ -6,7 +6,7 @@ use satcons_core::saturation::Levels;
 use satcons_core::vector_model::VectorOutput;
 
 use crate::convert::{from_json, reduce_json, Reduce};
-use crate::error::{satcons_err, SaturationError};
+use crate::error::{satcons_err, PyCoreError, SaturationError};
 use crate::saturation::{levels_of, levels_to_py, sat_err};
 
 /// Radial (norm) saturation of agents in ``R^d``:
@@ -37,26 +37,39 @@ impl PyRadialSaturation {
     }
 
     /// ``y = x * min(1, s / ||x||)`` for one agent's state ``x`` (a 1-D
-    /// array), with the radius of ``agent`` (default 0).
+    /// array of real numbers), with the radius of ``agent`` (default 0).
     #[pyo3(signature = (x, agent = 0))]
     fn __call__<'py>(
         &self,
         py: Python<'py>,
-        x: PyReadonlyArray1<'py, f64>,
+        x: &Bound<'py, PyAny>,
         agent: usize,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let x = x
+        let np = py.import("numpy")?;
+        let a = np.call_method1("asarray", (x,))?;
+        let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+        if !matches!(kind.as_str(), "i" | "u" | "f") {
+            return Err(satcons_err(format!(
+                "x must be a 1-D array of real numbers, got dtype {}",
+                a.getattr("dtype")?.str()?
+            )));
+        }
+        let arr: PyReadonlyArray1<'_, f64> = np
+            .call_method1("ascontiguousarray", (a, "float64"))?
+            .extract()
+            .map_err(|_| satcons_err("x must be a 1-D array of real numbers"))?;
+        let x = arr
             .as_slice()
-            .map_err(|_| satcons_err("x must be a contiguous 1-D float64 array"))?;
+            .map_err(|_| satcons_err("x must be a contiguous 1-D array"))?;
         let s = self.levels_ref().get(agent);
         if s.is_nan() {
             return Err(SaturationError::new_err(format!(
                 "agent {agent} is out of range for these radii"
             )));
         }
-        let r = x.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let c = if r <= s { 1.0 } else { s / r };
-        Ok(PyArray1::from_vec(py, x.iter().map(|v| c * v).collect()))
+        let mut y = satcons_core::limits::vec_of("y", x.len(), 0.0).map_err(PyCoreError::from)?;
+        satcons_core::vector_model::project(s, x, &mut y);
+        Ok(PyArray1::from_vec(py, y))
     }
 
     /// Number of agents it is built for (``None``: any).
