@@ -42,7 +42,16 @@ macro_rules! model_common {
             /// The nonlinearity.
             #[getter]
             fn saturation(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+                if let Some(s) = crate::vector::output_to_py(py, &self.inner)? {
+                    return Ok(s);
+                }
                 saturation_to_py(py, self.inner.saturation())
+            }
+            /// Components per agent: ``d`` for agents in ``R^d``, 1 for
+            /// scalar agents (double integrators too).
+            #[getter]
+            fn agent_dim(&self) -> usize {
+                crate::vector::agent_dim(&self.inner)
             }
             /// The right-hand side ``f(t, x)`` (for use with other solvers).
             fn rhs<'py>(
@@ -117,7 +126,14 @@ macro_rules! model_common {
 /// Single-integrator agents ``x_i' = sum_j a_ij(t) (sigma_j(x_j) - sigma_i(x_i))``
 /// on a fixed ``Graph`` or a ``Schedule``.
 ///
-/// Example: ``sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))``
+/// ``dim = d > 1`` makes each agent's state a point of ``R^d`` (a fixed
+/// ``Graph`` only; states of shape ``(n, d)``): ``saturation`` is applied
+/// to each component, or is a ``RadialSaturation``
+/// ``y_i = x_i min(1, s_i / ||x_i||)``. ``dim = 1`` (the default) is the
+/// scalar model.
+///
+/// Example: ``sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))``;
+/// ``sc.SingleIntegrator(sc.Graph.ring(6), sc.RadialSaturation(1.0), dim=2)``
 #[pyclass(name = "SingleIntegrator", module = "satcons._satcons", frozen, eq)]
 #[derive(Clone, PartialEq)]
 pub struct PySingle {
@@ -129,7 +145,15 @@ pub struct PySingle {
 #[pymethods]
 impl PySingle {
     #[new]
-    fn new(topology: &Bound<'_, PyAny>, saturation: &Bound<'_, PyAny>) -> PyResult<Self> {
+    #[pyo3(signature = (topology, saturation, dim = None))]
+    fn new(
+        topology: &Bound<'_, PyAny>,
+        saturation: &Bound<'_, PyAny>,
+        dim: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        if let Some(v) = crate::vector::vector_single(topology, saturation, dim)? {
+            return Ok(v);
+        }
         let sat = saturation_of(saturation)?;
         let mut labels = None;
         let top = if let Ok(g) = topology.cast::<PyGraph>() {
@@ -153,6 +177,13 @@ impl PySingle {
     /// The graph, or the schedule.
     #[getter]
     fn topology(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        if let Model::Vector(m) = &self.inner {
+            let g = PyGraph {
+                inner: m.graph().clone(),
+                labels: self.labels.clone(),
+            };
+            return Ok(Py::new(py, g)?.into_any());
+        }
         let Model::Single(m) = &self.inner else {
             unreachable!()
         };
@@ -171,6 +202,9 @@ impl PySingle {
 
     /// Weights ``p`` of the invariant ``p . x`` (``None`` when there is none).
     fn invariant_weights<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        if let Model::Vector(m) = &self.inner {
+            return m.invariant_weights().map(|p| PyArray1::from_slice(py, p));
+        }
         let Model::Single(m) = &self.inner else {
             unreachable!()
         };
@@ -188,6 +222,9 @@ model_common!(PySingle, "SingleIntegrator");
 /// Double-integrator agents (state ``[x..., v...]``):
 /// ``x_i' = v_i``, ``v_i' = sum_j a_ij ((x_j - x_i) + (sigma(v_j) - sigma(v_i)))``.
 ///
+/// Agents are scalar: ``dim`` may only be 1 (agents in ``R^d`` are
+/// ``sc.SingleIntegrator(graph, saturation, dim=d)``).
+///
 /// Example: ``sc.DoubleIntegrator(sc.Graph.path(10), sc.Saturation(1.0))``
 #[pyclass(name = "DoubleIntegrator", module = "satcons._satcons", frozen, eq)]
 #[derive(Clone, PartialEq)]
@@ -200,7 +237,13 @@ pub struct PyDouble {
 #[pymethods]
 impl PyDouble {
     #[new]
-    fn new(graph: &Bound<'_, PyAny>, saturation: &Bound<'_, PyAny>) -> PyResult<Self> {
+    #[pyo3(signature = (graph, saturation, dim = None))]
+    fn new(
+        graph: &Bound<'_, PyAny>,
+        saturation: &Bound<'_, PyAny>,
+        dim: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        crate::vector::refuse_for_double(saturation, dim)?;
         let Ok(graph) = graph.cast::<PyGraph>() else {
             let why = if graph.cast::<PySchedule>().is_ok() {
                 ": double integrators run on a fixed graph (schedules need sc.SingleIntegrator)"
@@ -257,7 +300,7 @@ pub fn model_of<'a>(obj: &'a Bound<'_, PyAny>) -> PyResult<&'a Model> {
 /// The Python object for a core model.
 pub fn model_to_py(py: Python<'_>, m: Model) -> PyResult<Py<PyAny>> {
     Ok(match m {
-        Model::Single(_) => Py::new(
+        Model::Single(_) | Model::Vector(_) => Py::new(
             py,
             PySingle {
                 inner: m,
