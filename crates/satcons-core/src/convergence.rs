@@ -547,6 +547,12 @@ pub fn reference(model: &Model) -> Result<Reference> {
                 })
             }
         },
+        Model::Double(m) if m.schedule().is_some() => Ok(Reference {
+            name: "none",
+            value: None,
+            lambda_2: None,
+            note: "a switching graph has no single lambda_2; the fitted rate stands alone".into(),
+        }),
         Model::Double(m) => {
             let g = m.graph();
             if g.directed() {

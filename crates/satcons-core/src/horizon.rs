@@ -19,7 +19,9 @@
 //!   `p`-weighted disagreement, `lambda_2(P L + L^T P) / (2 max p)` (an
 //!   undirected Laplacian with weights `p_i a_ij + p_j a_ji`);
 //! - schedules: `lambda_2` of the period-averaged graph (weights
-//!   `int a_ij dt / period`), and one period more;
+//!   `int a_ij dt / period`), and one period more; for a directed schedule
+//!   the directed rate above of the period-averaged digraph (a heuristic:
+//!   no theorem ties the switching flow to its average);
 //! - double integrators: the slowest root of `mu^2 + lambda mu + lambda = 0`
 //!   over the Laplacian's spectrum, `lambda_2 / 2` for `lambda_2 < 4`.
 
@@ -42,10 +44,20 @@ pub fn linear_rate(model: &Model) -> Result<f64> {
         Model::Single(m) => match m.topology() {
             Topology::Fixed(g) if g.directed() => directed_rate(g),
             Topology::Fixed(g) => undirected_rate(g),
+            Topology::Switching(s) if s.directed() => directed_rate(&averaged_graph(s)?),
             Topology::Switching(s) => undirected_rate(&averaged_graph(s)?),
         },
         Model::Double(m) => {
-            let l2 = undirected_rate(m.graph())?;
+            let l2 = match m.schedule() {
+                Some(s) if s.directed() => {
+                    return Err(Error::NotApplicable(
+                        "double integrators on a directed schedule have no decay rate here: give a t_span"
+                            .into(),
+                    ))
+                }
+                Some(s) => undirected_rate(&averaged_graph(s)?)?,
+                None => undirected_rate(m.graph())?,
+            };
             Ok(if l2 < 4.0 { l2 / 2.0 } else { 1.0 })
         }
     }
@@ -83,7 +95,7 @@ pub fn horizon_cap(model: &Model, x0: &[f64], tol: f64) -> Result<f64> {
             Topology::Switching(s) => s.length(),
             Topology::Fixed(_) => 0.0,
         },
-        Model::Double(_) => 0.0,
+        Model::Double(m) => m.schedule().map_or(0.0, Schedule::length),
     };
     let estimate = ((spread0 / tol).ln() + 1.0 + saturated) / rate + extra_period;
     Ok(CAP_FACTOR * estimate)
@@ -162,7 +174,12 @@ fn averaged_graph(s: &Schedule) -> Result<Graph> {
         if k >= first {
             for &(i, j, law) in &seg.edges {
                 let mean = law.integral(start, end) / span;
-                *weights.entry((i.min(j), i.max(j))).or_insert(0.0) += mean;
+                let key = if s.directed() {
+                    (i, j)
+                } else {
+                    (i.min(j), i.max(j))
+                };
+                *weights.entry(key).or_insert(0.0) += mean;
             }
         }
         start = end;
@@ -177,7 +194,7 @@ fn averaged_graph(s: &Schedule) -> Result<Graph> {
             "the schedule has no edge with positive mean weight".into(),
         ));
     }
-    Graph::from_edges(s.n(), &edges, false)
+    Graph::from_edges(s.n(), &edges, s.directed())
 }
 
 #[cfg(test)]

@@ -23,6 +23,8 @@ use crate::ode::{LinearInvariant, OdeSystem};
 use crate::saturation::Saturation;
 use crate::schedule::{Schedule, WeightLaw};
 
+mod on_schedule;
+
 /// `sum_ij a_ij (u_i - u_j)(z_i - z_j)` over the adjacency.
 fn pair_sum(g: &Graph, u: &[f64], z: &[f64]) -> f64 {
     g.adjacency()
@@ -65,7 +67,7 @@ fn weighted_mean(n: usize, term: impl Fn(usize) -> f64, total: f64) -> f64 {
 pub enum Topology {
     /// A fixed graph.
     Fixed(Graph),
-    /// A time-varying undirected schedule.
+    /// A time-varying schedule, undirected or directed.
     Switching(Schedule),
 }
 
@@ -78,9 +80,12 @@ impl Topology {
         }
     }
 
-    /// Whether edges are one-way (schedules are undirected).
+    /// Whether edges are one-way.
     pub fn directed(&self) -> bool {
-        matches!(self, Topology::Fixed(g) if g.directed())
+        match self {
+            Topology::Fixed(g) => g.directed(),
+            Topology::Switching(s) => s.directed(),
+        }
     }
 }
 
@@ -176,6 +181,9 @@ impl SingleIntegrator {
         sat.validate()?;
         sat.check_agents(n)?;
         let p = match &topology {
+            // A directed schedule has an invariant only where every segment
+            // is balanced, `1^T L(t) = 0`; then it is the plain sum.
+            Topology::Switching(s) if !s.is_balanced() => None,
             Topology::Switching(_) => Some(crate::limits::vec_of("n", n, 1.0)?),
             Topology::Fixed(g) if !g.directed() => Some(crate::limits::vec_of("n", n, 1.0)?),
             Topology::Fixed(g) => g.left_null_vector().ok(),
@@ -250,8 +258,9 @@ impl SingleIntegrator {
         }
     }
 
-    /// The weights `p` of the invariant `p . x` (`1` for undirected graphs,
-    /// the left null vector for strongly connected directed ones).
+    /// The weights `p` of the invariant `p . x` (`1` for undirected graphs
+    /// and balanced schedules, the left null vector for strongly connected
+    /// directed graphs; none for a directed schedule that is not balanced).
     pub fn invariant_weights(&self) -> Option<&[f64]> {
         self.p.as_deref()
     }
@@ -275,7 +284,9 @@ impl OdeSystem for SingleIntegrator {
                 let push =
                     law.bounds().1 * (self.sat.value(j, x[j]) - self.sat.value(i, x[i])).abs();
                 rate[i] += push;
-                rate[j] += push;
+                if !s.directed() {
+                    rate[j] += push;
+                }
             }
         }
         rate.into_iter().fold(0.0, f64::max)
@@ -295,6 +306,9 @@ impl OdeSystem for SingleIntegrator {
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         match &self.topology {
             Topology::Fixed(g) => self.layout(g).apply_saturated(&self.sat, x, dx),
+            Topology::Switching(s) if s.directed() => {
+                on_schedule::rows(&s.segment_at(t).edges, t, |j| self.sat.value(j, x[j]), dx)
+            }
             Topology::Switching(s) => {
                 dx.fill(0.0);
                 for &(i, j, law) in &s.segment_at(t).edges {
@@ -328,7 +342,7 @@ impl OdeSystem for SingleIntegrator {
     fn linear_invariants(&self) -> Vec<LinearInvariant> {
         match &self.p {
             Some(p) => vec![LinearInvariant {
-                name: if self.topology.directed() {
+                name: if matches!(&self.topology, Topology::Fixed(g) if g.directed()) {
                     "p . x"
                 } else {
                     "sum x"
@@ -345,11 +359,13 @@ impl OdeSystem for SingleIntegrator {
     fn storage(&self, _t: f64, x: &[f64]) -> Option<f64> {
         let p = self.p.as_ref()?;
         // Undirected and switching graphs have p = 1: skip reading it.
-        let p = self.topology.directed().then_some(&p[..]);
+        let p = matches!(&self.topology, Topology::Fixed(g) if g.directed()).then_some(&p[..]);
         Some(2.0 * self.sat.weighted_antiderivative_sum(p, x))
     }
 
-    /// `-W' = sum_ij p_i a_ij (y_i - y_j)^2`.
+    /// `-W' = sum_ij p_i a_ij (y_i - y_j)^2` (on a balanced directed
+    /// schedule with `p = 1`: `1^T L(t) = 0` makes `y^T L(t) y` the
+    /// quadratic form of the symmetric part of `L(t)`).
     fn dissipation(&self, t: f64, x: &[f64]) -> Option<f64> {
         let p = self.p.as_ref()?;
         let y = |i: usize| self.sat.value(i, x[i]);
@@ -363,7 +379,10 @@ impl OdeSystem for SingleIntegrator {
                 .segment_at(t)
                 .edges
                 .iter()
-                .map(|&(i, j, law)| 2.0 * law.at(t) * (y(i) - y(j)).powi(2))
+                .map(|&(i, j, law)| {
+                    let both = if s.directed() { 1.0 } else { 2.0 };
+                    both * law.at(t) * (y(i) - y(j)).powi(2)
+                })
                 .sum(),
         })
     }
@@ -384,6 +403,9 @@ impl OdeSystem for SingleIntegrator {
         }
         match &self.topology {
             Topology::Fixed(g) if g.directed() => None,
+            // Not symmetric, balanced or not: no exact tail, as for a
+            // fixed directed graph.
+            Topology::Switching(s) if s.directed() => None,
             Topology::Fixed(g) => Some(laplacian_radius(
                 g.degrees().iter().copied().fold(0.0, f64::max),
             )),
@@ -411,6 +433,9 @@ impl OdeSystem for SingleIntegrator {
     fn apply_linear(&self, t: f64, z: &[f64], out: &mut [f64]) {
         match &self.topology {
             Topology::Fixed(g) => self.layout(g).apply_differences(z, out),
+            Topology::Switching(s) if s.directed() => {
+                on_schedule::row_differences(&s.segment_at(t).edges, t, z, out)
+            }
             Topology::Switching(s) => {
                 out.fill(0.0);
                 for &(i, j, law) in &s.segment_at(t).edges {
@@ -456,7 +481,9 @@ impl OdeSystem for SingleIntegrator {
                 for &(i, j, law) in &s.segment_at(t).edges {
                     let w = law.at(t);
                     push(i, j, w);
-                    push(j, i, w);
+                    if !s.directed() {
+                        push(j, i, w);
+                    }
                 }
             }
         }
@@ -475,34 +502,57 @@ impl OdeSystem for SingleIntegrator {
     }
 }
 
-/// Double-integrator agents on a fixed graph (§5.1); state `[x, v]`.
+/// Double-integrator agents on a fixed graph (§5.1) or a schedule; state
+/// `[x, v]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "DoubleData", into = "DoubleData")]
 pub struct DoubleIntegrator {
+    /// The fixed graph; on a schedule, its agents with no edges.
     graph: Graph,
     sat: Saturation,
     kernel: Kernel,
+    /// The schedule, when the topology is time-varying.
+    schedule: Option<Schedule>,
 }
 
+/// Serialised form: a fixed-graph model keeps its earlier form (no
+/// `schedule` key); a switching one has a `schedule` and no `graph`.
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct DoubleData {
-    graph: Graph,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    graph: Option<Graph>,
     saturation: Saturation,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    schedule: Option<Schedule>,
 }
 
 impl TryFrom<DoubleData> for DoubleIntegrator {
     type Error = Error;
     fn try_from(d: DoubleData) -> Result<Self> {
-        DoubleIntegrator::new(d.graph, d.saturation)
+        match (d.graph, d.schedule) {
+            (Some(g), None) => DoubleIntegrator::new(g, d.saturation),
+            (None, Some(s)) => DoubleIntegrator::switching(s, d.saturation),
+            (g, _) => Err(Error::BadParameter {
+                name: "double integrator",
+                value: if g.is_some() {
+                    "graph and schedule"
+                } else {
+                    "neither graph nor schedule"
+                }
+                .into(),
+                why: "a double integrator has exactly one of a graph or a schedule".into(),
+            }),
+        }
     }
 }
 
 impl From<DoubleIntegrator> for DoubleData {
     fn from(m: DoubleIntegrator) -> Self {
         DoubleData {
-            graph: m.graph,
+            graph: m.schedule.is_none().then_some(m.graph),
             saturation: m.sat,
+            schedule: m.schedule,
         }
     }
 }
@@ -517,12 +567,48 @@ impl DoubleIntegrator {
         sat.validate()?;
         sat.check_agents(graph.n())?;
         let kernel = Kernel::try_new(&graph)?;
-        Ok(DoubleIntegrator { graph, sat, kernel })
+        Ok(DoubleIntegrator {
+            graph,
+            sat,
+            kernel,
+            schedule: None,
+        })
     }
 
-    /// The graph.
+    /// On a time-varying schedule, undirected or directed:
+    /// `v_i' = sum_j a_ij(t) ((x_j - x_i) + (y_j - y_i))`. No theorem of the
+    /// paper covers it ([`crate::theory::predict`] says why).
+    ///
+    /// # Errors
+    /// As [`DoubleIntegrator::new`].
+    pub fn switching(s: Schedule, sat: Saturation) -> Result<Self> {
+        let n = s.n();
+        let mut m = Self::new(Graph::from_edges(n, &[], false)?, sat)?;
+        m.schedule = Some(s);
+        Ok(m)
+    }
+
+    /// The graph (on a schedule: its agents with no edges; see
+    /// [`DoubleIntegrator::schedule`]).
     pub fn graph(&self) -> &Graph {
         &self.graph
+    }
+
+    /// The schedule, when the topology is time-varying.
+    pub fn schedule(&self) -> Option<&Schedule> {
+        self.schedule.as_ref()
+    }
+
+    /// The time discontinuities strictly inside `(t0, t1)`: a schedule's
+    /// segment boundaries, none for a fixed graph.
+    ///
+    /// # Errors
+    /// As [`Schedule::breakpoints`].
+    pub fn breakpoints(&self, t0: f64, t1: f64) -> Result<Vec<f64>> {
+        match &self.schedule {
+            None => Ok(Vec::new()),
+            Some(s) => s.breakpoints(t0, t1),
+        }
     }
 
     /// The velocity nonlinearity.
@@ -544,11 +630,18 @@ impl OdeSystem for DoubleIntegrator {
     /// `max(1, 4 max_i d_i)`: `x' = v`, and `v_i'` moves by at most `2 d_i`
     /// times the change of the positions plus as much for the outputs.
     fn lipschitz_bound(&self) -> Option<f64> {
-        let d = self.graph().degrees().iter().copied().fold(0.0, f64::max);
+        let degrees = match &self.schedule {
+            Some(s) => s.max_degree(),
+            None => self.graph().degrees(),
+        };
+        let d = degrees.iter().copied().fold(0.0, f64::max);
         Some(f64::max(1.0, 4.0 * d))
     }
 
-    fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        if let Some(s) = &self.schedule {
+            return on_schedule::double_rhs(s, &self.sat, t, x, dx);
+        }
         let n = self.n();
         let (pos, vel) = x.split_at(n);
         let (dpos, dvel) = dx.split_at_mut(n);
@@ -567,8 +660,29 @@ impl OdeSystem for DoubleIntegrator {
         symmetric_kinks(&self.sat, self.n(), self.n())
     }
 
+    fn next_breakpoint(&self, after: f64) -> Option<f64> {
+        self.schedule.as_ref()?.next_breakpoint(after)
+    }
+
+    fn breakpoint_gap(&self, t0: f64, t1: f64) -> Option<f64> {
+        self.schedule.as_ref()?.shortest_gap(t0, t1)
+    }
+
+    /// Fixed graphs: `||x'||_inf`. Schedules: `max |v_i|` or, for each
+    /// agent, the sum over every edge of every segment of its largest
+    /// weight times the gap in `x + sigma(v)` across it, whichever is larger.
+    fn motion_bound(&self, _t: f64, x: &[f64], dx: &[f64]) -> f64 {
+        match &self.schedule {
+            Some(s) => on_schedule::double_motion(s, &self.sat, x),
+            None => dx.iter().fold(0.0, |m: f64, v| m.max(v.abs())),
+        }
+    }
+
+    /// `sum v` and `sum x - t sum v` on undirected graphs and balanced
+    /// schedules (`1^T L(t) = 0`); none on directed graphs, nor on directed
+    /// schedules that are not balanced.
     fn linear_invariants(&self) -> Vec<LinearInvariant> {
-        if self.graph.directed() {
+        if self.graph.directed() || self.schedule.as_ref().is_some_and(|s| !s.is_balanced()) {
             return Vec::new();
         }
         let n = self.n();
@@ -589,9 +703,10 @@ impl OdeSystem for DoubleIntegrator {
         ]
     }
 
-    /// `E = 1/2 sum_ij a_ij (x_i - x_j)^2 + sum_i v_i^2`.
+    /// `E = 1/2 sum_ij a_ij (x_i - x_j)^2 + sum_i v_i^2`; none on a
+    /// schedule, where `E` moves with the weights and jumps at switches.
     fn storage(&self, _t: f64, x: &[f64]) -> Option<f64> {
-        if self.graph.directed() {
+        if self.graph.directed() || self.schedule.is_some() {
             return None;
         }
         let (pos, vel) = x.split_at(self.n());
@@ -600,7 +715,7 @@ impl OdeSystem for DoubleIntegrator {
 
     /// `-E' = sum_ij a_ij (v_i - v_j)(y_i - y_j)`.
     fn dissipation(&self, _t: f64, x: &[f64]) -> Option<f64> {
-        if self.graph.directed() {
+        if self.graph.directed() || self.schedule.is_some() {
             return None;
         }
         let n = self.n();
@@ -621,7 +736,10 @@ impl OdeSystem for DoubleIntegrator {
     /// `[[0, I], [-L, -L diag(sigma'(v))]]`: `x' = v`, and `v_i' = sum_j
     /// a_ij (z_j - z_i)` with `z = x + sigma(v)`. None where its assembly
     /// (triplets, then the compressed copy) would not fit the memory budget.
-    fn jacobian(&self, _t: f64, x: &[f64]) -> Option<CscMatrix<f64>> {
+    fn jacobian(&self, t: f64, x: &[f64]) -> Option<CscMatrix<f64>> {
+        if let Some(s) = &self.schedule {
+            return on_schedule::double_jacobian(s, &self.sat, t, x);
+        }
         let n = self.n();
         let nnz = 2usize
             .saturating_mul(self.graph.adjacency().nnz().saturating_add(n))
@@ -682,15 +800,15 @@ impl Model {
         }
     }
 
-    /// The time discontinuities strictly inside `(t0, t1)` (none for a
-    /// double integrator, whose graph is fixed).
+    /// The time discontinuities strictly inside `(t0, t1)`: a schedule's
+    /// segment boundaries, none on a fixed graph.
     ///
     /// # Errors
     /// As [`Schedule::breakpoints`].
     pub fn breakpoints(&self, t0: f64, t1: f64) -> Result<Vec<f64>> {
         match self {
             Model::Single(m) => m.breakpoints(t0, t1),
-            Model::Double(_) => Ok(Vec::new()),
+            Model::Double(m) => m.breakpoints(t0, t1),
         }
     }
 
@@ -713,7 +831,8 @@ impl Model {
     /// The quantity the theory's decision value refers to, at state `x`:
     /// `p . x / sum p` for single integrators with an invariant (`mean x`
     /// when undirected), `mean v` for double integrators; `None` when there
-    /// is none (a directed graph that is not strongly connected).
+    /// is none (a directed graph that is not strongly connected, a directed
+    /// schedule that is not balanced).
     /// A weighted sum that overflows (terms near `f64::MAX` of both signs)
     /// is recomputed with the terms scaled by the largest first, so that
     /// the mean of representable values is representable.
@@ -726,6 +845,9 @@ impl Model {
                 Some(weighted_mean(n, |i| p[i] * x[i], psum))
             }
             Model::Double(m) => {
+                if m.schedule().is_some_and(|s| !s.is_balanced()) {
+                    return None;
+                }
                 let n = m.n();
                 let v = x.get(n..)?;
                 Some(weighted_mean(v.len(), |i| v[i], n as f64))

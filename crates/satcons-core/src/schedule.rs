@@ -1,5 +1,8 @@
-//! Time-varying undirected topologies: a sequence of segments, each with its
-//! own edges and weight laws, optionally repeated with a period.
+//! Time-varying topologies: a sequence of segments, each with its own edges
+//! and weight laws, optionally repeated with a period. Edges are undirected
+//! by default; a directed schedule ([`Schedule::new_directed`]) reads an
+//! edge `(i, j, law)` as the fixed [`Graph`]'s directed edge does: agent `i`
+//! listens to agent `j`.
 //!
 //! Segment boundaries are discontinuities in `t`; the integrator asks for
 //! them one at a time ([`Schedule::next_breakpoint`], computed by arithmetic
@@ -24,6 +27,8 @@ use crate::error::{Error, Result};
 use crate::graph::Graph;
 use crate::interrupt::Poll;
 use crate::limits;
+
+mod balance;
 
 /// Names a budget refusal for segment `k`'s edge list.
 fn edges_of_segment(e: Error, k: usize) -> Error {
@@ -153,11 +158,12 @@ impl WeightLaw {
 pub struct Segment {
     /// How long the segment lasts (> 0).
     pub duration: f64,
-    /// Undirected edges `(i, j, law)`.
+    /// Edges `(i, j, law)`: undirected, or (in a directed schedule) agent
+    /// `i` listening to agent `j`.
     pub edges: Vec<(usize, usize, WeightLaw)>,
 }
 
-/// A time-varying undirected topology over `n` agents.
+/// A time-varying topology over `n` agents, undirected or directed.
 ///
 /// Time starts at 0 with the first segment. A periodic schedule repeats with
 /// period `sum durations`, before 0 as after; a finite one keeps its first
@@ -172,6 +178,11 @@ pub struct Schedule {
     starts: Vec<f64>,
     /// Upper bound on each agent's weighted degree over all time.
     max_degree: Vec<f64>,
+    /// Whether edges are one-way.
+    directed: bool,
+    /// Whether every segment is weight-balanced at all times (always for
+    /// undirected schedules; see [`Schedule::is_balanced`]).
+    balanced: bool,
 }
 
 /// Serialised form of a [`Schedule`].
@@ -185,12 +196,16 @@ pub struct ScheduleData {
     /// Whether the sequence repeats.
     #[serde(default)]
     pub periodic: bool,
+    /// Whether edges are one-way (left out when false, so that undirected
+    /// schedules keep their serialised form).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub directed: bool,
 }
 
 impl TryFrom<ScheduleData> for Schedule {
     type Error = Error;
     fn try_from(d: ScheduleData) -> Result<Self> {
-        Schedule::new(d.n, d.segments, d.periodic)
+        Schedule::build(d.n, d.segments, d.periodic, d.directed)
     }
 }
 
@@ -200,18 +215,50 @@ impl From<Schedule> for ScheduleData {
             n: s.n,
             segments: s.segments,
             periodic: s.periodic,
+            directed: s.directed,
         }
     }
 }
 
 impl Schedule {
-    /// Builds and checks a schedule.
+    /// Builds and checks an undirected schedule.
     ///
     /// # Errors
     /// No agents or segments, a duration not positive and finite, an edge out
     /// of range, a self-loop, a duplicate edge within a segment, or a weight
     /// law that is not finite or goes negative.
     pub fn new(n: usize, segments: Vec<Segment>, periodic: bool) -> Result<Self> {
+        Self::build(n, segments, periodic, false)
+    }
+
+    /// Builds and checks a directed schedule: an edge `(i, j, law)` means
+    /// agent `i` listens to agent `j` (`a_ij(t) = law(t)`), as for a fixed
+    /// directed [`Graph`]. Each segment's edges are kept sorted by `(i, j)`,
+    /// the order of the fixed graph's rows, so that a one-segment schedule
+    /// of constant weights computes its right-hand side with the same
+    /// additions as that graph. Also finds whether every segment is
+    /// weight-balanced ([`Schedule::is_balanced`]).
+    ///
+    /// ```
+    /// use satcons_core::schedule::{Schedule, Segment, WeightLaw};
+    /// let ring = Segment {
+    ///     duration: 1.0,
+    ///     edges: vec![(1, 0, WeightLaw::Const { a: 2.0 }), (2, 1, WeightLaw::Const { a: 2.0 }),
+    ///                 (0, 2, WeightLaw::Const { a: 2.0 })],
+    /// };
+    /// let s = Schedule::new_directed(3, vec![ring], false).unwrap();
+    /// assert!(s.directed() && s.is_balanced());
+    /// assert_eq!(s.segments()[0].edges[0].0, 0); // sorted by (i, j)
+    /// ```
+    ///
+    /// # Errors
+    /// As [`Schedule::new`]; `(i, j)` and `(j, i)` are two edges here.
+    pub fn new_directed(n: usize, segments: Vec<Segment>, periodic: bool) -> Result<Self> {
+        Self::build(n, segments, periodic, true)
+    }
+
+    /// [`Schedule::new`] or [`Schedule::new_directed`].
+    fn build(n: usize, mut segments: Vec<Segment>, periodic: bool, directed: bool) -> Result<Self> {
         if n == 0 {
             return Err(Error::EmptyGraph);
         }
@@ -263,7 +310,12 @@ impl Schedule {
                 if i == j {
                     return Err(Error::SelfLoop { i });
                 }
-                if !seen.insert((i.min(j), i.max(j))) {
+                let key = if directed {
+                    (i, j)
+                } else {
+                    (i.min(j), i.max(j))
+                };
+                if !seen.insert(key) {
                     return Err(Error::DuplicateEdge { i, j });
                 }
                 law.check().map_err(|why| Error::BadWeightLaw {
@@ -273,10 +325,13 @@ impl Schedule {
                     why,
                 })?;
                 let hi = law.bounds().1;
+                // The degree is the row sum, `d_i = sum_j a_ij`, as for a graph.
                 deg[i] += hi;
-                deg[j] += hi;
                 touched.push(i);
-                touched.push(j);
+                if !directed {
+                    deg[j] += hi;
+                    touched.push(j);
+                }
             }
             for &i in &touched {
                 max_degree[i] = f64::max(max_degree[i], deg[i]);
@@ -285,12 +340,23 @@ impl Schedule {
                 deg[i] = 0.0;
             }
         }
+        let balanced = if directed {
+            for seg in &mut segments {
+                poll.check("building a schedule")?;
+                seg.edges.sort_unstable_by_key(|&(i, j, _)| (i, j));
+            }
+            balance::all_balanced(&segments, &mut poll)?
+        } else {
+            true
+        };
         Ok(Schedule {
             n,
             segments,
             periodic,
             starts,
             max_degree,
+            directed,
+            balanced,
         })
     }
 
@@ -334,6 +400,26 @@ impl Schedule {
     /// Whether the sequence repeats.
     pub fn periodic(&self) -> bool {
         self.periodic
+    }
+
+    /// Whether edges are one-way.
+    pub fn directed(&self) -> bool {
+        self.directed
+    }
+
+    /// Whether every segment is weight-balanced at all times: each agent's
+    /// in-weight `sum_j a_ij(t)` equals its out-weight `sum_j a_ji(t)` for
+    /// every `t`, so that `1^T L(t) = 0` and the plain average is invariant.
+    /// Always true for an undirected schedule. For a directed one it is
+    /// decided exactly and conservatively (a `false` may be a balance this
+    /// test cannot see): per agent and segment, the constant parts (a
+    /// `Const` weight, a `Sine`'s offset, a `Sine` with `omega = 0` as its
+    /// value) must cancel in exact arithmetic, and so must the amplitudes of
+    /// the `Sine` laws within each group of bitwise equal `(omega, phase)`.
+    /// Sinusoids that cancel only across groups (a phase of `2 pi` against
+    /// one of 0, or `-omega` against `omega`) count as unbalanced.
+    pub fn is_balanced(&self) -> bool {
+        self.balanced
     }
 
     /// Length of one pass through the segments.
@@ -490,9 +576,16 @@ impl Schedule {
     }
 
     /// The integral graph (Def. 2.2): unit edges whose weight integral over
-    /// `[0, inf)` diverges. Periodic: positive integral over one period;
+    /// `[0, inf)` diverges (directed edges for a directed schedule). Periodic: positive integral over one period;
     /// finite: edges of the last segment with positive mean.
     pub fn integral_graph(&self) -> Graph {
+        let key = |i: usize, j: usize| {
+            if self.directed {
+                (i, j)
+            } else {
+                (i.min(j), i.max(j))
+            }
+        };
         let mut pairs = std::collections::BTreeSet::new();
         for (k, seg) in self.segments.iter().enumerate() {
             if !self.periodic && k + 1 != self.segments.len() {
@@ -505,15 +598,17 @@ impl Schedule {
                     law.bounds().1 > 0.0 && law.integral(0.0, 1e3 * self.length().max(1.0)) > 0.0
                 };
                 if positive {
-                    pairs.insert((i.min(j), i.max(j)));
+                    pairs.insert(key(i, j));
                 }
             }
         }
         let edges: Vec<_> = pairs.into_iter().map(|(i, j)| (i, j, 1.0)).collect();
-        Graph::from_edges(self.n, &edges, false).expect("checked edges")
+        Graph::from_edges(self.n, &edges, self.directed).expect("checked edges")
     }
 
-    /// Integral connectivity (Def. 2.3): the integral graph is connected.
+    /// Integral connectivity (Def. 2.3): the integral graph is connected
+    /// (ignoring directions, for a directed schedule; see
+    /// [`Graph::is_connected`]).
     pub fn is_integrally_connected(&self) -> bool {
         self.integral_graph().is_connected()
     }

@@ -9,7 +9,9 @@
 //! | fixed directed strongly connected, single | 5.2 | `\|p . x0\| <= min s_i` | `p . x0` |
 //! | asymmetric `clamp(lo_i, hi_i)`, fixed undirected connected | 3.1-asym | `max lo_i <= mean x0 <= min hi_i` | `mean x0` |
 //!
-//! Anything else gets `theorem = None` and the reason. Where consensus fails,
+//! Anything else gets `theorem = None` and the reason (directed schedules and
+//! double integrators on schedules among them, with the conserved average as
+//! the decision value where one exists). Where consensus fails,
 //! §4.3 gives some limits in closed form; [`Prediction::limit`] holds them,
 //! with NaN for agents the theory leaves open.
 //!
@@ -33,6 +35,8 @@ use crate::interrupt::Poll;
 use crate::model::{Model, Topology};
 use crate::saturation::Saturation;
 use crate::sums::ExactSum;
+
+mod schedules;
 
 /// Which result of the paper applies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -311,6 +315,11 @@ pub fn predict(model: &Model, x0: &[f64]) -> Result<Prediction> {
 }
 
 fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Prediction> {
+    if let Topology::Switching(s) = m.topology() {
+        if s.directed() {
+            return schedules::directed_single(s, x0);
+        }
+    }
     let mut poll = Poll::new();
     let n = m.n();
     let sat = m.saturation();
@@ -465,6 +474,9 @@ fn region_test(
 }
 
 fn predict_double(m: &crate::model::DoubleIntegrator, x0: &[f64]) -> Result<Prediction> {
+    if let Some(s) = m.schedule() {
+        return schedules::double(m, s, x0);
+    }
     let mut poll = Poll::new();
     let n = m.n();
     let g = m.graph();

@@ -180,6 +180,7 @@ pub(super) const SCHEDULE: &[Key] = &[
         )
     }),
     opt("periodic", typed::<bool>),
+    opt("directed", typed::<bool>),
 ];
 
 /// One `[[schedule.segments]]` entry, as [`crate::schedule::Segment`].

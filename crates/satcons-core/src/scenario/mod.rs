@@ -659,17 +659,12 @@ fn build_model(
     sat: Option<(Saturation, Range<usize>)>,
     probs: &mut Problems<'_>,
 ) -> Option<Model> {
-    let ((kind, kspan), top, (sat, sspan)) = (kind?, topology?, sat?);
+    let ((kind, _), top, (sat, sspan)) = (kind?, topology?, sat?);
     let built = match (kind, top) {
         (ModelKind::Single, top) => SingleIntegrator::new(top, sat).map(Model::from),
         (ModelKind::Double, Topology::Fixed(g)) => DoubleIntegrator::new(g, sat).map(Model::from),
-        (ModelKind::Double, Topology::Switching(_)) => {
-            probs.add(
-                Some(kspan),
-                "model",
-                "double integrators need a fixed [graph]",
-            );
-            return None;
+        (ModelKind::Double, Topology::Switching(s)) => {
+            DoubleIntegrator::switching(s, sat).map(Model::from)
         }
     };
     built
