@@ -81,7 +81,8 @@ def model_repr(m: Any) -> str:
 
 
 def schedule_repr(s: Any) -> str:
-    return f"Schedule(n={s.n}, {len(s.segments)} segments, length={s.length:g}, periodic={s.periodic})"
+    directed = ", directed=True" if s.directed else ""
+    return f"Schedule(n={s.n}, {len(s.segments)} segments, length={s.length:g}, periodic={s.periodic}{directed})"
 
 
 def table(title: str, rows: List[Tuple[str, Any]]) -> str:
@@ -124,7 +125,8 @@ def model_html(m: Any) -> str:
 
 def schedule_html(s: Any) -> str:
     rows: List[Tuple[str, Any]] = [("agents", s.n), ("segments", len(s.segments)), ("length", f"{s.length:g}"),
-                                   ("periodic", s.periodic), ("weights", _range(*s.weight_bounds())),
+                                   ("periodic", s.periodic), ("directed", s.directed),
+                                   ("weights", _range(*s.weight_bounds())),
                                    ("integrally connected", s.is_integrally_connected())]
     for k, seg in enumerate(s.segments[:6]):
         rows.append((f"segment {k}", f"{seg.duration:g} long, {len(seg.edges)} edge(s)"))

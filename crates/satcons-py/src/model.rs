@@ -186,7 +186,8 @@ impl PySingle {
 model_common!(PySingle, "SingleIntegrator");
 
 /// Double-integrator agents (state ``[x..., v...]``):
-/// ``x_i' = v_i``, ``v_i' = sum_j a_ij ((x_j - x_i) + (sigma(v_j) - sigma(v_i)))``.
+/// ``x_i' = v_i``, ``v_i' = sum_j a_ij(t) ((x_j - x_i) + (sigma(v_j) - sigma(v_i)))``
+/// on a fixed ``Graph`` or a ``Schedule`` (no theorem covers schedules).
 ///
 /// Example: ``sc.DoubleIntegrator(sc.Graph.path(10), sc.Saturation(1.0))``
 #[pyclass(name = "DoubleIntegrator", module = "satcons._satcons", frozen, eq)]
@@ -201,14 +202,18 @@ pub struct PyDouble {
 impl PyDouble {
     #[new]
     fn new(graph: &Bound<'_, PyAny>, saturation: &Bound<'_, PyAny>) -> PyResult<Self> {
+        if let Ok(s) = graph.cast::<PySchedule>() {
+            let sat = saturation_of(saturation)?;
+            let m = DoubleIntegrator::switching(s.get().inner.clone(), sat)
+                .map_err(PyCoreError::from)?;
+            return Ok(PyDouble {
+                inner: m.into(),
+                labels: None,
+            });
+        }
         let Ok(graph) = graph.cast::<PyGraph>() else {
-            let why = if graph.cast::<PySchedule>().is_ok() {
-                ": double integrators run on a fixed graph (schedules need sc.SingleIntegrator)"
-            } else {
-                ""
-            };
             return Err(satcons_err(format!(
-                "graph must be sc.Graph, got {}{why}",
+                "graph must be sc.Graph or sc.Schedule, got {}",
                 type_name(graph)
             )));
         };
@@ -220,16 +225,23 @@ impl PyDouble {
         })
     }
 
-    /// The graph.
+    /// The graph, or the schedule.
     #[getter]
-    fn topology(&self) -> PyGraph {
+    fn topology(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let Model::Double(m) = &self.inner else {
             unreachable!()
         };
-        PyGraph {
-            inner: m.graph().clone(),
-            labels: self.labels.clone(),
+        if let Some(s) = m.schedule() {
+            return Ok(Py::new(py, PySchedule { inner: s.clone() })?.into_any());
         }
+        Ok(Py::new(
+            py,
+            PyGraph {
+                inner: m.graph().clone(),
+                labels: self.labels.clone(),
+            },
+        )?
+        .into_any())
     }
 }
 

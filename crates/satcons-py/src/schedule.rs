@@ -225,9 +225,11 @@ impl PySegment {
     }
 }
 
-/// A time-varying undirected topology: segments in order, repeated when
+/// A time-varying topology: segments in order, repeated when
 /// ``periodic=True`` (otherwise, and by default, the last segment lasts
-/// forever). ``period=`` is the deprecated name of ``periodic=``.
+/// forever). ``period=`` is the deprecated name of ``periodic=``. Edges are
+/// undirected unless ``directed=True``: then an edge ``(i, j, w)`` means
+/// agent ``i`` listens to agent ``j``, as in a directed ``sc.Graph``.
 ///
 /// Example (the paper's Section 6.2)::
 ///
@@ -248,15 +250,17 @@ impl PySchedule {
     /// Each segment must be an `sc.Segment`; their copies are held to the
     /// memory budget ("segments") before any is made.
     #[new]
-    #[pyo3(signature = (n, segments, periodic = None, period = None))]
+    #[pyo3(signature = (n, segments, periodic = None, period = None, directed = None))]
     fn new(
         py: Python<'_>,
         n: &Bound<'_, PyAny>,
         segments: &Bound<'_, PyAny>,
         periodic: Option<&Bound<'_, PyAny>>,
         period: Option<&Bound<'_, PyAny>>,
+        directed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let n = count("n", n)?;
+        let directed = directed.map_or(Ok(false), |d| flag("directed", d))?;
         let periodic = match (periodic, period) {
             (Some(_), Some(_)) => {
                 return Err(satcons_err(
@@ -305,8 +309,14 @@ impl PySchedule {
         }
         let mut segs = limits::with_capacity("segments", refs.len()).map_err(PyCoreError::from)?;
         segs.extend(refs.iter().map(|s| s.get().inner.clone()));
-        let inner =
-            interruptible(py, || Schedule::new(n, segs, periodic)).map_err(PyCoreError::from)?;
+        let inner = interruptible(py, || {
+            if directed {
+                Schedule::new_directed(n, segs, periodic)
+            } else {
+                Schedule::new(n, segs, periodic)
+            }
+        })
+        .map_err(PyCoreError::from)?;
         Ok(PySchedule { inner })
     }
 
@@ -328,6 +338,21 @@ impl PySchedule {
     #[getter]
     fn periodic(&self) -> bool {
         self.inner.periodic()
+    }
+
+    /// Whether edges are one-way (agent ``i`` listens to ``j``).
+    #[getter]
+    fn directed(&self) -> bool {
+        self.inner.directed()
+    }
+
+    /// Whether every segment is weight-balanced at all times (each agent's
+    /// in-weight equals its out-weight, so the plain average is invariant);
+    /// always true when undirected. Decided exactly and conservatively: the
+    /// constant parts must cancel per agent, and so must the amplitudes of
+    /// the ``Sine`` laws of each ``(omega, phase)``.
+    fn is_balanced(&self) -> bool {
+        self.inner.is_balanced()
     }
 
     /// Length of one pass through the segments.

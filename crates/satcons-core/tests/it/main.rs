@@ -1,6 +1,7 @@
 //! Integration tests for satcons-core (one binary, several modules).
 
 mod convergence;
+mod directed_schedule;
 mod fuzz_corpus;
 mod integrator;
 mod linear_tail;
