@@ -81,6 +81,7 @@ nav:
       - The exact linear tail: linear-tail.md
       - Stiff runs: stiff.md
       - Speed of convergence: convergence.md
+      - Directed schedules: beyond/directed-schedules.md
   - Gallery: gallery.md
   - Reference:
       - Solver options: options.md

@@ -691,7 +691,11 @@ case("type-from-networkx-multigraph",
      "import networkx as nx\nG = nx.MultiGraph([(0, 1), (0, 1), (1, 2)])\nsc.Graph.from_networkx(G)")
 case("type-from-networkx-self-loop", "import networkx as nx\nG = nx.Graph([(0, 0), (0, 1)])\nsc.Graph.from_networkx(G)")
 case("type-double-integrator-on-schedule", SCHED + "sc.DoubleIntegrator(sched, sc.Saturation(1.0))",
-     expect="error")
+     expect="ok")
+case("type-double-integrator-on-schedule-levels-mismatch",
+     SCHED + "sc.DoubleIntegrator(sched, sc.Saturation([1.0, 2.0]))", expect="error")
+case("type-schedule-directed-str", "sc.Schedule(2, [sc.Segment(1.0, [(0, 1, 1.0)])], directed='yes')",
+     expect="error", match="directed")
 case("type-single-integrator-topology-str", "sc.SingleIntegrator('ring', sc.Saturation(1.0))", expect="error",
      match="topology")
 case("type-single-integrator-saturation-none", "sc.SingleIntegrator(sc.Graph.ring(3), None)", expect="error",

@@ -54,7 +54,7 @@ def test_schedule(paper_schedule):
 def test_wrong_types_are_satcons_errors_naming_the_argument():
     g = sc.Graph.path(3)
     cases = [
-        (lambda: sc.DoubleIntegrator(sc.Schedule.paper_section_6_2(), sc.Saturation(1.0)), "graph"),
+        (lambda: sc.DoubleIntegrator(sc.Schedule.paper_section_6_2(), sc.Saturation([1.0, 2.0])), "saturation"),
         (lambda: sc.DoubleIntegrator("ring", sc.Saturation(1.0)), "graph"),
         (lambda: sc.Schedule(3, [g]), "segments[0] must be a Segment, got Graph"),
         (lambda: sc.Schedule(3, [sc.Segment(1.0, []), g]), "segments[1]"),
