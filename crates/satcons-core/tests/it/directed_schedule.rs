@@ -209,15 +209,27 @@ fn a_balanced_directed_schedule_conserves_the_average_and_the_monitors_say_so() 
 
 #[test]
 fn the_energy_balance_of_a_balanced_schedule_closes() {
-    let m = SingleIntegrator::switching(balanced(), Saturation::symmetric(0.7).unwrap()).unwrap();
-    let x0 = [2.0, -1.0, 0.4, 1.1, -0.3, 0.9];
+    // One balanced segment with moving weights (no switch, where the
+    // monitor's Simpson rule would straddle two dissipation laws): the
+    // dissipation sum_ij a_ij(t) (y_i - y_j)^2 integrates to the fall of W.
+    let w = sine(1.5, 1.0, 2.0, 0.3);
+    let edges = (0..5)
+        .map(|k| (k, (k + 1) % 5, w))
+        .chain((0..5).map(|k| (k, (k + 2) % 5, c(0.5))))
+        .collect();
+    let s = Schedule::new_directed(5, vec![seg(1.0, edges)], false).unwrap();
+    assert!(s.is_balanced());
+    let m = SingleIntegrator::switching(s, Saturation::symmetric(0.7).unwrap()).unwrap();
+    let x0 = [2.0, -1.0, 0.4, 1.1, -0.3];
     let mut opts = tight();
     opts.monitor.energy_balance = true;
     let sol = solve(&m, (0.0, 12.0), &x0, &opts).unwrap();
     let w0 = sol.invariants.storage_initial.unwrap();
     let residual = sol.invariants.energy_residual.unwrap();
-    // Simpson's rule on the dense output, across the switches.
-    assert!(residual.abs() < 1e-6 * w0, "{residual} of {w0}");
+    assert!(residual.abs() < 1e-7 * w0, "{residual} of {w0}");
+    // Counting each directed edge twice, as an undirected one, would not close.
+    let fall = w0 - m.storage(12.0, sol.last()).unwrap();
+    assert!(fall > 0.5 * w0, "{fall} of {w0}");
 }
 
 #[test]
@@ -284,11 +296,15 @@ fn assert_jacobian(sys: &dyn OdeSystem, t: f64, x: &[f64]) {
         }
     }
     // Every eigenvalue lies within the bound a Chebyshev method sizes its
-    // stages from (a bound on the modulus: the spectrum is complex).
+    // stages from (a bound on the modulus: the spectrum is complex). The
+    // spectral radius is at most ||J^k||^(1/k) for every k.
     let rho = sys.spectral_radius(t).unwrap();
-    for ev in j.complex_eigenvalues().iter() {
-        assert!(ev.norm() <= rho * (1.0 + 1e-12), "{ev} outside {rho}");
+    let mut power = j.clone();
+    for _ in 0..7 {
+        power = &power * &power;
     }
+    let upper = power.norm().powf(1.0 / 128.0);
+    assert!(upper <= rho, "{upper} above {rho}");
 }
 
 #[test]
