@@ -159,9 +159,13 @@ class DomainResult:
     model: Any
 
     def __repr__(self) -> str:
-        theorem = "no theorem" if self.theorem is None else f"Theorem {self.theorem}"
-        return (f"DomainResult({theorem}, consensus predicted for {self.bounds[0]:g} <= {self.decision_name} <= "
-                f"{self.bounds[1]:g}; {_summary(self.sweep, self.agreement())})")
+        if self.theorem is None:
+            region = (f"no theorem, so no region is predicted ({self.decision_name} against the levels "
+                      f"{self.bounds[0]:g}..{self.bounds[1]:g})")
+        else:
+            region = (f"Theorem {self.theorem}, consensus predicted for {self.bounds[0]:g} <= {self.decision_name} <= "
+                      f"{self.bounds[1]:g}")
+        return f"DomainResult({region}; {_summary(self.sweep, self.agreement())})"
 
     def save(self, path: Any, compress: bool = False) -> None:
         """Writes the sweep (each run's ``x0`` included), the decision values,

@@ -151,6 +151,7 @@ def test_sweeps_and_domains_run_on_directed_schedules():
     assert (res.predicted == -1).all()
     dom = sc.domain_of_attraction(m, 8, box=(-2, 2), progress=False, threads=1)
     assert dom.theorem is None and len(dom.sweep) == 8
+    assert "no region is predicted" in repr(dom)
     a = dom.agreement()
     assert a["no_prediction"] + a["not_finished"] == 8 - sum(dom.sweep.status == "cancelled")
     # Unbalanced single and double integrators on schedules, with a span.

@@ -64,7 +64,7 @@ pub(super) fn all_balanced(segments: &[Segment], poll: &mut Poll) -> Result<bool
                 }
             }
         }
-        terms.sort_unstable_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+        terms.sort_unstable_by_key(|a| (a.0, a.1));
         let mut k = 0;
         while k < terms.len() {
             let (agent, part, _) = terms[k];
