@@ -61,8 +61,8 @@ const ALLOWED: &[(&str, &str, &str)] = &[
     ),
     (
         "schedule.rs",
-        "Graph::from_edges(self.n, &edges, false).expect(\"checked edges\")",
-        "the edges come from a Schedule, whose constructor refused n = 0, endpoints out of range and self-loops; the BTreeSet of (min, max) pairs has no duplicates, and the weight is 1",
+        "Graph::from_edges(self.n, &edges, self.directed).expect(\"checked edges\")",
+        "the edges come from a Schedule, whose constructor refused n = 0, endpoints out of range and self-loops; the BTreeSet of pairs ((min, max) when undirected, (i, j) when directed) has no duplicates, and the weight is 1",
     ),
 ];
 
