@@ -83,6 +83,7 @@ nav:
       - Speed of convergence: convergence.md
   - Beyond the paper:
       - Agents in R^d: beyond/multidimensional.md
+      - Directed schedules: beyond/directed-schedules.md
   - Gallery: gallery.md
   - Reference:
       - Solver options: options.md

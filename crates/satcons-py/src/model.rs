@@ -220,7 +220,8 @@ impl PySingle {
 model_common!(PySingle, "SingleIntegrator");
 
 /// Double-integrator agents (state ``[x..., v...]``):
-/// ``x_i' = v_i``, ``v_i' = sum_j a_ij ((x_j - x_i) + (sigma(v_j) - sigma(v_i)))``.
+/// ``x_i' = v_i``, ``v_i' = sum_j a_ij(t) ((x_j - x_i) + (sigma(v_j) - sigma(v_i)))``
+/// on a fixed ``Graph`` or a ``Schedule`` (no theorem covers schedules).
 ///
 /// Agents are scalar: ``dim`` may only be 1 (agents in ``R^d`` are
 /// ``sc.SingleIntegrator(graph, saturation, dim=d)``).
@@ -244,14 +245,18 @@ impl PyDouble {
         dim: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         crate::vector::refuse_for_double(saturation, dim)?;
+        if let Ok(s) = graph.cast::<PySchedule>() {
+            let sat = saturation_of(saturation)?;
+            let m = DoubleIntegrator::switching(s.get().inner.clone(), sat)
+                .map_err(PyCoreError::from)?;
+            return Ok(PyDouble {
+                inner: m.into(),
+                labels: None,
+            });
+        }
         let Ok(graph) = graph.cast::<PyGraph>() else {
-            let why = if graph.cast::<PySchedule>().is_ok() {
-                ": double integrators run on a fixed graph (schedules need sc.SingleIntegrator)"
-            } else {
-                ""
-            };
             return Err(satcons_err(format!(
-                "graph must be sc.Graph, got {}{why}",
+                "graph must be sc.Graph or sc.Schedule, got {}",
                 type_name(graph)
             )));
         };
@@ -263,16 +268,23 @@ impl PyDouble {
         })
     }
 
-    /// The graph.
+    /// The graph, or the schedule.
     #[getter]
-    fn topology(&self) -> PyGraph {
+    fn topology(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let Model::Double(m) = &self.inner else {
             unreachable!()
         };
-        PyGraph {
-            inner: m.graph().clone(),
-            labels: self.labels.clone(),
+        if let Some(s) = m.schedule() {
+            return Ok(Py::new(py, PySchedule { inner: s.clone() })?.into_any());
         }
+        Ok(Py::new(
+            py,
+            PyGraph {
+                inner: m.graph().clone(),
+                labels: self.labels.clone(),
+            },
+        )?
+        .into_any())
     }
 }
 

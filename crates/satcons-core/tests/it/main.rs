@@ -2,6 +2,7 @@
 
 mod auto_switch;
 mod convergence;
+mod directed_schedule;
 mod fuzz_corpus;
 mod integrator;
 mod linear_tail;
