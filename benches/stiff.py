@@ -19,6 +19,9 @@ mean; s = 1; rtol 1e-6, atol 1e-9):
 - a 3-D grid of 10^6 agents, mean 0.3, t in [0, 1000] (dopri5 over [0, 10]
   and reported per unit of simulated time);
 - a 40x40 grid, mean 1.3, t in [0, 3000], with rodas too;
+- a 60x60 grid with the smooth saturation tanh, mean 0.3, t in [0, 3000]:
+  no linear region, so no exact tail, and dopri5 is held at its stability
+  limit to the end; auto goes on with rkc where dopri5 finds it stiff;
 - a directed 40x40 grid (each agent follows its right and lower
   neighbours with weight 1, its left and upper ones with weight 0.5), mean
   1.3, t in [0, 3000]: complex spectrum, agents that stay saturated, never
@@ -71,15 +74,17 @@ def run(m, x0, T, method, rtol=RTOL, atol=ATOL):
     return time.perf_counter() - t, r
 
 
-def bdf(g, x0, T, directed=False):
-    """scipy's BDF with the exact sparse Jacobian -L diag(sigma'(x))."""
+def bdf(g, x0, T, directed=False, smooth=False):
+    """scipy's BDF with the exact sparse Jacobian -L diag(sigma'(x)), for the
+    clamp at 1 or (smooth) tanh."""
     L = laplacian(g, directed)
 
     def f(t, x):
-        return -(L @ np.clip(x, -1.0, 1.0))
+        return -(L @ (np.tanh(x) if smooth else np.clip(x, -1.0, 1.0)))
 
     def jac(t, x):
-        return (-L @ sp.diags((np.abs(x) < 1.0).astype(float))).tocsc()
+        slope = 1.0 - np.tanh(x) ** 2 if smooth else (np.abs(x) < 1.0).astype(float)
+        return (-L @ sp.diags(slope)).tocsc()
 
     t = time.perf_counter()
     r = solve_ivp(f, (0.0, T), x0, method="BDF", jac=jac, rtol=RTOL, atol=ATOL, t_eval=[T])
@@ -114,6 +119,29 @@ def grid_case(side, mean, T, quick, methods=("auto", "dopri5", "rkc", "rodas")):
               [("dopri5", "auto"), ("bdf", "auto"), ("dopri5", "rkc"), ("bdf", "rkc"), ("dopri5", "rodas"),
                ("bdf", "rodas")] if a in times and b in times]
     lines += ["", "; ".join(ratios) + "."]
+    return "\n".join(lines)
+
+
+def smooth_case(side, T):
+    g = sc.Graph.grid((side, side))
+    m = sc.SingleIntegrator(g, sc.SmoothSaturation(1.0))
+    x0 = state(g.n, 0.3)
+    _, ref = run(m, x0, T, "dopri5", 1e-10, 1e-12)
+    xr = ref.x_final
+    lines = [f"{side}x{side} grid, smooth saturation tanh, mean x0 = 0.3, t in [0, {T:g}] (never linear):", "",
+             "| method | seconds | work | error | |", "|---|---|---|---|---|"]
+    times = {}
+    for method in ["auto", "dopri5", "rkc"]:
+        secs, r = run(m, x0, T, method)
+        times[method] = secs
+        work = f"{r.nfev} RHS, {r.nstep} steps"
+        lines.append(row(f"satcons {method}", secs, work, np.max(np.abs(r.x_final - xr)), r.method))
+    secs, r = bdf(g, x0, T, smooth=True)
+    times["bdf"] = secs
+    lines.append(row("scipy BDF, sparse Jacobian", secs, f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU",
+                     np.max(np.abs(r.y[:, -1] - xr))))
+    lines += ["", f"dopri5 / auto: {times['dopri5'] / times['auto']:.1f}x; BDF / auto: "
+              f"{times['bdf'] / times['auto']:.1f}x."]
     return "\n".join(lines)
 
 
@@ -192,12 +220,12 @@ def cube_case(side, T, T_dp5):
 
 def tables(quick):
     if quick:
-        return [grid_case(12, 0.3, 500.0, True)]
+        return [grid_case(12, 0.3, 500.0, True), smooth_case(10, 300.0)]
     # rodas factors the 10^4-agent matrix at most steps: far slower than the
     # others there, so it runs on a 40x40 grid.
     big = ("auto", "dopri5", "rkc")
     return [grid_case(100, 0.3, 15000.0, False, big), grid_case(100, 1.3, 15000.0, False, big),
-            grid_case(40, 1.3, 3000.0, False),
+            grid_case(40, 1.3, 3000.0, False), smooth_case(60, 3000.0),
             ring_case(10**4, False), regular_case(10**5), cube_case(100, 1000.0, 10.0),
             directed_case(40, 1.3, 3000.0)]
 
