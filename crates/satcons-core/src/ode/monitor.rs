@@ -165,9 +165,17 @@ impl Monitor {
             if let (Some(mid), Some(d0)) = (mid, self.last_dissipation) {
                 let tm = t - 0.5 * h;
                 let dm = sys.dissipation(tm, mid).unwrap_or(0.0);
-                let d1 = sys.dissipation(t, x).unwrap_or(0.0);
+                // A step that ends on a breakpoint integrates the law of
+                // the segment it crossed; the next starts with the new one.
+                let on_break = sys.next_breakpoint(t.next_down()) == Some(t);
+                let t_left = if on_break { t.next_down() } else { t };
+                let d1 = sys.dissipation(t_left, x).unwrap_or(0.0);
                 self.dissipated += h / 6.0 * (d0 + 4.0 * dm + d1);
-                self.last_dissipation = Some(d1);
+                self.last_dissipation = if on_break {
+                    sys.dissipation(t, x)
+                } else {
+                    Some(d1)
+                };
                 let w_init = self.report.storage_initial.unwrap_or(0.0);
                 self.report.energy_residual = Some(w - w_init + self.dissipated);
             }

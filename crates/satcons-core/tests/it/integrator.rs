@@ -225,6 +225,31 @@ fn sum_x_is_kept_to_round_off_over_ten_thousand_steps() {
 }
 
 #[test]
+fn energy_balance_closes_across_the_switches_of_a_schedule() {
+    // The paper's Section 6.2 schedule switches every few time units between
+    // edge sets with their own weights: each step that ends on a switch
+    // integrates the dissipation of the segment it crossed.
+    let m = SingleIntegrator::switching(
+        satcons_core::schedule::Schedule::paper_section_6_2(),
+        Saturation::symmetric(1.0).unwrap(),
+    )
+    .unwrap();
+    let x0 = [2.5, -1.5, 0.8, -0.4];
+    let opts = Options {
+        monitor: Monitors {
+            energy_balance: true,
+            ..Monitors::default()
+        },
+        ..tol(1e-10, 1e-12)
+    };
+    let sol = solve(&m, (0.0, 60.0), &x0, &opts).unwrap();
+    assert!(sol.stats.nbreakpoints > 10);
+    let w0 = sol.invariants.storage_initial.unwrap();
+    let res = sol.invariants.energy_residual.unwrap();
+    assert!(res.abs() < 1e-7 * w0, "residual {res:e} of W0 = {w0}");
+}
+
+#[test]
 fn energy_balance_closes() {
     let g = connected_er(30, 0.15, 3);
     let x0 = states_with_mean(30, -4.0, 4.0, 0.3, 5);
