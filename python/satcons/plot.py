@@ -352,7 +352,8 @@ def _law_text(law: Any) -> str:
 def schedule(sched: Any, t_span: Optional[Sequence[float]] = None, ax: Any = None,
              labels: Optional[Sequence[str]] = None, title: Optional[str] = None) -> Any:
     """Which edges are active when: one row per edge, bars over its active
-    intervals, shaded by the weight, with the weight law written on it.
+    intervals, shaded by the weight, with the weight law written on it (a
+    directed edge ``(i, j)``, agent ``i`` listening to ``j``, reads ``i←j``).
 
     Parameters
     ----------
@@ -386,10 +387,16 @@ def schedule(sched: Any, t_span: Optional[Sequence[float]] = None, ax: Any = Non
     plt = _plt()
     ax = _axes(ax, figsize=(8.0, 2.6))
     names = labels if labels is not None else [str(i) for i in range(sched.n)]
+    directed = bool(getattr(sched, "directed", False))
+
+    def key(i: int, j: int) -> tuple:
+        # A directed edge (i, j), agent i listening to j, has a row of its own.
+        return (i, j) if directed else (min(i, j), max(i, j))
+
     rows: dict = {}
     for seg in sched.segments:
         for i, j, _ in seg.edges:
-            rows.setdefault((min(i, j), max(i, j)), len(rows))
+            rows.setdefault(key(i, j), len(rows))
     cmap = plt.get_cmap("Blues")
     wmax = max(sched.weight_bounds()[1], 1e-12)
     length = sched.length
@@ -405,7 +412,7 @@ def schedule(sched: Any, t_span: Optional[Sequence[float]] = None, ax: Any = Non
                 continue
             ts = np.linspace(a, b, 60)
             for i, j, law in seg.edges:
-                r = rows[(min(i, j), max(i, j))]
+                r = rows[key(i, j)]
                 w = np.array([law(t) for t in ts])
                 for q in range(len(ts) - 1):
                     ax.fill_between(ts[q:q + 2], r - 0.35, r + 0.35, color=cmap(0.25 + 0.75 * w[q] / wmax), lw=0)
@@ -414,9 +421,10 @@ def schedule(sched: Any, t_span: Optional[Sequence[float]] = None, ax: Any = Non
     laws: dict = {}
     for seg in sched.segments:
         for i, j, law in seg.edges:
-            laws.setdefault((min(i, j), max(i, j)), _law_text(law))
+            laws.setdefault(key(i, j), _law_text(law))
     ax.set_yticks(range(len(rows)))
-    ax.set_yticklabels([f"{names[i]}-{names[j]}: {laws[(i, j)]}" for (i, j) in rows])
+    link = "\u2190" if directed else "-"
+    ax.set_yticklabels([f"{names[i]}{link}{names[j]}: {laws[(i, j)]}" for (i, j) in rows])
     ax.set_ylim(-0.6, len(rows) - 0.4)
     ax.set_xlim(t0, t1)
     ax.set_xlabel("time $t$")

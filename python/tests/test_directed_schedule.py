@@ -208,3 +208,20 @@ values = [3.0, -1.0, 0.5]
         "values = [3.0, -1.0, 0.5]", "values = [3.0, -1.0, 0.5, 0.1, 0.2, 0.3]"))
     d = sc.load_scenario(path)
     assert isinstance(d.model, sc.DoubleIntegrator) and d.model.topology.directed
+
+
+def test_the_schedule_plot_gives_each_direction_its_own_row():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import satcons.plot as splot
+
+    segs = [sc.Segment(2.0, [(0, 1, 1.0), (1, 0, sc.Sine(1.0, 0.5)), (1, 2, 2.0)]),
+            sc.Segment(1.0, [(2, 0, 1.0)])]
+    ax = splot.schedule(sc.Schedule(3, segs, periodic=True, directed=True))
+    rows = [t.get_text() for t in ax.get_yticklabels()]
+    assert rows == ["0\u21901: 1", "1\u21900: 1 + 0.5 sin(t)", "1\u21902: 2", "2\u21900: 1"]
+    # Undirected, (0, 1) and (1, 0) would be one edge: one row.
+    und = splot.schedule(sc.Schedule(3, [sc.Segment(1.0, [(0, 1, 1.0), (2, 1, 2.0)])]))
+    assert [t.get_text() for t in und.get_yticklabels()] == ["0-1: 1", "1-2: 2"]
+    matplotlib.pyplot.close("all")

@@ -849,9 +849,10 @@ impl Model {
 
     /// The quantity the theory's decision value refers to, at state `x`:
     /// `p . x / sum p` for single integrators with an invariant (`mean x`
-    /// when undirected), `mean v` for double integrators; `None` when there
-    /// is none (a directed graph that is not strongly connected, a directed
-    /// schedule that is not balanced).
+    /// when undirected), `mean v` for double integrators where it is
+    /// conserved; `None` when there is none (a directed graph that is not
+    /// strongly connected, a double integrator on a directed graph, a
+    /// directed schedule that is not balanced).
     /// A weighted sum that overflows (terms near `f64::MAX` of both signs)
     /// is recomputed with the terms scaled by the largest first, so that
     /// the mean of representable values is representable.
@@ -864,7 +865,12 @@ impl Model {
                 Some(weighted_mean(n, |i| p[i] * x[i], psum))
             }
             Model::Double(m) => {
-                if m.schedule().is_some_and(|s| !s.is_balanced()) {
+                // `1^T L = 0` is what keeps `sum v`: not on a directed graph.
+                let unbalanced = match m.schedule() {
+                    Some(s) => !s.is_balanced(),
+                    None => m.graph().directed(),
+                };
+                if unbalanced {
                     return None;
                 }
                 let n = m.n();
@@ -959,6 +965,19 @@ mod tests {
         assert_eq!(double.decision_value(&[0.0, 0.0, big, big]), Some(big));
         // A state too short for the model has no decision quantity.
         assert_eq!(double.decision_value(&[0.0]), None);
+        // On a directed graph `sum v` moves: there is none to decide on.
+        let g = Graph::from_edges(3, &[(0, 1, 1.0), (1, 2, 1.0), (2, 0, 2.0)], true).unwrap();
+        let directed: Model = DoubleIntegrator::new(g.clone(), Saturation::symmetric(1.0).unwrap())
+            .unwrap()
+            .into();
+        let z0 = [0.0, 1.0, -1.0, 0.5, -0.2, 0.1];
+        assert_eq!(directed.decision_value(&z0), None);
+        let mut dz = [0.0; 6];
+        directed.rhs(0.0, &z0, &mut dz);
+        assert!(
+            dz[3..].iter().sum::<f64>().abs() > 1e-3,
+            "sum v is not conserved"
+        );
         assert_eq!(single.decision_value(&[1.0, 2.0, 3.0, 6.0]), Some(3.0));
     }
 

@@ -4,7 +4,9 @@
 use super::dopri5::check_breakpoint_gap;
 use super::error::{check_finite, check_len, Error, Result};
 use super::options::Options;
+use super::solution::StopReason;
 use super::system::OdeSystem;
+use crate::interrupt::Poll;
 
 /// The unit round-off.
 pub(super) const UROUND: f64 = f64::EPSILON;
@@ -142,4 +144,35 @@ pub(super) fn check_problem<S: OdeSystem + ?Sized>(
         });
     }
     Ok(())
+}
+
+/// A stop before the next attempt of a step `h` at `t` after `nstep`
+/// attempts: an interrupt, the step limit, or a step too small to move `t`
+/// (Hairer's round-off test) or below `min_step`. Notes the progress.
+pub(super) fn limit_reached(
+    t: f64,
+    h: f64,
+    nstep: usize,
+    opts: &Options,
+    poll: &mut Poll,
+) -> Option<StopReason> {
+    crate::interrupt::note_progress(t);
+    if poll.stop() {
+        return Some(StopReason::Interrupted { t });
+    }
+    let max_steps = opts.limits.max_steps;
+    if nstep >= max_steps {
+        return Some(StopReason::MaxSteps { t, max_steps });
+    }
+    if 0.1 * h.abs() <= t.abs() * UROUND || h < opts.step.min_step || !(h > 0.0) {
+        return Some(StopReason::StepSizeTooSmall { t, h });
+    }
+    None
+}
+
+/// The warning for a steady-state tolerance `asked` raised to `floor`.
+pub(super) fn steady_raised(asked: f64, floor: f64) -> String {
+    format!(
+        "steady_tol = {asked:e} is below what rtol and atol can resolve here (about {floor:.2e}: the system's Lipschitz bound times atol + rtol max|x0|); raised to {floor:.2e}"
+    )
 }

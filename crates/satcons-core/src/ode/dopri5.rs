@@ -2,8 +2,8 @@
 //! exact breakpoints, optional kink location and invariant monitoring.
 
 use super::common::{
-    check_problem, next_breakpoint, rss, steady_floor, time_resolution, Steady, Tolerances,
-    STEADY_HOLD, UROUND,
+    check_problem, limit_reached, next_breakpoint, rss, steady_floor, steady_raised,
+    time_resolution, Steady, Tolerances, STEADY_HOLD,
 };
 use super::error::{Error, Result};
 use super::monitor::Monitor;
@@ -614,9 +614,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     fn start_steady(&mut self, asked: f64) {
         let floor = steady_floor(self.sys, &self.y, self.opts).unwrap_or(0.0);
         if asked < floor {
-            self.warnings.push(format!(
-                "steady_tol = {asked:e} is below what rtol and atol can resolve here (about {floor:.2e}: the system's Lipschitz bound times atol + rtol max|x0|); raised to {floor:.2e}"
-            ));
+            self.warnings.push(steady_raised(asked, floor));
         }
         self.steady = Some(Steady {
             tol: asked.max(floor),
@@ -628,21 +626,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// A stop before the next attempt: an interrupt, the step limit, or a
     /// step too small to move `t` (Hairer's round-off test) or below `min_step`.
     fn check_limits(&mut self, h: f64) -> Option<StopReason> {
-        let limits = &self.opts.limits;
-        crate::interrupt::note_progress(self.t);
-        if self.poll.stop() {
-            return Some(StopReason::Interrupted { t: self.t });
-        }
-        if self.stats.nstep >= limits.max_steps {
-            return Some(StopReason::MaxSteps {
-                t: self.t,
-                max_steps: limits.max_steps,
-            });
-        }
-        if 0.1 * h.abs() <= self.t.abs() * UROUND || h < self.opts.step.min_step || !(h > 0.0) {
-            return Some(StopReason::StepSizeTooSmall { t: self.t, h });
-        }
-        None
+        limit_reached(self.t, h, self.stats.nstep, self.opts, &mut self.poll)
     }
 
     /// The next attempt: `h`, stretched or cut to end exactly at the next

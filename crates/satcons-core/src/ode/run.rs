@@ -4,7 +4,9 @@
 //! steady-state test, breakpoints, the step limit and interrupts. The
 //! integrator computes a step and hands its end and interpolant here.
 
-use super::common::{next_breakpoint, steady_floor, Steady, STEADY_HOLD, UROUND};
+use super::common::{
+    limit_reached, next_breakpoint, steady_floor, steady_raised, Steady, STEADY_HOLD,
+};
 use super::monitor::Monitor;
 use super::options::Options;
 use super::solution::{DenseOutput, Solution, Stats, StopReason};
@@ -190,9 +192,7 @@ impl<'a, S: OdeSystem + ?Sized> Track<'a, S> {
     pub(super) fn start_steady(&mut self, asked: f64, f0: &[f64]) {
         let floor = steady_floor(self.sys, &self.y, self.opts).unwrap_or(0.0);
         if asked < floor {
-            self.warnings.push(format!(
-                "steady_tol = {asked:e} is below what rtol and atol can resolve here (about {floor:.2e}: the system's Lipschitz bound times atol + rtol max|x0|); raised to {floor:.2e}"
-            ));
+            self.warnings.push(steady_raised(asked, floor));
         }
         self.steady = Some(Steady {
             tol: asked.max(floor),
@@ -219,21 +219,7 @@ impl<'a, S: OdeSystem + ?Sized> Track<'a, S> {
     /// A stop before the next attempt: an interrupt, the step limit, or a
     /// step too small to move `t` or below `min_step`.
     pub(super) fn check_limits(&mut self, h: f64) -> Option<StopReason> {
-        let limits = &self.opts.limits;
-        crate::interrupt::note_progress(self.t);
-        if self.poll.stop() {
-            return Some(StopReason::Interrupted { t: self.t });
-        }
-        if self.stats.nstep >= limits.max_steps {
-            return Some(StopReason::MaxSteps {
-                t: self.t,
-                max_steps: limits.max_steps,
-            });
-        }
-        if 0.1 * h.abs() <= self.t.abs() * UROUND || h < self.opts.step.min_step || !(h > 0.0) {
-            return Some(StopReason::StepSizeTooSmall { t: self.t, h });
-        }
-        None
+        limit_reached(self.t, h, self.stats.nstep, self.opts, &mut self.poll)
     }
 
     pub(super) fn out_of_memory(&self) -> StopReason {
