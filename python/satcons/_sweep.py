@@ -270,7 +270,16 @@ def _domain(model: Model, res: SweepResult) -> DomainResult:
     sat = model.saturation
     lo = max(sat.bounds(i)[0] for i in range(model.n))
     hi = min(sat.bounds(i)[1] for i in range(model.n))
-    return DomainResult(sweep=res, decision_value=res.decision_value, decision_name=name, bounds=(lo, hi),
+    value = np.asarray(res.decision_value, dtype=float)
+    if len(value) and np.isnan(value).all():
+        # Nothing is conserved (an unbalanced directed schedule, a double
+        # integrator on a digraph): the runs are placed at the plain mean
+        # of their initial positions, or velocities, which says so.
+        double = isinstance(model, _satcons.DoubleIntegrator)
+        part = res.x0[:, model.n:] if double else res.x0
+        value = part.mean(axis=1)
+        name = "mean v0 (not conserved)" if double else "mean x0 (not conserved)"
+    return DomainResult(sweep=res, decision_value=value, decision_name=name, bounds=(lo, hi),
                         theorem=first.theorem, model=model)
 
 

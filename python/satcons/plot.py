@@ -511,9 +511,10 @@ def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = Non
         a.scatter(coordinate[other], obs[other] + jitter[other], s=22, c="tab:red", marker="x",
                   label="disagrees / no prediction")
     lo, hi = result.bounds
+    bounds_label = "theorem bounds" if result.theorem is not None else "saturation levels (no theorem)"
     for k, v in enumerate((lo, hi)):
         if np.isfinite(v):
-            a.axvline(v, color="k", ls="--", lw=1, label="theorem bounds" if k == 0 else None)
+            a.axvline(v, color="k", ls="--", lw=1, label=bounds_label if k == 0 else None)
     a.set_yticks([0, 0.5, 1])
     a.set_yticklabels(["no consensus", "undecided", "consensus"])
     a.set_xlabel(result.decision_name)

@@ -225,3 +225,23 @@ def test_the_schedule_plot_gives_each_direction_its_own_row():
     und = splot.schedule(sc.Schedule(3, [sc.Segment(1.0, [(0, 1, 1.0), (2, 1, 2.0)])]))
     assert [t.get_text() for t in und.get_yticklabels()] == ["0-1: 1", "1-2: 2"]
     matplotlib.pyplot.close("all")
+
+
+def test_the_domain_of_an_unbalanced_schedule_places_runs_at_their_plain_mean():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import satcons.plot as splot
+
+    segs = [sc.Segment(1.0, [(0, 1, 1.0), (1, 2, 1.0)]), sc.Segment(1.0, [(2, 0, sc.Sine(1.0, 0.5))])]
+    s = sc.Schedule(3, segs, periodic=True, directed=True)
+    assert not s.is_balanced()
+    d = sc.domain_of_attraction(sc.SingleIntegrator(s, sc.Saturation(1.0)), 12, box=(-2, 2), t_span=(0, 30),
+                                progress=False)
+    assert d.theorem is None and d.decision_name == "mean x0 (not conserved)"
+    assert np.allclose(d.decision_value, d.sweep.x0.mean(axis=1), rtol=0, atol=1e-15)
+    ax = splot.domain_of_attraction(d)
+    points = sum(len(c.get_offsets()) for c in ax.collections)
+    assert points == 12
+    assert "saturation levels (no theorem)" in [t.get_text() for t in ax.get_legend().get_texts()]
+    matplotlib.pyplot.close("all")

@@ -107,6 +107,27 @@ except KeyboardInterrupt as e:
     assert float(r["t_final"]) >= 0.0 and int(r["points"]) >= 1, out
 
 
+def test_a_run_stopped_between_output_times_is_judged_where_it_got(tmp_path):
+    # Sparse t_eval: the only sample before the signal is t = 0, whose
+    # spread is the initial one; the verdict must use the state reached.
+    out = _run_python("""
+import numpy as np, satcons as sc
+m = sc.SingleIntegrator(sc.Graph.grid([100, 100]), sc.SmoothSaturation(1.0))
+x0 = np.random.default_rng(0).uniform(-5, 5, 10**4)
+print("started", flush=True)
+try:
+    sc.simulate(m, x0, (0.0, 1e7), t_eval=[0.0, 1e7])
+    print("finished")
+except KeyboardInterrupt as e:
+    r = e.partial_result
+    print("interrupted", "points=%d" % r.t.size, "settled=%s" % r.settled,
+          "spread=%r" % r.spread(), "t_final=%r" % r.t_final, flush=True)
+""", tmp_path)
+    r = _report(out, "interrupted")
+    assert r["points"] == "1" and float(r["t_final"]) > 0.0, out
+    assert float(r["spread"]) < 5.0 and r["settled"] == "False", out
+
+
 def test_generator_stops_on_sigint(tmp_path):
     _run_python("""
 import satcons as sc

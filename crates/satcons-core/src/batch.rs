@@ -157,6 +157,65 @@ pub fn judge_run(
     } else {
         &y[(t.len() - 1) * dim..]
     };
+    judge_history(
+        model,
+        history,
+        t.last().copied().unwrap_or(0.0),
+        last,
+        (rtol, atol),
+        tol,
+        steady,
+    )
+}
+
+/// [`judge_run`] on a solution: its output, and its final state where the
+/// run went on past the last output time (a run stopped between two
+/// `t_eval` points keeps how far it got).
+///
+/// # Errors
+/// As [`judge_run`].
+pub fn judge_solution(
+    model: &Model,
+    sol: &Solution,
+    (rtol, atol): (f64, f64),
+    tol: Option<f64>,
+    steady: bool,
+) -> Result<Judgement> {
+    let past_output = sol.t.last().is_none_or(|&t| sol.t_final > t);
+    if !past_output || sol.x_final.len() != model.dim() {
+        return judge_run(model, &sol.t, &sol.y, rtol, atol, tol, steady);
+    }
+    check_tol(tol)?;
+    let dim = model.dim().max(1);
+    let mut history: Vec<(f64, f64)> = Vec::new();
+    history
+        .try_reserve(sol.t.len() + 1)
+        .map_err(|_| Error::TooLarge {
+            what: "a run's spread history",
+            n: sol.t.len(),
+            limit: sol.t.len(),
+        })?;
+    history.extend(
+        sol.t
+            .iter()
+            .zip(sol.y.chunks(dim))
+            .map(|(&tk, x)| (tk, spread(model, x))),
+    );
+    history.push((sol.t_final, spread(model, &sol.x_final)));
+    let (t_last, last) = (sol.t_final, &sol.x_final[..]);
+    judge_history(model, history, t_last, last, (rtol, atol), tol, steady)
+}
+
+/// The verdict on a spread `history` whose last state is `last` at `t_last`.
+fn judge_history(
+    model: &Model,
+    history: Vec<(f64, f64)>,
+    t_last: f64,
+    last: &[f64],
+    (rtol, atol): (f64, f64),
+    tol: Option<f64>,
+    steady: bool,
+) -> Result<Judgement> {
     let acc = Accuracy {
         rtol,
         atol,
@@ -167,7 +226,7 @@ pub fn judge_run(
         tol.unwrap_or_else(|| acc.default_tol()),
         acc,
         steady,
-        motion(model, t.last().copied().unwrap_or(0.0), last),
+        motion(model, t_last, last),
     ))
 }
 
@@ -242,15 +301,7 @@ fn summarise(
     prediction: Prediction,
 ) -> RunSummary {
     let steady = matches!(sol.status, StopReason::SteadyState { .. });
-    let j = match judge_run(
-        model,
-        &sol.t,
-        &sol.y,
-        options.rtol,
-        options.atol,
-        tol,
-        steady,
-    ) {
+    let j = match judge_solution(model, &sol, (options.rtol, options.atol), tol, steady) {
         Ok(j) => j,
         // The output and tolerance were checked before the run.
         Err(e) => judge(

@@ -151,7 +151,7 @@ pub enum Error {
     },
     /// An allocation sized by input that does not fit the memory budget
     /// (see [`crate::limits`]).
-    #[error("'{what}' would need {bytes} bytes, above the memory budget of {budget} bytes (raise it with satcons.set_memory_budget, or use a smaller size)")]
+    #[error("'{what}' would need {}, above the memory budget of {budget} bytes (raise it with satcons.set_memory_budget, or use a smaller size)", bytes_text(*bytes))]
     MemoryBudget {
         /// The argument whose size it follows from.
         what: String,
@@ -193,4 +193,14 @@ pub(crate) fn check_finite(what: &'static str, x: &[f64]) -> Result<()> {
 /// crate's error).
 pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Result<()> {
     crate::ode::error::check_len(what, got, expected).map_err(Error::from)
+}
+
+/// A byte count for a message: sizes whose product overflowed are
+/// saturated at `usize::MAX`, which is no count a user could act on.
+fn bytes_text(bytes: usize) -> String {
+    if bytes == usize::MAX {
+        "more bytes than this machine can address (the size overflows)".into()
+    } else {
+        format!("{bytes} bytes")
+    }
 }

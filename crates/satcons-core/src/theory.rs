@@ -217,6 +217,17 @@ fn all_equal(x: &[f64]) -> bool {
     x.windows(2).all(|w| w[0] == w[1])
 }
 
+/// Whether every agent's output is the same at `x` (so nothing moves): an
+/// equal state above the smallest of unequal levels is not at rest, since
+/// the agents saturated lower pull the others apart.
+fn at_rest(sat: &Saturation, x: &[f64]) -> bool {
+    let mut outputs = x.iter().enumerate().map(|(i, &v)| sat.value(i, v));
+    match outputs.next() {
+        Some(first) => outputs.all(|y| y == first),
+        None => true,
+    }
+}
+
 /// Smallest level and the agents that have it.
 fn min_levels(sat: &Saturation, n: usize) -> Option<(f64, Vec<usize>)> {
     if !matches!(sat, Saturation::Symmetric { .. }) {
@@ -338,7 +349,7 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
     } else {
         "mean x0"
     };
-    if all_equal(x0) {
+    if all_equal(x0) && at_rest(sat, x0) {
         return Ok(Prediction {
             theorem: None,
             consensus: Some(true),
@@ -548,6 +559,25 @@ mod tests {
     /// Verdict and decision value, as bits.
     fn key(p: &Prediction) -> (Option<bool>, Option<u64>) {
         (p.consensus, p.decision_value.map(f64::to_bits))
+    }
+
+    #[test]
+    fn an_equal_state_above_a_lower_level_is_not_a_consensus() {
+        // Agent 0 outputs 1.5, the others are held at 1: it is pulled
+        // up and they stay, as Theorem 3.1 says for mean 1.5 > s_min = 1.
+        let m = single(
+            Graph::ring(4, 1).unwrap(),
+            Saturation::heterogeneous(vec![4.0, 1.0, 2.0, 3.0]).unwrap(),
+        );
+        let p = predict(&m, &[1.5; 4]).unwrap();
+        assert_eq!(p.consensus, Some(false), "{}", p.reason);
+        assert_eq!(p.theorem, Some(Theorem::T3_1));
+        let mut dx = [0.0f64; 4];
+        crate::ode::OdeSystem::rhs(&m, 0.0, &[1.5; 4], &mut dx);
+        assert!(dx.iter().any(|v| *v != 0.0), "not at rest: {dx:?}");
+        // Within every level, an equal state is at rest: the trivial case.
+        let p = predict(&m, &[0.5; 4]).unwrap();
+        assert_eq!((p.theorem, p.consensus), (None, Some(true)));
     }
 
     #[test]

@@ -197,10 +197,10 @@ impl VectorIntegrator {
             });
         }
         let n = graph.n();
-        let total = n.checked_mul(d).ok_or(Error::TooLarge {
-            what: "n * dim",
-            n,
-            limit: usize::MAX / d,
+        let total = n.checked_mul(d).ok_or_else(|| Error::BadParameter {
+            name: "dim",
+            value: d.to_string(),
+            why: format!("n * dim overflows for n = {n}: the state could not be stored"),
         })?;
         // The state and the scratch of the right-hand side, each n d.
         limits::check(
@@ -848,8 +848,10 @@ mod tests {
         ));
         assert!(matches!(
             VectorIntegrator::new(g.clone(), usize::MAX / 2, sat.clone()),
-            Err(Error::TooLarge { .. } | Error::MemoryBudget { .. })
+            Err(Error::BadParameter { name: "dim", .. })
         ));
+        let big = VectorIntegrator::new(g.clone(), usize::MAX / 8, sat.clone()).unwrap_err();
+        assert!(big.to_string().contains("overflows"), "{big}");
         assert!(matches!(
             VectorIntegrator::new(g.clone(), 1 << 40, sat),
             Err(Error::MemoryBudget { .. })

@@ -8,7 +8,9 @@ use std::time::Duration;
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use satcons_core::batch::{judge_run, run_batch_with, settled_span, spread, BatchOptions};
+use satcons_core::batch::{
+    judge_run, judge_solution, run_batch_with, settled_span, spread, BatchOptions,
+};
 use satcons_core::interrupt::Poll;
 use satcons_core::limits;
 use satcons_core::model::Model;
@@ -161,8 +163,8 @@ pub fn _simulate<'py>(
         .map_err(PyCoreError::from)?;
     let method = sol.method();
     let steady = matches!(sol.status, StopReason::SteadyState { .. });
-    let judgement = judge_run(m, &sol.t, &sol.y, opts.rtol, opts.atol, None, steady)
-        .map_err(PyCoreError::from)?;
+    let judgement =
+        judge_solution(m, &sol, (opts.rtol, opts.atol), None, steady).map_err(PyCoreError::from)?;
     let settled = judgement.time_needed.is_none();
     let mut warnings = sol.warnings;
     if !settled && t1.is_some() {
