@@ -117,7 +117,9 @@ pub(super) fn solve_auto<S: OdeSystem + ?Sized>(
         }
         handed_off = part.handed_off;
         monitor = part.monitor;
-        sol.append(part.sol, recorded, budget);
+        if !sol.append(part.sol, recorded, budget) {
+            break;
+        }
         // A later part's limits are what was left of the run's.
         match &mut sol.status {
             StopReason::MaxSteps { max_steps, .. } => *max_steps = opts.limits.max_steps,

@@ -358,9 +358,14 @@ impl Solution {
     /// Appends `later`, the same run continued from `(t_final, x_final)`
     /// (by the integrator `switch`, recorded in [`Solution::switches`]):
     /// its outputs, dense output, counters, warnings (each once) and how it
-    /// ended. A stop at the memory budget where the joined output does not
-    /// fit.
-    pub(crate) fn append(&mut self, later: Solution, switch: Option<&'static str>, budget: usize) {
+    /// ended; `false`, and a stop at the memory budget, where the joined
+    /// output does not fit.
+    pub(crate) fn append(
+        &mut self,
+        later: Solution,
+        switch: Option<&'static str>,
+        budget: usize,
+    ) -> bool {
         let t_switch = self.t_final;
         let fits = self.t.try_reserve(later.t.len()).is_ok()
             && self.y.try_reserve(later.y.len()).is_ok()
@@ -373,7 +378,7 @@ impl Solution {
                 t: t_switch,
                 budget,
             };
-            return;
+            return false;
         }
         self.t.extend_from_slice(&later.t);
         self.y.extend_from_slice(&later.y);
@@ -392,6 +397,7 @@ impl Solution {
             self.switches.push((t_switch, name));
         }
         self.linear_from = self.linear_from.or(later.linear_from);
+        true
     }
 
     /// Whether the run ended as asked.
