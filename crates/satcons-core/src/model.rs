@@ -115,6 +115,13 @@ fn common_linear_region(sat: &Saturation, n: usize) -> Option<(f64, f64)> {
     (lo <= hi).then_some((lo, hi))
 }
 
+/// Whether a sparse Jacobian of `entries` entries can be assembled within
+/// the memory budget: its triplets, then the compressed copy.
+pub(crate) fn jacobian_fits(entries: usize) -> bool {
+    let per_entry = 2 * (2 * std::mem::size_of::<usize>() + std::mem::size_of::<f64>());
+    crate::limits::check("jacobian", entries.saturating_mul(per_entry)).is_ok()
+}
+
 /// Twice the largest weighted degree, which bounds the spectral radius of
 /// a Laplacian (Gershgorin), raised by a few ulps against rounding.
 fn laplacian_radius(max_degree: f64) -> f64 {
@@ -459,9 +466,7 @@ impl OdeSystem for SingleIntegrator {
             Topology::Switching(s) => 2 * s.segment_at(t).edges.len(),
         }
         .saturating_add(n);
-        let per_entry = 2 * (2 * std::mem::size_of::<usize>() + std::mem::size_of::<f64>());
-        if x.len() != n || crate::limits::check("jacobian", nnz.saturating_mul(per_entry)).is_err()
-        {
+        if x.len() != n || !jacobian_fits(nnz) {
             return None;
         }
         let slope: Vec<f64> = (0..n).map(|i| self.sat.slope(i, x[i])).collect();
@@ -750,10 +755,7 @@ impl OdeSystem for DoubleIntegrator {
         let nnz = 2usize
             .saturating_mul(self.graph.adjacency().nnz().saturating_add(n))
             .saturating_add(n);
-        let per_entry = 2 * (2 * std::mem::size_of::<usize>() + std::mem::size_of::<f64>());
-        if x.len() != 2 * n
-            || crate::limits::check("jacobian", nnz.saturating_mul(per_entry)).is_err()
-        {
+        if x.len() != 2 * n || !jacobian_fits(nnz) {
             return None;
         }
         let vel = &x[n..];
@@ -945,7 +947,7 @@ impl OdeSystem for Model {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -981,8 +983,13 @@ mod tests {
         assert_eq!(single.decision_value(&[1.0, 2.0, 3.0, 6.0]), Some(3.0));
     }
 
-    /// Central differences of the right-hand side, column by column.
-    fn finite_difference_jacobian(m: &SingleIntegrator, t: f64, x: &[f64]) -> Vec<Vec<f64>> {
+    /// Central differences of the right-hand side at `(t, x)`, one column
+    /// per component (for checks of any model's Jacobian).
+    pub(crate) fn finite_difference_jacobian(
+        m: &dyn OdeSystem,
+        t: f64,
+        x: &[f64],
+    ) -> Vec<Vec<f64>> {
         let n = x.len();
         let (mut up, mut down) = (vec![0.0; n], vec![0.0; n]);
         let mut cols = Vec::new();
@@ -1076,16 +1083,8 @@ mod tests {
                 .map(|i| [-2.0, 0.5, 0.9, -0.25, 1.7, -0.6, 0.3][i % 7])
                 .collect();
             let j = nalgebra::DMatrix::from(&m.jacobian(0.0, &x).unwrap());
-            let (mut up, mut down) = (vec![0.0; n], vec![0.0; n]);
-            for c in 0..n {
-                let h = 1e-6;
-                let mut z = x.clone();
-                z[c] = x[c] + h;
-                m.rhs(0.0, &z, &mut up);
-                z[c] = x[c] - h;
-                m.rhs(0.0, &z, &mut down);
-                for r in 0..n {
-                    let fd = (up[r] - down[r]) / (2.0 * h);
+            for (c, column) in finite_difference_jacobian(&m, 0.0, &x).iter().enumerate() {
+                for (r, &fd) in column.iter().enumerate() {
                     assert!(
                         (j[(r, c)] - fd).abs() < 1e-8,
                         "({r}, {c}): {} vs {fd}",

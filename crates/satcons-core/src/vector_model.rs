@@ -691,8 +691,7 @@ impl OdeSystem for VectorIntegrator {
             .nnz()
             .saturating_add(n)
             .saturating_mul(d.saturating_mul(d));
-        let per_entry = 2 * (2 * std::mem::size_of::<usize>() + std::mem::size_of::<f64>());
-        if x.len() != n * d || limits::check("jacobian", nnz.saturating_mul(per_entry)).is_err() {
+        if x.len() != n * d || !crate::model::jacobian_fits(nnz) {
             return None;
         }
         let mut blocks = vec![0.0; n * d * d];
@@ -821,16 +820,9 @@ mod tests {
                     .map(|c| [-2.0, 0.5, 0.9, -0.25, 1.7, -0.6, 0.3][c % 7])
                     .collect();
                 let j = nalgebra::DMatrix::from(&m.jacobian(0.0, &x).unwrap());
-                let (mut up, mut down) = (vec![0.0; dim], vec![0.0; dim]);
-                for c in 0..dim {
-                    let h = 1e-6;
-                    let mut z = x.clone();
-                    z[c] = x[c] + h;
-                    m.rhs(0.0, &z, &mut up);
-                    z[c] = x[c] - h;
-                    m.rhs(0.0, &z, &mut down);
-                    for r in 0..dim {
-                        let fd = (up[r] - down[r]) / (2.0 * h);
+                let fd = crate::model::tests::finite_difference_jacobian(&m, 0.0, &x);
+                for (c, column) in fd.iter().enumerate() {
+                    for (r, &fd) in column.iter().enumerate() {
                         assert!((j[(r, c)] - fd).abs() < 1e-7, "{out:?} ({r}, {c})");
                     }
                 }

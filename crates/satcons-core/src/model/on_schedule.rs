@@ -136,10 +136,7 @@ pub(super) fn double_jacobian(
     let entries = 4usize
         .saturating_mul(edges.len())
         .saturating_add(3usize.saturating_mul(n));
-    let per_entry = 2 * (2 * std::mem::size_of::<usize>() + std::mem::size_of::<f64>());
-    if x.len() != 2 * n
-        || crate::limits::check("jacobian", entries.saturating_mul(per_entry)).is_err()
-    {
+    if x.len() != 2 * n || !super::jacobian_fits(entries) {
         return None;
     }
     let vel = &x[n..];
