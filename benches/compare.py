@@ -115,7 +115,11 @@ def timed(fn, repeat, stat=statistics.median):
 
 
 def run_satcons(m, x0, T, rtol, atol, locate_kinks=None):
-    r = sc.simulate(m, x0, (0, T), rtol=rtol, atol=atol, t_eval=[T], locate_kinks=locate_kinks)
+    # Dormand-Prince throughout, the method of every other contender here:
+    # the default "auto" may go on with RKC or the exact linear tail
+    # (benches/stiff.py compares those).
+    r = sc.simulate(m, x0, (0, T), rtol=rtol, atol=atol, t_eval=[T], locate_kinks=locate_kinks,
+                    method="dopri5")
     return r.x_final, r.nfev
 
 
@@ -303,7 +307,7 @@ def work_precision(quick, out):
                  "the span only.\n")
     lines.append("\nEvaluations to reach an error level: for each code, the fewest evaluations among its "
                  "runs above whose error is at most the level (- if none reached it); the last column is "
-                 "satcons's default against Hairer's DOPRI5.\n")
+                 "satcons (without kink location, its default) against Hairer's DOPRI5.\n")
     levels = [10.0 ** -k for k in range(4, 11)]
     names = list(next(iter(results.values())))
     lines.append("| case | error level | " + " | ".join(names) + " | satcons / Hairer |")
@@ -343,8 +347,8 @@ def work_precision(quick, out):
     except ImportError:
         pass
     return ("Work-precision on the named problems fig2a, fig2b, fig3a, fig3b of satcons_core::problems (the "
-            "paper's Section 6.1 graph and x0, each over its own span; RHS evaluations and error against DOP853 "
-            "at 1e-13):\n" + "\n".join(lines))
+            "paper's Section 6.1 graph and x0, each over its own span; satcons with method=\"dopri5\"; RHS "
+            "evaluations and error against DOP853 at 1e-13):\n" + "\n".join(lines))
 
 
 def triad_bandwidth(n, repeat=5):

@@ -51,7 +51,8 @@ class SolverOptions(TypedDict, total=False):
     strict_invariants: Optional[float]
     #: Report the storage function's energy-balance residual.
     energy_balance: Optional[bool]
-    #: Run the stiffness test every this many accepted steps.
+    #: Run the stiffness test every this many accepted steps (at every step under
+    #: ``method="auto"`` where it may switch to RKC).
     stiffness_every: Optional[int]
     #: Largest number of steps.
     max_steps: Optional[int]

@@ -695,9 +695,16 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
 
     /// Hairer's stiffness test, every `stiffness_every` accepted steps and
     /// then at every step while it suspects stiffness: stiff after 15
-    /// steps with `h lambda > 3.25`, cleared after 6 without.
+    /// steps with `h lambda > 3.25`, cleared after 6 without. A part that
+    /// hands off when stiff tests at every step: two norms a step cost far
+    /// less than the up to `stiffness_every` steps held at the stability
+    /// limit before a sparser test would notice.
     fn test_stiffness(&mut self, h: f64) {
-        let every = self.opts.monitor.stiffness_every;
+        let every = if self.hand_off_when_stiff {
+            1
+        } else {
+            self.opts.monitor.stiffness_every
+        };
         if !(self.stats.naccept.is_multiple_of(every) || self.stiff.suspect > 0) {
             return;
         }

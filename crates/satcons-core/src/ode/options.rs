@@ -153,7 +153,9 @@ pub struct Monitors {
     /// Integrate the dissipation (Simpson's rule on the dense output) to
     /// report the energy-balance residual `W(t) - W(0) + int dissipation`.
     pub energy_balance: bool,
-    /// Run Hairer's stiffness test every this many accepted steps.
+    /// Run Hairer's stiffness test every this many accepted steps (under
+    /// [`Method::Auto`], where the run may go on with RKC, it runs at every
+    /// step).
     #[serde(deserialize_with = "count")]
     pub stiffness_every: usize,
 }

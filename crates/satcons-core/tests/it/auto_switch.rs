@@ -225,43 +225,61 @@ fn the_parts_share_the_step_limit_and_keep_what_they_computed() {
 }
 
 #[test]
-fn the_paper_case_it_switches_keeps_its_accuracy_and_its_prediction() {
-    // Fig. 3(b) at its scenario's tolerances: agents come to rest on their
-    // levels, and Dormand–Prince is found stiff on the way there.
-    let p = satcons_core::problems::paper_fig3b().unwrap();
+fn the_paper_cases_that_switch_keep_their_accuracy_and_their_predictions() {
+    // Section 6.1 at its scenarios' tolerances: each of the four runs is
+    // found stiff on the way (agents settling onto their levels, or into
+    // the linear region), goes on with RKC, and ends no less accurate
+    // against a tight reference, in fewer evaluations, with the verdict
+    // Theorem 3.1 predicts.
     let opts = |method| Options {
         method,
         rtol: 1e-8,
         atol: 1e-10,
         ..Options::default()
     };
-    let auto = solve(&p.model, p.t_span, &p.x0, &opts(Method::Auto)).unwrap();
-    let dp5 = solve(&p.model, p.t_span, &p.x0, &opts(Method::Dopri5)).unwrap();
-    assert_eq!(auto.switches.len(), 1, "{}", auto.method());
     let tight = Options {
         rtol: 1e-12,
         atol: 1e-14,
         ..opts(Method::Dopri5)
     };
-    let r = solve(&p.model, p.t_span, &p.x0, &tight).unwrap();
-    let (e_auto, e_dp5) = (
-        max_diff(&auto.x_final, &r.x_final),
-        max_diff(&dp5.x_final, &r.x_final),
-    );
-    assert!(
-        e_auto <= 1.5 * e_dp5,
-        "auto {e_auto:e} against dopri5 {e_dp5:e}"
-    );
-    assert!(auto.stats.nfev < dp5.stats.nfev);
-    // No consensus, as Theorem 3.1 predicts: the agents at the lowest level
-    // and the others apart.
-    let pred = p.prediction().unwrap();
-    assert_eq!(pred.consensus, Some(false));
-    let spread = auto
-        .x_final
-        .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max)
-        - auto.x_final.iter().copied().fold(f64::INFINITY, f64::min);
-    assert!(spread > 0.1, "{spread}");
+    for p in [
+        satcons_core::problems::paper_fig2a(),
+        satcons_core::problems::paper_fig2b(),
+        satcons_core::problems::paper_fig3a(),
+        satcons_core::problems::paper_fig3b(),
+    ] {
+        let p = p.unwrap();
+        let auto = solve(&p.model, p.t_span, &p.x0, &opts(Method::Auto)).unwrap();
+        let dp5 = solve(&p.model, p.t_span, &p.x0, &opts(Method::Dopri5)).unwrap();
+        assert_eq!(
+            auto.switches.first().map(|s| s.1),
+            Some("rkc"),
+            "{}: {}",
+            p.name,
+            auto.method()
+        );
+        let r = solve(&p.model, p.t_span, &p.x0, &tight).unwrap();
+        let (e_auto, e_dp5) = (
+            max_diff(&auto.x_final, &r.x_final),
+            max_diff(&dp5.x_final, &r.x_final),
+        );
+        assert!(
+            e_auto <= 1.5 * e_dp5,
+            "{}: auto {e_auto:e} against dopri5 {e_dp5:e}",
+            p.name
+        );
+        assert!(auto.stats.nfev < dp5.stats.nfev, "{}", p.name);
+        let spread = auto
+            .x_final
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
+            - auto.x_final.iter().copied().fold(f64::INFINITY, f64::min);
+        match p.prediction().unwrap().consensus {
+            Some(true) => assert!(spread < 1e-6, "{}: {spread}", p.name),
+            // The agents at the lowest level and the others apart.
+            Some(false) => assert!(spread > 0.1, "{}: {spread}", p.name),
+            None => panic!("{}: Theorem 3.1 decides every Section 6.1 case", p.name),
+        }
+    }
 }

@@ -142,7 +142,7 @@ fn runs_that_never_become_linear_are_dormand_prince_bit_for_bit() {
         )
         .unwrap();
         assert!(auto.linear_from.is_none());
-        assert_eq!(auto, dp5);
+        assert_dopri5_up_to_any_switch(&auto, &dp5);
     }
     // The paper's switching schedule has time-varying weights: no tail.
     let sw = SingleIntegrator::switching(
@@ -159,7 +159,21 @@ fn runs_that_never_become_linear_are_dormand_prince_bit_for_bit() {
         &with_method(Method::Dopri5, &Options::default()),
     )
     .unwrap();
-    assert_eq!(auto, dp5);
+    assert_dopri5_up_to_any_switch(&auto, &dp5);
+}
+
+/// An auto run is Dormand–Prince's bit for bit where it never switched,
+/// and up to its first switch (to RKC, where Dormand–Prince finds the run
+/// stiff) where it did.
+fn assert_dopri5_up_to_any_switch(auto: &Solution, dp5: &Solution) {
+    let Some(&(t_switch, _)) = auto.switches.first() else {
+        assert_eq!(auto, dp5);
+        return;
+    };
+    let k = auto.t.partition_point(|&t| t <= t_switch);
+    assert!(k > 1, "a switch after the first step");
+    assert_eq!(auto.t[..k], dp5.t[..k]);
+    assert_eq!(auto.y[..k * auto.dim], dp5.y[..k * dp5.dim]);
 }
 
 /// The error of `sol`'s final state against `reference`'s.
