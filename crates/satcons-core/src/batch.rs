@@ -573,7 +573,9 @@ mod tests {
     use std::time::{Duration, Instant};
 
     /// A ring whose runs take far longer than any test may wait: a random
-    /// start on a long span, with a step count that never runs out.
+    /// start on a long span, with a step count that never runs out, on
+    /// Dormand–Prince alone (under `auto` the run turns stiff, switches to
+    /// RKC and then to the exact linear tail, and ends within milliseconds).
     fn long_runs(n: usize, runs: usize) -> (Model, Vec<f64>, BatchOptions) {
         let m = SingleIntegrator::fixed(
             Graph::ring(n, 1).unwrap(),
@@ -588,6 +590,7 @@ mod tests {
             ..BatchOptions::default()
         };
         opts.options.limits.max_steps = usize::MAX / 2;
+        opts.options.method = crate::ode::Method::Dopri5;
         (m.into(), x0s, opts)
     }
 

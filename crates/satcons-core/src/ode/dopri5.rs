@@ -1,20 +1,15 @@
 //! The Dormand–Prince 5(4) stepping loop, after Hairer's `dopri5.f`, with
 //! exact breakpoints, optional kink location and invariant monitoring.
 
-use super::common::{
-    check_problem, limit_reached, next_breakpoint, rss, steady_floor, steady_raised,
-    time_resolution, Steady, Tolerances, STEADY_HOLD,
-};
+use super::common::{check_problem, rss, time_resolution, Tolerances};
 use super::error::{Error, Result};
-use super::monitor::Monitor;
-use crate::interrupt::Poll;
 use crate::simd::wide;
 use crate::sums::lane_sum;
 
 use super::auto::RKC_RTOL;
 use super::options::{Method, Options};
-use super::run::{Ended, Leg, Part};
-use super::solution::{DenseOutput, Solution, Stats, StopReason};
+use super::run::{Ended, Leg, Part, Track};
+use super::solution::{Solution, StopReason};
 use super::system::OdeSystem;
 use super::tableau::*;
 
@@ -145,29 +140,10 @@ pub fn check_breakpoint_gap<S: OdeSystem + ?Sized>(sys: &S, t0: f64, t1: f64) ->
 }
 
 struct Run<'a, S: OdeSystem + ?Sized> {
-    sys: &'a S,
-    opts: &'a Options,
-    t1: f64,
-    n: usize,
+    /// The state, its time and everything the run records.
+    tr: Track<'a, S>,
     w: Work,
-    t: f64,
-    y: Vec<f64>,
-    stats: Stats,
-    out_t: Vec<f64>,
-    out_y: Vec<f64>,
-    t_eval_next: usize,
-    dense: Option<DenseOutput>,
-    monitor: Option<Monitor>,
-    warnings: Vec<String>,
-    /// The next breakpoint inside the span, asked of the system each time
-    /// one is passed.
-    next_break: Option<f64>,
     kinks: Vec<(usize, f64)>,
-    mid: Vec<f64>,
-    budget: usize,
-    poll: Poll,
-    /// The steady-state test, when asked for.
-    steady: Option<Steady>,
     /// Whether the stiffness warning has been given.
     stiff_warned: bool,
     stiff: Stiffness,
@@ -221,41 +197,14 @@ const EXPO1: f64 = 0.2 - BETA * 0.75;
 
 impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     fn new(sys: &'a S, t0: f64, t1: f64, x0: &[f64], opts: &'a Options, leg: Leg) -> Result<Self> {
-        let n = sys.dim();
-        let monitor = leg.monitor.or_else(|| {
-            opts.monitor
-                .check_invariants
-                .then(|| Monitor::new(sys, t0, x0, opts.monitor.energy_balance))
-        });
         Ok(Run {
-            sys,
-            opts,
-            t1,
-            n,
-            w: Work::new(n, opts)?,
-            t: t0,
-            y: x0.to_vec(),
-            stats: Stats::default(),
-            out_t: Vec::new(),
-            out_y: Vec::new(),
-            t_eval_next: 0,
-            dense: opts.output.dense_output.then(|| DenseOutput::new(n, t0)),
-            monitor,
-            warnings: Vec::new(),
-            next_break: next_breakpoint(sys, t0, t1),
+            w: Work::new(sys.dim(), opts)?,
+            tr: Track::new(sys, (t0, t1), x0, opts, leg.monitor),
             kinks: if opts.step.locate_kinks {
                 sys.kinks()
             } else {
                 Vec::new()
             },
-            mid: if opts.monitor.energy_balance {
-                vec![0.0; n]
-            } else {
-                Vec::new()
-            },
-            budget: opts.budget(),
-            poll: Poll::new(),
-            steady: None,
             stiff_warned: false,
             stiff: Stiffness::default(),
             first: leg.first,
@@ -267,60 +216,15 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
 
     fn f(&mut self, t: f64, stage: usize, from_y1: bool) {
         let x = if from_y1 { &self.w.y1 } else { &self.w.ysti };
-        self.sys.rhs(t, x, &mut self.w.k[stage]);
-        self.stats.nfev += 1;
-    }
-
-    fn first_output(&mut self) {
-        let t0 = self.t;
-        match &self.opts.output.t_eval {
-            None => self.push_output(t0, None),
-            Some(te) => {
-                if te.first() == Some(&t0) {
-                    self.push_output(t0, None);
-                    self.t_eval_next = 1;
-                }
-            }
-        }
-    }
-
-    fn push_output(&mut self, t: f64, from: Option<&[f64]>) {
-        self.out_t.push(t);
-        match from {
-            Some(x) => self.out_y.extend_from_slice(x),
-            None => self.out_y.extend_from_slice(&self.y),
-        }
-    }
-
-    fn output_bytes(&self) -> usize {
-        8 * (self.out_t.len() + self.out_y.len()) + self.dense.as_ref().map_or(0, |d| d.bytes())
+        self.tr.sys.rhs(t, x, &mut self.w.k[stage]);
+        self.tr.stats.nfev += 1;
     }
 
     fn integrate(mut self) -> Part {
         let ended = self.run_loop();
-        let (status, handed_off) = ended.status();
-        let (t_final, x_final) = (self.t, self.y.clone());
-        let report = self.monitor.as_ref().map(|m| m.report.clone());
-        let sol = Solution {
-            t: self.out_t,
-            y: self.out_y,
-            dim: self.n,
-            stats: self.stats,
-            status,
-            t_final,
-            x_final,
-            invariants: report.unwrap_or_default(),
-            warnings: self.warnings,
-            dense: self.dense,
-            integrator: "dopri5",
-            linear_from: self.linear_from,
-            switches: Vec::new(),
-        };
-        Part {
-            sol,
-            monitor: self.monitor,
-            handed_off,
-        }
+        let mut part = self.tr.finish_part(ended, "dopri5");
+        part.sol.linear_from = self.linear_from;
+        part
     }
 
     /// Hairer's RMS error norm of the step just computed, and whether
@@ -338,8 +242,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     #[inline(always)]
     fn err_norm_plain(&mut self, h: f64) -> (f64, bool) {
         let w = &mut self.w;
-        let n = self.n;
-        let vecs = [&self.y, &w.y1, &w.err_part, &w.k[6]].map(|v| &v[..n]);
+        let n = self.tr.n;
+        let vecs = [&self.tr.y, &w.y1, &w.err_part, &w.k[6]].map(|v| &v[..n]);
         let (tol, sq) = (&w.tol, &mut w.sq);
         // Squares a block at a time into a small buffer that stays in L1,
         // then sums the blocks in order: no vector-sized scratch to stream.
@@ -374,12 +278,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// themselves are.
     #[cold]
     fn err_norm_scaled(&self, h: f64) -> f64 {
-        let (w, y) = (&self.w, &self.y);
+        let (w, y) = (&self.w, &self.tr.y);
         let r = |i: usize| {
             let e = h * (w.err_part[i] + E7 * w.k[6][i]);
             e / w.tol.scale(i, y[i].abs().max(w.y1[i].abs()))
         };
-        rss(self.n, r) / (self.n as f64).sqrt()
+        rss(self.tr.n, r) / (self.tr.n as f64).sqrt()
     }
 
     /// Hairer's `hinit`: one extra evaluation (into stage 1's slot). Where
@@ -387,13 +291,13 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// are computed scaled (see [`rss`]); otherwise Hairer's expressions.
     fn hinit(&mut self, h_max: f64) -> f64 {
         let (mut dnf, mut dny) = (0.0, 0.0);
-        for i in 0..self.n {
-            let sk = self.w.tol.scale(i, self.y[i].abs());
+        for i in 0..self.tr.n {
+            let sk = self.w.tol.scale(i, self.tr.y[i].abs());
             dnf += (self.w.k[0][i] / sk).powi(2);
-            dny += (self.y[i] / sk).powi(2);
+            dny += (self.tr.y[i] / sk).powi(2);
         }
-        let (w, y) = (&self.w, &self.y);
-        let scaled = |v: &[f64]| rss(self.n, |i| v[i] / w.tol.scale(i, y[i].abs()));
+        let (w, y) = (&self.w, &self.tr.y);
+        let scaled = |v: &[f64]| rss(self.tr.n, |i| v[i] / w.tol.scale(i, y[i].abs()));
         // `sqrt(dnf)`, without overflow.
         let norm_f = if dnf.is_finite() {
             dnf.sqrt()
@@ -419,20 +323,20 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             }
         };
         h = h.min(h_max);
-        for i in 0..self.n {
-            self.w.y1[i] = self.y[i] + h * self.w.k[0][i];
+        for i in 0..self.tr.n {
+            self.w.y1[i] = self.tr.y[i] + h * self.w.k[0][i];
         }
-        self.f(self.t + h, 1, true);
+        self.f(self.tr.t + h, 1, true);
         let mut der2: f64 = 0.0;
-        for i in 0..self.n {
-            let sk = self.w.tol.scale(i, self.y[i].abs());
+        for i in 0..self.tr.n {
+            let sk = self.w.tol.scale(i, self.tr.y[i].abs());
             der2 += ((self.w.k[1][i] - self.w.k[0][i]) / sk).powi(2);
         }
         let der2 = if der2.is_finite() {
             der2.sqrt() / h
         } else {
-            let (w, y) = (&self.w, &self.y);
-            rss(self.n, |i| {
+            let (w, y) = (&self.w, &self.tr.y);
+            rss(self.tr.n, |i| {
                 (w.k[1][i] - w.k[0][i]) / w.tol.scale(i, y[i].abs())
             }) / h
         };
@@ -448,12 +352,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// Computes stages 2..7 and `y1` for a step of size `h`; `t_end` is the
     /// time used for the stages at the step's end (just before a breakpoint).
     fn stages(&mut self, h: f64, t_end: f64) {
-        let t = self.t;
+        let t = self.tr.t;
         let stage_t = |c: f64| (t + c * h).min(t_end);
         macro_rules! combo {
             ($dst:ident, $( $a:expr => $k:expr ),+) => {{
                 let Work { k, $dst, .. } = &mut self.w;
-                combine($dst, &self.y, h, [$( ($a, &k[$k][..]) ),+]);
+                combine($dst, &self.tr.y, h, [$( ($a, &k[$k][..]) ),+]);
             }};
         }
         combo!(y1, A21 => 0);
@@ -470,7 +374,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             k, y1, err_part, ..
         } = &mut self.w;
         let ks = [&k[0], &k[2], &k[3], &k[4], &k[5]].map(|v| &v[..]);
-        let y = &self.y;
+        let y = &self.tr.y;
         wide(
             #[inline(always)]
             move || {
@@ -486,11 +390,11 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     fn earliest_kink(&self, h: f64) -> Option<f64> {
         let mut best: Option<f64> = None;
         for &(c, v) in &self.kinks {
-            let (g0, g1) = (self.y[c] - v, self.w.y1[c] - v);
+            let (g0, g1) = (self.tr.y[c] - v, self.w.y1[c] - v);
             if g0 == 0.0 || g0.signum() == g1.signum() || g1 == 0.0 {
                 continue;
             }
-            let r = self.w.dense(&self.y, c, h);
+            let r = self.w.dense(&self.tr.y, c, h);
             let g = |th: f64| contd5(r, th) - v;
             let (mut a, mut b, mut ga, mut gb) = (0.0, 1.0, g0, g1);
             let mut side = 0;
@@ -535,17 +439,17 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             Err(stop) => return Ended::Stop(stop),
         };
         loop {
-            if !c.reject && self.opts.method == Method::Auto {
+            if !c.reject && self.tr.opts.method == Method::Auto {
                 if let Some(stop) = self.hand_over(c.h) {
                     return Ended::Stop(stop);
                 }
             }
-            if let Some(stop) = self.check_limits(c.h) {
+            if let Some(stop) = self.tr.check_limits(c.h) {
                 return Ended::Stop(stop);
             }
             let plan = self.plan(c.h);
             c.h = plan.h;
-            self.stats.nstep += 1;
+            self.tr.stats.nstep += 1;
             self.stages(plan.h, plan.t_end);
             let (err, y1_finite) = self.err_norm(plan.h);
             let Some((h_new, ln_err)) = self.control(&mut c, err) else {
@@ -557,12 +461,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             if !y1_finite {
                 let index = self.w.y1.iter().position(|v| !v.is_finite());
                 return Ended::Stop(StopReason::NonFinite {
-                    t: self.t + plan.h,
+                    t: self.tr.t + plan.h,
                     index: index.unwrap_or(0),
                 });
             }
             c.facold_beta = (BETA * ln_err.max(1e-4f64.ln())).exp();
-            self.stats.naccept += 1;
+            self.tr.stats.naccept += 1;
             self.test_stiffness(plan.h);
             if let Some(stop) = self.accept(&plan) {
                 return Ended::Stop(stop);
@@ -582,20 +486,20 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// The first output, the first stage, the steady-state test and the
     /// initial step; a stop if the right-hand side is not finite at `t0`.
     fn start(&mut self) -> std::result::Result<Control, StopReason> {
-        let opts = self.opts;
-        let t0 = self.t;
+        let opts = self.tr.opts;
+        let t0 = self.tr.t;
         if self.first {
-            self.first_output();
+            self.tr.first_output();
         }
-        self.sys.rhs(t0, &self.y, &mut self.w.k[0]);
-        self.stats.nfev += 1;
+        self.tr.sys.rhs(t0, &self.tr.y, &mut self.w.k[0]);
+        self.tr.stats.nfev += 1;
         if let Some(index) = self.w.k[0].iter().position(|v| !v.is_finite()) {
             return Err(StopReason::NonFinite { t: t0, index });
         }
         if let Some(asked) = opts.monitor.steady_tol {
-            self.start_steady(asked);
+            self.tr.start_steady(asked, &self.w.k[0]);
         }
-        let h_max = opts.step.max_step.unwrap_or(self.t1 - t0).min(self.t1 - t0);
+        let h_max = self.tr.h_max();
         let h = match opts.step.first_step {
             Some(h) => h.min(h_max),
             None => self.hinit(h_max),
@@ -609,38 +513,18 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         })
     }
 
-    /// Sets up the steady-state test at `asked`, raised (with a warning) to
-    /// what the tolerances can resolve.
-    fn start_steady(&mut self, asked: f64) {
-        let floor = steady_floor(self.sys, &self.y, self.opts).unwrap_or(0.0);
-        if asked < floor {
-            self.warnings.push(steady_raised(asked, floor));
-        }
-        self.steady = Some(Steady {
-            tol: asked.max(floor),
-            held: 0,
-        });
-        self.observe_steady(self.t);
-    }
-
-    /// A stop before the next attempt: an interrupt, the step limit, or a
-    /// step too small to move `t` (Hairer's round-off test) or below `min_step`.
-    fn check_limits(&mut self, h: f64) -> Option<StopReason> {
-        limit_reached(self.t, h, self.stats.nstep, self.opts, &mut self.poll)
-    }
-
     /// The next attempt: `h`, stretched or cut to end exactly at the next
     /// breakpoint or the span's end when it comes within 1% of it.
     fn plan(&self, h: f64) -> Plan {
-        let t_stop = self.next_break.unwrap_or(self.t1);
-        let hits_stop = self.t + 1.01 * h >= t_stop;
-        let h = if hits_stop { t_stop - self.t } else { h };
-        let is_break = hits_stop && self.next_break.is_some();
+        let t_stop = self.tr.next_break.unwrap_or(self.tr.t1);
+        let hits_stop = self.tr.t + 1.01 * h >= t_stop;
+        let h = if hits_stop { t_stop - self.tr.t } else { h };
+        let is_break = hits_stop && self.tr.next_break.is_some();
         // Stages at a breakpoint see the right-hand side from before it.
         let t_end = if is_break {
             t_stop.next_down()
         } else {
-            self.t + h
+            self.tr.t + h
         };
         Plan {
             h,
@@ -659,7 +543,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         if !err.is_finite() {
             c.h *= FAC1;
             c.reject = true;
-            self.stats.nreject += 1;
+            self.tr.stats.nreject += 1;
             return None;
         }
         // Hairer's err**expo1 and (next step's) max(err, 1e-4)**beta from
@@ -669,8 +553,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         if err > 1.0 {
             c.h /= (1.0 / FAC1).min(fac11 / SAFE);
             c.reject = true;
-            if self.stats.naccept >= 1 {
-                self.stats.nreject += 1;
+            if self.tr.stats.naccept >= 1 {
+                self.tr.stats.nreject += 1;
             }
             return None;
         }
@@ -685,7 +569,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             if let Some(th) = self.earliest_kink(c.h) {
                 c.h *= th;
                 c.kink_landing = true;
-                self.stats.nkinks += 1;
+                self.tr.stats.nkinks += 1;
                 return true;
             }
         }
@@ -703,28 +587,28 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         let every = if self.hand_off_when_stiff {
             1
         } else {
-            self.opts.monitor.stiffness_every
+            self.tr.opts.monitor.stiffness_every
         };
-        if !(self.stats.naccept.is_multiple_of(every) || self.stiff.suspect > 0) {
+        if !(self.tr.stats.naccept.is_multiple_of(every) || self.stiff.suspect > 0) {
             return;
         }
         if self.stiffness_ratio(h) > 3.25 {
             self.stiff.clear = 0;
             self.stiff.suspect += 1;
             if self.stiff.suspect == 15 {
-                self.stats.nstiff += 1;
+                self.tr.stats.nstiff += 1;
                 if self.hand_off_when_stiff && self.still_moving() {
                     self.stiff_now = true;
                 } else if !self.stiff_warned && self.still_moving() {
                     self.stiff_warned = true;
-                    let instead = if self.sys.real_spectrum() {
+                    let instead = if self.tr.sys.real_spectrum() {
                         format!("method = \"rkc\" (a stabilised explicit method, which method = \"auto\" switches to at rtol >= {RKC_RTOL:e}) steps past that limit")
                     } else {
                         "method = \"rodas\" (an implicit method) steps past that limit".into()
                     };
-                    self.warnings.push(format!(
+                    self.tr.warnings.push(format!(
                         "the problem is stiff from t = {}: steps are held at the stability limit of this explicit method (h*lambda > 3.25 for 15 steps) while the state still moves; the run costs about 3.3/lambda_max per step whatever the tolerance; {instead}, and a shorter span, or steady_tol to stop once it settles, ends it sooner",
-                        self.t
+                        self.tr.t
                     ));
                 }
                 self.stiff.suspect = 0;
@@ -740,7 +624,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// `h lambda` estimated from the last two stages (Hairer's
     /// `||k7 - k6|| / ||y1 - ysti||`), scaled where the squares overflow.
     fn stiffness_ratio(&self, h: f64) -> f64 {
-        let (n, w) = (self.n, &self.w);
+        let (n, w) = (self.tr.n, &self.w);
         let (mut num, mut den) = (0.0, 0.0);
         for i in 0..n {
             num += (w.k[6][i] - w.k[5][i]).powi(2);
@@ -766,76 +650,27 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// ends here (finished, steady, out of memory, an invariant broken).
     fn accept(&mut self, plan: &Plan) -> Option<StopReason> {
         let h = plan.h;
-        let t_old = self.t;
         let t_new = if plan.hits_stop {
             plan.t_stop
         } else {
-            self.t + h
+            self.tr.t + h
         };
-        if !self.reserve_output(t_new) {
-            return Some(self.out_of_memory());
+        let w = &self.w;
+        if let Some(stop) = self.tr.record(t_new, h, &w.y1, |y, i| w.dense(y, i, h)) {
+            return Some(stop);
         }
-        self.record_step(t_old, t_new, h);
         // y1 is rewritten by the next step before it is read again.
-        std::mem::swap(&mut self.y, &mut self.w.y1);
-        self.t = t_new;
+        std::mem::swap(&mut self.tr.y, &mut self.w.y1);
+        self.tr.t = t_new;
         self.w.k.swap(0, 6);
         if plan.is_break {
             // Right-hand side changes here: fresh first stage.
-            self.sys.rhs(self.t, &self.y, &mut self.w.k[0]);
-            self.stats.nfev += 1;
-            self.stats.nbreakpoints += 1;
-            self.next_break = next_breakpoint(self.sys, self.t, self.t1);
+            self.tr.sys.rhs(self.tr.t, &self.tr.y, &mut self.w.k[0]);
+            self.tr.stats.nfev += 1;
+            self.tr.passed_breakpoint();
         }
-        if let Some(stop) = self.observe_invariants(h) {
-            return Some(stop);
-        }
-        if self.output_bytes() > self.budget {
-            return Some(self.out_of_memory());
-        }
-        if plan.hits_stop && !plan.is_break {
-            return Some(StopReason::Finished);
-        }
-        self.observe_steady(self.t)
-            .then_some(StopReason::SteadyState { t: self.t })
-    }
-
-    fn out_of_memory(&self) -> StopReason {
-        StopReason::MemoryBudget {
-            t: self.t,
-            budget: self.budget,
-        }
-    }
-
-    /// Feeds the new state to the invariant monitor; a stop when a
-    /// violation exceeds `strict_invariants`.
-    fn observe_invariants(&mut self, h: f64) -> Option<StopReason> {
-        let m = self.monitor.as_mut()?;
-        let mid = self.opts.monitor.energy_balance.then_some(&self.mid[..]);
-        let (which, amount) = m.observe(self.sys, self.t, &self.y, h, mid)?;
-        let strict = self.opts.monitor.strict_invariants;
-        strict
-            .is_some_and(|tol| amount > tol)
-            .then(|| StopReason::InvariantViolated {
-                t: self.t,
-                name: m.name(which),
-                amount,
-            })
-    }
-
-    /// Updates the steady-state test with the state at `t` (whose
-    /// right-hand side is in `k[0]`); `true` once it has held for
-    /// [`STEADY_HOLD`] accepted steps in a row.
-    fn observe_steady(&mut self, t: f64) -> bool {
-        let Some(steady) = self.steady.as_mut() else {
-            return false;
-        };
-        if self.sys.motion_bound(t, &self.y, &self.w.k[0]) <= steady.tol {
-            steady.held += 1;
-        } else {
-            steady.held = 0;
-        }
-        steady.held > STEADY_HOLD
+        let ended = plan.hits_stop && !plan.is_break;
+        self.tr.after_step(h, ended, &self.w.k[0])
     }
 
     /// Whether the accepted step still moved the state by more
@@ -843,69 +678,10 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// settled would only be noise.
     fn still_moving(&self) -> bool {
         let w = &self.w;
-        (0..self.n).any(|i| {
-            let moved = (w.y1[i] - self.y[i]).abs();
-            moved > w.tol.scale(i, self.y[i].abs().max(w.y1[i].abs()))
+        (0..self.tr.n).any(|i| {
+            let moved = (w.y1[i] - self.tr.y[i]).abs();
+            moved > w.tol.scale(i, self.tr.y[i].abs().max(w.y1[i].abs()))
         })
-    }
-
-    /// Makes room, without aborting, for what [`Self::record_step`] stores
-    /// for a step ending at `t_new`; `false` when the allocator says no.
-    fn reserve_output(&mut self, t_new: f64) -> bool {
-        let points = match &self.opts.output.t_eval {
-            None => 1,
-            Some(te) => te[self.t_eval_next.min(te.len())..]
-                .iter()
-                .take_while(|&&t| t <= t_new)
-                .count(),
-        };
-        let dense_ok = self.dense.as_mut().is_none_or(|d| d.try_reserve_step());
-        dense_ok
-            && self.out_t.try_reserve(points).is_ok()
-            && self
-                .out_y
-                .try_reserve(points.saturating_mul(self.n))
-                .is_ok()
-    }
-
-    /// Outputs and dense output for the accepted step `[t_old, t_new]`
-    /// (called before `y` is advanced).
-    fn record_step(&mut self, t_old: f64, t_new: f64, h: f64) {
-        let n = self.n;
-        if self.opts.monitor.energy_balance {
-            for i in 0..n {
-                self.mid[i] = contd5(self.w.dense(&self.y, i, h), 0.5);
-            }
-        }
-        if let Some(d) = self.dense.as_mut() {
-            let w = &self.w;
-            let y = &self.y;
-            let coeffs: Vec<[f64; 5]> = (0..n).map(|i| w.dense(y, i, h)).collect();
-            d.push(t_new, (0..5).flat_map(|j| coeffs.iter().map(move |c| c[j])));
-        }
-        match &self.opts.output.t_eval {
-            None => {
-                self.out_t.push(t_new);
-                self.out_y.extend_from_slice(&self.w.y1);
-            }
-            Some(te) => {
-                while self.t_eval_next < te.len() && te[self.t_eval_next] <= t_new {
-                    let te_k = te[self.t_eval_next];
-                    if te_k == t_new {
-                        self.out_t.push(t_new);
-                        self.out_y.extend_from_slice(&self.w.y1);
-                    } else {
-                        let theta = (te_k - t_old) / h;
-                        self.out_t.push(te_k);
-                        for i in 0..n {
-                            let v = contd5(self.w.dense(&self.y, i, h), theta);
-                            self.out_y.push(v);
-                        }
-                    }
-                    self.t_eval_next += 1;
-                }
-            }
-        }
     }
 }
 

@@ -74,8 +74,10 @@ impl Default for Options {
 pub enum Method {
     /// Dormand–Prince 5(4), handing over to the exact linear propagator
     /// ([`crate::ode::expmv`]) from the moment the system proves that the
-    /// rest of its flow is linear ([`crate::ode::OdeSystem::linear_tail`]).
-    /// Where it never does, the run is the `dopri5` run, step for step.
+    /// rest of its flow is linear ([`crate::ode::OdeSystem::linear_tail`]),
+    /// and, on a system with a real spectrum, to [`Method::Rkc`] when its
+    /// stiffness test fires while the state still moves. Where neither comes,
+    /// the run is the `dopri5` run, step for step.
     #[default]
     Auto,
     /// Dormand–Prince 5(4) throughout, as Hairer's DOPRI5.

@@ -86,7 +86,8 @@ pub(super) struct Track<'a, S: OdeSystem + ?Sized> {
     /// The dense output at the middle of the last step (energy balance).
     mid: Vec<f64>,
     budget: usize,
-    poll: Poll,
+    /// The interrupt check (which propagators also poll inside a step).
+    pub(super) poll: Poll,
     steady: Option<Steady>,
 }
 
@@ -178,6 +179,22 @@ impl<'a, S: OdeSystem + ?Sized> Track<'a, S> {
     fn push_state(&mut self, t: f64) {
         self.out_t.push(t);
         self.out_y.extend_from_slice(&self.y);
+    }
+
+    /// The next `t_eval` point still to be recorded, if any.
+    pub(super) fn next_output_time(&self) -> Option<f64> {
+        let te = self.opts.output.t_eval.as_ref()?;
+        te.get(self.t_eval_next).copied()
+    }
+
+    /// Whether every step's interpolant is recorded (dense output).
+    pub(super) fn records_dense(&self) -> bool {
+        self.dense.is_some()
+    }
+
+    /// The steady-state tolerance in force, when the test was asked for.
+    pub(super) fn steady_tol(&self) -> Option<f64> {
+        self.steady.as_ref().map(|s| s.tol)
     }
 
     /// The largest step: `max_step`, at most the span.

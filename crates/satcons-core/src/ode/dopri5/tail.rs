@@ -63,63 +63,64 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// hands back to Dormand–Prince (a segment it cannot propagate, with a
     /// fresh first stage in `k[0]`) or never started.
     pub(super) fn hand_over(&mut self, h_last: f64) -> Option<StopReason> {
-        let mut radius = self.sys.linear_tail(self.t, &self.y)?;
+        let mut radius = self.tr.sys.linear_tail(self.tr.t, &self.tr.y)?;
         let mut h_prev = h_last;
-        self.linear_from.get_or_insert(self.t);
+        self.linear_from.get_or_insert(self.tr.t);
         // Linear invariants w (w^T M = 0, so M w = 0 for a symmetric M):
         // directions the flow never moves, for the energy in `stands`.
         let kernel: Vec<Vec<f64>> = self
+            .tr
             .sys
             .linear_invariants()
             .into_iter()
-            .filter(|inv| inv.time_weights.is_none() && inv.weights.len() == self.n)
+            .filter(|inv| inv.time_weights.is_none() && inv.weights.len() == self.tr.n)
             .map(|inv| inv.weights)
             .collect();
         self.w.hermite = true;
-        let t = self.t;
-        self.sys.apply_linear(t, &self.y, &mut self.w.k[0]);
-        self.stats.nmatvec += 1;
+        let t = self.tr.t;
+        self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
+        self.tr.stats.nmatvec += 1;
         let mut krylov = self.shift_invert_for(radius, &kernel);
         let stop = loop {
             let h = self.tail_step(radius, h_prev, &kernel, krylov.is_some());
             h_prev = h;
-            if let Some(stop) = self.check_limits(h) {
+            if let Some(stop) = self.tr.check_limits(h) {
                 break Some(stop);
             }
             let plan = self.plan(h);
-            self.stats.nstep += 1;
+            self.tr.stats.nstep += 1;
             let Some(step) = self.propagate(radius, &plan, &kernel, &mut krylov) else {
-                break Some(StopReason::Interrupted { t: self.t });
+                break Some(StopReason::Interrupted { t: self.tr.t });
             };
             let stood = match step {
                 Propagated::Retry => {
-                    self.stats.nreject += 1;
+                    self.tr.stats.nreject += 1;
                     continue;
                 }
                 Propagated::Stood => true,
                 Propagated::Moved => false,
             };
-            self.stats.naccept += 1;
-            self.stats.nlinear += 1;
+            self.tr.stats.naccept += 1;
+            self.tr.stats.nlinear += 1;
             if let Some(stop) = self.accept(&plan) {
                 break Some(stop);
             }
             if stood && !plan.is_break {
                 // The step recorded zero slopes; the next one needs M y.
-                let t = self.t;
-                self.sys.apply_linear(t, &self.y, &mut self.w.k[0]);
-                self.stats.nmatvec += 1;
+                let t = self.tr.t;
+                self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
+                self.tr.stats.nmatvec += 1;
             }
             if self.settled_for_good() {
-                break Some(StopReason::SteadyState { t: self.t });
+                break Some(StopReason::SteadyState { t: self.tr.t });
             }
             if plan.is_break {
-                match self.sys.linear_tail(self.t, &self.y) {
+                match self.tr.sys.linear_tail(self.tr.t, &self.tr.y) {
                     Some(r) => {
                         radius = r;
-                        let t = self.t;
-                        self.sys.apply_linear(t, &self.y, &mut self.w.k[0]);
-                        self.stats.nmatvec += 1;
+                        let t = self.tr.t;
+                        self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
+                        self.tr.stats.nmatvec += 1;
                         // A new segment, a new M.
                         krylov = self.shift_invert_for(radius, &kernel);
                     }
@@ -145,19 +146,19 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             false => self.expansion_limit(radius),
         };
         let limit = expansion
-            .min(self.opts.step.max_step.unwrap_or(f64::INFINITY))
-            .min(self.t1 - self.t);
+            .min(self.tr.opts.step.max_step.unwrap_or(f64::INFINITY))
+            .min(self.tr.t1 - self.tr.t);
         let free = GROWTH * h_prev;
-        let to_output = match &self.opts.output.t_eval {
-            Some(te) if self.t_eval_next < te.len() => te[self.t_eval_next] - self.t,
-            _ => f64::INFINITY,
-        };
-        let stop = (self.next_break.unwrap_or(self.t1) - self.t)
-            .min(self.opts.step.max_step.unwrap_or(f64::INFINITY));
+        let to_output = self
+            .tr
+            .next_output_time()
+            .map_or(f64::INFINITY, |te| te - self.tr.t);
+        let stop = (self.tr.next_break.unwrap_or(self.tr.t1) - self.tr.t)
+            .min(self.tr.opts.step.max_step.unwrap_or(f64::INFINITY));
         if self.stands(stop, kernel) {
             return stop;
         }
-        let h = if self.dense.is_some() || self.opts.monitor.energy_balance {
+        let h = if self.tr.records_dense() || self.tr.opts.monitor.energy_balance {
             SAFE * self.interpolation_step()
         } else if to_output < free.min(limit) {
             (SAFE * self.interpolation_step()).max(to_output).min(free)
@@ -170,7 +171,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// The longest step one expansion takes: the `z` whose round-off stays
     /// within its share of the relative tolerance ([`expmv::round_off_z`]).
     fn expansion_limit(&self, radius: f64) -> f64 {
-        let size = self.y.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        let size = self.tr.y.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
         let rel = self.tail_tolerance() / size.max(f64::MIN_POSITIVE);
         2.0 * expmv::round_off_z(rel, CUT_SHARE) / radius
     }
@@ -178,18 +179,18 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// The longest step any of the interpolation bounds allows from here
     /// (see the module docs): `max_q (tol / (PEANO_q ||M^q y||_2))^(1/q)`.
     fn interpolation_step(&mut self) -> f64 {
-        let n = self.n;
-        let t = self.t;
+        let n = self.tr.n;
+        let t = self.tr.t;
         // ||M^q y||_2 for q = 1..4, from f = M y in k[0], in two stage vectors.
         let mut norms = [norm2(&self.w.k[0][..n]), 0.0, 0.0, 0.0];
         let [k0, a, b, ..] = &mut self.w.k;
-        self.sys.apply_linear(t, &k0[..n], a);
+        self.tr.sys.apply_linear(t, &k0[..n], a);
         norms[1] = norm2(a);
-        self.sys.apply_linear(t, a, b);
+        self.tr.sys.apply_linear(t, a, b);
         norms[2] = norm2(b);
-        self.sys.apply_linear(t, b, a);
+        self.tr.sys.apply_linear(t, b, a);
         norms[3] = norm2(a);
-        self.stats.nmatvec += 3;
+        self.tr.stats.nmatvec += 3;
         let tol = self.tail_tolerance();
         (1..=4)
             .map(|q| (tol / (PEANO[q - 1] * norms[q - 1])).powf(1.0 / q as f64))
@@ -202,8 +203,8 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// a component passing through 0 would otherwise hold every step to
     /// `atol`.
     fn tail_tolerance(&self) -> f64 {
-        let size = self.y.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
-        (0..self.n)
+        let size = self.tr.y.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        (0..self.tr.n)
             .map(|i| self.w.tol.scale(i, size))
             .fold(f64::INFINITY, f64::min)
     }
@@ -218,26 +219,26 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         kernel: &[Vec<f64>],
         krylov: &mut Option<ShiftInvert>,
     ) -> Option<Propagated> {
-        let t = self.t;
+        let t = self.tr.t;
         let tol = self.tail_tolerance();
         if self.stands(plan.h, kernel) {
             // The state stands to within the expansion's own allowance: no
             // expansion, and a constant interpolant (both slopes 0).
-            self.w.y1.copy_from_slice(&self.y);
+            self.w.y1.copy_from_slice(&self.tr.y);
             let [k0, .., k6] = &mut self.w.k;
             k0.fill(0.0);
             k6.fill(0.0);
             return Some(Propagated::Stood);
         }
         let z = plan.h * radius / 2.0;
-        let eps = (CUT_SHARE * tol / norm2(&self.y)).max(f64::EPSILON * 1e-3);
+        let eps = (CUT_SHARE * tol / norm2(&self.tr.y)).max(f64::EPSILON * 1e-3);
         // A step planned for the shift-and-invert propagator may be longer
         // than one expansion takes (`plan` may stretch a step by 1% to
         // land on a stop).
         let fits = plan.h <= 1.02 * self.expansion_limit(radius);
         let c = fits.then(|| expmv::coefficients(z, eps));
         let products = c.as_ref().map_or(f64::INFINITY, |c| c.len() as f64);
-        let sys = self.sys;
+        let sys = self.tr.sys;
         if let Some(si) = krylov
             .as_mut()
             .filter(|si| products * self.product_cost(si) > self.solve_cost(si))
@@ -245,17 +246,17 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             let before = si.factorisations;
             let outcome = si.propagate(
                 plan.h,
-                &self.y,
+                &self.tr.y,
                 &mut self.w.y1,
                 CUT_SHARE * tol,
-                &mut self.poll,
+                &mut self.tr.poll,
             );
-            self.stats.nlu += si.factorisations - before;
+            self.tr.stats.nlu += si.factorisations - before;
             match outcome {
                 Outcome::Done(solves) => {
                     sys.apply_linear(t, &self.w.y1, &mut self.w.k[6]);
                     // A solve counts as a product.
-                    self.stats.nmatvec += solves + 1;
+                    self.tr.stats.nmatvec += solves + 1;
                     return Some(Propagated::Moved);
                 }
                 Outcome::Interrupted => return None,
@@ -275,11 +276,19 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         let scratch = [&mut p[..], &mut q[..], &mut r[..]];
         let apply = |z: &[f64], out: &mut [f64]| sys.apply_linear(t, z, out);
         let y1 = &mut self.w.y1;
-        let used = expmv::propagate(apply, radius, &c, &self.y, y1, scratch, &mut self.poll)?;
+        let used = expmv::propagate(
+            apply,
+            radius,
+            &c,
+            &self.tr.y,
+            y1,
+            scratch,
+            &mut self.tr.poll,
+        )?;
         // The operator of the step's own segment, also where the step ends
         // on the span's end and that end is a switch.
         sys.apply_linear(t, y1, k6);
-        self.stats.nmatvec += used + 1;
+        self.tr.stats.nmatvec += used + 1;
         Some(Propagated::Moved)
     }
 
@@ -290,27 +299,27 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// takes every step), also when the factor does not fit the memory
     /// budget.
     fn shift_invert_for(&mut self, radius: f64, kernel: &[Vec<f64>]) -> Option<ShiftInvert> {
-        let span = self.next_break.unwrap_or(self.t1) - self.t;
+        let span = self.tr.next_break.unwrap_or(self.tr.t1) - self.tr.t;
         // Steps that double cost about 1 / (1 - 2^-1/2) = 3.4 times the last.
         let products = 3.4 * (radius * span * 30.0).sqrt();
         if products < SHIFT_INVERT_FROM {
             return None;
         }
-        let m = self.sys.jacobian(self.t, &self.y)?;
-        self.stats.njev += 1;
+        let m = self.tr.sys.jacobian(self.tr.t, &self.tr.y)?;
+        self.tr.stats.njev += 1;
         ShiftInvert::new(&m, kernel).ok().flatten()
     }
 
     /// The cost of one product with `M`, in flops: its entries and the
     /// expansion's vector updates.
     fn product_cost(&self, si: &ShiftInvert) -> f64 {
-        2.0 * si.matrix_len() as f64 + 6.0 * self.n as f64
+        2.0 * si.matrix_len() as f64 + 6.0 * self.tr.n as f64
     }
 
     /// The expected cost of one shift-and-invert step: its solves, and the
     /// Gram–Schmidt passes against a basis that grows to about 30 vectors.
     fn solve_cost(&self, si: &ShiftInvert) -> f64 {
-        SOLVES_PER_STEP * (4.0 * si.factor_len() as f64 + 4.0 * SOLVES_PER_STEP * self.n as f64)
+        SOLVES_PER_STEP * (4.0 * si.factor_len() as f64 + 4.0 * SOLVES_PER_STEP * self.tr.n as f64)
     }
 
     /// Whether no component can move by more than the expansion's share of
@@ -327,7 +336,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         if h * norm2(f) <= allowed {
             return true;
         }
-        d.copy_from_slice(&self.y);
+        d.copy_from_slice(&self.tr.y);
         for w in kernel {
             let ww: f64 = w.iter().map(|v| v * v).sum();
             if ww > 0.0 {
@@ -344,10 +353,10 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// `||M x(t)||_2` never grows: once it is within the steady-state
     /// tolerance, so is every later `||x'||_inf`, and no hold is needed.
     fn settled_for_good(&self) -> bool {
-        let Some(steady) = &self.steady else {
+        let Some(steady_tol) = self.tr.steady_tol() else {
             return false;
         };
-        self.next_break.is_none() && norm2(&self.w.k[0]) <= steady.tol
+        self.tr.next_break.is_none() && norm2(&self.w.k[0]) <= steady_tol
     }
 }
 
