@@ -12,8 +12,9 @@ import satcons as sc
 
 
 def test_shapes_and_counters(small_case):
+    # Dormand-Prince's counters (under "auto" this case goes on with RKC).
     m, x0 = small_case
-    res = sc.simulate(m, x0, (0, 50))
+    res = sc.simulate(m, x0, (0, 50), method="dopri5")
     assert res.success and res.status == "finished"
     assert res.t.shape == (res.naccept + 1,) and res.y.shape == (50, res.naccept + 1)
     np.testing.assert_array_equal(res.x_final, res.y[:, -1])

@@ -616,6 +616,30 @@ mod tests {
     }
 
     #[test]
+    fn a_large_spread_drifting_under_saturation_is_undecided_until_it_agrees() {
+        // The outer agents saturate and close a spread of 2000 at a speed of
+        // about 2: a thousandth of it over the last tenth of a run of 10,
+        // and consensus (the mean 0 lies inside the level) after ~1000.
+        let m: Model =
+            SingleIntegrator::fixed(Graph::path(3).unwrap(), Saturation::symmetric(1.0).unwrap())
+                .unwrap()
+                .into();
+        let x0 = [1000.0, -1000.0, 0.0];
+        let opts = crate::ode::Options::default();
+        for (t1, want) in [
+            (1.0, Verdict::Undecided),
+            (10.0, Verdict::Undecided),
+            (5000.0, Verdict::Consensus),
+        ] {
+            let sol = crate::ode::solve(&m, (0.0, t1), &x0, &opts).unwrap();
+            let j = judge_run(&m, &sol.t, &sol.y, opts.rtol, opts.atol, None, false).unwrap();
+            assert_eq!(j.verdict, want, "t1 = {t1}: {}", j.reason);
+        }
+        let p = crate::theory::predict(&m, &x0).unwrap();
+        assert_eq!(p.consensus, Some(true));
+    }
+
+    #[test]
     fn cancelling_stops_runs_in_progress_promptly() {
         let (m, x0s, opts) = long_runs(2000, 4);
         let cancel = Arc::new(AtomicBool::new(false));

@@ -202,6 +202,30 @@ impl<'a> Average<'a> {
         Ok(self.minus(t, poll)?.signum())
     }
 
+    /// `average - t`, rounded once from the exact difference.
+    fn excess(&self, t: f64, poll: &mut Poll) -> Result<Option<f64>> {
+        let d = self.minus(t, poll)?;
+        Ok(match self.weights {
+            None => d.div_count(self.n as u64),
+            Some(p) => d.ratio(&ExactSum::of(p)),
+        })
+    }
+
+    /// Where the average rounds to the bound `t` it lies outside of, the
+    /// sentence saying by how much it exceeds it: the printed comparison
+    /// would otherwise read `1 > 1`, and a run, which cannot resolve the
+    /// difference, reaches consensus at the bound to within any tolerance.
+    fn beyond_note(&self, t: f64, poll: &mut Poll) -> Result<String> {
+        if self.value() != Some(t) {
+            return Ok(String::new());
+        }
+        let by = self.excess(t, poll)?.unwrap_or(0.0);
+        Ok(format!(
+            " (the exact average differs from {t} by {by:e}, which the double shown rounds \
+             away; no run can tell the limit this predicts from a consensus at the level)"
+        ))
+    }
+
     /// `lo <= average <= hi`, exactly.
     fn within(&self, lo: f64, hi: f64, poll: &mut Poll) -> Result<bool> {
         Ok(self.cmp(lo, poll)? != Ordering::Less && self.cmp(hi, poll)? != Ordering::Greater)
@@ -474,13 +498,21 @@ fn region_test(
             let hi = (0..n).map(|i| sat.bounds_of(i).1).fold(f64::INFINITY, f64::min);
             let ok = avg.within(lo, hi, poll)?;
             let rel = if ok { "lies in" } else { "lies outside" };
-            (ok, format!("{what} = {shown} {rel} [max lo_i, min hi_i] = [{lo}, {hi}]"))
+            let note = match c {
+                Some(v) if !ok => avg.beyond_note(if v >= hi { hi } else { lo }, poll)?,
+                _ => String::new(),
+            };
+            (ok, format!("{what} = {shown} {rel} [max lo_i, min hi_i] = [{lo}, {hi}]{note}"))
         }
         Saturation::Symmetric { .. } => {
             let s_min = (0..n).map(|i| sat.bounds_of(i).1).fold(f64::INFINITY, f64::min);
             let ok = avg.within(-s_min, s_min, poll)?;
             let rel = if ok { "<=" } else { ">" };
-            (ok, format!("|{what}| = {} {rel} min s_i = {s_min}", show(c.map(f64::abs))))
+            let note = match c {
+                Some(v) if !ok => avg.beyond_note(s_min.copysign(v), poll)?,
+                _ => String::new(),
+            };
+            (ok, format!("|{what}| = {} {rel} min s_i = {s_min}{note}", show(c.map(f64::abs))))
         }
     }))
 }
@@ -645,6 +677,24 @@ mod tests {
         let m = single(Graph::path(3).unwrap(), asym);
         let p = predict(&m, &[-1.0, -1.0, -1.0 - 2.0 * e]).unwrap();
         assert_eq!(p.consensus, Some(false), "{}", p.reason);
+    }
+
+    #[test]
+    fn an_average_that_rounds_to_the_level_says_by_how_much_it_exceeds_it() {
+        // 1.1 + 1.1 + 0.8 is 3 + 2^-52 exactly in the doubles given, so the
+        // mean is 1 + 2^-52 / 3, shown as 1.
+        let m = single(Graph::path(3).unwrap(), Saturation::symmetric(1.0).unwrap());
+        let p = predict(&m, &[1.1, 1.1, 0.8]).unwrap();
+        assert_eq!(p.consensus, Some(false));
+        let by = 2f64.powi(-52) / 3.0;
+        assert!(
+            p.reason.contains(&format!("differs from 1 by {by:e}")),
+            "{}",
+            p.reason
+        );
+        // Away from the level there is nothing to add.
+        let p = predict(&m, &[1.5, 1.1, 0.8]).unwrap();
+        assert!(!p.reason.contains("differs"), "{}", p.reason);
     }
 
     #[test]

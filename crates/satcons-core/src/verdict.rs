@@ -21,8 +21,15 @@
 //!
 //! "Still shrinking" is read from the spread's history over the last tenth of
 //! the run: if it fell by more than the noise band and by more than
-//! [`SETTLED_CHANGE`] of its value, the run ended too soon to say. The rate
-//! of that fall gives the time still needed, `ln(spread / tol) / rate`.
+//! [`SETTLED_CHANGE`] of its value, the run ended too soon to say. A fall
+//! below that fraction is not yet settled either when it is not slowing
+//! down: saturated agents drift at a constant speed, so a large spread can
+//! lose a thousandth of itself over a short run's last tenth and still reach
+//! consensus. The fall over the tenth before the last gives its deceleration,
+//! and with it the fall still to come (an exponential slowdown's `v / decay`,
+//! unbounded when it does not slow); more than [`SETTLED_CHANGE`] of the
+//! spread to come is still shrinking. The rate of the last tenth's fall
+//! gives the time still needed, `ln(spread / tol) / rate`.
 //!
 //! ```
 //! use satcons_core::verdict::{judge, Accuracy, Verdict};
@@ -194,6 +201,7 @@ pub fn judge_moving(
         );
     }
     let (rate, fell) = tail_fall(history, t_end, spread);
+    let to_come = fall_to_come(history, t_end, spread);
     let end = End {
         spread,
         tol,
@@ -212,7 +220,8 @@ pub fn judge_moving(
             ),
         );
     }
-    let shrinking = history.len() >= 2 && fell > noise && fell > SETTLED_CHANGE * spread;
+    let shrinking =
+        history.len() >= 2 && fell > noise && fell.max(to_come) > SETTLED_CHANGE * spread;
     if let Some(m) = moving.filter(|&m| !steady && !shrinking && m > SETTLED_CHANGE * spread) {
         return end.undecided(
             None,
@@ -353,6 +362,45 @@ fn tail_fall(history: &[(f64, f64)], t_end: f64, spread: f64) -> (f64, f64) {
     (rate, fell)
 }
 
+/// The fall of the spread still to come after `t_end`, projected from how
+/// much the fall slowed between the tenth of the run before the last and
+/// the last ([`TAIL_FRACTION`]): `v / decay` for a fall at speed `v` that
+/// slows at the exponential rate `decay`; infinite when it does not slow;
+/// 0 when the history cannot show it (too few outputs, or a spread that did
+/// not fall in both tenths, as an oscillating one).
+fn fall_to_come(history: &[(f64, f64)], t_end: f64, spread: f64) -> f64 {
+    let Some(&(t_start, _)) = history.first() else {
+        return 0.0;
+    };
+    let span = t_end - t_start;
+    // The last entry at or before `t`, else the first one.
+    let at = |t: f64| {
+        history
+            .partition_point(|&(tk, _)| tk <= t)
+            .saturating_sub(1)
+    };
+    let (k1, k2) = (
+        at(t_end - TAIL_FRACTION * span),
+        at(t_end - 2.0 * TAIL_FRACTION * span),
+    );
+    let ((t1, s1), (t2, s2)) = (history[k1], history[k2]);
+    if k2 >= k1 || !(t_end > t1 && t1 > t2) || !(s1.is_finite() && s2.is_finite()) {
+        return 0.0;
+    }
+    let v_last = (s1 - spread) / (t_end - t1);
+    let v_before = (s2 - s1) / (t1 - t2);
+    if !(v_last > 0.0 && v_before > 0.0) {
+        return 0.0;
+    }
+    if v_last >= v_before {
+        return f64::INFINITY;
+    }
+    // The two speeds are averages over their windows, whose midpoints lie
+    // (t_end - t2) / 2 apart.
+    let decay = (v_before / v_last).ln() / (0.5 * (t_end - t2));
+    v_last / decay
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -406,6 +454,46 @@ mod tests {
             .map(|t| (t as f64, 0.3 + (-0.2 * t as f64).exp()))
             .collect();
         assert_eq!(judge(&h, 1e-4, ACC).verdict, Verdict::NoConsensus);
+    }
+
+    #[test]
+    fn a_slow_fall_that_does_not_slow_down_is_still_shrinking() {
+        // Saturated agents drift at constant speed: a spread of 2000 losing
+        // 2 per unit time loses a ten-thousandth over the last tenth of a
+        // run of length 1, and still reaches consensus much later.
+        let drift: Vec<_> = (0..=10)
+            .map(|k| (0.1 * k as f64, 2000.0 - 0.2 * k as f64))
+            .collect();
+        let j = judge(&drift, 1e-4, ACC);
+        assert_eq!(j.verdict, Verdict::Undecided, "{}", j.reason);
+        assert!(j.time_needed.is_some_and(|t| t > 1.0));
+        // A slow exponential approach with half its fall still to come.
+        let slow: Vec<_> = (0..=10)
+            .map(|k| {
+                let t = 0.1 * k as f64;
+                (t, 1.0 + 0.5 * (-1e-3 * t).exp())
+            })
+            .collect();
+        assert_eq!(judge(&slow, 1e-4, ACC).verdict, Verdict::Undecided);
+        // A fall above the noise band but slowing fast, with a hundredth of
+        // a thousandth of the spread to come: settled.
+        let fast: Vec<_> = (0..=100)
+            .map(|k| {
+                let t = 0.1 * k as f64;
+                (t, 10.0 + 1e-2 * (-0.5 * t).exp())
+            })
+            .collect();
+        let j = judge(&fast, 1e-4, ACC);
+        assert_eq!(j.verdict, Verdict::NoConsensus, "{}", j.reason);
+        assert!(fall_to_come(&fast, 10.0, fast[100].1) < 1e-4);
+        // An oscillating spread cannot show a deceleration.
+        let wave: Vec<_> = (0..=100)
+            .map(|k| {
+                let t = 0.1 * k as f64;
+                (t, 5.0 + 1e-4 * (3.0 * t).sin())
+            })
+            .collect();
+        assert_eq!(fall_to_come(&wave, 10.0, wave[100].1), 0.0);
     }
 
     #[test]
