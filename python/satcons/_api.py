@@ -117,6 +117,14 @@ def _array(name: str, x: Any, ndim: int) -> np.ndarray:
             raise StateError(f"{name} must hold real numbers, got an array of dtype {a.dtype}")
     if a.ndim != ndim:
         raise StateError(f"{name} must be {ndim}-D, got shape {a.shape}")
+    if not (a.dtype == np.float64 and a.flags.c_contiguous):
+        # A broadcast or strided view costs nothing until it is copied.
+        need = a.size * 8
+        if need > _satcons.memory_budget():
+            raise SatconsError(
+                f"{name} has {a.size} entries: {need} bytes as a float64 copy, above the "
+                f"memory budget of {_satcons.memory_budget()} bytes (sc.set_memory_budget)"
+            )
     try:
         f = a.astype(np.float64, copy=False)
     except (OverflowError, TypeError, ValueError) as e:

@@ -144,3 +144,26 @@ def test_numpy_scalars_and_ints_are_real_numbers():
     assert list(sc.Saturation(np.array([1, 2])).levels) == [1.0, 2.0]
     assert sc.Saturation((1.0, np.int64(2))).bounds(np.int64(1)) == (-2.0, 2.0)
     assert sc.Saturation(range(1, 4)).n == 3
+
+
+def test_weights_whose_degree_overflows_are_refused():
+    with pytest.raises(sc.GraphError, match="agent 0 listens with sum to 1e308"):
+        sc.Graph.from_edges(3, [(0, 1, 1e308), (1, 2, 1.0)])
+    big = np.finfo(float).max / 2
+    with pytest.raises(sc.GraphError, match="agent 1"):
+        sc.Graph.from_edges(3, [(1, 0, big), (1, 2, big)])
+
+
+def test_a_huge_t_eval_is_refused_before_it_is_copied():
+    m = sc.SingleIntegrator(sc.Graph.path(3), sc.Saturation(1.0))
+    old = sc.memory_budget()
+    sc.set_memory_budget(10**8)
+    try:
+        # A broadcast view costs nothing until it is copied to float64.
+        with pytest.raises(sc.SatconsError, match="t_eval has 100000000 entries"):
+            sc.simulate(m, [1.0, 0.0, -1.0], (0, 1), t_eval=np.broadcast_to(0.5, 10**8))
+        # A contiguous one: its output (a time and a state per point) cannot fit.
+        with pytest.raises(sc.SatconsError, match="'t_eval' would need"):
+            sc.simulate(m, [1.0, 0.0, -1.0], (0, 1), t_eval=np.linspace(0, 1, 4 * 10**6))
+    finally:
+        sc.set_memory_budget(old)

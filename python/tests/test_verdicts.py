@@ -140,3 +140,29 @@ def test_satcons_run_prints_the_unsettled_warning_on_stderr(tmp_path, t1, warns)
     assert ("undecided" if warns else "consensus") in r.stdout, r.stdout
     if warns:
         assert lines[0].startswith("warning: ") and "more time units" in lines[0]
+
+
+def test_a_large_spread_drifting_under_saturation_is_not_settled():
+    # Saturated agents close a spread of 2000 at a speed of about 2: a run of
+    # 1 sees a ten-thousandth of it go, and consensus comes about 1000 later.
+    m = sc.SingleIntegrator(sc.Graph.path(3), sc.Saturation(1.0))
+    x0 = [1000.0, -1000.0, 0.0]
+    short = sc.simulate(m, x0, (0, 1))
+    assert short.consensus() == sc.Verdict.UNDECIDED and not short.settled
+    assert any("still shrinking" in w for w in short.warnings)
+    assert sc.predict(m, x0).consensus
+    assert sc.simulate(m, x0).consensus() == sc.Verdict.CONSENSUS
+
+
+@pytest.mark.parametrize(
+    "graph, x0, words",
+    [
+        (sc.Graph.from_edges(1, []), [0.5], "single agent"),
+        (sc.Graph.path(3), [1e308, -1e308, 0.0], "spread of inf"),
+    ],
+)
+def test_no_default_horizon_says_why_without_blaming_t_span(graph, x0, words):
+    m = sc.SingleIntegrator(graph, sc.Saturation(1.0))
+    with pytest.raises(sc.SatconsError, match=words) as e:
+        sc.simulate(m, x0)
+    assert "t_span = (" not in str(e.value)

@@ -49,6 +49,19 @@ pub enum Error {
         /// The offending weight.
         weight: f64,
     },
+    /// Weights whose sum at one agent (its degree) leaves the Laplacian
+    /// without a finite scale: its spectrum lies in `[0, 2 max_i d_i]`, the
+    /// bound every step size and stiffness estimate starts from.
+    #[error(
+        "the weights agent {i} listens with sum to {degree:e}, so the Laplacian's scale \
+         2 d_{i} is not a finite number; scale the weights down (and time up by the same factor)"
+    )]
+    DegreeOverflow {
+        /// The agent.
+        i: usize,
+        /// Its weighted degree `sum_j a_ij`.
+        degree: f64,
+    },
     /// A time-varying weight law that becomes negative or is not finite.
     #[error("weight law on edge ({i}, {j}) in segment {segment} {why}")]
     BadWeightLaw {

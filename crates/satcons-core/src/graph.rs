@@ -235,7 +235,8 @@ impl Graph {
     }
 
     /// The graph from checked CSR arrays (rows sorted, no duplicates, no
-    /// self-loops, weights positive); computes the degrees.
+    /// self-loops, weights positive); computes the degrees, and refuses any
+    /// whose double `2 d_i` overflows ([`Error::DegreeOverflow`]).
     fn assemble(
         n: usize,
         directed: bool,
@@ -249,6 +250,13 @@ impl Graph {
                 .windows(2)
                 .map(|w| vals[w[0]..w[1]].iter().sum::<f64>()),
         );
+        if let Some((i, &degree)) = degrees
+            .iter()
+            .enumerate()
+            .find(|(_, &d)| !(2.0 * d).is_finite())
+        {
+            return Err(Error::DegreeOverflow { i, degree });
+        }
         let adjacency = CsrMatrix::try_from_csr_data(n, n, offsets, cols, vals)
             .map_err(|e| Error::BadShape(e.to_string()))?;
         Ok(Graph {
@@ -1238,6 +1246,22 @@ mod tests {
                 Err(Error::BadWeight { .. })
             ));
         }
+        // Each weight finite, their sum at agent 1 (or twice it) not.
+        let big = f64::MAX / 2.0;
+        let e = Graph::from_edges(3, &[(1, 0, big), (1, 2, big)], false).unwrap_err();
+        assert_eq!(
+            e,
+            Error::DegreeOverflow {
+                i: 1,
+                degree: f64::MAX
+            }
+        );
+        assert!(e.to_string().contains("agent 1"), "{e}");
+        assert!(matches!(
+            Graph::from_edges(2, &[(0, 1, f64::MAX)], true),
+            Err(Error::DegreeOverflow { i: 0, .. })
+        ));
+        assert!(Graph::from_edges(2, &[(0, 1, big)], false).is_ok());
     }
 
     #[test]

@@ -75,6 +75,12 @@ pub fn horizon_cap(model: &Model, x0: &[f64], tol: f64) -> Result<f64> {
     }
     let rate = linear_rate(model)?;
     let n = model.n();
+    if n == 1 {
+        return Err(Error::NotApplicable(
+            "a single agent has no neighbour to agree with, so no horizon follows from the graph"
+                .into(),
+        ));
+    }
     let sat = model.saturation();
     let positions = match model {
         Model::Single(_) | Model::Vector(_) => x0,
@@ -104,7 +110,14 @@ pub fn horizon_cap(model: &Model, x0: &[f64], tol: f64) -> Result<f64> {
         Model::Vector(_) => 0.0,
     };
     let estimate = ((spread0 / tol).ln() + 1.0 + saturated) / rate + extra_period;
-    Ok(CAP_FACTOR * estimate)
+    let cap = CAP_FACTOR * estimate;
+    if !(cap.is_finite() && cap > 0.0) {
+        return Err(Error::NotApplicable(format!(
+            "from an initial spread of {spread0:.3e} at the rate {rate:.3e}, the horizon \
+             estimate is {cap:.3e}"
+        )));
+    }
+    Ok(cap)
 }
 
 /// Vector agents: the largest cap of one component, each taken as the
@@ -284,6 +297,19 @@ mod tests {
         let reached = (0..sol.t.len()).find(|&k| spread(sol.state(k)) <= tol);
         let t_reach = sol.t[reached.expect("consensus within the cap")];
         assert!(t_reach < cap / 2.0, "reached at {t_reach}, cap {cap}");
+    }
+
+    #[test]
+    fn no_cap_for_a_lone_agent_or_an_overflowing_spread() {
+        let lone = single(Graph::from_edges(1, &[], false).unwrap());
+        let e = horizon_cap(&lone, &[0.5], 1e-4).unwrap_err();
+        assert!(e.to_string().contains("single agent"), "{e}");
+        let m = single(Graph::path(3).unwrap());
+        let e = horizon_cap(&m, &[1e308, -1e308, 0.0], 1e-4).unwrap_err();
+        assert!(e.to_string().contains("spread of inf"), "{e}");
+        assert!(horizon_cap(&m, &[1e300, -1e300, 0.0], 1e-4)
+            .unwrap()
+            .is_finite());
     }
 
     #[test]

@@ -71,6 +71,7 @@ impl From<PyCoreError> for PyErr {
             | Error::SelfLoop { .. }
             | Error::DuplicateEdge { .. }
             | Error::BadWeight { .. }
+            | Error::DegreeOverflow { .. }
             | Error::BadWeightLaw { .. }
             | Error::NotSymmetric { .. }
             | Error::NotApplicable(_)

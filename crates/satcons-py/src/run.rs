@@ -141,6 +141,22 @@ pub fn _simulate<'py>(
     let m = model_arg(model)?;
     let x0 = vec1("x0", &x0)?;
     let mut opts = options_arg(options.as_ref(), m.dim())?;
+    if let Some(t) = &t_eval {
+        // The output holds a state and a time per point: refuse a t_eval
+        // whose output cannot fit before copying it.
+        let points = t.as_array().len();
+        let bytes = points
+            .saturating_mul(m.dim().saturating_add(1))
+            .saturating_mul(8);
+        if bytes > opts.budget() {
+            return Err(PyCoreError(satcons_core::Error::MemoryBudget {
+                what: "t_eval".into(),
+                bytes,
+                budget: opts.budget(),
+            })
+            .into());
+        }
+    }
     opts.output.t_eval = t_eval.map(|t| vec1("t_eval", &t)).transpose()?;
     let (span, opts) = match t1 {
         Some(t1) => ((t0, t1), opts),
