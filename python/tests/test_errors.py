@@ -22,6 +22,8 @@ CASES = [
     (lambda: sc.Graph.from_adjacency(np.array([[0, 1], [2, 0]]), directed=False), "not symmetric"),
     (lambda: sc.Graph.from_adjacency(np.ones((2, 3))), "square"),
     (lambda: sc.Graph.ring(4, k=2), "2k < n"),
+    (lambda: sc.Graph.ring(0), "n = 0: a ring needs at least 3 agents"),
+    (lambda: sc.simulate(M, X, (0, 1), max_steps=2**64), "max_steps: the integer 18446744073709551616 does not fit in 64 bits"),
     (lambda: sc.Saturation(0.0), "s[0] = 0"),
     (lambda: sc.Saturation([1.0, float("nan")]), "s[1]"),
     (lambda: sc.AsymmetricSaturation(1.0, 1.0), "lo < hi"),

@@ -99,10 +99,17 @@ fn pairs_of(n: usize) -> Result<usize> {
     Ok(mul("n", n, n, n.saturating_sub(1))? / 2)
 }
 
-/// Checks `1 <= k` and `2k < n` for a ring of `n` agents with `k`
+/// Checks `n >= 3`, `1 <= k` and `2k < n` for a ring of `n` agents with `k`
 /// neighbours per side.
 fn check_ring(n: usize, k: usize) -> Result<()> {
-    if k == 0 || n == 0 || k > (n - 1) / 2 {
+    if n < 3 {
+        return Err(Error::BadParameter {
+            name: "n",
+            value: n.to_string(),
+            why: "a ring needs at least 3 agents".into(),
+        });
+    }
+    if k == 0 || k > (n - 1) / 2 {
         return Err(Error::BadParameter {
             name: "k",
             value: k.to_string(),
@@ -1304,6 +1311,10 @@ mod tests {
         let ws = Graph::watts_strogatz(30, 2, 0.3, 4).unwrap();
         assert_eq!(ws.num_edges(), 60);
         assert!(Graph::ring(4, 2).is_err());
+        for n in [0, 1, 2] {
+            let e = Graph::ring(n, 1).unwrap_err();
+            assert!(matches!(e, Error::BadParameter { name: "n", .. }), "{e}");
+        }
         assert!(Graph::random_regular(5, 3, 0).is_err());
     }
 

@@ -74,6 +74,10 @@ pub fn options_arg(kwargs: Option<&Bound<'_, PyDict>>, dim: usize) -> PyResult<O
         }
         match setting(&v) {
             Some(s) => settings.push((name, s)),
+            None if v.hasattr("__index__")? => problems.push(format!(
+                "{name}: the integer {} does not fit in 64 bits",
+                short(&v)
+            )),
             None => problems.push(format!(
                 "{name}: expected a number, True/False or a list of numbers, not {} ({})",
                 type_name(&v),
