@@ -183,9 +183,10 @@ impl Graph {
         let mut offsets = limits::vec_of("n", n + 1, 0usize)?;
         for (k, &(i, j, w)) in edges.iter().enumerate() {
             poll.check("building a graph")?;
+            // A weight that is no number is named as such, on the diagonal too.
             let bad = if i >= n || j >= n {
                 Some(Error::EdgeOutOfRange { i, j, n })
-            } else if i == j {
+            } else if i == j && w.is_finite() {
                 Some(Error::SelfLoop { i })
             } else {
                 check_weight(i, j, w).err()
@@ -1311,6 +1312,10 @@ mod tests {
         let ws = Graph::watts_strogatz(30, 2, 0.3, 4).unwrap();
         assert_eq!(ws.num_edges(), 60);
         assert!(Graph::ring(4, 2).is_err());
+        assert!(matches!(
+            Graph::from_edges(3, &[(1, 1, f64::NAN)], false),
+            Err(Error::BadWeight { i: 1, j: 1, .. })
+        ));
         for n in [0, 1, 2] {
             let e = Graph::ring(n, 1).unwrap_err();
             assert!(matches!(e, Error::BadParameter { name: "n", .. }), "{e}");
