@@ -4,14 +4,17 @@
 //! from the samples `(t_k, y_k)` a run recorded (no dense output):
 //!
 //! - the *spread* `E(t) = max_i x_i - min_i x_i` (positions, for double
-//!   integrators), taken as its suffix maximum `max_{j >= k} E(t_j)` so that
+//!   integrators; for agents in `R^d` the largest spread of one component,
+//!   as in [`crate::vector_model`]), taken as its suffix maximum `max_{j >= k} E(t_j)` so that
 //!   "below `eps`" means "below `eps` from here to the end";
 //! - the time to `eps`-consensus: the first sample from which the spread
 //!   stays at most `eps`, with the gap to the sample before it as the
 //!   resolution (the crossing lies between the two);
 //! - `T_lin`: the first sample from which every agent stays inside its
 //!   linear region (where `sigma` is the identity: velocities, for double
-//!   integrators); the smooth saturation has none;
+//!   integrators; for agents in `R^d` every component inside the agent's
+//!   interval, or `||x_i|| <= s_i` for the radial map); the smooth
+//!   saturation has none;
 //! - the exponential rate of the spread over the final linear phase: a
 //!   least-squares line through `ln E` on the second half (in time) of the
 //!   samples after `T_lin` whose spread is above the round-off floor, with
@@ -49,6 +52,7 @@ use crate::limits;
 use crate::model::{Model, Topology};
 use crate::ode::OdeSystem;
 use crate::saturation::Saturation;
+use crate::vector_model::VectorIntegrator;
 use crate::verdict::Accuracy;
 
 /// The spreads a report gives the time to, by default.
@@ -225,13 +229,6 @@ pub struct Report {
 /// non-finite sample, an `eps` or `floor` not positive and finite, or an
 /// interrupt.
 pub fn report(model: &Model, t: &[f64], y: &[f64], opts: &ReportOptions) -> Result<Report> {
-    if matches!(model, Model::Vector(_)) {
-        return Err(crate::Error::NotApplicable(
-            "convergence reports are for scalar agents; for agents in R^d, report each \
-             component of a componentwise model as its scalar model"
-                .into(),
-        ));
-    }
     let dim = model.dim();
     check_samples(t, y, dim)?;
     for &e in &opts.eps {
@@ -256,7 +253,7 @@ pub fn report(model: &Model, t: &[f64], y: &[f64], opts: &ReportOptions) -> Resu
     let (pos, vel) = if double {
         (0..n, n..2 * n)
     } else {
-        (0..n, 0..n)
+        (0..dim, 0..dim)
     };
     let k_len = t.len();
     let mut poll = Poll::new();
@@ -265,7 +262,11 @@ pub fn report(model: &Model, t: &[f64], y: &[f64], opts: &ReportOptions) -> Resu
     let mut env = limits::vec_of("t", k_len, 0.0)?;
     for (k, e) in env.iter_mut().enumerate() {
         poll.check("the convergence report")?;
-        *e = range(&y[k * dim..][pos.clone()]);
+        let x = &y[k * dim..][pos.clone()];
+        *e = match model {
+            Model::Vector(v) => v.spread(x),
+            _ => range(x),
+        };
     }
     let initial_spread = env[0];
     let final_spread = env[k_len - 1];
@@ -287,7 +288,10 @@ pub fn report(model: &Model, t: &[f64], y: &[f64], opts: &ReportOptions) -> Resu
         });
     }
 
-    let linear = linear_phase(model.saturation(), y, dim, vel, &mut poll)?;
+    let linear = match model {
+        Model::Vector(v) => vector_linear_phase(v, y, &mut poll)?,
+        _ => linear_phase(model.saturation(), y, dim, vel, &mut poll)?,
+    };
     let linear = match linear {
         None => LinearPhase::NoRegion,
         Some(None) => LinearPhase::NotReached,
@@ -354,7 +358,11 @@ pub fn report(model: &Model, t: &[f64], y: &[f64], opts: &ReportOptions) -> Resu
         None
     };
     Ok(Report {
-        quantity: if double { "positions" } else { "x" },
+        quantity: match model {
+            Model::Double(_) => "positions",
+            Model::Vector(_) => "x (largest over components)",
+            Model::Single(_) => "x",
+        },
         samples: k_len,
         span: (t[0], t[k_len - 1]),
         initial_spread,
@@ -448,7 +456,31 @@ fn linear_phase(
             .zip(&regions)
             .all(|(&v, &(lo, hi))| lo <= v && v <= hi)
     };
-    let samples = y.len() / dim;
+    last_run(y.len() / dim, inside, poll).map(Some)
+}
+
+/// [`linear_phase`] for agents in `R^d`: every agent's output is the
+/// identity at its state ([`VectorIntegrator::is_linear_at`]).
+fn vector_linear_phase(
+    v: &VectorIntegrator,
+    y: &[f64],
+    poll: &mut Poll,
+) -> Result<Option<Option<usize>>> {
+    let dim = v.dim();
+    if v.is_linear_at(&y[..dim]).is_none() {
+        return Ok(None);
+    }
+    let inside = |k: usize| v.is_linear_at(&y[k * dim..(k + 1) * dim]) == Some(true);
+    last_run(y.len() / dim, inside, poll).map(Some)
+}
+
+/// The first of the samples `0..samples` from which `inside` holds at
+/// every sample to the end, if any.
+fn last_run(
+    samples: usize,
+    inside: impl Fn(usize) -> bool,
+    poll: &mut Poll,
+) -> Result<Option<usize>> {
     let mut from = None;
     for k in (0..samples).rev() {
         poll.check("the convergence report")?;
@@ -457,7 +489,7 @@ fn linear_phase(
         }
         from = Some(k);
     }
-    Ok(Some(from))
+    Ok(from)
 }
 
 /// The least-squares rate of `ln env` on the second half (in time) of the
@@ -533,12 +565,17 @@ fn line(t: &[f64], e: &[f64]) -> (f64, f64) {
 /// converge, or an interrupt).
 pub fn reference(model: &Model) -> Result<Reference> {
     match model {
-        Model::Vector(_) => Ok(Reference {
-            name: "none",
-            value: None,
-            lambda_2: None,
-            note: "not computed for agents in R^d".into(),
-        }),
+        // Once linear, each component follows the scalar flow on the same
+        // graph, `x[., k]' = -L x[., k]`: the scalar model's rate.
+        Model::Vector(v) => {
+            let mut r = reference(&Model::Single(v.scalar().clone()))?;
+            r.note = format!(
+                "per component (the linear flow of agents in R^d is the scalar one on each \
+                 component): {}",
+                r.note
+            );
+            Ok(r)
+        }
         Model::Single(m) => match m.topology() {
             Topology::Switching(_) => Ok(Reference {
                 name: "none",

@@ -29,6 +29,7 @@ use crate::interrupt::Poll;
 use crate::limits;
 
 mod balance;
+mod rooted;
 
 /// Names a budget refusal for segment `k`'s edge list.
 fn edges_of_segment(e: Error, k: usize) -> Error {
@@ -606,11 +607,26 @@ impl Schedule {
         Graph::from_edges(self.n, &edges, self.directed).expect("checked edges")
     }
 
-    /// Integral connectivity (Def. 2.3): the integral graph is connected
-    /// (ignoring directions, for a directed schedule; see
-    /// [`Graph::is_connected`]).
+    /// Integral connectivity (Def. 2.3): the integral graph is connected.
+    /// For a directed schedule, the integral graph has a directed spanning
+    /// tree (some agent that every agent hears, directly or through
+    /// others: [`Schedule::integral_root`]), the condition consensus under
+    /// switching digraphs needs; weak connectivity (ignoring directions)
+    /// is not enough.
     pub fn is_integrally_connected(&self) -> bool {
-        self.integral_graph().is_connected()
+        if self.directed {
+            self.integral_root().is_some()
+        } else {
+            self.integral_graph().is_connected()
+        }
+    }
+
+    /// An agent that every agent hears over the integral graph (along its
+    /// edges `(i, j)`, `i` listening to `j`): the root of a directed
+    /// spanning tree, if there is one. Any agent of a connected undirected
+    /// schedule is one.
+    pub fn integral_root(&self) -> Option<usize> {
+        rooted::root(&self.integral_graph())
     }
 }
 

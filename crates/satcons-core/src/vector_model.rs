@@ -97,6 +97,15 @@ impl VectorOutput {
         self.as_scalar().validate()
     }
 
+    /// Checks that per-agent parameters (levels, radii) are given for `n`
+    /// agents.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] naming the saturation levels.
+    pub fn check_agents(&self, n: usize) -> Result<()> {
+        self.as_scalar().check_agents(n)
+    }
+
     /// Whether this is the radial map.
     pub fn is_radial(&self) -> bool {
         matches!(self, VectorOutput::Radial { .. })
@@ -398,6 +407,35 @@ impl VectorIntegrator {
         (0..self.d)
             .map(|k| single.decision_value(&self.component(x, k).ok()?))
             .collect()
+    }
+
+    /// Whether every agent's output is the identity at `x` (componentwise:
+    /// each component inside its agent's linear interval; radial:
+    /// `||x_i|| <= s_i`), `None` where the output map is nowhere the
+    /// identity (the smooth saturation) or `x` is not `n d` long.
+    pub fn is_linear_at(&self, x: &[f64]) -> Option<bool> {
+        if x.len() != self.dim() {
+            return None;
+        }
+        let d = self.d;
+        match &self.output {
+            VectorOutput::Componentwise { saturation } => {
+                if matches!(saturation, Saturation::Smooth { .. }) {
+                    return None;
+                }
+                let mut inside = true;
+                for (i, xi) in x.chunks_exact(d).enumerate() {
+                    let r = saturation.linear_region(i).ok()?;
+                    inside &= xi.iter().all(|&v| r.lo <= v && v <= r.hi);
+                }
+                Some(inside)
+            }
+            VectorOutput::Radial { levels } => Some(
+                x.chunks_exact(d)
+                    .enumerate()
+                    .all(|(i, xi)| norm(xi) <= levels.get(i)),
+            ),
+        }
     }
 
     /// The spread of `x`: the largest over components of the scalar spread

@@ -21,7 +21,7 @@
 
 use std::ops::Range;
 
-use serde::de::DeserializeOwned;
+use serde::de::{Deserialize, DeserializeOwned};
 use toml::de::{DeTable, DeValue, ValueDeserializer};
 use toml::Spanned;
 
@@ -77,7 +77,7 @@ pub(super) const TOP: &[Key] = &[
     opt("name", typed::<String>),
     opt("description", typed::<String>),
     opt("model", typed::<ModelKind>),
-    opt("dim", typed::<usize>),
+    opt("dim", dim),
     opt("t_span", typed::<[f64; 2]>),
     opt("graph", |v, at, p, probs| tagged(v, at, p, &GRAPH, probs)),
     opt("schedule", |v, at, p, probs| {
@@ -434,6 +434,19 @@ fn levels(v: &Node<'_>, at: &Range<usize>, path: &str, probs: &mut Problems<'_>)
             false
         }
     }
+}
+
+/// The top-level `dim`: a positive integer (0 is refused here too, in the
+/// same words, rather than later as a model problem).
+fn dim(v: &Node<'_>, at: &Range<usize>, path: &str, probs: &mut Problems<'_>) -> bool {
+    let got = match i64::deserialize(ValueDeserializer::from(v.clone())) {
+        Ok(d) if d > 0 => return typed::<usize>(v, at, path, probs),
+        Ok(d) => d.to_string(),
+        Err(_) => shape(v),
+    };
+    let msg = format!("dim must be a positive integer (the components of each agent), got {got}");
+    probs.add(Some(v.span()), path, msg);
+    false
 }
 
 /// The `edges` of `[graph] kind = "edges"`: `[i, j]` or `[i, j, w]` each.

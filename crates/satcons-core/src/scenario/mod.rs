@@ -417,6 +417,8 @@ impl Scenario {
             Some(dim) if dim != 1 || s.radial => {
                 vector::build(dim, s.radial, s.kind, topology, s.sat, table, &mut probs)
             }
+            // A `dim` that is there but wrong is reported already.
+            None if top_span(table, "dim").is_some() => None,
             None if s.radial => vector::build(1, true, s.kind, topology, s.sat, table, &mut probs),
             _ => build_model(s.kind, topology, s.sat, &mut probs),
         };

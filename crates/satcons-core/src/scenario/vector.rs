@@ -96,6 +96,16 @@ pub(super) fn build(
         (true, Saturation::Symmetric { levels }) => VectorOutput::Radial { levels },
         (_, sat) => VectorOutput::componentwise(sat),
     };
+    // Levels for another number of agents are the saturation's problem,
+    // reported at its key as for scalar agents; what is left is `dim`'s.
+    if let Err(e) = output.check_agents(g.n()) {
+        let (at, key) = match super::key_span(table, "saturation", "levels") {
+            Some(at) => (at, "saturation.levels"),
+            None => (sspan, "saturation"),
+        };
+        probs.add(Some(at), key, e);
+        return None;
+    }
     VectorIntegrator::new(g, dim, output)
         .map(Model::from)
         .map_err(|e| probs.add(dim_at.or(Some(sspan)), "dim", e))

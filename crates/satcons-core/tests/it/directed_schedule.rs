@@ -570,3 +570,59 @@ seed = 3
     .to_string();
     assert!(e.contains("schedule.directed"), "{e}");
 }
+
+/// Directed integral connectivity is a rooted union graph, not a weakly
+/// connected one: agent 1 listening to 0 and 2 is weakly connected, but 0
+/// and 2 hear no one and keep their states; 0 listening to 1 and 1 to 2,
+/// in alternate segments (neither rooted alone, the union rooted at 2),
+/// reaches consensus. Both checked by a linear run.
+#[test]
+fn directed_integral_connectivity_is_a_rooted_union_graph() {
+    let x0 = [1.0, 0.3, -0.5];
+    let run = |s: &Schedule| {
+        let m = Model::from(SingleIntegrator::switching(s.clone(), Saturation::Identity).unwrap());
+        let sol = solve(&m, (0.0, 40.0), &x0, &tight()).unwrap();
+        let x = sol.last().to_vec();
+        x.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - x.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    let split = Schedule::new_directed(
+        3,
+        vec![
+            seg(1.0, vec![(1, 0, c(1.0))]),
+            seg(1.0, vec![(1, 2, c(1.0))]),
+        ],
+        true,
+    )
+    .unwrap();
+    assert!(split.integral_graph().is_connected(), "weakly connected");
+    assert!(!split.is_integrally_connected());
+    assert_eq!(split.integral_root(), None);
+    assert!(
+        (run(&split) - 1.5).abs() < 1e-9,
+        "agents 0 and 2 keep 1 and -0.5"
+    );
+    let chain = Schedule::new_directed(
+        3,
+        vec![
+            seg(1.0, vec![(0, 1, c(1.0))]),
+            seg(1.0, vec![(1, 2, c(1.0))]),
+        ],
+        true,
+    )
+    .unwrap();
+    assert!(chain.is_integrally_connected());
+    assert_eq!(chain.integral_root(), Some(2));
+    assert!(run(&chain) < 1e-6);
+    // Undirected schedules: connected, as before.
+    let undirected = Schedule::new(
+        3,
+        vec![
+            seg(1.0, vec![(1, 0, c(1.0))]),
+            seg(1.0, vec![(1, 2, c(1.0))]),
+        ],
+        true,
+    )
+    .unwrap();
+    assert!(undirected.is_integrally_connected() && undirected.integral_root().is_some());
+}

@@ -408,7 +408,7 @@ fn scenarios_take_dim_and_radial_saturation() {
     let e = problems(&VECTOR_SCENARIO.replace("model = \"single\"", "model = \"double\""));
     assert!(e.contains("model = \"single\""), "{e}");
     let e = problems(&VECTOR_SCENARIO.replace("dim = 2", "dim = 0"));
-    assert!(e.contains("needs dim >= 2"), "{e}");
+    assert!(e.contains("dim must be a positive integer"), "{e}");
     let e = problems(&comp.replace("dim = 2", "dim = 0"));
     assert!(e.contains("dim"), "{e}");
     let e = problems(&VECTOR_SCENARIO.replace("levels = 1.0", "levels = -1.0"));
@@ -420,4 +420,163 @@ fn scenarios_take_dim_and_radial_saturation() {
     );
     let e = problems(&VECTOR_SCENARIO.replace("mean = 0.25", "velocity_mean = 0.25"));
     assert!(e.contains("velocity_mean"), "{e}");
+}
+
+/// Each problem at its own key: radii for another number of agents at
+/// `saturation.levels` (not `dim`), and a `dim` below 1, in either
+/// saturation, as "positive" once.
+#[test]
+fn scenario_problems_name_their_own_key() {
+    let problems = |src: &str| Scenario::parse(src, None).unwrap_err().to_string();
+    let e = problems(&VECTOR_SCENARIO.replace("levels = 1.0", "levels = [1.0, 2.0]"));
+    assert!(e.contains("key 'saturation.levels'"), "{e}");
+    assert!(e.contains("length 2, expected 5"), "{e}");
+    assert!(!e.contains("key 'dim'"), "{e}");
+    let comp = VECTOR_SCENARIO.replace("\"radial\"", "\"symmetric\"");
+    let e = problems(&comp.replace("levels = 1.0", "levels = [1.0, 2.0]"));
+    assert!(
+        e.contains("key 'saturation.levels'") && !e.contains("key 'dim'"),
+        "{e}"
+    );
+    for src in [&VECTOR_SCENARIO, &comp.as_str()] {
+        for bad in ["-1", "0"] {
+            let e = problems(&src.replace("dim = 2", &format!("dim = {bad}")));
+            assert!(e.contains("1 problem"), "{e}");
+            assert!(
+                e.contains(&format!(
+                    "positive integer (the components of each agent), got {bad}"
+                )),
+                "{e}"
+            );
+            assert!(!e.contains("non-negative") && !e.contains("usize"), "{e}");
+        }
+    }
+}
+
+/// A componentwise report is the scalar reports of its components put
+/// together: its spread the largest of theirs (so its times to `eps` and
+/// `T_lin` the latest of theirs), and, where one component's spread is the
+/// largest at every sample, that component's fitted rate.
+#[test]
+fn convergence_reports_of_componentwise_runs_are_the_scalar_ones_combined() {
+    use satcons_core::convergence::{report, LinearPhase, ReportOptions};
+    let g = ring_with_chords();
+    let sat = Saturation::heterogeneous(vec![1.0, 0.6, 2.0, 1.4, 0.9, 1.1]).unwrap();
+    let m = Model::from(
+        VectorIntegrator::new(g.clone(), 2, VectorOutput::componentwise(sat.clone())).unwrap(),
+    );
+    let scalar = Model::from(SingleIntegrator::fixed(g.clone(), sat).unwrap());
+    // Component 0 saturates; component 1 is a quarter of it, inside every
+    // linear interval, so its spread stays below component 0's.
+    let c0 = [3.0, -2.5, 4.0, 0.5, -1.0, -3.5];
+    let c1: Vec<f64> = c0.iter().map(|v| 0.1 * v).collect();
+    let x0 = interleave(&[c0.to_vec(), c1.clone()]);
+    let times: Vec<f64> = (0..=300).map(|k| k as f64 * 0.1).collect();
+    let o = tight(&times);
+    let sol = solve(&m, (0.0, 30.0), &x0, &o).unwrap();
+    let ro = ReportOptions {
+        accuracy: Some((o.rtol, o.atol)),
+        ..ReportOptions::default()
+    };
+    let r = report(&m, &sol.t, &sol.y, &ro).unwrap();
+    let parts: Vec<_> = (0..2)
+        .map(|k| {
+            let y: Vec<f64> = sol.y.iter().skip(k).step_by(2).copied().collect();
+            report(&scalar, &sol.t, &y, &ro).unwrap()
+        })
+        .collect();
+    assert!(r.quantity.contains("components"));
+    let largest =
+        |f: &dyn Fn(&satcons_core::convergence::Report) -> f64| f(&parts[0]).max(f(&parts[1]));
+    assert_eq!(r.initial_spread, largest(&|p| p.initial_spread));
+    assert_eq!(r.final_spread, largest(&|p| p.final_spread));
+    for e in &r.eps_times {
+        let want = parts
+            .iter()
+            .map(|p| p.eps_times.iter().find(|q| q.eps == e.eps).unwrap().sample)
+            .max();
+        assert_eq!(Some(e.sample), want, "eps = {}", e.eps);
+    }
+    let sample = |l: &LinearPhase| match *l {
+        LinearPhase::From { sample, .. } => sample,
+        _ => panic!("{l:?}"),
+    };
+    assert_eq!(
+        sample(&r.linear),
+        sample(&parts[0].linear).max(sample(&parts[1].linear))
+    );
+    assert!(sample(&r.linear) > 0, "component 0 starts saturated");
+    // Component 0 dominates at every sample: its fit is the report's.
+    let range = |k: usize, j: usize| {
+        let v: Vec<f64> = sol.y[j * 12..(j + 1) * 12]
+            .iter()
+            .skip(k)
+            .step_by(2)
+            .copied()
+            .collect();
+        v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - v.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    assert!((0..sol.t.len()).all(|j| range(0, j) >= range(1, j)));
+    let (f, f0) = (r.fit.as_ref().unwrap(), parts[0].fit.as_ref().unwrap());
+    assert_eq!(f, f0);
+    // The theory's rate is the graph's lambda_2, as for each component.
+    let l2 = g.algebraic_connectivity().unwrap();
+    let reference = r.reference.as_ref().unwrap();
+    assert_eq!(reference.value, Some(l2));
+    assert!((f.rate / l2 - 1.0).abs() < 0.02, "{} vs {l2}", f.rate);
+}
+
+/// A radial report's `T_lin` is the first sample from which every
+/// `||x_i|| <= s_i`, found here from the samples directly; the smooth
+/// componentwise map has no linear region.
+#[test]
+fn convergence_reports_of_radial_runs_time_the_ball() {
+    use satcons_core::convergence::{report, LinearPhase, ReportOptions};
+    let g = ring_with_chords();
+    let levels = vec![1.0, 0.8, 1.5, 1.2, 0.9, 1.1];
+    let out = VectorOutput::radial(Levels::PerAgent(levels.clone())).unwrap();
+    let m = Model::from(VectorIntegrator::new(g.clone(), 2, out).unwrap());
+    let x0 = [
+        3.0, 0.5, -2.0, 1.0, 0.2, -2.5, 1.0, 1.0, -1.5, 0.0, 0.5, 2.0,
+    ];
+    let times: Vec<f64> = (0..=200).map(|k| k as f64 * 0.1).collect();
+    let sol = solve(&m, (0.0, 20.0), &x0, &tight(&times)).unwrap();
+    let r = report(&m, &sol.t, &sol.y, &ReportOptions::default()).unwrap();
+    let inside = |j: usize| {
+        (0..6).all(|i| {
+            let (a, b) = (sol.y[j * 12 + 2 * i], sol.y[j * 12 + 2 * i + 1]);
+            a.hypot(b) <= levels[i]
+        })
+    };
+    let first = (0..sol.t.len())
+        .rev()
+        .take_while(|&j| inside(j))
+        .last()
+        .unwrap();
+    assert!(first > 0);
+    assert_eq!(
+        r.linear,
+        LinearPhase::From {
+            t: sol.t[first],
+            sample: first,
+            resolution: sol.t[first] - sol.t[first - 1]
+        }
+    );
+    let comp_spread = |j: usize| {
+        (0..2)
+            .map(|k| {
+                let v: Vec<f64> = (0..6).map(|i| sol.y[j * 12 + 2 * i + k]).collect();
+                v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                    - v.iter().copied().fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max)
+    };
+    assert_eq!(r.initial_spread, comp_spread(0));
+    assert_eq!(r.final_spread, comp_spread(sol.t.len() - 1));
+    let smooth = VectorOutput::componentwise(Saturation::smooth(Levels::Uniform(1.0)).unwrap());
+    let m = Model::from(VectorIntegrator::new(g, 2, smooth).unwrap());
+    let sol = solve(&m, (0.0, 5.0), &x0, &tight(&times[..51])).unwrap();
+    let r = report(&m, &sol.t, &sol.y, &ReportOptions::default()).unwrap();
+    assert_eq!(r.linear, LinearPhase::NoRegion);
 }
