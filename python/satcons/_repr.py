@@ -137,6 +137,15 @@ def schedule_html(s: Any) -> str:
     return table("satcons.Schedule", rows)
 
 
+def _range_text(a: np.ndarray) -> str:
+    """The range of the finite entries of ``a`` and how many are NaN (open)."""
+    finite = a[np.isfinite(a)]
+    if not finite.size:
+        return "open"
+    nan = f" ({a.size - finite.size} open)" if finite.size < a.size else ""
+    return f"in [{finite.min():.4g}, {finite.max():.4g}]{nan}"
+
+
 def _values(a: Optional[np.ndarray]) -> str:
     """A numeric array in a few words: its length, range and NaN count."""
     if a is None:
@@ -148,16 +157,51 @@ def _values(a: Optional[np.ndarray]) -> str:
     return f"{a.size} values{rng}{nan}"
 
 
+def _limit_text(a: Optional[np.ndarray]) -> str:
+    """A limit in a few words: flat as :func:`_values`; of shape ``(n, d)``
+    (agents in ``R^d``) its shape, then each component's range."""
+    if a is None or np.ndim(a) != 2:
+        return _values(a)
+    n, d = np.shape(a)
+    a = np.asarray(a, dtype=float)
+    parts = [f"[{k}] {_range_text(a[:, k])}" for k in range(d)]
+    return f"{n} agents x {d} components: " + "; ".join(parts)
+
+
+def _decision_text(p: Any) -> Tuple[str, str]:
+    """``(name, value)`` of the decision value: one number, or for agents in
+    ``R^d`` with a componentwise saturation the point of per-component
+    values."""
+    if p.components is not None:
+        per = [c.decision_value for c in p.components]
+        return "decision_values", "[" + ", ".join("None" if v is None else f"{v:.6g}" for v in per) + "]"
+    return "decision_value", "None" if p.decision_value is None else f"{p.decision_value:.6g}"
+
+
+def _components_text(p: Any) -> Optional[str]:
+    """Each component's verdict, for agents in ``R^d`` with a componentwise
+    saturation."""
+    if p.components is None:
+        return None
+    return "[" + ", ".join(str(c.consensus) for c in p.components) + "]"
+
+
 def prediction_repr(p: Any) -> str:
-    value = "None" if p.decision_value is None else f"{p.decision_value:.6g}"
-    return (f"Prediction(theorem={p.theorem!r}, consensus={p.consensus}, decision_value={value}, "
-            f"limit={_values(p.limit)}, reason={p.reason!r})")
+    name, value = _decision_text(p)
+    per = _components_text(p)
+    per = "" if per is None else f", per component={per}"
+    return (f"Prediction(theorem={p.theorem!r}, consensus={p.consensus}{per}, {name}={value}, "
+            f"limit={_limit_text(p.limit)}, reason={p.reason!r})")
 
 
 def prediction_html(p: Any) -> str:
-    return table("satcons.Prediction", [("theorem", p.theorem or "none applies"), ("consensus", p.consensus),
-                                        ("decision value", p.decision_value), ("limit", _values(p.limit)),
-                                        ("reason", p.reason)])
+    name, value = _decision_text(p)
+    rows: List[Tuple[str, Any]] = [("theorem", p.theorem or "none applies"), ("consensus", p.consensus)]
+    per = _components_text(p)
+    if per is not None:
+        rows.append(("consensus per component", per))
+    rows += [(name.replace("_", " "), value), ("limit", _limit_text(p.limit)), ("reason", p.reason)]
+    return table("satcons.Prediction", rows)
 
 
 def result_html(r: Any) -> str:

@@ -348,8 +348,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     print(f"agree {a['agree']}, disagree {a['disagree']}, undecided {a['undecided']}, "
           f"no prediction {a['no_prediction']}, "
           f"not finished {a['not_finished'] - (len(sw) - finished)}")
-    print(f"farther than 0.05 from the theorem's bounds {d.bounds} (where a finite span can decide): "
-          f"agree {away['agree']}, disagree {away['disagree']}")
+    if d.theorem is None:
+        print(f"no theorem applies to this model, so no bounds are predicted and every run is a measurement "
+              f"({d.decision_name} is set against {d.bounds} for reference only)")
+    else:
+        print(f"farther than 0.05 from Theorem {d.theorem}'s bounds {d.bounds} (where a finite span can decide): "
+              f"agree {away['agree']}, disagree {away['disagree']}")
     if sw.interrupted:
         raise Interrupted(f"interrupted: {finished} of {args.samples} runs finished; "
                           f"{args.samples - finished} interrupted or cancelled and not written")

@@ -220,3 +220,120 @@ def test_the_example_scenario_runs_from_the_command_line(tmp_path, capsys):
     assert np.allclose(s.x0.reshape(8, 2).mean(axis=0), 0.4)
     code = cli.main(["predict", str(EXAMPLE), "--json"])
     assert code == 0
+
+
+def _suffix_max(v: np.ndarray) -> np.ndarray:
+    return np.maximum.accumulate(v[::-1])[::-1]
+
+
+@pytest.mark.parametrize("radial", [False, True])
+def test_convergence_reports_of_vector_runs(radial):
+    """The report measures the largest spread of one component; its
+    numbers are recomputed here from the samples with numpy."""
+    g = _graph()
+    levels = np.array([1.0, 0.6, 2.0, 1.4, 0.9, 1.1])
+    sat = sc.RadialSaturation(levels) if radial else sc.Saturation(levels)
+    m = sc.SingleIntegrator(g, sat, dim=2)
+    x0 = _x0(6, 2)
+    res = sc.simulate(m, x0, (0, 30), t_eval=np.linspace(0, 30, 301), rtol=1e-10, atol=1e-12)
+    r = res.convergence()
+    assert repr(sc.convergence(res)) == repr(r)
+    spread = np.ptp(res.x, axis=1).max(axis=1)  # (K,): the largest per-component spread
+    assert r.initial_spread == spread[0] and r.final_spread == spread[-1]
+    env = _suffix_max(spread)
+    assert len(r.eps_times) >= 3
+    for e in r.eps_times:
+        assert e.sample == int(np.argmax(env <= e.eps)) and e.t == res.t[e.sample]
+    if radial:
+        inside = (np.linalg.norm(res.x, axis=2) <= levels).all(axis=1)
+    else:
+        inside = (np.abs(res.x) <= levels[:, None]).all(axis=(1, 2))
+    first = len(inside) - int(np.argmin(inside[::-1])) if not inside.all() else 0
+    assert inside[first:].all() and not inside[first - 1]
+    assert r.linear == "reached" and r.t_lin_sample == first
+    # Once linear, each component decays at the graph's lambda_2.
+    l2 = g.algebraic_connectivity()
+    assert r.reference_rate == pytest.approx(l2, rel=1e-12)
+    assert r.rate == pytest.approx(l2, rel=0.02)
+    assert "components" in r.table()
+
+
+def test_rhs_takes_the_shapes_states_take():
+    m = sc.SingleIntegrator(sc.Graph.path(3), sc.RadialSaturation(1.0), dim=2)
+    x = np.array([[3.0, 4.0], [0.0, 0.5], [-1.0, 0.0]])
+    dx = m.rhs(0.0, x)
+    # Outputs (0.6, 0.8), (0, 0.5), (-1, 0) on the path 0 - 1 - 2.
+    y = np.array([[0.6, 0.8], [0.0, 0.5], [-1.0, 0.0]])
+    want = np.array([y[1] - y[0], y[0] - 2 * y[1] + y[2], y[1] - y[2]])
+    assert dx.shape == (3, 2) and np.allclose(dx, want, atol=1e-15)
+    flat = m.rhs(0.0, x.ravel())
+    assert flat.shape == (6,) and np.array_equal(flat, dx.ravel())
+    assert np.array_equal(m.rhs(0.0, x.tolist()), dx)   # any array-like of numbers
+    assert np.array_equal(m.rhs(0.0, np.asfortranarray(x)), dx)
+    for bad in (np.zeros((2, 3)), np.zeros(5), np.zeros((3, 2, 1)), np.zeros((6, 1))):
+        with pytest.raises(sc.StateError, match=r"expected shape \(3, 2\) .* or flat \(6,\)"):
+            m.rhs(0.0, bad)
+    with pytest.raises(sc.StateError, match="real numbers"):
+        m.rhs(0.0, np.array(["a"] * 6))
+    scalar = sc.SingleIntegrator(sc.Graph.path(3), sc.Saturation(1.0))
+    assert scalar.rhs(0.0, [2, 0, 0]).tolist() == [-1.0, 1.0, 0.0]
+    with pytest.raises(sc.StateError, match=r"has shape \(3, 1\); expected shape \(3,\)"):
+        scalar.rhs(0.0, np.zeros((3, 1)))
+
+
+@pytest.mark.parametrize("dim", [-1, 0])
+def test_dim_below_one_is_not_positive(dim):
+    for sat in (sc.Saturation(1.0), sc.RadialSaturation(1.0)):
+        with pytest.raises(sc.SatconsError, match=f"dim = {dim} must be a positive integer") as e:
+            sc.SingleIntegrator(_graph(), sat, dim=dim)
+        assert "non-negative" not in str(e.value)
+    with pytest.raises(sc.SatconsError, match="positive integer"):
+        sc.DoubleIntegrator(_graph(), sc.Saturation(1.0), dim=dim)
+
+
+def test_scenario_dim_and_levels_problems_name_their_key(tmp_path):
+    text = EXAMPLE.read_text()
+    for bad in ("-1", "0"):
+        p = tmp_path / f"d{bad}.toml"
+        p.write_text(text.replace("dim = 2", f"dim = {bad}"))
+        with pytest.raises(sc.ScenarioError) as e:
+            sc.load_scenario(p)
+        msg = str(e.value)
+        assert "key 'dim'" in msg and "positive integer" in msg and msg.count("key '") == 1, msg
+    p = tmp_path / "levels.toml"
+    p.write_text(text.replace("levels = 1.0", "levels = [1.0, 2.0]"))
+    with pytest.raises(sc.ScenarioError, match="key 'saturation.levels'.*length 2, expected 8") as e:
+        sc.load_scenario(p)
+    assert "key 'dim'" not in str(e.value)
+
+
+def test_the_prediction_repr_is_per_component():
+    m = sc.SingleIntegrator(sc.Graph.path(4), sc.Saturation(1.0), dim=2)
+    x0 = np.array([[2.0, -1.0], [4.0, 3.0], [0.0, 1.0], [1.0, 0.0]])   # means 1.75 and 0.75
+    p = sc.predict(m, x0)
+    text = repr(p)
+    assert "per component=[False, True]" in text and "decision_values=[1.75, 0.75]" in text, text
+    # Component 0 (mean 1.75 above s = 1): agents starting at or below 1 tend
+    # to 1, the other two are open; component 1 agrees at its mean 0.75.
+    np.testing.assert_array_equal(p.limit, [[np.nan, 0.75], [np.nan, 0.75], [1.0, 0.75], [1.0, 0.75]])
+    assert "limit=4 agents x 2 components: [0] in [1, 1] (2 open); [1] in [0.75, 0.75], reason=" in text, text
+    assert "8 values" not in text and "consensus per component" in p._repr_html_()
+    radial = sc.predict(sc.SingleIntegrator(sc.Graph.path(4), sc.RadialSaturation(1.0), dim=2), x0)
+    assert "limit=None" in repr(radial) and "decision_value=None" in repr(radial)
+
+
+def test_the_sweep_command_claims_no_theorem_for_radial_models(tmp_path, capsys):
+    """Radial saturation: no theorem, so no bounds are claimed; the same
+    ring with the componentwise clamp names Theorem 3.1 and its bounds."""
+    code = cli.main(["sweep", str(EXAMPLE), "--samples", "6", "--out", str(tmp_path)])
+    out, _ = capsys.readouterr()
+    assert code == 0, out
+    assert "bounds (-1.0, 1.0) (where" not in out and "Theorem" not in out, out
+    assert "no theorem applies to this model" in out and "for reference only" in out, out
+    comp = tmp_path / "comp.toml"
+    comp.write_text(EXAMPLE.read_text().replace('kind = "radial"', 'kind = "symmetric"'))
+    code = cli.main(["sweep", str(comp), "--samples", "6", "--out", str(tmp_path)])
+    out, _ = capsys.readouterr()
+    assert code == 0, out
+    assert "farther than 0.05 from Theorem 3.1's bounds (-1.0, 1.0)" in out, out
+    assert "no theorem applies" not in out, out

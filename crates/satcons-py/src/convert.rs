@@ -33,6 +33,45 @@ pub fn state_for(
     Ok(x)
 }
 
+/// A state for `m` from any array of real numbers, with the shape it came
+/// in: flat `(dim,)`, or for agents in `R^d` also `(n, d)` (agent-major).
+/// Anything else is a `StateError` naming the shapes it takes.
+pub fn state_arg(
+    m: &satcons_core::model::Model,
+    x: &Bound<'_, PyAny>,
+) -> PyResult<(Vec<f64>, Vec<usize>)> {
+    use satcons_core::ode::OdeSystem;
+    let (n, d, dim) = (m.n(), crate::vector::agent_dim(m), m.dim());
+    let want = if d > 1 {
+        format!("({n}, {d}) (agents in R^{d}) or flat ({dim},) in agent-major order")
+    } else {
+        format!("({dim},)")
+    };
+    let bad = |what: String| {
+        crate::error::StateError::new_err(format!("x {what}; expected shape {want}"))
+    };
+    let np = x.py().import("numpy")?;
+    let a = np
+        .call_method1("asarray", (x,))
+        .map_err(|_| bad(format!("is not an array of numbers ({})", type_name(x))))?;
+    let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "i" | "u" | "f") {
+        let dtype = a.getattr("dtype")?.str()?.to_string();
+        return Err(bad(format!("has dtype {dtype}, not real numbers")));
+    }
+    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    if shape != [dim] && !(d > 1 && shape == [n, d]) {
+        let dims: Vec<String> = shape.iter().map(|s| s.to_string()).collect();
+        let comma = if dims.len() == 1 { "," } else { "" };
+        return Err(bad(format!("has shape ({}{comma})", dims.join(", "))));
+    }
+    let flat: PyReadonlyArray1<'_, f64> = np
+        .call_method1("ascontiguousarray", (a, "float64"))?
+        .call_method0("ravel")?
+        .extract()?;
+    Ok((vec1("x", &flat)?, shape))
+}
+
 /// A C-contiguous 2-D float array as `(rows, cols, data)`.
 pub fn vec2(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<(usize, usize, Vec<f64>)> {
     let shape = a.shape();
@@ -89,6 +128,16 @@ pub fn count(name: &str, v: &Bound<'_, PyAny>) -> PyResult<usize> {
     integer(name, v)?
         .try_into()
         .map_err(|_| satcons_err(format!("{name} = {v} must be a non-negative integer")))
+}
+
+/// A positive integer argument (a count that cannot be 0), as a
+/// `SatconsError` naming `name` and `why` otherwise.
+pub fn positive_count(name: &str, v: &Bound<'_, PyAny>, why: &str) -> PyResult<usize> {
+    integer(name, v)?
+        .try_into()
+        .ok()
+        .filter(|&k: &usize| k > 0)
+        .ok_or_else(|| satcons_err(format!("{name} = {v} must be a positive integer ({why})")))
 }
 
 /// A seed: an integer in `0..2**64`.

@@ -1,28 +1,30 @@
 //! `satcons.SingleIntegrator` and `satcons.DoubleIntegrator`.
 
-use numpy::{PyArray1, PyReadonlyArray1};
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyTuple};
 use satcons_core::model::{DoubleIntegrator, Model, SingleIntegrator, Topology};
 use satcons_core::ode::OdeSystem;
 
-use crate::convert::{from_json, real, reduce_json, state_for, type_name};
+use crate::convert::{from_json, real, reduce_json, state_arg, type_name};
 use crate::error::{satcons_err, PyCoreError};
 use crate::graph::{python_repr, reduce_labelled, Labels, PyGraph};
 use crate::interrupt::interruptible;
 use crate::saturation::{saturation_of, saturation_to_py};
 use crate::schedule::PySchedule;
 
+/// `f(t, x)` in the shape `x` came in (`(dim,)`, or `(n, d)` for agents
+/// in `R^d`).
 fn rhs_of<'py>(
     py: Python<'py>,
     m: &Model,
     t: f64,
-    x: &PyReadonlyArray1<'_, f64>,
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let x = state_for(m, x)?;
-    let mut dx = vec![0.0; x.len()];
+    x: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (x, shape) = state_arg(m, x)?;
+    let mut dx = satcons_core::limits::vec_of("dx", x.len(), 0.0).map_err(PyCoreError::from)?;
     m.rhs(t, &x, &mut dx);
-    Ok(PyArray1::from_vec(py, dx))
+    Ok(PyArray1::from_vec(py, dx).reshape(shape)?.into_any())
 }
 
 macro_rules! model_common {
@@ -53,13 +55,16 @@ macro_rules! model_common {
             fn agent_dim(&self) -> usize {
                 crate::vector::agent_dim(&self.inner)
             }
-            /// The right-hand side ``f(t, x)`` (for use with other solvers).
+            /// The right-hand side ``f(t, x)`` (for use with other solvers),
+            /// in the shape of ``x``: ``(dim,)``, or for agents in ``R^d``
+            /// also ``(n, d)``. Another shape is a ``StateError`` naming
+            /// the shapes it takes.
             fn rhs<'py>(
                 &self,
                 py: Python<'py>,
                 t: &Bound<'py, PyAny>,
-                x: PyReadonlyArray1<'_, f64>,
-            ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                x: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyAny>> {
                 rhs_of(py, &self.inner, real("t", t)?, &x)
             }
             /// Segment boundaries strictly inside ``(t0, t1)`` (held to the

@@ -6,7 +6,7 @@ use satcons_core::model::Model;
 use satcons_core::theory::Prediction;
 use satcons_core::vector_model::{VectorIntegrator, VectorOutput};
 
-use crate::convert::{count, type_name};
+use crate::convert::{positive_count, type_name};
 use crate::error::{satcons_err, PyCoreError};
 use crate::graph::PyGraph;
 use crate::model::PySingle;
@@ -21,10 +21,9 @@ pub fn vector_single(
     saturation: &Bound<'_, PyAny>,
     dim: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Option<PySingle>> {
-    let d = dim.map(|v| count("dim", v)).transpose()?.unwrap_or(1);
+    let d = dim.map(dim_arg).transpose()?.unwrap_or(1);
     let radial = saturation.cast::<PyRadialSaturation>().ok();
     match (d, &radial) {
-        (0, _) => return Err(satcons_err("dim = 0: agents need at least one component")),
         (1, None) => return Ok(None),
         (1, Some(_)) => {
             return Err(satcons_err(
@@ -50,6 +49,11 @@ pub fn vector_single(
         inner: m.into(),
         labels: g.get().labels.clone(),
     }))
+}
+
+/// `dim`: a positive integer, the components of each agent.
+fn dim_arg(v: &Bound<'_, PyAny>) -> PyResult<usize> {
+    positive_count("dim", v, "the components of each agent")
 }
 
 /// The Python object of a vector model's output map (`None` for scalar
@@ -138,7 +142,7 @@ pub fn refuse_for_double(
     saturation: &Bound<'_, PyAny>,
     dim: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<()> {
-    let d = dim.map(|v| count("dim", v)).transpose()?.unwrap_or(1);
+    let d = dim.map(dim_arg).transpose()?.unwrap_or(1);
     if d != 1 {
         return Err(satcons_err(format!(
             "dim = {d}: double integrators are scalar agents (agents in R^d are \

@@ -466,7 +466,7 @@ fn convergence_reports_of_componentwise_runs_are_the_scalar_ones_combined() {
         VectorIntegrator::new(g.clone(), 2, VectorOutput::componentwise(sat.clone())).unwrap(),
     );
     let scalar = Model::from(SingleIntegrator::fixed(g.clone(), sat).unwrap());
-    // Component 0 saturates; component 1 is a quarter of it, inside every
+    // Component 0 saturates; component 1 is a tenth of it, inside every
     // linear interval, so its spread stays below component 0's.
     let c0 = [3.0, -2.5, 4.0, 0.5, -1.0, -3.5];
     let c1: Vec<f64> = c0.iter().map(|v| 0.1 * v).collect();
