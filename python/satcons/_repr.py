@@ -129,7 +129,8 @@ def schedule_html(s: Any) -> str:
     rows: List[Tuple[str, Any]] = [("agents", s.n), ("segments", len(s.segments)), ("length", f"{s.length:g}"),
                                    ("periodic", s.periodic), ("directed", s.directed),
                                    ("weights", _range(*s.weight_bounds())),
-                                   ("integrally connected", s.is_integrally_connected())]
+                                   ("integrally connected (rooted)" if s.directed else "integrally connected",
+                                    s.is_integrally_connected())]
     for k, seg in enumerate(s.segments[:6]):
         rows.append((f"segment {k}", f"{seg.duration:g} long, {len(seg.edges)} edge(s)"))
     if len(s.segments) > 6:

@@ -245,3 +245,26 @@ def test_the_domain_of_an_unbalanced_schedule_places_runs_at_their_plain_mean():
     assert points == 12
     assert "saturation levels (no theorem)" in [t.get_text() for t in ax.get_legend().get_texts()]
     matplotlib.pyplot.close("all")
+
+
+def test_directed_integral_connectivity_is_a_rooted_union_graph():
+    """Agent 1 listening to agents 0 and 2 is weakly connected, but 0 and 2
+    hear no one: not integrally connected, and a linear run keeps them
+    apart. 0 listening to 1 and 1 to 2 in alternate segments (neither
+    rooted alone) is rooted at 2, and the run agrees."""
+    x0 = [1.0, 0.3, -0.5]
+    split = sc.Schedule(3, [sc.Segment(1.0, [(1, 0, 1.0)]), sc.Segment(1.0, [(1, 2, 1.0)])],
+                        periodic=True, directed=True)
+    union = sc.Graph.from_edges(3, [(1, 0), (1, 2)], directed=True)   # its integral graph
+    assert union.is_connected() and not union.is_strongly_connected()  # weakly connected only
+    assert not split.is_integrally_connected() and split.integral_root() is None
+    res = sc.simulate(sc.SingleIntegrator(split, sc.Identity()), x0, (0, 40), rtol=1e-10, atol=1e-12)
+    assert res.x_final[0] == pytest.approx(1.0, abs=1e-9) and res.x_final[2] == pytest.approx(-0.5, abs=1e-9)
+    chain = sc.Schedule(3, [sc.Segment(1.0, [(0, 1, 1.0)]), sc.Segment(1.0, [(1, 2, 1.0)])],
+                        periodic=True, directed=True)
+    assert chain.is_integrally_connected() and chain.integral_root() == 2
+    res = sc.simulate(sc.SingleIntegrator(chain, sc.Identity()), x0, (0, 40), rtol=1e-10, atol=1e-12)
+    assert np.ptp(res.x_final) < 1e-6 and res.x_final[2] == pytest.approx(-0.5, abs=1e-9)
+    assert "integrally connected (rooted)" in chain._repr_html_()
+    s = sc.Schedule.paper_section_6_2()
+    assert s.is_integrally_connected() and s.integral_root() is not None

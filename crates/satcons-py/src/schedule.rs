@@ -384,9 +384,20 @@ impl PySchedule {
         Ok(PyArray1::from_vec(py, b))
     }
 
-    /// Integral connectivity (the paper's Def. 2.3).
+    /// Integral connectivity (the paper's Def. 2.3): the integral graph is
+    /// connected. For a directed schedule it has a directed spanning tree
+    /// (an agent every agent hears, directly or through others:
+    /// :meth:`integral_root`), the condition consensus on switching
+    /// digraphs needs; weak connectivity is not enough.
     fn is_integrally_connected(&self) -> bool {
         self.inner.is_integrally_connected()
+    }
+
+    /// An agent every agent hears over the integral graph (edge ``(i, j)``:
+    /// ``i`` listens to ``j``), the root of a directed spanning tree, or
+    /// ``None``; any agent of a connected undirected schedule is one.
+    fn integral_root(&self) -> Option<usize> {
+        self.inner.integral_root()
     }
 
     /// ``(min, max)`` of the weights over all time (Assumption 4.2 needs ``min > 0``).
