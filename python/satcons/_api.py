@@ -310,8 +310,10 @@ class SimulationResult:
                 f"settled={self.settled}{warn}, dim={self.x_final.shape[0]}, steps={len(self.t)})")
 
     def save(self, path: Any, compress: bool = False) -> None:
-        """Writes the whole result to ``path`` (``.npz``; numpy adds the
-        suffix), read back by :func:`satcons.load_result`: ``t``, ``y``, the
+        """Writes the whole result to ``path`` (ending in ``.npz``, or with no
+        suffix to have ``.npz`` added; another suffix, or a folder, is a
+        ``SatconsError``),
+        read back by :func:`satcons.load_result`: ``t``, ``y``, the
         statistics, status, message, warnings, invariants, options, the model
         (with its agent labels) and the dense output. Arrays go in as arrays,
         the rest as JSON text, never as a pickle, so loading a file runs no

@@ -158,18 +158,50 @@ class _Writer:
         return {"kind": kind, "json": key, "labels": _labels_out(labels)}
 
 
+#: The suffix of result files, the only one ``save`` writes.
+SUFFIX = ".npz"
+
+
+def _save_path(path: PathLike) -> str:
+    """Where ``save`` writes: ``path`` when it ends in ``.npz``, ``path``
+    with ``.npz`` added when it has no suffix; any other suffix is refused
+    (the file is an ``.npz`` archive whatever it is called, and ``load_result``
+    reads the name given), and so is a folder (an existing one, or a path
+    ending in a separator), rather than writing a file next to it."""
+    p = os.fspath(path)
+    if isinstance(p, bytes):
+        p = os.fsdecode(p)
+    if p == "":
+        raise SatconsError(f"cannot save to an empty path; give a file path such as 'result{SUFFIX}'")
+    seps = (os.sep, os.altsep) if os.altsep else (os.sep,)
+    if p.endswith(seps) or os.path.isdir(p):
+        raise SatconsError(f"cannot save to {p!r}: it is a folder, not a file name; give a file path such as "
+                           f"{os.path.join(p, 'result' + SUFFIX)!r}")
+    suffix = os.path.splitext(os.path.basename(p))[1]
+    if suffix.lower() == SUFFIX:
+        return p
+    if suffix == "":
+        return p + SUFFIX
+    raise SatconsError(f"cannot save to {p}: results are written as {SUFFIX} archives, and {suffix!r} is not "
+                       f"that suffix; give a path ending in {SUFFIX} (or with no suffix, to have {SUFFIX} added)")
+
+
 def save(result: Any, path: PathLike, compress: bool = False) -> None:
     """Writes ``result`` (a SimulationResult, SweepResult or DomainResult) to
-    ``path`` (an ``.npz`` file; numpy adds the suffix when it is missing)."""
+    ``path``: a name ending in ``.npz`` as given, a name with no suffix with
+    ``.npz`` added (as :func:`load_result` then finds it), any other suffix
+    a ``SatconsError`` naming the supported one, and so is a folder."""
+    target = _save_path(path)
     w = _Writer()
     value = w.value(result, "")
     header = {"format": FORMAT, "version": VERSION, "kind": type(result).__name__, "value": value}
     arrays = dict(w.arrays)
     arrays[HEADER] = _json_bytes(header)
     try:
-        (np.savez_compressed if compress else np.savez)(path, **arrays)
+        with open(target, "wb") as f:  # a file object: numpy adds no suffix of its own
+            (np.savez_compressed if compress else np.savez)(f, **arrays)
     except OSError as e:
-        raise SatconsError(f"cannot write {os.fspath(path)}: {e.strerror or e}") from None
+        raise SatconsError(f"cannot write {target}: {e.strerror or e}") from None
 
 
 # --------------------------------------------------------------- reading
@@ -369,6 +401,11 @@ def load_result(path: PathLike) -> Any:
     bit for bit, the model rebuilt through the core's checks, the dense
     output callable again).
 
+    ``path`` is read as given whatever its name; where there is no such
+    file, ``path`` with ``.npz`` added is read if it exists (the name
+    :meth:`SimulationResult.save` writes for a path with no suffix, and
+    earlier versions wrote for any path not ending in ``.npz``).
+
     The file is opened with ``allow_pickle=False`` and every member is
     checked: a file that is not a satcons result, is truncated or was
     altered raises :class:`SatconsError` saying what is wrong, and arrays are
@@ -385,6 +422,8 @@ def load_result(path: PathLike) -> Any:
         (True, True)
     """
     p = os.fspath(path)
+    if not os.path.exists(p) and not p.endswith(SUFFIX) and os.path.isfile(p + SUFFIX):
+        p += SUFFIX
     try:
         npz = np.load(p, allow_pickle=False)
     except FileNotFoundError:

@@ -340,3 +340,46 @@ def test_a_nan_label_is_refused_when_saving(tmp_path):
     res = sc.simulate(m, [0.1, -0.2, 0.3, 0.0], (0.0, 1.0))
     with pytest.raises(sc.SatconsError, match="JSON"):
         res.save(tmp_path / "nan.npz")
+
+
+def test_save_and_load_agree_on_the_path(tmp_path):
+    res = sc.simulate(_single(), np.linspace(-3, 4, 12), (0, 2))
+    # A path ending in .npz is written as given; no suffix gets .npz, and
+    # loading finds it under either name.
+    res.save(tmp_path / "a.npz")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.npz"]
+    res.save(tmp_path / "b")
+    assert (tmp_path / "b.npz").exists() and not (tmp_path / "b").exists()
+    for name in ("a.npz", "b", "b.npz"):
+        assert _same(sc.load_result(tmp_path / name).y, res.y)
+    # Any other suffix is refused, naming the supported one, and writes nothing.
+    for name in ("x.csv", "x.parquet", "dir.v2/x.txt"):
+        with pytest.raises(sc.SatconsError, match=r"'\.(csv|parquet|txt)' .* ending in \.npz"):
+            res.save(tmp_path / name)
+    assert not (tmp_path / "x.csv").exists() and not (tmp_path / "x.csv.npz").exists()
+    # Files earlier versions wrote as NAME.npz for save(NAME) still load by NAME.
+    (tmp_path / "b.npz").rename(tmp_path / "old.csv.npz")
+    assert _same(sc.load_result(tmp_path / "old.csv").y, res.y)
+    # A file of another name is read as it is (and judged by its content).
+    (tmp_path / "a.npz").rename(tmp_path / "renamed.dat")
+    assert _same(sc.load_result(tmp_path / "renamed.dat").y, res.y)
+    with pytest.raises(sc.SatconsError, match="no such file"):
+        sc.load_result(tmp_path / "missing.csv")
+
+
+def test_saving_to_a_folder_is_refused(tmp_path):
+    """A folder, existing or named with a trailing separator, is refused
+    with the file name to give instead; nothing is written beside it (numpy
+    alone would write FOLDER.npz next to the folder)."""
+    res = sc.simulate(_single(), np.linspace(-3, 4, 12), (0, 2))
+    (tmp_path / "out").mkdir()
+    for target in (tmp_path / "out", str(tmp_path / "out") + os.sep, str(tmp_path / "new") + os.sep):
+        with pytest.raises(sc.SatconsError, match=r"it is a folder, not a file name; give a file path such as "
+                                                  r"'.*result\.npz'"):
+            res.save(target)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    assert list((tmp_path / "out").iterdir()) == []
+    with pytest.raises(sc.SatconsError, match="empty path"):
+        res.save("")
+    res.save(tmp_path / "out" / "r")
+    assert [p.name for p in (tmp_path / "out").iterdir()] == ["r.npz"]
