@@ -348,6 +348,28 @@ def _shape(bad: Any, name: str, a: Any, shape: tuple, kind: str = "f") -> None:
         raise bad(f"{name} should have shape {shape}, got {got}")
 
 
+def _check_trajectory(r: Any, bad: Any) -> None:
+    """The values of a simulation fit together as a run writes them: output
+    times finite and increasing up to ``t_final``, states finite (a run that
+    stopped at a non-finite state keeps only the finite ones before it), and
+    the last output is ``x_final`` where the run ended on it."""
+    t = r.t
+    if not np.isfinite(t).all():
+        raise bad(f"t[{int(np.argmin(np.isfinite(t)))}] is not finite")
+    if t.size > 1 and not (np.diff(t) > 0).all():
+        k = int(np.argmin(np.diff(t) > 0)) + 1
+        raise bad(f"t[{k}] = {t[k]} does not come after t[{k - 1}] = {t[k - 1]}")
+    if not isinstance(r.t_final, (int, float)) or not math.isfinite(r.t_final):
+        raise bad(f"t_final = {r.t_final!r:.30} is not a finite number")
+    if t.size and t[-1] > r.t_final:
+        raise bad(f"the last output time {t[-1]} is after t_final = {r.t_final}")
+    for name, a in (("y", r.y), ("x_final", r.x_final)):
+        if not np.isfinite(a).all():
+            raise bad(f"{name} holds values that are not finite")
+    if t.size and t[-1] == r.t_final and not np.array_equal(r.y[:, -1], r.x_final):
+        raise bad("x_final is not the last output, although the run ended at the last output time")
+
+
 def _check(r: Any, bad: Any) -> None:
     """The loaded fields fit together: every array has the shape and kind
     the others imply."""
@@ -363,6 +385,7 @@ def _check(r: Any, bad: Any) -> None:
         _shape(bad, "x_final", r.x_final, (dim,))
         if r.x0 is not None:
             _shape(bad, "x0", r.x0, (dim,))
+        _check_trajectory(r, bad)
         if r.sol is not None and not isinstance(r.sol, _satcons.DenseSolution):
             raise bad("sol is not a dense output")
         for k in ("status", "message"):

@@ -223,6 +223,35 @@ def test_tampered(saved, tmp_path):
             sc.load_result(p)
 
 
+def test_altered_values_are_refused(saved, tmp_path):
+    with np.load(saved, allow_pickle=False) as z:
+        t, y = z["t"], z["y"]
+
+    def put(name, a):
+        return lambda m: m.__setitem__(name + ".npy", _npy(a))
+
+    late = t.copy()
+    late[-1] += 1.0
+    backwards = t.copy()
+    backwards[1] = backwards[0]
+    holey = y.copy()
+    holey[0, 1] = np.nan
+    moved = y.copy()
+    moved[:, -1] += 1.0
+    cases = {
+        r"t\[1\] = .* does not come after t\[0\]": put("t", backwards),
+        r"t\[2\] is not finite": put("t", np.where(np.arange(t.size) == 2, np.inf, t)),
+        "after t_final": put("t", late),
+        "y holds values that are not finite": put("y", holey),
+        "x_final is not the last output": put("y", moved),
+    }
+    for k, (msg, change) in enumerate(cases.items()):
+        p = _rewrite(saved, tmp_path / f"v{k}.npz", change)
+        with pytest.raises(sc.SatconsError, match=msg):
+            sc.load_result(p)
+    assert sc.load_result(saved).t.size == t.size
+
+
 def test_sizes_checked_before_reading(saved):
     old = sc.memory_budget()
     try:

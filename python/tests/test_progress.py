@@ -24,7 +24,7 @@ def _long_run(**kw):
     for several progress reports."""
     m = sc.SingleIntegrator(sc.Graph.ring(20), sc.Saturation(1.0))
     x0 = np.linspace(-3.0, 3.0, 20)
-    return sc.simulate(m, x0, (0.0, T_END), t_eval=[0.0, T_END], method="dopri5", max_step=2e-4, **kw)
+    return sc.simulate(m, x0, (0.0, T_END), t_eval=[0.0, T_END], method="dopri5", max_step=5e-5, **kw)
 
 
 def _times(text: str) -> list[tuple[float, float]]:
