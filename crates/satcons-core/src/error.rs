@@ -49,12 +49,14 @@ pub enum Error {
         /// The offending weight.
         weight: f64,
     },
-    /// Weights whose sum at one agent (its degree) leaves the Laplacian
-    /// without a finite scale: its spectrum lies in `[0, 2 max_i d_i]`, the
-    /// bound every step size and stiffness estimate starts from.
+    /// Weights whose sum at one agent (its degree) leaves the model without
+    /// a finite time scale: the Laplacian's spectrum lies in
+    /// `[0, 2 max_i d_i]`, the bound every step size and stiffness estimate
+    /// starts from ([`crate::graph::DEGREE_HEADROOM`]).
     #[error(
-        "the weights agent {i} listens with sum to {degree:e}, so the Laplacian's scale \
-         2 d_{i} is not a finite number; scale the weights down (and time up by the same factor)"
+        "the weights agent {i} listens with sum to {degree:e}, too large for the bounds built \
+         on it (up to 8 d_{i}) to be finite numbers; scale the weights down (and time up by the \
+         same factor)"
     )]
     DegreeOverflow {
         /// The agent.

@@ -75,12 +75,6 @@ pub fn horizon_cap(model: &Model, x0: &[f64], tol: f64) -> Result<f64> {
     }
     let rate = linear_rate(model)?;
     let n = model.n();
-    if n == 1 {
-        return Err(Error::NotApplicable(
-            "a single agent has no neighbour to agree with, so no horizon follows from the graph"
-                .into(),
-        ));
-    }
     let sat = model.saturation();
     let positions = match model {
         Model::Single(_) | Model::Vector(_) => x0,
@@ -111,6 +105,13 @@ pub fn horizon_cap(model: &Model, x0: &[f64], tol: f64) -> Result<f64> {
     };
     let estimate = ((spread0 / tol).ln() + 1.0 + saturated) / rate + extra_period;
     let cap = CAP_FACTOR * estimate;
+    if n == 1 && cap == 0.0 {
+        // A lone agent on a fixed graph: no rate, no schedule period.
+        return Err(Error::NotApplicable(
+            "a single agent has no neighbour to agree with, so no horizon follows from the graph"
+                .into(),
+        ));
+    }
     if !(cap.is_finite() && cap > 0.0) {
         return Err(Error::NotApplicable(format!(
             "from an initial spread of {spread0:.3e} at the rate {rate:.3e}, the horizon \
@@ -310,6 +311,13 @@ mod tests {
         assert!(horizon_cap(&m, &[1e300, -1e300, 0.0], 1e-4)
             .unwrap()
             .is_finite());
+        // A lone double integrator has a rate of its own: a horizon.
+        let d = DoubleIntegrator::new(
+            Graph::from_edges(1, &[], false).unwrap(),
+            Saturation::symmetric(1.0).unwrap(),
+        )
+        .unwrap();
+        assert!(horizon_cap(&d.into(), &[0.5, 0.1], 1e-4).unwrap() > 0.0);
     }
 
     #[test]

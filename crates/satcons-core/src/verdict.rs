@@ -201,7 +201,12 @@ pub fn judge_moving(
         );
     }
     let (rate, fell) = tail_fall(history, t_end, spread);
-    let to_come = fall_to_come(history, t_end, spread);
+    // A steady stop already shows the state at rest.
+    let to_come = if steady {
+        0.0
+    } else {
+        fall_to_come(history, t_end, spread, noise)
+    };
     let end = End {
         spread,
         tol,
@@ -364,11 +369,14 @@ fn tail_fall(history: &[(f64, f64)], t_end: f64, spread: f64) -> (f64, f64) {
 
 /// The fall of the spread still to come after `t_end`, projected from how
 /// much the fall slowed between the tenth of the run before the last and
-/// the last ([`TAIL_FRACTION`]): `v / decay` for a fall at speed `v` that
-/// slows at the exponential rate `decay`; infinite when it does not slow;
-/// 0 when the history cannot show it (too few outputs, or a spread that did
-/// not fall in both tenths, as an oscillating one).
-fn fall_to_come(history: &[(f64, f64)], t_end: f64, spread: f64) -> f64 {
+/// the last ([`TAIL_FRACTION`]): `v / decay` for a fall that slows at the
+/// exponential rate `decay`, with `v` its speed over the last output
+/// interval where that is lower (a drift that stopped inside the last tenth
+/// has nothing to come); infinite when it does not slow. 0 when the history
+/// cannot show a fall: too few outputs, or a spread that rose by more than
+/// the `noise` band anywhere over the two tenths (an oscillating one), or
+/// that no longer falls at the end.
+fn fall_to_come(history: &[(f64, f64)], t_end: f64, spread: f64, noise: f64) -> f64 {
     let Some(&(t_start, _)) = history.first() else {
         return 0.0;
     };
@@ -387,9 +395,15 @@ fn fall_to_come(history: &[(f64, f64)], t_end: f64, spread: f64) -> f64 {
     if k2 >= k1 || !(t_end > t1 && t1 > t2) || !(s1.is_finite() && s2.is_finite()) {
         return 0.0;
     }
+    let tail = &history[k2..];
+    if tail.windows(2).any(|w| !(w[1].1 <= w[0].1 + noise)) {
+        return 0.0;
+    }
+    let ((t_a, s_a), (t_b, s_b)) = (tail[tail.len() - 2], tail[tail.len() - 1]);
+    let v_end = (s_a - s_b) / (t_b - t_a);
     let v_last = (s1 - spread) / (t_end - t1);
     let v_before = (s2 - s1) / (t1 - t2);
-    if !(v_last > 0.0 && v_before > 0.0) {
+    if !(v_end > 0.0 && v_last > 0.0 && v_before > 0.0) {
         return 0.0;
     }
     if v_last >= v_before {
@@ -398,7 +412,7 @@ fn fall_to_come(history: &[(f64, f64)], t_end: f64, spread: f64) -> f64 {
     // The two speeds are averages over their windows, whose midpoints lie
     // (t_end - t2) / 2 apart.
     let decay = (v_before / v_last).ln() / (0.5 * (t_end - t2));
-    v_last / decay
+    v_last.min(v_end) / decay
 }
 
 #[cfg(test)]
@@ -485,15 +499,32 @@ mod tests {
             .collect();
         let j = judge(&fast, 1e-4, ACC);
         assert_eq!(j.verdict, Verdict::NoConsensus, "{}", j.reason);
-        assert!(fall_to_come(&fast, 10.0, fast[100].1) < 1e-4);
-        // An oscillating spread cannot show a deceleration.
-        let wave: Vec<_> = (0..=100)
-            .map(|k| {
-                let t = 0.1 * k as f64;
-                (t, 5.0 + 1e-4 * (3.0 * t).sin())
-            })
+        assert!(fall_to_come(&fast, 10.0, fast[100].1, 1e-5) < 1e-4);
+        // An oscillating spread shows no fall to come, at any phase.
+        // (A period longer than the two tenths shows a fall, and is judged as one.)
+        for (w, t_end) in [(3.0, 10.0), (8.0, 3.5), (5.0, 7.3)] {
+            let wave: Vec<_> = (0..=200)
+                .map(|k| {
+                    let t = t_end * k as f64 / 200.0;
+                    (t, 5.0 + 1e-3 * (w * t).sin())
+                })
+                .collect();
+            assert_eq!(fall_to_come(&wave, t_end, wave[200].1, 1e-5), 0.0);
+            assert_ne!(judge(&wave, 1e-4, ACC).verdict, Verdict::Undecided);
+        }
+    }
+
+    #[test]
+    fn a_drift_that_stops_inside_the_last_tenth_has_settled() {
+        // Constant speed 1 until t = 98, then at rest; more than a noise band
+        // fell over the last tenth, but nothing is still to come.
+        let h: Vec<_> = (0..=100)
+            .map(|t| (t as f64, 10_000.0 + (98.0 - t as f64).max(0.0)))
             .collect();
-        assert_eq!(fall_to_come(&wave, 10.0, wave[100].1), 0.0);
+        let j = judge(&h, 1e-4, ACC);
+        assert_eq!(j.verdict, Verdict::NoConsensus, "{}", j.reason);
+        let steady = judge_stopped(&h, 1e-4, ACC, true);
+        assert_eq!(steady.verdict, Verdict::NoConsensus, "{}", steady.reason);
     }
 
     #[test]

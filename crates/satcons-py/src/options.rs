@@ -74,8 +74,8 @@ pub fn options_arg(kwargs: Option<&Bound<'_, PyDict>>, dim: usize) -> PyResult<O
         }
         match setting(&v) {
             Some(s) => settings.push((name, s)),
-            None if v.hasattr("__index__")? => problems.push(format!(
-                "{name}: the integer {} does not fit in 64 bits",
+            None if v.is_instance_of::<pyo3::types::PyInt>() => problems.push(format!(
+                "{name}: the integer {} is beyond the signed 64-bit range",
                 short(&v)
             )),
             None => problems.push(format!(

@@ -82,6 +82,9 @@ pub(super) struct Track<'a, S: OdeSystem + ?Sized> {
     out_y: Vec<f64>,
     t_eval_next: usize,
     dense: Option<DenseOutput>,
+    /// One step's dense coefficients per component, each computed once
+    /// (with dense output only).
+    step_coeffs: Vec<[f64; 5]>,
     monitor: Option<Monitor>,
     /// The dense output at the middle of the last step (energy balance).
     mid: Vec<f64>,
@@ -119,6 +122,11 @@ impl<'a, S: OdeSystem + ?Sized> Track<'a, S> {
             out_y: Vec::new(),
             t_eval_next: 0,
             dense: opts.output.dense_output.then(|| DenseOutput::new(n, t0)),
+            step_coeffs: if opts.output.dense_output {
+                vec![[0.0; 5]; n]
+            } else {
+                Vec::new()
+            },
             monitor,
             mid: if opts.monitor.energy_balance {
                 vec![0.0; n]
@@ -274,12 +282,11 @@ impl<'a, S: OdeSystem + ?Sized> Track<'a, S> {
             }
         }
         if let Some(d) = self.dense.as_mut() {
-            let n = self.n;
-            let coeffs = &coeffs;
-            d.push(
-                t_new,
-                (0..5).flat_map(|j| (0..n).map(move |i| coeffs(i)[j])),
-            );
+            for (i, c) in self.step_coeffs.iter_mut().enumerate() {
+                *c = coeffs(i);
+            }
+            let step = &self.step_coeffs;
+            d.push(t_new, (0..5).flat_map(|j| step.iter().map(move |c| c[j])));
         }
         match &self.opts.output.t_eval {
             None => {
