@@ -67,6 +67,12 @@ impl From<Graph> for GraphData {
     }
 }
 
+/// The largest multiple of a degree that the bounds built on it take: the
+/// Laplacian's spectral radius `2 d_max`, a double integrator's Lipschitz
+/// bound `4 d_max`, with room for their safety factors. A graph whose
+/// degree times this overflows has no finite time scale.
+pub const DEGREE_HEADROOM: f64 = 8.0;
+
 fn check_weight(i: usize, j: usize, weight: f64) -> Result<()> {
     if weight.is_finite() && weight > 0.0 {
         Ok(())
@@ -244,7 +250,7 @@ impl Graph {
 
     /// The graph from checked CSR arrays (rows sorted, no duplicates, no
     /// self-loops, weights positive); computes the degrees, and refuses any
-    /// whose double `2 d_i` overflows ([`Error::DegreeOverflow`]).
+    /// whose bounds overflow ([`Error::DegreeOverflow`], [`DEGREE_HEADROOM`]).
     fn assemble(
         n: usize,
         directed: bool,
@@ -261,7 +267,7 @@ impl Graph {
         if let Some((i, &degree)) = degrees
             .iter()
             .enumerate()
-            .find(|(_, &d)| !(2.0 * d).is_finite())
+            .find(|(_, &d)| !(DEGREE_HEADROOM * d).is_finite())
         {
             return Err(Error::DegreeOverflow { i, degree });
         }
@@ -1254,22 +1260,23 @@ mod tests {
                 Err(Error::BadWeight { .. })
             ));
         }
-        // Each weight finite, their sum at agent 1 (or twice it) not.
-        let big = f64::MAX / 2.0;
+        // Each weight finite, their sum at agent 1 (times the headroom) not.
+        let big = f64::MAX / DEGREE_HEADROOM;
         let e = Graph::from_edges(3, &[(1, 0, big), (1, 2, big)], false).unwrap_err();
         assert_eq!(
             e,
             Error::DegreeOverflow {
                 i: 1,
-                degree: f64::MAX
+                degree: 2.0 * big
             }
         );
         assert!(e.to_string().contains("agent 1"), "{e}");
         assert!(matches!(
-            Graph::from_edges(2, &[(0, 1, f64::MAX)], true),
+            Graph::from_edges(2, &[(0, 1, f64::MAX / 2.0)], true),
             Err(Error::DegreeOverflow { i: 0, .. })
         ));
-        assert!(Graph::from_edges(2, &[(0, 1, big)], false).is_ok());
+        let g = Graph::from_edges(2, &[(0, 1, big)], false).unwrap();
+        assert!(g.lambda_max().unwrap().is_finite());
     }
 
     #[test]
