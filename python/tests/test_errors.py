@@ -152,9 +152,12 @@ def test_numpy_scalars_and_ints_are_real_numbers():
 def test_weights_whose_degree_overflows_are_refused():
     with pytest.raises(sc.GraphError, match="agent 0 listens with sum to 1e308"):
         sc.Graph.from_edges(3, [(0, 1, 1e308), (1, 2, 1.0)])
-    big = np.finfo(float).max / 2
+    # Each agent's degree times 8 (the largest multiple the bounds take)
+    # stays finite but agent 1's, which sums two weights.
+    big = np.finfo(float).max
     with pytest.raises(sc.GraphError, match="agent 1"):
-        sc.Graph.from_edges(3, [(1, 0, big), (1, 2, big)])
+        sc.Graph.from_edges(3, [(1, 0, big / 16), (1, 2, big / 10)])
+    assert sc.Graph.from_edges(2, [(0, 1, big / 16)]).lambda_max() < big
 
 
 def test_a_huge_t_eval_is_refused_before_it_is_copied():
