@@ -73,6 +73,23 @@ impl From<Graph> for GraphData {
 /// degree times this overflows has no finite time scale.
 pub const DEGREE_HEADROOM: f64 = 8.0;
 
+/// Marks in `seen` every node reachable from `start` (itself included)
+/// along the rows of `adj` (`i -> j` where row `i` stores `j`), breadth
+/// first; nodes already marked are not entered again, so one `seen` can
+/// serve several searches.
+pub(crate) fn mark_reachable(adj: &CsrMatrix<f64>, start: usize, seen: &mut [bool]) {
+    let mut queue = VecDeque::from([start]);
+    seen[start] = true;
+    while let Some(i) = queue.pop_front() {
+        for &j in adj.row(i).col_indices() {
+            if !seen[j] {
+                seen[j] = true;
+                queue.push_back(j);
+            }
+        }
+    }
+}
+
 fn check_weight(i: usize, j: usize, weight: f64) -> Result<()> {
     if weight.is_finite() && weight > 0.0 {
         Ok(())
@@ -850,16 +867,7 @@ impl Graph {
             std::borrow::Cow::Borrowed(&self.adjacency)
         };
         let mut seen = vec![false; self.n()];
-        let mut queue = VecDeque::from([start]);
-        seen[start] = true;
-        while let Some(i) = queue.pop_front() {
-            for &j in adj.row(i).col_indices() {
-                if !seen[j] {
-                    seen[j] = true;
-                    queue.push_back(j);
-                }
-            }
-        }
+        mark_reachable(&adj, start, &mut seen);
         seen
     }
 

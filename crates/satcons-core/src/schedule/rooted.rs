@@ -12,26 +12,7 @@
 //! reached by an earlier search would have reached it too), and one more
 //! search from it decides.
 
-use std::collections::VecDeque;
-
-use nalgebra_sparse::CsrMatrix;
-
-use crate::graph::Graph;
-
-/// Marks in `seen` every agent that hears `start` (itself included),
-/// following `heard_by` (row `j`: the agents that listen to `j`).
-fn spread_from(heard_by: &CsrMatrix<f64>, start: usize, seen: &mut [bool]) {
-    let mut queue = VecDeque::from([start]);
-    seen[start] = true;
-    while let Some(j) = queue.pop_front() {
-        for &i in heard_by.row(j).col_indices() {
-            if !seen[i] {
-                seen[i] = true;
-                queue.push_back(i);
-            }
-        }
-    }
-}
+use crate::graph::{mark_reachable, Graph};
 
 /// An agent every agent hears along edges `(i, j)` (`i` listens to `j`),
 /// if there is one: the root of a directed spanning tree. For an
@@ -41,17 +22,18 @@ pub(crate) fn root(g: &Graph) -> Option<usize> {
     if n == 0 {
         return None;
     }
+    // Row `j`: the agents that listen to `j`.
     let heard_by = g.adjacency().transpose();
     let mut seen = vec![false; n];
     let mut last = 0;
     for v in 0..n {
         if !seen[v] {
-            spread_from(&heard_by, v, &mut seen);
+            mark_reachable(&heard_by, v, &mut seen);
             last = v;
         }
     }
     seen.fill(false);
-    spread_from(&heard_by, last, &mut seen);
+    mark_reachable(&heard_by, last, &mut seen);
     seen.iter().all(|&s| s).then_some(last)
 }
 
@@ -64,7 +46,7 @@ mod tests {
         (0..g.n())
             .filter(|&r| {
                 let mut seen = vec![false; g.n()];
-                spread_from(&g.adjacency().transpose(), r, &mut seen);
+                mark_reachable(&g.adjacency().transpose(), r, &mut seen);
                 seen.iter().all(|&s| s)
             })
             .collect()
