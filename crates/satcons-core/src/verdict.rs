@@ -350,10 +350,7 @@ fn undecided(
 fn tail_fall(history: &[(f64, f64)], t_end: f64, spread: f64) -> (f64, f64) {
     let t_start = history[0].0;
     let t_from = t_end - TAIL_FRACTION * (t_end - t_start);
-    // The last entry at or before t_from, else the first one.
-    let k = history
-        .partition_point(|&(t, _)| t <= t_from)
-        .saturating_sub(1);
+    let k = last_at_or_before(history, t_from);
     let (t_then, then) = history[k];
     if !(t_end > t_then) || !then.is_finite() {
         return (0.0, 0.0);
@@ -365,6 +362,13 @@ fn tail_fall(history: &[(f64, f64)], t_end: f64, spread: f64) -> (f64, f64) {
         0.0
     };
     (rate, fell)
+}
+
+/// The index of the last entry of `history` at or before `t`, else 0.
+fn last_at_or_before(history: &[(f64, f64)], t: f64) -> usize {
+    history
+        .partition_point(|&(tk, _)| tk <= t)
+        .saturating_sub(1)
 }
 
 /// The fall of the spread still to come after `t_end`, projected from how
@@ -381,15 +385,9 @@ fn fall_to_come(history: &[(f64, f64)], t_end: f64, spread: f64, noise: f64) -> 
         return 0.0;
     };
     let span = t_end - t_start;
-    // The last entry at or before `t`, else the first one.
-    let at = |t: f64| {
-        history
-            .partition_point(|&(tk, _)| tk <= t)
-            .saturating_sub(1)
-    };
     let (k1, k2) = (
-        at(t_end - TAIL_FRACTION * span),
-        at(t_end - 2.0 * TAIL_FRACTION * span),
+        last_at_or_before(history, t_end - TAIL_FRACTION * span),
+        last_at_or_before(history, t_end - 2.0 * TAIL_FRACTION * span),
     );
     let ((t1, s1), (t2, s2)) = (history[k1], history[k2]);
     if k2 >= k1 || !(t_end > t1 && t1 > t2) || !(s1.is_finite() && s2.is_finite()) {
