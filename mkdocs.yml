@@ -81,6 +81,7 @@ nav:
       - The exact linear tail: linear-tail.md
       - Stiff runs: stiff.md
       - Speed of convergence: convergence.md
+      - Spectra of large graphs: spectra.md
   - Beyond the paper:
       - Agents in R^d: beyond/multidimensional.md
       - Directed schedules: beyond/directed-schedules.md

@@ -9,8 +9,11 @@ benches/results/spectra.md.
 scipy is given its best route for each graph: shift-invert about -1e-3 (a
 sparse LU of L + 1e-3 I) where that LU stays sparse (the grid), and plain
 Lanczos for the smallest values (which='SA') where it does not (the random
-regular graph, whose LU fills in). Both are asked for full accuracy
-(tol=1e-14); the agreement column is |satcons - scipy| / scipy.
+regular graph, whose LU fills in). Both are asked for the same accuracy:
+satcons stops when the residual bound of its Ritz value is below 1e-11
+relative (spectra::TOL), and ARPACK's tol has the same meaning, so scipy
+gets tol=1e-11 (its default, machine precision, asks for far more). The
+agreement column is |satcons - scipy| / scipy.
 """
 
 from __future__ import annotations
@@ -27,6 +30,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
 import satcons as sc
+
+# satcons_core::spectra::TOL, the relative residual bound both stop at.
+TOL = 1e-11
 
 
 def laplacian(g):
@@ -45,14 +51,14 @@ def best_of(f, repeat):
 
 def scipy_lambda2(l, route):
     if route == "shift-invert":
-        vals = sla.eigsh(l, k=2, sigma=-1e-3, which="LM", tol=1e-14, return_eigenvectors=False)
+        vals = sla.eigsh(l, k=2, sigma=-1e-3, which="LM", tol=TOL, return_eigenvectors=False)
     else:
-        vals = sla.eigsh(l, k=2, which="SA", tol=1e-14, return_eigenvectors=False)
+        vals = sla.eigsh(l, k=2, which="SA", tol=TOL, return_eigenvectors=False)
     return float(np.sort(vals)[1])
 
 
 def scipy_lambda_max(l):
-    return float(sla.eigsh(l, k=1, which="LA", tol=1e-14, return_eigenvectors=False)[0])
+    return float(sla.eigsh(l, k=1, which="LA", tol=TOL, return_eigenvectors=False)[0])
 
 
 def rows(cases, repeat):
@@ -97,7 +103,8 @@ def main():
         "",
         "Written by `benches/spectra.py`"
         + (" --quick" if args.quick else "")
-        + f"; best of {repeat}, wall time through Python, one thread each.",
+        + f"; best of {repeat}, wall time through Python, one thread each;"
+        + f" both stop at a relative residual bound of {TOL:g}.",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores; numpy {np.__version__}, scipy {scipy.__version__}, satcons {sc.__version__}.",
         "",
         table(rows(cases, repeat)),

@@ -5,7 +5,12 @@
 //! [`Graph::lambda_max`], [`Graph::smallest_eigenvalues`] and
 //! [`Graph::left_null_vector`] come from here instead.
 //!
-//! * Eigenvalues: a thick-restart Lanczos iteration with full
+//! * One eigenvalue (`lambda_max`, `lambda_2`): Lanczos without
+//!   reorthogonalisation or restarts ([`extreme`]), three vectors of
+//!   memory, stopped when the residual bound `|beta_j s_j|` of the largest
+//!   Ritz value is below [`TOL`] relative to the eigenvalue reported, so an
+//!   eigenvalue of the Laplacian is within that relative distance of it.
+//! * Several eigenvalues: a thick-restart Lanczos iteration with full
 //!   reorthogonalisation (classical Gram-Schmidt, twice), stopped when the
 //!   residual bound `|beta_m s_mi|` of every wanted Ritz pair is below
 //!   [`TOL`] relative to its Ritz value, so each eigenvalue of the operator
@@ -15,7 +20,12 @@
 //!   `L` (the indicator of each connected component) projected out, so that
 //!   the wanted values are the best separated ones. When the factor would
 //!   fill in too much (expander-like graphs, whose `lambda_2` is well
-//!   separated anyway) they come from Lanczos on `c I - L` instead.
+//!   separated anyway) they come from Lanczos on `c I - L` instead; a lone
+//!   `lambda_2` is first tried there with a short budget, which settles
+//!   expanders before any factorisation is analysed.
+//! * `lambda_max`: Lanczos on `L`; where the top of the spectrum is so
+//!   clustered that a budget of steps does not settle it (rings, paths),
+//!   shift-invert just above the estimate.
 //! * Multiple eigenvalues: after the `k` largest Ritz pairs converge, one
 //!   more run orthogonal to them looks for a value that a single Krylov
 //!   sequence missed.
@@ -38,6 +48,8 @@ use crate::interrupt::Poll;
 use crate::limits;
 use crate::rng::Draw;
 
+mod extreme;
+
 /// Smallest `n` for which the sparse routines replace the dense ones.
 pub const SPARSE_FROM: usize = 400;
 
@@ -55,8 +67,10 @@ const SEED: u64 = 0x5eed_5bec;
 /// count: generous for the well-separated problems that each path gets.
 const MAX_OPS: usize = 20_000;
 
-/// Lanczos steps on `L` before `lambda_max` turns to shift-invert.
-const PLAIN_OPS: usize = 600;
+/// Lanczos steps on `L` (or `c I - L`) before `lambda_max` (or `lambda_2`)
+/// turns to shift-invert: a few times what a 10^5-agent grid or random
+/// regular graph needs, a small cost next to a factorisation that fills in.
+const PLAIN_OPS: usize = 2500;
 
 /// Agent labels of the connected components, and their sizes.
 fn components(g: &Graph, poll: &mut Poll) -> Result<(Vec<usize>, Vec<f64>)> {
@@ -119,8 +133,23 @@ impl Deflation {
     }
 }
 
+/// Four partial sums, so that the loop vectorises (a single running sum
+/// fixes the order of the additions and cannot).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    let mut acc = [0.0; 4];
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
@@ -142,8 +171,6 @@ type Op<'a> = dyn FnMut(&[f64], &mut [f64]) -> Result<()> + 'a;
 struct Pairs {
     values: Vec<f64>,
     vectors: Vec<Vec<f64>>,
-    /// The worst relative residual bound of the values returned.
-    worst: f64,
 }
 
 /// Orthogonalises column `j + 1` of `basis` (held in `w`) against columns
@@ -202,7 +229,6 @@ fn lanczos(
         return Ok(Pairs {
             values: vec![],
             vectors: vec![],
-            worst: 0.0,
         });
     }
     let m = (2 * k + 30).min(dim);
@@ -239,11 +265,7 @@ fn lanczos(
         if done {
             let values = order[..k].iter().map(|&i| eig.eigenvalues[i]).collect();
             let vectors = (0..k).map(|c| ritz[c * n..(c + 1) * n].to_vec()).collect();
-            return Ok(Pairs {
-                values,
-                vectors,
-                worst,
-            });
+            return Ok(Pairs { values, vectors });
         }
         if ops >= max_ops {
             return Err(Error::NotApplicable(format!(
@@ -363,12 +385,12 @@ fn check(g: &Graph) -> Result<()> {
 /// `y = L x` for an undirected graph.
 fn laplacian_apply(g: &Graph, x: &[f64], y: &mut [f64]) {
     let adj = g.adjacency();
+    let (ptr, idx, val) = (adj.row_offsets(), adj.col_indices(), adj.values());
     for (i, (yi, &d)) in y.iter_mut().zip(g.degrees()).enumerate() {
-        let row = adj.row(i);
-        let ax: f64 = row
-            .col_indices()
+        let (lo, hi) = (ptr[i], ptr[i + 1]);
+        let ax: f64 = idx[lo..hi]
             .iter()
-            .zip(row.values())
+            .zip(&val[lo..hi])
             .map(|(&j, &a)| a * x[j])
             .sum();
         *yi = d * x[i] - ax;
@@ -437,27 +459,47 @@ pub fn smallest_eigenvalues(g: &Graph, k: usize) -> Result<Vec<f64>> {
         return Ok(out);
     }
     let dmax = g.degrees().iter().copied().fold(0.0, f64::max);
+    let what = "the smallest Laplacian eigenvalues";
+    // Gershgorin: every eigenvalue is at most 2 dmax, so c I - L >= 0.
+    let c = 2.0 * dmax;
+    let mut flipped = |x: &[f64], y: &mut [f64]| -> Result<()> {
+        laplacian_apply(g, x, y);
+        y.iter_mut().zip(x).for_each(|(yi, xi)| *yi = c * xi - *yi);
+        Ok(())
+    };
+    // The residual bound on mu = c - lambda, relative to lambda itself.
+    let tol = |mu: f64| TOL * (c - mu).max(0.0);
+    if want == 1 {
+        let top = extreme::top_eigenvalue(&mut flipped, &defl, n, what, PLAIN_OPS, false, &tol)?;
+        if top.converged {
+            out.push((c - top.value).max(0.0));
+            return Ok(out);
+        }
+    }
     let shift = 1e-10 * dmax;
     let a = shifted_laplacian(g, shift)?;
-    let what = "the smallest Laplacian eigenvalues";
     if let Some(mut si) = shift_invert(&a)? {
         drop(a);
         let mut op = |x: &[f64], y: &mut [f64]| -> Result<()> {
             si.solve(x, y);
             Ok(())
         };
-        let mu = largest_complete(&mut op, defl, n, want, what)?;
+        let mu = if want == 1 {
+            let rel = |mu: f64| TOL * mu.abs();
+            let top = extreme::top_eigenvalue(&mut op, &defl, n, what, MAX_OPS, true, &rel)?;
+            vec![top.value]
+        } else {
+            largest_complete(&mut op, defl, n, want, what)?
+        };
         out.extend(mu.iter().map(|m| (1.0 / m - shift).max(0.0)));
         return Ok(out);
     }
-    // Gershgorin: every eigenvalue is at most 2 dmax, so c I - L >= 0.
-    let c = 2.0 * dmax;
-    let mut op = |x: &[f64], y: &mut [f64]| -> Result<()> {
-        laplacian_apply(g, x, y);
-        y.iter_mut().zip(x).for_each(|(yi, xi)| *yi = c * xi - *yi);
-        Ok(())
-    };
-    let mu = largest_complete(&mut op, defl, n, want, what)?;
+    if want == 1 {
+        let top = extreme::top_eigenvalue(&mut flipped, &defl, n, what, MAX_OPS, true, &tol)?;
+        out.push((c - top.value).max(0.0));
+        return Ok(out);
+    }
+    let mu = largest_complete(&mut flipped, defl, n, want, what)?;
     out.extend(mu.iter().map(|m| (c - m).max(0.0)));
     Ok(out)
 }
@@ -476,18 +518,20 @@ pub fn lambda_max(g: &Graph) -> Result<f64> {
         laplacian_apply(g, x, y);
         Ok(())
     };
-    let none = || Deflation {
+    let none = Deflation {
         labels: None,
         locked: vec![],
     };
-    let plain = lanczos(&mut op, &none(), g.n(), 1, what, PLAIN_OPS, false)?;
-    let theta = plain.values.first().copied().unwrap_or(0.0);
-    if plain.worst <= TOL || theta == 0.0 {
+    let n = g.n();
+    let rel = |v: f64| TOL * v.abs();
+    let plain = extreme::top_eigenvalue(&mut op, &none, n, what, PLAIN_OPS, false, &rel)?;
+    let theta = plain.value;
+    if plain.converged || theta == 0.0 {
         return Ok(theta);
     }
     // sigma I - L is positive definite exactly when sigma > lambda_max; the
     // Cholesky factorisation says which, and the offset grows until it is.
-    let mut offset = (10.0 * plain.worst).max(1e-9) * theta;
+    let mut offset = (10.0 * plain.bound / theta).max(1e-9) * theta;
     for _ in 0..12 {
         let sigma = theta + offset;
         let a = shifted_laplacian(g, -sigma)?;
@@ -506,12 +550,12 @@ pub fn lambda_max(g: &Graph) -> Result<f64> {
                 si.solve(x, y);
                 Ok(())
             };
-            let mu = lanczos(&mut op, &none(), g.n(), 1, what, MAX_OPS, true)?;
-            return Ok(sigma - 1.0 / mu.values[0]);
+            let mu = extreme::top_eigenvalue(&mut op, &none, n, what, MAX_OPS, true, &rel)?;
+            return Ok(sigma - 1.0 / mu.value);
         }
         offset *= 10.0;
     }
-    lanczos(&mut op, &none(), g.n(), 1, what, MAX_OPS, true).map(|p| p.values[0])
+    extreme::top_eigenvalue(&mut op, &none, n, what, MAX_OPS, true, &rel).map(|t| t.value)
 }
 
 /// The worst relative residual `|(p^T L)_j| / (p_j d_j)` of a left null vector.
@@ -634,6 +678,15 @@ mod tests {
                 assert!(rel(*s, *d) < 1e-10, "eigenvalue {i}: {s} vs dense {d}");
             }
         }
+        // One value past the zeros: the single-eigenvalue Lanczos paths.
+        let zeros = dense.iter().take_while(|&&d| d < 1e-9).count();
+        let one = smallest_eigenvalues(g, zeros + 1).unwrap();
+        assert!(
+            rel(one[zeros], dense[zeros]) < 1e-10,
+            "first nonzero eigenvalue {} vs dense {}",
+            one[zeros],
+            dense[zeros]
+        );
         let top = lambda_max(g).unwrap();
         assert!(
             rel(top, dense[dense.len() - 1]) < 1e-10,
@@ -648,6 +701,33 @@ mod tests {
         agrees_with_dense(&Graph::random_regular(500, 4, 3).unwrap(), 4);
         agrees_with_dense(&Graph::erdos_renyi(600, 0.02, 1).unwrap(), 3);
         agrees_with_dense(&Graph::watts_strogatz(500, 2, 0.1, 7).unwrap(), 5);
+    }
+
+    #[test]
+    fn one_eigenvalue_on_a_clustered_spectrum() {
+        // Closed forms (the dense solver's absolute error, eps ||L||, is
+        // too large relative to these lambda_2): path lambda_k =
+        // 4 sin^2(pi k / 2n), ring 4 sin^2(pi k / n). The top of each is
+        // clustered, so lambda_max needs more than the plain steps.
+        let s2 = |x: f64| 4.0 * x.sin().powi(2);
+        let pi = std::f64::consts::PI;
+        let n = 1500;
+        let path = Graph::path(n).unwrap();
+        let l2 = smallest_eigenvalues(&path, 2).unwrap()[1];
+        assert!(
+            rel(l2, s2(pi / (2 * n) as f64)) < 1e-10,
+            "path lambda_2 {l2}"
+        );
+        let top = lambda_max(&path).unwrap();
+        let exact = s2(pi * (n - 1) as f64 / (2 * n) as f64);
+        assert!(rel(top, exact) < 1e-12, "path lambda_max {top} vs {exact}");
+        let n = 1201;
+        let ring = Graph::ring(n, 1).unwrap();
+        let l2 = smallest_eigenvalues(&ring, 2).unwrap()[1];
+        assert!(rel(l2, s2(pi / n as f64)) < 1e-10, "ring lambda_2 {l2}");
+        let top = lambda_max(&ring).unwrap();
+        let exact = s2(pi * (n / 2) as f64 / n as f64);
+        assert!(rel(top, exact) < 1e-12, "ring lambda_max {top} vs {exact}");
     }
 
     #[test]
