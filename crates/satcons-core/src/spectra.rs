@@ -495,7 +495,11 @@ pub fn smallest_eigenvalues(g: &Graph, k: usize) -> Result<Vec<f64>> {
         return Ok(out);
     }
     if want == 1 {
-        let top = extreme::top_eigenvalue(&mut flipped, &defl, n, what, MAX_OPS, true, &tol)?;
+        // No factor: the accuracy is what the unshifted iteration can
+        // resolve, where that is coarser (a lambda_2 below about
+        // 1e-3 c / (TOL / eps)).
+        let loose = |mu: f64| tol(mu).max(2.0 * extreme::rounding_floor(mu));
+        let top = extreme::top_eigenvalue(&mut flipped, &defl, n, what, MAX_OPS, true, &loose)?;
         out.push((c - top.value).max(0.0));
         return Ok(out);
     }

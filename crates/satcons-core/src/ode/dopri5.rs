@@ -156,6 +156,9 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     stiff_now: bool,
     /// When the run handed over to the linear propagator.
     linear_from: Option<f64>,
+    /// Where the part went into the linear propagator and back to
+    /// Dormand–Prince, for [`Solution::switches`].
+    switches: Vec<(f64, &'static str)>,
 }
 
 /// Step-size control carried from step to step.
@@ -211,6 +214,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             hand_off_when_stiff: leg.hand_off,
             stiff_now: false,
             linear_from: None,
+            switches: Vec::new(),
         })
     }
 
@@ -224,6 +228,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         let ended = self.run_loop();
         let mut part = self.tr.finish_part(ended, "dopri5");
         part.sol.linear_from = self.linear_from;
+        part.sol.switches = self.switches;
         part
     }
 

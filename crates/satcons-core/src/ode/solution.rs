@@ -1,5 +1,6 @@
 //! What a run returns: output, dense output, statistics and why it stopped.
 
+use super::common::repeats;
 use super::error::{Error, Result};
 use super::monitor::InvariantReport;
 
@@ -318,9 +319,10 @@ pub struct Solution {
     pub integrator: &'static str,
     /// When the run handed over to the exact linear propagator, if it did.
     pub linear_from: Option<f64>,
-    /// The integrators that took over from `integrator` during the run, and
-    /// when ([`crate::ode::Method::Auto`] switches where Dormand–Prince
-    /// finds the problem stiff).
+    /// What took over from `integrator` during the run, and when, in time
+    /// order: another integrator ([`crate::ode::Method::Auto`] switches
+    /// where Dormand–Prince finds the problem stiff), the exact linear
+    /// propagator, or Dormand–Prince again where the propagator hands back.
     pub switches: Vec<(f64, &'static str)>,
 }
 
@@ -343,13 +345,8 @@ impl Solution {
     /// `"rkc"`), or `"dopri5, then rkc from t = ..., then the exact linear
     /// propagator from t = ..."`.
     pub fn method(&self) -> String {
-        let mut parts: Vec<(f64, &str)> = self.switches.clone();
-        if let Some(t) = self.linear_from {
-            parts.push((t, "the exact linear propagator"));
-        }
-        parts.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut out = String::from(self.integrator);
-        for (t, name) in parts {
+        for &(t, name) in &self.switches {
             out.push_str(&format!(", then {name} from t = {t}"));
         }
         out
@@ -357,9 +354,9 @@ impl Solution {
 
     /// Appends `later`, the same run continued from `(t_final, x_final)`
     /// (by the integrator `switch`, recorded in [`Solution::switches`]):
-    /// its outputs, dense output, counters, warnings (each once) and how it
-    /// ended; `false`, and a stop at the memory budget, where the joined
-    /// output does not fit.
+    /// its outputs, dense output, counters, warnings (each once: see
+    /// [`repeats`]) and how it ended; `false`, and a stop at the memory
+    /// budget, where the joined output does not fit.
     pub(crate) fn append(
         &mut self,
         later: Solution,
@@ -389,13 +386,14 @@ impl Solution {
         self.t_final = later.t_final;
         self.x_final = later.x_final;
         for w in later.warnings {
-            if !self.warnings.contains(&w) {
+            if !repeats(&self.warnings, &w) {
                 self.warnings.push(w);
             }
         }
         if let Some(name) = switch {
             self.switches.push((t_switch, name));
         }
+        self.switches.extend(later.switches);
         self.linear_from = self.linear_from.or(later.linear_from);
         true
     }

@@ -39,6 +39,11 @@ pub(super) struct Top {
 /// residual bound before it is compared with the tolerance.
 const ROUNDING: f64 = 8.0;
 
+/// The rounding floor of the recurrence at a top eigenvalue `value`.
+pub(super) fn rounding_floor(value: f64) -> f64 {
+    ROUNDING * f64::EPSILON * value.abs()
+}
+
 /// A tolerance below the rounding floor cannot be met by more steps: the
 /// estimate so far, or an error when `strict`.
 fn unreachable_tol(what: &'static str, strict: bool, last: Top, tol: f64) -> Result<Top> {
@@ -121,7 +126,7 @@ pub(super) fn top_eigenvalue(
         if breakdown || j >= next_test || j == max_ops {
             let (value, s_last) = tridiagonal_top(&alpha, &beta);
             let bound = if breakdown { 0.0 } else { b * s_last.abs() };
-            let floor = ROUNDING * f64::EPSILON * value.abs();
+            let floor = rounding_floor(value);
             last = Top {
                 value,
                 bound,

@@ -283,3 +283,20 @@ fn the_paper_cases_that_switch_keep_their_accuracy_and_their_predictions() {
         }
     }
 }
+
+#[test]
+fn a_raised_steady_tolerance_is_reported_once_across_the_parts() {
+    // Each part raises the steady-state tolerance to the floor at its own
+    // start, so the numbers differ; the run says it once.
+    let (m, x0) = smooth_grid(14);
+    let mut opts = with(Method::Auto, 1e-6);
+    opts.monitor.steady_tol = Some(1e-300);
+    let auto = solve(&m, (0.0, 500.0), &x0, &opts).unwrap();
+    assert!(!auto.switches.is_empty(), "{}", auto.method());
+    let raised: Vec<_> = auto
+        .warnings
+        .iter()
+        .filter(|w| w.starts_with("steady_tol = "))
+        .collect();
+    assert_eq!(raised.len(), 1, "{raised:#?}");
+}

@@ -450,3 +450,51 @@ fn long_horizons_take_the_shift_and_invert_propagator_and_keep_the_closed_form()
         }
     }
 }
+
+#[test]
+fn the_method_names_each_handover_and_hand_back() {
+    // Constant weights, then a sine weight the tail cannot take, then
+    // constant again: tail, Dormand–Prince, tail.
+    let c = |a| WeightLaw::Const { a };
+    let path = |law: fn(f64) -> WeightLaw| -> Vec<(usize, usize, WeightLaw)> {
+        vec![(0, 1, law(1.0)), (1, 2, law(1.0)), (2, 3, law(1.0))]
+    };
+    let sine = |a| WeightLaw::Sine {
+        offset: a,
+        amplitude: 0.5,
+        omega: 3.0,
+        phase: 0.0,
+    };
+    let segments = vec![
+        Segment {
+            duration: 1.0,
+            edges: path(c),
+        },
+        Segment {
+            duration: 1.0,
+            edges: path(sine),
+        },
+        Segment {
+            duration: 1.0,
+            edges: path(c),
+        },
+    ];
+    let s = Schedule::new(4, segments, false).unwrap();
+    let m = SingleIntegrator::switching(s, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let sol = solve(&m, (0.0, 3.0), &[0.5, -0.5, 0.2, -0.1], &Options::default()).unwrap();
+    assert_eq!(sol.status, StopReason::Finished);
+    assert_eq!(
+        sol.switches,
+        vec![
+            (0.0, "the exact linear propagator"),
+            (1.0, "dopri5"),
+            (2.0, "the exact linear propagator")
+        ]
+    );
+    assert_eq!(sol.linear_from, Some(0.0));
+    assert_eq!(
+        sol.method(),
+        "dopri5, then the exact linear propagator from t = 0, then dopri5 from t = 1, \
+         then the exact linear propagator from t = 2"
+    );
+}

@@ -25,6 +25,8 @@ use super::super::expmv;
 use super::super::shift_invert::{Outcome, ShiftInvert};
 use super::{OdeSystem, Plan, Run, StopReason};
 
+/// The propagator's name in [`crate::ode::Solution::method`].
+pub(crate) const LINEAR: &str = "the exact linear propagator";
 /// The share of the tolerance the expansion's cut may take.
 const CUT_SHARE: f64 = 0.01;
 /// How much a step may grow on the last where nothing is interpolated: the
@@ -66,6 +68,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         let mut radius = self.tr.sys.linear_tail(self.tr.t, &self.tr.y)?;
         let mut h_prev = h_last;
         self.linear_from.get_or_insert(self.tr.t);
+        self.switches.push((self.tr.t, LINEAR));
         // Linear invariants w (w^T M = 0, so M w = 0 for a symmetric M):
         // directions the flow never moves, for the energy in `stands`.
         let kernel: Vec<Vec<f64>> = self
@@ -125,7 +128,10 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
                         krylov = self.shift_invert_for(radius, &kernel);
                     }
                     // `accept` left the right-hand side after the breakpoint in k[0].
-                    None => break None,
+                    None => {
+                        self.switches.push((self.tr.t, "dopri5"));
+                        break None;
+                    }
                 }
             }
         };
