@@ -437,6 +437,12 @@ fn shift_invert(a: &SparseColMat<usize, f64>) -> Result<Option<SparseCholesky>> 
 /// A directed graph, `k` not in `1..=n`, a budget that the factor or the
 /// Lanczos basis does not fit, or no convergence.
 pub fn smallest_eigenvalues(g: &Graph, k: usize) -> Result<Vec<f64>> {
+    smallest(g, k, true)
+}
+
+/// [`smallest_eigenvalues`], with shift-invert where `factor` allows it and
+/// the factor stays sparse.
+fn smallest(g: &Graph, k: usize, factor: bool) -> Result<Vec<f64>> {
     let n = g.n();
     check(g)?;
     if k == 0 || k > n {
@@ -477,9 +483,12 @@ pub fn smallest_eigenvalues(g: &Graph, k: usize) -> Result<Vec<f64>> {
         }
     }
     let shift = 1e-10 * dmax;
-    let a = shifted_laplacian(g, shift)?;
-    if let Some(mut si) = shift_invert(&a)? {
-        drop(a);
+    let factored = if factor {
+        shift_invert(&shifted_laplacian(g, shift)?)?
+    } else {
+        None
+    };
+    if let Some(mut si) = factored {
         let mut op = |x: &[f64], y: &mut [f64]| -> Result<()> {
             si.solve(x, y);
             Ok(())
@@ -497,7 +506,7 @@ pub fn smallest_eigenvalues(g: &Graph, k: usize) -> Result<Vec<f64>> {
     if want == 1 {
         // No factor: the accuracy is what the unshifted iteration can
         // resolve, where that is coarser (a lambda_2 below about
-        // 1e-3 c / (TOL / eps)).
+        // 16 eps c / TOL).
         let loose = |mu: f64| tol(mu).max(2.0 * extreme::rounding_floor(mu));
         let top = extreme::top_eigenvalue(&mut flipped, &defl, n, what, MAX_OPS, true, &loose)?;
         out.push((c - top.value).max(0.0));
@@ -705,6 +714,19 @@ mod tests {
         agrees_with_dense(&Graph::random_regular(500, 4, 3).unwrap(), 4);
         agrees_with_dense(&Graph::erdos_renyi(600, 0.02, 1).unwrap(), 3);
         agrees_with_dense(&Graph::watts_strogatz(500, 2, 0.1, 7).unwrap(), 5);
+    }
+
+    #[test]
+    fn a_small_lambda_2_without_a_factor_is_resolved_to_the_rounding() {
+        // lambda_2 = 4 sin^2(pi / 2n) = 3.9e-5, below what the unshifted
+        // iteration resolves to TOL (16 eps c = 1.4e-14 against TOL lambda_2
+        // = 3.9e-16): it is accepted at that rounding, a relative 4e-10.
+        let n = 500;
+        let exact = 4.0 * (std::f64::consts::PI / (2 * n) as f64).sin().powi(2);
+        let l2 = smallest(&Graph::path(n).unwrap(), 2, false).unwrap()[1];
+        assert!(rel(l2, exact) < 1e-9, "{l2} vs {exact}");
+        let factored = smallest(&Graph::path(n).unwrap(), 2, true).unwrap()[1];
+        assert!(rel(factored, exact) < 1e-11, "{factored} vs {exact}");
     }
 
     #[test]
