@@ -49,15 +49,15 @@ def _formatter(prog: str) -> argparse.RawDescriptionHelpFormatter:
     return argparse.RawDescriptionHelpFormatter(prog, max_help_position=28)
 
 
-def _out_dir(path: str) -> Path:
-    """The output folder, created if needed; a clear error if it cannot be."""
+def _out_dir(path: str, flag: str = "--out") -> Path:
+    """The output folder given by ``flag``, created if needed; a clear error if it cannot be."""
     out = Path(path)
     if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {path}: exists and is not a folder")
+        raise UsageError(f"{flag} {path}: exists and is not a folder")
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise UsageError(f"--out {path}: cannot create the folder: {e.strerror or e}") from None
+        raise UsageError(f"{flag} {path}: cannot create the folder: {e.strerror or e}") from None
     return out
 
 
@@ -130,7 +130,7 @@ def cmd_examples(args: argparse.Namespace) -> int:
             print(f"{name:<7} {panel}{sc.description}")
         print(f"\nrun one with: satcons run {next(iter(shipped))} --plot; copy them with: satcons examples --copy DIR")
         return 0
-    out = _out_dir(args.copy)
+    out = _out_dir(args.copy, "--copy")
     clash = [p.name for p in shipped.values() if (out / p.name).exists()]
     if clash and not args.force:
         raise UsageError(f"--copy {args.copy}: {', '.join(clash)} already there (--force overwrites)")

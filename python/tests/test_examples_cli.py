@@ -37,6 +37,13 @@ def test_copy(capsys, tmp_path):
     assert (dest / "fig2a.toml").read_bytes() == (SHIPPED / "fig2a.toml").read_bytes()
 
 
+def test_copy_onto_a_file_names_the_flag(capsys, tmp_path):
+    f = tmp_path / "taken"
+    f.write_text("")
+    code, _, err = _run(capsys, "examples", "--copy", str(f))
+    assert code == 2 and f"--copy {f}: exists and is not a folder" in err and "--out" not in err
+
+
 def test_run_by_name(capsys, tmp_path, monkeypatch):
     code, out, _ = _run(capsys, "run", "fig5a", "--out", str(tmp_path), "--no-plot")
     assert code == 0 and (tmp_path / "fig5a.csv").exists() and "theorem:        4.1" in out

@@ -101,6 +101,8 @@ def test_none_means_the_default():
     (dict(max_step=0.0), ["max_step", "positive"]),
     (dict(rtol_vec=[1e-6] * 3), ["rtol_vec", "8"]),
     (dict(rtol_vec=np.zeros((2, 4))), ["rtol_vec"]),
+    (dict(rtol_vec=[1e-6] * 5 + [-1.0] + [1e-6] * 2), ["rtol_vec", "entry 5", ">= 0"]),
+    (dict(atol_vec=[1e-9] * 7 + [np.inf]), ["atol_vec", "entry 7"]),
     (dict(memory_budget=-1), ["memory_budget"]),
     (dict(max_steps=2**70), ["max_steps"]),
     (dict(stiffness_every=0), ["stiffness_every"]),

@@ -271,18 +271,41 @@ impl Options {
             .atol_vec
             .as_deref()
             .unwrap_or(std::slice::from_ref(&self.atol));
-        for &r in rtols {
-            check_tolerance("rtol", r, true)?;
-        }
-        for &a in atols {
-            check_tolerance("atol", a, false)?;
-        }
+        check_tolerances("rtol", self.rtol_vec.is_some(), rtols, true)?;
+        check_tolerances("atol", self.atol_vec.is_some(), atols, false)?;
         let at = |v: &[f64], k: usize| v.get(k).or(v.last()).copied().unwrap_or(0.0);
         if (0..dim.max(1)).any(|k| at(rtols, k) == 0.0 && at(atols, k) == 0.0) {
             return Err(bad("rtol", 0.0, "rtol and atol cannot both be zero"));
         }
         Ok(())
     }
+}
+
+/// [`check_tolerance`] on `rtol` or `atol` (`name`), or on each entry of
+/// its per-component vector (`per_component`), named by its index.
+fn check_tolerances(
+    name: &'static str,
+    per_component: bool,
+    values: &[f64],
+    relative: bool,
+) -> Result<()> {
+    if !per_component {
+        return values
+            .iter()
+            .try_for_each(|&v| check_tolerance(name, v, relative));
+    }
+    let vec_name = if relative { "rtol_vec" } else { "atol_vec" };
+    for (k, &v) in values.iter().enumerate() {
+        check_tolerance(vec_name, v, relative).map_err(|e| match e {
+            Error::BadOption { name, value, why } => Error::BadOption {
+                name,
+                value,
+                why: format!("entry {k}: {why}"),
+            },
+            other => other,
+        })?;
+    }
+    Ok(())
 }
 
 fn check_tolerance(name: &'static str, v: f64, relative: bool) -> Result<()> {

@@ -103,6 +103,15 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
                 Propagated::Stood => true,
                 Propagated::Moved => false,
             };
+            // Nothing is recorded that load_result would refuse: an
+            // expansion of a state near the float range can overflow.
+            let bad = |v: &[f64]| v.iter().position(|x| !x.is_finite());
+            if let Some(index) = bad(&self.w.y1).or_else(|| bad(&self.w.k[6])) {
+                break Some(StopReason::NonFinite {
+                    t: self.tr.t,
+                    index,
+                });
+            }
             self.tr.stats.naccept += 1;
             self.tr.stats.nlinear += 1;
             if let Some(stop) = self.accept(&plan) {
