@@ -280,9 +280,10 @@ class SimulationResult:
     #: What integrated the run, in words (``"dopri5"``, ``"rkc"``, ``"rodas"``,
     #: ``"dopri5, then the exact linear propagator from t = ..."``, or
     #: ``"dopri5, then rkc from t = ..., then the exact linear propagator
-    #: from t = ..."``).
+    #: from t = ..."``; each change in time order, including a return to
+    #: ``dopri5`` where a schedule segment leaves the propagator).
     method: str
-    #: When the run handed over to the exact linear propagator, if it did.
+    #: When the run first handed over to the exact linear propagator, if it did.
     linear_from: Optional[float]
     status: str
     message: str
