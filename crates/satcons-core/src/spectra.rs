@@ -6,7 +6,7 @@
 //! [`Graph::left_null_vector`] come from here instead.
 //!
 //! * One eigenvalue (`lambda_max`, `lambda_2`): Lanczos without
-//!   reorthogonalisation or restarts ([`extreme`]), three vectors of
+//!   reorthogonalisation or restarts (`spectra/extreme.rs`), three vectors of
 //!   memory, stopped when the residual bound `|beta_j s_j|` of the largest
 //!   Ritz value is below [`TOL`] relative to the eigenvalue reported, so an
 //!   eigenvalue of the Laplacian is within that relative distance of it.
