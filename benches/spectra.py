@@ -3,7 +3,7 @@
 (ARPACK) on the same graphs, in one run on one machine, and writes
 benches/results/spectra.md.
 
-    python benches/spectra.py            # the 300 x 300 grid, random 6-regular of 10^5
+    python benches/spectra.py            # the 300 x 300 grid, random 6-regular of 10^5, 3-D grid of 10^6
     python benches/spectra.py --quick    # small sizes, for a smoke run
 
 scipy is given its best route for each graph: shift-invert about -1e-3 (a
@@ -74,6 +74,31 @@ def rows(cases, repeat):
     return out
 
 
+def closed_form_rows(side, repeat):
+    """A 3-D grid, beyond scipy's reach in reasonable time, against its
+    closed forms: lambda_2 = 4 sin^2(pi / 2 side), lambda_max = 3 * 4
+    sin^2(pi (side - 1) / 2 side)."""
+    g = sc.Graph.grid((side, side, side))
+    name = f"3-D grid {side}^3"
+    s2 = lambda x: 4.0 * np.sin(x) ** 2
+    out = []
+    t, lam2 = best_of(g.algebraic_connectivity, repeat)
+    out.append((f"lambda_2, {name}", g.n, t, lam2, s2(np.pi / (2 * side))))
+    t, top = best_of(g.lambda_max, repeat)
+    out.append((f"lambda_max, {name}", g.n, t, top, 3 * s2(np.pi * (side - 1) / (2 * side))))
+    return out
+
+
+def closed_form_table(out):
+    lines = [
+        "| quantity, graph | n | satcons (s) | value | closed form | rel. diff |",
+        "| --- | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for what, n, t, v, exact in out:
+        lines.append(f"| {what} | {n} | {t:.3f} | {v:.12g} | {exact:.12g} | {abs(v - exact) / exact:.1e} |")
+    return "\n".join(lines)
+
+
 def table(out):
     lines = [
         "| quantity, graph | n | satcons (s) | scipy (s) | scipy route | scipy / satcons | value | rel. diff |",
@@ -92,7 +117,7 @@ def main():
     p.add_argument("--out", default="benches/results", help="output folder")
     p.add_argument("--repeat", type=int, default=1, help="runs per timing (the best is kept)")
     args = p.parse_args()
-    side, n = (60, 5000) if args.quick else (300, 100_000)
+    side, n, side3 = (60, 5000, 12) if args.quick else (300, 100_000, 100)
     cases = [
         (f"grid {side} x {side}", sc.Graph.grid((side, side)), "shift-invert"),
         (f"random 6-regular, seed 1", sc.Graph.random_regular(n, 6, seed=1), "SA"),
@@ -110,6 +135,10 @@ def main():
         table(rows(cases, repeat)),
         "",
         "scipy / satcons above 1 means satcons is faster.",
+        "",
+        f"A 3-D grid of {side3 ** 3} agents, satcons alone, against the closed forms:",
+        "",
+        closed_form_table(closed_form_rows(side3, repeat)),
         "",
     ])
     out = Path(args.out)
