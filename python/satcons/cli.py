@@ -51,6 +51,8 @@ def _formatter(prog: str) -> argparse.RawDescriptionHelpFormatter:
 
 def _out_dir(path: str, flag: str = "--out") -> Path:
     """The output folder given by ``flag``, created if needed; a clear error if it cannot be."""
+    if not path:
+        raise UsageError(f"{flag}: an empty path (give a folder, '.' for this one)")
     out = Path(path)
     if out.exists() and not out.is_dir():
         raise UsageError(f"{flag} {path}: exists and is not a folder")

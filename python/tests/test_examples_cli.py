@@ -42,6 +42,8 @@ def test_copy_onto_a_file_names_the_flag(capsys, tmp_path):
     f.write_text("")
     code, _, err = _run(capsys, "examples", "--copy", str(f))
     assert code == 2 and f"--copy {f}: exists and is not a folder" in err and "--out" not in err
+    code, out, err = _run(capsys, "examples", "--copy", "")
+    assert code == 2 and "--copy: an empty path" in err and "copied" not in out
 
 
 def test_run_by_name(capsys, tmp_path, monkeypatch):

@@ -9,7 +9,9 @@
 //!   reorthogonalisation or restarts (`spectra/extreme.rs`), three vectors of
 //!   memory, stopped when the residual bound `|beta_j s_j|` of the largest
 //!   Ritz value is below [`TOL`] relative to the eigenvalue reported, so an
-//!   eigenvalue of the Laplacian is within that relative distance of it.
+//!   eigenvalue of the Laplacian is within that relative distance of it
+//!   (or within the rounding of `L` itself, a few `eps lambda_max`
+//!   absolute, where that is larger: see `docs/spectra.md`).
 //! * Several eigenvalues: a thick-restart Lanczos iteration with full
 //!   reorthogonalisation (classical Gram-Schmidt, twice), stopped when the
 //!   residual bound `|beta_m s_mi|` of every wanted Ritz pair is below
@@ -714,6 +716,28 @@ mod tests {
         agrees_with_dense(&Graph::random_regular(500, 4, 3).unwrap(), 4);
         agrees_with_dense(&Graph::erdos_renyi(600, 0.02, 1).unwrap(), 3);
         agrees_with_dense(&Graph::watts_strogatz(500, 2, 0.1, 7).unwrap(), 5);
+    }
+
+    #[test]
+    fn a_lone_lambda_2_through_the_factor_keeps_the_null_space_out() {
+        // Two cliques K_k joined by one edge: the antisymmetric quotient
+        // [[k - 1 + 2w, -(k - 1)], [-1, 1]] gives lambda_2 =
+        // 4w / (k + 2w + sqrt((k + 2w)^2 - 8w)). The shift-invert operator's
+        // null-space eigenvalue, 1 / shift, once leaked in through rounding.
+        let (k, w) = (300usize, 1.0);
+        let mut edges = Vec::new();
+        for i in 0..k {
+            for j in i + 1..k {
+                edges.push((i, j, 1.0));
+                edges.push((k + i, k + j, 1.0));
+            }
+        }
+        edges.push((k - 1, k, w));
+        let g = Graph::from_edges(2 * k, &edges, false).unwrap();
+        let tr = k as f64 + 2.0 * w;
+        let exact = 4.0 * w / (tr + (tr * tr - 8.0 * w).sqrt());
+        let l2 = smallest_eigenvalues(&g, 2).unwrap()[1];
+        assert!(rel(l2, exact) < 1e-10, "{l2} vs {exact}");
     }
 
     #[test]

@@ -271,32 +271,38 @@ impl Options {
             .atol_vec
             .as_deref()
             .unwrap_or(std::slice::from_ref(&self.atol));
-        check_tolerances("rtol", self.rtol_vec.is_some(), rtols, true)?;
-        check_tolerances("atol", self.atol_vec.is_some(), atols, false)?;
+        // The scalars are checked even where a vector replaces them for
+        // the error test: other estimates (settling times) still use them.
+        check_tolerance("rtol", self.rtol, true)?;
+        check_tolerance("atol", self.atol, false)?;
+        if let Some(v) = &self.rtol_vec {
+            check_entries("rtol_vec", v, true)?;
+        }
+        if let Some(v) = &self.atol_vec {
+            check_entries("atol_vec", v, false)?;
+        }
         let at = |v: &[f64], k: usize| v.get(k).or(v.last()).copied().unwrap_or(0.0);
-        if (0..dim.max(1)).any(|k| at(rtols, k) == 0.0 && at(atols, k) == 0.0) {
-            return Err(bad("rtol", 0.0, "rtol and atol cannot both be zero"));
+        if let Some(k) = (0..dim.max(1)).find(|&k| at(rtols, k) == 0.0 && at(atols, k) == 0.0) {
+            let (name, which) = match (self.rtol_vec.is_some(), self.atol_vec.is_some()) {
+                (false, false) => ("rtol", String::new()),
+                (true, false) => ("rtol_vec", format!("entry {k}: ")),
+                (_, true) => ("atol_vec", format!("entry {k}: ")),
+            };
+            return Err(bad(
+                name,
+                0.0,
+                &format!("{which}rtol and atol cannot both be zero"),
+            ));
         }
         Ok(())
     }
 }
 
-/// [`check_tolerance`] on `rtol` or `atol` (`name`), or on each entry of
-/// its per-component vector (`per_component`), named by its index.
-fn check_tolerances(
-    name: &'static str,
-    per_component: bool,
-    values: &[f64],
-    relative: bool,
-) -> Result<()> {
-    if !per_component {
-        return values
-            .iter()
-            .try_for_each(|&v| check_tolerance(name, v, relative));
-    }
-    let vec_name = if relative { "rtol_vec" } else { "atol_vec" };
+/// [`check_tolerance`] on each entry of a per-component vector `name`,
+/// named by its index.
+fn check_entries(name: &'static str, values: &[f64], relative: bool) -> Result<()> {
     for (k, &v) in values.iter().enumerate() {
-        check_tolerance(vec_name, v, relative).map_err(|e| match e {
+        check_tolerance(name, v, relative).map_err(|e| match e {
             Error::BadOption { name, value, why } => Error::BadOption {
                 name,
                 value,

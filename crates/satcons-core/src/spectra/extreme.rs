@@ -112,6 +112,11 @@ pub(super) fn top_eigenvalue(
     };
     for j in 1..=max_ops {
         poll.check(what)?;
+        // Projected before the operator as well as after: a shift-invert
+        // operator magnifies what rounding leaves of the deflated
+        // directions (its null-space eigenvalue is 1 / shift), and nothing
+        // else in the recurrence would take it out again.
+        defl.apply(&mut v);
         op(&v, &mut w)?;
         defl.apply(&mut w);
         let scale = dot(&w, &w).sqrt();
