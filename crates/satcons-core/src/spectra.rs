@@ -74,6 +74,11 @@ const MAX_OPS: usize = 20_000;
 /// regular graph needs, a small cost next to a factorisation that fills in.
 const PLAIN_OPS: usize = 2500;
 
+/// Shift-invert rounds for `lambda_max`, and the solves each may take but
+/// the last (which has [`MAX_OPS`]).
+const SHIFT_ROUNDS: usize = 6;
+const ROUND_OPS: usize = 300;
+
 /// Agent labels of the connected components, and their sizes.
 fn components(g: &Graph, poll: &mut Poll) -> Result<(Vec<usize>, Vec<f64>)> {
     let n = g.n();
@@ -544,33 +549,60 @@ pub fn lambda_max(g: &Graph) -> Result<f64> {
     if plain.converged || theta == 0.0 {
         return Ok(theta);
     }
-    // sigma I - L is positive definite exactly when sigma > lambda_max; the
-    // Cholesky factorisation says which, and the offset grows until it is.
-    let mut offset = (10.0 * plain.bound / theta).max(1e-9) * theta;
-    for _ in 0..12 {
-        let sigma = theta + offset;
-        let a = shifted_laplacian(g, -sigma)?;
-        let a = SparseColMat::new(
-            a.symbolic()
-                .to_owned()
-                .map_err(|e| Error::NotApplicable(format!("{e:?}")))?,
-            a.val().iter().map(|v| -v).collect(),
-        );
-        let Some(mut si) = SparseCholesky::analyse(&a, FILL_RATIO)? else {
+    // sigma I - L is positive definite exactly when sigma > lambda_max (the
+    // factorisation says which, and the offset grows until it is), and the
+    // closer sigma is, the faster shift-invert converges on a clustered top.
+    // So it runs in rounds of a few hundred solves, each from a shift just
+    // above the best estimate so far: every Ritz value is a lower bound on
+    // lambda_max, and the last round's residual bound sets the offset.
+    let (mut theta, mut bound) = (plain.value, plain.bound);
+    let Some(mut si) = SparseCholesky::analyse(&top_shifted(g, theta)?, FILL_RATIO)? else {
+        return extreme::top_eigenvalue(&mut op, &none, n, what, MAX_OPS, true, &rel)
+            .map(|t| t.value);
+    };
+    for round in 0..SHIFT_ROUNDS {
+        let last = round + 1 == SHIFT_ROUNDS;
+        let mut offset = (10.0 * bound).max(1e-9 * theta);
+        let mut sigma = None;
+        for _ in 0..16 {
+            if si.factor(&top_shifted(g, theta + offset)?) {
+                sigma = Some(theta + offset);
+                break;
+            }
+            offset *= 10.0;
+        }
+        let Some(sigma) = sigma else {
             break;
         };
-        if si.factor(&a) {
-            drop(a);
-            let mut op = |x: &[f64], y: &mut [f64]| -> Result<()> {
-                si.solve(x, y);
-                Ok(())
-            };
-            let mu = extreme::top_eigenvalue(&mut op, &none, n, what, MAX_OPS, true, &rel)?;
-            return Ok(sigma - 1.0 / mu.value);
+        let mut inverse = |x: &[f64], y: &mut [f64]| -> Result<()> {
+            si.solve(x, y);
+            Ok(())
+        };
+        // mu = 1 / (sigma - lambda): a distance d in mu is d / mu^2 in lambda.
+        let tol = |mu: f64| TOL * (sigma - 1.0 / mu).abs() * mu * mu;
+        let budget = if last { MAX_OPS } else { ROUND_OPS };
+        let mu = extreme::top_eigenvalue(&mut inverse, &none, n, what, budget, last, &tol)?;
+        let estimate = sigma - 1.0 / mu.value;
+        if mu.converged {
+            return Ok(estimate);
         }
-        offset *= 10.0;
+        if estimate > theta {
+            theta = estimate;
+            bound = mu.bound / (mu.value * mu.value);
+        }
     }
     extreme::top_eigenvalue(&mut op, &none, n, what, MAX_OPS, true, &rel).map(|t| t.value)
+}
+
+/// `sigma I - L` for an undirected graph, as faer's CSC.
+fn top_shifted(g: &Graph, sigma: f64) -> Result<SparseColMat<usize, f64>> {
+    let a = shifted_laplacian(g, -sigma)?;
+    Ok(SparseColMat::new(
+        a.symbolic()
+            .to_owned()
+            .map_err(|e| Error::NotApplicable(format!("{e:?}")))?,
+        a.val().iter().map(|v| -v).collect(),
+    ))
 }
 
 /// The worst relative residual `|(p^T L)_j| / (p_j d_j)` of a left null vector.
