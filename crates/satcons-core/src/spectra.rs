@@ -74,6 +74,10 @@ const MAX_OPS: usize = 20_000;
 /// regular graph needs, a small cost next to a factorisation that fills in.
 const PLAIN_OPS: usize = 2500;
 
+/// The largest degrees the sparse routines take: their sums of squares, of
+/// the order of a degree squared, overflow or underflow beyond these.
+const DEGREE_RANGE: (f64, f64) = (1e-100, 1e100);
+
 /// Shift-invert rounds for `lambda_max`, and the solves each may take but
 /// the last (which has [`MAX_OPS`]).
 const SHIFT_ROUNDS: usize = 6;
@@ -386,6 +390,15 @@ fn check(g: &Graph) -> Result<()> {
             "the Laplacian spectrum is computed for undirected graphs only".into(),
         ));
     }
+    let dmax = g.degrees().iter().copied().fold(0.0, f64::max);
+    let (lo, hi) = DEGREE_RANGE;
+    if dmax != 0.0 && !(lo..=hi).contains(&dmax) {
+        return Err(Error::NotApplicable(format!(
+            "the largest degree is {dmax:e}, outside [{lo:e}, {hi:e}], where the sparse \
+             eigensolvers' sums of squares stay in floating-point range: scale the weights \
+             (the eigenvalues scale with them)"
+        )));
+    }
     Ok(())
 }
 
@@ -532,6 +545,11 @@ fn smallest(g: &Graph, k: usize, factor: bool) -> Result<Vec<f64>> {
 /// A directed graph, a budget that the factor or the Lanczos basis does not
 /// fit, or no convergence.
 pub fn lambda_max(g: &Graph) -> Result<f64> {
+    lambda_max_with(g, PLAIN_OPS)
+}
+
+/// [`lambda_max`], with `plain_ops` Lanczos steps on `L` before shift-invert.
+fn lambda_max_with(g: &Graph, plain_ops: usize) -> Result<f64> {
     check(g)?;
     let what = "the largest Laplacian eigenvalue";
     let mut op = |x: &[f64], y: &mut [f64]| -> Result<()> {
@@ -544,10 +562,9 @@ pub fn lambda_max(g: &Graph) -> Result<f64> {
     };
     let n = g.n();
     let rel = |v: f64| TOL * v.abs();
-    let plain = extreme::top_eigenvalue(&mut op, &none, n, what, PLAIN_OPS, false, &rel)?;
-    let theta = plain.value;
-    if plain.converged || theta == 0.0 {
-        return Ok(theta);
+    let plain = extreme::top_eigenvalue(&mut op, &none, n, what, plain_ops, false, &rel)?;
+    if plain.converged || plain.value == 0.0 {
+        return Ok(plain.value);
     }
     // sigma I - L is positive definite exactly when sigma > lambda_max (the
     // factorisation says which, and the offset grows until it is), and the
@@ -560,8 +577,11 @@ pub fn lambda_max(g: &Graph) -> Result<f64> {
         return extreme::top_eigenvalue(&mut op, &none, n, what, MAX_OPS, true, &rel)
             .map(|t| t.value);
     };
+    let mut stalled = false;
     for round in 0..SHIFT_ROUNDS {
-        let last = round + 1 == SHIFT_ROUNDS;
+        // A round that did not raise the estimate would repeat itself: the
+        // next is the last, with the whole budget.
+        let last = stalled || round + 1 == SHIFT_ROUNDS;
         let mut offset = (10.0 * bound).max(1e-9 * theta);
         let mut sigma = None;
         for _ in 0..16 {
@@ -586,9 +606,14 @@ pub fn lambda_max(g: &Graph) -> Result<f64> {
         if mu.converged {
             return Ok(estimate);
         }
+        if last {
+            break;
+        }
         if estimate > theta {
             theta = estimate;
             bound = mu.bound / (mu.value * mu.value);
+        } else {
+            stalled = true;
         }
     }
     extreme::top_eigenvalue(&mut op, &none, n, what, MAX_OPS, true, &rel).map(|t| t.value)
@@ -751,6 +776,41 @@ mod tests {
     }
 
     #[test]
+    fn lambda_max_by_shift_invert_rounds() {
+        // Forty plain steps leave a clustered top unsettled, so the rounds
+        // of shift-invert give the answer: path 4 cos^2(pi / 2n), ring of
+        // odd n 4 sin^2(pi (n - 1) / 2n).
+        let pi = std::f64::consts::PI;
+        let (n, m) = (1500usize, 1201usize);
+        let cases = [
+            (
+                Graph::path(n).unwrap(),
+                4.0 * (pi / (2 * n) as f64).cos().powi(2),
+            ),
+            (
+                Graph::ring(m, 1).unwrap(),
+                4.0 * (pi * (m / 2) as f64 / m as f64).sin().powi(2),
+            ),
+        ];
+        for (g, exact) in cases {
+            let mut op = |x: &[f64], y: &mut [f64]| -> Result<()> {
+                laplacian_apply(&g, x, y);
+                Ok(())
+            };
+            let none = Deflation {
+                labels: None,
+                locked: vec![],
+            };
+            let tol = |v: f64| TOL * v.abs();
+            let plain =
+                extreme::top_eigenvalue(&mut op, &none, g.n(), "test", 40, false, &tol).unwrap();
+            assert!(!plain.converged, "{plain:?}");
+            let top = lambda_max_with(&g, 40).unwrap();
+            assert!(rel(top, exact) < 1e-12, "{top} vs {exact}");
+        }
+    }
+
+    #[test]
     fn a_lone_lambda_2_through_the_factor_keeps_the_null_space_out() {
         // Two cliques K_k joined by one edge: the antisymmetric quotient
         // [[k - 1 + 2w, -(k - 1)], [-1, 1]] gives lambda_2 =
@@ -770,6 +830,20 @@ mod tests {
         let exact = 4.0 * w / (tr + (tr * tr - 8.0 * w).sqrt());
         let l2 = smallest_eigenvalues(&g, 2).unwrap()[1];
         assert!(rel(l2, exact) < 1e-10, "{l2} vs {exact}");
+    }
+
+    #[test]
+    fn degrees_out_of_floating_point_range_are_refused() {
+        for w in [1e120, 1e-120] {
+            let edges: Vec<_> = (0..499).map(|i| (i, i + 1, w)).collect();
+            let g = Graph::from_edges(500, &edges, false).unwrap();
+            for e in [
+                lambda_max(&g).unwrap_err(),
+                smallest_eigenvalues(&g, 2).unwrap_err(),
+            ] {
+                assert!(e.to_string().contains("scale the weights"), "{e}");
+            }
+        }
     }
 
     #[test]

@@ -10,11 +10,12 @@
 //! Rounding makes the Lanczos vectors lose orthogonality once a Ritz value
 //! converges; the effect is extra copies of converged values in `T_j`, never
 //! a wrong one (Paige's analysis of the finite-precision recurrence). Two
-//! facts keep the answer rigorous: the largest eigenvalue of `T_j` never
+//! facts keep the answer sound: the largest eigenvalue of `T_j` never
 //! decreases with `j` (each `T_j` is a leading block of the next), and the
 //! bound `beta_j |s_j|` (the last component of its eigenvector) still
 //! bounds the distance to an eigenvalue of the operator, up to rounding of
-//! order `eps ||A||`.
+//! order `eps ||A||`, for which a fixed allowance ([`ROUNDING`]) is added:
+//! an estimate, not a proven constant (Paige's constants grow with `j`).
 
 use crate::error::{Error, Result};
 use crate::interrupt::Poll;
@@ -129,8 +130,14 @@ pub(super) fn top_eigenvalue(
         // random, has a component along the top eigenvector.
         let breakdown = !(b > 1e-12 * scale.max(a.abs()));
         if breakdown || j >= next_test || j == max_ops {
-            let (value, s_last) = tridiagonal_top(&alpha, &beta);
-            let bound = if breakdown { 0.0 } else { b * s_last.abs() };
+            if !b.is_finite() {
+                return Err(Error::NotApplicable(format!(
+                    "{what}: the Lanczos recurrence stopped being finite at step {j}"
+                )));
+            }
+            // The bisection's width counts: the top of T_j is within it.
+            let (value, s_last, width) = tridiagonal_top(&alpha, &beta);
+            let bound = b * s_last.abs() + width;
             let floor = rounding_floor(value);
             last = Top {
                 value,
@@ -140,7 +147,9 @@ pub(super) fn top_eigenvalue(
             if last.converged {
                 return Ok(last);
             }
-            if tol(value) < floor {
+            // An exact invariant subspace (b = 0) cannot be extended: T_j
+            // is all there is, known to the bisection's width.
+            if tol(value) < floor || b == 0.0 {
                 return unreachable_tol(what, strict, last, tol(value));
             }
             next_test = j + test_every(j);
@@ -180,9 +189,10 @@ fn count_below(alpha: &[f64], beta: &[f64], x: f64) -> usize {
 }
 
 /// The largest eigenvalue of the symmetric tridiagonal matrix with
-/// diagonal `alpha` and off-diagonal `beta` (one shorter), by bisection,
-/// and the last component of its unit eigenvector, by inverse iteration.
-pub(super) fn tridiagonal_top(alpha: &[f64], beta: &[f64]) -> (f64, f64) {
+/// diagonal `alpha` and off-diagonal `beta` (one shorter), by bisection (an
+/// upper end, and the width of the last bracket), and the last component
+/// of its unit eigenvector, by inverse iteration.
+pub(super) fn tridiagonal_top(alpha: &[f64], beta: &[f64]) -> (f64, f64, f64) {
     let j = alpha.len();
     debug_assert_eq!(beta.len() + 1, j);
     let off = |i: usize| {
@@ -236,10 +246,18 @@ pub(super) fn tridiagonal_top(alpha: &[f64], beta: &[f64]) -> (f64, f64) {
         for i in (0..j - 1).rev() {
             x[i] -= l[i] * x[i + 1];
         }
+        // Scaled by the largest entry first, so that the sum of squares
+        // cannot overflow; a pass that did (a zero or tiny T, whose pivots
+        // underflow) gives the bound's most cautious value, |s_j| = 1.
+        let big = x.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        if !(big.is_finite() && big > 0.0) {
+            return (hi, 1.0, hi - lo);
+        }
+        x.iter_mut().for_each(|v| *v /= big);
         let r = x.iter().map(|v| v * v).sum::<f64>().sqrt();
         x.iter_mut().for_each(|v| *v /= r);
     }
-    (hi, x[j - 1])
+    (hi, x[j - 1], hi - lo)
 }
 
 #[cfg(test)]
@@ -263,14 +281,48 @@ mod tests {
             }
             let eig = SymmetricEigen::new(t);
             let top = eig.eigenvalues.imax();
-            let (value, last) = tridiagonal_top(&alpha, &beta);
+            let (value, last, width) = tridiagonal_top(&alpha, &beta);
             let exact = eig.eigenvalues[top];
+            // The bracket holds the top, up to the dense solver's rounding.
+            let slack = 1e-14 * exact.abs().max(1.0);
+            assert!(value - width - slack <= exact && exact <= value + slack);
             assert!(
                 (value - exact).abs() <= 1e-13 * exact.abs().max(1.0),
                 "{j}: {value} vs {exact}"
             );
             let s = eig.eigenvectors[(j - 1, top)].abs();
             assert!((last.abs() - s).abs() <= 1e-10, "{j}: {last} vs {s}");
+        }
+    }
+
+    #[test]
+    fn tridiagonal_top_with_zero_couplings_and_ties() {
+        // Decoupled blocks, and a top shared by two of them.
+        let dense_top = |alpha: &[f64], beta: &[f64]| {
+            let j = alpha.len();
+            let mut t = DMatrix::<f64>::zeros(j, j);
+            for i in 0..j {
+                t[(i, i)] = alpha[i];
+                if i + 1 < j {
+                    t[(i, i + 1)] = beta[i];
+                    t[(i + 1, i)] = beta[i];
+                }
+            }
+            SymmetricEigen::new(t).eigenvalues.max()
+        };
+        for (alpha, beta) in [
+            (vec![3.0, 1.0, 3.0], vec![0.0, 0.0]),
+            (vec![1.0, 2.0, 5.0, 0.0], vec![0.5, 0.0, 1.0]),
+            (vec![2.0, 2.0, 2.0, 2.0], vec![1.0, 0.0, 1.0]),
+            (vec![0.0; 6], vec![0.0; 5]),
+        ] {
+            let (value, last, width) = tridiagonal_top(&alpha, &beta);
+            let exact = dense_top(&alpha, &beta);
+            assert!(
+                value - width - 1e-14 <= exact && exact <= value + 1e-14,
+                "{alpha:?} {beta:?}: {value} (width {width:e}) vs {exact}"
+            );
+            assert!(last.is_finite() && last.abs() <= 1.0 + 1e-12);
         }
     }
 

@@ -292,7 +292,11 @@ fn a_raised_steady_tolerance_is_reported_once_across_the_parts() {
     let mut opts = with(Method::Auto, 1e-6);
     opts.monitor.steady_tol = Some(1e-300);
     let auto = solve(&m, (0.0, 500.0), &x0, &opts).unwrap();
-    assert!(!auto.switches.is_empty(), "{}", auto.method());
+    assert!(
+        auto.switches.iter().any(|&(_, name)| name == "rkc"),
+        "{}",
+        auto.method()
+    );
     let raised: Vec<_> = auto
         .warnings
         .iter()

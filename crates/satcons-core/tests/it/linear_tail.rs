@@ -164,7 +164,7 @@ fn runs_that_never_become_linear_are_dormand_prince_bit_for_bit() {
 
 /// An auto run is Dormand–Prince's bit for bit where it never switched,
 /// and up to its first switch (to RKC, where Dormand–Prince finds the run
-/// stiff) where it did.
+/// stiff, or to the linear propagator) where it did.
 fn assert_dopri5_up_to_any_switch(auto: &Solution, dp5: &Solution) {
     let Some(&(t_switch, _)) = auto.switches.first() else {
         assert_eq!(auto, dp5);

@@ -107,8 +107,9 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             // expansion of a state near the float range can overflow.
             let bad = |v: &[f64]| v.iter().position(|x| !x.is_finite());
             if let Some(index) = bad(&self.w.y1).or_else(|| bad(&self.w.k[6])) {
+                // At the step's end, as Dormand–Prince reports it.
                 break Some(StopReason::NonFinite {
-                    t: self.tr.t,
+                    t: self.tr.t + plan.h,
                     index,
                 });
             }
