@@ -606,9 +606,7 @@ fn lambda_max_with(g: &Graph, plain_ops: usize) -> Result<f64> {
         if mu.converged {
             return Ok(estimate);
         }
-        if last {
-            break;
-        }
+        // Not converged, so not the last round (which is strict).
         if estimate > theta {
             theta = estimate;
             bound = mu.bound / (mu.value * mu.value);

@@ -265,21 +265,27 @@ mod tests {
     use super::*;
     use nalgebra::{DMatrix, SymmetricEigen};
 
+    /// The dense symmetric tridiagonal matrix of `(alpha, beta)`.
+    fn dense(alpha: &[f64], beta: &[f64]) -> DMatrix<f64> {
+        let j = alpha.len();
+        let mut t = DMatrix::<f64>::zeros(j, j);
+        for i in 0..j {
+            t[(i, i)] = alpha[i];
+            if i + 1 < j {
+                t[(i, i + 1)] = beta[i];
+                t[(i + 1, i)] = beta[i];
+            }
+        }
+        t
+    }
+
     #[test]
     fn tridiagonal_top_matches_a_dense_eigensolver() {
         let mut draw = Draw::new(3);
         for j in [1, 2, 5, 40, 200] {
             let alpha: Vec<f64> = (0..j).map(|_| draw.uniform_in(-2.0, 5.0)).collect();
             let beta: Vec<f64> = (1..j).map(|_| draw.uniform_in(0.01, 2.0)).collect();
-            let mut t = DMatrix::<f64>::zeros(j, j);
-            for i in 0..j {
-                t[(i, i)] = alpha[i];
-                if i + 1 < j {
-                    t[(i, i + 1)] = beta[i];
-                    t[(i + 1, i)] = beta[i];
-                }
-            }
-            let eig = SymmetricEigen::new(t);
+            let eig = SymmetricEigen::new(dense(&alpha, &beta));
             let top = eig.eigenvalues.imax();
             let (value, last, width) = tridiagonal_top(&alpha, &beta);
             let exact = eig.eigenvalues[top];
@@ -298,18 +304,6 @@ mod tests {
     #[test]
     fn tridiagonal_top_with_zero_couplings_and_ties() {
         // Decoupled blocks, and a top shared by two of them.
-        let dense_top = |alpha: &[f64], beta: &[f64]| {
-            let j = alpha.len();
-            let mut t = DMatrix::<f64>::zeros(j, j);
-            for i in 0..j {
-                t[(i, i)] = alpha[i];
-                if i + 1 < j {
-                    t[(i, i + 1)] = beta[i];
-                    t[(i + 1, i)] = beta[i];
-                }
-            }
-            SymmetricEigen::new(t).eigenvalues.max()
-        };
         for (alpha, beta) in [
             (vec![3.0, 1.0, 3.0], vec![0.0, 0.0]),
             (vec![1.0, 2.0, 5.0, 0.0], vec![0.5, 0.0, 1.0]),
@@ -317,7 +311,7 @@ mod tests {
             (vec![0.0; 6], vec![0.0; 5]),
         ] {
             let (value, last, width) = tridiagonal_top(&alpha, &beta);
-            let exact = dense_top(&alpha, &beta);
+            let exact = SymmetricEigen::new(dense(&alpha, &beta)).eigenvalues.max();
             assert!(
                 value - width - 1e-14 <= exact && exact <= value + 1e-14,
                 "{alpha:?} {beta:?}: {value} (width {width:e}) vs {exact}"
