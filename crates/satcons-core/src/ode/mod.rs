@@ -70,6 +70,7 @@
 //! assert!(sol.stats.nfev > 0 && sol.success());
 //! ```
 
+pub mod arnoldi;
 mod auto;
 mod common;
 mod dopri5;
@@ -83,6 +84,7 @@ mod run;
 mod settings;
 pub mod shift_invert;
 mod solution;
+mod sparse_lu;
 mod system;
 mod tableau;
 

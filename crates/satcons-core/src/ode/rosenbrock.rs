@@ -49,10 +49,9 @@
 //! evaluations, `nlu` numeric factorisations.
 
 mod coeffs;
-mod linsolve;
 
+use super::sparse_lu::{Factored, LuFailure};
 use coeffs::{A, C, CC, D, DENSE, GAMMA};
-use linsolve::{Factored, LuFailure};
 
 use super::common::{check_problem, Tolerances, UROUND};
 use super::error::{Error, Result};

@@ -1,7 +1,8 @@
-//! The linear algebra of a Rosenbrock step: the matrix `E = I / (h gamma)
-//! - J` from the system's sparse Jacobian, its sparse LU factorisation
-//! (faer; the symbolic analysis once per sparsity pattern, the numeric one
-//! per new `h` or `J`) and solves with it.
+//! A shifted sparse matrix `E = shift I - J` and its LU factors: for a
+//! Rosenbrock step (`shift = 1 / (h gamma)`, `J` the Jacobian) and for the
+//! directed linear tail's shift-and-invert steps (`J = M`). faer makes the
+//! symbolic analysis once per sparsity pattern and the numeric one per new
+//! shift or `J`.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
@@ -10,12 +11,12 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use nalgebra_sparse::CscMatrix;
 
-use super::super::error::Error;
+use super::error::Error;
 use crate::limits;
 
 /// Why a factorisation could not be made.
 #[derive(Debug)]
-pub(super) enum LuFailure {
+pub(crate) enum LuFailure {
     /// The factor (estimated) or faer's workspace would not fit the budget.
     Memory(Error),
     /// faer refused the matrix (structurally singular, or out of memory).
@@ -24,7 +25,7 @@ pub(super) enum LuFailure {
 
 /// `E = I / (h gamma) - J` in compressed columns (the pattern of `J` with
 /// the whole diagonal) and its LU factors.
-pub(super) struct Factored {
+pub(crate) struct Factored {
     n: usize,
     /// The run's memory budget, in bytes.
     budget: usize,
@@ -36,14 +37,16 @@ pub(super) struct Factored {
     minus_j: Vec<f64>,
     values: Vec<f64>,
     symbolic: Option<SymbolicLu<usize>>,
+    /// The factors' entries estimated by the analysis.
+    estimate: usize,
     numeric: NumericLu<usize, f64>,
     solve_mem: Option<MemBuffer>,
     /// The shift `1 / (h gamma)` of the factors held, if any.
-    pub(super) shift: Option<f64>,
+    pub(crate) shift: Option<f64>,
 }
 
 impl Factored {
-    pub(super) fn new(n: usize, budget: usize) -> Self {
+    pub(crate) fn new(n: usize, budget: usize) -> Self {
         Factored {
             n,
             budget,
@@ -53,6 +56,7 @@ impl Factored {
             minus_j: Vec::new(),
             values: Vec::new(),
             symbolic: None,
+            estimate: 0,
             numeric: NumericLu::new(),
             solve_mem: None,
             shift: None,
@@ -74,7 +78,7 @@ impl Factored {
     /// Takes a new Jacobian `j` (`n x n`); `true` when it differs from the
     /// one held (then the factors are dropped). A new sparsity pattern
     /// drops the symbolic analysis too.
-    pub(super) fn set_jacobian(&mut self, j: &CscMatrix<f64>) -> Result<bool, LuFailure> {
+    pub(crate) fn set_jacobian(&mut self, j: &CscMatrix<f64>) -> Result<bool, LuFailure> {
         let n = self.n;
         let (ptr, idx, val) = (j.col_offsets(), j.row_indices(), j.values());
         let same_pattern = self.has_pattern(ptr, idx);
@@ -205,11 +209,24 @@ impl Factored {
         self.fits("jacobian (LU solve workspace)", solve.size_bytes())?;
         self.solve_mem = Some(MemBuffer::try_new(solve).map_err(|e| faer(&e))?);
         self.symbolic = Some(symbolic);
+        self.estimate = estimate;
         Ok(())
     }
 
+    /// The entries the LU factors of the pattern held are estimated to
+    /// have (see [`Self::analyse`], which this runs).
+    pub(crate) fn factor_entries(&mut self) -> Result<usize, LuFailure> {
+        self.analyse()?;
+        Ok(self.estimate)
+    }
+
+    /// The entries of `J` with the diagonal.
+    pub(crate) fn matrix_entries(&self) -> usize {
+        self.row_idx.len()
+    }
+
     /// Factors `E = shift I - J` for the Jacobian held.
-    pub(super) fn factor(&mut self, shift: f64) -> Result<(), LuFailure> {
+    pub(crate) fn factor(&mut self, shift: f64) -> Result<(), LuFailure> {
         self.analyse()?;
         let faer = |e: &dyn std::fmt::Debug| LuFailure::Faer(format!("{e:?}"));
         self.values.copy_from_slice(&self.minus_j);
@@ -247,7 +264,7 @@ impl Factored {
     }
 
     /// `b <- E^-1 b` with the factors held (made by [`Self::factor`]).
-    pub(super) fn solve(&mut self, b: &mut [f64]) {
+    pub(crate) fn solve(&mut self, b: &mut [f64]) {
         let (Some(symbolic), Some(mem)) = (self.symbolic.as_ref(), self.solve_mem.as_mut()) else {
             b.fill(f64::NAN);
             return;
