@@ -19,7 +19,7 @@ use crate::graph::Graph;
 use crate::kernel::Kernel;
 use nalgebra_sparse::{CooMatrix, CscMatrix};
 
-use crate::ode::{LinearInvariant, OdeSystem};
+use crate::ode::{LinearFlow, LinearInvariant, LinearTail, OdeSystem};
 use crate::saturation::Saturation;
 use crate::schedule::{Schedule, WeightLaw};
 
@@ -401,21 +401,21 @@ impl OdeSystem for SingleIntegrator {
     /// Linear from the moment every agent is inside the region where every
     /// saturation is the identity: there the model is the Laplacian flow,
     /// which never raises the largest state nor lowers the smallest, so no
-    /// agent leaves the region again. On undirected graphs, and on schedule
-    /// segments of constant weights (each segment is asked for itself).
-    fn linear_tail(&self, t: f64, x: &[f64]) -> Option<f64> {
+    /// agent leaves the region again. On fixed graphs, and on schedule
+    /// segments of constant weights (each segment is asked for itself);
+    /// directed ones give a [`LinearFlow::Stochastic`] flow, whose `M = -L`
+    /// is not symmetric. The radius is Gershgorin's, `2 max_i d_i`.
+    fn linear_tail(&self, t: f64, x: &[f64]) -> Option<LinearTail> {
         let (lo, hi) = self.linear?;
         if !x.iter().all(|&v| v >= lo && v <= hi) {
             return None;
         }
-        match &self.topology {
-            Topology::Fixed(g) if g.directed() => None,
-            // Not symmetric, balanced or not: no exact tail, as for a
-            // fixed directed graph.
-            Topology::Switching(s) if s.directed() => None,
-            Topology::Fixed(g) => Some(laplacian_radius(
-                g.degrees().iter().copied().fold(0.0, f64::max),
-            )),
+        let flow = match self.topology.directed() {
+            true => LinearFlow::Stochastic,
+            false => LinearFlow::Symmetric,
+        };
+        let max_degree = match &self.topology {
+            Topology::Fixed(g) => g.degrees().iter().copied().fold(0.0, f64::max),
             Topology::Switching(s) => {
                 let seg = s.segment_at(t);
                 if !seg
@@ -428,11 +428,17 @@ impl OdeSystem for SingleIntegrator {
                 let mut degree = vec![0.0; self.n()];
                 for &(i, j, law) in &seg.edges {
                     degree[i] += law.at(t);
-                    degree[j] += law.at(t);
+                    if !s.directed() {
+                        degree[j] += law.at(t);
+                    }
                 }
-                Some(laplacian_radius(degree.into_iter().fold(0.0, f64::max)))
+                degree.into_iter().fold(0.0, f64::max)
             }
-        }
+        };
+        Some(LinearTail {
+            radius: laplacian_radius(max_degree),
+            flow,
+        })
     }
 
     /// `-L z`, the right-hand side with every saturation the identity, in
@@ -929,7 +935,7 @@ impl OdeSystem for Model {
     fn lipschitz_bound(&self) -> Option<f64> {
         self.system().lipschitz_bound()
     }
-    fn linear_tail(&self, t: f64, x: &[f64]) -> Option<f64> {
+    fn linear_tail(&self, t: f64, x: &[f64]) -> Option<LinearTail> {
         self.system().linear_tail(t, x)
     }
     fn apply_linear(&self, t: f64, z: &[f64], out: &mut [f64]) {

@@ -41,7 +41,7 @@ use crate::graph::Graph;
 use crate::kernel::Kernel;
 use crate::limits;
 use crate::model::SingleIntegrator;
-use crate::ode::{LinearInvariant, OdeSystem};
+use crate::ode::{LinearFlow, LinearInvariant, LinearTail, OdeSystem};
 use crate::saturation::{Levels, Saturation};
 use crate::theory::{predict, Prediction};
 
@@ -691,7 +691,7 @@ impl OdeSystem for VectorIntegrator {
     /// the largest `||x_i||` never rises (at a maximiser,
     /// `d/dt ||x_i||^2 / 2 = sum_j a_ij (x_i . x_j - ||x_i||^2) <= 0`), so
     /// no agent leaves that ball.
-    fn linear_tail(&self, _t: f64, x: &[f64]) -> Option<f64> {
+    fn linear_tail(&self, _t: f64, x: &[f64]) -> Option<LinearTail> {
         if self.graph().directed() || x.len() != self.dim() {
             return None;
         }
@@ -702,7 +702,10 @@ impl OdeSystem for VectorIntegrator {
             x.iter().all(|&v| v >= lo && v <= hi)
         };
         let max_degree = self.graph().degrees().iter().copied().fold(0.0, f64::max);
-        inside.then_some(2.0 * max_degree * (1.0 + 1e-12))
+        inside.then_some(LinearTail {
+            radius: 2.0 * max_degree * (1.0 + 1e-12),
+            flow: LinearFlow::Symmetric,
+        })
     }
 
     /// `-(L kron I_d) z`, in difference form.

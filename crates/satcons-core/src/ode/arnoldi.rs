@@ -214,6 +214,10 @@ impl ShiftInvertArnoldi {
                     for (k, v) in done.chunks_exact(n).enumerate() {
                         axpy(beta * u[k], v, y1);
                     }
+                    // p . y1 = c up to the round-off of this correction,
+                    // which does not build up from step to step.
+                    let drift = dot(&self.left, y1) - c;
+                    y1.iter_mut().for_each(|v| *v -= drift);
                     // Each exact component is a convex combination of y's
                     // (exp(h M) is stochastic): a result outside their range
                     // by more than the tolerance is round-off the bound

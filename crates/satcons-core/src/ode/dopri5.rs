@@ -10,7 +10,7 @@ use super::auto::RKC_RTOL;
 use super::options::{Method, Options};
 use super::run::{Ended, Leg, Part, Track};
 use super::solution::{Solution, StopReason};
-use super::system::OdeSystem;
+use super::system::{LinearFlow, OdeSystem};
 use super::tableau::*;
 
 mod tail;
@@ -159,6 +159,11 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     /// Where the part went into the linear propagator and back to
     /// Dormand–Prince, for [`Solution::switches`].
     switches: Vec<(f64, &'static str)>,
+    /// The kind of flow the linear propagator is on, while it is.
+    tail_flow: LinearFlow,
+    /// Until when a directed linear tail is not tried again: its
+    /// propagator could not be made, or its steps did not converge.
+    directed_refused_until: f64,
 }
 
 /// Step-size control carried from step to step.
@@ -215,6 +220,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             stiff_now: false,
             linear_from: None,
             switches: Vec::new(),
+            tail_flow: LinearFlow::Symmetric,
+            directed_refused_until: f64::NEG_INFINITY,
         })
     }
 

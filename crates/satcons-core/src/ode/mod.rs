@@ -97,7 +97,7 @@ pub use rkc::solve_rkc;
 pub use rosenbrock::solve_rodas;
 pub use settings::{Setting, SettingProblem};
 pub use solution::{DenseOutput, Solution, Stats, StopReason};
-pub use system::{LinearInvariant, OdeSystem};
+pub use system::{LinearFlow, LinearInvariant, LinearTail, OdeSystem};
 
 /// Integrates `sys` over `span` from `x0` with the integrator of
 /// `opts.method` (see [`Method`]): Dormand–Prince, with the exact linear tail

@@ -40,6 +40,30 @@ impl LinearInvariant {
     }
 }
 
+/// What [`OdeSystem::linear_tail`] proves about the rest of a flow.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearTail {
+    /// An upper bound on the spectral radius of `M`.
+    pub radius: f64,
+    /// What kind of matrix `M` is.
+    pub flow: LinearFlow,
+}
+
+/// The kinds of linear flow `x' = M x` the linear tail propagates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinearFlow {
+    /// `M` symmetric and negative semidefinite (minus an undirected
+    /// Laplacian). Every [`LinearInvariant`] without time weights is in its
+    /// kernel.
+    Symmetric,
+    /// `M` with nonnegative off-diagonal entries and zero row sums (minus
+    /// the Laplacian of a directed graph), so that `exp(t M)` is a
+    /// stochastic matrix. The tail propagates it only where the system
+    /// gives its left null vector as a [`LinearInvariant`] without time
+    /// weights.
+    Stochastic,
+}
+
 /// A right-hand side `x' = f(t, x)` together with what the integrator needs
 /// to treat it well. Only [`OdeSystem::dim`] and [`OdeSystem::rhs`] are
 /// required; everything else has a default that declares nothing.
@@ -114,16 +138,15 @@ pub trait OdeSystem: Sync {
     }
 
     /// Whether the rest of the flow from `(t, x)`, up to the next
-    /// breakpoint, is provably the linear flow `x' = M x` of a constant,
-    /// symmetric, negative semidefinite `M` (the one of
-    /// [`OdeSystem::apply_linear`]): then the answer is an upper bound on
-    /// the spectral radius of `M`, and the integrator may propagate the
-    /// state exactly instead of stepping. Answer only where it is proven for
-    /// every state the exact flow reaches (for consensus: every agent
-    /// inside the linear region common to all, which the flow cannot leave
-    /// because a Laplacian flow never raises its maximum nor lowers its
-    /// minimum). The default proves nothing.
-    fn linear_tail(&self, _t: f64, _x: &[f64]) -> Option<f64> {
+    /// breakpoint, is provably the linear flow `x' = M x` of a constant `M`
+    /// (the one of [`OdeSystem::apply_linear`]) of one of the kinds of
+    /// [`LinearFlow`]: then the integrator may propagate the state exactly
+    /// instead of stepping. Answer only where it is proven for every state
+    /// the exact flow reaches (for consensus: every agent inside the linear
+    /// region common to all, which the flow cannot leave because a
+    /// Laplacian flow never raises its maximum nor lowers its minimum). The
+    /// default proves nothing.
+    fn linear_tail(&self, _t: f64, _x: &[f64]) -> Option<LinearTail> {
         None
     }
 

@@ -169,8 +169,9 @@ fn a_ring_goes_from_rkc_to_the_exact_linear_tail() {
 
 #[test]
 fn directed_graphs_and_tight_tolerances_stay_on_dormand_prince() {
-    // A directed ring: its Jacobian has complex eigenvalues, which RKC's
-    // stability interval does not cover.
+    // A directed ring whose mean, 1.3, keeps agents saturated (so no linear
+    // tail): its Jacobian has complex eigenvalues, which RKC's stability
+    // interval does not cover.
     let n = 200;
     let edges: Vec<(usize, usize, f64)> = (0..n).map(|i| (i, (i + 1) % n, 1.0)).collect();
     let g = Graph::from_edges(n, &edges, true).unwrap();

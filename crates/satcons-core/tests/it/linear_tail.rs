@@ -116,6 +116,8 @@ fn runs_that_never_become_linear_are_dormand_prince_bit_for_bit() {
         Saturation::smooth(Levels::Uniform(1.0)).unwrap(),
     )
     .unwrap();
+    // A directed ring over too short a span for its tail (radius * span =
+    // 300) stays on Dormand–Prince.
     let directed = SingleIntegrator::fixed(
         Graph::from_edges(
             4,
@@ -497,4 +499,161 @@ fn the_method_names_each_handover_and_hand_back() {
         "dopri5, then the exact linear propagator from t = 0, then dopri5 from t = 1, \
          then the exact linear propagator from t = 2"
     );
+}
+
+/// A directed ring of `n` with unequal weights and a chord: strongly
+/// connected, not balanced, with a nonuniform left null vector.
+fn weighted_digraph(n: usize) -> Graph {
+    let mut edges: Vec<(usize, usize, f64)> = (0..n)
+        .map(|i| (i, (i + 1) % n, 1.0 + (i % 3) as f64))
+        .collect();
+    edges.push((0, n / 2, 0.5));
+    Graph::from_edges(n, &edges, true).unwrap()
+}
+
+/// `exp(-L t) x0` for a directed `g`, by nalgebra's dense exponential.
+fn exact_directed_flow(g: &Graph, x0: &[f64], t: f64) -> Vec<f64> {
+    let l = DMatrix::from(&g.laplacian());
+    ((-l * t).exp() * DVector::from_column_slice(x0))
+        .as_slice()
+        .to_vec()
+}
+
+#[test]
+fn directed_graphs_take_the_arnoldi_propagator_and_keep_the_exact_flow() {
+    let n = 150;
+    let g = weighted_digraph(n);
+    let p = g.left_null_vector().unwrap();
+    let m = SingleIntegrator::fixed(g.clone(), Saturation::symmetric(1.0).unwrap()).unwrap();
+    let x0: Vec<f64> = (0..n)
+        .map(|i| 0.9 * ((i * 7919) % 23) as f64 / 23.0 - 0.2)
+        .collect();
+    let times = [0.0, 1.0, 50.0, 900.0, 7000.0, 30000.0];
+    let invariant = |x: &[f64]| p.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+    for dense_output in [false, true] {
+        let opts = Options {
+            rtol: 1e-8,
+            atol: 1e-11,
+            output: Output {
+                t_eval: Some(times.to_vec()),
+                dense_output,
+            },
+            ..Options::default()
+        };
+        let sol = solve(&m, (0.0, 30000.0), &x0, &opts).unwrap();
+        assert_eq!(sol.status, StopReason::Finished);
+        assert_eq!(sol.linear_from, Some(0.0), "{}", sol.method());
+        assert!(sol.stats.nlu >= 1 && sol.stats.njev == 1, "{:?}", sol.stats);
+        for (k, &t) in times.iter().enumerate() {
+            let err = max_gap(sol.state(k), &exact_directed_flow(&g, &x0, t));
+            assert!(err < 1e-8, "t = {t}, dense {dense_output}: error {err:e}");
+        }
+        let drift = (invariant(sol.last()) - invariant(&x0)).abs();
+        assert!(drift < 1e-13, "p . x moved by {drift:e}");
+        if dense_output {
+            for t in [0.37, 3.7, 420.0, 12345.0] {
+                let err = max_gap(
+                    &sol.interpolate(t).unwrap(),
+                    &exact_directed_flow(&g, &x0, t),
+                );
+                assert!(err < 1e-8, "dense output at t = {t}: error {err:e}");
+            }
+        } else {
+            // Dormand–Prince would take 30000 * 6 / 3.3 = 55000 steps.
+            assert!(sol.stats.nstep < 200, "{:?}", sol.stats);
+        }
+    }
+}
+
+#[test]
+fn a_saturated_directed_run_hands_over_late_and_keeps_its_accuracy() {
+    let n = 120;
+    let g = weighted_digraph(n);
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    // Agents far beyond their level, and the weighted mean inside it.
+    let x0: Vec<f64> = (0..n)
+        .map(|i| 4.0 * ((i * 37) % 17) as f64 / 17.0 - 1.9)
+        .collect();
+    let span = (0.0, 5000.0);
+    let tight = Options {
+        rtol: 1e-12,
+        atol: 1e-14,
+        method: Method::Dopri5,
+        ..Options::default()
+    };
+    let reference = solve(&m, span, &x0, &tight).unwrap();
+    let auto = solve(&m, span, &x0, &Options::default()).unwrap();
+    let dp5 = solve(
+        &m,
+        span,
+        &x0,
+        &with_method(Method::Dopri5, &Options::default()),
+    )
+    .unwrap();
+    let from = auto.linear_from.expect("the run becomes linear");
+    assert!(from > 0.0);
+    // Every state was inside [-1, 1] at the handover, and not one step before.
+    let k = auto.t.iter().position(|&t| t == from).unwrap();
+    assert!(auto.state(k).iter().all(|v| v.abs() <= 1.0));
+    assert!(auto.state(k - 1).iter().any(|v| v.abs() > 1.0));
+    let (e_auto, e_dp5) = (
+        final_error(&auto, &reference),
+        final_error(&dp5, &reference),
+    );
+    assert!(
+        e_auto <= e_dp5.max(1e-9),
+        "auto {e_auto:e} against dopri5 {e_dp5:e}"
+    );
+    assert!(
+        auto.stats.nstep * 10 < dp5.stats.nstep,
+        "{:?} vs {:?}",
+        auto.stats,
+        dp5.stats
+    );
+}
+
+#[test]
+fn balanced_directed_schedules_are_propagated_segment_by_segment() {
+    // Two directed rings, one each way, with constant weights: each
+    // segment is balanced, so p = 1.
+    let c = |a| WeightLaw::Const { a };
+    let n = 60;
+    let forward: Vec<_> = (0..n).map(|i| (i, (i + 1) % n, c(1.0))).collect();
+    let backward: Vec<_> = (0..n).map(|i| ((i + 1) % n, i, c(1.0))).collect();
+    let schedule = Schedule::new_directed(
+        n,
+        vec![
+            Segment {
+                duration: 1500.0,
+                edges: forward,
+            },
+            Segment {
+                duration: 2500.0,
+                edges: backward,
+            },
+        ],
+        true,
+    )
+    .unwrap();
+    let m = SingleIntegrator::switching(schedule, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let x0: Vec<f64> = (0..n).map(|i| ((i * 13) % 7) as f64 / 7.0 - 0.5).collect();
+    let opts = Options {
+        rtol: 1e-10,
+        atol: 1e-12,
+        ..Options::default()
+    };
+    let auto = solve(&m, (0.0, 4000.0), &x0, &opts).unwrap();
+    assert_eq!(auto.linear_from, Some(0.0), "{}", auto.method());
+    assert_eq!(auto.stats.njev, 2, "one M per segment: {:?}", auto.stats);
+    // The flow is exp(-L_b 2500) exp(-L_f 1500).
+    let laplacian = |edges: &[(usize, usize, f64)]| {
+        DMatrix::from(&Graph::from_edges(n, edges, true).unwrap().laplacian())
+    };
+    let lf = laplacian(&(0..n).map(|i| (i, (i + 1) % n, 1.0)).collect::<Vec<_>>());
+    let lb = laplacian(&(0..n).map(|i| ((i + 1) % n, i, 1.0)).collect::<Vec<_>>());
+    let want = (-lb * 2500.0).exp() * (-lf * 1500.0).exp() * DVector::from_column_slice(&x0);
+    let err = max_gap(&auto.x_final, want.as_slice());
+    assert!(err < 1e-9, "error {err:e}");
+    let drift = (auto.x_final.iter().sum::<f64>() - x0.iter().sum::<f64>()).abs();
+    assert!(drift < 1e-12, "sum x moved by {drift:e}");
 }

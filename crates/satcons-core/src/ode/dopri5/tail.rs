@@ -21,9 +21,10 @@
 //! (`|M|^4 u ||x||`), which barely moves it, and the lower derivatives see
 //! that the solution has settled.
 
+use super::super::arnoldi::ShiftInvertArnoldi;
 use super::super::expmv;
 use super::super::shift_invert::{Outcome, ShiftInvert};
-use super::{OdeSystem, Plan, Run, StopReason};
+use super::{LinearFlow, OdeSystem, Plan, Run, StopReason};
 
 /// The propagator's name in [`crate::ode::Solution::method`].
 pub(crate) const LINEAR: &str = "the exact linear propagator";
@@ -47,6 +48,15 @@ const PEANO: [f64; 4] = [3.0 / 4.0, 1.0 / 16.0, 1.0 / 96.0, 1.0 / 384.0];
 const SHIFT_INVERT_FROM: f64 = 5000.0;
 /// Solves a shift-and-invert step is expected to take, for its cost.
 const SOLVES_PER_STEP: f64 = 30.0;
+/// `radius * span` over the rest of a segment from which a directed flow
+/// is handed over: Dormand–Prince would take about a third as many
+/// steps, of six products each, against an LU factorisation and a few
+/// dozen steps of a few dozen solves.
+const DIRECTED_FROM: f64 = 3000.0;
+/// `radius * h` below which a directed step that does not converge hands
+/// the segment back to Dormand–Prince, whose steps are about `3.3 /
+/// radius` long.
+const DIRECTED_GIVE_UP: f64 = 300.0;
 
 /// What a step of the tail did.
 enum Propagated {
@@ -65,12 +75,11 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// hands back to Dormand–Prince (a segment it cannot propagate, with a
     /// fresh first stage in `k[0]`) or never started.
     pub(super) fn hand_over(&mut self, h_last: f64) -> Option<StopReason> {
-        let mut radius = self.tr.sys.linear_tail(self.tr.t, &self.tr.y)?;
-        let mut h_prev = h_last;
-        self.linear_from.get_or_insert(self.tr.t);
-        self.switches.push((self.tr.t, LINEAR));
+        let tail = self.tr.sys.linear_tail(self.tr.t, &self.tr.y)?;
+        let mut radius = tail.radius;
         // Linear invariants w (w^T M = 0, so M w = 0 for a symmetric M):
-        // directions the flow never moves, for the energy in `stands`.
+        // directions the flow never moves, for the energy in `stands`; for
+        // a directed flow, the left null vector the propagator needs.
         let kernel: Vec<Vec<f64>> = self
             .tr
             .sys
@@ -79,23 +88,53 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             .filter(|inv| inv.time_weights.is_none() && inv.weights.len() == self.tr.n)
             .map(|inv| inv.weights)
             .collect();
+        let mut arnoldi = match tail.flow {
+            LinearFlow::Symmetric => None,
+            LinearFlow::Stochastic => Some(self.arnoldi_for(radius, kernel.first())?),
+        };
+        self.tail_flow = tail.flow;
+        let mut h_prev = h_last;
+        // The longest step a directed one may take after one that did not
+        // converge; it doubles with each step that does.
+        let mut cap = f64::INFINITY;
+        self.linear_from.get_or_insert(self.tr.t);
+        self.switches.push((self.tr.t, LINEAR));
         self.w.hermite = true;
         let t = self.tr.t;
         self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
         self.tr.stats.nmatvec += 1;
-        let mut krylov = self.shift_invert_for(radius, &kernel);
+        let mut krylov = match tail.flow {
+            LinearFlow::Symmetric => self.shift_invert_for(radius, &kernel),
+            LinearFlow::Stochastic => None,
+        };
         let stop = loop {
-            let h = self.tail_step(radius, h_prev, &kernel, krylov.is_some());
+            let long = krylov.is_some() || arnoldi.is_some();
+            let h = self.tail_step(radius, h_prev, &kernel, long).min(cap);
             h_prev = h;
             if let Some(stop) = self.tr.check_limits(h) {
                 break Some(stop);
             }
             let plan = self.plan(h);
             self.tr.stats.nstep += 1;
-            let Some(step) = self.propagate(radius, &plan, &kernel, &mut krylov) else {
+            let step = match arnoldi.as_mut() {
+                Some(a) => self.propagate_directed(&plan, a),
+                None => self.propagate(radius, &plan, &kernel, &mut krylov),
+            };
+            let Some(step) = step else {
                 break Some(StopReason::Interrupted { t: self.tr.t });
             };
             let stood = match step {
+                Propagated::Retry if arnoldi.is_some() => {
+                    self.tr.stats.nreject += 1;
+                    cap = 0.5 * plan.h;
+                    if cap * radius < DIRECTED_GIVE_UP {
+                        // k[0] holds M y = f(t, y): the state is linear.
+                        self.directed_refused_until = self.segment_end();
+                        self.switches.push((self.tr.t, "dopri5"));
+                        break None;
+                    }
+                    continue;
+                }
                 Propagated::Retry => {
                     self.tr.stats.nreject += 1;
                     continue;
@@ -115,6 +154,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             }
             self.tr.stats.naccept += 1;
             self.tr.stats.nlinear += 1;
+            cap *= 2.0;
             if let Some(stop) = self.accept(&plan) {
                 break Some(stop);
             }
@@ -129,13 +169,23 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             }
             if plan.is_break {
                 match self.tr.sys.linear_tail(self.tr.t, &self.tr.y) {
-                    Some(r) => {
-                        radius = r;
+                    Some(next) => {
+                        radius = next.radius;
                         let t = self.tr.t;
                         self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
                         self.tr.stats.nmatvec += 1;
                         // A new segment, a new M.
-                        krylov = self.shift_invert_for(radius, &kernel);
+                        if arnoldi.is_some() {
+                            arnoldi = self.arnoldi_for(radius, kernel.first());
+                            if arnoldi.is_none() {
+                                // k[0] holds M y = f(t, y).
+                                self.switches.push((self.tr.t, "dopri5"));
+                                break None;
+                            }
+                            cap = f64::INFINITY;
+                        } else {
+                            krylov = self.shift_invert_for(radius, &kernel);
+                        }
                     }
                     // `accept` left the right-hand side after the breakpoint in k[0].
                     None => {
@@ -197,15 +247,16 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     fn interpolation_step(&mut self) -> f64 {
         let n = self.tr.n;
         let t = self.tr.t;
-        // ||M^q y||_2 for q = 1..4, from f = M y in k[0], in two stage vectors.
-        let mut norms = [norm2(&self.w.k[0][..n]), 0.0, 0.0, 0.0];
+        // ||M^q y|| for q = 1..4, from f = M y in k[0], in two stage vectors.
+        let size = self.flow_norm();
+        let mut norms = [size(&self.w.k[0][..n]), 0.0, 0.0, 0.0];
         let [k0, a, b, ..] = &mut self.w.k;
         self.tr.sys.apply_linear(t, &k0[..n], a);
-        norms[1] = norm2(a);
+        norms[1] = size(a);
         self.tr.sys.apply_linear(t, a, b);
-        norms[2] = norm2(b);
+        norms[2] = size(b);
         self.tr.sys.apply_linear(t, b, a);
-        norms[3] = norm2(a);
+        norms[3] = size(a);
         self.tr.stats.nmatvec += 3;
         let tol = self.tail_tolerance();
         (1..=4)
@@ -348,9 +399,14 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// keeps the round-off of a settled state out of it).
     fn stands(&mut self, h: f64, kernel: &[Vec<f64>]) -> bool {
         let allowed = CUT_SHARE * self.tail_tolerance();
+        let size = self.flow_norm();
         let [f, d, ..] = &mut self.w.k;
-        if h * norm2(f) <= allowed {
+        if h * size(f) <= allowed {
             return true;
+        }
+        if self.tail_flow == LinearFlow::Stochastic {
+            // No energy: M is not symmetric.
+            return false;
         }
         d.copy_from_slice(&self.tr.y);
         for w in kernel {
@@ -372,8 +428,87 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         let Some(steady_tol) = self.tr.steady_tol() else {
             return false;
         };
-        self.tr.next_break.is_none() && norm2(&self.w.k[0]) <= steady_tol
+        self.tr.next_break.is_none() && self.flow_norm()(&self.w.k[0]) <= steady_tol
     }
+
+    /// The norm that the flow's `exp(t M)` does not expand: the 2-norm for
+    /// a symmetric negative semidefinite `M`, the max norm for a
+    /// stochastic one. `||M^q x(t)||` never grows in it, which the step
+    /// bounds rely on.
+    fn flow_norm(&self) -> fn(&[f64]) -> f64 {
+        match self.tail_flow {
+            LinearFlow::Symmetric => norm2,
+            LinearFlow::Stochastic => norm_inf,
+        }
+    }
+
+    /// The end of the current segment (of the run where no breakpoint lies
+    /// ahead).
+    fn segment_end(&self) -> f64 {
+        self.tr.next_break.unwrap_or(f64::INFINITY)
+    }
+
+    /// The shift-and-invert Arnoldi propagator of the current directed
+    /// `M`, with its left null vector `left`, where the rest of the
+    /// segment is long enough for it ([`DIRECTED_FROM`]) and it could be
+    /// made; `None` otherwise, and then not tried again before the
+    /// segment's end.
+    fn arnoldi_for(&mut self, radius: f64, left: Option<&Vec<f64>>) -> Option<ShiftInvertArnoldi> {
+        let span = self.tr.next_break.unwrap_or(self.tr.t1) - self.tr.t;
+        if self.tr.t < self.directed_refused_until || radius * span < DIRECTED_FROM {
+            return None;
+        }
+        let made = left.and_then(|p| {
+            let m = self.tr.sys.jacobian(self.tr.t, &self.tr.y)?;
+            self.tr.stats.njev += 1;
+            ShiftInvertArnoldi::new(&m, p).ok().flatten()
+        });
+        if made.is_none() {
+            self.directed_refused_until = self.segment_end();
+        }
+        made
+    }
+
+    /// `y1 = exp(h M) y` and `k[6] = M y1` for the step of `plan` on a
+    /// directed flow; `None` when interrupted.
+    fn propagate_directed(
+        &mut self,
+        plan: &Plan,
+        arnoldi: &mut ShiftInvertArnoldi,
+    ) -> Option<Propagated> {
+        let t = self.tr.t;
+        let tol = self.tail_tolerance();
+        if self.stands(plan.h, &[]) {
+            self.w.y1.copy_from_slice(&self.tr.y);
+            let [k0, .., k6] = &mut self.w.k;
+            k0.fill(0.0);
+            k6.fill(0.0);
+            return Some(Propagated::Stood);
+        }
+        let before = arnoldi.factorisations;
+        let outcome = arnoldi.propagate(
+            plan.h,
+            &self.tr.y,
+            &mut self.w.y1,
+            CUT_SHARE * tol,
+            &mut self.tr.poll,
+        );
+        self.tr.stats.nlu += arnoldi.factorisations - before;
+        match outcome {
+            Outcome::Done(solves) => {
+                self.tr.sys.apply_linear(t, &self.w.y1, &mut self.w.k[6]);
+                self.tr.stats.nmatvec += solves + 1;
+                Some(Propagated::Moved)
+            }
+            Outcome::Interrupted => None,
+            Outcome::NotConverged | Outcome::NotDefinite => Some(Propagated::Retry),
+        }
+    }
+}
+
+/// The max norm.
+fn norm_inf(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m: f64, x| m.max(x.abs()))
 }
 
 /// The 2-norm, scaled against overflow.
