@@ -164,6 +164,8 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     /// Until when a directed linear tail is not tried again: its
     /// propagator could not be made, or its steps did not converge.
     directed_refused_until: f64,
+    /// Where this part started.
+    t_start: f64,
 }
 
 /// Step-size control carried from step to step.
@@ -222,6 +224,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             switches: Vec::new(),
             tail_flow: LinearFlow::Symmetric,
             directed_refused_until: f64::NEG_INFINITY,
+            t_start: t0,
         })
     }
 

@@ -95,8 +95,12 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         self.tail_flow = tail.flow;
         let mut h_prev = h_last;
         // The longest step a directed one may take after one that did not
-        // converge; it doubles with each step that does.
+        // converge, and when that one failed: the cap holds until the time
+        // since the start has doubled, and then doubles (see
+        // `directed_retry`: the modes a step must resolve thin out as the
+        // flow goes on).
         let mut cap = f64::INFINITY;
+        let mut failed_at = f64::NEG_INFINITY;
         self.linear_from.get_or_insert(self.tr.t);
         self.switches.push((self.tr.t, LINEAR));
         self.w.hermite = true;
@@ -127,9 +131,10 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
                 Propagated::Retry if arnoldi.is_some() => {
                     self.tr.stats.nreject += 1;
                     cap = 0.5 * plan.h;
+                    failed_at = self.tr.t;
                     if cap * radius < DIRECTED_GIVE_UP {
                         // k[0] holds M y = f(t, y): the state is linear.
-                        self.directed_refused_until = self.segment_end();
+                        self.directed_refused_until = self.directed_retry();
                         self.switches.push((self.tr.t, "dopri5"));
                         break None;
                     }
@@ -154,7 +159,9 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             }
             self.tr.stats.naccept += 1;
             self.tr.stats.nlinear += 1;
-            cap *= 2.0;
+            if self.tr.t - self.t_start >= 2.0 * (failed_at - self.t_start) {
+                cap *= 2.0;
+            }
             if let Some(stop) = self.accept(&plan) {
                 break Some(stop);
             }
@@ -183,6 +190,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
                                 break None;
                             }
                             cap = f64::INFINITY;
+                            failed_at = f64::NEG_INFINITY;
                         } else {
                             krylov = self.shift_invert_for(radius, &kernel);
                         }
@@ -446,6 +454,19 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// ahead).
     fn segment_end(&self) -> f64 {
         self.tr.next_break.unwrap_or(f64::INFINITY)
+    }
+
+    /// When a directed tail whose steps did not converge is tried again:
+    /// once the time since the part's start has doubled, and at the
+    /// segment's end at the latest. The modes that a step must resolve are
+    /// those that have not decayed yet, and on a directed flow they
+    /// oscillate: a directed ring of `n` has about `n sqrt(60 / h) / pi` of
+    /// them left at time `h`, more than a Krylov basis holds until `h` is
+    /// of the order of `1e-3 n^2`. Retrying at doubling times wastes at
+    /// most a few failed steps per doubling.
+    fn directed_retry(&self) -> f64 {
+        let t = self.tr.t;
+        (t + (t - self.t_start).max(0.0)).min(self.segment_end())
     }
 
     /// The shift-and-invert Arnoldi propagator of the current directed
