@@ -657,3 +657,40 @@ fn balanced_directed_schedules_are_propagated_segment_by_segment() {
     let drift = (auto.x_final.iter().sum::<f64>() - x0.iter().sum::<f64>()).abs();
     assert!(drift < 1e-12, "sum x moved by {drift:e}");
 }
+
+#[test]
+fn a_directed_ring_hands_back_where_its_steps_fail_and_comes_back_later() {
+    // Agents saturated at first, then the linear flow of a one-way ring,
+    // which is advection: its slow modes oscillate, and a step
+    // must resolve every mode not yet decayed, more than one Krylov basis
+    // holds early on. The tail gives the segment back to Dormand–Prince
+    // and retries at doubling times.
+    let n = 1000;
+    let edges: Vec<(usize, usize, f64)> = (0..n).map(|i| (i, (i + 1) % n, 1.0)).collect();
+    let g = Graph::from_edges(n, &edges, true).unwrap();
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let x0: Vec<f64> = (0..n)
+        .map(|i| ((i * 7919) % 23) as f64 / 2.3 - 4.5)
+        .collect();
+    let mean = x0.iter().sum::<f64>() / n as f64;
+    let lambda_2 = 1.0 - (2.0 * std::f64::consts::PI / n as f64).cos();
+    let t_end = (10.0f64 / 1e-7).ln() / lambda_2;
+    let sol = solve(&m, (0.0, t_end), &x0, &Options::default()).unwrap();
+    assert_eq!(sol.status, StopReason::Finished);
+    let names: Vec<&str> = sol.switches.iter().map(|s| s.1).collect();
+    assert!(
+        names.len() >= 3 && names.contains(&"dopri5"),
+        "{}",
+        sol.method()
+    );
+    assert_eq!(names.last(), Some(&"the exact linear propagator"));
+    // p is uniform: the consensus value is the mean.
+    let err = sol
+        .x_final
+        .iter()
+        .map(|v| (v - mean).abs())
+        .fold(0.0, f64::max);
+    assert!(err < 1e-6, "{err:e} from the mean");
+    let drift = (sol.x_final.iter().sum::<f64>() / n as f64 - mean).abs();
+    assert!(drift < 1e-12, "the mean moved by {drift:e}");
+}
