@@ -25,7 +25,11 @@ mean; s = 1; rtol 1e-6, atol 1e-9):
 - a directed 40x40 grid (each agent follows its right and lower
   neighbours with weight 1, its left and upper ones with weight 0.5), mean
   1.3, t in [0, 3000]: complex spectrum, agents that stay saturated, never
-  linear; rodas, dopri5 and scipy's BDF.
+  linear; rodas, dopri5 and scipy's BDF;
+- the same directed grid at 100x100, mean 0.3, t in [0, 15000]: consensus,
+  and the auto method's directed linear tail (shift-and-invert Arnoldi);
+- a directed ring of 10^4 agents, mean 0.3, run until the spread is below
+  1e-6 (Re lambda_2 = 2e-7): advection, whose slow modes oscillate.
 
 Errors are max |x(T) - x_ref(T)| against dopri5 at rtol 1e-10, atol 1e-12.
 """
@@ -159,7 +163,7 @@ def directed_grid(side):
     return sc.Graph.from_edges(side * side, edges, directed=True)
 
 
-def directed_case(side, mean, T):
+def directed_case(side, mean, T, methods=("dopri5", "rodas")):
     g = directed_grid(side)
     m = sc.SingleIntegrator(g, sc.Saturation(1.0))
     x0 = state(g.n, mean)
@@ -168,18 +172,32 @@ def directed_case(side, mean, T):
     lines = [f"Directed {side}x{side} grid (weights 1 right and down, 0.5 back), mean x0 = {mean}, "
              f"t in [0, {T:g}]:", "", "| method | seconds | work | error | |", "|---|---|---|---|---|"]
     times = {}
-    for method in ["dopri5", "rodas"]:
+    for method in methods:
         secs, r = run(m, x0, T, method)
         times[method] = secs
-        work = f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU, {r.nstep} steps"
-        lines.append(row(f"satcons {method}", secs, work, np.max(np.abs(r.x_final - xr)), r.message))
+        work = f"{r.nfev} RHS + {r.nmatvec} solves and products, {r.njev} Jacobians, {r.nlu} LU, {r.nstep} steps"
+        lines.append(row(f"satcons {method}", secs, work, np.max(np.abs(r.x_final - xr)), r.method))
     secs, r = bdf(g, x0, T, directed=True)
     times["bdf"] = secs
     lines.append(row("scipy BDF, sparse Jacobian", secs, f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU",
                      np.max(np.abs(r.y[:, -1] - xr))))
-    lines += ["", f"dopri5 / rodas: {times['dopri5'] / times['rodas']:.1f}x; BDF / rodas: "
-              f"{times['bdf'] / times['rodas']:.1f}x."]
+    fastest = methods[-1]
+    ratios = [f"{a} / {fastest}: {times[a] / times[fastest]:.1f}x" for a in [*methods[:-1], "bdf"]]
+    lines += ["", "; ".join(ratios) + "."]
     return "\n".join(lines)
+
+
+def directed_ring_case(n):
+    g = sc.Graph.from_edges(n, [(i, (i + 1) % n, 1.0) for i in range(n)], directed=True)
+    m = sc.SingleIntegrator(g, sc.Saturation(1.0))
+    lam2 = 1 - np.cos(2 * np.pi / n)
+    T = np.log(10 / 1e-6) / lam2
+    secs, r = run(m, state(n, 0.3), T, "auto")
+    dp5_steps = T * 2.0 / 3.3
+    return (f"Directed ring of {n} agents (each follows the next), mean 0.3, t in [0, {T:.3g}] (Re lambda_2 = "
+            f"{lam2:.3g}): satcons auto {secs:.3g} s ({r.nfev} RHS + {r.nmatvec} solves and products, {r.nlu} LU, "
+            f"{r.nstep} steps), final spread {r.spread():.2e}, {r.method}. dopri5 would need about "
+            f"{dp5_steps:.2g} steps; not run.")
 
 
 def ring_case(n, quick):
@@ -227,7 +245,8 @@ def tables(quick):
     return [grid_case(100, 0.3, 15000.0, False, big), grid_case(100, 1.3, 15000.0, False, big),
             grid_case(40, 1.3, 3000.0, False), smooth_case(60, 3000.0),
             ring_case(10**4, False), regular_case(10**5), cube_case(100, 1000.0, 10.0),
-            directed_case(40, 1.3, 3000.0)]
+            directed_case(40, 1.3, 3000.0), directed_case(100, 0.3, 15000.0, ("dopri5", "auto")),
+            directed_ring_case(10**4)]
 
 
 def main():

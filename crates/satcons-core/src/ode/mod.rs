@@ -13,8 +13,9 @@
 //! step, whether the rest of its flow is provably linear
 //! ([`OdeSystem::linear_tail`]); from the first state where it is, steps are
 //! taken with the Chebyshev propagator of `exp(h M)` ([`expmv`]), or on long
-//! horizons the shift-and-invert Krylov one ([`shift_invert`]), which have
-//! no stability limit (`docs/linear-tail.md` has the argument and the step
+//! horizons the shift-and-invert Krylov one ([`shift_invert`]), or for a
+//! directed flow shift-and-invert Arnoldi ([`arnoldi`]), which have no
+//! stability limit (`docs/linear-tail.md` has the argument and the step
 //! rule). A system that never says so is integrated by Dormand–Prince alone,
 //! bit for bit as under [`Method::Dopri5`], unless its stiffness test fires:
 //! on a system whose Jacobian has a real spectrum
