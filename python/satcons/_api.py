@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _satcons
 from ._options import SolverOptions, _given, _renamed
+from ._repr import bytes_text
 from ._satcons import SatconsError, StateError
 
 if TYPE_CHECKING:
@@ -122,8 +123,8 @@ def _array(name: str, x: Any, ndim: int) -> np.ndarray:
         need = a.size * 8
         if need > _satcons.memory_budget():
             raise SatconsError(
-                f"{name} has {a.size} entries: {need} bytes as a float64 copy, above the "
-                f"memory budget of {_satcons.memory_budget()} bytes (sc.set_memory_budget)"
+                f"{name} has {a.size} entries: {bytes_text(need)} as a float64 copy, above the "
+                f"memory budget of {bytes_text(_satcons.memory_budget())} (sc.set_memory_budget)"
             )
     try:
         f = a.astype(np.float64, copy=False)

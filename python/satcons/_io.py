@@ -29,6 +29,7 @@ from typing import Any, Dict, Union
 import numpy as np
 
 from . import _satcons
+from ._repr import bytes_text
 from ._satcons import SatconsError
 
 FORMAT = "satcons-result"
@@ -244,8 +245,8 @@ class _Reader:
         self.used += max(need, info.file_size)
         budget = _satcons.memory_budget()
         if self.used > budget:
-            raise SatconsError(f"{self.path}: loading it needs more than {self.used} bytes, above the memory "
-                               f"budget of {budget} bytes (sc.set_memory_budget)")
+            raise SatconsError(f"{self.path}: loading it needs more than {bytes_text(self.used)}, above the "
+                               f"memory budget of {bytes_text(budget)} (sc.set_memory_budget)")
 
     def json(self, key: str) -> Any:
         a = self.array(key)

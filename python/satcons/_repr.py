@@ -11,6 +11,17 @@ import numpy as np
 
 from . import _satcons
 
+def bytes_text(n: int) -> str:
+    """A byte count for a message: the count and, from a KiB up, its size in
+    binary units, as the Rust core writes it (``"3221225472 bytes (3.0 GiB)"``)."""
+    size, unit = float(n), ""
+    for u in ("KiB", "MiB", "GiB", "TiB", "PiB", "EiB"):
+        if size < 1024:
+            break
+        size, unit = size / 1024, u
+    return f"{n} bytes ({size:.1f} {unit})" if unit else f"{n} bytes"
+
+
 #: Labels shown before "...".
 _SHOWN = 3
 

@@ -14,6 +14,7 @@ from . import _satcons
 from ._api import Model, _array, _count, _flag, _float, _model, _opt_count, _opt_tol, _span, predict
 from ._batch import SweepResult, _not_run, _run_chunk, _summary  # noqa: F401  (_not_run: for tests)
 from ._options import SolverOptions, _given, _renamed
+from ._repr import bytes_text
 
 if TYPE_CHECKING:
     from typing_extensions import Unpack
@@ -345,8 +346,8 @@ def domain_of_attraction(
     need = 3 * 8 * n * model.dim
     if need > _satcons.memory_budget():
         raise _satcons.SatconsError(
-            f"n_samples = {n} of {model.dim} states would need {need} bytes, above the memory budget of "
-            f"{_satcons.memory_budget()} bytes (sc.set_memory_budget)")
+            f"n_samples = {n} of {model.dim} states would need {bytes_text(need)}, above the memory budget of "
+            f"{bytes_text(_satcons.memory_budget())} (sc.set_memory_budget)")
     x0s = _sample(n, model.dim, sampler, (lo, hi), seed)
     try:
         res = sweep(model, x0s, t_span, **sweep_kwargs)

@@ -16,6 +16,7 @@ import numpy as np
 
 from . import _satcons
 from ._api import predict
+from ._repr import bytes_text
 from ._scenario import load_scenario, validate_scenario
 
 FORMAT_HELP = """\
@@ -284,8 +285,9 @@ def _sweep_args(args: argparse.Namespace, dim: int) -> None:
     need = args.samples * (2 * dim * 8 + 128)
     budget = _satcons.memory_budget()
     if need > budget:
-        raise UsageError(f"--samples {args.samples}: {args.samples} runs of {dim} states would need {need} bytes "
-                         f"(initial and final states, outcomes), above the memory budget of {budget} bytes")
+        raise UsageError(f"--samples {args.samples}: {args.samples} runs of {dim} states would need "
+                         f"{bytes_text(need)} (initial and final states, outcomes), above the memory budget of "
+                         f"{bytes_text(budget)}")
     if not 0 <= args.seed < 2**64:
         raise UsageError(f"--seed {args.seed}: must be an integer in 0 .. 2**64 - 1")
     lo, hi = args.box

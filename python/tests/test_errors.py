@@ -173,3 +173,13 @@ def test_a_huge_t_eval_is_refused_before_it_is_copied():
             sc.simulate(m, [1.0, 0.0, -1.0], (0, 1), t_eval=np.linspace(0, 1, 4 * 10**6))
     finally:
         sc.set_memory_budget(old)
+
+
+def test_byte_counts_in_messages_carry_a_unit():
+    from satcons._repr import bytes_text
+
+    assert bytes_text(512) == "512 bytes"
+    assert bytes_text(160000800008) == "160000800008 bytes (149.0 GiB)"
+    # The Rust core writes them the same way.
+    with pytest.raises(sc.SatconsError, match=r"bytes \([0-9.]+ [KMGT]iB\)"):
+        sc.simulate(M, X, (0, 1), t_eval=np.linspace(0, 1, 10**6), memory_budget=10**6)

@@ -5,6 +5,8 @@
 
 use thiserror::Error;
 
+use crate::limits::bytes_text;
+
 /// Everything that can go wrong when building or simulating a network.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -166,7 +168,7 @@ pub enum Error {
     },
     /// An allocation sized by input that does not fit the memory budget
     /// (see [`crate::limits`]).
-    #[error("'{what}' would need {}, above the memory budget of {budget} bytes (raise it with satcons.set_memory_budget, or use a smaller size)", bytes_text(*bytes))]
+    #[error("'{what}' would need {}, above the memory budget of {} (raise it with satcons.set_memory_budget, or use a smaller size)", bytes_text(*bytes), bytes_text(*budget))]
     MemoryBudget {
         /// The argument whose size it follows from.
         what: String,
@@ -210,12 +212,3 @@ pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Resu
     crate::ode::error::check_len(what, got, expected).map_err(Error::from)
 }
 
-/// A byte count for a message: sizes whose product overflowed are
-/// saturated at `usize::MAX`, which is no count a user could act on.
-fn bytes_text(bytes: usize) -> String {
-    if bytes == usize::MAX {
-        "more bytes than this machine can address (the size overflows)".into()
-    } else {
-        format!("{bytes} bytes")
-    }
-}

@@ -4,6 +4,8 @@
 
 use thiserror::Error;
 
+use crate::limits::bytes_text;
+
 /// What can go wrong when setting up or reading an integration.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -58,7 +60,7 @@ pub enum Error {
     #[error("{0}")]
     NotApplicable(String),
     /// Storage sized by input that does not fit the memory budget.
-    #[error("'{what}' would need {bytes} bytes, above the memory budget of {budget} bytes")]
+    #[error("'{what}' would need {}, above the memory budget of {}", bytes_text(*bytes), bytes_text(*budget))]
     MemoryBudget {
         /// The argument whose size it follows from.
         what: String,

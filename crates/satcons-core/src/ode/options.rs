@@ -402,7 +402,9 @@ impl Output {
                 "t_eval",
                 format!("{} times", te.len()),
                 &format!(
-                    "the output would need {need} bytes, above the memory budget of {budget} bytes"
+                    "the output would need {}, above the memory budget of {}",
+                    crate::limits::bytes_text(need),
+                    crate::limits::bytes_text(budget)
                 ),
             ));
         }

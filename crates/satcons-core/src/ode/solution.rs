@@ -150,7 +150,10 @@ impl StopReason {
                 format!("interrupted at t = {t}")
             }
             StopReason::MemoryBudget { t, budget } => {
-                format!("stopped at t = {t}: storing more output would exceed the memory budget of {budget} bytes")
+                format!(
+                    "stopped at t = {t}: storing more output would exceed the memory budget of {}",
+                    crate::limits::bytes_text(*budget)
+                )
             }
         }
     }
