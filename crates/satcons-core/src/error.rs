@@ -211,4 +211,3 @@ pub(crate) fn check_finite(what: &'static str, x: &[f64]) -> Result<()> {
 pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Result<()> {
     crate::ode::error::check_len(what, got, expected).map_err(Error::from)
 }
-

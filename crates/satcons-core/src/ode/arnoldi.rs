@@ -193,40 +193,42 @@ impl ShiftInvertArnoldi {
             // it, or an invariant subspace, makes the next vector round-off.
             let exhausted = eta <= BREAKDOWN * solved || m + 1 >= n;
             if CHECK_AT.contains(&m) || exhausted {
-                let Some((u, integral)) = small_problem(&hess.view((0, 0), (m, m)), tau) else {
-                    return Outcome::NotConverged;
-                };
-                // (I - gamma M) w, for the residual's size.
-                let s = &mut self.scratch;
-                s.fill(0.0);
-                let (ptr, idx, val) = (self.m.col_offsets(), self.m.row_indices(), self.m.values());
-                for (col, &wc) in w.iter().enumerate() {
-                    for k in ptr[col]..ptr[col + 1] {
-                        s[idx[k]] -= gamma * val[k] * wc;
+                // A singular H at this dimension may not be at the next.
+                let small = small_problem(&hess.view((0, 0), (m, m)), tau);
+                if let Some((u, integral)) = small {
+                    // (I - gamma M) w, for the residual's size.
+                    let s = &mut self.scratch;
+                    s.fill(0.0);
+                    let (ptr, idx, val) =
+                        (self.m.col_offsets(), self.m.row_indices(), self.m.values());
+                    for (col, &wc) in w.iter().enumerate() {
+                        for k in ptr[col]..ptr[col + 1] {
+                            s[idx[k]] -= gamma * val[k] * wc;
+                        }
                     }
-                }
-                let size = s
-                    .iter()
-                    .zip(w.iter())
-                    .fold(0.0, |a: f64, (si, wi)| a.max((si + wi).abs()));
-                let bound = beta * size * integral;
-                if bound <= tol {
-                    for (k, v) in done.chunks_exact(n).enumerate() {
-                        axpy(beta * u[k], v, y1);
+                    let size = s
+                        .iter()
+                        .zip(w.iter())
+                        .fold(0.0, |a: f64, (si, wi)| a.max((si + wi).abs()));
+                    let bound = beta * size * integral;
+                    if bound <= tol {
+                        for (k, v) in done.chunks_exact(n).enumerate() {
+                            axpy(beta * u[k], v, y1);
+                        }
+                        // p . y1 = c up to the round-off of this correction,
+                        // which does not build up from step to step.
+                        let drift = dot(&self.left, y1) - c;
+                        y1.iter_mut().for_each(|v| *v -= drift);
+                        // Each exact component is a convex combination of y's
+                        // (exp(h M) is stochastic): a result outside their range
+                        // by more than the tolerance is round-off the bound
+                        // did not see.
+                        let (lo, hi) = range(y);
+                        if y1.iter().any(|&v| !(v >= lo - tol && v <= hi + tol)) {
+                            return Outcome::NotConverged;
+                        }
+                        return Outcome::Done(m);
                     }
-                    // p . y1 = c up to the round-off of this correction,
-                    // which does not build up from step to step.
-                    let drift = dot(&self.left, y1) - c;
-                    y1.iter_mut().for_each(|v| *v -= drift);
-                    // Each exact component is a convex combination of y's
-                    // (exp(h M) is stochastic): a result outside their range
-                    // by more than the tolerance is round-off the bound
-                    // did not see.
-                    let (lo, hi) = range(y);
-                    if y1.iter().any(|&v| !(v >= lo - tol && v <= hi + tol)) {
-                        return Outcome::NotConverged;
-                    }
-                    return Outcome::Done(m);
                 }
             }
             if exhausted || !eta.is_finite() {

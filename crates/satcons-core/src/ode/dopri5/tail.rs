@@ -134,7 +134,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
                     failed_at = self.tr.t;
                     if cap * radius < DIRECTED_GIVE_UP {
                         // k[0] holds M y = f(t, y): the state is linear.
-                        self.directed_refused_until = self.directed_retry();
+                        self.directed_refused_until = self.directed_retry(radius);
                         self.switches.push((self.tr.t, "dopri5"));
                         break None;
                     }
@@ -159,7 +159,10 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             }
             self.tr.stats.naccept += 1;
             self.tr.stats.nlinear += 1;
-            if self.tr.t - self.t_start >= 2.0 * (failed_at - self.t_start) {
+            // Held until the time since the start has doubled, and for four
+            // steps at least; then free to double from step to step until
+            // the next failure, which costs one step.
+            if self.tr.t - failed_at >= (failed_at - self.t_start).max(4.0 * cap) {
                 cap *= 2.0;
             }
             if let Some(stop) = self.accept(&plan) {
@@ -464,9 +467,12 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// them left at time `h`, more than a Krylov basis holds until `h` is
     /// of the order of `1e-3 n^2`. Retrying at doubling times wastes at
     /// most a few failed steps per doubling.
-    fn directed_retry(&self) -> f64 {
+    /// A part that starts in the linear region waits at least
+    /// [`DIRECTED_FROM`]` / radius`, about 900 Dormand–Prince steps.
+    fn directed_retry(&self, radius: f64) -> f64 {
         let t = self.tr.t;
-        (t + (t - self.t_start).max(0.0)).min(self.segment_end())
+        let wait = (t - self.t_start).max(DIRECTED_FROM / radius);
+        (t + wait).min(self.segment_end())
     }
 
     /// The shift-and-invert Arnoldi propagator of the current directed
