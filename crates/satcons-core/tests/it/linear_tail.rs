@@ -694,3 +694,52 @@ fn a_directed_ring_hands_back_where_its_steps_fail_and_comes_back_later() {
     let drift = (sol.x_final.iter().sum::<f64>() / n as f64 - mean).abs();
     assert!(drift < 1e-12, "the mean moved by {drift:e}");
 }
+
+#[test]
+fn dense_output_keeps_the_tolerance_between_long_steps() {
+    // Interpolated steps long against 1 / lambda_max: the end slope M y1
+    // carries the step's error times |M|, which the cut accounts for.
+    for directed in [false, true] {
+        let n = 120;
+        let g = if directed {
+            weighted_digraph(n)
+        } else {
+            Graph::ring(n, 1).unwrap()
+        };
+        let m = SingleIntegrator::fixed(g.clone(), Saturation::symmetric(1.0).unwrap()).unwrap();
+        let x0: Vec<f64> = (0..n)
+            .map(|i| 0.9 * ((i * 7919) % 23) as f64 / 23.0 - 0.2)
+            .collect();
+        let (rtol, atol) = (1e-6, 1e-9);
+        let opts = Options {
+            rtol,
+            atol,
+            output: Output {
+                t_eval: None,
+                dense_output: true,
+            },
+            ..Options::default()
+        };
+        let t_end = 20000.0;
+        let sol = solve(&m, (0.0, t_end), &x0, &opts).unwrap();
+        assert_eq!(sol.linear_from, Some(0.0));
+        let l = DMatrix::from(&g.laplacian());
+        let mut worst: f64 = 0.0;
+        // Every 0.25 over [0, 50], and every 100 over [0, t_end].
+        for (gap, count) in [(0.25, 200), (100.0, 200)] {
+            let step = (-&l * gap).exp();
+            let mut want = DVector::from_column_slice(&x0);
+            for k in 1..=count {
+                want = &step * want;
+                let t = gap * k as f64;
+                let size = want.amax();
+                let err = max_gap(&sol.interpolate(t).unwrap(), want.as_slice());
+                worst = worst.max(err / (atol + rtol * size));
+            }
+        }
+        assert!(
+            worst <= 1.0,
+            "directed {directed}: error {worst} times the tolerance"
+        );
+    }
+}

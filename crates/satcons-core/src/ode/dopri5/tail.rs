@@ -121,7 +121,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             let plan = self.plan(h);
             self.tr.stats.nstep += 1;
             let step = match arnoldi.as_mut() {
-                Some(a) => self.propagate_directed(&plan, a),
+                Some(a) => self.propagate_directed(radius, &plan, a),
                 None => self.propagate(radius, &plan, &kernel, &mut krylov),
             };
             let Some(step) = step else {
@@ -309,7 +309,8 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             return Some(Propagated::Stood);
         }
         let z = plan.h * radius / 2.0;
-        let eps = (CUT_SHARE * tol / norm2(&self.tr.y)).max(f64::EPSILON * 1e-3);
+        let cut = self.cut(plan.h, radius, tol);
+        let eps = (cut / norm2(&self.tr.y)).max(f64::EPSILON * 1e-3);
         // A step planned for the shift-and-invert propagator may be longer
         // than one expansion takes (`plan` may stretch a step by 1% to
         // land on a stop).
@@ -322,13 +323,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             .filter(|si| products * self.product_cost(si) > self.solve_cost(si))
         {
             let before = si.factorisations;
-            let outcome = si.propagate(
-                plan.h,
-                &self.tr.y,
-                &mut self.w.y1,
-                CUT_SHARE * tol,
-                &mut self.tr.poll,
-            );
+            let outcome = si.propagate(plan.h, &self.tr.y, &mut self.w.y1, cut, &mut self.tr.poll);
             self.tr.stats.nlu += si.factorisations - before;
             match outcome {
                 Outcome::Done(solves) => {
@@ -442,6 +437,24 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         self.tr.next_break.is_none() && self.flow_norm()(&self.w.k[0]) <= steady_tol
     }
 
+    /// The accuracy a step of length `h` asks of its propagator:
+    /// [`CUT_SHARE`] of the tolerance at its ends, and where the output
+    /// between them is interpolated, divided by `1 + (4/27) h |M|`. The
+    /// interpolant takes the end slope as `M y1`, whose error is up to `|M|`
+    /// times `y1`'s, with a weight `theta^2 (1 - theta) h <= (4/27) h` (the
+    /// cubic Hermite basis function of the end slope); so the interpolant
+    /// keeps the cut within the step too.
+    fn cut(&self, h: f64, radius: f64, tol: f64) -> f64 {
+        let inside = self.tr.records_dense()
+            || self.tr.opts.monitor.energy_balance
+            || self
+                .tr
+                .next_output_time()
+                .is_some_and(|te| te < self.tr.t + h);
+        let slope = if inside { 4.0 / 27.0 * h * radius } else { 0.0 };
+        CUT_SHARE * tol / (1.0 + slope)
+    }
+
     /// The norm that the flow's `exp(t M)` does not expand: the 2-norm for
     /// a symmetric negative semidefinite `M`, the max norm for a
     /// stochastic one. `||M^q x(t)||` never grows in it, which the step
@@ -500,6 +513,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// directed flow; `None` when interrupted.
     fn propagate_directed(
         &mut self,
+        radius: f64,
         plan: &Plan,
         arnoldi: &mut ShiftInvertArnoldi,
     ) -> Option<Propagated> {
@@ -512,14 +526,9 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             k6.fill(0.0);
             return Some(Propagated::Stood);
         }
+        let cut = self.cut(plan.h, radius, tol);
         let before = arnoldi.factorisations;
-        let outcome = arnoldi.propagate(
-            plan.h,
-            &self.tr.y,
-            &mut self.w.y1,
-            CUT_SHARE * tol,
-            &mut self.tr.poll,
-        );
+        let outcome = arnoldi.propagate(plan.h, &self.tr.y, &mut self.w.y1, cut, &mut self.tr.poll);
         self.tr.stats.nlu += arnoldi.factorisations - before;
         match outcome {
             Outcome::Done(solves) => {
