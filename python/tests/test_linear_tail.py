@@ -117,3 +117,27 @@ def test_long_horizons_on_a_ring_match_the_fourier_solution_with_few_solves():
         assert np.max(np.abs(res.y[:, k] - exact)) < 1e-7, t
     assert abs(res.x_final.sum() - x0.sum()) < 1e-10
     assert res.nmatvec < 3000
+
+
+def test_directed_graphs_take_the_tail_and_match_scipy_expm():
+    # A weighted directed ring with a chord: strongly connected, not balanced.
+    n = 80
+    edges = [(i, (i + 1) % n, 1.0 + i % 3) for i in range(n)] + [(0, n // 2, 0.5)]
+    g = sc.Graph.from_edges(n, edges, directed=True)
+    m = sc.SingleIntegrator(g, sc.Saturation(1.0))
+    x0 = 0.9 * np.cos(np.arange(n) * 0.7)
+    times = np.array([0.0, 2.0, 60.0, 900.0, 5000.0])
+    res = sc.simulate(m, x0, (0.0, 5000.0), t_eval=times, rtol=1e-9, atol=1e-12)
+    assert res.linear_from == 0.0, res.method
+    assert res.nlu > 0
+    from scipy.linalg import expm
+
+    laplacian = np.asarray(sp.csr_matrix(g.laplacian()).todense())
+    for k, t in enumerate(times):
+        assert np.max(np.abs(res.y[:, k] - expm(-laplacian * t) @ x0)) < 1e-9, t
+    p = np.asarray(g.left_null_vector())
+    assert abs(p @ res.x_final - p @ x0) < 1e-13
+    # A short span is not worth an LU factorisation: Dormand–Prince, bit for bit.
+    short = sc.simulate(m, x0, (0.0, 50.0))
+    dp5 = sc.simulate(m, x0, (0.0, 50.0), method="dopri5")
+    assert short.method == "dopri5" and np.array_equal(short.y, dp5.y)
