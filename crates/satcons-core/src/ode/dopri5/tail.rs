@@ -77,6 +77,10 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     pub(super) fn hand_over(&mut self, h_last: f64) -> Option<StopReason> {
         let tail = self.tr.sys.linear_tail(self.tr.t, &self.tr.y)?;
         let mut radius = tail.radius;
+        if tail.flow == LinearFlow::Stochastic && !self.directed_worth(radius) {
+            // Checked before anything is copied: this runs at every step.
+            return None;
+        }
         // Linear invariants w (w^T M = 0, so M w = 0 for a symmetric M):
         // directions the flow never moves, for the energy in `stands`; for
         // a directed flow, the left null vector the propagator needs.
@@ -494,8 +498,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// made; `None` otherwise, and then not tried again before the
     /// segment's end.
     fn arnoldi_for(&mut self, radius: f64, left: Option<&Vec<f64>>) -> Option<ShiftInvertArnoldi> {
-        let span = self.tr.next_break.unwrap_or(self.tr.t1) - self.tr.t;
-        if self.tr.t < self.directed_refused_until || radius * span < DIRECTED_FROM {
+        if !self.directed_worth(radius) {
             return None;
         }
         let made = left.and_then(|p| {
@@ -507,6 +510,13 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             self.directed_refused_until = self.segment_end();
         }
         made
+    }
+
+    /// Whether a directed tail may be tried here: not refused, and the rest
+    /// of the segment long enough ([`DIRECTED_FROM`]).
+    fn directed_worth(&self, radius: f64) -> bool {
+        let span = self.tr.next_break.unwrap_or(self.tr.t1) - self.tr.t;
+        self.tr.t >= self.directed_refused_until && radius * span >= DIRECTED_FROM
     }
 
     /// `y1 = exp(h M) y` and `k[6] = M y1` for the step of `plan` on a
