@@ -19,7 +19,7 @@ use crate::graph::Graph;
 use crate::kernel::Kernel;
 use nalgebra_sparse::{CooMatrix, CscMatrix};
 
-use crate::ode::{LinearFlow, LinearInvariant, LinearTail, OdeSystem};
+use crate::ode::{LinearFlow, LinearInvariant, LinearTail, OdeSystem, Rate};
 use crate::saturation::Saturation;
 use crate::schedule::{Schedule, WeightLaw};
 
@@ -126,6 +126,71 @@ pub(crate) fn jacobian_fits(entries: usize) -> bool {
 /// a Laplacian (Gershgorin), raised by a few ulps against rounding.
 fn laplacian_radius(max_degree: f64) -> f64 {
     2.0 * max_degree * (1.0 + 1e-12)
+}
+
+/// The weights of a segment as `c_e f(t)`: `(c, None)` where every law is
+/// constant (`f = 1`, `c` the weights), `(c, Some(f))` where every law is
+/// the sine `c_e f` for one `f` (the first edge's; the others' offsets and
+/// amplitudes in the same ratio to within round-off, their frequency and
+/// phase the same), `None` otherwise.
+fn segment_rate(edges: &[(usize, usize, WeightLaw)]) -> Option<(Vec<f64>, Option<Rate>)> {
+    if edges
+        .iter()
+        .all(|(_, _, law)| matches!(law, WeightLaw::Const { .. }))
+    {
+        return Some((edges.iter().map(|(_, _, law)| law.at(0.0)).collect(), None));
+    }
+    let sine = |law: &WeightLaw| match *law {
+        WeightLaw::Sine {
+            offset,
+            amplitude,
+            omega,
+            phase,
+        } => Some(Rate {
+            offset,
+            amplitude,
+            omega,
+            phase,
+        }),
+        WeightLaw::Const { .. } => None,
+    };
+    let first = sine(&edges.first()?.2)?;
+    if !(first.offset > 0.0) {
+        return None;
+    }
+    let close = |a: f64, b: f64| (a - b).abs() <= 4.0 * f64::EPSILON * a.abs().max(b.abs());
+    let mut factors = Vec::with_capacity(edges.len());
+    for (_, _, law) in edges {
+        let f = sine(law)?;
+        let c = f.offset / first.offset;
+        let same = f.omega.to_bits() == first.omega.to_bits()
+            && f.phase.to_bits() == first.phase.to_bits()
+            && close(f.amplitude, c * first.amplitude);
+        if !same {
+            return None;
+        }
+        factors.push(c);
+    }
+    Some((factors, Some(first)))
+}
+
+/// A time in `[t, end)` at which the rate is largest (a crest, where one
+/// lies in it, or `t`), for [`LinearTail::rate`]; `None` where the rate is
+/// 0 there.
+fn rate_base(f: &Rate, t: f64, end: Option<f64>) -> Option<f64> {
+    let mut base = t;
+    if f.omega != 0.0 && f.amplitude != 0.0 {
+        // The crest: omega s + phase = pi/2 (amplitude > 0) or 3 pi/2, mod 2 pi.
+        let target = if f.amplitude > 0.0 { 0.5 } else { 1.5 } * std::f64::consts::PI;
+        let period = 2.0 * std::f64::consts::PI / f.omega.abs();
+        let first = (target - f.phase) / f.omega;
+        let crest = first + ((t - first) / period).ceil() * period;
+        if crest.is_finite() && crest >= t && end.is_none_or(|e| crest < e) && f.at(crest) > f.at(t)
+        {
+            base = crest;
+        }
+    }
+    (f.at(base) > 0.0).then_some(base)
 }
 
 /// Single-integrator agents on a fixed graph or a schedule (paper eq. 3).
@@ -401,10 +466,12 @@ impl OdeSystem for SingleIntegrator {
     /// Linear from the moment every agent is inside the region where every
     /// saturation is the identity: there the model is the Laplacian flow,
     /// which never raises the largest state nor lowers the smallest, so no
-    /// agent leaves the region again. On fixed graphs, and on schedule
-    /// segments of constant weights (each segment is asked for itself);
-    /// directed ones give a [`LinearFlow::Stochastic`] flow, whose `M = -L`
-    /// is not symmetric. The radius is Gershgorin's, `2 max_i d_i`.
+    /// agent leaves the region again. On fixed graphs; on schedule segments
+    /// whose weights are constant, or share one sine law up to a constant
+    /// factor per edge (then `L(t) = f(t) L0`, given as a [`Rate`]); each
+    /// segment is asked for itself. Directed ones give a
+    /// [`LinearFlow::Stochastic`] flow, whose `M = -L` is not symmetric.
+    /// The radius is Gershgorin's, `2 max_i d_i` (of `L0` with a rate).
     fn linear_tail(&self, t: f64, x: &[f64]) -> Option<LinearTail> {
         let (lo, hi) = self.linear?;
         if !x.iter().all(|&v| v >= lo && v <= hi) {
@@ -414,30 +481,29 @@ impl OdeSystem for SingleIntegrator {
             true => LinearFlow::Stochastic,
             false => LinearFlow::Symmetric,
         };
-        let max_degree = match &self.topology {
-            Topology::Fixed(g) => g.degrees().iter().copied().fold(0.0, f64::max),
+        let (max_degree, rate) = match &self.topology {
+            Topology::Fixed(g) => (g.degrees().iter().copied().fold(0.0, f64::max), None),
             Topology::Switching(s) => {
                 let seg = s.segment_at(t);
-                if !seg
-                    .edges
-                    .iter()
-                    .all(|(_, _, law)| matches!(law, WeightLaw::Const { .. }))
-                {
-                    return None;
-                }
+                let (factors, rate) = segment_rate(&seg.edges)?;
+                let rate = match rate {
+                    None => None,
+                    Some(f) => Some((f, rate_base(&f, t, s.next_breakpoint(t))?)),
+                };
                 let mut degree = vec![0.0; self.n()];
-                for &(i, j, law) in &seg.edges {
-                    degree[i] += law.at(t);
+                for (&(i, j, _), c) in seg.edges.iter().zip(factors) {
+                    degree[i] += c;
                     if !s.directed() {
-                        degree[j] += law.at(t);
+                        degree[j] += c;
                     }
                 }
-                degree.into_iter().fold(0.0, f64::max)
+                (degree.into_iter().fold(0.0, f64::max), rate)
             }
         };
         Some(LinearTail {
             radius: laplacian_radius(max_degree),
             flow,
+            rate,
         })
     }
 

@@ -705,6 +705,7 @@ impl OdeSystem for VectorIntegrator {
         inside.then_some(LinearTail {
             radius: 2.0 * max_degree * (1.0 + 1e-12),
             flow: LinearFlow::Symmetric,
+            rate: None,
         })
     }
 

@@ -210,7 +210,16 @@ impl ShiftInvertArnoldi {
                         .iter()
                         .zip(w.iter())
                         .fold(0.0, |a: f64, (si, wi)| a.max((si + wi).abs()));
-                    let bound = beta * size * integral;
+                    // A basis that fills the space, or a next vector that is
+                    // round-off, spans an invariant subspace to working
+                    // precision: there the residual is round-off of the
+                    // solves (which the bound leaves out, see the module
+                    // docs), and `(I - gamma M) w` would only amplify it.
+                    let bound = if exhausted {
+                        0.0
+                    } else {
+                        beta * size * integral
+                    };
                     if bound <= tol {
                         for (k, v) in done.chunks_exact(n).enumerate() {
                             axpy(beta * u[k], v, y1);

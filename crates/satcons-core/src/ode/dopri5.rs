@@ -10,7 +10,7 @@ use super::auto::RKC_RTOL;
 use super::options::{Method, Options};
 use super::run::{Ended, Leg, Part, Track};
 use super::solution::{Solution, StopReason};
-use super::system::{LinearFlow, OdeSystem};
+use super::system::{LinearFlow, OdeSystem, Rate};
 use super::tableau::*;
 
 mod tail;
@@ -166,6 +166,9 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     directed_refused_until: f64,
     /// Where this part started.
     t_start: f64,
+    /// The rate of the linear propagator's `M(t) = f(t) M0`, and the time
+    /// at which the system gives `f M0`, while it is on one.
+    tail_rate: Option<(Rate, f64)>,
 }
 
 /// Step-size control carried from step to step.
@@ -225,6 +228,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             tail_flow: LinearFlow::Symmetric,
             directed_refused_until: f64::NEG_INFINITY,
             t_start: t0,
+            tail_rate: None,
         })
     }
 

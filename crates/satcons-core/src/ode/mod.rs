@@ -98,7 +98,7 @@ pub use rkc::solve_rkc;
 pub use rosenbrock::solve_rodas;
 pub use settings::{Setting, SettingProblem};
 pub use solution::{DenseOutput, Solution, Stats, StopReason};
-pub use system::{LinearFlow, LinearInvariant, LinearTail, OdeSystem};
+pub use system::{LinearFlow, LinearInvariant, LinearTail, OdeSystem, Rate};
 
 /// Integrates `sys` over `span` from `x0` with the integrator of
 /// `opts.method` (see [`Method`]): Dormand–Prince, with the exact linear tail

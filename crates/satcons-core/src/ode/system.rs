@@ -43,10 +43,66 @@ impl LinearInvariant {
 /// What [`OdeSystem::linear_tail`] proves about the rest of a flow.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearTail {
-    /// An upper bound on the spectral radius of `M`.
+    /// An upper bound on the spectral radius of `M` (with a `rate`, of
+    /// `M0`).
     pub radius: f64,
-    /// What kind of matrix `M` is.
+    /// What kind of matrix `M` (or `M0`) is.
     pub flow: LinearFlow,
+    /// Where the matrix varies with time through one scalar rate, `M(t) =
+    /// f(t) M0` up to the next breakpoint: the rate `f`, and a time `base`
+    /// before that breakpoint with `f(base) > 0`, at which
+    /// [`OdeSystem::apply_linear`] and [`OdeSystem::jacobian`] give
+    /// `f(base) M0`. Then `x(t) = exp((F(t) - F(s)) M0) x(s)` with `F` an
+    /// antiderivative of `f`, exactly.
+    pub rate: Option<(Rate, f64)>,
+}
+
+/// A rate `f(t) = offset + amplitude sin(omega t + phase)`, nonnegative.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rate {
+    /// The mean.
+    pub offset: f64,
+    /// The amplitude.
+    pub amplitude: f64,
+    /// The angular frequency.
+    pub omega: f64,
+    /// The phase.
+    pub phase: f64,
+}
+
+impl Rate {
+    /// `f(t)`.
+    pub fn at(&self, t: f64) -> f64 {
+        self.offset + self.amplitude * (self.omega * t + self.phase).sin()
+    }
+
+    /// `int_a^b f`, with the difference of cosines in product form, which
+    /// keeps its relative accuracy over short intervals.
+    ///
+    /// ```
+    /// use satcons_core::ode::Rate;
+    /// let f = Rate { offset: 1.0, amplitude: 0.5, omega: 2.0, phase: 0.3 };
+    /// let (a, b) = (0.7, 0.7 + 1e-9);
+    /// let exact = 1e-9 * f.at(a + 0.5e-9);
+    /// assert!((f.integral(a, b) - exact).abs() < 1e-15 * exact);
+    /// ```
+    pub fn integral(&self, a: f64, b: f64) -> f64 {
+        let w = self.omega;
+        if w == 0.0 {
+            return self.at(0.0) * (b - a);
+        }
+        self.offset * (b - a)
+            + 2.0 * self.amplitude / w
+                * (w * 0.5 * (a + b) + self.phase).sin()
+                * (w * 0.5 * (b - a)).sin()
+    }
+
+    /// Bounds on the absolute values of `f` and of its first three
+    /// derivatives, over all time.
+    pub fn derivative_bounds(&self) -> [f64; 4] {
+        let (a, w) = (self.amplitude.abs(), self.omega.abs());
+        [self.offset.abs() + a, a * w, a * w * w, a * w * w * w]
+    }
 }
 
 /// The kinds of linear flow `x' = M x` the linear tail propagates.

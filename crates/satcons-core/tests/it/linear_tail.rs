@@ -146,9 +146,19 @@ fn runs_that_never_become_linear_are_dormand_prince_bit_for_bit() {
         assert!(auto.linear_from.is_none());
         assert_dopri5_up_to_any_switch(&auto, &dp5);
     }
-    // The paper's switching schedule has time-varying weights: no tail.
+    // Weights that vary within a segment, out of phase: no tail.
+    let sine = |phase| WeightLaw::Sine {
+        offset: 2.0,
+        amplitude: 1.0,
+        omega: 1.0,
+        phase,
+    };
+    let segments = vec![Segment {
+        duration: 3.0,
+        edges: vec![(0, 1, sine(0.0)), (1, 2, sine(1.5)), (2, 3, sine(3.0))],
+    }];
     let sw = SingleIntegrator::switching(
-        Schedule::paper_section_6_2(),
+        Schedule::new(4, segments, true).unwrap(),
         Saturation::symmetric(1.0).unwrap(),
     )
     .unwrap();
@@ -161,7 +171,10 @@ fn runs_that_never_become_linear_are_dormand_prince_bit_for_bit() {
         &with_method(Method::Dopri5, &Options::default()),
     )
     .unwrap();
-    assert_dopri5_up_to_any_switch(&auto, &dp5);
+    // The same steps (auto also runs the stiffness test at every step,
+    // which `nstiff` counts).
+    assert!(auto.switches.is_empty(), "{}", auto.method());
+    assert_eq!((&auto.t, &auto.y), (&dp5.t, &dp5.y));
 }
 
 /// An auto run is Dormand–Prince's bit for bit where it never switched,
@@ -461,11 +474,12 @@ fn the_method_names_each_handover_and_hand_back() {
     let path = |law: fn(f64) -> WeightLaw| -> Vec<(usize, usize, WeightLaw)> {
         vec![(0, 1, law(1.0)), (1, 2, law(1.0)), (2, 3, law(1.0))]
     };
-    let sine = |a| WeightLaw::Sine {
-        offset: a,
+    // Sine laws out of phase with each other: not one rate for the segment.
+    let sine = |phase| WeightLaw::Sine {
+        offset: 1.0,
         amplitude: 0.5,
         omega: 3.0,
-        phase: 0.0,
+        phase,
     };
     let segments = vec![
         Segment {
@@ -474,7 +488,7 @@ fn the_method_names_each_handover_and_hand_back() {
         },
         Segment {
             duration: 1.0,
-            edges: path(sine),
+            edges: vec![(0, 1, sine(0.0)), (1, 2, sine(1.0)), (2, 3, sine(2.0))],
         },
         Segment {
             duration: 1.0,
@@ -742,4 +756,159 @@ fn dense_output_keeps_the_tolerance_between_long_steps() {
             "directed {directed}: error {worst} times the tolerance"
         );
     }
+}
+
+#[test]
+fn a_segment_whose_weights_share_one_sine_law_is_propagated_exactly() {
+    // Every edge of a ring weighs c_e (1 + 0.6 sin(0.4 t + 0.3)): L(t) =
+    // f(t) L0, so x(t) = exp(-F(t) L0) x0 with F the integral of f.
+    let n = 60;
+    let big_f = |t: f64| t - 0.6 / 0.4 * ((0.4 * t + 0.3).cos() - 0.3f64.cos());
+    for directed in [false, true] {
+        // A directed schedule has p (= 1) only where it is balanced.
+        let weight = |i: usize| if directed { 2.0 } else { 1.0 + (i % 3) as f64 };
+        let edges: Vec<(usize, usize, WeightLaw)> = (0..n)
+            .map(|i| {
+                let c = weight(i);
+                let law = WeightLaw::Sine {
+                    offset: c,
+                    amplitude: 0.6 * c,
+                    omega: 0.4,
+                    phase: 0.3,
+                };
+                (i, (i + 1) % n, law)
+            })
+            .collect();
+        let base: Vec<(usize, usize, f64)> = (0..n).map(|i| (i, (i + 1) % n, weight(i))).collect();
+        let segment = Segment {
+            duration: 1e6,
+            edges,
+        };
+        let schedule = match directed {
+            true => Schedule::new_directed(n, vec![segment], false),
+            false => Schedule::new(n, vec![segment], false),
+        }
+        .unwrap();
+        let m = SingleIntegrator::switching(schedule, Saturation::symmetric(1.0).unwrap()).unwrap();
+        let l0 = DMatrix::from(&Graph::from_edges(n, &base, directed).unwrap().laplacian());
+        let x0: Vec<f64> = (0..n).map(|i| 0.8 * (i as f64 * 0.9).sin()).collect();
+        let times = [0.0, 0.7, 5.0, 40.0, 400.0, 3000.0];
+        let opts = Options {
+            rtol: 1e-9,
+            atol: 1e-12,
+            output: Output {
+                t_eval: Some(times.to_vec()),
+                dense_output: true,
+            },
+            ..Options::default()
+        };
+        let sol = solve(&m, (0.0, 3000.0), &x0, &opts).unwrap();
+        assert_eq!(sol.status, StopReason::Finished);
+        assert_eq!(sol.linear_from, Some(0.0), "{}", sol.method());
+        let exact = |t: f64| {
+            ((-&l0 * big_f(t)).exp() * DVector::from_column_slice(&x0))
+                .as_slice()
+                .to_vec()
+        };
+        for (k, &t) in times.iter().enumerate() {
+            let err = max_gap(sol.state(k), &exact(t));
+            assert!(err < 1e-9, "directed {directed}, t = {t}: error {err:e}");
+        }
+        for t in [0.3, 2.2, 17.0, 123.0, 2500.0] {
+            let err = max_gap(&sol.interpolate(t).unwrap(), &exact(t));
+            assert!(
+                err < 1e-9,
+                "directed {directed}, dense at t = {t}: error {err:e}"
+            );
+        }
+        assert_eq!(sol.stats.nlinear, sol.stats.nstep);
+        // Dense output must follow the rate's own oscillation, as any
+        // method's would; the states at the step ends need not. Dormand–Prince
+        // is held near 3.3 / (1.6 |M0|), thousands of steps.
+        let ends = Options {
+            output: Output::default(),
+            ..opts.clone()
+        };
+        let sparse = solve(&m, (0.0, 3000.0), &x0, &ends).unwrap();
+        assert!(sparse.stats.nstep < 200, "{:?}", sparse.stats);
+        let err = max_gap(&sparse.x_final, &exact(3000.0));
+        assert!(err < 1e-9, "directed {directed}: final error {err:e}");
+    }
+}
+
+#[test]
+fn the_papers_switching_schedule_takes_the_tail_and_keeps_its_accuracy() {
+    // One edge per segment, each with its own sine law: each segment is
+    // one rate.
+    let m = SingleIntegrator::switching(
+        Schedule::paper_section_6_2(),
+        Saturation::symmetric(1.0).unwrap(),
+    )
+    .unwrap();
+    let x0 = [0.2, -0.1, 0.4, 0.0];
+    let tight = Options {
+        rtol: 1e-12,
+        atol: 1e-14,
+        method: Method::Dopri5,
+        ..Options::default()
+    };
+    let reference = solve(&m, (0.0, 60.0), &x0, &tight).unwrap();
+    let auto = solve(&m, (0.0, 60.0), &x0, &Options::default()).unwrap();
+    let dp5 = solve(
+        &m,
+        (0.0, 60.0),
+        &x0,
+        &with_method(Method::Dopri5, &Options::default()),
+    )
+    .unwrap();
+    assert_eq!(auto.linear_from, Some(0.0), "{}", auto.method());
+    let (e_auto, e_dp5) = (
+        final_error(&auto, &reference),
+        final_error(&dp5, &reference),
+    );
+    assert!(
+        e_auto <= e_dp5.max(1e-9),
+        "auto {e_auto:e} against dopri5 {e_dp5:e}"
+    );
+    let drift = (auto.x_final.iter().sum::<f64>() - x0.iter().sum::<f64>()).abs();
+    assert!(drift < 1e-13, "sum x moved by {drift:e}");
+}
+
+#[test]
+fn a_stiff_digraph_takes_long_steps_once_its_fast_modes_have_decayed() {
+    // Two one-way rings of five, each with one edge of weight 1e8, joined
+    // by two weak edges. Once the fast modes have decayed the Krylov space
+    // is invariant to working precision (the next vector is round-off),
+    // and the step is taken without the bound, which would only amplify
+    // that round-off by gamma |M|.
+    let (k, big, weak) = (5, 1e8, 1e-2);
+    let mut edges = Vec::new();
+    for c in 0..2 {
+        for i in 0..k {
+            edges.push((
+                c * k + i,
+                c * k + (i + 1) % k,
+                if i == 0 { big } else { 1.0 },
+            ));
+        }
+    }
+    edges.push((0, k, weak));
+    edges.push((k + 2, 2, 3.0 * weak));
+    let g = Graph::from_edges(2 * k, &edges, true).unwrap();
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let x0: Vec<f64> = (0..2 * k).map(|i| 0.9 * (i as f64 * 1.3).sin()).collect();
+    let span = (0.0, 1000.0);
+    let auto = solve(&m, span, &x0, &Options::default()).unwrap();
+    assert_eq!(auto.status, StopReason::Finished);
+    assert_eq!(auto.linear_from, Some(0.0));
+    assert!(auto.stats.nstep < 200, "{:?}", auto.stats);
+    let tight = Options {
+        rtol: 1e-10,
+        atol: 1e-12,
+        method: Method::Rodas,
+        ..Options::default()
+    };
+    let reference = solve(&m, span, &x0, &tight).unwrap();
+    let err = final_error(&auto, &reference);
+    assert!(err < 1e-6, "against rodas: {err:e}");
 }

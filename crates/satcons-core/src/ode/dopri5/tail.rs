@@ -24,7 +24,7 @@
 use super::super::arnoldi::ShiftInvertArnoldi;
 use super::super::expmv;
 use super::super::shift_invert::{Outcome, ShiftInvert};
-use super::{LinearFlow, OdeSystem, Plan, Run, StopReason};
+use super::{LinearFlow, OdeSystem, Plan, Rate, Run, StopReason};
 
 /// The propagator's name in [`crate::ode::Solution::method`].
 pub(crate) const LINEAR: &str = "the exact linear propagator";
@@ -77,6 +77,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     pub(super) fn hand_over(&mut self, h_last: f64) -> Option<StopReason> {
         let tail = self.tr.sys.linear_tail(self.tr.t, &self.tr.y)?;
         let mut radius = tail.radius;
+        self.tail_rate = tail.rate;
         if tail.flow == LinearFlow::Stochastic && !self.directed_worth(radius) {
             // Checked before anything is copied: this runs at every step.
             return None;
@@ -185,6 +186,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
                 match self.tr.sys.linear_tail(self.tr.t, &self.tr.y) {
                     Some(next) => {
                         radius = next.radius;
+                        self.tail_rate = next.rate;
                         let t = self.tr.t;
                         self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
                         self.tr.stats.nmatvec += 1;
@@ -254,12 +256,20 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     fn expansion_limit(&self, radius: f64) -> f64 {
         let size = self.tr.y.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
         let rel = self.tail_tolerance() / size.max(f64::MIN_POSITIVE);
-        2.0 * expmv::round_off_z(rel, CUT_SHARE) / radius
+        let limit = 2.0 * expmv::round_off_z(rel, CUT_SHARE) / radius;
+        match self.tail_rate {
+            None => limit,
+            // The flow of M0 advances by at most max f per unit of time.
+            Some((f, _)) => limit / f.derivative_bounds()[0],
+        }
     }
 
     /// The longest step any of the interpolation bounds allows from here
     /// (see the module docs): `max_q (tol / (PEANO_q ||M^q y||_2))^(1/q)`.
     fn interpolation_step(&mut self) -> f64 {
+        if let Some(rate) = self.tail_rate {
+            return self.interpolation_step_with(rate);
+        }
         let n = self.tr.n;
         let t = self.tr.t;
         // ||M^q y|| for q = 1..4, from f = M y in k[0], in two stage vectors.
@@ -277,6 +287,87 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         (1..=4)
             .map(|q| (tol / (PEANO[q - 1] * norms[q - 1])).powf(1.0 / q as f64))
             .fold(0.0, f64::max)
+    }
+
+    /// [`Self::interpolation_step`] where `M(t) = f(t) M0`: then `x' = f M0
+    /// x`, `x'' = f' M0 x + f^2 M0^2 x`, and so on, and with `N_j = ||M0^j
+    /// y||` (which never grows along the flow) and `F_k` the bounds on
+    /// `|f^(k)|`, `sup ||x^(q)||` is at most `D_q` below.
+    fn interpolation_step_with(&mut self, rate: (Rate, f64)) -> f64 {
+        let size = self.flow_norm();
+        let (sys, t) = (self.tr.sys, self.tr.t);
+        let [_, a, b, ..] = &mut self.w.k;
+        let mut n = [0.0; 4];
+        base_product(sys, t, Some(rate), &self.tr.y, a);
+        n[0] = size(a);
+        base_product(sys, t, Some(rate), a, b);
+        n[1] = size(b);
+        base_product(sys, t, Some(rate), b, a);
+        n[2] = size(a);
+        base_product(sys, t, Some(rate), a, b);
+        n[3] = size(b);
+        self.tr.stats.nmatvec += 4;
+        let [f0, f1, f2, f3] = rate.0.derivative_bounds();
+        let d = [
+            f0 * n[0],
+            f1 * n[0] + f0 * f0 * n[1],
+            f2 * n[0] + 3.0 * f0 * f1 * n[1] + f0.powi(3) * n[2],
+            f3 * n[0]
+                + (4.0 * f0 * f2 + 3.0 * f1 * f1) * n[1]
+                + 6.0 * f0 * f0 * f1 * n[2]
+                + f0.powi(4) * n[3],
+        ];
+        let tol = self.tail_tolerance();
+        (1..=4)
+            .map(|q| (tol / (PEANO[q - 1] * d[q - 1])).powf(1.0 / q as f64))
+            .fold(0.0, f64::max)
+    }
+
+    /// How far the flow of `M0` advances over a step of `h` from here:
+    /// `h` for a constant `M`, `int f` with a rate.
+    fn elapsed(&self, h: f64) -> f64 {
+        match self.tail_rate {
+            None => h,
+            Some((f, _)) => f.integral(self.tr.t, self.tr.t + h),
+        }
+    }
+
+    /// [`Self::elapsed`] over the rest of the segment.
+    fn rest_elapsed(&self) -> f64 {
+        let span = self.tr.next_break.unwrap_or(self.tr.t1) - self.tr.t;
+        match self.tail_rate {
+            None => span,
+            Some((f, _)) => f.integral(self.tr.t, self.tr.t + span),
+        }
+    }
+
+    /// The system's sparse `M` at the step's start, or `M0` with a rate.
+    fn base_matrix(&mut self) -> Option<nalgebra_sparse::CscMatrix<f64>> {
+        let m = match self.tail_rate {
+            None => self.tr.sys.jacobian(self.tr.t, &self.tr.y),
+            Some((f, base)) => self.tr.sys.jacobian(base, &self.tr.y).map(|mut m| {
+                let s = 1.0 / f.at(base);
+                m.values_mut().iter_mut().for_each(|v| *v *= s);
+                m
+            }),
+        }?;
+        self.tr.stats.njev += 1;
+        Some(m)
+    }
+
+    /// `k[6] = M(t + h) y1`, the slope at a step's end, with the operator
+    /// of the step's own segment (also where the step ends on a switch).
+    fn end_slope(&mut self, h: f64) {
+        let (sys, t) = (self.tr.sys, self.tr.t);
+        let k6 = &mut self.w.k[6];
+        match self.tail_rate {
+            None => sys.apply_linear(t, &self.w.y1, k6),
+            Some((f, base)) => {
+                sys.apply_linear(base, &self.w.y1, k6);
+                let s = f.at(t + h) / f.at(base);
+                k6.iter_mut().for_each(|v| *v *= s);
+            }
+        }
     }
 
     /// The accuracy the tail's steps keep, in the max norm:
@@ -312,7 +403,8 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             k6.fill(0.0);
             return Some(Propagated::Stood);
         }
-        let z = plan.h * radius / 2.0;
+        let elapsed = self.elapsed(plan.h);
+        let z = elapsed * radius / 2.0;
         let cut = self.cut(plan.h, radius, tol);
         let eps = (cut / norm2(&self.tr.y)).max(f64::EPSILON * 1e-3);
         // A step planned for the shift-and-invert propagator may be longer
@@ -327,11 +419,11 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             .filter(|si| products * self.product_cost(si) > self.solve_cost(si))
         {
             let before = si.factorisations;
-            let outcome = si.propagate(plan.h, &self.tr.y, &mut self.w.y1, cut, &mut self.tr.poll);
+            let outcome = si.propagate(elapsed, &self.tr.y, &mut self.w.y1, cut, &mut self.tr.poll);
             self.tr.stats.nlu += si.factorisations - before;
             match outcome {
                 Outcome::Done(solves) => {
-                    sys.apply_linear(t, &self.w.y1, &mut self.w.k[6]);
+                    self.end_slope(plan.h);
                     // A solve counts as a product.
                     self.tr.stats.nmatvec += solves + 1;
                     return Some(Propagated::Moved);
@@ -349,9 +441,10 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             *krylov = None;
             return Some(Propagated::Retry);
         };
-        let [_, p, q, r, .., k6] = &mut self.w.k;
+        let [_, p, q, r, ..] = &mut self.w.k;
         let scratch = [&mut p[..], &mut q[..], &mut r[..]];
-        let apply = |z: &[f64], out: &mut [f64]| sys.apply_linear(t, z, out);
+        let rate = self.tail_rate;
+        let apply = |z: &[f64], out: &mut [f64]| base_product(sys, t, rate, z, out);
         let y1 = &mut self.w.y1;
         let used = expmv::propagate(
             apply,
@@ -362,9 +455,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             scratch,
             &mut self.tr.poll,
         )?;
-        // The operator of the step's own segment, also where the step ends
-        // on the span's end and that end is a switch.
-        sys.apply_linear(t, y1, k6);
+        self.end_slope(plan.h);
         self.tr.stats.nmatvec += used + 1;
         Some(Propagated::Moved)
     }
@@ -376,14 +467,13 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// takes every step), also when the factor does not fit the memory
     /// budget.
     fn shift_invert_for(&mut self, radius: f64, kernel: &[Vec<f64>]) -> Option<ShiftInvert> {
-        let span = self.tr.next_break.unwrap_or(self.tr.t1) - self.tr.t;
+        let span = self.rest_elapsed();
         // Steps that double cost about 1 / (1 - 2^-1/2) = 3.4 times the last.
         let products = 3.4 * (radius * span * 30.0).sqrt();
         if products < SHIFT_INVERT_FROM {
             return None;
         }
-        let m = self.tr.sys.jacobian(self.tr.t, &self.tr.y)?;
-        self.tr.stats.njev += 1;
+        let m = self.base_matrix()?;
         ShiftInvert::new(&m, kernel).ok().flatten()
     }
 
@@ -410,7 +500,20 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     fn stands(&mut self, h: f64, kernel: &[Vec<f64>]) -> bool {
         let allowed = CUT_SHARE * self.tail_tolerance();
         let size = self.flow_norm();
-        let [f, d, ..] = &mut self.w.k;
+        // With a rate, the bounds hold for the flow of M0 over int f.
+        let h = self.elapsed(h);
+        if let Some(rate) = self.tail_rate {
+            base_product(
+                self.tr.sys,
+                self.tr.t,
+                Some(rate),
+                &self.tr.y,
+                &mut self.w.k[2],
+            );
+            self.tr.stats.nmatvec += 1;
+        }
+        let [k0, d, k2, ..] = &mut self.w.k;
+        let f: &[f64] = if self.tail_rate.is_some() { k2 } else { k0 };
         if h * size(f) <= allowed {
             return true;
         }
@@ -434,11 +537,28 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// With no breakpoint ahead, `M` is fixed for the rest of the run and
     /// `||M x(t)||_2` never grows: once it is within the steady-state
     /// tolerance, so is every later `||x'||_inf`, and no hold is needed.
-    fn settled_for_good(&self) -> bool {
+    fn settled_for_good(&mut self) -> bool {
         let Some(steady_tol) = self.tr.steady_tol() else {
             return false;
         };
-        self.tr.next_break.is_none() && self.flow_norm()(&self.w.k[0]) <= steady_tol
+        if self.tr.next_break.is_some() {
+            return false;
+        }
+        match self.tail_rate {
+            None => self.flow_norm()(&self.w.k[0]) <= steady_tol,
+            // ||x'|| = f ||M0 x|| <= max f ||M0 y|| from here on.
+            Some(rate) => {
+                base_product(
+                    self.tr.sys,
+                    self.tr.t,
+                    Some(rate),
+                    &self.tr.y,
+                    &mut self.w.k[2],
+                );
+                self.tr.stats.nmatvec += 1;
+                rate.0.derivative_bounds()[0] * self.flow_norm()(&self.w.k[2]) <= steady_tol
+            }
+        }
     }
 
     /// The accuracy a step of length `h` asks of its propagator:
@@ -455,7 +575,14 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
                 .tr
                 .next_output_time()
                 .is_some_and(|te| te < self.tr.t + h);
-        let slope = if inside { 4.0 / 27.0 * h * radius } else { 0.0 };
+        let max_rate = self
+            .tail_rate
+            .map_or(1.0, |(f, _)| f.derivative_bounds()[0]);
+        let slope = if inside {
+            4.0 / 27.0 * h * radius * max_rate
+        } else {
+            0.0
+        };
         CUT_SHARE * tol / (1.0 + slope)
     }
 
@@ -502,8 +629,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             return None;
         }
         let made = left.and_then(|p| {
-            let m = self.tr.sys.jacobian(self.tr.t, &self.tr.y)?;
-            self.tr.stats.njev += 1;
+            let m = self.base_matrix()?;
             ShiftInvertArnoldi::new(&m, p).ok().flatten()
         });
         if made.is_none() {
@@ -515,8 +641,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     /// Whether a directed tail may be tried here: not refused, and the rest
     /// of the segment long enough ([`DIRECTED_FROM`]).
     fn directed_worth(&self, radius: f64) -> bool {
-        let span = self.tr.next_break.unwrap_or(self.tr.t1) - self.tr.t;
-        self.tr.t >= self.directed_refused_until && radius * span >= DIRECTED_FROM
+        self.tr.t >= self.directed_refused_until && radius * self.rest_elapsed() >= DIRECTED_FROM
     }
 
     /// `y1 = exp(h M) y` and `k[6] = M y1` for the step of `plan` on a
@@ -527,7 +652,6 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         plan: &Plan,
         arnoldi: &mut ShiftInvertArnoldi,
     ) -> Option<Propagated> {
-        let t = self.tr.t;
         let tol = self.tail_tolerance();
         if self.stands(plan.h, &[]) {
             self.w.y1.copy_from_slice(&self.tr.y);
@@ -538,16 +662,37 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         }
         let cut = self.cut(plan.h, radius, tol);
         let before = arnoldi.factorisations;
-        let outcome = arnoldi.propagate(plan.h, &self.tr.y, &mut self.w.y1, cut, &mut self.tr.poll);
+        let elapsed = self.elapsed(plan.h);
+        let outcome =
+            arnoldi.propagate(elapsed, &self.tr.y, &mut self.w.y1, cut, &mut self.tr.poll);
         self.tr.stats.nlu += arnoldi.factorisations - before;
         match outcome {
             Outcome::Done(solves) => {
-                self.tr.sys.apply_linear(t, &self.w.y1, &mut self.w.k[6]);
+                self.end_slope(plan.h);
                 self.tr.stats.nmatvec += solves + 1;
                 Some(Propagated::Moved)
             }
             Outcome::Interrupted => None,
             Outcome::NotConverged | Outcome::NotDefinite => Some(Propagated::Retry),
+        }
+    }
+}
+
+/// `out = M0 z` where `M(t) = f(t) M0` (the system's operator at the
+/// rate's base time, over `f` there), or `M z` at `t` without a rate.
+fn base_product<S: OdeSystem + ?Sized>(
+    sys: &S,
+    t: f64,
+    rate: Option<(Rate, f64)>,
+    z: &[f64],
+    out: &mut [f64],
+) {
+    match rate {
+        None => sys.apply_linear(t, z, out),
+        Some((f, base)) => {
+            sys.apply_linear(base, z, out);
+            let s = 1.0 / f.at(base);
+            out.iter_mut().for_each(|v| *v *= s);
         }
     }
 }
