@@ -52,6 +52,9 @@ const FILL_RATIO: usize = 20;
 /// The size of the next vector, relative to the solve's, at which the
 /// Krylov space is taken as invariant.
 const BREAKDOWN: f64 = 1e-12;
+/// `u` times this is the round-off of one solve relative to its size, per
+/// unit of `1 + gamma |M|` (the condition of `I - gamma M` in the max norm).
+const ROUND_OFF: f64 = 64.0 * f64::EPSILON;
 /// The most pieces the bound's integral is split into.
 const MAX_PIECES: i32 = 60;
 
@@ -68,6 +71,8 @@ pub struct ShiftInvertArnoldi {
     basis: Vec<f64>,
     /// `(I - gamma M) w` for the bound.
     scratch: Vec<f64>,
+    /// `||M||_inf`.
+    norm_inf: f64,
     /// Numeric factorisations made.
     pub factorisations: usize,
 }
@@ -118,12 +123,18 @@ impl ShiftInvertArnoldi {
             return Ok(None);
         }
         let left = left.iter().map(|v| v / sum).collect();
+        let mut rows = vec![0.0; n];
+        for (r, v) in m.row_indices().iter().zip(m.values()) {
+            rows[*r] += v.abs();
+        }
+        let norm_inf = rows.into_iter().fold(0.0, f64::max);
         Ok(Some(Self {
             n,
             m: m.clone(),
             lu,
             gamma: 0.0,
             left,
+            norm_inf,
             basis: limits::vec_of("the linear tail's Krylov basis", n * (MAX_DIM + 1), 0.0)?,
             scratch: limits::vec_of("the linear tail's Krylov basis", n, 0.0)?,
             factorisations: 0,
@@ -192,6 +203,10 @@ impl ShiftInvertArnoldi {
             // The space p . v = 0 has n - 1 dimensions: a basis that fills
             // it, or an invariant subspace, makes the next vector round-off.
             let exhausted = eta <= BREAKDOWN * solved || m + 1 >= n;
+            // ... and whether that next vector is no more than the solve's
+            // own round-off, `u (1 + gamma |M|)` of its size.
+            let round_off = ROUND_OFF * (1.0 + gamma * self.norm_inf) * solved;
+            let invariant = eta <= round_off || m + 1 >= n;
             if CHECK_AT.contains(&m) || exhausted {
                 // A singular H at this dimension may not be at the next.
                 let small = small_problem(&hess.view((0, 0), (m, m)), tau);
@@ -211,11 +226,12 @@ impl ShiftInvertArnoldi {
                         .zip(w.iter())
                         .fold(0.0, |a: f64, (si, wi)| a.max((si + wi).abs()));
                     // A basis that fills the space, or a next vector that is
-                    // round-off, spans an invariant subspace to working
-                    // precision: there the residual is round-off of the
-                    // solves (which the bound leaves out, see the module
-                    // docs), and `(I - gamma M) w` would only amplify it.
-                    let bound = if exhausted {
+                    // the solves' round-off, spans an invariant subspace to
+                    // working precision: the residual is then that
+                    // round-off (which the bound leaves out, see the
+                    // module docs), and `(I - gamma M) w` would only
+                    // amplify it.
+                    let bound = if invariant {
                         0.0
                     } else {
                         beta * size * integral
