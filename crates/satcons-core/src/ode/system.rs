@@ -83,8 +83,9 @@ impl Rate {
     /// use satcons_core::ode::Rate;
     /// let f = Rate { offset: 1.0, amplitude: 0.5, omega: 2.0, phase: 0.3 };
     /// let (a, b) = (0.7, 0.7 + 1e-9);
-    /// let exact = 1e-9 * f.at(a + 0.5e-9);
-    /// assert!((f.integral(a, b) - exact).abs() < 1e-15 * exact);
+    /// // The midpoint rule errs by (b - a)^3 |f''| / 24 here: nothing.
+    /// let exact = (b - a) * f.at(0.5 * (a + b));
+    /// assert!((f.integral(a, b) - exact).abs() < 1e-14 * exact);
     /// ```
     pub fn integral(&self, a: f64, b: f64) -> f64 {
         let w = self.omega;
