@@ -33,7 +33,7 @@
 use nalgebra::{DMatrix, DVector};
 use nalgebra_sparse::CscMatrix;
 
-use super::shift_invert::Outcome;
+use super::shift_invert::{axpy, dot, norm, Outcome};
 use super::sparse_lu::{Factored, LuFailure};
 use crate::error::Result;
 use crate::interrupt::Poll;
@@ -330,32 +330,11 @@ fn project_left(p: &[f64], v: &mut [f64]) {
     v.iter_mut().for_each(|x| *x -= c);
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
-    y.iter_mut().zip(x).for_each(|(yi, xi)| *yi += a * xi);
-}
-
-fn norm(v: &[f64]) -> f64 {
-    dot(v, v).sqrt()
-}
-
 #[cfg(test)]
 mod tests {
+    use super::super::shift_invert::tests::minus_laplacian;
     use super::*;
     use crate::graph::Graph;
-
-    /// `-L` of `g` as a sparse matrix.
-    fn minus_laplacian(g: &Graph) -> CscMatrix<f64> {
-        let l = g.laplacian();
-        let mut coo = nalgebra_sparse::CooMatrix::new(g.n(), g.n());
-        for (i, j, &v) in l.triplet_iter() {
-            coo.push(i, j, -v);
-        }
-        CscMatrix::from(&coo)
-    }
 
     /// `exp(h M) y` densely (nalgebra's scaling and squaring).
     fn exact(m: &CscMatrix<f64>, h: f64, y: &[f64]) -> Vec<f64> {

@@ -331,27 +331,30 @@ fn project_out(kernel: &[Vec<f64>], w: &mut [f64]) {
     }
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+/// The dot product (shared with [`super::arnoldi`]).
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+/// `y += a x`.
+pub(super) fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     y.iter_mut().zip(x).for_each(|(yi, xi)| *yi += a * xi);
 }
 
-fn norm(v: &[f64]) -> f64 {
+/// The 2-norm.
+pub(super) fn norm(v: &[f64]) -> f64 {
     dot(v, v).sqrt()
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::graph::Graph;
     use crate::interrupt::with_check;
     use nalgebra::DVector;
 
     /// `-L` of `g` as the sparse matrix the propagator takes.
-    fn minus_laplacian(g: &Graph) -> CscMatrix<f64> {
+    pub(in crate::ode) fn minus_laplacian(g: &Graph) -> CscMatrix<f64> {
         let l = g.laplacian();
         let mut coo = nalgebra_sparse::CooMatrix::new(g.n(), g.n());
         for (i, j, &v) in l.triplet_iter() {

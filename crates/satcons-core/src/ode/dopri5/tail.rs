@@ -395,13 +395,8 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         let t = self.tr.t;
         let tol = self.tail_tolerance();
         if self.stands(plan.h, kernel) {
-            // The state stands to within the expansion's own allowance: no
-            // expansion, and a constant interpolant (both slopes 0).
-            self.w.y1.copy_from_slice(&self.tr.y);
-            let [k0, .., k6] = &mut self.w.k;
-            k0.fill(0.0);
-            k6.fill(0.0);
-            return Some(Propagated::Stood);
+            // The state stands to within the expansion's own allowance.
+            return Some(self.stand());
         }
         let elapsed = self.elapsed(plan.h);
         let z = elapsed * radius / 2.0;
@@ -502,15 +497,8 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
         let size = self.flow_norm();
         // With a rate, the bounds hold for the flow of M0 over int f.
         let h = self.elapsed(h);
-        if let Some(rate) = self.tail_rate {
-            base_product(
-                self.tr.sys,
-                self.tr.t,
-                Some(rate),
-                &self.tr.y,
-                &mut self.w.k[2],
-            );
-            self.tr.stats.nmatvec += 1;
+        if self.tail_rate.is_some() {
+            self.base_slope();
         }
         let [k0, d, k2, ..] = &mut self.w.k;
         let f: &[f64] = if self.tail_rate.is_some() { k2 } else { k0 };
@@ -548,14 +536,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             None => self.flow_norm()(&self.w.k[0]) <= steady_tol,
             // ||x'|| = f ||M0 x|| <= max f ||M0 y|| from here on.
             Some(rate) => {
-                base_product(
-                    self.tr.sys,
-                    self.tr.t,
-                    Some(rate),
-                    &self.tr.y,
-                    &mut self.w.k[2],
-                );
-                self.tr.stats.nmatvec += 1;
+                self.base_slope();
                 rate.0.derivative_bounds()[0] * self.flow_norm()(&self.w.k[2]) <= steady_tol
             }
         }
@@ -584,6 +565,28 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             0.0
         };
         CUT_SHARE * tol / (1.0 + slope)
+    }
+
+    /// `k[2] = M0 y` for the state reached, where `M(t) = f(t) M0`.
+    fn base_slope(&mut self) {
+        base_product(
+            self.tr.sys,
+            self.tr.t,
+            self.tail_rate,
+            &self.tr.y,
+            &mut self.w.k[2],
+        );
+        self.tr.stats.nmatvec += 1;
+    }
+
+    /// A step over which the state stands: `y1 = y`, and a constant
+    /// interpolant (both slopes 0).
+    fn stand(&mut self) -> Propagated {
+        self.w.y1.copy_from_slice(&self.tr.y);
+        let [k0, .., k6] = &mut self.w.k;
+        k0.fill(0.0);
+        k6.fill(0.0);
+        Propagated::Stood
     }
 
     /// The norm that the flow's `exp(t M)` does not expand: the 2-norm for
@@ -654,11 +657,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
     ) -> Option<Propagated> {
         let tol = self.tail_tolerance();
         if self.stands(plan.h, &[]) {
-            self.w.y1.copy_from_slice(&self.tr.y);
-            let [k0, .., k6] = &mut self.w.k;
-            k0.fill(0.0);
-            k6.fill(0.0);
-            return Some(Propagated::Stood);
+            return Some(self.stand());
         }
         let cut = self.cut(plan.h, radius, tol);
         let before = arnoldi.factorisations;
