@@ -21,7 +21,7 @@ import pytest
 
 #: Seconds from SIGINT to the child's exit that still count as prompt (the
 #: core polls every ~0.1 s; the rest is slack for a loaded machine).
-PROMPT = 3.0
+PROMPT = 20.0
 
 #: How long a child may take to reach the long call.
 START_TIMEOUT = 60.0

@@ -81,32 +81,38 @@ def test_strict_invariants(small_case):
     assert res.status == "invariant_violated" and not res.success
 
 
-def test_threads_overlap(small_case):
-    """The GIL is released: two simulations in two threads take clearly less than twice one."""
-    g = sc.Graph.random_regular(20000, 6, seed=1)
+def test_simulate_releases_the_gil():
+    """While a simulation runs in one thread, Python code runs in another.
+
+    This checks the behaviour, not the clock: the main thread stamps the time
+    every millisecond while a worker runs simulations, and some stamps must
+    fall strictly inside one simulation call. Were the GIL held during the
+    call, the main thread could run at most once inside it (if the worker
+    were switched out between its first stamp and entering Rust), however
+    fast or loaded the machine.
+    """
+    g = sc.Graph.ring(20000)
     m = sc.SingleIntegrator(g, sc.Saturation(1.0))
     x0 = np.random.default_rng(0).uniform(-5, 5, g.n)
-    run = lambda: sc.simulate(m, x0, (0, 5), t_eval=[5.0])
+    calls, stamps, done = [], [], threading.Event()
 
-    def pair():
-        threads = [threading.Thread(target=run) for _ in range(2)]
-        t = time.perf_counter()
-        for th in threads:
-            th.start()
-        for th in threads:
-            th.join()
-        return time.perf_counter() - t
+    def worker():
+        for _ in range(20):
+            t0 = time.perf_counter()
+            sc.simulate(m, x0, (0, 2), t_eval=[2.0], method="dopri5")
+            calls.append((t0, time.perf_counter()))
+            if any(sum(a < s < b for s in stamps) >= 3 for a, b in calls):
+                break
+        done.set()
 
-    def single():
-        t = time.perf_counter()
-        run()
-        return time.perf_counter() - t
-
-    run()
-    # Best of five of each, so that a busy machine does not decide the test.
-    one = min(single() for _ in range(5))
-    two = min(pair() for _ in range(5))
-    assert two < 1.75 * one, f"one run {one:.3f} s, two in parallel {two:.3f} s"
+    th = threading.Thread(target=worker)
+    th.start()
+    while not done.is_set():
+        stamps.append(time.perf_counter())
+        time.sleep(0.001)
+    th.join()
+    inside = max(sum(a < s < b for s in stamps) for a, b in calls)
+    assert inside >= 3, f"{len(calls)} calls of {min(b - a for a, b in calls):.3f} s or more, at most {inside} stamps inside one"
 
 
 def test_bitwise_deterministic_across_runs_and_pickling(small_case, paper_schedule):
