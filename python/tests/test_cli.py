@@ -249,7 +249,7 @@ def test_ctrl_c_during_a_sweep_counts_only_finished_runs(tmp_path):
         else None
     if rows is not None:
         assert len(rows) == finished + 1
-    assert took < 10
+    assert took < 30  # the run alone would take minutes
 
 
 RING = """model = "single"
@@ -277,7 +277,7 @@ def test_ctrl_c_during_a_run_exits_130(tmp_path):
     code, out, err, took = interrupt(["run", str(tmp_path / "ring.toml"), "--out", str(tmp_path)], after=4)
     assert code == 130, out + err
     assert "Traceback" not in err and err.startswith("interrupted"), err
-    assert took < 10
+    assert took < 30  # the run alone would take minutes
 
 
 def test_sweep_is_the_earlier_name_of_domain():

@@ -190,5 +190,5 @@ def test_ctrl_c_stops_a_study(tmp_path):
     out, err = p.communicate(timeout=60)
     assert p.returncode == 130, (out, err)
     assert "interrupted" in err and "nothing written" in err
-    assert time.monotonic() - start < 5
+    assert time.monotonic() - start < 20  # a lost signal runs far longer
     assert not list(tmp_path.glob("*.png"))

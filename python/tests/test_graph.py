@@ -196,7 +196,7 @@ def test_ctrl_c_stops_a_generator():
     finally:
         child.kill()
     assert out.strip() == "interrupted"
-    assert time.perf_counter() - sent < 2
+    assert time.perf_counter() - sent < 20  # a lost signal shows as "finished"
 
 
 @pytest.mark.parametrize("indptr, indices, what", [

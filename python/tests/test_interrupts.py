@@ -121,11 +121,13 @@ try:
 except KeyboardInterrupt as e:
     r = e.partial_result
     print("interrupted", "points=%d" % r.t.size, "settled=%s" % r.settled,
-          "spread=%r" % r.spread(), "t_final=%r" % r.t_final, flush=True)
+          "spread=%r" % r.spread(), "spread0=%r" % np.ptp(x0), "t_final=%r" % r.t_final, flush=True)
 """, tmp_path)
     r = _report(out, "interrupted")
     assert r["points"] == "1" and float(r["t_final"]) > 0.0, out
-    assert float(r["spread"]) < 5.0 and r["settled"] == "False", out
+    # However far the run got before the signal, the spread is that of the
+    # state it reached, below the initial one.
+    assert float(r["spread"]) < float(r["spread0"]) and r["settled"] == "False", out
 
 
 def test_generator_stops_on_sigint(tmp_path):

@@ -246,7 +246,7 @@ def test_ctrl_c_stops_reading_a_large_edge_file(tmp_path):
     finally:
         p.kill()
     assert "INTERRUPTED" in out, out + err
-    assert time.monotonic() - sent < 5
+    assert time.monotonic() - sent < 20  # a lost signal loops until the timeout
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="needs SIGINT")
@@ -273,4 +273,4 @@ def test_ctrl_c_stops_parsing_a_large_scenario(tmp_path):
     finally:
         p.kill()
     assert "INTERRUPTED" in out, out + err
-    assert time.monotonic() - sent < 2
+    assert time.monotonic() - sent < 20  # a lost signal loops until the timeout

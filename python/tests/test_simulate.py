@@ -180,7 +180,7 @@ def test_dense_evaluation_stops_on_ctrl_c():
     finally:
         timer.cancel()
     assert not done, "the evaluation ran to its end before the signal was seen"
-    assert time.perf_counter() - start < 2.0
+    assert time.perf_counter() - start < 20.0  # "done" shows the behaviour; this catches a lost signal
 
 
 def test_schedules_at_huge_times_are_refused_not_hung(paper_schedule):

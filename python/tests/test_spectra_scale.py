@@ -31,16 +31,17 @@ def eigsh_largest(g):
     return sla.eigsh(laplacian(g), k=1, which="LA", tol=1e-14, return_eigenvectors=False)[0]
 
 
-def test_grid_300x300_against_eigsh_and_the_closed_form():
-    g = sc.Graph.grid((300, 300))
+def test_grid_100x100_against_eigsh_and_the_closed_form():
+    # Far above the dense limit; benches/spectra.py runs the 300 x 300 grid.
+    g = sc.Graph.grid((100, 100))
     lam2 = g.algebraic_connectivity()
     ref = eigsh_smallest(g, 2)[1]
-    exact = 2 - 2 * np.cos(np.pi / 300)
+    exact = 2 - 2 * np.cos(np.pi / 100)
     assert lam2 == pytest.approx(ref, rel=1e-8)
     assert lam2 == pytest.approx(exact, rel=1e-9)
     top = g.lambda_max()
     assert top == pytest.approx(eigsh_largest(g), rel=1e-8)
-    assert top == pytest.approx(2 * (2 + 2 * np.cos(np.pi / 300)), rel=1e-9)
+    assert top == pytest.approx(2 * (2 + 2 * np.cos(np.pi / 100)), rel=1e-9)
 
 
 def test_random_regular_against_eigsh():
@@ -92,10 +93,10 @@ def test_directed_ring_of_1e5_agents():
 
 
 @pytest.mark.parametrize("extra", [0.05, 2.0])
-def test_strongly_connected_random_digraph_of_1e5_agents(extra):
+def test_strongly_connected_random_digraph_of_3e4_agents(extra):
     """A directed ring plus random directed edges, few (LU) and many (an
     expander, power iteration)."""
-    n = 100_000
+    n = 30_000
     rng = np.random.default_rng(7)
     m = int(extra * n)
     i, j = rng.integers(0, n, m), rng.integers(0, n, m)

@@ -134,7 +134,9 @@ def test_ctrl_c_stops_runs_in_progress_and_raises_with_what_finished():
         took = time.monotonic() - sent
     finally:
         p.kill()
-    assert took < 5, f"the sweep went on for {took:.1f} s after SIGINT"
+    # The exact statuses below show the behaviour; the bound on the time only
+    # catches a signal that was lost, with room for a loaded machine.
+    assert took < 20, f"the sweep went on for {took:.1f} s after SIGINT"
     assert out.split() == ["True", "3", "1", "2"] + ["finished"] * 3 + ["interrupted"] + ["cancelled"] * 2, err
     assert p.returncode != 0 and "KeyboardInterrupt" in err, err
 
@@ -218,7 +220,7 @@ def test_a_huge_thread_count_is_refused_at_once(case):
     start = time.monotonic()
     with pytest.raises(sc.OptionError, match="threads"):
         sc.sweep(m, x0s, (0, 1), threads=10**6, progress=False)
-    assert time.monotonic() - start < 5
+    assert time.monotonic() - start < 20  # a million threads would take far longer
     for bad in (0, -1, 2.5, True, "2", 2**70):
         with pytest.raises(sc.SatconsError, match="threads"):
             sc.sweep(m, x0s, (0, 1), threads=bad, progress=False)

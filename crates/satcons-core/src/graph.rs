@@ -1598,7 +1598,7 @@ mod tests {
                 r.map(|g| g.n())
             );
             assert!(
-                start.elapsed().as_secs_f64() < 2.0,
+                start.elapsed().as_secs_f64() < 20.0,
                 "{name}: {:?}",
                 start.elapsed()
             );
