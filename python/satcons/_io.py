@@ -20,9 +20,11 @@ generically, so a field added to a result class is saved with no new code.
 from __future__ import annotations
 
 import dataclasses
+import errno
 import json
 import math
 import os
+import stat
 import warnings
 from typing import Any, Dict, Union
 
@@ -37,6 +39,73 @@ VERSION = 1
 HEADER = "satcons.json"
 
 PathLike = Union[str, "os.PathLike[str]"]
+
+#: Bytes of Python objects that parsing one byte of JSON can build at most
+#: (``[[],[],...]``: a 56-byte list and an 8-byte reference for every 3
+#: bytes), charged to the memory budget before a JSON member is parsed.
+JSON_COST = 32
+
+#: Members a result file may have (a result has a few dozen at most); the
+#: zip directory of more is not read.
+MAX_MEMBERS = 4096
+
+
+def _path_arg(path: Any) -> str:
+    """``path`` (a str, bytes or os.PathLike) as a str; anything else a
+    SatconsError naming the argument."""
+    try:
+        p = os.fspath(path)
+    except TypeError:
+        raise SatconsError(f"path must be a str or an os.PathLike, got {type(path).__name__}") from None
+    return os.fsdecode(p) if isinstance(p, bytes) else p
+
+
+def _not_regular(p: str, mode: int) -> SatconsError:
+    what = ("a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode) else
+            "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else
+            "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+    return SatconsError(f"{p} is {what}, not a regular file: result files are read and written as regular "
+                        "files only")
+
+
+def _open_regular(p: str, write: bool) -> Any:
+    """``p`` opened as a binary file, refused unless it is (or, for writing,
+    becomes) a regular file. The open itself never blocks: a FIFO is opened
+    non-blocking (for writing without a reader it fails) and refused by its
+    type before anything is read or written."""
+    nonblock = getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_BINARY", 0)
+    if write:
+        try:
+            st = os.stat(p)
+        except OSError:
+            st = None
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            raise _not_regular(p, st.st_mode)
+        flags = os.O_WRONLY | os.O_CREAT | nonblock
+    else:
+        flags = os.O_RDONLY | nonblock
+    try:
+        fd = os.open(p, flags, 0o666)
+    except FileNotFoundError:
+        raise SatconsError(f"{p}: no such file" if not write else
+                           f"cannot write {p}: its folder does not exist") from None
+    except OSError as e:
+        if write and e.errno == errno.ENXIO:
+            raise SatconsError(f"{p} is a FIFO, not a regular file: result files are written as regular "
+                               "files only") from None
+        verb = "write" if write else "read"
+        raise SatconsError(f"cannot {verb} {p}: {e.strerror or e}") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise _not_regular(p, mode)
+        os.set_blocking(fd, True)
+        if write:
+            os.ftruncate(fd, 0)
+        return os.fdopen(fd, "wb" if write else "rb")
+    except BaseException:
+        os.close(fd)
+        raise
 
 
 def _classes() -> Dict[str, type]:
@@ -169,9 +238,7 @@ def _save_path(path: PathLike) -> str:
     (the file is an ``.npz`` archive whatever it is called, and ``load_result``
     reads the name given), and so is a folder (an existing one, or a path
     ending in a separator), rather than writing a file next to it."""
-    p = os.fspath(path)
-    if isinstance(p, bytes):
-        p = os.fsdecode(p)
+    p = _path_arg(path)
     if p == "":
         raise SatconsError(f"cannot save to an empty path; give a file path such as 'result{SUFFIX}'")
     seps = (os.sep, os.altsep) if os.altsep else (os.sep,)
@@ -198,8 +265,9 @@ def save(result: Any, path: PathLike, compress: bool = False) -> None:
     header = {"format": FORMAT, "version": VERSION, "kind": type(result).__name__, "value": value}
     arrays = dict(w.arrays)
     arrays[HEADER] = _json_bytes(header)
+    f = _open_regular(target, write=True)
     try:
-        with open(target, "wb") as f:  # a file object: numpy adds no suffix of its own
+        with f:  # a file object: numpy adds no suffix of its own
             (np.savez_compressed if compress else np.savez)(f, **arrays)
     except OSError as e:
         raise SatconsError(f"cannot write {target}: {e.strerror or e}") from None
@@ -242,16 +310,22 @@ class _Reader:
         if dtype.hasobject:
             raise self.bad(f"array {key!r} holds Python objects")
         need = int(np.prod(shape, dtype=object)) * dtype.itemsize
-        self.used += max(need, info.file_size)
+        self.charge(max(need, info.file_size), f"array {key!r}")
+
+    def charge(self, nbytes: int, what: str) -> None:
+        """Adds ``nbytes`` to what loading the file has needed so far and
+        holds the total to the memory budget."""
+        self.used += nbytes
         budget = _satcons.memory_budget()
         if self.used > budget:
-            raise SatconsError(f"{self.path}: loading it needs more than {bytes_text(self.used)}, above the "
-                               f"memory budget of {bytes_text(budget)} (sc.set_memory_budget)")
+            raise SatconsError(f"{self.path}: loading it needs more than {bytes_text(self.used)} (at {what}), "
+                               f"above the memory budget of {bytes_text(budget)} (sc.set_memory_budget)")
 
     def json(self, key: str) -> Any:
         a = self.array(key)
         if a.dtype != np.uint8 or a.ndim != 1:
             raise self.bad(f"{key!r} is not UTF-8 text")
+        self.charge(JSON_COST * a.nbytes, f"parsing {key!r}")
         try:
             return json.loads(a.tobytes().decode("utf-8"))
         except (UnicodeDecodeError, ValueError) as e:
@@ -371,52 +445,141 @@ def _check_trajectory(r: Any, bad: Any) -> None:
         raise bad("x_final is not the last output, although the run ended at the last output time")
 
 
-def _check(r: Any, bad: Any) -> None:
-    """The loaded fields fit together: every array has the shape and kind
-    the others imply."""
-    name = type(r).__name__
-    if name == "SimulationResult":
-        if not isinstance(r.model, (_satcons.SingleIntegrator, _satcons.DoubleIntegrator)):
-            raise bad("the result has no model")
-        dim = r.model.dim
-        if not isinstance(r.t, np.ndarray) or r.t.ndim != 1:
-            raise bad("t is not a 1-D array")
-        _shape(bad, "t", r.t, r.t.shape)
-        _shape(bad, "y", r.y, (dim, len(r.t)))
-        _shape(bad, "x_final", r.x_final, (dim,))
-        if r.x0 is not None:
-            _shape(bad, "x0", r.x0, (dim,))
-        _check_trajectory(r, bad)
-        if r.sol is not None and not isinstance(r.sol, _satcons.DenseSolution):
+#: What a run's ``status`` may be (``StopReason::code`` in the core), and in
+#: a sweep also ``cancelled`` for a run never started.
+STATUSES = ("finished", "steady_state", "max_steps", "step_size_too_small", "non_finite", "invariant_violated",
+            "memory_budget", "interrupted")
+VERDICTS = ("consensus", "no consensus", "undecided")
+
+_COUNTS = ("nfev", "nstep", "naccept", "nreject", "nbreakpoints", "nkinks", "nstiff", "nlinear", "nmatvec",
+           "njev", "nlu")
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_real(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _check_fields(r: Any, bad: Any, spec: Dict[str, Any]) -> None:
+    """Each named field of ``r`` passes its test (``spec[name] = (test, what)``)."""
+    for k, (test, what) in spec.items():
+        v = getattr(r, k)
+        if not test(v):
+            raise bad(f"{k} = {v!r:.40} is not {what}")
+
+
+def _span_ok(v: Any) -> bool:
+    return v is None or (isinstance(v, tuple) and len(v) == 2 and all(_is_real(x) and math.isfinite(x) for x in v)
+                         and v[0] < v[1])
+
+
+def _check_options(r: Any, bad: Any) -> None:
+    """A run's options: every option the core has, each valid for the model."""
+    opts = r.options
+    if not isinstance(opts, dict):
+        raise bad("options is not a dict")
+    want = set(_satcons.default_options())
+    missing, extra = sorted(want - set(opts)), sorted(set(opts) - want)
+    if missing or extra:
+        raise bad("options " + "; ".join(x for x in (
+            f"lacks {', '.join(missing)}" if missing else "",
+            f"has unknown {', '.join(map(repr, extra))}" if extra else "") if x))
+    given = {k: v for k, v in opts.items() if v is not None}
+    try:
+        _satcons._check_options({k: (np.asarray(v) if isinstance(v, list) else v) for k, v in given.items()},
+                                r.model.dim)
+    except SatconsError as e:
+        raise bad(f"its options are not valid ({e})") from None
+    except Exception as e:  # noqa: BLE001 - a value of a type no option takes
+        raise bad(f"its options are not valid ({type(e).__name__}: {e})") from None
+
+
+def _check_simulation(r: Any, bad: Any) -> None:
+    if not isinstance(r.model, (_satcons.SingleIntegrator, _satcons.DoubleIntegrator)):
+        raise bad("the result has no model")
+    dim = r.model.dim
+    if not isinstance(r.t, np.ndarray) or r.t.ndim != 1:
+        raise bad("t is not a 1-D array")
+    _shape(bad, "t", r.t, r.t.shape)
+    _shape(bad, "y", r.y, (dim, len(r.t)))
+    _shape(bad, "x_final", r.x_final, (dim,))
+    if r.x0 is not None:
+        _shape(bad, "x0", r.x0, (dim,))
+    _check_fields(r, bad, {
+        **{k: (lambda v: _is_int(v) and v >= 0, "a count") for k in _COUNTS},
+        "status": (lambda v: v in STATUSES, f"a status ({', '.join(STATUSES)})"),
+        "message": (lambda v: isinstance(v, str), "a string"),
+        "method": (lambda v: isinstance(v, str), "a string"),
+        "success": (lambda v: v is (r.status in ("finished", "steady_state")),
+                    f"what status {r.status!r} implies"),
+        "settled": (lambda v: isinstance(v, bool), "True or False"),
+        "linear_from": (lambda v: v is None or (_is_real(v) and math.isfinite(v)), "None or a finite time"),
+        "t_span": (_span_ok, "None or a finite (start, end) with start < end"),
+        "invariants": (lambda v: isinstance(v, dict) and all(_is_real(x) for x in v.values()),
+                       "a dict of numbers"),
+        "warnings": (lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v), "a list of strings"),
+    })
+    _check_trajectory(r, bad)
+    if r.sol is not None:
+        if not isinstance(r.sol, _satcons.DenseSolution):
             raise bad("sol is not a dense output")
-        for k in ("status", "message"):
-            if not isinstance(getattr(r, k), str):
-                raise bad(f"{k} is not a string")
-        for k in ("invariants", "options"):
-            if not isinstance(getattr(r, k), dict):
-                raise bad(f"{k} is not a dict")
-        if not isinstance(r.warnings, list):
-            raise bad("warnings is not a list")
-    elif name == "SweepResult":
-        if not isinstance(r.x0, np.ndarray) or r.x0.ndim != 2:
-            raise bad("x0 is not a 2-D array")
-        m, dim = r.x0.shape
-        _shape(bad, "x_final", r.x_final, (m, dim))
-        for f in dataclasses.fields(r):
-            a = getattr(r, f.name)
-            if f.name in ("x0", "x_final", "interrupted"):
-                continue
-            kind = "O" if f.name in ("status", "verdict") else "biuf"
-            _shape(bad, f.name, a, (m,), kind)
-    elif name == "DomainResult":
-        if type(r.sweep).__name__ != "SweepResult":
-            raise bad("the domain result has no sweep")
-        if not isinstance(r.model, (_satcons.SingleIntegrator, _satcons.DoubleIntegrator)):
-            raise bad("the result has no model")
-        d = r.model.agent_dim
-        _shape(bad, "decision_value", r.decision_value, (len(r.sweep),) if d == 1 else (len(r.sweep), d))
-        if r.sweep.x0.shape[1] != r.model.dim:
-            raise bad(f"the sweep's states have {r.sweep.x0.shape[1]} components, the model {r.model.dim}")
+        sol_dim = r.sol.__reduce__()[1][0]
+        if sol_dim != dim:
+            raise bad(f"the dense output has {sol_dim} components, the model {dim}")
+    _check_options(r, bad)
+
+
+def _check_sweep(r: Any, bad: Any) -> None:
+    if not isinstance(r.x0, np.ndarray) or r.x0.ndim != 2:
+        raise bad("x0 is not a 2-D array")
+    m, dim = r.x0.shape
+    _shape(bad, "x_final", r.x_final, (m, dim))
+    for f in dataclasses.fields(r):
+        a = getattr(r, f.name)
+        if f.name in ("x0", "x_final", "interrupted"):
+            continue
+        kind = "O" if f.name in ("status", "verdict") else "b" if f.name == "consensus" else "biuf"
+        _shape(bad, f.name, a, (m,), kind)
+    if not isinstance(r.interrupted, bool):
+        raise bad(f"interrupted = {r.interrupted!r:.40} is not True or False")
+    for name, allowed in (("verdict", VERDICTS), ("status", STATUSES + ("cancelled",))):
+        col = getattr(r, name)
+        odd = [k for k, v in enumerate(col) if v not in allowed]
+        if odd:
+            raise bad(f"{name}[{odd[0]}] = {col[odd[0]]!r:.40} is not one of {', '.join(allowed)}")
+    if not np.array_equal(r.consensus, r.verdict == "consensus"):
+        k = int(np.argmax(r.consensus != (r.verdict == "consensus")))
+        raise bad(f"consensus[{k}] = {bool(r.consensus[k])} contradicts verdict[{k}] = {r.verdict[k]!r}")
+    if r.predicted.dtype.kind not in "iu" or not np.isin(r.predicted, (-1, 0, 1)).all():
+        raise bad("predicted holds values other than -1, 0 and 1")
+
+
+def _check_domain(r: Any, bad: Any) -> None:
+    if type(r.sweep).__name__ != "SweepResult":
+        raise bad("the domain result has no sweep")
+    if not isinstance(r.model, (_satcons.SingleIntegrator, _satcons.DoubleIntegrator)):
+        raise bad("the result has no model")
+    d = r.model.agent_dim
+    _shape(bad, "decision_value", r.decision_value, (len(r.sweep),) if d == 1 else (len(r.sweep), d))
+    if r.sweep.x0.shape[1] != r.model.dim:
+        raise bad(f"the sweep's states have {r.sweep.x0.shape[1]} components, the model {r.model.dim}")
+    _check_fields(r, bad, {
+        "decision_name": (lambda v: isinstance(v, str), "a string"),
+        "bounds": (lambda v: isinstance(v, tuple) and len(v) == 2 and all(_is_real(x) for x in v)
+                   and not v[0] > v[1], "a (low, high) pair of numbers"),
+        "theorem": (lambda v: v is None or isinstance(v, str), "None or a string"),
+    })
+
+
+def _check(r: Any, bad: Any) -> None:
+    """The loaded fields fit together: every field has the type the class
+    gives it, every array the shape and kind the others imply, and values
+    that depend on each other agree."""
+    {"SimulationResult": _check_simulation, "SweepResult": _check_sweep,
+     "DomainResult": _check_domain}[type(r).__name__](r, bad)
 
 
 def load_result(path: PathLike) -> Any:
@@ -445,15 +608,25 @@ def load_result(path: PathLike) -> Any:
         >>> (back.y == res.y).all(), back.sol(1.0).tolist() == res.sol(1.0).tolist()   # doctest: +SKIP
         (True, True)
     """
-    p = os.fspath(path)
+    p = _path_arg(path)
     if not os.path.exists(p) and not p.endswith(SUFFIX) and os.path.isfile(p + SUFFIX):
         p += SUFFIX
+    f = _open_regular(p, write=False)
+    with f:
+        return _load_open(f, p)
+
+
+def _load_open(f: Any, p: str) -> Any:
+    """The result in the open regular file ``f`` (named ``p``)."""
+    magic = f.read(4)
+    f.seek(0)
+    if magic.startswith(b"\x93NUM"):
+        # Refused unread: np.load would read the whole array.
+        raise SatconsError(f"{p} is a single numpy array, not a satcons result file (an .npz written by res.save)")
+    if not magic.startswith(b"PK"):
+        raise SatconsError(f"{p} is not a satcons result file (an .npz written by res.save)")
     try:
-        npz = np.load(p, allow_pickle=False)
-    except FileNotFoundError:
-        raise SatconsError(f"{p}: no such file") from None
-    except IsADirectoryError:
-        raise SatconsError(f"{p} is a folder, not a satcons result file") from None
+        npz = np.load(f, allow_pickle=False)
     except OSError as e:
         raise SatconsError(f"cannot read {p}: {e.strerror or e}") from None
     except Exception as e:  # noqa: BLE001 - whatever numpy or zipfile make of a foreign file
@@ -461,6 +634,9 @@ def load_result(path: PathLike) -> Any:
     if not isinstance(npz, np.lib.npyio.NpzFile):
         raise SatconsError(f"{p} is a single numpy array, not a satcons result file (an .npz written by res.save)")
     with npz:
+        if len(npz.files) > MAX_MEMBERS:
+            raise SatconsError(f"{p} is not a satcons result file: it has {len(npz.files)} members "
+                               f"(a result has a few dozen)")
         r = _Reader(npz, p)
         try:
             return _read(r, npz, p)
@@ -486,4 +662,9 @@ def _read(r: _Reader, npz: Any, p: str) -> Any:
     if version > VERSION:
         raise SatconsError(f"{p} was written in format version {version}; this satcons reads up to "
                            f"version {VERSION} (upgrade satcons)")
-    return r.result(head.get("value"))
+    kind = head.get("kind")
+    value = head.get("value")
+    named = value.get("result") if isinstance(value, dict) else None
+    if kind != named:
+        raise r.bad(f"its kind {kind!r:.40} is not the class of the result it holds ({named!r:.40})")
+    return r.result(value)

@@ -214,13 +214,98 @@ def test_tampered(saved, tmp_path):
             "model.json.npy", _npy(np.frombuffer(b'{"graph": 1}', np.uint8))),
         "dense output cannot be rebuilt": lambda m: m.__setitem__(
             "sol.coefficients.npy", _npy(np.zeros(3))),
-        "status is not a string": header_edit(lambda h: fields(h).update(status=3)),
+        "status = 3 is not a status": header_edit(lambda h: fields(h).update(status=3)),
+        "kind 'SweepResult' is not the class": header_edit(lambda h: h.update(kind="SweepResult")),
+        "options lacks rtol": header_edit(lambda h: fields(h)["options"]["dict"].pop("rtol")),
+        "options are not valid": header_edit(lambda h: fields(h)["options"]["dict"].update(rtol=5.0)),
+        "nfev = -1 is not a count": header_edit(lambda h: fields(h).update(nfev=-1)),
+        "success = False is not what status": header_edit(lambda h: fields(h).update(success=False)),
+        "t_span = \\('a', 'b'\\)": header_edit(lambda h: fields(h).update(t_span={"tuple": ["a", "b"]})),
+        "warnings = \\[1\\] is not a list of strings": header_edit(lambda h: fields(h).update(warnings=[1])),
         "damaged header": lambda m: m.__setitem__("t.npy", b"\x93NUMPY garbage"),
     }
     for k, (msg, change) in enumerate(cases.items()):
         p = _rewrite(saved, tmp_path / f"t{k}.npz", change)
         with pytest.raises(sc.SatconsError, match=msg):
             sc.load_result(p)
+
+
+def test_parts_that_contradict_each_other(tmp_path):
+    # A dense output of 3 components in a result of 4 agents.
+    m4 = sc.SingleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))
+    m3 = sc.SingleIntegrator(sc.Graph.path(3), sc.Saturation(1.0))
+    sc.simulate(m4, [1.0, -1.0, 0.5, 0.0], (0, 1), dense_output=True).save(tmp_path / "four.npz")
+    sc.simulate(m3, [1.0, -1.0, 0.5], (0, 1), dense_output=True).save(tmp_path / "three.npz")
+    with zipfile.ZipFile(tmp_path / "three.npz") as z:
+        sol3 = {n: z.read(n) for n in z.namelist() if n.startswith("sol.")}
+    def mix(m):
+        m.update(sol3)
+        h = _header(m)
+        h["value"]["fields"]["sol"]["dense"]["dim"] = 3
+        _set_header(m, h)
+    p = _rewrite(tmp_path / "four.npz", tmp_path / "mixed.npz", mix)
+    with pytest.raises(sc.SatconsError, match="dense output has 3 components, the model 4"):
+        sc.load_result(p)
+    # A sweep with junk verdicts, and a domain result with bounds as strings.
+    d = sc.domain_of_attraction(m4, 6, box=(-2, 2), seed=1, t_span=(0, 5), progress=False)
+    d.save(tmp_path / "d.npz")
+
+    def verdicts(m):
+        v = np.array(["maybe"] * 6)
+        m["sweep.verdict.npy"] = _npy(v)
+    with pytest.raises(sc.SatconsError, match="verdict\\[0\\] = 'maybe'"):
+        sc.load_result(_rewrite(tmp_path / "d.npz", tmp_path / "d1.npz", verdicts))
+
+    def bounds(m):
+        h = _header(m)
+        h["value"]["fields"]["bounds"] = {"tuple": ["lo", "hi"]}
+        _set_header(m, h)
+    with pytest.raises(sc.SatconsError, match="bounds"):
+        sc.load_result(_rewrite(tmp_path / "d.npz", tmp_path / "d2.npz", bounds))
+
+
+def test_a_header_that_inflates_is_held_to_the_budget(saved, tmp_path):
+    # A few hundred KB of deflated JSON that parses into far more objects
+    # than its size: refused by the parse cost, before json.loads runs.
+    def bomb(m):
+        h = _header(m)
+        h["value"]["fields"]["warnings"] = [[]] * 3_000_000
+        _set_header(m, h)
+    p = tmp_path / "bomb.npz"
+    with zipfile.ZipFile(saved) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    bomb(members)
+    with zipfile.ZipFile(p, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for n, b in members.items():
+            z.writestr(n, b)
+    assert p.stat().st_size < 1_000_000
+    try:
+        sc.set_memory_budget(200 * 2**20)
+        with pytest.raises(sc.SatconsError, match="parsing 'satcons.json'.*memory budget"):
+            sc.load_result(p)
+    finally:
+        sc.set_memory_budget(None)
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+def test_fifos_are_refused_without_blocking(tmp_path):
+    res = sc.simulate(_single(), np.linspace(-3, 4, 12), (0, 1))
+    fifo = tmp_path / "pipe.npz"
+    os.mkfifo(fifo)
+    with pytest.raises(sc.SatconsError, match="FIFO"):
+        sc.load_result(fifo)
+    with pytest.raises(sc.SatconsError, match="FIFO"):
+        res.save(fifo)
+
+
+def test_paths_of_other_types(tmp_path):
+    with pytest.raises(sc.SatconsError, match="no such file"):
+        sc.load_result(b"missing")
+    with pytest.raises(sc.SatconsError, match="path must be"):
+        sc.load_result(3)
+    res = sc.simulate(_single(), np.linspace(-3, 4, 12), (0, 1))
+    res.save(os.fsencode(tmp_path / "b.npz"))
+    assert _same(sc.load_result(os.fsencode(tmp_path / "b.npz")).y, res.y)
 
 
 def test_altered_values_are_refused(saved, tmp_path):
