@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _satcons
 from ._options import SolverOptions, _given, _renamed
+from ._progress import SafeBar, stderr_watched
 from ._repr import bytes_text
 from ._satcons import SatconsError, StateError
 
@@ -540,6 +541,15 @@ class _RunProgress:
         self.bar: Any = None
 
     def __call__(self, t: float, t_end: float) -> None:
+        try:
+            self._report(t, t_end)
+        except Exception:  # noqa: BLE001 - a bar never stops the run it decorates
+            self.wanted = False
+            if self.bar is not None:
+                self.bar.off()
+                self.bar = None
+
+    def _report(self, t: float, t_end: float) -> None:
         if self.bar is None:
             if self.total == 0.0 and t_end > t:
                 self.t0, self.t, self.total = t, t, t_end - t
@@ -552,9 +562,10 @@ class _RunProgress:
         self._move(t)
 
     def _open(self) -> Any:
-        interactive = sys.stderr is not None and hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
+        if sys.stderr is None:
+            return None
         jupyter = _in_jupyter()
-        if self.forced is None and not (interactive or jupyter):
+        if self.forced is None and not (stderr_watched() or jupyter):
             return None
         try:  # tqdm.auto draws a widget in Jupyter
             tqdm = importlib.import_module("tqdm.auto" if jupyter else "tqdm").tqdm
@@ -562,10 +573,11 @@ class _RunProgress:
             if self.forced:
                 warnings.warn("simulate(progress=True) needs tqdm: pip install 'satcons[progress]'", stacklevel=3)
             return None
-        bar = tqdm(total=self.total, desc=self._where(self.t), file=sys.stderr, leave=True, dynamic_ncols=True,
-                   bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]")
-        bar.update(self.t - self.t0)
-        return bar
+        bar = SafeBar.open(tqdm, total=self.total, desc=self._where(self.t), leave=True, dynamic_ncols=True,
+                           bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]")
+        if bar is not None:
+            bar.update(self.t - self.t0)
+        return bar if bar is not None and bar.alive else None
 
     def _where(self, t: float) -> str:
         return f"simulate: t = {t:.6g} / {self.t0 + self.total:.6g}"
@@ -583,7 +595,7 @@ class _RunProgress:
             return
         if success and self.t0 + self.total != t_final:
             self.total = t_final - self.t0
-            self.bar.total = self.total
+            self.bar.set_total(self.total)
         self._move(t_final)
 
     def close(self) -> None:

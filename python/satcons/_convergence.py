@@ -5,7 +5,9 @@ The definitions are in docs/convergence.md."""
 
 from __future__ import annotations
 
+import io
 import math
+import os
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, List, Optional, Sequence, Tuple
 
@@ -296,7 +298,13 @@ class StudyResult:
             if c not in self.columns:
                 raise _satcons.SatconsError(f"no column {c!r}; the columns are {', '.join(self.columns)}")
         cell = lambda v: repr(float(v)) if isinstance(v, (float, np.floating)) else ("" if v is None else str(v))  # noqa: E731
-        with open(path, "w") as f:
+        from ._io import _open_regular, _path_arg
+
+        p = _path_arg(path)
+        if p == "" or p.endswith(os.sep) or os.path.isdir(p):
+            raise _satcons.SatconsError(f"path = {p!r} is a folder, not a file name; give a file such as "
+                                        f"{os.path.join(p or '.', 'study.csv')!r}")
+        with io.TextIOWrapper(_open_regular(p, write=True), encoding="utf-8", newline="") as f:
             f.write(",".join(names) + "\n")
             for r in range(len(self)):
                 f.write(",".join(cell(self.columns[c][r]).replace(",", ";") for c in names) + "\n")

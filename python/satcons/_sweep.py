@@ -3,7 +3,7 @@ runner (rayon threads, GIL released), locally or on Dask."""
 
 from __future__ import annotations
 
-import sys
+import math
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any, Optional, Tuple
 
@@ -14,6 +14,7 @@ from . import _satcons
 from ._api import Model, _array, _count, _flag, _float, _model, _opt_count, _opt_tol, _span, predict
 from ._batch import SweepResult, _not_run, _run_chunk, _summary  # noqa: F401  (_not_run: for tests)
 from ._options import SolverOptions, _given, _renamed
+from ._progress import SafeBar, stderr_watched
 from ._repr import bytes_text
 
 if TYPE_CHECKING:
@@ -21,14 +22,16 @@ if TYPE_CHECKING:
 
 
 def _progress_bar(total: int, enabled: bool):
-    """A tqdm bar on a terminal, else nothing (never writes to a pipe)."""
-    if not enabled or not sys.stderr.isatty():
+    """A tqdm bar on a terminal, else nothing (never writes to a pipe); a
+    :class:`~satcons._progress.SafeBar`, which turns itself off where
+    stderr fails instead of breaking the sweep."""
+    if not enabled or not stderr_watched():
         return None
     try:
         from tqdm import tqdm
     except ImportError:
         return None
-    return tqdm(total=total, unit="run", file=sys.stderr)
+    return SafeBar.open(tqdm, total=total, unit="run")
 
 
 def _x0_matrix(model: Model, x0s: Any) -> np.ndarray:
@@ -37,7 +40,7 @@ def _x0_matrix(model: Model, x0s: Any) -> np.ndarray:
         a = _array("x0s", x0s, 3)
         if a.shape[1:] != (model.n, d):
             raise _satcons.StateError(f"x0s must have shape (M, {model.n}, {d}) or (M, {model.dim}), got {a.shape}")
-        return np.ascontiguousarray(a.reshape(len(a), -1))
+        return np.ascontiguousarray(a.reshape(len(a), model.dim))
     a = _array("x0s", x0s, 2)
     if a.shape[1] != model.dim:
         raise _satcons.StateError(f"x0s must have shape (M, {model.dim}), got {a.shape}")
@@ -238,6 +241,9 @@ def _box(box: Any) -> Tuple[float, float]:
     lo, hi = _float("box[0]", pair[0]), _float("box[1]", pair[1])
     if not lo < hi:
         raise _satcons.SatconsError(f"box = ({lo:g}, {hi:g}) must have lo < hi")
+    if not (math.isfinite(lo) and math.isfinite(hi) and math.isfinite(hi - lo)):
+        raise _satcons.SatconsError(f"box = ({lo:g}, {hi:g}) must be finite, with hi - lo finite (the samples "
+                                    "are drawn across its width)")
     return lo, hi
 
 

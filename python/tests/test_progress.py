@@ -106,11 +106,14 @@ def test_progress_must_be_a_flag_or_none():
         sc.simulate(m, [1.0, 0.0, 0.0, 0.0], progress="yes")  # type: ignore[arg-type]
 
 
-def test_an_exception_in_the_bar_stops_the_run_and_keeps_what_it_had(monkeypatch):
+def test_an_exception_in_the_bar_turns_it_off_and_the_run_goes_on(monkeypatch):
     class Broken(Exception):
         pass
 
+    calls = []
+
     def move(self, t):
+        calls.append(t)
         if t > 1.0:
             raise Broken("bar failed")
 
@@ -118,9 +121,50 @@ def test_an_exception_in_the_bar_stops_the_run_and_keeps_what_it_had(monkeypatch
         def close(self) -> None:
             pass
 
+        def off(self) -> None:
+            pass
+
     monkeypatch.setattr(_api._RunProgress, "_move", move)
     monkeypatch.setattr(_api._RunProgress, "_open", lambda self: Quiet())
-    with pytest.raises(Broken) as e:
-        _long_run(progress=True)
-    part = e.value.partial_result
-    assert part.status == "interrupted" and 1.0 < part.t_final < T_END
+    res = _long_run(progress=True)
+    assert res.success and res.t_final == T_END
+    assert len([t for t in calls if t > 1.0]) == 1, "the bar was called again after it failed"
+
+
+class _Failing(io.TextIOBase):
+    """A terminal whose writes fail as ``error`` does (a reader gone, a
+    closed descriptor)."""
+
+    def __init__(self, error):
+        self.error = error
+
+    def isatty(self):
+        return True
+
+    def write(self, s):
+        raise self.error
+
+    def flush(self):
+        raise self.error
+
+
+def _closed():
+    f = io.StringIO()
+    f.close()
+    return f
+
+
+@pytest.mark.parametrize("stream", [None, "closed", BrokenPipeError(32, "Broken pipe"),
+                                    OSError(9, "Bad file descriptor")],
+                         ids=["none", "closed", "broken-pipe", "closed-fd"])
+def test_a_missing_or_failing_stderr_never_breaks_a_run(monkeypatch, stream):
+    err = _closed() if stream == "closed" else stream if stream is None else _Failing(stream)
+    monkeypatch.setattr(sys, "stderr", err)
+    res = _long_run(progress=True)
+    assert res.success and res.t_final == T_END
+    m = sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))
+    x0s = np.random.default_rng(0).uniform(-1, 1, (20, 6))
+    assert sc.sweep(m, x0s, (0, 5)).n_finished == 20
+    assert len(sc.domain_of_attraction(m, 10, box=(-2, 2), t_span=(0, 5)).sweep) == 10
+    st = sc.convergence_study("ring", [8], [0.0], samples=16)
+    assert len(st.columns["n"]) >= 1
