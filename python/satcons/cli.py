@@ -6,7 +6,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import io
 import os
+import re
+import stat
 import sys
 import time
 from pathlib import Path
@@ -62,6 +65,32 @@ def _out_dir(path: str, flag: str = "--out") -> Path:
     except OSError as e:
         raise UsageError(f"{flag} {path}: cannot create the folder: {e.strerror or e}") from None
     return out
+
+
+def _output(out: Path, base: str, suffix: str) -> Path:
+    """The file ``base + suffix`` in ``out``, the scenario's name kept whole
+    (``a.b.toml`` writes ``a.b.csv``, not ``a.csv``). Something other than
+    a regular file already there (a FIFO, which would block the write, a
+    folder, a device) is refused."""
+    path = out / (base + suffix)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return path
+    except OSError as e:
+        raise UsageError(f"{path}: cannot be written ({e.strerror or e})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise UsageError(f"{path}: exists and is not a regular file (a FIFO, folder or device); "
+                         "remove it or choose another --out")
+    return path
+
+
+def _write_text(path: Path) -> Any:
+    """``path`` opened for writing text, as a regular file only (opened
+    without blocking and checked by type before anything is written)."""
+    from ._io import _open_regular
+
+    return io.TextIOWrapper(_open_regular(str(path), write=True), encoding="utf-8", newline="")
 
 
 def _finite(x: Any) -> Optional[float]:
@@ -134,11 +163,21 @@ def cmd_examples(args: argparse.Namespace) -> int:
         print(f"\nrun one with: satcons run {next(iter(shipped))} --plot; copy them with: satcons examples --copy DIR")
         return 0
     out = _out_dir(args.copy, "--copy")
-    clash = [p.name for p in shipped.values() if (out / p.name).exists()]
+    # lexists: a symlink, dangling or not, is a name already taken; it is
+    # never written through (--force replaces the link itself).
+    clash = [p.name for p in shipped.values() if os.path.lexists(out / p.name)]
     if clash and not args.force:
         raise UsageError(f"--copy {args.copy}: {', '.join(clash)} already there (--force overwrites)")
     for p in shipped.values():
-        (out / p.name).write_bytes(p.read_bytes())
+        target = out / p.name
+        if os.path.lexists(target):
+            st = os.lstat(target)
+            if not (stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)):
+                raise UsageError(f"--copy {args.copy}: {p.name} there is not a file (a folder, FIFO or device)")
+            target.unlink()
+        flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_BINARY", 0)
+        with os.fdopen(os.open(target, flags, 0o644), "wb") as f:
+            f.write(p.read_bytes())
     print(f"copied {len(shipped)} scenarios to {out}/")
     return 0
 
@@ -240,21 +279,22 @@ def cmd_run(args: argparse.Namespace) -> int:
         part = getattr(e, "partial_result", None)
         at = "" if part is None or len(part.t) == 0 else f" at t = {part.t[-1]:.6g}"
         raise Interrupted(f"interrupted{at}; nothing written") from None
-    stem = out / Path(args.scenario).stem
+    base = Path(args.scenario).stem
     cols = _columns(sc.model)
     if fmt == "csv":
-        path = stem.with_suffix(".csv")
-        with open(path, "w") as f:
+        path = _output(out, base, ".csv")
+        with _write_text(path) as f:
             f.write("t," + ",".join(cols) + "\n")
             np.savetxt(f, np.column_stack([res.t, res.y.T]), delimiter=",", fmt="%.17g")
     elif fmt == "npz":
-        path = stem.with_suffix(".npz")
+        path = _output(out, base, ".npz")
         res.save(path)
     else:
-        path = stem.with_suffix(".json")
-        path.write_text(_dumps({"name": sc.name, "columns": cols, "t": res.t, "y": res.y,
-                                "status": res.status, "message": res.message, "nfev": res.nfev,
-                                "invariants": res.invariants}))
+        path = _output(out, base, ".json")
+        with _write_text(path) as f:
+            f.write(_dumps({"name": sc.name, "columns": cols, "t": res.t, "y": res.y,
+                            "status": res.status, "message": res.message, "nfev": res.nfev,
+                            "invariants": res.invariants}))
     print(f"{sc.name}: {res.message}; {res.nfev} evaluations, {res.naccept} steps; wrote {path}")
     print(_prediction_text(sc.model, sc.x0))
     j = res.verdict()
@@ -272,8 +312,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         ax = plot.trajectories(res, sc.model, title=sc.output["title"] or sc.name)
         fig = (ax[0] if isinstance(ax, list) else ax).figure
-        fig.savefig(stem.with_suffix(".png"), dpi=120)
-        print(f"wrote {stem.with_suffix('.png')}")
+        png = _output(out, base, ".png")
+        fig.savefig(png, dpi=120)
+        print(f"wrote {png}")
     return 0 if res.success else 1
 
 
@@ -332,17 +373,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     for name, k in zip(_columns(sc.model), range(sc.model.dim)):
         cols[f"{name[0]}0_{name[1:]}"] = sw.x0[:, k]
     cols = {k: v[done] for k, v in cols.items()}
-    stem = out / (Path(args.scenario).stem + "_sweep")
+    base = Path(args.scenario).stem + "_sweep"
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
         table = pa.table({k: (v.astype(str) if v.dtype == object else v) for k, v in cols.items()})
-        path = stem.with_suffix(".parquet")
+        path = _output(out, base, ".parquet")
         pq.write_table(table, path)
     except ImportError:
-        path = stem.with_suffix(".csv")
-        with open(path, "w") as f:
+        path = _output(out, base, ".csv")
+        with _write_text(path) as f:
             f.write(",".join(cols) + "\n")
             for r in range(finished):
                 f.write(",".join(_cell(cols[k][r]) for k in cols) + "\n")
@@ -369,8 +410,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
         axs = plot.domain_of_attraction(d, title=f"{sc.name}: {args.samples} sampled initial states")
         fig = (axs[0] if isinstance(axs, list) else axs).figure
-        fig.savefig(stem.with_suffix(".png"), dpi=120)
-        print(f"wrote {stem.with_suffix('.png')}")
+        png = _output(out, base, ".png")
+        fig.savefig(png, dpi=120)
+        print(f"wrote {png}")
     except ImportError:
         print("(matplotlib not installed: no picture)")
     return 0
@@ -465,7 +507,19 @@ def build_parser() -> argparse.ArgumentParser:
     _method_flag(q)
     q.set_defaults(func=cmd_sweep)
     _rates_parser(sub)
+    _negative_numbers_are_values(p, sub)
     return p
+
+
+#: What argparse should take for a negative number, not an option: ``-0.5``,
+#: ``-1e308``, ``-0.5,0.5`` (a list), ``-inf`` (argparse's own test takes
+#: only ``-5`` and ``-.5``). No option of the CLI starts with a digit.
+_NEGATIVE = re.compile(r"^-(\d|\.\d|inf(inity)?\b|nan\b)", re.IGNORECASE)
+
+
+def _negative_numbers_are_values(p: argparse.ArgumentParser, sub: Any) -> None:
+    for q in [p, *sub.choices.values()]:
+        q._negative_number_matcher = _NEGATIVE
 
 
 def _method_flag(q: argparse.ArgumentParser) -> None:
