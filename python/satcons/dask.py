@@ -15,31 +15,87 @@ Needs the ``satcons[dask]`` extra.
 from __future__ import annotations
 
 import dataclasses
+import time
+import uuid
 from typing import Any, Optional, Tuple
 
 import numpy as np
 
 from ._batch import SweepResult, _not_run, _run_chunk
+from ._satcons import SatconsError
+
+#: Seconds between two looks at the chunks while waiting for them: Ctrl-C
+#: is seen within this (a blocking gather waits inside Dask's event loop).
+POLL = 0.05
+
+
+def _wait(futures: list) -> None:
+    """Returns once every future is done (finished, failed or cancelled),
+    sleeping in short steps in this thread, where Python sees a signal."""
+    pending = list(futures)
+    while pending:
+        pending = [f for f in pending if not f.done()]
+        if pending:
+            time.sleep(POLL)
+
+
+#: Seconds between two looks, from a running chunk, at whether the sweep
+#: was stopped (each look is a round trip to the scheduler).
+STOP_POLL = 0.25
+
+
+class _Stopped(Exception):
+    """Raised in a chunk's progress check once the sweep's stop event is set."""
 
 
 def _chunk(model: Any, x0s: np.ndarray, t_span: Tuple[float, float], kw: dict) -> SweepResult:
-    # One thread per task: Dask already runs tasks side by side.
-    return _run_chunk(model, x0s, t_span, dict(kw, threads=kw["threads"] or 1))
+    # One thread per task: Dask already runs tasks side by side. ``stop``
+    # names the sweep's stop event.
+    kw = dict(kw, threads=kw["threads"] or 1)
+    stop = kw.pop("stop", None)
+    if stop is None:
+        return _run_chunk(model, x0s, t_span, kw)
+    # Dask cannot stop a task that runs: the chunk looks at the sweep's stop
+    # event from the batch's progress check and stops its runs itself.
+    from distributed import Event
+
+    event = Event(stop)
+    last = [time.monotonic()]
+
+    def check(done: int) -> None:
+        now = time.monotonic()
+        if now - last[0] >= STOP_POLL:
+            last[0] = now
+            if event.is_set():
+                raise _Stopped()
+
+    try:
+        return _run_chunk(model, x0s, t_span, kw, check)
+    except _Stopped as e:
+        return dataclasses.replace(e.partial_result, interrupted=True)  # type: ignore[attr-defined]
 
 
 def sweep_on(client: Any, model: Any, x0s: np.ndarray, t_span: Tuple[float, float], kw: dict,
              chunk_size: Optional[int] = None) -> SweepResult:
     """Runs the sweep on ``client`` (a ``distributed.Client``) in chunks.
 
-    Ctrl-C while waiting cancels every chunk not yet done and raises
-    ``KeyboardInterrupt`` with the chunks that were done as
+    Ctrl-C while waiting (seen within :data:`POLL` seconds) cancels every
+    chunk not yet done, tells the running ones to stop their runs (they look
+    every :data:`STOP_POLL` seconds, so workers are free soon after), and
+    raises ``KeyboardInterrupt`` with the chunks that were done as
     ``partial_result`` (the others' rows ``"cancelled"``).
     """
     m = len(x0s)
+    status = getattr(client, "status", "running")
+    if status not in ("running", "connecting", "newly-created"):
+        raise SatconsError(f"client is {status}, not running: open a new distributed.Client")
     if m == 0:
         return _chunk(model, x0s, t_span, kw)
     if chunk_size is None:
-        workers = max(1, len(client.scheduler_info().get("workers", {})))
+        try:
+            workers = max(1, len(client.scheduler_info().get("workers", {})))
+        except Exception as e:  # noqa: BLE001 - a client that lost its scheduler
+            raise SatconsError(f"client cannot reach its scheduler ({type(e).__name__}: {e})") from None
         chunk_size = max(1, -(-m // (4 * workers)))
     starts = range(0, m, chunk_size)
     # A fresh key per call (hash=False): with content-hashed keys a repeated
@@ -47,11 +103,20 @@ def sweep_on(client: Any, model: Any, x0s: np.ndarray, t_span: Tuple[float, floa
     # releasing, and the scheduler drops the data its new tasks depend on
     # ("lost dependencies").
     model_f = client.scatter(model, broadcast=True, hash=False)
-    futures = [client.submit(_chunk, model_f, x0s[a:a + chunk_size], t_span, kw, pure=False) for a in starts]
+    stop = f"satcons-sweep-stop-{uuid.uuid4().hex}"
+    futures = [client.submit(_chunk, model_f, x0s[a:a + chunk_size], t_span, dict(kw, stop=stop),
+                             pure=False) for a in starts]
     try:
+        _wait(futures)
         return SweepResult.concat(client.gather(futures))
     except KeyboardInterrupt as e:
         done = [f.status == "finished" for f in futures]
+        try:  # running chunks stop their runs within STOP_POLL
+            from distributed import Event
+
+            Event(stop, client=client).set()
+        except Exception:  # noqa: BLE001 - a scheduler gone; the cancel below still frees what it can
+            pass
         client.cancel([f for f, d in zip(futures, done) if not d])
         parts = [f.result() if d else _not_run(x0s[a:a + chunk_size]) for f, d, a in zip(futures, done, starts)]
         e.partial_result = dataclasses.replace(SweepResult.concat(parts), interrupted=True)

@@ -170,6 +170,11 @@ class FakeFuture:
     def result(self):
         return self.value
 
+    def done(self):
+        if self.status == "pending":
+            raise KeyboardInterrupt  # Ctrl-C while the sweep waits for it
+        return True
+
 
 class FakeClient:
     """Enough of a ``distributed.Client`` for a sweep that Ctrl-C stops while
