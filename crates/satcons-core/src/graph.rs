@@ -894,10 +894,17 @@ impl Graph {
     /// A directed graph, or `n` above [`DENSE_LIMIT`].
     pub fn laplacian_spectrum(&self) -> Result<Vec<f64>> {
         self.check_undirected("the Laplacian spectrum")?;
-        let l = self.laplacian_dense()?;
-        let mut ev: Vec<f64> = l.symmetric_eigenvalues().iter().copied().collect();
-        ev.sort_by(f64::total_cmp);
-        Ok(ev)
+        self.check_dense("a dense Laplacian")?;
+        let n = self.n();
+        // Row-major; the eigensolver reads the lower triangle only.
+        let mut a = limits::vec_of("n (dense Laplacian)", n * n, 0.0)?;
+        for (i, j, &w) in self.adjacency.triplet_iter() {
+            a[i * n + j] = -w;
+        }
+        for (i, &d) in self.degrees.iter().enumerate() {
+            a[i * n + i] = d;
+        }
+        spectra::dense::symmetric_eigenvalues(&mut a, n)
     }
 
     fn check_undirected(&self, what: &str) -> Result<()> {
@@ -1000,7 +1007,11 @@ impl Graph {
 
     /// Sparse LU, checked by its residual; power iteration otherwise.
     fn left_null_vector_sparse(&self) -> Result<Vec<f64>> {
-        if let Some(p) = spectra::left_null_vector_lu(self)? {
+        let g = self.clone();
+        let lu = spectra::stoppable("the left null vector", move || {
+            spectra::left_null_vector_lu(&g)
+        })?;
+        if let Some(p) = lu {
             if spectra::left_residual(self, &p) <= 1e-9 {
                 return Ok(p);
             }
@@ -1031,10 +1042,12 @@ impl Graph {
         let mut q = vec![1.0 / n as f64; n];
         let mut next = vec![0.0; n];
         let mut converged = n == 1;
+        let mut poll = Poll::new();
         for _ in 0..max_iter {
             if converged {
                 break;
             }
+            poll.check("the left null vector")?;
             for (j, nj) in next.iter_mut().enumerate() {
                 let row = at.row(j);
                 let flow: f64 = row

@@ -50,6 +50,7 @@ use crate::interrupt::Poll;
 use crate::limits;
 use crate::rng::Draw;
 
+pub(crate) mod dense;
 mod extreme;
 
 /// Smallest `n` for which the sparse routines replace the dense ones.
@@ -438,6 +439,41 @@ fn shifted_laplacian(g: &Graph, shift: f64) -> Result<SparseColMat<usize, f64>> 
     Ok(SparseColMat::new(sym, val))
 }
 
+/// Runs `f`, a third-party factorisation or ordering that polls nothing,
+/// on a worker thread while this thread polls the installed check: a stop
+/// request returns [`Error::Interrupted`] naming `what` within
+/// [`Poll::PERIOD`]. The worker then finishes on its own and its result is
+/// dropped; what it costs until then is bounded by the size and fill checks
+/// made before it starts.
+pub(crate) fn stoppable<T: Send + 'static>(
+    what: &'static str,
+    f: impl FnOnce() -> Result<T> + Send + 'static,
+) -> Result<T> {
+    use std::sync::mpsc::{channel, RecvTimeoutError};
+    let (tx, rx) = channel();
+    std::thread::Builder::new()
+        .name("satcons-factor".into())
+        .spawn(move || {
+            let _ = tx.send(f());
+        })
+        .map_err(|e| Error::NotApplicable(format!("{what}: cannot start a worker thread ({e})")))?;
+    loop {
+        match rx.recv_timeout(Poll::PERIOD) {
+            Ok(r) => return r,
+            Err(RecvTimeoutError::Timeout) => {
+                if crate::interrupt::requested() {
+                    return Err(Error::Interrupted { what });
+                }
+            }
+            Err(RecvTimeoutError::Disconnected) => {
+                return Err(Error::NotApplicable(format!(
+                    "{what}: the factorisation stopped without a result"
+                )))
+            }
+        }
+    }
+}
+
 /// A factor of `a`, or `None` when it would fill in past [`FILL_RATIO`] or
 /// `a` is not positive definite.
 fn shift_invert(a: &SparseColMat<usize, f64>) -> Result<Option<SparseCholesky>> {
@@ -504,7 +540,8 @@ fn smallest(g: &Graph, k: usize, factor: bool) -> Result<Vec<f64>> {
     }
     let shift = 1e-10 * dmax;
     let factored = if factor {
-        shift_invert(&shifted_laplacian(g, shift)?)?
+        let a = shifted_laplacian(g, shift)?;
+        stoppable(what, move || shift_invert(&a))?
     } else {
         None
     };
@@ -573,7 +610,8 @@ fn lambda_max_with(g: &Graph, plain_ops: usize) -> Result<f64> {
     // above the best estimate so far: every Ritz value is a lower bound on
     // lambda_max, and the last round's residual bound sets the offset.
     let (mut theta, mut bound) = (plain.value, plain.bound);
-    let Some(mut si) = SparseCholesky::analyse(&top_shifted(g, theta)?, FILL_RATIO)? else {
+    let first = top_shifted(g, theta)?;
+    let Some(mut si) = stoppable(what, move || SparseCholesky::analyse(&first, FILL_RATIO))? else {
         return extreme::top_eigenvalue(&mut op, &none, n, what, MAX_OPS, true, &rel)
             .map(|t| t.value);
     };
@@ -585,7 +623,13 @@ fn lambda_max_with(g: &Graph, plain_ops: usize) -> Result<f64> {
         let mut offset = (10.0 * bound).max(1e-9 * theta);
         let mut sigma = None;
         for _ in 0..16 {
-            if si.factor(&top_shifted(g, theta + offset)?) {
+            let a = top_shifted(g, theta + offset)?;
+            let (back, ok) = stoppable(what, move || {
+                let ok = si.factor(&a);
+                Ok((si, ok))
+            })?;
+            si = back;
+            if ok {
                 sigma = Some(theta + offset);
                 break;
             }

@@ -115,11 +115,44 @@ pub fn from_json<T: DeserializeOwned>(s: &str) -> PyResult<T> {
     serde_json::from_str(s).map_err(|e| satcons_err(format!("cannot deserialise: {e}")))
 }
 
-/// The Python type name of `v`, for messages.
+/// The Python type name of `v`, for messages. Read as UTF-8, not through
+/// `str()`: `str()` runs Python's signal handlers, and a Ctrl-C raised there
+/// would be printed as "Exception ignored" and lost.
 pub fn type_name(v: &Bound<'_, PyAny>) -> String {
     v.get_type()
         .name()
-        .map_or_else(|_| "?".to_string(), |n| n.to_string())
+        .and_then(|n| n.extract::<String>())
+        .unwrap_or_else(|_| "?".to_string())
+}
+
+/// Python's signal handlers, run every [`Signals::EVERY`] items of a loop
+/// over Python data (a list of edges, nodes, labels, levels): a Ctrl-C while
+/// the bindings read a large input stops the read with its exception,
+/// instead of waiting for whatever Python code runs next.
+pub struct Signals(u32);
+
+impl Signals {
+    /// Items between two checks (a check is an atomic load while no signal
+    /// is pending, so this only bounds the cost when one is).
+    pub const EVERY: u32 = 1024;
+
+    /// A counter whose first check comes after [`Signals::EVERY`] items.
+    pub fn new() -> Self {
+        Signals(0)
+    }
+
+    /// Counts one item; every [`Signals::EVERY`] items runs the handlers.
+    ///
+    /// # Errors
+    /// The exception a handler raised (normally `KeyboardInterrupt`).
+    pub fn tick(&mut self, py: Python<'_>) -> PyResult<()> {
+        self.0 += 1;
+        if self.0 >= Self::EVERY {
+            self.0 = 0;
+            py.check_signals()?;
+        }
+        Ok(())
+    }
 }
 
 /// A non-negative integer argument (a Python or numpy integer; not a bool,

@@ -85,7 +85,9 @@ impl Labels {
             ))
         })?;
         let mut items: Vec<Bound<'_, PyAny>> = Vec::new();
+        let mut signals = convert::Signals::new();
         for item in iter {
+            signals.tick(py)?;
             if items.len() == n {
                 return Err(satcons_err(format!(
                     "labels has more than {n} entries; the graph has {n} agents"
@@ -102,6 +104,7 @@ impl Labels {
         let seen = PyDict::new(py);
         let mut default = true;
         for (k, v) in items.iter().enumerate() {
+            signals.tick(py)?;
             if let Some(j) = seen.get_item(v).map_err(|_| {
                 satcons_err(format!(
                     "labels[{k}] = {} is not hashable (labels must be hashable, as networkx nodes)",
@@ -368,11 +371,10 @@ fn edge_triples(edges: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, f64)>> 
             type_name(edges)
         ))
     })?;
+    let mut signals = convert::Signals::new();
     for (k, item) in iter.enumerate() {
         let item = item?;
-        if k % 65536 == 65535 {
-            py.check_signals()?;
-        }
+        signals.tick(py)?;
         let t = item
             .cast::<PyTuple>()
             .ok()
@@ -529,13 +531,19 @@ impl PyGraph {
             .call_method0("is_directed")
             .and_then(|v| v.is_truthy())
             .map_err(not_a_graph)?;
+        let mut signals = convert::Signals::new();
         let nodes: Vec<Bound<'_, PyAny>> = g
             .getattr("nodes")
             .and_then(|n| n.try_iter())
             .map_err(not_a_graph)?
+            .map(|node| {
+                signals.tick(py)?;
+                node
+            })
             .collect::<PyResult<_>>()?;
         let index = PyDict::new(py);
         for (k, node) in nodes.iter().enumerate() {
+            signals.tick(py)?;
             index.set_item(node, k)?;
         }
         let position = |node: &Bound<'_, PyAny>| -> PyResult<usize> {
@@ -561,6 +569,7 @@ impl PyGraph {
         let mut names: Vec<(Bound<'_, PyAny>, Bound<'_, PyAny>)> = Vec::new();
         for e in listed {
             let e = e?;
+            signals.tick(py)?;
             let t = e
                 .cast::<PyTuple>()
                 .map_err(|_| satcons_err(format!("g.edges gave {e}, not a tuple")))?;
@@ -831,12 +840,12 @@ impl PyGraph {
     }
 
     /// The Laplacian ``L = D - A`` as a dense numpy array.
-    fn laplacian<'py>(&self, py: Python<'py>) -> CoreResult<Bound<'py, PyArray2<f64>>> {
-        let l = self.inner.laplacian_dense()?;
+    fn laplacian<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let l = self.inner.laplacian_dense().map_err(PyCoreError::from)?;
         let n = self.inner.n();
         // nalgebra is column-major: the transpose's storage is row-major L.
         let rows: Vec<f64> = l.transpose().as_slice().to_vec();
-        Ok(PyArray1::from_vec(py, rows).reshape([n, n]).expect("n*n"))
+        PyArray1::from_vec(py, rows).reshape([n, n])
     }
 
     /// Whether the graph is connected (ignoring directions).

@@ -72,9 +72,28 @@ fn memory_budget() -> usize {
     satcons_core::limits::budget()
 }
 
+/// Loads numpy's C API (and the container type of arrays made from Rust
+/// vectors) while the module is imported. The numpy crate loads it on the
+/// first array otherwise, by importing numpy's C module, and panics when
+/// that import fails, as it does when a Ctrl-C is pending at that moment (a
+/// long call returning the process's first array).
+fn load_numpy(py: Python<'_>) -> PyResult<()> {
+    py.check_signals()?;
+    py.import("numpy")?;
+    let _ = numpy::PyArray1::from_vec(py, vec![0.0_f64]);
+    Ok(())
+}
+
 /// The compiled core of satcons.
 #[pymodule]
 mod _satcons {
+    use pyo3::prelude::*;
+
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        super::load_numpy(m.py())
+    }
+
     #[pymodule_export]
     use super::{_unpickle, memory_budget, set_memory_budget};
     #[pymodule_export]

@@ -88,7 +88,9 @@ pub(crate) fn levels_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Levels> 
     }
     let mut v =
         satcons_core::limits::with_capacity::<f64>(name, obj.len()?).map_err(PyCoreError::from)?;
+    let mut signals = crate::convert::Signals::new();
     for (i, item) in obj.try_iter()?.enumerate() {
+        signals.tick(obj.py())?;
         v.push(real(&|| format!("{name}[{i}]"), &item?)?);
     }
     Ok(Levels::PerAgent(v))
