@@ -42,7 +42,7 @@ pub enum Error {
         j: usize,
     },
     /// A weight that is zero, negative or not finite.
-    #[error("weight {weight} on edge ({i}, {j}) is not a positive finite number")]
+    #[error("weight {} on edge ({i}, {j}) is not a positive finite number", short_float(*weight))]
     BadWeight {
         /// Listening agent.
         i: usize,
@@ -106,7 +106,7 @@ pub enum Error {
         expected: usize,
     },
     /// A NaN or infinity in an input vector.
-    #[error("{what}[{index}] is not finite ({value})")]
+    #[error("{what}[{index}] is not finite ({})", short_float(*value))]
     NonFinite {
         /// What was passed.
         what: &'static str,
@@ -116,7 +116,7 @@ pub enum Error {
         value: f64,
     },
     /// A saturation level that is not positive and finite.
-    #[error("saturation level s[{index}] = {value} must be positive and finite")]
+    #[error("saturation level s[{index}] = {} must be positive and finite", short_float(*value))]
     BadLevel {
         /// Agent index.
         index: usize,
@@ -124,7 +124,7 @@ pub enum Error {
         value: f64,
     },
     /// An asymmetric saturation with `lo >= hi`.
-    #[error("asymmetric saturation of agent {index} needs lo < hi, got lo = {lo}, hi = {hi}")]
+    #[error("asymmetric saturation of agent {index} needs lo < hi, got lo = {}, hi = {}", short_float(*lo), short_float(*hi))]
     BadBounds {
         /// Agent index.
         index: usize,
@@ -134,7 +134,11 @@ pub enum Error {
         hi: f64,
     },
     /// A generator or routine parameter outside its domain.
-    #[error("invalid parameter {name} = {value}: {why}")]
+    #[error(
+        "invalid parameter {name} = {}: {}",
+        short_numbers(value),
+        short_numbers(why)
+    )]
     BadParameter {
         /// Parameter name.
         name: &'static str,
@@ -144,7 +148,7 @@ pub enum Error {
         why: String,
     },
     /// An operation that does not apply to this kind of graph or model.
-    #[error("{0}")]
+    #[error("{}", short_numbers(.0))]
     NotApplicable(String),
     /// A computation that is not supported at this size.
     #[error("{what} is not supported for n = {n} (limit {limit})")]
@@ -157,7 +161,11 @@ pub enum Error {
         limit: usize,
     },
     /// Integrator options outside their domain.
-    #[error("invalid option {name} = {value}: {why}")]
+    #[error(
+        "invalid option {name} = {}: {}",
+        short_numbers(value),
+        short_numbers(why)
+    )]
     BadOption {
         /// Option name.
         name: &'static str,
@@ -210,4 +218,68 @@ pub(crate) fn check_finite(what: &'static str, x: &[f64]) -> Result<()> {
 /// crate's error).
 pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Result<()> {
     crate::ode::error::check_len(what, got, expected).map_err(Error::from)
+}
+
+/// `x` for a message: as Rust prints it where that is short, in scientific
+/// notation where it would run to many digits (`1e308`, not 309 of them;
+/// `1e-300`, not 300 zeros). Every digit that tells `x` apart is kept.
+pub fn short_float(x: f64) -> String {
+    let plain = x.to_string();
+    if plain.len() <= 24 {
+        plain
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// `text` with every number written out to many digits (as Rust prints
+/// `1e308` or `1e-300` in full) in scientific notation instead, so that a
+/// message built from a value printed anywhere in the crate stays short.
+pub fn short_numbers(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut k = 0;
+    while k < b.len() {
+        if b[k].is_ascii_digit() {
+            let start = k;
+            while k < b.len() && (b[k].is_ascii_digit() || b[k] == b'.') {
+                k += 1;
+            }
+            let token = &text[start..k];
+            match token.parse::<f64>() {
+                Ok(x) if token.len() > 24 => out.push_str(&format!("{x:e}")),
+                _ => out.push_str(token),
+            }
+        } else {
+            let c = text[k..].chars().next().unwrap_or(' ');
+            out.push(c);
+            k += c.len_utf8();
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_numbers_are_written_short() {
+        assert_eq!(short_float(1e308), "1e308");
+        assert_eq!(short_float(-1e-300), "-1e-300");
+        assert_eq!(short_float(0.5), "0.5");
+        let e = Error::BadParameter {
+            name: "t_span",
+            value: format!("(0, {})", -1e308),
+            why: format!("ends at {} before it starts", 1e-300),
+        };
+        assert_eq!(
+            e.to_string(),
+            "invalid parameter t_span = (0, -1e308): ends at 1e-300 before it starts"
+        );
+        assert_eq!(
+            short_numbers("k = 12, p = 0.25 (edge 3)"),
+            "k = 12, p = 0.25 (edge 3)"
+        );
+    }
 }

@@ -143,6 +143,11 @@ impl WeightLaw {
             return Err("has a non-finite parameter".into());
         }
         let (lo, hi) = self.bounds();
+        if !(lo.is_finite() && hi.is_finite()) {
+            return Err(format!(
+                "has weights up to {hi:e}: offset + |amplitude| is not a finite number"
+            ));
+        }
         if lo < 0.0 {
             return Err(format!("goes negative (its minimum is {lo})"));
         }
@@ -336,6 +341,12 @@ impl Schedule {
             }
             for &i in &touched {
                 max_degree[i] = f64::max(max_degree[i], deg[i]);
+                if !(crate::graph::DEGREE_HEADROOM * max_degree[i]).is_finite() {
+                    return Err(Error::DegreeOverflow {
+                        i,
+                        degree: max_degree[i],
+                    });
+                }
             }
             for &i in &touched {
                 deg[i] = 0.0;

@@ -38,13 +38,14 @@ impl PyRadialSaturation {
 
     /// ``y = x * min(1, s / ||x||)`` for one agent's state ``x`` (a 1-D
     /// array of real numbers), with the radius of ``agent`` (default 0).
-    #[pyo3(signature = (x, agent = 0))]
+    #[pyo3(signature = (x, agent = None))]
     fn __call__<'py>(
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
-        agent: usize,
+        agent: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let agent = agent.map_or(Ok(0), |a| crate::convert::count("agent", a))?;
         let np = py.import("numpy")?;
         let a = np.call_method1("asarray", (x,))?;
         let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
@@ -61,6 +62,12 @@ impl PyRadialSaturation {
         let x = arr
             .as_slice()
             .map_err(|_| satcons_err("x must be a contiguous 1-D array"))?;
+        if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+            return Err(crate::error::StateError::new_err(format!(
+                "x[{k}] = {} is not finite; a radial saturation takes finite states",
+                x[k]
+            )));
+        }
         let s = self.levels_ref().get(agent);
         if s.is_nan() {
             return Err(SaturationError::new_err(format!(
