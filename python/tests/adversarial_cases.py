@@ -33,6 +33,11 @@ MEMORY_LIMIT = 3 * 2**30
 #: Seconds a case may run before it counts as a hang.
 TIMEOUT = 10.0
 
+#: Seconds from a case's SIGINT to the child's exit that still count as a
+#: prompt stop (the core polls every 20 ms; the rest is slack for a loaded
+#: machine).
+PROMPT = 3.0
+
 Files = Dict[str, Union[str, bytes]]
 
 
@@ -48,6 +53,12 @@ class Case:
     message, ``forbid`` nowhere in the output. ``seconds`` bounds the time
     the snippet itself may take. ``fresh`` runs it in a new interpreter
     (its own address-space layout and hash seed) instead of a fork.
+
+    ``sigint`` sends the child a real SIGINT that many seconds after the
+    snippet calls ``started()`` (in scope): the case then expects the
+    ``KeyboardInterrupt`` to reach the snippet's end (``expect`` is
+    ``"interrupt"``), within :data:`PROMPT` seconds of the signal, with no
+    panic, no "Exception ignored" and nothing else on the way.
     """
 
     id: str
@@ -62,6 +73,7 @@ class Case:
     timeout: float = TIMEOUT
     json_stdout: bool = False
     fresh: bool = False
+    sigint: Optional[float] = None
 
     def __repr__(self) -> str:
         return self.id
@@ -126,16 +138,22 @@ def child(req):
             rc = 1
     else:
         t = time.perf_counter()
+        def started():
+            os.write(req["started_fd"], b"s")
         try:
-            exec(compile(req["code"], "<case>", "exec"), {"sc": sc, "np": np, "_satcons": _satcons, "__name__": "__case__"})
+            exec(compile(req["code"], "<case>", "exec"), {"sc": sc, "np": np, "_satcons": _satcons, "__name__": "__case__",
+                                                          "started": started})
         except sc.SatconsError as e:
             verdict(t, "error %s: %s" % (type(e).__name__, e))
         except BaseException as e:
             verdict(t, "exception %s.%s: %s" % (type(e).__module__, type(e).__name__, e))
         else:
             verdict(t, "ok")
-    sys.stdout.flush()
-    sys.stderr.flush()
+    for stream in (sys.stdout, sys.stderr):
+        try:  # a case may have closed or replaced them
+            stream.flush()
+        except Exception:
+            pass
     os._exit(rc if isinstance(rc, int) and 0 <= rc < 256 else 1)
 
 proto = sys.stdout
@@ -145,27 +163,45 @@ for line in sys.stdin:
     req = json.loads(line)
     proto.flush()
     t = time.monotonic()
+    r_fd, w_fd = os.pipe()
+    req["started_fd"] = w_fd
     pid = os.fork()
     if pid == 0:
         try:
+            os.close(r_fd)
             sys.stdout = open(1, "w", closefd=False)
             child(req)
         finally:
             os._exit(99)
-    status, timed_out = None, False
+    os.close(w_fd)
+    os.set_blocking(r_fd, False)
+    status, timed_out, sig_at, sent = None, False, None, None
     while True:
         done, st = os.waitpid(pid, os.WNOHANG)
         if done:
             status = st
             break
-        if time.monotonic() - t > req["timeout"]:
+        now = time.monotonic()
+        if now - t > req["timeout"]:
             os.kill(pid, signal.SIGKILL)
             os.waitpid(pid, 0)
             timed_out = True
             break
+        if req["sigint"] is not None and sig_at is None:
+            try:
+                if os.read(r_fd, 1):
+                    sig_at = now + req["sigint"]
+            except BlockingIOError:
+                pass
+        if sig_at is not None and sent is None and now >= sig_at:
+            os.kill(pid, signal.SIGINT)
+            sent = time.monotonic()
         time.sleep(0.005)
+    os.close(r_fd)
+    end = time.monotonic()
     rc = None if status is None else (-os.WTERMSIG(status) if os.WIFSIGNALED(status) else os.WEXITSTATUS(status))
-    print(json.dumps({"rc": rc, "timed_out": timed_out, "seconds": time.monotonic() - t}), file=proto, flush=True)
+    print(json.dumps({"rc": rc, "timed_out": timed_out, "seconds": end - t,
+                      "after_sigint": None if sent is None else end - sent}), file=proto, flush=True)
 """
 
 _local = threading.local()
@@ -238,7 +274,8 @@ def run_case(case: Case) -> Outcome:
         tmp, outdir = Path(d), Path(o)
         _write_files(tmp, case)
         req = {"cwd": str(tmp), "memory": MEMORY_LIMIT, "timeout": case.timeout, "argv": case.argv,
-               "code": case.code, "out": str(outdir / "stdout"), "err": str(outdir / "stderr")}
+               "code": case.code, "out": str(outdir / "stdout"), "err": str(outdir / "stderr"),
+               "sigint": case.sigint}
         server = _start_server() if case.fresh else _server()
         server.stdin.write(json.dumps(req) + "\n")
         server.stdin.flush()
@@ -264,6 +301,8 @@ def run_case(case: Case) -> Outcome:
                 return Outcome(False, f"output leaks {s!r}", wall)
         if case.argv is not None:
             return _judge_cli(case, r["rc"], out, err, wall)
+        if case.sigint is not None:
+            return _judge_interrupt(case, r["rc"], out, err, wall, r.get("after_sigint"))
         return _judge_py(case, r["rc"], out, err, wall)
 
 
@@ -319,6 +358,31 @@ def _judge_py(case: Case, rc: int, out: str, err: str, wall: float) -> Outcome:
     if case.seconds is not None and body_s > case.seconds:
         return Outcome(False, f"took {body_s:.1f} s, the bound is {case.seconds} s", wall)
     return Outcome(True, f"{kind} {rest[:200]}", wall)
+
+
+def _judge_interrupt(case: Case, rc: int, out: str, err: str, wall: float, after: Optional[float]) -> Outcome:
+    m = None
+    for m in _VERDICT.finditer(out):
+        pass
+    if after is None:
+        return Outcome(False, "no SIGINT was sent: the snippet ended before started() plus the delay", wall)
+    if "Exception ignored" in err:
+        return Outcome(False, f"the KeyboardInterrupt was printed and dropped: {err.strip()[:300]}", wall)
+    if m is None:
+        tail = (err.strip().splitlines() or [""])[-1][:300]
+        return Outcome(False, f"no verdict (exit {rc}): {tail}", wall)
+    kind, rest = m.group(2), m.group(3).strip()
+    if kind == "ok":
+        return Outcome(False, "the call ran to its end: the SIGINT was lost", wall)
+    name = rest.split(":", 1)[0]
+    if name != "builtins.KeyboardInterrupt":
+        what = "panic" if "PanicException" in name else "not a KeyboardInterrupt"
+        return Outcome(False, f"{what}: {rest[:300]}", wall)
+    if rc != 0:
+        return Outcome(False, f"exit code {rc} after the interrupt", wall)
+    if after > PROMPT:
+        return Outcome(False, f"exited {after:.1f} s after SIGINT, the bound is {PROMPT} s", wall)
+    return Outcome(True, f"interrupted, exit {after:.2f} s after SIGINT", wall)
 
 
 # ---------------------------------------------------------------------------
@@ -961,6 +1025,122 @@ cli("cli-sweep-out-is-file", "sweep", "s.toml", "--samples", "4", "--out", "s.to
 cli("cli-sweep-ok", "sweep", "s.toml", "--samples", "8", "--threads", "1", files=_GOOD)
 cli("cli-paper-out-is-file", "paper", "--out", "s.toml", expect="error", files=_GOOD)
 cli("cli-paper-list", "paper", "--list")
+
+# 10. Ctrl-C: a real SIGINT, sent while a long call runs, reaches Python as
+# KeyboardInterrupt within PROMPT seconds: never printed and dropped by a
+# conversion, never a panic, never waited out.
+case("sigint-from-edges-numpy-3e6",
+     "n = 3 * 10**6\ne = np.stack([np.arange(n), (np.arange(n) + 1) % n], axis=1)\n"
+     "started()\nsc.Graph.from_edges(n, e)", sigint=0.2, expect="interrupt")
+case("sigint-from-edges-list-2e6",
+     "n = 2 * 10**6\ne = [(i, i + 1) for i in range(n - 1)]\nstarted()\nsc.Graph.from_edges(n, e)",
+     sigint=0.2, expect="interrupt", timeout=20)
+case("sigint-from-networkx-3e5",
+     "import networkx as nx\nG = nx.path_graph(300000)\nstarted()\nsc.Graph.from_networkx(G)",
+     sigint=0.2, expect="interrupt", timeout=20)
+case("sigint-dense-spectrum-first-array",
+     "g = sc.Graph.ring(2000)\nstarted()\ng.laplacian_spectrum()", sigint=0.5, expect="interrupt")
+case("sigint-factorisation-lambda-2-grid-100^3",
+     "g = sc.Graph.grid([100, 100, 100])\nstarted()\ng.algebraic_connectivity()", sigint=0.3,
+     expect="interrupt", timeout=20)
+case("sigint-dask-sweep",
+     # The child ends at the verdict (os._exit), without waiting for the
+     # chunk a worker thread is running.
+     "from distributed import Client\n"
+     "c = Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None)\n"
+     "m = sc.SingleIntegrator(sc.Graph.ring(200), sc.Saturation(1.0))\n"
+     "x0s = np.random.default_rng(0).uniform(-3, 3, (40, 200))\n"
+     "started()\n"
+     "sc.sweep(m, x0s, (0, 1e4), client=c, chunk_size=1, method='dopri5', max_step=1e-2, max_steps=10**7)",
+     sigint=1.0, expect="interrupt", timeout=40)
+
+# 11. Result files: bounded before they are read, consistent, regular files only.
+_RES = "res = sc.simulate(sc.SingleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0)), [1.0, -1.0, 0.5, 0.0], (0, 1))\n"
+case("io-load-fifo", "sc.load_result('p.npz')", expect="error", match="FIFO",
+     setup=lambda d: os.mkfifo(d / "p.npz"))
+case("io-save-fifo", _RES + "res.save('p.npz')", expect="error", match="FIFO",
+     setup=lambda d: os.mkfifo(d / "p.npz"))
+case("io-load-bytes-path", "sc.load_result(b'missing')", expect="error", match="no such file")
+case("io-load-int-path", "sc.load_result(3)", expect="error", match="path")
+case("io-header-bomb",
+     _RES + "import zipfile, io, json\nres.save('r.npz')\n"
+     "with zipfile.ZipFile('r.npz') as z:\n    m = {k: z.read(k) for k in z.namelist()}\n"
+     "h = json.loads(np.load(io.BytesIO(m['satcons.json.npy'])).tobytes())\n"
+     "h['value']['fields']['warnings'] = [[]] * 20_000_000\n"
+     "b = io.BytesIO(); np.save(b, np.frombuffer(json.dumps(h).encode(), np.uint8)); m['satcons.json.npy'] = b.getvalue()\n"
+     "with zipfile.ZipFile('bomb.npz', 'w', zipfile.ZIP_DEFLATED) as z:\n"
+     "    [z.writestr(k, v) for k, v in m.items()]\n"
+     "del h, m, b\nsc.set_memory_budget(300 * 2**20)\nsc.load_result('bomb.npz')",
+     expect="error", match="memory budget", timeout=20)
+case("io-kind-names-another-class",
+     _RES + "import zipfile, io, json\nres.save('r.npz')\n"
+     "with zipfile.ZipFile('r.npz') as z:\n    m = {k: z.read(k) for k in z.namelist()}\n"
+     "h = json.loads(np.load(io.BytesIO(m['satcons.json.npy'])).tobytes())\nh['kind'] = 'DomainResult'\n"
+     "h['value']['fields']['options']['dict'].pop('rtol')\n"
+     "b = io.BytesIO(); np.save(b, np.frombuffer(json.dumps(h).encode(), np.uint8)); m['satcons.json.npy'] = b.getvalue()\n"
+     "with zipfile.ZipFile('x.npz', 'w') as z:\n    [z.writestr(k, v) for k, v in m.items()]\n"
+     "sc.load_result('x.npz')", expect="error", match="kind")
+case("io-options-without-rtol",
+     _RES + "import zipfile, io, json\nres.save('r.npz')\n"
+     "with zipfile.ZipFile('r.npz') as z:\n    m = {k: z.read(k) for k in z.namelist()}\n"
+     "h = json.loads(np.load(io.BytesIO(m['satcons.json.npy'])).tobytes())\n"
+     "h['value']['fields']['options']['dict'].pop('rtol')\n"
+     "b = io.BytesIO(); np.save(b, np.frombuffer(json.dumps(h).encode(), np.uint8)); m['satcons.json.npy'] = b.getvalue()\n"
+     "with zipfile.ZipFile('x.npz', 'w') as z:\n    [z.writestr(k, v) for k, v in m.items()]\n"
+     "sc.load_result('x.npz')", expect="error", match="rtol")
+
+# 12. Progress bars never break the run they decorate.
+_SWEEP = ("m = sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))\n"
+          "x0s = np.random.default_rng(0).uniform(-2, 2, (16, 6))\n")
+case("progress-stderr-none", "import sys\nsys.stderr = None\n" + _SWEEP +
+     "assert sc.sweep(m, x0s, (0, 5)).n_finished == 16\n"
+     "sc.domain_of_attraction(m, 8, box=(-2, 2), t_span=(0, 5))\n"
+     "sc.convergence_study('ring', [8], [0.0], samples=16)\n"
+     "assert sc.simulate(m, x0s[0], (0, 5), progress=True).success", expect="ok")
+case("progress-stderr-closed", "import sys\nsys.stderr.close()\n" + _SWEEP +
+     "assert sc.simulate(m, x0s[0], (0, 5), progress=True).success\n"
+     "assert sc.sweep(m, x0s, (0, 5)).n_finished == 16", expect="ok")
+case("progress-fd-2-closed", "import os\nos.close(2)\n" + _SWEEP +
+     "assert sc.simulate(m, x0s[0], (0, 5), progress=True).success", expect="ok")
+case("progress-broken-pipe", "import os\nr, w = os.pipe()\nos.close(r)\nos.dup2(w, 2)\n" + _SWEEP +
+     "assert sc.simulate(m, x0s[0], (0, 5), progress=True).success", expect="ok")
+
+# 13. Files are written only where asked.
+case("files-examples-copy-dangling-symlink",
+     "import os\nfrom satcons import cli\nname = next(iter(cli._shipped()))\nos.mkdir('d')\n"
+     "os.symlink(os.path.abspath('outside.toml'), os.path.join('d', name + '.toml'))\n"
+     "rc = cli.main(['examples', '--copy', 'd'])\n"
+     "assert rc == 2 and not os.path.exists('outside.toml'), rc\n"
+     "rc = cli.main(['examples', '--copy', 'd', '--force'])\n"
+     "assert rc == 0 and not os.path.exists('outside.toml'), rc\n"
+     "assert not os.path.islink(os.path.join('d', name + '.toml'))", expect="ok")
+case("files-run-dotted-names-do-not-collide",
+     "import os\nfrom satcons import cli\n"
+     "for s in ('a.b.toml', 'a.c.toml'):\n"
+     "    assert cli.main(['run', s, '--no-plot', '--format', 'csv', '--out', 'o']) == 0\n"
+     "assert sorted(os.listdir('o')) == ['a.b.csv', 'a.c.csv'], os.listdir('o')", expect="ok",
+     files={"a.b.toml": scen(), "a.c.toml": scen()})
+cli("files-run-output-is-a-fifo", "run", "s.toml", "--no-plot", "--format", "csv", "--out", "o", expect="error",
+    files=_GOOD, setup=lambda d: ((d / "o").mkdir(), os.mkfifo(d / "o" / "s.csv")))
+
+# 14. One error type, naming the argument.
+case("err-radial-agent-negative", "sc.RadialSaturation(1.0)(np.array([1.0, 2.0]), -1)", expect="error",
+     match="agent")
+case("err-radial-nan", "sc.RadialSaturation(1.0)(np.array([np.nan, 2.0]))", expect="error", match="x[0]")
+case("err-sweep-empty-3d",
+     "m = sc.SingleIntegrator(sc.Graph.ring(4), sc.RadialSaturation(1.0), dim=2)\n"
+     "r = sc.sweep(m, np.zeros((0, 4, 2)), (0, 1))\nassert len(r) == 0")
+case("err-domain-box-1e308", RING + "sc.domain_of_attraction(m, 4, box=(-1e308, 1e308), progress=False)",
+     expect="error", match="box")
+case("err-study-to-csv-folder", "st = sc.convergence_study('ring', [8], [0.0], samples=16, progress=False)\n"
+     "st.to_csv('.')", expect="error", match="folder")
+case("err-dask-closed-client",
+     "from distributed import Client\nc = Client(processes=False, n_workers=1, dashboard_address=None)\nc.close()\n"
+     + RING + "sc.sweep(m, np.zeros((3, 6)), (0, 1), client=c)", expect="error", match="client", timeout=30)
+cli("cli-sweep-box-1e308-is-a-value", "sweep", "s.toml", "--samples", "4", "--box", "-1e308", "1e308",
+    expect="error", match="HI - LO finite", files=_GOOD)
+cli("cli-rates-negative-means", "rates", "--family", "ring", "--sizes", "8", "--means", "-0.5,0.5",
+    "--samples", "16", "--out", "o", timeout=30)
 
 assert len({c.id for c in CASES}) == len(CASES), "case ids must be unique"
 
