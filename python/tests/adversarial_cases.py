@@ -1031,7 +1031,7 @@ cli("cli-paper-list", "paper", "--list")
 # conversion, never a panic, never waited out.
 case("sigint-from-edges-numpy-3e6",
      "n = 3 * 10**6\ne = np.stack([np.arange(n), (np.arange(n) + 1) % n], axis=1)\n"
-     "started()\nsc.Graph.from_edges(n, e)", sigint=0.2, expect="interrupt")
+     "started()\nsc.Graph.from_edges(n, e)", sigint=0.05, expect="interrupt")
 case("sigint-from-edges-list-2e6",
      "n = 2 * 10**6\ne = [(i, i + 1) for i in range(n - 1)]\nstarted()\nsc.Graph.from_edges(n, e)",
      sigint=0.2, expect="interrupt", timeout=20)
@@ -1141,6 +1141,21 @@ cli("cli-sweep-box-1e308-is-a-value", "sweep", "s.toml", "--samples", "4", "--bo
     expect="error", match="HI - LO finite", files=_GOOD)
 cli("cli-rates-negative-means", "rates", "--family", "ring", "--sizes", "8", "--means", "-0.5,0.5",
     "--samples", "16", "--out", "o", timeout=30)
+
+# 15. Edge arrays as np.loadtxt and df.to_numpy() give them: floats with
+# integral endpoints are taken, anything else named.
+case("from-edges-float-array",
+     "import io\na = np.loadtxt(io.StringIO('0 1 2.5\\n1 2 1\\n2 0 0.5'))\nassert a.dtype == np.float64\n"
+     "g = sc.Graph.from_edges(3, a)\nassert g == sc.Graph.from_edges(3, [(0, 1, 2.5), (1, 2, 1.0), (2, 0, 0.5)])\n"
+     "assert sc.Graph.from_edges(3, a[:, :2]) == sc.Graph.from_edges(3, [(0, 1), (1, 2), (2, 0)])", expect="ok")
+case("from-edges-float-array-not-integral", "sc.Graph.from_edges(3, np.array([[0.0, 1.5]]))", expect="error",
+     match="edges[0][1] = 1.5")
+case("from-edges-float-array-nan", "sc.Graph.from_edges(3, np.array([[0.0, np.nan]]))", expect="error",
+     match="edges[0][1]")
+case("from-edges-float-array-huge", "sc.Graph.from_edges(3, np.array([[0.0, 1e300]]))", expect="error",
+     match="edges[0][1] = 1e300")
+case("from-edges-float-array-nan-weight", "sc.Graph.from_edges(3, np.array([[0.0, 1.0, np.nan]]))",
+     expect="GraphError")
 
 assert len({c.id for c in CASES}) == len(CASES), "case ids must be unique"
 

@@ -359,8 +359,67 @@ fn endpoint(k: usize, p: usize, v: &Bound<'_, PyAny>) -> PyResult<usize> {
     convert::count(&format!("edges[{k}][{p}]"), v)
 }
 
+/// The largest endpoint a float array can hold exactly.
+const EXACT: f64 = 9_007_199_254_740_992.0;
+
+/// Edges given as a 2-D numpy array of 2 or 3 real columns (what
+/// `np.loadtxt` or `df.to_numpy()` give: floats, with integral endpoints),
+/// read in one pass without a Python object per entry; `None` for anything
+/// else, which [`edge_triples`] reads item by item.
+fn edge_array(edges: &Bound<'_, PyAny>) -> PyResult<Option<Vec<(usize, usize, f64)>>> {
+    let py = edges.py();
+    let np = py.import("numpy")?;
+    if !edges.is_instance(&np.getattr("ndarray")?)? {
+        return Ok(None);
+    }
+    let shape: Vec<usize> = edges.getattr("shape")?.extract()?;
+    let kind: String = edges.getattr("dtype")?.getattr("kind")?.extract()?;
+    let [rows, cols] = shape[..] else {
+        return Ok(None);
+    };
+    if !(cols == 2 || cols == 3) || !matches!(kind.as_str(), "i" | "u" | "f") {
+        return Ok(None);
+    }
+    limits::check(
+        "edges",
+        limits::bytes::<f64>(rows.saturating_mul(cols)).saturating_add(limits::bytes::<(
+            usize,
+            usize,
+            f64,
+        )>(rows)),
+    )
+    .map_err(PyCoreError::from)?;
+    let a: numpy::PyReadonlyArray2<'_, f64> = np
+        .call_method1("ascontiguousarray", (edges, "float64"))?
+        .extract()?;
+    let data = a
+        .as_slice()
+        .map_err(|_| satcons_err("edges must be a contiguous array"))?;
+    let mut out: Vec<(usize, usize, f64)> = Vec::new();
+    limits::try_reserve("edges", &mut out, rows).map_err(PyCoreError::from)?;
+    let endpoint = |k: usize, p: usize, v: f64| -> PyResult<usize> {
+        if (0.0..EXACT).contains(&v) && v.fract() == 0.0 {
+            Ok(v as usize)
+        } else {
+            Err(satcons_err(format!(
+                "edges[{k}][{p}] = {} must be a non-negative integer (an agent index)",
+                satcons_core::error::short_float(v)
+            )))
+        }
+    };
+    for (k, row) in data.chunks_exact(cols).enumerate() {
+        let i = endpoint(k, 0, row[0])?;
+        let j = endpoint(k, 1, row[1])?;
+        out.push((i, j, if cols == 3 { row[2] } else { 1.0 }));
+    }
+    Ok(Some(out))
+}
+
 fn edge_triples(edges: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, f64)>> {
     let py = edges.py();
+    if let Some(out) = edge_array(edges)? {
+        return Ok(out);
+    }
     let mut out: Vec<(usize, usize, f64)> = Vec::new();
     if let Ok(len) = edges.len() {
         limits::try_reserve("edges", &mut out, len).map_err(PyCoreError::from)?;
