@@ -85,7 +85,9 @@ impl Labels {
             ))
         })?;
         let mut items: Vec<Bound<'_, PyAny>> = Vec::new();
+        let mut signals = convert::Signals::new();
         for item in iter {
+            signals.tick(py)?;
             if items.len() == n {
                 return Err(satcons_err(format!(
                     "labels has more than {n} entries; the graph has {n} agents"
@@ -102,6 +104,7 @@ impl Labels {
         let seen = PyDict::new(py);
         let mut default = true;
         for (k, v) in items.iter().enumerate() {
+            signals.tick(py)?;
             if let Some(j) = seen.get_item(v).map_err(|_| {
                 satcons_err(format!(
                     "labels[{k}] = {} is not hashable (labels must be hashable, as networkx nodes)",
@@ -356,8 +359,67 @@ fn endpoint(k: usize, p: usize, v: &Bound<'_, PyAny>) -> PyResult<usize> {
     convert::count(&format!("edges[{k}][{p}]"), v)
 }
 
+/// The largest endpoint a float array can hold exactly.
+const EXACT: f64 = 9_007_199_254_740_992.0;
+
+/// Edges given as a 2-D numpy array of 2 or 3 real columns (what
+/// `np.loadtxt` or `df.to_numpy()` give: floats, with integral endpoints),
+/// read in one pass without a Python object per entry; `None` for anything
+/// else, which [`edge_triples`] reads item by item.
+fn edge_array(edges: &Bound<'_, PyAny>) -> PyResult<Option<Vec<(usize, usize, f64)>>> {
+    let py = edges.py();
+    let np = py.import("numpy")?;
+    if !edges.is_instance(&np.getattr("ndarray")?)? {
+        return Ok(None);
+    }
+    let shape: Vec<usize> = edges.getattr("shape")?.extract()?;
+    let kind: String = edges.getattr("dtype")?.getattr("kind")?.extract()?;
+    let [rows, cols] = shape[..] else {
+        return Ok(None);
+    };
+    if !(cols == 2 || cols == 3) || !matches!(kind.as_str(), "i" | "u" | "f") {
+        return Ok(None);
+    }
+    limits::check(
+        "edges",
+        limits::bytes::<f64>(rows.saturating_mul(cols)).saturating_add(limits::bytes::<(
+            usize,
+            usize,
+            f64,
+        )>(rows)),
+    )
+    .map_err(PyCoreError::from)?;
+    let a: numpy::PyReadonlyArray2<'_, f64> = np
+        .call_method1("ascontiguousarray", (edges, "float64"))?
+        .extract()?;
+    let data = a
+        .as_slice()
+        .map_err(|_| satcons_err("edges must be a contiguous array"))?;
+    let mut out: Vec<(usize, usize, f64)> = Vec::new();
+    limits::try_reserve("edges", &mut out, rows).map_err(PyCoreError::from)?;
+    let endpoint = |k: usize, p: usize, v: f64| -> PyResult<usize> {
+        if (0.0..EXACT).contains(&v) && v.fract() == 0.0 {
+            Ok(v as usize)
+        } else {
+            Err(satcons_err(format!(
+                "edges[{k}][{p}] = {} must be a non-negative integer (an agent index)",
+                satcons_core::error::short_float(v)
+            )))
+        }
+    };
+    for (k, row) in data.chunks_exact(cols).enumerate() {
+        let i = endpoint(k, 0, row[0])?;
+        let j = endpoint(k, 1, row[1])?;
+        out.push((i, j, if cols == 3 { row[2] } else { 1.0 }));
+    }
+    Ok(Some(out))
+}
+
 fn edge_triples(edges: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, f64)>> {
     let py = edges.py();
+    if let Some(out) = edge_array(edges)? {
+        return Ok(out);
+    }
     let mut out: Vec<(usize, usize, f64)> = Vec::new();
     if let Ok(len) = edges.len() {
         limits::try_reserve("edges", &mut out, len).map_err(PyCoreError::from)?;
@@ -368,11 +430,10 @@ fn edge_triples(edges: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, f64)>> 
             type_name(edges)
         ))
     })?;
+    let mut signals = convert::Signals::new();
     for (k, item) in iter.enumerate() {
         let item = item?;
-        if k % 65536 == 65535 {
-            py.check_signals()?;
-        }
+        signals.tick(py)?;
         let t = item
             .cast::<PyTuple>()
             .ok()
@@ -529,13 +590,19 @@ impl PyGraph {
             .call_method0("is_directed")
             .and_then(|v| v.is_truthy())
             .map_err(not_a_graph)?;
+        let mut signals = convert::Signals::new();
         let nodes: Vec<Bound<'_, PyAny>> = g
             .getattr("nodes")
             .and_then(|n| n.try_iter())
             .map_err(not_a_graph)?
+            .map(|node| {
+                signals.tick(py)?;
+                node
+            })
             .collect::<PyResult<_>>()?;
         let index = PyDict::new(py);
         for (k, node) in nodes.iter().enumerate() {
+            signals.tick(py)?;
             index.set_item(node, k)?;
         }
         let position = |node: &Bound<'_, PyAny>| -> PyResult<usize> {
@@ -561,6 +628,7 @@ impl PyGraph {
         let mut names: Vec<(Bound<'_, PyAny>, Bound<'_, PyAny>)> = Vec::new();
         for e in listed {
             let e = e?;
+            signals.tick(py)?;
             let t = e
                 .cast::<PyTuple>()
                 .map_err(|_| satcons_err(format!("g.edges gave {e}, not a tuple")))?;
@@ -831,12 +899,12 @@ impl PyGraph {
     }
 
     /// The Laplacian ``L = D - A`` as a dense numpy array.
-    fn laplacian<'py>(&self, py: Python<'py>) -> CoreResult<Bound<'py, PyArray2<f64>>> {
-        let l = self.inner.laplacian_dense()?;
+    fn laplacian<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let l = self.inner.laplacian_dense().map_err(PyCoreError::from)?;
         let n = self.inner.n();
         // nalgebra is column-major: the transpose's storage is row-major L.
         let rows: Vec<f64> = l.transpose().as_slice().to_vec();
-        Ok(PyArray1::from_vec(py, rows).reshape([n, n]).expect("n*n"))
+        PyArray1::from_vec(py, rows).reshape([n, n])
     }
 
     /// Whether the graph is connected (ignoring directions).
