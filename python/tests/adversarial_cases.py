@@ -30,13 +30,15 @@ from typing import Callable, Dict, List, Optional, Sequence, Union
 #: of GiB fails.
 MEMORY_LIMIT = 3 * 2**30
 
-#: Seconds a case may run before it counts as a hang.
-TIMEOUT = 10.0
+#: Seconds a case may run before it counts as a hang: far above what any
+#: case needs alone, so that a 2-core machine under other work does not
+#: decide (numpy alone took 7 s for one case's input at a load of 12).
+TIMEOUT = 30.0
 
 #: Seconds from a case's SIGINT to the child's exit that still count as a
 #: prompt stop (the core polls every 20 ms; the rest is slack for a loaded
-#: machine).
-PROMPT = 3.0
+#: machine). A lost signal shows as a call that ran to its end.
+PROMPT = 10.0
 
 Files = Dict[str, Union[str, bytes]]
 
@@ -411,7 +413,7 @@ PASSWD = ("root:", "daemon:", "/bin/")
 case("mem-path-1e9", "sc.Graph.path(10**9)", expect="error")
 case("mem-complete-1e5", "sc.Graph.complete(10**5)", expect="error")
 case("mem-erdos-renyi-1e5-p1", "sc.Graph.erdos_renyi(10**5, 1.0)", expect="error")
-case("mem-random-regular-1e7-d6", "sc.Graph.random_regular(10**7, 6)", timeout=20)
+case("mem-random-regular-1e7-d6", "sc.Graph.random_regular(10**7, 6)", timeout=40)
 case("mem-ring-1e9", "sc.Graph.ring(10**9)", expect="error")
 case("mem-star-1e9", "sc.Graph.star(10**9)", expect="error")
 case("mem-ring-1e7-k4e6", "sc.Graph.ring(10**7, 4 * 10**6)", expect="error")
@@ -1034,15 +1036,15 @@ case("sigint-from-edges-numpy-3e6",
      "started()\nsc.Graph.from_edges(n, e)", sigint=0.05, expect="interrupt")
 case("sigint-from-edges-list-2e6",
      "n = 2 * 10**6\ne = [(i, i + 1) for i in range(n - 1)]\nstarted()\nsc.Graph.from_edges(n, e)",
-     sigint=0.2, expect="interrupt", timeout=20)
+     sigint=0.2, expect="interrupt", timeout=40)
 case("sigint-from-networkx-3e5",
      "import networkx as nx\nG = nx.path_graph(300000)\nstarted()\nsc.Graph.from_networkx(G)",
-     sigint=0.2, expect="interrupt", timeout=20)
+     sigint=0.2, expect="interrupt", timeout=40)
 case("sigint-dense-spectrum-first-array",
      "g = sc.Graph.ring(2000)\nstarted()\ng.laplacian_spectrum()", sigint=0.5, expect="interrupt")
 case("sigint-factorisation-lambda-2-grid-100^3",
      "g = sc.Graph.grid([100, 100, 100])\nstarted()\ng.algebraic_connectivity()", sigint=0.3,
-     expect="interrupt", timeout=20)
+     expect="interrupt", timeout=40)
 case("sigint-dask-sweep",
      # The child ends at the verdict (os._exit), without waiting for the
      # chunk a worker thread is running.
@@ -1071,7 +1073,7 @@ case("io-header-bomb",
      "with zipfile.ZipFile('bomb.npz', 'w', zipfile.ZIP_DEFLATED) as z:\n"
      "    [z.writestr(k, v) for k, v in m.items()]\n"
      "del h, m, b\nsc.set_memory_budget(300 * 2**20)\nsc.load_result('bomb.npz')",
-     expect="error", match="memory budget", timeout=20)
+     expect="error", match="memory budget", timeout=40)
 case("io-kind-names-another-class",
      _RES + "import zipfile, io, json\nres.save('r.npz')\n"
      "with zipfile.ZipFile('r.npz') as z:\n    m = {k: z.read(k) for k in z.namelist()}\n"
@@ -1136,11 +1138,11 @@ case("err-study-to-csv-folder", "st = sc.convergence_study('ring', [8], [0.0], s
      "st.to_csv('.')", expect="error", match="folder")
 case("err-dask-closed-client",
      "from distributed import Client\nc = Client(processes=False, n_workers=1, dashboard_address=None)\nc.close()\n"
-     + RING + "sc.sweep(m, np.zeros((3, 6)), (0, 1), client=c)", expect="error", match="client", timeout=30)
+     + RING + "sc.sweep(m, np.zeros((3, 6)), (0, 1), client=c)", expect="error", match="client", timeout=40)
 cli("cli-sweep-box-1e308-is-a-value", "sweep", "s.toml", "--samples", "4", "--box", "-1e308", "1e308",
     expect="error", match="HI - LO finite", files=_GOOD)
 cli("cli-rates-negative-means", "rates", "--family", "ring", "--sizes", "8", "--means", "-0.5,0.5",
-    "--samples", "16", "--out", "o", timeout=30)
+    "--samples", "16", "--out", "o", timeout=40)
 
 # 15. Edge arrays as np.loadtxt and df.to_numpy() give them: floats with
 # integral endpoints are taken, anything else named.

@@ -121,7 +121,7 @@ try:
 except KeyboardInterrupt as e:
     r = e.partial_result
     print("interrupted", "points=%d" % r.t.size, "settled=%s" % r.settled,
-          "spread=%r" % r.spread(), "spread0=%r" % np.ptp(x0), "t_final=%r" % r.t_final, flush=True)
+          "spread=%r" % r.spread(), "spread0=%r" % float(np.ptp(x0)), "t_final=%r" % r.t_final, flush=True)
 """, tmp_path)
     r = _report(out, "interrupted")
     assert r["points"] == "1" and float(r["t_final"]) > 0.0, out
