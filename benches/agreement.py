@@ -17,8 +17,8 @@ N = int(sys.argv[1]) if len(sys.argv) > 1 else 10_000
 CASES = {
     "ER(50, 0.08, seed 1135)": lambda: sc.Graph.erdos_renyi(50, 0.08, seed=1135),
     "ring(30)": lambda: sc.Graph.ring(30),
-    "random_regular(100, 3, seed 2)": lambda: sc.Graph.random_regular(100, 3, seed=2),
-    "watts_strogatz(200, 4, 0.1, seed 3)": lambda: sc.Graph.watts_strogatz(200, 4, 0.1, seed=3),
+    "random_regular(3, 100, seed 2)": lambda: sc.Graph.random_regular(3, 100, seed=2),
+    "watts_strogatz(200, 8, 0.1, seed 3)": lambda: sc.Graph.watts_strogatz(200, 8, 0.1, seed=3),
 }
 only = sys.argv[2:]
 rows = []

@@ -120,7 +120,7 @@ def main():
     side, n, side3 = (60, 5000, 12) if args.quick else (300, 100_000, 100)
     cases = [
         (f"grid {side} x {side}", sc.Graph.grid((side, side)), "shift-invert"),
-        (f"random 6-regular, seed 1", sc.Graph.random_regular(n, 6, seed=1), "SA"),
+        (f"random 6-regular, seed 1", sc.Graph.random_regular(6, n, seed=1), "SA"),
     ]
     repeat = args.repeat
     text = "\n".join([

@@ -214,7 +214,7 @@ def ring_case(n, quick):
 
 
 def regular_case(n):
-    m = sc.SingleIntegrator(sc.Graph.random_regular(n, 6, 1), sc.Saturation(1.0))
+    m = sc.SingleIntegrator(sc.Graph.random_regular(6, n, 1), sc.Saturation(1.0))
     x0 = state(n, 0.3)
     ta, ra = run(m, x0, 30.0, "auto")
     td, rd = run(m, x0, 30.0, "dopri5")

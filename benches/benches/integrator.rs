@@ -160,7 +160,7 @@ fn gathers(c: &mut Criterion) {
     let mut g = c.benchmark_group("gather_floor");
     g.sample_size(10).measurement_time(Duration::from_secs(3));
     for n in [100_000usize, 1_000_000] {
-        let graph = satcons_core::graph::Graph::random_regular(n, 6, 1).expect("valid parameters");
+        let graph = satcons_core::graph::Graph::random_regular(6, n, 1).expect("valid parameters");
         let (cols, y) = gather_inputs(&graph);
         g.throughput(Throughput::Elements(cols.len() as u64));
         for threads in [1usize, 2] {

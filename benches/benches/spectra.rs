@@ -16,7 +16,7 @@ fn spectra(c: &mut Criterion) {
     let mut g = c.benchmark_group("spectra");
     g.sample_size(10).measurement_time(Duration::from_secs(10));
     let grid = Graph::grid(&[300, 300]).expect("grid");
-    let regular = Graph::random_regular(100_000, 6, 1).expect("random regular graph");
+    let regular = Graph::random_regular(6, 100_000, 1).expect("random regular graph");
     g.bench_function("lambda2_grid_300x300", |b| {
         b.iter(|| grid.algebraic_connectivity().expect("lambda_2"))
     });
@@ -42,7 +42,7 @@ fn crossover(c: &mut Criterion) {
     for side in [10usize, 14, 20, 28] {
         let grid = Graph::grid(&[side, side]).expect("grid");
         let n = side * side;
-        let regular = Graph::random_regular(n, 6, 1).expect("random regular graph");
+        let regular = Graph::random_regular(6, n, 1).expect("random regular graph");
         for (name, graph) in [("grid", &grid), ("regular6", &regular)] {
             g.bench_function(format!("dense_{name}_{n}"), |b| {
                 b.iter(|| graph.laplacian_spectrum().expect("spectrum")[1])

@@ -29,7 +29,7 @@ fn best(mut f: impl FnMut() -> f64) -> f64 {
 fn main() {
     let sat = Saturation::symmetric(1.0).expect("valid level");
     for n in [10_000usize, 100_000, 1_000_000] {
-        let g = Graph::random_regular(n, 6, 1).expect("valid parameters");
+        let g = Graph::random_regular(6, n, 1).expect("valid parameters");
         let (cols, y) = gather_inputs(&g);
         let gathers = best(|| gather_floor(&cols, &y, 1));
         let kernel = Kernel::new(&g);

@@ -15,12 +15,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _satcons
-from ._options import SolverOptions, _given, _renamed
+from ._options import SolverOptions, _given
 from ._repr import bytes_text
 from ._satcons import SatconsError, StateError
 
 if TYPE_CHECKING:
+    import xarray
     from typing_extensions import Unpack
+
+    from ._convergence import ConvergenceReport
 
 Model = Union[_satcons.SingleIntegrator, _satcons.DoubleIntegrator]
 
@@ -336,7 +339,7 @@ class SimulationResult:
 
         save(self, path, compress=_flag("compress", compress))
 
-    def to_xarray(self) -> Any:
+    def to_xarray(self) -> "xarray.Dataset":
         """The trajectory as an ``xarray.Dataset`` with dimensions ``time``
         and ``agent`` (the agent labels as coordinates when the model has
         them): ``x`` (and ``v`` for double integrators), the initial state as
@@ -383,12 +386,6 @@ class SimulationResult:
         return result_html(self)
 
     @property
-    def final(self) -> NDArray[np.float64]:
-        """Deprecated name of :attr:`x_final`."""
-        _renamed("SimulationResult.final", "x_final")
-        return self.x_final
-
-    @property
     def x(self) -> NDArray[np.float64]:
         """The positions over time: shape ``(K, n)`` for scalar agents (the
         first ``n`` rows of ``y``, transposed), ``(K, n, d)`` for agents in
@@ -416,11 +413,6 @@ class SimulationResult:
         v = _satcons._decision_values(self.model, self.x_final)
         return None if v is None else np.array(v, dtype=np.float64)
 
-    def decision_quantity(self) -> Optional[float]:
-        """Deprecated name of :meth:`decision_value`."""
-        _renamed("SimulationResult.decision_quantity()", "decision_value()")
-        return self.decision_value()
-
     def verdict(self, tol: Optional[float] = None) -> Judgement:
         """The verdict on the run, with its numbers and a reason.
 
@@ -442,7 +434,7 @@ class SimulationResult:
         passed to); ``bool()`` of it is true only for consensus."""
         return self.verdict(tol).verdict
 
-    def convergence(self, eps: Any = None, floor: Optional[float] = None, reference: bool = True) -> Any:
+    def convergence(self, eps: Any = None, floor: Optional[float] = None, reference: bool = True) -> "ConvergenceReport":
         """How fast the run agreed, from its samples: the time to each
         ``eps``, ``T_lin``, the saturated phase and the fitted rate beside
         ``lambda_2`` (docs/convergence.md).
@@ -607,7 +599,7 @@ def _in_jupyter() -> bool:
 def simulate(
     model: Model,
     x0: ArrayLike,
-    t_span: Optional[Tuple[float, float]] = None,
+    t_span: Optional[Sequence[float]] = None,
     t_eval: Optional[ArrayLike] = None,
     *,
     progress: Optional[bool] = None,

@@ -10,7 +10,6 @@ import numpy as np
 
 from . import _satcons
 from ._api import Model
-from ._options import _renamed
 
 _VERDICTS = ("consensus", "no consensus", "undecided")
 
@@ -80,12 +79,6 @@ class SweepResult:
         from ._io import save
 
         save(self, path, compress=_flag("compress", compress))
-
-    @property
-    def final(self) -> np.ndarray:
-        """Deprecated name of :attr:`x_final`."""
-        _renamed("SweepResult.final", "x_final")
-        return self.x_final
 
     def __repr__(self) -> str:
         return f"SweepResult({_summary(self, self.agreement())})"

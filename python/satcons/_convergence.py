@@ -27,10 +27,11 @@ FAMILIES = {
     "path": "n agents in a line",
     "grid": "an n x n grid (n^2 agents)",
     "complete": "n agents, all joined",
-    "star": "one hub and n - 1 leaves",
+    "star": "n agents: one hub and n - 1 leaves (Graph.star(n - 1))",
     "random_regular": "n agents of degree d (d = 4), seeded",
     "erdos_renyi": "G(n, p) (p = 2 ln(n) / n unless given), seeded; must be connected",
-    "watts_strogatz": "a ring of k neighbours per side rewired with probability beta, seeded",
+    "watts_strogatz": "n agents, each joined to k neighbours in all (k = 2, as networkx's), rewired with "
+                      "probability p (p = 0.2), seeded",
 }
 
 
@@ -201,11 +202,11 @@ def convergence(res: SimulationResult, eps: Any = None, floor: Optional[float] =
     return ConvergenceReport(**d)
 
 
-def _family_graph(family: str, n: int, k: int, d: int, p: Optional[float], beta: float,
+def _family_graph(family: str, n: int, k: Optional[int], d: int, p: Optional[float],
                   seed: int) -> Any:
     G = _satcons.Graph
     if family == "ring":
-        return G.ring(n, k)
+        return G.ring(n, 1 if k is None else k)
     if family == "path":
         return G.path(n)
     if family == "grid":
@@ -213,9 +214,9 @@ def _family_graph(family: str, n: int, k: int, d: int, p: Optional[float], beta:
     if family == "complete":
         return G.complete(n)
     if family == "star":
-        return G.star(n)
+        return G.star(n - 1)
     if family == "random_regular":
-        return G.random_regular(n, d, seed)
+        return G.random_regular(d, n, seed)
     if family == "erdos_renyi":
         q = p if p is not None else min(1.0, 2.0 * math.log(max(n, 2)) / n)
         g = G.erdos_renyi(n, q, seed)
@@ -224,7 +225,7 @@ def _family_graph(family: str, n: int, k: int, d: int, p: Optional[float], beta:
                                       "raise p or change graph_seed")
         return g
     if family == "watts_strogatz":
-        return G.watts_strogatz(n, k, beta, seed)
+        return G.watts_strogatz(n, 2 if k is None else k, 0.2 if p is None else p, seed)
     raise _satcons.SatconsError(f"family must be one of {', '.join(FAMILIES)}, got {family!r}")
 
 
@@ -310,10 +311,9 @@ def convergence_study(
     widths: Sequence[float] = (2.0,),
     seeds: Sequence[int] = (0,),
     level: float = 1.0,
-    k: int = 1,
+    k: Optional[int] = None,
     d: int = 4,
     p: Optional[float] = None,
-    beta: float = 0.2,
     graph_seed: int = 0,
     eps: float = 1e-3,
     samples: int = 2000,
@@ -342,14 +342,14 @@ def convergence_study(
         Seeds of the initial draws (one run each).
     level : float
         The saturation level ``s``.
-    k : int
-        Neighbours per side (``ring``, ``watts_strogatz``).
+    k : int, optional
+        Neighbours per side (``ring``, default 1); neighbours in all, ``k / 2``
+        on each side (``watts_strogatz``, default 2, as networkx's ``k``).
     d : int
         Degree (``random_regular``).
     p : float, optional
-        Edge probability (``erdos_renyi``; default ``2 ln(n) / n``).
-    beta : float
-        Rewiring probability (``watts_strogatz``).
+        Edge probability (``erdos_renyi``; default ``2 ln(n) / n``), or
+        rewiring probability (``watts_strogatz``; default 0.2).
     graph_seed : int
         Seed of the random graphs.
     eps : float
@@ -386,8 +386,8 @@ def convergence_study(
     width_list = _numbers("widths", widths)
     seed_list = _counts("seeds", seeds, minimum=0)
     lv = _float("level", level)
-    graphs = [_family_graph(family, n, _count("k", k, 1), _count("d", d, 1),
-                            None if p is None else _float("p", p), _float("beta", beta),
+    graphs = [_family_graph(family, n, None if k is None else _count("k", k, 1), _count("d", d, 1),
+                            None if p is None else _float("p", p),
                             _count("graph_seed", graph_seed)) for n in size_list]
     models = [_satcons.SingleIntegrator(g, _satcons.Saturation(lv)) for g in graphs]
     cases = [(i, m, w, s) for i in range(len(models)) for m in mean_list for w in width_list for s in seed_list]

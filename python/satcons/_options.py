@@ -9,7 +9,6 @@ checkers which keyword arguments ``simulate``, ``sweep`` and
 
 from __future__ import annotations
 
-import warnings
 from typing import Literal, Optional, TypedDict
 
 from numpy.typing import ArrayLike
@@ -63,9 +62,3 @@ class SolverOptions(TypedDict, total=False):
 def _given(options: dict) -> dict:
     """The options the caller set (``None`` means the default)."""
     return {k: v for k, v in options.items() if v is not None}
-
-
-def _renamed(old: str, new: str) -> None:
-    """Warns that ``old`` is the earlier name of ``new`` (docs/names.md)."""
-    warnings.warn(f"{old} is renamed {new}; the old name will go in a later release", DeprecationWarning,
-                  stacklevel=3)

@@ -22,6 +22,23 @@ def _series(ax: Any, x: np.ndarray, y: np.ndarray, label: str, marker: str, colo
     ax.plot(x[keep][order], y[keep][order], marker=marker, ms=5, lw=1.0, color=colour, label=label, **kw)
 
 
+def _log_ticks(ax: Any) -> None:
+    """Labels on the log axes of ``ax`` that cannot overlap: at 1, 2 and 5
+    times each power of ten across less than two decades, at the powers of
+    ten beyond, and never at the minor ticks (matplotlib labels those on
+    short spans, where they collide)."""
+    from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter
+
+    for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        if axis.get_scale() != "log" or not (lo > 0 and hi > 0):
+            continue
+        decades = abs(np.log10(hi / lo))
+        subs = (1.0, 2.0, 5.0) if decades < 2 else (1.0,)
+        axis.set_major_locator(LogLocator(base=10, subs=subs))
+        axis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=False))
+        axis.set_minor_formatter(NullFormatter())
+
+
 def _widest(c: dict) -> Any:
     """The rows of the widest initial draw (the most saturated start)."""
     return c["width"] == c["width"].max()
@@ -57,10 +74,12 @@ def time_vs_lambda2(study: Any, ax: Any = None) -> Any:
     ax.set_yscale("log")
     ax.set_xlabel("lambda_2 of the graph")
     ax.set_ylabel(f"time to spread <= {study.eps:g}")
-    ax.set_title(f"{study.family}: time to consensus against lambda_2 (measured, width {c['width'].max():g} s)",
+    ax.set_title(f"{study.family}: time to consensus against lambda_2\n"
+                 f"(measured; initial half-width {c['width'].max():g} x the level)",
                  fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
+    _log_ticks(ax)
     return ax
 
 
@@ -88,10 +107,12 @@ def time_vs_mean(study: Any, ax: Any = None) -> Any:
     ax.set_yscale("log")
     ax.set_xlabel("|mean x0| / s")
     ax.set_ylabel("time")
-    ax.set_title(f"{study.family}: slowing down as the mean nears the level (measured, width {c['width'].max():g} s)",
+    ax.set_title(f"{study.family}: slowing down as the mean nears the level\n"
+                 f"(measured; initial half-width {c['width'].max():g} x the level)",
                  fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
+    _log_ticks(ax)
     return ax
 
 
@@ -129,6 +150,7 @@ def tlin_vs_spread(study: Any, ax: Any = None) -> Any:
     ax.set_ylabel("T_lin")
     ax.set_title(f"{study.family}: end of the saturated phase (measured)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
+    _log_ticks(ax)
     return ax
 
 

@@ -159,14 +159,17 @@ def _range_text(a: np.ndarray) -> str:
 
 
 def _values(a: Optional[np.ndarray]) -> str:
-    """A numeric array in a few words: its length, range and NaN count."""
+    """A numeric array in a few words: how many values it has and their
+    range, and how many entries are NaN (open)."""
     if a is None:
         return "None"
     a = np.asarray(a, dtype=float)
     finite = a[np.isfinite(a)]
-    rng = f" in [{finite.min():.4g}, {finite.max():.4g}]" if finite.size else ""
+    if not finite.size:
+        return f"{a.size} open"
+    rng = f" in [{finite.min():.4g}, {finite.max():.4g}]"
     nan = f", {a.size - finite.size} open" if finite.size < a.size else ""
-    return f"{a.size} values{rng}{nan}"
+    return f"{finite.size} value{'s' if finite.size != 1 else ''}{rng}{nan}"
 
 
 def _limit_text(a: Optional[np.ndarray]) -> str:

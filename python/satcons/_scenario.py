@@ -42,17 +42,56 @@ def _path(path: Any) -> str:
     return p
 
 
+def shipped_scenarios() -> dict:
+    """The scenarios shipped in the package, ``{name: path}``, paper order first."""
+    from . import paper
+
+    folder = paper.scenario_dir()
+    found = {p.stem: p for p in sorted(folder.glob("*.toml"))}
+    order = [k for k, _, _ in paper.CASES if k in found]
+    return {k: found[k] for k in order + sorted(set(found) - set(order))}
+
+
+def resolve_scenario(path: "str | os.PathLike[str]") -> str:
+    """The file a scenario argument names, as every command reads it: the
+    path itself if it is a file; else ``path + ".toml"`` (``mine`` finds
+    ``mine.toml``); else the shipped scenario of that name (``fig6b`` or
+    ``fig6b.toml``; a bare name only). A bare name that is none of these is
+    a ``SatconsError`` listing the shipped names; a path is returned as
+    given (reading it then says what is wrong)."""
+    p = _path(path)
+    if os.path.exists(p):
+        return p
+    if not p.endswith(".toml") and os.path.isfile(p + ".toml"):
+        return p + ".toml"
+    if os.sep in p or "/" in p:
+        return p
+    shipped = shipped_scenarios()
+    name = p[:-5] if p.endswith(".toml") else p
+    if name in shipped:
+        return str(shipped[name])
+    raise _satcons.SatconsError(f"{p}: no such file, nor {name}.toml, and no shipped scenario of that name "
+                                f"(shipped: {', '.join(shipped)})")
+
+
 def load_scenario(path: "str | os.PathLike[str]", allow_outside: bool = False) -> Scenario:
     """Reads a scenario file; a ``ScenarioError`` lists every problem with its line and key.
 
-    An edge file it names (``[graph] kind = "file"``) must be a regular text
-    file inside the scenario's folder; ``allow_outside=True`` also admits
-    absolute paths and paths that leave the folder. Ctrl-C while a large edge
-    file is read raises ``KeyboardInterrupt``.
+    ``path`` is found as the command line finds it (:func:`resolve_scenario`):
+    a file, the same name with ``.toml`` added, or the name of a shipped
+    scenario (``"fig6b"``; ``satcons examples`` lists them). An edge file it
+    names (``[graph] kind = "file"``) must be a regular text file inside the
+    scenario's folder; ``allow_outside=True`` also admits absolute paths and
+    paths that leave the folder. Ctrl-C while a large edge file is read
+    raises ``KeyboardInterrupt``.
 
-    Example: ``sc.load_scenario("examples/scenarios/fig5a.toml").simulate()``
+    Example::
+
+        >>> import satcons as sc
+        >>> sc.load_scenario("fig5a").simulate().consensus()
+        Verdict.CONSENSUS
     """
-    p = _path(path)
+    p = resolve_scenario(path)
     d = _satcons._load_scenario(p, allow_outside)
     d.pop("dim")
     return Scenario(path=p, **d)
@@ -61,6 +100,6 @@ def load_scenario(path: "str | os.PathLike[str]", allow_outside: bool = False) -
 def validate_scenario(path: "str | os.PathLike[str]", allow_outside: bool = False) -> List[str]:
     """Every problem in the scenario file at ``path``, as ``"line N, key 'k': what"`` (empty: valid).
 
-    ``allow_outside`` as for :func:`load_scenario`.
+    ``path`` and ``allow_outside`` as for :func:`load_scenario`.
     """
-    return list(_satcons._validate_scenario(_path(path), allow_outside))
+    return list(_satcons._validate_scenario(resolve_scenario(path), allow_outside))

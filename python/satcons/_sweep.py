@@ -3,6 +3,7 @@ runner (rayon threads, GIL released), locally or on Dask."""
 
 from __future__ import annotations
 
+import secrets
 import sys
 from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any, Optional, Tuple
@@ -13,7 +14,7 @@ from numpy.typing import ArrayLike
 from . import _satcons
 from ._api import Model, _array, _count, _flag, _float, _model, _opt_count, _opt_tol, _span, predict
 from ._batch import SweepResult, _not_run, _run_chunk, _summary  # noqa: F401  (_not_run: for tests)
-from ._options import SolverOptions, _given, _renamed
+from ._options import SolverOptions, _given
 from ._repr import bytes_text
 
 if TYPE_CHECKING:
@@ -56,7 +57,7 @@ def _options(model: Model, options: dict, consensus_tol: Any, threads: Any) -> d
 def sweep(
     model: Model,
     x0s: ArrayLike,
-    t_span: Optional[Tuple[float, float]] = None,
+    t_span: Optional[Sequence[float]] = None,
     *,
     consensus_tol: Optional[float] = None,
     threads: Optional[int] = None,
@@ -167,6 +168,9 @@ class DomainResult:
     bounds: Tuple[float, float]
     theorem: Optional[str]
     model: Any
+    #: The sampling seed (the caller's, or the fresh one of ``seed=None``):
+    #: ``domain_of_attraction(..., seed=d.seed)`` draws the same states.
+    seed: Optional[int] = None
 
     def __repr__(self) -> str:
         if self.theorem is None:
@@ -190,18 +194,6 @@ class DomainResult:
         from ._repr import domain_html
 
         return domain_html(self)
-
-    @property
-    def coordinate(self) -> np.ndarray:
-        """Deprecated name of :attr:`decision_value`."""
-        _renamed("DomainResult.coordinate", "decision_value")
-        return self.decision_value
-
-    @property
-    def coordinate_name(self) -> str:
-        """Deprecated name of :attr:`decision_name`."""
-        _renamed("DomainResult.coordinate_name", "decision_name")
-        return self.decision_name
 
     def agreement(self, margin: float = 0.0) -> dict:
         """As :meth:`SweepResult.agreement`, ignoring runs within ``margin``
@@ -241,7 +233,7 @@ def _box(box: Any) -> Tuple[float, float]:
     return lo, hi
 
 
-def _vector_domain(model: Model, res: SweepResult) -> DomainResult:
+def _vector_domain(model: Model, res: SweepResult, seed: Optional[int]) -> DomainResult:
     """Agents in ``R^d``: each run's decision value is the point of
     per-component means (``p``-weighted on directed graphs), conserved
     whatever the output map; the bounds are the box every component's
@@ -260,12 +252,12 @@ def _vector_domain(model: Model, res: SweepResult) -> DomainResult:
         lo = max(sat.bounds(i)[0] for i in range(model.n))
         hi = min(sat.bounds(i)[1] for i in range(model.n))
     return DomainResult(sweep=res, decision_value=c, decision_name=name, bounds=(lo, hi),
-                        theorem=first.theorem, model=model)
+                        theorem=first.theorem, model=model, seed=seed)
 
 
-def _domain(model: Model, res: SweepResult) -> DomainResult:
+def _domain(model: Model, res: SweepResult, seed: Optional[int] = None) -> DomainResult:
     if model.agent_dim > 1:
-        return _vector_domain(model, res)
+        return _vector_domain(model, res, seed)
     first = predict(model, res.x0[0])
     name = {"5.1": "mean v0", "5.2": "p . x0"}.get(first.theorem or "", "mean x0")
     sat = model.saturation
@@ -281,7 +273,7 @@ def _domain(model: Model, res: SweepResult) -> DomainResult:
         value = part.mean(axis=1)
         name = "mean v0 (not conserved)" if double else "mean x0 (not conserved)"
     return DomainResult(sweep=res, decision_value=value, decision_name=name, bounds=(lo, hi),
-                        theorem=first.theorem, model=model)
+                        theorem=first.theorem, model=model, seed=seed)
 
 
 def domain_of_attraction(
@@ -289,8 +281,8 @@ def domain_of_attraction(
     n_samples: int,
     sampler: str = "uniform",
     box: Tuple[float, float] = (-10.0, 10.0),
-    seed: int = 0,
-    t_span: Optional[Tuple[float, float]] = None,
+    seed: Optional[int] = None,
+    t_span: Optional[Sequence[float]] = None,
     **sweep_kwargs: Any,
 ) -> DomainResult:
     """Sample ``n_samples`` initial states in ``box``, run them, and set the
@@ -307,8 +299,10 @@ def domain_of_attraction(
         deviation of a quarter of its width.
     box : (float, float)
         The sampling box for every component.
-    seed : int
-        The sampling seed (numpy's ``default_rng``).
+    seed : int, optional
+        The sampling seed (numpy's ``default_rng``); ``None`` draws a fresh
+        one, as numpy does. Either way the result keeps it as
+        :attr:`DomainResult.seed`, so the same states can be drawn again.
     t_span : (float, float), optional
         As for :func:`sweep`: without it each run has its own horizon.
     **sweep_kwargs
@@ -341,7 +335,7 @@ def domain_of_attraction(
     if sampler not in ("uniform", "normal"):
         raise _satcons.SatconsError(f"unknown sampler {sampler!r} (uniform or normal)")
     lo, hi = _box(box)
-    seed = _count("seed", seed)
+    seed = secrets.randbits(63) if seed is None else _count("seed", seed)
     # The samples, their copy for the runner and the results' final states.
     need = 3 * 8 * n * model.dim
     if need > _satcons.memory_budget():
@@ -354,6 +348,6 @@ def domain_of_attraction(
     except KeyboardInterrupt as e:
         part = getattr(e, "partial_result", None)
         if isinstance(part, SweepResult):
-            e.partial_result = _domain(model, part)
+            e.partial_result = _domain(model, part, seed)
         raise
-    return _domain(model, res)
+    return _domain(model, res, seed)

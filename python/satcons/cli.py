@@ -95,26 +95,26 @@ def _dumps(v: Any, **kw: Any) -> str:
 
 def _shipped() -> dict:
     """The scenarios shipped in the package, ``{name: path}``, paper order first."""
-    from . import paper
+    from ._scenario import shipped_scenarios
 
-    folder = paper.scenario_dir()
-    found = {p.stem: p for p in sorted(folder.glob("*.toml"))}
-    order = [k for k, _, _ in paper.CASES if k in found]
-    return {k: found[k] for k in order + sorted(set(found) - set(order))}
+    return shipped_scenarios()
 
 
 def _scenario_path(arg: str) -> str:
-    """``arg`` if it is a file; else the shipped scenario of that name
-    (``fig5a`` or ``fig5a.toml``; a bare name only, so nothing outside the
-    package's folder can be reached); else a clear error listing them."""
-    if os.path.exists(arg):
-        return arg
-    shipped = _shipped()
-    name = arg[:-5] if arg.endswith(".toml") else arg
-    if name in shipped and os.sep not in arg and "/" not in arg:
-        return str(shipped[name])
-    raise UsageError(f"{arg}: no such file, and no shipped scenario of that name "
-                     f"(shipped: {', '.join(shipped)}; see satcons examples)")
+    """``arg`` if it is a file; else ``arg.toml``; else the shipped scenario
+    of that name (``fig5a`` or ``fig5a.toml``; a bare name only, so nothing
+    outside the package's folder can be reached); else a clear error
+    listing them (as :func:`satcons.load_scenario` finds them)."""
+    from ._scenario import resolve_scenario, shipped_scenarios
+
+    try:
+        path = resolve_scenario(arg)
+    except _satcons.SatconsError as e:
+        raise UsageError(f"{e}; see satcons examples") from None
+    if not os.path.exists(path):
+        raise UsageError(f"{arg}: no such file, and no shipped scenario of that name "
+                         f"(shipped: {', '.join(shipped_scenarios())}; see satcons examples)")
+    return path
 
 
 def _load(args: argparse.Namespace):
@@ -242,11 +242,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise Interrupted(f"interrupted{at}; nothing written") from None
     stem = out / Path(args.scenario).stem
     cols = _columns(sc.model)
-    if fmt == "csv":
-        path = stem.with_suffix(".csv")
-        with open(path, "w") as f:
-            f.write("t," + ",".join(cols) + "\n")
-            np.savetxt(f, np.column_stack([res.t, res.y.T]), delimiter=",", fmt="%.17g")
+    if fmt in TABLE_FORMATS:
+        path = _write_table(stem, {"t": res.t, **dict(zip(cols, res.y))}, fmt)
     elif fmt == "npz":
         path = stem.with_suffix(".npz")
         res.save(path)
@@ -298,8 +295,36 @@ def _sweep_args(args: argparse.Namespace, dim: int) -> None:
 
 
 def _cell(v: Any) -> str:
-    """A CSV cell; floats with every digit (``repr``), so values read back exactly."""
+    """A CSV cell; floats as the shortest text that reads back exactly (``repr``)."""
     return repr(float(v)) if isinstance(v, (float, np.floating)) else str(v)
+
+
+#: The formats of the command line's tables (``satcons run``, ``satcons domain``).
+TABLE_FORMATS = ("csv", "parquet")
+
+
+def _write_table(stem: Path, cols: dict, fmt: str) -> Path:
+    """Writes ``cols`` (name: 1-D array, all of one length) to ``stem`` with
+    the suffix of ``fmt``, the one writer of every table the command line
+    writes: CSV with a header row and each float as the shortest text that
+    reads back exactly, or Parquet (needs pyarrow; never chosen for the user)."""
+    if fmt == "parquet":
+        try:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+        except ImportError:
+            raise UsageError("--format parquet needs pyarrow (pip install pyarrow); or use --format csv") from None
+        path = stem.with_suffix(".parquet")
+        pq.write_table(pa.table({k: (np.asarray(v).astype(str) if np.asarray(v).dtype == object else v)
+                                 for k, v in cols.items()}), path)
+        return path
+    path = stem.with_suffix(".csv")
+    rows = len(next(iter(cols.values()))) if cols else 0
+    with open(path, "w") as f:
+        f.write(",".join(cols) + "\n")
+        for r in range(rows):
+            f.write(",".join(_cell(cols[k][r]) for k in cols) + "\n")
+    return path
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -332,20 +357,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     for name, k in zip(_columns(sc.model), range(sc.model.dim)):
         cols[f"{name[0]}0_{name[1:]}"] = sw.x0[:, k]
     cols = {k: v[done] for k, v in cols.items()}
-    stem = out / (Path(args.scenario).stem + "_sweep")
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        table = pa.table({k: (v.astype(str) if v.dtype == object else v) for k, v in cols.items()})
-        path = stem.with_suffix(".parquet")
-        pq.write_table(table, path)
-    except ImportError:
-        path = stem.with_suffix(".csv")
-        with open(path, "w") as f:
-            f.write(",".join(cols) + "\n")
-            for r in range(finished):
-                f.write(",".join(_cell(cols[k][r]) for k in cols) + "\n")
+    stem = out / (Path(args.scenario).stem + "_domain")
+    path = _write_table(stem, cols, args.format)
     a, away = d.agreement(), d.agreement(margin=0.05)
     rate = f" ({finished / wall:.0f} runs/s)" if wall > 0 else ""
     print(f"{finished} runs in {wall:.2f} s{rate}; wrote {path}")
@@ -385,6 +398,13 @@ def build_parser() -> argparse.ArgumentParser:
                "  satcons run examples/scenarios/fig6b.toml --plot\n"
                "  satcons predict examples/scenarios/fig2b.toml\n  satcons validate my.toml\n"
                "  satcons domain examples/scenarios/fig2a.toml --samples 2000\n\n" + FORMAT_HELP + "\n" + EXIT_CODES)
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        v = version("satcons")
+    except PackageNotFoundError:  # a source tree on sys.path, not installed
+        v = "unknown"
+    p.add_argument("--version", action="version", version=f"satcons {v}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     q = sub.add_parser("paper", formatter_class=_formatter, help="reproduce Section 6 (figures and summary)",
@@ -417,8 +437,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("scenario", metavar="SCENARIO", help="a scenario TOML file, or a shipped one's name (fig5a)")
     _outside_flag(q)
     q.add_argument("--out", default=".", metavar="DIR", help="output folder (default: current)")
-    q.add_argument("--format", choices=["csv", "npz", "json"], help="output format (default: the file's); npz holds the whole result, "
-                                                             "read back with sc.load_result")
+    q.add_argument("--format", choices=["csv", "parquet", "npz", "json"],
+                   help="output format (default: the file's); npz holds the whole result, read back with "
+                        "sc.load_result; parquet needs pyarrow")
     q.add_argument("--plot", dest="plot", action="store_true", default=None, help="draw the trajectories (PNG)")
     q.add_argument("--no-plot", dest="plot", action="store_false", help="do not draw")
     _method_flag(q)
@@ -442,13 +463,12 @@ def build_parser() -> argparse.ArgumentParser:
     _outside_flag(q)
     q.set_defaults(func=cmd_validate)
 
-    q = sub.add_parser("domain", aliases=["sweep"], formatter_class=_formatter,
-                       help="sample initial states, compare with the theory (domain of attraction; "
-                            "'sweep' is its earlier name)",
+    q = sub.add_parser("domain", formatter_class=_formatter,
+                       help="sample initial states, compare with the theory (domain of attraction)",
                        description="Sample initial states uniformly in a box, run SCENARIO's model from each in "
                                    "parallel, compare the outcomes with the theorem's region (what "
-                                   "sc.domain_of_attraction does), and write a table (Parquet if pyarrow is "
-                                   "installed, else CSV) and a picture. The table has one row per run: its "
+                                   "sc.domain_of_attraction does), and write a table (SCENARIO_domain.csv, or "
+                                   ".parquet with --format parquet) and a picture. The table has one row per run: its "
                                    "decision value, prediction, verdict, status, and its initial state as "
                                    "columns x0_0, x0_1, ... (and v0_0, ... for double integrators), so any "
                                    "run can be repeated with sc.simulate.",
@@ -458,6 +478,8 @@ def build_parser() -> argparse.ArgumentParser:
     _outside_flag(q)
     q.add_argument("--samples", type=int, required=True, metavar="M", help="number of initial states")
     q.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
+    q.add_argument("--format", choices=list(TABLE_FORMATS), default="csv",
+                   help="the table's format (default csv; parquet needs pyarrow)")
     q.add_argument("--box", type=float, nargs=2, default=(-10.0, 10.0), metavar=("LO", "HI"),
                    help="sampling box (default -10 10)")
     q.add_argument("--threads", type=int, default=None, help="worker threads (default: one per core)")
@@ -538,7 +560,7 @@ def cmd_rates(args: argparse.Namespace) -> int:
     t = time.perf_counter()
     try:
         st = convergence_study(args.family, args.sizes, args.means, widths=args.widths, seeds=args.seeds,
-                               level=args.level, k=args.k, d=args.d, p=args.p, beta=args.beta,
+                               level=args.level, k=args.k, d=args.d, p=args.p,
                                graph_seed=args.graph_seed, eps=args.eps, samples=args.samples,
                                threads=args.threads, max_agent_steps=args.max_agent_steps,
                                **_method_override(args))
@@ -556,11 +578,16 @@ def cmd_rates(args: argparse.Namespace) -> int:
     paths = rates_figures(st, out, stem=args.stem)
     reached = int(np.isfinite(st.t_consensus).sum())
     print(f"{len(st)} runs in {time.perf_counter() - t:.1f} s; {reached} reached spread {args.eps:g}")
-    print("n, lambda_2, mean, time to eps, T_lin, fitted rate / lambda_2 (measurements, not theorems):")
+    print("measurements, not theorems (mean and width in units of the level s):")
+    head = ("n", "lambda_2", "mean", "width", "seed", f"time to {args.eps:g}", "T_lin", "rate / lambda_2")
+    rows = []
     for r in range(len(st)):
         ratio = st.rate[r] / st.lambda_2[r] if st.lambda_2[r] > 0 else float("nan")
-        print(f"  {st.n[r]:>6} {st.lambda_2[r]:.4g} {st.mean[r]:>6g} {st.t_consensus[r]:.4g} "
-              f"{st.t_lin[r]:.4g} {ratio:.4f}")
+        rows.append((str(st.n[r]), f"{st.lambda_2[r]:.4g}", f"{st.mean[r]:g}", f"{st.width[r]:g}", str(st.seed[r]),
+                     f"{st.t_consensus[r]:.4g}", f"{st.t_lin[r]:.4g}", f"{ratio:.4f}"))
+    widths = [max(len(h), *(len(row[k]) for row in rows)) for k, h in enumerate(head)]
+    for row in [head, *rows]:
+        print("  " + "  ".join(cell.rjust(w) for cell, w in zip(row, widths)))
     for p in paths:
         print(f"wrote {p}")
     return 0
@@ -589,10 +616,13 @@ def _rates_parser(sub: Any) -> None:
     q.add_argument("--seeds", type=_csv_list(int, "--seeds"), default=[0], metavar="S,S,...",
                    help="seeds of the initial draws (default 0)")
     q.add_argument("--level", type=float, default=1.0, help="the saturation level s (default 1)")
-    q.add_argument("--k", type=int, default=1, help="neighbours per side: ring, watts_strogatz (default 1)")
+    q.add_argument("--k", type=int, default=None,
+                   help="ring: neighbours per side (default 1); watts_strogatz: neighbours in all, as networkx's k "
+                        "(default 2)")
     q.add_argument("--d", type=int, default=4, help="degree: random_regular (default 4)")
-    q.add_argument("--p", type=float, default=None, help="edge probability: erdos_renyi (default 2 ln(n)/n)")
-    q.add_argument("--beta", type=float, default=0.2, help="rewiring probability: watts_strogatz (default 0.2)")
+    q.add_argument("--p", type=float, default=None,
+                   help="erdos_renyi: edge probability (default 2 ln(n)/n); watts_strogatz: rewiring probability "
+                        "(default 0.2)")
     q.add_argument("--graph-seed", type=int, default=0, help="seed of the random graphs (default 0)")
     q.add_argument("--eps", type=float, default=1e-3, help="consensus: spread at most eps (default 1e-3)")
     q.add_argument("--samples", type=int, default=2000, help="output times per run (default 2000)")
@@ -613,7 +643,11 @@ def _error(msg: object, code: int) -> int:
 def main(argv: Optional[List[str]] = None) -> int:
     """Runs one command; the exit status follows EXIT_CODES (never a traceback)."""
     try:
-        args = build_parser().parse_args(argv)
+        parser = build_parser()
+        if not (sys.argv[1:] if argv is None else argv):
+            parser.print_help()  # a bare `satcons`: what it can do
+            return 0
+        args = parser.parse_args(argv)
         return args.func(args)
     except SystemExit as e:
         # argparse (status 2 on a bad option, 0 for --help) and _need_matplotlib.

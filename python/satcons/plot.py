@@ -15,7 +15,7 @@ named by the model's labels (``model.labels``) where it has them. Example::
 
 from __future__ import annotations
 
-from typing import Any, Optional, Sequence
+from typing import Any, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -49,7 +49,14 @@ def _plt():
 
 def _axes(ax, nrows: int = 1, figsize=(8.0, 4.5)):
     if ax is not None:
-        return ax if nrows == 1 else AxesList(np.atleast_1d(ax))
+        if nrows == 1:
+            return ax
+        axs = np.atleast_1d(np.asarray(ax, dtype=object)).ravel()
+        if len(axs) != nrows:
+            raise _satcons.SatconsError(
+                f"ax must be {nrows} Axes for this plot (a double integrator's positions and velocities are "
+                f"drawn in two panels: ax=[ax_x, ax_v]), got {len(axs)}; or leave ax=None")
+        return AxesList(axs)
     plt = _plt()
     fig, axs = plt.subplots(nrows, 1, figsize=(figsize[0], figsize[1] * (1 if nrows == 1 else 0.75 * nrows)),
                             sharex=True, constrained_layout=True)
@@ -232,6 +239,42 @@ _INSIDE = 12
 _RADIAL = 80
 
 
+#: Up to this many edges, each is drawn as its own (curved, shrunk) arrow;
+#: beyond, all of them as one line collection and one of arrowheads, which
+#: matplotlib draws in one pass (thousands of edges in a fraction of a second).
+_ANNOTATED = 200
+
+
+def _edge_collections(ax: Any, xy: np.ndarray, edges: list, directed: bool, weights: np.ndarray,
+                      span: Optional[Tuple[float, float]], thin: float, alpha: float) -> None:
+    """Every edge as a segment of one ``LineCollection``; directed edges
+    offset to their right (so that ``i -> j`` and ``j -> i`` stay apart),
+    stopped short of the node and capped by a triangle, all the triangles
+    one ``PolyCollection``."""
+    from matplotlib.collections import LineCollection, PolyCollection
+
+    ij = np.array([(i, j) for i, j, _ in edges], dtype=np.intp)
+    src, dst = xy[ij[:, 0]], xy[ij[:, 1]]
+    lw = thin * (0.6 + 2.4 * (weights - span[0]) / (span[1] - span[0]) if span else np.ones(len(edges)))
+    if directed:
+        extent = float(np.ptp(xy, axis=0).max()) or 1.0
+        d = dst - src
+        length = np.hypot(d[:, 0], d[:, 1])
+        u = d / np.where(length > 0, length, 1.0)[:, None]
+        perp = np.c_[u[:, 1], -u[:, 0]]
+        gap, head = 0.012 * extent, np.minimum(0.02 * extent, 0.3 * length)
+        src = src + perp * gap * 0.5 + u * gap
+        tip = dst + perp * gap * 0.5 - u * gap
+        base = tip - u * head[:, None]
+        half = 0.45 * head[:, None] * perp
+        ax.add_collection(PolyCollection(np.stack([tip, base + half, base - half], axis=1), facecolors="0.35",
+                                         edgecolors="none", alpha=alpha, zorder=1))
+        dst = base
+    ax.add_collection(LineCollection(np.stack([src, dst], axis=1), colors="0.35", linewidths=lw, alpha=alpha,
+                                     zorder=1))
+    ax.autoscale_view()
+
+
 def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[Any]] = None,
           edge_labels: Optional[bool] = None, title: Optional[str] = None,
           show_labels: Optional[bool] = None) -> Any:
@@ -285,7 +328,9 @@ def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[Any
     # Many edges: thinner and lighter, so that the drawing stays readable.
     thin = 1.0 if len(edges) <= 200 else max(0.25, (200 / len(edges)) ** 0.5)
     alpha = 1.0 if len(edges) <= 200 else 0.5
-    for i, j, w in edges:
+    if len(edges) > _ANNOTATED:
+        _edge_collections(ax, xy, edges, g.directed, weights, (wlo, whi) if varies else None, thin, alpha)
+    for i, j, w in (edges if len(edges) <= _ANNOTATED else []):
         src, dst = xy[i], xy[j]
         lw = thin * (0.6 + 2.4 * (w - wlo) / (whi - wlo) if varies else 1.0)
         ax.annotate("", xy=dst, xytext=src, zorder=1,
@@ -520,7 +565,11 @@ def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = Non
     a.set_xlabel(result.decision_name)
     a.set_ylim(-0.5, 1.5)
     a.grid(True, alpha=0.3)
-    a.legend(loc="center right", fontsize=8)
+    # Below the axes: inside, any corner may hold runs (undecided ones sit
+    # in the middle band).
+    handles, names = a.get_legend_handles_labels()
+    a.legend(handles, names, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=min(len(names), 4),
+             fontsize=8, frameon=False)
     if two:
         b = axs[1]
         x = sw.x0

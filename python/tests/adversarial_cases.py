@@ -347,11 +347,11 @@ PASSWD = ("root:", "daemon:", "/bin/")
 case("mem-path-1e9", "sc.Graph.path(10**9)", expect="error")
 case("mem-complete-1e5", "sc.Graph.complete(10**5)", expect="error")
 case("mem-erdos-renyi-1e5-p1", "sc.Graph.erdos_renyi(10**5, 1.0)", expect="error")
-case("mem-random-regular-1e7-d6", "sc.Graph.random_regular(10**7, 6)", timeout=20)
+case("mem-random-regular-1e7-d6", "sc.Graph.random_regular(6, 10**7)", timeout=20)
 case("mem-ring-1e9", "sc.Graph.ring(10**9)", expect="error")
 case("mem-star-1e9", "sc.Graph.star(10**9)", expect="error")
 case("mem-ring-1e7-k4e6", "sc.Graph.ring(10**7, 4 * 10**6)", expect="error")
-case("mem-watts-strogatz-1e8", "sc.Graph.watts_strogatz(10**8, 10, 0.1)", expect="error")
+case("mem-watts-strogatz-1e8", "sc.Graph.watts_strogatz(10**8, 20, 0.1)", expect="error")
 case("mem-from-edges-n-1e12", "sc.Graph.from_edges(10**12, [(0, 1)])", expect="error")
 case("mem-schedule-n-1e12", "sc.Schedule(10**12, [sc.Segment(1.0, [(0, 1, sc.Const(1.0))])])", expect="error")
 case("mem-scenario-ring-1e7-k4e6", "sc.load_scenario('s.toml')", expect="error",
@@ -363,7 +363,7 @@ case("mem-dense-eval-1e6-points-1000-agents",
 case("mem-t-eval-1e8-points-100-agents",
      "m = sc.SingleIntegrator(sc.Graph.ring(100), sc.Saturation(1.0))\n"
      "sc.simulate(m, np.linspace(-1, 1, 100), (0, 1), t_eval=np.linspace(0, 1, 10**8))", expect="error")
-case("mem-laplacian-dense-1e5", "sc.Graph.ring(10**5).laplacian()", expect="error")
+case("mem-laplacian-sparse-1e5", "import scipy.sparse as sps\nassert sps.issparse(sc.Graph.ring(10**5).laplacian())")
 case("mem-spectrum-dense-1e5", "sc.Graph.ring(10**5).laplacian_spectrum()", expect="error")
 case("mem-unpickle-graph-n-1e12",
      "_satcons._unpickle('Graph', '{\"n\": 1000000000000, \"directed\": false, \"edges\": [[0, 1, 1.0]]}')",
@@ -402,7 +402,7 @@ case("panic-saturation-call-agent-negative", "sc.Saturation(1.0)(0.5, agent=-1)"
 case("panic-saturation-vector-call-length-mismatch", "sc.Saturation([1.0, 2.0, 3.0])(np.zeros(5))")
 case("panic-ring-k-2**63", "sc.Graph.ring(3, 2**63)", expect="error")
 case("panic-ring-k-2**64-1", "sc.Graph.ring(3, 2**64 - 1)", expect="error")
-case("panic-random-regular-2**33-2**31+1", "sc.Graph.random_regular(2**33, 2**31 + 1)", expect="error")
+case("panic-random-regular-2**33-2**31+1", "sc.Graph.random_regular(2**31 + 1, 2**33)", expect="error")
 case("panic-watts-strogatz-k-2**62", "sc.Graph.watts_strogatz(10, 2**62, 0.1)", expect="error")
 case("panic-unpickle-asym-lo-above-hi",
      "s = _satcons._unpickle('AsymmetricSaturation', '{\"kind\":\"asymmetric\",\"lo\":[1.0, 2.0],\"hi\":[-1.0, -2.0]}')\n"
@@ -468,8 +468,8 @@ case("panic-graph-single-agent",
      "sc.simulate(sc.SingleIntegrator(g, sc.Saturation(1.0)), [0.5], (0, 1))")
 case("panic-left-null-vector-disconnected-directed",
      "sc.Graph.from_edges(4, [(0, 1), (2, 3)], directed=True).left_null_vector()")
-case("panic-watts-strogatz-k-half-n", "sc.Graph.watts_strogatz(10, 5, 0.5)")
-case("panic-random-regular-odd-degree-sum", "sc.Graph.random_regular(5, 3)", expect="error")
+case("panic-watts-strogatz-k-half-n", "sc.Graph.watts_strogatz(10, 5, 0.5)", expect="error", match="k")
+case("panic-random-regular-odd-degree-sum", "sc.Graph.random_regular(3, 5)", expect="error")
 case("panic-random-regular-d-equals-n", "sc.Graph.random_regular(4, 4)", expect="error")
 case("panic-dense-solution-outside-span",
      RING + "res = sc.simulate(m, x0, (0, 5), dense_output=True)\nres.sol(float('nan')); res.sol(1e300); res.sol(-5.0)")
@@ -488,18 +488,18 @@ case("loop-scenario-span-1e17", "sc.load_scenario('s.toml').simulate()", seconds
 case("loop-scenario-span-1e17-validate", "sc.validate_scenario('s.toml'); sc.load_scenario('s.toml').simulate()",
      seconds=10, files={"s.toml": scen(schedule=SCHED_TOML, t_span="[1e17, 1.00000000000001e17]",
                                        initial='kind = "explicit"\nvalues = [1.0, -1.0, 0.5, 0.2]')})
-case("loop-random-regular-1000-998", "g = sc.Graph.random_regular(1000, 998)\nassert g.num_edges == 499000",
+case("loop-random-regular-1000-998", "g = sc.Graph.random_regular(998, 1000)\nassert g.num_edges == 499000",
      expect="ok", seconds=10)
-case("loop-random-regular-40-38", "g = sc.Graph.random_regular(40, 38, seed=3)\nassert g.num_edges == 760",
+case("loop-random-regular-40-38", "g = sc.Graph.random_regular(38, 40, seed=3)\nassert g.num_edges == 760",
      expect="ok", seconds=5)
-case("loop-random-regular-41-40", "g = sc.Graph.random_regular(41, 40)\nassert g.num_edges == 820",
+case("loop-random-regular-41-40", "g = sc.Graph.random_regular(40, 41)\nassert g.num_edges == 820",
      expect="ok", seconds=5)
 case("loop-erdos-renyi-3e5-sparse", "g = sc.Graph.erdos_renyi(3 * 10**5, 1e-5)\nassert g.n == 3 * 10**5",
      expect="ok", seconds=10)
 case("loop-erdos-renyi-p-nan", "sc.Graph.erdos_renyi(10, float('nan'))", expect="error", match="p")
 case("loop-erdos-renyi-p-2", "sc.Graph.erdos_renyi(10, 2.0)", expect="error", match="p")
 case("loop-erdos-renyi-p-negative", "sc.Graph.erdos_renyi(10, -0.1)", expect="error", match="p")
-case("loop-watts-strogatz-beta-nan", "sc.Graph.watts_strogatz(10, 2, float('nan'))", expect="error", match="beta")
+case("loop-watts-strogatz-beta-nan", "sc.Graph.watts_strogatz(10, 2, float('nan'))", expect="error", match="p")
 case("loop-simulate-tiny-max-step", RING + "sc.simulate(m, x0, (0, 1e6), max_step=1e-300, max_steps=2000)",
      seconds=10)
 case("loop-simulate-span-infinite", RING + "sc.simulate(m, x0, (0, float('inf')))", expect="error", seconds=5)
@@ -586,7 +586,7 @@ for _id, _text in [
     ("ring-k-huge", scen('kind = "generator"\ngenerator = "ring"\nn = 10\nk = 9223372036854775807')),
     ("random-regular-huge", scen('kind = "generator"\ngenerator = "random_regular"\nn = 8589934592\nd = 2147483649')),
     ("erdos-renyi-p-nan", scen('kind = "generator"\ngenerator = "erdos_renyi"\nn = 10\np = nan')),
-    ("watts-strogatz-k-huge", scen('kind = "generator"\ngenerator = "watts_strogatz"\nn = 10\nk = 4611686018427387904\nbeta = 0.1')),
+    ("watts-strogatz-k-huge", scen('kind = "generator"\ngenerator = "watts_strogatz"\nn = 10\nk = 4611686018427387904\np = 0.1')),
     ("seed-negative", scen('kind = "generator"\ngenerator = "erdos_renyi"\nn = 10\np = 0.5\nseed = -1')),
     ("edges-index-huge", scen('kind = "edges"\nn = 3\nedges = [[0, 9223372036854775807]]')),
     ("edges-index-negative", scen('kind = "edges"\nn = 3\nedges = [[0, -1]]')),
@@ -668,7 +668,7 @@ case("type-star-2**64", "sc.Graph.star(2**64)", expect="error", match="n")
 case("type-erdos-renyi-seed-negative", "sc.Graph.erdos_renyi(5, 0.5, seed=-1)", expect="error", match="seed")
 case("type-erdos-renyi-seed-2**64", "sc.Graph.erdos_renyi(5, 0.5, seed=2**64)", expect="error", match="seed")
 case("type-erdos-renyi-p-str", "sc.Graph.erdos_renyi(5, '0.5')", expect="error", match="p")
-case("type-random-regular-seed-float", "sc.Graph.random_regular(6, 2, seed=1.5)", expect="error", match="seed")
+case("type-random-regular-seed-float", "sc.Graph.random_regular(2, 6, seed=1.5)", expect="error", match="seed")
 case("type-watts-strogatz-beta-complex", "sc.Graph.watts_strogatz(10, 2, 0.1j)", expect="error", match="beta")
 case("type-from-edges-n-negative", "sc.Graph.from_edges(-1, [])", expect="error", match="n")
 case("type-from-edges-str", "sc.Graph.from_edges(3, 'abc')", expect="error", match="edges")
@@ -945,20 +945,20 @@ cli("cli-predict-json-order", "predict", "s.toml", "--json", json_stdout=True,
                           initial='kind = "explicit"\nvalues = [1.7e308, 1.7e308, -1.7e308, -1.7e308]')})
 cli("cli-predict-bad-file", "predict", "/etc/passwd", expect="error", forbid=PASSWD)
 cli("cli-validate-many", "validate", "s.toml", "nope.toml", ".", expect="error", files=_GOOD)
-cli("cli-sweep-samples-1e12", "sweep", "s.toml", "--samples", str(10**12), expect="error", files=_GOOD)
-cli("cli-sweep-samples-zero", "sweep", "s.toml", "--samples", "0", expect="error", files=_GOOD)
-cli("cli-sweep-samples-negative", "sweep", "s.toml", "--samples", "-5", expect="error", files=_GOOD)
-cli("cli-sweep-samples-str", "sweep", "s.toml", "--samples", "many", expect="error", files=_GOOD)
-cli("cli-sweep-box-reversed", "sweep", "s.toml", "--samples", "4", "--box", "5", "-5", expect="error", files=_GOOD)
-cli("cli-sweep-box-nan", "sweep", "s.toml", "--samples", "4", "--box", "nan", "1", expect="error", files=_GOOD)
-cli("cli-sweep-box-inf", "sweep", "s.toml", "--samples", "4", "--box", "-inf", "inf", expect="error", files=_GOOD)
-cli("cli-sweep-seed-negative", "sweep", "s.toml", "--samples", "4", "--seed", "-1", expect="error", files=_GOOD)
-cli("cli-sweep-seed-2**64", "sweep", "s.toml", "--samples", "4", "--seed", str(2**64), files=_GOOD)
-cli("cli-sweep-threads-1e6", "sweep", "s.toml", "--samples", "4", "--threads", str(10**6), expect="error",
+cli("cli-sweep-samples-1e12", "domain", "s.toml", "--samples", str(10**12), expect="error", files=_GOOD)
+cli("cli-sweep-samples-zero", "domain", "s.toml", "--samples", "0", expect="error", files=_GOOD)
+cli("cli-sweep-samples-negative", "domain", "s.toml", "--samples", "-5", expect="error", files=_GOOD)
+cli("cli-sweep-samples-str", "domain", "s.toml", "--samples", "many", expect="error", files=_GOOD)
+cli("cli-sweep-box-reversed", "domain", "s.toml", "--samples", "4", "--box", "5", "-5", expect="error", files=_GOOD)
+cli("cli-sweep-box-nan", "domain", "s.toml", "--samples", "4", "--box", "nan", "1", expect="error", files=_GOOD)
+cli("cli-sweep-box-inf", "domain", "s.toml", "--samples", "4", "--box", "-inf", "inf", expect="error", files=_GOOD)
+cli("cli-sweep-seed-negative", "domain", "s.toml", "--samples", "4", "--seed", "-1", expect="error", files=_GOOD)
+cli("cli-sweep-seed-2**64", "domain", "s.toml", "--samples", "4", "--seed", str(2**64), files=_GOOD)
+cli("cli-sweep-threads-1e6", "domain", "s.toml", "--samples", "4", "--threads", str(10**6), expect="error",
     files=_GOOD, seconds=8)
-cli("cli-sweep-threads-zero", "sweep", "s.toml", "--samples", "4", "--threads", "0", expect="error", files=_GOOD)
-cli("cli-sweep-out-is-file", "sweep", "s.toml", "--samples", "4", "--out", "s.toml", expect="error", files=_GOOD)
-cli("cli-sweep-ok", "sweep", "s.toml", "--samples", "8", "--threads", "1", files=_GOOD)
+cli("cli-sweep-threads-zero", "domain", "s.toml", "--samples", "4", "--threads", "0", expect="error", files=_GOOD)
+cli("cli-sweep-out-is-file", "domain", "s.toml", "--samples", "4", "--out", "s.toml", expect="error", files=_GOOD)
+cli("cli-sweep-ok", "domain", "s.toml", "--samples", "8", "--threads", "1", files=_GOOD)
 cli("cli-paper-out-is-file", "paper", "--out", "s.toml", expect="error", files=_GOOD)
 cli("cli-paper-list", "paper", "--list")
 

@@ -84,11 +84,11 @@ def test_validate_good_and_broken(tmp_path):
     assert r.returncode == 1 and "line 1" in r.stdout
 
 
-def test_sweep_cli(tmp_path):
-    r = run("sweep", str(SCEN / "fig10a.toml"), "--samples", "200", "--out", str(tmp_path))
+def test_domain_cli(tmp_path):
+    r = run("domain", str(SCEN / "fig10a.toml"), "--samples", "200", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     assert "disagree 0" in r.stdout
-    assert (tmp_path / "fig10a_sweep.png").exists()
+    assert (tmp_path / "fig10a_domain.png").exists()
 
 
 def test_help_has_examples():
@@ -102,7 +102,7 @@ def test_help_documents_exit_statuses():
     assert r.returncode == 0
     for code in ["0 ", "1 ", "2 ", "130"]:
         assert f"  {code}" in r.stdout, r.stdout
-    for cmd in ["run", "predict", "validate", "sweep"]:
+    for cmd in ["run", "predict", "validate", "domain"]:
         assert "--allow-outside-files" in run(cmd, "--help").stdout
 
 
@@ -137,18 +137,18 @@ plot = false
 """
 
 BAD_INPUTS = [
-    ("sweep", "{fig10a}", "--samples", "1000000000000"),
-    ("sweep", "{fig10a}", "--samples", "0"),
-    ("sweep", "{fig10a}", "--samples", "-3"),
-    ("sweep", "{fig10a}", "--samples", "5", "--box", "5", "-5"),
-    ("sweep", "{fig10a}", "--samples", "5", "--box", "nan", "1"),
-    ("sweep", "{fig10a}", "--samples", "5", "--box", "0", "inf"),
-    ("sweep", "{fig10a}", "--samples", "5", "--seed", "-1"),
-    ("sweep", "{fig10a}", "--samples", "5", "--seed", str(2**64)),
-    ("sweep", "{fig10a}", "--samples", "5", "--threads", "0"),
-    ("sweep", "{fig10a}", "--samples", "5", "--threads", "1000000"),
-    ("sweep", "{fig10a}", "--samples", "5", "--out", "{d}/afile"),
-    ("sweep", "{fig10a}", "--samples", "many"),
+    ("domain", "{fig10a}", "--samples", "1000000000000"),
+    ("domain", "{fig10a}", "--samples", "0"),
+    ("domain", "{fig10a}", "--samples", "-3"),
+    ("domain", "{fig10a}", "--samples", "5", "--box", "5", "-5"),
+    ("domain", "{fig10a}", "--samples", "5", "--box", "nan", "1"),
+    ("domain", "{fig10a}", "--samples", "5", "--box", "0", "inf"),
+    ("domain", "{fig10a}", "--samples", "5", "--seed", "-1"),
+    ("domain", "{fig10a}", "--samples", "5", "--seed", str(2**64)),
+    ("domain", "{fig10a}", "--samples", "5", "--threads", "0"),
+    ("domain", "{fig10a}", "--samples", "5", "--threads", "1000000"),
+    ("domain", "{fig10a}", "--samples", "5", "--out", "{d}/afile"),
+    ("domain", "{fig10a}", "--samples", "many"),
     ("run", "{fig6b}", "--out", "{d}/afile"),
     ("run", "{fig6b}", "--out", "{d}/afile/sub"),
     ("run", "{fig6b}", "--format", "xml"),
@@ -159,7 +159,7 @@ BAD_INPUTS = [
     ("run", "{d}/inner/escape.toml"),
     ("predict", "{d}/missing.toml", "--json"),
     ("predict", "{d}/fifo.toml"),
-    ("sweep", "{d}/adir", "--samples", "5"),
+    ("domain", "{d}/adir", "--samples", "5"),
     ("paper", "--out", "{d}/afile"),
     ("run",),
     ("frobnicate",),
@@ -180,9 +180,9 @@ def test_bad_input_exits_2_without_a_traceback(workdir, args):
 
 
 def test_messages_name_the_option(workdir):
-    r = run("sweep", str(SCEN / "fig10a.toml"), "--samples", "1000000000000")
+    r = run("domain", str(SCEN / "fig10a.toml"), "--samples", "1000000000000")
     assert "--samples" in r.stderr and "memory budget" in r.stderr
-    r = run("sweep", str(SCEN / "fig10a.toml"), "--samples", "5", "--box", "5", "-5")
+    r = run("domain", str(SCEN / "fig10a.toml"), "--samples", "5", "--box", "5", "-5")
     assert "--box" in r.stderr
     r = run("run", str(workdir / "inner" / "escape.toml"))
     assert "graph.path" in r.stderr and "--allow-outside-files" in r.stderr
@@ -235,7 +235,7 @@ def interrupt(args, after, timeout=30):
 @pytest.mark.skipif(sys.platform == "win32", reason="needs SIGINT")
 def test_ctrl_c_during_a_sweep_counts_only_finished_runs(tmp_path):
     samples = 1_000_000
-    code, out, err, took = interrupt(["sweep", str(SCEN / "fig10a.toml"), "--samples", str(samples),
+    code, out, err, took = interrupt(["domain", str(SCEN / "fig10a.toml"), "--samples", str(samples),
                                       "--out", str(tmp_path)], after=6)
     assert code == 130, out + err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
@@ -245,7 +245,7 @@ def test_ctrl_c_during_a_sweep_counts_only_finished_runs(tmp_path):
     finished = int(out.split(" runs in ")[0])
     assert 0 <= finished < samples
     assert f"interrupted: {finished} of {samples} runs finished" in err
-    rows = (tmp_path / "fig10a_sweep.csv").read_text().splitlines() if (tmp_path / "fig10a_sweep.csv").exists() \
+    rows = (tmp_path / "fig10a_domain.csv").read_text().splitlines() if (tmp_path / "fig10a_domain.csv").exists() \
         else None
     if rows is not None:
         assert len(rows) == finished + 1
@@ -280,6 +280,8 @@ def test_ctrl_c_during_a_run_exits_130(tmp_path):
     assert took < 10
 
 
-def test_sweep_is_the_earlier_name_of_domain():
-    r = run("sweep", "--help")
+def test_domain_has_no_earlier_name():
+    r = run("domain", "--help")
     assert r.returncode == 0 and "satcons domain" in r.stdout
+    r = run("sweep", "--help")
+    assert r.returncode == 2 and "invalid choice: 'sweep'" in r.stderr

@@ -29,7 +29,7 @@ def _rate(model, x0, exact, decades=24.0, samples=1500):
     ("ring", sc.Graph.ring(30), 2 * (1 - np.cos(2 * np.pi / 30))),
     ("path", sc.Graph.path(25), 2 * (1 - np.cos(np.pi / 25))),
     ("grid", sc.Graph.grid([7, 11]), 2 * (1 - np.cos(np.pi / 11))),
-    ("random_regular", sc.Graph.random_regular(60, 4, seed=5), None),
+    ("random_regular", sc.Graph.random_regular(4, 60, seed=5), None),
 ])
 @pytest.mark.parametrize("sat", ["identity", "inside the clamp"])
 def test_the_fitted_rate_of_a_linear_run_is_lambda_2(name, graph, exact, sat):

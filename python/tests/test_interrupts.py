@@ -145,7 +145,7 @@ def test_random_regular_stops_on_sigint(tmp_path):
 import satcons as sc
 print("started", flush=True)
 try:
-    g = sc.Graph.random_regular(2 * 10**6, 20, seed=1)
+    g = sc.Graph.random_regular(20, 2 * 10**6, seed=1)
     print("finished", g.num_edges)
 except KeyboardInterrupt:
     print("interrupted", flush=True)

@@ -310,15 +310,10 @@ def test_cli_domain_writes_x0(tmp_path):
     from satcons.cli import main
 
     assert main(["domain", str(SCEN / "fig7.toml"), "--samples", "6", "--seed", "3", "--out", str(tmp_path)]) == 0
-    table = tmp_path / "fig7_sweep.parquet"
-    if table.exists():
-        import pyarrow.parquet as pq
-
-        cols = pq.read_table(table).to_pydict()
-    else:
-        lines = (tmp_path / "fig7_sweep.csv").read_text().splitlines()
-        head = lines[0].split(",")
-        cols = {h: [r.split(",")[k] for r in lines[1:]] for k, h in enumerate(head)}
+    assert not (tmp_path / "fig7_domain.parquet").exists()
+    lines = (tmp_path / "fig7_domain.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    cols = {h: [r.split(",")[k] for r in lines[1:]] for k, h in enumerate(head)}
     m = sc.load_scenario(SCEN / "fig7.toml").model
     names = [f"x0_{i}" for i in range(m.n)] + [f"v0_{i}" for i in range(m.n)]
     assert all(n in cols for n in names)

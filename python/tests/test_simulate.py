@@ -26,7 +26,7 @@ def test_shapes_and_counters(small_case):
 
 
 def test_linear_consensus_is_the_matrix_exponential():
-    g = sc.Graph.watts_strogatz(20, 2, 0.3, seed=2)
+    g = sc.Graph.watts_strogatz(20, 4, 0.3, seed=2)
     x0 = np.linspace(-3, 4, 20)
     res = sc.simulate(sc.SingleIntegrator(g, sc.Identity()), x0, (0, 3), rtol=1e-11, atol=1e-13)
     np.testing.assert_allclose(res.x_final, expm(-3 * g.laplacian()) @ x0, atol=1e-9)
@@ -83,7 +83,7 @@ def test_strict_invariants(small_case):
 
 def test_threads_overlap(small_case):
     """The GIL is released: two simulations in two threads take clearly less than twice one."""
-    g = sc.Graph.random_regular(20000, 6, seed=1)
+    g = sc.Graph.random_regular(6, 20000, seed=1)
     m = sc.SingleIntegrator(g, sc.Saturation(1.0))
     x0 = np.random.default_rng(0).uniform(-5, 5, g.n)
     run = lambda: sc.simulate(m, x0, (0, 5), t_eval=[5.0])

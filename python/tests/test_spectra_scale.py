@@ -44,7 +44,7 @@ def test_grid_300x300_against_eigsh_and_the_closed_form():
 
 
 def test_random_regular_against_eigsh():
-    g = sc.Graph.random_regular(20_000, 6, seed=1)
+    g = sc.Graph.random_regular(6, 20_000, seed=1)
     assert g.algebraic_connectivity() == pytest.approx(eigsh_smallest_plain(g, 2)[1], rel=1e-8)
     assert g.lambda_max() == pytest.approx(eigsh_largest(g), rel=1e-8)
 

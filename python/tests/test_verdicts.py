@@ -26,7 +26,7 @@ def test_the_section_6_1_graph_has_no_disagreement_among_decided_runs():
 
 
 @pytest.mark.parametrize("graph, box", [(sc.Graph.ring(30), (-4, 4)),
-                                        (sc.Graph.random_regular(100, 3, seed=2), (-12, 12))])
+                                        (sc.Graph.random_regular(3, 100, seed=2), (-12, 12))])
 def test_agreement_over_a_few_hundred_states(graph, box):
     # Boxes chosen so that both outcomes occur (|mean x0| beyond 1 is rarer
     # the more agents there are).

@@ -571,12 +571,24 @@ impl Graph {
         })
     }
 
-    /// The star with centre `0`, unit weights.
+    /// The star of networkx's `star_graph(n)`: `n + 1` agents, the hub `0`
+    /// joined to the leaves `1..=n`, unit weights.
+    ///
+    /// ```
+    /// # use satcons_core::graph::Graph;
+    /// let g = Graph::star(6).unwrap();
+    /// assert_eq!((g.n(), g.num_edges()), (7, 6));
+    /// ```
     ///
     /// # Errors
-    /// `n = 0`, or a graph beyond the memory budget.
+    /// A graph beyond the memory budget.
     pub fn star(n: usize) -> Result<Self> {
-        Self::from_unique_pairs(n, n.saturating_sub(1), "n", || (1..n).map(|i| (0, i)))
+        let agents = n.checked_add(1).ok_or_else(|| Error::BadParameter {
+            name: "n",
+            value: n.to_string(),
+            why: "a star of n leaves has n + 1 agents, more than an index can hold".into(),
+        })?;
+        Self::from_unique_pairs(agents, n, "n", || (1..agents).map(|i| (0, i)))
     }
 
     /// Erdős–Rényi `G(n, p)`: each of the `n(n-1)/2` pairs is an edge with
@@ -664,16 +676,32 @@ impl Graph {
     /// no more than sparse ones. At most [`REGULAR_ATTEMPTS`] attempts, each
     /// of at most 200 re-pairing rounds and 1000 tries per switch.
     ///
+    /// The degree comes first, as in networkx's `random_regular_graph(d, n)`.
+    ///
+    /// ```
+    /// # use satcons_core::graph::Graph;
+    /// let g = Graph::random_regular(3, 10, 2).unwrap();
+    /// assert_eq!((g.n(), g.num_edges()), (10, 15));
+    /// ```
+    ///
     /// # Errors
-    /// `d >= n` or `n d` odd; a graph beyond the memory budget; no graph in
-    /// [`REGULAR_ATTEMPTS`] attempts (not seen for any feasible `(n, d)`).
-    pub fn random_regular(n: usize, d: usize, seed: u64) -> Result<Self> {
+    /// `d >= n` or `n d` odd (the message shows the call in the other order
+    /// when that one is feasible); a graph beyond the memory budget; no graph
+    /// in [`REGULAR_ATTEMPTS`] attempts (not seen for any feasible `(d, n)`).
+    pub fn random_regular(d: usize, n: usize, seed: u64) -> Result<Self> {
         let nd = n.checked_mul(d);
         if d >= n || nd.is_none_or(|nd| nd % 2 == 1) {
+            let mut why = format!("a {d}-regular graph on {n} agents needs d < n and n*d even");
+            if n < d && nd.is_some_and(|nd| nd % 2 == 0) {
+                why.push_str(&format!(
+                    "; the degree comes first, as in networkx's random_regular_graph(d, n): \
+                     for {d} agents of degree {n}, write random_regular({n}, {d})"
+                ));
+            }
             return Err(Error::BadParameter {
                 name: "d",
                 value: d.to_string(),
-                why: format!("a {d}-regular graph on {n} agents needs d < n and n*d even"),
+                why,
             });
         }
         let nd = nd.unwrap_or(0);
@@ -707,18 +735,45 @@ impl Graph {
         })
     }
 
-    /// Watts–Strogatz small world: a [`Graph::ring`] with `k` neighbours on
-    /// each side whose edges `(i, i+d)` are each rewired with probability
-    /// `beta` to `(i, w)`, `w` uniform among agents not yet joined to `i`.
+    /// Watts–Strogatz small world, as networkx's `watts_strogatz_graph(n, k,
+    /// p)`: a ring where each agent is joined to its `k` nearest neighbours
+    /// (`k / 2` on each side, so [`Graph::ring`]`(n, k / 2)`), whose edges
+    /// `(i, i+d)` are each rewired with probability `p` to `(i, w)`, `w`
+    /// uniform among agents not yet joined to `i`.
     ///
     /// Each rewiring draws at most 64 candidates, then picks among the
     /// remaining agents by a scan (the same distribution).
     ///
+    /// ```
+    /// # use satcons_core::graph::Graph;
+    /// let g = Graph::watts_strogatz(20, 2, 0.1, 3).unwrap();
+    /// assert_eq!(g.num_edges(), 20);
+    /// ```
+    ///
     /// # Errors
-    /// As [`Graph::ring`], or `beta` outside `[0, 1]`.
-    pub fn watts_strogatz(n: usize, k: usize, beta: f64, seed: u64) -> Result<Self> {
+    /// `n < 3`; `k` odd (networkx would round it down), `k = 0` or `k >= n`;
+    /// `p` outside `[0, 1]`.
+    pub fn watts_strogatz(n: usize, k: usize, p: f64, seed: u64) -> Result<Self> {
+        if k % 2 == 1 || k == 0 || k >= n {
+            let why = if k % 2 == 1 {
+                format!(
+                    "k counts the neighbours on both sides, k / 2 on each, so it must be even \
+                     (networkx's watts_strogatz_graph rounds it down to {})",
+                    k - 1
+                )
+            } else {
+                format!("a ring of {n} agents needs 2 <= k < n")
+            };
+            return Err(Error::BadParameter {
+                name: "k",
+                value: k.to_string(),
+                why,
+            });
+        }
+        let beta = p;
+        let k = k / 2;
         check_ring(n, k)?;
-        check_probability("beta", beta)?;
+        check_probability("p", beta)?;
         let m = mul("k", k, n, k)?;
         // One B-tree entry per endpoint (about 48 bytes with the nodes'
         // slack) and a set per agent, then the pairs and the graph.
@@ -1319,13 +1374,30 @@ mod tests {
         // Cycle C_n: lambda_max = 4 for even n.
         let c = Graph::ring(8, 1).unwrap();
         assert!((c.lambda_max().unwrap() - 4.0).abs() < 1e-12);
-        let s = Graph::star(5).unwrap();
+        // The star of 4 leaves has 5 agents: lambda_max = 5.
+        let s = Graph::star(4).unwrap();
+        assert_eq!(s.n(), 5);
         assert!((s.lambda_max().unwrap() - 5.0).abs() < 1e-12);
         assert!((s.algebraic_connectivity().unwrap() - 1.0).abs() < 1e-12);
-        let rr = Graph::random_regular(50, 3, 1).unwrap();
+        let rr = Graph::random_regular(3, 50, 1).unwrap();
         assert!(rr.degrees().iter().all(|&d| d == 3.0));
-        let ws = Graph::watts_strogatz(30, 2, 0.3, 4).unwrap();
+        let ws = Graph::watts_strogatz(30, 4, 0.3, 4).unwrap();
         assert_eq!(ws.num_edges(), 60);
+        // networkx's k: 20 agents of 2 neighbours each have 20 edges.
+        assert_eq!(
+            Graph::watts_strogatz(20, 2, 0.1, 0).unwrap().num_edges(),
+            20
+        );
+        assert_eq!(
+            Graph::watts_strogatz(12, 4, 0.0, 0).unwrap(),
+            Graph::ring(12, 2).unwrap()
+        );
+        for (n, k) in [(10, 3), (10, 0), (10, 10), (10, 12)] {
+            let e = Graph::watts_strogatz(n, k, 0.1, 0).unwrap_err();
+            assert!(matches!(e, Error::BadParameter { name: "k", .. }), "{e}");
+        }
+        let e = Graph::watts_strogatz(10, 3, 0.1, 0).unwrap_err();
+        assert!(e.to_string().contains("rounds it down to 2"), "{e}");
         assert!(Graph::ring(4, 2).is_err());
         assert!(matches!(
             Graph::from_edges(3, &[(1, 1, f64::NAN)], false),
@@ -1335,7 +1407,14 @@ mod tests {
             let e = Graph::ring(n, 1).unwrap_err();
             assert!(matches!(e, Error::BadParameter { name: "n", .. }), "{e}");
         }
-        assert!(Graph::random_regular(5, 3, 0).is_err());
+        assert!(Graph::random_regular(3, 5, 0).is_err());
+        // networkx's order is (d, n); the other order says how to write it.
+        let e = Graph::random_regular(100, 6, 0).unwrap_err();
+        assert!(matches!(e, Error::BadParameter { name: "d", .. }), "{e}");
+        assert!(
+            e.to_string().contains("write random_regular(6, 100)"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -1344,8 +1423,8 @@ mod tests {
         assert_eq!(a, Graph::erdos_renyi(40, 0.1, 9).unwrap());
         assert_ne!(a, Graph::erdos_renyi(40, 0.1, 10).unwrap());
         assert_eq!(
-            Graph::random_regular(100, 6, 3).unwrap(),
-            Graph::random_regular(100, 6, 3).unwrap()
+            Graph::random_regular(6, 100, 3).unwrap(),
+            Graph::random_regular(6, 100, 3).unwrap()
         );
     }
 
@@ -1418,11 +1497,12 @@ mod tests {
         over_budget(Graph::complete(10_000_000), "n");
         over_budget(Graph::path(1 << 60), "n");
         over_budget(Graph::star(1 << 60), "n");
+        bad_parameter(Graph::star(usize::MAX), "n");
         over_budget(Graph::ring(10_000_000_000, 4_000_000), "k");
         over_budget(Graph::erdos_renyi(1_000_000_000, 1.0, 0), "n");
-        over_budget(Graph::random_regular(1 << 40, 6, 0), "n");
-        over_budget(Graph::random_regular(1 << 30, (1 << 30) - 3, 0), "n");
-        over_budget(Graph::watts_strogatz(1 << 40, 3, 0.1, 0), "k");
+        over_budget(Graph::random_regular(6, 1 << 40, 0), "n");
+        over_budget(Graph::random_regular((1 << 30) - 3, 1 << 30, 0), "n");
+        over_budget(Graph::watts_strogatz(1 << 40, 6, 0.1, 0), "k");
         over_budget(Graph::from_edges(1 << 60, &[], false), "n");
         // A deserialised graph goes through the same builder.
         let huge = "n = 1000000000000000000\ndirected = false\nedges = []\n";
@@ -1437,13 +1517,13 @@ mod tests {
         bad_parameter(Graph::ring(3, 1 << 63), "k");
         bad_parameter(Graph::ring(usize::MAX, usize::MAX / 2), "k");
         bad_parameter(
-            Graph::watts_strogatz(usize::MAX, usize::MAX / 2, 0.5, 0),
+            Graph::watts_strogatz(usize::MAX, usize::MAX - 1, 0.5, 0),
             "k",
         );
         bad_parameter(Graph::complete(usize::MAX), "n");
         bad_parameter(Graph::erdos_renyi(usize::MAX, 0.5, 0), "n");
-        bad_parameter(Graph::random_regular(1 << 33, (1 << 31) + 1, 0), "d");
-        bad_parameter(Graph::random_regular(usize::MAX, usize::MAX - 1, 0), "d");
+        bad_parameter(Graph::random_regular((1 << 31) + 1, 1 << 33, 0), "d");
+        bad_parameter(Graph::random_regular(usize::MAX - 1, usize::MAX, 0), "d");
         assert!(matches!(
             Graph::from_csr(usize::MAX, &[0], &[], &[], false),
             Err(Error::BadShape(_))
@@ -1534,10 +1614,10 @@ mod tests {
         for n in 1..=40 {
             for d in 0..n {
                 if n * d % 2 == 1 {
-                    assert!(Graph::random_regular(n, d, 0).is_err());
+                    assert!(Graph::random_regular(d, n, 0).is_err());
                     continue;
                 }
-                let g = Graph::random_regular(n, d, 0)
+                let g = Graph::random_regular(d, n, 0)
                     .unwrap_or_else(|e| panic!("n = {n}, d = {d}: {e}"));
                 assert!(
                     g.degrees().iter().all(|&x| x == d as f64),
@@ -1548,7 +1628,7 @@ mod tests {
         }
         for (n, d) in [(1000, 998), (200, 190), (300, 160)] {
             let start = std::time::Instant::now();
-            let g = Graph::random_regular(n, d, 0).unwrap();
+            let g = Graph::random_regular(d, n, 0).unwrap();
             assert!(g.degrees().iter().all(|&x| x == d as f64));
             assert!(
                 start.elapsed().as_secs() < 60,
@@ -1557,8 +1637,8 @@ mod tests {
             );
         }
         assert_eq!(
-            Graph::random_regular(40, 38, 7).unwrap(),
-            Graph::random_regular(40, 38, 7).unwrap()
+            Graph::random_regular(38, 40, 7).unwrap(),
+            Graph::random_regular(38, 40, 7).unwrap()
         );
     }
 
@@ -1567,12 +1647,12 @@ mod tests {
         // Degree 8 of 10 possible: rewiring often finds no free agent by
         // rejection and falls back to the scan.
         for seed in 0..30 {
-            let g = Graph::watts_strogatz(11, 4, 1.0, seed).unwrap();
+            let g = Graph::watts_strogatz(11, 8, 1.0, seed).unwrap();
             assert_eq!(g.num_edges(), 44);
             assert!(is_canonical(&g));
         }
-        // k = (n - 1) / 2 on odd n is the complete graph: nothing to rewire.
-        let g = Graph::watts_strogatz(9, 4, 1.0, 0).unwrap();
+        // k = n - 1 on odd n is the complete graph: nothing to rewire.
+        let g = Graph::watts_strogatz(9, 8, 1.0, 0).unwrap();
         assert_eq!(g, Graph::complete(9).unwrap());
     }
 
@@ -1584,9 +1664,9 @@ mod tests {
             ("erdos_renyi", || Graph::erdos_renyi(3_000_000, 1e-6, 1)),
             ("complete", || Graph::complete(4000)),
             ("ring", || Graph::ring(3_000_000, 2)),
-            ("random_regular", || Graph::random_regular(300_000, 6, 1)),
+            ("random_regular", || Graph::random_regular(6, 300_000, 1)),
             ("watts_strogatz", || {
-                Graph::watts_strogatz(1_000_000, 2, 0.1, 1)
+                Graph::watts_strogatz(1_000_000, 4, 0.1, 1)
             }),
         ];
         for (name, build) in cases {
@@ -1638,9 +1718,9 @@ mod tests {
             Graph::ring(9, 3).unwrap(),
             Graph::star(9).unwrap(),
             Graph::erdos_renyi(30, 0.3, 2).unwrap(),
-            Graph::random_regular(30, 4, 2).unwrap(),
-            Graph::random_regular(30, 25, 2).unwrap(),
-            Graph::watts_strogatz(30, 3, 0.4, 2).unwrap(),
+            Graph::random_regular(4, 30, 2).unwrap(),
+            Graph::random_regular(25, 30, 2).unwrap(),
+            Graph::watts_strogatz(30, 6, 0.4, 2).unwrap(),
             Graph::path(1).unwrap(),
         ] {
             assert!(is_canonical(&g), "{g:?}");

@@ -28,6 +28,7 @@
 #![forbid(unsafe_code)]
 
 pub mod batch;
+pub(crate) mod cholesky;
 pub mod convergence;
 pub mod error;
 #[doc(hidden)]
@@ -35,9 +36,6 @@ pub mod fuzzing;
 pub mod graph;
 pub mod horizon;
 pub mod interrupt;
-/// The invariant monitors under their earlier path; they live in [`ode::monitor`].
-pub use ode::monitor as invariants;
-pub(crate) mod cholesky;
 pub mod kernel;
 pub mod limits;
 pub mod model;

@@ -955,12 +955,6 @@ impl Model {
             Model::Vector(_) => None,
         }
     }
-
-    /// The earlier name of [`Model::decision_value`].
-    #[deprecated(note = "renamed `decision_value`")]
-    pub fn decision_quantity(&self, x: &[f64]) -> Option<f64> {
-        self.decision_value(x)
-    }
 }
 
 impl OdeSystem for Model {

@@ -235,7 +235,7 @@ pub fn small_case() -> Result<Problem<SingleIntegrator>> {
 /// The generator's, for `n` with no 6-regular graph (`n <= 6`) or one
 /// beyond the memory budget.
 pub fn regular(n: usize) -> Result<Problem<SingleIntegrator>> {
-    let g = Graph::random_regular(n, 6, 1)?;
+    let g = Graph::random_regular(6, n, 1)?;
     let model = SingleIntegrator::fixed(g, Saturation::symmetric(1.0)?)?;
     let x0 = uniform_state(n, -5.0, 5.0, 0.3, 0);
     consensus_problem(

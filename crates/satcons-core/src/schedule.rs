@@ -428,12 +428,6 @@ impl Schedule {
         self.starts[self.segments.len()]
     }
 
-    /// The earlier name of [`Schedule::length`].
-    #[deprecated(note = "renamed `length`")]
-    pub fn period(&self) -> f64 {
-        self.length()
-    }
-
     /// Upper bound on each agent's weighted degree over all time (for
     /// stiffness estimates).
     pub fn max_degree(&self) -> &[f64] {

@@ -768,9 +768,9 @@ mod tests {
     #[test]
     fn sparse_spectra_match_the_dense_ones() {
         agrees_with_dense(&Graph::grid(&[30, 20]).unwrap(), 6);
-        agrees_with_dense(&Graph::random_regular(500, 4, 3).unwrap(), 4);
+        agrees_with_dense(&Graph::random_regular(4, 500, 3).unwrap(), 4);
         agrees_with_dense(&Graph::erdos_renyi(600, 0.02, 1).unwrap(), 3);
-        agrees_with_dense(&Graph::watts_strogatz(500, 2, 0.1, 7).unwrap(), 5);
+        agrees_with_dense(&Graph::watts_strogatz(500, 4, 0.1, 7).unwrap(), 5);
     }
 
     #[test]

@@ -1,11 +1,11 @@
 //! `satcons.Graph`.
 
 use nalgebra::DMatrix;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 use satcons_core::graph::Graph;
-use satcons_core::{limits, Error};
+use satcons_core::limits;
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -30,11 +30,22 @@ use crate::interrupt::interruptible;
 ///     >>> g.num_edges, g.is_connected()
 ///     (2, True)
 #[pyclass(name = "Graph", module = "satcons._satcons", frozen, eq)]
-#[derive(Clone, PartialEq)]
+#[derive(Clone)]
 pub struct PyGraph {
     pub inner: Graph,
     /// The agents' names (`None`: `0..n-1`).
     pub labels: Option<Labels>,
+    /// The seed a random generator drew this graph from (`None` for any
+    /// other graph).
+    pub seed: Option<u64>,
+}
+
+/// Equal graphs have the same edges and labels, however they were made (the
+/// seed is where a graph came from, not part of it).
+impl PartialEq for PyGraph {
+    fn eq(&self, other: &Self) -> bool {
+        self.inner == other.inner && self.labels == other.labels
+    }
 }
 
 /// Agent labels: one hashable Python object per agent, all different,
@@ -160,7 +171,32 @@ fn build(
     Ok(PyGraph {
         inner: interruptible(py, f)?,
         labels: None,
+        seed: None,
     })
+}
+
+/// The seed of a random generator: the caller's, or with `None` a fresh one
+/// from the operating system's entropy (as numpy's and networkx's
+/// `seed=None`), which the graph then records.
+fn seed_or_fresh(seed: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
+    use std::hash::BuildHasher;
+    match seed {
+        Some(s) if !s.is_none() => convert::seed("seed", s),
+        // Each `RandomState` is keyed from OS entropy; hashing through it
+        // gives a uniform 64-bit value.
+        _ => Ok(std::collections::hash_map::RandomState::new().hash_one(0u64)),
+    }
+}
+
+/// A random generator's graph, with the seed it came from.
+fn build_seeded(
+    py: Python<'_>,
+    seed: u64,
+    f: impl FnOnce(u64) -> satcons_core::Result<Graph> + Send,
+) -> CoreResult<PyGraph> {
+    let mut g = build(py, move || f(seed))?;
+    g.seed = Some(seed);
+    Ok(g)
 }
 
 /// The name of the edge attribute `from_networkx` reads weights from:
@@ -336,19 +372,24 @@ fn square(a: &Bound<'_, PyAny>) -> PyResult<usize> {
     }
 }
 
-/// Builds undirected if `directed` is `None` and the matrix is symmetric,
-/// directed if it is not.
-fn undirected_if_symmetric(
-    directed: Option<bool>,
-    f: impl Fn(bool) -> satcons_core::Result<Graph>,
-) -> satcons_core::Result<Graph> {
-    match directed {
-        Some(d) => f(d),
-        None => match f(false) {
-            Err(Error::NotSymmetric { .. }) => f(true),
-            r => r,
-        },
-    }
+/// How far an undirected adjacency may be from symmetric and still be
+/// taken, as `(A + A^T) / 2`: round-off, relative to its largest entry.
+const SYMMETRY_ROUNDOFF: f64 = 1e-12;
+
+/// Warns that an undirected adjacency was symmetric only up to round-off.
+fn warn_near_symmetric(py: Python<'_>, gap: f64, scale: f64) -> PyResult<()> {
+    let msg = format!(
+        "the adjacency is symmetric only up to round-off (largest |a_ij - a_ji| = {gap:.3e}, \
+         {:.1e} of its largest entry): taken as (A + A^T) / 2; pass directed=True for a directed graph",
+        gap / scale
+    );
+    let msg = std::ffi::CString::new(msg).unwrap_or_default();
+    PyErr::warn(
+        py,
+        &py.get_type::<pyo3::exceptions::PyUserWarning>(),
+        &msg,
+        1,
+    )
 }
 
 /// An element of an edge, for messages.
@@ -433,22 +474,26 @@ impl PyGraph {
     }
 
     /// From a numpy 2-D array or a scipy.sparse matrix with ``A[i, j] = a_ij``.
-    /// ``directed=None``: directed exactly when ``A`` is not symmetric.
-    /// Boolean, integer and real entries are taken; complex, object and
-    /// string arrays are refused. A sparse matrix's index arrays are checked
-    /// before scipy touches them.
+    /// Undirected unless ``directed=True``, as networkx's
+    /// ``from_numpy_array``: an undirected adjacency must be symmetric, and
+    /// one symmetric only up to round-off (``|a_ij - a_ji|`` at most 1e-12
+    /// of the largest entry) is taken as ``(A + A^T) / 2`` with a warning
+    /// saying so. A sparse matrix's stored zeros are no edges. Boolean,
+    /// integer and real entries are taken; complex, object and string
+    /// arrays are refused. A sparse matrix's index arrays are checked before
+    /// scipy touches them.
     ///
     /// Example: ``sc.Graph.from_adjacency(np.array([[0, 1], [1, 0]]))``
     #[staticmethod]
-    #[pyo3(signature = (a, directed = None))]
+    #[pyo3(signature = (a, directed = None), text_signature = "(a, directed=False)")]
     fn from_adjacency(
         py: Python<'_>,
         a: &Bound<'_, PyAny>,
         directed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let directed = match directed {
-            Some(d) => Some(convert::flag("directed", d)?),
-            None => None,
+            Some(d) => convert::flag("directed", d)?,
+            None => false,
         };
         let sparse = py.import("scipy.sparse").ok();
         let is_sparse = match &sparse {
@@ -684,6 +729,7 @@ impl PyGraph {
         Ok(PyGraph {
             inner: self.inner.clone(),
             labels: Labels::from_arg(py, self.inner.n(), labels)?,
+            seed: self.seed,
         })
     }
 
@@ -733,17 +779,23 @@ impl PyGraph {
         Ok(build(py, || Graph::grid(&sides))?)
     }
 
-    /// The star with centre 0.
+    /// The star of networkx's ``star_graph(n)``: ``n + 1`` agents, the hub
+    /// ``0`` joined to the leaves ``1..n``.
+    ///
+    ///     >>> sc.Graph.star(6).n
+    ///     7
     #[staticmethod]
     fn star(py: Python<'_>, n: &Bound<'_, PyAny>) -> PyResult<Self> {
         let n = convert::count("n", n)?;
         Ok(build(py, || Graph::star(n))?)
     }
 
-    /// Erdős–Rényi G(n, p) from ``seed`` (the same graph on every platform),
-    /// in time O(n + m).
+    /// Erdős–Rényi G(n, p), as networkx's ``gnp_random_graph(n, p, seed)``
+    /// (not the same draws), in time O(n + m). A seed gives the same graph
+    /// on every platform; ``seed=None`` draws a fresh one, kept in
+    /// :attr:`seed`.
     #[staticmethod]
-    #[pyo3(signature = (n, p, seed = None), text_signature = "(n, p, seed=0)")]
+    #[pyo3(signature = (n, p, seed = None))]
     fn erdos_renyi(
         py: Python<'_>,
         n: &Bound<'_, PyAny>,
@@ -752,43 +804,59 @@ impl PyGraph {
     ) -> PyResult<Self> {
         let n = convert::count("n", n)?;
         let p = real("p", p)?;
-        let seed = seed.map_or(Ok(0), |s| convert::seed("seed", s))?;
-        Ok(build(py, || Graph::erdos_renyi(n, p, seed))?)
+        let seed = seed_or_fresh(seed)?;
+        Ok(build_seeded(py, seed, |s| Graph::erdos_renyi(n, p, s))?)
     }
 
     /// A uniformly drawn simple ``d``-regular graph on ``n`` agents (any
-    /// ``d < n`` with ``n * d`` even), the same for the same ``seed`` on every
-    /// platform.
+    /// ``d < n`` with ``n * d`` even). The degree comes first, as in
+    /// networkx's ``random_regular_graph(d, n, seed)``. A seed gives the same
+    /// graph on every platform; ``seed=None`` draws a fresh one, kept in
+    /// :attr:`seed`.
     #[staticmethod]
-    #[pyo3(signature = (n, d, seed = None), text_signature = "(n, d, seed=0)")]
+    #[pyo3(signature = (d, n, seed = None))]
     fn random_regular(
         py: Python<'_>,
-        n: &Bound<'_, PyAny>,
         d: &Bound<'_, PyAny>,
+        n: &Bound<'_, PyAny>,
         seed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let n = convert::count("n", n)?;
         let d = convert::count("d", d)?;
-        let seed = seed.map_or(Ok(0), |s| convert::seed("seed", s))?;
-        Ok(build(py, || Graph::random_regular(n, d, seed))?)
+        let n = convert::count("n", n)?;
+        let seed = seed_or_fresh(seed)?;
+        Ok(build_seeded(py, seed, |s| Graph::random_regular(d, n, s))?)
     }
 
-    /// Watts–Strogatz: a ring of ``n`` agents with ``k`` neighbours per side,
-    /// edges rewired with probability ``beta`` (draws from ``seed``).
+    /// Watts–Strogatz, as networkx's ``watts_strogatz_graph(n, k, p, seed)``:
+    /// a ring of ``n`` agents each joined to its ``k`` nearest neighbours
+    /// (``k / 2`` on each side; ``k`` even), each edge rewired with
+    /// probability ``p``. A seed gives the same graph on every platform;
+    /// ``seed=None`` draws a fresh one, kept in :attr:`seed`.
     #[staticmethod]
-    #[pyo3(signature = (n, k, beta, seed = None), text_signature = "(n, k, beta, seed=0)")]
+    #[pyo3(signature = (n, k, p, seed = None))]
     fn watts_strogatz(
         py: Python<'_>,
         n: &Bound<'_, PyAny>,
         k: &Bound<'_, PyAny>,
-        beta: &Bound<'_, PyAny>,
+        p: &Bound<'_, PyAny>,
         seed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let n = convert::count("n", n)?;
         let k = convert::count("k", k)?;
-        let beta = real("beta", beta)?;
-        let seed = seed.map_or(Ok(0), |s| convert::seed("seed", s))?;
-        Ok(build(py, || Graph::watts_strogatz(n, k, beta, seed))?)
+        let p = real("p", p)?;
+        let seed = seed_or_fresh(seed)?;
+        Ok(build_seeded(py, seed, |s| {
+            Graph::watts_strogatz(n, k, p, s)
+        })?)
+    }
+
+    /// The seed a random generator drew this graph from (the caller's, or
+    /// the fresh one of ``seed=None``): pass it again for the same graph.
+    /// ``None`` for a graph not drawn at random, and after pickling or
+    /// saving (which keep the edges themselves).
+    #[getter]
+    fn seed(&self) -> Option<u64> {
+        self.seed
     }
 
     /// Number of agents.
@@ -830,13 +898,25 @@ impl PyGraph {
         sp.call_method1("csr_array", ((data, idx(col)?, idx(off)?), (n, n)))
     }
 
-    /// The Laplacian ``L = D - A`` as a dense numpy array.
-    fn laplacian<'py>(&self, py: Python<'py>) -> CoreResult<Bound<'py, PyArray2<f64>>> {
-        let l = self.inner.laplacian_dense()?;
+    /// The Laplacian ``L = D - A``: a dense numpy array up to the dense
+    /// limit (3000 agents), above it a ``scipy.sparse.csr_array``.
+    fn laplacian<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.inner.n();
+        if n > satcons_core::graph::DENSE_LIMIT {
+            let sp = py.import("scipy.sparse")?;
+            let np = py.import("numpy")?;
+            let deg = np.call_method1("asarray", (self.inner.degrees().to_vec(),))?;
+            let d = sp.call_method1("diags_array", (deg,))?;
+            let l = d.call_method1("__sub__", (self.adjacency(py)?,))?;
+            return sp.call_method1("csr_array", (l,));
+        }
+        let l = self.inner.laplacian_dense().map_err(PyCoreError::from)?;
         // nalgebra is column-major: the transpose's storage is row-major L.
         let rows: Vec<f64> = l.transpose().as_slice().to_vec();
-        Ok(PyArray1::from_vec(py, rows).reshape([n, n]).expect("n*n"))
+        Ok(PyArray1::from_vec(py, rows)
+            .reshape([n, n])
+            .expect("n*n")
+            .into_any())
     }
 
     /// Whether the graph is connected (ignoring directions).
@@ -921,6 +1001,7 @@ impl PyGraph {
                     PyGraph {
                         inner: me.inner.clone(),
                         labels: None,
+                        seed: None,
                     },
                 )?;
                 reduce_labelled(py.get_type::<PyGraph>(), plain.into_any(), l)
@@ -936,6 +1017,7 @@ impl PyGraph {
         Ok(PyGraph {
             inner: from_json(s)?,
             labels: None,
+            seed: None,
         })
     }
 }
@@ -946,7 +1028,7 @@ impl PyGraph {
 fn from_sparse_adjacency(
     py: Python<'_>,
     a: &Bound<'_, PyAny>,
-    directed: Option<bool>,
+    directed: bool,
 ) -> PyResult<PyGraph> {
     check_kind("the adjacency", a)?;
     let n = square(a)?;
@@ -973,8 +1055,27 @@ fn from_sparse_adjacency(
         _ => {}
     }
     let csr = a.call_method0("tocsr")?;
-    let csr = csr.call_method0("copy")?;
+    // A float copy: ours to change, and bool matrices cannot be subtracted.
+    let mut csr = csr.call_method1("astype", ("float64",))?;
     csr.call_method0("sum_duplicates")?;
+    csr.call_method0("eliminate_zeros")?;
+    if !directed && data_len(&csr)? > 0 {
+        let t = csr.getattr("T")?.call_method0("tocsr")?;
+        let abs = |m: &Bound<'_, PyAny>| -> PyResult<f64> {
+            m.call_method0("__abs__")?.call_method0("max")?.extract()
+        };
+        let gap = abs(&csr.call_method1("__sub__", (&t,))?)?;
+        let scale = abs(&csr)?;
+        if gap > 0.0 && gap <= SYMMETRY_ROUNDOFF * scale {
+            warn_near_symmetric(py, gap, scale)?;
+            csr = csr
+                .call_method1("__add__", (&t,))?
+                .call_method1("__mul__", (0.5,))?
+                .call_method0("tocsr")?;
+            csr.call_method0("sum_duplicates")?;
+            csr.call_method0("eliminate_zeros")?;
+        }
+    }
     let nnz = data_len(&csr)?;
     limits::check(
         "a",
@@ -992,18 +1093,12 @@ fn from_sparse_adjacency(
     let indices = to_usize(index_array(&csr, "indices")?);
     let data: Vec<f64> = attr_vec(&csr, "data", "float64")?;
     Ok(build(py, || {
-        undirected_if_symmetric(directed, |d| {
-            Graph::from_csr(n, &indptr, &indices, &data, d)
-        })
+        Graph::from_csr(n, &indptr, &indices, &data, directed)
     })?)
 }
 
 /// A graph from a dense 2-D array of real numbers, within the memory budget.
-fn from_dense_adjacency(
-    py: Python<'_>,
-    a: &Bound<'_, PyAny>,
-    directed: Option<bool>,
-) -> PyResult<PyGraph> {
+fn from_dense_adjacency(py: Python<'_>, a: &Bound<'_, PyAny>, directed: bool) -> PyResult<PyGraph> {
     let np = py.import("numpy")?;
     let arr = np.call_method1("asarray", (a,)).map_err(|e| {
         satcons_err(format!(
@@ -1022,8 +1117,19 @@ fn from_dense_adjacency(
     let flat = flat
         .as_slice()
         .map_err(|_| satcons_err("adjacency is not contiguous"))?;
-    let m = DMatrix::from_row_slice(n, n, flat);
-    Ok(build(py, || {
-        undirected_if_symmetric(directed, |d| Graph::from_dense(&m, d))
-    })?)
+    let mut m = DMatrix::from_row_slice(n, n, flat);
+    if !directed {
+        let (mut gap, mut scale) = (0.0f64, 0.0f64);
+        for j in 0..n {
+            for i in 0..n {
+                scale = scale.max(m[(i, j)].abs());
+                gap = gap.max((m[(i, j)] - m[(j, i)]).abs());
+            }
+        }
+        if gap > 0.0 && gap <= SYMMETRY_ROUNDOFF * scale {
+            warn_near_symmetric(py, gap, scale)?;
+            m = (&m + m.transpose()) * 0.5;
+        }
+    }
+    Ok(build(py, || Graph::from_dense(&m, directed))?)
 }

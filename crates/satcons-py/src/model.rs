@@ -186,6 +186,7 @@ impl PySingle {
             let g = PyGraph {
                 inner: m.graph().clone(),
                 labels: self.labels.clone(),
+                seed: None,
             };
             return Ok(Py::new(py, g)?.into_any());
         }
@@ -198,6 +199,7 @@ impl PySingle {
                 PyGraph {
                     inner: g.clone(),
                     labels: self.labels.clone(),
+                    seed: None,
                 },
             )?
             .into_any(),
@@ -287,6 +289,7 @@ impl PyDouble {
             PyGraph {
                 inner: m.graph().clone(),
                 labels: self.labels.clone(),
+                seed: None,
             },
         )?
         .into_any())

@@ -83,6 +83,15 @@ impl PyDense {
         self.inner.span()
     }
 
+    fn __repr__(&self) -> String {
+        let (t0, t1) = self.inner.span();
+        format!(
+            "DenseSolution(dim={}, span=({t0}, {t1}), {} steps)",
+            self.inner.dim(),
+            self.inner.times().len().saturating_sub(1)
+        )
+    }
+
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         let f = py
             .import("satcons._satcons")?

@@ -319,7 +319,7 @@ impl PySaturation {
             Saturation::Symmetric {
                 levels: Levels::PerAgent(v),
             } => format!("Saturation({v:?})"),
-            other => format!("{other:?}"),
+            other => python_text(other),
         }
     }
 }
@@ -344,8 +344,14 @@ impl PyAsymmetricSaturation {
     }
     fn __repr__(&self) -> String {
         match &self.inner {
-            Saturation::Asymmetric { lo, hi } => format!("AsymmetricSaturation({lo:?}, {hi:?})"),
-            other => format!("{other:?}"),
+            Saturation::Asymmetric { lo, hi } => {
+                format!(
+                    "AsymmetricSaturation({}, {})",
+                    levels_text(lo),
+                    levels_text(hi)
+                )
+            }
+            other => python_text(other),
         }
     }
 }
@@ -369,8 +375,8 @@ impl PySmoothSaturation {
     }
     fn __repr__(&self) -> String {
         match &self.inner {
-            Saturation::Smooth { levels } => format!("SmoothSaturation({levels:?})"),
-            other => format!("{other:?}"),
+            Saturation::Smooth { levels } => format!("SmoothSaturation({})", levels_text(levels)),
+            other => python_text(other),
         }
     }
 }
@@ -398,6 +404,30 @@ impl PyIdentity {
     }
 }
 nonlinearity_methods!(PyIdentity, "Identity");
+
+/// Levels as Python writes the argument that made them: `1` or `[1.0, 2.0]`.
+fn levels_text(levels: &Levels) -> String {
+    match levels {
+        Levels::Uniform(s) => format!("{s}"),
+        Levels::PerAgent(v) => format!("{v:?}"),
+    }
+}
+
+/// Any nonlinearity as the Python call that makes it.
+fn python_text(sat: &Saturation) -> String {
+    match sat {
+        Saturation::Symmetric { levels } => format!("Saturation({})", levels_text(levels)),
+        Saturation::Asymmetric { lo, hi } => {
+            format!(
+                "AsymmetricSaturation({}, {})",
+                levels_text(lo),
+                levels_text(hi)
+            )
+        }
+        Saturation::Smooth { levels } => format!("SmoothSaturation({})", levels_text(levels)),
+        Saturation::Identity => "Identity()".into(),
+    }
+}
 
 /// The core nonlinearity behind any of the four classes.
 pub fn saturation_of(obj: &Bound<'_, PyAny>) -> PyResult<Saturation> {

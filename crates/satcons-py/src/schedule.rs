@@ -227,7 +227,7 @@ impl PySegment {
 
 /// A time-varying topology: segments in order, repeated when
 /// ``periodic=True`` (otherwise, and by default, the last segment lasts
-/// forever). ``period=`` is the deprecated name of ``periodic=``. Edges are
+/// forever). Edges are
 /// undirected unless ``directed=True``: then an edge ``(i, j, w)`` means
 /// agent ``i`` listens to agent ``j``, as in a directed ``sc.Graph``.
 ///
@@ -237,7 +237,7 @@ impl PySegment {
 ///     >>> s = sc.Schedule(4, [sc.Segment(3.0, [(0, 1, sc.Sine(3.0, 1.0))]),
 ///     ...                     sc.Segment(3.0, [(0, 2, sc.Sine(2.0, -1.0, phase=math.pi / 2))]),
 ///     ...                     sc.Segment(4.0, [(1, 3, sc.Sine(1.5, -1.0))])], periodic=True)
-///     >>> s.is_integrally_connected(), list(s.breakpoints(0, 12))
+///     >>> s.is_integrally_connected(), s.breakpoints(0, 12).tolist()
 ///     (True, [3.0, 6.0, 10.0])
 #[pyclass(name = "Schedule", module = "satcons._satcons", frozen, eq)]
 #[derive(Clone, PartialEq)]
@@ -250,36 +250,17 @@ impl PySchedule {
     /// Each segment must be an `sc.Segment`; their copies are held to the
     /// memory budget ("segments") before any is made.
     #[new]
-    #[pyo3(signature = (n, segments, periodic = None, period = None, directed = None))]
+    #[pyo3(signature = (n, segments, periodic = None, directed = None))]
     fn new(
         py: Python<'_>,
         n: &Bound<'_, PyAny>,
         segments: &Bound<'_, PyAny>,
         periodic: Option<&Bound<'_, PyAny>>,
-        period: Option<&Bound<'_, PyAny>>,
         directed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let n = count("n", n)?;
         let directed = directed.map_or(Ok(false), |d| flag("directed", d))?;
-        let periodic = match (periodic, period) {
-            (Some(_), Some(_)) => {
-                return Err(satcons_err(
-                    "give periodic= only (period= is its deprecated name)",
-                ))
-            }
-            (Some(p), None) => flag("periodic", p)?,
-            (None, Some(p)) => {
-                let warning = py.get_type::<pyo3::exceptions::PyDeprecationWarning>();
-                PyErr::warn(
-                    py,
-                    &warning,
-                    c"Schedule(period=...) is renamed Schedule(periodic=...); the old name will go in a later release",
-                    1,
-                )?;
-                flag("period", p)?
-            }
-            (None, None) => false,
-        };
+        let periodic = periodic.map_or(Ok(false), |p| flag("periodic", p))?;
         let iter = segments.try_iter().map_err(|_| {
             satcons_err(format!(
                 "segments must be a sequence of sc.Segment, got {}",

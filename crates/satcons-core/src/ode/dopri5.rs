@@ -838,7 +838,7 @@ mod tests {
         // (no tolerance vectors are read in the scalar case); 300 agents
         // make it run over two blocks.
         let n = 300;
-        let (m, x0) = saturated(Graph::random_regular(n, 4, 2).expect("valid graph"), 3.0, 5);
+        let (m, x0) = saturated(Graph::random_regular(4, n, 2).expect("valid graph"), 3.0, 5);
         let scalar = Options {
             rtol: 1e-7,
             atol: 1e-10,

@@ -53,7 +53,8 @@ fn check_generator_size(
             let p = p.filter(|p| p.is_finite()).unwrap_or(0.0).clamp(0.0, 1.0);
             ("p", (pairs as f64 * p).min(usize::MAX as f64) as usize)
         }
-        "ring" | "watts_strogatz" => ("k", n.saturating_mul(k.unwrap_or(1)).saturating_mul(2)),
+        "ring" => ("k", n.saturating_mul(k.unwrap_or(1)).saturating_mul(2)),
+        "watts_strogatz" => ("k", n.saturating_mul(k.unwrap_or(2))),
         "random_regular" => ("d", n.saturating_mul(d.unwrap_or(0))),
         _ => ("n", n.saturating_mul(2)),
     };
@@ -68,7 +69,7 @@ fn generator_key(e: &Error) -> &str {
         Error::MemoryBudget { what, .. } => what.as_str(),
         _ => "n",
     };
-    ["n", "p", "k", "d", "beta", "seed"]
+    ["n", "p", "k", "d", "seed"]
         .into_iter()
         .find(|k| named == *k || named.ends_with(&format!(".{k}")))
         .unwrap_or("n")
@@ -89,12 +90,11 @@ pub(super) fn build_graph(
             p,
             k,
             d,
-            beta,
             seed,
         } => {
             check_agents(n)?;
             check_generator_size(&generator, n, p, k, d)?;
-            generate(&generator, n, p, k, d, beta, seed).map_err(|e| match e {
+            generate(&generator, n, p, k, d, seed).map_err(|e| match e {
                 Generated::Problem(p) => p,
                 Generated::Core(e) => {
                     let key = generator_key(&e).to_string();
@@ -149,7 +149,6 @@ fn generate(
     p: Option<f64>,
     k: Option<usize>,
     d: Option<usize>,
-    beta: Option<f64>,
     seed: u64,
 ) -> std::result::Result<Graph, Generated> {
     fn need<T>(v: Option<T>, name: &str) -> std::result::Result<T, Generated> {
@@ -161,10 +160,14 @@ fn generate(
         "complete" => Graph::complete(n),
         "path" => Graph::path(n),
         "ring" => Graph::ring(n, k.unwrap_or(1)),
-        "star" => Graph::star(n),
+        // In a file `n` is always the number of agents: the hub and n - 1 leaves.
+        "star" => match n {
+            0 => Err(Error::EmptyGraph),
+            n => Graph::star(n - 1),
+        },
         "erdos_renyi" => Graph::erdos_renyi(n, need(p, "p")?, seed),
-        "random_regular" => Graph::random_regular(n, need(d, "d")?, seed),
-        "watts_strogatz" => Graph::watts_strogatz(n, need(k, "k")?, need(beta, "beta")?, seed),
+        "random_regular" => Graph::random_regular(need(d, "d")?, n, seed),
+        "watts_strogatz" => Graph::watts_strogatz(n, need(k, "k")?, need(p, "p")?, seed),
         other => {
             return Err(Generated::Problem(GraphProblem::msg(
                 "generator",

@@ -114,7 +114,6 @@ pub(super) const GRAPH: Tagged = Tagged {
                 opt("p", typed::<f64>),
                 opt("k", typed::<usize>),
                 opt("d", typed::<usize>),
-                opt("beta", typed::<f64>),
                 opt("seed", typed::<u64>),
             ],
         ),

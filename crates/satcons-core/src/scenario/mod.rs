@@ -110,16 +110,16 @@ pub enum GraphSpec {
         /// `complete`, `path`, `ring`, `star`, `erdos_renyi`,
         /// `random_regular` or `watts_strogatz`.
         generator: String,
-        /// Number of agents.
+        /// Number of agents; for `star` the hub `0` and `n - 1` leaves.
         n: usize,
-        /// Edge probability (`erdos_renyi`).
+        /// Edge probability (`erdos_renyi`), rewiring probability
+        /// (`watts_strogatz`), as networkx names them.
         p: Option<f64>,
-        /// Neighbours on each side (`ring`, `watts_strogatz`).
+        /// Neighbours on each side (`ring`); neighbours in all, `k / 2` on
+        /// each side (`watts_strogatz`, as networkx's).
         k: Option<usize>,
         /// Degree (`random_regular`).
         d: Option<usize>,
-        /// Rewiring probability (`watts_strogatz`).
-        beta: Option<f64>,
         /// Seed of the random generators.
         #[serde(default)]
         seed: u64,
@@ -1295,7 +1295,7 @@ output_extra = 1
             |v, p| check::tagged(v, &v.span(), "graph", &check::GRAPH, p);
         for text in [
             "kind = \"edges\"\nn = 3\ndirected = true\nedges = [[0, 1], [1, 2, 0.5]]",
-            "kind = \"generator\"\ngenerator = \"ring\"\nn = 4\np = 0.5\nk = 1\nd = 2\nbeta = 0.1\nseed = 3",
+            "kind = \"generator\"\ngenerator = \"ring\"\nn = 4\np = 0.5\nk = 1\nd = 2\nseed = 3",
             "kind = \"file\"\npath = \"e.csv\"\nn = 3\ndirected = false",
         ] {
             agrees::<GraphSpec>(text, Some("kind"), graph);

@@ -116,7 +116,7 @@ fn rate_on_a_grid_is_lambda_2() {
 
 #[test]
 fn rate_on_a_random_regular_graph_is_lambda_2() {
-    let g = Graph::random_regular(60, 4, 5).unwrap();
+    let g = Graph::random_regular(4, 60, 5).unwrap();
     let l = g.laplacian_dense().unwrap();
     let mut ev: Vec<f64> = l.symmetric_eigenvalues().iter().copied().collect();
     ev.sort_by(f64::total_cmp);

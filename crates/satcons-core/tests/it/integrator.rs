@@ -175,7 +175,7 @@ fn t_eval_and_dense_output_cost_no_evaluations() {
 fn linear_consensus_matches_the_matrix_exponential() {
     let graphs = [
         Graph::path(6).unwrap(),
-        Graph::watts_strogatz(12, 2, 0.2, 3).unwrap(),
+        Graph::watts_strogatz(12, 4, 0.2, 3).unwrap(),
         connected_er(20, 0.2, 1),
         Graph::from_edges(
             4,
