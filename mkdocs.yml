@@ -8,6 +8,8 @@ exclude_docs: |
 
 theme:
   name: material
+  # The system's fonts: the site renders offline, with no request to a font service.
+  font: false
   features:
     - navigation.sections
     - navigation.top
@@ -34,6 +36,7 @@ markdown_extensions:
   - pymdownx.snippets:
       base_path: [.]
       check_paths: true
+      dedent_subsections: true
 
 plugins:
   - search
@@ -71,6 +74,7 @@ nav:
   - User guide:
       - Install: guide/install.md
       - A first simulation: guide/first-simulation.md
+      - The API at a glance: guide/overview.md
       - Models and saturations: guide/models.md
       - Graphs and schedules: guide/graphs.md
       - Sweeps: guide/sweeps.md
@@ -83,15 +87,19 @@ nav:
       - Speed of convergence: convergence.md
       - Spectra of large graphs: spectra.md
   - Beyond the paper:
+      - Overview: beyond/index.md
       - Agents in R^d: beyond/multidimensional.md
       - Directed schedules: beyond/directed-schedules.md
   - Gallery: gallery.md
+  - Performance: performance.md
   - Reference:
       - Solver options: options.md
       - Command line: cli.md
       - Scenario files: scenarios.md
       - Names: names.md
       - Bad input and errors: robustness.md
+      - The Rust crate: rust.md
+      - Development: development.md
   - API:
       - simulate and predict: api/simulate.md
       - Graphs and schedules: api/graphs.md

@@ -2,8 +2,6 @@
 
 - ``<!-- satcons:cli -->`` becomes the ``--help`` of every command, from
   the argparse parser of ``satcons.cli`` (so the reference cannot drift);
-- ``<!-- satcons:readme SECTION -->`` becomes the README's section of that
-  title (the scenario-file reference is written once, there);
 - ``<!-- satcons:gallery -->`` becomes the figures of the paper's Section 6,
   drawn at build time by ``satcons.paper`` with the package's own plotting,
   and the summary table of the same runs.
@@ -12,7 +10,6 @@
 from __future__ import annotations
 
 import argparse
-import re
 import tempfile
 from pathlib import Path
 from typing import Any, List, Optional
@@ -41,18 +38,6 @@ def _cli_reference() -> str:
             parts += ["Also called " + ", ".join(f"`{a}`" for a in aliases) + ".", ""]
         parts += ["```text", q.format_help().rstrip(), "```", ""]
     return "\n".join(parts)
-
-
-def _readme_section(title: str) -> str:
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    m = re.search(rf"^## {re.escape(title)}\n(.*?)(?=^## |\Z)", text, re.S | re.M)
-    if m is None:
-        raise ValueError(f"README.md has no section '## {title}'")
-    body = m.group(1)
-    # The README's links are relative to the repository root: pages of docs/
-    # become links between pages, other files of the repository plain text.
-    body = re.sub(r"\]\(docs/([^)]+\.md)\)", r"](\1)", body)
-    return re.sub(r"\[([^\]]+)\]\((?!https?:|#)(?![^)/]+\.md\))[^)]+\)", r"\1", body)
 
 
 def _draw_gallery() -> tuple[Path, str]:
@@ -109,5 +94,4 @@ def on_files(files: Files, config: Any) -> Files:
 
 def on_page_markdown(markdown: str, page: Any, config: Any, files: Files) -> str:
     markdown = markdown.replace("<!-- satcons:cli -->", _cli_reference())
-    markdown = markdown.replace("<!-- satcons:gallery -->", _GALLERY_MD)
-    return re.sub(r"<!-- satcons:readme (.+?) -->", lambda m: _readme_section(m.group(1)), markdown)
+    return markdown.replace("<!-- satcons:gallery -->", _GALLERY_MD)

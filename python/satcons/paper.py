@@ -168,7 +168,8 @@ def draw_figures(cases: List[CaseResult], out: Path) -> List[Path]:
     b.text(0.0, 0.95, "(b) Laplacian L = D - A\n\n" + rows, family="monospace", va="top", fontsize=10)
     b.text(0.0, 0.25, "left null vector p (p^T L = 0, sum p = 1):\n" + np.array2string(p, precision=4),
            family="monospace", va="top", fontsize=9)
-    fig.suptitle("Fig. 9: the directed graph of Section 6.4", fontsize=11)
+    fig.suptitle("Fig. 9: the directed graph of Section 6.4 (the paper's agent numbers 1..6: "
+                 "node k is satcons's agent k - 1)", fontsize=11)
     path = out / "fig9_graph.png"
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -200,10 +201,19 @@ def rows(cases: List[CaseResult]) -> List[List[str]]:
     return out
 
 
-def markdown_table(cases: List[CaseResult]) -> str:
-    """The summary table of ``cases`` in Markdown."""
-    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows(cases)]
+#: The columns that come out the same on every run and machine: what is
+#: predicted and observed, to the four digits shown (the README's table).
+STABLE = ["case", "panel", "theorem", "predicted", "observed", "predicted value / limits", "observed value",
+          "agrees"]
+
+
+def markdown_table(cases: List[CaseResult], columns: Optional[List[str]] = None) -> str:
+    """The summary table of ``cases`` in Markdown, with every column of
+    :data:`HEADER` or only ``columns`` (for instance :data:`STABLE`)."""
+    cols = list(HEADER) if columns is None else list(columns)
+    pick = [HEADER.index(c) for c in cols]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(r[k] for k in pick) + " |" for r in rows(cases)]
     return "\n".join(lines)
 
 

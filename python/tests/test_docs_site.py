@@ -1,15 +1,11 @@
-"""The documentation site's sources: the guide's examples run, and the API
-reference covers every public name. (scripts/test builds the site itself,
-with warnings as errors.)"""
+"""The documentation site's sources: the guide has examples (test_docs_blocks
+runs them and checks their output), and the API reference covers every
+public name. (scripts/test builds the site itself, with warnings as errors.)"""
 
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
 from pathlib import Path
-
-import pytest
 
 import satcons
 
@@ -19,21 +15,6 @@ PAGES = [DOCS / "index.md", *sorted((DOCS / "guide").glob("*.md"))]
 
 def _blocks(page: Path) -> list[str]:
     return re.findall(r"```python\n(.*?)```", page.read_text(encoding="utf-8"), re.S)
-
-
-@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
-def test_the_guide_examples_run(page, tmp_path):
-    """Each page's Python blocks, run in order in one interpreter (a page
-    builds on its earlier blocks)."""
-    pytest.importorskip("matplotlib")
-    pytest.importorskip("scipy")
-    pytest.importorskip("networkx")
-    code = "\n".join(_blocks(page))
-    if not code:
-        pytest.skip(f"{page.name} has no Python example")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
-                         env={"MPLBACKEND": "Agg", "PATH": "", "PYTHONPATH": ":".join(sys.path)}, timeout=300)
-    assert out.returncode == 0, f"{page.name}:\n{out.stdout}{out.stderr}"
 
 
 def test_the_guide_has_examples():

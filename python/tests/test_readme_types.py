@@ -1,4 +1,4 @@
-"""The README's Python examples type-check against the package's stubs (and run)."""
+"""The README's Python examples type-check against the package's stubs (test_docs_blocks runs them)."""
 
 from __future__ import annotations
 
@@ -28,12 +28,4 @@ def test_mypy_accepts_the_readme_examples(tmp_path):
         out = subprocess.run([sys.executable, "-m", "mypy", "--no-incremental", "--strict-optional",
                               "--ignore-missing-imports", "--cache-dir", str(tmp_path / "cache"), str(path)],
                              capture_output=True, text=True, cwd=tmp_path)
-        assert out.returncode == 0, f"README block {k}:\n{out.stdout}{out.stderr}"
-
-
-def test_the_readme_examples_run(tmp_path):
-    pytest.importorskip("matplotlib")
-    for k, code in enumerate(_blocks()):
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
-                             env={"MPLBACKEND": "Agg", "PATH": "", "PYTHONPATH": ":".join(sys.path)})
         assert out.returncode == 0, f"README block {k}:\n{out.stdout}{out.stderr}"

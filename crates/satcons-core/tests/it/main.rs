@@ -9,6 +9,7 @@ mod linear_tail;
 mod no_panics;
 mod problems;
 mod properties;
+mod readme;
 mod rkc;
 mod rosenbrock;
 mod vector_agents;
