@@ -59,6 +59,30 @@ class SolverOptions(TypedDict, total=False):
     memory_budget: Optional[int]
 
 
+#: The options that count something: an integral float (``1e6``, the usual
+#: way to write a million) is taken as that whole number.
+_COUNTS = ("max_steps", "stiffness_every", "memory_budget")
+
+
 def _given(options: dict) -> dict:
-    """The options the caller set (``None`` means the default)."""
-    return {k: v for k, v in options.items() if v is not None}
+    """The options the caller set (``None`` means the default), each name
+    checked against the core's list (an unknown one gets the list and the
+    closest names), each count written as an integral float taken as that
+    integer (``max_steps=1e6``)."""
+    import difflib
+
+    from . import _satcons
+
+    known = _satcons.default_options()
+    out = {}
+    for k, v in options.items():
+        if k not in known:
+            close = difflib.get_close_matches(str(k), list(known), n=2, cutoff=0.6)
+            hint = f"; did you mean {' or '.join(close)}?" if close else ""
+            raise _satcons.OptionError(f"unknown option {k!r}{hint} (the options: {', '.join(sorted(known))})")
+        if v is None:
+            continue
+        if k in _COUNTS and isinstance(v, float) and v.is_integer() and abs(v) < 2.0**63:
+            v = int(v)
+        out[k] = v
+    return out

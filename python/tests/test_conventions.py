@@ -285,3 +285,24 @@ def test_the_prediction_repr_counts_the_agents_with_a_limit():
     p = sc.predict(sc.SingleIntegrator(g, sc.Saturation(1.0)), x0)
     known = int(np.isfinite(p.limit).sum())
     assert f"limit={known} values in [1, 1], {50 - known} open" in repr(p)
+
+
+# ----------------------------------------------------------- options
+
+
+def _ring():
+    return sc.SingleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))
+
+
+def test_an_unknown_option_gets_the_list_and_the_closest_name():
+    with pytest.raises(sc.OptionError, match=r"unknown option 'rtool'; did you mean rtol\b.*the options: atol,"):
+        sc.simulate(_ring(), [1.0, 0, 0, 0], (0, 1), rtool=1e-6)
+    with pytest.raises(sc.OptionError, match="unknown option 'zzz' \\(the options"):
+        sc.sweep(_ring(), np.zeros((2, 4)), (0, 1), progress=False, zzz=1)
+
+
+def test_an_integral_float_count_is_taken_as_that_integer():
+    res = sc.simulate(_ring(), [1.0, 0, 0, 0], (0, 1), max_steps=1e6)
+    assert res.success and res.options["max_steps"] == 1_000_000
+    with pytest.raises(sc.OptionError, match="max_steps.*whole number"):
+        sc.simulate(_ring(), [1.0, 0, 0, 0], (0, 1), max_steps=1.5)
