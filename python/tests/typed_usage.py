@@ -53,6 +53,8 @@ if res.sol is not None:
 res_auto = sc.simulate(sc.SingleIntegrator(g_list, asym), np.zeros(4), t_eval=[0.0, 0.5, 1.0])
 double = sc.DoubleIntegrator(sc.Graph.path(3), sc.Saturation(1.0))
 res2 = sc.simulate(double, [1.0, 0.0, -1.0, 0.1, 0.0, -0.2], (0, 10))
+res_list_span = sc.simulate(double, [1.0, 0.0, -1.0, 0.1, 0.0, -0.2], [0, 10])  # a list, as numpy users write it
+sol_rep: sc.ConvergenceReport = res2.convergence()
 
 # Sweeps and domains of attraction.
 x0s = np.random.default_rng(0).uniform(-3.0, 3.0, size=(20, 6))
