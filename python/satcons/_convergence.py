@@ -281,6 +281,22 @@ class StudyResult:
         return (f"StudyResult(family={self.family!r}, runs={len(self)}, reached eps={self.eps:g}: {done}"
                 f"{', interrupted' if self.interrupted else ''})")
 
+    def to_pandas(self) -> Any:
+        """The rows as a ``pandas.DataFrame``, one column per entry of
+        :attr:`columns` (needs pandas)."""
+        import pandas as pd
+
+        return pd.DataFrame({k: np.asarray(v) for k, v in self.columns.items()})
+
+    def to_xarray(self) -> Any:
+        """The rows as an ``xarray.Dataset`` along the dimension ``run``,
+        with ``family`` and ``eps`` as attributes (needs xarray)."""
+        import xarray as xr
+
+        data = {k: ("run", np.asarray(v).astype(str) if np.asarray(v).dtype == object else np.asarray(v))
+                for k, v in self.columns.items()}
+        return xr.Dataset(data, attrs={"family": self.family, "eps": self.eps})
+
     def to_csv(self, path: Any, columns: Optional[Sequence[str]] = None) -> None:
         """Writes the rows (all columns, or ``columns``) to ``path`` as CSV,
         floats with every digit.

@@ -195,6 +195,53 @@ class DomainResult:
 
         return domain_html(self)
 
+    def table(self) -> dict:
+        """One column per name, one row per run that ended (interrupted and
+        cancelled runs left out): the decision value(s), the prediction,
+        the verdict, the time to consensus, the evaluations, the status and
+        the initial state as ``x0_0, x0_1, ...`` (``v0_*`` for double
+        integrators; ``x0_i_k`` for agents in ``R^d``), so any row can be
+        run again. ``satcons domain`` writes this table."""
+        sw = self.sweep
+        done = ~np.isin(sw.status.astype(str), ["interrupted", "cancelled"])
+        value = np.asarray(self.decision_value)
+        cols: dict = {}
+        if value.ndim == 2:
+            for k in range(value.shape[1]):
+                cols[f"decision_value_{k}"] = value[:, k]
+        else:
+            cols["decision_value"] = value
+        cols.update({"predicted": sw.predicted, "consensus": sw.consensus.astype(int), "verdict": sw.verdict,
+                     "time_to_consensus": sw.time_to_consensus, "nfev": sw.nfev, "status": sw.status})
+        m = self.model
+        n, d = m.n, getattr(m, "agent_dim", 1)
+        if d > 1:
+            names = [f"x0_{i}_{k}" for i in range(n) for k in range(d)]
+        elif isinstance(m, _satcons.DoubleIntegrator):
+            names = [f"x0_{i}" for i in range(n)] + [f"v0_{i}" for i in range(n)]
+        else:
+            names = [f"x0_{i}" for i in range(n)]
+        for k, name in enumerate(names):
+            cols[name] = sw.x0[:, k]
+        return {k: np.asarray(v)[done] for k, v in cols.items()}
+
+    def to_pandas(self) -> Any:
+        """:meth:`table` as a ``pandas.DataFrame`` (needs pandas)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.table())
+
+    def to_xarray(self) -> Any:
+        """:meth:`table` as an ``xarray.Dataset`` along the dimension
+        ``run``, with the theorem, the bounds, the decision's name and the
+        seed as attributes (needs xarray)."""
+        import xarray as xr
+
+        attrs = {"theorem": self.theorem or "none", "decision_name": self.decision_name,
+                 "bounds": list(self.bounds), "seed": -1 if self.seed is None else self.seed}
+        data = {k: ("run", v.astype(str) if v.dtype == object else v) for k, v in self.table().items()}
+        return xr.Dataset(data, attrs=attrs)
+
     def agreement(self, margin: float = 0.0) -> dict:
         """As :meth:`SweepResult.agreement`, ignoring runs within ``margin``
         of the region's boundary (where finite time decides nothing)."""

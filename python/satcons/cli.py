@@ -351,14 +351,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     # interrupted and cancelled ones are neither written nor counted.
     done = ~np.isin(sw.status, ["interrupted", "cancelled"])
     finished = int(done.sum())
-    cols = {"decision_value": sw.decision_value, "predicted": sw.predicted, "consensus": sw.consensus.astype(int),
-            "verdict": sw.verdict, "time_to_consensus": sw.time_to_consensus, "nfev": sw.nfev, "status": sw.status}
-    # Each run's initial state, so that any row can be run again.
-    for name, k in zip(_columns(sc.model), range(sc.model.dim)):
-        cols[f"{name[0]}0_{name[1:]}"] = sw.x0[:, k]
-    cols = {k: v[done] for k, v in cols.items()}
+    # The runs that ended, each with its initial state (DomainResult.table).
     stem = out / (Path(args.scenario).stem + "_domain")
-    path = _write_table(stem, cols, args.format)
+    path = _write_table(stem, d.table(), args.format)
     a, away = d.agreement(), d.agreement(margin=0.05)
     rate = f" ({finished / wall:.0f} runs/s)" if wall > 0 else ""
     print(f"{finished} runs in {wall:.2f} s{rate}; wrote {path}")

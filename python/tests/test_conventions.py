@@ -306,3 +306,34 @@ def test_an_integral_float_count_is_taken_as_that_integer():
     assert res.success and res.options["max_steps"] == 1_000_000
     with pytest.raises(sc.OptionError, match="max_steps.*whole number"):
         sc.simulate(_ring(), [1.0, 0, 0, 0], (0, 1), max_steps=1.5)
+
+
+# ----------------------------------------------------------- tables
+
+
+def test_domain_and_study_results_give_dataframes_and_datasets():
+    pd = pytest.importorskip("pandas")
+    xr = pytest.importorskip("xarray")
+    m = sc.DoubleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))
+    d = sc.domain_of_attraction(m, 6, box=(-1, 1), seed=3, progress=False)
+    df = d.to_pandas()
+    assert isinstance(df, pd.DataFrame) and len(df) == 6
+    assert list(df.columns[-8:]) == [f"x0_{i}" for i in range(4)] + [f"v0_{i}" for i in range(4)]
+    np.testing.assert_array_equal(df[[f"v0_{i}" for i in range(4)]].to_numpy(), d.sweep.x0[:, 4:])
+    ds = d.to_xarray()
+    assert isinstance(ds, xr.Dataset) and ds.sizes["run"] == 6 and ds.attrs["seed"] == 3
+    st = sc.convergence_study("ring", [6], [0.0, 0.5], progress=False)
+    assert list(st.to_pandas()["mean"]) == [0.0, 0.5]
+    assert st.to_xarray().attrs["family"] == "ring"
+
+
+def test_satcons_domain_writes_the_domain_results_table(tmp_path):
+    from satcons.cli import main
+
+    assert main(["domain", "fig7", "--samples", "5", "--seed", "4", "--out", str(tmp_path)]) == 0
+    lines = (tmp_path / "fig7_domain.csv").read_text().splitlines()
+    m = sc.load_scenario("fig7")
+    d = sc.domain_of_attraction(m.model, 5, box=(-10, 10), seed=4, t_span=m.t_span, progress=False,
+                                **{k: v for k, v in m.options.items() if k != "t_eval"})
+    assert lines[0].split(",") == list(d.table())
+    assert len(lines) == 6
