@@ -342,7 +342,9 @@ class SimulationResult:
     def to_xarray(self) -> "xarray.Dataset":
         """The trajectory as an ``xarray.Dataset`` with dimensions ``time``
         and ``agent`` (the agent labels as coordinates when the model has
-        them): ``x`` (and ``v`` for double integrators), the initial state as
+        them; labels that are neither all strings nor all integers, such as
+        networkx's ``(i, j)`` grid nodes, as their text, so that the dataset
+        can be written with ``to_netcdf``): ``x`` (and ``v`` for double integrators), the initial state as
         ``x0`` (``v0``), and the status, message, statistics, invariants and
         options as attributes. Needs xarray (``pip install 'satcons[xarray]'``).
         """
@@ -355,6 +357,11 @@ class SimulationResult:
         n = self.model.n
         labels = getattr(self.model, "labels", None)
         agent = np.arange(n) if labels is None else _label_array(labels)
+        if agent.dtype == object:
+            # Tuples (networkx's grid nodes) and mixed labels cannot be
+            # written to netCDF: the coordinate holds their text, and
+            # model.labels the labels themselves.
+            agent = np.asarray([str(v) for v in labels])
         double = isinstance(self.model, _satcons.DoubleIntegrator)
         d = getattr(self.model, "agent_dim", 1)
         data: Dict[str, Any] = {"x": (("time", "agent"), self.y[:n].T)}

@@ -337,3 +337,18 @@ def test_satcons_domain_writes_the_domain_results_table(tmp_path):
                                 **{k: v for k, v in m.options.items() if k != "t_eval"})
     assert lines[0].split(",") == list(d.table())
     assert len(lines) == 6
+
+
+def test_tuple_labels_survive_to_xarray_to_netcdf(tmp_path):
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("scipy")
+    g = sc.Graph.from_networkx(nx.grid_2d_graph(2, 3))
+    assert g.labels[1] == (0, 1)
+    res = sc.simulate(sc.SingleIntegrator(g, sc.Saturation(1.0)), np.linspace(-1, 1, 6), (0, 1))
+    ds = res.to_xarray()
+    assert list(ds.agent.values) == [str(v) for v in g.labels]
+    ds.to_netcdf(tmp_path / "grid.nc", engine="scipy")
+    back = xr.open_dataset(tmp_path / "grid.nc", engine="scipy")
+    np.testing.assert_array_equal(back.x.values, ds.x.values)
+    assert [str(v) for v in back.agent.values] == [str(v) for v in g.labels]
+    back.close()

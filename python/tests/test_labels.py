@@ -89,7 +89,8 @@ def test_saved_result_and_xarray_keep_labels(tmp_path):
     ds = res.to_xarray()
     assert isinstance(ds, xr.Dataset) and ds["agent"].values.tolist() == ["u", "v", "w"]
     assert float(ds["x"].sel(agent="v").isel(time=0)) == -0.5
-    assert rt.to_xarray()["agent"].values.tolist() == [(0, 0), (0, 1), (1, 0), (1, 1)]
+    # Tuples as their text, so that the dataset can be written to netCDF.
+    assert rt.to_xarray()["agent"].values.tolist() == ["(0, 0)", "(0, 1)", "(1, 0)", "(1, 1)"]
 
 
 def test_unsavable_labels_warn(tmp_path):
