@@ -27,15 +27,15 @@ def _log_ticks(ax: Any) -> None:
     times each power of ten across less than two decades, at the powers of
     ten beyond, and never at the minor ticks (matplotlib labels those on
     short spans, where they collide)."""
-    from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
         if axis.get_scale() != "log" or not (lo > 0 and hi > 0):
             continue
         decades = abs(np.log10(hi / lo))
         subs = (1.0, 2.0, 5.0) if decades < 2 else (1.0,)
-        axis.set_major_locator(LogLocator(base=10, subs=subs))
-        axis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=False))
+        axis.set_major_locator(LogLocator(base=10, subs=subs, numticks=30))
+        axis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
         axis.set_minor_formatter(NullFormatter())
 
 

@@ -68,3 +68,19 @@ def test_a_double_integrator_on_one_axes_is_a_clear_error():
     fig2, axs = plt.subplots(2, 1)
     assert len(sp.trajectories(res, ax=axs)) == 2
     plt.close("all")
+
+
+def test_rates_log_axes_have_labels_that_do_not_overlap():
+    from satcons._plot_rates import time_vs_lambda2, time_vs_mean, tlin_vs_spread
+
+    st = sc.convergence_study("ring", [8, 10, 12], [0.0, 0.9], progress=False)
+    for draw in (time_vs_lambda2, time_vs_mean, tlin_vs_spread):
+        ax = draw(st)
+        fig = ax.figure
+        fig.canvas.draw()
+        r = fig.canvas.get_renderer()
+        for axis in (ax.xaxis, ax.yaxis):
+            boxes = [t.get_window_extent(r) for t in axis.get_ticklabels(which="both") if t.get_text()]
+            assert all(not a.overlaps(b) for k, a in enumerate(boxes) for b in boxes[k + 1:]), draw.__name__
+        assert "width" not in ax.get_title() or "x the level" in ax.get_title()
+        plt.close(fig)
