@@ -261,5 +261,5 @@ def test_cli_run_exits_130_on_sigint(tmp_path):
 
 def test_cli_sweep_exits_130_and_counts_only_finished(tmp_path):
     (tmp_path / "slow.toml").write_text(SLOW_SCENARIO.replace("n = 5000", "n = 50"))
-    out, err = _run_cli(["sweep", "slow.toml", "--samples", "300000", "--threads", "2"], tmp_path)
+    out, err = _run_cli(["domain", "slow.toml", "--samples", "300000", "--threads", "2"], tmp_path)
     assert "300000 runs" not in out, out

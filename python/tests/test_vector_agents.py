@@ -322,17 +322,17 @@ def test_the_prediction_repr_is_per_component():
     assert "limit=None" in repr(radial) and "decision_value=None" in repr(radial)
 
 
-def test_the_sweep_command_claims_no_theorem_for_radial_models(tmp_path, capsys):
+def test_the_domain_command_claims_no_theorem_for_radial_models(tmp_path, capsys):
     """Radial saturation: no theorem, so no bounds are claimed; the same
     ring with the componentwise clamp names Theorem 3.1 and its bounds."""
-    code = cli.main(["sweep", str(EXAMPLE), "--samples", "6", "--out", str(tmp_path)])
+    code = cli.main(["domain", str(EXAMPLE), "--samples", "6", "--out", str(tmp_path)])
     out, _ = capsys.readouterr()
     assert code == 0, out
     assert "bounds (-1.0, 1.0) (where" not in out and "Theorem" not in out, out
     assert "no theorem applies to this model" in out and "for reference only" in out, out
     comp = tmp_path / "comp.toml"
     comp.write_text(EXAMPLE.read_text().replace('kind = "radial"', 'kind = "symmetric"'))
-    code = cli.main(["sweep", str(comp), "--samples", "6", "--out", str(tmp_path)])
+    code = cli.main(["domain", str(comp), "--samples", "6", "--out", str(tmp_path)])
     out, _ = capsys.readouterr()
     assert code == 0, out
     assert "farther than 0.05 from Theorem 3.1's bounds (-1.0, 1.0)" in out, out
