@@ -499,7 +499,7 @@ case("loop-erdos-renyi-3e5-sparse", "g = sc.Graph.erdos_renyi(3 * 10**5, 1e-5)\n
 case("loop-erdos-renyi-p-nan", "sc.Graph.erdos_renyi(10, float('nan'))", expect="error", match="p")
 case("loop-erdos-renyi-p-2", "sc.Graph.erdos_renyi(10, 2.0)", expect="error", match="p")
 case("loop-erdos-renyi-p-negative", "sc.Graph.erdos_renyi(10, -0.1)", expect="error", match="p")
-case("loop-watts-strogatz-beta-nan", "sc.Graph.watts_strogatz(10, 2, float('nan'))", expect="error", match="p")
+case("loop-watts-strogatz-p-nan", "sc.Graph.watts_strogatz(10, 2, float('nan'))", expect="error", match="p")
 case("loop-simulate-tiny-max-step", RING + "sc.simulate(m, x0, (0, 1e6), max_step=1e-300, max_steps=2000)",
      seconds=10)
 case("loop-simulate-span-infinite", RING + "sc.simulate(m, x0, (0, float('inf')))", expect="error", seconds=5)
@@ -669,7 +669,7 @@ case("type-erdos-renyi-seed-negative", "sc.Graph.erdos_renyi(5, 0.5, seed=-1)", 
 case("type-erdos-renyi-seed-2**64", "sc.Graph.erdos_renyi(5, 0.5, seed=2**64)", expect="error", match="seed")
 case("type-erdos-renyi-p-str", "sc.Graph.erdos_renyi(5, '0.5')", expect="error", match="p")
 case("type-random-regular-seed-float", "sc.Graph.random_regular(2, 6, seed=1.5)", expect="error", match="seed")
-case("type-watts-strogatz-beta-complex", "sc.Graph.watts_strogatz(10, 2, 0.1j)", expect="error", match="beta")
+case("type-watts-strogatz-p-complex", "sc.Graph.watts_strogatz(10, 2, 0.1j)", expect="error", match="p")
 case("type-from-edges-n-negative", "sc.Graph.from_edges(-1, [])", expect="error", match="n")
 case("type-from-edges-str", "sc.Graph.from_edges(3, 'abc')", expect="error", match="edges")
 case("type-from-edges-none", "sc.Graph.from_edges(3, None)", expect="error", match="edges")
