@@ -808,7 +808,7 @@ case("type-adjacency-nan", "sc.Graph.from_adjacency(np.array([[0, np.nan], [np.n
 case("type-adjacency-inf", "sc.Graph.from_adjacency(np.array([[0, np.inf], [np.inf, 0]]))", expect="error")
 case("type-adjacency-negative", "sc.Graph.from_adjacency(np.array([[0, -1.0], [-1.0, 0]]))")
 case("type-adjacency-fortran", "a = np.asfortranarray([[0, 1.0, 0], [0, 0, 2.0], [3.0, 0, 0]])\n"
-     "g = sc.Graph.from_adjacency(a)\nassert sorted(g.edges()) == [(0, 1, 1.0), (1, 2, 2.0), (2, 0, 3.0)], g.edges()",
+     "g = sc.Graph.from_adjacency(a, directed=True)\nassert sorted(g.edges()) == [(0, 1, 1.0), (1, 2, 2.0), (2, 0, 3.0)], g.edges()",
      expect="ok")
 case("type-adjacency-non-contiguous", "a = np.zeros((6, 6))\na[0, 2] = a[2, 0] = 1.0\n"
      "g = sc.Graph.from_adjacency(a[::2, ::2])\nassert g.num_edges == 1", expect="ok")
@@ -922,7 +922,7 @@ case("plot-domain-empty-sweep", _PLOT + RING +
 
 # CLI: exit 0, 1 or 2, never a traceback.
 _GOOD = {"s.toml": scen()}
-cli("cli-no-args", expect="error")
+cli("cli-no-args", expect="ok")  # a bare satcons prints its help
 cli("cli-unknown-command", "frobnicate", expect="error")
 cli("cli-run-missing-file", "run", "nope.toml", expect="error")
 cli("cli-run-out-is-file", "run", "s.toml", "--out", "s.toml", "--no-plot", expect="error", files=_GOOD)
