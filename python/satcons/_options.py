@@ -60,15 +60,16 @@ class SolverOptions(TypedDict, total=False):
 
 
 #: The options that count something: an integral float (``1e6``, the usual
-#: way to write a million) is taken as that whole number.
+#: way to write a million) is refused with the integer to write instead
+#: (a float is never silently made a count).
 _COUNTS = ("max_steps", "stiffness_every", "memory_budget")
 
 
 def _given(options: dict) -> dict:
     """The options the caller set (``None`` means the default), each name
     checked against the core's list (an unknown one gets the list and the
-    closest names), each count written as an integral float taken as that
-    integer (``max_steps=1e6``)."""
+    closest names); a count written as an integral float (``max_steps=1e6``)
+    gets an error that says which integer to write."""
     import difflib
 
     from . import _satcons
@@ -82,7 +83,7 @@ def _given(options: dict) -> dict:
             raise _satcons.OptionError(f"unknown option {k!r}{hint} (the options: {', '.join(sorted(known))})")
         if v is None:
             continue
-        if k in _COUNTS and isinstance(v, float) and v.is_integer() and abs(v) < 2.0**63:
-            v = int(v)
+        if k in _COUNTS and isinstance(v, float) and v.is_integer() and 0 <= v < 2.0**63:
+            raise _satcons.OptionError(f"{k} = {v!r} must be an integer: write {k}={int(v):_}")
         out[k] = v
     return out

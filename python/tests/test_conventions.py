@@ -301,9 +301,10 @@ def test_an_unknown_option_gets_the_list_and_the_closest_name():
         sc.sweep(_ring(), np.zeros((2, 4)), (0, 1), progress=False, zzz=1)
 
 
-def test_an_integral_float_count_is_taken_as_that_integer():
-    res = sc.simulate(_ring(), [1.0, 0, 0, 0], (0, 1), max_steps=1e6)
-    assert res.success and res.options["max_steps"] == 1_000_000
+def test_an_integral_float_count_says_which_integer_to_write():
+    with pytest.raises(sc.OptionError, match=r"max_steps = 1000000.0 must be an integer: write max_steps=1_000_000"):
+        sc.simulate(_ring(), [1.0, 0, 0, 0], (0, 1), max_steps=1e6)
+    assert sc.simulate(_ring(), [1.0, 0, 0, 0], (0, 1), max_steps=1_000_000).success
     with pytest.raises(sc.OptionError, match="max_steps.*whole number"):
         sc.simulate(_ring(), [1.0, 0, 0, 0], (0, 1), max_steps=1.5)
 
