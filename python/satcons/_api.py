@@ -15,13 +15,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _satcons
-from ._options import SolverOptions, _given, _renamed
+from ._options import SolverOptions, _given
 from ._progress import SafeBar, stderr_watched
 from ._repr import bytes_text
 from ._satcons import SatconsError, StateError
 
 if TYPE_CHECKING:
+    import xarray
     from typing_extensions import Unpack
+
+    from ._convergence import ConvergenceReport
 
 Model = Union[_satcons.SingleIntegrator, _satcons.DoubleIntegrator]
 
@@ -337,10 +340,12 @@ class SimulationResult:
 
         save(self, path, compress=_flag("compress", compress))
 
-    def to_xarray(self) -> Any:
+    def to_xarray(self) -> "xarray.Dataset":
         """The trajectory as an ``xarray.Dataset`` with dimensions ``time``
         and ``agent`` (the agent labels as coordinates when the model has
-        them): ``x`` (and ``v`` for double integrators), the initial state as
+        them; labels that are neither all strings nor all integers, such as
+        networkx's ``(i, j)`` grid nodes, as their text, so that the dataset
+        can be written with ``to_netcdf``): ``x`` (and ``v`` for double integrators), the initial state as
         ``x0`` (``v0``), and the status, message, statistics, invariants and
         options as attributes. Needs xarray (``pip install 'satcons[xarray]'``).
         """
@@ -353,6 +358,11 @@ class SimulationResult:
         n = self.model.n
         labels = getattr(self.model, "labels", None)
         agent = np.arange(n) if labels is None else _label_array(labels)
+        if agent.dtype == object:
+            # Tuples (networkx's grid nodes) and mixed labels cannot be
+            # written to netCDF: the coordinate holds their text, and
+            # model.labels the labels themselves.
+            agent = np.asarray([str(v) for v in labels])
         double = isinstance(self.model, _satcons.DoubleIntegrator)
         d = getattr(self.model, "agent_dim", 1)
         data: Dict[str, Any] = {"x": (("time", "agent"), self.y[:n].T)}
@@ -384,12 +394,6 @@ class SimulationResult:
         return result_html(self)
 
     @property
-    def final(self) -> NDArray[np.float64]:
-        """Deprecated name of :attr:`x_final`."""
-        _renamed("SimulationResult.final", "x_final")
-        return self.x_final
-
-    @property
     def x(self) -> NDArray[np.float64]:
         """The positions over time: shape ``(K, n)`` for scalar agents (the
         first ``n`` rows of ``y``, transposed), ``(K, n, d)`` for agents in
@@ -417,11 +421,6 @@ class SimulationResult:
         v = _satcons._decision_values(self.model, self.x_final)
         return None if v is None else np.array(v, dtype=np.float64)
 
-    def decision_quantity(self) -> Optional[float]:
-        """Deprecated name of :meth:`decision_value`."""
-        _renamed("SimulationResult.decision_quantity()", "decision_value()")
-        return self.decision_value()
-
     def verdict(self, tol: Optional[float] = None) -> Judgement:
         """The verdict on the run, with its numbers and a reason.
 
@@ -443,7 +442,7 @@ class SimulationResult:
         passed to); ``bool()`` of it is true only for consensus."""
         return self.verdict(tol).verdict
 
-    def convergence(self, eps: Any = None, floor: Optional[float] = None, reference: bool = True) -> Any:
+    def convergence(self, eps: Any = None, floor: Optional[float] = None, reference: bool = True) -> "ConvergenceReport":
         """How fast the run agreed, from its samples: the time to each
         ``eps``, ``T_lin``, the saturated phase and the fitted rate beside
         ``lambda_2`` (docs/convergence.md).
@@ -619,7 +618,7 @@ def _in_jupyter() -> bool:
 def simulate(
     model: Model,
     x0: ArrayLike,
-    t_span: Optional[Tuple[float, float]] = None,
+    t_span: Optional[Sequence[float]] = None,
     t_eval: Optional[ArrayLike] = None,
     *,
     progress: Optional[bool] = None,

@@ -9,7 +9,6 @@ checkers which keyword arguments ``simulate``, ``sweep`` and
 
 from __future__ import annotations
 
-import warnings
 from typing import Literal, Optional, TypedDict
 
 from numpy.typing import ArrayLike
@@ -60,12 +59,31 @@ class SolverOptions(TypedDict, total=False):
     memory_budget: Optional[int]
 
 
+#: The options that count something: an integral float (``1e6``, the usual
+#: way to write a million) is refused with the integer to write instead
+#: (a float is never silently made a count).
+_COUNTS = ("max_steps", "stiffness_every", "memory_budget")
+
+
 def _given(options: dict) -> dict:
-    """The options the caller set (``None`` means the default)."""
-    return {k: v for k, v in options.items() if v is not None}
+    """The options the caller set (``None`` means the default), each name
+    checked against the core's list (an unknown one gets the list and the
+    closest names); a count written as an integral float (``max_steps=1e6``)
+    gets an error that says which integer to write."""
+    import difflib
 
+    from . import _satcons
 
-def _renamed(old: str, new: str) -> None:
-    """Warns that ``old`` is the earlier name of ``new`` (docs/names.md)."""
-    warnings.warn(f"{old} is renamed {new}; the old name will go in a later release", DeprecationWarning,
-                  stacklevel=3)
+    known = _satcons.default_options()
+    out = {}
+    for k, v in options.items():
+        if k not in known:
+            close = difflib.get_close_matches(str(k), list(known), n=2, cutoff=0.6)
+            hint = f"; did you mean {' or '.join(close)}?" if close else ""
+            raise _satcons.OptionError(f"unknown option {k!r}{hint} (the options: {', '.join(sorted(known))})")
+        if v is None:
+            continue
+        if k in _COUNTS and isinstance(v, float) and v.is_integer() and 0 <= v < 2.0**63:
+            raise _satcons.OptionError(f"{k} = {v!r} must be an integer: write {k}={int(v):_}")
+        out[k] = v
+    return out

@@ -147,7 +147,7 @@ def test_random_regular_stops_on_sigint(tmp_path):
 import satcons as sc
 print("started", flush=True)
 try:
-    g = sc.Graph.random_regular(2 * 10**6, 20, seed=1)
+    g = sc.Graph.random_regular(20, 2 * 10**6, seed=1)
     print("finished", g.num_edges)
 except KeyboardInterrupt:
     print("interrupted", flush=True)
@@ -263,5 +263,5 @@ def test_cli_run_exits_130_on_sigint(tmp_path):
 
 def test_cli_sweep_exits_130_and_counts_only_finished(tmp_path):
     (tmp_path / "slow.toml").write_text(SLOW_SCENARIO.replace("n = 5000", "n = 50"))
-    out, err = _run_cli(["sweep", "slow.toml", "--samples", "300000", "--threads", "2"], tmp_path)
+    out, err = _run_cli(["domain", "slow.toml", "--samples", "300000", "--threads", "2"], tmp_path)
     assert "300000 runs" not in out, out
