@@ -5,7 +5,7 @@
 
 use thiserror::Error;
 
-use crate::limits::bytes_text;
+use crate::ode::{self, limits::bytes_text};
 
 /// Everything that can go wrong when building or simulating a network.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -203,11 +203,46 @@ pub type Result<T> = std::result::Result<T, Error>;
 /// Checks that every entry of `x` is finite (the integrator's check, in the
 /// crate's error).
 pub(crate) fn check_finite(what: &'static str, x: &[f64]) -> Result<()> {
-    crate::ode::error::check_finite(what, x).map_err(Error::from)
+    ode::error::check_finite(what, x).map_err(Error::from)
 }
 
 /// Checks that `x` has `expected` entries (the integrator's check, in the
 /// crate's error).
 pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Result<()> {
-    crate::ode::error::check_len(what, got, expected).map_err(Error::from)
+    ode::error::check_len(what, got, expected).map_err(Error::from)
+}
+
+/// The integrator's errors are the crate's variants of the same name, with
+/// the same fields and messages.
+impl From<ode::Error> for Error {
+    fn from(e: ode::Error) -> Self {
+        use ode::Error as OdeE;
+        match e {
+            OdeE::EmptySystem => Error::EmptySystem,
+            OdeE::LengthMismatch {
+                what,
+                got,
+                expected,
+            } => Error::LengthMismatch {
+                what,
+                got,
+                expected,
+            },
+            OdeE::NonFinite { what, index, value } => Error::NonFinite { what, index, value },
+            OdeE::BadParameter { name, value, why } => Error::BadParameter { name, value, why },
+            OdeE::BadOption { name, value, why } => Error::BadOption { name, value, why },
+            OdeE::BadShape(s) => Error::BadShape(s),
+            OdeE::NotApplicable(s) => Error::NotApplicable(s),
+            OdeE::Interrupted { what } => Error::Interrupted { what },
+            OdeE::MemoryBudget {
+                what,
+                bytes,
+                budget,
+            } => Error::MemoryBudget {
+                what,
+                bytes,
+                budget,
+            },
+        }
+    }
 }

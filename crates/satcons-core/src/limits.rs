@@ -1,262 +1,43 @@
-//! The memory budget: the one place that says how many bytes an allocation
-//! sized by user input may take.
-//!
-//! Every allocation whose size follows from input (agents, edges, output
-//! times, schedule segments, dense-output evaluations) is estimated first and
-//! checked here with [`check`], so that a huge size is an
-//! [`Error::MemoryBudget`] naming the argument instead of an aborted process.
-//! Sizes that cannot be known up front (step counts, stored trajectories)
-//! grow with fallible reservation ([`try_reserve`]) and end the run with a
-//! status instead.
-//!
-//! The default budget is half of the memory actually available, read at the
-//! time of the check (and cached for a second): the smallest of the system's
-//! available memory (`MemAvailable` in `/proc/meminfo`), what the cgroup
-//! still allows (`memory.max - memory.current`, or cgroup v1's
-//! `memory.limit_in_bytes - memory.usage_in_bytes`) and what the address-space
-//! limit (`ulimit -v`, from `/proc/self/limits`) leaves above the process's
-//! current virtual size. Where none of these can be read (not Linux) the
-//! default is 4 GiB. [`set_budget`] overrides it for the whole process.
-//!
-//! ```
-//! use satcons_core::limits;
-//! limits::set_budget(Some(1 << 20));                 // 1 MiB
-//! assert!(limits::check("n", limits::bytes::<f64>(1 << 20)).is_err());
-//! assert!(limits::check("n", 1000).is_ok());
-//! limits::set_budget(None);                          // back to the default
-//! ```
+//! The memory budget, as the rest of the crate uses it: the budget itself
+//! and the arithmetic on bytes are the integrator's ([`crate::ode::limits`],
+//! which documents how the default is derived); the fallible helpers here
+//! report in the crate's [`Error`].
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use crate::ode::limits as ode_limits;
+pub use crate::ode::limits::{
+    available, budget, bytes, bytes_text, default_budget, is_user_set, set_budget,
+};
 
 use crate::error::{Error, Result};
 
-/// The default when no limit can be read.
-const FALLBACK: usize = 4 << 30;
-
-/// How long a reading of the available memory is reused.
-const REFRESH: Duration = Duration::from_secs(1);
-
-/// The user's budget in bytes; 0 means "the default".
-static OVERRIDE: AtomicUsize = AtomicUsize::new(0);
-
-static CACHED: Mutex<Option<(Instant, usize)>> = Mutex::new(None);
-
-/// Sets the process-wide budget (`None`: half of the available memory).
-pub fn set_budget(bytes: Option<usize>) {
-    OVERRIDE.store(bytes.map_or(0, |b| b.max(1)), Ordering::Relaxed);
-}
-
-/// The budget in bytes that allocations sized by input are checked against.
-pub fn budget() -> usize {
-    match OVERRIDE.load(Ordering::Relaxed) {
-        0 => default_budget(),
-        b => b,
-    }
-}
-
-/// Whether the budget is the user's (`true`) or the default (`false`).
-pub fn is_user_set() -> bool {
-    OVERRIDE.load(Ordering::Relaxed) != 0
-}
-
-/// Half of the memory available now, refreshed at most once a second.
-pub fn default_budget() -> usize {
-    let mut cached = CACHED.lock().unwrap_or_else(|p| p.into_inner());
-    if let Some((at, b)) = *cached {
-        if at.elapsed() < REFRESH {
-            return b;
-        }
-    }
-    let b = budget_from(available());
-    *cached = Some((Instant::now(), b));
-    b
-}
-
-/// The default budget for this much available memory.
-fn budget_from(available: Option<usize>) -> usize {
-    available.map_or(FALLBACK, |a| a / 2)
-}
-
-/// The memory available to this process, in bytes, if anything says.
-pub fn available() -> Option<usize> {
-    [mem_available(), cgroup_room(), address_space_room()]
-        .into_iter()
-        .flatten()
-        .min()
-}
-
-/// Bytes for `count` values of `T`, saturating at `usize::MAX` (which no
-/// budget admits).
-pub fn bytes<T>(count: usize) -> usize {
-    count.saturating_mul(std::mem::size_of::<T>())
-}
-
-/// A byte count for a message: the count and, from a KiB up, its size in
-/// binary units (`160000800008 bytes (149.0 GiB)`). A count saturated at
-/// `usize::MAX` (a product of sizes that overflowed) is no count a user
-/// could act on, and says so.
-///
-/// ```
-/// use satcons_core::limits::bytes_text;
-/// assert_eq!(bytes_text(512), "512 bytes");
-/// assert_eq!(bytes_text(3 << 30), "3221225472 bytes (3.0 GiB)");
-/// ```
-pub fn bytes_text(bytes: usize) -> String {
-    if bytes == usize::MAX {
-        return "more bytes than this machine can address (the size overflows)".into();
-    }
-    const UNITS: [&str; 6] = ["KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
-    let mut size = bytes as f64;
-    let mut unit = None;
-    for u in UNITS {
-        if size < 1024.0 {
-            break;
-        }
-        size /= 1024.0;
-        unit = Some(u);
-    }
-    match unit {
-        Some(u) => format!("{bytes} bytes ({size:.1} {u})"),
-        None => format!("{bytes} bytes"),
-    }
-}
-
-/// Checks that an allocation of `bytes` sized by the argument `what` fits the
-/// budget.
+/// [`crate::ode::limits::check`] in the crate's error.
 ///
 /// # Errors
 /// [`Error::MemoryBudget`] naming `what`, the bytes and the budget.
 pub fn check(what: &str, bytes: usize) -> Result<()> {
-    let budget = budget();
-    if bytes > budget {
-        return Err(Error::MemoryBudget {
-            what: what.to_string(),
-            bytes,
-            budget,
-        });
-    }
-    Ok(())
+    ode_limits::check(what, bytes).map_err(Error::from)
 }
 
-/// A vector of `count` copies of `value`, checked against the budget and
-/// allocated fallibly.
+/// [`crate::ode::limits::vec_of`] in the crate's error.
 ///
 /// # Errors
 /// [`Error::MemoryBudget`] when it does not fit.
 pub fn vec_of<T: Clone>(what: &str, count: usize, value: T) -> Result<Vec<T>> {
-    let mut v = Vec::new();
-    try_reserve(what, &mut v, count)?;
-    v.resize(count, value);
-    Ok(v)
+    ode_limits::vec_of(what, count, value).map_err(Error::from)
 }
 
-/// An empty vector with room for `count` values, checked and allocated
-/// fallibly.
+/// [`crate::ode::limits::with_capacity`] in the crate's error.
 ///
 /// # Errors
 /// [`Error::MemoryBudget`] when it does not fit.
 pub fn with_capacity<T>(what: &str, count: usize) -> Result<Vec<T>> {
-    let mut v = Vec::new();
-    try_reserve(what, &mut v, count)?;
-    Ok(v)
+    ode_limits::with_capacity(what, count).map_err(Error::from)
 }
 
-/// Reserves room for `additional` more values in `v`, within the budget and
-/// without aborting when the allocator says no.
+/// [`crate::ode::limits::try_reserve`] in the crate's error.
 ///
 /// # Errors
 /// [`Error::MemoryBudget`] when it does not fit.
 pub fn try_reserve<T>(what: &str, v: &mut Vec<T>, additional: usize) -> Result<()> {
-    let total = bytes::<T>(v.len().saturating_add(additional));
-    check(what, total)?;
-    v.try_reserve_exact(additional)
-        .map_err(|_| Error::MemoryBudget {
-            what: what.to_string(),
-            bytes: total,
-            budget: budget(),
-        })
-}
-
-fn read(path: &str) -> Option<String> {
-    std::fs::read_to_string(path).ok()
-}
-
-/// `MemAvailable` from `/proc/meminfo`.
-fn mem_available() -> Option<usize> {
-    let text = read("/proc/meminfo")?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    kib_field(line)
-}
-
-/// `"Name:   1234 kB"` as bytes.
-fn kib_field(line: &str) -> Option<usize> {
-    let kib: usize = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib.saturating_mul(1024))
-}
-
-/// What the memory cgroup still allows (v2, then v1).
-fn cgroup_room() -> Option<usize> {
-    let number = |s: Option<String>| s.and_then(|s| s.trim().parse::<usize>().ok());
-    let v2 = number(read("/sys/fs/cgroup/memory.max")).map(|max| {
-        (
-            max,
-            number(read("/sys/fs/cgroup/memory.current")).unwrap_or(0),
-        )
-    });
-    let v1 = || {
-        number(read("/sys/fs/cgroup/memory/memory.limit_in_bytes")).map(|max| {
-            let used = number(read("/sys/fs/cgroup/memory/memory.usage_in_bytes"));
-            (max, used.unwrap_or(0))
-        })
-    };
-    let (max, used) = v2.or_else(v1)?;
-    Some(max.saturating_sub(used))
-}
-
-/// The address-space limit (`ulimit -v`) less the current virtual size.
-fn address_space_room() -> Option<usize> {
-    let limits = read("/proc/self/limits")?;
-    let line = limits
-        .lines()
-        .find(|l| l.starts_with("Max address space"))?;
-    // "Max address space   <soft>   <hard>   bytes"
-    let soft = line.split_whitespace().nth(3)?;
-    let limit: usize = soft.parse().ok()?; // "unlimited" does not parse
-    let status = read("/proc/self/status")?;
-    let size = status
-        .lines()
-        .find(|l| l.starts_with("VmSize:"))
-        .and_then(kib_field)
-        .unwrap_or(0);
-    Some(limit.saturating_sub(size))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn parses_proc_fields() {
-        assert_eq!(kib_field("MemAvailable:   2048 kB"), Some(2 << 20));
-        assert_eq!(kib_field("MemAvailable:"), None);
-    }
-
-    #[test]
-    fn the_default_is_half_of_what_is_available() {
-        assert_eq!(budget_from(Some(8 << 30)), 4 << 30);
-        assert_eq!(budget_from(None), FALLBACK);
-        if cfg!(target_os = "linux") {
-            let a = available().expect("/proc/meminfo is readable on Linux");
-            assert!(a > 0 && default_budget() > 0);
-        }
-    }
-
-    #[test]
-    fn sizes_saturate_instead_of_overflowing() {
-        assert_eq!(bytes::<f64>(usize::MAX / 2), usize::MAX);
-        let e = check("n", usize::MAX).unwrap_err();
-        assert!(e.to_string().contains("'n'"), "{e}");
-    }
+    ode_limits::try_reserve(what, v, additional).map_err(Error::from)
 }

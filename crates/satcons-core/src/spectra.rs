@@ -43,11 +43,11 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{MatMut, Side};
 use nalgebra::{DMatrix, SymmetricEigen};
 
-use crate::cholesky::SparseCholesky;
 use crate::error::{Error, Result};
 use crate::graph::Graph;
 use crate::interrupt::Poll;
 use crate::limits;
+use crate::ode::linalg::cholesky::SparseCholesky;
 use crate::rng::Draw;
 
 mod extreme;

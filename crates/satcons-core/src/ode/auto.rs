@@ -18,16 +18,11 @@
 //! [`Solution::method`] say what stepped the run, and from when.
 
 use super::error::Result;
-use super::options::{Method, Options};
+use super::options::{Method, Options, RKC_RTOL};
 use super::run::{Leg, Part};
 use super::solution::{Solution, StopReason};
 use super::system::OdeSystem;
 use super::{dopri5, rkc};
-
-/// The loosest `rtol` at which a stiff stretch goes to RKC: it is of
-/// second order, so below this its accuracy-limited steps (`h ~ rtol^(1/3)`)
-/// cost more stages than Dormand–Prince spends at its stability limit.
-pub const RKC_RTOL: f64 = 1e-8;
 
 /// Which integrator a part uses.
 #[derive(Clone, Copy, PartialEq)]

@@ -1,12 +1,10 @@
-//! Helpers shared by the integrators: tolerances, scaled norms,
-//! breakpoints, the time resolution and the steady-state test.
+//! Helpers shared by the integrators: tolerances, breakpoints, the time resolution and the steady-state test.
 
-use super::dopri5::check_breakpoint_gap;
 use super::error::{check_finite, check_len, Error, Result};
 use super::options::Options;
 use super::solution::StopReason;
 use super::system::OdeSystem;
-use crate::interrupt::Poll;
+use crate::ode::interrupt::Poll;
 
 /// The unit round-off.
 pub(super) const UROUND: f64 = f64::EPSILON;
@@ -82,29 +80,6 @@ pub(super) fn next_breakpoint<S: OdeSystem + ?Sized>(sys: &S, after: f64, t1: f6
     sys.next_breakpoint(after).filter(|&b| b > after && b < t1)
 }
 
-/// `sqrt(sum_i v(i)^2)` without overflow or underflow of the squares:
-/// scaled by the largest `|v(i)|` first. Infinite when a term is; NaN when
-/// a term is NaN. Two passes; used only where the plain sum overflowed.
-pub(super) fn rss(n: usize, v: impl Fn(usize) -> f64) -> f64 {
-    let mut big: f64 = 0.0;
-    for i in 0..n {
-        let a = v(i).abs();
-        if a.is_nan() {
-            return f64::NAN;
-        }
-        big = big.max(a);
-    }
-    if big == 0.0 || big.is_infinite() {
-        return big;
-    }
-    let mut sum = 0.0;
-    for i in 0..n {
-        let r = v(i) / big;
-        sum += r * r;
-    }
-    big * sum.sqrt()
-}
-
 /// The checks every integrator makes before it runs, in this order: the
 /// dimension, `x0`, the span, the options, the breakpoints' spacing, and
 /// `work_vectors` vectors of the state's length against the memory budget.
@@ -134,7 +109,7 @@ pub(super) fn check_problem<S: OdeSystem + ?Sized>(
     }
     opts.validate(n, t0, t1)?;
     check_breakpoint_gap(sys, t0, t1)?;
-    let work = crate::limits::bytes::<f64>(n.saturating_mul(work_vectors));
+    let work = crate::ode::limits::bytes::<f64>(n.saturating_mul(work_vectors));
     let budget = opts.budget();
     if work > budget {
         return Err(Error::MemoryBudget {
@@ -156,7 +131,7 @@ pub(super) fn limit_reached(
     opts: &Options,
     poll: &mut Poll,
 ) -> Option<StopReason> {
-    crate::interrupt::note_progress(t);
+    crate::ode::interrupt::note_progress(t);
     if poll.stop() {
         return Some(StopReason::Interrupted { t });
     }
@@ -188,4 +163,29 @@ pub(super) fn repeats(warnings: &[String], later: &str) -> bool {
     warnings
         .iter()
         .any(|w| w == later || (steady(w) && steady(later)))
+}
+
+/// Refuses a span whose breakpoints are closer together than the time
+/// resolution: the integrator could not step from one to the next (and at
+/// `t / period >= 2**53` the switching times are no longer representable).
+/// [`crate::ode::solve`] calls it; validators of stored problems can too.
+///
+/// # Errors
+/// [`Error::BadParameter`] naming `t_span`.
+pub fn check_breakpoint_gap<S: OdeSystem + ?Sized>(sys: &S, t0: f64, t1: f64) -> Result<()> {
+    let Some(gap) = sys.breakpoint_gap(t0, t1) else {
+        return Ok(());
+    };
+    let far = if t1.abs() > t0.abs() { t1 } else { t0 };
+    let resolution = time_resolution(far);
+    if gap > resolution {
+        return Ok(());
+    }
+    Err(Error::BadParameter {
+        name: "t_span",
+        value: format!("({t0}, {t1})"),
+        why: format!(
+            "the schedule's segments (the shortest lasts {gap:e}) are shorter than the time resolution at t = {far:e} ({resolution:e}): no step could land between its switches; shift the span towards 0"
+        ),
+    })
 }

@@ -1,20 +1,23 @@
 //! The Dormand–Prince 5(4) stepping loop, after Hairer's `dopri5.f`, with
 //! exact breakpoints, optional kink location and invariant monitoring.
 
-use super::common::{check_problem, rss, time_resolution, Tolerances};
-use super::error::{Error, Result};
-use crate::simd::wide;
-use crate::sums::lane_sum;
+use super::common::{check_problem, Tolerances};
+use super::error::Result;
+use super::linalg::rss;
+use crate::ode::linalg::simd::wide;
+use crate::ode::linalg::sums::lane_sum;
 
-use super::auto::RKC_RTOL;
-use super::options::{Method, Options};
-use super::run::{Ended, Leg, Part, Track};
+use super::options::{Method, Options, RKC_RTOL};
+use super::run::{drive, Attempt, Ended, Leg, Part, Plan, Stepper, Track};
 use super::solution::{Solution, StopReason};
 use super::system::{LinearFlow, OdeSystem, Rate};
 use super::tableau::*;
 
 mod tail;
 
+/// A step this close to a stop (as a fraction of it) is stretched to it
+/// (Hairer's `1.01`).
+const STRETCH: f64 = 1.01;
 /// Hairer's controller constants.
 const SAFE: f64 = 0.9;
 const FAC1: f64 = 0.2;
@@ -53,7 +56,7 @@ impl Work {
     /// The work vectors, allocated fallibly (their total was checked against
     /// the budget by [`solve`]).
     fn new(n: usize, opts: &Options) -> Result<Self> {
-        let v = || crate::limits::vec_of("x0", n, 0.0);
+        let v = || crate::ode::limits::vec_of("x0", n, 0.0);
         Ok(Work {
             k: [v()?, v()?, v()?, v()?, v()?, v()?, v()?],
             y1: v()?,
@@ -114,35 +117,11 @@ pub(super) fn run_part<S: OdeSystem + ?Sized>(
     Ok(Run::new(sys, span.0, span.1, x0, opts, leg)?.integrate())
 }
 
-/// Refuses a span whose breakpoints are closer together than the time
-/// resolution: the integrator could not step from one to the next (and at
-/// `t / period >= 2**53` the switching times are no longer representable).
-/// [`crate::ode::solve`] calls it; validators of stored problems can too.
-///
-/// # Errors
-/// [`Error::BadParameter`] naming `t_span`.
-pub fn check_breakpoint_gap<S: OdeSystem + ?Sized>(sys: &S, t0: f64, t1: f64) -> Result<()> {
-    let Some(gap) = sys.breakpoint_gap(t0, t1) else {
-        return Ok(());
-    };
-    let far = if t1.abs() > t0.abs() { t1 } else { t0 };
-    let resolution = time_resolution(far);
-    if gap > resolution {
-        return Ok(());
-    }
-    Err(Error::BadParameter {
-        name: "t_span",
-        value: format!("({t0}, {t1})"),
-        why: format!(
-            "the schedule's segments (the shortest lasts {gap:e}) are shorter than the time resolution at t = {far:e} ({resolution:e}): no step could land between its switches; shift the span towards 0"
-        ),
-    })
-}
-
 struct Run<'a, S: OdeSystem + ?Sized> {
     /// The state, its time and everything the run records.
     tr: Track<'a, S>,
     w: Work,
+    c: Control,
     kinks: Vec<(usize, f64)>,
     /// Whether the stiffness warning has been given.
     stiff_warned: bool,
@@ -186,17 +165,6 @@ struct Control {
     kink_landing: bool,
 }
 
-/// One attempt: its step, where it must stop and the time its last stages see.
-struct Plan {
-    h: f64,
-    t_stop: f64,
-    t_end: f64,
-    /// The step ends at `t_stop` (a breakpoint or the span's end).
-    hits_stop: bool,
-    /// ... and `t_stop` is a breakpoint.
-    is_break: bool,
-}
-
 /// Hairer's stiffness detector: steps in a row with `h lambda > 3.25`
 /// (`iasti`), and without (`nonsti`).
 #[derive(Default)]
@@ -213,6 +181,13 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         Ok(Run {
             w: Work::new(sys.dim(), opts)?,
             tr: Track::new(sys, (t0, t1), x0, opts, leg.monitor),
+            c: Control {
+                h: 0.0,
+                h_max: 0.0,
+                facold_beta: 1e-4f64.powf(BETA),
+                reject: false,
+                kink_landing: false,
+            },
             kinks: if opts.step.locate_kinks {
                 sys.kinks()
             } else {
@@ -239,7 +214,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     }
 
     fn integrate(mut self) -> Part {
-        let ended = self.run_loop();
+        let ended = drive(&mut self);
         let mut part = self.tr.finish_part(ended, "dopri5");
         part.sol.linear_from = self.linear_from;
         part.sol.switches = self.switches;
@@ -449,116 +424,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         best
     }
 
-    /// The stepping loop. Bounded: every pass (accepted, rejected, retried
-    /// after non-finite stages, or shortened to a kink) counts one step, and
-    /// the run ends at `max_steps`; each pass polls for an interrupt.
-    fn run_loop(&mut self) -> Ended {
-        let mut c = match self.start() {
-            Ok(c) => c,
-            Err(stop) => return Ended::Stop(stop),
-        };
-        loop {
-            if !c.reject && self.tr.opts.method == Method::Auto {
-                if let Some(stop) = self.hand_over(c.h) {
-                    return Ended::Stop(stop);
-                }
-            }
-            if let Some(stop) = self.tr.check_limits(c.h) {
-                return Ended::Stop(stop);
-            }
-            let plan = self.plan(c.h);
-            c.h = plan.h;
-            self.tr.stats.nstep += 1;
-            self.stages(plan.h, plan.t_end);
-            let (err, y1_finite) = self.err_norm(plan.h);
-            let Some((h_new, ln_err)) = self.control(&mut c, err) else {
-                continue;
-            };
-            if self.land_on_kink(&mut c) {
-                continue;
-            }
-            if !y1_finite {
-                let index = self.w.y1.iter().position(|v| !v.is_finite());
-                return Ended::Stop(StopReason::NonFinite {
-                    t: self.tr.t + plan.h,
-                    index: index.unwrap_or(0),
-                });
-            }
-            c.facold_beta = (BETA * ln_err.max(1e-4f64.ln())).exp();
-            self.tr.stats.naccept += 1;
-            self.test_stiffness(plan.h);
-            if let Some(stop) = self.accept(&plan) {
-                return Ended::Stop(stop);
-            }
-            if self.stiff_now {
-                return Ended::HandOff;
-            }
-            c.h = if c.reject {
-                h_new.min(c.h_max).min(plan.h)
-            } else {
-                h_new.min(c.h_max)
-            };
-            c.reject = false;
-        }
-    }
-
-    /// The first output, the first stage, the steady-state test and the
-    /// initial step; a stop if the right-hand side is not finite at `t0`.
-    fn start(&mut self) -> std::result::Result<Control, StopReason> {
-        let opts = self.tr.opts;
-        let t0 = self.tr.t;
-        if self.first {
-            self.tr.first_output();
-        }
-        self.tr.sys.rhs(t0, &self.tr.y, &mut self.w.k[0]);
-        self.tr.stats.nfev += 1;
-        if let Some(index) = self.w.k[0].iter().position(|v| !v.is_finite()) {
-            return Err(StopReason::NonFinite { t: t0, index });
-        }
-        if let Some(asked) = opts.monitor.steady_tol {
-            self.tr.start_steady(asked, &self.w.k[0]);
-        }
-        let h_max = self.tr.h_max();
-        let h = match opts.step.first_step {
-            Some(h) => h.min(h_max),
-            None => self.hinit(h_max),
-        };
-        Ok(Control {
-            h,
-            h_max,
-            facold_beta: 1e-4f64.powf(BETA),
-            reject: false,
-            kink_landing: false,
-        })
-    }
-
-    /// The next attempt: `h`, stretched or cut to end exactly at the next
-    /// breakpoint or the span's end when it comes within 1% of it.
-    fn plan(&self, h: f64) -> Plan {
-        let t_stop = self.tr.next_break.unwrap_or(self.tr.t1);
-        let hits_stop = self.tr.t + 1.01 * h >= t_stop;
-        let h = if hits_stop { t_stop - self.tr.t } else { h };
-        let is_break = hits_stop && self.tr.next_break.is_some();
-        // Stages at a breakpoint see the right-hand side from before it.
-        let t_end = if is_break {
-            t_stop.next_down()
-        } else {
-            self.tr.t + h
-        };
-        Plan {
-            h,
-            t_stop,
-            t_end,
-            hits_stop,
-            is_break,
-        }
-    }
-
-    /// Hairer's controller on the error `err` of a step of `c.h`:
+    /// Hairer's controller on the error `err` of a step of `self.c.h`:
     /// `Some((next step, ln err))` when the step is accepted; `None` with
-    /// `c.h` set for the retry when it is rejected (or its stages were not
+    /// `self.c.h` set for the retry when it is rejected (or its stages were not
     /// finite: then shrunk hard).
-    fn control(&mut self, c: &mut Control, err: f64) -> Option<(f64, f64)> {
+    fn control(&mut self, err: f64) -> Option<(f64, f64)> {
+        let c = &mut self.c;
         if !err.is_finite() {
             c.h *= FAC1;
             c.reject = true;
@@ -583,16 +454,16 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
 
     /// Shortens a good step to the first kink it crosses (when kinks are
     /// located); `true` when it did, and the shortened step is to be taken.
-    fn land_on_kink(&mut self, c: &mut Control) -> bool {
-        if !self.kinks.is_empty() && !c.kink_landing {
-            if let Some(th) = self.earliest_kink(c.h) {
-                c.h *= th;
-                c.kink_landing = true;
+    fn land_on_kink(&mut self) -> bool {
+        if !self.kinks.is_empty() && !self.c.kink_landing {
+            if let Some(th) = self.earliest_kink(self.c.h) {
+                self.c.h *= th;
+                self.c.kink_landing = true;
                 self.tr.stats.nkinks += 1;
                 return true;
             }
         }
-        c.kink_landing = false;
+        self.c.kink_landing = false;
         false
     }
 
@@ -667,29 +538,22 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// Takes the accepted step of `plan`: output, the new state, a fresh
     /// first stage after a breakpoint, the monitors; a stop when the run
     /// ends here (finished, steady, out of memory, an invariant broken).
-    fn accept(&mut self, plan: &Plan) -> Option<StopReason> {
+    fn take_step(&mut self, plan: &Plan) -> Option<StopReason> {
         let h = plan.h;
-        let t_new = if plan.hits_stop {
-            plan.t_stop
-        } else {
-            self.tr.t + h
-        };
         let w = &self.w;
+        let t_new = plan.t_new(self.tr.t);
         if let Some(stop) = self.tr.record(t_new, h, &w.y1, |y, i| w.dense(y, i, h)) {
             return Some(stop);
         }
         // y1 is rewritten by the next step before it is read again.
-        std::mem::swap(&mut self.tr.y, &mut self.w.y1);
-        self.tr.t = t_new;
+        self.tr.advance(plan, &mut self.w.y1);
         self.w.k.swap(0, 6);
         if plan.is_break {
             // Right-hand side changes here: fresh first stage.
             self.tr.sys.rhs(self.tr.t, &self.tr.y, &mut self.w.k[0]);
             self.tr.stats.nfev += 1;
-            self.tr.passed_breakpoint();
         }
-        let ended = plan.hits_stop && !plan.is_break;
-        self.tr.after_step(h, ended, &self.w.k[0])
+        self.tr.after_step(h, plan.ends_span(), &self.w.k[0])
     }
 
     /// Whether the accepted step still moved the state by more
@@ -701,6 +565,93 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             let moved = (w.y1[i] - self.tr.y[i]).abs();
             moved > w.tol.scale(i, self.tr.y[i].abs().max(w.y1[i].abs()))
         })
+    }
+}
+
+impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'a, S> {
+    fn track(&mut self) -> &mut Track<'a, S> {
+        &mut self.tr
+    }
+
+    /// The first output, the first stage, the steady-state test and the
+    /// initial step (`hinit`); a stop if the right-hand side is not finite
+    /// at `t0`.
+    fn start(&mut self) -> std::result::Result<f64, StopReason> {
+        let opts = self.tr.opts;
+        let t0 = self.tr.t;
+        if self.first {
+            self.tr.first_output();
+        }
+        self.tr.sys.rhs(t0, &self.tr.y, &mut self.w.k[0]);
+        self.tr.stats.nfev += 1;
+        if let Some(index) = self.w.k[0].iter().position(|v| !v.is_finite()) {
+            return Err(StopReason::NonFinite { t: t0, index });
+        }
+        if let Some(asked) = opts.monitor.steady_tol {
+            self.tr.start_steady(asked, &self.w.k[0]);
+        }
+        let h_max = self.tr.h_max();
+        self.c.h_max = h_max;
+        self.c.h = match opts.step.first_step {
+            Some(h) => h.min(h_max),
+            None => self.hinit(h_max),
+        };
+        Ok(self.c.h)
+    }
+
+    /// Under [`Method::Auto`], after an accepted step (or a kink landing),
+    /// the exact linear tail where the system proves it.
+    fn before(&mut self, h: f64) -> Option<Ended> {
+        if self.c.reject || self.tr.opts.method != Method::Auto {
+            return None;
+        }
+        self.hand_over(h).map(Ended::Stop)
+    }
+
+    fn plan(&mut self, h: f64) -> Plan {
+        let plan = self.tr.plan(h, STRETCH);
+        self.c.h = plan.h;
+        plan
+    }
+
+    /// The stages, the error norm and Hairer's controller, then (in
+    /// Hairer's order) the kink landing, the finiteness of `y1`, the
+    /// controller's memory and the stiffness test.
+    fn attempt(&mut self, plan: &Plan) -> Attempt {
+        self.stages(plan.h, plan.t_end);
+        let (err, y1_finite) = self.err_norm(plan.h);
+        let Some((h_new, ln_err)) = self.control(err) else {
+            return Attempt::Retry(self.c.h);
+        };
+        if self.land_on_kink() {
+            return Attempt::Retry(self.c.h);
+        }
+        if !y1_finite {
+            let index = self.w.y1.iter().position(|v| !v.is_finite());
+            return Attempt::Stop(StopReason::NonFinite {
+                t: self.tr.t + plan.h,
+                index: index.unwrap_or(0),
+            });
+        }
+        self.c.facold_beta = (BETA * ln_err.max(1e-4f64.ln())).exp();
+        self.tr.stats.naccept += 1;
+        self.test_stiffness(plan.h);
+        let next = if self.c.reject {
+            h_new.min(self.c.h_max).min(plan.h)
+        } else {
+            h_new.min(self.c.h_max)
+        };
+        self.c.reject = false;
+        Attempt::Accept(next)
+    }
+
+    fn accept(&mut self, plan: &Plan) -> Option<StopReason> {
+        self.take_step(plan)
+    }
+
+    /// Where the stiffness test fired on a part that hands off.
+    fn hands_off(&mut self) -> bool {
+        self.stiff_now
     }
 }
 
@@ -792,10 +743,10 @@ mod tests {
     use super::*;
     use crate::graph::Graph;
     use crate::model::SingleIntegrator;
+    use crate::ode::linalg::simd::{is_wider, narrow};
     use crate::ode::{solve, Output, StepControl};
     use crate::rng::Draw;
     use crate::saturation::Saturation;
-    use crate::simd::{is_wider, narrow};
 
     /// Agents on `g` with s = 1, from a seeded uniform state on `[-r, r]`.
     fn saturated(g: Graph, r: f64, seed: u64) -> (SingleIntegrator, Vec<f64>) {

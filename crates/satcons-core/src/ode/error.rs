@@ -1,10 +1,10 @@
-//! The integrator's own errors, so that `ode` depends on nothing of graphs
-//! or saturations. They convert into the crate's [`crate::Error`] variant
-//! for variant (with `?`), with the same fields and messages.
+//! The integrator's own errors: `ode` depends on nothing of graphs or
+//! saturations, so its errors are its own. The crate's error converts from
+//! them (with `?`), keeping their fields and messages.
 
 use thiserror::Error;
 
-use crate::limits::bytes_text;
+use crate::ode::limits::bytes_text;
 
 /// What can go wrong when setting up or reading an integration.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -60,7 +60,7 @@ pub enum Error {
     #[error("{0}")]
     NotApplicable(String),
     /// Storage sized by input that does not fit the memory budget.
-    #[error("'{what}' would need {}, above the memory budget of {}", bytes_text(*bytes), bytes_text(*budget))]
+    #[error("'{what}' would need {}, above the memory budget of {} (raise it with satcons.set_memory_budget, or use a smaller size)", bytes_text(*bytes), bytes_text(*budget))]
     MemoryBudget {
         /// The argument whose size it follows from.
         what: String,
@@ -68,6 +68,13 @@ pub enum Error {
         bytes: usize,
         /// The budget.
         budget: usize,
+    },
+    /// A long computation stopped because its caller asked (Ctrl-C); see
+    /// [`crate::ode::interrupt`].
+    #[error("{what} was interrupted")]
+    Interrupted {
+        /// What was running.
+        what: &'static str,
     },
 }
 
@@ -96,58 +103,4 @@ pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Resu
         got,
         expected,
     })
-}
-
-/// The memory helpers of [`crate::limits`] report in the crate's error; their
-/// one error, a budget exceeded, is this module's `MemoryBudget`.
-impl From<crate::Error> for Error {
-    fn from(e: crate::Error) -> Self {
-        match e {
-            crate::Error::MemoryBudget {
-                what,
-                bytes,
-                budget,
-            } => Error::MemoryBudget {
-                what,
-                bytes,
-                budget,
-            },
-            other => Error::NotApplicable(other.to_string()),
-        }
-    }
-}
-
-impl From<Error> for crate::Error {
-    fn from(e: Error) -> Self {
-        match e {
-            Error::EmptySystem => crate::Error::EmptySystem,
-            Error::LengthMismatch {
-                what,
-                got,
-                expected,
-            } => crate::Error::LengthMismatch {
-                what,
-                got,
-                expected,
-            },
-            Error::NonFinite { what, index, value } => {
-                crate::Error::NonFinite { what, index, value }
-            }
-            Error::BadParameter { name, value, why } => {
-                crate::Error::BadParameter { name, value, why }
-            }
-            Error::BadOption { name, value, why } => crate::Error::BadOption { name, value, why },
-            Error::BadShape(s) => crate::Error::BadShape(s),
-            Error::NotApplicable(s) => crate::Error::NotApplicable(s),
-            Error::MemoryBudget {
-                what,
-                bytes,
-                budget,
-            } => crate::Error::MemoryBudget {
-                what,
-                bytes,
-                budget,
-            },
-        }
-    }
 }

@@ -71,29 +71,27 @@
 //! assert!(sol.stats.nfev > 0 && sol.success());
 //! ```
 
-pub mod arnoldi;
 mod auto;
 mod common;
 mod dopri5;
 pub mod error;
-pub mod expmv;
+pub mod interrupt;
+pub mod limits;
+pub mod linalg;
 pub mod monitor;
 mod options;
 pub mod rkc;
 pub mod rosenbrock;
 mod run;
 mod settings;
-pub mod shift_invert;
 mod solution;
-mod sparse_lu;
 mod system;
 mod tableau;
 
-pub use auto::RKC_RTOL;
-pub use common::{steady_floor, STEADY_HOLD};
-pub use dopri5::check_breakpoint_gap;
+pub use common::{check_breakpoint_gap, steady_floor, STEADY_HOLD};
 pub use error::{Error, Result};
-pub use options::{Limits, Method, Monitors, Options, Output, StepControl};
+pub use linalg::{arnoldi, expmv, shift_invert};
+pub use options::{Limits, Method, Monitors, Options, Output, StepControl, RKC_RTOL};
 pub use rkc::solve_rkc;
 pub use rosenbrock::solve_rodas;
 pub use settings::{Setting, SettingProblem};
@@ -121,5 +119,45 @@ pub fn solve<S: OdeSystem + ?Sized>(
         Method::Dopri5 => dopri5::solve_dopri5(sys, span, x0, opts),
         Method::Rkc => solve_rkc(sys, span, x0, opts),
         Method::Rodas => solve_rodas(sys, span, x0, opts),
+    }
+}
+
+#[cfg(test)]
+mod stands_alone {
+    /// Every `crate::` path in `ode/` outside its tests names `crate::ode`:
+    /// the integrator imports nothing of graphs, models or analysis.
+    #[test]
+    fn the_integrator_imports_nothing_from_the_rest_of_the_crate() {
+        fn visit(dir: &std::path::Path, bad: &mut Vec<String>) {
+            for entry in std::fs::read_dir(dir).expect("ode/ is readable") {
+                let path = entry.expect("a directory entry").path();
+                if path.is_dir() {
+                    visit(&path, bad);
+                    continue;
+                }
+                let text = std::fs::read_to_string(&path).expect("a source file");
+                // Test modules may build graphs and models to drive a run.
+                let code = text.split("#[cfg(test)]").next().unwrap_or("");
+                for (k, line) in code.lines().enumerate() {
+                    let code_part = line.split("//").next().unwrap_or("");
+                    let mut rest = code_part;
+                    while let Some(at) = rest.find("crate::") {
+                        let after = &rest[at + "crate::".len()..];
+                        if !after.starts_with("ode") {
+                            bad.push(format!("{}:{}: {}", path.display(), k + 1, line.trim()));
+                        }
+                        rest = after;
+                    }
+                }
+            }
+        }
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/ode");
+        let mut bad = Vec::new();
+        visit(&root, &mut bad);
+        assert!(
+            bad.is_empty(),
+            "ode/ reaches outside itself:\n{}",
+            bad.join("\n")
+        );
     }
 }

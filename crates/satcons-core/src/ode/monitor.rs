@@ -7,7 +7,7 @@
 //! round-off; the storage function may rise by at most the local error.
 
 use super::system::{LinearInvariant, OdeSystem};
-use crate::sums::extremes;
+use crate::ode::linalg::sums::extremes;
 
 /// Largest violations seen during a run.
 #[derive(Debug, Clone, Default, PartialEq)]

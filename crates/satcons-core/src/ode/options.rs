@@ -12,6 +12,11 @@ use serde::{Deserialize, Serialize};
 
 use super::error::{Error, Result};
 
+/// The loosest `rtol` at which a stiff stretch goes to RKC: it is of
+/// second order, so below this its accuracy-limited steps (`h ~ rtol^(1/3)`)
+/// cost more stages than Dormand–Prince spends at its stability limit.
+pub const RKC_RTOL: f64 = 1e-8;
+
 /// How [`crate::ode::solve`] runs. Defaults follow Hairer's DOPRI5 (safety
 /// factor 0.9, step ratio in `[0.2, 10]`, Lund stabilisation `beta = 0.04`,
 /// stiffness test every 1000 accepted steps).
@@ -182,7 +187,7 @@ pub struct Limits {
     #[serde(deserialize_with = "count")]
     pub max_steps: usize,
     /// Largest memory, in bytes, the stored output may take; `None`: the
-    /// process budget of [`crate::limits`].
+    /// process budget of [`crate::ode::limits`].
     #[serde(deserialize_with = "optional_count")]
     pub memory_budget: Option<usize>,
 }
@@ -236,7 +241,7 @@ impl Options {
     pub fn budget(&self) -> usize {
         self.limits
             .memory_budget
-            .unwrap_or_else(crate::limits::budget)
+            .unwrap_or_else(crate::ode::limits::budget)
     }
 
     /// Checks every option against the problem's dimension and span.
@@ -403,8 +408,8 @@ impl Output {
                 format!("{} times", te.len()),
                 &format!(
                     "the output would need {}, above the memory budget of {}",
-                    crate::limits::bytes_text(need),
-                    crate::limits::bytes_text(budget)
+                    crate::ode::limits::bytes_text(need),
+                    crate::ode::limits::bytes_text(budget)
                 ),
             ));
         }

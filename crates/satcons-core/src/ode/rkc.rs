@@ -65,10 +65,11 @@
 //! stay 0. `first_step` replaces `rkc.f`'s initial step estimate.
 //! Evaluations of the power iteration count in `nfev`.
 
-use super::common::{check_problem, rss, Tolerances, UROUND};
+use super::common::{check_problem, Tolerances, UROUND};
 use super::error::Result;
+use super::linalg::norm2_of as norm2;
 use super::options::Options;
-use super::run::{Ended, Leg, Part, Track};
+use super::run::{drive, Attempt, Leg, Part, Plan, Stepper, Track};
 use super::solution::{Solution, StopReason};
 use super::system::OdeSystem;
 
@@ -181,16 +182,6 @@ fn longest_step(s: usize, rho: f64) -> f64 {
     (sf * sf - 1.0) / (STAGE_RULE * rho)
 }
 
-/// `||v||_2`, scaled where the plain sum of squares overflows.
-fn norm2(v: impl Fn(usize) -> f64, n: usize) -> f64 {
-    let plain = (0..n).map(|i| v(i) * v(i)).sum::<f64>();
-    if plain.is_finite() {
-        plain.sqrt()
-    } else {
-        rss(n, v)
-    }
-}
-
 /// The cubic Hermite interpolant of a step in the coefficients that
 /// [`DenseOutput`] evaluates (`contd5`): with `d = y1 - y0`,
 /// `[y0, d, h f0 - d, d - h f1 - (h f0 - d), 0]`.
@@ -219,7 +210,7 @@ struct Work {
 
 impl Work {
     fn new(n: usize, opts: &Options) -> Result<Self> {
-        let v = || crate::limits::vec_of("x0", n, 0.0);
+        let v = || crate::ode::limits::vec_of("x0", n, 0.0);
         Ok(Work {
             f0: v()?,
             y1: v()?,
@@ -255,20 +246,12 @@ struct Control {
     last: Option<(f64, f64)>,
 }
 
-/// One attempt: its step, stages, where it must stop and the time its last
-/// stages see.
-struct Plan {
-    h: f64,
-    s: usize,
-    t_stop: f64,
-    t_end: f64,
-    hits_stop: bool,
-    is_break: bool,
-}
-
 struct Run<'a, S: OdeSystem + ?Sized> {
     tr: Track<'a, S>,
     w: Work,
+    c: Control,
+    /// The stage count of the attempt planned.
+    s: usize,
     radius: Radius,
     /// The stage cap: [`MAX_STAGES`], or less at loose `rtol`.
     s_max: usize,
@@ -288,6 +271,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         Ok(Run {
             w: Work::new(sys.dim(), opts)?,
             tr: Track::new(sys, span, x0, opts, leg.monitor),
+            c: Control {
+                h: 0.0,
+                h_max: 0.0,
+                last: None,
+            },
+            s: 2,
             radius: Radius {
                 value: 0.0,
                 stale: true,
@@ -303,81 +292,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     }
 
     fn integrate(mut self) -> Part {
-        let ended = self.run_loop();
+        let ended = drive(&mut self);
         self.tr.finish_part(ended, "rkc")
-    }
-
-    /// The stepping loop. Bounded: every attempt counts one step and the
-    /// run ends at `max_steps`; each attempt polls for an interrupt.
-    fn run_loop(&mut self) -> Ended {
-        let mut c = match self.start() {
-            Ok(c) => c,
-            Err(stop) => return Ended::Stop(stop),
-        };
-        loop {
-            if let Some(stop) = self.tr.check_limits(c.h) {
-                return Ended::Stop(stop);
-            }
-            self.refresh_radius(c.h_max);
-            let plan = self.plan(c.h);
-            c.h = plan.h;
-            self.tr.stats.nstep += 1;
-            self.stages(plan.h, plan.s, plan.t_end);
-            self.tr.sys.rhs(plan.t_end, &self.w.y1, &mut self.w.f1);
-            self.tr.stats.nfev += 1;
-            let err = self.err_norm(plan.h);
-            if !(err <= 1.0) {
-                // Rejected (or not finite: cut hard).
-                self.tr.stats.nreject += 1;
-                c.h *= if err.is_finite() {
-                    SAFE / err.cbrt()
-                } else {
-                    FAC_NON_FINITE
-                };
-                if !self.radius.fresh {
-                    self.radius.stale = true;
-                }
-                continue;
-            }
-            self.tr.stats.naccept += 1;
-            let h_new = next_step(&mut c, err);
-            if let Some(stop) = self.accept(&plan) {
-                return Ended::Stop(stop);
-            }
-            if self.hand_off_when_linear && self.tr.sys.linear_tail(self.tr.t, &self.tr.y).is_some()
-            {
-                return Ended::HandOff;
-            }
-            c.h = h_new;
-        }
-    }
-
-    /// The first output, `F_0`, the steady-state test, the spectral radius
-    /// and the initial step; a stop if `f` is not finite at `t0`.
-    fn start(&mut self) -> std::result::Result<Control, StopReason> {
-        let t0 = self.tr.t;
-        if self.first {
-            self.tr.first_output();
-        }
-        self.tr.sys.rhs(t0, &self.tr.y, &mut self.w.f0);
-        self.tr.stats.nfev += 1;
-        if let Some(index) = self.w.f0.iter().position(|v| !v.is_finite()) {
-            return Err(StopReason::NonFinite { t: t0, index });
-        }
-        if let Some(asked) = self.tr.opts.monitor.steady_tol {
-            self.tr.start_steady(asked, &self.w.f0);
-        }
-        let h_max = self.tr.h_max();
-        self.refresh_radius(h_max);
-        let h = match self.tr.opts.step.first_step {
-            Some(h) => h.min(h_max),
-            None => self.initial_step(h_max),
-        };
-        Ok(Control {
-            h,
-            h_max,
-            last: None,
-        })
     }
 
     /// `rkc.f`'s initial step: `1 / rho` at most, then one explicit Euler
@@ -435,34 +351,20 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     /// The next attempt: `h` stretched or cut to end exactly at the next
     /// breakpoint or the span's end when it comes within 10% of it, its
     /// stage count, and `h` shortened where that count would pass the cap.
-    fn plan(&self, h: f64) -> Plan {
+    fn plan_stages(&mut self, h: f64) -> Plan {
         let rho = self.radius.value;
-        let t_stop = self.tr.next_break.unwrap_or(self.tr.t1);
-        let mut hits_stop = self.tr.t + STRETCH * h >= t_stop;
-        let mut h = if hits_stop { t_stop - self.tr.t } else { h };
-        let s = match stage_count(h, rho, self.s_max) {
+        let mut plan = self.tr.plan(h, STRETCH);
+        self.s = match stage_count(plan.h, rho, self.s_max) {
             Some(s) => s,
             None => {
-                h = h.min(longest_step(self.s_max, rho));
-                hits_stop = false;
+                plan.h = plan.h.min(longest_step(self.s_max, rho));
+                plan.hits_stop = false;
+                plan.is_break = false;
+                plan.t_end = self.tr.t + plan.h;
                 self.s_max
             }
         };
-        let is_break = hits_stop && self.tr.next_break.is_some();
-        // Stages at a breakpoint see the right-hand side from before it.
-        let t_end = if is_break {
-            t_stop.next_down()
-        } else {
-            self.tr.t + h
-        };
-        Plan {
-            h,
-            s,
-            t_stop,
-            t_end,
-            hits_stop,
-            is_break,
-        }
+        plan
     }
 
     /// The `s` stages of a step of size `h` from `(t, y)` with `F_n` in
@@ -599,21 +501,15 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
 
     /// Takes the accepted step of `plan`: output, the new state, a fresh
     /// `F_n` after a breakpoint, the monitors; a stop when the run ends here.
-    fn accept(&mut self, plan: &Plan) -> Option<StopReason> {
+    fn take_step(&mut self, plan: &Plan) -> Option<StopReason> {
         let h = plan.h;
-        let t_new = if plan.hits_stop {
-            plan.t_stop
-        } else {
-            self.tr.t + h
-        };
         let w = &self.w;
         let coeffs = |y: &[f64], i: usize| hermite(y[i], w.y1[i], h * w.f0[i], h * w.f1[i]);
-        if let Some(stop) = self.tr.record(t_new, h, &w.y1, coeffs) {
+        if let Some(stop) = self.tr.record(plan.t_new(self.tr.t), h, &w.y1, coeffs) {
             return Some(stop);
         }
-        std::mem::swap(&mut self.tr.y, &mut self.w.y1);
+        self.tr.advance(plan, &mut self.w.y1);
         std::mem::swap(&mut self.w.f0, &mut self.w.f1);
-        self.tr.t = t_new;
         let r = &mut self.radius;
         r.fresh = false;
         r.since += 1;
@@ -624,11 +520,80 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             // The right-hand side changes here: fresh F_n, fresh radius.
             self.tr.sys.rhs(self.tr.t, &self.tr.y, &mut self.w.f0);
             self.tr.stats.nfev += 1;
-            self.tr.passed_breakpoint();
             self.radius.stale = true;
         }
-        let ended = plan.hits_stop && !plan.is_break;
-        self.tr.after_step(h, ended, &self.w.f0)
+        self.tr.after_step(h, plan.ends_span(), &self.w.f0)
+    }
+}
+
+impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'a, S> {
+    fn track(&mut self) -> &mut Track<'a, S> {
+        &mut self.tr
+    }
+
+    /// The first output, `F_0`, the steady-state test, the spectral radius
+    /// and the initial step; a stop if `f` is not finite at `t0`.
+    fn start(&mut self) -> std::result::Result<f64, StopReason> {
+        let t0 = self.tr.t;
+        if self.first {
+            self.tr.first_output();
+        }
+        self.tr.sys.rhs(t0, &self.tr.y, &mut self.w.f0);
+        self.tr.stats.nfev += 1;
+        if let Some(index) = self.w.f0.iter().position(|v| !v.is_finite()) {
+            return Err(StopReason::NonFinite { t: t0, index });
+        }
+        if let Some(asked) = self.tr.opts.monitor.steady_tol {
+            self.tr.start_steady(asked, &self.w.f0);
+        }
+        let h_max = self.tr.h_max();
+        self.refresh_radius(h_max);
+        self.c.h_max = h_max;
+        self.c.h = match self.tr.opts.step.first_step {
+            Some(h) => h.min(h_max),
+            None => self.initial_step(h_max),
+        };
+        Ok(self.c.h)
+    }
+
+    /// The spectral radius for the attempt, then its plan and stage count.
+    fn plan(&mut self, h: f64) -> Plan {
+        self.refresh_radius(self.c.h_max);
+        let plan = self.plan_stages(h);
+        self.c.h = plan.h;
+        plan
+    }
+
+    /// The stages, `F_{n+1}`, the error estimate and `rkc.f`'s controller.
+    fn attempt(&mut self, plan: &Plan) -> Attempt {
+        self.stages(plan.h, self.s, plan.t_end);
+        self.tr.sys.rhs(plan.t_end, &self.w.y1, &mut self.w.f1);
+        self.tr.stats.nfev += 1;
+        let err = self.err_norm(plan.h);
+        if !(err <= 1.0) {
+            // Rejected (or not finite: cut hard).
+            self.tr.stats.nreject += 1;
+            self.c.h *= if err.is_finite() {
+                SAFE / err.cbrt()
+            } else {
+                FAC_NON_FINITE
+            };
+            if !self.radius.fresh {
+                self.radius.stale = true;
+            }
+            return Attempt::Retry(self.c.h);
+        }
+        self.tr.stats.naccept += 1;
+        Attempt::Accept(next_step(&mut self.c, err))
+    }
+
+    fn accept(&mut self, plan: &Plan) -> Option<StopReason> {
+        self.take_step(plan)
+    }
+
+    /// On a part that hands off, where the system proves its flow linear.
+    fn hands_off(&mut self) -> bool {
+        self.hand_off_when_linear && self.tr.sys.linear_tail(self.tr.t, &self.tr.y).is_some()
     }
 }
 

@@ -50,13 +50,13 @@
 
 mod coeffs;
 
-use super::sparse_lu::{Factored, LuFailure};
+use super::linalg::sparse_lu::{Factored, LuFailure};
 use coeffs::{A, C, CC, D, DENSE, GAMMA};
 
 use super::common::{check_problem, Tolerances, UROUND};
 use super::error::{Error, Result};
 use super::options::Options;
-use super::run::Track;
+use super::run::{drive, Attempt, Ended, Plan, Stepper, Track};
 use super::solution::{Solution, StopReason};
 use super::system::OdeSystem;
 
@@ -164,19 +164,10 @@ struct Control {
     rejected: bool,
 }
 
-/// One attempt: its step, where it must stop and the time its last stages
-/// see.
-struct Plan {
-    h: f64,
-    t_stop: f64,
-    t_end: f64,
-    hits_stop: bool,
-    is_break: bool,
-}
-
 struct Run<'a, S: OdeSystem + ?Sized> {
     tr: Track<'a, S>,
     w: Work,
+    c: Control,
     lu: Factored,
     /// The system's kinks, sorted by component.
     kinks: Vec<(usize, f64)>,
@@ -195,7 +186,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         lu: Factored,
     ) -> Result<Self> {
         let n = sys.dim();
-        let v = || crate::limits::vec_of("x0", n, 0.0);
+        let v = || crate::ode::limits::vec_of("x0", n, 0.0);
         let w = Work {
             f0: v()?,
             ft: v()?,
@@ -211,6 +202,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         Ok(Run {
             tr: Track::new(sys, span, x0, opts, None),
             w,
+            c: Control {
+                h: 0.0,
+                h_max: 0.0,
+                last: None,
+                rejected: false,
+            },
             lu,
             kinks,
             jac_stale: false,
@@ -219,94 +216,12 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
     }
 
     fn integrate(mut self) -> Solution {
-        let status = self.run_loop();
+        let status = match drive(&mut self) {
+            Ended::Stop(stop) => stop,
+            // RODAS does not hand off.
+            Ended::HandOff => StopReason::Finished,
+        };
         self.tr.finish(status, "rodas")
-    }
-
-    /// The stepping loop. Bounded: every attempt counts one step and the
-    /// run ends at `max_steps`; each attempt polls for an interrupt.
-    fn run_loop(&mut self) -> StopReason {
-        let mut c = match self.start() {
-            Ok(c) => c,
-            Err(stop) => return stop,
-        };
-        loop {
-            if let Some(stop) = self.tr.check_limits(c.h) {
-                return stop;
-            }
-            let plan = self.plan(c.h);
-            c.h = plan.h;
-            self.tr.stats.nstep += 1;
-            if self.jac_stale {
-                if let Err(stop) = self.refresh_jacobian() {
-                    return stop;
-                }
-            }
-            self.time_derivative(&plan);
-            let shift = 1.0 / (plan.h * GAMMA);
-            let err = match self.factor(shift) {
-                Ok(()) => {
-                    self.stages(&plan);
-                    self.err_norm()
-                }
-                Err(LuFailure::Memory(_)) => return self.tr.out_of_memory(),
-                Err(LuFailure::Faer(why)) => {
-                    if !self.lu_warned {
-                        self.lu_warned = true;
-                        self.tr.warnings.push(format!(
-                            "the matrix I / (h gamma) - J could not be factored at t = {} ({why}); the step was cut",
-                            self.tr.t
-                        ));
-                    }
-                    f64::NAN
-                }
-            };
-            if !(err <= 1.0) {
-                self.tr.stats.nreject += 1;
-                c.h *= if err.is_finite() {
-                    1.0 / (err.powf(0.25) / SAFE).clamp(1.0 / FAC_UP, FAC_DOWN)
-                } else {
-                    FAC_FAIL
-                };
-                c.rejected = true;
-                continue;
-            }
-            self.tr.stats.naccept += 1;
-            let h_new = next_step(&mut c, err);
-            if let Some(stop) = self.accept(&plan) {
-                return stop;
-            }
-            c.h = h_new;
-        }
-    }
-
-    /// The first output, `F_0`, the steady-state test and the initial step;
-    /// a stop if `f` is not finite at `t0`.
-    fn start(&mut self) -> std::result::Result<Control, StopReason> {
-        let t0 = self.tr.t;
-        self.tr.first_output();
-        self.tr.sys.rhs(t0, &self.tr.y, &mut self.w.f0);
-        self.tr.stats.nfev += 1;
-        if let Some(index) = self.w.f0.iter().position(|v| !v.is_finite()) {
-            return Err(StopReason::NonFinite { t: t0, index });
-        }
-        if let Some(asked) = self.tr.opts.monitor.steady_tol {
-            self.tr.start_steady(asked, &self.w.f0);
-        }
-        let h_max = self.tr.h_max();
-        let h = match self.tr.opts.step.first_step {
-            Some(h) => h.min(h_max),
-            None => self.initial_step(h_max),
-        };
-        // The Jacobian at (t0, x0) was taken by `solve_rodas`; take it again
-        // (counted) only if the run's first state is not where it was taken.
-        self.jac_stale = true;
-        Ok(Control {
-            h,
-            h_max,
-            last: None,
-            rejected: false,
-        })
     }
 
     /// `0.01 ||y_0|| / ||F_0||` in the scaled RMS norm, `1e-6` when either
@@ -378,25 +293,6 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         self.tr.stats.nfev += 1;
         for (ft, f0) in w.ft.iter_mut().zip(&w.f0) {
             *ft = (*ft - f0) / delta;
-        }
-    }
-
-    /// The next attempt: `h` stretched or cut to end exactly at the next
-    /// breakpoint or the span's end when it comes within 10% of it.
-    fn plan(&self, h: f64) -> Plan {
-        let t = self.tr.t;
-        let t_stop = self.tr.next_break.unwrap_or(self.tr.t1);
-        let hits_stop = t + STRETCH * h >= t_stop;
-        let h = if hits_stop { t_stop - t } else { h };
-        let is_break = hits_stop && self.tr.next_break.is_some();
-        // Stages at a breakpoint see the right-hand side from before it.
-        let t_end = if is_break { t_stop.next_down() } else { t + h };
-        Plan {
-            h,
-            t_stop,
-            t_end,
-            hits_stop,
-            is_break,
         }
     }
 
@@ -476,39 +372,121 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         })
     }
 
+    /// Whether the Jacobian at the end of the accepted step of `plan` is
+    /// the one held: kinks declared, none crossed or reached, no breakpoint
+    /// passed and `f_t` exactly zero.
+    fn keeps_jacobian(&self, plan: &Plan) -> bool {
+        !self.kinks.is_empty()
+            && !plan.is_break
+            && self.w.ft.iter().all(|&v| v == 0.0)
+            && !self.crossed_kink()
+    }
+
+    /// The error estimate of the step of `plan`, after the Jacobian (when
+    /// stale), `f_t`, the factors and the stages; a stop when the Jacobian
+    /// or the factors do not fit.
+    fn estimate(&mut self, plan: &Plan) -> std::result::Result<f64, StopReason> {
+        if self.jac_stale {
+            self.refresh_jacobian()?;
+        }
+        self.time_derivative(plan);
+        let shift = 1.0 / (plan.h * GAMMA);
+        match self.factor(shift) {
+            Ok(()) => {
+                self.stages(plan);
+                Ok(self.err_norm())
+            }
+            Err(LuFailure::Memory(_)) => Err(self.tr.out_of_memory()),
+            Err(LuFailure::Faer(why)) => {
+                if !self.lu_warned {
+                    self.lu_warned = true;
+                    self.tr.warnings.push(format!(
+                        "the matrix I / (h gamma) - J could not be factored at t = {} ({why}); the step was cut",
+                        self.tr.t
+                    ));
+                }
+                Ok(f64::NAN)
+            }
+        }
+    }
+}
+
+impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'a, S> {
+    fn track(&mut self) -> &mut Track<'a, S> {
+        &mut self.tr
+    }
+
+    /// The first output, `F_0`, the steady-state test and the initial step;
+    /// a stop if `f` is not finite at `t0`.
+    fn start(&mut self) -> std::result::Result<f64, StopReason> {
+        let t0 = self.tr.t;
+        self.tr.first_output();
+        self.tr.sys.rhs(t0, &self.tr.y, &mut self.w.f0);
+        self.tr.stats.nfev += 1;
+        if let Some(index) = self.w.f0.iter().position(|v| !v.is_finite()) {
+            return Err(StopReason::NonFinite { t: t0, index });
+        }
+        if let Some(asked) = self.tr.opts.monitor.steady_tol {
+            self.tr.start_steady(asked, &self.w.f0);
+        }
+        let h_max = self.tr.h_max();
+        self.c.h_max = h_max;
+        self.c.h = match self.tr.opts.step.first_step {
+            Some(h) => h.min(h_max),
+            None => self.initial_step(h_max),
+        };
+        // The Jacobian at (t0, x0) was taken by `solve_rodas`; take it again
+        // (counted) only if the run's first state is not where it was taken.
+        self.jac_stale = true;
+        Ok(self.c.h)
+    }
+
+    fn plan(&mut self, h: f64) -> Plan {
+        let plan = self.tr.plan(h, STRETCH);
+        self.c.h = plan.h;
+        plan
+    }
+
+    /// The estimate and `rodas.f`'s controller.
+    fn attempt(&mut self, plan: &Plan) -> Attempt {
+        let err = match self.estimate(plan) {
+            Ok(err) => err,
+            Err(stop) => return Attempt::Stop(stop),
+        };
+        if !(err <= 1.0) {
+            self.tr.stats.nreject += 1;
+            self.c.h *= if err.is_finite() {
+                1.0 / (err.powf(0.25) / SAFE).clamp(1.0 / FAC_UP, FAC_DOWN)
+            } else {
+                FAC_FAIL
+            };
+            self.c.rejected = true;
+            return Attempt::Retry(self.c.h);
+        }
+        self.tr.stats.naccept += 1;
+        Attempt::Accept(next_step(&mut self.c, err))
+    }
+
     /// Takes the accepted step of `plan`: output, the new state, `F_n` there,
     /// whether the Jacobian must be taken again, the monitors; a stop when
     /// the run ends here.
     fn accept(&mut self, plan: &Plan) -> Option<StopReason> {
         let h = plan.h;
-        let t_new = if plan.hits_stop {
-            plan.t_stop
-        } else {
-            self.tr.t + h
-        };
-        let keep_jacobian = !self.kinks.is_empty()
-            && !plan.is_break
-            && self.w.ft.iter().all(|&v| v == 0.0)
-            && !self.crossed_kink();
+        let keep_jacobian = self.keeps_jacobian(plan);
         let w = &self.w;
         let coeffs = |y: &[f64], i: usize| {
             let q = |d: &[f64; 5]| (0..5).map(|j| d[j] * w.k[j][i]).sum::<f64>();
             [y[i], w.y1[i] - y[i], q(&DENSE[0]), q(&DENSE[1]), 0.0]
         };
-        if let Some(stop) = self.tr.record(t_new, h, &w.y1, coeffs) {
+        if let Some(stop) = self.tr.record(plan.t_new(self.tr.t), h, &w.y1, coeffs) {
             return Some(stop);
         }
-        std::mem::swap(&mut self.tr.y, &mut self.w.y1);
-        self.tr.t = t_new;
-        if plan.is_break {
-            self.tr.passed_breakpoint();
-        }
+        self.tr.advance(plan, &mut self.w.y1);
         // F_n of the next step (after a breakpoint, of the new segment).
         self.tr.sys.rhs(self.tr.t, &self.tr.y, &mut self.w.f0);
         self.tr.stats.nfev += 1;
         self.jac_stale = !keep_jacobian;
-        let ended = plan.hits_stop && !plan.is_break;
-        self.tr.after_step(h, ended, &self.w.f0)
+        self.tr.after_step(h, plan.ends_span(), &self.w.f0)
     }
 }
 

@@ -1,8 +1,40 @@
-//! The bookkeeping of a run that every one-step integrator besides
-//! Dormand–Prince shares: the state and its time, the output (every step or
-//! `t_eval`, dense output, the memory budget), the invariant monitors, the
-//! steady-state test, breakpoints, the step limit and interrupts. The
-//! integrator computes a step and hands its end and interpolant here.
+//! The driver: the one step loop ([`drive`]) and the bookkeeping of a run
+//! that every method shares ([`Track`]): the state and its time, the plan of
+//! each attempt (breakpoints and the span's end, [`Plan`]), the output (every
+//! step or `t_eval`, dense output, the memory budget), the invariant
+//! monitors, the steady-state test, the step limit and interrupts.
+//!
+//! # The stepper contract
+//!
+//! A method is a [`Stepper`]: it owns the [`Track`] of its run and its own
+//! work vectors, and the driver calls it in this order:
+//!
+//! 1. [`Stepper::start`], once: the first output (on the run's first part),
+//!    the slope at the initial state, the steady-state test
+//!    ([`Track::start_steady`]) and the first step to try; a stop when the
+//!    slope is not finite.
+//! 2. Before every attempt, [`Stepper::before`] with the step to try: a
+//!    chance to end the part (a hand-off to another method) or to step
+//!    elsewhere first; then the driver checks the limits
+//!    ([`Track::check_limits`]: interrupts, `max_steps`, a step too small).
+//! 3. [`Stepper::plan`] with that step: the attempt, from [`Track::plan`]
+//!    with the method's stretch factor, which the method may shorten (never
+//!    lengthen); the driver counts the attempt in `nstep`.
+//! 4. [`Stepper::attempt`]: the stages, the error estimate and the
+//!    controller. It returns [`Attempt::Retry`] with the step to try next
+//!    (a rejection, counted by the method in `nreject`, or a step shortened
+//!    to land on a kink), [`Attempt::Stop`], or [`Attempt::Accept`] with the
+//!    step to try after this one, having counted `naccept` and run any test
+//!    that must see the step before the state moves (the stiffness test).
+//! 5. [`Stepper::accept`] for an accepted step: [`Track::record`] with the
+//!    step's end and its interpolant, [`Track::advance`] to move the state,
+//!    the method's own update of its slopes (a fresh slope after a
+//!    breakpoint), and [`Track::after_step`] with the slope at the new
+//!    state; a stop when the run ends there.
+//! 6. [`Stepper::hands_off`]: whether another method is to go on from here.
+//!
+//! Every pass of the loop counts a step, so `max_steps` bounds it, and
+//! every pass polls for an interrupt.
 
 use super::common::{
     limit_reached, next_breakpoint, steady_floor, steady_raised, Steady, STEADY_HOLD,
@@ -12,7 +44,7 @@ use super::options::Options;
 use super::solution::{DenseOutput, Solution, Stats, StopReason};
 use super::system::OdeSystem;
 use super::tableau::contd5;
-use crate::interrupt::Poll;
+use crate::ode::interrupt::Poll;
 
 /// Where a part of a run sits among the parts of an auto run (see
 /// [`super::auto`]).
@@ -62,6 +94,107 @@ impl Ended {
             Ended::Stop(s) => (s, false),
             Ended::HandOff => (StopReason::Finished, true),
         }
+    }
+}
+
+/// What an attempt came to (see the [stepper contract](self)).
+pub(super) enum Attempt {
+    /// Accepted; the step to try after it.
+    Accept(f64),
+    /// Not taken (rejected, or shortened to land on a kink); the step to
+    /// try instead.
+    Retry(f64),
+    /// The run ends here.
+    Stop(StopReason),
+}
+
+/// A method, as the driver calls it: see the [stepper contract](self).
+pub(super) trait Stepper<'a, S: OdeSystem + ?Sized + 'a> {
+    /// The run's state and records.
+    fn track(&mut self) -> &mut Track<'a, S>;
+    /// The first slope, the steady-state test and the first step.
+    fn start(&mut self) -> Result<f64, StopReason>;
+    /// Before each attempt of `h`: `Some` ends the part.
+    fn before(&mut self, _h: f64) -> Option<Ended> {
+        None
+    }
+    /// The attempt of a step `h`.
+    fn plan(&mut self, h: f64) -> Plan;
+    /// The step of `plan`: stages, error estimate, controller.
+    fn attempt(&mut self, plan: &Plan) -> Attempt;
+    /// Takes the accepted step of `plan`; a stop when the run ends there.
+    fn accept(&mut self, plan: &Plan) -> Option<StopReason>;
+    /// Whether another method is to go on from the state reached.
+    fn hands_off(&mut self) -> bool {
+        false
+    }
+}
+
+/// The step loop, the only one: runs `stepper` until its run ends or it
+/// hands off. Bounded: every pass counts a step and the run ends at
+/// `max_steps`; every pass polls for an interrupt.
+pub(super) fn drive<'a, S, St>(stepper: &mut St) -> Ended
+where
+    S: OdeSystem + ?Sized + 'a,
+    St: Stepper<'a, S>,
+{
+    let mut h = match stepper.start() {
+        Ok(h) => h,
+        Err(stop) => return Ended::Stop(stop),
+    };
+    loop {
+        if let Some(ended) = stepper.before(h) {
+            return ended;
+        }
+        if let Some(stop) = stepper.track().check_limits(h) {
+            return Ended::Stop(stop);
+        }
+        let plan = stepper.plan(h);
+        stepper.track().stats.nstep += 1;
+        h = match stepper.attempt(&plan) {
+            Attempt::Retry(h) => h,
+            Attempt::Stop(stop) => return Ended::Stop(stop),
+            Attempt::Accept(next) => {
+                if let Some(stop) = stepper.accept(&plan) {
+                    return Ended::Stop(stop);
+                }
+                if stepper.hands_off() {
+                    return Ended::HandOff;
+                }
+                next
+            }
+        };
+    }
+}
+
+/// One attempt: its step, where it must stop and the time its last stages
+/// see.
+pub(super) struct Plan {
+    pub(super) h: f64,
+    /// The next breakpoint, or the span's end.
+    pub(super) t_stop: f64,
+    /// The time the stages at the step's end see (just before a
+    /// breakpoint).
+    pub(super) t_end: f64,
+    /// The step ends at `t_stop`.
+    pub(super) hits_stop: bool,
+    /// ... and `t_stop` is a breakpoint.
+    pub(super) is_break: bool,
+}
+
+impl Plan {
+    /// Where the step ends when it is taken from `t`.
+    pub(super) fn t_new(&self, t: f64) -> f64 {
+        if self.hits_stop {
+            self.t_stop
+        } else {
+            t + self.h
+        }
+    }
+
+    /// Whether the step ends the span.
+    pub(super) fn ends_span(&self) -> bool {
+        self.hits_stop && !self.is_break
     }
 }
 
@@ -330,8 +463,42 @@ impl<'a, S: OdeSystem + ?Sized> Track<'a, S> {
                 .is_ok()
     }
 
+    /// The attempt of a step `h`: stretched or cut to end exactly at the
+    /// next breakpoint or the span's end when it comes within `stretch`
+    /// times `h` of it.
+    pub(super) fn plan(&self, h: f64, stretch: f64) -> Plan {
+        let t_stop = self.next_break.unwrap_or(self.t1);
+        let hits_stop = self.t + stretch * h >= t_stop;
+        let h = if hits_stop { t_stop - self.t } else { h };
+        let is_break = hits_stop && self.next_break.is_some();
+        // Stages at a breakpoint see the right-hand side from before it.
+        let t_end = if is_break {
+            t_stop.next_down()
+        } else {
+            self.t + h
+        };
+        Plan {
+            h,
+            t_stop,
+            t_end,
+            hits_stop,
+            is_break,
+        }
+    }
+
+    /// Moves the state to the end `y1` of the accepted step of `plan`
+    /// (recorded first with [`Self::record`]), swapping it into place, and
+    /// passes the breakpoint where the step ends on one.
+    pub(super) fn advance(&mut self, plan: &Plan, y1: &mut Vec<f64>) {
+        std::mem::swap(&mut self.y, y1);
+        self.t = plan.t_new(self.t);
+        if plan.is_break {
+            self.passed_breakpoint();
+        }
+    }
+
     /// Counts a breakpoint landed on and looks up the next one.
-    pub(super) fn passed_breakpoint(&mut self) {
+    fn passed_breakpoint(&mut self) {
         self.stats.nbreakpoints += 1;
         self.next_break = next_breakpoint(self.sys, self.t, self.t1);
     }

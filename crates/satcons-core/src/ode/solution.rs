@@ -102,7 +102,7 @@ pub enum StopReason {
         /// The budget, in bytes.
         budget: usize,
     },
-    /// The caller asked the run to stop (see [`crate::interrupt`]).
+    /// The caller asked the run to stop (see [`crate::ode::interrupt`]).
     Interrupted {
         /// When.
         t: f64,
@@ -152,7 +152,7 @@ impl StopReason {
             StopReason::MemoryBudget { t, budget } => {
                 format!(
                     "stopped at t = {t}: storing more output would exceed the memory budget of {}",
-                    crate::limits::bytes_text(*budget)
+                    crate::ode::limits::bytes_text(*budget)
                 )
             }
         }
@@ -289,7 +289,7 @@ impl DenseOutput {
     /// # Errors
     /// `t` outside the span.
     pub fn interpolate(&self, t: f64) -> Result<Vec<f64>> {
-        let mut out = crate::limits::vec_of("dim", self.dim, 0.0)?;
+        let mut out = crate::ode::limits::vec_of("dim", self.dim, 0.0)?;
         self.interpolate_into(t, &mut out)?;
         Ok(out)
     }

@@ -4,7 +4,7 @@ use std::ops::Range;
 
 use nalgebra_sparse::CscMatrix;
 
-use crate::sums::dot_and_scale;
+use crate::ode::linalg::sums::dot_and_scale;
 
 /// A linear first integral `c(t, x) = (w + t w_t) . x` that the exact flow
 /// keeps constant (for example `sum x_i`, or `sum x_i - t sum v_i`).

@@ -21,9 +21,10 @@
 //! (`|M|^4 u ||x||`), which barely moves it, and the lower derivatives see
 //! that the solution has settled.
 
-use super::super::arnoldi::ShiftInvertArnoldi;
-use super::super::expmv;
-use super::super::shift_invert::{Outcome, ShiftInvert};
+use super::super::linalg::arnoldi::ShiftInvertArnoldi;
+use super::super::linalg::expmv;
+use super::super::linalg::shift_invert::{Outcome, ShiftInvert};
+use super::super::linalg::{norm2_scaled as norm2, norm_inf};
 use super::{LinearFlow, OdeSystem, Plan, Rate, Run, StopReason};
 
 /// The propagator's name in [`crate::ode::Solution::method`].
@@ -123,7 +124,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             if let Some(stop) = self.tr.check_limits(h) {
                 break Some(stop);
             }
-            let plan = self.plan(h);
+            let plan = self.tr.plan(h, super::STRETCH);
             self.tr.stats.nstep += 1;
             let step = match arnoldi.as_mut() {
                 Some(a) => self.propagate_directed(radius, &plan, a),
@@ -170,7 +171,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             if self.tr.t - failed_at >= (failed_at - self.t_start).max(4.0 * cap) {
                 cap *= 2.0;
             }
-            if let Some(stop) = self.accept(&plan) {
+            if let Some(stop) = self.take_step(&plan) {
                 break Some(stop);
             }
             if stood && !plan.is_break {
@@ -694,18 +695,4 @@ fn base_product<S: OdeSystem + ?Sized>(
             out.iter_mut().for_each(|v| *v *= s);
         }
     }
-}
-
-/// The max norm.
-fn norm_inf(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m: f64, x| m.max(x.abs()))
-}
-
-/// The 2-norm, scaled against overflow.
-fn norm2(v: &[f64]) -> f64 {
-    let big = v.iter().fold(0.0, |m: f64, x| m.max(x.abs()));
-    if big == 0.0 || !big.is_finite() {
-        return big;
-    }
-    big * v.iter().map(|x| (x / big).powi(2)).sum::<f64>().sqrt()
 }

@@ -13,8 +13,8 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::SparseColMat;
 use faer::{Conj, MatMut, Par, Side};
 
-use crate::error::{Error, Result};
-use crate::limits;
+use crate::ode::error::{Error, Result};
+use crate::ode::limits;
 
 /// The factor of one sparsity pattern, with its workspaces.
 pub(crate) struct SparseCholesky {

@@ -18,7 +18,7 @@
 //! in the kernel of `M` (the consensus direction, and every linear
 //! invariant `w` with `w^T M = 0`) are then kept to round-off.
 
-use crate::interrupt::Poll;
+use crate::ode::interrupt::Poll;
 
 /// The largest `z = h b / 2` one expansion takes (degree about 1.4e5);
 /// callers cut their step to stay below it, and below [`round_off_z`].

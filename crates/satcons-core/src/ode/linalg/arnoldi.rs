@@ -33,11 +33,12 @@
 use nalgebra::{DMatrix, DVector};
 use nalgebra_sparse::CscMatrix;
 
-use super::shift_invert::{axpy, dot, norm, Outcome};
+use super::shift_invert::Outcome;
 use super::sparse_lu::{Factored, LuFailure};
-use crate::error::Result;
-use crate::interrupt::Poll;
-use crate::limits;
+use super::{axpy, dot, norm};
+use crate::ode::error::Result;
+use crate::ode::interrupt::Poll;
+use crate::ode::limits;
 
 /// The largest Krylov dimension; a step that needs more is not taken.
 pub const MAX_DIM: usize = 64;
@@ -111,7 +112,7 @@ impl ShiftInvertArnoldi {
             });
         let entries = match entries {
             Ok(k) => k,
-            Err(Some(e)) => return Err(e.into()),
+            Err(Some(e)) => return Err(e),
             Err(None) => return Ok(None),
         };
         if entries > FILL_RATIO.saturating_mul(lu.matrix_entries()) {
@@ -415,7 +416,7 @@ mod tests {
         assert_eq!(outcome, Outcome::NotConverged);
         let mut poll = Poll::new();
         std::thread::sleep(Poll::PERIOD * 2);
-        let outcome = crate::interrupt::with_check(
+        let outcome = crate::ode::interrupt::with_check(
             || true,
             || si.propagate(100.0, &y, &mut y1, 1e-10, &mut poll),
         );

@@ -25,10 +25,11 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use nalgebra::{DMatrix, SymmetricEigen};
 use nalgebra_sparse::CscMatrix;
 
-use crate::cholesky::SparseCholesky;
-use crate::error::Result;
-use crate::interrupt::Poll;
-use crate::limits;
+use super::cholesky::SparseCholesky;
+use super::{axpy, dot, norm};
+use crate::ode::error::Result;
+use crate::ode::interrupt::Poll;
+use crate::ode::limits;
 
 /// The largest Krylov dimension; a step that needs more is not taken.
 pub const MAX_DIM: usize = 64;
@@ -331,26 +332,11 @@ fn project_out(kernel: &[Vec<f64>], w: &mut [f64]) {
     }
 }
 
-/// The dot product (shared with [`super::arnoldi`]).
-pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// `y += a x`.
-pub(super) fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
-    y.iter_mut().zip(x).for_each(|(yi, xi)| *yi += a * xi);
-}
-
-/// The 2-norm.
-pub(super) fn norm(v: &[f64]) -> f64 {
-    dot(v, v).sqrt()
-}
-
 #[cfg(test)]
 pub(super) mod tests {
     use super::*;
     use crate::graph::Graph;
-    use crate::interrupt::with_check;
+    use crate::ode::interrupt::with_check;
     use nalgebra::DVector;
 
     /// `-L` of `g` as the sparse matrix the propagator takes.

@@ -30,7 +30,7 @@ use std::cell::{Cell, RefCell};
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
-use crate::error::{Error, Result};
+use super::error::{Error, Result};
 
 type Check = Rc<dyn Fn() -> bool>;
 

@@ -11,8 +11,8 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use nalgebra_sparse::CscMatrix;
 
-use super::error::Error;
-use crate::limits;
+use crate::ode::error::Error;
+use crate::ode::limits;
 
 /// Why a factorisation could not be made.
 #[derive(Debug)]

@@ -14,7 +14,7 @@
 //! (storage, `p . x`, the order extremes); not worth a second
 //! implementation of every reduction.
 
-use crate::simd::wide;
+use super::simd::wide;
 
 /// `sum_i term(a_i, b_i)` for each of the `K` terms, over the common length
 /// of `a` and `b`, in four running sums: lane `l` takes elements
@@ -369,8 +369,8 @@ fn pow2(k: i32) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ode::linalg::simd::{is_wider, narrow};
     use crate::saturation::Saturation;
-    use crate::simd::{is_wider, narrow};
 
     #[test]
     fn vector_and_portable_lanes_give_the_same_bits() {

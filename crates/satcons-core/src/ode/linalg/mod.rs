@@ -1,0 +1,76 @@
+//! The integrator's linear algebra: small vector kernels, the sparse
+//! Cholesky and LU wrappers, the Chebyshev propagator of `exp(h M)`, and the
+//! shift-and-invert Lanczos and Arnoldi propagators. The rest of the crate
+//! (the spectra, the exact sums of the saturation's energy) uses them from
+//! here.
+
+pub mod arnoldi;
+pub(crate) mod cholesky;
+pub mod expmv;
+pub mod shift_invert;
+pub(crate) mod simd;
+pub(crate) mod sparse_lu;
+pub(crate) mod sums;
+
+/// The dot product, summed left to right.
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `y += a x`.
+pub(crate) fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    y.iter_mut().zip(x).for_each(|(yi, xi)| *yi += a * xi);
+}
+
+/// The 2-norm, as `sqrt(dot(v, v))`.
+pub(crate) fn norm(v: &[f64]) -> f64 {
+    dot(v, v).sqrt()
+}
+
+/// The max norm.
+pub(crate) fn norm_inf(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m: f64, x| m.max(x.abs()))
+}
+
+/// The 2-norm, scaled by the largest entry against overflow.
+pub(crate) fn norm2_scaled(v: &[f64]) -> f64 {
+    let big = norm_inf(v);
+    if big == 0.0 || !big.is_finite() {
+        return big;
+    }
+    big * v.iter().map(|x| (x / big).powi(2)).sum::<f64>().sqrt()
+}
+
+/// `sqrt(sum_i v(i)^2)` without overflow or underflow of the squares:
+/// scaled by the largest `|v(i)|` first. Infinite when a term is; NaN when
+/// a term is NaN. Two passes; used only where the plain sum overflowed.
+pub(crate) fn rss(n: usize, v: impl Fn(usize) -> f64) -> f64 {
+    let mut big: f64 = 0.0;
+    for i in 0..n {
+        let a = v(i).abs();
+        if a.is_nan() {
+            return f64::NAN;
+        }
+        big = big.max(a);
+    }
+    if big == 0.0 || big.is_infinite() {
+        return big;
+    }
+    let mut sum = 0.0;
+    for i in 0..n {
+        let r = v(i) / big;
+        sum += r * r;
+    }
+    big * sum.sqrt()
+}
+
+/// `||v||_2` of `v(0), ..., v(n-1)`: the plain sum of squares, or [`rss`]
+/// where it overflows.
+pub(crate) fn norm2_of(v: impl Fn(usize) -> f64, n: usize) -> f64 {
+    let plain = (0..n).map(|i| v(i) * v(i)).sum::<f64>();
+    if plain.is_finite() {
+        plain.sqrt()
+    } else {
+        rss(n, v)
+    }
+}
