@@ -1,6 +1,7 @@
 //! Integration tests for satcons-core (one binary, several modules).
 
 mod auto_switch;
+mod conformance;
 mod convergence;
 mod directed_schedule;
 mod fuzz_corpus;
