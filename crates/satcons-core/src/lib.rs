@@ -3,8 +3,9 @@
 //! Consensus networks whose agents see each other through saturating
 //! outputs (Lim & Ahn, *Consensus with Output Saturations*): graphs and
 //! time-varying schedules, saturation nonlinearities, single- and
-//! double-integrator models, an adaptive Dormand–Prince 5(4) integrator that
-//! knows nothing of graphs, invariant monitors, and the paper's theorems as
+//! double-integrator models, an ODE integrator that knows nothing of graphs
+//! (Dormand–Prince 5(4), Runge–Kutta–Chebyshev, RODAS and the exact linear
+//! tail, switched automatically), invariant monitors, and the paper's theorems as
 //! predictions.
 //!
 //! ```

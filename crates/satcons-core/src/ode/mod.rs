@@ -1,7 +1,14 @@
-//! A generic adaptive Dormand–Prince 5(4) integrator. It knows nothing of
-//! graphs: a problem is anything that implements [`OdeSystem`].
+//! The integrator. It knows nothing of graphs: a problem is anything that
+//! implements [`OdeSystem`]. One driver (the step loop, in `run.rs`, whose
+//! module docs write down the contract a method keeps) runs the methods of
+//! [`Method`]: Dormand–Prince 5(4), the stabilised explicit RKC
+//! ([`solve_rkc`]), the linearly implicit RODAS ([`solve_rodas`]), and
+//! under [`Method::Auto`] the exact linear tail and the switches between
+//! them. The memory budget ([`limits`]), interrupt polling ([`interrupt`])
+//! and the linear algebra ([`linalg`]) live here too, and the rest of the
+//! crate uses them from here.
 //!
-//! Method and defaults follow Hairer's DOPRI5 (Hairer, Nørsett & Wanner,
+//! Dormand–Prince and its defaults follow Hairer's DOPRI5 (Hairer, Nørsett & Wanner,
 //! *Solving ODEs I*, 2nd ed., §II.4–II.6): FSAL stages, the PI (Lund)
 //! controller, `hinit`, Shampine's 4th-order dense output and the
 //! `h * lambda > 3.25` stiffness test. On top of it: exact stops at declared
