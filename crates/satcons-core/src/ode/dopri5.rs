@@ -133,6 +133,10 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     hand_off_when_stiff: bool,
     /// ... and it did.
     stiff_now: bool,
+    /// The exact linear tail's state, while it steps the run.
+    tail: Option<tail::Tail>,
+    /// The tail handed back to Dormand–Prince at the last attempt.
+    handed_back: bool,
     /// When the run handed over to the linear propagator.
     linear_from: Option<f64>,
     /// Where the part went into the linear propagator and back to
@@ -198,6 +202,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             first: leg.first,
             hand_off_when_stiff: leg.hand_off,
             stiff_now: false,
+            tail: None,
+            handed_back: false,
             linear_from: None,
             switches: Vec::new(),
             tail_flow: LinearFlow::Symmetric,
@@ -535,6 +541,13 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         }
     }
 
+    /// Keeps the tail's state for the next step, unless it handed back.
+    fn keep_tail(&mut self, tail: tail::Tail) {
+        if !self.handed_back {
+            self.tail = Some(tail);
+        }
+    }
+
     /// Takes the accepted step of `plan`: output, the new state, a fresh
     /// first stage after a breakpoint, the monitors; a stop when the run
     /// ends here (finished, steady, out of memory, an invariant broken).
@@ -599,18 +612,34 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'a, S> {
         Ok(self.c.h)
     }
 
-    /// Under [`Method::Auto`], after an accepted step (or a kink landing),
-    /// the exact linear tail where the system proves it.
-    fn before(&mut self, h: f64) -> Option<Ended> {
-        if self.c.reject || self.tr.opts.method != Method::Auto {
-            return None;
-        }
-        self.hand_over(h).map(Ended::Stop)
+    /// On the exact linear tail, its next step. Otherwise, under
+    /// [`Method::Auto`] and after an accepted step (or a kink landing), the
+    /// tail where the system proves it; Dormand–Prince's step where it does
+    /// not, and right after the tail handed back.
+    fn before(&mut self, _h: f64) -> std::result::Result<f64, Ended> {
+        let entered = match self.tail.take() {
+            Some(tail) => Some(tail),
+            None if std::mem::take(&mut self.handed_back)
+                || self.c.reject
+                || self.tr.opts.method != Method::Auto =>
+            {
+                None
+            }
+            None => self.enter_tail(self.c.h),
+        };
+        let Some(mut tail) = entered else {
+            return Ok(self.c.h);
+        };
+        let h = self.tail_next_step(&mut tail);
+        self.tail = Some(tail);
+        Ok(h)
     }
 
     fn plan(&mut self, h: f64) -> Plan {
         let plan = self.tr.plan(h, STRETCH);
-        self.c.h = plan.h;
+        if self.tail.is_none() {
+            self.c.h = plan.h;
+        }
         plan
     }
 
@@ -618,6 +647,11 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'a, S> {
     /// Hairer's order) the kink landing, the finiteness of `y1`, the
     /// controller's memory and the stiffness test.
     fn attempt(&mut self, plan: &Plan) -> Attempt {
+        if let Some(mut tail) = self.tail.take() {
+            let attempt = self.tail_attempt(&mut tail, plan);
+            self.keep_tail(tail);
+            return attempt;
+        }
         self.stages(plan.h, plan.t_end);
         let (err, y1_finite) = self.err_norm(plan.h);
         let Some((h_new, ln_err)) = self.control(err) else {
@@ -642,11 +676,17 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'a, S> {
             h_new.min(self.c.h_max)
         };
         self.c.reject = false;
+        self.c.h = next;
         Attempt::Accept(next)
     }
 
     fn accept(&mut self, plan: &Plan) -> Option<StopReason> {
-        self.take_step(plan)
+        let Some(mut tail) = self.tail.take() else {
+            return self.take_step(plan);
+        };
+        let stop = self.tail_accept(&mut tail, plan);
+        self.keep_tail(tail);
+        stop
     }
 
     /// Where the stiffness test fired on a part that hands off.

@@ -13,9 +13,10 @@
 //!    the slope at the initial state, the steady-state test
 //!    ([`Track::start_steady`]) and the first step to try; a stop when the
 //!    slope is not finite.
-//! 2. Before every attempt, [`Stepper::before`] with the step to try: a
-//!    chance to end the part (a hand-off to another method) or to step
-//!    elsewhere first; then the driver checks the limits
+//! 2. Before every attempt, [`Stepper::before`] with the step the last
+//!    call asked for: the step to try (Dormand–Prince goes into the exact
+//!    linear tail here, which then chooses its steps), or the end of the
+//!    part; then the driver checks the limits
 //!    ([`Track::check_limits`]: interrupts, `max_steps`, a step too small).
 //! 3. [`Stepper::plan`] with that step: the attempt, from [`Track::plan`]
 //!    with the method's stretch factor, which the method may shorten (never
@@ -114,9 +115,11 @@ pub(super) trait Stepper<'a, S: OdeSystem + ?Sized + 'a> {
     fn track(&mut self) -> &mut Track<'a, S>;
     /// The first slope, the steady-state test and the first step.
     fn start(&mut self) -> Result<f64, StopReason>;
-    /// Before each attempt of `h`: `Some` ends the part.
-    fn before(&mut self, _h: f64) -> Option<Ended> {
-        None
+    /// Before each attempt, with the step the last one asked for: the
+    /// step to try (the method may have changed how it steps), or the end
+    /// of the part.
+    fn before(&mut self, h: f64) -> Result<f64, Ended> {
+        Ok(h)
     }
     /// The attempt of a step `h`.
     fn plan(&mut self, h: f64) -> Plan;
@@ -143,9 +146,10 @@ where
         Err(stop) => return Ended::Stop(stop),
     };
     loop {
-        if let Some(ended) = stepper.before(h) {
-            return ended;
-        }
+        h = match stepper.before(h) {
+            Ok(h) => h,
+            Err(ended) => return ended,
+        };
         if let Some(stop) = stepper.track().check_limits(h) {
             return Ended::Stop(stop);
         }

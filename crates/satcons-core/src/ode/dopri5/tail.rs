@@ -25,7 +25,7 @@ use super::super::linalg::arnoldi::ShiftInvertArnoldi;
 use super::super::linalg::expmv;
 use super::super::linalg::shift_invert::{Outcome, ShiftInvert};
 use super::super::linalg::{norm2_scaled as norm2, norm_inf};
-use super::{LinearFlow, OdeSystem, Plan, Rate, Run, StopReason};
+use super::{Attempt, LinearFlow, OdeSystem, Plan, Rate, Run, StopReason};
 
 /// The propagator's name in [`crate::ode::Solution::method`].
 pub(crate) const LINEAR: &str = "the exact linear propagator";
@@ -70,22 +70,51 @@ enum Propagated {
     Retry,
 }
 
+/// The linear propagator's state while it steps.
+pub(super) struct Tail {
+    /// The bound on `|M|` of the current segment.
+    radius: f64,
+    /// Linear invariants `w` (`w^T M = 0`, so `M w = 0` for a symmetric
+    /// `M`): directions the flow never moves, for the energy in `stands`;
+    /// for a directed flow, the left null vector the propagator needs.
+    kernel: Vec<Vec<f64>>,
+    /// The directed flow's propagator.
+    arnoldi: Option<ShiftInvertArnoldi>,
+    /// The symmetric flow's shift-and-invert propagator, where it pays.
+    krylov: Option<ShiftInvert>,
+    /// The last step tried.
+    h_prev: f64,
+    /// The longest step a directed one may take after one that did not
+    /// converge, and when that one failed: the cap holds until the time
+    /// since the start has doubled, and then doubles (see
+    /// `directed_retry`: the modes a step must resolve thin out as the
+    /// flow goes on).
+    cap: f64,
+    failed_at: f64,
+    /// The step just taken stood (recorded zero slopes).
+    stood: bool,
+}
+
+/// What the tail does after an attempt that did not move the state.
+enum Failed {
+    /// Take the step again (its size chosen afresh).
+    Retry,
+    /// Hand the segment back to Dormand–Prince.
+    HandBack,
+}
+
 impl<S: OdeSystem + ?Sized> Run<'_, S> {
-    /// Runs the linear propagator from the current state while the system
-    /// proves its flow linear: a stop when the run ends, `None` when it
-    /// hands back to Dormand–Prince (a segment it cannot propagate, with a
-    /// fresh first stage in `k[0]`) or never started.
-    pub(super) fn hand_over(&mut self, h_last: f64) -> Option<StopReason> {
+    /// Starts the linear propagator at the current state where the system
+    /// proves the rest of its flow linear (`h_last` the last step tried);
+    /// `None` where it does not, or the propagator cannot be made.
+    pub(super) fn enter_tail(&mut self, h_last: f64) -> Option<Tail> {
         let tail = self.tr.sys.linear_tail(self.tr.t, &self.tr.y)?;
-        let mut radius = tail.radius;
+        let radius = tail.radius;
         self.tail_rate = tail.rate;
         if tail.flow == LinearFlow::Stochastic && !self.directed_worth(radius) {
             // Checked before anything is copied: this runs at every step.
             return None;
         }
-        // Linear invariants w (w^T M = 0, so M w = 0 for a symmetric M):
-        // directions the flow never moves, for the energy in `stands`; for
-        // a directed flow, the left null vector the propagator needs.
         let kernel: Vec<Vec<f64>> = self
             .tr
             .sys
@@ -94,127 +123,160 @@ impl<S: OdeSystem + ?Sized> Run<'_, S> {
             .filter(|inv| inv.time_weights.is_none() && inv.weights.len() == self.tr.n)
             .map(|inv| inv.weights)
             .collect();
-        let mut arnoldi = match tail.flow {
+        let arnoldi = match tail.flow {
             LinearFlow::Symmetric => None,
             LinearFlow::Stochastic => Some(self.arnoldi_for(radius, kernel.first())?),
         };
         self.tail_flow = tail.flow;
-        let mut h_prev = h_last;
-        // The longest step a directed one may take after one that did not
-        // converge, and when that one failed: the cap holds until the time
-        // since the start has doubled, and then doubles (see
-        // `directed_retry`: the modes a step must resolve thin out as the
-        // flow goes on).
-        let mut cap = f64::INFINITY;
-        let mut failed_at = f64::NEG_INFINITY;
         self.linear_from.get_or_insert(self.tr.t);
         self.switches.push((self.tr.t, LINEAR));
         self.w.hermite = true;
         let t = self.tr.t;
         self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
         self.tr.stats.nmatvec += 1;
-        let mut krylov = match tail.flow {
+        let krylov = match tail.flow {
             LinearFlow::Symmetric => self.shift_invert_for(radius, &kernel),
             LinearFlow::Stochastic => None,
         };
-        let stop = loop {
-            let long = krylov.is_some() || arnoldi.is_some();
-            let h = self.tail_step(radius, h_prev, &kernel, long).min(cap);
-            h_prev = h;
-            if let Some(stop) = self.tr.check_limits(h) {
-                break Some(stop);
-            }
-            let plan = self.tr.plan(h, super::STRETCH);
-            self.tr.stats.nstep += 1;
-            let step = match arnoldi.as_mut() {
-                Some(a) => self.propagate_directed(radius, &plan, a),
-                None => self.propagate(radius, &plan, &kernel, &mut krylov),
-            };
-            let Some(step) = step else {
-                break Some(StopReason::Interrupted { t: self.tr.t });
-            };
-            let stood = match step {
-                Propagated::Retry if arnoldi.is_some() => {
-                    self.tr.stats.nreject += 1;
-                    cap = 0.5 * plan.h;
-                    failed_at = self.tr.t;
-                    if cap * radius < DIRECTED_GIVE_UP {
-                        // k[0] holds M y = f(t, y): the state is linear.
-                        self.directed_refused_until = self.directed_retry(radius);
-                        self.switches.push((self.tr.t, "dopri5"));
-                        break None;
-                    }
-                    continue;
-                }
-                Propagated::Retry => {
-                    self.tr.stats.nreject += 1;
-                    continue;
-                }
-                Propagated::Stood => true,
-                Propagated::Moved => false,
-            };
-            // Nothing is recorded that load_result would refuse: an
-            // expansion of a state near the float range can overflow.
-            let bad = |v: &[f64]| v.iter().position(|x| !x.is_finite());
-            if let Some(index) = bad(&self.w.y1).or_else(|| bad(&self.w.k[6])) {
-                // At the step's end, as Dormand–Prince reports it.
-                break Some(StopReason::NonFinite {
-                    t: self.tr.t + plan.h,
-                    index,
-                });
-            }
-            self.tr.stats.naccept += 1;
-            self.tr.stats.nlinear += 1;
-            // Held until the time since the start has doubled, and for four
-            // steps at least; then free to double from step to step until
-            // the next failure, which costs one step.
-            if self.tr.t - failed_at >= (failed_at - self.t_start).max(4.0 * cap) {
-                cap *= 2.0;
-            }
-            if let Some(stop) = self.take_step(&plan) {
-                break Some(stop);
-            }
-            if stood && !plan.is_break {
-                // The step recorded zero slopes; the next one needs M y.
-                let t = self.tr.t;
-                self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
-                self.tr.stats.nmatvec += 1;
-            }
-            if self.settled_for_good() {
-                break Some(StopReason::SteadyState { t: self.tr.t });
-            }
-            if plan.is_break {
-                match self.tr.sys.linear_tail(self.tr.t, &self.tr.y) {
-                    Some(next) => {
-                        radius = next.radius;
-                        self.tail_rate = next.rate;
-                        let t = self.tr.t;
-                        self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
-                        self.tr.stats.nmatvec += 1;
-                        // A new segment, a new M.
-                        if arnoldi.is_some() {
-                            arnoldi = self.arnoldi_for(radius, kernel.first());
-                            if arnoldi.is_none() {
-                                // k[0] holds M y = f(t, y).
-                                self.switches.push((self.tr.t, "dopri5"));
-                                break None;
-                            }
-                            cap = f64::INFINITY;
-                            failed_at = f64::NEG_INFINITY;
-                        } else {
-                            krylov = self.shift_invert_for(radius, &kernel);
-                        }
-                    }
-                    // `accept` left the right-hand side after the breakpoint in k[0].
-                    None => {
-                        self.switches.push((self.tr.t, "dopri5"));
-                        break None;
-                    }
-                }
-            }
-        };
+        Some(Tail {
+            radius,
+            kernel,
+            arnoldi,
+            krylov,
+            h_prev: h_last,
+            cap: f64::INFINITY,
+            failed_at: f64::NEG_INFINITY,
+            stood: false,
+        })
+    }
+
+    /// Hands the run back to Dormand–Prince, whose first stage `k[0]` holds
+    /// `f(t, y)` (`M y` for a linear state, or the right-hand side after a
+    /// breakpoint).
+    fn hand_back(&mut self) {
+        self.switches.push((self.tr.t, "dopri5"));
         self.w.hermite = false;
-        stop
+        self.handed_back = true;
+    }
+
+    /// The tail's next step (see [`Self::tail_step`]), at most its cap.
+    pub(super) fn tail_next_step(&mut self, tail: &mut Tail) -> f64 {
+        let long = tail.krylov.is_some() || tail.arnoldi.is_some();
+        let h = self
+            .tail_step(tail.radius, tail.h_prev, &tail.kernel, long)
+            .min(tail.cap);
+        tail.h_prev = h;
+        h
+    }
+
+    /// The tail's step of `plan`: `y1 = exp(h M) y` and `k[6] = M y1`.
+    pub(super) fn tail_attempt(&mut self, tail: &mut Tail, plan: &Plan) -> Attempt {
+        let radius = tail.radius;
+        let step = match tail.arnoldi.as_mut() {
+            Some(a) => self.propagate_directed(radius, plan, a),
+            None => self.propagate(radius, plan, &tail.kernel, &mut tail.krylov),
+        };
+        let Some(step) = step else {
+            return Attempt::Stop(StopReason::Interrupted { t: self.tr.t });
+        };
+        tail.stood = match step {
+            Propagated::Retry => {
+                if let Failed::HandBack = self.tail_failed(tail, plan) {
+                    // k[0] holds M y = f(t, y): the state is linear.
+                    self.hand_back();
+                }
+                return Attempt::Retry(self.c.h);
+            }
+            Propagated::Stood => true,
+            Propagated::Moved => false,
+        };
+        // Nothing is recorded that load_result would refuse: an
+        // expansion of a state near the float range can overflow.
+        let bad = |v: &[f64]| v.iter().position(|x| !x.is_finite());
+        if let Some(index) = bad(&self.w.y1).or_else(|| bad(&self.w.k[6])) {
+            // At the step's end, as Dormand–Prince reports it.
+            return Attempt::Stop(StopReason::NonFinite {
+                t: self.tr.t + plan.h,
+                index,
+            });
+        }
+        self.tr.stats.naccept += 1;
+        self.tr.stats.nlinear += 1;
+        // Held until the time since the start has doubled, and for four
+        // steps at least; then free to double from step to step until
+        // the next failure, which costs one step.
+        if self.tr.t - tail.failed_at >= (tail.failed_at - self.t_start).max(4.0 * tail.cap) {
+            tail.cap *= 2.0;
+        }
+        Attempt::Accept(self.c.h)
+    }
+
+    /// A step that failed to converge: a directed one halves the cap, and
+    /// hands the segment back where the cap falls below
+    /// [`DIRECTED_GIVE_UP`]; a symmetric one is retried by the expansion.
+    fn tail_failed(&mut self, tail: &mut Tail, plan: &Plan) -> Failed {
+        self.tr.stats.nreject += 1;
+        if tail.arnoldi.is_none() {
+            return Failed::Retry;
+        }
+        tail.cap = 0.5 * plan.h;
+        tail.failed_at = self.tr.t;
+        if tail.cap * tail.radius >= DIRECTED_GIVE_UP {
+            return Failed::Retry;
+        }
+        self.directed_refused_until = self.directed_retry(tail.radius);
+        Failed::HandBack
+    }
+
+    /// Takes the tail's accepted step of `plan`, then the slope for the
+    /// next one, the steady state, and at a breakpoint the next segment's
+    /// propagator (or the hand-back); a stop when the run ends here.
+    pub(super) fn tail_accept(&mut self, tail: &mut Tail, plan: &Plan) -> Option<StopReason> {
+        if let Some(stop) = self.take_step(plan) {
+            return Some(stop);
+        }
+        if tail.stood && !plan.is_break {
+            // The step recorded zero slopes; the next one needs M y.
+            let t = self.tr.t;
+            self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
+            self.tr.stats.nmatvec += 1;
+        }
+        if self.settled_for_good() {
+            return Some(StopReason::SteadyState { t: self.tr.t });
+        }
+        if plan.is_break {
+            self.next_segment(tail);
+        }
+        None
+    }
+
+    /// At a breakpoint: the next segment's `M` and propagator, or the
+    /// hand-back where the system does not prove it linear (then `accept`
+    /// left the right-hand side after the breakpoint in `k[0]`) or its
+    /// directed propagator cannot be made.
+    fn next_segment(&mut self, tail: &mut Tail) {
+        let Some(next) = self.tr.sys.linear_tail(self.tr.t, &self.tr.y) else {
+            self.hand_back();
+            return;
+        };
+        tail.radius = next.radius;
+        self.tail_rate = next.rate;
+        let t = self.tr.t;
+        self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
+        self.tr.stats.nmatvec += 1;
+        // A new segment, a new M.
+        if tail.arnoldi.is_none() {
+            tail.krylov = self.shift_invert_for(tail.radius, &tail.kernel);
+            return;
+        }
+        tail.arnoldi = self.arnoldi_for(tail.radius, tail.kernel.first());
+        if tail.arnoldi.is_none() {
+            // k[0] holds M y = f(t, y).
+            self.hand_back();
+            return;
+        }
+        tail.cap = f64::INFINITY;
+        tail.failed_at = f64::NEG_INFINITY;
     }
 
     /// The next step. Where the run interpolates everywhere (dense output,
