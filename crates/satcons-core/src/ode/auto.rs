@@ -31,6 +31,60 @@ enum Next {
     Rkc,
 }
 
+/// The switching policy: which integrator the next part uses, and when it
+/// hands off, given what the parts before it did.
+struct Policy {
+    next: Next,
+    /// A stiff stretch may go to RKC (see [`rkc_serves`]).
+    rkc_allowed: bool,
+    /// RKC hands back where the tail is proven, until a Dormand–Prince part
+    /// after it turns stiff again (a tail that could not take the flow):
+    /// then RKC goes on to the end, and the parts do not alternate.
+    rkc_hands_back: bool,
+}
+
+impl Policy {
+    /// Whether the next part ends where its integrator stops being the one
+    /// to use.
+    fn hands_off(&self) -> bool {
+        match self.next {
+            Next::Rkc => self.rkc_hands_back,
+            Next::Dopri5 => self.rkc_allowed,
+        }
+    }
+
+    /// The next part could not start: `false` when the run ends (only the
+    /// budget can refuse a part the first one passed; Dormand–Prince, with
+    /// the least, goes on where RKC cannot).
+    fn refused(&mut self) -> bool {
+        if self.next == Next::Dopri5 {
+            return false;
+        }
+        self.rkc_allowed = false;
+        self.next = Next::Dopri5;
+        true
+    }
+
+    /// Learns from the part that ran from `t`; the name its switch is
+    /// recorded under (none for a Dormand–Prince part that went straight
+    /// into the tail, which shows as the tail), and the next part's turn.
+    fn ran(&mut self, part: &Part, t: f64) -> Option<&'static str> {
+        let recorded = match self.next {
+            Next::Rkc => Some("rkc"),
+            Next::Dopri5 if part.sol.linear_from == Some(t) => None,
+            Next::Dopri5 => Some("dopri5"),
+        };
+        if self.next == Next::Dopri5 && part.handed_off {
+            self.rkc_hands_back = false;
+        }
+        self.next = match self.next {
+            Next::Rkc => Next::Dopri5,
+            Next::Dopri5 => Next::Rkc,
+        };
+        recorded
+    }
+}
+
 /// Integrates `sys` as [`crate::ode::solve`] does under [`Method::Auto`].
 ///
 /// # Errors
@@ -43,11 +97,12 @@ pub(super) fn solve_auto<S: OdeSystem + ?Sized>(
     opts: &Options,
 ) -> Result<Solution> {
     debug_assert_eq!(opts.method, Method::Auto);
-    let mut rkc_allowed = rkc_serves(sys, opts);
-    // RKC hands back where the tail is proven, until a Dormand–Prince part
-    // after it turns stiff again (a tail that could not take the flow):
-    // then RKC goes on to the end, and the parts do not alternate.
-    let mut rkc_hands_back = true;
+    let rkc_allowed = rkc_serves(sys, opts);
+    let mut policy = Policy {
+        next: Next::Rkc,
+        rkc_allowed,
+        rkc_hands_back: true,
+    };
     let leg = Leg {
         first: true,
         monitor: None,
@@ -58,7 +113,6 @@ pub(super) fn solve_auto<S: OdeSystem + ?Sized>(
         mut monitor,
         mut handed_off,
     } = dopri5::run_part(sys, span, x0, opts, leg)?;
-    let mut next = Next::Rkc;
     let budget = opts.budget();
     // Each part takes at least one step, and the parts share `max_steps`.
     while handed_off {
@@ -73,60 +127,46 @@ pub(super) fn solve_auto<S: OdeSystem + ?Sized>(
         let leg = Leg {
             first: false,
             monitor: monitor.clone(),
-            hand_off: match next {
-                Next::Rkc => rkc_hands_back,
-                Next::Dopri5 => rkc_allowed,
-            },
+            hand_off: policy.hands_off(),
         };
         let x = sol.x_final.clone();
-        let part = match next {
+        let part = match policy.next {
             Next::Rkc => rkc::run_part(sys, (t, span.1), &x, &rest, leg),
             Next::Dopri5 => dopri5::run_part(sys, (t, span.1), &x, &rest, leg),
         };
         let part = match part {
             Ok(p) => p,
             Err(e) => {
-                // Only the budget can refuse a part the first one passed;
-                // Dormand–Prince, with the least, goes on where RKC cannot.
                 sol.warnings.push(format!(
                     "the run could not go on with {} at t = {t}: {e}",
-                    name(next)
+                    name(policy.next)
                 ));
-                if next == Next::Dopri5 {
+                if !policy.refused() {
                     sol.status = StopReason::MemoryBudget { t, budget };
                     break;
                 }
-                rkc_allowed = false;
-                next = Next::Dopri5;
                 continue;
             }
         };
-        let recorded = match next {
-            Next::Rkc => Some("rkc"),
-            // A part that went straight into the tail shows as the tail.
-            Next::Dopri5 if part.sol.linear_from == Some(t) => None,
-            Next::Dopri5 => Some("dopri5"),
-        };
-        if next == Next::Dopri5 && part.handed_off {
-            rkc_hands_back = false;
-        }
+        let recorded = policy.ran(&part, t);
         handed_off = part.handed_off;
         monitor = part.monitor;
         if !sol.append(part.sol, recorded, budget) {
             break;
         }
-        // A later part's limits are what was left of the run's.
-        match &mut sol.status {
-            StopReason::MaxSteps { max_steps, .. } => *max_steps = opts.limits.max_steps,
-            StopReason::MemoryBudget { budget: b, .. } => *b = budget,
-            _ => {}
-        }
-        next = match next {
-            Next::Rkc => Next::Dopri5,
-            Next::Dopri5 => Next::Rkc,
-        };
+        restore_limits(&mut sol.status, opts, budget);
     }
     Ok(sol)
+}
+
+/// A later part's limits are what was left of the run's: its stop names
+/// the run's.
+fn restore_limits(status: &mut StopReason, opts: &Options, budget: usize) {
+    match status {
+        StopReason::MaxSteps { max_steps, .. } => *max_steps = opts.limits.max_steps,
+        StopReason::MemoryBudget { budget: b, .. } => *b = budget,
+        _ => {}
+    }
 }
 
 fn name(next: Next) -> &'static str {

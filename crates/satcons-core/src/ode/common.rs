@@ -145,26 +145,6 @@ pub(super) fn limit_reached(
     None
 }
 
-/// What every [`steady_raised`] warning says, whatever its numbers.
-const STEADY_RAISED: &str = "is below what rtol and atol can resolve here";
-
-/// The warning for a steady-state tolerance `asked` raised to `floor`.
-pub(super) fn steady_raised(asked: f64, floor: f64) -> String {
-    format!(
-        "steady_tol = {asked:e} {STEADY_RAISED} (about {floor:.2e}: the system's Lipschitz bound times atol + rtol max|x0|); raised to {floor:.2e}"
-    )
-}
-
-/// Whether `later`, a warning of a later part of a run, repeats one the run
-/// already has in `warnings`: the same text, or (each part raising the
-/// steady-state tolerance to the floor at its own start) the same kind.
-pub(super) fn repeats(warnings: &[String], later: &str) -> bool {
-    let steady = |w: &str| w.contains(STEADY_RAISED);
-    warnings
-        .iter()
-        .any(|w| w == later || (steady(w) && steady(later)))
-}
-
 /// Refuses a span whose breakpoints are closer together than the time
 /// resolution: the integrator could not step from one to the next (and at
 /// `t / period >= 2**53` the switching times are no longer representable).

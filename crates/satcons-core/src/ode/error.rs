@@ -4,8 +4,6 @@
 
 use thiserror::Error;
 
-use crate::ode::limits::bytes_text;
-
 /// What can go wrong when setting up or reading an integration.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -103,4 +101,34 @@ pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Resu
         got,
         expected,
     })
+}
+
+/// A byte count for a message: the count and, from a KiB up, its size in
+/// binary units (`160000800008 bytes (149.0 GiB)`). A count saturated at
+/// `usize::MAX` (a product of sizes that overflowed) is no count a user
+/// could act on, and says so.
+///
+/// ```
+/// use satcons_core::limits::bytes_text;
+/// assert_eq!(bytes_text(512), "512 bytes");
+/// assert_eq!(bytes_text(3 << 30), "3221225472 bytes (3.0 GiB)");
+/// ```
+pub fn bytes_text(bytes: usize) -> String {
+    if bytes == usize::MAX {
+        return "more bytes than this machine can address (the size overflows)".into();
+    }
+    const UNITS: [&str; 6] = ["KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
+    let mut size = bytes as f64;
+    let mut unit = None;
+    for u in UNITS {
+        if size < 1024.0 {
+            break;
+        }
+        size /= 1024.0;
+        unit = Some(u);
+    }
+    match unit {
+        Some(u) => format!("{bytes} bytes ({size:.1} {u})"),
+        None => format!("{bytes} bytes"),
+    }
 }

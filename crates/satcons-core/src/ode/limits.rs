@@ -37,6 +37,7 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
+pub use super::error::bytes_text;
 use super::error::{Error, Result};
 
 /// The default when no limit can be read.
@@ -92,36 +93,6 @@ pub fn available() -> Option<usize> {
 /// budget admits).
 pub fn bytes<T>(count: usize) -> usize {
     count.saturating_mul(std::mem::size_of::<T>())
-}
-
-/// A byte count for a message: the count and, from a KiB up, its size in
-/// binary units (`160000800008 bytes (149.0 GiB)`). A count saturated at
-/// `usize::MAX` (a product of sizes that overflowed) is no count a user
-/// could act on, and says so.
-///
-/// ```
-/// use satcons_core::limits::bytes_text;
-/// assert_eq!(bytes_text(512), "512 bytes");
-/// assert_eq!(bytes_text(3 << 30), "3221225472 bytes (3.0 GiB)");
-/// ```
-pub fn bytes_text(bytes: usize) -> String {
-    if bytes == usize::MAX {
-        return "more bytes than this machine can address (the size overflows)".into();
-    }
-    const UNITS: [&str; 6] = ["KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
-    let mut size = bytes as f64;
-    let mut unit = None;
-    for u in UNITS {
-        if size < 1024.0 {
-            break;
-        }
-        size /= 1024.0;
-        unit = Some(u);
-    }
-    match unit {
-        Some(u) => format!("{bytes} bytes ({size:.1} {u})"),
-        None => format!("{bytes} bytes"),
-    }
 }
 
 /// Checks that an allocation of `bytes` sized by the argument `what` fits the

@@ -37,12 +37,10 @@
 //! Every pass of the loop counts a step, so `max_steps` bounds it, and
 //! every pass polls for an interrupt.
 
-use super::common::{
-    limit_reached, next_breakpoint, steady_floor, steady_raised, Steady, STEADY_HOLD,
-};
+use super::common::{limit_reached, next_breakpoint, steady_floor, Steady, STEADY_HOLD};
 use super::monitor::Monitor;
 use super::options::Options;
-use super::solution::{DenseOutput, Solution, Stats, StopReason};
+use super::solution::{steady_raised, DenseOutput, Solution, Stats, StopReason};
 use super::system::OdeSystem;
 use super::tableau::contd5;
 use crate::ode::interrupt::Poll;

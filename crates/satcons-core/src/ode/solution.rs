@@ -1,10 +1,29 @@
 //! What a run returns: output, dense output, statistics and why it stopped.
 
-use super::common::repeats;
 use super::error::{Error, Result};
 use super::monitor::InvariantReport;
 
 use super::tableau::contd5;
+
+/// What every [`steady_raised`] warning says, whatever its numbers.
+const STEADY_RAISED: &str = "is below what rtol and atol can resolve here";
+
+/// The warning for a steady-state tolerance `asked` raised to `floor`.
+pub(super) fn steady_raised(asked: f64, floor: f64) -> String {
+    format!(
+        "steady_tol = {asked:e} {STEADY_RAISED} (about {floor:.2e}: the system's Lipschitz bound times atol + rtol max|x0|); raised to {floor:.2e}"
+    )
+}
+
+/// Whether `later`, a warning of a later part of a run, repeats one the run
+/// already has in `warnings`: the same text, or (each part raising the
+/// steady-state tolerance to the floor at its own start) the same kind.
+fn repeats(warnings: &[String], later: &str) -> bool {
+    let steady = |w: &str| w.contains(STEADY_RAISED);
+    warnings
+        .iter()
+        .any(|w| w == later || (steady(w) && steady(later)))
+}
 
 /// Work counters of one run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]

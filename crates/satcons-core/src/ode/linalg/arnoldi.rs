@@ -153,6 +153,22 @@ impl ShiftInvertArnoldi {
         self.lu.factor_entries().unwrap_or(usize::MAX)
     }
 
+    /// The first basis vector: `y` less its invariant part `c = p . y`
+    /// (which `y1` starts from), projected and normalised; `(c, beta)`
+    /// with `beta` its length before (0: `y` is at rest).
+    fn start_basis(&mut self, y: &[f64], y1: &mut [f64]) -> (f64, f64) {
+        let c = dot(&self.left, y);
+        y1.fill(c);
+        let r = &mut self.basis[..self.n];
+        r.iter_mut().zip(y).for_each(|(ri, yi)| *ri = yi - c);
+        project_left(&self.left, r);
+        let beta = norm(r);
+        if beta != 0.0 {
+            r.iter_mut().for_each(|v| *v /= beta);
+        }
+        (c, beta)
+    }
+
     /// `y1 ~ exp(h M) y` with the error bound at most `tol` in the max norm.
     pub fn propagate(
         &mut self,
@@ -168,16 +184,10 @@ impl ShiftInvertArnoldi {
             return Outcome::NotDefinite;
         }
         let (gamma, tau) = (self.gamma, h / self.gamma);
-        let c = dot(&self.left, y);
-        y1.fill(c);
-        let r = &mut self.basis[..n];
-        r.iter_mut().zip(y).for_each(|(ri, yi)| *ri = yi - c);
-        project_left(&self.left, r);
-        let beta = norm(r);
+        let (c, beta) = self.start_basis(y, y1);
         if beta == 0.0 {
             return Outcome::Done(0);
         }
-        r.iter_mut().for_each(|v| *v /= beta);
         let mut hess = DMatrix::<f64>::zeros(MAX_DIM + 1, MAX_DIM);
         for j in 0..MAX_DIM {
             if poll.stop() {
@@ -189,15 +199,7 @@ impl ShiftInvertArnoldi {
             self.lu.solve(w);
             w.iter_mut().for_each(|v| *v /= gamma);
             let solved = norm(w);
-            // Two passes of classical Gram–Schmidt.
-            for _ in 0..2 {
-                for (k, v) in done.chunks_exact(n).enumerate() {
-                    let h_kj = dot(v, w);
-                    hess[(k, j)] += h_kj;
-                    axpy(-h_kj, v, w);
-                }
-                project_left(&self.left, w);
-            }
+            orthogonalise(done, &self.left, w, &mut hess, j);
             let eta = norm(w);
             hess[(j + 1, j)] = eta;
             let m = j + 1;
@@ -212,20 +214,7 @@ impl ShiftInvertArnoldi {
                 // A singular H at this dimension may not be at the next.
                 let small = small_problem(&hess.view((0, 0), (m, m)), tau);
                 if let Some((u, integral)) = small {
-                    // (I - gamma M) w, for the residual's size.
-                    let s = &mut self.scratch;
-                    s.fill(0.0);
-                    let (ptr, idx, val) =
-                        (self.m.col_offsets(), self.m.row_indices(), self.m.values());
-                    for (col, &wc) in w.iter().enumerate() {
-                        for k in ptr[col]..ptr[col + 1] {
-                            s[idx[k]] -= gamma * val[k] * wc;
-                        }
-                    }
-                    let size = s
-                        .iter()
-                        .zip(w.iter())
-                        .fold(0.0, |a: f64, (si, wi)| a.max((si + wi).abs()));
+                    let size = shifted_size(&self.m, gamma, w, &mut self.scratch);
                     // A basis that fills the space, or a next vector that is
                     // the solves' round-off, spans an invariant subspace to
                     // working precision: the residual is then that
@@ -241,19 +230,10 @@ impl ShiftInvertArnoldi {
                         for (k, v) in done.chunks_exact(n).enumerate() {
                             axpy(beta * u[k], v, y1);
                         }
-                        // p . y1 = c up to the round-off of this correction,
-                        // which does not build up from step to step.
-                        let drift = dot(&self.left, y1) - c;
-                        y1.iter_mut().for_each(|v| *v -= drift);
-                        // Each exact component is a convex combination of y's
-                        // (exp(h M) is stochastic): a result outside their range
-                        // by more than the tolerance is round-off the bound
-                        // did not see.
-                        let (lo, hi) = range(y);
-                        if y1.iter().any(|&v| !(v >= lo - tol && v <= hi + tol)) {
-                            return Outcome::NotConverged;
-                        }
-                        return Outcome::Done(m);
+                        return match settle(&self.left, c, y, y1, tol) {
+                            true => Outcome::Done(m),
+                            false => Outcome::NotConverged,
+                        };
                     }
                 }
             }
@@ -315,6 +295,46 @@ fn small_problem(h: &nalgebra::DMatrixView<'_, f64>, tau: f64) -> Option<(DVecto
         a *= 2.0;
     }
     (integral.is_finite() && u.iter().all(|v| v.is_finite())).then_some((u, integral))
+}
+
+/// Two passes of classical Gram–Schmidt of `w` against the basis `done`
+/// (vectors of `w`'s length) and the left null vector `p`, adding the
+/// coefficients to column `j` of `hess`.
+fn orthogonalise(done: &[f64], p: &[f64], w: &mut [f64], hess: &mut DMatrix<f64>, j: usize) {
+    for _ in 0..2 {
+        for (k, v) in done.chunks_exact(w.len()).enumerate() {
+            let h_kj = dot(v, w);
+            hess[(k, j)] += h_kj;
+            axpy(-h_kj, v, w);
+        }
+        project_left(p, w);
+    }
+}
+
+/// `||(I - gamma M) w||_inf`, for the residual's size (`s` scratch).
+fn shifted_size(m: &CscMatrix<f64>, gamma: f64, w: &[f64], s: &mut [f64]) -> f64 {
+    s.fill(0.0);
+    let (ptr, idx, val) = (m.col_offsets(), m.row_indices(), m.values());
+    for (col, &wc) in w.iter().enumerate() {
+        for k in ptr[col]..ptr[col + 1] {
+            s[idx[k]] -= gamma * val[k] * wc;
+        }
+    }
+    s.iter()
+        .zip(w.iter())
+        .fold(0.0, |a: f64, (si, wi)| a.max((si + wi).abs()))
+}
+
+/// Restores `p . y1 = c` (up to the round-off of this correction, which
+/// does not build up from step to step); `false` where `y1` leaves the
+/// range of `y` by more than `tol`: each exact component is a convex
+/// combination of `y`'s (`exp(h M)` is stochastic), so that is round-off
+/// the bound did not see.
+fn settle(p: &[f64], c: f64, y: &[f64], y1: &mut [f64], tol: f64) -> bool {
+    let drift = dot(p, y1) - c;
+    y1.iter_mut().for_each(|v| *v -= drift);
+    let (lo, hi) = range(y);
+    y1.iter().all(|&v| v >= lo - tol && v <= hi + tol)
 }
 
 /// `(min, max)` of `v`.
