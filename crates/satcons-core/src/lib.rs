@@ -3,8 +3,9 @@
 //! Consensus networks whose agents see each other through saturating
 //! outputs (Lim & Ahn, *Consensus with Output Saturations*): graphs and
 //! time-varying schedules, saturation nonlinearities, single- and
-//! double-integrator models, an adaptive Dormand–Prince 5(4) integrator that
-//! knows nothing of graphs, invariant monitors, and the paper's theorems as
+//! double-integrator models, an ODE integrator that knows nothing of graphs
+//! (Dormand–Prince 5(4), Runge–Kutta–Chebyshev, RODAS and the exact linear
+//! tail, switched automatically), invariant monitors, and the paper's theorems as
 //! predictions.
 //!
 //! ```
@@ -28,14 +29,13 @@
 #![forbid(unsafe_code)]
 
 pub mod batch;
-pub(crate) mod cholesky;
 pub mod convergence;
 pub mod error;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod graph;
 pub mod horizon;
-pub mod interrupt;
+pub use ode::interrupt;
 pub mod kernel;
 pub mod limits;
 pub mod model;
@@ -45,9 +45,9 @@ pub mod rng;
 pub mod saturation;
 pub mod scenario;
 pub mod schedule;
-mod simd;
+use ode::linalg::simd;
 pub mod spectra;
-mod sums;
+use ode::linalg::sums;
 pub mod theory;
 pub mod vector_model;
 pub mod verdict;

@@ -43,11 +43,11 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{MatMut, Side};
 use nalgebra::{DMatrix, SymmetricEigen};
 
-use crate::cholesky::SparseCholesky;
 use crate::error::{Error, Result};
 use crate::graph::Graph;
 use crate::interrupt::Poll;
 use crate::limits;
+use crate::ode::linalg::cholesky::SparseCholesky;
 use crate::rng::Draw;
 
 pub(crate) mod dense;
@@ -445,9 +445,9 @@ fn shifted_laplacian(g: &Graph, shift: f64) -> Result<SparseColMat<usize, f64>> 
 /// [`Poll::PERIOD`]. The worker then finishes on its own and its result is
 /// dropped; what it costs until then is bounded by the size and fill checks
 /// made before it starts.
-pub(crate) fn stoppable<T: Send + 'static>(
+pub(crate) fn stoppable<T: Send + 'static, E: Into<Error> + Send + 'static>(
     what: &'static str,
-    f: impl FnOnce() -> Result<T> + Send + 'static,
+    f: impl FnOnce() -> std::result::Result<T, E> + Send + 'static,
 ) -> Result<T> {
     use std::sync::mpsc::{channel, RecvTimeoutError};
     let (tx, rx) = channel();
@@ -459,7 +459,7 @@ pub(crate) fn stoppable<T: Send + 'static>(
         .map_err(|e| Error::NotApplicable(format!("{what}: cannot start a worker thread ({e})")))?;
     loop {
         match rx.recv_timeout(Poll::PERIOD) {
-            Ok(r) => return r,
+            Ok(r) => return r.map_err(Into::into),
             Err(RecvTimeoutError::Timeout) => {
                 if crate::interrupt::requested() {
                     return Err(Error::Interrupted { what });
@@ -626,7 +626,7 @@ fn lambda_max_with(g: &Graph, plain_ops: usize) -> Result<f64> {
             let a = top_shifted(g, theta + offset)?;
             let (back, ok) = stoppable(what, move || {
                 let ok = si.factor(&a);
-                Ok((si, ok))
+                Ok::<_, Error>((si, ok))
             })?;
             si = back;
             if ok {

@@ -1,10 +1,8 @@
-//! The integrator's own errors, so that `ode` depends on nothing of graphs
-//! or saturations. They convert into the crate's [`crate::Error`] variant
-//! for variant (with `?`), with the same fields and messages.
+//! The integrator's own errors: `ode` depends on nothing of graphs or
+//! saturations, so its errors are its own. The crate's error converts from
+//! them (with `?`), keeping their fields and messages.
 
 use thiserror::Error;
-
-use crate::limits::bytes_text;
 
 /// What can go wrong when setting up or reading an integration.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -60,7 +58,7 @@ pub enum Error {
     #[error("{0}")]
     NotApplicable(String),
     /// Storage sized by input that does not fit the memory budget.
-    #[error("'{what}' would need {}, above the memory budget of {}", bytes_text(*bytes), bytes_text(*budget))]
+    #[error("'{what}' would need {}, above the memory budget of {} (raise it with satcons.set_memory_budget, or use a smaller size)", bytes_text(*bytes), bytes_text(*budget))]
     MemoryBudget {
         /// The argument whose size it follows from.
         what: String,
@@ -68,6 +66,13 @@ pub enum Error {
         bytes: usize,
         /// The budget.
         budget: usize,
+    },
+    /// A long computation stopped because its caller asked (Ctrl-C); see
+    /// [`crate::ode::interrupt`].
+    #[error("{what} was interrupted")]
+    Interrupted {
+        /// What was running.
+        what: &'static str,
     },
 }
 
@@ -98,56 +103,32 @@ pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Resu
     })
 }
 
-/// The memory helpers of [`crate::limits`] report in the crate's error; their
-/// one error, a budget exceeded, is this module's `MemoryBudget`.
-impl From<crate::Error> for Error {
-    fn from(e: crate::Error) -> Self {
-        match e {
-            crate::Error::MemoryBudget {
-                what,
-                bytes,
-                budget,
-            } => Error::MemoryBudget {
-                what,
-                bytes,
-                budget,
-            },
-            other => Error::NotApplicable(other.to_string()),
-        }
+/// A byte count for a message: the count and, from a KiB up, its size in
+/// binary units (`160000800008 bytes (149.0 GiB)`). A count saturated at
+/// `usize::MAX` (a product of sizes that overflowed) is no count a user
+/// could act on, and says so.
+///
+/// ```
+/// use satcons_core::limits::bytes_text;
+/// assert_eq!(bytes_text(512), "512 bytes");
+/// assert_eq!(bytes_text(3 << 30), "3221225472 bytes (3.0 GiB)");
+/// ```
+pub fn bytes_text(bytes: usize) -> String {
+    if bytes == usize::MAX {
+        return "more bytes than this machine can address (the size overflows)".into();
     }
-}
-
-impl From<Error> for crate::Error {
-    fn from(e: Error) -> Self {
-        match e {
-            Error::EmptySystem => crate::Error::EmptySystem,
-            Error::LengthMismatch {
-                what,
-                got,
-                expected,
-            } => crate::Error::LengthMismatch {
-                what,
-                got,
-                expected,
-            },
-            Error::NonFinite { what, index, value } => {
-                crate::Error::NonFinite { what, index, value }
-            }
-            Error::BadParameter { name, value, why } => {
-                crate::Error::BadParameter { name, value, why }
-            }
-            Error::BadOption { name, value, why } => crate::Error::BadOption { name, value, why },
-            Error::BadShape(s) => crate::Error::BadShape(s),
-            Error::NotApplicable(s) => crate::Error::NotApplicable(s),
-            Error::MemoryBudget {
-                what,
-                bytes,
-                budget,
-            } => crate::Error::MemoryBudget {
-                what,
-                bytes,
-                budget,
-            },
+    const UNITS: [&str; 6] = ["KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
+    let mut size = bytes as f64;
+    let mut unit = None;
+    for u in UNITS {
+        if size < 1024.0 {
+            break;
         }
+        size /= 1024.0;
+        unit = Some(u);
+    }
+    match unit {
+        Some(u) => format!("{bytes} bytes ({size:.1} {u})"),
+        None => format!("{bytes} bytes"),
     }
 }

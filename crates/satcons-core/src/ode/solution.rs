@@ -1,10 +1,29 @@
 //! What a run returns: output, dense output, statistics and why it stopped.
 
-use super::common::repeats;
 use super::error::{Error, Result};
 use super::monitor::InvariantReport;
 
 use super::tableau::contd5;
+
+/// What every [`steady_raised`] warning says, whatever its numbers.
+const STEADY_RAISED: &str = "is below what rtol and atol can resolve here";
+
+/// The warning for a steady-state tolerance `asked` raised to `floor`.
+pub(super) fn steady_raised(asked: f64, floor: f64) -> String {
+    format!(
+        "steady_tol = {asked:e} {STEADY_RAISED} (about {floor:.2e}: the system's Lipschitz bound times atol + rtol max|x0|); raised to {floor:.2e}"
+    )
+}
+
+/// Whether `later`, a warning of a later part of a run, repeats one the run
+/// already has in `warnings`: the same text, or (each part raising the
+/// steady-state tolerance to the floor at its own start) the same kind.
+fn repeats(warnings: &[String], later: &str) -> bool {
+    let steady = |w: &str| w.contains(STEADY_RAISED);
+    warnings
+        .iter()
+        .any(|w| w == later || (steady(w) && steady(later)))
+}
 
 /// Work counters of one run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -102,7 +121,7 @@ pub enum StopReason {
         /// The budget, in bytes.
         budget: usize,
     },
-    /// The caller asked the run to stop (see [`crate::interrupt`]).
+    /// The caller asked the run to stop (see [`crate::ode::interrupt`]).
     Interrupted {
         /// When.
         t: f64,
@@ -152,7 +171,7 @@ impl StopReason {
             StopReason::MemoryBudget { t, budget } => {
                 format!(
                     "stopped at t = {t}: storing more output would exceed the memory budget of {}",
-                    crate::limits::bytes_text(*budget)
+                    crate::ode::limits::bytes_text(*budget)
                 )
             }
         }
@@ -289,7 +308,7 @@ impl DenseOutput {
     /// # Errors
     /// `t` outside the span.
     pub fn interpolate(&self, t: f64) -> Result<Vec<f64>> {
-        let mut out = crate::limits::vec_of("dim", self.dim, 0.0)?;
+        let mut out = crate::ode::limits::vec_of("dim", self.dim, 0.0)?;
         self.interpolate_into(t, &mut out)?;
         Ok(out)
     }

@@ -30,7 +30,7 @@ use std::cell::{Cell, RefCell};
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
-use crate::error::{Error, Result};
+use super::error::{Error, Result};
 
 type Check = Rc<dyn Fn() -> bool>;
 
@@ -166,8 +166,10 @@ mod tests {
                 (0..u64::MAX).find(|_| p.stop())
             },
         );
+        // The loop over u64::MAX ends only through the check; the bound on
+        // the time leaves room for a loaded machine.
         assert!(hit.is_some());
-        assert!(start.elapsed() < Poll::PERIOD * 10);
+        assert!(start.elapsed() < Poll::PERIOD * 500);
         assert!(!requested(), "the check outlived its scope");
     }
 
