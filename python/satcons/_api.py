@@ -258,9 +258,10 @@ class SimulationResult:
     is flat and agent-major (``y[i * d + k]``, ``x_final[i * d + k]``);
     :attr:`x` gives it as ``(K, n, d)``. A run that stopped early
     (``success`` false) keeps everything it computed up to ``t_final``.
-    ``settled`` is false when the spread was still shrinking at the end (the
-    verdict is then undecided, and a run given a ``t_span`` says so in
-    ``warnings``, with the rate and the time still needed).
+    ``settled`` is true exactly when the run's verdict is decided
+    (consensus or no consensus); when it is undecided, ``warnings`` says why
+    and what would decide it (a longer run, with the time still needed, or
+    tighter tolerances).
     """
 
     t: NDArray[np.float64]
@@ -471,7 +472,7 @@ class Prediction:
     """What the paper's theory says for a model and initial state.
 
     ``theorem`` is ``"3.1"``, ``"4.1"``, ``"4.2"``, ``"5.1"``, ``"5.2"``,
-    ``"3.1-asym"`` or ``None``; ``consensus`` is ``None`` when no result
+    ``"3.1-asym"``, ``"5.2-asym"`` or ``None``; ``consensus`` is ``None`` when no result
     applies; ``limit`` holds closed-form limits with NaN where the theory
     leaves an agent open.
 
@@ -638,8 +639,10 @@ def simulate(
         integrators). Agents in ``R^d`` (``SingleIntegrator(..., dim=d)``):
         shape ``(n, d)``, or flat ``(n * d,)`` in agent-major order.
     t_span : (float, float), optional
-        Start and end time. Without it the run goes from 0 until it
-        settles, or until a cap that follows from the network: ten times
+        Start and end time. Without it (and without ``t_eval``) the run goes
+        from 0 until it settles, ending within a few slowest time constants
+        after its verdict is decided (``res.message`` says when), or at a
+        cap that follows from the network: ten times
         ``(ln(spread0 / tol) + 1) / rate`` plus the saturated phase
         ``excess / (s * rate)`` (``rate`` the disagreement's decay rate,
         ``lambda_2`` on undirected graphs), with a steady stop at
@@ -647,6 +650,8 @@ def simulate(
         without such a rate (a disconnected graph) needs a ``t_span``.
     t_eval : array_like, optional
         Output times, increasing, inside the span (default: every step).
+        Without a ``t_span`` they set it: from 0 (or the first of them, if
+        earlier) to the last.
     progress : bool, optional
         A progress bar (tqdm, the ``progress`` extra) driven by how far the
         integration has got towards the end of the span, updated at most
@@ -669,9 +674,9 @@ def simulate(
     -------
     SimulationResult
         The trajectory, the statistics, the status, the invariants and the
-        warnings; ``res.consensus()`` is the verdict. With a ``t_span``, a
-        run that ends while the spread is still shrinking has
-        ``settled = False`` and a warning with the time still needed.
+        warnings; ``res.consensus()`` is the verdict. A run whose verdict
+        is undecided has ``settled = False`` and a warning saying what would
+        decide it.
 
     Raises
     ------
@@ -695,8 +700,11 @@ def simulate(
     """
     _model(model)
     x = _state(model, "x0", x0)
-    t0, t1 = (0.0, None) if t_span is None else _span(t_span)
     te = None if t_eval is None else _vector("t_eval", t_eval)
+    if t_span is None and te is not None and len(te):
+        # Output times without a span: they are the span.
+        t_span = (min(0.0, float(te[0])), float(te[-1]))
+    t0, t1 = (0.0, None) if t_span is None else _span(t_span)
     bar = _RunProgress(_opt_flag("progress", progress))
     try:
         d = _satcons._simulate(model, x, t0, t1, te, _given(dict(options)), bar if bar.wanted else None)

@@ -267,7 +267,7 @@ def _domain(model: Model, res: SweepResult) -> DomainResult:
     if model.agent_dim > 1:
         return _vector_domain(model, res)
     first = predict(model, res.x0[0])
-    name = {"5.1": "mean v0", "5.2": "p . x0"}.get(first.theorem or "", "mean x0")
+    name = {"5.1": "mean v0", "5.2": "p . x0", "5.2-asym": "p . x0"}.get(first.theorem or "", "mean x0")
     sat = model.saturation
     lo = max(sat.bounds(i)[0] for i in range(model.n))
     hi = min(sat.bounds(i)[1] for i in range(model.n))

@@ -35,7 +35,8 @@ use crate::limits;
 use crate::model::Model;
 use crate::ode::{solve, OdeSystem, Options, Solution, StopReason};
 use crate::theory::{predict, Prediction};
-use crate::verdict::{judge, judge_moving, Accuracy, Judgement, Verdict};
+use crate::verdict::{check_tol, judge, judge_solution_at, Accuracy, Judgement, Rates, Verdict};
+pub use crate::verdict::{judge_run, judge_solution, scale, spread};
 
 /// How a batch runs (by default: the integrator's defaults, the default
 /// consensus tolerance, the given span, one thread per core).
@@ -96,166 +97,6 @@ pub struct RunSummary {
     pub storage_increase: f64,
 }
 
-/// Spread of the agents' positions (and velocities, for double integrators;
-/// for vector agents the largest spread of one component).
-pub fn spread(model: &Model, x: &[f64]) -> f64 {
-    let n = model.n();
-    let range = |v: &[f64]| {
-        let (mx, mn) = v
-            .iter()
-            .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), &x| {
-                (a.max(x), b.min(x))
-            });
-        mx - mn
-    };
-    match model {
-        Model::Single(_) => range(x),
-        Model::Double(_) => range(&x[..n]).max(range(&x[n..])),
-        Model::Vector(m) => m.spread(x),
-    }
-}
-
-/// The largest `|x_i|`: the scale of a state for [`Accuracy`].
-pub fn scale(x: &[f64]) -> f64 {
-    x.iter().fold(0.0f64, |a, &v| a.max(v.abs()))
-}
-
-/// The verdict on a run from its output: times `t` and states `y`
-/// (row-major, one state of `model.dim()` per time), solved with `rtol` and
-/// `atol`, held to `tol` (`None`: [`Accuracy::default_tol`] at the scale of
-/// the last state). `steady`: the run stopped at a steady state. The
-/// verdict is [`judge_moving`]'s, told how far the final state still moves.
-/// This is what every batch run and `simulate` use.
-///
-/// # Errors
-/// `y` not `t.len()` states, or a tolerance that is not positive and finite.
-pub fn judge_run(
-    model: &Model,
-    t: &[f64],
-    y: &[f64],
-    rtol: f64,
-    atol: f64,
-    tol: Option<f64>,
-    steady: bool,
-) -> Result<Judgement> {
-    let dim = model.dim();
-    if y.len() != t.len().saturating_mul(dim) {
-        return Err(Error::BadShape(format!(
-            "y has {} entries, not {} times of {dim} states",
-            y.len(),
-            t.len()
-        )));
-    }
-    check_tol(tol)?;
-    let history: Vec<(f64, f64)> = t
-        .iter()
-        .zip(y.chunks(dim.max(1)))
-        .map(|(&tk, x)| (tk, spread(model, x)))
-        .collect();
-    let last = if t.is_empty() {
-        &[][..]
-    } else {
-        &y[(t.len() - 1) * dim..]
-    };
-    judge_history(
-        model,
-        history,
-        t.last().copied().unwrap_or(0.0),
-        last,
-        (rtol, atol),
-        tol,
-        steady,
-    )
-}
-
-/// [`judge_run`] on a solution: its output, and its final state where the
-/// run went on past the last output time (a run stopped between two
-/// `t_eval` points keeps how far it got).
-///
-/// # Errors
-/// As [`judge_run`].
-pub fn judge_solution(
-    model: &Model,
-    sol: &Solution,
-    (rtol, atol): (f64, f64),
-    tol: Option<f64>,
-    steady: bool,
-) -> Result<Judgement> {
-    let past_output = sol.t.last().is_none_or(|&t| sol.t_final > t);
-    if !past_output || sol.x_final.len() != model.dim() {
-        return judge_run(model, &sol.t, &sol.y, rtol, atol, tol, steady);
-    }
-    check_tol(tol)?;
-    let dim = model.dim().max(1);
-    let mut history: Vec<(f64, f64)> = Vec::new();
-    history
-        .try_reserve(sol.t.len() + 1)
-        .map_err(|_| Error::TooLarge {
-            what: "a run's spread history",
-            n: sol.t.len(),
-            limit: sol.t.len(),
-        })?;
-    history.extend(
-        sol.t
-            .iter()
-            .zip(sol.y.chunks(dim))
-            .map(|(&tk, x)| (tk, spread(model, x))),
-    );
-    history.push((sol.t_final, spread(model, &sol.x_final)));
-    let (t_last, last) = (sol.t_final, &sol.x_final[..]);
-    judge_history(model, history, t_last, last, (rtol, atol), tol, steady)
-}
-
-/// The verdict on a spread `history` whose last state is `last` at `t_last`.
-fn judge_history(
-    model: &Model,
-    history: Vec<(f64, f64)>,
-    t_last: f64,
-    last: &[f64],
-    (rtol, atol): (f64, f64),
-    tol: Option<f64>,
-    steady: bool,
-) -> Result<Judgement> {
-    let acc = Accuracy {
-        rtol,
-        atol,
-        scale: scale(last),
-    };
-    Ok(judge_moving(
-        &history,
-        tol.unwrap_or_else(|| acc.default_tol()),
-        acc,
-        steady,
-        motion(model, t_last, last),
-    ))
-}
-
-/// How far `x` still moves at `t` on the model's fastest time scale:
-/// `motion_bound / L` (see [`judge_moving`]); `None` without a Lipschitz
-/// bound or a state of the model's size.
-fn motion(model: &Model, t: f64, x: &[f64]) -> Option<f64> {
-    let lipschitz = model
-        .lipschitz_bound()
-        .filter(|&l| l > 0.0 && l.is_finite())?;
-    if x.len() != model.dim() {
-        return None;
-    }
-    let mut dx = vec![0.0; x.len()];
-    model.rhs(t, x, &mut dx);
-    Some(model.motion_bound(t, x, &dx) / lipschitz)
-}
-
-fn check_tol(tol: Option<f64>) -> Result<()> {
-    match tol {
-        Some(v) if !(v.is_finite() && v > 0.0) => Err(Error::BadOption {
-            name: "consensus_tol",
-            value: v.to_string(),
-            why: "must be positive and finite".into(),
-        }),
-        _ => Ok(()),
-    }
-}
-
 /// The span and steady stop of a run "until settled": `(t0, t0 + cap)` with
 /// `cap = horizon_cap(model, x0, tol)` and a steady tolerance of
 /// `0.1 * rate * tol` (none where that is below what the run's tolerances
@@ -299,9 +140,17 @@ fn summarise(
     options: &Options,
     tol: Option<f64>,
     prediction: Prediction,
+    rates: &Rates<'_>,
 ) -> RunSummary {
     let steady = matches!(sol.status, StopReason::SteadyState { .. });
-    let j = match judge_solution(model, &sol, (options.rtol, options.atol), tol, steady) {
+    let j = match judge_solution_at(
+        model,
+        &sol,
+        (options.rtol, options.atol),
+        tol,
+        steady,
+        rates,
+    ) {
         Ok(j) => j,
         // The output and tolerance were checked before the run.
         Err(e) => judge(
@@ -428,11 +277,13 @@ pub fn run_batch_with(
     progress: Option<&AtomicUsize>,
 ) -> Result<Vec<RunSummary>> {
     let options = checked_batch(model, x0s, span, opts)?;
+    // The network's rates, which the verdicts may read, once for every run.
+    let rates = Rates::new(model);
     let one = |x0: &[f64]| -> Result<RunSummary> {
         if cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
             return Ok(cancelled(model.dim()));
         }
-        let s = run_one(model, x0, span, opts, &options, cancel.as_ref())?;
+        let s = run_one(model, x0, span, opts, &options, cancel.as_ref(), &rates)?;
         if let Some(p) = progress {
             p.fetch_add(1, Ordering::Relaxed);
         }
@@ -519,6 +370,7 @@ fn run_one(
     opts: &BatchOptions,
     options: &Options,
     cancel: Option<&Arc<AtomicBool>>,
+    rates: &Rates<'_>,
 ) -> Result<RunSummary> {
     let prediction = predict(model, x0)?;
     let settled_options;
@@ -547,7 +399,115 @@ fn run_one(
         run_options,
         opts.consensus_tol,
         prediction,
+        rates,
     ))
+}
+
+/// A run without a span ([`solve_until_settled`]).
+#[derive(Debug, Clone)]
+pub struct SettledRun {
+    /// The run.
+    pub solution: Solution,
+    /// Its span.
+    pub span: (f64, f64),
+    /// Its verdict, at the default tolerance.
+    pub judgement: Judgement,
+    /// When the verdict was decided, where the run ends shortly after.
+    pub settling: Option<crate::verdict::Settling>,
+    /// The options the run took (with its steady stop).
+    pub options: Options,
+}
+
+impl SettledRun {
+    /// The run's stop reason in words: where it ended once settled, that.
+    pub fn message(&self) -> String {
+        match &self.settling {
+            Some(s) => format!(
+                "settled: the verdict ({}) was decided from t = {:.6} and held to t = {:.6}, \
+                 where the run ends",
+                s.verdict.label(),
+                s.decided_at,
+                s.end
+            ),
+            None => self.solution.status.message(),
+        }
+    }
+}
+
+/// The slowest time constants a run without a span goes on for once its
+/// verdict is decided.
+pub const SETTLED_HOLD: f64 = 2.0;
+
+/// A run from `x0` at `t0` with no span: to the horizon of [`settled_span`]
+/// (and its steady stop), then, where its verdict was decided and held for
+/// [`SETTLED_HOLD`] slowest time constants `1 / rate` well before that,
+/// once more to the end of the hold ([`crate::verdict::settling`]), so that
+/// the run ends within a few time constants of settling. The second run
+/// takes the same options; where its verdict is not the one held (the
+/// steps differ a little), the first run is kept. The first run's steps
+/// are at most a quarter of the hold long, so that it shows when its verdict
+/// was decided.
+///
+/// # Errors
+/// As [`settled_span`] and [`solve`].
+pub fn solve_until_settled(
+    model: &Model,
+    x0: &[f64],
+    t0: f64,
+    options: &Options,
+) -> Result<SettledRun> {
+    let (span, steady) = settled_span(model, x0, t0, options, None)?;
+    let mut o = options.clone();
+    o.monitor.steady_tol = o.monitor.steady_tol.or(steady);
+    let rate = crate::horizon::linear_rate(model).ok();
+    let rates = Rates::new(model);
+    let tols = (o.rtol, o.atol);
+    let judged = |sol: &Solution| {
+        let steady = matches!(sol.status, StopReason::SteadyState { .. });
+        judge_solution_at(model, sol, tols, None, steady, &rates)
+    };
+    let hold = rate.map_or(0.0, |r| SETTLED_HOLD / r);
+    // The first run keeps an output at least every quarter of the hold, so
+    // that the time its verdict was decided is known to that resolution
+    // (the exact linear propagator would otherwise leap to the horizon).
+    let mut first = o.clone();
+    if hold > 0.0 {
+        let h = 0.25 * hold;
+        first.step.max_step = Some(first.step.max_step.map_or(h, |m| m.min(h)));
+    }
+    let sol = solve(model, span, x0, &first)?;
+    let judgement = judged(&sol)?;
+    let settling = match crate::verdict::settling(model, &sol, tols, hold, &rates)? {
+        Some(s) if s.end < 0.8 * sol.t_final && sol.status.success() => s,
+        _ => {
+            return Ok(SettledRun {
+                solution: sol,
+                span,
+                judgement,
+                settling: None,
+                options: o,
+            })
+        }
+    };
+    let short_span = (t0, settling.end);
+    let short = solve(model, short_span, x0, &o)?;
+    let short_judgement = judged(&short)?;
+    if short_judgement.verdict != settling.verdict || !short.status.success() {
+        return Ok(SettledRun {
+            solution: sol,
+            span,
+            judgement,
+            settling: None,
+            options: o,
+        });
+    }
+    Ok(SettledRun {
+        solution: short,
+        span: short_span,
+        judgement: short_judgement,
+        settling: Some(settling),
+        options: o,
+    })
 }
 
 /// A pool of our own per batch, never rayon's global one: a process that
@@ -720,10 +680,10 @@ mod tests {
         let out = run_batch(&m, &X0S[..6], (0.0, 1.0), &BatchOptions::default()).unwrap();
         assert_eq!(out[0].verdict, Verdict::Undecided);
         assert!(!out[0].consensus && out[0].time_to_consensus.is_none());
-        // At rtol 1e-6 the noise band is about 1e-5: a tolerance of 1e-7
+        // The noise band is at least 10 atol = 1e-8: a tolerance of 5e-9
         // lies inside it, however long the run.
         let opts = BatchOptions {
-            consensus_tol: Some(1e-7),
+            consensus_tol: Some(5e-9),
             ..BatchOptions::default()
         };
         let out = run_batch(&m, &X0S[..6], (0.0, 300.0), &opts).unwrap();

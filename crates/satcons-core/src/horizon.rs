@@ -137,6 +137,16 @@ fn vector_cap(m: &crate::vector_model::VectorIntegrator, x0: &[f64], tol: f64) -
     Ok(cap)
 }
 
+/// `lambda_2` of a connected undirected graph: exact up to
+/// [`crate::graph::DENSE_LIMIT`] agents, above it the lower bound of Mohar
+/// (see the module docs); infinite for a lone agent.
+///
+/// # Errors
+/// A graph that is not connected: [`Error::NotApplicable`].
+pub fn connectivity(g: &Graph) -> Result<f64> {
+    undirected_rate(g)
+}
+
 fn undirected_rate(g: &Graph) -> Result<f64> {
     if !g.is_connected() {
         return Err(Error::NotApplicable(

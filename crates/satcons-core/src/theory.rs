@@ -8,6 +8,7 @@
 //! | fixed undirected connected, double, homogeneous | 5.1 | `\|mean v0\| <= s` | `v -> mean v0` |
 //! | fixed directed strongly connected, single | 5.2 | `\|p . x0\| <= min s_i` | `p . x0` |
 //! | asymmetric `clamp(lo_i, hi_i)`, fixed undirected connected | 3.1-asym | `max lo_i <= mean x0 <= min hi_i` | `mean x0` |
+//! | asymmetric `clamp(lo_i, hi_i)`, fixed directed strongly connected | 5.2-asym | `max lo_i <= p . x0 <= min hi_i` | `p . x0` |
 //!
 //! Anything else gets `theorem = None` and the reason (directed schedules and
 //! double integrators on schedules among them, with the conserved average as
@@ -53,10 +54,13 @@ pub enum Theorem {
     T5_2,
     /// Asymmetric saturation on a fixed undirected graph (Remark 2.3 applied to 3.1).
     T3_1Asym,
+    /// Asymmetric saturation on a fixed strongly connected digraph (Remark
+    /// 2.3 applied to 5.2).
+    T5_2Asym,
 }
 
 impl Theorem {
-    /// The label used in reports: `"3.1"`, ..., `"3.1-asym"`.
+    /// The label used in reports: `"3.1"`, ..., `"3.1-asym"`, `"5.2-asym"`.
     pub fn label(&self) -> &'static str {
         match self {
             Theorem::T3_1 => "3.1",
@@ -65,7 +69,14 @@ impl Theorem {
             Theorem::T5_1 => "5.1",
             Theorem::T5_2 => "5.2",
             Theorem::T3_1Asym => "3.1-asym",
+            Theorem::T5_2Asym => "5.2-asym",
         }
+    }
+
+    /// Whether the theorem is about a directed graph, whose conserved
+    /// average is `p . x0`.
+    fn directed(&self) -> bool {
+        matches!(self, Theorem::T5_2 | Theorem::T5_2Asym)
     }
 }
 
@@ -368,7 +379,7 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
         Err(none) => return Ok(none),
     };
     let c = avg.value();
-    let what = if theorem == Theorem::T5_2 {
+    let what = if theorem.directed() {
         "p . x0"
     } else {
         "mean x0"
@@ -387,7 +398,7 @@ fn predict_single(m: &crate::model::SingleIntegrator, x0: &[f64]) -> Result<Pred
         Err(settled) => return Ok(settled),
     };
     let mut limit = consensus.then(|| c.map(|c| vec![c; n])).flatten();
-    if !consensus && theorem != Theorem::T5_2 && theorem != Theorem::T3_1Asym {
+    if !consensus && !theorem.directed() && theorem != Theorem::T3_1Asym {
         let (l, why) = non_consensus_limit(sat, x0, &avg, &mut poll)?;
         limit = l;
         reason.push_str(&why);
@@ -420,7 +431,10 @@ fn single_theorem(m: &crate::model::SingleIntegrator) -> std::result::Result<The
             if !g.is_strongly_connected() {
                 return none("the directed graph is not strongly connected".into());
             }
-            Ok(Theorem::T5_2)
+            Ok(match sat {
+                Saturation::Asymmetric { .. } => Theorem::T5_2Asym,
+                _ => Theorem::T5_2,
+            })
         }
         Topology::Switching(s) => {
             if !s.is_integrally_connected() {
@@ -454,7 +468,7 @@ fn conserved_average<'m>(
     x0: &[f64],
     poll: &mut Poll,
 ) -> Result<std::result::Result<Average<'m>, Prediction>> {
-    if theorem != Theorem::T5_2 {
+    if !theorem.directed() {
         return Ok(Ok(Average::mean(x0, poll)?));
     }
     let weighted = match m.invariant_weights() {
@@ -677,6 +691,27 @@ mod tests {
         let m = single(Graph::path(3).unwrap(), asym);
         let p = predict(&m, &[-1.0, -1.0, -1.0 - 2.0 * e]).unwrap();
         assert_eq!(p.consensus, Some(false), "{}", p.reason);
+    }
+
+    #[test]
+    fn an_asymmetric_clamp_on_a_digraph_is_named_like_the_undirected_case() {
+        // A directed 3-cycle is balanced: p uniform, p . x0 = mean x0.
+        let g = Graph::from_edges(3, &[(0, 1, 1.0), (1, 2, 1.0), (2, 0, 1.0)], true).unwrap();
+        let asym = Saturation::asymmetric(Levels::Uniform(-0.5), Levels::Uniform(2.0)).unwrap();
+        let m = single(g.clone(), asym);
+        let inside = predict(&m, &[1.5, 1.5, 2.4]).unwrap(); // 1.8 in [-0.5, 2]
+        assert_eq!(inside.theorem, Some(Theorem::T5_2Asym));
+        assert_eq!(Theorem::T5_2Asym.label(), "5.2-asym");
+        assert_eq!(inside.consensus, Some(true), "{}", inside.reason);
+        assert!(
+            inside.reason.starts_with("Theorem 5.2-asym"),
+            "{}",
+            inside.reason
+        );
+        let below = predict(&m, &[-0.6, -0.6, -0.6 + 0.01]).unwrap(); // -0.597 < -0.5
+        assert_eq!(below.consensus, Some(false), "{}", below.reason);
+        let sym = predict(&single(g, Saturation::symmetric(1.0).unwrap()), &[0.1; 3]).unwrap();
+        assert_eq!(sym.theorem, None, "{}", sym.reason); // already a consensus
     }
 
     #[test]

@@ -8,16 +8,14 @@ use std::time::Duration;
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use satcons_core::batch::{
-    judge_run, judge_solution, run_batch_with, settled_span, spread, BatchOptions,
-};
+use satcons_core::batch::{run_batch_with, solve_until_settled, BatchOptions};
 use satcons_core::interrupt::Poll;
 use satcons_core::limits;
 use satcons_core::model::Model;
 use satcons_core::ode::{solve, DenseOutput, OdeSystem, StopReason};
 use satcons_core::scenario::{LoadOptions, Scenario};
 use satcons_core::theory::predict;
-use satcons_core::verdict::Judgement;
+use satcons_core::verdict::{judge_run, judge_solution, spread, Judgement, Verdict};
 
 use crate::convert::{array2, type_name, vec1, vec2};
 use crate::error::{satcons_err, PyCoreError};
@@ -158,32 +156,47 @@ pub fn _simulate<'py>(
         }
     }
     opts.output.t_eval = t_eval.map(|t| vec1("t_eval", &t)).transpose()?;
-    let (span, opts) = match t1 {
-        Some(t1) => ((t0, t1), opts),
+    // Without a span the run goes until settled, to a horizon from the
+    // network; checked (and the horizon refused) before the progress bar.
+    let horizon = match t1 {
+        Some(t1) => (t0, t1),
         None => {
-            let (span, steady) = settled_span(m, &x0, t0, &opts, None).map_err(|e| {
-                satcons_err(format!(
+            satcons_core::batch::settled_span(m, &x0, t0, &opts, None)
+                .map_err(|e| {
+                    satcons_err(format!(
                     "simulate cannot choose a horizon for this model ({e}); give an explicit t_span"
                 ))
-            })?;
-            let mut opts = opts;
-            opts.monitor.steady_tol = opts.monitor.steady_tol.or(steady);
-            (span, opts)
+                })?
+                .0
         }
     };
     if let Some(cb) = &progress {
-        cb.call1((span.0, span.1))?;
+        cb.call1((horizon.0, horizon.1))?;
     }
     let report = progress.map(Bound::unbind);
-    let sol = interrupt::interruptible_reporting(py, report, span.1, || solve(m, span, &x0, &opts))
+    let (sol, span, judgement, message, opts) = if t1.is_some() {
+        let sol = interrupt::interruptible_reporting(py, report, horizon.1, || {
+            solve(m, horizon, &x0, &opts)
+        })
         .map_err(PyCoreError::from)?;
+        let steady = matches!(sol.status, StopReason::SteadyState { .. });
+        let j = judge_solution(m, &sol, (opts.rtol, opts.atol), None, steady)
+            .map_err(PyCoreError::from)?;
+        let message = sol.status.message();
+        (sol, horizon, j, message, opts)
+    } else {
+        let run = interrupt::interruptible_reporting(py, report, horizon.1, || {
+            solve_until_settled(m, &x0, t0, &opts)
+        })
+        .map_err(PyCoreError::from)?;
+        let message = run.message();
+        (run.solution, run.span, run.judgement, message, run.options)
+    };
     let method = sol.method();
-    let steady = matches!(sol.status, StopReason::SteadyState { .. });
-    let judgement =
-        judge_solution(m, &sol, (opts.rtol, opts.atol), None, steady).map_err(PyCoreError::from)?;
-    let settled = judgement.time_needed.is_none();
+    // Settled means decided: an undecided verdict is never settled.
+    let settled = judgement.verdict != Verdict::Undecided;
     let mut warnings = sol.warnings;
-    if !settled && t1.is_some() {
+    if !settled {
         warnings.push(unsettled_warning(sol.t_final, &judgement));
     }
     let out = PyDict::new(py);
@@ -215,7 +228,7 @@ pub fn _simulate<'py>(
     out.set_item("method", method)?;
     out.set_item("linear_from", sol.linear_from)?;
     out.set_item("status", sol.status.code())?;
-    out.set_item("message", sol.status.message())?;
+    out.set_item("message", message)?;
     out.set_item("success", sol.status.success())?;
     let inv = PyDict::new(py);
     for (name, amount) in sol.invariants.summary() {
@@ -299,16 +312,12 @@ fn state_arg(name: &'static str, m: &Model, x: &Bound<'_, PyAny>) -> PyResult<Ve
     Ok(v)
 }
 
-/// The warning for a run given a span that ended while still converging.
+/// The warning for a run whose verdict is undecided: why, and what would
+/// decide it (the judgement's reason says both).
 fn unsettled_warning(t_final: f64, j: &Judgement) -> String {
     format!(
-        "the run ended unsettled at t = {t_final}: the spread {:.3e} is still shrinking at rate \
-         {:.3e} per unit time; about {:.3e} more time units are needed to reach {:.3e} \
-         (lengthen t_span, or leave it out to run until settled)",
-        j.spread,
-        j.rate,
-        j.time_needed.unwrap_or(f64::INFINITY),
-        j.tol
+        "the run ended at t = {t_final} without a verdict: {}",
+        j.reason
     )
 }
 

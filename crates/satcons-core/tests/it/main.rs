@@ -12,3 +12,4 @@ mod properties;
 mod rkc;
 mod rosenbrock;
 mod vector_agents;
+mod verdicts;
