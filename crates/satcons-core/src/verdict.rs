@@ -1034,15 +1034,29 @@ fn judge_oscillator(
             ..base
         };
     }
+    // Every velocity beyond its level, on one side, over the whole tail:
+    // there the outputs agree, nothing is dissipated and the energy is
+    // conserved (what little it loses is the integration's own damping),
+    // and `mean v` lies beyond the level too, where Theorem 5.1 proves that
+    // no consensus comes.
+    let beyond = o.beyond[from..len].iter().all(|&b| b);
     match settled.verdict {
+        _ if beyond && !cx.steady => Judgement {
+            verdict: Verdict::NoConsensus,
+            time_needed: None,
+            reason: format!(
+                "the spread (now {spread:.3e}, up to {peak:.3e} over the last tenth) stays \
+                 above the tolerance {:.3e} over {:.1} periods of the slowest mode, with every \
+                 velocity beyond its saturation level throughout: in that region the \
+                 dynamics dissipate nothing, and mean v lies beyond the level, where no \
+                 consensus comes (Theorem 5.1)",
+                plain.tol,
+                window / period,
+            ),
+            ..base
+        },
         Verdict::NoConsensus | Verdict::Consensus if !cx.steady => {
-            let beyond = o.beyond[from..len].iter().all(|&b| b);
-            let how = if beyond {
-                "every velocity stayed beyond its saturation level over that stretch, where the \
-                 dynamics dissipate nothing"
-            } else {
-                "the disagreement energy has stopped falling"
-            };
+            let how = "the disagreement energy has stopped falling";
             Judgement {
                 verdict: Verdict::NoConsensus,
                 time_needed: None,

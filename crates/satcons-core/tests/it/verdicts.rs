@@ -57,7 +57,7 @@ fn double_integrators_are_judged_as_the_theorem_predicts_on_both_sides_of_the_le
                 "seed {seed}, mean v0 {v_mean}: {why}"
             );
             if !predicted {
-                assert!(why.contains("without decaying"), "{why}");
+                assert!(why.contains("periods of the slowest mode"), "{why}");
             }
         }
     }
