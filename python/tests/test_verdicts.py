@@ -1,5 +1,7 @@
 """Three-way verdicts, the default tolerance, unsettled runs and readable reprs."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -166,3 +168,53 @@ def test_no_default_horizon_says_why_without_blaming_t_span(graph, x0, words):
     with pytest.raises(sc.SatconsError, match=words) as e:
         sc.simulate(m, x0)
     assert "t_span = (" not in str(e.value)
+
+
+def _double_reproducer(v_mean):
+    m = sc.DoubleIntegrator(sc.Graph.erdos_renyi(12, 0.4, seed=2), sc.Saturation(1.0))
+    x0 = np.random.default_rng(0).uniform(-5, 5, 24)
+    x0[12:] += v_mean - x0[12:].mean()
+    return m, x0
+
+
+@pytest.mark.parametrize("v_mean", [1.01, 0.99])
+def test_double_integrators_are_judged_from_the_velocities_on_both_sides_of_the_level(v_mean):
+    m, x0 = _double_reproducer(v_mean)
+    res = sc.simulate(m, x0)
+    j = res.verdict()
+    assert sc.predict(m, x0).consensus is (v_mean <= 1.0)
+    assert j.verdict is (sc.Verdict.CONSENSUS if v_mean <= 1.0 else sc.Verdict.NO_CONSENSUS), j.reason
+    # The tolerance follows the velocities (about 1), not the positions
+    # drifting as t * mean v0.
+    assert j.tol < 1e-3
+    if v_mean > 1.0:
+        assert "periods of the slowest mode" in j.reason
+    assert res.settled and "settled" in res.message
+
+
+def test_fig8_is_decided_no_consensus_by_the_verdict():
+    s = sc.load_scenario(Path(sc.__file__).parent / "scenarios" / "fig8.toml")
+    res = s.simulate()
+    assert res.verdict().verdict is sc.Verdict.NO_CONSENSUS, res.verdict().reason
+
+
+def test_settled_and_the_verdict_never_disagree_and_an_undecided_run_says_why():
+    ring = sc.SingleIntegrator(sc.Graph.ring(50), sc.Saturation(1.0))
+    x = np.linspace(-5, 5, 50)
+    x += 0.3 - x.mean()
+    for span in [(0, 1), (0, 5), None]:
+        res = sc.simulate(ring, x, span) if span else sc.simulate(ring, x)
+        j = res.verdict()
+        assert res.settled is (j.verdict is not sc.Verdict.UNDECIDED), (span, j.reason)
+        if not res.settled:
+            [w] = [w for w in res.warnings if "unsettled" in w]
+            assert "run longer" in w or "more time units" in w, w
+
+
+def test_a_run_without_a_span_ends_soon_after_it_settles_and_t_eval_sets_the_span():
+    res = sc.simulate(RING, X0)
+    assert res.settled and res.t_final < 40, res.t_final
+    assert "settled" in res.message and "end of the time span" not in res.message
+    te = np.linspace(0, 500, 101)
+    res = sc.simulate(RING, X0, t_eval=te)
+    assert res.t_span == (0.0, 500.0) and np.array_equal(res.t, te)

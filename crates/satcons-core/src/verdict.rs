@@ -967,7 +967,8 @@ fn judge_oscillator(
     cx: &Context<'_>,
 ) -> Judgement {
     let (t_start, t_end) = (history[0].0, history[len - 1].0);
-    let window = TAIL_FRACTION * (t_end - t_start);
+    // The last tenth, or the last OSC_PERIODS periods where longer.
+    let window = (TAIL_FRACTION * (t_end - t_start)).max(OSC_PERIODS * period);
     let from = last_at_or_before(history, t_end - window);
     let peak = history[from..]
         .iter()
@@ -1018,18 +1019,18 @@ fn judge_oscillator(
         spread,
         ..plain.clone()
     };
-    if !cx.steady && window < needed {
+    if !cx.steady && 2.0 * window > t_end - t_start {
         return Judgement {
             verdict: Verdict::Undecided,
-            time_needed: Some((needed / TAIL_FRACTION - (t_end - t_start)).max(0.0)),
+            time_needed: Some((2.0 * needed - (t_end - t_start)).max(0.0)),
             reason: format!(
-                "spread {spread:.3e} is above the tolerance {:.3e}, and the last tenth of the \
-                 run ({window:.3e}) spans fewer than {OSC_PERIODS} periods of the slowest \
-                 mode ({:.3e}): too short to tell a decaying oscillation from one that \
-                 does not decay; run to at least t = {:.3e}",
+                "spread {spread:.3e} is above the tolerance {:.3e}, and the run is shorter \
+                 than twice {OSC_PERIODS} periods of the slowest mode ({:.3e}): too short to \
+                 tell a decaying oscillation from one that does not decay; run to at least \
+                 t = {:.3e}",
                 plain.tol,
                 period,
-                t_start + needed / TAIL_FRACTION
+                t_start + 2.0 * needed
             ),
             ..base
         };
@@ -1055,7 +1056,7 @@ fn judge_oscillator(
             ),
             ..base
         },
-        Verdict::NoConsensus | Verdict::Consensus if !cx.steady => {
+        _ if !cx.steady && levels_off(&settled, window) => {
             let how = "the disagreement energy has stopped falling";
             Judgement {
                 verdict: Verdict::NoConsensus,
@@ -1091,6 +1092,19 @@ fn judge_oscillator(
             ),
             ..base
         },
+    }
+}
+
+/// Whether the disagreement energy's judgement shows it settled, or
+/// settling to a level within about `window` more time (the energy never
+/// rises, so a fall that slows toward a level is that level).
+fn levels_off(energy: &Judgement, window: f64) -> bool {
+    match energy.verdict {
+        Verdict::NoConsensus | Verdict::Consensus => true,
+        Verdict::Undecided => {
+            energy.reason.contains("slowing toward")
+                && energy.time_needed.is_some_and(|t| t <= window)
+        }
     }
 }
 

@@ -316,7 +316,7 @@ fn state_arg(name: &'static str, m: &Model, x: &Bound<'_, PyAny>) -> PyResult<Ve
 /// decide it (the judgement's reason says both).
 fn unsettled_warning(t_final: f64, j: &Judgement) -> String {
     format!(
-        "the run ended at t = {t_final} without a verdict: {}",
+        "the run ended unsettled at t = {t_final}, without a verdict: {}",
         j.reason
     )
 }
