@@ -65,14 +65,21 @@
 //! a_ij (x_i - x_j)^2 + sum_i (v_i - mean v)^2`, which the dynamics never
 //! raise (`E_d' = -sum_ij a_ij (v_i - v_j)(y_i - y_j) <= 0`, the storage
 //! function less its constant `n mean(v)^2`). A spread at most the
-//! tolerance over the whole last tenth is consensus (the energy, hence the
-//! spread, stays small from then on). Otherwise the last tenth must span
-//! [`OSC_PERIODS`] periods of the slowest mode, `2 pi / sqrt(lambda_2)`;
-//! then `sqrt(E_d)` is judged as a spread is above: one that has stopped
-//! falling, or settles to a level, is an oscillation that does not decay:
-//! no consensus, and the reason says so, and whether every velocity stayed
-//! beyond its saturation over that stretch (where the dynamics dissipate
-//! nothing at all) or the energy merely stopped falling.
+//! tolerance over the whole stretch read is consensus (the energy, hence
+//! the spread, stays small from then on). Otherwise `sqrt(E_d)` is judged
+//! over [`OSC_PERIODS`] periods of the slowest mode, `2 pi /
+//! sqrt(lambda_2)`, as a spread is above: one that has stopped falling, or
+//! settles to a level, is an oscillation that does not decay:
+//! no consensus, and the reason says which of three it rests on: every
+//! velocity stayed beyond its saturation over that stretch (where the
+//! dynamics dissipate nothing, and `mean v` lies beyond the level, where
+//! the theorem proves no consensus comes); the energy stopped falling; or
+//! it decays at less than [`SLOW_SHARE`] of the network's slowest linear
+//! rate (only brief dips of some velocities inside the level dissipate it,
+//! while a run heading for consensus keeps most of them inside).
+//! The stretch read is the last tenth of the run, or its last
+//! [`OSC_PERIODS`] periods where that is longer (a run shorter than twice
+//! that is too short to tell).
 //!
 //! ```
 //! use satcons_core::verdict::{judge, Accuracy, Verdict};
@@ -115,6 +122,10 @@ pub const LIMIT_SHARE: f64 = 0.5;
 /// Double integrators: the last tenth of a run must span this many periods
 /// of the slowest mode before an oscillation is judged not to decay.
 pub const OSC_PERIODS: f64 = 3.0;
+
+/// Double integrators: a disagreement energy decaying at most this share
+/// of the network's slowest linear rate is not decaying toward consensus.
+pub const SLOW_SHARE: f64 = 1e-2;
 
 /// What the solver's accuracy says about a spread.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -1041,6 +1052,13 @@ fn judge_oscillator(
     // and `mean v` lies beyond the level too, where Theorem 5.1 proves that
     // no consensus comes.
     let beyond = o.beyond[from..len].iter().all(|&b| b);
+    // Decaying far slower than the network's slowest linear mode: where
+    // consensus comes, most velocities lie inside the level and the energy
+    // decays at a sizeable share of that rate.
+    let slow = cx
+        .rates
+        .and_then(Rates::time_constant)
+        .is_some_and(|tau| settled.rate * tau <= SLOW_SHARE);
     match settled.verdict {
         _ if beyond && !cx.steady => Judgement {
             verdict: Verdict::NoConsensus,
@@ -1056,8 +1074,16 @@ fn judge_oscillator(
             ),
             ..base
         },
-        _ if !cx.steady && levels_off(&settled, window) => {
-            let how = "the disagreement energy has stopped falling";
+        _ if !cx.steady && levels_off(&settled, window, slow) => {
+            let how = if settled.verdict == Verdict::Undecided
+                && !settled.reason.contains("slowing toward")
+            {
+                "the disagreement energy decays at less than a hundredth of the network's \
+                 slowest linear rate, as only brief dips of some velocities inside the \
+                 saturation level dissipate it"
+            } else {
+                "the disagreement energy has stopped falling"
+            };
             Judgement {
                 verdict: Verdict::NoConsensus,
                 time_needed: None,
@@ -1098,12 +1124,12 @@ fn judge_oscillator(
 /// Whether the disagreement energy's judgement shows it settled, or
 /// settling to a level within about `window` more time (the energy never
 /// rises, so a fall that slows toward a level is that level).
-fn levels_off(energy: &Judgement, window: f64) -> bool {
+fn levels_off(energy: &Judgement, window: f64, slow: bool) -> bool {
     match energy.verdict {
         Verdict::NoConsensus | Verdict::Consensus => true,
         Verdict::Undecided => {
-            energy.reason.contains("slowing toward")
-                && energy.time_needed.is_some_and(|t| t <= window)
+            slow || (energy.reason.contains("slowing toward")
+                && energy.time_needed.is_some_and(|t| t <= window))
         }
     }
 }
