@@ -20,7 +20,12 @@
 //!   samples after `T_lin` whose spread is above the round-off floor, with
 //!   the rates of that window's two halves beside it (they differ while
 //!   faster modes still show), set beside the rate the linear theory gives
-//!   ([`Reference`]).
+//!   ([`Reference`]). On a fixed undirected graph (single integrators, up
+//!   to [`FIEDLER_LIMIT`] agents) the rate is fitted instead to the
+//!   projection of `x` onto the Fiedler vector, the slowest mode itself,
+//!   whose linear flow is the single exponential `exp(-lambda_2 t)`: the
+//!   spread's fit cannot tell `lambda_2` from a close `lambda_3`. A note
+//!   says which was fitted.
 //!
 //! Every time is a sample time: a report is as fine as the samples, and a
 //! run of the default `auto` method records few samples once it has gone
@@ -343,6 +348,35 @@ pub fn report(model: &Model, t: &[f64], y: &[f64], opts: &ReportOptions) -> Resu
         }
         LinearPhase::From { sample, .. } => fit_tail(t, &env, sample, floor),
     };
+    let fit = match (&linear, fiedler_of(model, opts)) {
+        (LinearPhase::From { sample, .. }, Some((v2, l2, l3))) => {
+            let mode = fiedler_fit(t, y, dim, &v2, *sample, floor, &mut poll)?;
+            match (mode, &fit) {
+                (Ok(m), spread_fit) => {
+                    let spread_rate = spread_fit
+                        .as_ref()
+                        .map_or_else(|e| e.clone(), |f| format!("{:.4}", f.rate));
+                    notes.push(format!(
+                        "the rate is fitted to the projection of x onto the Fiedler vector, the \
+                         slowest mode itself (lambda_2 = {l2:.4}, lambda_3 = {l3:.4}); the \
+                         spread's own fit gives {spread_rate}"
+                    ));
+                    Ok(m)
+                }
+                (Err(why), _) => {
+                    if l3 < 1.1 * l2 {
+                        notes.push(format!(
+                            "lambda_3 = {l3:.4} lies within 10% of lambda_2 = {l2:.4}, and the \
+                             projection onto the Fiedler vector cannot be fitted ({why}): a fit \
+                             of the spread may not separate the two"
+                        ));
+                    }
+                    fit
+                }
+            }
+        }
+        _ => fit,
+    };
     if let Ok(f) = &fit {
         if f.drift() > 0.02 {
             notes.push(format!(
@@ -476,6 +510,62 @@ fn vector_linear_phase(
 
 /// The first of the samples `0..samples` from which `inside` holds at
 /// every sample to the end, if any.
+/// The most agents whose Fiedler vector a report computes (a dense
+/// symmetric eigendecomposition).
+pub const FIEDLER_LIMIT: usize = 1000;
+
+/// `(v_2, lambda_2, lambda_3)` of a single-integrator model on a fixed
+/// undirected graph of at most [`FIEDLER_LIMIT`] agents, where the report
+/// computes the reference and `lambda_2` is simple.
+fn fiedler_of(model: &Model, opts: &ReportOptions) -> Option<(Vec<f64>, f64, f64)> {
+    let Model::Single(m) = model else {
+        return None;
+    };
+    let Topology::Fixed(g) = m.topology() else {
+        return None;
+    };
+    if !opts.reference || g.directed() || g.n() < 3 || g.n() > FIEDLER_LIMIT {
+        return None;
+    }
+    let eig = nalgebra::SymmetricEigen::new(g.laplacian_dense().ok()?);
+    let mut order: Vec<usize> = (0..g.n()).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let (l2, l3) = (eig.eigenvalues[order[1]], eig.eigenvalues[order[2]]);
+    // A repeated lambda_2 has no single slowest direction.
+    if !(l2 > 0.0) || !(l3 - l2 > 1e-9 * l3) {
+        return None;
+    }
+    Some((
+        eig.eigenvectors.column(order[1]).iter().copied().collect(),
+        l2,
+        l3,
+    ))
+}
+
+/// The rate of `|v_2 . x|` over the final linear phase from `start`, where
+/// `x' = -L x` makes it a single exponential, `exp(-lambda_2 t)`: fitted as
+/// the spread is ([`fit_tail`]), on its suffix maximum above `floor`.
+fn fiedler_fit(
+    t: &[f64],
+    y: &[f64],
+    dim: usize,
+    v2: &[f64],
+    start: usize,
+    floor: f64,
+    poll: &mut Poll,
+) -> Result<std::result::Result<RateFit, String>> {
+    let mut p = limits::vec_of("t", t.len(), 0.0)?;
+    for (k, pk) in p.iter_mut().enumerate() {
+        poll.check("the convergence report")?;
+        let x = &y[k * dim..(k + 1) * dim];
+        *pk = v2.iter().zip(x).map(|(a, b)| a * b).sum::<f64>().abs();
+    }
+    for k in (0..t.len().saturating_sub(1)).rev() {
+        p[k] = p[k].max(p[k + 1]);
+    }
+    Ok(fit_tail(t, &p, start, floor))
+}
+
 fn last_run(
     samples: usize,
     inside: impl Fn(usize) -> bool,

@@ -6,6 +6,7 @@ mod directed_schedule;
 mod fuzz_corpus;
 mod integrator;
 mod linear_tail;
+mod mode_fit;
 mod no_panics;
 mod problems;
 mod properties;
