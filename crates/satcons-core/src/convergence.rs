@@ -514,15 +514,17 @@ fn vector_linear_phase(
 /// symmetric eigendecomposition).
 pub const FIEDLER_LIMIT: usize = 1000;
 
-/// `(v_2, lambda_2, lambda_3)` of a single-integrator model on a fixed
-/// undirected graph of at most [`FIEDLER_LIMIT`] agents, where the report
+/// `(v_2, lambda_2, lambda_3)` of a single-integrator model (scalar or in
+/// `R^d`) on a fixed undirected graph of at most [`FIEDLER_LIMIT`] agents, where the report
 /// computes the reference and `lambda_2` is simple.
 fn fiedler_of(model: &Model, opts: &ReportOptions) -> Option<(Vec<f64>, f64, f64)> {
-    let Model::Single(m) = model else {
-        return None;
-    };
-    let Topology::Fixed(g) = m.topology() else {
-        return None;
+    let g = match model {
+        Model::Single(m) => match m.topology() {
+            Topology::Fixed(g) => g,
+            Topology::Switching(_) => return None,
+        },
+        Model::Vector(v) => v.graph(),
+        Model::Double(_) => return None,
     };
     if !opts.reference || g.directed() || g.n() < 3 || g.n() > FIEDLER_LIMIT {
         return None;
@@ -554,11 +556,21 @@ fn fiedler_fit(
     floor: f64,
     poll: &mut Poll,
 ) -> Result<std::result::Result<RateFit, String>> {
+    // Agents in R^d (agent-major): the largest projection of one component.
+    let d = (dim / v2.len().max(1)).max(1);
     let mut p = limits::vec_of("t", t.len(), 0.0)?;
     for (k, pk) in p.iter_mut().enumerate() {
         poll.check("the convergence report")?;
         let x = &y[k * dim..(k + 1) * dim];
-        *pk = v2.iter().zip(x).map(|(a, b)| a * b).sum::<f64>().abs();
+        *pk = (0..d)
+            .map(|c| {
+                v2.iter()
+                    .enumerate()
+                    .map(|(i, a)| a * x[i * d + c])
+                    .sum::<f64>()
+                    .abs()
+            })
+            .fold(0.0, f64::max);
     }
     for k in (0..t.len().saturating_sub(1)).rev() {
         p[k] = p[k].max(p[k + 1]);

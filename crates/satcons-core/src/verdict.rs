@@ -1051,6 +1051,10 @@ fn judge_oscillator(
     // conserved (what little it loses is the integration's own damping),
     // and `mean v` lies beyond the level too, where Theorem 5.1 proves that
     // no consensus comes.
+    // A disagreement energy no larger than the tolerance is not one an
+    // oscillation that fails to decay is judged on: it may be the floor the
+    // integration's noise sets under a consensus still arriving.
+    let resolved = energy[len - 1].1 > plain.tol;
     let beyond = o.beyond[from..len].iter().all(|&b| b);
     // Decaying far slower than the network's slowest linear mode: where
     // consensus comes, most velocities lie inside the level and the energy
@@ -1060,7 +1064,7 @@ fn judge_oscillator(
         .and_then(Rates::time_constant)
         .is_some_and(|tau| settled.rate * tau <= SLOW_SHARE);
     match settled.verdict {
-        _ if beyond && !cx.steady => Judgement {
+        _ if beyond && resolved && !cx.steady => Judgement {
             verdict: Verdict::NoConsensus,
             time_needed: None,
             reason: format!(
@@ -1074,7 +1078,7 @@ fn judge_oscillator(
             ),
             ..base
         },
-        _ if !cx.steady && levels_off(&settled, window, slow) => {
+        _ if !cx.steady && resolved && levels_off(&settled, window, slow) => {
             let how = if settled.verdict == Verdict::Undecided
                 && !settled.reason.contains("slowing toward")
             {
@@ -1098,6 +1102,16 @@ fn judge_oscillator(
                 ..base
             }
         }
+        // At rest within the tolerance: the peak was the way down.
+        _ if cx.steady && spread <= plain.tol && plain.tol >= plain.noise => Judgement {
+            verdict: Verdict::Consensus,
+            time_needed: None,
+            reason: format!(
+                "the run stopped at a steady state with spread {spread:.3e} <= tolerance {:.3e}",
+                plain.tol
+            ),
+            ..base
+        },
         _ if cx.steady => Judgement {
             verdict: Verdict::NoConsensus,
             time_needed: None,
