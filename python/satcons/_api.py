@@ -426,9 +426,14 @@ class SimulationResult:
         """The verdict on the run, with its numbers and a reason.
 
         ``tol`` is the consensus tolerance on the final spread; by default a
-        hundred times ``atol + rtol * scale`` (``scale`` the largest ``|x_i|``
-        at the end), ten times above the integration noise band. A ``tol``
-        inside the noise band gives an undecided verdict.
+        hundred times ``atol + rtol * scale``, ten times above the
+        integration noise band, with ``scale`` that of the spread (the final
+        spread; for double integrators also the largest ``|v_i|``), never
+        the state's offset. A ``tol`` inside the noise band, or the default
+        one at ``rtol >= 5e-3`` (where it is half the spread or more), gives
+        an undecided verdict for spreads it cannot resolve. Double
+        integrators are judged over periods of their slowest mode (see the
+        reason).
         """
         tol = _opt_tol("tol", tol)
         y = np.ascontiguousarray(self.y.T, dtype=np.float64)

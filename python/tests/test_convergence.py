@@ -192,3 +192,13 @@ def test_ctrl_c_stops_a_study(tmp_path):
     assert "interrupted" in err and "nothing written" in err
     assert time.monotonic() - start < 5
     assert not list(tmp_path.glob("*.png"))
+
+
+def test_the_rate_is_fitted_to_the_slowest_mode_when_lambda_3_is_close():
+    g = sc.Graph.erdos_renyi(50, 0.08, seed=1135)
+    m = sc.SingleIntegrator(g, sc.Saturation(1.0))
+    x0 = np.random.default_rng(5).uniform(-0.95, 0.95, 50)
+    res = sc.simulate(m, x0, (0, 40), t_eval=np.linspace(0, 40, 2001), rtol=1e-9)
+    c = res.convergence()
+    assert abs(c.fit.rate / g.algebraic_connectivity() - 1) < 0.02, c.fit
+    assert any("Fiedler" in n for n in c.notes), c.notes
