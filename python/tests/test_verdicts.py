@@ -192,10 +192,12 @@ def test_double_integrators_are_judged_from_the_velocities_on_both_sides_of_the_
     assert res.settled and "settled" in res.message
 
 
-def test_fig8_is_decided_no_consensus_by_the_verdict():
-    s = sc.load_scenario(Path(sc.__file__).parent / "scenarios" / "fig8.toml")
+@pytest.mark.parametrize("case, want", [("fig7", sc.Verdict.CONSENSUS), ("fig8", sc.Verdict.NO_CONSENSUS)])
+def test_the_papers_double_integrator_runs_are_decided_by_the_verdict(case, want):
+    s = sc.load_scenario(Path(sc.__file__).parent / "scenarios" / f"{case}.toml")
     res = s.simulate()
-    assert res.verdict().verdict is sc.Verdict.NO_CONSENSUS, res.verdict().reason
+    assert res.verdict().verdict is want, res.verdict().reason
+    assert sc.predict(s.model, s.x0).consensus is (want is sc.Verdict.CONSENSUS)
 
 
 def test_settled_and_the_verdict_never_disagree_and_an_undecided_run_says_why():

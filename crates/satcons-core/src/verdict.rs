@@ -65,8 +65,9 @@
 //! a_ij (x_i - x_j)^2 + sum_i (v_i - mean v)^2`, which the dynamics never
 //! raise (`E_d' = -sum_ij a_ij (v_i - v_j)(y_i - y_j) <= 0`, the storage
 //! function less its constant `n mean(v)^2`). A spread at most the
-//! tolerance over the whole stretch read is consensus (the energy, hence
-//! the spread, stays small from then on). Otherwise `sqrt(E_d)` is judged
+//! tolerance over the whole last tenth, or the last period of the slowest
+//! mode where longer, is consensus (the energy, hence the spread, stays
+//! small from then on). Otherwise `sqrt(E_d)` is judged
 //! over [`OSC_PERIODS`] periods of the slowest mode, `2 pi /
 //! sqrt(lambda_2)`, as a spread is above: one that has stopped falling, or
 //! settles to a level, is an oscillation that does not decay:
@@ -981,10 +982,14 @@ fn judge_oscillator(
     // The last tenth, or the last OSC_PERIODS periods where longer.
     let window = (TAIL_FRACTION * (t_end - t_start)).max(OSC_PERIODS * period);
     let from = last_at_or_before(history, t_end - window);
-    let peak = history[from..]
+    // The spread at its largest over the last tenth, or the last period
+    // where longer, is what consensus is held to: an oscillation that does
+    // not decay shows its amplitude within one period.
+    let consensus_window = (TAIL_FRACTION * (t_end - t_start)).max(period);
+    let peak_from = last_at_or_before(history, t_end - consensus_window);
+    let peak = history[peak_from..]
         .iter()
         .fold(0.0f64, |a, &(_, s)| if s.is_nan() { s } else { a.max(s) });
-    // The spread at its largest over the tail is what consensus is held to.
     let mut tail_peak = history.to_vec();
     if let Some(last) = tail_peak.last_mut() {
         last.1 = peak;
@@ -1002,7 +1007,7 @@ fn judge_oscillator(
             spread,
             reason: if plain.verdict == Verdict::Consensus {
                 format!(
-                    "spread at most {peak:.3e} <= tolerance {:.3e} over the last tenth of the run",
+                    "spread at most {peak:.3e} <= tolerance {:.3e} over the last tenth of the run, or its last period of the slowest mode",
                     plain.tol
                 )
             } else {
@@ -1068,7 +1073,7 @@ fn judge_oscillator(
             verdict: Verdict::NoConsensus,
             time_needed: None,
             reason: format!(
-                "the spread (now {spread:.3e}, up to {peak:.3e} over the last tenth) stays \
+                "the spread (now {spread:.3e}, up to {peak:.3e} over the end of the run) stays \
                  above the tolerance {:.3e} over {:.1} periods of the slowest mode, with every \
                  velocity beyond its saturation level throughout: in that region the \
                  dynamics dissipate nothing, and mean v lies beyond the level, where no \
@@ -1092,7 +1097,7 @@ fn judge_oscillator(
                 verdict: Verdict::NoConsensus,
                 time_needed: None,
                 reason: format!(
-                    "the spread (now {spread:.3e}, up to {peak:.3e} over the last tenth) \
+                    "the spread (now {spread:.3e}, up to {peak:.3e} over the end of the run) \
                      oscillates above the tolerance {:.3e} without decaying over {:.1} \
                      periods of the slowest mode: {how} (sqrt of it {:.3e})",
                     plain.tol,
