@@ -100,6 +100,7 @@ nav:
       - Bad input and errors: robustness.md
       - The Rust crate: rust.md
       - Development: development.md
+      - Architecture: architecture.md
   - API:
       - simulate and predict: api/simulate.md
       - Graphs and schedules: api/graphs.md

@@ -26,7 +26,10 @@ def test_the_default_method_is_auto_and_says_what_it_did():
     dp5 = sc.simulate(m, x0, (0.0, 3000.0), method="dopri5")
     assert dp5.method == "dopri5" and dp5.linear_from is None and dp5.nmatvec == 0
     assert np.max(np.abs(res.x_final - dp5.x_final)) < 1e-6
-    assert res.consensus() and dp5.consensus()
+    # Dormand-Prince's stability-limited steps leave a spread at its noise
+    # floor (about 1e-7 here), which the verdict may leave undecided; it must
+    # never contradict the exact propagator's consensus.
+    assert res.consensus() and dp5.consensus() is not sc.Verdict.NO_CONSENSUS
     assert res.nfev + res.nmatvec < dp5.nfev / 5
 
 

@@ -1217,6 +1217,12 @@ pub fn settling(
     if sol.t.len() < 2 || sol.y.len() != sol.t.len() * dim || !(hold > 0.0) {
         return Ok(None);
     }
+    // Agents in R^d are judged per component, and the verdict on the whole
+    // state is decided by the first component that fails: the others may
+    // still be converging, so such a run goes on to its horizon.
+    if matches!(model, Model::Vector(_)) {
+        return Ok(None);
+    }
     let record = Record::new(model, &sol.t, sol.y.chunks(dim))?;
     let (t0, t_last) = (sol.t[0], sol.t[sol.t.len() - 1]);
     let step = 0.25 * hold;

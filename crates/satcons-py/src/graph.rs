@@ -683,10 +683,18 @@ impl PyGraph {
             }
             let (u, v) = (t.get_item(0)?, t.get_item(1)?);
             let w = match &weight.0 {
-                Some(key) => real(
-                    &format!("the '{key}' of edge ({}, {})", name(&u), name(&v)),
-                    &t.get_item(2)?,
-                )?,
+                Some(key) => {
+                    // The edge's name is spelled out only for a refusal: str()
+                    // on every node is slow, and it calls back into Python.
+                    let item = t.get_item(2)?;
+                    match item.cast_exact::<pyo3::types::PyFloat>() {
+                        Ok(f) => f.value(),
+                        Err(_) => real(
+                            &format!("the '{key}' of edge ({}, {})", name(&u), name(&v)),
+                            &item,
+                        )?,
+                    }
+                }
                 None => 1.0,
             };
             let (i, j) = (position(&u)?, position(&v)?);
