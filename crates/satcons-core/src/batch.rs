@@ -477,36 +477,36 @@ pub fn solve_until_settled(
     }
     let sol = solve(model, span, x0, &first)?;
     let judgement = judged(&sol)?;
-    let settling = match crate::verdict::settling(model, &sol, tols, hold, &rates)? {
-        Some(s) if s.end < 0.8 * sol.t_final && sol.status.success() => s,
-        _ => {
-            return Ok(SettledRun {
-                solution: sol,
-                span,
-                judgement,
-                settling: None,
-                options: o,
-            })
+    // The run again to where it settled, kept where it ends as judged.
+    let settled = match crate::verdict::settling(model, &sol, tols, hold, &rates)? {
+        Some(s) if s.end < 0.8 * sol.t_final && sol.status.success() => {
+            let short_span = (t0, s.end);
+            let short = solve(model, short_span, x0, &o)?;
+            let short_judgement = judged(&short)?;
+            (short_judgement.verdict == s.verdict && short.status.success()).then_some((
+                short,
+                short_span,
+                short_judgement,
+                s,
+            ))
         }
+        _ => None,
     };
-    let short_span = (t0, settling.end);
-    let short = solve(model, short_span, x0, &o)?;
-    let short_judgement = judged(&short)?;
-    if short_judgement.verdict != settling.verdict || !short.status.success() {
-        return Ok(SettledRun {
+    Ok(match settled {
+        Some((solution, span, judgement, s)) => SettledRun {
+            solution,
+            span,
+            judgement,
+            settling: Some(s),
+            options: o,
+        },
+        None => SettledRun {
             solution: sol,
             span,
             judgement,
             settling: None,
             options: o,
-        });
-    }
-    Ok(SettledRun {
-        solution: short,
-        span: short_span,
-        judgement: short_judgement,
-        settling: Some(settling),
-        options: o,
+        },
     })
 }
 
