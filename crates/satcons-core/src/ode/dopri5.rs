@@ -591,18 +591,10 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'a, S> {
     /// at `t0`.
     fn start(&mut self) -> std::result::Result<f64, StopReason> {
         let opts = self.tr.opts;
-        let t0 = self.tr.t;
         if self.first {
             self.tr.first_output();
         }
-        self.tr.sys.rhs(t0, &self.tr.y, &mut self.w.k[0]);
-        self.tr.stats.nfev += 1;
-        if let Some(index) = self.w.k[0].iter().position(|v| !v.is_finite()) {
-            return Err(StopReason::NonFinite { t: t0, index });
-        }
-        if let Some(asked) = opts.monitor.steady_tol {
-            self.tr.start_steady(asked, &self.w.k[0]);
-        }
+        self.tr.start_slope(&mut self.w.k[0])?;
         let h_max = self.tr.h_max();
         self.c.h_max = h_max;
         self.c.h = match opts.step.first_step {

@@ -534,18 +534,10 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'a, S> {
     /// The first output, `F_0`, the steady-state test, the spectral radius
     /// and the initial step; a stop if `f` is not finite at `t0`.
     fn start(&mut self) -> std::result::Result<f64, StopReason> {
-        let t0 = self.tr.t;
         if self.first {
             self.tr.first_output();
         }
-        self.tr.sys.rhs(t0, &self.tr.y, &mut self.w.f0);
-        self.tr.stats.nfev += 1;
-        if let Some(index) = self.w.f0.iter().position(|v| !v.is_finite()) {
-            return Err(StopReason::NonFinite { t: t0, index });
-        }
-        if let Some(asked) = self.tr.opts.monitor.steady_tol {
-            self.tr.start_steady(asked, &self.w.f0);
-        }
+        self.tr.start_slope(&mut self.w.f0)?;
         let h_max = self.tr.h_max();
         self.refresh_radius(h_max);
         self.c.h_max = h_max;

@@ -346,6 +346,22 @@ impl<'a, S: OdeSystem + ?Sized> Track<'a, S> {
         self.opts.step.max_step.unwrap_or(span).min(span)
     }
 
+    /// The slope at the run's start: `f(t, y)` into `f0`, counted, refused
+    /// where it is not finite, and fed to the steady-state test where one is
+    /// asked for. Every stepper's start begins with it.
+    pub(super) fn start_slope(&mut self, f0: &mut [f64]) -> std::result::Result<(), StopReason> {
+        let t0 = self.t;
+        self.sys.rhs(t0, &self.y, f0);
+        self.stats.nfev += 1;
+        if let Some(index) = f0.iter().position(|v| !v.is_finite()) {
+            return Err(StopReason::NonFinite { t: t0, index });
+        }
+        if let Some(asked) = self.opts.monitor.steady_tol {
+            self.start_steady(asked, f0);
+        }
+        Ok(())
+    }
+
     /// Sets up the steady-state test at `asked`, raised (with a warning) to
     /// what the tolerances can resolve, as [`crate::ode::solve`] does, and
     /// feeds it the initial state (whose right-hand side is `f0`).
