@@ -38,8 +38,14 @@ class SolverOptions(TypedDict, total=False):
     max_step: Optional[float]
     #: Smallest step before the run stops.
     min_step: Optional[float]
-    #: Locate saturation kinks and restart the step there.
+    #: Estimate the error of each step that crosses a saturation level
+    #: (which Dormand–Prince's embedded estimate does not see) and land on
+    #: the crossings whose error exceeds the tolerance (default ``True``).
     locate_kinks: Optional[bool]
+    #: How the components' error estimates are combined: ``"max"`` (every
+    #: component within its tolerance, the default) or ``"rms"`` (their root
+    #: mean square, as Hairer's code and scipy do).
+    error_norm: Optional[Literal["max", "rms"]]
     #: Keep the dense output (``res.sol``).
     dense_output: Optional[bool]
     #: Stop once ``||x'||_inf`` has stayed at most this for a while.

@@ -30,7 +30,7 @@ def test_the_typed_dict_names_exactly_the_cores_options():
 def test_defaults_come_from_the_core():
     d = sc.default_options()
     assert d["rtol"] == 1e-6 and d["atol"] == 1e-9 and d["max_steps"] == 10**6
-    assert d["max_step"] is None and d["locate_kinks"] is False
+    assert d["max_step"] is None and d["locate_kinks"] is True and d["error_norm"] == "max"
     res = sc.simulate(_model(), X0, (0.0, 5.0))
     assert res.options == d
 

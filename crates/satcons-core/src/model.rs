@@ -411,6 +411,13 @@ impl OdeSystem for SingleIntegrator {
         symmetric_kinks(&self.sat, self.n(), 0)
     }
 
+    /// `max_i d_i`: a clamp's slope drops from 1 to 0 at its level, which
+    /// changes agent `c`'s own entry of the Jacobian by `d_c` and each
+    /// neighbour's by its weight on `c`.
+    fn kink_jump(&self) -> Option<f64> {
+        self.lipschitz_bound().map(|l| l / 2.0)
+    }
+
     fn linear_invariants(&self) -> Vec<LinearInvariant> {
         match &self.p {
             Some(p) => vec![LinearInvariant {
@@ -743,6 +750,16 @@ impl OdeSystem for DoubleIntegrator {
         symmetric_kinks(&self.sat, self.n(), self.n())
     }
 
+    /// `max_i d_i`, as for single integrators: the kinks are in the
+    /// velocities, which enter `v'` as the positions' outputs do there.
+    fn kink_jump(&self) -> Option<f64> {
+        let degrees = match &self.schedule {
+            Some(s) => s.max_degree(),
+            None => self.graph().degrees(),
+        };
+        Some(degrees.iter().copied().fold(0.0, f64::max))
+    }
+
     fn next_breakpoint(&self, after: f64) -> Option<f64> {
         self.schedule.as_ref()?.next_breakpoint(after)
     }
@@ -976,6 +993,9 @@ impl OdeSystem for Model {
     }
     fn kinks(&self) -> Vec<(usize, f64)> {
         self.system().kinks()
+    }
+    fn kink_jump(&self) -> Option<f64> {
+        self.system().kink_jump()
     }
     fn linear_invariants(&self) -> Vec<LinearInvariant> {
         self.system().linear_invariants()

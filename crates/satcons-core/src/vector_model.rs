@@ -599,6 +599,12 @@ impl OdeSystem for VectorIntegrator {
     /// Radial: none listed. Its kink is the sphere `||x_i|| = s_i`, not a
     /// level of one component, so no `(component, value)` pair describes
     /// it; the step-size control alone handles the crossing.
+    /// The scalar model's, for the componentwise map (each component is
+    /// the scalar model on its own).
+    fn kink_jump(&self) -> Option<f64> {
+        self.scalar.kink_jump()
+    }
+
     fn kinks(&self) -> Vec<(usize, f64)> {
         let VectorOutput::Componentwise { saturation } = &self.output else {
             return Vec::new();

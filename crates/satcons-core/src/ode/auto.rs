@@ -10,15 +10,16 @@
 //!   state still moves, on a system whose Jacobian has a real spectrum
 //!   ([`OdeSystem::real_spectrum`]) at a tolerance RKC's second order
 //!   serves ([`RKC_RTOL`]);
-//! - RKC, which hands back to Dormand–Prince, and so to the tail, when the
-//!   system proves the flow linear.
+//! - RKC, at a hundredth of the tolerances asked for (see
+//!   [`rkc_tolerances`]), which hands back to Dormand–Prince, and so to the
+//!   tail, when the system proves the flow linear.
 //!
 //! A run that is never stiff is one Dormand–Prince part, bit for bit as
 //! under [`Method::Dopri5`]. [`Solution::switches`] and
 //! [`Solution::method`] say what stepped the run, and from when.
 
 use super::error::Result;
-use super::options::{Method, Options, RKC_RTOL};
+use super::options::{Method, Options, RKC_RTOL, RKC_TIGHTER};
 use super::run::{Leg, Part};
 use super::solution::{Solution, StopReason};
 use super::system::OdeSystem;
@@ -131,7 +132,7 @@ pub(super) fn solve_auto<S: OdeSystem + ?Sized>(
         };
         let x = sol.x_final.clone();
         let part = match policy.next {
-            Next::Rkc => rkc::run_part(sys, (t, span.1), &x, &rest, leg),
+            Next::Rkc => rkc::run_part(sys, (t, span.1), &x, &rkc_tolerances(rest), leg),
             Next::Dopri5 => dopri5::run_part(sys, (t, span.1), &x, &rest, leg),
         };
         let part = match part {
@@ -203,4 +204,18 @@ fn rest_of_run(opts: &Options, sol: &Solution, budget: usize) -> Option<Options>
         rest.output.t_eval = Some(te[from..].to_vec());
     }
     Some(rest)
+}
+
+/// The options of an RKC part: the tolerances [`RKC_TIGHTER`] times
+/// those asked for. RKC is of second order and its global error grows as
+/// `rtol^(2/3)`: at the asked tolerance its stretch of a run errs 5 to 25
+/// times more than Dormand–Prince's would; a hundred times tighter costs
+/// it about `100^(1/6) = 2.2` times the stages and brings it level.
+fn rkc_tolerances(mut o: Options) -> Options {
+    let tighter = |v: &mut f64| *v *= RKC_TIGHTER;
+    tighter(&mut o.rtol);
+    tighter(&mut o.atol);
+    o.rtol_vec.iter_mut().flatten().for_each(tighter);
+    o.atol_vec.iter_mut().flatten().for_each(tighter);
+    o
 }

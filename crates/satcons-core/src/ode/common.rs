@@ -1,7 +1,8 @@
 //! Helpers shared by the integrators: tolerances, breakpoints, the time resolution and the steady-state test.
 
 use super::error::{check_finite, check_len, Error, Result};
-use super::options::Options;
+use super::linalg::rss;
+use super::options::{ErrorNorm, Options};
 use super::solution::StopReason;
 use super::system::OdeSystem;
 use crate::ode::interrupt::Poll;
@@ -14,6 +15,25 @@ pub(super) const UROUND: f64 = f64::EPSILON;
 pub(super) enum Tolerances {
     Scalar { atol: f64, rtol: f64 },
     PerComponent { atol: Vec<f64>, rtol: Vec<f64> },
+}
+
+/// The [`ErrorNorm`] of the `n` scaled errors `r(0), ..., r(n-1)`: NaN if
+/// one is NaN; the root mean square without overflow (see [`rss`]).
+pub(super) fn error_norm(norm: ErrorNorm, n: usize, r: impl Fn(usize) -> f64) -> f64 {
+    match norm {
+        ErrorNorm::Max => {
+            let mut big: f64 = 0.0;
+            for i in 0..n {
+                let a = r(i).abs();
+                if a.is_nan() {
+                    return f64::NAN;
+                }
+                big = big.max(a);
+            }
+            big
+        }
+        ErrorNorm::Rms => rss(n, r) / (n as f64).sqrt(),
+    }
 }
 
 impl Tolerances {

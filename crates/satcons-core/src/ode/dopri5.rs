@@ -1,13 +1,13 @@
 //! The Dormand–Prince 5(4) stepping loop, after Hairer's `dopri5.f`, with
 //! exact breakpoints, optional kink location and invariant monitoring.
 
-use super::common::{check_problem, Tolerances};
+use super::common::{check_problem, error_norm, Tolerances};
 use super::error::Result;
 use super::linalg::rss;
 use crate::ode::linalg::simd::wide;
 use crate::ode::linalg::sums::lane_sum;
 
-use super::options::{Method, Options, RKC_RTOL};
+use super::options::{ErrorNorm, Method, Options, RKC_RTOL};
 use super::run::{drive, Attempt, Ended, Leg, Part, Plan, Stepper, Track};
 use super::solution::{Solution, StopReason};
 use super::system::{LinearFlow, OdeSystem, Rate};
@@ -26,6 +26,8 @@ const BETA: f64 = 0.04;
 /// A kink closer than this fraction of a step to its start is not located:
 /// it is the one the previous step just landed on.
 const KINK_MIN_THETA: f64 = 1e-6;
+/// The fraction of the tolerance the next step's crossings are aimed at.
+const KINK_SAFE: f64 = 0.5;
 /// Components per block of the error norm's sum.
 const ERR_BLOCK: usize = 256;
 /// Vectors of the state's length a run holds besides its output: the seven
@@ -123,6 +125,8 @@ struct Run<'a, S: OdeSystem + ?Sized> {
     w: Work,
     c: Control,
     kinks: Vec<(usize, f64)>,
+    /// [`OdeSystem::kink_jump`], when kinks are located.
+    kink_jump: Option<f64>,
     /// Whether the stiffness warning has been given.
     stiff_warned: bool,
     stiff: Stiffness,
@@ -167,6 +171,9 @@ struct Control {
     reject: bool,
     /// Whether this attempt was already shortened to a kink.
     kink_landing: bool,
+    /// The largest ratio of a crossing's error to the tolerance in the
+    /// step just accepted (0 without crossings).
+    kink_ratio: f64,
 }
 
 /// Hairer's stiffness detector: steps in a row with `h lambda > 3.25`
@@ -191,12 +198,14 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                 facold_beta: 1e-4f64.powf(BETA),
                 reject: false,
                 kink_landing: false,
+                kink_ratio: 0.0,
             },
             kinks: if opts.step.locate_kinks {
                 sys.kinks()
             } else {
                 Vec::new()
             },
+            kink_jump: sys.kink_jump().filter(|j| j.is_finite()),
             stiff_warned: false,
             stiff: Stiffness::default(),
             first: leg.first,
@@ -227,7 +236,8 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         part
     }
 
-    /// Hairer's RMS error norm of the step just computed, and whether
+    /// The error norm of the step just computed (Hairer's RMS, or the
+    /// largest scaled error), and whether
     /// every component of `y1` is finite (checked in the same pass: a
     /// separate search costs as much again on small systems).
     fn err_norm(&mut self, h: f64) -> (f64, bool) {
@@ -238,13 +248,14 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         (err, finite)
     }
 
-    /// [`Self::err_norm`] as a plain sum of squares.
+    /// [`Self::err_norm`] from the plain squares.
     #[inline(always)]
     fn err_norm_plain(&mut self, h: f64) -> (f64, bool) {
         let w = &mut self.w;
         let n = self.tr.n;
         let vecs = [&self.tr.y, &w.y1, &w.err_part, &w.k[6]].map(|v| &v[..n]);
         let (tol, sq) = (&w.tol, &mut w.sq);
+        let rms = self.tr.opts.step.error_norm == ErrorNorm::Rms;
         // Squares a block at a time into a small buffer that stays in L1,
         // then sums the blocks in order: no vector-sized scratch to stream.
         wide(
@@ -265,9 +276,16 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
                             err_block(h, sq, v, |i, size| sa[i] + sr[i] * size)
                         }
                     };
-                    sum += lane_sum(sq);
+                    if rms {
+                        sum += lane_sum(sq);
+                    } else {
+                        sum = sq
+                            .iter()
+                            .fold(sum, |m, &v| if v > m || v.is_nan() { v } else { m });
+                    }
                 }
-                ((sum / n as f64).sqrt(), finite)
+                let mean = if rms { sum / n as f64 } else { sum };
+                (mean.sqrt(), finite)
             },
         )
     }
@@ -283,7 +301,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
             let e = h * (w.err_part[i] + E7 * w.k[6][i]);
             e / w.tol.scale(i, y[i].abs().max(w.y1[i].abs()))
         };
-        rss(self.tr.n, r) / (self.tr.n as f64).sqrt()
+        error_norm(self.tr.opts.step.error_norm, self.tr.n, r)
     }
 
     /// Hairer's `hinit`: one extra evaluation (into stage 1's slot). Where
@@ -385,49 +403,38 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         self.f(t_end, 6, true);
     }
 
-    /// The earliest kink crossed in the step just computed, as a fraction
-    /// of the step, found by Illinois regula falsi on the dense output.
-    fn earliest_kink(&self, h: f64) -> Option<f64> {
-        let mut best: Option<f64> = None;
+    /// The kinks crossed in the step of `h` just computed, each located by
+    /// Illinois regula falsi on the dense output and its error estimated
+    /// with [`ramp_error_bound`]: the earliest crossing (as a fraction of
+    /// the step) whose error exceeds the tolerance, and the largest ratio
+    /// of error to tolerance among those that do not.
+    fn crossings(&self, h: f64) -> (Option<f64>, f64) {
+        let (mut land, mut worst): (Option<f64>, f64) = (None, 0.0);
+        let (y, w) = (&self.tr.y, &self.w);
         for &(c, v) in &self.kinks {
-            let (g0, g1) = (self.tr.y[c] - v, self.w.y1[c] - v);
+            let (g0, g1) = (y[c] - v, w.y1[c] - v);
             if g0 == 0.0 || g0.signum() == g1.signum() || g1 == 0.0 {
                 continue;
             }
-            let r = self.w.dense(&self.tr.y, c, h);
-            let g = |th: f64| contd5(r, th) - v;
-            let (mut a, mut b, mut ga, mut gb) = (0.0, 1.0, g0, g1);
-            let mut side = 0;
-            for _ in 0..60 {
-                let m = (a * gb - b * ga) / (gb - ga);
-                let gm = g(m);
-                if gm == 0.0 || (b - a) < 1e-13 {
-                    b = m;
-                    break;
-                }
-                if gm.signum() == ga.signum() {
-                    a = m;
-                    ga = gm;
-                    if side == -1 {
-                        gb *= 0.5;
-                    }
-                    side = -1;
-                } else {
-                    b = m;
-                    gb = gm;
-                    if side == 1 {
-                        ga *= 0.5;
-                    }
-                    side = 1;
-                }
+            let th = crossing(w.dense(y, c, h), v, g0, g1);
+            if th <= KINK_MIN_THETA || th >= 1.0 - KINK_MIN_THETA {
+                continue;
             }
-            // `b` is on the far side of the crossing: the next step starts past it.
-            let th = b;
-            if th > KINK_MIN_THETA && th < 1.0 - KINK_MIN_THETA && best.is_none_or(|bt| th < bt) {
-                best = Some(th);
+            let ratio = match self.kink_jump {
+                Some(jump) => {
+                    let speed = w.k[0][c].abs().max(w.k[6][c].abs());
+                    let scale = w.tol.scale(c, y[c].abs().max(w.y1[c].abs()));
+                    ramp_error_bound(th) * jump * speed * h * h / scale
+                }
+                None => f64::INFINITY,
+            };
+            if ratio > 1.0 {
+                land = Some(land.map_or(th, |l| l.min(th)));
+            } else {
+                worst = worst.max(ratio);
             }
         }
-        best
+        (land, worst)
     }
 
     /// Hairer's controller on the error `err` of a step of `self.c.h`:
@@ -458,16 +465,21 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         Some((c.h / fac, ln_err))
     }
 
-    /// Shortens a good step to the first kink it crosses (when kinks are
-    /// located); `true` when it did, and the shortened step is to be taken.
+    /// Shortens a good step to the first kink it crosses whose error would
+    /// exceed the tolerance (when kinks are located); `true` when it did,
+    /// and the shortened step is to be taken. Otherwise the largest error
+    /// ratio of the crossings taken is kept in `self.c.kink_ratio`.
     fn land_on_kink(&mut self) -> bool {
+        self.c.kink_ratio = 0.0;
         if !self.kinks.is_empty() && !self.c.kink_landing {
-            if let Some(th) = self.earliest_kink(self.c.h) {
+            let (land, worst) = self.crossings(self.c.h);
+            if let Some(th) = land {
                 self.c.h *= th;
                 self.c.kink_landing = true;
                 self.tr.stats.nkinks += 1;
                 return true;
             }
+            self.c.kink_ratio = worst;
         }
         self.c.kink_landing = false;
         false
@@ -667,6 +679,12 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'a, S> {
         } else {
             h_new.min(self.c.h_max)
         };
+        // A crossing's error grows as h^2: keep the next one's within the
+        // tolerance instead of landing on it.
+        let next = match self.c.kink_ratio {
+            r if r > 0.0 => next.min(plan.h * (KINK_SAFE / r).sqrt()),
+            _ => next,
+        };
         self.c.reject = false;
         self.c.h = next;
         Attempt::Accept(next)
@@ -685,6 +703,39 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'a, S> {
     fn hands_off(&mut self) -> bool {
         self.stiff_now
     }
+}
+
+/// Where the dense output `r` of a step crosses `v`, as a fraction of the
+/// step, by Illinois regula falsi from the ends' offsets `g0` and `g1`
+/// (of opposite signs); the end of the last bracket on the far side of
+/// the crossing, so that a step shortened to it starts the next one past it.
+fn crossing(r: [f64; 5], v: f64, g0: f64, g1: f64) -> f64 {
+    let g = |th: f64| contd5(r, th) - v;
+    let (mut a, mut b, mut ga, mut gb) = (0.0, 1.0, g0, g1);
+    let mut side = 0;
+    for _ in 0..60 {
+        let m = (a * gb - b * ga) / (gb - ga);
+        let gm = g(m);
+        if gm == 0.0 || (b - a) < 1e-13 {
+            return m;
+        }
+        if gm.signum() == ga.signum() {
+            a = m;
+            ga = gm;
+            if side == -1 {
+                gb *= 0.5;
+            }
+            side = -1;
+        } else {
+            b = m;
+            gb = gm;
+            if side == 1 {
+                ga *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    b
 }
 
 /// One block of the error norm: `sq_i = (err_i / sk_i)^2` with

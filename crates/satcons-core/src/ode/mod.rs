@@ -31,22 +31,29 @@
 //! that is proven. The parts share one output, one invariant monitor and
 //! the limits; [`Solution::method`] names them.
 //!
-//! # Kink location, off by default
+//! # Error control across kinks
 //!
-//! With [`StepControl::locate_kinks`] a step that crosses a declared kink (for a
-//! saturation, `x_i = ±s_i`) is shortened to end at the crossing, found by
-//! Illinois regula falsi on the dense output, so that no step straddles it.
-//! Each located kink costs one shortened step (6 evaluations). Where every
-//! agent ends inside its linear region, so that the solution leaves the
-//! kinks behind, those steps cost more evaluations than they save for a
-//! given accuracy. Kink location pays where agents come to rest
-//! exactly on a kink (a heterogeneous network that misses consensus, whose
-//! limit has `x_i = s_min`): there the error of plain stepping stops
-//! following the tolerance at tight tolerances, while located kinks keep it
-//! proportional. The default is therefore `false`; turn it on when the limit
-//! sits on a saturation level and accuracy matters. `benches/compare.py`
-//! compares both on saturated 50-agent networks (the numbers are in
-//! `benches/results/compare.md`).
+//! Dormand–Prince's embedded estimate assumes a smooth right-hand side. A
+//! step across a kink (for a saturation, `x_i = ±s_i`, where the slope of
+//! `f` along the solution jumps by `delta`) errs by about `e(theta) delta
+//! h^2`, with `e` up to 0.023 depending on where in the step the kink lies;
+//! the embedded estimate responds to the same kink 10 to 85 times more
+//! weakly (`tableau::ramp_error` has the model). Left alone, a saturated
+//! network's error runs 100 to 7000 times past `rtol`.
+//!
+//! With [`StepControl::locate_kinks`] (the default) every accepted step is
+//! checked for crossings of the system's kinks ([`OdeSystem::kinks`]): each
+//! is located by Illinois regula falsi on the dense output and its error
+//! estimated from the model above, the bound on the Jacobian's jump
+//! ([`OdeSystem::kink_jump`]) and the component's speed. Crossings within
+//! the tolerance are kept, and the next step is sized so that its own stay
+//! so; at the first that is not, the step is shortened to end there (one
+//! extra step). A system without a jump bound lands on every crossing.
+//! With [`ErrorNorm::Max`] (the default) every component's error is held to
+//! its tolerance, not their root mean square: the error of a step on a
+//! network sits in the few agents that cross a level. `docs/accuracy.md`
+//! has the measurements; `locate_kinks = false` with [`ErrorNorm::Rms`] is
+//! Hairer's `dopri5.f` step for step.
 //!
 //! # Steady state
 //!
@@ -98,7 +105,9 @@ mod tableau;
 pub use common::{check_breakpoint_gap, steady_floor, STEADY_HOLD};
 pub use error::{Error, Result};
 pub use linalg::{arnoldi, expmv, shift_invert};
-pub use options::{Limits, Method, Monitors, Options, Output, StepControl, RKC_RTOL};
+pub use options::{
+    ErrorNorm, Limits, Method, Monitors, Options, Output, StepControl, RKC_RTOL, RKC_TIGHTER,
+};
 pub use rkc::solve_rkc;
 pub use rosenbrock::solve_rodas;
 pub use settings::{Setting, SettingProblem};

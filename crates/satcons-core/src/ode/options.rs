@@ -17,6 +17,10 @@ use super::error::{Error, Result};
 /// cost more stages than Dormand–Prince spends at its stability limit.
 pub const RKC_RTOL: f64 = 1e-8;
 
+/// The factor on the tolerances of an RKC stretch of an automatic run, so
+/// that its error matches Dormand–Prince's at the tolerances asked for.
+pub const RKC_TIGHTER: f64 = 0.01;
+
 /// How [`crate::ode::solve`] runs. Defaults follow Hairer's DOPRI5 (safety
 /// factor 0.9, step ratio in `[0.2, 10]`, Lund stabilisation `beta = 0.04`,
 /// stiffness test every 1000 accepted steps).
@@ -110,8 +114,35 @@ impl Method {
     }
 }
 
+/// How a step's scaled error estimates (one a component, each divided by
+/// `atol + rtol |x_i|`) are combined into the one number the step-size
+/// controller keeps at 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ErrorNorm {
+    /// The largest: every component's estimate is within its tolerance.
+    /// On a network the error of a step is where agents move fastest or
+    /// cross a saturation level, a few components among many; under the
+    /// root mean square those few may err `sqrt(n / few)` times their
+    /// tolerance.
+    #[default]
+    Max,
+    /// The root mean square, as Hairer's `dopri5.f` and scipy use.
+    Rms,
+}
+
+impl ErrorNorm {
+    /// The name used in options and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            ErrorNorm::Max => "max",
+            ErrorNorm::Rms => "rms",
+        }
+    }
+}
+
 /// Step-size control.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct StepControl {
     /// Initial step; `None` chooses it with Hairer's `hinit`.
@@ -120,12 +151,26 @@ pub struct StepControl {
     pub max_step: Option<f64>,
     /// Smallest step before the run stops (besides Hairer's round-off test).
     pub min_step: f64,
-    /// Locate the system's kinks from the dense output and restart there.
-    /// Off by default: a restart costs a fresh first stage and a smaller
-    /// step, which the error controller already pays for where a kink
-    /// matters, except where the solution comes to rest on a kink (see the
-    /// [`crate::ode`] docs).
+    /// Find where a step crosses one of the system's kinks, estimate the
+    /// error of the crossing (which the embedded estimate does not see) and
+    /// land on those whose error exceeds the tolerance (see the
+    /// [`crate::ode`] docs). Off, crossings are left to the embedded
+    /// estimate, as in Hairer's code.
     pub locate_kinks: bool,
+    /// How the components' error estimates are combined.
+    pub error_norm: ErrorNorm,
+}
+
+impl Default for StepControl {
+    fn default() -> Self {
+        StepControl {
+            first_step: None,
+            max_step: None,
+            min_step: 0.0,
+            locate_kinks: true,
+            error_norm: ErrorNorm::Max,
+        }
+    }
 }
 
 /// What the solution keeps.
@@ -351,6 +396,23 @@ fn check_nonzero(name: &'static str, v: usize) -> Result<()> {
 }
 
 impl StepControl {
+    /// The step control of Hairer's `dopri5.f`: crossings left to the
+    /// embedded estimate, and the root-mean-square error norm. With it,
+    /// [`crate::ode::Method::Dopri5`] takes Hairer's steps one for one.
+    ///
+    /// ```
+    /// use satcons_core::ode::{ErrorNorm, StepControl};
+    /// let s = StepControl::hairer();
+    /// assert!(!s.locate_kinks && s.error_norm == ErrorNorm::Rms);
+    /// ```
+    pub fn hairer() -> Self {
+        StepControl {
+            locate_kinks: false,
+            error_norm: ErrorNorm::Rms,
+            ..StepControl::default()
+        }
+    }
+
     fn validate(&self) -> Result<()> {
         check_positive("first_step", self.first_step)?;
         check_positive("max_step", self.max_step)?;

@@ -65,10 +65,10 @@
 //! stay 0. `first_step` replaces `rkc.f`'s initial step estimate.
 //! Evaluations of the power iteration count in `nfev`.
 
-use super::common::{check_problem, Tolerances, UROUND};
+use super::common::{check_problem, error_norm, Tolerances, UROUND};
 use super::error::Result;
 use super::linalg::norm2_of as norm2;
-use super::options::Options;
+use super::options::{ErrorNorm, Options};
 use super::run::{drive, Attempt, Leg, Part, Plan, Stepper, Track};
 use super::solution::{Solution, StopReason};
 use super::system::OdeSystem;
@@ -414,7 +414,7 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         self.tr.stats.nfev += s - 1;
     }
 
-    /// The RMS norm of the paper's error estimate `0.8 (y_n - y_{n+1}) +
+    /// The [`ErrorNorm`] of the paper's error estimate `0.8 (y_n - y_{n+1}) +
     /// 0.4 h (F_n + F_{n+1})`, scaled by `atol + rtol max(|y_n|, |y_{n+1}|)`;
     /// NaN or infinite when the step is not finite.
     fn err_norm(&self, h: f64) -> f64 {
@@ -427,7 +427,10 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         if !finite {
             return f64::NAN;
         }
-        norm2(r, self.tr.n) / (self.tr.n as f64).sqrt()
+        match self.tr.opts.step.error_norm {
+            ErrorNorm::Rms => norm2(r, self.tr.n) / (self.tr.n as f64).sqrt(),
+            norm => error_norm(norm, self.tr.n, r),
+        }
     }
 
     /// `rkc.f`'s nonlinear power iteration for the spectral radius of the

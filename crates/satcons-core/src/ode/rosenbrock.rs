@@ -53,9 +53,9 @@ mod coeffs;
 use super::linalg::sparse_lu::{Factored, LuFailure};
 use coeffs::{A, C, CC, D, DENSE, GAMMA};
 
-use super::common::{check_problem, Tolerances, UROUND};
+use super::common::{check_problem, error_norm, Tolerances, UROUND};
 use super::error::{Error, Result};
-use super::options::Options;
+use super::options::{ErrorNorm, Options};
 use super::run::{drive, Attempt, Ended, Plan, Stepper, Track};
 use super::solution::{Solution, StopReason};
 use super::system::OdeSystem;
@@ -350,17 +350,21 @@ impl<'a, S: OdeSystem + ?Sized> Run<'a, S> {
         }
     }
 
-    /// The RMS norm of the estimate `k_6`, scaled by `atol + rtol
+    /// The [`ErrorNorm`] of the estimate `k_6`, scaled by `atol + rtol
     /// max(|y_n|, |y_{n+1}|)`; NaN when the step is not finite.
     fn err_norm(&self) -> f64 {
         let (w, y) = (&self.w, &self.tr.y);
         if !w.y1.iter().all(|v| v.is_finite()) {
             return f64::NAN;
         }
-        let sum: f64 = (0..self.tr.n)
-            .map(|i| (w.k[5][i] / w.tol.scale(i, y[i].abs().max(w.y1[i].abs()))).powi(2))
-            .sum();
-        (sum / self.tr.n as f64).sqrt()
+        let r = |i: usize| w.k[5][i] / w.tol.scale(i, y[i].abs().max(w.y1[i].abs()));
+        match self.tr.opts.step.error_norm {
+            ErrorNorm::Rms => {
+                let sum: f64 = (0..self.tr.n).map(|i| r(i).powi(2)).sum();
+                (sum / self.tr.n as f64).sqrt()
+            }
+            norm => error_norm(norm, self.tr.n, r),
+        }
     }
 
     /// Whether any component crossed or reached a kink between `y` and `y1`.

@@ -51,3 +51,34 @@ pub fn contd5(r: [f64; 5], theta: f64) -> f64 {
     let theta1 = 1.0 - theta;
     r[0] + theta * (r[1] + theta1 * (r[2] + theta * (r[3] + theta1 * r[4])))
 }
+
+/// The stages' nodes `c_1 .. c_7` and the 5th-order weights `b_1 .. b_7`.
+const NODES: [f64; 7] = [0.0, C2, C3, C4, C5, 1.0, 1.0];
+const WEIGHTS: [f64; 7] = [A71, 0.0, A73, A74, A75, A76, 0.0];
+
+/// The error of the 5th-order solution over a unit step of `y' = g(t)`
+/// with the ramp `g(t) = (t - theta)_+`, a right-hand side whose slope
+/// jumps by 1 at `theta`: `sum_s b_s (c_s - theta)_+ - (1 - theta)^2 / 2`.
+/// A step of `h` across a kink where the slope of `f` along the solution
+/// jumps by `delta` errs by about `delta h^2` times this: up to 0.023, while
+/// the embedded estimate's response to the same ramp is 10 to 85 times
+/// smaller (it is the one combination of the stages that vanishes on
+/// quartics, and a ramp is not seen by it).
+pub fn ramp_error(theta: f64) -> f64 {
+    let quadrature: f64 = NODES
+        .iter()
+        .zip(WEIGHTS)
+        .map(|(&c, b)| b * (c - theta).max(0.0))
+        .sum();
+    quadrature - 0.5 * (1.0 - theta) * (1.0 - theta)
+}
+
+/// The largest `|ramp_error|` within 0.05 of `theta` (in `[0, 1]`): each
+/// stage meets the kink where its own state crosses it, near `theta` but
+/// not at it, so the bound must not rely on a zero of [`ramp_error`].
+pub fn ramp_error_bound(theta: f64) -> f64 {
+    (0..=10)
+        .map(|k| (theta - 0.05 + 0.01 * k as f64).clamp(0.0, 1.0))
+        .map(|th| ramp_error(th).abs())
+        .fold(0.0, f64::max)
+}

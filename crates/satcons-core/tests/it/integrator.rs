@@ -27,7 +27,7 @@ fn arenstorf_step_counts_match_hairers_dopri5() {
     let opts = Options {
         step: StepControl {
             first_step: Some(1e-4),
-            ..StepControl::default()
+            ..StepControl::hairer()
         },
         ..tol(1e-7, 1e-7)
     };
@@ -37,13 +37,11 @@ fn arenstorf_step_counts_match_hairers_dopri5() {
     assert_eq!(sol.stats.nreject, 21);
     assert_eq!(sol.stats.nfev, 1429);
     // With hinit choosing the first step we take scipy's ode('dopri5') count.
-    let sol = solve(
-        &Arenstorf,
-        (0.0, ARENSTORF_PERIOD),
-        &ARENSTORF_X0,
-        &tol(1e-7, 1e-7),
-    )
-    .unwrap();
+    let hinit = Options {
+        step: StepControl::hairer(),
+        ..tol(1e-7, 1e-7)
+    };
+    let sol = solve(&Arenstorf, (0.0, ARENSTORF_PERIOD), &ARENSTORF_X0, &hinit).unwrap();
     assert_eq!(sol.stats.nfev, 1442);
 }
 
