@@ -151,7 +151,7 @@ def test_a_large_spread_drifting_under_saturation_is_not_settled():
     x0 = [1000.0, -1000.0, 0.0]
     short = sc.simulate(m, x0, (0, 1))
     assert short.consensus() == sc.Verdict.UNDECIDED and not short.settled
-    assert any("still shrinking" in w for w in short.warnings)
+    assert any("still shrinking" in w or "still moves" in w for w in short.warnings)
     assert sc.predict(m, x0).consensus
     assert sc.simulate(m, x0).consensus() == sc.Verdict.CONSENSUS
 

@@ -586,10 +586,11 @@ mod tests {
                 .into();
         let x0 = [1000.0, -1000.0, 0.0];
         let opts = crate::ode::Options::default();
-        // (Over a run of 1 the spread falls by only 5e-4 of itself in the
-        // last tenth, below the settling test's 1e-3: whether the judge
-        // sees it as settled there depends on where the outputs fall.)
-        for (t1, want) in [(10.0, Verdict::Undecided), (5000.0, Verdict::Consensus)] {
+        for (t1, want) in [
+            (1.0, Verdict::Undecided),
+            (10.0, Verdict::Undecided),
+            (5000.0, Verdict::Consensus),
+        ] {
             let sol = crate::ode::solve(&m, (0.0, t1), &x0, &opts).unwrap();
             let j = judge_run(&m, &sol.t, &sol.y, opts.rtol, opts.atol, None, false).unwrap();
             assert_eq!(j.verdict, want, "t1 = {t1}: {}", j.reason);

@@ -276,6 +276,12 @@ struct Context<'a> {
     acc: Accuracy,
     steady: bool,
     moving: Option<f64>,
+    /// The narrowest saturation level (half-width of an agent's linear
+    /// region; infinite where none is known). Agents far from agreement
+    /// move at speeds the levels set, not the spread, so a state that still
+    /// moves by a thousandth of the level is not settled, however large its
+    /// spread.
+    level: f64,
     /// The tolerance is the default one (and so gives way where `rtol` is
     /// too coarse for it).
     default_tol: bool,
@@ -327,6 +333,7 @@ impl Default for Context<'_> {
             },
             steady: false,
             moving: None,
+            level: f64::INFINITY,
             default_tol: false,
             rates: None,
         }
@@ -419,7 +426,7 @@ fn judge_plain(history: &[(f64, f64)], cx: &Context) -> Judgement {
         && fell.max(projection.to_come) > SETTLED_CHANGE * spread;
     if let Some(m) = cx
         .moving
-        .filter(|&m| !cx.steady && !shrinking && m > SETTLED_CHANGE * spread)
+        .filter(|&m| !cx.steady && !shrinking && m > SETTLED_CHANGE * spread.min(cx.level))
     {
         return end.undecided(
             None,
@@ -957,6 +964,7 @@ fn judge_record(
         acc,
         steady,
         moving: motion(model, t_last, last),
+        level: narrowest_level(model),
         default_tol: tol.is_none(),
         rates: Some(rates),
     };
@@ -1166,6 +1174,17 @@ fn motion(model: &Model, t: f64, x: &[f64]) -> Option<f64> {
     let mut dx = vec![0.0; x.len()];
     model.rhs(t, x, &mut dx);
     Some(model.motion_bound(t, x, &dx) / lipschitz)
+}
+
+/// The narrowest half-width of the agents' linear regions (infinite where
+/// the saturation has none).
+fn narrowest_level(model: &Model) -> f64 {
+    let sat = model.saturation();
+    (0..model.n())
+        .filter_map(|i| sat.bounds(i).ok())
+        .map(|(a, b)| 0.5 * (b - a))
+        .filter(|w| w.is_finite() && *w > 0.0)
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Refuses a consensus tolerance that is not positive and finite.
