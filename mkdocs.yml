@@ -82,6 +82,7 @@ nav:
       - Saving results: guide/saving.md
   - Theory:
       - The mathematics: theory.md
+      - Accuracy: accuracy.md
       - The exact linear tail: linear-tail.md
       - Stiff runs: stiff.md
       - Speed of convergence: convergence.md
