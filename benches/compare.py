@@ -114,12 +114,14 @@ def timed(fn, repeat, stat=statistics.median):
     return stat(times), out
 
 
-def run_satcons(m, x0, T, rtol, atol, locate_kinks=None):
-    # Dormand-Prince throughout, the method of every other contender here:
-    # the default "auto" may go on with RKC or the exact linear tail
-    # (benches/stiff.py compares those).
+def run_satcons(m, x0, T, rtol, atol, locate_kinks=False):
+    # Dormand-Prince throughout with Hairer's control (the RMS norm, no kink
+    # handling unless asked), the method and controller of every other
+    # contender here: the default "auto" may go on with RKC or the exact
+    # linear tail (benches/stiff.py compares those), and the default control
+    # is compared for accuracy in benches/accuracy.py.
     r = sc.simulate(m, x0, (0, T), rtol=rtol, atol=atol, t_eval=[T], locate_kinks=locate_kinks,
-                    method="dopri5")
+                    error_norm="rms", method="dopri5")
     return r.x_final, r.nfev
 
 
