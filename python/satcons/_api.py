@@ -319,7 +319,8 @@ class SimulationResult:
     def save(self, path: Any, compress: bool = False) -> None:
         """Writes the whole result to ``path`` (ending in ``.npz``, or with no
         suffix to have ``.npz`` added; another suffix, or a folder, is a
-        ``SatconsError``),
+        ``SatconsError``) or to a binary file object such as ``io.BytesIO``
+        (written from its position and left open, as ``np.savez`` does),
         read back by :func:`satcons.load_result`: ``t``, ``y``, the
         statistics, status, message, warnings, invariants, options, the model
         (with its agent labels) and the dense output. Arrays go in as arrays,

@@ -72,9 +72,9 @@ class SweepResult:
 
     def save(self, path: Any, compress: bool = False) -> None:
         """Writes every column, each run's ``x0`` included, to ``path``
-        (``.npz``), read back by :func:`satcons.load_result` (see
-        :meth:`SimulationResult.save`: data only, no pickle); ``compress=True``
-        deflates the arrays."""
+        (``.npz``) or a binary file object, read back by
+        :func:`satcons.load_result` (see :meth:`SimulationResult.save`: data
+        only, no pickle); ``compress=True`` deflates the arrays."""
         from ._api import _flag
         from ._io import save
 

@@ -21,12 +21,13 @@ from __future__ import annotations
 
 import dataclasses
 import errno
+import io
 import json
 import math
 import os
 import stat
 import warnings
-from typing import Any, Dict, Union
+from typing import IO, Any, Dict, Union
 
 import numpy as np
 
@@ -56,8 +57,54 @@ def _path_arg(path: Any) -> str:
     try:
         p = os.fspath(path)
     except TypeError:
-        raise SatconsError(f"path must be a str or an os.PathLike, got {type(path).__name__}") from None
+        raise SatconsError(f"path must be a str, an os.PathLike or a binary file object, got "
+                           f"{type(path).__name__}") from None
     return os.fsdecode(p) if isinstance(p, bytes) else p
+
+
+def _is_file(obj: Any, method: str) -> bool:
+    """``obj`` is a file object to use as it is rather than a path: it is no
+    str, bytes or os.PathLike and has ``method`` (``read`` or ``write``), the
+    test ``np.load`` and ``np.savez`` make."""
+    return not isinstance(obj, (str, bytes, os.PathLike)) and callable(getattr(obj, method, None))
+
+
+def _file_name(f: Any) -> str:
+    """How messages name the file object ``f``: its ``name`` where it has
+    one (a file from ``open``), else its type."""
+    name = getattr(f, "name", None)
+    return name if isinstance(name, str) and name else f"the {type(f).__name__} object"
+
+
+def _check_file(f: Any, write: bool) -> str:
+    """The name of the file object ``f``, refused unless it is open, binary
+    and (as far as it says) readable and seekable for loading, writable for
+    saving."""
+    name = _file_name(f)
+    verb = "write" if write else "read"
+    if getattr(f, "closed", False):
+        raise SatconsError(f"cannot {verb} {name}: it is closed")
+    mode = getattr(f, "mode", None)
+    if isinstance(f, io.TextIOBase) or (isinstance(mode, str) and "b" not in mode):
+        raise SatconsError(f"cannot {verb} {name}: it is open in text mode; result files are binary "
+                           f"(open it with {'wb' if write else 'rb'!r})")
+
+    def says(method: str) -> bool:
+        fn = getattr(f, method, None)
+        if not callable(fn):
+            return method != "seekable" or callable(getattr(f, "seek", None))
+        try:
+            return bool(fn())
+        except (OSError, ValueError):
+            return False
+
+    need = ("writable",) if write else ("readable", "seekable")
+    lacking = [w for w in need if not says(w)]
+    if lacking:
+        hint = "" if write else (" (a result file is a zip archive, whose directory is at its end; read a "
+                                 "stream into io.BytesIO first)")
+        raise SatconsError(f"cannot {verb} {name}: it is not {' and '.join(lacking)}{hint}")
+    return name
 
 
 def _not_regular(p: str, mode: int) -> SatconsError:
@@ -254,23 +301,42 @@ def _save_path(path: PathLike) -> str:
                        f"that suffix; give a path ending in {SUFFIX} (or with no suffix, to have {SUFFIX} added)")
 
 
-def save(result: Any, path: PathLike, compress: bool = False) -> None:
+def save(result: Any, path: Union[PathLike, "IO[bytes]"], compress: bool = False) -> None:
     """Writes ``result`` (a SimulationResult, SweepResult or DomainResult) to
     ``path``: a name ending in ``.npz`` as given, a name with no suffix with
     ``.npz`` added (as :func:`load_result` then finds it), any other suffix
-    a ``SatconsError`` naming the supported one, and so is a folder."""
+    a ``SatconsError`` naming the supported one, and so is a folder. A
+    binary file object (one with ``write``, such as ``io.BytesIO`` or a file
+    opened with ``"wb"``) is written from its current position and left
+    open, as ``np.savez`` does."""
+    if _is_file(path, "write"):
+        name = _check_file(path, write=True)
+        arrays = _arrays(result)
+        try:
+            (np.savez_compressed if compress else np.savez)(path, **arrays)
+        except SatconsError:
+            raise
+        except (OSError, ValueError) as e:
+            raise SatconsError(f"cannot write {name}: {getattr(e, 'strerror', None) or e}") from None
+        return
     target = _save_path(path)
-    w = _Writer()
-    value = w.value(result, "")
-    header = {"format": FORMAT, "version": VERSION, "kind": type(result).__name__, "value": value}
-    arrays = dict(w.arrays)
-    arrays[HEADER] = _json_bytes(header)
+    arrays = _arrays(result)
     f = _open_regular(target, write=True)
     try:
         with f:  # a file object: numpy adds no suffix of its own
             (np.savez_compressed if compress else np.savez)(f, **arrays)
     except OSError as e:
         raise SatconsError(f"cannot write {target}: {e.strerror or e}") from None
+
+
+def _arrays(result: Any) -> Dict[str, np.ndarray]:
+    """The members of ``result``'s file: its arrays and the JSON header."""
+    w = _Writer()
+    value = w.value(result, "")
+    header = {"format": FORMAT, "version": VERSION, "kind": type(result).__name__, "value": value}
+    arrays = dict(w.arrays)
+    arrays[HEADER] = _json_bytes(header)
+    return arrays
 
 
 # --------------------------------------------------------------- reading
@@ -582,7 +648,7 @@ def _check(r: Any, bad: Any) -> None:
      "DomainResult": _check_domain}[type(r).__name__](r, bad)
 
 
-def load_result(path: PathLike) -> Any:
+def load_result(path: Union[PathLike, "IO[bytes]"]) -> Any:
     """Reads the result that ``save`` wrote to ``path``: a :class:`SimulationResult`,
     :class:`SweepResult` or :class:`DomainResult`, as it was saved (arrays
     bit for bit, the model rebuilt through the core's checks, the dense
@@ -592,6 +658,12 @@ def load_result(path: PathLike) -> Any:
     file, ``path`` with ``.npz`` added is read if it exists (the name
     :meth:`SimulationResult.save` writes for a path with no suffix, and
     earlier versions wrote for any path not ending in ``.npz``).
+
+    ``path`` may also be a binary file object (one with ``read`` and
+    ``seek``, such as ``io.BytesIO`` or a file opened with ``"rb"``), as
+    ``np.load`` takes: the result is read from its current position and
+    the file is left open. A stream that cannot seek is refused (the
+    archive's directory is at its end).
 
     The file is opened with ``allow_pickle=False`` and every member is
     checked: a file that is not a satcons result, is truncated or was
@@ -608,6 +680,14 @@ def load_result(path: PathLike) -> Any:
         >>> (back.y == res.y).all(), back.sol(1.0).tolist() == res.sol(1.0).tolist()   # doctest: +SKIP
         (True, True)
     """
+    if _is_file(path, "read"):
+        name = _check_file(path, write=False)
+        try:
+            return _load_open(path, name)
+        except SatconsError:
+            raise
+        except (OSError, ValueError) as e:  # the file object failed to read or seek
+            raise SatconsError(f"cannot read {name}: {getattr(e, 'strerror', None) or e}") from None
     p = _path_arg(path)
     if not os.path.exists(p) and not p.endswith(SUFFIX) and os.path.isfile(p + SUFFIX):
         p += SUFFIX
@@ -617,9 +697,11 @@ def load_result(path: PathLike) -> Any:
 
 
 def _load_open(f: Any, p: str) -> Any:
-    """The result in the open regular file ``f`` (named ``p``)."""
+    """The result in the open binary file ``f`` (named ``p``), read from
+    where it stands."""
+    start = f.tell()
     magic = f.read(4)
-    f.seek(0)
+    f.seek(start)
     if magic.startswith(b"\x93NUM"):
         # Refused unread: np.load would read the whole array.
         raise SatconsError(f"{p} is a single numpy array, not a satcons result file (an .npz written by res.save)")

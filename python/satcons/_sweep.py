@@ -186,7 +186,8 @@ class DomainResult:
 
     def save(self, path: Any, compress: bool = False) -> None:
         """Writes the sweep (each run's ``x0`` included), the decision values,
-        the bounds and the model to ``path`` (``.npz``), read back by
+        the bounds and the model to ``path`` (``.npz``) or a binary file
+        object, read back by
         :func:`satcons.load_result` (see :meth:`SimulationResult.save`: data
         only, no pickle); ``compress=True`` deflates the arrays."""
         from ._io import save

@@ -492,3 +492,130 @@ def test_saving_to_a_folder_is_refused(tmp_path):
         res.save("")
     res.save(tmp_path / "out" / "r")
     assert [p.name for p in (tmp_path / "out").iterdir()] == ["r.npz"]
+
+
+# ----------------------------------------------------------- file objects
+
+
+def test_file_objects_round_trip(tmp_path):
+    """A binary file object is written and read as np.savez and np.load do:
+    from its current position, left open, no suffix rule."""
+    m = sc.SingleIntegrator(sc.Schedule.paper_section_6_2(), sc.Saturation(1.0))
+    res = sc.simulate(m, [3.0, -1.0, 0.5, 2.0], (0, 7.5), dense_output=True)
+    buf = io.BytesIO()
+    res.save(buf)
+    assert not buf.closed and buf.tell() == len(buf.getvalue()) > 0
+    buf.seek(0)
+    back = sc.load_result(buf)
+    assert not buf.closed and _same(back, res)
+    # The same bytes as the file a path gets.
+    res.save(tmp_path / "r.npz")
+    assert _same(sc.load_result(io.BytesIO((tmp_path / "r.npz").read_bytes())), res)
+    # After other data in the same stream, compressed; a sweep too.
+    d = sc.domain_of_attraction(sc.SingleIntegrator(sc.Graph.complete(3), sc.Saturation(1.0)), 8, box=(-3, 3),
+                                progress=False, seed=2)
+    buf = io.BytesIO(b"header bytes")
+    buf.seek(0, io.SEEK_END)
+    start = buf.tell()
+    d.sweep.save(buf, compress=True)
+    buf.seek(start)
+    assert _same(sc.load_result(buf), d.sweep)
+    # Files from open(): any name, since the caller named and opened them.
+    with open(tmp_path / "domain.bin", "wb") as f:
+        d.save(f)
+    with open(tmp_path / "domain.bin", "rb") as f:
+        assert _same(sc.load_result(f), d)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["domain.bin", "r.npz"]
+
+
+class _Stream(io.RawIOBase):
+    """A readable stream that cannot seek, as a pipe or socket is."""
+
+    def __init__(self, data):
+        self.data = io.BytesIO(data)
+
+    def readable(self):
+        return True
+
+    def readinto(self, b):
+        return self.data.readinto(b)
+
+
+def test_file_objects_refused_with_a_reason(tmp_path):
+    res = sc.simulate(_single(), np.linspace(-3, 4, 12), (0, 1))
+    buf = io.BytesIO()
+    res.save(buf)
+    data = buf.getvalue()
+    with pytest.raises(sc.SatconsError, match="not seekable.*io.BytesIO"):
+        sc.load_result(_Stream(data))
+    with pytest.raises(sc.SatconsError, match="text mode.*'wb'"):
+        res.save(io.StringIO())
+    with open(tmp_path / "t.txt", "w") as f:
+        with pytest.raises(sc.SatconsError, match=r"t\.txt: it is open in text mode.*'wb'"):
+            res.save(f)
+    with open(tmp_path / "t.txt", "r") as f:
+        with pytest.raises(sc.SatconsError, match="text mode.*'rb'"):
+            sc.load_result(f)
+    closed = io.BytesIO(data)
+    closed.close()
+    with pytest.raises(sc.SatconsError, match="BytesIO object: it is closed"):
+        sc.load_result(closed)
+    with open(tmp_path / "r.npz", "wb") as f:
+        f.write(data)
+    with open(tmp_path / "r.npz", "rb") as f:
+        with pytest.raises(sc.SatconsError, match="not writable"):
+            res.save(f)
+    with open(tmp_path / "r.npz", "wb") as f:
+        with pytest.raises(sc.SatconsError, match="not readable"):
+            sc.load_result(f)
+    with pytest.raises(sc.SatconsError, match="path must be a str, an os.PathLike or a binary file object"):
+        res.save(3)
+
+
+def test_file_objects_keep_every_check(saved, tmp_path):
+    """What a path's file is checked for, a file object's bytes are too:
+    damage, tampering, the size of members and the memory budget."""
+    data = saved.read_bytes()
+    for cut in (10, len(data) // 2, len(data) - 30):
+        with pytest.raises(sc.SatconsError, match="BytesIO object"):
+            sc.load_result(io.BytesIO(data[:cut]))
+    buf = io.BytesIO()
+    np.save(buf, np.arange(3))
+    buf.seek(0)
+    with pytest.raises(sc.SatconsError, match="single numpy array"):
+        sc.load_result(buf)
+    p = _rewrite(saved, tmp_path / "obj.npz", lambda m: m.__setitem__("y.npy", _npy(np.zeros((3, 2)))))
+    with pytest.raises(sc.SatconsError, match="y should have shape"):
+        sc.load_result(io.BytesIO(p.read_bytes()))
+    hdr = b"{'descr': '<f8', 'fortran_order': False, 'shape': (1000000000000000,), }"
+    hdr = hdr + b" " * (118 - len(hdr)) + b"\n"
+    fake = b"\x93NUMPY\x01\x00" + len(hdr).to_bytes(2, "little") + hdr + b"\0" * 64
+    p = _rewrite(saved, tmp_path / "huge.npz", lambda m: m.__setitem__("t.npy", fake))
+    with pytest.raises(sc.SatconsError, match="memory budget"):
+        sc.load_result(io.BytesIO(p.read_bytes()))
+    try:
+        sc.set_memory_budget(200)
+        with pytest.raises(sc.SatconsError, match="memory budget"):
+            sc.load_result(io.BytesIO(data))
+    finally:
+        sc.set_memory_budget(None)
+    assert isinstance(sc.load_result(io.BytesIO(data)), sc.SimulationResult)
+
+
+def test_a_header_that_inflates_is_held_to_the_budget_in_a_file_object(saved):
+    with zipfile.ZipFile(saved) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    h = _header(members)
+    h["value"]["fields"]["warnings"] = [[]] * 3_000_000
+    _set_header(members, h)
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for n, b in members.items():
+            z.writestr(n, b)
+    buf.seek(0)
+    try:
+        sc.set_memory_budget(200 * 2**20)
+        with pytest.raises(sc.SatconsError, match="parsing 'satcons.json'.*memory budget"):
+            sc.load_result(buf)
+    finally:
+        sc.set_memory_budget(None)

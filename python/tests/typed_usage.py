@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import io
 import os
 import tempfile
 from typing import List, Optional
@@ -84,3 +85,12 @@ back = sc.load_result(path)
 assert isinstance(back, sc.SimulationResult)
 same: bool = bool(np.array_equal(back.y, res.y))
 assert same
+
+# Save to and load from file objects, as np.savez and np.load take them.
+buf = io.BytesIO()
+res.save(buf)
+buf.seek(0)
+from_buffer = sc.load_result(buf)
+assert isinstance(from_buffer, sc.SimulationResult)
+with open(path, "rb") as fh:
+    from_file = sc.load_result(fh)
