@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _satcons
 from ._options import SolverOptions, _given
-from ._progress import SafeBar, stderr_watched
+from ._progress import SafeBar, counting_from, stderr_watched
 from ._repr import bytes_text
 from ._satcons import SatconsError, StateError
 
@@ -529,18 +529,23 @@ class _RunProgress:
     the time the integration has reached at most every 0.1 s. In automatic
     mode (``forced is None``) the bar opens only once the run has lasted
     :attr:`DELAY` seconds, and only where someone watches (a terminal, or a
-    Jupyter kernel); ``forced=True`` opens it at once, on stderr.
+    Jupyter kernel); ``forced=True`` opens it at once, on stderr. A bar
+    that opens late starts where the run already is (its first frame shows
+    the time reached so far), and its elapsed time counts from the run's
+    start, not from when the bar appeared.
     """
 
     #: Seconds before an automatic bar appears.
     DELAY = 2.0
+    #: The clock the delay and the elapsed time are read from.
+    clock = staticmethod(time.perf_counter)
 
     __slots__ = ("forced", "wanted", "start", "t0", "t", "total", "bar")
 
     def __init__(self, forced: Optional[bool]) -> None:
         self.forced = forced
         self.wanted = forced is not False
-        self.start = time.perf_counter()
+        self.start = self.clock()
         self.t0 = 0.0
         self.t = 0.0
         self.total = 0.0
@@ -559,12 +564,14 @@ class _RunProgress:
         if self.bar is None:
             if self.total == 0.0 and t_end > t:
                 self.t0, self.t, self.total = t, t, t_end - t
-            if not self.wanted or (self.forced is None and time.perf_counter() - self.start < self.DELAY):
+            elif self.total > 0.0 and t > self.t:
+                self.t = t  # where a bar that opens now starts
+            if not self.wanted or (self.forced is None and self.clock() - self.start < self.DELAY):
                 return
             self.bar = self._open()
             if self.bar is None:
                 self.wanted = False
-                return
+            return
         self._move(t)
 
     def _open(self) -> Any:
@@ -579,10 +586,9 @@ class _RunProgress:
             if self.forced:
                 warnings.warn("simulate(progress=True) needs tqdm: pip install 'satcons[progress]'", stacklevel=3)
             return None
-        bar = SafeBar.open(tqdm, total=self.total, desc=self._where(self.t), leave=True, dynamic_ncols=True,
+        bar = SafeBar.open(counting_from(tqdm, self.start, self.clock), total=self.total, initial=self.t - self.t0,
+                           desc=self._where(self.t), leave=True, dynamic_ncols=True,
                            bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]")
-        if bar is not None:
-            bar.update(self.t - self.t0)
         return bar if bar is not None and bar.alive else None
 
     def _where(self, t: float) -> str:
@@ -673,8 +679,10 @@ def simulate(
         A progress bar (tqdm, the ``progress`` extra) driven by how far the
         integration has got towards the end of the span, updated at most
         ten times a second. ``None`` (the default) shows it once a run has
-        lasted about 2 s, on a terminal or in Jupyter only; ``True`` shows
-        it from the start wherever stderr goes; ``False`` never.
+        lasted about 2 s, on a terminal or in Jupyter only, starting at the
+        time the run has reached and with its elapsed time counted from the
+        run's start; ``True`` shows it from the start wherever stderr goes;
+        ``False`` never.
     **options
         Solver options by name (:class:`SolverOptions`; every default is in
         ``sc.default_options()``): the tolerances ``rtol``, ``atol``,

@@ -11,7 +11,7 @@ while the run goes on and returns its result.
 from __future__ import annotations
 
 import sys
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 
 def stderr_watched() -> bool:
@@ -87,3 +87,26 @@ class SafeBar:
     def close(self) -> None:
         self._call("close")
         self.bar = None
+
+
+def counting_from(factory: Any, start: float, clock: Callable[[], float]) -> Any:
+    """The tqdm class ``factory`` with bars whose times count from ``start``
+    (a reading of ``clock``), where the work began, rather than from when
+    the bar opened: a bar that appears late says how long the work has
+    taken, and its average rate (used for the time remaining until steps
+    give a smoothed one) is the progress since ``start`` over that time.
+
+    Made by overriding ``format_dict``, the hook tqdm documents for
+    changing what a bar shows; every frame, the first one included, reads
+    it."""
+
+    class Bar(factory):  # type: ignore[misc, valid-type]
+        @property
+        def format_dict(self) -> Any:
+            d = super().format_dict
+            d["elapsed"] = max(0.0, clock() - start)
+            d["initial"] = 0  # the rate's fallback counts from the start too
+            return d
+
+    Bar.__name__ = Bar.__qualname__ = getattr(factory, "__name__", "tqdm")
+    return Bar

@@ -168,3 +168,64 @@ def test_a_missing_or_failing_stderr_never_breaks_a_run(monkeypatch, stream):
     assert len(sc.domain_of_attraction(m, 10, box=(-2, 2), t_span=(0, 5)).sweep) == 10
     st = sc.convergence_study("ring", [8], [0.0], samples=16)
     assert len(st.columns["n"]) >= 1
+
+
+def _frames(text: str) -> list[str]:
+    """The frames a bar drew on a terminal, first to last."""
+    return [f for f in re.split(r"[\r\n]", text) if f.strip()]
+
+
+def test_a_late_bar_counts_from_the_run_start_and_starts_where_the_run_is(monkeypatch):
+    """An automatic bar that opens 2 s into an 8 s run: its first frame
+    shows the time reached and 2 s elapsed, and at the end it says 8 s, not
+    the 6 s since it appeared (a fake clock, read by the delay and the bar)."""
+    now = [100.0]
+    monkeypatch.setattr(_api._RunProgress, "clock", staticmethod(lambda: now[0]))
+    fake = _Terminal()
+    monkeypatch.setattr(sys, "stderr", fake)
+    bar = _api._RunProgress(None)
+    bar(0.0, 8.0)
+    now[0] = 101.0
+    bar(1.0, 8.0)
+    assert bar.bar is None and fake.getvalue() == ""
+    now[0] = 102.0
+    bar(2.0, 8.0)
+    first = _frames(fake.getvalue())
+    assert len(first) == 1, first
+    assert "t = 2 / 8" in first[0] and " 25%" in first[0] and "[00:02<00:06]" in first[0], first[0]
+    tq = bar.bar.bar
+    assert tq.n == 2.0 and tq.format_dict["elapsed"] == 2.0
+    now[0] = 105.0
+    bar(5.0, 8.0)
+    assert tq.n == 5.0 and tq.format_dict["elapsed"] == 5.0
+    now[0] = 108.0
+    bar.finish(8.0, True)
+    bar.close()
+    last = _frames(fake.getvalue())[-1]
+    assert "t = 8 / 8" in last and "100%" in last and "[00:08<00:00]" in last, last
+
+
+def test_a_forced_bar_counts_from_the_run_start(monkeypatch):
+    now = [10.0]
+    monkeypatch.setattr(_api._RunProgress, "clock", staticmethod(lambda: now[0]))
+    fake = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", fake)
+    bar = _api._RunProgress(True)
+    now[0] = 10.5  # the core's first call comes a little after the start
+    bar(0.0, 4.0)
+    assert "t = 0 / 4" in _frames(fake.getvalue())[0]
+    assert bar.bar.bar.format_dict["elapsed"] == 0.5
+    bar.close()
+
+
+def test_a_late_bar_of_a_real_run_opens_where_the_run_is(monkeypatch):
+    """With the real core and clock: a bar that opens after the run's first
+    report starts at the time reached, not at 0."""
+    fake = _Terminal()
+    monkeypatch.setattr(sys, "stderr", fake)
+    monkeypatch.setattr(_api._RunProgress, "DELAY", 0.05)
+    assert _long_run().success
+    frames = _frames(fake.getvalue())
+    first = _times(frames[0])
+    assert first and 0.0 < first[0][0] <= T_END, frames[0]
+    assert _times(frames[-1])[-1] == (T_END, T_END)
