@@ -4,12 +4,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import Any, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Any, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
 from . import _satcons
 from ._api import Model
+
+if TYPE_CHECKING:
+    import pandas
+    import xarray
 
 _VERDICTS = ("consensus", "no consensus", "undecided")
 
@@ -79,6 +83,51 @@ class SweepResult:
         from ._io import save
 
         save(self, path, compress=_flag("compress", compress))
+
+    def _columns(self) -> Dict[str, np.ndarray]:
+        """The one-entry-per-run fields, in the class's order (``x0``,
+        ``x_final`` and ``interrupted`` left out)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)
+                if f.name not in ("x0", "x_final", "interrupted")}
+
+    def to_pandas(self) -> "pandas.DataFrame":
+        """One row per run, in the order of the ``x0s`` given to
+        :func:`sweep` (the index, named ``run``, is the row of ``x0s``;
+        interrupted and cancelled runs are kept, their ``status`` says so):
+        the outcome columns ``t_final``, ``consensus``, ``verdict``,
+        ``predicted``, ``decision_value``, ``time_to_consensus``, the
+        statistics, the invariant drifts and ``status``, then the initial
+        state as ``x0_0, x0_1, ...``, one column per component of the state
+        vector (for a double integrator the positions, then the velocities;
+        :meth:`DomainResult.to_pandas`, which knows the model, names them by
+        agent). Needs pandas (which xarray brings)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("SweepResult.to_pandas needs pandas: pip install pandas") from None
+        cols: Dict[str, Any] = dict(self._columns())
+        for k in range(self.x0.shape[1]):
+            cols[f"x0_{k}"] = self.x0[:, k]
+        return pd.DataFrame(cols, index=pd.RangeIndex(len(self), name="run"))
+
+    def to_xarray(self) -> "xarray.Dataset":
+        """The runs as an ``xarray.Dataset`` along the dimension ``run``
+        (the row of ``x0s``): every column of :meth:`to_pandas` (``verdict``
+        and ``status`` as strings, so that the dataset can be written with
+        ``to_netcdf``), the initial and final states as ``x0`` and
+        ``x_final`` of dimensions ``("run", "state")``, and ``interrupted``
+        (0 or 1) as an attribute. Needs xarray (``pip install
+        'satcons[xarray]'``)."""
+        try:
+            import xarray as xr
+        except ImportError:
+            raise ImportError("SweepResult.to_xarray needs xarray: pip install 'satcons[xarray]'") from None
+        data: Dict[str, Any] = {k: ("run", v.astype(str) if v.dtype == object else v)
+                                for k, v in self._columns().items()}
+        data["x0"] = (("run", "state"), self.x0)
+        data["x_final"] = (("run", "state"), self.x_final)
+        return xr.Dataset(data, coords={"run": np.arange(len(self)), "state": np.arange(self.x0.shape[1])},
+                          attrs={"interrupted": int(self.interrupted)})
 
     def __repr__(self) -> str:
         return f"SweepResult({_summary(self, self.agreement())})"

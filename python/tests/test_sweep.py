@@ -267,3 +267,79 @@ def test_domain_of_attraction_arguments_are_checked(case, kw, name):
     args = dict(model=m, n_samples=10, progress=False) | kw
     with pytest.raises(sc.SatconsError, match=name):
         sc.domain_of_attraction(**args)
+
+
+# ----------------------------------------------------------- tables
+
+
+def _double_sweep():
+    m = sc.DoubleIntegrator(sc.Graph.ring(3), sc.Saturation(1.0))
+    x0s = np.random.default_rng(5).uniform(-2, 2, size=(7, 6))
+    return x0s, sc.sweep(m, x0s, (0, 30), progress=False)
+
+
+_OUTCOMES = ["t_final", "consensus", "verdict", "predicted", "decision_value", "time_to_consensus", "nfev",
+             "naccept", "nreject", "max_linear_drift", "storage_increase", "status"]
+
+
+def test_sweep_result_to_pandas_one_row_per_run():
+    pd = pytest.importorskip("pandas")
+    x0s, r = _double_sweep()
+    df = r.to_pandas()
+    assert isinstance(df, pd.DataFrame) and len(df) == len(r) == 7
+    assert df.index.name == "run" and list(df.index) == list(range(7))
+    assert list(df.columns) == _OUTCOMES + [f"x0_{k}" for k in range(6)]
+    np.testing.assert_array_equal(df[[f"x0_{k}" for k in range(6)]].to_numpy(), x0s)
+    for name in _OUTCOMES:
+        np.testing.assert_array_equal(df[name].to_numpy(), getattr(r, name), err_msg=name)
+    assert df["consensus"].dtype == bool and df["nfev"].dtype == np.int64
+    # A row is enough to run it again.
+    k = 3
+    m = sc.DoubleIntegrator(sc.Graph.ring(3), sc.Saturation(1.0))
+    again = sc.simulate(m, df.loc[k, [f"x0_{j}" for j in range(6)]].to_numpy(dtype=float), (0, 30))
+    assert again.consensus().value == df.loc[k, "verdict"]
+
+
+def test_an_interrupted_sweep_keeps_every_row_in_its_tables():
+    pytest.importorskip("pandas")
+    from satcons._sweep import _not_run
+
+    part = _not_run(np.zeros((3, 2)))
+    df = part.to_pandas()
+    assert len(df) == 3 and list(df["status"]) == ["cancelled"] * 3
+    assert part.to_xarray().attrs["interrupted"] == 1
+
+
+def test_sweep_result_to_xarray(tmp_path):
+    xr = pytest.importorskip("xarray")
+    x0s, r = _double_sweep()
+    ds = r.to_xarray()
+    assert isinstance(ds, xr.Dataset)
+    assert dict(ds.sizes) == {"run": 7, "state": 6}
+    assert ds["x0"].dims == ("run", "state") and ds["x0"].values.tobytes() == r.x0.tobytes()
+    assert ds["x_final"].values.tobytes() == r.x_final.tobytes()
+    assert ds["run"].values.tolist() == list(range(7)) and ds["state"].values.tolist() == list(range(6))
+    for name in _OUTCOMES:
+        assert ds[name].dims == ("run",), name
+        np.testing.assert_array_equal(ds[name].values, getattr(r, name), err_msg=name)
+    assert ds["verdict"].dtype.kind == "U" and ds.attrs == {"interrupted": 0}
+    pytest.importorskip("scipy")
+    ds.to_netcdf(tmp_path / "sweep.nc", engine="scipy")
+    with xr.open_dataset(tmp_path / "sweep.nc", engine="scipy") as back:
+        assert back["verdict"].values.tolist() == r.verdict.tolist()
+        np.testing.assert_array_equal(back["x0"].values, x0s)
+
+
+def test_sweep_tables_without_their_libraries():
+    import os
+    import subprocess
+
+    code = ("import sys; sys.modules['xarray'] = None; sys.modules['pandas'] = None\n"
+            "import numpy as np, satcons as sc\n"
+            "m = sc.SingleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))\n"
+            "r = sc.sweep(m, np.eye(4), (0, 1), progress=False)\n"
+            "for f in (r.to_pandas, r.to_xarray):\n"
+            "    try:\n        f()\n    except ImportError as e:\n        print(e)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=os.environ)
+    assert "SweepResult.to_pandas needs pandas: pip install pandas" in out.stdout, out.stderr
+    assert "SweepResult.to_xarray needs xarray: pip install 'satcons[xarray]'" in out.stdout, out.stderr

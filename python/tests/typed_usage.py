@@ -62,6 +62,10 @@ x0s = np.random.default_rng(0).uniform(-3.0, 3.0, size=(20, 6))
 sw = sc.sweep(m, x0s, progress=False, rtol=1e-7)
 sw_lists = sc.sweep(m, x0s.tolist(), (0.0, 30.0), progress=False)
 agree: dict[str, object] = sw.agreement()
+sw_frame = sw.to_pandas()
+sw_runs: int = len(sw_frame)
+sw_dataset = sw.to_xarray()
+sw_states: int = sw_dataset.sizes["state"]
 dom = sc.domain_of_attraction(m, 20, box=(-3.0, 3.0), seed=1, progress=False)
 bounds: tuple[float, float] = dom.bounds
 
