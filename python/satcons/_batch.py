@@ -90,7 +90,7 @@ class SweepResult:
         return {f.name: getattr(self, f.name) for f in fields(self)
                 if f.name not in ("x0", "x_final", "interrupted")}
 
-    def to_pandas(self) -> "pandas.DataFrame":
+    def to_pandas(self) -> pandas.DataFrame:
         """One row per run, in the order of the ``x0s`` given to
         :func:`sweep` (the index, named ``run``, is the row of ``x0s``;
         interrupted and cancelled runs are kept, their ``status`` says so):
@@ -110,7 +110,7 @@ class SweepResult:
             cols[f"x0_{k}"] = self.x0[:, k]
         return pd.DataFrame(cols, index=pd.RangeIndex(len(self), name="run"))
 
-    def to_xarray(self) -> "xarray.Dataset":
+    def to_xarray(self) -> xarray.Dataset:
         """The runs as an ``xarray.Dataset`` along the dimension ``run``
         (the row of ``x0s``): every column of :meth:`to_pandas` (``verdict``
         and ``status`` as strings, so that the dataset can be written with

@@ -18,6 +18,8 @@ from ._api import SimulationResult, _count, _flag, _float, _opt_count
 from ._options import SolverOptions, _given
 
 if TYPE_CHECKING:
+    import pandas
+    import xarray
     from typing_extensions import Unpack
 
 #: The spreads a report times by default.
@@ -283,14 +285,14 @@ class StudyResult:
         return (f"StudyResult(family={self.family!r}, runs={len(self)}, reached eps={self.eps:g}: {done}"
                 f"{', interrupted' if self.interrupted else ''})")
 
-    def to_pandas(self) -> Any:
+    def to_pandas(self) -> pandas.DataFrame:
         """The rows as a ``pandas.DataFrame``, one column per entry of
         :attr:`columns` (needs pandas)."""
         import pandas as pd
 
         return pd.DataFrame({k: np.asarray(v) for k, v in self.columns.items()})
 
-    def to_xarray(self) -> Any:
+    def to_xarray(self) -> xarray.Dataset:
         """The rows as an ``xarray.Dataset`` along the dimension ``run``,
         with ``family`` and ``eps`` as attributes (needs xarray)."""
         import xarray as xr

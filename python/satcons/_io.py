@@ -27,13 +27,18 @@ import math
 import os
 import stat
 import warnings
-from typing import IO, Any, Dict, Union
+from typing import IO, TYPE_CHECKING, Any, Dict, Union
 
 import numpy as np
 
 from . import _satcons
 from ._repr import bytes_text
 from ._satcons import SatconsError
+
+if TYPE_CHECKING:
+    from ._api import SimulationResult
+    from ._batch import SweepResult
+    from ._sweep import DomainResult
 
 FORMAT = "satcons-result"
 VERSION = 1
@@ -301,7 +306,7 @@ def _save_path(path: PathLike) -> str:
                        f"that suffix; give a path ending in {SUFFIX} (or with no suffix, to have {SUFFIX} added)")
 
 
-def save(result: Any, path: Union[PathLike, "IO[bytes]"], compress: bool = False) -> None:
+def save(result: Any, path: Union[PathLike, IO[bytes]], compress: bool = False) -> None:
     """Writes ``result`` (a SimulationResult, SweepResult or DomainResult) to
     ``path``: a name ending in ``.npz`` as given, a name with no suffix with
     ``.npz`` added (as :func:`load_result` then finds it), any other suffix
@@ -648,7 +653,7 @@ def _check(r: Any, bad: Any) -> None:
      "DomainResult": _check_domain}[type(r).__name__](r, bad)
 
 
-def load_result(path: Union[PathLike, "IO[bytes]"]) -> Any:
+def load_result(path: Union[PathLike, IO[bytes]]) -> Union[SimulationResult, SweepResult, DomainResult]:
     """Reads the result that ``save`` wrote to ``path``: a :class:`SimulationResult`,
     :class:`SweepResult` or :class:`DomainResult`, as it was saved (arrays
     bit for bit, the model rebuilt through the core's checks, the dense
@@ -664,6 +669,10 @@ def load_result(path: Union[PathLike, "IO[bytes]"]) -> Any:
     ``np.load`` takes: the result is read from its current position and
     the file is left open. A stream that cannot seek is refused (the
     archive's directory is at its end).
+
+    The result's class is the one that was saved; type checkers see the
+    union of the three, narrowed by ``isinstance(back, sc.SimulationResult)``
+    and the like.
 
     The file is opened with ``allow_pickle=False`` and every member is
     checked: a file that is not a satcons result, is truncated or was

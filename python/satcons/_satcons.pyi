@@ -2,6 +2,7 @@
 
 from typing import Any, Callable, Iterable, Optional, Sequence, Tuple, Union, final, overload
 
+import networkx  # type: ignore[import-untyped, unused-ignore]
 import numpy as np
 import numpy.typing as npt
 
@@ -37,7 +38,7 @@ class Graph:
     def from_networkx(
         g: Any, weight: Optional[str] = "weight", multiedges: Optional[str] = None, drop_zero_weights: bool = False,
     ) -> Graph: ...
-    def to_networkx(self) -> Any: ...
+    def to_networkx(self) -> networkx.Graph: ...  # a networkx.DiGraph (a subclass) when directed
     @property
     def labels(self) -> Optional[list[Any]]: ...
     def with_labels(self, labels: Optional[Sequence[Any]]) -> Graph: ...

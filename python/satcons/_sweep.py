@@ -19,6 +19,8 @@ from ._progress import SafeBar, stderr_watched
 from ._repr import bytes_text
 
 if TYPE_CHECKING:
+    import pandas
+    import xarray
     from typing_extensions import Unpack
 
 
@@ -229,13 +231,13 @@ class DomainResult:
             cols[name] = sw.x0[:, k]
         return {k: np.asarray(v)[done] for k, v in cols.items()}
 
-    def to_pandas(self) -> Any:
+    def to_pandas(self) -> pandas.DataFrame:
         """:meth:`table` as a ``pandas.DataFrame`` (needs pandas)."""
         import pandas as pd
 
         return pd.DataFrame(self.table())
 
-    def to_xarray(self) -> Any:
+    def to_xarray(self) -> xarray.Dataset:
         """:meth:`table` as an ``xarray.Dataset`` along the dimension
         ``run``, with the theorem, the bounds, the decision's name and the
         seed as attributes (needs xarray)."""

@@ -15,22 +15,41 @@ named by the model's labels (``model.labels``) where it has them. Example::
 
 from __future__ import annotations
 
-from typing import Any, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Any, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from . import _satcons
 from ._api import Prediction, SimulationResult, predict
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes as _MplAxes
+    from matplotlib.figure import Figure
 
-class AxesList(list):
+    class Axes(_MplAxes):
+        """matplotlib's ``Axes``, as the plots here return it (at run time
+        it is exactly ``matplotlib.axes.Axes``; this name exists for type
+        checkers only). matplotlib types ``Axes.figure`` as ``Figure |
+        SubFigure``, and a ``SubFigure`` has no ``savefig``; the axes these
+        functions make are in a ``Figure`` of their own, so ``figure`` is
+        typed as that ``Figure`` and ``plot(...).figure.savefig(...)``
+        checks. Axes passed in as ``ax`` come back as they were."""
+
+        @property
+        def figure(self) -> Figure: ...  # type: ignore[override]
+
+
+class AxesList(List["Axes"]):
     """The axes of a figure with several panels, in order; ``.figure`` is
-    the figure they share (so that ``trajectories(res).figure.savefig(...)``
+    the figure that holds them (so that ``trajectories(res).figure.savefig(...)``
     works whatever the model)."""
 
     @property
-    def figure(self) -> Any:
-        return self[0].figure
+    def figure(self) -> Figure:
+        """The ``Figure`` that holds the axes: the whole figure, also where
+        they were drawn into a subfigure (which has no ``savefig``)."""
+        fig = self[0].figure
+        return getattr(fig, "figure", fig)  # a SubFigure's .figure is the Figure that holds it
 
 
 def _names(model: Any, n: int) -> list:
@@ -105,7 +124,7 @@ def trajectories(
     ax: Any = None,
     prediction: Optional[Prediction] = None,
     title: Optional[str] = None,
-) -> Any:
+) -> Union[Axes, AxesList]:
     """Each agent over time, the saturation levels as bands, and the theory's
     decision value (dashed) or Section 4.3 limits (dash-dot).
 
@@ -277,7 +296,7 @@ def _edge_collections(ax: Any, xy: np.ndarray, edges: list, directed: bool, weig
 
 def graph(g: Any, ax: Any = None, pos: Any = None, labels: Optional[Sequence[Any]] = None,
           edge_labels: Optional[bool] = None, title: Optional[str] = None,
-          show_labels: Optional[bool] = None) -> Any:
+          show_labels: Optional[bool] = None) -> Axes:
     """Draws a graph. A directed edge ``(i, j)`` (agent ``i`` listens to
     ``j``) is an arrow from ``i`` to ``j``, as in the paper's Fig. 9.
 
@@ -395,7 +414,7 @@ def _law_text(law: Any) -> str:
 
 
 def schedule(sched: Any, t_span: Optional[Sequence[float]] = None, ax: Any = None,
-             labels: Optional[Sequence[str]] = None, title: Optional[str] = None) -> Any:
+             labels: Optional[Sequence[str]] = None, title: Optional[str] = None) -> Axes:
     """Which edges are active when: one row per edge, bars over its active
     intervals, shaded by the weight, with the weight law written on it (a
     directed edge ``(i, j)``, agent ``i`` listening to ``j``, reads ``i←j``).
@@ -491,7 +510,7 @@ def _rows(sw: Any, keep: np.ndarray) -> Any:
                                       if isinstance(getattr(sw, f.name), np.ndarray)})
 
 
-def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = None) -> Any:
+def domain_of_attraction(result: Any, ax: Any = None, title: Optional[str] = None) -> Union[Axes, AxesList]:
     """Observed outcome against the quantity the theorem tests (``mean x0``,
     ``p . x0`` or ``mean v0``), with the theorem's bounds as vertical lines;
     for two agents also the phase plane of initial states with the predicted

@@ -126,3 +126,19 @@ def test_schedule_plot_refuses_spans_it_cannot_draw(paper_schedule):
         sp.schedule(paper_schedule, t_span=(5, 1))
     with pytest.raises(sc.SatconsError, match="t_span"):
         sp.schedule(paper_schedule, t_span=("0", "1"))
+
+
+def test_axes_list_figure_is_the_whole_figure_also_from_a_subfigure(tmp_path):
+    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    res = sc.simulate(sc.DoubleIntegrator(sc.Graph.path(3), sc.Saturation(1.0)), np.linspace(-1, 1, 6), (0, 5))
+    fig = plt.figure()
+    left, _ = fig.subfigures(1, 2)
+    axs = sp.trajectories(res, ax=list(left.subplots(2, 1)))
+    assert isinstance(axs, sp.AxesList) and axs.figure is fig and isinstance(axs.figure, Figure)
+    axs.figure.savefig(tmp_path / "sub.png")
+    _png_ok(tmp_path / "sub.png")
+    own = sp.trajectories(res)
+    assert isinstance(own.figure, Figure) and own.figure is own[0].figure
+    plt.close("all")

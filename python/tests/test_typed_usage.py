@@ -56,6 +56,36 @@ def test_mypy_strict_rejects_a_misuse(tmp_path):
     assert 'Argument 1 to "SingleIntegrator" has incompatible type' in out.stdout
 
 
+def test_mypy_strict_sees_the_real_types_of_plots_and_loaded_results(tmp_path):
+    """Plots are matplotlib Axes whose .figure is a Figure, and a loaded
+    result is one of the three result classes: none of them is Any."""
+    pytest.importorskip("mypy")
+    pytest.importorskip("matplotlib")
+    bad = tmp_path / "bad.py"
+    bad.write_text("import satcons as sc\n"
+                   "import satcons.plot as sp\n"
+                   "g = sc.Graph.ring(4)\n"
+                   "a: str = sp.graph(g)\n"
+                   "f: str = sp.graph(g).figure\n"
+                   "m = sc.SingleIntegrator(g, sc.Saturation(1.0))\n"
+                   "res = sc.simulate(m, [1.0, 0.0, 0.0, 0.0])\n"
+                   "sp.trajectories(res).figure.savefig('ring.png')\n"
+                   "sp.trajectories(res).figure.no_such_method()\n"
+                   "back = sc.load_result('run.npz')\n"
+                   "y = back.y\n"
+                   "d: int = res.to_xarray()\n")
+    out = _mypy(tmp_path, bad)
+    assert out.returncode == 1, out.stdout + out.stderr
+    for want in ('bad.py:4: error: Incompatible types in assignment (expression has type "Axes"',
+                 'bad.py:5: error: Incompatible types in assignment (expression has type "Figure"',
+                 'bad.py:9: error: "Figure" has no attribute "no_such_method"',
+                 'bad.py:11: error: Item "SweepResult" of "SimulationResult | SweepResult | DomainResult" has no '
+                 'attribute "y"',
+                 'bad.py:12: error: Incompatible types in assignment (expression has type "Dataset"'):
+        assert want in out.stdout, out.stdout
+    assert "bad.py:8:" not in out.stdout, out.stdout
+
+
 def _pyright() -> str:
     """basedpyright (pyright's engine, shipped on PyPI with its own Node.js) or pyright."""
     here = Path(sys.executable).parent

@@ -98,3 +98,26 @@ from_buffer = sc.load_result(buf)
 assert isinstance(from_buffer, sc.SimulationResult)
 with open(path, "rb") as fh:
     from_file = sc.load_result(fh)
+
+# Results and plots have their real types: a load narrows by isinstance, a
+# graph goes to networkx, a plot is matplotlib's Axes in a Figure.
+loaded = sc.load_result(path)
+if isinstance(loaded, sc.SweepResult):
+    rows: int = len(loaded)
+elif isinstance(loaded, sc.DomainResult):
+    name: str = loaded.decision_name
+else:
+    final_again: Vector = loaded.x_final
+nx_graph = ring.to_networkx()
+ds_run = res.to_xarray()
+dom_frame = dom.to_pandas()
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+g_axes: Axes = sp.graph(ring)
+g_fig: Figure = sp.graph(ring).figure
+s_axes: Axes = sp.schedule(sched, (0.0, 4.0))
+both = sp.trajectories(res2)
+both_fig: Figure = both.figure
+d_plot = sp.domain_of_attraction(dom)
+d_fig: Figure = d_plot.figure
