@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import io
 import os
 import tempfile
 from typing import List, Optional
@@ -61,6 +62,10 @@ x0s = np.random.default_rng(0).uniform(-3.0, 3.0, size=(20, 6))
 sw = sc.sweep(m, x0s, progress=False, rtol=1e-7)
 sw_lists = sc.sweep(m, x0s.tolist(), (0.0, 30.0), progress=False)
 agree: dict[str, object] = sw.agreement()
+sw_frame = sw.to_pandas()
+sw_runs: int = len(sw_frame)
+sw_dataset = sw.to_xarray()
+sw_states: int = sw_dataset.sizes["state"]
 dom = sc.domain_of_attraction(m, 20, box=(-3.0, 3.0), seed=1, progress=False)
 bounds: tuple[float, float] = dom.bounds
 
@@ -84,3 +89,35 @@ back = sc.load_result(path)
 assert isinstance(back, sc.SimulationResult)
 same: bool = bool(np.array_equal(back.y, res.y))
 assert same
+
+# Save to and load from file objects, as np.savez and np.load take them.
+buf = io.BytesIO()
+res.save(buf)
+buf.seek(0)
+from_buffer = sc.load_result(buf)
+assert isinstance(from_buffer, sc.SimulationResult)
+with open(path, "rb") as fh:
+    from_file = sc.load_result(fh)
+
+# Results and plots have their real types: a load narrows by isinstance, a
+# graph goes to networkx, a plot is matplotlib's Axes in a Figure.
+loaded = sc.load_result(path)
+if isinstance(loaded, sc.SweepResult):
+    rows: int = len(loaded)
+elif isinstance(loaded, sc.DomainResult):
+    name: str = loaded.decision_name
+else:
+    final_again: Vector = loaded.x_final
+nx_graph = ring.to_networkx()
+ds_run = res.to_xarray()
+dom_frame = dom.to_pandas()
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+g_axes: Axes = sp.graph(ring)
+g_fig: Figure = sp.graph(ring).figure
+s_axes: Axes = sp.schedule(sched, (0.0, 4.0))
+both = sp.trajectories(res2)
+both_fig: Figure = both.figure
+d_plot = sp.domain_of_attraction(dom)
+d_fig: Figure = d_plot.figure
