@@ -77,10 +77,12 @@ def test_simulate_and_predict_only_raise_satcons_errors(data):
     assert res.t_final <= t1
     if res.success:
         assert res.invariants["sum x"] < 1e-12
-        # The storage function may rise by no more than the local error allows.
+        # The storage function may rise by no more than the local error allows
+        # (and round-off, which is all there is at rtol = 0).
         with np.errstate(over="ignore"):
             scale = 1.0 + float(np.sum(np.square(np.asarray(x0, dtype=float))))
-        assert res.invariants.get("storage increase", 0.0) <= 10 * rtol * scale
+        allowed = 10 * (rtol + 1e-14) * scale
+        assert res.invariants.get("storage increase", 0.0) <= allowed
     if p.theorem is not None:
         assert abs(p.decision_value - float(np.mean(x0))) < 1e-12
 
