@@ -1,5 +1,11 @@
 site_name: satcons
 site_description: Consensus networks with output saturations (Lim & Ahn), simulated by a Rust core and driven from Python
+# Where the site is served. The sitemap's addresses, the canonical links and
+# the 404 page's links (to the stylesheets, scripts and pages, which that page
+# cannot give relative to itself) are built from it. Read the Docs sets
+# READTHEDOCS_CANONICAL_URL to the address with its sub-path (/en/latest/,
+# /en/stable/, ...); other builds use the root of the same host.
+site_url: !ENV [READTHEDOCS_CANONICAL_URL, "https://satcons.readthedocs.io/"]
 docs_dir: docs
 site_dir: site
 strict: true

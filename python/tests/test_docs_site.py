@@ -7,6 +7,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 import satcons
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
@@ -33,3 +35,28 @@ def test_every_page_is_in_the_navigation():
     pages = {str(p.relative_to(DOCS)) for p in DOCS.rglob("*.md") if "_hooks" not in p.parts}
     missing = sorted(p for p in pages if f": {p}" not in nav)
     assert not missing, f"pages not in mkdocs.yml's nav: {missing}"
+
+
+def test_the_site_names_its_address():
+    """site_url is set (the sitemap's addresses and the 404 page's links come
+    from it): Read the Docs' address with its sub-path where it builds the
+    site, the host's root elsewhere."""
+    text = (DOCS.parent / "mkdocs.yml").read_text(encoding="utf-8")
+    found = re.search(r"^site_url: *(.+)$", text, re.M)
+    assert found, "mkdocs.yml sets no site_url"
+    value = found.group(1)
+    assert "READTHEDOCS_CANONICAL_URL" in value
+    assert re.search(r"""["']https://satcons\.readthedocs\.io/["']""", value), value
+
+
+def test_the_site_url_follows_the_build(monkeypatch):
+    pytest.importorskip("mkdocs")
+    pytest.importorskip("material")
+    pytest.importorskip("mkdocstrings")
+    from mkdocs.config import load_config
+
+    config = str(DOCS.parent / "mkdocs.yml")
+    monkeypatch.delenv("READTHEDOCS_CANONICAL_URL", raising=False)
+    assert load_config(config).site_url == "https://satcons.readthedocs.io/"
+    monkeypatch.setenv("READTHEDOCS_CANONICAL_URL", "https://satcons.readthedocs.io/en/latest/")
+    assert load_config(config).site_url == "https://satcons.readthedocs.io/en/latest/"
