@@ -1,7 +1,7 @@
 //! Helpers shared by the integrators: tolerances, breakpoints, the time resolution and the steady-state test.
 
 use super::error::{check_finite, check_len, Error, Result};
-use super::linalg::rss;
+use super::linalg::{max_abs, rss};
 use super::options::{ErrorNorm, Options};
 use super::solution::StopReason;
 use super::system::OdeSystem;
@@ -21,17 +21,7 @@ pub(super) enum Tolerances {
 /// one is NaN; the root mean square without overflow (see [`rss`]).
 pub(super) fn error_norm(norm: ErrorNorm, n: usize, r: impl Fn(usize) -> f64) -> f64 {
     match norm {
-        ErrorNorm::Max => {
-            let mut big: f64 = 0.0;
-            for i in 0..n {
-                let a = r(i).abs();
-                if a.is_nan() {
-                    return f64::NAN;
-                }
-                big = big.max(a);
-            }
-            big
-        }
+        ErrorNorm::Max => max_abs(n, r),
         ErrorNorm::Rms => rss(n, r) / (n as f64).sqrt(),
     }
 }

@@ -41,10 +41,8 @@ pub(crate) fn norm2_scaled(v: &[f64]) -> f64 {
     big * v.iter().map(|x| (x / big).powi(2)).sum::<f64>().sqrt()
 }
 
-/// `sqrt(sum_i v(i)^2)` without overflow or underflow of the squares:
-/// scaled by the largest `|v(i)|` first. Infinite when a term is; NaN when
-/// a term is NaN. Two passes; used only where the plain sum overflowed.
-pub(crate) fn rss(n: usize, v: impl Fn(usize) -> f64) -> f64 {
+/// `max_i |v(i)|`, NaN when a term is NaN.
+pub(crate) fn max_abs(n: usize, v: impl Fn(usize) -> f64) -> f64 {
     let mut big: f64 = 0.0;
     for i in 0..n {
         let a = v(i).abs();
@@ -53,7 +51,15 @@ pub(crate) fn rss(n: usize, v: impl Fn(usize) -> f64) -> f64 {
         }
         big = big.max(a);
     }
-    if big == 0.0 || big.is_infinite() {
+    big
+}
+
+/// `sqrt(sum_i v(i)^2)` without overflow or underflow of the squares:
+/// scaled by the largest `|v(i)|` first. Infinite when a term is; NaN when
+/// a term is NaN. Two passes; used only where the plain sum overflowed.
+pub(crate) fn rss(n: usize, v: impl Fn(usize) -> f64) -> f64 {
+    let big = max_abs(n, &v);
+    if big == 0.0 || !big.is_finite() {
         return big;
     }
     let mut sum = 0.0;
