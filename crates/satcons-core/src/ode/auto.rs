@@ -1,12 +1,13 @@
-//! The automatic method, [`Method::Auto`]: Dormand–Prince with the exact
+//! The automatic method, [`Method::Auto`]: Dormand–Prince, the exact
 //! linear tail, and the stabilised Runge–Kutta–Chebyshev method for the
 //! stretches where Dormand–Prince is held at its stability limit.
 //!
 //! This module is policy only: one run ([`Track`]: one state, one output,
 //! one invariant monitor, one step count) is stepped by one stepper at a
-//! time, and [`Policy`] says which takes over when one hands off:
-//! - Dormand–Prince, which goes into the linear tail as soon as the
-//!   system proves the rest of its flow linear, and hands off to RKC when
+//! time, and [`solve_auto`] says which takes over when one hands off, from
+//! what it observed ([`Observed`]):
+//! - Dormand–Prince, which hands off to the linear tail as soon as the
+//!   system proves the rest of its flow linear, and to RKC when
 //!   its stiffness test fires (`h lambda > 3.25` for 15 steps) while the
 //!   state still moves, on a system whose Jacobian has a real spectrum
 //!   ([`OdeSystem::real_spectrum`]) at a tolerance RKC's second order
@@ -16,8 +17,9 @@
 //!   tolerance its stretch of a run errs 5 to 25 times more than
 //!   Dormand–Prince's would; a hundred times tighter costs it about
 //!   `100^(1/6) = 2.2` times the stages and brings it level), which hands
-//!   back to Dormand–Prince, and so to the tail, when the system proves the
-//!   flow linear.
+//!   off to the tail when the system proves the flow linear;
+//! - the tail, which hands back to Dormand–Prince where the flow leaves
+//!   the linear region at a breakpoint or a directed step cannot converge.
 //!
 //! A run that is never stiff is Dormand–Prince alone, bit for bit as
 //! under [`Method::Dopri5`]. [`Solution::switches`] and
@@ -25,76 +27,40 @@
 
 use super::common::check_problem;
 use super::error::Result;
+use super::linear_tail::{self, Memory};
 use super::options::{Method, Options, RKC_RTOL, RKC_TIGHTER};
-use super::run::{drive, Ended, Stepper, Track};
-use super::solution::Solution;
+use super::run::{drive, Ended, LinearTest, Observed, Stepper, Track};
+use super::solution::{Solution, StopReason};
 use super::system::OdeSystem;
 use super::{dopri5, rkc};
 
-/// Which stepper goes on with the run.
-#[derive(Clone, Copy, PartialEq)]
-enum Next {
-    Dopri5,
-    Rkc,
-}
-
-/// The switching policy: which stepper takes the run next, and whether it
-/// hands off, given what the steppers before it did.
+/// What the steppers have done that the policy must know.
 struct Policy {
-    next: Next,
     /// A stiff stretch may go to RKC (see [`rkc_serves`]).
     rkc_allowed: bool,
-    /// RKC hands back where the tail is proven, until Dormand–Prince after
-    /// it turns stiff again (a tail that could not take the flow): then RKC
-    /// goes on to the end, and the steppers do not alternate.
-    rkc_hands_back: bool,
-    /// RKC has stepped the run.
-    rkc_ran: bool,
-}
-
-impl Policy {
-    /// Whether the next stepper hands off where it stops being the one to
-    /// use.
-    fn hands_off(&self) -> bool {
-        match self.next {
-            Next::Rkc => self.rkc_hands_back,
-            Next::Dopri5 => self.rkc_allowed,
-        }
-    }
-
-    /// The next stepper could not start: `false` when the run ends there
-    /// (only the budget can refuse a stepper, and Dormand–Prince, with the
-    /// least, goes on where RKC cannot).
-    fn refused(&mut self) -> bool {
-        if self.next == Next::Dopri5 {
-            return false;
-        }
-        self.rkc_allowed = false;
-        self.next = Next::Dopri5;
-        true
-    }
-
-    /// The stepper handed off: the other one's turn.
-    fn handed_off(&mut self) {
-        self.next = match self.next {
-            Next::Rkc => {
-                self.rkc_ran = true;
-                Next::Dopri5
-            }
-            Next::Dopri5 => {
-                self.rkc_hands_back &= !self.rkc_ran;
-                Next::Rkc
-            }
-        };
-    }
+    /// RKC's turns so far: on its first it hands off where the tail would
+    /// take the run; on a later one (Dormand–Prince after it turned stiff
+    /// again: a tail that could not take the flow) it goes on to the end,
+    /// and the steppers do not alternate.
+    rkc_turns: usize,
 }
 
 /// Integrates `sys` as [`crate::ode::solve`] does under [`Method::Auto`]:
-/// one run, stepped by Dormand–Prince and RKC in turn as [`Policy`] says.
+/// one run, stepped by Dormand–Prince, the exact linear tail and RKC in
+/// turn as the policy says:
+/// - Dormand–Prince first; it hands off to the tail after a step (or right
+///   after its start) where [`linear_tail::worth_entering`] holds, and to
+///   RKC where its stiffness test fires while the state moves and
+///   [`rkc_serves`];
+/// - the tail hands back to Dormand–Prince, which goes on with its
+///   controller's memory, where it cannot go on;
+/// - RKC hands off to the tail where it would take the run, and after the
+///   tail (or where it is refused) a fresh Dormand–Prince goes on.
 ///
 /// # Errors
 /// As [`crate::ode::solve`], from the first stepper; a later one that
-/// cannot start ends the run with what it had.
+/// cannot start ends the run with what it had (Dormand–Prince), or is
+/// skipped (RKC and the tail, with a warning).
 pub(super) fn solve_auto<S: OdeSystem + ?Sized>(
     sys: &S,
     span: (f64, f64),
@@ -103,74 +69,128 @@ pub(super) fn solve_auto<S: OdeSystem + ?Sized>(
 ) -> Result<Solution> {
     debug_assert_eq!(opts.method, Method::Auto);
     check_problem(sys, span, x0, opts, dopri5::WORK_VECTORS)?;
-    let rkc_allowed = rkc_serves(sys, opts);
     let mut policy = Policy {
-        next: Next::Dopri5,
-        rkc_allowed,
-        rkc_hands_back: true,
-        rkc_ran: false,
+        rkc_allowed: rkc_serves(sys, opts),
+        rkc_turns: 0,
     };
     let mut tr = Track::new(sys, span, x0, opts, "dopri5");
-    let first = step_on(&mut tr, policy.next, policy.hands_off())?;
-    // Every stepper takes at least one step, and `max_steps` bounds the run.
-    let mut ended = first;
-    let status = loop {
-        match ended {
-            Ended::Stop(status) => break status,
-            Ended::HandOff => policy.handed_off(),
-        }
-        ended = loop {
-            match step_on(&mut tr, policy.next, policy.hands_off()) {
-                Ok(ended) => break ended,
-                Err(e) => {
-                    let t = tr.t;
-                    tr.warn(format!(
-                        "the run could not go on with {} at t = {t}: {e}",
-                        policy.next.name()
-                    ));
-                    if !policy.refused() {
-                        break Ended::Stop(tr.out_of_memory());
-                    }
-                }
-            }
-        };
-    };
+    let memory = Memory::new(tr.t);
+    let proven = |tr: &Track<'_, S>| linear_tail::worth_entering(tr, &memory);
+    let status = run(&mut tr, &mut policy, &proven, &memory)?;
     Ok(tr.finish(status))
 }
 
-/// The run `tr` stepped on by `next` (recorded as a switch where another
-/// stepper came before) until it ends or hands off.
-///
-/// # Errors
-/// The stepper's work vectors do not fit the memory budget.
-fn step_on<S: OdeSystem + ?Sized>(
-    tr: &mut Track<'_, S>,
-    next: Next,
-    hand_off: bool,
-) -> Result<Ended> {
-    fn run<'a, S: OdeSystem + ?Sized + 'a>(
-        mut st: impl Stepper<'a, S>,
-        name: &'static str,
-    ) -> Ended {
-        if st.track().stats.nstep > 0 {
-            st.track().switch(name);
+/// The turns of the run: Dormand–Prince's (with the tail's stretches inside
+/// them) and RKC's, until one ends the run. Bounded: every turn but a
+/// refused one takes a step, and `max_steps` bounds the run.
+fn run<'a, S: OdeSystem + ?Sized>(
+    tr: &mut Track<'a, S>,
+    policy: &mut Policy,
+    proven: LinearTest<'_, 'a, S>,
+    memory: &Memory,
+) -> Result<StopReason> {
+    loop {
+        let first = tr.stats.nstep == 0;
+        match dopri5_turn(tr, policy, proven, memory) {
+            Ok(Ended::Stop(stop)) => return Ok(stop),
+            Ok(Ended::HandOff(_)) => {}
+            Err(e) if first => return Err(e),
+            Err(e) => {
+                could_not_go_on(tr, "dopri5", &e);
+                return Ok(tr.out_of_memory());
+            }
         }
-        drive(&mut st)
+        if let Some(stop) = rkc_turn(tr, policy, proven, memory) {
+            return Ok(stop);
+        }
     }
-    Ok(match next {
-        Next::Dopri5 => run(dopri5::Run::new(tr, hand_off)?, next.name()),
-        Next::Rkc => run(rkc::Run::new(tr, hand_off, RKC_TIGHTER)?, next.name()),
-    })
 }
 
-impl Next {
-    /// The stepper's name in [`Solution::switches`].
-    fn name(self) -> &'static str {
-        match self {
-            Next::Dopri5 => "dopri5",
-            Next::Rkc => "rkc",
+/// Dormand–Prince's turn, with a stretch of the tail wherever it hands off
+/// to it; ends where the run does or Dormand–Prince turns stiff.
+///
+/// # Errors
+/// Its work vectors do not fit the memory budget.
+fn dopri5_turn<'a, S: OdeSystem + ?Sized>(
+    tr: &mut Track<'a, S>,
+    policy: &Policy,
+    proven: LinearTest<'_, 'a, S>,
+    memory: &Memory,
+) -> Result<Ended> {
+    let mut dp = dopri5::Run::new(tr, policy.rkc_allowed, Some(proven))?;
+    loop {
+        if dp.track().stats.nstep > 0 {
+            dp.track().switch("dopri5");
+        }
+        match drive(&mut dp) {
+            Ended::HandOff(Observed::Linear) => {
+                let h = dp.step();
+                let held = dopri5::WORK_VECTORS;
+                if let Some(stop) = tail_turn(dp.track(), memory, h, held) {
+                    return Ok(Ended::Stop(stop));
+                }
+            }
+            ended => return Ok(ended),
         }
     }
+}
+
+/// RKC's turn (at [`RKC_TIGHTER`] times the tolerances asked for: see the
+/// module docs), and the tail's where RKC hands off to it; a stop where the
+/// run ends, `None` where Dormand–Prince is to go on.
+fn rkc_turn<'a, S: OdeSystem + ?Sized>(
+    tr: &mut Track<'a, S>,
+    policy: &mut Policy,
+    proven: LinearTest<'_, 'a, S>,
+    memory: &Memory,
+) -> Option<StopReason> {
+    let to_tail = (policy.rkc_turns == 0).then_some(proven);
+    policy.rkc_turns += 1;
+    let mut rkc = match rkc::Run::new(tr, to_tail, RKC_TIGHTER) {
+        Ok(rkc) => rkc,
+        Err(e) => {
+            could_not_go_on(tr, "rkc", &e);
+            policy.rkc_allowed = false;
+            return None;
+        }
+    };
+    rkc.track().switch("rkc");
+    match drive(&mut rkc) {
+        Ended::Stop(stop) => Some(stop),
+        Ended::HandOff(_) => {
+            let h = rkc.step();
+            tail_turn(tr, memory, h, 0)
+        }
+    }
+}
+
+/// The tail's turn from where the run stands, `h_last` the last step
+/// tried, beside `held` vectors of the stepper it takes over from; a stop
+/// where the run ends, `None` where the tail handed back or was refused.
+fn tail_turn<'a, S: OdeSystem + ?Sized>(
+    tr: &mut Track<'a, S>,
+    memory: &Memory,
+    h_last: f64,
+    held: usize,
+) -> Option<StopReason> {
+    match linear_tail::Run::enter(tr, memory, h_last, held) {
+        Ok(Some(mut tail)) => match drive(&mut tail) {
+            Ended::Stop(stop) => Some(stop),
+            Ended::HandOff(_) => None,
+        },
+        Ok(None) => None,
+        Err(e) => {
+            could_not_go_on(tr, linear_tail::LINEAR, &e);
+            memory.refuse_for_good();
+            None
+        }
+    }
+}
+
+/// The warning that `name` could not take over at the current time.
+fn could_not_go_on<S: OdeSystem + ?Sized>(tr: &mut Track<'_, S>, name: &str, e: &super::error::Error) {
+    let t = tr.t;
+    tr.warn(format!("the run could not go on with {name} at t = {t}: {e}"));
 }
 
 /// Whether a stiff stretch of this run may go to RKC.

@@ -1,5 +1,5 @@
-//! The Dormand–Prince 5(4) stepping loop, after Hairer's `dopri5.f`, with
-//! exact breakpoints, optional kink location and invariant monitoring.
+//! Dormand–Prince 5(4), a stepper after Hairer's `dopri5.f`: his
+//! controller, stiffness test and dense output, with kink landing.
 
 use super::common::{check_problem, error_norm, Tolerances};
 use super::error::Result;
@@ -7,13 +7,11 @@ use super::linalg::rss;
 use crate::ode::linalg::simd::wide;
 use crate::ode::linalg::sums::lane_sum;
 
-use super::options::{ErrorNorm, Method, Options, RKC_RTOL};
-use super::run::{drive, Attempt, Ended, Plan, Stepper, Track};
+use super::options::{ErrorNorm, Options, RKC_RTOL};
+use super::run::{drive, Attempt, Ended, LinearTest, Observed, Plan, Stepper, Track};
 use super::solution::{Solution, StopReason};
-use super::system::{LinearFlow, OdeSystem, Rate};
+use super::system::OdeSystem;
 use super::tableau::*;
-
-mod tail;
 
 /// A step this close to a stop (as a fraction of it) is stretched to it
 /// (Hairer's `1.01`).
@@ -50,9 +48,6 @@ struct Work {
     tol: Tolerances,
     /// One block of squared scaled errors (see `err_norm`).
     sq: Vec<f64>,
-    /// The step just taken is the linear propagator's, whose dense output
-    /// is the cubic Hermite interpolant of its ends (no fifth coefficient).
-    hermite: bool,
 }
 
 impl Work {
@@ -67,7 +62,6 @@ impl Work {
             err_part: v()?,
             tol: Tolerances::new(n, opts),
             sq: vec![0.0; n.min(ERR_BLOCK)],
-            hermite: false,
         })
     }
 
@@ -78,9 +72,6 @@ impl Work {
         let ydiff = self.y1[i] - y[i];
         let bspl = h * k[0][i] - ydiff;
         let hermite = ydiff - h * k[6][i] - bspl;
-        if self.hermite {
-            return [y[i], ydiff, bspl, hermite, 0.0];
-        }
         [
             y[i],
             ydiff,
@@ -96,8 +87,8 @@ impl Work {
     }
 }
 
-/// Integrates `sys` over `span` from `x0` with Dormand–Prince, handing
-/// over to the linear tail under [`Method::Auto`]; see [`crate::ode`].
+/// Integrates `sys` over `span` from `x0` with Dormand–Prince; see
+/// [`crate::ode`].
 pub fn solve_dopri5<S: OdeSystem + ?Sized>(
     sys: &S,
     span: (f64, f64),
@@ -106,14 +97,15 @@ pub fn solve_dopri5<S: OdeSystem + ?Sized>(
 ) -> Result<Solution> {
     check_problem(sys, span, x0, opts, WORK_VECTORS)?;
     let mut tr = Track::new(sys, span, x0, opts, "dopri5");
-    let ended = drive(&mut Run::new(&mut tr, false)?);
+    let ended = drive(&mut Run::new(&mut tr, false, None)?);
     Ok(tr.finish(ended.stop()))
 }
 
-/// Dormand–Prince as a stepper of the run `tr` from where it stands; under
-/// [`Method::Auto`] it goes into the exact linear tail where the system
-/// proves it, and with `hand_off_when_stiff` it hands off where the
-/// stiffness test fires while the state moves (see [`super::auto`]).
+/// Dormand–Prince as a stepper of the run `tr` from where it stands. With
+/// `hand_off_when_stiff` it hands off where the stiffness test fires while
+/// the state moves, and with a [`LinearTest`] where that holds after a step
+/// (see [`super::auto`]); driven again after the tail handed back, it goes
+/// on with its controller's memory.
 pub(super) struct Run<'t, 'a, S: OdeSystem + ?Sized> {
     /// The state, its time and everything the run records.
     tr: &'t mut Track<'a, S>,
@@ -131,20 +123,14 @@ pub(super) struct Run<'t, 'a, S: OdeSystem + ?Sized> {
     hand_off_when_stiff: bool,
     /// ... and it did.
     stiff_now: bool,
-    /// The exact linear tail's state, while it steps the run.
-    tail: Option<tail::Tail>,
-    /// The tail handed back to Dormand–Prince at the last attempt.
-    handed_back: bool,
-    /// The kind of flow the linear propagator is on, while it is.
-    tail_flow: LinearFlow,
-    /// Until when a directed linear tail is not tried again: its
-    /// propagator could not be made, or its steps did not converge.
-    directed_refused_until: f64,
-    /// Where this stepper started.
-    t_start: f64,
-    /// The rate of the linear propagator's `M(t) = f(t) M0`, and the time
-    /// at which the system gives `f M0`, while it is on one.
-    tail_rate: Option<(Rate, f64)>,
+    /// The stepper hands off where this holds after a step.
+    to_tail: Option<LinearTest<'t, 'a, S>>,
+    /// The stepper has started (a later start goes on from where the last
+    /// turn left its controller).
+    started: bool,
+    /// The step count from which it may hand off to the tail: after a
+    /// later start, not before it has taken a step of its own.
+    linear_from_step: usize,
 }
 
 /// Step-size control carried from step to step.
@@ -182,9 +168,13 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
     ///
     /// # Errors
     /// [`crate::ode::Error::MemoryBudget`] where they do not fit.
-    pub(super) fn new(tr: &'t mut Track<'a, S>, hand_off_when_stiff: bool) -> Result<Self> {
+    pub(super) fn new(
+        tr: &'t mut Track<'a, S>,
+        hand_off_when_stiff: bool,
+        to_tail: Option<LinearTest<'t, 'a, S>>,
+    ) -> Result<Self> {
         tr.room_for(WORK_VECTORS)?;
-        let (sys, opts, t0) = (tr.sys, tr.opts, tr.t);
+        let (sys, opts) = (tr.sys, tr.opts);
         Ok(Run {
             w: Work::new(sys.dim(), opts)?,
             tr,
@@ -211,13 +201,15 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
             stiff: Stiffness::default(),
             hand_off_when_stiff,
             stiff_now: false,
-            tail: None,
-            handed_back: false,
-            tail_flow: LinearFlow::Symmetric,
-            directed_refused_until: f64::NEG_INFINITY,
-            t_start: t0,
-            tail_rate: None,
+            to_tail,
+            started: false,
+            linear_from_step: 0,
         })
+    }
+
+    /// The step it would try next.
+    pub(super) fn step(&self) -> f64 {
+        self.c.h
     }
 
     fn f(&mut self, t: f64, stage: usize, from_y1: bool) {
@@ -543,13 +535,6 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
         }
     }
 
-    /// Keeps the tail's state for the next step, unless it handed back.
-    fn keep_tail(&mut self, tail: tail::Tail) {
-        if !self.handed_back {
-            self.tail = Some(tail);
-        }
-    }
-
     /// Takes the accepted step of `plan`: output, the new state, a fresh
     /// first stage after a breakpoint, the monitors; a stop when the run
     /// ends here (finished, steady, out of memory, an invariant broken).
@@ -590,9 +575,14 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'_, 'a, S> {
 
     /// The first stage, the steady-state test and the initial step
     /// (`hinit`); a stop if the right-hand side is not finite where the
-    /// stepper starts.
+    /// stepper starts. A later turn (after the linear tail handed back)
+    /// takes a fresh first stage and goes on with the step it had.
     fn start(&mut self) -> std::result::Result<f64, StopReason> {
         self.tr.start_slope(&mut self.w.k[0])?;
+        if std::mem::replace(&mut self.started, true) {
+            self.linear_from_step = self.tr.stats.nstep + 1;
+            return Ok(self.c.h);
+        }
         let h_max = self.tr.h_max();
         self.c.h_max = h_max;
         self.c.h = match self.tr.first_step() {
@@ -602,34 +592,13 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'_, 'a, S> {
         Ok(self.c.h)
     }
 
-    /// On the exact linear tail, its next step. Otherwise, under
-    /// [`Method::Auto`] and after an accepted step (or a kink landing), the
-    /// tail where the system proves it; Dormand–Prince's step where it does
-    /// not, and right after the tail handed back.
     fn before(&mut self, _h: f64) -> std::result::Result<f64, Ended> {
-        let entered = match self.tail.take() {
-            Some(tail) => Some(tail),
-            None if std::mem::take(&mut self.handed_back)
-                || self.c.reject
-                || self.tr.opts.method != Method::Auto =>
-            {
-                None
-            }
-            None => self.enter_tail(self.c.h),
-        };
-        let Some(mut tail) = entered else {
-            return Ok(self.c.h);
-        };
-        let h = self.tail_next_step(&mut tail);
-        self.tail = Some(tail);
-        Ok(h)
+        Ok(self.c.h)
     }
 
     fn plan(&mut self, h: f64) -> Plan {
         let plan = self.tr.plan(h, STRETCH);
-        if self.tail.is_none() {
-            self.c.h = plan.h;
-        }
+        self.c.h = plan.h;
         plan
     }
 
@@ -637,11 +606,6 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'_, 'a, S> {
     /// Hairer's order) the kink landing, the finiteness of `y1`, the
     /// controller's memory and the stiffness test.
     fn attempt(&mut self, plan: &Plan) -> Attempt {
-        if let Some(mut tail) = self.tail.take() {
-            let attempt = self.tail_attempt(&mut tail, plan);
-            self.keep_tail(tail);
-            return attempt;
-        }
         self.stages(plan.h, plan.t_end);
         let (err, y1_finite) = self.err_norm(plan.h);
         let Some((h_new, ln_err)) = self.control(err) else {
@@ -677,17 +641,18 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'_, 'a, S> {
     }
 
     fn accept(&mut self, plan: &Plan) -> Option<StopReason> {
-        let Some(mut tail) = self.tail.take() else {
-            return self.take_step(plan);
-        };
-        let stop = self.tail_accept(&mut tail, plan);
-        self.keep_tail(tail);
-        stop
+        self.take_step(plan)
     }
 
-    /// Where the stiffness test fired on a part that hands off.
-    fn hands_off(&mut self) -> bool {
-        self.stiff_now
+    /// Where the stiffness test fired on a stepper that hands off when
+    /// stiff; otherwise where its [`LinearTest`] holds.
+    fn hands_off(&mut self) -> Option<Observed> {
+        if self.stiff_now {
+            return Some(Observed::Stiff);
+        }
+        let linear = self.tr.stats.nstep >= self.linear_from_step
+            && self.to_tail.is_some_and(|proven| proven(self.tr));
+        linear.then_some(Observed::Linear)
     }
 }
 

@@ -27,8 +27,9 @@
 //! bit for bit as under [`Method::Dopri5`], unless its stiffness test fires:
 //! on a system whose Jacobian has a real spectrum
 //! ([`OdeSystem::real_spectrum`]: consensus on undirected graphs) the run
-//! then goes on with RKC ([`solve_rkc`]), and back to the linear tail where
-//! that is proven. The steppers take turns on one run (one output, one
+//! then goes on with RKC ([`solve_rkc`]), and on to the linear tail where
+//! that is proven. The tail is a stepper of its own, which hands the run
+//! back to Dormand–Prince where it cannot go on. The steppers take turns on one run (one output, one
 //! invariant monitor, one step limit and budget); [`Solution::method`] names
 //! them and when each took over.
 //!
@@ -93,6 +94,7 @@ pub mod error;
 pub mod interrupt;
 pub mod limits;
 pub mod linalg;
+mod linear_tail;
 pub mod monitor;
 mod options;
 pub mod rkc;

@@ -69,7 +69,7 @@ use super::common::{check_problem, error_norm, Tolerances, UROUND};
 use super::error::Result;
 use super::linalg::norm2_of as norm2;
 use super::options::{ErrorNorm, Options};
-use super::run::{drive, Attempt, Ended, Plan, Stepper, Track};
+use super::run::{drive, Attempt, Ended, LinearTest, Observed, Plan, Stepper, Track};
 use super::solution::{Solution, StopReason, EVALUATIONS_PER_STEP};
 use super::system::OdeSystem;
 
@@ -140,7 +140,7 @@ pub fn solve_rkc<S: OdeSystem + ?Sized>(
 ) -> Result<Solution> {
     check_problem(sys, span, x0, opts, WORK_VECTORS)?;
     let mut tr = Track::new(sys, span, x0, opts, "rkc");
-    let ended = drive(&mut Run::new(&mut tr, false, 1.0)?);
+    let ended = drive(&mut Run::new(&mut tr, None, 1.0)?);
     Ok(tr.finish(ended.stop()))
 }
 
@@ -236,9 +236,9 @@ struct Control {
     last: Option<(f64, f64)>,
 }
 
-/// RKC as a stepper of the run `tr` from where it stands; with
-/// `hand_off_when_linear` it hands off where the system proves the rest of
-/// its flow linear (see [`super::auto`]).
+/// RKC as a stepper of the run `tr` from where it stands; with a
+/// [`LinearTest`] it hands off after a step where that holds (see
+/// [`super::auto`]).
 pub(super) struct Run<'t, 'a, S: OdeSystem + ?Sized> {
     tr: &'t mut Track<'a, S>,
     w: Work,
@@ -248,9 +248,8 @@ pub(super) struct Run<'t, 'a, S: OdeSystem + ?Sized> {
     radius: Radius,
     /// The stage cap: [`MAX_STAGES`], or less at loose `rtol`.
     s_max: usize,
-    /// The stepper hands off where the system proves the rest of its flow
-    /// linear.
-    hand_off_when_linear: bool,
+    /// The stepper hands off where this holds after a step.
+    to_tail: Option<LinearTest<'t, 'a, S>>,
 }
 
 impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
@@ -262,7 +261,7 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
     /// [`crate::ode::Error::MemoryBudget`] where they do not fit.
     pub(super) fn new(
         tr: &'t mut Track<'a, S>,
-        hand_off_when_linear: bool,
+        to_tail: Option<LinearTest<'t, 'a, S>>,
         tighter: f64,
     ) -> Result<Self> {
         tr.room_for(WORK_VECTORS)?;
@@ -291,8 +290,13 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
                 warned: false,
             },
             s_max,
-            hand_off_when_linear,
+            to_tail,
         })
+    }
+
+    /// The step it would try next.
+    pub(super) fn step(&self) -> f64 {
+        self.c.h
     }
 
     /// `rkc.f`'s initial step: `1 / rho` at most, then one explicit Euler
@@ -598,9 +602,10 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'_, 'a, S> {
         self.take_step(plan)
     }
 
-    /// On a part that hands off, where the system proves its flow linear.
-    fn hands_off(&mut self) -> bool {
-        self.hand_off_when_linear && self.tr.sys.linear_tail(self.tr.t, &self.tr.y).is_some()
+    /// Where its [`LinearTest`] holds.
+    fn hands_off(&mut self) -> Option<Observed> {
+        let linear = self.to_tail.is_some_and(|proven| proven(self.tr));
+        linear.then_some(Observed::Linear)
     }
 }
 
@@ -647,7 +652,7 @@ mod tests {
         let opts = Options::default();
         let sys = Linear(z);
         let mut tr = Track::new(&sys, (0.0, 1.0), &[1.0], &opts, "rkc");
-        let mut run = Run::new(&mut tr, false, 1.0).expect("valid run");
+        let mut run = Run::new(&mut tr, None, 1.0).expect("valid run");
         run.w.f0[0] = z;
         run.stages(1.0, s, 1.0);
         run.w.y1[0]

@@ -13,14 +13,14 @@
 //! its work vectors and its controller's memory; the driver calls it in this
 //! order:
 //!
-//! 1. [`Stepper::start`], once: the slope at the current state
+//! 1. [`Stepper::start`], at the start of each turn: the slope at the current state
 //!    ([`Track::start_slope`], which sets up the steady-state test on the
 //!    run's first stepper) and the first step to try; a stop when the slope
 //!    is not finite.
 //! 2. Before every attempt, [`Stepper::before`] with the step the last
-//!    call asked for: the step to try (Dormand–Prince goes into the exact
-//!    linear tail here, which then chooses its steps), or the end of the
-//!    part; then the driver checks the limits
+//!    call asked for: the step to try (the linear tail chooses its own
+//!    here), or the end of the stepper's turn; then the driver checks the
+//!    limits
 //!    ([`Track::check_limits`]: interrupts, `max_steps`, a step too small).
 //! 3. [`Stepper::plan`] with that step: the attempt, from [`Track::plan`]
 //!    with the method's stretch factor, which the method may shorten (never
@@ -36,7 +36,11 @@
 //!    the method's own update of its slopes (a fresh slope after a
 //!    breakpoint), and [`Track::after_step`] with the slope at the new
 //!    state; a stop when the run ends there.
-//! 6. [`Stepper::hands_off`]: whether another method is to go on from here.
+//! 6. [`Stepper::hands_off`], after the start and after every accepted
+//!    step: whether another method is to go on from here, and what the
+//!    stepper observed that says so ([`Observed`]). A stepper may be driven
+//!    again after it handed off (Dormand–Prince after a stretch of the
+//!    linear tail): [`Stepper::start`] then goes on from the state reached.
 //!
 //! Every pass of the loop counts a step, so `max_steps` bounds it (over the
 //! whole run, whichever stepper takes the step), and every pass polls for an
@@ -55,17 +59,35 @@ use crate::ode::interrupt::Poll;
 pub(super) enum Ended {
     /// The run ends here.
     Stop(StopReason),
-    /// Another stepper is to go on from the state reached (see
-    /// [`super::auto`]).
-    HandOff,
+    /// Another stepper is to go on from the state reached, for the reason
+    /// given (see [`super::auto`]).
+    HandOff(Observed),
 }
 
+/// Why a stepper hands the run on: what it observed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Observed {
+    /// Dormand–Prince's stiffness test fired while the state moves.
+    Stiff,
+    /// The system proves the rest of the flow linear, and the exact tail
+    /// would take it ([`LinearTest`]).
+    Linear,
+    /// The exact tail cannot go on (the flow left the linear region at a
+    /// breakpoint, or a directed step did not converge).
+    NotLinear,
+}
+
+/// Whether the exact linear tail would take the run from where it stands:
+/// given to a stepper by the policy of [`super::auto`], which hands off
+/// after a step where it holds.
+pub(super) type LinearTest<'t, 'a, S> = &'t dyn Fn(&Track<'a, S>) -> bool;
+
 impl Ended {
-    /// The run's status where no stepper hands off.
+    /// The run's status where no stepper goes on after this one.
     pub(super) fn stop(self) -> StopReason {
         match self {
             Ended::Stop(s) => s,
-            Ended::HandOff => StopReason::Finished,
+            Ended::HandOff(_) => StopReason::Finished,
         }
     }
 }
@@ -99,14 +121,14 @@ pub(super) trait Stepper<'a, S: OdeSystem + ?Sized + 'a> {
     fn attempt(&mut self, plan: &Plan) -> Attempt;
     /// Takes the accepted step of `plan`; a stop when the run ends there.
     fn accept(&mut self, plan: &Plan) -> Option<StopReason>;
-    /// Whether another method is to go on from the state reached.
-    fn hands_off(&mut self) -> bool {
-        false
+    /// Whether another method is to go on from the state reached, and why.
+    fn hands_off(&mut self) -> Option<Observed> {
+        None
     }
 }
 
 /// The step loop, the only one: runs `stepper` until the run ends or it
-/// hands off. Bounded: every pass counts a step and the run ends at
+/// hands off (which it may do right after its start, before any attempt). Bounded: every pass counts a step and the run ends at
 /// `max_steps`; every pass polls for an interrupt.
 pub(super) fn drive<'a, S, St>(stepper: &mut St) -> Ended
 where
@@ -117,6 +139,9 @@ where
         Ok(h) => h,
         Err(stop) => return Ended::Stop(stop),
     };
+    if let Some(observed) = stepper.hands_off() {
+        return Ended::HandOff(observed);
+    }
     loop {
         h = match stepper.before(h) {
             Ok(h) => h,
@@ -134,8 +159,8 @@ where
                 if let Some(stop) = stepper.accept(&plan) {
                     return Ended::Stop(stop);
                 }
-                if stepper.hands_off() {
-                    return Ended::HandOff;
+                if let Some(observed) = stepper.hands_off() {
+                    return Ended::HandOff(observed);
                 }
                 next
             }

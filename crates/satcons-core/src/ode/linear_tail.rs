@@ -1,4 +1,4 @@
-//! The exact linear tail: once the system proves that the rest of its flow
+//! The exact linear tail, a stepper of its own: once the system proves that the rest of its flow
 //! is `x' = M x` ([`OdeSystem::linear_tail`]), steps are taken with the
 //! Chebyshev propagator `exp(h M)` ([`crate::ode::expmv`]), or the
 //! shift-and-invert Krylov one ([`crate::ode::shift_invert`]) where the
@@ -21,14 +21,27 @@
 //! (`|M|^4 u ||x||`), which barely moves it, and the lower derivatives see
 //! that the solution has settled.
 
-use super::super::linalg::arnoldi::ShiftInvertArnoldi;
-use super::super::linalg::expmv;
-use super::super::linalg::shift_invert::{Outcome, ShiftInvert};
-use super::super::linalg::{norm2_scaled as norm2, norm_inf};
-use super::{Attempt, LinearFlow, OdeSystem, Plan, Rate, Run, StopReason};
+use std::cell::Cell;
+
+use super::common::Tolerances;
+use super::error::Result;
+use super::linalg::arnoldi::ShiftInvertArnoldi;
+use super::linalg::expmv;
+use super::linalg::shift_invert::{Outcome, ShiftInvert};
+use super::linalg::{norm2_scaled as norm2, norm_inf};
+use super::run::{Attempt, Ended, Observed, Plan, Stepper, Track};
+use super::solution::StopReason;
+use super::system::{LinearFlow, OdeSystem, Rate};
 
 /// The propagator's name in [`crate::ode::Solution::method`].
-pub(crate) const LINEAR: &str = "the exact linear propagator";
+pub(super) const LINEAR: &str = "the exact linear propagator";
+/// Vectors of the state's length the tail holds: the slopes at a step's
+/// ends, its end state, three for the propagators' recurrences and two
+/// tolerance vectors.
+pub(super) const WORK_VECTORS: usize = 8;
+/// A step this close to a stop (as a fraction of it) is stretched to it,
+/// as Dormand–Prince's are.
+const STRETCH: f64 = 1.01;
 /// The share of the tolerance the expansion's cut may take.
 const CUT_SHARE: f64 = 0.01;
 /// How much a step may grow on the last where nothing is interpolated: the
@@ -78,8 +91,122 @@ enum Propagated {
     Retry,
 }
 
-/// The linear propagator's state while it steps.
-pub(super) struct Tail {
+/// What the policy keeps of the tail between its turns.
+pub(super) struct Memory {
+    /// Until when a directed tail is not tried again: its propagator could
+    /// not be made, or its steps did not converge.
+    directed_refused_until: Cell<f64>,
+    /// When the run began (directed retries wait for the time since then to
+    /// double).
+    t_start: f64,
+    /// No tail is tried again on this run.
+    closed: Cell<bool>,
+}
+
+impl Memory {
+    /// Nothing refused yet, on a run that began at `t_start`.
+    pub(super) fn new(t_start: f64) -> Self {
+        Memory {
+            directed_refused_until: Cell::new(f64::NEG_INFINITY),
+            t_start,
+            closed: Cell::new(false),
+        }
+    }
+
+    /// No tail is tried again on this run (it could not be given its work
+    /// vectors).
+    pub(super) fn refuse_for_good(&self) {
+        self.closed.set(true);
+    }
+}
+
+/// Whether the tail would take the run where it stands: the system proves
+/// the rest of the flow linear, and a directed flow's segment is long
+/// enough for it and it is not refused there. What [`Run::enter`] checks
+/// before anything is copied (this runs after every step).
+pub(super) fn worth_entering<S: OdeSystem + ?Sized>(tr: &Track<'_, S>, memory: &Memory) -> bool {
+    if memory.closed.get() {
+        return false;
+    }
+    match tr.sys.linear_tail(tr.t, &tr.y) {
+        None => false,
+        Some(tail) => tail.flow == LinearFlow::Symmetric || directed_worth(tr, memory, tail.radius, tail.rate),
+    }
+}
+
+/// Whether a directed tail may be tried here: not refused, and the rest
+/// of the segment long enough ([`DIRECTED_FROM`]).
+fn directed_worth<S: OdeSystem + ?Sized>(
+    tr: &Track<'_, S>,
+    memory: &Memory,
+    radius: f64,
+    rate: Option<(Rate, f64)>,
+) -> bool {
+    tr.t >= memory.directed_refused_until.get() && radius * rest_elapsed(tr, rate) >= DIRECTED_FROM
+}
+
+/// How far the flow of `M0` advances over the rest of the segment: its
+/// length for a constant `M`, `int f` with a rate.
+fn rest_elapsed<S: OdeSystem + ?Sized>(tr: &Track<'_, S>, rate: Option<(Rate, f64)>) -> f64 {
+    let span = tr.next_break.unwrap_or(tr.t1) - tr.t;
+    match rate {
+        None => span,
+        Some((f, _)) => f.integral(tr.t, tr.t + span),
+    }
+}
+
+/// The tail's vectors.
+struct Work {
+    /// The slope `M y` at the step's start, and `M y1` at its end.
+    slope: Vec<f64>,
+    end: Vec<f64>,
+    /// The state at the step's end.
+    y1: Vec<f64>,
+    /// The propagators' recurrences and the step bounds' products.
+    scratch: [Vec<f64>; 3],
+    tol: Tolerances,
+}
+
+impl Work {
+    /// The vectors, allocated fallibly (checked against the budget first).
+    fn new(n: usize, opts: &super::options::Options) -> Result<Self> {
+        let v = || super::limits::vec_of("x0", n, 0.0);
+        Ok(Work {
+            slope: v()?,
+            end: v()?,
+            y1: v()?,
+            scratch: [v()?, v()?, v()?],
+            tol: Tolerances::new(n, opts),
+        })
+    }
+
+    /// The cubic Hermite interpolant's coefficients of component `i` over
+    /// the step of `h` just taken (in [`super::tableau::contd5`]'s form).
+    fn hermite(&self, y: &[f64], i: usize, h: f64) -> [f64; 5] {
+        let ydiff = self.y1[i] - y[i];
+        let bspl = h * self.slope[i] - ydiff;
+        [y[i], ydiff, bspl, ydiff - h * self.end[i] - bspl, 0.0]
+    }
+}
+
+/// The exact linear tail as a stepper of the run `tr`.
+pub(super) struct Run<'t, 'a, S: OdeSystem + ?Sized> {
+    tr: &'t mut Track<'a, S>,
+    w: Work,
+    tail: Tail,
+    /// The kind of flow the propagator is on.
+    flow: LinearFlow,
+    /// The rate of the propagator's `M(t) = f(t) M0`, and the time at which
+    /// the system gives `f M0`, where it has one.
+    rate: Option<(Rate, f64)>,
+    memory: &'t Memory,
+    /// The tail cannot go on: the run goes back to Dormand–Prince.
+    handed_back: bool,
+}
+
+/// The propagator's state on the current segment.
+#[derive(Default)]
+struct Tail {
     /// The bound on `|M|` of the current segment.
     radius: f64,
     /// Linear invariants `w` (`w^T M = 0`, so `M w = 0` for a symmetric
@@ -115,65 +242,86 @@ enum Failed {
     HandBack,
 }
 
-impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
-    /// Starts the linear propagator at the current state where the system
-    /// proves the rest of its flow linear (`h_last` the last step tried);
-    /// `None` where it does not, or the propagator cannot be made.
-    pub(super) fn enter_tail(&mut self, h_last: f64) -> Option<Tail> {
-        let tail = self.tr.sys.linear_tail(self.tr.t, &self.tr.y)?;
-        let radius = tail.radius;
-        self.tail_rate = tail.rate;
-        if tail.flow == LinearFlow::Stochastic && !self.directed_worth(radius) {
-            // Checked before anything is copied: this runs at every step.
-            return None;
+impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
+    /// The tail at the current state of `tr`, where the system proves the
+    /// rest of its flow linear (`h_last` the last step Dormand–Prince
+    /// tried, from which the first step grows), beside `held` vectors of
+    /// other steppers; `Ok(None)` where it does not, or the directed
+    /// propagator cannot be made (then refused as [`Memory`] records).
+    ///
+    /// # Errors
+    /// [`crate::ode::Error::MemoryBudget`] where its vectors do not fit.
+    pub(super) fn enter(
+        tr: &'t mut Track<'a, S>,
+        memory: &'t Memory,
+        h_last: f64,
+        held: usize,
+    ) -> Result<Option<Self>> {
+        if memory.closed.get() {
+            return Ok(None);
         }
-        let kernel: Vec<Vec<f64>> = self
-            .tr
+        let Some(tail) = tr.sys.linear_tail(tr.t, &tr.y) else {
+            return Ok(None);
+        };
+        if tail.flow == LinearFlow::Stochastic && !directed_worth(tr, memory, tail.radius, tail.rate) {
+            return Ok(None);
+        }
+        tr.room_for(WORK_VECTORS + held)?;
+        let kernel: Vec<Vec<f64>> = tr
             .sys
             .linear_invariants()
             .into_iter()
-            .filter(|inv| inv.time_weights.is_none() && inv.weights.len() == self.tr.n)
+            .filter(|inv| inv.time_weights.is_none() && inv.weights.len() == tr.n)
             .map(|inv| inv.weights)
             .collect();
-        let arnoldi = match tail.flow {
-            LinearFlow::Symmetric => None,
-            LinearFlow::Stochastic => Some(self.arnoldi_for(radius, kernel.first())?),
+        let mut run = Run {
+            w: Work::new(tr.n, tr.opts)?,
+            tr,
+            tail: Tail {
+                radius: tail.radius,
+                kernel,
+                h_prev: h_last,
+                cap: f64::INFINITY,
+                failed_at: f64::NEG_INFINITY,
+                ..Tail::default()
+            },
+            flow: tail.flow,
+            rate: tail.rate,
+            memory,
+            handed_back: false,
         };
-        self.tail_flow = tail.flow;
-        self.tr.linear_from.get_or_insert(self.tr.t);
-        self.tr.switch(LINEAR);
-        self.w.hermite = true;
-        let t = self.tr.t;
-        self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
-        self.tr.stats.nmatvec += 1;
-        Some(Tail {
-            radius,
-            kernel,
-            arnoldi,
-            krylov: None,
-            segment_from: self.tr.stats.nmatvec,
-            krylov_tried: false,
-            h_prev: h_last,
-            cap: f64::INFINITY,
-            failed_at: f64::NEG_INFINITY,
-            stood: false,
-        })
+        if tail.flow == LinearFlow::Stochastic {
+            let kernel = std::mem::take(&mut run.tail.kernel);
+            run.tail.arnoldi = run.arnoldi_for(tail.radius, kernel.first());
+            run.tail.kernel = kernel;
+            if run.tail.arnoldi.is_none() {
+                return Ok(None);
+            }
+        }
+        run.tr.linear_from.get_or_insert(run.tr.t);
+        Ok(Some(run))
     }
 
-    /// Hands the run back to Dormand–Prince, whose first stage `k[0]` holds
-    /// `f(t, y)` (`M y` for a linear state, or the right-hand side after a
-    /// breakpoint).
-    fn hand_back(&mut self) {
-        self.tr.switch("dopri5");
-        self.w.hermite = false;
-        self.handed_back = true;
+    /// `slope = M y` at the state reached.
+    fn start_slope(&mut self) {
+        let t = self.tr.t;
+        self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.slope);
+        self.tr.stats.nmatvec += 1;
+    }
+
+    /// Runs `f` on the segment's state, taken out of `self` meanwhile.
+    fn with_tail<R>(&mut self, f: impl FnOnce(&mut Self, &mut Tail) -> R) -> R {
+        let mut tail = std::mem::take(&mut self.tail);
+        let out = f(self, &mut tail);
+        self.tail = tail;
+        out
     }
 
     /// The tail's next step (see [`Self::tail_step`]), at most its cap;
     /// on a symmetric flow whose expansion has spent
     /// [`SHIFT_INVERT_AFTER`] products, first the shift-and-invert
     /// propagator where it pays.
-    pub(super) fn tail_next_step(&mut self, tail: &mut Tail) -> f64 {
+    fn next_step(&mut self, tail: &mut Tail) -> f64 {
         let spent = self.tr.stats.nmatvec - tail.segment_from;
         if tail.arnoldi.is_none() && !tail.krylov_tried && spent >= SHIFT_INVERT_AFTER {
             tail.krylov_tried = true;
@@ -187,8 +335,8 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
         h
     }
 
-    /// The tail's step of `plan`: `y1 = exp(h M) y` and `k[6] = M y1`.
-    pub(super) fn tail_attempt(&mut self, tail: &mut Tail, plan: &Plan) -> Attempt {
+    /// The tail's step of `plan`: `y1 = exp(h M) y` and `end = M y1`.
+    fn attempt_step(&mut self, tail: &mut Tail, plan: &Plan) -> Attempt {
         let radius = tail.radius;
         let step = match tail.arnoldi.as_mut() {
             Some(a) => self.propagate_directed(radius, plan, a),
@@ -200,10 +348,9 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
         tail.stood = match step {
             Propagated::Retry => {
                 if let Failed::HandBack = self.tail_failed(tail, plan) {
-                    // k[0] holds M y = f(t, y): the state is linear.
-                    self.hand_back();
+                    self.handed_back = true;
                 }
-                return Attempt::Retry(self.c.h);
+                return Attempt::Retry(plan.h);
             }
             Propagated::Stood => true,
             Propagated::Moved => false,
@@ -211,7 +358,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
         // Nothing is recorded that load_result would refuse: an
         // expansion of a state near the float range can overflow.
         let bad = |v: &[f64]| v.iter().position(|x| !x.is_finite());
-        if let Some(index) = bad(&self.w.y1).or_else(|| bad(&self.w.k[6])) {
+        if let Some(index) = bad(&self.w.y1).or_else(|| bad(&self.w.end)) {
             // At the step's end, as Dormand–Prince reports it.
             return Attempt::Stop(StopReason::NonFinite {
                 t: self.tr.t + plan.h,
@@ -223,10 +370,11 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
         // Held until the time since the start has doubled, and for four
         // steps at least; then free to double from step to step until
         // the next failure, which costs one step.
-        if self.tr.t - tail.failed_at >= (tail.failed_at - self.t_start).max(4.0 * tail.cap) {
+        let t_start = self.memory.t_start;
+        if self.tr.t - tail.failed_at >= (tail.failed_at - t_start).max(4.0 * tail.cap) {
             tail.cap *= 2.0;
         }
-        Attempt::Accept(self.c.h)
+        Attempt::Accept(plan.h)
     }
 
     /// A step that failed to converge: a directed one halves the cap, and
@@ -242,46 +390,55 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
         if tail.cap * tail.radius >= DIRECTED_GIVE_UP {
             return Failed::Retry;
         }
-        self.directed_refused_until = self.directed_retry(tail.radius);
+        self.memory
+            .directed_refused_until
+            .set(self.directed_retry(tail.radius));
         Failed::HandBack
     }
 
-    /// Takes the tail's accepted step of `plan`, then the slope for the
-    /// next one, the steady state, and at a breakpoint the next segment's
-    /// propagator (or the hand-back); a stop when the run ends here.
-    pub(super) fn tail_accept(&mut self, tail: &mut Tail, plan: &Plan) -> Option<StopReason> {
-        if let Some(stop) = self.take_step(plan) {
+    /// Takes the accepted step of `plan`: output, the new state, at a
+    /// breakpoint the next segment's propagator (or the hand-back), the
+    /// monitors and the steady state; a stop when the run ends here.
+    fn take_step(&mut self, tail: &mut Tail, plan: &Plan) -> Option<StopReason> {
+        let h = plan.h;
+        let w = &self.w;
+        let t_new = plan.t_new(self.tr.t);
+        if let Some(stop) = self.tr.record(t_new, h, &w.y1, |y, i| w.hermite(y, i, h)) {
+            return Some(stop);
+        }
+        self.tr.advance(plan, &mut self.w.y1);
+        std::mem::swap(&mut self.w.slope, &mut self.w.end);
+        if plan.is_break {
+            self.next_segment(tail);
+        }
+        if let Some(stop) = self.tr.after_step(h, plan.ends_span(), &self.w.slope) {
             return Some(stop);
         }
         if tail.stood && !plan.is_break {
             // The step recorded zero slopes; the next one needs M y.
-            let t = self.tr.t;
-            self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
-            self.tr.stats.nmatvec += 1;
+            self.start_slope();
         }
-        if self.settled_for_good() {
+        if !self.handed_back && self.settled_for_good() {
             return Some(StopReason::SteadyState { t: self.tr.t });
-        }
-        if plan.is_break {
-            self.next_segment(tail);
         }
         None
     }
 
     /// At a breakpoint: the next segment's `M` and propagator, or the
-    /// hand-back where the system does not prove it linear (then `accept`
-    /// left the right-hand side after the breakpoint in `k[0]`) or its
-    /// directed propagator cannot be made.
+    /// hand-back where the system does not prove it linear (then `slope` is
+    /// the right-hand side after the breakpoint, for the steady-state test)
+    /// or its directed propagator cannot be made.
     fn next_segment(&mut self, tail: &mut Tail) {
         let Some(next) = self.tr.sys.linear_tail(self.tr.t, &self.tr.y) else {
-            self.hand_back();
+            self.handed_back = true;
+            let t = self.tr.t;
+            self.tr.sys.rhs(t, &self.tr.y, &mut self.w.slope);
+            self.tr.stats.nfev += 1;
             return;
         };
         tail.radius = next.radius;
-        self.tail_rate = next.rate;
-        let t = self.tr.t;
-        self.tr.sys.apply_linear(t, &self.tr.y, &mut self.w.k[0]);
-        self.tr.stats.nmatvec += 1;
+        self.rate = next.rate;
+        self.start_slope();
         // A new segment, a new M.
         if tail.arnoldi.is_none() {
             tail.krylov = None;
@@ -291,8 +448,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
         }
         tail.arnoldi = self.arnoldi_for(tail.radius, tail.kernel.first());
         if tail.arnoldi.is_none() {
-            // k[0] holds M y = f(t, y).
-            self.hand_back();
+            self.handed_back = true;
             return;
         }
         tail.cap = f64::INFINITY;
@@ -340,7 +496,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
         let size = self.tr.y.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
         let rel = self.tail_tolerance() / size.max(f64::MIN_POSITIVE);
         let limit = 2.0 * expmv::round_off_z(rel, CUT_SHARE) / radius;
-        match self.tail_rate {
+        match self.rate {
             None => limit,
             // The flow of M0 advances by at most max f per unit of time.
             Some((f, _)) => limit / f.derivative_bounds()[0],
@@ -350,15 +506,19 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
     /// The longest step any of the interpolation bounds allows from here
     /// (see the module docs): `max_q (tol / (PEANO_q ||M^q y||_2))^(1/q)`.
     fn interpolation_step(&mut self) -> f64 {
-        if let Some(rate) = self.tail_rate {
+        if let Some(rate) = self.rate {
             return self.interpolation_step_with(rate);
         }
         let n = self.tr.n;
         let t = self.tr.t;
         // ||M^q y|| for q = 1..4, from f = M y in k[0], in two stage vectors.
         let size = self.flow_norm();
-        let mut norms = [size(&self.w.k[0][..n]), 0.0, 0.0, 0.0];
-        let [k0, a, b, ..] = &mut self.w.k;
+        let mut norms = [size(&self.w.slope[..n]), 0.0, 0.0, 0.0];
+        let Work {
+            slope: k0,
+            scratch: [a, b, _],
+            ..
+        } = &mut self.w;
         self.tr.sys.apply_linear(t, &k0[..n], a);
         norms[1] = size(a);
         self.tr.sys.apply_linear(t, a, b);
@@ -379,7 +539,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
     fn interpolation_step_with(&mut self, rate: (Rate, f64)) -> f64 {
         let size = self.flow_norm();
         let (sys, t) = (self.tr.sys, self.tr.t);
-        let [_, a, b, ..] = &mut self.w.k;
+        let [a, b, _] = &mut self.w.scratch;
         let mut n = [0.0; 4];
         base_product(sys, t, Some(rate), &self.tr.y, a);
         n[0] = size(a);
@@ -409,24 +569,15 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
     /// How far the flow of `M0` advances over a step of `h` from here:
     /// `h` for a constant `M`, `int f` with a rate.
     fn elapsed(&self, h: f64) -> f64 {
-        match self.tail_rate {
+        match self.rate {
             None => h,
             Some((f, _)) => f.integral(self.tr.t, self.tr.t + h),
         }
     }
 
-    /// [`Self::elapsed`] over the rest of the segment.
-    fn rest_elapsed(&self) -> f64 {
-        let span = self.tr.next_break.unwrap_or(self.tr.t1) - self.tr.t;
-        match self.tail_rate {
-            None => span,
-            Some((f, _)) => f.integral(self.tr.t, self.tr.t + span),
-        }
-    }
-
     /// The system's sparse `M` at the step's start, or `M0` with a rate.
     fn base_matrix(&mut self) -> Option<nalgebra_sparse::CscMatrix<f64>> {
-        let m = match self.tail_rate {
+        let m = match self.rate {
             None => self.tr.sys.jacobian(self.tr.t, &self.tr.y),
             Some((f, base)) => self.tr.sys.jacobian(base, &self.tr.y).map(|mut m| {
                 let s = 1.0 / f.at(base);
@@ -438,12 +589,12 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
         Some(m)
     }
 
-    /// `k[6] = M(t + h) y1`, the slope at a step's end, with the operator
+    /// `end = M(t + h) y1`, the slope at a step's end, with the operator
     /// of the step's own segment (also where the step ends on a switch).
     fn end_slope(&mut self, h: f64) {
         let (sys, t) = (self.tr.sys, self.tr.t);
-        let k6 = &mut self.w.k[6];
-        match self.tail_rate {
+        let k6 = &mut self.w.end;
+        match self.rate {
             None => sys.apply_linear(t, &self.w.y1, k6),
             Some((f, base)) => {
                 sys.apply_linear(base, &self.w.y1, k6);
@@ -465,7 +616,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// `y1 = exp(h M) y` and `k[6] = M y1` for the step of `plan`, by the
+    /// `y1 = exp(h M) y` and `end = M y1` for the step of `plan`, by the
     /// shift-and-invert propagator where there is one and it is cheaper
     /// than the expansion for this step; `None` when interrupted.
     fn propagate(
@@ -519,9 +670,9 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
             *krylov = None;
             return Some(Propagated::Retry);
         };
-        let [_, p, q, r, ..] = &mut self.w.k;
+        let [p, q, r] = &mut self.w.scratch;
         let scratch = [&mut p[..], &mut q[..], &mut r[..]];
-        let rate = self.tail_rate;
+        let rate = self.rate;
         let apply = |z: &[f64], out: &mut [f64]| base_product(sys, t, rate, z, out);
         let y1 = &mut self.w.y1;
         let used = expmv::propagate(
@@ -545,7 +696,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
     /// takes every step), also when the factor does not fit the memory
     /// budget.
     fn shift_invert_for(&mut self, radius: f64, kernel: &[Vec<f64>]) -> Option<ShiftInvert> {
-        let span = self.rest_elapsed();
+        let span = rest_elapsed(self.tr, self.rate);
         // Steps that double cost about 1 / (1 - 2^-1/2) = 3.4 times the last.
         let products = 3.4 * (radius * span * 30.0).sqrt();
         if products < SHIFT_INVERT_FROM {
@@ -580,15 +731,19 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
         let size = self.flow_norm();
         // With a rate, the bounds hold for the flow of M0 over int f.
         let h = self.elapsed(h);
-        if self.tail_rate.is_some() {
+        if self.rate.is_some() {
             self.base_slope();
         }
-        let [k0, d, k2, ..] = &mut self.w.k;
-        let f: &[f64] = if self.tail_rate.is_some() { k2 } else { k0 };
+        let Work {
+            slope: k0,
+            scratch: [d, k2, _],
+            ..
+        } = &mut self.w;
+        let f: &[f64] = if self.rate.is_some() { k2 } else { k0 };
         if h * size(f) <= allowed {
             return true;
         }
-        if self.tail_flow == LinearFlow::Stochastic {
+        if self.flow == LinearFlow::Stochastic {
             // No energy: M is not symmetric.
             return false;
         }
@@ -615,12 +770,12 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
         if self.tr.next_break.is_some() {
             return false;
         }
-        match self.tail_rate {
-            None => self.flow_norm()(&self.w.k[0]) <= steady_tol,
+        match self.rate {
+            None => self.flow_norm()(&self.w.slope) <= steady_tol,
             // ||x'|| = f ||M0 x|| <= max f ||M0 y|| from here on.
             Some(rate) => {
                 self.base_slope();
-                rate.0.derivative_bounds()[0] * self.flow_norm()(&self.w.k[2]) <= steady_tol
+                rate.0.derivative_bounds()[0] * self.flow_norm()(&self.w.scratch[1]) <= steady_tol
             }
         }
     }
@@ -640,7 +795,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
                 .next_output_time()
                 .is_some_and(|te| te < self.tr.t + h);
         let max_rate = self
-            .tail_rate
+            .rate
             .map_or(1.0, |(f, _)| f.derivative_bounds()[0]);
         let slope = if inside {
             4.0 / 27.0 * h * radius * max_rate
@@ -650,14 +805,14 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
         CUT_SHARE * tol / (1.0 + slope)
     }
 
-    /// `k[2] = M0 y` for the state reached, where `M(t) = f(t) M0`.
+    /// `scratch[1] = M0 y` for the state reached, where `M(t) = f(t) M0`.
     fn base_slope(&mut self) {
         base_product(
             self.tr.sys,
             self.tr.t,
-            self.tail_rate,
+            self.rate,
             &self.tr.y,
-            &mut self.w.k[2],
+            &mut self.w.scratch[1],
         );
         self.tr.stats.nmatvec += 1;
     }
@@ -666,9 +821,8 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
     /// interpolant (both slopes 0).
     fn stand(&mut self) -> Propagated {
         self.w.y1.copy_from_slice(&self.tr.y);
-        let [k0, .., k6] = &mut self.w.k;
-        k0.fill(0.0);
-        k6.fill(0.0);
+        self.w.slope.fill(0.0);
+        self.w.end.fill(0.0);
         Propagated::Stood
     }
 
@@ -677,7 +831,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
     /// stochastic one. `||M^q x(t)||` never grows in it, which the step
     /// bounds rely on.
     fn flow_norm(&self) -> fn(&[f64]) -> f64 {
-        match self.tail_flow {
+        match self.flow {
             LinearFlow::Symmetric => norm2,
             LinearFlow::Stochastic => norm_inf,
         }
@@ -701,7 +855,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
     /// [`DIRECTED_FROM`]` / radius`, about 900 Dormand–Prince steps.
     fn directed_retry(&self, radius: f64) -> f64 {
         let t = self.tr.t;
-        let wait = (t - self.t_start).max(DIRECTED_FROM / radius);
+        let wait = (t - self.memory.t_start).max(DIRECTED_FROM / radius);
         (t + wait).min(self.segment_end())
     }
 
@@ -711,7 +865,7 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
     /// made; `None` otherwise, and then not tried again before the
     /// segment's end.
     fn arnoldi_for(&mut self, radius: f64, left: Option<&Vec<f64>>) -> Option<ShiftInvertArnoldi> {
-        if !self.directed_worth(radius) {
+        if !directed_worth(self.tr, self.memory, radius, self.rate) {
             return None;
         }
         let made = left.and_then(|p| {
@@ -719,18 +873,12 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
             ShiftInvertArnoldi::new(&m, p).ok().flatten()
         });
         if made.is_none() {
-            self.directed_refused_until = self.segment_end();
+            self.memory.directed_refused_until.set(self.segment_end());
         }
         made
     }
 
-    /// Whether a directed tail may be tried here: not refused, and the rest
-    /// of the segment long enough ([`DIRECTED_FROM`]).
-    fn directed_worth(&self, radius: f64) -> bool {
-        self.tr.t >= self.directed_refused_until && radius * self.rest_elapsed() >= DIRECTED_FROM
-    }
-
-    /// `y1 = exp(h M) y` and `k[6] = M y1` for the step of `plan` on a
+    /// `y1 = exp(h M) y` and `end = M y1` for the step of `plan` on a
     /// directed flow; `None` when interrupted.
     fn propagate_directed(
         &mut self,
@@ -757,6 +905,47 @@ impl<S: OdeSystem + ?Sized> Run<'_, '_, S> {
             Outcome::Interrupted => None,
             Outcome::NotConverged | Outcome::NotDefinite => Some(Propagated::Retry),
         }
+    }
+}
+
+impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'_, 'a, S> {
+    fn track(&mut self) -> &mut Track<'a, S> {
+        self.tr
+    }
+
+    /// `M y`; the first step is chosen by [`Stepper::before`], as every
+    /// later one. (The tail never starts a run: Dormand–Prince does, checks
+    /// the first slope and sets up the steady-state test, and hands off
+    /// right after its start where the state is linear already.)
+    fn start(&mut self) -> std::result::Result<f64, StopReason> {
+        self.tr.switch(LINEAR);
+        self.start_slope();
+        self.tail.segment_from = self.tr.stats.nmatvec;
+        Ok(self.tail.h_prev)
+    }
+
+    /// The tail's next step, or the end of its turn where it handed back.
+    fn before(&mut self, _h: f64) -> std::result::Result<f64, Ended> {
+        if self.handed_back {
+            return Err(Ended::HandOff(Observed::NotLinear));
+        }
+        Ok(self.with_tail(|run, tail| run.next_step(tail)))
+    }
+
+    fn plan(&mut self, h: f64) -> Plan {
+        self.tr.plan(h, STRETCH)
+    }
+
+    fn attempt(&mut self, plan: &Plan) -> Attempt {
+        self.with_tail(|run, tail| run.attempt_step(tail, plan))
+    }
+
+    fn accept(&mut self, plan: &Plan) -> Option<StopReason> {
+        self.with_tail(|run, tail| run.take_step(tail, plan))
+    }
+
+    fn hands_off(&mut self) -> Option<Observed> {
+        self.handed_back.then_some(Observed::NotLinear)
     }
 }
 
