@@ -188,9 +188,15 @@ fn tail_turn<'a, S: OdeSystem + ?Sized>(
 }
 
 /// The warning that `name` could not take over at the current time.
-fn could_not_go_on<S: OdeSystem + ?Sized>(tr: &mut Track<'_, S>, name: &str, e: &super::error::Error) {
+fn could_not_go_on<S: OdeSystem + ?Sized>(
+    tr: &mut Track<'_, S>,
+    name: &str,
+    e: &super::error::Error,
+) {
     let t = tr.t;
-    tr.warn(format!("the run could not go on with {name} at t = {t}: {e}"));
+    tr.warn(format!(
+        "the run could not go on with {name} at t = {t}: {e}"
+    ));
 }
 
 /// Whether a stiff stretch of this run may go to RKC.

@@ -130,7 +130,9 @@ pub(super) fn worth_entering<S: OdeSystem + ?Sized>(tr: &Track<'_, S>, memory: &
     }
     match tr.sys.linear_tail(tr.t, &tr.y) {
         None => false,
-        Some(tail) => tail.flow == LinearFlow::Symmetric || directed_worth(tr, memory, tail.radius, tail.rate),
+        Some(tail) => {
+            tail.flow == LinearFlow::Symmetric || directed_worth(tr, memory, tail.radius, tail.rate)
+        }
     }
 }
 
@@ -263,7 +265,9 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
         let Some(tail) = tr.sys.linear_tail(tr.t, &tr.y) else {
             return Ok(None);
         };
-        if tail.flow == LinearFlow::Stochastic && !directed_worth(tr, memory, tail.radius, tail.rate) {
+        if tail.flow == LinearFlow::Stochastic
+            && !directed_worth(tr, memory, tail.radius, tail.rate)
+        {
             return Ok(None);
         }
         tr.room_for(WORK_VECTORS + held)?;
@@ -794,9 +798,7 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
                 .tr
                 .next_output_time()
                 .is_some_and(|te| te < self.tr.t + h);
-        let max_rate = self
-            .rate
-            .map_or(1.0, |(f, _)| f.derivative_bounds()[0]);
+        let max_rate = self.rate.map_or(1.0, |(f, _)| f.derivative_bounds()[0]);
         let slope = if inside {
             4.0 / 27.0 * h * radius * max_rate
         } else {

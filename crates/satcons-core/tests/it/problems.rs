@@ -1,11 +1,48 @@
 //! Reference problems with known answers, shared by the tests.
 
 use satcons_core::graph::Graph;
-use satcons_core::ode::OdeSystem;
+use satcons_core::ode::{OdeSystem, Options, Output, StepControl};
 
 // The named problems live in the library (`satcons_core::problems`), where
 // the benches and `benches/compare.py` draw on them too.
 pub use satcons_core::problems::{Arenstorf, Smooth, ARENSTORF_PERIOD, ARENSTORF_X0};
+
+/// The default options at `rtol` and `atol`.
+pub fn tol(rtol: f64, atol: f64) -> Options {
+    Options {
+        rtol,
+        atol,
+        ..Options::default()
+    }
+}
+
+/// Steps of exactly `h` (tolerances too loose to reject), output at `end`,
+/// with dense output.
+pub fn fixed(h: f64, end: f64) -> Options {
+    Options {
+        rtol: 0.5,
+        atol: 1e300,
+        step: StepControl {
+            first_step: Some(h),
+            max_step: Some(h),
+            ..StepControl::default()
+        },
+        output: Output {
+            t_eval: Some(vec![end]),
+            dense_output: true,
+        },
+        ..Options::default()
+    }
+}
+
+/// A stopped run's output is what it computed up to `t_final`.
+pub fn check_partial(sol: &satcons_core::ode::Solution, t1: f64) {
+    assert!(sol.t_final < t1, "{:?}", sol.status);
+    assert_eq!(sol.t.len(), sol.stats.naccept + 1);
+    assert_eq!(sol.t.last(), Some(&sol.t_final));
+    assert_eq!(sol.last(), &sol.x_final[..]);
+    assert!(sol.x_final.iter().all(|v| v.is_finite()));
+}
 
 /// Largest absolute difference.
 pub fn max_diff(a: &[f64], b: &[f64]) -> f64 {

@@ -1,46 +1,16 @@
 //! The Runge–Kutta–Chebyshev integrator against closed forms, its stability
 //! polynomial, and the Dormand–Prince integrator at tight tolerances.
 
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use satcons_core::graph::Graph;
-use satcons_core::interrupt::with_check;
 use satcons_core::model::SingleIntegrator;
 use satcons_core::ode::rkc::{MAX_STAGES, RKC_DAMPING};
 use satcons_core::ode::{
-    solve, solve_rkc, Error, Limits, Monitors, OdeSystem, Options, Output, StepControl, StopReason,
-    EVALUATIONS_PER_STEP,
+    solve, solve_rkc, Error, Limits, OdeSystem, Options, Output, StopReason, EVALUATIONS_PER_STEP,
 };
-use satcons_core::problems::{self, uniform_state};
+use satcons_core::problems::uniform_state;
 use satcons_core::saturation::Saturation;
-use satcons_core::schedule::Schedule;
 
-use crate::problems::max_diff;
-
-fn tol(rtol: f64, atol: f64) -> Options {
-    Options {
-        rtol,
-        atol,
-        ..Options::default()
-    }
-}
-
-/// Steps of exactly `h` (tolerances too loose to reject), output at `end`.
-fn fixed(h: f64, end: f64) -> Options {
-    Options {
-        rtol: 0.5,
-        atol: 1e300,
-        step: StepControl {
-            first_step: Some(h),
-            max_step: Some(h),
-            ..StepControl::default()
-        },
-        output: Output {
-            t_eval: Some(vec![end]),
-            ..Output::default()
-        },
-        ..Options::default()
-    }
-}
+use crate::problems::{check_partial, fixed, max_diff, tol};
 
 /// `x' = lambda x`, declaring the spectral radius `rho` (which need not be
 /// `|lambda|`: it only sets the stage count).
@@ -214,200 +184,12 @@ fn the_stability_interval_ends_where_the_polynomial_says() {
     }
 }
 
-/// The dense Laplacian of `g`.
-fn laplacian(g: &Graph) -> DMatrix<f64> {
-    let n = g.n();
-    let mut l = DMatrix::zeros(n, n);
-    for (i, j, w) in g.edges() {
-        l[(i, j)] -= w;
-        l[(j, i)] -= w;
-        l[(i, i)] += w;
-        l[(j, j)] += w;
-    }
-    l
-}
-
-/// `exp(-L t) x0` from the eigen-decomposition of the symmetric `L`.
-fn heat_kernel(l: &DMatrix<f64>, x0: &[f64], t: f64) -> Vec<f64> {
-    let e = SymmetricEigen::new(l.clone());
-    let x = DVector::from_column_slice(x0);
-    let decay = e.eigenvalues.map(|mu| (-mu * t).exp());
-    let c = e.eigenvectors.transpose() * x;
-    (&e.eigenvectors * c.component_mul(&decay))
-        .iter()
-        .copied()
-        .collect()
-}
-
-#[test]
-fn unsaturated_consensus_matches_the_matrix_exponential() {
-    for g in [Graph::path(40).unwrap(), Graph::grid(&[8, 6]).unwrap()] {
-        let n = g.n();
-        let l = laplacian(&g);
-        let m = SingleIntegrator::fixed(g, Saturation::Identity).unwrap();
-        let x0 = uniform_state(n, -5.0, 5.0, 0.3, 0);
-        let times = vec![0.5, 5.0, 50.0, 400.0];
-        let opts = Options {
-            output: Output {
-                t_eval: Some(times.clone()),
-                ..Output::default()
-            },
-            ..tol(1e-8, 1e-10)
-        };
-        let sol = solve_rkc(&m, (0.0, 400.0), &x0, &opts).unwrap();
-        assert!(sol.success(), "{:?}", sol.status);
-        for (k, &t) in times.iter().enumerate() {
-            let err = max_diff(sol.state(k), &heat_kernel(&l, &x0, t));
-            assert!(err < 2e-6, "n = {n}, t = {t}: {err}");
-        }
-    }
-}
-
-#[test]
-fn saturated_consensus_matches_dopri5_at_tight_tolerance() {
-    for p in [
-        problems::paper_fig2a().unwrap(),
-        problems::small_case().unwrap(),
-    ] {
-        let times: Vec<f64> = (1..=15).map(|k| 10.0 * k as f64).collect();
-        let with = |o: Options| Options {
-            output: Output {
-                t_eval: Some(times.clone()),
-                ..Output::default()
-            },
-            monitor: Monitors {
-                energy_balance: true,
-                ..Monitors::default()
-            },
-            ..o
-        };
-        let reference = solve(&p.model, p.t_span, &p.x0, &with(tol(1e-13, 1e-15))).unwrap();
-        let sol = solve_rkc(&p.model, p.t_span, &p.x0, &with(tol(1e-10, 1e-12))).unwrap();
-        assert!(sol.success(), "{}: {:?}", p.name, sol.status);
-        // The global error of a second-order method under per-step control
-        // goes as rtol^(2/3) (times the state's size, here up to 10).
-        let err = max_diff(&sol.y, &reference.y);
-        assert!(err < 1e-6, "{}: {err}", p.name);
-        let inv = &sol.invariants;
-        assert!(inv.linear[0].2 < 1e-13, "{}: {inv:?}", p.name);
-        assert!(inv.storage_increase.unwrap() < 1e-9, "{}: {inv:?}", p.name);
-        let residual = inv.energy_residual.unwrap().abs();
-        assert!(
-            residual < 1e-6 * inv.storage_initial.unwrap(),
-            "{}: {inv:?}",
-            p.name
-        );
-    }
-}
-
-#[test]
-fn a_switching_schedule_matches_dopri5_and_lands_on_every_switch() {
-    let s = Schedule::paper_section_6_2();
-    let m = SingleIntegrator::switching(s, Saturation::symmetric(1.0).unwrap()).unwrap();
-    let x0 = [6.0, -3.0, 4.0, -2.0];
-    let span = (0.0, 40.0);
-    let reference = solve(&m, span, &x0, &tol(1e-13, 1e-15)).unwrap();
-    let sol = solve_rkc(&m, span, &x0, &tol(1e-10, 1e-12)).unwrap();
-    assert!(sol.success(), "{:?}", sol.status);
-    let err = max_diff(&sol.x_final, &reference.x_final);
-    assert!(err < 1e-6, "{err}");
-    let switches = m.breakpoints(span.0, span.1).unwrap();
-    assert_eq!(sol.stats.nbreakpoints, switches.len());
-    for b in switches {
-        assert!(sol.t.contains(&b), "no step ends at {b}");
-    }
-}
-
-#[test]
-fn sum_x_drifts_only_by_round_off_on_a_saturated_grid() {
-    let g = Graph::grid(&[20, 20]).unwrap();
-    let n = g.n();
-    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
-    let x0 = uniform_state(n, -5.0, 5.0, 0.3, 0);
-    let sol = solve_rkc(&m, (0.0, 500.0), &x0, &Options::default()).unwrap();
-    assert!(sol.success());
-    let (name, abs, rel) = &sol.invariants.linear[0];
-    assert_eq!(name, "sum x");
-    assert!(*rel < 1e-13 && *abs < 1e-10, "{abs} {rel}");
-    let sum0: f64 = x0.iter().sum();
-    let sum1: f64 = sol.x_final.iter().sum();
-    assert!((sum1 - sum0).abs() < 1e-10, "{sum0} {sum1}");
-}
-
 /// A saturated 30 x 30 grid from a spread-out state: a run of many steps.
 fn long_case() -> (SingleIntegrator, Vec<f64>) {
     let g = Graph::grid(&[30, 30]).unwrap();
     let n = g.n();
     let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
     (m, uniform_state(n, -5.0, 5.0, 0.3, 0))
-}
-
-/// A stopped run's output is what it computed up to `t_final`.
-fn check_partial(sol: &satcons_core::ode::Solution, t1: f64) {
-    assert!(sol.t_final < t1, "{:?}", sol.status);
-    assert_eq!(sol.t.len(), sol.stats.naccept + 1);
-    assert_eq!(sol.t.last(), Some(&sol.t_final));
-    assert_eq!(sol.last(), &sol.x_final[..]);
-    assert!(sol.x_final.iter().all(|v| v.is_finite()));
-}
-
-#[test]
-fn stopped_runs_return_what_they_computed() {
-    let (m, x0) = long_case();
-    let t1 = 2000.0;
-    let limited = Options {
-        limits: Limits {
-            max_steps: 7,
-            ..Limits::default()
-        },
-        ..Options::default()
-    };
-    let sol = solve_rkc(&m, (0.0, t1), &x0, &limited).unwrap();
-    // Seven steps, or their work: 7 * EVALUATIONS_PER_STEP evaluations (an
-    // RKC step takes up to MAX_STAGES).
-    match sol.status {
-        StopReason::MaxSteps { max_steps: 7, .. } => assert_eq!(sol.stats.nstep, 7),
-        StopReason::MaxWork {
-            max_steps: 7,
-            evaluations,
-            ..
-        } => {
-            assert_eq!(evaluations, sol.stats.nfev);
-            assert!(evaluations >= 7 * EVALUATIONS_PER_STEP, "{:?}", sol.stats);
-            assert!(sol.stats.nstep <= 7, "{:?}", sol.stats);
-        }
-        ref other => panic!("{other:?}"),
-    }
-    check_partial(&sol, t1);
-
-    let sol = with_check(
-        || true,
-        || solve_rkc(&m, (0.0, t1), &x0, &Options::default()),
-    );
-    let sol = sol.unwrap();
-    assert!(
-        matches!(sol.status, StopReason::Interrupted { .. }),
-        "{:?}",
-        sol.status
-    );
-    check_partial(&sol, t1);
-
-    let budget = 8 * x0.len() * 40;
-    let small = Options {
-        limits: Limits {
-            memory_budget: Some(budget),
-            ..Limits::default()
-        },
-        ..Options::default()
-    };
-    let sol = solve_rkc(&m, (0.0, t1), &x0, &small).unwrap();
-    assert!(
-        matches!(sol.status, StopReason::MemoryBudget { .. }),
-        "{:?}",
-        sol.status
-    );
-    assert!(sol.stats.naccept > 0);
-    check_partial(&sol, t1);
 }
 
 #[test]

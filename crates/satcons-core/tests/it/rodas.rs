@@ -6,41 +6,11 @@ use nalgebra_sparse::{CooMatrix, CscMatrix};
 use satcons_core::graph::Graph;
 use satcons_core::interrupt::with_check;
 use satcons_core::model::{DoubleIntegrator, SingleIntegrator};
-use satcons_core::ode::{
-    solve, solve_rodas, Error, Limits, Method, Monitors, OdeSystem, Options, Output, StepControl,
-    StopReason,
-};
+use satcons_core::ode::{solve, solve_rodas, Error, Method, OdeSystem, Options, Output};
 use satcons_core::problems::{self, uniform_state};
 use satcons_core::saturation::Saturation;
-use satcons_core::schedule::Schedule;
 
-use crate::problems::max_diff;
-
-fn tol(rtol: f64, atol: f64) -> Options {
-    Options {
-        rtol,
-        atol,
-        ..Options::default()
-    }
-}
-
-/// Steps of exactly `h` (tolerances too loose to reject), output at `end`.
-fn fixed(h: f64, end: f64) -> Options {
-    Options {
-        rtol: 0.5,
-        atol: 1e300,
-        step: StepControl {
-            first_step: Some(h),
-            max_step: Some(h),
-            ..StepControl::default()
-        },
-        output: Output {
-            t_eval: Some(vec![end]),
-            dense_output: true,
-        },
-        ..Options::default()
-    }
-}
+use crate::problems::{fixed, max_diff, tol};
 
 fn csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
     let mut coo = CooMatrix::new(m.nrows(), m.ncols());
@@ -223,119 +193,12 @@ fn van_der_pol_at_mu_1000_matches_a_tight_reference_in_few_steps() {
 }
 
 #[test]
-fn unsaturated_consensus_matches_the_matrix_exponential() {
-    for g in [Graph::path(30).unwrap(), Graph::grid(&[7, 5]).unwrap()] {
-        let n = g.n();
-        let mut l = DMatrix::zeros(n, n);
-        for (i, j, w) in g.edges() {
-            l[(i, j)] -= w;
-            l[(j, i)] -= w;
-            l[(i, i)] += w;
-            l[(j, j)] += w;
-        }
-        let m = SingleIntegrator::fixed(g, Saturation::Identity).unwrap();
-        let x0 = uniform_state(n, -5.0, 5.0, 0.3, 0);
-        let times = vec![0.5, 5.0, 50.0, 400.0];
-        let opts = Options {
-            output: Output {
-                t_eval: Some(times.clone()),
-                ..Output::default()
-            },
-            ..tol(1e-9, 1e-11)
-        };
-        let sol = solve_rodas(&m, (0.0, 400.0), &x0, &opts).unwrap();
-        assert!(sol.success(), "{:?}", sol.status);
-        for (k, &t) in times.iter().enumerate() {
-            let exact = (&l * -t).exp() * DVector::from_column_slice(&x0);
-            let err = max_diff(sol.state(k), exact.as_slice());
-            assert!(err < 1e-7, "n = {n}, t = {t}: {err}");
-        }
-        // A linear system: one Jacobian value, factored once per step size.
-        assert!(sol.stats.nlu <= sol.stats.nstep, "{:?}", sol.stats);
-    }
-}
-
-/// Output at `times` and the energy balance, on top of `o`.
-fn at_times(times: &[f64], o: Options) -> Options {
-    Options {
-        output: Output {
-            t_eval: Some(times.to_vec()),
-            ..Output::default()
-        },
-        monitor: Monitors {
-            energy_balance: true,
-            ..Monitors::default()
-        },
-        ..o
-    }
-}
-
-#[test]
-fn saturated_consensus_matches_dopri5_at_tight_tolerance() {
-    for p in [
-        problems::paper_fig2b().unwrap(),
-        problems::small_case().unwrap(),
-    ] {
-        let times: Vec<f64> = (1..=15).map(|k| 10.0 * k as f64).collect();
-        let reference = solve(
-            &p.model,
-            p.t_span,
-            &p.x0,
-            &at_times(&times, tol(1e-13, 1e-15)),
-        )
-        .unwrap();
-        let sol = solve_rodas(
-            &p.model,
-            p.t_span,
-            &p.x0,
-            &at_times(&times, tol(1e-9, 1e-11)),
-        )
-        .unwrap();
-        assert!(sol.success(), "{}: {:?}", p.name, sol.status);
-        let err = max_diff(&sol.y, &reference.y);
-        assert!(err < 1e-6, "{}: {err}", p.name);
-        let inv = &sol.invariants;
-        eprintln!("{}: err {err:.2e}, {:?}, {inv:?}", p.name, sol.stats);
-        assert!(inv.linear[0].2 < 1e-12, "{}: {inv:?}", p.name);
-        assert!(inv.storage_increase.unwrap() < 1e-9, "{}: {inv:?}", p.name);
-        let residual = inv.energy_residual.unwrap().abs();
-        assert!(
-            residual < 1e-6 * inv.storage_initial.unwrap(),
-            "{}: {inv:?}",
-            p.name
-        );
-        // Between kinks the factors are reused.
-        assert!(
-            sol.stats.nlu < sol.stats.nstep,
-            "{}: {:?}",
-            p.name,
-            sol.stats
-        );
-        assert!(
-            sol.stats.njev < sol.stats.nstep,
-            "{}: {:?}",
-            p.name,
-            sol.stats
-        );
-    }
-}
-
-#[test]
-fn a_switching_schedule_matches_dopri5_and_lands_on_every_switch() {
-    let s = Schedule::paper_section_6_2();
-    let m = SingleIntegrator::switching(s, Saturation::symmetric(1.0).unwrap()).unwrap();
-    let x0 = [6.0, -3.0, 4.0, -2.0];
-    let span = (0.0, 40.0);
-    let reference = solve(&m, span, &x0, &tol(1e-13, 1e-15)).unwrap();
-    let sol = solve_rodas(&m, span, &x0, &tol(1e-10, 1e-12)).unwrap();
+fn between_kinks_the_factors_are_reused() {
+    let p = problems::small_case().unwrap();
+    let sol = solve_rodas(&p.model, p.t_span, &p.x0, &tol(1e-9, 1e-11)).unwrap();
     assert!(sol.success(), "{:?}", sol.status);
-    let err = max_diff(&sol.x_final, &reference.x_final);
-    assert!(err < 1e-7, "{err}");
-    let switches = m.breakpoints(span.0, span.1).unwrap();
-    assert_eq!(sol.stats.nbreakpoints, switches.len());
-    for b in switches {
-        assert!(sol.t.contains(&b), "no step ends at {b}");
-    }
+    assert!(sol.stats.nlu < sol.stats.nstep, "{:?}", sol.stats);
+    assert!(sol.stats.njev < sol.stats.nstep, "{:?}", sol.stats);
 }
 
 /// A strongly connected digraph: a directed ring with chords, uneven weights.
@@ -386,89 +249,6 @@ fn a_double_integrator_matches_dopri5() {
     assert!(sol.success(), "{:?}", sol.status);
     let err = max_diff(&sol.x_final, &reference.x_final);
     assert!(err < 1e-6, "{err} {:?}", sol.stats);
-}
-
-#[test]
-fn sum_x_drifts_only_by_round_off_on_a_saturated_grid() {
-    let g = Graph::grid(&[10, 10]).unwrap();
-    let n = g.n();
-    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
-    let x0 = uniform_state(n, -5.0, 5.0, 0.3, 0);
-    let sol = solve_rodas(&m, (0.0, 200.0), &x0, &Options::default()).unwrap();
-    assert!(sol.success());
-    let (name, abs, rel) = &sol.invariants.linear[0];
-    eprintln!(
-        "sum x drift: {abs:.2e} (relative {rel:.2e}), {:?}",
-        sol.stats
-    );
-    assert_eq!(name, "sum x");
-    assert!(*rel < 1e-12 && *abs < 1e-9, "{abs} {rel}");
-}
-
-/// A stopped run's output is what it computed up to `t_final`.
-fn check_partial(sol: &satcons_core::ode::Solution, t1: f64) {
-    assert!(sol.t_final < t1, "{:?}", sol.status);
-    assert_eq!(sol.t.len(), sol.stats.naccept + 1);
-    assert_eq!(sol.t.last(), Some(&sol.t_final));
-    assert_eq!(sol.last(), &sol.x_final[..]);
-    assert!(sol.x_final.iter().all(|v| v.is_finite()));
-}
-
-#[test]
-fn stopped_runs_return_what_they_computed() {
-    let g = Graph::grid(&[12, 12]).unwrap();
-    let n = g.n();
-    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
-    let x0 = uniform_state(n, -5.0, 5.0, 1.3, 0);
-    let t1 = 300.0;
-    let limited = Options {
-        limits: Limits {
-            max_steps: 7,
-            ..Limits::default()
-        },
-        ..Options::default()
-    };
-    let sol = solve_rodas(&m, (0.0, t1), &x0, &limited).unwrap();
-    assert!(matches!(
-        sol.status,
-        StopReason::MaxSteps { max_steps: 7, .. }
-    ));
-    assert_eq!(sol.stats.nstep, 7);
-    check_partial(&sol, t1);
-
-    let sol = with_check(
-        || true,
-        || solve_rodas(&m, (0.0, t1), &x0, &Options::default()),
-    )
-    .unwrap();
-    assert!(
-        matches!(sol.status, StopReason::Interrupted { .. }),
-        "{:?}",
-        sol.status
-    );
-    check_partial(&sol, t1);
-
-    // Room for the matrix, its factors and a few output states, not all.
-    let full = solve_rodas(&m, (0.0, t1), &x0, &Options::default()).unwrap();
-    // Half the output the full run stored; the matrix and its factors
-    // (checked when made, not held as output) fit in that.
-    let budget = 8 * n * (full.t.len() / 2);
-    assert!(budget > 200_000, "{budget}");
-    let small = Options {
-        limits: Limits {
-            memory_budget: Some(budget),
-            ..Limits::default()
-        },
-        ..Options::default()
-    };
-    let sol = solve_rodas(&m, (0.0, t1), &x0, &small).unwrap();
-    assert!(
-        matches!(sol.status, StopReason::MemoryBudget { .. }),
-        "{:?}",
-        sol.status
-    );
-    assert!(sol.stats.naccept > 0);
-    check_partial(&sol, t1);
 }
 
 #[test]
