@@ -47,6 +47,7 @@ use crate::error::{Error, Result};
 use crate::graph::Graph;
 use crate::interrupt::{stoppable, Poll};
 use crate::limits;
+use crate::ode::linalg::axpy;
 use crate::ode::linalg::cholesky::SparseCholesky;
 use crate::rng::Draw;
 
@@ -164,10 +165,6 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
-fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
-    y.iter_mut().zip(x).for_each(|(yi, xi)| *yi += a * xi);
-}
-
 fn normalise(x: &mut [f64]) -> f64 {
     let r = dot(x, x).sqrt();
     if r > 0.0 {
@@ -251,20 +248,20 @@ fn lanczos(
     )?;
     let mut basis = limits::vec_of("n (Lanczos basis)", n * (m + 1), 0.0)?;
     let mut ritz = limits::vec_of("n (Ritz vectors)", n * keep.max(k), 0.0)?;
-    let mut w = vec![0.0; n];
-    let mut h = vec![0.0; m + 1];
-    let mut t = DMatrix::<f64>::zeros(m, m);
-    let mut draw = Draw::new(SEED);
-    let mut poll = Poll::new();
-    fresh_vector(&mut draw, defl, &basis, n, 0, &mut w);
-    basis[..n].copy_from_slice(&w);
+    let mut kr = Krylov {
+        t: DMatrix::<f64>::zeros(m, m),
+        h: vec![0.0; m + 1],
+        w: vec![0.0; n],
+        draw: Draw::new(SEED),
+        poll: Poll::new(),
+    };
+    fresh_vector(&mut kr.draw, defl, &basis, n, 0, &mut kr.w);
+    basis[..n].copy_from_slice(&kr.w);
     let (mut start, mut ops) = (0, 0);
     loop {
-        let beta = expand(
-            op, defl, &mut basis, &mut t, &mut h, &mut w, start, m, &mut draw, &mut poll, what,
-        )?;
+        let beta = expand(op, defl, &mut basis, &mut kr, (start, m), what)?;
         ops += m - start;
-        let eig = SymmetricEigen::new(t.clone());
+        let eig = SymmetricEigen::new(kr.t.clone());
         let mut order: Vec<usize> = (0..m).collect();
         order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
         let resid = |i: usize| (beta * eig.eigenvectors[(m - 1, order[i])]).abs();
@@ -286,9 +283,9 @@ fn lanczos(
         }
         basis.copy_within(m * n..(m + 1) * n, l * n);
         basis[..l * n].copy_from_slice(&ritz[..l * n]);
-        t.fill(0.0);
+        kr.t.fill(0.0);
         for (c, &i) in order[..l].iter().enumerate() {
-            t[(c, c)] = eig.eigenvalues[i];
+            kr.t[(c, c)] = eig.eigenvalues[i];
         }
         start = l;
     }
@@ -307,23 +304,34 @@ fn ritz_vectors(basis: &[f64], s: &DMatrix<f64>, cols: &[usize], out: &mut [f64]
     }
 }
 
+/// A Lanczos run's scratch: the tridiagonal matrix, the projections, the
+/// new direction, and where fresh directions and interrupts come from.
+struct Krylov {
+    t: DMatrix<f64>,
+    h: Vec<f64>,
+    w: Vec<f64>,
+    draw: Draw,
+    poll: Poll,
+}
+
 /// Lanczos steps for columns `start..m`: applies `op`, reorthogonalises,
 /// fills `t`, and returns the last coupling `beta_m` (column `m` of `basis`
 /// holds the next direction).
-#[allow(clippy::too_many_arguments)]
 fn expand(
     op: &mut Op<'_>,
     defl: &Deflation,
     basis: &mut [f64],
-    t: &mut DMatrix<f64>,
-    h: &mut [f64],
-    w: &mut [f64],
-    start: usize,
-    m: usize,
-    draw: &mut Draw,
-    poll: &mut Poll,
+    kr: &mut Krylov,
+    (start, m): (usize, usize),
     what: &'static str,
 ) -> Result<f64> {
+    let Krylov {
+        t,
+        h,
+        w,
+        draw,
+        poll,
+    } = kr;
     let n = w.len();
     let mut beta = 0.0;
     for j in start..m {

@@ -871,9 +871,11 @@ pub fn judge_run(
     };
     Ok(judge_record(
         model,
-        &record,
-        record.history.len(),
-        last,
+        Prefix {
+            record: &record,
+            len: record.history.len(),
+            last,
+        },
         (rtol, atol),
         tol,
         steady,
@@ -929,9 +931,11 @@ pub fn judge_solution_at(
     let record = Record::new(model, &times, states)?;
     Ok(judge_record(
         model,
-        &record,
-        record.history.len(),
-        &sol.x_final,
+        Prefix {
+            record: &record,
+            len: record.history.len(),
+            last: &sol.x_final,
+        },
         (rtol, atol),
         tol,
         steady,
@@ -939,14 +943,17 @@ pub fn judge_solution_at(
     ))
 }
 
-/// The verdict on the first `len` outputs of a record, whose last state is
-/// `last`.
-#[allow(clippy::too_many_arguments)] // each argument is its own concept
+/// The first `len` outputs of a record, whose last state is `last`.
+struct Prefix<'r> {
+    record: &'r Record,
+    len: usize,
+    last: &'r [f64],
+}
+
+/// The verdict on a prefix of a record.
 fn judge_record(
     model: &Model,
-    record: &Record,
-    len: usize,
-    last: &[f64],
+    Prefix { record, len, last }: Prefix<'_>,
     (rtol, atol): (f64, f64),
     tol: Option<f64>,
     steady: bool,
@@ -1255,9 +1262,11 @@ pub fn settling(
     let verdict_at = |k: usize| {
         judge_record(
             model,
-            &record,
-            k + 1,
-            &sol.y[k * dim..(k + 1) * dim],
+            Prefix {
+                record: &record,
+                len: k + 1,
+                last: &sol.y[k * dim..(k + 1) * dim],
+            },
             (rtol, atol),
             None,
             false,
