@@ -553,6 +553,21 @@ case("loop-rkc-weights-1e12",
      "res = sc.simulate(m, np.random.default_rng(0).uniform(-3, 3, 50), (0, 10.0), method='rkc')\n"
      "assert res.status == 'max_steps' and 'rodas' in res.message, res.message",
      seconds=15)
+WEIGHTED_RING = ("g = sc.Graph.from_edges(6, [(i, (i + 1) % 6, {w}) for i in range(6)])\n"
+                 "m = sc.SingleIntegrator(g, sc.Saturation(1.0))\nx0 = np.linspace(-2, 2, 6)\n")
+# Extreme weights: the exact tail ends a run that has settled below the
+# tolerance however large |M| is; RODAS's first step does not underflow.
+case("weights-1e300-auto", WEIGHTED_RING.format(w="1e300") +
+     "res = sc.simulate(m, x0, (0, 1))\nassert res.status == 'finished' and res.nstep < 200, res.message\n"
+     "assert abs(res.y[:, -1]).max() < 1e-6", seconds=10)
+case("weights-1e150-rodas", WEIGHTED_RING.format(w="1e150") +
+     "res = sc.simulate(m, x0, (0, 1), method='rodas')\nassert res.status == 'finished', res.message\n"
+     "assert abs(res.y[:, -1]).max() < 1e-6", seconds=10)
+case("weights-subnormal-auto-span-1e308", WEIGHTED_RING.format(w="5e-324") +
+     "res = sc.simulate(m, x0, (0, 1e308))\nassert res.status == 'finished', res.message", seconds=10)
+case("weights-1e150-dopri5-message-short", WEIGHTED_RING.format(w="1e150") +
+     "res = sc.simulate(m, x0, (0, 1), method='dopri5', max_steps=1000)\n"
+     "assert res.status == 'max_steps' and len(res.message) < 120, res.message", seconds=10)
 case("loop-schedule-breakpoints-infinite", SCHED + "sched.breakpoints(0, float('inf'))", expect="error", seconds=5)
 case("loop-schedule-breakpoints-nan", SCHED + "sched.breakpoints(float('nan'), 1.0)", seconds=5)
 case("loop-periodic-span-1e308-max-steps", SCHED + "sc.simulate(m, x0, (0, 1e308), max_steps=1000)", seconds=10)

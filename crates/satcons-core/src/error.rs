@@ -6,6 +6,7 @@
 use thiserror::Error;
 
 use crate::ode::{self, limits::budget_message};
+pub use crate::ode::error::{short_float, short_numbers};
 
 /// Everything that can go wrong when building or simulating a network.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -253,45 +254,6 @@ impl From<ode::Error> for Error {
             },
         }
     }
-}
-
-/// `x` for a message: as Rust prints it where that is short, in scientific
-/// notation where it would run to many digits (`1e308`, not 309 of them;
-/// `1e-300`, not 300 zeros). Every digit that tells `x` apart is kept.
-pub fn short_float(x: f64) -> String {
-    let plain = x.to_string();
-    if plain.len() <= 24 {
-        plain
-    } else {
-        format!("{x:e}")
-    }
-}
-
-/// `text` with every number written out to many digits (as Rust prints
-/// `1e308` or `1e-300` in full) in scientific notation instead, so that a
-/// message built from a value printed anywhere in the crate stays short.
-pub fn short_numbers(text: &str) -> String {
-    let b = text.as_bytes();
-    let mut out = String::with_capacity(text.len());
-    let mut k = 0;
-    while k < b.len() {
-        if b[k].is_ascii_digit() {
-            let start = k;
-            while k < b.len() && (b[k].is_ascii_digit() || b[k] == b'.') {
-                k += 1;
-            }
-            let token = &text[start..k];
-            match token.parse::<f64>() {
-                Ok(x) if token.len() > 24 => out.push_str(&format!("{x:e}")),
-                _ => out.push_str(token),
-            }
-        } else {
-            let c = text[k..].chars().next().unwrap_or(' ');
-            out.push(c);
-            k += c.len_utf8();
-        }
-    }
-    out
 }
 
 #[cfg(test)]

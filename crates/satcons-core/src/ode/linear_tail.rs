@@ -723,13 +723,16 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
     }
 
     /// Whether no component can move by more than the expansion's share of
-    /// the tolerance over the next `h`. Two bounds on the distance
-    /// travelled, `int_0^h ||M x||_2`: `h ||M y||_2`, since `||M x(t)||_2`
-    /// never grows; and `sqrt(h E / 2)` by Cauchy–Schwarz, since
-    /// `int_0^inf ||M x||^2 = E / 2` with the energy `E = -y^T M y`,
-    /// computed as `-d^T M y` from `d`, `y` with its components along the
-    /// invariants removed (which changes nothing in exact arithmetic, and
-    /// keeps the round-off of a settled state out of it).
+    /// the tolerance over the next `h`. Three bounds on the distance
+    /// travelled: `h ||M y||_2`, since `||M x(t)||_2` never grows;
+    /// `sqrt(h E / 2)` by Cauchy–Schwarz, since `int_0^inf ||M x||^2 = E /
+    /// 2` with the energy `E = -y^T M y`, computed as `-d^T M y` from `d`,
+    /// `y` with its components along the invariants removed (which changes
+    /// nothing in exact arithmetic, and keeps the round-off of a settled
+    /// state out of it); and, whatever `h`, `2 ||d||_2`, since `x(t) = (y -
+    /// d) + exp(t M) d` with `M (y - d) = 0` and `||exp(t M)||_2 <= 1`. The
+    /// last ends a run whose state has settled below the tolerance however
+    /// large `|M|` is.
     fn stands(&mut self, h: f64, kernel: &[Vec<f64>]) -> bool {
         let allowed = CUT_SHARE * self.tail_tolerance();
         let size = self.flow_norm();
@@ -758,6 +761,9 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
                 let c = w.iter().zip(d.iter()).map(|(a, b)| a * b).sum::<f64>() / ww;
                 d.iter_mut().zip(w).for_each(|(di, wi)| *di -= c * wi);
             }
+        }
+        if 2.0 * norm2(d) <= allowed {
+            return true;
         }
         let energy = -d.iter().zip(f.iter()).map(|(a, b)| a * b).sum::<f64>();
         // E >= 0 in exact arithmetic; its size is what round-off leaves.

@@ -50,6 +50,7 @@
 
 mod coeffs;
 
+use super::linalg::rss;
 use super::linalg::sparse_lu::{Factored, LuFailure};
 use coeffs::{A, C, CC, D, DENSE, GAMMA};
 
@@ -220,19 +221,24 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
     /// is tiny (Hairer's first guess), at most `h_max`.
     fn initial_step(&self, h_max: f64) -> f64 {
         let (w, y, n) = (&self.w, &self.tr.y, self.tr.n);
+        // RMS norms, computed scaled where the plain squares overflow
+        // (slopes of 1e150 and more).
         let norm = |v: &dyn Fn(usize) -> f64| {
-            ((0..n)
-                .map(|i| (v(i) / w.tol.scale(i, y[i].abs())).powi(2))
-                .sum::<f64>()
-                / n as f64)
-                .sqrt()
+            let scaled = |i: usize| v(i) / w.tol.scale(i, y[i].abs());
+            let plain = ((0..n).map(|i| scaled(i).powi(2)).sum::<f64>() / n as f64).sqrt();
+            if plain.is_finite() {
+                plain
+            } else {
+                rss(n, scaled) / (n as f64).sqrt()
+            }
         };
         let d0 = norm(&|i| y[i]);
         let d1 = norm(&|i| w.f0[i]);
-        let h = if d0 < 1e-5 || d1 < 1e-5 || !(d0 / d1).is_finite() {
+        let h = 0.01 * d0 / d1;
+        let h = if d0 < 1e-5 || d1 < 1e-5 || !(h.is_finite() && h > 0.0) {
             1e-6
         } else {
-            0.01 * d0 / d1
+            h
         };
         h.min(h_max)
     }

@@ -135,8 +135,13 @@ impl StopReason {
         }
     }
 
-    /// A sentence for users.
+    /// A sentence for users (long numbers in scientific notation).
     pub fn message(&self) -> String {
+        super::error::short_numbers(&self.long_message())
+    }
+
+    /// [`Self::message`] with the numbers as Rust prints them.
+    fn long_message(&self) -> String {
         match self {
             StopReason::Finished => "reached the end of the time span".into(),
             StopReason::SteadyState { t } => format!("reached a steady state at t = {t}"),

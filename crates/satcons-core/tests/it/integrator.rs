@@ -815,3 +815,49 @@ fn no_stiffness_warning_once_the_solution_has_settled() {
         .fold(0.0, f64::max);
     assert!(gap < 1e-6, "auto and dopri5 differ by {gap:e}");
 }
+
+/// A ring of 6 whose every edge weighs `w`, from a spread of 4.
+fn weighted_ring(w: f64) -> (SingleIntegrator, Vec<f64>) {
+    let edges: Vec<(usize, usize, f64)> = (0..6).map(|i| (i, (i + 1) % 6, w)).collect();
+    let g = Graph::from_edges(6, &edges, false).unwrap();
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    (m, (0..6).map(|i| -2.0 + 0.8 * i as f64).collect())
+}
+
+#[test]
+fn the_exact_tail_ends_a_settled_run_however_large_the_weights() {
+    // |M| = 4e300: a state settled below the tolerance moves by at most
+    // twice its distance to consensus, so the tail stands for the rest.
+    let (m, x0) = weighted_ring(1e300);
+    let sol = solve(&m, (0.0, 1.0), &x0, &Options::default()).unwrap();
+    assert_eq!(sol.status, StopReason::Finished, "{}", sol.status.message());
+    assert!(sol.stats.nstep < 200, "{:?}", sol.stats);
+    // The mean (0) is kept.
+    assert!(sol.x_final.iter().all(|v| v.abs() < 1e-6), "{:?}", sol.x_final);
+}
+
+#[test]
+fn rodas_starts_on_weights_whose_slopes_square_past_the_float_range() {
+    let (m, x0) = weighted_ring(1e150);
+    let o = Options {
+        method: Method::Rodas,
+        ..Options::default()
+    };
+    let sol = solve(&m, (0.0, 1.0), &x0, &o).unwrap();
+    assert_eq!(sol.status, StopReason::Finished, "{}", sol.status.message());
+    assert!(sol.x_final.iter().all(|v| v.abs() < 1e-6), "{:?}", sol.x_final);
+}
+
+#[test]
+fn stop_messages_write_long_numbers_short() {
+    let s = StopReason::MaxSteps {
+        t: 8.26e305,
+        max_steps: 10,
+    };
+    assert_eq!(
+        s.message(),
+        "stopped at t = 8.26e305: more than max_steps = 10 steps needed"
+    );
+    let s = StopReason::SteadyState { t: 2.5e-300 };
+    assert_eq!(s.message(), "reached a steady state at t = 2.5e-300");
+}
