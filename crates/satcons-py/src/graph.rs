@@ -6,7 +6,6 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 use satcons_core::graph::Graph;
 use satcons_core::limits;
-use std::collections::HashMap;
 use std::sync::Arc;
 
 use crate::convert::{self, from_json, real, reduce_json, type_name};
@@ -200,29 +199,6 @@ fn build_seeded(
     let mut g = build(py, move || f(seed))?;
     g.seed = Some(seed);
     Ok(g)
-}
-
-/// The name of the edge attribute `from_networkx` reads weights from:
-/// a string, or `None` for unit weights. Anything else is a `SatconsError`
-/// (PyO3 would raise a `TypeError`).
-struct WeightKey(Option<String>);
-
-impl<'a, 'py> FromPyObject<'a, 'py> for WeightKey {
-    type Error = PyErr;
-    fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        if obj.is_none() {
-            return Ok(WeightKey(None));
-        }
-        obj.extract::<String>()
-            .map(|s| WeightKey(Some(s)))
-            .map_err(|_| {
-                satcons_err(format!(
-                    "weight must be the name of an edge attribute (a str) or None, got {} ({})",
-                    type_name(&obj),
-                    &*obj
-                ))
-            })
-    }
 }
 
 /// Refuses array dtypes that are not boolean, integer or real: complex
@@ -588,169 +564,18 @@ impl PyGraph {
     ///     >>> g.labels, g.edges()
     ///     (['a', 'b', 'c'], [(0, 1, 1.0), (1, 2, 1.0)])
     #[staticmethod]
-    #[pyo3(signature = (g, weight = WeightKey(Some("weight".to_string())), multiedges = None, drop_zero_weights = None),
+    #[pyo3(signature = (*args, **kwargs),
            text_signature = "(g, weight='weight', multiedges=None, drop_zero_weights=False)")]
-    fn from_networkx(
-        py: Python<'_>,
-        g: &Bound<'_, PyAny>,
-        weight: WeightKey,
-        multiedges: Option<&Bound<'_, PyAny>>,
-        drop_zero_weights: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
-        let not_a_graph = |e: PyErr| {
-            satcons_err(format!(
-                "g must be a networkx Graph or DiGraph, got {} ({e})",
-                type_name(g)
-            ))
-        };
-        let sum = match multiedges {
-            None => false,
-            Some(m) if m.is_none() => false,
-            Some(m) => match m.extract::<String>().ok().as_deref() {
-                Some("sum") => true,
-                _ => {
-                    return Err(satcons_err(format!(
-                        "multiedges must be None (refuse multigraphs) or 'sum', got {}",
-                        convert::short(m)
-                    )))
-                }
-            },
-        };
-        let drop_zero = match drop_zero_weights {
-            Some(d) => convert::flag("drop_zero_weights", d)?,
-            None => false,
-        };
-        let is_multi = g
-            .call_method0("is_multigraph")
-            .and_then(|v| v.is_truthy())
-            .map_err(not_a_graph)?;
-        if is_multi && !sum {
-            return Err(satcons_err(
-                "g is a networkx multigraph; merge its parallel edges first: \
-                 sc.Graph.from_networkx(G, multiedges='sum') adds up their weights, \
-                 nx.Graph(G) (or nx.DiGraph(G)) keeps one edge per pair",
-            ));
-        }
-        let directed = g
-            .call_method0("is_directed")
-            .and_then(|v| v.is_truthy())
-            .map_err(not_a_graph)?;
-        let mut signals = convert::Signals::new();
-        let nodes: Vec<Bound<'_, PyAny>> = g
-            .getattr("nodes")
-            .and_then(|n| n.try_iter())
-            .map_err(not_a_graph)?
-            .map(|node| {
-                signals.tick(py)?;
-                node
-            })
-            .collect::<PyResult<_>>()?;
-        let index = PyDict::new(py);
-        for (k, node) in nodes.iter().enumerate() {
-            signals.tick(py)?;
-            index.set_item(node, k)?;
-        }
-        let position = |node: &Bound<'_, PyAny>| -> PyResult<usize> {
-            index
-                .get_item(node)?
-                .ok_or_else(|| satcons_err(format!("edge endpoint {node} is not a node")))?
-                .extract()
-        };
-        let kwargs = PyDict::new(py);
-        if let Some(w) = &weight.0 {
-            kwargs.set_item("data", w)?;
-            kwargs.set_item("default", 1.0)?;
-        }
-        let listed = g
-            .call_method("edges", (), Some(&kwargs))
-            .and_then(|e| e.try_iter())
-            .map_err(not_a_graph)?;
-        let name = |v: &Bound<'_, PyAny>| v.to_string();
-        let mut edges: Vec<(usize, usize, f64)> = Vec::new();
-        // Where each (ordered; undirected: sorted) pair is in `edges`, when
-        // parallel edges are summed.
-        let mut seen: HashMap<(usize, usize), usize> = HashMap::new();
-        let mut names: Vec<(Bound<'_, PyAny>, Bound<'_, PyAny>)> = Vec::new();
-        for e in listed {
-            let e = e?;
-            signals.tick(py)?;
-            let t = e
-                .cast::<PyTuple>()
-                .map_err(|_| satcons_err(format!("g.edges gave {e}, not a tuple")))?;
-            let expected = if weight.0.is_some() { 3 } else { 2 };
-            if t.len() != expected {
-                return Err(satcons_err(format!("g.edges gave {e}, not an edge")));
-            }
-            let (u, v) = (t.get_item(0)?, t.get_item(1)?);
-            let w = match &weight.0 {
-                Some(key) => {
-                    // The edge's name is spelled out only for a refusal: str()
-                    // on every node is slow, and it calls back into Python.
-                    let item = t.get_item(2)?;
-                    match item.cast_exact::<pyo3::types::PyFloat>() {
-                        Ok(f) => f.value(),
-                        Err(_) => real(
-                            &format!("the '{key}' of edge ({}, {})", name(&u), name(&v)),
-                            &item,
-                        )?,
-                    }
-                }
-                None => 1.0,
-            };
-            let (i, j) = (position(&u)?, position(&v)?);
-            if i == j {
-                return Err(crate::error::GraphError::new_err(format!(
-                    "g has a self-loop on node {}; agents do not listen to themselves \
-                     (remove them with G.remove_edges_from(list(nx.selfloop_edges(G))))",
-                    name(&u)
-                )));
-            }
-            if edges.len() == edges.capacity() {
-                let more = edges.len().max(16);
-                limits::try_reserve("g", &mut edges, more).map_err(PyCoreError::from)?;
-            }
-            if sum {
-                let key = if directed {
-                    (i, j)
-                } else {
-                    (i.min(j), i.max(j))
-                };
-                if let Some(&k) = seen.get(&key) {
-                    edges[k].2 += w;
-                    continue;
-                }
-                seen.insert(key, edges.len());
-            }
-            edges.push((i, j, w));
-            names.push((u, v));
-        }
-        let mut kept = Vec::with_capacity(edges.len());
-        for (&(i, j, w), (u, v)) in edges.iter().zip(&names) {
-            if w == 0.0 && drop_zero {
-                continue;
-            }
-            if w == 0.0 {
-                return Err(crate::error::GraphError::new_err(format!(
-                    "edge ({}, {}) of g has weight 0; satcons edges have positive weights \
-                     (pass drop_zero_weights=True to leave such edges out)",
-                    name(u),
-                    name(v)
-                )));
-            }
-            if !(w > 0.0 && w.is_finite()) {
-                return Err(crate::error::GraphError::new_err(format!(
-                    "edge ({}, {}) of g has weight {w}; weights must be positive and finite",
-                    name(u),
-                    name(v)
-                )));
-            }
-            kept.push((i, j, w));
-        }
-        let n = nodes.len();
-        let labels = Labels::from_arg(py, n, Some(&PyList::new(py, &nodes)?.into_any()))?;
-        let mut out = build(py, || Graph::from_edges(n, &kept, directed))?;
-        out.labels = labels;
-        Ok(out)
+    fn from_networkx<'py>(
+        py: Python<'py>,
+        args: &Bound<'py, PyTuple>,
+        kwargs: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        // The conversion is Python over `G.edges(data=...)`, which networkx
+        // is; it ends in `from_edges` and `with_labels`.
+        py.import("satcons._networkx")?
+            .getattr("from_networkx")?
+            .call(args, kwargs)
     }
 
     /// A networkx ``Graph`` (or ``DiGraph``) with ``weight`` edge
