@@ -177,7 +177,7 @@ def test_state_helpers_name_their_arguments(f):
     g = getattr(sc._satcons, f)
     with pytest.raises(sc.SatconsError, match="model"):
         g("m", np.zeros(3))
-    with pytest.raises(sc.SatconsError, match="x"):
-        g(M3, [1.0, 2.0, 3.0])
-    with pytest.raises(sc.SatconsError, match="x"):
+    with pytest.raises(sc.StateError, match="x has dtype"):
+        g(M3, ["1.0", "2.0", "3.0"])
+    with pytest.raises(sc.StateError, match="x has shape"):
         g(M3, np.zeros(4))

@@ -922,6 +922,16 @@ impl Model {
         }
     }
 
+    /// Components per agent: `d` for agents in `R^d`, 1 for scalar agents
+    /// (double integrators too). Vector states are agent-major: agent `i`'s
+    /// components are `x[i * d..(i + 1) * d]`.
+    pub fn agent_dim(&self) -> usize {
+        match self {
+            Model::Single(_) | Model::Double(_) => 1,
+            Model::Vector(m) => m.components(),
+        }
+    }
+
     /// The time discontinuities strictly inside `(t0, t1)`: a schedule's
     /// segment boundaries, none on a fixed graph.
     ///

@@ -13,42 +13,24 @@ pub fn vec1(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
         .map_err(|_| satcons_err(format!("{name} must be a contiguous 1-D float64 array")))
 }
 
-/// A state vector for `m`: contiguous, of the model's dimension.
-pub fn state_for(
-    m: &satcons_core::model::Model,
-    x: &PyReadonlyArray1<'_, f64>,
-) -> PyResult<Vec<f64>> {
-    use satcons_core::ode::OdeSystem;
-    let x = vec1("x", x)?;
-    if x.len() != m.dim() {
-        return Err(
-            crate::error::PyCoreError(satcons_core::Error::LengthMismatch {
-                what: "x",
-                got: x.len(),
-                expected: m.dim(),
-            })
-            .into(),
-        );
-    }
-    Ok(x)
-}
-
-/// A state for `m` from any array of real numbers, with the shape it came
-/// in: flat `(dim,)`, or for agents in `R^d` also `(n, d)` (agent-major).
-/// Anything else is a `StateError` naming the shapes it takes.
-pub fn state_arg(
+/// A state argument `name` for `m` from any array of real numbers, with
+/// the shape it came in: flat `(dim,)`, or for agents in `R^d` also
+/// `(n, d)` (agent-major). Anything else is a `StateError` naming `name`
+/// and the shapes it takes. The one reading of a state in the bindings.
+pub fn state(
+    name: &str,
     m: &satcons_core::model::Model,
     x: &Bound<'_, PyAny>,
 ) -> PyResult<(Vec<f64>, Vec<usize>)> {
     use satcons_core::ode::OdeSystem;
-    let (n, d, dim) = (m.n(), crate::vector::agent_dim(m), m.dim());
+    let (n, d, dim) = (m.n(), m.agent_dim(), m.dim());
     let want = if d > 1 {
         format!("({n}, {d}) (agents in R^{d}) or flat ({dim},) in agent-major order")
     } else {
         format!("({dim},)")
     };
     let bad = |what: String| {
-        crate::error::StateError::new_err(format!("x {what}; expected shape {want}"))
+        crate::error::StateError::new_err(format!("{name} {what}; expected shape {want}"))
     };
     let np = x.py().import("numpy")?;
     let a = np
@@ -69,7 +51,7 @@ pub fn state_arg(
         .call_method1("ascontiguousarray", (a, "float64"))?
         .call_method0("ravel")?
         .extract()?;
-    Ok((vec1("x", &flat)?, shape))
+    Ok((vec1(name, &flat)?, shape))
 }
 
 /// A C-contiguous 2-D float array as `(rows, cols, data)`.

@@ -6,7 +6,7 @@ use pyo3::types::{PyList, PyTuple};
 use satcons_core::model::{DoubleIntegrator, Model, SingleIntegrator, Topology};
 use satcons_core::ode::OdeSystem;
 
-use crate::convert::{from_json, real, reduce_json, state_arg, type_name};
+use crate::convert::{from_json, real, reduce_json, state, type_name};
 use crate::error::{satcons_err, PyCoreError};
 use crate::graph::{python_repr, reduce_labelled, Labels, PyGraph};
 use crate::interrupt::interruptible;
@@ -21,7 +21,7 @@ fn rhs_of<'py>(
     t: f64,
     x: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (x, shape) = state_arg(m, x)?;
+    let (x, shape) = state("x", m, x)?;
     let mut dx = satcons_core::limits::vec_of("dx", x.len(), 0.0).map_err(PyCoreError::from)?;
     m.rhs(t, &x, &mut dx);
     Ok(PyArray1::from_vec(py, dx).reshape(shape)?.into_any())
@@ -53,7 +53,7 @@ macro_rules! model_common {
             /// scalar agents (double integrators too).
             #[getter]
             fn agent_dim(&self) -> usize {
-                crate::vector::agent_dim(&self.inner)
+                self.inner.agent_dim()
             }
             /// The right-hand side ``f(t, x)`` (for use with other solvers),
             /// in the shape of ``x``: ``(dim,)``, or for agents in ``R^d``

@@ -138,7 +138,7 @@ pub fn _dense_from_parts(
 pub fn _simulate<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
-    x0: PyReadonlyArray1<'py, f64>,
+    x0: &Bound<'py, PyAny>,
     t0: f64,
     t1: Option<f64>,
     t_eval: Option<PyReadonlyArray1<'py, f64>>,
@@ -146,7 +146,7 @@ pub fn _simulate<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model_arg(model)?;
-    let x0 = vec1("x0", &x0)?;
+    let x0 = state_arg("x0", m, x0)?;
     let mut opts = options_arg(options.as_ref(), m.dim())?;
     if let Some(t) = &t_eval {
         // The output holds a state and a time per point: refuse a t_eval
@@ -299,26 +299,9 @@ fn model_arg<'a>(model: &'a Bound<'_, PyAny>) -> PyResult<&'a Model> {
     })
 }
 
-/// A state argument: a 1-D float64 numpy array of the model's dimension,
-/// refused with a `SatconsError` naming `name` otherwise (no casting: the
-/// Python wrappers convert, strictly, before they call in).
-fn state_arg(name: &'static str, m: &Model, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    let a: PyReadonlyArray1<'_, f64> = x.extract().map_err(|_| {
-        satcons_err(format!(
-            "{name} must be a 1-D float64 numpy array, got {}",
-            type_name(x)
-        ))
-    })?;
-    let v = vec1(name, &a)?;
-    if v.len() != m.dim() {
-        return Err(PyCoreError(satcons_core::Error::LengthMismatch {
-            what: name,
-            got: v.len(),
-            expected: m.dim(),
-        })
-        .into());
-    }
-    Ok(v)
+/// A state argument of `m`, flat (see [`crate::convert::state`]).
+fn state_arg(name: &str, m: &Model, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    Ok(crate::convert::state(name, m, x)?.0)
 }
 
 /// The warning for a run whose verdict is undecided: why, and what would

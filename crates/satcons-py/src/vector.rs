@@ -74,14 +74,6 @@ pub fn output_to_py(py: Python<'_>, m: &Model) -> PyResult<Option<Py<PyAny>>> {
     }))
 }
 
-/// Components per agent.
-pub fn agent_dim(m: &Model) -> usize {
-    match m {
-        Model::Vector(v) => v.components(),
-        _ => 1,
-    }
-}
-
 /// A prediction as the dict `satcons.Prediction` is built from.
 pub fn prediction_dict<'py>(py: Python<'py>, p: Prediction) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
@@ -126,13 +118,7 @@ pub fn _decision_values(
     let Model::Vector(v) = m else {
         return Ok(None);
     };
-    let a: numpy::PyReadonlyArray1<'_, f64> = x.extract().map_err(|_| {
-        satcons_err(format!(
-            "x must be a 1-D float64 numpy array, got {}",
-            type_name(x)
-        ))
-    })?;
-    let x = crate::convert::state_for(m, &a)?;
+    let (x, _) = crate::convert::state("x", m, x)?;
     Ok(v.decision_values(&x))
 }
 

@@ -388,7 +388,7 @@ fn scenarios_take_dim_and_radial_saturation() {
     let Model::Vector(m) = &s.model else {
         panic!("{:?}", s.model)
     };
-    assert_eq!((m.n(), m.components()), (5, 2));
+    assert_eq!((m.n(), m.components(), s.model.agent_dim()), (5, 2, 2));
     assert!(m.output().is_radial());
     assert_eq!(s.x0.len(), 10);
     for k in 0..2 {
