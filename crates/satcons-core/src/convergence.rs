@@ -5,7 +5,7 @@
 //!
 //! - the *spread* `E(t) = max_i x_i - min_i x_i` (positions, for double
 //!   integrators; for agents in `R^d` the largest spread of one component,
-//!   as in [`crate::vector_model`]), taken as its suffix maximum `max_{j >= k} E(t_j)` so that
+//!   as in [`crate::model::vector`]), taken as its suffix maximum `max_{j >= k} E(t_j)` so that
 //!   "below `eps`" means "below `eps` from here to the end";
 //! - the time to `eps`-consensus: the first sample from which the spread
 //!   stays at most `eps`, with the gap to the sample before it as the
@@ -54,10 +54,10 @@ use crate::error::{Error, Result};
 use crate::graph::{Graph, DENSE_LIMIT};
 use crate::interrupt::Poll;
 use crate::limits;
+use crate::model::vector::VectorIntegrator;
 use crate::model::{Model, Topology};
 use crate::ode::OdeSystem;
 use crate::saturation::Saturation;
-use crate::vector_model::VectorIntegrator;
 use crate::verdict::Accuracy;
 
 /// The spreads a report gives the time to, by default.

@@ -125,7 +125,7 @@ pub fn horizon_cap(model: &Model, x0: &[f64], tol: f64) -> Result<f64> {
 /// scalar model on the same graph with the bounds of one output component
 /// (for the radial map, `±s_i`). For the radial map this is only an
 /// estimate: its rate is not known in closed form.
-fn vector_cap(m: &crate::vector_model::VectorIntegrator, x0: &[f64], tol: f64) -> Result<f64> {
+fn vector_cap(m: &crate::model::vector::VectorIntegrator, x0: &[f64], tol: f64) -> Result<f64> {
     let scalar = Model::Single(crate::model::SingleIntegrator::fixed(
         m.graph().clone(),
         m.saturation(),

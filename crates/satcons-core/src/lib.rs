@@ -49,7 +49,8 @@ use ode::linalg::simd;
 pub mod spectra;
 use ode::linalg::sums;
 pub mod theory;
-pub mod vector_model;
+/// The R^d model by the path the scenario reader imports it from.
+pub(crate) use model::vector as vector_model;
 pub mod verdict;
 
 pub use error::{Error, Result};

@@ -24,6 +24,7 @@ use crate::saturation::Saturation;
 use crate::schedule::{Schedule, WeightLaw};
 
 mod on_schedule;
+pub mod vector;
 
 /// `sum_ij a_ij (u_i - u_j)(z_i - z_j)` over the adjacency.
 fn pair_sum(g: &Graph, u: &[f64], z: &[f64]) -> f64 {
@@ -891,11 +892,11 @@ pub enum Model {
     /// Double integrators.
     Double(DoubleIntegrator),
     /// Single integrators with states in `R^d`.
-    Vector(crate::vector_model::VectorIntegrator),
+    Vector(vector::VectorIntegrator),
 }
 
-impl From<crate::vector_model::VectorIntegrator> for Model {
-    fn from(m: crate::vector_model::VectorIntegrator) -> Self {
+impl From<vector::VectorIntegrator> for Model {
+    fn from(m: vector::VectorIntegrator) -> Self {
         Model::Vector(m)
     }
 }
@@ -955,7 +956,7 @@ impl Model {
     }
 
     /// The nonlinearity (for vector agents with radial saturation, the
-    /// scalar model's identity: see [`crate::vector_model`]).
+    /// scalar model's identity: see [`vector`]).
     pub fn saturation(&self) -> &Saturation {
         match self {
             Model::Single(m) => m.saturation(),

@@ -38,6 +38,7 @@ use crate::saturation::Saturation;
 use crate::sums::ExactSum;
 
 mod schedules;
+pub mod vector;
 
 /// Which result of the paper applies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -357,7 +358,7 @@ pub fn predict(model: &Model, x0: &[f64]) -> Result<Prediction> {
     match model {
         Model::Single(m) => predict_single(m, x0),
         Model::Double(m) => predict_double(m, x0),
-        Model::Vector(m) => m.predict(x0),
+        Model::Vector(m) => vector::predict(m, x0),
     }
 }
 

@@ -2,8 +2,8 @@
 
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
+use satcons_core::model::vector::VectorOutput;
 use satcons_core::saturation::Levels;
-use satcons_core::vector_model::VectorOutput;
 
 use crate::convert::{from_json, reduce_json, Reduce};
 use crate::error::{satcons_err, PyCoreError, SaturationError};
@@ -75,7 +75,7 @@ impl PyRadialSaturation {
             )));
         }
         let mut y = satcons_core::limits::vec_of("y", x.len(), 0.0).map_err(PyCoreError::from)?;
-        satcons_core::vector_model::project(s, x, &mut y);
+        satcons_core::model::vector::project(s, x, &mut y);
         Ok(PyArray1::from_vec(py, y))
     }
 

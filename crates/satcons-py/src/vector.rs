@@ -2,9 +2,9 @@
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use satcons_core::model::vector::{VectorIntegrator, VectorOutput};
 use satcons_core::model::Model;
 use satcons_core::theory::Prediction;
-use satcons_core::vector_model::{VectorIntegrator, VectorOutput};
 
 use crate::convert::{positive_count, type_name};
 use crate::error::{satcons_err, PyCoreError};
@@ -95,7 +95,9 @@ pub fn components<'py>(
     let Model::Vector(v) = m else {
         return Ok(None);
     };
-    let Some(parts) = v.predict_components(x0).map_err(PyCoreError::from)? else {
+    let Some(parts) =
+        satcons_core::theory::vector::predict_components(v, x0).map_err(PyCoreError::from)?
+    else {
         return Ok(None);
     };
     let dicts = parts

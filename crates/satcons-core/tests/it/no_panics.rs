@@ -65,12 +65,12 @@ const ALLOWED: &[(&str, &str, &str)] = &[
         "the edges come from a Schedule, whose constructor refused n = 0, endpoints out of range and self-loops; the BTreeSet of pairs ((min, max) when undirected, (i, j) when directed) has no duplicates, and the weight is 1",
     ),
     (
-        "vector_model.rs",
+        "model/vector.rs",
         "crate::model::Topology::Switching(_) => unreachable!(\"built on a fixed graph\"),",
         "the scalar model is a private field that VectorIntegrator::new (the only constructor, which deserialisation goes through) builds with SingleIntegrator::fixed",
     ),
     (
-        "vector_model.rs",
+        "model/vector.rs",
         "self.scalar.kernel().expect(\"built on a fixed graph\")",
         "as above: the scalar model is on a fixed graph, for which SingleIntegrator::kernel always answers (it makes the kernel if missing)",
     ),

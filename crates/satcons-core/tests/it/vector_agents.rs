@@ -5,12 +5,12 @@
 use nalgebra::{DMatrix, DVector};
 use satcons_core::batch::{run_batch, spread, BatchOptions};
 use satcons_core::graph::Graph;
+use satcons_core::model::vector::{VectorIntegrator, VectorOutput};
 use satcons_core::model::{Model, SingleIntegrator};
 use satcons_core::ode::{solve, Method, Options, Output, StopReason};
 use satcons_core::saturation::{Levels, Saturation};
 use satcons_core::scenario::Scenario;
-use satcons_core::theory::{predict, Theorem};
-use satcons_core::vector_model::{VectorIntegrator, VectorOutput};
+use satcons_core::theory::{self, predict, Theorem};
 
 /// Tight tolerances, kinks located (so that a run's step sequence does not
 /// decide its accuracy at the saturation's corners).
@@ -124,7 +124,9 @@ fn a_componentwise_run_is_d_scalar_runs() {
             }
             // The theory per component is the scalar theory.
             let whole = predict(&vector.clone().into(), &x0).unwrap();
-            let parts = vector.predict_components(&x0).unwrap().unwrap();
+            let parts = theory::vector::predict_components(&vector, &x0)
+                .unwrap()
+                .unwrap();
             for (k, c) in cols.iter().enumerate() {
                 // Compared as text: the limits hold NaN for open agents.
                 let want = predict(&scalar.clone().into(), c).unwrap();
@@ -149,14 +151,16 @@ fn per_component_predictions_decide_each_component() {
     )
     .unwrap();
     let x0 = [2.0, 4.0, 0.0, 1.0, -1.0, 3.0, 1.0, 0.0];
-    let parts = m.predict_components(&x0).unwrap().unwrap();
+    let parts = theory::vector::predict_components(&m, &x0)
+        .unwrap()
+        .unwrap();
     assert_eq!(parts[0].theorem, Some(Theorem::T3_1));
     assert_eq!(parts[0].consensus, Some(true));
     assert_eq!(parts[0].decision_value, Some(0.5));
     assert_eq!(parts[1].consensus, Some(false));
     assert_eq!(parts[1].decision_value, Some(2.0));
     assert_eq!(m.decision_values(&x0), Some(vec![0.5, 2.0]));
-    let whole = m.predict(&x0).unwrap();
+    let whole = theory::vector::predict(&m, &x0).unwrap();
     assert_eq!(whole.theorem, Some(Theorem::T3_1));
     assert_eq!(whole.consensus, Some(false));
     // Simulated: component 0 agrees on 0.5, component 1 does not agree.

@@ -8,7 +8,7 @@
 //!   each component (agent `i`'s level for all of its components). The
 //!   dynamics decouple into `d` copies of the scalar model on the same
 //!   graph, so the paper's theorems hold per component
-//!   ([`VectorIntegrator::predict_components`]).
+//!   ([`crate::theory::vector::predict_components`]).
 //! - [`VectorOutput::Radial`]: `y_i = x_i min(1, s_i / ||x_i||_2)`, the
 //!   projection onto the ball of radius `s_i`. No theorem of the paper
 //!   covers it; it is only simulated.
@@ -22,7 +22,7 @@
 //!
 //! ```
 //! use satcons_core::{graph::Graph, saturation::Saturation, ode::OdeSystem};
-//! use satcons_core::vector_model::{VectorIntegrator, VectorOutput};
+//! use satcons_core::model::vector::{VectorIntegrator, VectorOutput};
 //! let sat = VectorOutput::componentwise(Saturation::symmetric(1.0).unwrap());
 //! let m = VectorIntegrator::new(Graph::path(2).unwrap(), 2, sat).unwrap();
 //! let mut dx = [0.0; 4];
@@ -36,14 +36,13 @@ use std::ops::Range;
 use nalgebra_sparse::{CooMatrix, CscMatrix};
 use serde::{Deserialize, Serialize};
 
+use super::SingleIntegrator;
 use crate::error::{Error, Result};
 use crate::graph::Graph;
 use crate::kernel::Kernel;
 use crate::limits;
-use crate::model::SingleIntegrator;
 use crate::ode::{LinearFlow, LinearInvariant, LinearTail, OdeSystem};
 use crate::saturation::{Levels, Saturation};
-use crate::theory::{predict, Prediction};
 
 thread_local! {
     /// This thread's scratch: one component gathered (`n`), its image (`n`),
@@ -131,7 +130,7 @@ fn norm(v: &[f64]) -> f64 {
 ///
 /// ```
 /// let mut y = [0.0; 2];
-/// satcons_core::vector_model::project(1.0, &[3e200, 4e200], &mut y);
+/// satcons_core::model::vector::project(1.0, &[3e200, 4e200], &mut y);
 /// assert!((y[0] - 0.6).abs() < 1e-15 && (y[1] - 0.8).abs() < 1e-15);
 /// ```
 pub fn project(s: f64, x: &[f64], y: &mut [f64]) {
@@ -315,86 +314,6 @@ impl VectorIntegrator {
                 }
             }
         }
-    }
-
-    /// The theory per component, for the componentwise map: the model is
-    /// `d` copies of the scalar one, so component `k` gets the scalar
-    /// prediction from `x0[., k]` (its decision value the `p`-weighted mean
-    /// of component `k`). `None` for the radial map, which no theorem
-    /// covers.
-    ///
-    /// # Errors
-    /// As [`predict`].
-    pub fn predict_components(&self, x0: &[f64]) -> Result<Option<Vec<Prediction>>> {
-        crate::error::check_len("x0", x0.len(), self.dim())?;
-        crate::error::check_finite("x0", x0)?;
-        if self.output.is_radial() {
-            return Ok(None);
-        }
-        let scalar = crate::model::Model::Single(self.scalar.clone());
-        (0..self.d)
-            .map(|k| predict(&scalar, &self.component(x0, k)?))
-            .collect::<Result<Vec<_>>>()
-            .map(Some)
-    }
-
-    /// The prediction for the whole state: consensus (of every component)
-    /// when every component's theorem says so, none as soon as one says
-    /// none, `None` where any is open; the limit agent-major from the
-    /// components'. The decision value is per component
-    /// ([`VectorIntegrator::predict_components`]), so it is `None` here.
-    ///
-    /// # Errors
-    /// As [`predict`].
-    pub fn predict(&self, x0: &[f64]) -> Result<Prediction> {
-        let Some(parts) = self.predict_components(x0)? else {
-            return Ok(Prediction {
-                theorem: None,
-                consensus: None,
-                decision_value: None,
-                limit: None,
-                reason: "no theorem applies: radial (norm) saturation couples an agent's \
-                         components, so the scalar theorems do not decompose onto it and the \
-                         paper has no result for it; only simulation answers"
-                    .into(),
-            });
-        };
-        let theorem = parts[0]
-            .theorem
-            .filter(|t| parts.iter().all(|p| p.theorem == Some(*t)));
-        let consensus = if parts.iter().any(|p| p.consensus == Some(false)) {
-            Some(false)
-        } else if parts.iter().all(|p| p.consensus == Some(true)) {
-            Some(true)
-        } else {
-            None
-        };
-        let limit = parts
-            .iter()
-            .map(|p| p.limit.clone())
-            .collect::<Option<Vec<_>>>()
-            .map(|cols| {
-                (0..self.n())
-                    .flat_map(|i| cols.iter().map(move |c| c[i]))
-                    .collect::<Vec<f64>>()
-            });
-        let reason = parts
-            .iter()
-            .enumerate()
-            .map(|(k, p)| format!("component {k}: {}", p.reason))
-            .collect::<Vec<_>>()
-            .join("; ");
-        Ok(Prediction {
-            theorem,
-            consensus,
-            decision_value: None,
-            limit,
-            reason: format!(
-                "componentwise saturation: the {} components are independent copies of the \
-                 scalar model on the same graph, so the theorems apply per component; {reason}",
-                self.d
-            ),
-        })
     }
 
     /// The `p`-weighted mean of each component at `x` (`mean x[., k]` when
