@@ -440,7 +440,7 @@ class SimulationResult:
         y = np.ascontiguousarray(self.y.T, dtype=np.float64)
         t = np.ascontiguousarray(self.t, dtype=np.float64)
         o = self.options or _satcons.default_options()
-        return Judgement._of(_satcons._judge(self.model, t, y, o["rtol"], o["atol"], tol,
+        return Judgement._of(_satcons._judge(self.model, t, y, (o["rtol"], o["atol"]), tol,
                                             self.status == "steady_state"))
 
     def consensus(self, tol: Optional[float] = None) -> Verdict:
@@ -732,7 +732,7 @@ def simulate(
     t0, t1 = (0.0, None) if t_span is None else _span(t_span)
     bar = _RunProgress(_opt_flag("progress", progress))
     try:
-        d = _satcons._simulate(model, x, t0, t1, te, _given(dict(options)), bar if bar.wanted else None)
+        d = _satcons._simulate(model, x, (t0, t1), te, _given(dict(options)), bar if bar.wanted else None)
         stopped_by = d.pop("interrupt")
         res = SimulationResult(model=model, x0=x, **d)
         if stopped_by is None:

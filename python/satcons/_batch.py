@@ -203,10 +203,8 @@ def _run_chunk(model: Model, x0s: np.ndarray, t_span: Optional[Tuple[float, floa
     # Dask may hand a chunk over as an unaligned view of its message buffer;
     # the Rust side needs aligned, C-contiguous memory.
     x0s = np.require(x0s, dtype=np.float64, requirements=["C", "A"])
-    d = _satcons._sweep(
-        model, x0s, 0.0 if t_span is None else t_span[0], None if t_span is None else t_span[1], kw["options"],
-        kw["consensus_tol"], kw["threads"], progress,
-    )
+    span = (0.0, None) if t_span is None else (t_span[0], t_span[1])
+    d = _satcons._sweep(model, x0s, span, kw, progress)
     stopped_by = d.pop("interrupt")
     d["status"] = np.asarray(d["status"], dtype=object)
     d["verdict"] = np.asarray(d["verdict"], dtype=object)

@@ -197,8 +197,9 @@ def convergence(res: SimulationResult, eps: Any = None, floor: Optional[float] =
     o = res.options or _satcons.default_options()
     y = np.ascontiguousarray(res.y.T, dtype=np.float64)
     t = np.ascontiguousarray(res.t, dtype=np.float64)
-    d = _satcons._convergence(res.model, t, y, _eps_list(eps), fl, (float(o["rtol"]), float(o["atol"])),
-                              res.linear_from, _flag("reference", reference))
+    d = _satcons._convergence(res.model, t, y, dict(
+        eps=_eps_list(eps), floor=fl, accuracy=(float(o["rtol"]), float(o["atol"])), linear_from=res.linear_from,
+        reference=_flag("reference", reference)))
     d["eps_times"] = tuple(EpsTime(*e) for e in d["eps_times"])
     d["fit"] = None if d["fit"] is None else RateFit(**d["fit"])
     d["notes"] = tuple(d["notes"])
@@ -428,9 +429,10 @@ def convergence_study(
             last[0] = done
 
     try:
-        out = _satcons._convergence_study(models, cases, _given(dict(options)), _float("eps", eps),
-                                          _count("samples", samples), _opt_count("threads", threads, minimum=1),
-                                          _float("max_agent_steps", max_agent_steps), tick)
+        settings = dict(eps=_float("eps", eps), samples=_count("samples", samples),
+                        threads=_opt_count("threads", threads, minimum=1),
+                        max_agent_steps=_float("max_agent_steps", max_agent_steps))
+        out = _satcons._convergence_study(models, cases, _given(dict(options)), settings, tick)
     finally:
         if bar is not None:
             bar.close()

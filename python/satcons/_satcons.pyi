@@ -238,20 +238,21 @@ def _unpickle(kind: str, json: str) -> Any: ...
 def _with_seed(graph: Graph, seed: int) -> Graph: ...
 def _dense_from_parts(dim: int, t: npt.NDArray[np.float64], coeffs: npt.NDArray[np.float64]) -> DenseSolution: ...
 def _simulate(
-    model: _AnyModel, x0: npt.NDArray[np.float64], t0: float, t1: Optional[float], t_eval: Optional[npt.NDArray[np.float64]],
-    options: Optional[dict[str, Any]], progress: Optional[Callable[[float, float], Any]],
+    model: _AnyModel, x0: npt.NDArray[np.float64], span: tuple[float, Optional[float]],
+    t_eval: Optional[npt.NDArray[np.float64]], options: Optional[dict[str, Any]],
+    progress: Optional[Callable[[float, float], Any]],
 ) -> dict[str, Any]: ...
 def _predict(model: _AnyModel, x0: npt.NDArray[np.float64]) -> dict[str, Any]: ...
 def _spread(model: _AnyModel, x: npt.NDArray[np.float64]) -> float: ...
 def _judge(
-    model: _AnyModel, t: npt.NDArray[np.float64], y: npt.NDArray[np.float64], rtol: float, atol: float, tol: Optional[float],
-    steady: bool,
+    model: _AnyModel, t: npt.NDArray[np.float64], y: npt.NDArray[np.float64], accuracy: tuple[float, float],
+    tol: Optional[float], steady: bool,
 ) -> dict[str, Any]: ...
 def _decision_value(model: _AnyModel, x: npt.NDArray[np.float64]) -> Optional[float]: ...
 def _decision_values(model: _AnyModel, x: npt.NDArray[np.float64]) -> Optional[list[float]]: ...
 def _sweep(
-    model: _AnyModel, x0s: npt.NDArray[np.float64], t0: float, t1: Optional[float],
-    options: Optional[dict[str, Any]], consensus_tol: Optional[float], threads: Optional[int],
+    model: _AnyModel, x0s: npt.NDArray[np.float64], span: tuple[float, Optional[float]],
+    settings: dict[str, Any],  # options, consensus_tol, threads
     progress: Optional[Callable[[int], Any]],
 ) -> dict[str, Any]: ...
 def _load_scenario(path: str, allow_outside: bool) -> dict[str, Any]: ...
@@ -262,12 +263,12 @@ def _check_options(options: Optional[dict[str, Any]], dim: int) -> dict[str, Any
 # The convergence report and study (satcons._convergence wraps them).
 __all__ += ["_convergence", "_convergence_study"]
 def _convergence(
-    model: _AnyModel, t: npt.NDArray[np.float64], y: npt.NDArray[np.float64], eps: Optional[list[float]], floor: Optional[float],
-    accuracy: Optional[tuple[float, float]], linear_from: Optional[float], reference: bool,
+    model: _AnyModel, t: npt.NDArray[np.float64], y: npt.NDArray[np.float64],
+    settings: dict[str, Any],  # eps, floor, accuracy, linear_from, reference
 ) -> dict[str, Any]: ...
 def _convergence_study(
     models: list[_AnyModel], cases: list[tuple[int, float, float, int]], options: Optional[dict[str, Any]],
-    eps: float, samples: int, threads: Optional[int], max_agent_steps: float,
+    settings: dict[str, Any],  # eps, samples, threads, max_agent_steps
     progress: Optional[Callable[[int], Any]],
 ) -> dict[str, Any]: ...
 

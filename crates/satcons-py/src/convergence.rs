@@ -23,34 +23,48 @@ fn model_arg<'a>(name: &str, model: &'a Bound<'_, PyAny>) -> PyResult<&'a Model>
     })
 }
 
-/// The report of a run's samples: `t` (increasing), `y` of shape
-/// `(len(t), dim)`; `eps` the spreads to time (`None`: the defaults);
-/// `accuracy` the run's `(rtol, atol)`; `linear_from` the auto method's
-/// hand-over time; `reference` whether to compute the theory's rate.
-#[pyfunction]
-#[pyo3(signature = (model, t, y, eps, floor, accuracy, linear_from, reference))]
-#[allow(clippy::too_many_arguments)] // each argument is its own concept
-pub fn _convergence<'py>(
-    py: Python<'py>,
-    model: &Bound<'py, PyAny>,
-    t: PyReadonlyArray1<'py, f64>,
-    y: PyReadonlyArray2<'py, f64>,
+/// What a report takes besides the samples, as a dict with the fields of
+/// [`ReportOptions`]: `eps` the spreads to time (`None`: the defaults),
+/// `floor`, `accuracy` the run's `(rtol, atol)`, `linear_from` the auto
+/// method's hand-over time, `reference` whether to compute the theory's
+/// rate.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+pub struct ReportSettings {
     eps: Option<Vec<f64>>,
     floor: Option<f64>,
     accuracy: Option<(f64, f64)>,
     linear_from: Option<f64>,
     reference: bool,
+}
+
+impl From<ReportSettings> for ReportOptions {
+    fn from(s: ReportSettings) -> Self {
+        ReportOptions {
+            eps: s.eps.unwrap_or_else(|| convergence::DEFAULT_EPS.to_vec()),
+            floor: s.floor,
+            accuracy: s.accuracy,
+            linear_from: s.linear_from,
+            reference: s.reference,
+        }
+    }
+}
+
+/// The report of a run's samples: `t` (increasing), `y` of shape
+/// `(len(t), dim)`, with the `settings` of [`ReportSettings`].
+#[pyfunction]
+#[pyo3(signature = (model, t, y, settings))]
+pub fn _convergence<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    t: PyReadonlyArray1<'py, f64>,
+    y: PyReadonlyArray2<'py, f64>,
+    settings: ReportSettings,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model_arg("model", model)?;
     let t = vec1("t", &t)?;
     let (_, _, y) = vec2("y", &y)?;
-    let opts = ReportOptions {
-        eps: eps.unwrap_or_else(|| convergence::DEFAULT_EPS.to_vec()),
-        floor,
-        accuracy,
-        linear_from,
-        reference,
-    };
+    let opts = ReportOptions::from(settings);
     let r =
         interruptible(py, || convergence::report(m, &t, &y, &opts)).map_err(PyCoreError::from)?;
     let d = PyDict::new(py);
@@ -113,23 +127,37 @@ pub fn _convergence<'py>(
     Ok(d)
 }
 
+/// A study's settings besides the solver options, as a dict with those
+/// fields of [`study::StudyOptions`].
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+pub struct StudySettings {
+    eps: f64,
+    samples: usize,
+    threads: Option<usize>,
+    max_agent_steps: f64,
+}
+
 /// Runs a convergence study: `cases` are `(model index, mean, width,
-/// seed)`; the result holds one column per measured quantity, and the
-/// exception that stopped it (Ctrl-C) under `"interrupt"`.
+/// seed)`, `options` the solver options by name; the result holds one
+/// column per measured quantity, and the exception that stopped it (Ctrl-C)
+/// under `"interrupt"`.
 #[pyfunction]
-#[pyo3(signature = (models, cases, options, eps, samples, threads, max_agent_steps, progress))]
-#[allow(clippy::too_many_arguments)] // each argument is its own concept
+#[pyo3(signature = (models, cases, options, settings, progress))]
 pub fn _convergence_study<'py>(
     py: Python<'py>,
     models: Vec<Bound<'py, PyAny>>,
     cases: Vec<(usize, f64, f64, u64)>,
     options: Option<Bound<'py, PyDict>>,
-    eps: f64,
-    samples: usize,
-    threads: Option<usize>,
-    max_agent_steps: f64,
+    settings: StudySettings,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let StudySettings {
+        eps,
+        samples,
+        threads,
+        max_agent_steps,
+    } = settings;
     let core: Vec<Model> = models
         .iter()
         .enumerate()

@@ -128,23 +128,26 @@ pub fn _dense_from_parts(
     Ok(PyDense { inner })
 }
 
-/// Integrates a model; the Python `satcons.simulate` wraps this.
-/// `options` holds the solver options by name (see `default_options`);
-/// `progress(t, t_end)`, if given, is called once before the run and then
-/// at most ten times a second with the time reached.
+/// A run's span `(t0, t1)` as the Python layer passes it; `t1 = None`
+/// runs until settled, to a horizon from the network.
+type Span = (f64, Option<f64>);
+
+/// Integrates a model over `span`; the Python `satcons.simulate` wraps
+/// this. `options` holds the solver options by name (see
+/// `default_options`); `progress(t, t_end)`, if given, is called once
+/// before the run and then at most ten times a second with the time reached.
 #[pyfunction]
-#[pyo3(signature = (model, x0, t0, t1, t_eval, options, progress))]
-#[allow(clippy::too_many_arguments)] // each argument is its own concept
+#[pyo3(signature = (model, x0, span, t_eval, options, progress))]
 pub fn _simulate<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
     x0: &Bound<'py, PyAny>,
-    t0: f64,
-    t1: Option<f64>,
+    span: Span,
     t_eval: Option<PyReadonlyArray1<'py, f64>>,
     options: Option<Bound<'py, PyDict>>,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let (t0, t1) = span;
     let m = model_arg(model)?;
     let x0 = state_arg("x0", m, x0)?;
     let mut opts = options_arg(options.as_ref(), m.dim())?;
@@ -270,18 +273,17 @@ fn judgement_dict<'py>(py: Python<'py>, j: Judgement) -> PyResult<Bound<'py, PyD
 /// accuracy); `steady`: the run stopped at a steady state.
 /// `SimulationResult.verdict` wraps this.
 #[pyfunction]
-#[pyo3(signature = (model, t, y, rtol, atol, tol, steady))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (model, t, y, accuracy, tol, steady))]
 pub fn _judge<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
     t: PyReadonlyArray1<'py, f64>,
     y: PyReadonlyArray2<'py, f64>,
-    rtol: f64,
-    atol: f64,
+    accuracy: (f64, f64),
     tol: Option<f64>,
     steady: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let (rtol, atol) = accuracy;
     let m = model_arg(model)?;
     let t = vec1("t", &t)?;
     let (_, _, y) = vec2("y", &y)?;
@@ -348,25 +350,38 @@ pub fn _decision_value(model: &Bound<'_, PyAny>, x: &Bound<'_, PyAny>) -> PyResu
     Ok(m.decision_value(&state_arg("x", m, x)?))
 }
 
-/// Runs a batch; the Python `satcons.sweep` wraps this. `progress(done)` is
-/// called about ten times a second. Ctrl-C (or an exception from
-/// `progress`) stops the runs in progress within about 0.1 s and cancels the
-/// rest; the result then carries the exception under `"interrupt"`, for
-/// `sweep` to raise with the partial result attached.
+/// A sweep's settings as the Python layer checks them (the dict of
+/// `satcons._sweep._options`): the solver options by name, the consensus
+/// tolerance and the worker threads, as in [`BatchOptions`].
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+pub struct SweepSettings<'py> {
+    options: Option<Bound<'py, PyDict>>,
+    consensus_tol: Option<f64>,
+    threads: Option<usize>,
+}
+
+/// Runs a batch over `span`; the Python `satcons.sweep` wraps this.
+/// `progress(done)` is called about ten times a second. Ctrl-C (or an
+/// exception from `progress`) stops the runs in progress within about 0.1 s
+/// and cancels the rest; the result then carries the exception under
+/// `"interrupt"`, for `sweep` to raise with the partial result attached.
 #[pyfunction]
-#[pyo3(signature = (model, x0s, t0, t1, options, consensus_tol, threads, progress))]
-#[allow(clippy::too_many_arguments)] // each argument is its own concept
+#[pyo3(signature = (model, x0s, span, settings, progress))]
 pub fn _sweep<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
     x0s: PyReadonlyArray2<'py, f64>,
-    t0: f64,
-    t1: Option<f64>,
-    options: Option<Bound<'py, PyDict>>,
-    consensus_tol: Option<f64>,
-    threads: Option<usize>,
+    span: Span,
+    settings: SweepSettings<'py>,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let SweepSettings {
+        options,
+        consensus_tol,
+        threads,
+    } = settings;
+    let (t0, t1) = span;
     let m = model_arg(model)?;
     let (rows, cols, data) = vec2("x0s", &x0s)?;
     if cols != m.dim() {
