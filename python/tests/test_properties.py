@@ -179,5 +179,5 @@ def test_state_helpers_name_their_arguments(f):
         g("m", np.zeros(3))
     with pytest.raises(sc.StateError, match="x has dtype"):
         g(M3, ["1.0", "2.0", "3.0"])
-    with pytest.raises(sc.StateError, match="x has shape"):
+    with pytest.raises(sc.StateError, match="x has length 4, expected 3"):
         g(M3, np.zeros(4))

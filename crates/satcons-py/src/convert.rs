@@ -16,9 +16,11 @@ pub fn vec1(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
 /// A state argument `name` for `m` from any array of real numbers, with
 /// the shape it came in: flat `(dim,)`, or for agents in `R^d` also
 /// `(n, d)` (agent-major). Anything else is a `StateError` naming `name`
-/// and the shapes it takes. The one reading of a state in the bindings.
+/// and the shapes it takes (for scalar agents, a vector of the wrong length
+/// is the core's length mismatch). The one reading of a state in the
+/// bindings.
 pub fn state(
-    name: &str,
+    name: &'static str,
     m: &satcons_core::model::Model,
     x: &Bound<'_, PyAny>,
 ) -> PyResult<(Vec<f64>, Vec<usize>)> {
@@ -42,6 +44,16 @@ pub fn state(
         return Err(bad(format!("has dtype {dtype}, not real numbers")));
     }
     let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    if let [got] = shape[..] {
+        if d == 1 && got != dim {
+            let e = satcons_core::Error::LengthMismatch {
+                what: name,
+                got,
+                expected: dim,
+            };
+            return Err(crate::error::PyCoreError(e).into());
+        }
+    }
     if shape != [dim] && !(d > 1 && shape == [n, d]) {
         let dims: Vec<String> = shape.iter().map(|s| s.to_string()).collect();
         let comma = if dims.len() == 1 { "," } else { "" };

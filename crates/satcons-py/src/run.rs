@@ -302,7 +302,7 @@ fn model_arg<'a>(model: &'a Bound<'_, PyAny>) -> PyResult<&'a Model> {
 }
 
 /// A state argument of `m`, flat (see [`crate::convert::state`]).
-fn state_arg(name: &str, m: &Model, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+fn state_arg(name: &'static str, m: &Model, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     Ok(crate::convert::state(name, m, x)?.0)
 }
 
