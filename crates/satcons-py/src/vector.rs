@@ -2,9 +2,9 @@
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use satcons_core::model::vector::{VectorIntegrator, VectorOutput};
 use satcons_core::model::Model;
 use satcons_core::theory::Prediction;
-use satcons_core::vector_model::{VectorIntegrator, VectorOutput};
 
 use crate::convert::{positive_count, type_name};
 use crate::error::{satcons_err, PyCoreError};
@@ -74,14 +74,6 @@ pub fn output_to_py(py: Python<'_>, m: &Model) -> PyResult<Option<Py<PyAny>>> {
     }))
 }
 
-/// Components per agent.
-pub fn agent_dim(m: &Model) -> usize {
-    match m {
-        Model::Vector(v) => v.components(),
-        _ => 1,
-    }
-}
-
 /// A prediction as the dict `satcons.Prediction` is built from.
 pub fn prediction_dict<'py>(py: Python<'py>, p: Prediction) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
@@ -103,7 +95,9 @@ pub fn components<'py>(
     let Model::Vector(v) = m else {
         return Ok(None);
     };
-    let Some(parts) = v.predict_components(x0).map_err(PyCoreError::from)? else {
+    let Some(parts) =
+        satcons_core::theory::vector::predict_components(v, x0).map_err(PyCoreError::from)?
+    else {
         return Ok(None);
     };
     let dicts = parts
@@ -126,13 +120,7 @@ pub fn _decision_values(
     let Model::Vector(v) = m else {
         return Ok(None);
     };
-    let a: numpy::PyReadonlyArray1<'_, f64> = x.extract().map_err(|_| {
-        satcons_err(format!(
-            "x must be a 1-D float64 numpy array, got {}",
-            type_name(x)
-        ))
-    })?;
-    let x = crate::convert::state_for(m, &a)?;
+    let (x, _) = crate::convert::state("x", m, x)?;
     Ok(v.decision_values(&x))
 }
 
