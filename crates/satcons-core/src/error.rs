@@ -5,8 +5,8 @@
 
 use thiserror::Error;
 
-use crate::ode::{self, limits::budget_message};
 pub use crate::ode::error::{short_float, short_numbers};
+use crate::ode::{self, limits::budget_message};
 
 /// Everything that can go wrong when building or simulating a network.
 #[derive(Debug, Clone, PartialEq, Error)]

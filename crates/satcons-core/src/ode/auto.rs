@@ -34,8 +34,9 @@ use super::solution::{Solution, StopReason};
 use super::system::OdeSystem;
 use super::{dopri5, rkc};
 
-/// What the steppers have done that the policy must know.
-struct Policy {
+/// The policy: what the steppers have done that it must know, and the
+/// tests it hands them.
+struct Policy<'p, 'a, S: OdeSystem + ?Sized> {
     /// A stiff stretch may go to RKC (see [`rkc_serves`]).
     rkc_allowed: bool,
     /// RKC's turns so far: on its first it hands off where the tail would
@@ -43,6 +44,10 @@ struct Policy {
     /// again: a tail that could not take the flow) it goes on to the end,
     /// and the steppers do not alternate.
     rkc_turns: usize,
+    /// Whether the tail would take the run where it stands.
+    proven: LinearTest<'p, 'a, S>,
+    /// What the tail left for its next turn.
+    memory: &'p Memory,
 }
 
 /// Integrates `sys` as [`crate::ode::solve`] does under [`Method::Auto`]:
@@ -69,97 +74,86 @@ pub(super) fn solve_auto<S: OdeSystem + ?Sized>(
 ) -> Result<Solution> {
     debug_assert_eq!(opts.method, Method::Auto);
     check_problem(sys, span, x0, opts, dopri5::WORK_VECTORS)?;
-    let mut policy = Policy {
-        rkc_allowed: rkc_serves(sys, opts),
-        rkc_turns: 0,
-    };
     let mut tr = Track::new(sys, span, x0, opts, "dopri5");
     let memory = Memory::new(tr.t);
     let proven = |tr: &Track<'_, S>| linear_tail::worth_entering(tr, &memory);
-    let status = run(&mut tr, &mut policy, &proven, &memory)?;
+    let mut policy = Policy {
+        rkc_allowed: rkc_serves(sys, opts),
+        rkc_turns: 0,
+        proven: &proven,
+        memory: &memory,
+    };
+    let status = policy.run(&mut tr)?;
     Ok(tr.finish(status))
 }
 
-/// The turns of the run: Dormand–Prince's (with the tail's stretches inside
-/// them) and RKC's, until one ends the run. Bounded: every turn but a
-/// refused one takes a step, and `max_steps` bounds the run.
-fn run<'a, S: OdeSystem + ?Sized>(
-    tr: &mut Track<'a, S>,
-    policy: &mut Policy,
-    proven: LinearTest<'_, 'a, S>,
-    memory: &Memory,
-) -> Result<StopReason> {
-    loop {
-        let first = tr.stats.nstep == 0;
-        match dopri5_turn(tr, policy, proven, memory) {
-            Ok(Ended::Stop(stop)) => return Ok(stop),
-            Ok(Ended::HandOff(_)) => {}
-            Err(e) if first => return Err(e),
-            Err(e) => {
-                could_not_go_on(tr, "dopri5", &e);
-                return Ok(tr.out_of_memory());
-            }
-        }
-        if let Some(stop) = rkc_turn(tr, policy, proven, memory) {
-            return Ok(stop);
-        }
-    }
-}
-
-/// Dormand–Prince's turn, with a stretch of the tail wherever it hands off
-/// to it; ends where the run does or Dormand–Prince turns stiff.
-///
-/// # Errors
-/// Its work vectors do not fit the memory budget.
-fn dopri5_turn<'a, S: OdeSystem + ?Sized>(
-    tr: &mut Track<'a, S>,
-    policy: &Policy,
-    proven: LinearTest<'_, 'a, S>,
-    memory: &Memory,
-) -> Result<Ended> {
-    let mut dp = dopri5::Run::new(tr, policy.rkc_allowed, Some(proven))?;
-    loop {
-        if dp.track().stats.nstep > 0 {
-            dp.track().switch("dopri5");
-        }
-        match drive(&mut dp) {
-            Ended::HandOff(Observed::Linear) => {
-                let h = dp.step();
-                let held = dopri5::WORK_VECTORS;
-                if let Some(stop) = tail_turn(dp.track(), memory, h, held) {
-                    return Ok(Ended::Stop(stop));
+impl<'a, S: OdeSystem + ?Sized> Policy<'_, 'a, S> {
+    /// The turns of the run: Dormand–Prince's (with the tail's stretches
+    /// inside them) and RKC's, until one ends the run. Bounded: every turn
+    /// but a refused one takes a step, and `max_steps` bounds the run.
+    fn run(&mut self, tr: &mut Track<'a, S>) -> Result<StopReason> {
+        loop {
+            let first = tr.stats.nstep == 0;
+            match self.dopri5_turn(tr) {
+                Ok(Ended::Stop(stop)) => return Ok(stop),
+                Ok(Ended::HandOff(_)) => {}
+                Err(e) if first => return Err(e),
+                Err(e) => {
+                    could_not_go_on(tr, "dopri5", &e);
+                    return Ok(tr.out_of_memory());
                 }
             }
-            ended => return Ok(ended),
+            if let Some(stop) = self.rkc_turn(tr) {
+                return Ok(stop);
+            }
         }
     }
-}
 
-/// RKC's turn (at [`RKC_TIGHTER`] times the tolerances asked for: see the
-/// module docs), and the tail's where RKC hands off to it; a stop where the
-/// run ends, `None` where Dormand–Prince is to go on.
-fn rkc_turn<'a, S: OdeSystem + ?Sized>(
-    tr: &mut Track<'a, S>,
-    policy: &mut Policy,
-    proven: LinearTest<'_, 'a, S>,
-    memory: &Memory,
-) -> Option<StopReason> {
-    let to_tail = (policy.rkc_turns == 0).then_some(proven);
-    policy.rkc_turns += 1;
-    let mut rkc = match rkc::Run::new(tr, to_tail, RKC_TIGHTER) {
-        Ok(rkc) => rkc,
-        Err(e) => {
-            could_not_go_on(tr, "rkc", &e);
-            policy.rkc_allowed = false;
-            return None;
+    /// Dormand–Prince's turn, with a stretch of the tail wherever it hands
+    /// off to it; ends where the run does or Dormand–Prince turns stiff.
+    ///
+    /// # Errors
+    /// Its work vectors do not fit the memory budget.
+    fn dopri5_turn(&self, tr: &mut Track<'a, S>) -> Result<Ended> {
+        let mut dp = dopri5::Run::new(tr, self.rkc_allowed, Some(self.proven))?;
+        loop {
+            if dp.track().stats.nstep > 0 {
+                dp.track().switch("dopri5");
+            }
+            match drive(&mut dp) {
+                Ended::HandOff(Observed::Linear) => {
+                    let h = dp.step();
+                    let held = dopri5::WORK_VECTORS;
+                    if let Some(stop) = tail_turn(dp.track(), self.memory, h, held) {
+                        return Ok(Ended::Stop(stop));
+                    }
+                }
+                ended => return Ok(ended),
+            }
         }
-    };
-    rkc.track().switch("rkc");
-    match drive(&mut rkc) {
-        Ended::Stop(stop) => Some(stop),
-        Ended::HandOff(_) => {
-            let h = rkc.step();
-            tail_turn(tr, memory, h, 0)
+    }
+
+    /// RKC's turn (at [`RKC_TIGHTER`] times the tolerances asked for: see
+    /// the module docs), and the tail's where RKC hands off to it; a stop
+    /// where the run ends, `None` where Dormand–Prince is to go on.
+    fn rkc_turn(&mut self, tr: &mut Track<'a, S>) -> Option<StopReason> {
+        let to_tail = (self.rkc_turns == 0).then_some(self.proven);
+        self.rkc_turns += 1;
+        let mut rkc = match rkc::Run::new(tr, to_tail, RKC_TIGHTER) {
+            Ok(rkc) => rkc,
+            Err(e) => {
+                could_not_go_on(tr, "rkc", &e);
+                self.rkc_allowed = false;
+                return None;
+            }
+        };
+        rkc.track().switch("rkc");
+        match drive(&mut rkc) {
+            Ended::Stop(stop) => Some(stop),
+            Ended::HandOff(_) => {
+                let h = rkc.step();
+                tail_turn(tr, self.memory, h, 0)
+            }
         }
     }
 }

@@ -189,4 +189,3 @@ pub fn short_numbers(text: &str) -> String {
     }
     out
 }
-

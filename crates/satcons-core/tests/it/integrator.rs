@@ -833,7 +833,11 @@ fn the_exact_tail_ends_a_settled_run_however_large_the_weights() {
     assert_eq!(sol.status, StopReason::Finished, "{}", sol.status.message());
     assert!(sol.stats.nstep < 200, "{:?}", sol.stats);
     // The mean (0) is kept.
-    assert!(sol.x_final.iter().all(|v| v.abs() < 1e-6), "{:?}", sol.x_final);
+    assert!(
+        sol.x_final.iter().all(|v| v.abs() < 1e-6),
+        "{:?}",
+        sol.x_final
+    );
 }
 
 #[test]
@@ -845,7 +849,11 @@ fn rodas_starts_on_weights_whose_slopes_square_past_the_float_range() {
     };
     let sol = solve(&m, (0.0, 1.0), &x0, &o).unwrap();
     assert_eq!(sol.status, StopReason::Finished, "{}", sol.status.message());
-    assert!(sol.x_final.iter().all(|v| v.abs() < 1e-6), "{:?}", sol.x_final);
+    assert!(
+        sol.x_final.iter().all(|v| v.abs() < 1e-6),
+        "{:?}",
+        sol.x_final
+    );
 }
 
 #[test]

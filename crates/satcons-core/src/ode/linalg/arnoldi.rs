@@ -35,7 +35,7 @@ use nalgebra_sparse::CscMatrix;
 
 use super::shift_invert::Outcome;
 use super::sparse_lu::{Factored, LuFailure};
-use super::{axpy, dot, norm};
+use super::{axpy, dot, norm, shift_is_stale, TAU};
 use crate::ode::error::{Error, Result};
 use crate::ode::interrupt::Poll;
 use crate::ode::limits;
@@ -44,10 +44,6 @@ use crate::ode::limits;
 pub const MAX_DIM: usize = 64;
 /// The dimensions at which the bound is evaluated.
 const CHECK_AT: [usize; 13] = [4, 8, 12, 16, 20, 24, 28, 32, 40, 48, 56, 60, 64];
-/// `h / gamma` when the factor is made, and the range over which it is kept.
-const TAU: f64 = 10.0;
-const TAU_MIN: f64 = 5.0;
-const TAU_MAX: f64 = 20.0;
 /// LU factors with more entries than this many times `M`'s are not made.
 const FILL_RATIO: usize = 20;
 /// The size of the next vector, relative to the solve's, at which the
@@ -182,8 +178,7 @@ impl ShiftInvertArnoldi {
         poll: &mut Poll,
     ) -> Outcome {
         let n = self.n;
-        let stale = self.gamma == 0.0 || !(TAU_MIN..=TAU_MAX).contains(&(h / self.gamma));
-        if stale {
+        if shift_is_stale(self.gamma, h) {
             match self.refactor(h / TAU) {
                 Ok(true) => {}
                 Ok(false) => return Outcome::NotDefinite,

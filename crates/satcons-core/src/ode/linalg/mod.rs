@@ -42,6 +42,18 @@ pub(crate) fn polled_if_large<T: Send + 'static, R: Send + 'static>(
     })
 }
 
+/// `h / gamma` when a shift-and-invert factor `I - gamma M` is made ...
+pub(crate) const TAU: f64 = 10.0;
+/// ... and the range of `h / gamma` over which one factor is reused: the
+/// propagators' rational approximations stay accurate there.
+const TAU_RANGE: std::ops::RangeInclusive<f64> = 5.0..=20.0;
+
+/// Whether a step of `h` needs a new shift-and-invert factor: none yet
+/// (`gamma = 0`), or `h / gamma` outside [`TAU_RANGE`].
+pub(crate) fn shift_is_stale(gamma: f64, h: f64) -> bool {
+    gamma == 0.0 || !TAU_RANGE.contains(&(h / gamma))
+}
+
 /// The dot product, summed left to right.
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()

@@ -27,18 +27,13 @@ use nalgebra_sparse::CscMatrix;
 
 use super::cholesky::SparseCholesky;
 use super::polled_if_large;
-use super::{axpy, dot, norm};
+use super::{axpy, dot, norm, shift_is_stale, TAU};
 use crate::ode::error::{Error, Result};
 use crate::ode::interrupt::Poll;
 use crate::ode::limits;
 
 /// The largest Krylov dimension; a step that needs more is not taken.
 pub const MAX_DIM: usize = 64;
-/// `h / gamma` when the factor is made.
-const TAU: f64 = 10.0;
-/// The range of `h / gamma` over which one factor is reused.
-const TAU_MIN: f64 = 5.0;
-const TAU_MAX: f64 = 20.0;
 /// A factor with more entries than this many times `M`'s is not worth it.
 const FILL_RATIO: usize = 20;
 
@@ -167,8 +162,7 @@ impl ShiftInvert {
         poll: &mut Poll,
     ) -> Outcome {
         let n = self.n;
-        let stale = self.gamma == 0.0 || !(TAU_MIN..=TAU_MAX).contains(&(h / self.gamma));
-        if stale {
+        if shift_is_stale(self.gamma, h) {
             match self.refactor(h / TAU) {
                 Ok(true) => {}
                 Err(Error::Interrupted { .. }) => return Outcome::Interrupted,
