@@ -518,7 +518,8 @@ impl Graph {
     pub fn ring(n: usize, k: usize) -> Result<Self> {
         check_ring(n, k)?;
         let m = mul("k", k, n, k)?;
-        Self::from_unique_pairs(n, m, "k", || {
+        // Its size follows from both: the budget names the product.
+        Self::from_unique_pairs(n, m, "n * k", || {
             (0..n).flat_map(move |i| (1..=k).map(move |d| (i, (i + d) % n)))
         })
     }
@@ -782,7 +783,7 @@ impl Graph {
             .saturating_add(n.saturating_mul(24))
             .saturating_add(limits::bytes::<(usize, usize)>(m))
             .saturating_add(csr_bytes(n, m.saturating_mul(2)));
-        limits::check("k", peak)?;
+        limits::check("n * k", peak)?;
         let mut poll = Poll::new();
         let mut nb: Vec<BTreeSet<usize>> = limits::vec_of("n", n, BTreeSet::new())?;
         for i in 0..n {
@@ -822,13 +823,13 @@ impl Graph {
                 }
             }
         }
-        let mut pairs = limits::with_capacity("k", m)?;
+        let mut pairs = limits::with_capacity("n * k", m)?;
         for (i, set) in nb.iter().enumerate() {
             poll.check("watts_strogatz")?;
             pairs.extend(set.range(i + 1..).map(|&j| (i, j)));
         }
         drop(nb);
-        Self::from_unique_pairs(n, pairs.len(), "k", || pairs.iter().copied())
+        Self::from_unique_pairs(n, pairs.len(), "n * k", || pairs.iter().copied())
     }
 
     // ----- access -----------------------------------------------------------
@@ -1511,11 +1512,11 @@ mod tests {
         over_budget(Graph::path(1 << 60), "n");
         over_budget(Graph::star(1 << 60), "n");
         bad_parameter(Graph::star(usize::MAX), "n");
-        over_budget(Graph::ring(10_000_000_000, 4_000_000), "k");
+        over_budget(Graph::ring(10_000_000_000, 4_000_000), "n * k");
         over_budget(Graph::erdos_renyi(1_000_000_000, 1.0, 0), "n");
         over_budget(Graph::random_regular(6, 1 << 40, 0), "n");
         over_budget(Graph::random_regular((1 << 30) - 3, 1 << 30, 0), "n");
-        over_budget(Graph::watts_strogatz(1 << 40, 6, 0.1, 0), "k");
+        over_budget(Graph::watts_strogatz(1 << 40, 6, 0.1, 0), "n * k");
         over_budget(Graph::from_edges(1 << 60, &[], false), "n");
         // A deserialised graph goes through the same builder.
         let huge = "n = 1000000000000000000\ndirected = false\nedges = []\n";

@@ -465,6 +465,48 @@ impl Schedule {
         &self.max_column
     }
 
+    /// The edges `(i, j, weight)` active at time `t`, with their weights
+    /// there.
+    ///
+    /// # Errors
+    /// [`Error::BadParameter`] naming `t` where it is not finite, or (on a
+    /// periodic schedule) so large that the segments are shorter than the
+    /// time resolution there, where which one is active is not known.
+    ///
+    /// ```
+    /// use satcons_core::schedule::Schedule;
+    /// let s = Schedule::paper_section_6_2();
+    /// assert_eq!(s.active_edges(0.5).unwrap().len(), 1);
+    /// assert!(s.active_edges(f64::NAN).is_err());
+    /// assert!(s.active_edges(1e300).is_err());
+    /// ```
+    pub fn active_edges(&self, t: f64) -> Result<Vec<(usize, usize, f64)>> {
+        let shortest = self
+            .segments
+            .iter()
+            .map(|s| s.duration)
+            .fold(f64::INFINITY, f64::min);
+        let resolution = 10.0 * t.abs() * f64::EPSILON;
+        let why = if !t.is_finite() {
+            Some("a time must be finite".to_string())
+        } else if self.periodic && shortest <= resolution {
+            Some(format!(
+                "the segments (the shortest lasts {shortest:e}) are shorter than the time resolution there ({resolution:e})"
+            ))
+        } else {
+            None
+        };
+        if let Some(why) = why {
+            return Err(Error::BadParameter {
+                name: "t",
+                value: crate::error::short_float(t),
+                why,
+            });
+        }
+        let edges = &self.segment_at(t).edges;
+        Ok(edges.iter().map(|&(i, j, l)| (i, j, l.at(t))).collect())
+    }
+
     /// The segment active at time `t` (right-continuous: at a boundary the
     /// new segment is active). Times before 0 use the first segment.
     pub fn segment_at(&self, t: f64) -> &Segment {

@@ -389,13 +389,9 @@ impl PySchedule {
     /// The edges ``(i, j, weight)`` active at time ``t``.
     fn active_edges(&self, t: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, f64)>> {
         let t = real("t", t)?;
-        Ok(self
-            .inner
-            .segment_at(t)
-            .edges
-            .iter()
-            .map(|&(i, j, l)| (i, j, l.at(t)))
-            .collect())
+        self.inner
+            .active_edges(t)
+            .map_err(|e| PyCoreError::from(e).into())
     }
 
     fn __repr__(slf: &Bound<'_, Self>) -> String {

@@ -146,7 +146,7 @@ impl StopReason {
             StopReason::Finished => "reached the end of the time span".into(),
             StopReason::SteadyState { t } => format!("reached a steady state at t = {t}"),
             StopReason::MaxSteps { t, max_steps } => {
-                format!("stopped at t = {t}: more than max_steps = {max_steps} steps needed")
+                format!("stopped at t = {t}: more than max_steps = {max_steps} steps needed; raise max_steps or shorten the span, and where the warnings call the problem stiff, method = \"auto\" or \"rodas\" takes far fewer steps")
             }
             StopReason::MaxWork {
                 t,

@@ -862,9 +862,11 @@ fn stop_messages_write_long_numbers_short() {
         t: 8.26e305,
         max_steps: 10,
     };
-    assert_eq!(
-        s.message(),
-        "stopped at t = 8.26e305: more than max_steps = 10 steps needed"
+    assert!(
+        s.message()
+            .starts_with("stopped at t = 8.26e305: more than max_steps = 10 steps needed;"),
+        "{}",
+        s.message()
     );
     let s = StopReason::SteadyState { t: 2.5e-300 };
     assert_eq!(s.message(), "reached a steady state at t = 2.5e-300");
