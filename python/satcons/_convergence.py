@@ -6,7 +6,6 @@ The definitions are in docs/convergence.md."""
 from __future__ import annotations
 
 import io
-import math
 import os
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, List, Optional, Sequence, Tuple
@@ -25,18 +24,12 @@ if TYPE_CHECKING:
 #: The spreads a report times by default.
 DEFAULT_EPS = (1e-1, 1e-2, 1e-3, 1e-4, 1e-6)
 
-#: The graph families a study knows, and what their sizes mean.
-FAMILIES = {
-    "ring": "n agents, each joined to its k nearest neighbours per side (k = 1)",
-    "path": "n agents in a line",
-    "grid": "an n x n grid (n^2 agents)",
-    "complete": "n agents, all joined",
-    "star": "n agents: one hub and n - 1 leaves (Graph.star(n - 1))",
-    "random_regular": "n agents of degree d (d = 4), seeded",
-    "erdos_renyi": "G(n, p) (p = 2 ln(n) / n unless given), seeded; must be connected",
-    "watts_strogatz": "n agents, each joined to k neighbours in all (k = 2, as networkx's), rewired with "
-                      "probability p (p = 0.2), seeded",
-}
+#: The graph families a study knows, and what their sizes mean (the core's
+#: table, shared with scenario files' ``generator = ...``).
+FAMILIES = {name: about for name, (_, about) in _satcons._generator_families().items()}
+
+#: The parameters besides the size each family takes.
+_FAMILY_PARAMS = {name: params for name, (params, _) in _satcons._generator_families().items()}
 
 
 @dataclass(frozen=True)
@@ -206,31 +199,19 @@ def convergence(res: SimulationResult, eps: Any = None, floor: Optional[float] =
     return ConvergenceReport(**d)
 
 
-def _family_graph(family: str, n: int, k: Optional[int], d: int, p: Optional[float],
+def _family_graph(family: str, n: int, k: Optional[int], d: Optional[int], p: Optional[float],
                   seed: int) -> Any:
-    G = _satcons.Graph
-    if family == "ring":
-        return G.ring(n, 1 if k is None else k)
-    if family == "path":
-        return G.path(n)
-    if family == "grid":
-        return G.grid([n, n])
-    if family == "complete":
-        return G.complete(n)
-    if family == "star":
-        return G.star(n - 1)
-    if family == "random_regular":
-        return G.random_regular(d, n, seed)
-    if family == "erdos_renyi":
-        q = p if p is not None else min(1.0, 2.0 * math.log(max(n, 2)) / n)
-        g = G.erdos_renyi(n, q, seed)
-        if not g.is_connected():
-            raise _satcons.GraphError(f"erdos_renyi({n}, {q:.4g}, seed={seed}) is not connected: "
-                                      "raise p or change graph_seed")
-        return g
-    if family == "watts_strogatz":
-        return G.watts_strogatz(n, 2 if k is None else k, 0.2 if p is None else p, seed)
-    raise _satcons.SatconsError(f"family must be one of {', '.join(FAMILIES)}, got {family!r}")
+    """The family's graph of size ``n``, from the parameters it takes (the
+    others do not apply to it); a study needs it connected."""
+    given = {"k": k, "d": d, "p": p, "seed": seed}
+    takes = {name: v for name, v in given.items() if name in _FAMILY_PARAMS[family] and v is not None}
+    g = _satcons._generate(family, n, **takes)
+    if not g.is_connected():
+        args = ", ".join([str(n)] + [f"{name}={v:.4g}" if name == "p" else f"{name}={v}"
+                                     for name, v in takes.items()])
+        hint = "raise p or change graph_seed" if "p" in _FAMILY_PARAMS[family] else "change graph_seed"
+        raise _satcons.GraphError(f"{family}({args}) is not connected: {hint}")
+    return g
 
 
 def _numbers(name: str, v: Any) -> List[float]:
@@ -338,7 +319,7 @@ def convergence_study(
     seeds: Sequence[int] = (0,),
     level: float = 1.0,
     k: Optional[int] = None,
-    d: int = 4,
+    d: Optional[int] = None,
     p: Optional[float] = None,
     graph_seed: int = 0,
     eps: float = 1e-3,
@@ -371,13 +352,17 @@ def convergence_study(
     k : int, optional
         Neighbours per side (``ring``, default 1); neighbours in all, ``k / 2``
         on each side (``watts_strogatz``, default 2, as networkx's ``k``).
-    d : int
-        Degree (``random_regular``).
+    d : int, optional
+        Degree (``random_regular``, default 4).
     p : float, optional
-        Edge probability (``erdos_renyi``; default ``2 ln(n) / n``), or
-        rewiring probability (``watts_strogatz``; default 0.2).
+        Edge probability (``erdos_renyi``; default ``min(1, 2 ln(n) / n)``),
+        or rewiring probability (``watts_strogatz``; default 0.2).
     graph_seed : int
         Seed of the random graphs.
+
+    The families and their defaults are those of scenario files'
+    ``generator = ...`` (docs/scenarios.md); a parameter a family does not
+    take is not used.
     eps : float
         Consensus means a spread at most ``eps``.
     samples : int
@@ -412,7 +397,8 @@ def convergence_study(
     width_list = _numbers("widths", widths)
     seed_list = _counts("seeds", seeds, minimum=0)
     lv = _float("level", level)
-    graphs = [_family_graph(family, n, None if k is None else _count("k", k, 1), _count("d", d, 1),
+    graphs = [_family_graph(family, n, None if k is None else _count("k", k, 1),
+                            None if d is None else _count("d", d, 1),
                             None if p is None else _float("p", p),
                             _count("graph_seed", graph_seed)) for n in size_list]
     models = [_satcons.SingleIntegrator(g, _satcons.Saturation(lv)) for g in graphs]

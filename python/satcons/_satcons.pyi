@@ -271,4 +271,11 @@ def _convergence_study(
     progress: Optional[Callable[[int], Any]],
 ) -> dict[str, Any]: ...
 
+__all__ += ["_generate", "_generator_families"]
+def _generate(
+    family: str, n: int, k: Optional[int] = None, d: Optional[int] = None, p: Optional[float] = None,
+    seed: Optional[int] = None,
+) -> Graph: ...
+def _generator_families() -> dict[str, tuple[list[str], str]]: ...
+
 __all__ += ["RadialSaturation", "_decision_values"]

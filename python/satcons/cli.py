@@ -673,9 +673,9 @@ def _rates_parser(sub: Any) -> None:
     q.add_argument("--k", type=int, default=None,
                    help="ring: neighbours per side (default 1); watts_strogatz: neighbours in all, as networkx's k "
                         "(default 2)")
-    q.add_argument("--d", type=int, default=4, help="degree: random_regular (default 4)")
+    q.add_argument("--d", type=int, default=None, help="degree: random_regular (default 4)")
     q.add_argument("--p", type=float, default=None,
-                   help="erdos_renyi: edge probability (default 2 ln(n)/n); watts_strogatz: rewiring probability "
+                   help="erdos_renyi: edge probability (default min(1, 2 ln(n)/n)); watts_strogatz: rewiring probability "
                         "(default 0.2)")
     q.add_argument("--graph-seed", type=int, default=0, help="seed of the random graphs (default 0)")
     q.add_argument("--eps", type=float, default=1e-3, help="consensus: spread at most eps (default 1e-3)")

@@ -2,6 +2,7 @@
 of linear runs against lambda_2 (closed forms, numpy's eigenvalues), the
 saturated phase, honest refusals, and the study's figures."""
 
+import math
 import subprocess
 import sys
 
@@ -202,3 +203,54 @@ def test_the_rate_is_fitted_to_the_slowest_mode_when_lambda_3_is_close():
     c = res.convergence()
     assert abs(c.fit.rate / g.algebraic_connectivity() - 1) < 0.02, c.fit
     assert any("Fiedler" in n for n in c.notes), c.notes
+
+
+SCENARIO = """model = "single"
+t_span = [0.0, 1.0]
+[graph]
+kind = "generator"
+generator = "{family}"
+n = 6
+[saturation]
+kind = "symmetric"
+levels = 1.0
+[initial]
+kind = "uniform"
+lo = -1
+hi = 1
+"""
+
+
+def test_a_study_and_a_scenario_build_the_same_family_graphs(tmp_path):
+    from satcons._convergence import FAMILIES, _family_graph
+
+    assert list(FAMILIES) == ["ring", "path", "grid", "complete", "star", "random_regular", "erdos_renyi",
+                              "watts_strogatz"]
+    for family in FAMILIES:
+        s = tmp_path / f"{family}.toml"
+        s.write_text(SCENARIO.format(family=family))
+        g = _family_graph(family, 6, None, None, None, 0)
+        assert sc.load_scenario(s).model.topology == g, family
+    # The defaults are the core's: ring k = 1, random_regular d = 4,
+    # erdos_renyi p = min(1, 2 ln n / n), watts_strogatz k = 2, p = 0.2.
+    assert _family_graph("ring", 9, None, None, None, 0) == sc.Graph.ring(9, 1)
+    assert _family_graph("grid", 4, None, None, None, 0) == sc.Graph.grid([4, 4])
+    assert _family_graph("star", 7, None, None, None, 0) == sc.Graph.star(6)
+    assert _family_graph("random_regular", 10, None, None, None, 3) == sc.Graph.random_regular(4, 10, 3)
+    p = min(1.0, 2 * math.log(40) / 40)
+    assert _family_graph("erdos_renyi", 40, None, None, None, 2) == sc.Graph.erdos_renyi(40, p, 2)
+    assert _family_graph("watts_strogatz", 20, None, None, None, 1) == sc.Graph.watts_strogatz(20, 2, 0.2, 1)
+    # Parameters a family does not take are not used by a study.
+    assert _family_graph("path", 5, 3, 2, 0.5, 7) == sc.Graph.path(5)
+
+
+def test_the_generator_binding_names_what_is_wrong():
+    with pytest.raises(sc.GraphError, match="ring: unknown field `p`"):
+        sc._satcons._generate("ring", 5, p=0.3)
+    with pytest.raises(sc.SatconsError, match="hypercube"):
+        sc._satcons._generate("hypercube", 5)
+    with pytest.raises(sc.SatconsError, match="memory budget"):
+        sc._satcons._generate("complete", 10**9)
+    with pytest.raises(sc.SatconsError, match="k = -1"):
+        sc._satcons._generate("ring", 5, k=-1)
+    assert sc._satcons._generate("erdos_renyi", 20, seed=2**64 - 1).seed == 2**64 - 1

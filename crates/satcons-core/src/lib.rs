@@ -33,6 +33,7 @@ pub mod convergence;
 pub mod error;
 #[doc(hidden)]
 pub mod fuzzing;
+pub mod generator;
 pub mod graph;
 pub mod horizon;
 pub use ode::interrupt;

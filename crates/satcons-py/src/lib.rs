@@ -6,6 +6,7 @@
 mod convergence;
 mod convert;
 mod error;
+mod generator;
 mod graph;
 mod interrupt;
 mod model;
@@ -102,6 +103,8 @@ mod _satcons {
     use crate::error::{
         GraphError, OptionError, SatconsError, SaturationError, ScenarioError, StateError,
     };
+    #[pymodule_export]
+    use crate::generator::{_generate, _generator_families};
     #[pymodule_export]
     use crate::graph::{_with_seed, PyGraph};
     #[pymodule_export]

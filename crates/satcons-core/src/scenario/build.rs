@@ -6,6 +6,7 @@ use std::path::Path;
 use super::files::{confine, read_csv_edges};
 use super::{EdgeSpec, GraphSpec, InitialSpec, LoadOptions, MAX_AGENTS};
 use crate::error::{Error, Result};
+use crate::generator::Generator;
 use crate::graph::Graph;
 use crate::model::Model;
 use crate::ode::OdeSystem;
@@ -29,50 +30,30 @@ impl GraphProblem {
     }
 }
 
-/// Bytes a graph of `n` agents and `entries` directed edges takes while it
-/// is built: the edge list (24 bytes an edge) and the CSR arrays (16 an
-/// entry, 16 an agent).
+/// Bytes an edge list of `n` agents and `entries` directed edges takes
+/// while it is built: the edge list (24 bytes an edge) and the CSR arrays
+/// (16 an entry, 16 an agent).
 fn graph_bytes(n: usize, entries: usize) -> usize {
     entries
         .saturating_mul(40)
         .saturating_add(n.saturating_mul(16))
 }
 
-/// Checks a generator's size against the memory budget before it runs.
-fn check_generator_size(
-    generator: &str,
-    n: usize,
-    p: Option<f64>,
-    k: Option<usize>,
-    d: Option<usize>,
-) -> std::result::Result<(), GraphProblem> {
-    let pairs = n.saturating_mul(n.saturating_sub(1));
-    let (key, entries) = match generator {
-        "complete" => ("n", pairs),
-        "erdos_renyi" => {
-            let p = p.filter(|p| p.is_finite()).unwrap_or(0.0).clamp(0.0, 1.0);
-            ("p", (pairs as f64 * p).min(usize::MAX as f64) as usize)
+/// The graph of `kind = "generator"`: its agents within [`MAX_AGENTS`],
+/// then the generator's own checks, each problem at the key it is about.
+fn generated(g: &Generator) -> std::result::Result<Graph, GraphProblem> {
+    let blame = |e: Error| GraphProblem::new(Generator::blame(&e), e);
+    let agents = g.agents().map_err(blame)?;
+    if let Generator::Grid { n } = g {
+        if agents > MAX_AGENTS {
+            return Err(GraphProblem::msg(
+                "n",
+                format!("an n x n grid with n = {n} has {agents} agents, above the limit of {MAX_AGENTS}"),
+            ));
         }
-        "ring" => ("k", n.saturating_mul(k.unwrap_or(1)).saturating_mul(2)),
-        "watts_strogatz" => ("k", n.saturating_mul(k.unwrap_or(2))),
-        "random_regular" => ("d", n.saturating_mul(d.unwrap_or(0))),
-        _ => ("n", n.saturating_mul(2)),
-    };
-    let what = format!("graph.{key}");
-    crate::limits::check(&what, graph_bytes(n, entries)).map_err(|e| GraphProblem::new(key, e))
-}
-
-/// The key a generator's error is about.
-fn generator_key(e: &Error) -> &str {
-    let named = match e {
-        Error::BadParameter { name, .. } => *name,
-        Error::MemoryBudget { what, .. } => what.as_str(),
-        _ => "n",
-    };
-    ["n", "p", "k", "d", "seed"]
-        .into_iter()
-        .find(|k| named == *k || named.ends_with(&format!(".{k}")))
-        .unwrap_or("n")
+    }
+    check_agents(agents)?;
+    g.build().map_err(blame)
 }
 
 /// The graph of a `[graph]` section; edge files are resolved against
@@ -84,24 +65,7 @@ pub(super) fn build_graph(
 ) -> std::result::Result<Graph, GraphProblem> {
     match spec {
         GraphSpec::Edges { n, directed, edges } => edge_list(n, directed, edges),
-        GraphSpec::Generator {
-            generator,
-            n,
-            p,
-            k,
-            d,
-            seed,
-        } => {
-            check_agents(n)?;
-            check_generator_size(&generator, n, p, k, d)?;
-            generate(&generator, n, p, k, d, seed).map_err(|e| match e {
-                Generated::Problem(p) => p,
-                Generated::Core(e) => {
-                    let key = generator_key(&e).to_string();
-                    GraphProblem::new(&key, e)
-                }
-            })
-        }
+        GraphSpec::Generator(g) => generated(&g),
         GraphSpec::File { path, n, directed } => {
             let full = confine(&path, base, opts).map_err(|e| GraphProblem::new("path", e))?;
             read_csv_edges(&full, &path, directed, n).map_err(|e| GraphProblem::new("path", e))
@@ -133,51 +97,6 @@ fn edge_list(
     crate::limits::check("graph.n", graph_bytes(n, e.len().saturating_mul(2)))
         .map_err(|e| GraphProblem::new("n", e))?;
     Graph::from_edges(n, &e, directed).map_err(|e| GraphProblem::new("edges", e))
-}
-
-/// Why a generator gave no graph: a parameter of the section (missing, or
-/// an unknown generator), or the generator's own error.
-enum Generated {
-    Problem(GraphProblem),
-    Core(Error),
-}
-
-/// Runs the generator `generator` with the section's parameters.
-fn generate(
-    generator: &str,
-    n: usize,
-    p: Option<f64>,
-    k: Option<usize>,
-    d: Option<usize>,
-    seed: u64,
-) -> std::result::Result<Graph, Generated> {
-    fn need<T>(v: Option<T>, name: &str) -> std::result::Result<T, Generated> {
-        v.ok_or_else(|| {
-            Generated::Problem(GraphProblem::msg(name, format!("generator needs '{name}'")))
-        })
-    }
-    let g = match generator {
-        "complete" => Graph::complete(n),
-        "path" => Graph::path(n),
-        "ring" => Graph::ring(n, k.unwrap_or(1)),
-        // In a file `n` is always the number of agents: the hub and n - 1 leaves.
-        "star" => match n {
-            0 => Err(Error::EmptyGraph),
-            n => Graph::star(n - 1),
-        },
-        "erdos_renyi" => Graph::erdos_renyi(n, need(p, "p")?, seed),
-        "random_regular" => Graph::random_regular(need(d, "d")?, n, seed),
-        "watts_strogatz" => Graph::watts_strogatz(n, need(k, "k")?, need(p, "p")?, seed),
-        other => {
-            return Err(Generated::Problem(GraphProblem::msg(
-                "generator",
-                format!(
-                    "unknown generator '{other}' (complete, path, ring, star, erdos_renyi, random_regular, watts_strogatz)"
-                ),
-            )))
-        }
-    };
-    g.map_err(Generated::Core)
 }
 
 /// The initial state of an `[initial]` section for `model`.

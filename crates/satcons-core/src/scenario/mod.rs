@@ -44,6 +44,7 @@ use toml::de::{DeTable, DeValue, ValueDeserializer};
 use toml::Spanned;
 
 use crate::error::{Error, Result};
+use crate::generator::Generator;
 use crate::model::{DoubleIntegrator, Model, SingleIntegrator, Topology};
 use crate::ode::{OdeSystem, Options, Setting};
 use crate::saturation::{Saturation, SaturationData};
@@ -105,25 +106,9 @@ pub enum GraphSpec {
         /// `[i, j]` or `[i, j, w]`: agent `i` listens to `j`.
         edges: Vec<EdgeSpec>,
     },
-    /// A seeded generator.
-    Generator {
-        /// `complete`, `path`, `ring`, `star`, `erdos_renyi`,
-        /// `random_regular` or `watts_strogatz`.
-        generator: String,
-        /// Number of agents; for `star` the hub `0` and `n - 1` leaves.
-        n: usize,
-        /// Edge probability (`erdos_renyi`), rewiring probability
-        /// (`watts_strogatz`), as networkx names them.
-        p: Option<f64>,
-        /// Neighbours on each side (`ring`); neighbours in all, `k / 2` on
-        /// each side (`watts_strogatz`, as networkx's).
-        k: Option<usize>,
-        /// Degree (`random_regular`).
-        d: Option<usize>,
-        /// Seed of the random generators.
-        #[serde(default)]
-        seed: u64,
-    },
+    /// A graph family by name (`generator = "ring"`), its size `n` and
+    /// the parameters it takes, as [`Generator`] reads them.
+    Generator(Generator),
     /// An edge-list CSV file (`i,j` or `i,j,w` per line, `#` comments, an
     /// optional header), relative to the scenario file.
     File {
@@ -1035,6 +1020,28 @@ velocity_mean = 0.25
         );
     }
 
+    #[test]
+    fn generators_are_the_core_families_with_their_defaults() {
+        let src = |graph: &str| {
+            format!("model = \"single\"\nt_span = [0.0, 1.0]\n[graph]\nkind = \"generator\"\n{graph}\n[saturation]\nkind = \"identity\"\n[initial]\nkind = \"uniform\"\nlo = -1\nhi = 1\n")
+        };
+        let s = Scenario::parse(&src("generator = \"grid\"\nn = 4"), None).unwrap();
+        assert_eq!(s.model.n(), 16);
+        let s = Scenario::parse(&src("generator = \"random_regular\"\nn = 10"), None).unwrap();
+        assert_eq!(s.model.n(), 10);
+        let e = Scenario::parse(&src("generator = \"ring\"\nn = 8\nd = 3"), None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("key 'graph") && e.contains("`d`"), "{e}");
+        let e = Scenario::parse(&src("generator = \"grid\"\nn = 4000"), None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 6, key 'graph.n'") && e.contains("16000000 agents"),
+            "{e}"
+        );
+    }
+
     /// The problems of `src`, which must fail to parse.
     fn problems(src: &str) -> Vec<String> {
         match Scenario::parse(src, None) {
@@ -1295,7 +1302,7 @@ output_extra = 1
             |v, p| check::tagged(v, &v.span(), "graph", &check::GRAPH, p);
         for text in [
             "kind = \"edges\"\nn = 3\ndirected = true\nedges = [[0, 1], [1, 2, 0.5]]",
-            "kind = \"generator\"\ngenerator = \"ring\"\nn = 4\np = 0.5\nk = 1\nd = 2\nseed = 3",
+            "kind = \"generator\"\ngenerator = \"watts_strogatz\"\nn = 8\np = 0.5\nk = 2\nseed = 3",
             "kind = \"file\"\npath = \"e.csv\"\nn = 3\ndirected = false",
         ] {
             agrees::<GraphSpec>(text, Some("kind"), graph);
