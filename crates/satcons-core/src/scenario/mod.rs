@@ -2,11 +2,10 @@
 //! topology, nonlinearity, initial state, span, solver settings, outputs).
 //!
 //! Parsing collects **every** problem in a file, each with its line and key,
-//! instead of stopping at the first. Unknown keys are errors. Lines come
-//! from the parser's spans: every key is checked on its own against what
-//! its section takes (for `kind`- and `law`-tagged tables, what the chosen
-//! variant takes), down to each list element, before a section is
-//! deserialised whole.
+//! instead of stopping at the first. Unknown keys are errors. Each section
+//! is read by its serde type, and what serde refuses is read again key by
+//! key, down to each list element ([`read`]); lines come from the parser's
+//! spans.
 //!
 //! ```
 //! use satcons_core::scenario::Scenario;
@@ -38,7 +37,7 @@
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use serde::de::DeserializeOwned;
+use serde::de::{DeserializeOwned, IgnoredAny};
 use serde::{Deserialize, Serialize};
 use toml::de::{DeTable, DeValue, ValueDeserializer};
 use toml::Spanned;
@@ -51,8 +50,8 @@ use crate::saturation::{Saturation, SaturationData};
 use crate::schedule::{Schedule, ScheduleData};
 
 mod build;
-mod check;
 mod files;
+mod read;
 mod vector;
 
 use build::{build_graph, initial_state, GraphProblem};
@@ -75,7 +74,7 @@ pub enum ModelKind {
 
 /// An edge `[i, j]` (weight 1) or `[i, j, w]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(untagged, expecting = "expected an edge [i, j] or [i, j, w]")]
 pub enum EdgeSpec {
     /// Weighted.
     Weighted(usize, usize, f64),
@@ -386,14 +385,16 @@ impl Scenario {
             list: Vec::new(),
         };
         let root = match DeTable::parse(src) {
-            Ok(t) => t,
+            Ok(t) => Spanned::new(t.span(), DeValue::Table(t.into_inner())),
             Err(e) => {
                 probs.add(e.span(), "(syntax)", e.message().trim());
                 return Err(probs.into_error());
             }
         };
-        let table = root.get_ref();
-        let s = read_sections(table, &mut probs);
+        let DeValue::Table(table) = root.get_ref() else {
+            return Err(probs.into_error());
+        };
+        let s = read_sections(&root, table, &mut probs);
         check_presence(table, &mut probs);
         let topology = topology(s.graph, s.schedule, table, base, opts, &mut probs)?;
         let t_span = checked_span(s.t_span, &mut probs);
@@ -463,54 +464,117 @@ struct Sections {
     output: OutputSpec,
 }
 
-/// Checks every key of the file ([`check`]), then deserialises the
-/// sections that passed: each problem is found once, at its own line.
-fn read_sections(table: &DeTable<'_>, probs: &mut Problems<'_>) -> Sections {
-    let good = check::top(table, probs);
-    let good = good.as_slice();
+/// The keys a scenario file takes at its top level (their values are read
+/// one by one, by their own types).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(dead_code)] // read for its keys only
+struct TopLevel {
+    name: Option<IgnoredAny>,
+    description: Option<IgnoredAny>,
+    model: Option<IgnoredAny>,
+    dim: Option<IgnoredAny>,
+    t_span: Option<IgnoredAny>,
+    graph: Option<IgnoredAny>,
+    schedule: Option<IgnoredAny>,
+    saturation: Option<IgnoredAny>,
+    initial: Option<IgnoredAny>,
+    solver: Option<IgnoredAny>,
+    output: Option<IgnoredAny>,
+}
+
+/// Reads every key of the file by its serde type, each problem reported
+/// once, at its own line.
+fn read_sections(root: &Node<'_>, table: &DeTable<'_>, probs: &mut Problems<'_>) -> Sections {
+    report("", read::read::<TopLevel>(root, "", &root.span()), probs);
+    let radial = vector::is_radial(table);
     Sections {
-        name: read::<String>(table, good, "name", probs).map(|v| v.0),
-        description: read::<String>(table, good, "description", probs).map(|v| v.0),
-        kind: read(table, good, "model", probs),
-        t_span: read(table, good, "t_span", probs),
-        graph: read(table, good, "graph", probs),
-        schedule: read(table, good, "schedule", probs),
-        sat: if vector::is_radial(table) {
-            vector::read_radial(table, good, probs)
+        name: value::<String>(table, "name", probs).map(|v| v.0),
+        description: value::<String>(table, "description", probs).map(|v| v.0),
+        kind: value(table, "model", probs),
+        t_span: value(table, "t_span", probs),
+        graph: section(table, "graph", probs),
+        schedule: section(table, "schedule", probs),
+        sat: if radial {
+            vector::read_radial(table, probs)
         } else {
-            read_saturation(table, good, probs)
+            read_saturation(table, probs)
         },
-        dim: read::<usize>(table, good, "dim", probs).map(|v| v.0),
-        radial: vector::is_radial(table),
-        initial: read(table, good, "initial", probs),
+        dim: dim(table, probs),
+        radial,
+        initial: section(table, "initial", probs),
         solver: solver_options(table, probs),
-        output: read::<OutputSpec>(table, good, "output", probs)
+        output: section::<OutputSpec>(table, "output", probs)
             .map(|v| v.0)
             .unwrap_or_default(),
     }
 }
 
-/// Deserialises the top-level `key` if it is among the `good` ones (whose
-/// keys all passed their checks), with the span of its key. What serde
-/// still refuses then (a check of the whole, such as a saturation's
-/// levels) is reported at that key.
-fn read<T: DeserializeOwned>(
-    table: &DeTable<'_>,
-    good: &[&str],
+/// A parsed value with its span.
+type Node<'i> = Spanned<DeValue<'i>>;
+
+/// Reports what [`read::read`] found inside the value of `key`.
+fn report<T>(
     key: &str,
+    read: std::result::Result<T, Vec<read::Found>>,
     probs: &mut Problems<'_>,
-) -> Option<(T, Range<usize>)> {
-    if !good.contains(&key) {
-        return None;
-    }
-    let (k, v) = table.iter().find(|(k, _)| k.get_ref().as_ref() == key)?;
-    match T::deserialize(ValueDeserializer::from(v.clone())) {
-        Ok(t) => Some((t, k.span())),
-        Err(e) => {
-            probs.add(Some(k.span()), key, e.message().trim());
+) -> Option<T> {
+    match read {
+        Ok(t) => Some(t),
+        Err(found) => {
+            for f in found {
+                let path = match (key.is_empty(), f.path.is_empty()) {
+                    (true, _) => f.path,
+                    (false, true) => key.to_string(),
+                    (false, false) if f.path.starts_with('[') => format!("{key}{}", f.path),
+                    (false, false) => format!("{key}.{}", f.path),
+                };
+                probs.add(Some(f.span), &path, f.message);
+            }
             None
         }
     }
+}
+
+/// The top-level `key` read as a `T`, with the span of its key; `None`
+/// when absent or wrong (reported).
+fn value<T: DeserializeOwned>(
+    table: &DeTable<'_>,
+    key: &str,
+    probs: &mut Problems<'_>,
+) -> Option<(T, Range<usize>)> {
+    let (k, v) = table.iter().find(|(k, _)| k.get_ref().as_ref() == key)?;
+    report(key, read::read::<T>(v, key, &k.span()), probs).map(|t| (t, k.span()))
+}
+
+/// The top-level table `key` read as a `T`: [`value`] for a section,
+/// which must be a table.
+fn section<T: DeserializeOwned>(
+    table: &DeTable<'_>,
+    key: &str,
+    probs: &mut Problems<'_>,
+) -> Option<(T, Range<usize>)> {
+    let (k, v) = table.iter().find(|(k, _)| k.get_ref().as_ref() == key)?;
+    if v.get_ref().as_table().is_none() {
+        let msg = format!("must be a table, got {}", read::shape(v));
+        probs.add(Some(k.span()), key, msg);
+        return None;
+    }
+    value(table, key, probs)
+}
+
+/// The top-level `dim`: a positive integer (0 is refused here too, in the
+/// same words, rather than later as a model problem).
+fn dim(table: &DeTable<'_>, probs: &mut Problems<'_>) -> Option<usize> {
+    let (_, v) = table.iter().find(|(k, _)| k.get_ref().as_ref() == "dim")?;
+    let got = match i64::deserialize(ValueDeserializer::from(v.clone())) {
+        Ok(d) if d > 0 => return usize::try_from(d).ok(),
+        Ok(d) => d.to_string(),
+        Err(_) => read::shape(v),
+    };
+    let msg = format!("dim must be a positive integer (the components of each agent), got {got}");
+    probs.add(Some(v.span()), "dim", msg);
+    None
 }
 
 /// The `[saturation]` section: read unchecked, then checked, so that a bad
@@ -518,10 +582,12 @@ fn read<T: DeserializeOwned>(
 /// order at the section: they are about `lo` and `hi` together).
 fn read_saturation(
     table: &DeTable<'_>,
-    good: &[&str],
     probs: &mut Problems<'_>,
 ) -> Option<(Saturation, Range<usize>)> {
-    let (data, span) = read::<SaturationData>(table, good, "saturation", probs)?;
+    let (data, span) = section::<SaturationData>(table, "saturation", probs)?;
+    if matches!(data, SaturationData::Identity) && !identity_alone(table, probs) {
+        return None;
+    }
     let e = match Saturation::try_from(data) {
         Ok(s) => return Some((s, span)),
         Err(e) => e,
@@ -536,6 +602,26 @@ fn read_saturation(
         None => probs.add(Some(span), "saturation", e),
     }
     None
+}
+
+/// Reports the keys of `[saturation] kind = "identity"` other than
+/// `kind`: serde reads a variant without fields from any table, so these
+/// are refused here; `true` when there are none.
+fn identity_alone(table: &DeTable<'_>, probs: &mut Problems<'_>) -> bool {
+    let Some(DeValue::Table(t)) = table
+        .iter()
+        .find(|(k, _)| k.get_ref().as_ref() == "saturation")
+        .map(|(_, v)| v.get_ref())
+    else {
+        return true;
+    };
+    let mut alone = true;
+    for (k, _) in t.iter().filter(|(k, _)| k.get_ref().as_ref() != "kind") {
+        let key = format!("saturation.{}", k.get_ref());
+        probs.add(Some(k.span()), &key, "unknown key (expected kind only)");
+        alone = false;
+    }
+    alone
 }
 
 /// The span of the top-level key `key`.
@@ -1032,13 +1118,51 @@ velocity_mean = 0.25
         let e = Scenario::parse(&src("generator = \"ring\"\nn = 8\nd = 3"), None)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("key 'graph") && e.contains("`d`"), "{e}");
+        assert!(
+            e.contains(
+                "line 7, key 'graph.d': unknown key (expected one of kind, generator, n, k)"
+            ),
+            "{e}"
+        );
         let e = Scenario::parse(&src("generator = \"grid\"\nn = 4000"), None)
             .unwrap_err()
             .to_string();
         assert!(
             e.contains("line 6, key 'graph.n'") && e.contains("16000000 agents"),
             "{e}"
+        );
+    }
+
+    #[test]
+    fn serde_s_refusals_are_told_in_plain_words_at_their_element() {
+        let src = "model = \"triple\"\nt_span = [0.0]\n[graph]\nkind = \"edges\"\nn = 3\nedges = [[0, 1], [0, \"x\"], 5]\n[saturation]\nkind = \"symmetric\"\nlevels = [1.0, true, 2.0]\n[initial]\nkind = \"uniform\"\nlo = -1\nhi = 1\nseed = -2\n";
+        let p = problems(src);
+        assert_eq!(
+            p,
+            [
+                "line 1, key 'model': 'triple' is not a known model (expected one of \"single\", \"double\")",
+                "line 2, key 't_span': expected an array of length 2, got 1 entry",
+                "line 6, key 'graph.edges[1]': expected an edge [i, j] or [i, j, w], got an array of 2 entries",
+                "line 6, key 'graph.edges[2]': expected an edge [i, j] or [i, j, w], got an integer",
+                "line 9, key 'saturation.levels[1]': expected a number, got a boolean",
+                "line 14, key 'initial.seed': expected a non-negative integer, got integer `-2`",
+            ],
+            "{p:#?}"
+        );
+        let p = problems(&src.replace("levels = [1.0, true, 2.0]", "levels = \"high\""));
+        assert!(
+            p.contains(&"line 9, key 'saturation.levels': expected a number (for every agent) or a list of numbers (one per agent), got a string".to_string()),
+            "{p:#?}"
+        );
+        let p = problems(&src.replace(
+            "kind = \"symmetric\"\nlevels = [1.0, true, 2.0]",
+            "kind = \"identity\"\nlevels = 1.0",
+        ));
+        assert!(
+            p.contains(
+                &"line 9, key 'saturation.levels': unknown key (expected kind only)".to_string()
+            ),
+            "{p:#?}"
         );
     }
 
@@ -1207,9 +1331,17 @@ output_extra = 1
         ] {
             let src = format!("model = \"single\"\nt_span = [0.0, 1.0]\n[graph]\nkind = \"{kind}\"\n{extra}\n[saturation]\nkind = \"identity\"\n[initial]\nkind = \"uniform\"\nlo = -1\nhi = 1\n");
             let p = problems(&src);
+            // A generator names its family first; a file takes no generator.
+            let want = match kind {
+                "generator" => {
+                    "missing key 'generator' (one of \"complete\", \"path\", \"ring\", \"grid\""
+                }
+                _ => "unknown key",
+            };
             assert!(
-                p.iter()
-                    .any(|q| q.starts_with("line 5, key 'graph.") && q.contains("unknown key")),
+                p.iter().any(|q| q.starts_with("line ")
+                    && q.contains("key 'graph")
+                    && q.contains(want)),
                 "{kind}: {p:#?}"
             );
         }
@@ -1247,106 +1379,5 @@ output_extra = 1
             "kind = \"asymmetric\"\nlo = 1.0\nhi = -1.0",
         );
         assert_eq!(places(&problems(&asym)), ["line 7, key 'saturation'"]);
-    }
-
-    /// Checks `text` (a table) with `check` and deserialises it as `T`:
-    /// whether each accepted it.
-    fn both<T: DeserializeOwned>(
-        text: &str,
-        check: fn(&check::Node<'_>, &mut Problems<'_>) -> bool,
-    ) -> (bool, bool) {
-        let parsed = DeTable::parse(text).unwrap();
-        let node = Spanned::new(parsed.span(), DeValue::Table(parsed.into_inner()));
-        let mut probs = Problems {
-            src: text,
-            list: Vec::new(),
-        };
-        let ours = check(&node, &mut probs);
-        assert_eq!(ours, probs.list.is_empty(), "{:?}", probs.list);
-        let serde = T::deserialize(ValueDeserializer::from(node)).is_ok();
-        (ours, serde)
-    }
-
-    /// `text` (one `key = value` a line) without the line of `key`.
-    fn without(text: &str, key: &str) -> String {
-        text.lines()
-            .filter(|l| !l.starts_with(&format!("{key} =")))
-            .collect::<Vec<_>>()
-            .join("\n")
-    }
-
-    /// The key lists of [`check`] agree with the serde types: a table with
-    /// every key passes both, and leaving out any key fails both or neither.
-    fn agrees<T: DeserializeOwned>(
-        text: &str,
-        tag: Option<&str>,
-        check: fn(&check::Node<'_>, &mut Problems<'_>) -> bool,
-    ) {
-        assert_eq!(both::<T>(text, check), (true, true), "{text}");
-        for line in text.lines() {
-            let key = line.split(" =").next().unwrap_or("");
-            if Some(key) == tag {
-                continue;
-            }
-            let (ours, serde) = both::<T>(&without(text, key), check);
-            assert_eq!(ours, serde, "without {key}: {text}");
-        }
-        let (ours, _) = both::<T>(&format!("{text}\nzzz = 1"), check);
-        assert!(!ours, "{text}");
-    }
-
-    #[test]
-    fn the_key_lists_agree_with_the_serde_types() {
-        use crate::schedule::{Segment, WeightLaw};
-        let graph: fn(&check::Node<'_>, &mut Problems<'_>) -> bool =
-            |v, p| check::tagged(v, &v.span(), "graph", &check::GRAPH, p);
-        for text in [
-            "kind = \"edges\"\nn = 3\ndirected = true\nedges = [[0, 1], [1, 2, 0.5]]",
-            "kind = \"generator\"\ngenerator = \"watts_strogatz\"\nn = 8\np = 0.5\nk = 2\nseed = 3",
-            "kind = \"file\"\npath = \"e.csv\"\nn = 3\ndirected = false",
-        ] {
-            agrees::<GraphSpec>(text, Some("kind"), graph);
-        }
-        let initial: fn(&check::Node<'_>, &mut Problems<'_>) -> bool =
-            |v, p| check::tagged(v, &v.span(), "initial", &check::INITIAL, p);
-        for text in [
-            "kind = \"explicit\"\nvalues = [1.0, 2]",
-            "kind = \"uniform\"\nlo = -1\nhi = 1.0\nseed = 2\nmean = 0.5\nweighted_mean = 0.5\nvelocity_mean = 0.0",
-        ] {
-            agrees::<InitialSpec>(text, Some("kind"), initial);
-        }
-        let sat: fn(&check::Node<'_>, &mut Problems<'_>) -> bool =
-            |v, p| check::tagged(v, &v.span(), "saturation", &check::SATURATION, p);
-        for text in [
-            "kind = \"identity\"",
-            "kind = \"symmetric\"\nlevels = [1.0, 2]",
-            "kind = \"asymmetric\"\nlo = -1.0\nhi = [1, 2.0]",
-            "kind = \"smooth\"\nlevels = 1.0",
-        ] {
-            agrees::<SaturationData>(text, Some("kind"), sat);
-        }
-        let law: fn(&check::Node<'_>, &mut Problems<'_>) -> bool =
-            |v, p| check::tagged(v, &v.span(), "law", &check::WEIGHT_LAW, p);
-        agrees::<WeightLaw>("law = \"const\"\na = 1.0", Some("law"), law);
-        agrees::<WeightLaw>(
-            "law = \"sine\"\noffset = 2.0\namplitude = 1\nomega = 3.0\nphase = 0.5",
-            Some("law"),
-            law,
-        );
-        agrees::<OutputSpec>(
-            "n_points = 3\nformat = \"json\"\nplot = false\ntitle = \"t\"",
-            None,
-            |v, p| check::table(v, &v.span(), "output", check::OUTPUT, p),
-        );
-        agrees::<Segment>(
-            "duration = 1.0\nedges = [[0, 1, { law = \"const\", a = 1.0 }]]",
-            None,
-            |v, p| check::table(v, &v.span(), "segment", check::SEGMENT, p),
-        );
-        agrees::<ScheduleData>(
-            "n = 2\nperiodic = true\nsegments = [{ duration = 1.0, edges = [[0, 1, { law = \"const\", a = 1.0 }]] }]",
-            None,
-            |v, p| check::table(v, &v.span(), "schedule", check::SCHEDULE, p),
-        );
     }
 }

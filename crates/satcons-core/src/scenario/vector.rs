@@ -44,11 +44,10 @@ pub(super) fn is_radial(table: &DeTable<'_>) -> bool {
 /// with the same levels (what the scalar code paths read).
 pub(super) fn read_radial(
     table: &DeTable<'_>,
-    good: &[&str],
     probs: &mut Problems<'_>,
 ) -> Option<(Saturation, Range<usize>)> {
     let (RadialData::Radial { levels }, span) =
-        super::read::<RadialData>(table, good, "saturation", probs)?;
+        super::section::<RadialData>(table, "saturation", probs)?;
     match VectorOutput::radial(levels.clone()) {
         Ok(_) => Some((Saturation::Symmetric { levels }, span)),
         Err(e) => {
