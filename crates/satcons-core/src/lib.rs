@@ -50,8 +50,6 @@ use ode::linalg::simd;
 pub mod spectra;
 use ode::linalg::sums;
 pub mod theory;
-/// The R^d model by the path the scenario reader imports it from.
-pub(crate) use model::vector as vector_model;
 pub mod verdict;
 
 pub use error::{Error, Result};

@@ -9,9 +9,9 @@ use serde::Deserialize;
 use toml::de::{DeTable, DeValue};
 
 use super::{top_span, ModelKind, Problems};
+use crate::model::vector::{VectorIntegrator, VectorOutput};
 use crate::model::{Model, Topology};
 use crate::saturation::{Levels, Saturation};
-use crate::vector_model::{VectorIntegrator, VectorOutput};
 
 /// `[saturation]` with `kind = "radial"`.
 #[derive(Deserialize)]
