@@ -567,7 +567,8 @@ case("weights-subnormal-auto-span-1e308", WEIGHTED_RING.format(w="5e-324") +
      "res = sc.simulate(m, x0, (0, 1e308))\nassert res.status == 'finished', res.message", seconds=10)
 case("weights-1e150-dopri5-message-short", WEIGHTED_RING.format(w="1e150") +
      "res = sc.simulate(m, x0, (0, 1), method='dopri5', max_steps=1000)\n"
-     "assert res.status == 'max_steps' and len(res.message) < 120, res.message", seconds=10)
+     "assert res.status == 'max_steps' and res.message.startswith('stopped at t = 7.7'), res.message\n"
+     "assert len(res.message.split(':')[0]) < 40, res.message", seconds=10)
 case("loop-schedule-breakpoints-infinite", SCHED + "sched.breakpoints(0, float('inf'))", expect="error", seconds=5)
 case("loop-schedule-breakpoints-nan", SCHED + "sched.breakpoints(float('nan'), 1.0)", seconds=5)
 case("loop-periodic-span-1e308-max-steps", SCHED + "sc.simulate(m, x0, (0, 1e308), max_steps=1000)", seconds=10)

@@ -101,8 +101,8 @@ def _run_child(code, limit_kb=4_000_000, timeout=60):
     ("sc.Graph.complete(10**5)", "n"),
     ("sc.Graph.erdos_renyi(10**5, 1.0)", "n"),
     ("sc.Graph.random_regular(6, 10**7)", "n"),
-    ("sc.Graph.ring(10**7, 4 * 10**6)", "k"),
-    ("sc.Graph.watts_strogatz(10**8, 20, 0.1)", "k"),
+    ("sc.Graph.ring(10**7, 4 * 10**6)", "n * k"),
+    ("sc.Graph.watts_strogatz(10**8, 20, 0.1)", "n * k"),
     ("sc.Graph.from_edges(10**12, [])", "n"),
 ])
 def test_sizes_beyond_memory_are_refused_not_aborted(call, arg):
