@@ -63,7 +63,9 @@ pub struct BatchOptions {
 /// What one run of a batch keeps.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSummary {
-    /// State at `t_final`.
+    /// State at `t_final`; empty for a run never started (`"cancelled"`),
+    /// which has none, so that a cancelled batch of many runs allocates
+    /// nothing for the runs it skips.
     pub x_final: Vec<f64>,
     /// The time reached.
     pub t_final: f64,
@@ -72,7 +74,7 @@ pub struct RunSummary {
     /// started.
     pub status: &'static str,
     /// The stop reason as a sentence.
-    pub message: String,
+    pub message: std::borrow::Cow<'static, str>,
     /// The three-way verdict ([`crate::verdict`]).
     pub verdict: Verdict,
     /// Whether the verdict is consensus.
@@ -179,7 +181,7 @@ fn summarise(
     RunSummary {
         t_final: sol.t_final,
         status: sol.status.code(),
-        message: sol.status.message(),
+        message: sol.status.message().into(),
         verdict: j.verdict,
         consensus,
         time_to_consensus,
@@ -199,9 +201,9 @@ fn summarise(
     }
 }
 
-fn cancelled(dim: usize) -> RunSummary {
+fn cancelled() -> RunSummary {
     RunSummary {
-        x_final: vec![f64::NAN; dim],
+        x_final: Vec::new(),
         t_final: f64::NAN,
         status: "cancelled",
         message: "not run: the batch was cancelled".into(),
@@ -281,7 +283,7 @@ pub fn run_batch_with(
     let rates = Rates::new(model);
     let one = |x0: &[f64]| -> Result<RunSummary> {
         if cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
-            return Ok(cancelled(model.dim()));
+            return Ok(cancelled());
         }
         let s = run_one(model, x0, span, opts, &options, cancel.as_ref(), &rates)?;
         if let Some(p) = progress {

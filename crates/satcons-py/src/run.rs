@@ -473,10 +473,13 @@ fn summaries_to_py<'py>(
     let count = |f: &dyn Fn(&satcons_core::batch::RunSummary) -> usize| {
         PyArray1::from_vec(py, runs.iter().map(|r| f(r) as i64).collect::<Vec<i64>>())
     };
-    let final_states: Vec<f64> = runs
-        .iter()
-        .flat_map(|r| r.x_final.iter().copied())
-        .collect();
+    // NaN for the runs a cancelled batch never started (no final state).
+    let mut final_states = vec![f64::NAN; rows * cols];
+    for (row, r) in final_states.chunks_exact_mut(cols.max(1)).zip(runs) {
+        if r.x_final.len() == row.len() {
+            row.copy_from_slice(&r.x_final);
+        }
+    }
     out.set_item("x_final", array2(py, final_states, rows, cols)?)?;
     out.set_item("t_final", col(&|r| r.t_final))?;
     out.set_item(
