@@ -310,17 +310,19 @@ fn checked_batch(
 ) -> Result<Options> {
     let dim = model.dim();
     if !x0s.len().is_multiple_of(dim) {
-        return Err(Error::BadShape(format!(
+        return Err(Error::Ode(crate::ode::Error::BadShape(format!(
             "x0s has {} entries, not a multiple of the state dimension {dim}",
             x0s.len()
-        )));
+        ))));
     }
-    if let Err(Error::NonFinite { index, value, .. }) = check_finite("x0s", x0s) {
-        return Err(Error::BadParameter {
+    if let Err(Error::Ode(crate::ode::Error::NonFinite { index, value, .. })) =
+        check_finite("x0s", x0s)
+    {
+        return Err(Error::Ode(crate::ode::Error::BadParameter {
             name: "x0s",
             value: format!("x0s[{}, {}] = {value}", index / dim, index % dim),
             why: "initial states must be finite".into(),
-        });
+        }));
     }
     check_tol(opts.consensus_tol)?;
     if opts.until_settled {
@@ -344,21 +346,21 @@ fn checked_batch(
 
 fn check_threads(threads: Option<usize>) -> Result<()> {
     if threads == Some(0) {
-        return Err(Error::BadOption {
+        return Err(Error::Ode(crate::ode::Error::BadOption {
             name: "threads",
             value: "0".into(),
             why: "use at least one thread".into(),
-        });
+        }));
     }
     if let Some(k) = threads.filter(|&k| k > max_threads()) {
-        return Err(Error::BadOption {
+        return Err(Error::Ode(crate::ode::Error::BadOption {
             name: "threads",
             value: k.to_string(),
             why: format!(
                 "at most {} worker threads (four per core); more only add overhead",
                 max_threads()
             ),
-        });
+        }));
     }
     Ok(())
 }
@@ -519,10 +521,12 @@ fn batch_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(k)
         .build()
-        .map_err(|e| Error::BadOption {
-            name: "threads",
-            value: k.to_string(),
-            why: e.to_string(),
+        .map_err(|e| {
+            Error::Ode(crate::ode::Error::BadOption {
+                name: "threads",
+                value: k.to_string(),
+                why: e.to_string(),
+            })
         })
 }
 

@@ -245,11 +245,11 @@ pub fn report(model: &Model, t: &[f64], y: &[f64], opts: &ReportOptions) -> Resu
     if let Some((rtol, atol)) = opts.accuracy {
         for (name, v) in [("rtol", rtol), ("atol", atol)] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::BadParameter {
+                return Err(Error::Ode(crate::ode::Error::BadParameter {
                     name,
                     value: v.to_string(),
                     why: "must be finite and at least 0".into(),
-                });
+                }));
             }
         }
     }
@@ -416,37 +416,37 @@ fn positive(name: &'static str, v: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(Error::BadParameter {
+        Err(Error::Ode(crate::ode::Error::BadParameter {
             name,
             value: v.to_string(),
             why: "must be positive and finite".into(),
-        })
+        }))
     }
 }
 
 fn check_samples(t: &[f64], y: &[f64], dim: usize) -> Result<()> {
     if t.is_empty() {
-        return Err(Error::BadParameter {
+        return Err(Error::Ode(crate::ode::Error::BadParameter {
             name: "t",
             value: "[]".into(),
             why: "a report needs at least one sample".into(),
-        });
+        }));
     }
     if y.len() != t.len().saturating_mul(dim) {
-        return Err(Error::BadShape(format!(
+        return Err(Error::Ode(crate::ode::Error::BadShape(format!(
             "y has {} entries, not {} samples of {dim} states",
             y.len(),
             t.len()
-        )));
+        ))));
     }
     crate::error::check_finite("t", t)?;
     crate::error::check_finite("y", y)?;
     if let Some(k) = (1..t.len()).find(|&k| t[k] <= t[k - 1]) {
-        return Err(Error::BadParameter {
+        return Err(Error::Ode(crate::ode::Error::BadParameter {
             name: "t",
             value: format!("t[{k}] = {} after t[{}] = {}", t[k], k - 1, t[k - 1]),
             why: "sample times must increase".into(),
-        });
+        }));
     }
     Ok(())
 }

@@ -5,8 +5,8 @@
 
 use thiserror::Error;
 
+use crate::ode;
 pub use crate::ode::error::{short_float, short_numbers};
-use crate::ode::{self, limits::budget_message};
 
 /// Everything that can go wrong when building or simulating a network.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -15,9 +15,6 @@ pub enum Error {
     /// A graph or model with no agents.
     #[error("the graph has no agents (n = 0)")]
     EmptyGraph,
-    /// A system of differential equations with no components.
-    #[error("the system has no components (dim = 0)")]
-    EmptySystem,
     /// An edge whose endpoint is not an agent.
     #[error("edge ({i}, {j}) is out of range for a graph of {n} agents")]
     EdgeOutOfRange {
@@ -93,29 +90,6 @@ pub enum Error {
         /// `a_ji`.
         a_ji: f64,
     },
-    /// A matrix that is not square, or CSR arrays that do not fit together.
-    #[error("bad matrix shape: {0}")]
-    BadShape(String),
-    /// A length that does not match the model.
-    #[error("{what} has length {got}, expected {expected}")]
-    LengthMismatch {
-        /// What was passed.
-        what: &'static str,
-        /// Its length.
-        got: usize,
-        /// The length it must have.
-        expected: usize,
-    },
-    /// A NaN or infinity in an input vector.
-    #[error("{what}[{index}] is not finite ({})", short_float(*value))]
-    NonFinite {
-        /// What was passed.
-        what: &'static str,
-        /// Index of the bad entry.
-        index: usize,
-        /// The value.
-        value: f64,
-    },
     /// A saturation level that is not positive and finite.
     #[error("saturation level s[{index}] = {} must be positive and finite", short_float(*value))]
     BadLevel {
@@ -134,23 +108,6 @@ pub enum Error {
         /// Upper bound.
         hi: f64,
     },
-    /// A generator or routine parameter outside its domain.
-    #[error(
-        "invalid parameter {name} = {}: {}",
-        short_numbers(value),
-        short_numbers(why)
-    )]
-    BadParameter {
-        /// Parameter name.
-        name: &'static str,
-        /// Its value, printed.
-        value: String,
-        /// What it must satisfy.
-        why: String,
-    },
-    /// An operation that does not apply to this kind of graph or model.
-    #[error("{}", short_numbers(.0))]
-    NotApplicable(String),
     /// A computation that is not supported at this size.
     #[error("{what} is not supported for n = {n} (limit {limit})")]
     TooLarge {
@@ -161,38 +118,6 @@ pub enum Error {
         /// The largest supported size.
         limit: usize,
     },
-    /// Integrator options outside their domain.
-    #[error(
-        "invalid option {name} = {}: {}",
-        short_numbers(value),
-        short_numbers(why)
-    )]
-    BadOption {
-        /// Option name.
-        name: &'static str,
-        /// Its value, printed.
-        value: String,
-        /// What it must satisfy.
-        why: String,
-    },
-    /// An allocation sized by input that does not fit the memory budget
-    /// (see [`crate::limits`]).
-    #[error("{}", budget_message(what, *bytes, *budget))]
-    MemoryBudget {
-        /// The argument whose size it follows from.
-        what: String,
-        /// The bytes it would need.
-        bytes: usize,
-        /// The budget.
-        budget: usize,
-    },
-    /// A long computation stopped because its caller asked (Ctrl-C); see
-    /// [`crate::interrupt`].
-    #[error("{what} was interrupted")]
-    Interrupted {
-        /// What was running.
-        what: &'static str,
-    },
     /// A file that may not or cannot be read.
     #[error("file '{path}': {why}")]
     File {
@@ -201,6 +126,13 @@ pub enum Error {
         /// Why it is refused.
         why: String,
     },
+    /// What the integrator's layer reports and the rest of the crate raises
+    /// too: empty systems, lengths, non-finite values, parameters and
+    /// options outside their domain, bad shapes, operations that do not
+    /// apply, the memory budget and interrupts ([`ode::Error`], with its
+    /// message).
+    #[error(transparent)]
+    Ode(#[from] ode::Error),
     /// A scenario file that cannot be used; every problem is listed.
     #[error("scenario has {} problem(s):\n{}", .0.len(), .0.iter().map(|p| format!("  - {p}")).collect::<Vec<_>>().join("\n"))]
     Scenario(Vec<String>),
@@ -221,41 +153,6 @@ pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Resu
     ode::error::check_len(what, got, expected).map_err(Error::from)
 }
 
-/// The integrator's errors are the crate's variants of the same name, with
-/// the same fields and messages.
-impl From<ode::Error> for Error {
-    fn from(e: ode::Error) -> Self {
-        use ode::Error as OdeE;
-        match e {
-            OdeE::EmptySystem => Error::EmptySystem,
-            OdeE::LengthMismatch {
-                what,
-                got,
-                expected,
-            } => Error::LengthMismatch {
-                what,
-                got,
-                expected,
-            },
-            OdeE::NonFinite { what, index, value } => Error::NonFinite { what, index, value },
-            OdeE::BadParameter { name, value, why } => Error::BadParameter { name, value, why },
-            OdeE::BadOption { name, value, why } => Error::BadOption { name, value, why },
-            OdeE::BadShape(s) => Error::BadShape(s),
-            OdeE::NotApplicable(s) => Error::NotApplicable(s),
-            OdeE::Interrupted { what } => Error::Interrupted { what },
-            OdeE::MemoryBudget {
-                what,
-                bytes,
-                budget,
-            } => Error::MemoryBudget {
-                what,
-                bytes,
-                budget,
-            },
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -265,11 +162,11 @@ mod tests {
         assert_eq!(short_float(1e308), "1e308");
         assert_eq!(short_float(-1e-300), "-1e-300");
         assert_eq!(short_float(0.5), "0.5");
-        let e = Error::BadParameter {
+        let e = Error::Ode(ode::Error::BadParameter {
             name: "t_span",
             value: format!("(0, {})", -1e308),
             why: format!("ends at {} before it starts", 1e-300),
-        };
+        });
         assert_eq!(
             e.to_string(),
             "invalid parameter t_span = (0, -1e308): ends at 1e-300 before it starts"

@@ -201,11 +201,11 @@ fn graph_bytes(n: usize, entries: usize) -> usize {
 
 /// A size that does not fit an index.
 fn too_many(name: &'static str, value: usize, why: &str) -> Error {
-    Error::BadParameter {
+    Error::Ode(crate::ode::Error::BadParameter {
         name,
         value: value.to_string(),
         why: why.into(),
-    }
+    })
 }
 
 impl Generator {
@@ -213,13 +213,15 @@ impl Generator {
     /// given, read by the same rules as a scenario's table.
     ///
     /// # Errors
-    /// [`Error::NotApplicable`] for an unknown family or a parameter the
+    /// [`crate::ode::Error::NotApplicable`] for an unknown family or a parameter the
     /// family does not take, naming it.
     pub fn from_parts(family: &str, n: usize, params: Params) -> Result<Self> {
         let int = |name: &str, v: usize| {
-            i64::try_from(v)
-                .map(toml::Value::Integer)
-                .map_err(|_| Error::NotApplicable(format!("{name} = {v} is too large")))
+            i64::try_from(v).map(toml::Value::Integer).map_err(|_| {
+                Error::Ode(crate::ode::Error::NotApplicable(format!(
+                    "{name} = {v} is too large"
+                )))
+            })
         };
         let mut t = toml::Table::new();
         t.insert("generator".into(), toml::Value::String(family.into()));
@@ -238,8 +240,12 @@ impl Generator {
         if params.seed.is_some() {
             t.insert("seed".into(), toml::Value::Integer(0));
         }
-        let mut g = Generator::deserialize(toml::Value::Table(t))
-            .map_err(|e| Error::NotApplicable(format!("{family}: {}", e.message().trim())))?;
+        let mut g = Generator::deserialize(toml::Value::Table(t)).map_err(|e| {
+            Error::Ode(crate::ode::Error::NotApplicable(format!(
+                "{family}: {}",
+                e.message().trim()
+            )))
+        })?;
         if let (Some(s), Some(seed)) = (params.seed, g.seed_mut()) {
             *seed = s;
         }
@@ -282,7 +288,7 @@ impl Generator {
     /// The number of agents (`n`, or `n^2` for a grid).
     ///
     /// # Errors
-    /// [`Error::BadParameter`] naming `n` when a grid's would overflow.
+    /// [`crate::ode::Error::BadParameter`] naming `n` when a grid's would overflow.
     pub fn agents(&self) -> Result<usize> {
         match *self {
             Generator::Grid { n } => n.checked_mul(n).ok_or_else(|| {
@@ -331,7 +337,7 @@ impl Generator {
     /// parameter it follows from.
     ///
     /// # Errors
-    /// [`Error::MemoryBudget`], or [`Error::BadParameter`] for a grid whose
+    /// [`crate::ode::Error::MemoryBudget`], or [`crate::ode::Error::BadParameter`] for a grid whose
     /// agents overflow.
     pub fn check_size(&self) -> Result<()> {
         let agents = self.agents()?;
@@ -366,8 +372,8 @@ impl Generator {
     /// the one the error names.
     pub fn blame(e: &Error) -> &'static str {
         let named = match e {
-            Error::BadParameter { name, .. } => *name,
-            Error::MemoryBudget { what, .. } => what.as_str(),
+            Error::Ode(crate::ode::Error::BadParameter { name, .. }) => *name,
+            Error::Ode(crate::ode::Error::MemoryBudget { what, .. }) => what.as_str(),
             _ => "n",
         };
         ["n", "p", "k", "d", "seed"]

@@ -108,12 +108,14 @@ fn csr_bytes(n: usize, nnz: usize) -> usize {
         .saturating_add(limits::bytes::<f64>(n))
 }
 
-/// `a * b`, or a [`Error::BadParameter`] naming `name` when it overflows.
+/// `a * b`, or a [`crate::ode::Error::BadParameter`] naming `name` when it overflows.
 fn mul(name: &'static str, value: usize, a: usize, b: usize) -> Result<usize> {
-    a.checked_mul(b).ok_or_else(|| Error::BadParameter {
-        name,
-        value: value.to_string(),
-        why: format!("the graph would have more than {} entries", usize::MAX),
+    a.checked_mul(b).ok_or_else(|| {
+        Error::Ode(crate::ode::Error::BadParameter {
+            name,
+            value: value.to_string(),
+            why: format!("the graph would have more than {} entries", usize::MAX),
+        })
     })
 }
 
@@ -126,18 +128,18 @@ fn pairs_of(n: usize) -> Result<usize> {
 /// neighbours per side.
 fn check_ring(n: usize, k: usize) -> Result<()> {
     if n < 3 {
-        return Err(Error::BadParameter {
+        return Err(Error::Ode(crate::ode::Error::BadParameter {
             name: "n",
             value: n.to_string(),
             why: "a ring needs at least 3 agents".into(),
-        });
+        }));
     }
     if k == 0 || k > (n - 1) / 2 {
-        return Err(Error::BadParameter {
+        return Err(Error::Ode(crate::ode::Error::BadParameter {
             name: "k",
             value: k.to_string(),
             why: format!("a ring of {n} agents needs 1 <= k and 2k < n"),
-        });
+        }));
     }
     Ok(())
 }
@@ -146,11 +148,11 @@ fn check_probability(name: &'static str, p: f64) -> Result<()> {
     if (0.0..=1.0).contains(&p) {
         Ok(())
     } else {
-        Err(Error::BadParameter {
+        Err(Error::Ode(crate::ode::Error::BadParameter {
             name,
             value: p.to_string(),
             why: "a probability must lie in [0, 1]".into(),
-        })
+        }))
     }
 }
 
@@ -289,7 +291,7 @@ impl Graph {
             return Err(Error::DegreeOverflow { i, degree });
         }
         let adjacency = CsrMatrix::try_from_csr_data(n, n, offsets, cols, vals)
-            .map_err(|e| Error::BadShape(e.to_string()))?;
+            .map_err(|e| Error::Ode(crate::ode::Error::BadShape(e.to_string())))?;
         Ok(Graph {
             directed,
             adjacency,
@@ -379,11 +381,11 @@ impl Graph {
     pub fn from_dense(a: &DMatrix<f64>, directed: bool) -> Result<Self> {
         let n = a.nrows();
         if a.ncols() != n {
-            return Err(Error::BadShape(format!(
+            return Err(Error::Ode(crate::ode::Error::BadShape(format!(
                 "adjacency is {}x{}, it must be square",
                 a.nrows(),
                 a.ncols()
-            )));
+            ))));
         }
         let mut poll = Poll::new();
         let mut nonzero = 0usize;
@@ -448,26 +450,26 @@ impl Graph {
         directed: bool,
     ) -> Result<Self> {
         if Some(row_offsets.len()) != n.checked_add(1) {
-            return Err(Error::BadShape(format!(
+            return Err(Error::Ode(crate::ode::Error::BadShape(format!(
                 "row_offsets has length {}, expected n + 1 = {}",
                 row_offsets.len(),
                 n.saturating_add(1)
-            )));
+            ))));
         }
         if col_indices.len() != values.len() {
-            return Err(Error::BadShape(format!(
+            return Err(Error::Ode(crate::ode::Error::BadShape(format!(
                 "col_indices has {} entries but values has {}",
                 col_indices.len(),
                 values.len()
-            )));
+            ))));
         }
         if row_offsets[0] != 0
             || row_offsets.windows(2).any(|w| w[0] > w[1])
             || row_offsets[n] != col_indices.len()
         {
-            return Err(Error::BadShape(
+            return Err(Error::Ode(crate::ode::Error::BadShape(
                 "row_offsets must start at 0, never decrease and end at nnz".into(),
-            ));
+            )));
         }
         let nonzero = values.iter().filter(|&&v| v != 0.0).count();
         let mut entries = limits::with_capacity("a", nonzero)?;
@@ -539,10 +541,12 @@ impl Graph {
     /// # Errors
     /// An empty shape, a zero side, or a graph beyond the memory budget.
     pub fn grid(shape: &[usize]) -> Result<Self> {
-        let bad = |why: &str| Error::BadParameter {
-            name: "shape",
-            value: format!("{shape:?}"),
-            why: why.into(),
+        let bad = |why: &str| {
+            Error::Ode(crate::ode::Error::BadParameter {
+                name: "shape",
+                value: format!("{shape:?}"),
+                why: why.into(),
+            })
         };
         if shape.is_empty() || shape.contains(&0) {
             return Err(bad(
@@ -584,10 +588,12 @@ impl Graph {
     /// # Errors
     /// A graph beyond the memory budget.
     pub fn star(n: usize) -> Result<Self> {
-        let agents = n.checked_add(1).ok_or_else(|| Error::BadParameter {
-            name: "n",
-            value: n.to_string(),
-            why: "a star of n leaves has n + 1 agents, more than an index can hold".into(),
+        let agents = n.checked_add(1).ok_or_else(|| {
+            Error::Ode(crate::ode::Error::BadParameter {
+                name: "n",
+                value: n.to_string(),
+                why: "a star of n leaves has n + 1 agents, more than an index can hold".into(),
+            })
         })?;
         Self::from_unique_pairs(agents, n, "n", || (1..agents).map(|i| (0, i)))
     }
@@ -699,11 +705,11 @@ impl Graph {
                      for {d} agents of degree {n}, write random_regular({n}, {d})"
                 ));
             }
-            return Err(Error::BadParameter {
+            return Err(Error::Ode(crate::ode::Error::BadParameter {
                 name: "d",
                 value: d.to_string(),
                 why,
-            });
+            }));
         }
         let nd = nd.unwrap_or(0);
         let dense = d > (n - 1) / 2;
@@ -727,13 +733,13 @@ impl Graph {
                 return if dense { g.complement("n") } else { Ok(g) };
             }
         }
-        Err(Error::BadParameter {
+        Err(Error::Ode(crate::ode::Error::BadParameter {
             name: "d",
             value: d.to_string(),
             why: format!(
                 "no simple regular graph found in {REGULAR_ATTEMPTS} attempts; try another seed"
             ),
-        })
+        }))
     }
 
     /// Watts–Strogatz small world, as networkx's `watts_strogatz_graph(n, k,
@@ -765,11 +771,11 @@ impl Graph {
             } else {
                 format!("a ring of {n} agents needs 2 <= k < n")
             };
-            return Err(Error::BadParameter {
+            return Err(Error::Ode(crate::ode::Error::BadParameter {
                 name: "k",
                 value: k.to_string(),
                 why,
-            });
+            }));
         }
         let beta = p;
         let k = k / 2;
@@ -965,9 +971,9 @@ impl Graph {
 
     fn check_undirected(&self, what: &str) -> Result<()> {
         if self.directed {
-            return Err(Error::NotApplicable(format!(
+            return Err(Error::Ode(crate::ode::Error::NotApplicable(format!(
                 "{what} is computed for undirected graphs only"
-            )));
+            ))));
         }
         Ok(())
     }
@@ -983,11 +989,11 @@ impl Graph {
     pub fn smallest_eigenvalues(&self, k: usize) -> Result<Vec<f64>> {
         self.check_undirected("the Laplacian spectrum")?;
         if k == 0 || k > self.n() {
-            return Err(Error::BadParameter {
+            return Err(Error::Ode(crate::ode::Error::BadParameter {
                 name: "k",
                 value: k.to_string(),
                 why: format!("must be in 1..={} (the number of agents)", self.n()),
-            });
+            }));
         }
         if self.n() < spectra::SPARSE_FROM {
             let mut ev = self.laplacian_spectrum()?;
@@ -1038,9 +1044,9 @@ impl Graph {
     pub fn left_null_vector(&self) -> Result<Vec<f64>> {
         let n = self.n();
         if !self.is_strongly_connected() {
-            return Err(Error::NotApplicable(
+            return Err(Error::Ode(crate::ode::Error::NotApplicable(
                 "the left null vector is unique only for (strongly) connected graphs".into(),
-            ));
+            )));
         }
         if !self.directed {
             return Ok(vec![1.0 / n as f64; n]);
@@ -1056,7 +1062,9 @@ impl Graph {
         let mut b = DVector::zeros(n);
         b[n - 1] = 1.0;
         let p = m.lu().solve(&b).ok_or_else(|| {
-            Error::NotApplicable("the Laplacian's null space is not one-dimensional".into())
+            Error::Ode(crate::ode::Error::NotApplicable(
+                "the Laplacian's null space is not one-dimensional".into(),
+            ))
         })?;
         Ok(p.iter().copied().collect())
     }
@@ -1124,9 +1132,9 @@ impl Graph {
             converged = change < tol;
         }
         if !converged {
-            return Err(Error::NotApplicable(format!(
+            return Err(Error::Ode(crate::ode::Error::NotApplicable(format!(
                 "the left null vector did not converge in {max_iter} power iterations (the graph mixes too slowly)"
-            )));
+            ))));
         }
         let mut p: Vec<f64> = q
             .iter()
@@ -1149,9 +1157,9 @@ impl Graph {
             })
             .fold(0.0, f64::max);
         if n > 1 && worst > 1e-9 {
-            return Err(Error::NotApplicable(format!(
+            return Err(Error::Ode(crate::ode::Error::NotApplicable(format!(
                 "the left null vector from power iteration has a relative residual of {worst:e}"
-            )));
+            ))));
         }
         Ok(p)
     }
@@ -1168,10 +1176,12 @@ fn try_regular(
 ) -> Result<Option<Vec<(usize, usize)>>> {
     let m = n * d / 2;
     let mut edges: HashSet<(usize, usize)> = HashSet::new();
-    edges.try_reserve(m).map_err(|_| Error::MemoryBudget {
-        what: "n".into(),
-        bytes: m.saturating_mul(40),
-        budget: limits::budget(),
+    edges.try_reserve(m).map_err(|_| {
+        Error::Ode(crate::ode::Error::MemoryBudget {
+            what: "n".into(),
+            bytes: m.saturating_mul(40),
+            budget: limits::budget(),
+        })
     })?;
     let mut order = limits::with_capacity("n", m)?;
     let mut stubs: Vec<usize> = limits::with_capacity("n", n * d)?;
@@ -1408,7 +1418,13 @@ mod tests {
         );
         for (n, k) in [(10, 3), (10, 0), (10, 10), (10, 12)] {
             let e = Graph::watts_strogatz(n, k, 0.1, 0).unwrap_err();
-            assert!(matches!(e, Error::BadParameter { name: "k", .. }), "{e}");
+            assert!(
+                matches!(
+                    e,
+                    Error::Ode(crate::ode::Error::BadParameter { name: "k", .. })
+                ),
+                "{e}"
+            );
         }
         let e = Graph::watts_strogatz(10, 3, 0.1, 0).unwrap_err();
         assert!(e.to_string().contains("rounds it down to 2"), "{e}");
@@ -1419,12 +1435,24 @@ mod tests {
         ));
         for n in [0, 1, 2] {
             let e = Graph::ring(n, 1).unwrap_err();
-            assert!(matches!(e, Error::BadParameter { name: "n", .. }), "{e}");
+            assert!(
+                matches!(
+                    e,
+                    Error::Ode(crate::ode::Error::BadParameter { name: "n", .. })
+                ),
+                "{e}"
+            );
         }
         assert!(Graph::random_regular(3, 5, 0).is_err());
         // networkx's order is (d, n); the other order says how to write it.
         let e = Graph::random_regular(100, 6, 0).unwrap_err();
-        assert!(matches!(e, Error::BadParameter { name: "d", .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                Error::Ode(crate::ode::Error::BadParameter { name: "d", .. })
+            ),
+            "{e}"
+        );
         assert!(
             e.to_string().contains("write random_regular(6, 100)"),
             "{e}"
@@ -1484,7 +1512,7 @@ mod tests {
     /// The memory budget's error naming `what`, whatever the machine.
     fn over_budget(r: Result<Graph>, what: &str) {
         match r {
-            Err(Error::MemoryBudget { what: w, bytes, .. }) => {
+            Err(Error::Ode(crate::ode::Error::MemoryBudget { what: w, bytes, .. })) => {
                 assert_eq!(w, what);
                 assert!(bytes > 1 << 40, "{bytes}");
             }
@@ -1494,7 +1522,7 @@ mod tests {
 
     fn bad_parameter(r: Result<Graph>, name: &str) {
         match r {
-            Err(Error::BadParameter { name: n, .. }) => assert_eq!(n, name),
+            Err(Error::Ode(crate::ode::Error::BadParameter { name: n, .. })) => assert_eq!(n, name),
             other => panic!("expected a bad '{name}', got {other:?}"),
         }
     }
@@ -1540,7 +1568,7 @@ mod tests {
         bad_parameter(Graph::random_regular(usize::MAX - 1, usize::MAX, 0), "d");
         assert!(matches!(
             Graph::from_csr(usize::MAX, &[0], &[], &[], false),
-            Err(Error::BadShape(_))
+            Err(Error::Ode(crate::ode::Error::BadShape(_)))
         ));
     }
 
@@ -1687,7 +1715,7 @@ mod tests {
             let start = std::time::Instant::now();
             let r = with_check(|| true, build);
             assert!(
-                matches!(r, Err(Error::Interrupted { .. })),
+                matches!(r, Err(Error::Ode(crate::ode::Error::Interrupted { .. }))),
                 "{name}: {:?}",
                 r.map(|g| g.n())
             );
@@ -1718,7 +1746,10 @@ mod tests {
         for bad in [&[][..], &[3, 0][..]] {
             assert!(matches!(
                 Graph::grid(bad),
-                Err(Error::BadParameter { name: "shape", .. })
+                Err(Error::Ode(crate::ode::Error::BadParameter {
+                    name: "shape",
+                    ..
+                }))
             ));
         }
         assert!(Graph::grid(&[usize::MAX, 3]).is_err());

@@ -38,7 +38,7 @@ pub const CAP_FACTOR: f64 = 10.0;
 /// # Errors
 /// A graph that is not connected (undirected, or integrally for a schedule)
 /// or not strongly connected (directed) has no such rate:
-/// [`Error::NotApplicable`].
+/// [`crate::ode::Error::NotApplicable`].
 pub fn linear_rate(model: &Model) -> Result<f64> {
     match model {
         Model::Single(m) => match m.topology() {
@@ -50,10 +50,10 @@ pub fn linear_rate(model: &Model) -> Result<f64> {
         Model::Double(m) => {
             let l2 = match m.schedule() {
                 Some(s) if s.directed() => {
-                    return Err(Error::NotApplicable(
+                    return Err(Error::Ode(crate::ode::Error::NotApplicable(
                         "double integrators on a directed schedule have no decay rate here: give a t_span"
                             .into(),
-                    ))
+                    )))
                 }
                 Some(s) => undirected_rate(&averaged_graph(s)?)?,
                 None => undirected_rate(m.graph())?,
@@ -107,16 +107,16 @@ pub fn horizon_cap(model: &Model, x0: &[f64], tol: f64) -> Result<f64> {
     let cap = CAP_FACTOR * estimate;
     if n == 1 && cap == 0.0 {
         // A lone agent on a fixed graph: no rate, no schedule period.
-        return Err(Error::NotApplicable(
+        return Err(Error::Ode(crate::ode::Error::NotApplicable(
             "a single agent has no neighbour to agree with, so no horizon follows from the graph"
                 .into(),
-        ));
+        )));
     }
     if !(cap.is_finite() && cap > 0.0) {
-        return Err(Error::NotApplicable(format!(
+        return Err(Error::Ode(crate::ode::Error::NotApplicable(format!(
             "from an initial spread of {spread0:.3e} at the rate {rate:.3e}, the horizon \
              estimate is {cap:.3e}"
-        )));
+        ))));
     }
     Ok(cap)
 }
@@ -142,16 +142,16 @@ fn vector_cap(m: &crate::model::vector::VectorIntegrator, x0: &[f64], tol: f64) 
 /// (see the module docs); infinite for a lone agent.
 ///
 /// # Errors
-/// A graph that is not connected: [`Error::NotApplicable`].
+/// A graph that is not connected: [`crate::ode::Error::NotApplicable`].
 pub fn connectivity(g: &Graph) -> Result<f64> {
     undirected_rate(g)
 }
 
 fn undirected_rate(g: &Graph) -> Result<f64> {
     if !g.is_connected() {
-        return Err(Error::NotApplicable(
+        return Err(Error::Ode(crate::ode::Error::NotApplicable(
             "the graph is not connected: its parts never agree".into(),
-        ));
+        )));
     }
     if g.n() == 1 {
         return Ok(f64::INFINITY);
@@ -186,9 +186,9 @@ fn mohar_bound(g: &Graph) -> f64 {
 
 fn directed_rate(g: &Graph) -> Result<f64> {
     if !g.is_strongly_connected() {
-        return Err(Error::NotApplicable(
+        return Err(Error::Ode(crate::ode::Error::NotApplicable(
             "the digraph is not strongly connected: no weighted average is invariant".into(),
-        ));
+        )));
     }
     let p = g.left_null_vector()?;
     let p_max = p.iter().copied().fold(0.0, f64::max);
@@ -236,9 +236,9 @@ fn averaged_graph(s: &Schedule) -> Result<Graph> {
         .map(|((i, j), w)| (i, j, w))
         .collect();
     if edges.is_empty() {
-        return Err(Error::NotApplicable(
+        return Err(Error::Ode(crate::ode::Error::NotApplicable(
             "the schedule has no edge with positive mean weight".into(),
-        ));
+        )));
     }
     Graph::from_edges(s.n(), &edges, s.directed())
 }

@@ -74,7 +74,7 @@ impl Kernel {
     /// the memory budget and the agent count against the `u32` columns.
     ///
     /// # Errors
-    /// [`Error::MemoryBudget`] naming the graph's size; [`Error::TooLarge`]
+    /// [`crate::ode::Error::MemoryBudget`] naming the graph's size; [`Error::TooLarge`]
     /// for 2^32 agents or more.
     pub fn try_new(g: &Graph) -> Result<Self> {
         if g.n() > u32::MAX as usize {

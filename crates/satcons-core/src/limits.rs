@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 /// [`crate::ode::limits::check`] in the crate's error.
 ///
 /// # Errors
-/// [`Error::MemoryBudget`] naming `what`, the bytes and the budget.
+/// [`crate::ode::Error::MemoryBudget`] naming `what`, the bytes and the budget.
 pub fn check(what: &str, bytes: usize) -> Result<()> {
     ode_limits::check(what, bytes).map_err(Error::from)
 }
@@ -21,7 +21,7 @@ pub fn check(what: &str, bytes: usize) -> Result<()> {
 /// [`crate::ode::limits::vec_of`] in the crate's error.
 ///
 /// # Errors
-/// [`Error::MemoryBudget`] when it does not fit.
+/// [`crate::ode::Error::MemoryBudget`] when it does not fit.
 pub fn vec_of<T: Clone>(what: &str, count: usize, value: T) -> Result<Vec<T>> {
     ode_limits::vec_of(what, count, value).map_err(Error::from)
 }
@@ -29,7 +29,7 @@ pub fn vec_of<T: Clone>(what: &str, count: usize, value: T) -> Result<Vec<T>> {
 /// [`crate::ode::limits::with_capacity`] in the crate's error.
 ///
 /// # Errors
-/// [`Error::MemoryBudget`] when it does not fit.
+/// [`crate::ode::Error::MemoryBudget`] when it does not fit.
 pub fn with_capacity<T>(what: &str, count: usize) -> Result<Vec<T>> {
     ode_limits::with_capacity(what, count).map_err(Error::from)
 }
@@ -37,7 +37,7 @@ pub fn with_capacity<T>(what: &str, count: usize) -> Result<Vec<T>> {
 /// [`crate::ode::limits::try_reserve`] in the crate's error.
 ///
 /// # Errors
-/// [`Error::MemoryBudget`] when it does not fit.
+/// [`crate::ode::Error::MemoryBudget`] when it does not fit.
 pub fn try_reserve<T>(what: &str, v: &mut Vec<T>, additional: usize) -> Result<()> {
     ode_limits::try_reserve(what, v, additional).map_err(Error::from)
 }

@@ -640,7 +640,7 @@ impl TryFrom<DoubleData> for DoubleIntegrator {
         match (d.graph, d.schedule) {
             (Some(g), None) => DoubleIntegrator::new(g, d.saturation),
             (None, Some(s)) => DoubleIntegrator::switching(s, d.saturation),
-            (g, _) => Err(Error::BadParameter {
+            (g, _) => Err(Error::Ode(crate::ode::Error::BadParameter {
                 name: "double integrator",
                 value: if g.is_some() {
                     "graph and schedule"
@@ -649,7 +649,7 @@ impl TryFrom<DoubleData> for DoubleIntegrator {
                 }
                 .into(),
                 why: "a double integrator has exactly one of a graph or a schedule".into(),
-            }),
+            })),
         }
     }
 }

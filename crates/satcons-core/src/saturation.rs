@@ -85,11 +85,11 @@ impl Levels {
         }
         if let Levels::PerAgent(v) = self {
             if v.is_empty() {
-                return Err(Error::BadParameter {
+                return Err(Error::Ode(crate::ode::Error::BadParameter {
                     name: "levels",
                     value: "[]".into(),
                     why: "give one level or one per agent".into(),
-                });
+                }));
             }
         }
         Ok(())
@@ -257,11 +257,11 @@ impl Saturation {
                 hi.check_size()?;
                 for (name, l) in [("lo", lo), ("hi", hi)] {
                     if l.len() == Some(0) {
-                        return Err(Error::BadParameter {
+                        return Err(Error::Ode(crate::ode::Error::BadParameter {
                             name,
                             value: "[]".into(),
                             why: "give one bound or one per agent".into(),
-                        });
+                        }));
                     }
                 }
                 if let (Some(a), Some(b)) = (lo.len(), hi.len()) {
@@ -307,14 +307,14 @@ impl Saturation {
     /// parameters (any index fits a shared nonlinearity).
     ///
     /// # Errors
-    /// [`Error::BadParameter`] naming `agent` and the valid range.
+    /// [`crate::ode::Error::BadParameter`] naming `agent` and the valid range.
     pub fn check_agent(&self, i: usize) -> Result<()> {
         match self.agents() {
-            Some(n) if i >= n => Err(Error::BadParameter {
+            Some(n) if i >= n => Err(Error::Ode(crate::ode::Error::BadParameter {
                 name: "agent",
                 value: i.to_string(),
                 why: format!("this saturation has agents 0..{n} (an index below {n})"),
-            }),
+            })),
             _ => Ok(()),
         }
     }
@@ -612,7 +612,7 @@ mod tests {
                 Levels::PerAgent(vec![0.0; 2]),
                 Levels::PerAgent(vec![1.0; 3])
             ),
-            Err(Error::LengthMismatch { .. })
+            Err(Error::Ode(crate::ode::Error::LengthMismatch { .. }))
         ));
     }
     #[test]
@@ -622,7 +622,10 @@ mod tests {
         for bad in [3, 5, usize::MAX] {
             let e = sat.bounds(bad).unwrap_err();
             assert!(
-                matches!(e, Error::BadParameter { name: "agent", .. }),
+                matches!(
+                    e,
+                    Error::Ode(crate::ode::Error::BadParameter { name: "agent", .. })
+                ),
                 "{e}"
             );
             assert!(e.to_string().contains("0..3"), "{e}");

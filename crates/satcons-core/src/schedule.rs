@@ -34,11 +34,13 @@ mod rooted;
 /// Names a budget refusal for segment `k`'s edge list.
 fn edges_of_segment(e: Error, k: usize) -> Error {
     match e {
-        Error::MemoryBudget { bytes, budget, .. } => Error::MemoryBudget {
-            what: format!("segments[{k}].edges"),
-            bytes,
-            budget,
-        },
+        Error::Ode(crate::ode::Error::MemoryBudget { bytes, budget, .. }) => {
+            Error::Ode(crate::ode::Error::MemoryBudget {
+                what: format!("segments[{k}].edges"),
+                bytes,
+                budget,
+            })
+        }
         e => e,
     }
 }
@@ -273,11 +275,11 @@ impl Schedule {
             return Err(Error::EmptyGraph);
         }
         if segments.is_empty() {
-            return Err(Error::BadParameter {
+            return Err(Error::Ode(crate::ode::Error::BadParameter {
                 name: "segments",
                 value: "[]".into(),
                 why: "a schedule needs at least one segment".into(),
-            });
+            }));
         }
         let mut starts = limits::with_capacity("segments", segments.len() + 1)?;
         starts.push(0.0);
@@ -291,19 +293,19 @@ impl Schedule {
         let mut poll = Poll::new();
         for (k, seg) in segments.iter().enumerate() {
             if !(seg.duration.is_finite() && seg.duration > 0.0) {
-                return Err(Error::BadParameter {
+                return Err(Error::Ode(crate::ode::Error::BadParameter {
                     name: "duration",
                     value: seg.duration.to_string(),
                     why: format!("segment {k} needs a positive finite duration"),
-                });
+                }));
             }
             let end = starts[k] + seg.duration;
             if !end.is_finite() {
-                return Err(Error::BadParameter {
+                return Err(Error::Ode(crate::ode::Error::BadParameter {
                     name: "duration",
                     value: seg.duration.to_string(),
                     why: format!("segment {k} ends at {end}: the schedule's length must be finite"),
-                });
+                }));
             }
             starts.push(end);
             seen.clear();
@@ -469,7 +471,7 @@ impl Schedule {
     /// there.
     ///
     /// # Errors
-    /// [`Error::BadParameter`] naming `t` where it is not finite, or (on a
+    /// [`crate::ode::Error::BadParameter`] naming `t` where it is not finite, or (on a
     /// periodic schedule) so large that the segments are shorter than the
     /// time resolution there, where which one is active is not known.
     ///
@@ -497,11 +499,11 @@ impl Schedule {
             None
         };
         if let Some(why) = why {
-            return Err(Error::BadParameter {
+            return Err(Error::Ode(crate::ode::Error::BadParameter {
                 name: "t",
                 value: crate::error::short_float(t),
                 why,
-            });
+            }));
         }
         let edges = &self.segment_at(t).edges;
         Ok(edges.iter().map(|&(i, j, l)| (i, j, l.at(t))).collect())
@@ -592,9 +594,9 @@ impl Schedule {
     /// Segment boundaries strictly inside `(t0, t1)`, ascending.
     ///
     /// # Errors
-    /// [`Error::MemoryBudget`] naming `t_span` when the list would not fit
+    /// [`crate::ode::Error::MemoryBudget`] naming `t_span` when the list would not fit
     /// the memory budget (estimated up front: a periodic schedule has about
-    /// `segments * (t1 - t0) / period` of them), [`Error::Interrupted`].
+    /// `segments * (t1 - t0) / period` of them), [`crate::ode::Error::Interrupted`].
     pub fn breakpoints(&self, t0: f64, t1: f64) -> Result<Vec<f64>> {
         let mut out = Vec::new();
         if !(t1 > t0) || !t0.is_finite() {
@@ -829,7 +831,7 @@ mod tests {
         // 2e12 of them: refused up front, naming the span.
         let e = s.breakpoints(0.0, 1e3).unwrap_err();
         assert!(
-            matches!(&e, Error::MemoryBudget { what, .. } if what == "t_span"),
+            matches!(&e, Error::Ode(crate::ode::Error::MemoryBudget { what, .. }) if what == "t_span"),
             "{e}"
         );
         assert_eq!(s.breakpoints(0.0, 1e-8).unwrap().len(), 19);
@@ -845,7 +847,7 @@ mod tests {
         };
         let e = Schedule::new(usize::MAX / 2, vec![seg], true).unwrap_err();
         assert!(
-            matches!(&e, Error::MemoryBudget { what, .. } if what == "n"),
+            matches!(&e, Error::Ode(crate::ode::Error::MemoryBudget { what, .. }) if what == "n"),
             "{e}"
         );
         let long = Segment {

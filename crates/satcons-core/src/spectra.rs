@@ -277,9 +277,9 @@ fn lanczos(
             return Ok(Pairs { values, vectors });
         }
         if ops >= max_ops {
-            return Err(Error::NotApplicable(format!(
+            return Err(Error::Ode(crate::ode::Error::NotApplicable(format!(
                 "{what} did not converge in {ops} Lanczos steps (relative residual {worst:e} above {TOL:e})"
-            )));
+            ))));
         }
         basis.copy_within(m * n..(m + 1) * n, l * n);
         basis[..l * n].copy_from_slice(&ritz[..l * n]);
@@ -395,18 +395,18 @@ fn largest_complete(
 /// The symmetric routines' precondition.
 fn check(g: &Graph) -> Result<()> {
     if g.directed() {
-        return Err(Error::NotApplicable(
+        return Err(Error::Ode(crate::ode::Error::NotApplicable(
             "the Laplacian spectrum is computed for undirected graphs only".into(),
-        ));
+        )));
     }
     let dmax = g.degrees().iter().copied().fold(0.0, f64::max);
     let (lo, hi) = DEGREE_RANGE;
     if dmax != 0.0 && !(lo..=hi).contains(&dmax) {
-        return Err(Error::NotApplicable(format!(
+        return Err(Error::Ode(crate::ode::Error::NotApplicable(format!(
             "the largest degree is {dmax:e}, outside [{lo:e}, {hi:e}], where the sparse \
              eigensolvers' sums of squares stay in floating-point range: scale the weights \
              (the eigenvalues scale with them)"
-        )));
+        ))));
     }
     Ok(())
 }
@@ -475,11 +475,11 @@ fn smallest(g: &Graph, k: usize, factor: bool) -> Result<Vec<f64>> {
     let n = g.n();
     check(g)?;
     if k == 0 || k > n {
-        return Err(Error::BadParameter {
+        return Err(Error::Ode(crate::ode::Error::BadParameter {
             name: "k",
             value: k.to_string(),
             why: format!("must be in 1..={n} (the number of agents)"),
-        });
+        }));
     }
     let mut poll = Poll::new();
     let (label, sizes) = components(g, &mut poll)?;
@@ -640,7 +640,7 @@ fn top_shifted(g: &Graph, sigma: f64) -> Result<SparseColMat<usize, f64>> {
     Ok(SparseColMat::new(
         a.symbolic()
             .to_owned()
-            .map_err(|e| Error::NotApplicable(format!("{e:?}")))?,
+            .map_err(|e| Error::Ode(crate::ode::Error::NotApplicable(format!("{e:?}"))))?,
         a.val().iter().map(|v| -v).collect(),
     ))
 }
@@ -713,7 +713,11 @@ fn lu_is_sparse(g: &Graph) -> Result<bool> {
         SymmetricOrdering::Amd,
         Default::default(),
     )
-    .map_err(|e| Error::NotApplicable(format!("sparse LU ordering failed: {e:?}")))?;
+    .map_err(|e| {
+        Error::Ode(crate::ode::Error::NotApplicable(format!(
+            "sparse LU ordering failed: {e:?}"
+        )))
+    })?;
     let estimate = sym.len_val().saturating_mul(2);
     let fits = limits::check(
         "n (LU factor)",

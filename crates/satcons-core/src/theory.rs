@@ -350,7 +350,7 @@ fn non_consensus_limit(
 ///
 /// # Errors
 /// `x0` of the wrong length or with non-finite entries;
-/// [`crate::Error::Interrupted`] when the caller's interrupt check fires
+/// [`crate::ode::Error::Interrupted`] when the caller's interrupt check fires
 /// while the averages are summed.
 pub fn predict(model: &Model, x0: &[f64]) -> Result<Prediction> {
     check_len("x0", x0.len(), model.system().dim())?;
@@ -745,7 +745,12 @@ mod tests {
             },
         );
         assert!(
-            matches!(got, Err(crate::Error::Interrupted { what: "predict" })),
+            matches!(
+                got,
+                Err(crate::Error::Ode(crate::ode::Error::Interrupted {
+                    what: "predict"
+                }))
+            ),
             "{got:?}"
         );
         let mut poll = Poll::new();

@@ -856,11 +856,11 @@ pub fn judge_run(
 ) -> Result<Judgement> {
     let dim = model.dim();
     if y.len() != t.len().saturating_mul(dim) {
-        return Err(Error::BadShape(format!(
+        return Err(Error::Ode(crate::ode::Error::BadShape(format!(
             "y has {} entries, not {} times of {dim} states",
             y.len(),
             t.len()
-        )));
+        ))));
     }
     check_tol(tol)?;
     let record = Record::new(model, t, y.chunks(dim.max(1)))?;
@@ -1197,14 +1197,14 @@ fn narrowest_level(model: &Model) -> f64 {
 /// Refuses a consensus tolerance that is not positive and finite.
 ///
 /// # Errors
-/// [`Error::BadOption`] naming `consensus_tol`.
+/// [`crate::ode::Error::BadOption`] naming `consensus_tol`.
 pub fn check_tol(tol: Option<f64>) -> Result<()> {
     match tol {
-        Some(v) if !(v.is_finite() && v > 0.0) => Err(Error::BadOption {
+        Some(v) if !(v.is_finite() && v > 0.0) => Err(Error::Ode(crate::ode::Error::BadOption {
             name: "consensus_tol",
             value: v.to_string(),
             why: "must be positive and finite".into(),
-        }),
+        })),
         _ => Ok(()),
     }
 }

@@ -46,11 +46,11 @@ pub fn state(
     let shape: Vec<usize> = a.getattr("shape")?.extract()?;
     if let [got] = shape[..] {
         if d == 1 && got != dim {
-            let e = satcons_core::Error::LengthMismatch {
+            let e = satcons_core::Error::Ode(satcons_core::ode::Error::LengthMismatch {
                 what: name,
                 got,
                 expected: dim,
-            };
+            });
             return Err(crate::error::PyCoreError(e).into());
         }
     }

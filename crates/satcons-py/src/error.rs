@@ -5,6 +5,7 @@
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::PyErr;
+use satcons_core::ode::Error as OdeError;
 use satcons_core::Error;
 
 create_exception!(
@@ -63,8 +64,8 @@ impl From<PyCoreError> for PyErr {
     fn from(e: PyCoreError) -> PyErr {
         let msg = e.0.to_string();
         match e.0 {
-            Error::Interrupted { what } => crate::interrupt::take(what),
-            Error::MemoryBudget { .. } => SatconsError::new_err(msg),
+            Error::Ode(OdeError::Interrupted { what }) => crate::interrupt::take(what),
+            Error::Ode(OdeError::MemoryBudget { .. }) => SatconsError::new_err(msg),
             Error::File { .. } => ScenarioError::new_err(msg),
             Error::EmptyGraph
             | Error::EdgeOutOfRange { .. }
@@ -74,13 +75,16 @@ impl From<PyCoreError> for PyErr {
             | Error::DegreeOverflow { .. }
             | Error::BadWeightLaw { .. }
             | Error::NotSymmetric { .. }
-            | Error::NotApplicable(_)
+            | Error::Ode(OdeError::NotApplicable(_))
             | Error::TooLarge { .. } => GraphError::new_err(msg),
             Error::BadLevel { .. } | Error::BadBounds { .. } => SaturationError::new_err(msg),
-            Error::LengthMismatch { .. } | Error::NonFinite { .. } => StateError::new_err(msg),
-            Error::BadOption { .. } => OptionError::new_err(msg),
+            Error::Ode(OdeError::LengthMismatch { .. })
+            | Error::Ode(OdeError::NonFinite { .. }) => StateError::new_err(msg),
+            Error::Ode(OdeError::BadOption { .. }) => OptionError::new_err(msg),
             Error::Scenario(_) => ScenarioError::new_err(msg),
-            Error::BadShape(_) | Error::BadParameter { .. } => SatconsError::new_err(msg),
+            Error::Ode(OdeError::BadShape(_)) | Error::Ode(OdeError::BadParameter { .. }) => {
+                SatconsError::new_err(msg)
+            }
             _ => SatconsError::new_err(msg),
         }
     }

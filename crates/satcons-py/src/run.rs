@@ -159,11 +159,13 @@ pub fn _simulate<'py>(
             .saturating_mul(m.dim().saturating_add(1))
             .saturating_mul(8);
         if bytes > opts.budget() {
-            return Err(PyCoreError(satcons_core::Error::MemoryBudget {
-                what: "t_eval".into(),
-                bytes,
-                budget: opts.budget(),
-            })
+            return Err(PyCoreError(satcons_core::Error::Ode(
+                satcons_core::ode::Error::MemoryBudget {
+                    what: "t_eval".into(),
+                    bytes,
+                    budget: opts.budget(),
+                },
+            ))
             .into());
         }
     }
@@ -409,7 +411,9 @@ pub fn _sweep<'py>(
         }
         // Nothing to keep: the interrupt itself is what the caller sees.
         (Err(_), Some(e)) => Err(e),
-        (Err(e @ satcons_core::Error::NotApplicable(_)), None) if bo.until_settled => {
+        (Err(e @ satcons_core::Error::Ode(satcons_core::ode::Error::NotApplicable(_))), None)
+            if bo.until_settled =>
+        {
             Err(satcons_err(format!(
                 "the sweep cannot choose a horizon for this model ({e}); give an explicit t_span"
             )))
@@ -609,7 +613,9 @@ pub fn _validate_scenario(
     match load_checked(py, path, allow_outside)? {
         Ok(_) => Ok(Vec::new()),
         Err(satcons_core::Error::Scenario(p)) => Ok(p),
-        Err(e @ satcons_core::Error::Interrupted { .. }) => Err(PyCoreError::from(e).into()),
+        Err(e @ satcons_core::Error::Ode(satcons_core::ode::Error::Interrupted { .. })) => {
+            Err(PyCoreError::from(e).into())
+        }
         Err(e) => Ok(vec![e.to_string()]),
     }
 }

@@ -125,7 +125,9 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Agent {
 /// (whatever the variant: every one names the parameter at fault).
 pub(crate) fn sat_err(e: satcons_core::Error) -> PyErr {
     match e {
-        satcons_core::Error::MemoryBudget { .. } => PyCoreError::from(e).into(),
+        satcons_core::Error::Ode(satcons_core::ode::Error::MemoryBudget { .. }) => {
+            PyCoreError::from(e).into()
+        }
         e => SaturationError::new_err(e.to_string()),
     }
 }

@@ -123,19 +123,19 @@ pub struct Row {
 pub fn initial_state(model: &Model, case: &Case) -> Result<Vec<f64>> {
     for (name, v) in [("mean", case.mean), ("width", case.width)] {
         if !v.is_finite() {
-            return Err(Error::BadParameter {
+            return Err(Error::Ode(crate::ode::Error::BadParameter {
                 name,
                 value: v.to_string(),
                 why: "must be finite".into(),
-            });
+            }));
         }
     }
     if case.width < 0.0 {
-        return Err(Error::BadParameter {
+        return Err(Error::Ode(crate::ode::Error::BadParameter {
             name: "width",
             value: case.width.to_string(),
             why: "must be at least 0".into(),
-        });
+        }));
     }
     let s = level(model)?;
     let n = model.n();
@@ -197,10 +197,12 @@ pub fn run(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| Error::BadOption {
-            name: "threads",
-            value: threads.to_string(),
-            why: e.to_string(),
+        .map_err(|e| {
+            Error::Ode(crate::ode::Error::BadOption {
+                name: "threads",
+                value: threads.to_string(),
+                why: e.to_string(),
+            })
         })?;
     let stopped = || cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
     let guarded = |f: &mut dyn FnMut() -> Result<Row>| -> Result<Row> {
@@ -249,52 +251,54 @@ fn check(models: &[Model], cases: &[Case], opts: &StudyOptions) -> Result<()> {
             Model::Double(_) | Model::Vector(_) => false,
         };
         if !ok {
-            return Err(Error::BadParameter {
+            return Err(Error::Ode(crate::ode::Error::BadParameter {
                 name: "models",
                 value: format!("models[{k}]"),
                 why: "a study runs single integrators on a fixed, undirected, connected graph"
                     .into(),
-            });
+            }));
         }
     }
     if !(opts.eps.is_finite() && opts.eps > 0.0) {
-        return Err(Error::BadParameter {
+        return Err(Error::Ode(crate::ode::Error::BadParameter {
             name: "eps",
             value: opts.eps.to_string(),
             why: "must be positive and finite".into(),
-        });
+        }));
     }
     if opts.samples < 2 * super::MIN_FIT_SAMPLES {
-        return Err(Error::BadParameter {
+        return Err(Error::Ode(crate::ode::Error::BadParameter {
             name: "samples",
             value: opts.samples.to_string(),
             why: format!(
                 "at least {} output times per run, for the rate fit",
                 2 * super::MIN_FIT_SAMPLES
             ),
-        });
+        }));
     }
     if opts.threads == Some(0) || opts.threads.is_some_and(|k| k > max_threads()) {
-        return Err(Error::BadOption {
+        return Err(Error::Ode(crate::ode::Error::BadOption {
             name: "threads",
             value: format!("{:?}", opts.threads),
             why: format!("must be in 1..={}", max_threads()),
-        });
+        }));
     }
     let mut work = 0.0;
     let mut widest = 0usize;
     for (k, c) in cases.iter().enumerate() {
-        let m = models.get(c.model).ok_or_else(|| Error::BadParameter {
-            name: "cases",
-            value: format!("cases[{k}].model = {}", c.model),
-            why: format!("there are {} models", models.len()),
+        let m = models.get(c.model).ok_or_else(|| {
+            Error::Ode(crate::ode::Error::BadParameter {
+                name: "cases",
+                value: format!("cases[{k}].model = {}", c.model),
+                why: format!("there are {} models", models.len()),
+            })
         })?;
         let x0 = initial_state(m, c)?;
         work += estimated_agent_steps(m, &x0, opts.eps, opts.samples)?;
         widest = widest.max(m.dim());
     }
     if !(work <= opts.max_agent_steps) {
-        return Err(Error::BadParameter {
+        return Err(Error::Ode(crate::ode::Error::BadParameter {
             name: "study",
             value: format!("about {work:.2e} agent-steps"),
             why: format!(
@@ -302,7 +306,7 @@ fn check(models: &[Model], cases: &[Case], opts: &StudyOptions) -> Result<()> {
                  fewer cases, or means farther from the saturation level",
                 opts.max_agent_steps
             ),
-        });
+        }));
     }
     // The output of the runs that go at once.
     let at_once = opts.threads.unwrap_or(2).min(cases.len().max(1));

@@ -100,7 +100,7 @@ impl VectorOutput {
     /// agents.
     ///
     /// # Errors
-    /// [`Error::LengthMismatch`] naming the saturation levels.
+    /// [`crate::ode::Error::LengthMismatch`] naming the saturation levels.
     pub fn check_agents(&self, n: usize) -> Result<()> {
         self.as_scalar().check_agents(n)
     }
@@ -198,17 +198,19 @@ impl VectorIntegrator {
     /// or do not match the number of agents.
     pub fn new(graph: Graph, d: usize, output: VectorOutput) -> Result<Self> {
         if d == 0 {
-            return Err(Error::BadParameter {
+            return Err(Error::Ode(crate::ode::Error::BadParameter {
                 name: "dim",
                 value: "0".into(),
                 why: "agents need at least one component".into(),
-            });
+            }));
         }
         let n = graph.n();
-        let total = n.checked_mul(d).ok_or_else(|| Error::BadParameter {
-            name: "dim",
-            value: d.to_string(),
-            why: format!("n * dim overflows for n = {n}: the state could not be stored"),
+        let total = n.checked_mul(d).ok_or_else(|| {
+            Error::Ode(crate::ode::Error::BadParameter {
+                name: "dim",
+                value: d.to_string(),
+                why: format!("n * dim overflows for n = {n}: the state could not be stored"),
+            })
         })?;
         // The state and the scratch of the right-hand side, each n d.
         limits::check(
@@ -278,11 +280,11 @@ impl VectorIntegrator {
     pub fn component(&self, x: &[f64], k: usize) -> Result<Vec<f64>> {
         crate::error::check_len("x", x.len(), self.dim())?;
         if k >= self.d {
-            return Err(Error::BadParameter {
+            return Err(Error::Ode(crate::ode::Error::BadParameter {
                 name: "component",
                 value: k.to_string(),
                 why: format!("agents have components 0..{}", self.d),
-            });
+            }));
         }
         Ok(x.iter().skip(k).step_by(self.d).copied().collect())
     }
@@ -805,17 +807,23 @@ mod tests {
         let sat = VectorOutput::componentwise(Saturation::symmetric(1.0).unwrap());
         assert!(matches!(
             VectorIntegrator::new(g.clone(), 0, sat.clone()),
-            Err(Error::BadParameter { name: "dim", .. })
+            Err(Error::Ode(crate::ode::Error::BadParameter {
+                name: "dim",
+                ..
+            }))
         ));
         assert!(matches!(
             VectorIntegrator::new(g.clone(), usize::MAX / 2, sat.clone()),
-            Err(Error::BadParameter { name: "dim", .. })
+            Err(Error::Ode(crate::ode::Error::BadParameter {
+                name: "dim",
+                ..
+            }))
         ));
         let big = VectorIntegrator::new(g.clone(), usize::MAX / 8, sat.clone()).unwrap_err();
         assert!(big.to_string().contains("overflows"), "{big}");
         assert!(matches!(
             VectorIntegrator::new(g.clone(), 1 << 40, sat),
-            Err(Error::MemoryBudget { .. })
+            Err(Error::Ode(crate::ode::Error::MemoryBudget { .. }))
         ));
         let bad = VectorOutput::Radial {
             levels: Levels::PerAgent(vec![1.0, 2.0]),

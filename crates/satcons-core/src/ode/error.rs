@@ -1,6 +1,8 @@
 //! The integrator's own errors: `ode` depends on nothing of graphs or
-//! saturations, so its errors are its own. The crate's error converts from
-//! them (with `?`), keeping their fields and messages.
+//! saturations, so its errors are its own. They are also the input errors
+//! the rest of the crate raises (lengths, finiteness, parameters, options,
+//! the memory budget, interrupts): the crate's error wraps them
+//! (`Error::Ode`, converted with `?`).
 
 use thiserror::Error;
 
@@ -22,7 +24,7 @@ pub enum Error {
         expected: usize,
     },
     /// A NaN or infinity in an input vector.
-    #[error("{what}[{index}] is not finite ({value})")]
+    #[error("{what}[{index}] is not finite ({})", short_float(*value))]
     NonFinite {
         /// What was passed.
         what: &'static str,
@@ -32,7 +34,11 @@ pub enum Error {
         value: f64,
     },
     /// An argument outside its domain (a span, a time).
-    #[error("invalid parameter {name} = {value}: {why}")]
+    #[error(
+        "invalid parameter {name} = {}: {}",
+        short_numbers(value),
+        short_numbers(why)
+    )]
     BadParameter {
         /// Parameter name.
         name: &'static str,
@@ -42,7 +48,11 @@ pub enum Error {
         why: String,
     },
     /// An option outside its domain.
-    #[error("invalid option {name} = {value}: {why}")]
+    #[error(
+        "invalid option {name} = {}: {}",
+        short_numbers(value),
+        short_numbers(why)
+    )]
     BadOption {
         /// Option name.
         name: &'static str,
@@ -54,8 +64,9 @@ pub enum Error {
     /// Dense-output arrays that do not fit together.
     #[error("bad matrix shape: {0}")]
     BadShape(String),
-    /// An operation the solution cannot do (no dense output kept).
-    #[error("{0}")]
+    /// An operation that does not apply (no dense output kept; a graph or
+    /// model it does not serve).
+    #[error("{}", short_numbers(.0))]
     NotApplicable(String),
     /// Storage sized by input that does not fit the memory budget.
     #[error("{}", budget_message(what, *bytes, *budget))]

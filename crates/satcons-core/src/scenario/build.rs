@@ -26,7 +26,10 @@ impl GraphProblem {
         }
     }
     fn msg(key: &str, msg: impl Into<String>) -> Self {
-        Self::new(key, Error::NotApplicable(msg.into()))
+        Self::new(
+            key,
+            Error::Ode(crate::ode::Error::NotApplicable(msg.into())),
+        )
     }
 }
 
@@ -102,7 +105,7 @@ fn edge_list(
 /// The initial state of an `[initial]` section for `model`.
 ///
 /// # Errors
-/// [`Error::NotApplicable`] saying what is wrong with the section.
+/// [`crate::ode::Error::NotApplicable`] saying what is wrong with the section.
 pub(super) fn initial_state(spec: InitialSpec, model: &Model) -> Result<Vec<f64>> {
     match spec {
         InitialSpec::Explicit { values } => explicit_state(values, model.dim()),
@@ -126,7 +129,7 @@ pub(super) fn initial_state(spec: InitialSpec, model: &Model) -> Result<Vec<f64>
 
 /// A problem with `[initial]`.
 fn bad(msg: impl Into<String>) -> Error {
-    Error::NotApplicable(msg.into())
+    Error::Ode(crate::ode::Error::NotApplicable(msg.into()))
 }
 
 /// Given values: one per state, all finite.

@@ -4,7 +4,7 @@
 //! Parsing collects **every** problem in a file, each with its line and key,
 //! instead of stopping at the first. Unknown keys are errors. Each section
 //! is read by its serde type, and what serde refuses is read again key by
-//! key, down to each list element ([`read`]); lines come from the parser's
+//! key, down to each list element (`read.rs`); lines come from the parser's
 //! spans.
 //!
 //! ```
@@ -238,7 +238,7 @@ fn key_span(table: &DeTable<'_>, section: &str, key: &str) -> Option<Range<usize
 /// A core error as a problem's text (a plain message without its wrapper).
 fn problem_text(e: &Error) -> String {
     match e {
-        Error::NotApplicable(m) => m.clone(),
+        Error::Ode(crate::ode::Error::NotApplicable(m)) => m.clone(),
         e => e.to_string(),
     }
 }
@@ -339,7 +339,7 @@ impl Scenario {
     /// folder.
     ///
     /// # Errors
-    /// As [`Scenario::load`]; [`Error::Interrupted`] when the caller's
+    /// As [`Scenario::load`]; [`crate::ode::Error::Interrupted`] when the caller's
     /// interrupt check fires while an edge file is read.
     pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Self> {
         use std::io::Read;
@@ -373,7 +373,7 @@ impl Scenario {
     ///
     /// # Errors
     /// [`Error::Scenario`] listing every problem with its line and key;
-    /// [`Error::Interrupted`] when the caller's interrupt check fires.
+    /// [`crate::ode::Error::Interrupted`] when the caller's interrupt check fires.
     pub fn parse_with(src: &str, base: Option<&Path>, opts: &LoadOptions) -> Result<Self> {
         // The parsed tree takes many times the text; refuse before building it.
         crate::limits::check(
@@ -594,7 +594,7 @@ fn read_saturation(
     };
     let key = match &e {
         Error::BadLevel { .. } => Some("levels"),
-        Error::BadParameter { name, .. } => Some(*name),
+        Error::Ode(crate::ode::Error::BadParameter { name, .. }) => Some(*name),
         _ => None,
     };
     match key.and_then(|k| Some((k, key_span(table, "saturation", k)?))) {
@@ -649,7 +649,7 @@ fn check_presence(table: &DeTable<'_>, probs: &mut Problems<'_>) {
 /// The topology of the `[graph]` or the `[schedule]` that parsed.
 ///
 /// # Errors
-/// [`Error::Interrupted`] when the caller's interrupt check fires while an
+/// [`crate::ode::Error::Interrupted`] when the caller's interrupt check fires while an
 /// edge file is read; every other problem is reported (`None` then).
 fn topology(
     graph: Option<(GraphSpec, Range<usize>)>,
@@ -663,7 +663,7 @@ fn topology(
         (Some((g, span)), None) => match build_graph(g, base, opts) {
             Ok(g) => Ok(Some(Topology::Fixed(g))),
             Err(GraphProblem {
-                error: e @ Error::Interrupted { .. },
+                error: e @ Error::Ode(crate::ode::Error::Interrupted { .. }),
                 ..
             }) => Err(e),
             Err(p) => {
@@ -800,7 +800,7 @@ fn check_trajectory_size(
 /// its end; `None` (every step) for 0.
 ///
 /// # Errors
-/// [`Error::MemoryBudget`] when they do not fit.
+/// [`crate::ode::Error::MemoryBudget`] when they do not fit.
 fn t_eval(n_points: usize, t_span: (f64, f64)) -> Result<Option<Vec<f64>>> {
     if n_points < 2 {
         return Ok(None);
@@ -831,10 +831,10 @@ fn check_run(
         .map_err(Error::from)
     {
         let (key, at) = match &e {
-            Error::BadOption { name: "t_eval", .. } => {
+            Error::Ode(crate::ode::Error::BadOption { name: "t_eval", .. }) => {
                 ("output.n_points".to_string(), top_span(table, "output"))
             }
-            Error::BadOption { name, .. } => (
+            Error::Ode(crate::ode::Error::BadOption { name, .. }) => (
                 format!("solver.{name}"),
                 key_span(table, "solver", name).or_else(|| top_span(table, "solver")),
             ),

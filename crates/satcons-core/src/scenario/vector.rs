@@ -125,7 +125,9 @@ pub(super) fn shift_components(
         (None, Some(t)) => (
             t,
             Some(m.invariant_weights().ok_or_else(|| {
-                crate::Error::NotApplicable("weighted_mean needs a strongly connected graph".into())
+                crate::Error::Ode(crate::ode::Error::NotApplicable(
+                    "weighted_mean needs a strongly connected graph".into(),
+                ))
             })?),
         ),
         (None, None) => return Ok(()),

@@ -47,7 +47,7 @@ fn parts(law: WeightLaw) -> [(Part, f64); 2] {
 /// segment, checked against the budget.
 ///
 /// # Errors
-/// [`crate::Error::MemoryBudget`] naming the edges, or an interrupt.
+/// [`crate::ode::Error::MemoryBudget`] naming the edges, or an interrupt.
 pub(super) fn all_balanced(segments: &[Segment], poll: &mut Poll) -> Result<bool> {
     let mut terms: Vec<(usize, Part, f64)> = Vec::new();
     for seg in segments {

@@ -24,8 +24,8 @@ const MAX_SWEEPS: usize = 60;
 /// neither read nor kept), ascending. `a` is overwritten.
 ///
 /// # Errors
-/// [`Error::Interrupted`] when the installed check asks to stop, or
-/// [`Error::NotApplicable`] when the QL iteration does not converge (not
+/// [`crate::ode::Error::Interrupted`] when the installed check asks to stop, or
+/// [`crate::ode::Error::NotApplicable`] when the QL iteration does not converge (not
 /// seen on finite input).
 pub fn symmetric_eigenvalues(a: &mut [f64], n: usize) -> Result<Vec<f64>> {
     debug_assert_eq!(a.len(), n * n);
@@ -134,9 +134,9 @@ fn tridiagonal_eigenvalues(d: &mut [f64], e: &mut [f64], poll: &mut Poll) -> Res
             }
             sweeps += 1;
             if sweeps > MAX_SWEEPS {
-                return Err(Error::NotApplicable(
+                return Err(Error::Ode(crate::ode::Error::NotApplicable(
                     "the dense eigenvalue iteration did not converge".into(),
-                ));
+                )));
             }
             let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
             let mut r = g.hypot(1.0);

@@ -49,9 +49,9 @@ pub(super) fn rounding_floor(value: f64) -> f64 {
 /// estimate so far, or an error when `strict`.
 fn unreachable_tol(what: &'static str, strict: bool, last: Top, tol: f64) -> Result<Top> {
     if strict {
-        return Err(Error::NotApplicable(format!(
+        return Err(Error::Ode(crate::ode::Error::NotApplicable(format!(
             "{what}: the accuracy asked ({tol:e}) is below the rounding of the unshifted Lanczos iteration"
-        )));
+        ))));
     }
     Ok(last)
 }
@@ -131,9 +131,9 @@ pub(super) fn top_eigenvalue(
         let breakdown = !(b > 1e-12 * scale.max(a.abs()));
         if breakdown || j >= next_test || j == max_ops {
             if !b.is_finite() {
-                return Err(Error::NotApplicable(format!(
+                return Err(Error::Ode(crate::ode::Error::NotApplicable(format!(
                     "{what}: the Lanczos recurrence stopped being finite at step {j}"
-                )));
+                ))));
             }
             // The bisection's width counts: the top of T_j is within it.
             let (value, s_last, width) = tridiagonal_top(&alpha, &beta);
@@ -159,11 +159,11 @@ pub(super) fn top_eigenvalue(
         v.iter_mut().zip(&w).for_each(|(vi, wi)| *vi = wi / b);
     }
     if strict {
-        return Err(Error::NotApplicable(format!(
+        return Err(Error::Ode(crate::ode::Error::NotApplicable(format!(
             "{what} did not converge in {max_ops} Lanczos steps (residual bound {:e} above {:e})",
             last.bound,
             tol(last.value)
-        )));
+        ))));
     }
     Ok(last)
 }
