@@ -84,6 +84,11 @@ def sweep_on(client: Any, model: Any, x0s: np.ndarray, t_span: Tuple[float, floa
     every :data:`STOP_POLL` seconds, so workers are free soon after), and
     raises ``KeyboardInterrupt`` with the chunks that were done as
     ``partial_result`` (the others' rows ``"cancelled"``).
+
+    A client with no workers is refused before anything is sent, and a
+    Dask timeout (sending the model, gathering the chunks) is a
+    ``SatconsError`` naming ``client``; one while gathering carries the
+    chunks that were done as ``partial_result``.
     """
     m = len(x0s)
     status = getattr(client, "status", "running")
@@ -91,18 +96,18 @@ def sweep_on(client: Any, model: Any, x0s: np.ndarray, t_span: Tuple[float, floa
         raise SatconsError(f"client is {status}, not running: open a new distributed.Client")
     if m == 0:
         return _chunk(model, x0s, t_span, kw)
+    workers = _workers(client)
     if chunk_size is None:
-        try:
-            workers = max(1, len(client.scheduler_info().get("workers", {})))
-        except Exception as e:  # noqa: BLE001 - a client that lost its scheduler
-            raise SatconsError(f"client cannot reach its scheduler ({type(e).__name__}: {e})") from None
         chunk_size = max(1, -(-m // (4 * workers)))
     starts = range(0, m, chunk_size)
     # A fresh key per call (hash=False): with content-hashed keys a repeated
     # sweep of the same model scatters under the key the previous call is
     # releasing, and the scheduler drops the data its new tasks depend on
     # ("lost dependencies").
-    model_f = client.scatter(model, broadcast=True, hash=False)
+    try:
+        model_f = client.scatter(model, broadcast=True, hash=False)
+    except TimeoutError as e:
+        raise SatconsError(f"client timed out sending the model to its workers ({e or 'no reply'})") from None
     stop = f"satcons-sweep-stop-{uuid.uuid4().hex}"
     futures = [client.submit(_chunk, model_f, x0s[a:a + chunk_size], t_span, dict(kw, stop=stop),
                              pure=False) for a in starts]
@@ -110,14 +115,40 @@ def sweep_on(client: Any, model: Any, x0s: np.ndarray, t_span: Tuple[float, floa
         _wait(futures)
         return SweepResult.concat(client.gather(futures))
     except KeyboardInterrupt as e:
-        done = [f.status == "finished" for f in futures]
-        try:  # running chunks stop their runs within STOP_POLL
-            from distributed import Event
-
-            Event(stop, client=client).set()
-        except Exception:  # noqa: BLE001 - a scheduler gone; the cancel below still frees what it can
-            pass
-        client.cancel([f for f, d in zip(futures, done) if not d])
-        parts = [f.result() if d else _not_run(x0s[a:a + chunk_size]) for f, d, a in zip(futures, done, starts)]
-        e.partial_result = dataclasses.replace(SweepResult.concat(parts), interrupted=True)
+        e.partial_result = _stop(client, futures, starts, x0s, chunk_size, stop)  # type: ignore[attr-defined]
         raise
+    except TimeoutError as e:
+        err = SatconsError(f"client timed out gathering the chunks ({e or 'no reply'}); the chunks that were done "
+                           "are in .partial_result")
+        err.partial_result = _stop(client, futures, starts, x0s, chunk_size, stop)  # type: ignore[attr-defined]
+        raise err from None
+
+
+def _workers(client: Any) -> int:
+    """How many workers ``client``'s scheduler has; none is a SatconsError
+    (scattering to no worker waits for one, then times out)."""
+    try:
+        workers = len(client.scheduler_info().get("workers", {}))
+    except Exception as e:  # noqa: BLE001 - a client that lost its scheduler
+        raise SatconsError(f"client cannot reach its scheduler ({type(e).__name__}: {e})") from None
+    if workers == 0:
+        raise SatconsError("client has no workers: start some (LocalCluster(n_workers=...), dask worker), "
+                           "or keep an adaptive cluster's minimum at 1 or more")
+    return workers
+
+
+def _stop(client: Any, futures: list, starts: range, x0s: np.ndarray, chunk_size: int, stop: str) -> SweepResult:
+    """Stops a sweep part way: cancels the chunks not done, tells the
+    running ones to stop their runs (they look every :data:`STOP_POLL`
+    seconds, so workers are free soon after), and returns the chunks that
+    were done, the others' rows ``"cancelled"``."""
+    done = [f.status == "finished" for f in futures]
+    try:
+        from distributed import Event
+
+        Event(stop, client=client).set()
+    except Exception:  # noqa: BLE001 - a scheduler gone; the cancel below still frees what it can
+        pass
+    client.cancel([f for f, d in zip(futures, done) if not d])
+    parts = [f.result() if d else _not_run(x0s[a:a + chunk_size]) for f, d, a in zip(futures, done, starts)]
+    return dataclasses.replace(SweepResult.concat(parts), interrupted=True)

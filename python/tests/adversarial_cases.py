@@ -1168,6 +1168,10 @@ case("err-study-to-csv-folder", "st = sc.convergence_study('ring', [8], [0.0], s
 case("err-dask-closed-client",
      "from distributed import Client\nc = Client(processes=False, n_workers=1, dashboard_address=None)\nc.close()\n"
      + RING + "sc.sweep(m, np.zeros((3, 6)), (0, 1), client=c)", expect="error", match="client", timeout=40)
+case("err-dask-no-workers",
+     "from distributed import Client\nc = Client(processes=False, n_workers=0, dashboard_address=None)\n"
+     + RING + "sc.sweep(m, np.zeros((3, 6)), (0, 1), client=c)", expect="error", match="client", seconds=10,
+     timeout=60)
 cli("cli-domain-box-1e308-is-a-value", "domain", "s.toml", "--samples", "4", "--box", "-1e308", "1e308",
     expect="error", match="HI - LO finite", files=_GOOD)
 cli("cli-rates-negative-means", "rates", "--family", "ring", "--sizes", "8", "--means", "-0.5,0.5",
