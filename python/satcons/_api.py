@@ -473,12 +473,16 @@ class SimulationResult:
         return convergence(self, eps=eps, floor=floor, reference=reference)
 
 
+#: Every theorem a :class:`Prediction` can name (the core's ``Theorem::label``).
+THEOREMS = ("3.1", "4.1", "4.2", "5.1", "5.2", "3.1-asym", "5.2-asym")
+
+
 @dataclass(frozen=True, repr=False)
 class Prediction:
     """What the paper's theory says for a model and initial state.
 
-    ``theorem`` is ``"3.1"``, ``"4.1"``, ``"4.2"``, ``"5.1"``, ``"5.2"``,
-    ``"3.1-asym"``, ``"5.2-asym"`` or ``None``; ``consensus`` is ``None`` when no result
+    ``theorem`` is one of :data:`THEOREMS` (``"3.1"``, ``"4.1"``, ``"4.2"``,
+    ``"5.1"``, ``"5.2"``, ``"3.1-asym"``, ``"5.2-asym"``) or ``None``; ``consensus`` is ``None`` when no result
     applies; ``limit`` holds closed-form limits with NaN where the theory
     leaves an agent open.
 

@@ -51,6 +51,19 @@ PathLike = Union[str, "os.PathLike[str]"]
 #: bytes), charged to the memory budget before a JSON member is parsed.
 JSON_COST = 32
 
+#: Bytes of text a JSON member (the header, ``satcons.json``) may hold. A
+#: header is a few KB (its size does not grow with the arrays; long label
+#: lists are arrays of their own); the cap is checked against the zip's
+#: stated size and again while inflating, before anything is parsed.
+JSON_MAX = 4 * 2**20
+
+#: Bytes an ``.npy`` header may take in front of a JSON member's text.
+NPY_HEAD_MAX = 2**16 + 16
+
+#: Agent labels kept in the header; more (all strings, or all integers)
+#: are stored as an array member.
+LABELS_INLINE = 1000
+
 #: Members a result file may have (a result has a few dozen at most); the
 #: zip directory of more is not read.
 MAX_MEMBERS = 4096
@@ -277,7 +290,22 @@ class _Writer:
         plain = m.with_labels(None) if labels is not None else m
         _, (kind, text) = plain.__reduce__()
         key = self.member(name + ".json", np.frombuffer(text.encode("utf-8"), dtype=np.uint8))
-        return {"kind": kind, "json": key, "labels": _labels_out(labels)}
+        return {"kind": kind, "json": key, "labels": self._labels(_labels_out(labels), name)}
+
+    def _labels(self, labels: Any, name: str) -> Any:
+        """The labels as JSON, or, when there are more than
+        :data:`LABELS_INLINE` and all are strings or all integers, an array
+        member (so that the header stays small however many agents)."""
+        if labels is None or len(labels) <= LABELS_INLINE:
+            return labels
+        a = None
+        if all(isinstance(v, str) for v in labels):
+            a = np.array(labels, dtype=str)
+        elif all(type(v) is int and -2**63 <= v < 2**63 for v in labels):
+            a = np.array(labels, dtype=np.int64)
+        if a is None or a.tolist() != labels:  # mixed, or strings numpy would cut (trailing NULs)
+            return labels
+        return {"array": self.member(name + ".labels", a)}
 
 
 #: The suffix of result files, the only one ``save`` writes.
@@ -341,6 +369,10 @@ def _arrays(result: Any) -> Dict[str, np.ndarray]:
     header = {"format": FORMAT, "version": VERSION, "kind": type(result).__name__, "value": value}
     arrays = dict(w.arrays)
     arrays[HEADER] = _json_bytes(header)
+    if arrays[HEADER].nbytes > JSON_MAX:
+        raise SatconsError(f"cannot save: the result's description is {bytes_text(arrays[HEADER].nbytes)} of JSON, "
+                           f"above the {bytes_text(JSON_MAX)} load_result reads (more than {LABELS_INLINE} agent "
+                           "labels of mixed types are kept in it; use strings or integers)")
     return arrays
 
 
@@ -393,14 +425,46 @@ class _Reader:
                                f"above the memory budget of {bytes_text(budget)} (sc.set_memory_budget)")
 
     def json(self, key: str) -> Any:
-        a = self.array(key)
-        if a.dtype != np.uint8 or a.ndim != 1:
-            raise self.bad(f"{key!r} is not UTF-8 text")
+        """The JSON member ``key``, parsed once its text is known to be at
+        most :data:`JSON_MAX` bytes."""
+        if key not in self.npz.files:
+            raise self.bad(f"it names a missing member {key!r:.60}")
+        a = self._bounded_text(key)
         self.charge(JSON_COST * a.nbytes, f"parsing {key!r}")
         try:
             return json.loads(a.tobytes().decode("utf-8"))
         except (UnicodeDecodeError, ValueError) as e:
             raise self.bad(f"{key!r} is not JSON ({e})") from None
+
+    def _bounded_text(self, key: str) -> np.ndarray:
+        """The ``uint8`` array of member ``key``, read from at most
+        ``JSON_MAX + NPY_HEAD_MAX + 1`` inflated bytes whatever the zip
+        states (a stated size can lie; zip reads never pass it, but the
+        bound does not rely on that)."""
+        limit = JSON_MAX + NPY_HEAD_MAX
+        too_big = self.bad(f"{key!r} holds more than {bytes_text(JSON_MAX)} of text, the cap for a JSON member "
+                           "(a result's header is a few KB)")
+        try:
+            info = self.npz.zip.getinfo(key + ".npy")
+            if info.file_size > limit:
+                raise too_big
+            with self.npz.zip.open(info) as f:
+                data = f.read(limit + 1)
+        except SatconsError:
+            raise
+        except Exception as e:  # noqa: BLE001 - a damaged member fails in zipfile in many ways
+            raise self.bad(f"{key!r} cannot be read ({type(e).__name__}: {e})") from None
+        if len(data) > limit:
+            raise too_big
+        try:
+            a = np.lib.format.read_array(io.BytesIO(data), allow_pickle=False)
+        except Exception as e:  # noqa: BLE001 - not an .npy array
+            raise self.bad(f"{key!r} cannot be read ({type(e).__name__}: {e})") from None
+        if a.dtype != np.uint8 or a.ndim != 1:
+            raise self.bad(f"{key!r} is not UTF-8 text")
+        if a.nbytes > JSON_MAX:
+            raise too_big
+        return a
 
     def value(self, v: Any) -> Any:
         if v is None or isinstance(v, (bool, int, float, str)):
@@ -449,6 +513,11 @@ class _Reader:
         except SatconsError as e:
             raise self.bad(f"the model cannot be rebuilt ({e})") from None
         labels = d.get("labels")
+        if isinstance(labels, dict):
+            a = self.value(labels)
+            if not isinstance(a, np.ndarray) or a.ndim != 1 or a.dtype.kind not in "Ui":
+                raise self.bad("the labels are not a 1-D array of strings or integers")
+            labels = a.tolist()
         if labels is not None:
             if not isinstance(labels, list):
                 raise self.bad("the labels are not a list")
@@ -579,6 +648,8 @@ def _check_simulation(r: Any, bad: Any) -> None:
     _shape(bad, "x_final", r.x_final, (dim,))
     if r.x0 is not None:
         _shape(bad, "x0", r.x0, (dim,))
+        if not np.isfinite(r.x0).all():
+            raise bad("x0 holds values that are not finite")
     _check_fields(r, bad, {
         **{k: (lambda v: _is_int(v) and v >= 0, "a count") for k in _COUNTS},
         "status": (lambda v: v in STATUSES, f"a status ({', '.join(STATUSES)})"),
@@ -626,9 +697,31 @@ def _check_sweep(r: Any, bad: Any) -> None:
         raise bad(f"consensus[{k}] = {bool(r.consensus[k])} contradicts verdict[{k}] = {r.verdict[k]!r}")
     if r.predicted.dtype.kind not in "iu" or not np.isin(r.predicted, (-1, 0, 1)).all():
         raise bad("predicted holds values other than -1, 0 and 1")
+    _check_sweep_values(r, bad)
+
+
+def _check_sweep_values(r: Any, bad: Any) -> None:
+    """A sweep's numbers are what runs write: initial states finite, counts
+    non-negative integers, end times finite for every run that started,
+    times to consensus finite or NaN (never reached)."""
+    if not np.isfinite(r.x0).all():
+        raise bad("x0 holds values that are not finite")
+    for name in ("nfev", "naccept", "nreject"):
+        col = getattr(r, name)
+        if col.dtype.kind not in "iu" or (col < 0).any():
+            raise bad(f"{name} holds values that are not non-negative integers")
+    started = r.status != "cancelled"
+    if not np.isfinite(r.t_final[started]).all():
+        k = int(np.flatnonzero(started & ~np.isfinite(r.t_final))[0])
+        raise bad(f"t_final[{k}] = {r.t_final[k]!r} is not finite, although run {k} started")
+    if np.isinf(r.time_to_consensus).any():
+        raise bad("time_to_consensus holds infinite values (a time, or NaN for never)")
 
 
 def _check_domain(r: Any, bad: Any) -> None:
+    from ._api import THEOREMS
+    from ._sweep import DECISION_NAMES
+
     if type(r.sweep).__name__ != "SweepResult":
         raise bad("the domain result has no sweep")
     if not isinstance(r.model, (_satcons.SingleIntegrator, _satcons.DoubleIntegrator)):
@@ -638,11 +731,37 @@ def _check_domain(r: Any, bad: Any) -> None:
     if r.sweep.x0.shape[1] != r.model.dim:
         raise bad(f"the sweep's states have {r.sweep.x0.shape[1]} components, the model {r.model.dim}")
     _check_fields(r, bad, {
-        "decision_name": (lambda v: isinstance(v, str), "a string"),
-        "bounds": (lambda v: isinstance(v, tuple) and len(v) == 2 and all(_is_real(x) for x in v)
-                   and not v[0] > v[1], "a (low, high) pair of numbers"),
-        "theorem": (lambda v: v is None or isinstance(v, str), "None or a string"),
+        "decision_name": (lambda v: v in DECISION_NAMES, f"one of {', '.join(map(repr, DECISION_NAMES))}"),
+        "bounds": (lambda v: isinstance(v, tuple) and len(v) == 2 and all(_is_real(x) and math.isfinite(x) for x in v),
+                   "a (low, high) pair of finite numbers"),
+        "theorem": (lambda v: v is None or v in THEOREMS, f"None or one of {', '.join(THEOREMS)}"),
+        "seed": (lambda v: v is None or (_is_int(v) and 0 <= v < 2**63), "None or a non-negative integer"),
     })
+    _check_domain_agrees(r, bad)
+
+
+def _check_domain_agrees(r: Any, bad: Any) -> None:
+    """The fields of a DomainResult that follow from its model and sweep
+    are the ones they give: the bounds, no theorem for the radial map, and
+    (scalar agents) the decision values of the sweep, or their plain means
+    where the sweep has none."""
+    from ._sweep import region_bounds
+
+    want = region_bounds(r.model)
+    if r.bounds != want:
+        raise bad(f"bounds = {r.bounds} are not the model's {want} (the largest lower and smallest upper "
+                  "saturation bound)")
+    if r.theorem is not None and isinstance(r.model.saturation, _satcons.RadialSaturation):
+        raise bad(f"theorem = {r.theorem!r} is not None, although no theorem covers the radial saturation")
+    if r.model.agent_dim != 1:
+        return
+    sv = np.asarray(r.sweep.decision_value, dtype=float)
+    plain = "not conserved" in r.decision_name
+    if plain and not np.isnan(sv).all():
+        raise bad(f"decision_name = {r.decision_name!r} says nothing is conserved, but the sweep has decision values")
+    if not plain and not np.array_equal(r.decision_value, sv, equal_nan=True):
+        k = int(np.argmax(~((r.decision_value == sv) | (np.isnan(r.decision_value) & np.isnan(sv)))))
+        raise bad(f"decision_value[{k}] = {r.decision_value[k]!r} is not the sweep's {sv[k]!r}")
 
 
 def _check(r: Any, bad: Any) -> None:

@@ -300,15 +300,25 @@ def _vector_domain(model: Model, res: SweepResult, seed: Optional[int]) -> Domai
     c = np.array([nan if v is None else v for v in values], dtype=np.float64).reshape(len(res.x0), model.agent_dim)
     first = predict(model, res.x0[0])
     name = "p . x0" if model.topology.directed else "mean x0"
+    return DomainResult(sweep=res, decision_value=c, decision_name=name, bounds=region_bounds(model),
+                        theorem=first.theorem, model=model, seed=seed)
+
+
+#: What a DomainResult's ``decision_name`` may be: the quantity its theorem
+#: tests, or the plain mean where nothing is conserved.
+DECISION_NAMES = ("mean x0", "p . x0", "mean v0", "mean x0 (not conserved)", "mean v0 (not conserved)")
+
+
+def region_bounds(model: Model) -> Tuple[float, float]:
+    """A DomainResult's ``bounds`` for ``model``: the largest lower and the
+    smallest upper saturation bound over the agents (empty, low above high,
+    for asymmetric levels that do not overlap), or for the radial map the
+    interval of the smallest radius."""
     sat = model.saturation
     if isinstance(sat, _satcons.RadialSaturation):
         r = float(np.min(sat.levels))
-        lo, hi = -r, r
-    else:
-        lo = max(sat.bounds(i)[0] for i in range(model.n))
-        hi = min(sat.bounds(i)[1] for i in range(model.n))
-    return DomainResult(sweep=res, decision_value=c, decision_name=name, bounds=(lo, hi),
-                        theorem=first.theorem, model=model, seed=seed)
+        return -r, r
+    return (max(sat.bounds(i)[0] for i in range(model.n)), min(sat.bounds(i)[1] for i in range(model.n)))
 
 
 def _domain(model: Model, res: SweepResult, seed: Optional[int] = None) -> DomainResult:
@@ -316,9 +326,6 @@ def _domain(model: Model, res: SweepResult, seed: Optional[int] = None) -> Domai
         return _vector_domain(model, res, seed)
     first = predict(model, res.x0[0])
     name = {"5.1": "mean v0", "5.2": "p . x0", "5.2-asym": "p . x0"}.get(first.theorem or "", "mean x0")
-    sat = model.saturation
-    lo = max(sat.bounds(i)[0] for i in range(model.n))
-    hi = min(sat.bounds(i)[1] for i in range(model.n))
     value = np.asarray(res.decision_value, dtype=float)
     if len(value) and np.isnan(value).all():
         # Nothing is conserved (an unbalanced directed schedule, a double
@@ -328,7 +335,7 @@ def _domain(model: Model, res: SweepResult, seed: Optional[int] = None) -> Domai
         part = res.x0[:, model.n:] if double else res.x0
         value = part.mean(axis=1)
         name = "mean v0 (not conserved)" if double else "mean x0 (not conserved)"
-    return DomainResult(sweep=res, decision_value=value, decision_name=name, bounds=(lo, hi),
+    return DomainResult(sweep=res, decision_value=value, decision_name=name, bounds=region_bounds(model),
                         theorem=first.theorem, model=model, seed=seed)
 
 

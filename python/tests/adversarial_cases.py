@@ -1102,7 +1102,7 @@ case("io-header-bomb",
      "with zipfile.ZipFile('bomb.npz', 'w', zipfile.ZIP_DEFLATED) as z:\n"
      "    [z.writestr(k, v) for k, v in m.items()]\n"
      "del h, m, b\nsc.set_memory_budget(300 * 2**20)\nsc.load_result('bomb.npz')",
-     expect="error", match="memory budget", timeout=40)
+     expect="error", match="'satcons.json' holds more than", timeout=40)
 case("io-kind-names-another-class",
      _RES + "import zipfile, io, json\nres.save('r.npz')\n"
      "with zipfile.ZipFile('r.npz') as z:\n    m = {k: z.read(k) for k in z.namelist()}\n"
@@ -1119,6 +1119,60 @@ case("io-options-without-rtol",
      "b = io.BytesIO(); np.save(b, np.frombuffer(json.dumps(h).encode(), np.uint8)); m['satcons.json.npy'] = b.getvalue()\n"
      "with zipfile.ZipFile('x.npz', 'w') as z:\n    [z.writestr(k, v) for k, v in m.items()]\n"
      "sc.load_result('x.npz')", expect="error", match="rtol")
+
+
+def _header_bomb(tmp: Path) -> None:
+    """``bomb.npz``: a result whose header member is 150 MB of ``[[],[],...]``
+    (deflated to a few hundred KB), written in pieces."""
+    import io as _io
+    import zipfile
+
+    import numpy as np
+
+    k = 50 * 10**6 - 2
+    head = _io.BytesIO()
+    np.lib.format.write_array_header_2_0(head, {"descr": "|u1", "fortran_order": False, "shape": (3 * k + 4,)})
+    with zipfile.ZipFile(tmp / "bomb.npz", "w", zipfile.ZIP_DEFLATED) as z:
+        with z.open("satcons.json.npy", "w", force_zip64=True) as f:
+            f.write(head.getvalue() + b"[")
+            piece = b"[]," * 2**20
+            for _ in range(k // 2**20):
+                f.write(piece)
+            f.write(b"[]," * (k % 2**20) + b"[]]")
+
+
+case("io-header-bomb-small-file-refused-fast", "sc.load_result('bomb.npz')", expect="error",
+     match="'satcons.json' holds more than", seconds=1, setup=_header_bomb)
+
+# A DomainResult whose header has one field replaced: each is refused, naming it.
+_DOMAIN_EDIT = ("import zipfile, io, json\n"
+                "m = sc.SingleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))\n"
+                "sc.domain_of_attraction(m, 4, box=(-2, 2), t_span=(0, 1), seed=1, progress=False).save('d.npz')\n"
+                "with zipfile.ZipFile('d.npz') as z:\n    m = {{k: z.read(k) for k in z.namelist()}}\n"
+                "h = json.loads(np.load(io.BytesIO(m['satcons.json.npy'])).tobytes())\n"
+                "h['value']['fields'][{field!r}] = {value}\n"
+                "b = io.BytesIO(); np.save(b, np.frombuffer(json.dumps(h).encode(), np.uint8))\n"
+                "m['satcons.json.npy'] = b.getvalue()\n"
+                "with zipfile.ZipFile('x.npz', 'w') as z:\n    [z.writestr(k, v) for k, v in m.items()]\n"
+                "sc.load_result('x.npz')")
+for _id, _field, _value in [
+        ("bounds-nan", "bounds", "{'tuple': [{'float': 'nan'}, 1.0]}"),
+        ("bounds-inf", "bounds", "{'tuple': [-1.0, {'float': 'inf'}]}"),
+        ("bounds-not-the-models", "bounds", "{'tuple': [-0.5, 0.5]}"),
+        ("seed-str", "seed", "'abc'"),
+        ("seed-float", "seed", "1.5"),
+        ("seed-negative", "seed", "-1"),
+        ("seed-bool", "seed", "True"),
+        ("theorem-99.9", "theorem", "'99.9'"),
+        ("theorem-int", "theorem", "31"),
+        ("decision-name-unknown", "decision_name", "'anything'"),
+        ("decision-value-not-the-sweeps", "decision_value", "{'array': 'sweep.t_final'}")]:
+    case(f"io-domain-{_id}", _DOMAIN_EDIT.format(field=_field, value=_value), expect="error", match=_field)
+case("io-domain-empty-region-round-trips",
+     "m = sc.SingleIntegrator(sc.Graph.ring(4), sc.AsymmetricSaturation([0.5, 2.0, 0.5, 0.5], [1.0, 3.0, 1.0, 1.0]))\n"
+     "d = sc.domain_of_attraction(m, 4, box=(-2, 2), t_span=(0, 1), seed=1, progress=False)\n"
+     "assert d.bounds == (2.0, 1.0), d.bounds\nd.save('d.npz')\nassert sc.load_result('d.npz').bounds == d.bounds",
+     expect="ok")
 
 # 12. Progress bars never break the run they decorate.
 _SWEEP = ("m = sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))\n"

@@ -264,27 +264,99 @@ def test_parts_that_contradict_each_other(tmp_path):
         sc.load_result(_rewrite(tmp_path / "d.npz", tmp_path / "d2.npz", bounds))
 
 
-def test_a_header_that_inflates_is_held_to_the_budget(saved, tmp_path):
-    # A few hundred KB of deflated JSON that parses into far more objects
-    # than its size: refused by the parse cost, before json.loads runs.
+def _deflated_with_warnings(saved, p, count):
+    """``saved`` rewritten, deflated, with ``count`` empty lists as its
+    warnings: a small file whose header parses into many objects."""
     def bomb(m):
         h = _header(m)
-        h["value"]["fields"]["warnings"] = [[]] * 3_000_000
+        h["value"]["fields"]["warnings"] = [[]] * count
         _set_header(m, h)
-    p = tmp_path / "bomb.npz"
     with zipfile.ZipFile(saved) as z:
         members = {n: z.read(n) for n in z.namelist()}
     bomb(members)
     with zipfile.ZipFile(p, "w", compression=zipfile.ZIP_DEFLATED) as z:
         for n, b in members.items():
             z.writestr(n, b)
+    return p
+
+
+def test_a_header_above_the_cap_is_refused_unread(saved, tmp_path):
+    # A few hundred KB of deflated JSON that inflates to 12 MB: refused from
+    # the zip's stated size, naming the member and the cap, before parsing.
+    p = _deflated_with_warnings(saved, tmp_path / "bomb.npz", 3_000_000)
     assert p.stat().st_size < 1_000_000
+    with pytest.raises(sc.SatconsError, match=r"'satcons.json' holds more than .*4.0 MiB.* the cap"):
+        sc.load_result(p)
+
+
+def test_a_header_whose_stated_size_lies_is_read_only_up_to_the_cap(saved, tmp_path, monkeypatch):
+    # The central directory says 1000 bytes; the member inflates to 12 MB.
+    # Whatever zipfile would return, at most cap + 1 bytes are asked for.
+    p = _deflated_with_warnings(saved, tmp_path / "liar.npz", 3_000_000)
+    with zipfile.ZipFile(p) as z:
+        info = z.getinfo("satcons.json.npy")
+        real = info.file_size
+    data = bytearray(p.read_bytes())
+    # (signature, offset of the name's length, of the name, of the uncompressed size)
+    for sig, len_at, name_at, size_at in ((b"PK\x03\x04", 26, 30, 22), (b"PK\x01\x02", 28, 46, 24)):
+        at = data.find(sig)
+        while at != -1:
+            n = int.from_bytes(data[at + len_at:at + len_at + 2], "little")
+            if data[at + name_at:at + name_at + n] == b"satcons.json.npy":
+                assert int.from_bytes(data[at + size_at:at + size_at + 4], "little") == real
+                data[at + size_at:at + size_at + 4] = (1000).to_bytes(4, "little")
+            at = data.find(sig, at + 4)
+    p.write_bytes(bytes(data))
+    asked = []
+    real_read = zipfile.ZipExtFile.read
+
+    def read(self, n=-1):
+        asked.append(n)
+        return real_read(self, n)
+    monkeypatch.setattr(zipfile.ZipExtFile, "read", read)
+    with pytest.raises(sc.SatconsError, match="satcons.json"):
+        sc.load_result(p)
+    from satcons._io import JSON_MAX, NPY_HEAD_MAX
+    assert asked and all(0 <= n <= JSON_MAX + NPY_HEAD_MAX + 1 for n in asked), asked
+
+
+def test_a_header_below_the_cap_is_held_to_the_budget(saved, tmp_path):
+    # Below the cap, parsing is still charged to the memory budget first.
+    p = _deflated_with_warnings(saved, tmp_path / "bomb.npz", 900_000)
     try:
-        sc.set_memory_budget(200 * 2**20)
+        sc.set_memory_budget(100 * 2**20)
         with pytest.raises(sc.SatconsError, match="parsing 'satcons.json'.*memory budget"):
             sc.load_result(p)
     finally:
         sc.set_memory_budget(None)
+
+
+def test_every_theorem_predict_names_is_one_a_domain_result_may_hold():
+    from satcons._api import THEOREMS
+
+    ring, path = sc.Graph.ring(4), sc.Graph.from_edges(4, [(0, 1), (1, 2), (2, 3), (3, 0)], directed=True)
+    asym = sc.AsymmetricSaturation(-1.0, 2.0)
+    models = [sc.SingleIntegrator(ring, sc.Saturation(1.0)), sc.SingleIntegrator(path, sc.Saturation(1.0)),
+              sc.SingleIntegrator(ring, asym), sc.SingleIntegrator(path, asym),
+              sc.DoubleIntegrator(ring, sc.Saturation(1.0)),
+              sc.SingleIntegrator(sc.Schedule.paper_section_6_2(), sc.Saturation(1.0))]
+    named = {sc.predict(m, np.linspace(-0.5, 0.5, m.dim)).theorem for m in models}
+    assert named - {None} <= set(THEOREMS) and len(named - {None}) >= 5, named
+
+
+@pytest.mark.parametrize("labels", [
+    [f"agent {i}" for i in range(5000)], list(range(-2500, 2500)),
+    [("a", i) if i % 2 else i for i in range(5000)], [f"x{i}\0" for i in range(3000)]])
+def test_long_label_lists_round_trip_and_keep_the_header_small(tmp_path, labels):
+    m = sc.SingleIntegrator(sc.Graph.ring(len(labels)), sc.Saturation(1.0)).with_labels(labels)
+    res = sc.simulate(m, np.linspace(-1, 1, len(labels)), (0, 0.1))
+    res.save(tmp_path / "r.npz")
+    back = sc.load_result(tmp_path / "r.npz")
+    assert list(back.model.labels) == labels
+    with zipfile.ZipFile(tmp_path / "r.npz") as z:
+        size = z.getinfo("satcons.json.npy").file_size
+    plain = all(isinstance(v, str) and not v.endswith("\0") for v in labels) or all(isinstance(v, int) for v in labels)
+    assert (size < 20_000) == plain, size
 
 
 @pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
@@ -606,7 +678,7 @@ def test_a_header_that_inflates_is_held_to_the_budget_in_a_file_object(saved):
     with zipfile.ZipFile(saved) as z:
         members = {n: z.read(n) for n in z.namelist()}
     h = _header(members)
-    h["value"]["fields"]["warnings"] = [[]] * 3_000_000
+    h["value"]["fields"]["warnings"] = [[]] * 900_000
     _set_header(members, h)
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as z:
@@ -614,7 +686,7 @@ def test_a_header_that_inflates_is_held_to_the_budget_in_a_file_object(saved):
             z.writestr(n, b)
     buf.seek(0)
     try:
-        sc.set_memory_budget(200 * 2**20)
+        sc.set_memory_budget(100 * 2**20)
         with pytest.raises(sc.SatconsError, match="parsing 'satcons.json'.*memory budget"):
             sc.load_result(buf)
     finally:
