@@ -327,6 +327,10 @@ class SimulationResult:
         the rest as JSON text, never as a pickle, so loading a file runs no
         code from it. ``compress=True`` deflates the arrays.
 
+        A path is written as a regular file only: an existing file is
+        overwritten, but a symlink there (dangling or not) is refused, never
+        written through, and so is a FIFO, folder or device.
+
         Example::
 
             >>> import os, tempfile, satcons as sc

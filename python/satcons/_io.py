@@ -129,37 +129,34 @@ def _not_regular(p: str, mode: int) -> SatconsError:
     what = ("a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode) else
             "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else
             "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
-    return SatconsError(f"{p} is {what}, not a regular file: result files are read and written as regular "
-                        "files only")
+    return SatconsError(f"{p} is {what}, not a regular file: files are read and written as regular files only")
 
 
-def _open_regular(p: str, write: bool) -> Any:
-    """``p`` opened as a binary file, refused unless it is (or, for writing,
-    becomes) a regular file. The open itself never blocks: a FIFO is opened
-    non-blocking (for writing without a reader it fails) and refused by its
-    type before anything is read or written."""
-    nonblock = getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_BINARY", 0)
-    if write:
-        try:
-            st = os.stat(p)
-        except OSError:
-            st = None
-        if st is not None and not stat.S_ISREG(st.st_mode):
-            raise _not_regular(p, st.st_mode)
-        flags = os.O_WRONLY | os.O_CREAT | nonblock
-    else:
-        flags = os.O_RDONLY | nonblock
+#: Flags of every open: never block (a FIFO is refused by its type before a
+#: byte moves), never take a terminal, binary on Windows.
+_NONBLOCK = getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_BINARY", 0)
+_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
+
+
+def _open_fd(p: str, flags: int, write: bool) -> int:
+    """``os.open(p, flags)``, its failures a SatconsError naming ``p``."""
+    verb = "write" if write else "read"
     try:
-        fd = os.open(p, flags, 0o666)
+        return os.open(p, flags, 0o666)
     except FileNotFoundError:
-        raise SatconsError(f"{p}: no such file" if not write else
-                           f"cannot write {p}: its folder does not exist") from None
+        raise SatconsError(f"cannot write {p}: its folder does not exist" if write else
+                           f"{p}: no such file") from None
     except OSError as e:
-        if write and e.errno == errno.ENXIO:
-            raise SatconsError(f"{p} is a FIFO, not a regular file: result files are written as regular "
-                               "files only") from None
-        verb = "write" if write else "read"
+        if write and e.errno == errno.ENXIO:  # a FIFO with no reader
+            raise SatconsError(f"{p} is a FIFO, not a regular file: files are written as regular files only") from None
+        if write and e.errno in (errno.ELOOP, errno.EMLINK, errno.EEXIST):  # a link or file that appeared
+            raise SatconsError(f"cannot write {p}: something was put there while it was being written") from None
         raise SatconsError(f"cannot {verb} {p}: {e.strerror or e}") from None
+
+
+def _regular_file(fd: int, p: str, write: bool) -> Any:
+    """The descriptor ``fd`` of ``p`` as a binary file object, refused (and
+    closed) unless it is a regular file; for writing it is emptied."""
     try:
         mode = os.fstat(fd).st_mode
         if not stat.S_ISREG(mode):
@@ -171,6 +168,67 @@ def _open_regular(p: str, write: bool) -> Any:
     except BaseException:
         os.close(fd)
         raise
+
+
+def _check_output(p: str, replace_link: bool = False) -> bool:
+    """Refuses what stands at ``p`` unless it is nothing or a regular file:
+    a symlink (dangling or not) is refused unless ``replace_link``, and then
+    it is the link that is replaced, never its target. True where ``p`` is
+    a link to replace. Looked at with ``lstat``, so nothing is followed."""
+    try:
+        st = os.lstat(p)
+    except FileNotFoundError:
+        return False
+    except OSError as e:
+        raise SatconsError(f"cannot write {p}: {e.strerror or e}") from None
+    if stat.S_ISLNK(st.st_mode):
+        if replace_link:
+            return True
+        raise SatconsError(f"cannot write {p}: it is a symlink, and files are never written through one "
+                           "(remove it or choose another name)")
+    if not stat.S_ISREG(st.st_mode):
+        raise _not_regular(p, st.st_mode)
+    return False
+
+
+def _open_output(p: str, replace_link: bool = False, text: bool = False) -> Any:
+    """``p`` opened for writing (binary, or UTF-8 text with ``text``): the
+    one opener of every file satcons writes by name (``save``,
+    ``StudyResult.to_csv``, the command line's tables, summaries and
+    figures). Only a regular file is written: one already there is
+    emptied, a new one is created in the folder asked for; a FIFO, folder,
+    device or socket is refused, and so is a symlink (see
+    :func:`_check_output`; ``O_NOFOLLOW`` also refuses one that appears
+    after the check)."""
+    flags = os.O_WRONLY | os.O_CREAT | _NOFOLLOW | _NONBLOCK
+    if _check_output(p, replace_link):
+        try:
+            os.unlink(p)
+        except OSError as e:
+            raise SatconsError(f"cannot replace the symlink {p}: {e.strerror or e}") from None
+        flags |= os.O_EXCL
+    f = _regular_file(_open_fd(p, flags, write=True), p, write=True)
+    return io.TextIOWrapper(f, encoding="utf-8", newline="") if text else f
+
+
+def _save_png(fig: Any, p: str, dpi: int, replace_link: bool = False) -> None:
+    """Writes the matplotlib figure ``fig`` to ``p`` as a PNG, through
+    :func:`_open_output` (a file object, so matplotlib opens nothing itself)."""
+    with _open_output(p, replace_link) as f:
+        try:
+            fig.savefig(f, format="png", dpi=dpi)
+        except OSError as e:
+            raise SatconsError(f"cannot write {p}: {e.strerror or e}") from None
+
+
+def _open_regular(p: str, write: bool) -> Any:
+    """``p`` opened as a binary file, refused unless it is (or, for writing,
+    becomes) a regular file; writing is :func:`_open_output`. The open never
+    blocks: a FIFO is opened non-blocking and refused by its type before
+    anything is read."""
+    if write:
+        return _open_output(p)
+    return _regular_file(_open_fd(p, os.O_RDONLY | _NONBLOCK, write=False), p, write=False)
 
 
 def _classes() -> Dict[str, type]:
@@ -338,7 +396,10 @@ def save(result: Any, path: Union[PathLike, IO[bytes]], compress: bool = False) 
     """Writes ``result`` (a SimulationResult, SweepResult or DomainResult) to
     ``path``: a name ending in ``.npz`` as given, a name with no suffix with
     ``.npz`` added (as :func:`load_result` then finds it), any other suffix
-    a ``SatconsError`` naming the supported one, and so is a folder. A
+    a ``SatconsError`` naming the supported one, and so is a folder. The
+    path is written through :func:`_open_output`: a regular file there is
+    overwritten; a symlink, dangling or not, is refused (``save`` has no
+    flag to replace one: remove it first), and so is a FIFO or device. A
     binary file object (one with ``write``, such as ``io.BytesIO`` or a file
     opened with ``"wb"``) is written from its current position and left
     open, as ``np.savez`` does."""

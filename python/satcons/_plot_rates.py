@@ -181,12 +181,14 @@ def rates_figures(study: Any, out: Any, stem: str = "rates", dpi: int = 110) -> 
     dpi : int
         Resolution of the PNGs.
     """
+    from ._io import _save_png
+
     plt = _plt()
     paths = []
     for name, (draw, cols) in FIGURES.items():
         ax = draw(study)
         png = Path(out) / f"{stem}_{name}.png"
-        ax.figure.savefig(png, dpi=dpi)
+        _save_png(ax.figure, str(png), dpi=dpi)
         plt.close(ax.figure)
         csv = png.with_suffix(".csv")
         study.to_csv(csv, cols)

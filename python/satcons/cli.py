@@ -6,10 +6,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import io
 import os
 import re
-import stat
 import sys
 import time
 from pathlib import Path
@@ -69,28 +67,35 @@ def _out_dir(path: str, flag: str = "--out") -> Path:
 
 def _output(out: Path, base: str, suffix: str) -> Path:
     """The file ``base + suffix`` in ``out``, the scenario's name kept whole
-    (``a.b.toml`` writes ``a.b.csv``, not ``a.csv``). Something other than
-    a regular file already there (a FIFO, which would block the write, a
-    folder, a device) is refused."""
+    (``a.b.toml`` writes ``a.b.csv``, not ``a.csv``), refused at once if
+    something other than a regular file is there (a symlink, a FIFO, a
+    folder, a device; see :func:`satcons._io._check_output`)."""
+    from ._io import _check_output
+
     path = out / (base + suffix)
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        return path
-    except OSError as e:
-        raise UsageError(f"{path}: cannot be written ({e.strerror or e})") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise UsageError(f"{path}: exists and is not a regular file (a FIFO, folder or device); "
-                         "remove it or choose another --out")
+    _check_output(str(path))
     return path
 
 
-def _write_text(path: Path) -> Any:
-    """``path`` opened for writing text, as a regular file only (opened
-    without blocking and checked by type before anything is written)."""
-    from ._io import _open_regular
+def _write_text(path: Path, replace_link: bool = False) -> Any:
+    """``path`` opened for writing UTF-8 text through the one checked
+    opener (:func:`satcons._io._open_output`)."""
+    from ._io import _open_output
 
-    return io.TextIOWrapper(_open_regular(str(path), write=True), encoding="utf-8", newline="")
+    return _open_output(str(path), replace_link, text=True)
+
+
+def _write_binary(path: Path, replace_link: bool = False) -> Any:
+    """``path`` opened for writing bytes through the one checked opener."""
+    from ._io import _open_output
+
+    return _open_output(str(path), replace_link)
+
+
+def _save_png(fig: Any, path: Path) -> None:
+    from ._io import _save_png as save
+
+    save(fig, str(path), dpi=120)
 
 
 def _finite(x: Any) -> Optional[float]:
@@ -169,14 +174,7 @@ def cmd_examples(args: argparse.Namespace) -> int:
     if clash and not args.force:
         raise UsageError(f"--copy {args.copy}: {', '.join(clash)} already there (--force overwrites)")
     for p in shipped.values():
-        target = out / p.name
-        if os.path.lexists(target):
-            st = os.lstat(target)
-            if not (stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)):
-                raise UsageError(f"--copy {args.copy}: {p.name} there is not a file (a folder, FIFO or device)")
-            target.unlink()
-        flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_BINARY", 0)
-        with os.fdopen(os.open(target, flags, 0o644), "wb") as f:
+        with _write_binary(out / p.name, replace_link=args.force) as f:
             f.write(p.read_bytes())
     print(f"copied {len(shipped)} scenarios to {out}/")
     return 0
@@ -273,13 +271,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     sc = _load(args)
     fmt = args.format or sc.output["format"]
     out = _out_dir(args.out)
+    base = Path(args.scenario).stem
+    plot = args.plot if args.plot is not None else sc.output["plot"]
+    for suffix in ("." + fmt, ".png") if plot else ("." + fmt,):
+        _output(out, base, suffix)  # refused before the run, not after it
     try:
         res = sc.simulate(**_method_override(args))
     except KeyboardInterrupt as e:
         part = getattr(e, "partial_result", None)
         at = "" if part is None or len(part.t) == 0 else f" at t = {part.t[-1]:.6g}"
         raise Interrupted(f"interrupted{at}; nothing written") from None
-    base = Path(args.scenario).stem
     cols = _columns(sc.model)
     if fmt in TABLE_FORMATS:
         path = _write_table(out, base, {"t": res.t, **dict(zip(cols, res.y))}, fmt)
@@ -300,7 +301,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     _print_convergence(res)
     for w in res.warnings:
         print(f"warning: {w}", file=sys.stderr)
-    if args.plot if args.plot is not None else sc.output["plot"]:
+    if plot:
         _need_matplotlib()
         import matplotlib
 
@@ -310,7 +311,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         ax = plot.trajectories(res, sc.model, title=sc.output["title"] or sc.name)
         fig = (ax[0] if isinstance(ax, list) else ax).figure
         png = _output(out, base, ".png")
-        fig.savefig(png, dpi=120)
+        _save_png(fig, png)
         print(f"wrote {png}")
     return 0 if res.success else 1
 
@@ -350,8 +351,6 @@ def _write_table(out: Path, base: str, cols: dict, fmt: str) -> Path:
     command line writes: CSV with a header row and each float as the shortest
     text that reads back exactly, or Parquet (needs pyarrow; never chosen for
     the user). Only a regular file is written (see :func:`_output`)."""
-    from ._io import _open_regular
-
     if fmt == "parquet":
         try:
             import pyarrow as pa
@@ -361,7 +360,7 @@ def _write_table(out: Path, base: str, cols: dict, fmt: str) -> Path:
         path = _output(out, base, ".parquet")
         table = pa.table({k: (np.asarray(v).astype(str) if np.asarray(v).dtype == object else v)
                           for k, v in cols.items()})
-        with _open_regular(str(path), write=True) as f:
+        with _write_binary(path) as f:
             pq.write_table(table, f)
         return path
     path = _output(out, base, ".csv")
@@ -379,6 +378,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     sc = _load(args)
     _sweep_args(args, sc.model.dim)
     out = _out_dir(args.out)
+    base = Path(args.scenario).stem + "_domain"
+    import importlib.util
+
+    drawn = importlib.util.find_spec("matplotlib") is not None
+    for suffix in ("." + args.format, ".png") if drawn else ("." + args.format,):
+        _output(out, base, suffix)  # refused before the runs, not after them
     lo, hi = args.box
     t = time.perf_counter()
     try:
@@ -398,7 +403,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     done = ~np.isin(sw.status, ["interrupted", "cancelled"])
     finished = int(done.sum())
     # The runs that ended, each with its initial state (DomainResult.table).
-    base = Path(args.scenario).stem + "_domain"
     path = _write_table(out, base, d.table(), args.format)
     a, away = d.agreement(), d.agreement(margin=0.05)
     rate = f" ({finished / wall:.0f} runs/s)" if wall > 0 else ""
@@ -424,7 +428,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         axs = plot.domain_of_attraction(d, title=f"{sc.name}: {args.samples} sampled initial states")
         fig = (axs[0] if isinstance(axs, list) else axs).figure
         png = _output(out, base, ".png")
-        fig.savefig(png, dpi=120)
+        _save_png(fig, png)
         print(f"wrote {png}")
     except ImportError:
         print("(matplotlib not installed: no picture)")

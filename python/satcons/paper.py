@@ -16,6 +16,7 @@ import numpy as np
 
 from . import _satcons
 from ._api import Prediction, SimulationResult, predict
+from ._io import _check_output, _open_output, _save_png
 from ._scenario import Scenario, load_scenario
 
 #: The twelve runs: (scenario file, section, panel).
@@ -129,7 +130,7 @@ def draw_figures(cases: List[CaseResult], out: Path) -> List[Path]:
                                title=c.scenario.output["title"] or f"{c.panel}: {c.scenario.name}")
         fig = (ax[0] if isinstance(ax, list) else ax).figure
         path = out / f"{c.key}.png"
-        fig.savefig(path, dpi=120)
+        _save_png(fig, str(path), dpi=120)
         plt.close(fig)
         written.append(path)
     # Fig. 4: the three graphs of the switching sequence.
@@ -145,13 +146,13 @@ def draw_figures(cases: List[CaseResult], out: Path) -> List[Path]:
                    title=f"({'abc'[k]}) $t \\in {spans[k]}$:  $a_{{{i + 1}{j + 1}}} = {laws[k]}$")
     fig.suptitle("Fig. 4: the switching graphs of Section 6.2 (paper's agent numbers)", fontsize=11)
     path = out / "fig4_graphs.png"
-    fig.savefig(path, dpi=120)
+    _save_png(fig, str(path), dpi=120)
     plt.close(fig)
     written.append(path)
     ax = plot.schedule(sched, (0, 20), labels=_labels(4),
                        title="Fig. 4 as a timeline: which edge is active when (two periods)")
     path = out / "fig4_schedule.png"
-    ax.figure.savefig(path, dpi=120)
+    _save_png(ax.figure, str(path), dpi=120)
     plt.close(ax.figure)
     written.append(path)
     # Fig. 9: the directed graph, with its Laplacian.
@@ -171,7 +172,7 @@ def draw_figures(cases: List[CaseResult], out: Path) -> List[Path]:
     fig.suptitle("Fig. 9: the directed graph of Section 6.4 (the paper's agent numbers 1..6: "
                  "node k is satcons's agent k - 1)", fontsize=11)
     path = out / "fig9_graph.png"
-    fig.savefig(path, dpi=120)
+    _save_png(fig, str(path), dpi=120)
     plt.close(fig)
     written.append(path)
     return written
@@ -217,10 +218,26 @@ def markdown_table(cases: List[CaseResult], columns: Optional[List[str]] = None)
     return "\n".join(lines)
 
 
+#: The figures :func:`draw_figures` writes besides one per case.
+GRAPH_FIGURES = ["fig4_graphs.png", "fig4_schedule.png", "fig9_graph.png"]
+
+
+def outputs(figures: bool = True) -> List[str]:
+    """The names of the files :func:`run` writes into its folder: the
+    summaries, and with ``figures`` the PNGs."""
+    pngs = [f"{key}.png" for key, _, _ in CASES] + GRAPH_FIGURES if figures else []
+    return pngs + ["summary.md", "summary.csv"]
+
+
 def run(out: Path, progress: Callable[[str], None] = print, figures: bool = True) -> List[CaseResult]:
     """Runs all twelve cases, writes the summaries (and with ``figures`` the
-    figures) into ``out``, and reports each case through ``progress``."""
+    figures) into ``out``, and reports each case through ``progress``.
+    Every file is written as a regular file through the checked opener of
+    :mod:`satcons._io`; a symlink, FIFO, folder or device where one of
+    :func:`outputs` goes is refused before the runs."""
     out.mkdir(parents=True, exist_ok=True)
+    for name in outputs(figures):  # refused before the runs, not after them
+        _check_output(str(out / name))
     directory = scenario_dir()
     g61 = load_scenario(directory / "fig2a.toml").model.topology
     l2, lmax = g61.algebraic_connectivity(), g61.lambda_max()
@@ -250,8 +267,9 @@ def run(out: Path, progress: Callable[[str], None] = print, figures: bool = True
         markdown_table(cases),
         "",
     ]
-    (out / "summary.md").write_text("\n".join(notes))
-    with open(out / "summary.csv", "w", newline="") as f:
+    with _open_output(str(out / "summary.md"), text=True) as f:
+        f.write("\n".join(notes))
+    with _open_output(str(out / "summary.csv"), text=True) as f:
         w = csv.writer(f)
         w.writerow(HEADER)
         w.writerows(rows(cases))

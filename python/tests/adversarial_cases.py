@@ -1208,6 +1208,46 @@ case("files-run-dotted-names-do-not-collide",
 cli("files-run-output-is-a-fifo", "run", "s.toml", "--no-plot", "--format", "csv", "--out", "o", expect="error",
     files=_GOOD, setup=lambda d: ((d / "o").mkdir(), os.mkfifo(d / "o" / "s.csv")))
 
+_OUTSIDE = "assert not os.path.lexists('outside'), 'written through the link'\n"
+_LINK = "import os\nfrom satcons import cli\nos.mkdir('o')\nos.symlink(os.path.abspath('outside'), 'o/{name}')\n"
+for _id, _name, _argv in [
+        ("run-csv", "s.csv", "['run', 's.toml', '--no-plot', '--format', 'csv', '--out', 'o']"),
+        ("run-json", "s.json", "['run', 's.toml', '--no-plot', '--format', 'json', '--out', 'o']"),
+        ("run-npz", "s.npz", "['run', 's.toml', '--no-plot', '--format', 'npz', '--out', 'o']"),
+        ("run-png", "s.png", "['run', 's.toml', '--plot', '--format', 'csv', '--out', 'o']"),
+        ("domain-csv", "s_domain.csv", "['domain', 's.toml', '--samples', '4', '--out', 'o']"),
+        ("domain-png", "s_domain.png", "['domain', 's.toml', '--samples', '4', '--out', 'o']"),
+        ("paper-summary-md", "summary.md", "['paper', '--quiet', '--out', 'o']"),
+        ("paper-summary-csv", "summary.csv", "['paper', '--quiet', '--out', 'o']"),
+        ("paper-fig2a-png", "fig2a.png", "['paper', '--quiet', '--out', 'o']")]:
+    case(f"files-{_id}-dangling-symlink-refused",
+         _LINK.format(name=_name) + f"rc = cli.main({_argv})\nassert rc == 2, rc\n" + _OUTSIDE,
+         expect="ok", files=_GOOD, timeout=60)
+case("files-rates-png-dangling-symlink-refused",
+     _LINK.format(name="rates_time_vs_lambda2.png") + "rc = cli.main(['rates', '--family', 'ring', '--sizes', '8', "
+     "'--means', '0', '--samples', '16', '--out', 'o'])\nassert rc == 2, rc\n" + _OUTSIDE, expect="ok", timeout=60)
+for _name in ("summary.md", "summary.csv", "fig2a.png"):
+    cli(f"files-paper-{_name}-fifo-refused", "paper", "--quiet", "--out", "o", expect="error", match=f"o/{_name}",
+        seconds=10, setup=lambda d, _name=_name: ((d / "o").mkdir(), os.mkfifo(d / "o" / _name)))
+cli("files-run-png-fifo-refused", "run", "s.toml", "--plot", "--format", "csv", "--out", "o", expect="error",
+    match="o/s.png", files=_GOOD, setup=lambda d: ((d / "o").mkdir(), os.mkfifo(d / "o" / "s.png")))
+case("files-save-through-dangling-symlink-refused",
+     _RES + "import os\nos.symlink(os.path.abspath('outside.npz'), 'r.npz')\nres.save('r.npz')",
+     expect="error", match="symlink")
+case("files-save-through-symlink-to-a-file-refused",
+     _RES + "import os\nopen('target.npz', 'wb').write(b'keep')\nos.symlink('target.npz', 'r.npz')\n"
+     "try:\n    res.save('r.npz')\nexcept sc.SatconsError:\n    assert open('target.npz', 'rb').read() == b'keep'\n    raise",
+     expect="error", match="r.npz")
+case("files-study-to-csv-through-dangling-symlink-refused",
+     "import os\nst = sc.convergence_study('ring', [8], [0.0], samples=16, progress=False)\n"
+     "os.symlink(os.path.abspath('outside.csv'), 'st.csv')\nst.to_csv('st.csv')", expect="error", match="st.csv")
+case("files-examples-copy-force-replaces-the-link-not-its-target",
+     "import os\nfrom satcons import cli\nname = next(iter(cli._shipped()))\nos.mkdir('d')\n"
+     "open('target.toml', 'w').write('keep')\nos.symlink(os.path.abspath('target.toml'), os.path.join('d', name + '.toml'))\n"
+     "assert cli.main(['examples', '--copy', 'd', '--force']) == 0\n"
+     "assert open('target.toml').read() == 'keep'\nassert not os.path.islink(os.path.join('d', name + '.toml'))",
+     expect="ok")
+
 # 14. One error type, naming the argument.
 case("err-radial-agent-negative", "sc.RadialSaturation(1.0)(np.array([1.0, 2.0]), -1)", expect="error",
      match="agent")

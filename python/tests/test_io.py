@@ -691,3 +691,26 @@ def test_a_header_that_inflates_is_held_to_the_budget_in_a_file_object(saved):
             sc.load_result(buf)
     finally:
         sc.set_memory_budget(None)
+
+
+def test_the_opener_refuses_a_link_that_appears_after_the_check(tmp_path, monkeypatch):
+    # O_NOFOLLOW: a symlink put at the path between the lstat and the open
+    # is refused by the open itself; its target is never created.
+    from satcons import _io
+
+    os.symlink(tmp_path / "outside", tmp_path / "r.npz")
+    monkeypatch.setattr(_io, "_check_output", lambda p, replace_link=False: False)
+    with pytest.raises(sc.SatconsError, match="r.npz"):
+        _io._open_output(str(tmp_path / "r.npz"))
+    assert not (tmp_path / "outside").exists()
+
+
+def test_save_overwrites_a_regular_file_and_refuses_a_link(tmp_path):
+    res = sc.simulate(_single(), np.linspace(-3, 4, 12), (0, 1))
+    (tmp_path / "r.npz").write_bytes(b"old")
+    res.save(tmp_path / "r.npz")
+    assert sc.load_result(tmp_path / "r.npz").nfev == res.nfev
+    os.symlink(tmp_path / "r.npz", tmp_path / "link.npz")
+    with pytest.raises(sc.SatconsError, match="link.npz: it is a symlink"):
+        res.save(tmp_path / "link.npz")
+
