@@ -51,6 +51,19 @@ PathLike = Union[str, "os.PathLike[str]"]
 #: bytes), charged to the memory budget before a JSON member is parsed.
 JSON_COST = 32
 
+#: Bytes of text a JSON member (the header, ``satcons.json``) may hold. A
+#: header is a few KB (its size does not grow with the arrays; long label
+#: lists are arrays of their own); the cap is checked against the zip's
+#: stated size and again while inflating, before anything is parsed.
+JSON_MAX = 4 * 2**20
+
+#: Bytes an ``.npy`` header may take in front of a JSON member's text.
+NPY_HEAD_MAX = 2**16 + 16
+
+#: Agent labels kept in the header; more (all strings, or all integers)
+#: are stored as an array member.
+LABELS_INLINE = 1000
+
 #: Members a result file may have (a result has a few dozen at most); the
 #: zip directory of more is not read.
 MAX_MEMBERS = 4096
@@ -116,37 +129,34 @@ def _not_regular(p: str, mode: int) -> SatconsError:
     what = ("a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode) else
             "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else
             "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
-    return SatconsError(f"{p} is {what}, not a regular file: result files are read and written as regular "
-                        "files only")
+    return SatconsError(f"{p} is {what}, not a regular file: files are read and written as regular files only")
 
 
-def _open_regular(p: str, write: bool) -> Any:
-    """``p`` opened as a binary file, refused unless it is (or, for writing,
-    becomes) a regular file. The open itself never blocks: a FIFO is opened
-    non-blocking (for writing without a reader it fails) and refused by its
-    type before anything is read or written."""
-    nonblock = getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_BINARY", 0)
-    if write:
-        try:
-            st = os.stat(p)
-        except OSError:
-            st = None
-        if st is not None and not stat.S_ISREG(st.st_mode):
-            raise _not_regular(p, st.st_mode)
-        flags = os.O_WRONLY | os.O_CREAT | nonblock
-    else:
-        flags = os.O_RDONLY | nonblock
+#: Flags of every open: never block (a FIFO is refused by its type before a
+#: byte moves), never take a terminal, binary on Windows.
+_NONBLOCK = getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_BINARY", 0)
+_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
+
+
+def _open_fd(p: str, flags: int, write: bool) -> int:
+    """``os.open(p, flags)``, its failures a SatconsError naming ``p``."""
+    verb = "write" if write else "read"
     try:
-        fd = os.open(p, flags, 0o666)
+        return os.open(p, flags, 0o666)
     except FileNotFoundError:
-        raise SatconsError(f"{p}: no such file" if not write else
-                           f"cannot write {p}: its folder does not exist") from None
+        raise SatconsError(f"cannot write {p}: its folder does not exist" if write else
+                           f"{p}: no such file") from None
     except OSError as e:
-        if write and e.errno == errno.ENXIO:
-            raise SatconsError(f"{p} is a FIFO, not a regular file: result files are written as regular "
-                               "files only") from None
-        verb = "write" if write else "read"
+        if write and e.errno == errno.ENXIO:  # a FIFO with no reader
+            raise SatconsError(f"{p} is a FIFO, not a regular file: files are written as regular files only") from None
+        if write and e.errno in (errno.ELOOP, errno.EMLINK, errno.EEXIST):  # a link or file that appeared
+            raise SatconsError(f"cannot write {p}: something was put there while it was being written") from None
         raise SatconsError(f"cannot {verb} {p}: {e.strerror or e}") from None
+
+
+def _regular_file(fd: int, p: str, write: bool) -> Any:
+    """The descriptor ``fd`` of ``p`` as a binary file object, refused (and
+    closed) unless it is a regular file; for writing it is emptied."""
     try:
         mode = os.fstat(fd).st_mode
         if not stat.S_ISREG(mode):
@@ -158,6 +168,67 @@ def _open_regular(p: str, write: bool) -> Any:
     except BaseException:
         os.close(fd)
         raise
+
+
+def _check_output(p: str, replace_link: bool = False) -> bool:
+    """Refuses what stands at ``p`` unless it is nothing or a regular file:
+    a symlink (dangling or not) is refused unless ``replace_link``, and then
+    it is the link that is replaced, never its target. True where ``p`` is
+    a link to replace. Looked at with ``lstat``, so nothing is followed."""
+    try:
+        st = os.lstat(p)
+    except FileNotFoundError:
+        return False
+    except OSError as e:
+        raise SatconsError(f"cannot write {p}: {e.strerror or e}") from None
+    if stat.S_ISLNK(st.st_mode):
+        if replace_link:
+            return True
+        raise SatconsError(f"cannot write {p}: it is a symlink, and files are never written through one "
+                           "(remove it or choose another name)")
+    if not stat.S_ISREG(st.st_mode):
+        raise _not_regular(p, st.st_mode)
+    return False
+
+
+def _open_output(p: str, replace_link: bool = False, text: bool = False) -> Any:
+    """``p`` opened for writing (binary, or UTF-8 text with ``text``): the
+    one opener of every file satcons writes by name (``save``,
+    ``StudyResult.to_csv``, the command line's tables, summaries and
+    figures). Only a regular file is written: one already there is
+    emptied, a new one is created in the folder asked for; a FIFO, folder,
+    device or socket is refused, and so is a symlink (see
+    :func:`_check_output`; ``O_NOFOLLOW`` also refuses one that appears
+    after the check)."""
+    flags = os.O_WRONLY | os.O_CREAT | _NOFOLLOW | _NONBLOCK
+    if _check_output(p, replace_link):
+        try:
+            os.unlink(p)
+        except OSError as e:
+            raise SatconsError(f"cannot replace the symlink {p}: {e.strerror or e}") from None
+        flags |= os.O_EXCL
+    f = _regular_file(_open_fd(p, flags, write=True), p, write=True)
+    return io.TextIOWrapper(f, encoding="utf-8", newline="") if text else f
+
+
+def _save_png(fig: Any, p: str, dpi: int, replace_link: bool = False) -> None:
+    """Writes the matplotlib figure ``fig`` to ``p`` as a PNG, through
+    :func:`_open_output` (a file object, so matplotlib opens nothing itself)."""
+    with _open_output(p, replace_link) as f:
+        try:
+            fig.savefig(f, format="png", dpi=dpi)
+        except OSError as e:
+            raise SatconsError(f"cannot write {p}: {e.strerror or e}") from None
+
+
+def _open_regular(p: str, write: bool) -> Any:
+    """``p`` opened as a binary file, refused unless it is (or, for writing,
+    becomes) a regular file; writing is :func:`_open_output`. The open never
+    blocks: a FIFO is opened non-blocking and refused by its type before
+    anything is read."""
+    if write:
+        return _open_output(p)
+    return _regular_file(_open_fd(p, os.O_RDONLY | _NONBLOCK, write=False), p, write=False)
 
 
 def _classes() -> Dict[str, type]:
@@ -277,7 +348,22 @@ class _Writer:
         plain = m.with_labels(None) if labels is not None else m
         _, (kind, text) = plain.__reduce__()
         key = self.member(name + ".json", np.frombuffer(text.encode("utf-8"), dtype=np.uint8))
-        return {"kind": kind, "json": key, "labels": _labels_out(labels)}
+        return {"kind": kind, "json": key, "labels": self._labels(_labels_out(labels), name)}
+
+    def _labels(self, labels: Any, name: str) -> Any:
+        """The labels as JSON, or, when there are more than
+        :data:`LABELS_INLINE` and all are strings or all integers, an array
+        member (so that the header stays small however many agents)."""
+        if labels is None or len(labels) <= LABELS_INLINE:
+            return labels
+        a = None
+        if all(isinstance(v, str) for v in labels):
+            a = np.array(labels, dtype=str)
+        elif all(type(v) is int and -2**63 <= v < 2**63 for v in labels):
+            a = np.array(labels, dtype=np.int64)
+        if a is None or a.tolist() != labels:  # mixed, or strings numpy would cut (trailing NULs)
+            return labels
+        return {"array": self.member(name + ".labels", a)}
 
 
 #: The suffix of result files, the only one ``save`` writes.
@@ -310,7 +396,10 @@ def save(result: Any, path: Union[PathLike, IO[bytes]], compress: bool = False) 
     """Writes ``result`` (a SimulationResult, SweepResult or DomainResult) to
     ``path``: a name ending in ``.npz`` as given, a name with no suffix with
     ``.npz`` added (as :func:`load_result` then finds it), any other suffix
-    a ``SatconsError`` naming the supported one, and so is a folder. A
+    a ``SatconsError`` naming the supported one, and so is a folder. The
+    path is written through :func:`_open_output`: a regular file there is
+    overwritten; a symlink, dangling or not, is refused (``save`` has no
+    flag to replace one: remove it first), and so is a FIFO or device. A
     binary file object (one with ``write``, such as ``io.BytesIO`` or a file
     opened with ``"wb"``) is written from its current position and left
     open, as ``np.savez`` does."""
@@ -341,6 +430,10 @@ def _arrays(result: Any) -> Dict[str, np.ndarray]:
     header = {"format": FORMAT, "version": VERSION, "kind": type(result).__name__, "value": value}
     arrays = dict(w.arrays)
     arrays[HEADER] = _json_bytes(header)
+    if arrays[HEADER].nbytes > JSON_MAX:
+        raise SatconsError(f"cannot save: the result's description is {bytes_text(arrays[HEADER].nbytes)} of JSON, "
+                           f"above the {bytes_text(JSON_MAX)} load_result reads (more than {LABELS_INLINE} agent "
+                           "labels of mixed types are kept in it; use strings or integers)")
     return arrays
 
 
@@ -393,14 +486,46 @@ class _Reader:
                                f"above the memory budget of {bytes_text(budget)} (sc.set_memory_budget)")
 
     def json(self, key: str) -> Any:
-        a = self.array(key)
-        if a.dtype != np.uint8 or a.ndim != 1:
-            raise self.bad(f"{key!r} is not UTF-8 text")
+        """The JSON member ``key``, parsed once its text is known to be at
+        most :data:`JSON_MAX` bytes."""
+        if key not in self.npz.files:
+            raise self.bad(f"it names a missing member {key!r:.60}")
+        a = self._bounded_text(key)
         self.charge(JSON_COST * a.nbytes, f"parsing {key!r}")
         try:
             return json.loads(a.tobytes().decode("utf-8"))
         except (UnicodeDecodeError, ValueError) as e:
             raise self.bad(f"{key!r} is not JSON ({e})") from None
+
+    def _bounded_text(self, key: str) -> np.ndarray:
+        """The ``uint8`` array of member ``key``, read from at most
+        ``JSON_MAX + NPY_HEAD_MAX + 1`` inflated bytes whatever the zip
+        states (a stated size can lie; zip reads never pass it, but the
+        bound does not rely on that)."""
+        limit = JSON_MAX + NPY_HEAD_MAX
+        too_big = self.bad(f"{key!r} holds more than {bytes_text(JSON_MAX)} of text, the cap for a JSON member "
+                           "(a result's header is a few KB)")
+        try:
+            info = self.npz.zip.getinfo(key + ".npy")
+            if info.file_size > limit:
+                raise too_big
+            with self.npz.zip.open(info) as f:
+                data = f.read(limit + 1)
+        except SatconsError:
+            raise
+        except Exception as e:  # noqa: BLE001 - a damaged member fails in zipfile in many ways
+            raise self.bad(f"{key!r} cannot be read ({type(e).__name__}: {e})") from None
+        if len(data) > limit:
+            raise too_big
+        try:
+            a = np.lib.format.read_array(io.BytesIO(data), allow_pickle=False)
+        except Exception as e:  # noqa: BLE001 - not an .npy array
+            raise self.bad(f"{key!r} cannot be read ({type(e).__name__}: {e})") from None
+        if a.dtype != np.uint8 or a.ndim != 1:
+            raise self.bad(f"{key!r} is not UTF-8 text")
+        if a.nbytes > JSON_MAX:
+            raise too_big
+        return a
 
     def value(self, v: Any) -> Any:
         if v is None or isinstance(v, (bool, int, float, str)):
@@ -449,6 +574,11 @@ class _Reader:
         except SatconsError as e:
             raise self.bad(f"the model cannot be rebuilt ({e})") from None
         labels = d.get("labels")
+        if isinstance(labels, dict):
+            a = self.value(labels)
+            if not isinstance(a, np.ndarray) or a.ndim != 1 or a.dtype.kind not in "Ui":
+                raise self.bad("the labels are not a 1-D array of strings or integers")
+            labels = a.tolist()
         if labels is not None:
             if not isinstance(labels, list):
                 raise self.bad("the labels are not a list")
@@ -579,6 +709,8 @@ def _check_simulation(r: Any, bad: Any) -> None:
     _shape(bad, "x_final", r.x_final, (dim,))
     if r.x0 is not None:
         _shape(bad, "x0", r.x0, (dim,))
+        if not np.isfinite(r.x0).all():
+            raise bad("x0 holds values that are not finite")
     _check_fields(r, bad, {
         **{k: (lambda v: _is_int(v) and v >= 0, "a count") for k in _COUNTS},
         "status": (lambda v: v in STATUSES, f"a status ({', '.join(STATUSES)})"),
@@ -626,9 +758,31 @@ def _check_sweep(r: Any, bad: Any) -> None:
         raise bad(f"consensus[{k}] = {bool(r.consensus[k])} contradicts verdict[{k}] = {r.verdict[k]!r}")
     if r.predicted.dtype.kind not in "iu" or not np.isin(r.predicted, (-1, 0, 1)).all():
         raise bad("predicted holds values other than -1, 0 and 1")
+    _check_sweep_values(r, bad)
+
+
+def _check_sweep_values(r: Any, bad: Any) -> None:
+    """A sweep's numbers are what runs write: initial states finite, counts
+    non-negative integers, end times finite for every run that started,
+    times to consensus finite or NaN (never reached)."""
+    if not np.isfinite(r.x0).all():
+        raise bad("x0 holds values that are not finite")
+    for name in ("nfev", "naccept", "nreject"):
+        col = getattr(r, name)
+        if col.dtype.kind not in "iu" or (col < 0).any():
+            raise bad(f"{name} holds values that are not non-negative integers")
+    started = r.status != "cancelled"
+    if not np.isfinite(r.t_final[started]).all():
+        k = int(np.flatnonzero(started & ~np.isfinite(r.t_final))[0])
+        raise bad(f"t_final[{k}] = {r.t_final[k]!r} is not finite, although run {k} started")
+    if np.isinf(r.time_to_consensus).any():
+        raise bad("time_to_consensus holds infinite values (a time, or NaN for never)")
 
 
 def _check_domain(r: Any, bad: Any) -> None:
+    from ._api import THEOREMS
+    from ._sweep import DECISION_NAMES
+
     if type(r.sweep).__name__ != "SweepResult":
         raise bad("the domain result has no sweep")
     if not isinstance(r.model, (_satcons.SingleIntegrator, _satcons.DoubleIntegrator)):
@@ -638,11 +792,37 @@ def _check_domain(r: Any, bad: Any) -> None:
     if r.sweep.x0.shape[1] != r.model.dim:
         raise bad(f"the sweep's states have {r.sweep.x0.shape[1]} components, the model {r.model.dim}")
     _check_fields(r, bad, {
-        "decision_name": (lambda v: isinstance(v, str), "a string"),
-        "bounds": (lambda v: isinstance(v, tuple) and len(v) == 2 and all(_is_real(x) for x in v)
-                   and not v[0] > v[1], "a (low, high) pair of numbers"),
-        "theorem": (lambda v: v is None or isinstance(v, str), "None or a string"),
+        "decision_name": (lambda v: v in DECISION_NAMES, f"one of {', '.join(map(repr, DECISION_NAMES))}"),
+        "bounds": (lambda v: isinstance(v, tuple) and len(v) == 2 and all(_is_real(x) and math.isfinite(x) for x in v),
+                   "a (low, high) pair of finite numbers"),
+        "theorem": (lambda v: v is None or v in THEOREMS, f"None or one of {', '.join(THEOREMS)}"),
+        "seed": (lambda v: v is None or (_is_int(v) and 0 <= v < 2**63), "None or a non-negative integer"),
     })
+    _check_domain_agrees(r, bad)
+
+
+def _check_domain_agrees(r: Any, bad: Any) -> None:
+    """The fields of a DomainResult that follow from its model and sweep
+    are the ones they give: the bounds, no theorem for the radial map, and
+    (scalar agents) the decision values of the sweep, or their plain means
+    where the sweep has none."""
+    from ._sweep import region_bounds
+
+    want = region_bounds(r.model)
+    if r.bounds != want:
+        raise bad(f"bounds = {r.bounds} are not the model's {want} (the largest lower and smallest upper "
+                  "saturation bound)")
+    if r.theorem is not None and isinstance(r.model.saturation, _satcons.RadialSaturation):
+        raise bad(f"theorem = {r.theorem!r} is not None, although no theorem covers the radial saturation")
+    if r.model.agent_dim != 1:
+        return
+    sv = np.asarray(r.sweep.decision_value, dtype=float)
+    plain = "not conserved" in r.decision_name
+    if plain and not np.isnan(sv).all():
+        raise bad(f"decision_name = {r.decision_name!r} says nothing is conserved, but the sweep has decision values")
+    if not plain and not np.array_equal(r.decision_value, sv, equal_nan=True):
+        k = int(np.argmax(~((r.decision_value == sv) | (np.isnan(r.decision_value) & np.isnan(sv)))))
+        raise bad(f"decision_value[{k}] = {r.decision_value[k]!r} is not the sweep's {sv[k]!r}")
 
 
 def _check(r: Any, bad: Any) -> None:

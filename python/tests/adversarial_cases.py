@@ -1103,7 +1103,7 @@ case("io-header-bomb",
      "with zipfile.ZipFile('bomb.npz', 'w', zipfile.ZIP_DEFLATED) as z:\n"
      "    [z.writestr(k, v) for k, v in m.items()]\n"
      "del h, m, b\nsc.set_memory_budget(300 * 2**20)\nsc.load_result('bomb.npz')",
-     expect="error", match="memory budget", timeout=40)
+     expect="error", match="'satcons.json' holds more than", timeout=40)
 case("io-kind-names-another-class",
      _RES + "import zipfile, io, json\nres.save('r.npz')\n"
      "with zipfile.ZipFile('r.npz') as z:\n    m = {k: z.read(k) for k in z.namelist()}\n"
@@ -1120,6 +1120,60 @@ case("io-options-without-rtol",
      "b = io.BytesIO(); np.save(b, np.frombuffer(json.dumps(h).encode(), np.uint8)); m['satcons.json.npy'] = b.getvalue()\n"
      "with zipfile.ZipFile('x.npz', 'w') as z:\n    [z.writestr(k, v) for k, v in m.items()]\n"
      "sc.load_result('x.npz')", expect="error", match="rtol")
+
+
+def _header_bomb(tmp: Path) -> None:
+    """``bomb.npz``: a result whose header member is 150 MB of ``[[],[],...]``
+    (deflated to a few hundred KB), written in pieces."""
+    import io as _io
+    import zipfile
+
+    import numpy as np
+
+    k = 50 * 10**6 - 2
+    head = _io.BytesIO()
+    np.lib.format.write_array_header_2_0(head, {"descr": "|u1", "fortran_order": False, "shape": (3 * k + 4,)})
+    with zipfile.ZipFile(tmp / "bomb.npz", "w", zipfile.ZIP_DEFLATED) as z:
+        with z.open("satcons.json.npy", "w", force_zip64=True) as f:
+            f.write(head.getvalue() + b"[")
+            piece = b"[]," * 2**20
+            for _ in range(k // 2**20):
+                f.write(piece)
+            f.write(b"[]," * (k % 2**20) + b"[]]")
+
+
+case("io-header-bomb-small-file-refused-fast", "sc.load_result('bomb.npz')", expect="error",
+     match="'satcons.json' holds more than", seconds=1, setup=_header_bomb)
+
+# A DomainResult whose header has one field replaced: each is refused, naming it.
+_DOMAIN_EDIT = ("import zipfile, io, json\n"
+                "m = sc.SingleIntegrator(sc.Graph.ring(4), sc.Saturation(1.0))\n"
+                "sc.domain_of_attraction(m, 4, box=(-2, 2), t_span=(0, 1), seed=1, progress=False).save('d.npz')\n"
+                "with zipfile.ZipFile('d.npz') as z:\n    m = {{k: z.read(k) for k in z.namelist()}}\n"
+                "h = json.loads(np.load(io.BytesIO(m['satcons.json.npy'])).tobytes())\n"
+                "h['value']['fields'][{field!r}] = {value}\n"
+                "b = io.BytesIO(); np.save(b, np.frombuffer(json.dumps(h).encode(), np.uint8))\n"
+                "m['satcons.json.npy'] = b.getvalue()\n"
+                "with zipfile.ZipFile('x.npz', 'w') as z:\n    [z.writestr(k, v) for k, v in m.items()]\n"
+                "sc.load_result('x.npz')")
+for _id, _field, _value in [
+        ("bounds-nan", "bounds", "{'tuple': [{'float': 'nan'}, 1.0]}"),
+        ("bounds-inf", "bounds", "{'tuple': [-1.0, {'float': 'inf'}]}"),
+        ("bounds-not-the-models", "bounds", "{'tuple': [-0.5, 0.5]}"),
+        ("seed-str", "seed", "'abc'"),
+        ("seed-float", "seed", "1.5"),
+        ("seed-negative", "seed", "-1"),
+        ("seed-bool", "seed", "True"),
+        ("theorem-99.9", "theorem", "'99.9'"),
+        ("theorem-int", "theorem", "31"),
+        ("decision-name-unknown", "decision_name", "'anything'"),
+        ("decision-value-not-the-sweeps", "decision_value", "{'array': 'sweep.t_final'}")]:
+    case(f"io-domain-{_id}", _DOMAIN_EDIT.format(field=_field, value=_value), expect="error", match=_field)
+case("io-domain-empty-region-round-trips",
+     "m = sc.SingleIntegrator(sc.Graph.ring(4), sc.AsymmetricSaturation([0.5, 2.0, 0.5, 0.5], [1.0, 3.0, 1.0, 1.0]))\n"
+     "d = sc.domain_of_attraction(m, 4, box=(-2, 2), t_span=(0, 1), seed=1, progress=False)\n"
+     "assert d.bounds == (2.0, 1.0), d.bounds\nd.save('d.npz')\nassert sc.load_result('d.npz').bounds == d.bounds",
+     expect="ok")
 
 # 12. Progress bars never break the run they decorate.
 _SWEEP = ("m = sc.SingleIntegrator(sc.Graph.ring(6), sc.Saturation(1.0))\n"
@@ -1155,6 +1209,46 @@ case("files-run-dotted-names-do-not-collide",
 cli("files-run-output-is-a-fifo", "run", "s.toml", "--no-plot", "--format", "csv", "--out", "o", expect="error",
     files=_GOOD, setup=lambda d: ((d / "o").mkdir(), os.mkfifo(d / "o" / "s.csv")))
 
+_OUTSIDE = "assert not os.path.lexists('outside'), 'written through the link'\n"
+_LINK = "import os\nfrom satcons import cli\nos.mkdir('o')\nos.symlink(os.path.abspath('outside'), 'o/{name}')\n"
+for _id, _name, _argv in [
+        ("run-csv", "s.csv", "['run', 's.toml', '--no-plot', '--format', 'csv', '--out', 'o']"),
+        ("run-json", "s.json", "['run', 's.toml', '--no-plot', '--format', 'json', '--out', 'o']"),
+        ("run-npz", "s.npz", "['run', 's.toml', '--no-plot', '--format', 'npz', '--out', 'o']"),
+        ("run-png", "s.png", "['run', 's.toml', '--plot', '--format', 'csv', '--out', 'o']"),
+        ("domain-csv", "s_domain.csv", "['domain', 's.toml', '--samples', '4', '--out', 'o']"),
+        ("domain-png", "s_domain.png", "['domain', 's.toml', '--samples', '4', '--out', 'o']"),
+        ("paper-summary-md", "summary.md", "['paper', '--quiet', '--out', 'o']"),
+        ("paper-summary-csv", "summary.csv", "['paper', '--quiet', '--out', 'o']"),
+        ("paper-fig2a-png", "fig2a.png", "['paper', '--quiet', '--out', 'o']")]:
+    case(f"files-{_id}-dangling-symlink-refused",
+         _LINK.format(name=_name) + f"rc = cli.main({_argv})\nassert rc == 2, rc\n" + _OUTSIDE,
+         expect="ok", files=_GOOD, timeout=60)
+case("files-rates-png-dangling-symlink-refused",
+     _LINK.format(name="rates_time_vs_lambda2.png") + "rc = cli.main(['rates', '--family', 'ring', '--sizes', '8', "
+     "'--means', '0', '--samples', '16', '--out', 'o'])\nassert rc == 2, rc\n" + _OUTSIDE, expect="ok", timeout=60)
+for _name in ("summary.md", "summary.csv", "fig2a.png"):
+    cli(f"files-paper-{_name}-fifo-refused", "paper", "--quiet", "--out", "o", expect="error", match=f"o/{_name}",
+        seconds=10, setup=lambda d, _name=_name: ((d / "o").mkdir(), os.mkfifo(d / "o" / _name)))
+cli("files-run-png-fifo-refused", "run", "s.toml", "--plot", "--format", "csv", "--out", "o", expect="error",
+    match="o/s.png", files=_GOOD, setup=lambda d: ((d / "o").mkdir(), os.mkfifo(d / "o" / "s.png")))
+case("files-save-through-dangling-symlink-refused",
+     _RES + "import os\nos.symlink(os.path.abspath('outside.npz'), 'r.npz')\nres.save('r.npz')",
+     expect="error", match="symlink")
+case("files-save-through-symlink-to-a-file-refused",
+     _RES + "import os\nopen('target.npz', 'wb').write(b'keep')\nos.symlink('target.npz', 'r.npz')\n"
+     "try:\n    res.save('r.npz')\nexcept sc.SatconsError:\n    assert open('target.npz', 'rb').read() == b'keep'\n    raise",
+     expect="error", match="r.npz")
+case("files-study-to-csv-through-dangling-symlink-refused",
+     "import os\nst = sc.convergence_study('ring', [8], [0.0], samples=16, progress=False)\n"
+     "os.symlink(os.path.abspath('outside.csv'), 'st.csv')\nst.to_csv('st.csv')", expect="error", match="st.csv")
+case("files-examples-copy-force-replaces-the-link-not-its-target",
+     "import os\nfrom satcons import cli\nname = next(iter(cli._shipped()))\nos.mkdir('d')\n"
+     "open('target.toml', 'w').write('keep')\nos.symlink(os.path.abspath('target.toml'), os.path.join('d', name + '.toml'))\n"
+     "assert cli.main(['examples', '--copy', 'd', '--force']) == 0\n"
+     "assert open('target.toml').read() == 'keep'\nassert not os.path.islink(os.path.join('d', name + '.toml'))",
+     expect="ok")
+
 # 14. One error type, naming the argument.
 case("err-radial-agent-negative", "sc.RadialSaturation(1.0)(np.array([1.0, 2.0]), -1)", expect="error",
      match="agent")
@@ -1169,6 +1263,10 @@ case("err-study-to-csv-folder", "st = sc.convergence_study('ring', [8], [0.0], s
 case("err-dask-closed-client",
      "from distributed import Client\nc = Client(processes=False, n_workers=1, dashboard_address=None)\nc.close()\n"
      + RING + "sc.sweep(m, np.zeros((3, 6)), (0, 1), client=c)", expect="error", match="client", timeout=40)
+case("err-dask-no-workers",
+     "from distributed import Client\nc = Client(processes=False, n_workers=0, dashboard_address=None)\n"
+     + RING + "sc.sweep(m, np.zeros((3, 6)), (0, 1), client=c)", expect="error", match="client", seconds=10,
+     timeout=60)
 cli("cli-domain-box-1e308-is-a-value", "domain", "s.toml", "--samples", "4", "--box", "-1e308", "1e308",
     expect="error", match="HI - LO finite", files=_GOOD)
 cli("cli-rates-negative-means", "rates", "--family", "ring", "--sizes", "8", "--means", "-0.5,0.5",
