@@ -4,7 +4,7 @@ a sparse Jacobian and SUNDIALS CVODE, on the same machine, in one run.
 Writes benches/results/stiff.md and the scaling figure docs/stiff.png (or
 prints the tables with --quick).
 
-    python benches/stiff.py            # full run (about ten minutes)
+    python benches/stiff.py            # full run (half an hour on a loaded 2-core machine)
     python benches/stiff.py --quick    # tiny sizes, for CI
     python benches/compare.py --only stiff   # the same tables
 
