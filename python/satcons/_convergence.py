@@ -336,6 +336,10 @@ def convergence_study(
     ``x0 = level (mean + width (u - mean u))``, ``u`` uniform on
     ``[-1, 1)``; the runs go in parallel on the core's threads.
 
+    The families and their defaults are those of scenario files'
+    ``generator = ...`` (docs/scenarios.md); a parameter a family does not
+    take is not used.
+
     Parameters
     ----------
     family : str
@@ -361,9 +365,6 @@ def convergence_study(
     graph_seed : int
         Seed of the random graphs.
 
-    The families and their defaults are those of scenario files'
-    ``generator = ...`` (docs/scenarios.md); a parameter a family does not
-    take is not used.
     eps : float
         Consensus means a spread at most ``eps``.
     samples : int
