@@ -515,7 +515,7 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
         }
         let n = self.tr.n;
         let t = self.tr.t;
-        // ||M^q y|| for q = 1..4, from f = M y in k[0], in two stage vectors.
+        // ||M^q y|| for q = 1..4, from f = M y in `slope`, in two scratch vectors.
         let size = self.flow_norm();
         let mut norms = [size(&self.w.slope[..n]), 0.0, 0.0, 0.0];
         let Work {
