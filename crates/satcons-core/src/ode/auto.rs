@@ -152,6 +152,8 @@ impl<'a, S: OdeSystem + ?Sized> Policy<'_, 'a, S> {
             Ended::Stop(stop) => Some(stop),
             Ended::HandOff(_) => {
                 let h = rkc.step();
+                // RKC's vectors go before the tail's are made.
+                drop(rkc);
                 tail_turn(tr, self.memory, h, 0)
             }
         }
