@@ -16,7 +16,7 @@
 //! [`METHODS`] below, with the accuracy its order allows on these
 //! problems. Every check here then runs it.
 
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use nalgebra::{DVector, SymmetricEigen};
 use nalgebra_sparse::{CooMatrix, CscMatrix};
 use satcons_core::graph::Graph;
 use satcons_core::interrupt::with_check;
@@ -263,15 +263,7 @@ fn every_method_refuses_work_beyond_the_memory_budget() {
 
 /// `exp(-L t) x0` from the eigen-decomposition of the Laplacian of `g`.
 fn heat_kernel(g: &Graph, x0: &[f64], t: f64) -> Vec<f64> {
-    let n = g.n();
-    let mut l = DMatrix::<f64>::zeros(n, n);
-    for (i, j, w) in g.edges() {
-        l[(i, j)] -= w;
-        l[(j, i)] -= w;
-        l[(i, i)] += w;
-        l[(j, j)] += w;
-    }
-    let e = SymmetricEigen::new(l);
+    let e = SymmetricEigen::new(g.laplacian_dense().unwrap());
     let decay = e.eigenvalues.map(|mu| (-mu * t).exp());
     let c = e.eigenvectors.transpose() * DVector::from_column_slice(x0);
     (&e.eigenvectors * c.component_mul(&decay))
