@@ -105,6 +105,42 @@ fn column_jumps(g: &Graph) -> Vec<f64> {
     jumps
 }
 
+/// Adds `scale (J_after - J_before) e_c` for `f = -L sigma(x)` on the
+/// undirected graph `g`, agents at `offset..` of the state (rows and
+/// columns alike): where agent `a = c - offset` crosses `value` and its
+/// slope changes by `delta`, its own entry of the column changes by `-d_a
+/// delta` and each neighbour's by `w_aj delta`. `false` for a directed
+/// graph, whose columns would need the transposed adjacency.
+fn add_laplacian_column(
+    g: &Graph,
+    sat: &Saturation,
+    offset: usize,
+    kink: (usize, f64, bool),
+    scale: f64,
+    out: &mut [f64],
+) -> bool {
+    let (c, value, rising) = kink;
+    let Some(a) = c.checked_sub(offset).filter(|&a| a < g.n()) else {
+        return false;
+    };
+    if g.directed() || out.len() < offset + g.n() {
+        return false;
+    }
+    let (before, after) = if rising {
+        (value.next_down(), value.next_up())
+    } else {
+        (value.next_up(), value.next_down())
+    };
+    let delta = sat.slope(a, after) - sat.slope(a, before);
+    let adj = g.adjacency();
+    let row = adj.row(a);
+    out[offset + a] -= scale * delta * g.degrees()[a];
+    for (&j, &w) in row.col_indices().iter().zip(row.values()) {
+        out[offset + j] += scale * delta * w;
+    }
+    true
+}
+
 fn symmetric_kinks(sat: &Saturation, n: usize, offset: usize) -> Vec<(usize, f64)> {
     (0..n)
         .flat_map(|i| {
@@ -433,6 +469,24 @@ impl OdeSystem for SingleIntegrator {
             Topology::Fixed(g) => column_jumps(g),
             Topology::Switching(s) => s.max_column().to_vec(),
         })
+    }
+
+    /// On a fixed undirected graph (see [`add_laplacian_column`]).
+    fn add_kink_column(
+        &self,
+        _t: f64,
+        c: usize,
+        value: f64,
+        rising: bool,
+        scale: f64,
+        out: &mut [f64],
+    ) -> bool {
+        match &self.topology {
+            Topology::Fixed(g) => {
+                add_laplacian_column(g, &self.sat, 0, (c, value, rising), scale, out)
+            }
+            Topology::Switching(_) => false,
+        }
     }
 
     fn linear_invariants(&self) -> Vec<LinearInvariant> {
@@ -777,6 +831,30 @@ impl OdeSystem for DoubleIntegrator {
         Some([agents.clone(), agents].concat())
     }
 
+    /// On a fixed undirected graph, in the velocities' rows: `v' = -L (x +
+    /// sigma(v))` (see [`add_laplacian_column`]).
+    fn add_kink_column(
+        &self,
+        _t: f64,
+        c: usize,
+        value: f64,
+        rising: bool,
+        scale: f64,
+        out: &mut [f64],
+    ) -> bool {
+        match &self.schedule {
+            None => add_laplacian_column(
+                self.graph(),
+                &self.sat,
+                self.n(),
+                (c, value, rising),
+                scale,
+                out,
+            ),
+            Some(_) => false,
+        }
+    }
+
     fn next_breakpoint(&self, after: f64) -> Option<f64> {
         self.schedule.as_ref()?.next_breakpoint(after)
     }
@@ -1024,6 +1102,18 @@ impl OdeSystem for Model {
     fn kink_jumps(&self) -> Option<Vec<f64>> {
         self.system().kink_jumps()
     }
+    fn add_kink_column(
+        &self,
+        t: f64,
+        c: usize,
+        value: f64,
+        rising: bool,
+        scale: f64,
+        out: &mut [f64],
+    ) -> bool {
+        self.system()
+            .add_kink_column(t, c, value, rising, scale, out)
+    }
     fn linear_invariants(&self) -> Vec<LinearInvariant> {
         self.system().linear_invariants()
     }
@@ -1062,6 +1152,7 @@ impl OdeSystem for Model {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::saturation::Levels;
 
     #[test]
     fn kink_jumps_are_each_agents_column_of_the_laplacian() {
@@ -1088,6 +1179,60 @@ pub(crate) mod tests {
             double.kink_jumps(),
             Some(vec![2.0, 1.0, 1.0, 2.0, 1.0, 1.0])
         );
+    }
+
+    /// `(J_after - J_before) e_c` from the system's own one-sided
+    /// Jacobians, each taken just beyond the kink.
+    fn column_change(sys: &dyn OdeSystem, x: &[f64], c: usize, v: f64, rising: bool) -> Vec<f64> {
+        let at = |xc: f64| {
+            let mut y = x.to_vec();
+            y[c] = xc;
+            let j = sys.jacobian(0.0, &y).unwrap();
+            (0..x.len())
+                .map(|i| j.get_entry(i, c).map_or(0.0, |e| e.into_value()))
+                .collect::<Vec<f64>>()
+        };
+        let (below, above) = (at(v - 1e-9), at(v + 1e-9));
+        let (before, after) = if rising {
+            (below, above)
+        } else {
+            (above, below)
+        };
+        after.iter().zip(&before).map(|(a, b)| a - b).collect()
+    }
+
+    #[test]
+    fn kink_columns_are_the_change_of_the_jacobian() {
+        let sat = Saturation::asymmetric(Levels::Uniform(-0.5), Levels::Uniform(2.0)).unwrap();
+        let g = Graph::from_edges(
+            4,
+            &[(0, 1, 2.0), (1, 2, 0.5), (1, 3, 1.0), (2, 3, 3.0)],
+            false,
+        )
+        .unwrap();
+        let single = SingleIntegrator::fixed(g.clone(), sat.clone()).unwrap();
+        let double = DoubleIntegrator::new(g, sat).unwrap();
+        let x = [0.3, -0.2, 1.0, 0.1, 0.2, 0.4, -0.1, 0.0];
+        let systems: [(&dyn OdeSystem, &[f64]); 2] = [(&single, &x[..4]), (&double, &x)];
+        for (sys, x) in systems {
+            for (c, v) in sys.kinks() {
+                for rising in [true, false] {
+                    let mut out = vec![0.0; x.len()];
+                    assert!(sys.add_kink_column(0.0, c, v, rising, 2.0, &mut out));
+                    let expected: Vec<f64> = column_change(sys, x, c, v, rising)
+                        .iter()
+                        .map(|d| 2.0 * d)
+                        .collect();
+                    assert_eq!(out, expected, "component {c}, kink {v}, rising {rising}");
+                }
+            }
+        }
+        // A directed graph's column is not known: nothing is added.
+        let directed = Graph::from_edges(2, &[(0, 1, 1.0)], true).unwrap();
+        let sys = SingleIntegrator::fixed(directed, Saturation::symmetric(1.0).unwrap()).unwrap();
+        let mut out = vec![0.0; 2];
+        assert!(!sys.add_kink_column(0.0, 0, 1.0, true, 1.0, &mut out));
+        assert_eq!(out, [0.0, 0.0]);
     }
 
     #[test]

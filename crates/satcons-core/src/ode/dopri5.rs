@@ -26,15 +26,21 @@ const BETA: f64 = 0.04;
 const KINK_MIN_THETA: f64 = 1e-6;
 /// The fraction of the tolerance the next step's crossings are aimed at.
 const KINK_SAFE: f64 = 0.5;
+/// A corrected crossing's error is taken as this times `h lambda` times
+/// its leading term (`lambda` the Lipschitz bound of `f`). Single steps
+/// across kinks on rings and grids leave up to 1.5 `h lambda` of it; the
+/// margin covers neighbours that cross in the same step, whose errors add.
+const KINK_RESIDUAL: f64 = 4.0;
 /// Components per block of the error norm's sum.
 const ERR_BLOCK: usize = 256;
 /// Vectors of the state's length a run holds besides its output: the seven
 /// stages, `y1`, `ysti`, `err_part`, `y`, the energy midpoint, two tolerance
 /// vectors, a dense step's coefficients (5), the final state, up to four
 /// for the invariant monitor, four for the kink list (two `(index, value)`
-/// pairs a component) and one for the kinks' jumps. Checked against the
-/// budget before any is made.
-pub(super) const WORK_VECTORS: usize = 29;
+/// pairs a component), one for the kinks' jumps and six for one step's
+/// crossings (at most two a component, each an index, a place and a
+/// slope). Checked against the budget before any is made.
+pub(super) const WORK_VECTORS: usize = 35;
 
 /// Stage vectors and scratch, allocated once per run.
 struct Work {
@@ -115,6 +121,15 @@ pub(super) struct Run<'t, 'a, S: OdeSystem + ?Sized> {
     /// [`OdeSystem::kink_jumps`] (one per component), when kinks are
     /// located.
     kink_jumps: Option<Vec<f64>>,
+    /// The Lipschitz bound `lambda` of `f`, where the system gives the
+    /// Jacobian's change across its kinks ([`OdeSystem::add_kink_column`]):
+    /// then a crossing's leading error is removed in steps with `h lambda <
+    /// 1` (see [`crate::ode`]).
+    kink_fix: Option<f64>,
+    /// The crossings of the step just computed that it keeps: the kink's
+    /// index in `kinks`, where in the step (a fraction) and the component's
+    /// slope there.
+    crossed: Vec<(usize, f64, f64)>,
     /// Whether the stiffness warning has been given.
     stiff_warned: bool,
     stiff: Stiffness,
@@ -147,7 +162,7 @@ struct Control {
     /// Whether this attempt was already shortened to a kink.
     kink_landing: bool,
     /// The largest ratio of a crossing's error to the tolerance in the
-    /// step just accepted (0 without crossings).
+    /// step just accepted, before any correction (0 without crossings).
     kink_ratio: f64,
 }
 
@@ -175,7 +190,7 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
     ) -> Result<Self> {
         tr.room_for(WORK_VECTORS)?;
         let (sys, opts) = (tr.sys, tr.opts);
-        Ok(Run {
+        let mut run = Run {
             w: Work::new(sys.dim(), opts)?,
             tr,
             c: Control {
@@ -197,6 +212,8 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
             } else {
                 None
             },
+            kink_fix: None,
+            crossed: Vec::new(),
             stiff_warned: false,
             stiff: Stiffness::default(),
             hand_off_when_stiff,
@@ -204,7 +221,81 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
             to_tail,
             started: false,
             linear_from_step: 0,
-        })
+        };
+        run.kink_fix = run.kink_fix_bound();
+        Ok(run)
+    }
+
+    /// `lambda` for [`Self::kink_fix`]: the system's Lipschitz bound where it
+    /// gives kink jumps and corrections (asked once, with a zero scale,
+    /// which adds nothing).
+    fn kink_fix_bound(&mut self) -> Option<f64> {
+        let &(c, v) = self.kinks.first()?;
+        self.kink_jumps.as_ref()?;
+        let lambda = self
+            .tr
+            .sys
+            .lipschitz_bound()
+            .filter(|l| l.is_finite() && *l > 0.0)?;
+        let known = self
+            .tr
+            .sys
+            .add_kink_column(self.tr.t, c, v, true, 0.0, &mut self.w.y1);
+        known.then_some(lambda)
+    }
+
+    /// How much of a crossing's error is left after its correction in a
+    /// step of `h`: `KINK_RESIDUAL h lambda` where corrections are made
+    /// (below 1), all of it otherwise. The correction takes the leading term `e(theta) h^2
+    /// [J] x'`; what it misses is of order `h^3` and comes from the other
+    /// components' coupling and the stages' offsets, which `h lambda`
+    /// bounds relative to it.
+    fn kink_residual(&self, h: f64) -> f64 {
+        match self.kink_fix {
+            Some(lambda) if KINK_RESIDUAL * h * lambda < 1.0 => KINK_RESIDUAL * h * lambda,
+            _ => 1.0,
+        }
+    }
+
+    /// The longest step whose crossings would stay within `KINK_SAFE` of
+    /// the tolerance, where the step of `h` just taken had the largest
+    /// (uncorrected) ratio `r`: the error grows as `h^2`, and as `h^3`
+    /// while it is corrected.
+    fn kink_step(&self, h: f64, r: f64) -> f64 {
+        let plain = h * (KINK_SAFE / r).sqrt();
+        match self.kink_fix {
+            Some(lambda) => {
+                let lambda = KINK_RESIDUAL * lambda;
+                let corrected = (KINK_SAFE * h * h / (r * lambda)).cbrt();
+                if corrected * lambda < 1.0 {
+                    corrected
+                } else {
+                    plain.max(1.0 / lambda)
+                }
+            }
+            None => plain,
+        }
+    }
+
+    /// Removes the leading error of each crossing kept in the step of `h`
+    /// just accepted, `e(theta) h^2 [J] x'` (`tableau::ramp_error`), from
+    /// `y1`, and evaluates `f` there again for the last stage; nothing
+    /// where the step is too long for the correction.
+    fn correct_kinks(&mut self, h: f64, t_end: f64) {
+        if self.crossed.is_empty() || self.kink_residual(h) >= 1.0 {
+            return;
+        }
+        let t = self.tr.t;
+        for k in 0..self.crossed.len() {
+            let (kink, th, slope) = self.crossed[k];
+            let (c, v) = self.kinks[kink];
+            let rising = slope > 0.0;
+            let scale = -ramp_error(th) * h * h * slope;
+            self.tr
+                .sys
+                .add_kink_column(t + th * h, c, v, rising, scale, &mut self.w.y1);
+        }
+        self.f(t_end, 6, true);
     }
 
     /// The step it would try next.
@@ -390,15 +481,19 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
     /// with [`ramp_error_bound`]: the earliest crossing (as a fraction of
     /// the step) whose error exceeds the tolerance, and the largest ratio
     /// of error to tolerance among those that do not.
-    fn crossings(&self, h: f64) -> (Option<f64>, f64) {
+    fn crossings(&mut self, h: f64) -> (Option<f64>, f64) {
         let (mut land, mut worst): (Option<f64>, f64) = (None, 0.0);
+        let residual = self.kink_residual(h);
+        let mut crossed = std::mem::take(&mut self.crossed);
+        crossed.clear();
         let (y, w) = (&self.tr.y, &self.w);
-        for &(c, v) in &self.kinks {
+        for (kink, &(c, v)) in self.kinks.iter().enumerate() {
             let (g0, g1) = (y[c] - v, w.y1[c] - v);
             if g0 == 0.0 || g0.signum() == g1.signum() || g1 == 0.0 {
                 continue;
             }
-            let th = crossing(w.dense(y, c, h), v, g0, g1);
+            let r = w.dense(y, c, h);
+            let th = crossing(r, v, g0, g1);
             if th <= KINK_MIN_THETA || th >= 1.0 - KINK_MIN_THETA {
                 continue;
             }
@@ -410,12 +505,14 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
                 }
                 None => f64::INFINITY,
             };
-            if ratio > 1.0 {
+            if ratio * residual > 1.0 {
                 land = Some(land.map_or(th, |l| l.min(th)));
             } else {
                 worst = worst.max(ratio);
+                crossed.push((kink, th, contd5_slope(r, th) / h));
             }
         }
+        self.crossed = crossed;
         (land, worst)
     }
 
@@ -450,9 +547,11 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
     /// Shortens a good step to the first kink it crosses whose error would
     /// exceed the tolerance (when kinks are located); `true` when it did,
     /// and the shortened step is to be taken. Otherwise the largest error
-    /// ratio of the crossings taken is kept in `self.c.kink_ratio`.
+    /// ratio of the crossings taken is kept in `self.c.kink_ratio`, and the
+    /// crossings in `self.crossed`.
     fn land_on_kink(&mut self) -> bool {
         self.c.kink_ratio = 0.0;
+        self.crossed.clear();
         if !self.kinks.is_empty() && !self.c.kink_landing {
             let (land, worst) = self.crossings(self.c.h);
             if let Some(th) = land {
@@ -621,6 +720,7 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'_, 'a, S> {
                 index: index.unwrap_or(0),
             });
         }
+        self.correct_kinks(plan.h, plan.t_end);
         self.c.facold_beta = (BETA * ln_err.max(1e-4f64.ln())).exp();
         self.tr.stats.naccept += 1;
         self.test_stiffness(plan.h);
@@ -629,10 +729,10 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'_, 'a, S> {
         } else {
             h_new.min(self.c.h_max)
         };
-        // A crossing's error grows as h^2: keep the next one's within the
-        // tolerance instead of landing on it.
+        // Keep the next step's crossings within the tolerance instead of
+        // landing on them.
         let next = match self.c.kink_ratio {
-            r if r > 0.0 => next.min(plan.h * (KINK_SAFE / r).sqrt()),
+            r if r > 0.0 => next.min(self.kink_step(plan.h, r)),
             _ => next,
         };
         self.c.reject = false;

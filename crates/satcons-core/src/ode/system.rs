@@ -186,6 +186,25 @@ pub trait OdeSystem: Sync {
         None
     }
 
+    /// Adds `scale` times `(J_after - J_before) e_c` to `out`: the change
+    /// of column `c` of the Jacobian `df/dx` where `x[c]` crosses its kink
+    /// at `value` (one of [`OdeSystem::kinks`]) upwards (`rising`) or
+    /// downwards, at time `t`. With it the integrator removes the leading
+    /// error of a step across the kink instead of shortening the step (see
+    /// [`crate::ode`]). Answers `false`, adding nothing, where the change is
+    /// not known (the default). Must not allocate.
+    fn add_kink_column(
+        &self,
+        _t: f64,
+        _c: usize,
+        _value: f64,
+        _rising: bool,
+        _scale: f64,
+        _out: &mut [f64],
+    ) -> bool {
+        false
+    }
+
     /// Linear first integrals of the exact flow.
     fn linear_invariants(&self) -> Vec<LinearInvariant> {
         Vec::new()

@@ -52,6 +52,18 @@ pub fn contd5(r: [f64; 5], theta: f64) -> f64 {
     r[0] + theta * (r[1] + theta1 * (r[2] + theta * (r[3] + theta1 * r[4])))
 }
 
+/// The derivative in `theta` of [`contd5`] (divide by the step for the
+/// slope in time).
+#[inline]
+pub fn contd5_slope(r: [f64; 5], theta: f64) -> f64 {
+    let theta1 = 1.0 - theta;
+    let q = r[2] + theta * (r[3] + theta1 * r[4]);
+    let dq = r[3] + (theta1 - theta) * r[4];
+    let s = r[1] + theta1 * q;
+    let ds = theta1 * dq - q;
+    s + theta * ds
+}
+
 /// The stages' nodes `c_1 .. c_7` and the 5th-order weights `b_1 .. b_7`.
 const NODES: [f64; 7] = [0.0, C2, C3, C4, C5, 1.0, 1.0];
 const WEIGHTS: [f64; 7] = [A71, 0.0, A73, A74, A75, A76, 0.0];
@@ -81,4 +93,22 @@ pub fn ramp_error_bound(theta: f64) -> f64 {
         .map(|k| (theta - 0.05 + 0.01 * k as f64).clamp(0.0, 1.0))
         .map(|th| ramp_error(th).abs())
         .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_dense_slope_is_the_derivative_of_the_dense_output() {
+        let r = [0.3, -1.2, 0.7, 2.5, -0.4];
+        for theta in [0.0, 0.1, 0.45, 0.9, 1.0] {
+            let d = 1e-6;
+            let quotient = (contd5(r, theta + d) - contd5(r, theta - d)) / (2.0 * d);
+            assert!(
+                (contd5_slope(r, theta) - quotient).abs() < 1e-8,
+                "theta {theta}"
+            );
+        }
+    }
 }

@@ -871,3 +871,52 @@ fn stop_messages_write_long_numbers_short() {
     let s = StopReason::SteadyState { t: 2.5e-300 };
     assert_eq!(s.message(), "reached a steady state at t = 2.5e-300");
 }
+
+/// A system as `inner`, without the kinks' Jacobian columns: Dormand–Prince
+/// can only size its steps around the crossings, not correct them.
+struct WithoutKinkColumns<'a>(&'a SingleIntegrator);
+
+impl OdeSystem for WithoutKinkColumns<'_> {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.0.rhs(t, x, dx)
+    }
+    fn kinks(&self) -> Vec<(usize, f64)> {
+        self.0.kinks()
+    }
+    fn kink_jumps(&self) -> Option<Vec<f64>> {
+        self.0.kink_jumps()
+    }
+    fn lipschitz_bound(&self) -> Option<f64> {
+        self.0.lipschitz_bound()
+    }
+}
+
+#[test]
+fn correcting_crossings_keeps_the_tolerance_with_fewer_steps() {
+    // A ring where agents cross their levels all through [0, 40].
+    let m = SingleIntegrator::fixed(
+        Graph::ring(200, 1).unwrap(),
+        Saturation::symmetric(1.0).unwrap(),
+    )
+    .unwrap();
+    let x0 = states_with_mean(200, -3.0, 3.0, 0.3, 2);
+    let span = (0.0, 40.0);
+    let reference = solve(&m, span, &x0, &tol(1e-13, 1e-16)).unwrap();
+    let (rtol, size) = (1e-6, 3.0);
+    let opts = tol(rtol, 1e-3 * rtol);
+    let corrected = solve(&m, span, &x0, &opts).unwrap();
+    let sized = solve(&WithoutKinkColumns(&m), span, &x0, &opts).unwrap();
+    for (name, sol) in [("corrected", &corrected), ("sized only", &sized)] {
+        let err = max_diff(sol.last(), reference.last());
+        assert!(err < 2.0 * rtol * size, "{name}: error {err:e}");
+    }
+    assert!(
+        (corrected.stats.nfev as f64) < 0.8 * sized.stats.nfev as f64,
+        "{} against {} evaluations",
+        corrected.stats.nfev,
+        sized.stats.nfev
+    );
+}
