@@ -51,6 +51,12 @@
 //! the tolerance are kept, and the next step is sized so that its own stay
 //! so; at the first that is not, the step is shortened to end there (one
 //! extra step). A system without a jump bound lands on every crossing.
+//! Where the system also gives the Jacobian's change across the kink
+//! ([`OdeSystem::add_kink_column`]) and its Lipschitz bound `lambda`, a kept
+//! crossing's leading error is removed from the step's end (and `f` is
+//! evaluated there again) in steps with `4 h lambda < 1`; what is left is
+//! taken as `4 h lambda` of it, so such crossings are sized as `h^3`
+//! rather than `h^2`.
 //! With [`ErrorNorm::Max`] (the default) every component's error is held to
 //! its tolerance, not their root mean square: the error of a step on a
 //! network sits in the few agents that cross a level. `docs/accuracy.md`
