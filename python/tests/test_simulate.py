@@ -19,8 +19,10 @@ def test_shapes_and_counters(small_case):
     assert res.t.shape == (res.naccept + 1,) and res.y.shape == (50, res.naccept + 1)
     np.testing.assert_array_equal(res.x_final, res.y[:, -1])
     # Six evaluations an attempt: accepted, rejected, or shortened to land on
-    # a saturation level (nkinks); two more for the first stage and hinit.
-    assert res.nfev == 6 * (res.naccept + res.nreject + res.nkinks) + 2
+    # a saturation level (nkinks); two more for the first stage and hinit;
+    # one more after each accepted step whose crossings were corrected.
+    attempts = 6 * (res.naccept + res.nreject + res.nkinks) + 2
+    assert attempts < res.nfev <= attempts + res.naccept
     assert res.invariants["sum x"] < 1e-13
     assert res.invariants["storage increase"] < 1e-10
     assert res.invariants["order bounds"] < 1e-12

@@ -266,7 +266,9 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
         match self.kink_fix {
             Some(lambda) => {
                 let lambda = KINK_RESIDUAL * lambda;
-                let corrected = (KINK_SAFE * h * h / (r * lambda)).cbrt();
+                // (KINK_SAFE h^2 / (r lambda))^(1/3), without squaring
+                // `h` (steps of 1e-160 arise on weights of 1e150).
+                let corrected = h * (KINK_SAFE / (r * lambda * h)).cbrt();
                 if corrected * lambda < 1.0 {
                     corrected
                 } else {
@@ -290,7 +292,7 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
             let (kink, th, slope) = self.crossed[k];
             let (c, v) = self.kinks[kink];
             let rising = slope > 0.0;
-            let scale = -ramp_error(th) * h * h * slope;
+            let scale = -ramp_error(th) * (h * slope) * h;
             self.tr
                 .sys
                 .add_kink_column(t + th * h, c, v, rising, scale, &mut self.w.y1);
