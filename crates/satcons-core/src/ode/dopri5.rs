@@ -546,23 +546,44 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
         Some((c.h / fac, ln_err))
     }
 
-    /// Shortens a good step to the first kink it crosses whose error would
-    /// exceed the tolerance (when kinks are located); `true` when it did,
-    /// and the shortened step is to be taken. Otherwise the largest error
-    /// ratio of the crossings taken is kept in `self.c.kink_ratio`, and the
-    /// crossings in `self.crossed`.
-    fn land_on_kink(&mut self) -> bool {
+    /// The crossings of the step of `h` just computed (when kinks are
+    /// located, and the step was not already shortened to one): where the
+    /// first whose error would exceed the tolerance lies, if any; the
+    /// largest error ratio of the others in `self.c.kink_ratio`, and they in
+    /// `self.crossed`. Where they will be corrected, the embedded
+    /// estimate's response to them is taken out of it: their error is
+    /// judged by its own model, and the estimate is left to judge the rest.
+    fn locate_crossings(&mut self, h: f64) -> Option<f64> {
         self.c.kink_ratio = 0.0;
         self.crossed.clear();
-        if !self.kinks.is_empty() && !self.c.kink_landing {
-            let (land, worst) = self.crossings(self.c.h);
-            if let Some(th) = land {
-                self.c.h *= th;
-                self.c.kink_landing = true;
-                self.tr.stats.nkinks += 1;
-                return true;
+        if self.kinks.is_empty() || self.c.kink_landing {
+            return None;
+        }
+        let (land, worst) = self.crossings(h);
+        self.c.kink_ratio = worst;
+        if self.kink_residual(h) < 1.0 {
+            let t = self.tr.t;
+            for &(kink, th, slope) in &self.crossed {
+                let (c, v) = self.kinks[kink];
+                let scale = -embedded_ramp_response(th) * h * slope;
+                let err_part = &mut self.w.err_part;
+                self.tr
+                    .sys
+                    .add_kink_column(t + th * h, c, v, slope > 0.0, scale, err_part);
             }
-            self.c.kink_ratio = worst;
+        }
+        land
+    }
+
+    /// Shortens a good step to `land` (a fraction of it), the first kink it
+    /// crosses whose error would exceed the tolerance; `true` when it did,
+    /// and the shortened step is to be taken.
+    fn land_on_kink(&mut self, land: Option<f64>) -> bool {
+        if let Some(th) = land {
+            self.c.h *= th;
+            self.c.kink_landing = true;
+            self.tr.stats.nkinks += 1;
+            return true;
         }
         self.c.kink_landing = false;
         false
@@ -708,11 +729,12 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'_, 'a, S> {
     /// controller's memory and the stiffness test.
     fn attempt(&mut self, plan: &Plan) -> Attempt {
         self.stages(plan.h, plan.t_end);
+        let land = self.locate_crossings(plan.h);
         let (err, y1_finite) = self.err_norm(plan.h);
         let Some((h_new, ln_err)) = self.control(err) else {
             return Attempt::Retry(self.c.h);
         };
-        if self.land_on_kink() {
+        if self.land_on_kink(land) {
             return Attempt::Retry(self.c.h);
         }
         if !y1_finite {

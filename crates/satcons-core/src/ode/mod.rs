@@ -56,7 +56,9 @@
 //! crossing's leading error is removed from the step's end (and `f` is
 //! evaluated there again) in steps with `4 h lambda < 1`; what is left is
 //! taken as `4 h lambda` of it, so such crossings are sized as `h^3`
-//! rather than `h^2`.
+//! rather than `h^2`. The embedded estimate's own response to those
+//! crossings (`tableau::embedded_ramp_response`) is taken out of it before
+//! its norm, so that it judges the smooth part of the error alone.
 //! With [`ErrorNorm::Max`] (the default) every component's error is held to
 //! its tolerance, not their root mean square: the error of a step on a
 //! network sits in the few agents that cross a level. `docs/accuracy.md`

@@ -85,6 +85,19 @@ pub fn ramp_error(theta: f64) -> f64 {
     quadrature - 0.5 * (1.0 - theta) * (1.0 - theta)
 }
 
+/// The embedded error estimate's response to the same ramp as
+/// [`ramp_error`]: `sum_s e_s (c_s - theta)_+` over the seven stages with
+/// the error weights `e_s` (`E1 .. E7`). A step across a kink adds about
+/// `delta h^2` times this to the estimate.
+pub fn embedded_ramp_response(theta: f64) -> f64 {
+    const ERRORS: [f64; 7] = [E1, 0.0, E3, E4, E5, E6, E7];
+    NODES
+        .iter()
+        .zip(ERRORS)
+        .map(|(&c, e)| e * (c - theta).max(0.0))
+        .sum()
+}
+
 /// The largest `|ramp_error|` within 0.05 of `theta` (in `[0, 1]`): each
 /// stage meets the kink where its own state crosses it, near `theta` but
 /// not at it, so the bound must not rely on a zero of [`ramp_error`].
@@ -98,6 +111,19 @@ pub fn ramp_error_bound(theta: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_embedded_estimate_sees_a_ramp_far_more_weakly_than_it_errs() {
+        // Both vanish for a kink at the step's end, and the estimate (the
+        // combination of stages exact on quartics) is the weaker one
+        // everywhere away from the error's zeros.
+        assert_eq!(embedded_ramp_response(1.0), 0.0);
+        assert!(ramp_error(1.0).abs() < 1e-15);
+        for theta in [0.05, 0.15, 0.5, 0.75, 0.95] {
+            let (e, est) = (ramp_error(theta).abs(), embedded_ramp_response(theta).abs());
+            assert!(est < 0.5 * e, "theta {theta}: error {e}, estimate {est}");
+        }
+    }
 
     #[test]
     fn the_dense_slope_is_the_derivative_of_the_dense_output() {
