@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::graph::Graph;
 use crate::kernel::Kernel;
-use nalgebra_sparse::{CooMatrix, CscMatrix};
+use nalgebra_sparse::{CooMatrix, CscMatrix, CsrMatrix};
 
 use crate::ode::{LinearFlow, LinearInvariant, LinearTail, OdeSystem, Rate};
 use crate::saturation::Saturation;
@@ -106,13 +106,16 @@ fn column_jumps(g: &Graph) -> Vec<f64> {
 }
 
 /// Adds `scale (J_after - J_before) e_c` for `f = -L sigma(x)` on the
-/// undirected graph `g`, agents at `offset..` of the state (rows and
-/// columns alike): where agent `a = c - offset` crosses `value` and its
-/// slope changes by `delta`, its own entry of the column changes by `-d_a
-/// delta` and each neighbour's by `w_aj delta`. `false` for a directed
-/// graph, whose columns would need the transposed adjacency.
+/// graph `g`, agents at `offset..` of the state (rows and columns alike):
+/// where agent `a = c - offset` crosses `value` and its slope changes by
+/// `delta`, its own entry of the column changes by `-d_a delta` and each
+/// agent's that follows it by its weight on `a` times `delta`. `followers`
+/// is the adjacency's transpose for a directed graph (its rows are the
+/// columns); an undirected graph's own rows serve. `false`, adding
+/// nothing, for a directed graph without it.
 fn add_laplacian_column(
     g: &Graph,
+    followers: Option<&CsrMatrix<f64>>,
     sat: &Saturation,
     offset: usize,
     kink: (usize, f64, bool),
@@ -123,7 +126,12 @@ fn add_laplacian_column(
     let Some(a) = c.checked_sub(offset).filter(|&a| a < g.n()) else {
         return false;
     };
-    if g.directed() || out.len() < offset + g.n() {
+    let columns = match (g.directed(), followers) {
+        (false, _) => g.adjacency(),
+        (true, Some(t)) => t,
+        (true, None) => return false,
+    };
+    if out.len() < offset + g.n() {
         return false;
     }
     let (before, after) = if rising {
@@ -132,10 +140,9 @@ fn add_laplacian_column(
         (value.next_up(), value.next_down())
     };
     let delta = sat.slope(a, after) - sat.slope(a, before);
-    let adj = g.adjacency();
-    let row = adj.row(a);
+    let column = columns.row(a);
     out[offset + a] -= scale * delta * g.degrees()[a];
-    for (&j, &w) in row.col_indices().iter().zip(row.values()) {
+    for (&j, &w) in column.col_indices().iter().zip(column.values()) {
         out[offset + j] += scale * delta * w;
     }
     true
@@ -259,6 +266,11 @@ pub struct SingleIntegrator {
     /// from the graph if it is missing. Only the fixed-graph arms read it,
     /// so it cannot disagree with the topology.
     kernel: OnceLock<Kernel>,
+    /// The transposed adjacency of a fixed directed graph (each agent's
+    /// followers and their weights on it), made on the first kink
+    /// correction if it fits the memory budget; `None` inside where it
+    /// does not.
+    followers: OnceLock<Option<CsrMatrix<f64>>>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -320,7 +332,28 @@ impl SingleIntegrator {
             p,
             linear,
             kernel,
+            followers: OnceLock::new(),
         })
+    }
+
+    /// The transposed adjacency of the directed graph `g` (this model's),
+    /// made once; `None` where it would not fit the memory budget.
+    fn followers(&self, g: &Graph) -> Option<&CsrMatrix<f64>> {
+        self.followers
+            .get_or_init(|| {
+                let nnz = g.adjacency().nnz();
+                let bytes = [
+                    crate::limits::bytes::<usize>(nnz),
+                    crate::limits::bytes::<f64>(nnz),
+                    crate::limits::bytes::<usize>(g.n().saturating_add(1)),
+                ]
+                .into_iter()
+                .fold(0, usize::saturating_add);
+                crate::limits::check("the transposed adjacency", bytes)
+                    .ok()
+                    .map(|_| g.adjacency().transpose())
+            })
+            .as_ref()
     }
 
     /// On a fixed graph.
@@ -471,7 +504,8 @@ impl OdeSystem for SingleIntegrator {
         })
     }
 
-    /// On a fixed undirected graph (see [`add_laplacian_column`]).
+    /// On a fixed graph (see [`add_laplacian_column`]); on a directed one
+    /// once its transposed adjacency is made ([`SingleIntegrator::followers`]).
     fn add_kink_column(
         &self,
         _t: f64,
@@ -483,7 +517,8 @@ impl OdeSystem for SingleIntegrator {
     ) -> bool {
         match &self.topology {
             Topology::Fixed(g) => {
-                add_laplacian_column(g, &self.sat, 0, (c, value, rising), scale, out)
+                let followers = g.directed().then(|| self.followers(g)).flatten();
+                add_laplacian_column(g, followers, &self.sat, 0, (c, value, rising), scale, out)
             }
             Topology::Switching(_) => false,
         }
@@ -845,6 +880,7 @@ impl OdeSystem for DoubleIntegrator {
         match &self.schedule {
             None => add_laplacian_column(
                 self.graph(),
+                None,
                 &self.sat,
                 self.n(),
                 (c, value, rising),
@@ -1227,12 +1263,24 @@ pub(crate) mod tests {
                 }
             }
         }
-        // A directed graph's column is not known: nothing is added.
-        let directed = Graph::from_edges(2, &[(0, 1, 1.0)], true).unwrap();
+        // A directed graph's columns come from its transposed adjacency.
+        let directed = Graph::from_edges(
+            3,
+            &[(0, 1, 3.0), (1, 2, 0.5), (2, 0, 1.0), (2, 1, 2.0)],
+            true,
+        )
+        .unwrap();
         let sys = SingleIntegrator::fixed(directed, Saturation::symmetric(1.0).unwrap()).unwrap();
-        let mut out = vec![0.0; 2];
-        assert!(!sys.add_kink_column(0.0, 0, 1.0, true, 1.0, &mut out));
-        assert_eq!(out, [0.0, 0.0]);
+        let x = [0.2, -0.4, 0.9];
+        for (c, v) in sys.kinks() {
+            let mut out = vec![0.0; 3];
+            assert!(sys.add_kink_column(0.0, c, v, false, -1.5, &mut out));
+            let expected: Vec<f64> = column_change(&sys, &x, c, v, false)
+                .iter()
+                .map(|d| -1.5 * d)
+                .collect();
+            assert_eq!(out, expected, "directed, component {c}, kink {v}");
+        }
     }
 
     #[test]

@@ -5,7 +5,7 @@
 use nalgebra::{DMatrix, DVector};
 use satcons_core::graph::Graph;
 use satcons_core::model::{DoubleIntegrator, Model, SingleIntegrator};
-use satcons_core::ode::{solve, solve_rkc, Method, OdeSystem, Options};
+use satcons_core::ode::{solve, solve_rkc, Method, OdeSystem, Options, StepControl};
 use satcons_core::saturation::Saturation;
 use satcons_core::schedule::{Schedule, Segment, WeightLaw};
 use satcons_core::theory::predict;
@@ -64,12 +64,27 @@ fn one_constant_segment_is_the_fixed_directed_graph_bit_for_bit() {
     ] {
         let fixed = SingleIntegrator::fixed(g.clone(), sat.clone()).unwrap();
         let switching = SingleIntegrator::switching(s.clone(), sat.clone()).unwrap();
-        let a = solve(&fixed, (0.0, 30.0), &x0, &Options::default()).unwrap();
-        let b = solve(&switching, (0.0, 30.0), &x0, &Options::default()).unwrap();
+        // A fixed graph also gives its kinks' Jacobian columns, which
+        // correct crossings (a schedule gives none): bit for bit where
+        // kinks are not located, and within the tolerance where they are.
+        let plain = Options {
+            step: StepControl {
+                locate_kinks: false,
+                ..StepControl::default()
+            },
+            ..Options::default()
+        };
+        let a = solve(&fixed, (0.0, 30.0), &x0, &plain).unwrap();
+        let b = solve(&switching, (0.0, 30.0), &x0, &plain).unwrap();
         assert!(a.t.len() > 20);
         assert_eq!(a.t, b.t);
         assert_eq!(a.y, b.y);
         assert_eq!(a.stats, b.stats);
+        let opts = Options::default();
+        let a = solve(&fixed, (0.0, 30.0), &x0, &opts).unwrap();
+        let b = solve(&switching, (0.0, 30.0), &x0, &opts).unwrap();
+        let gap = crate::problems::max_diff(a.last(), b.last());
+        assert!(gap < 10.0 * opts.rtol * 2.5, "{gap:e}");
     }
     // The same for double integrators.
     let sat = Saturation::symmetric(0.6).unwrap();
