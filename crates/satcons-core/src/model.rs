@@ -134,18 +134,24 @@ fn add_laplacian_column(
     if out.len() < offset + g.n() {
         return false;
     }
-    let (before, after) = if rising {
-        (value.next_down(), value.next_up())
-    } else {
-        (value.next_up(), value.next_down())
-    };
-    let delta = sat.slope(a, after) - sat.slope(a, before);
+    let delta = slope_change(sat, a, value, rising);
     let column = columns.row(a);
     out[offset + a] -= scale * delta * g.degrees()[a];
     for (&j, &w) in column.col_indices().iter().zip(column.values()) {
         out[offset + j] += scale * delta * w;
     }
     true
+}
+
+/// The change of agent `a`'s slope where its state crosses `value`
+/// upwards (`rising`) or downwards.
+fn slope_change(sat: &Saturation, a: usize, value: f64, rising: bool) -> f64 {
+    let (before, after) = if rising {
+        (value.next_down(), value.next_up())
+    } else {
+        (value.next_up(), value.next_down())
+    };
+    sat.slope(a, after) - sat.slope(a, before)
 }
 
 fn symmetric_kinks(sat: &Saturation, n: usize, offset: usize) -> Vec<(usize, f64)> {
@@ -271,6 +277,9 @@ pub struct SingleIntegrator {
     /// correction if it fits the memory budget; `None` inside where it
     /// does not.
     followers: OnceLock<Option<CsrMatrix<f64>>>,
+    /// A schedule's Laplacian columns, segment by segment
+    /// ([`on_schedule::Columns`]), made as `followers` is.
+    schedule_columns: OnceLock<Option<Vec<on_schedule::Columns>>>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -333,6 +342,7 @@ impl SingleIntegrator {
             linear,
             kernel,
             followers: OnceLock::new(),
+            schedule_columns: OnceLock::new(),
         })
     }
 
@@ -505,10 +515,11 @@ impl OdeSystem for SingleIntegrator {
     }
 
     /// On a fixed graph (see [`add_laplacian_column`]); on a directed one
-    /// once its transposed adjacency is made ([`SingleIntegrator::followers`]).
+    /// once its transposed adjacency is made ([`SingleIntegrator::followers`]);
+    /// on a schedule, the active segment's column at `t`.
     fn add_kink_column(
         &self,
-        _t: f64,
+        t: f64,
         c: usize,
         value: f64,
         rising: bool,
@@ -520,7 +531,16 @@ impl OdeSystem for SingleIntegrator {
                 let followers = g.directed().then(|| self.followers(g)).flatten();
                 add_laplacian_column(g, followers, &self.sat, 0, (c, value, rising), scale, out)
             }
-            Topology::Switching(_) => false,
+            Topology::Switching(s) => {
+                let Some(columns) = self
+                    .schedule_columns
+                    .get_or_init(|| on_schedule::columns(s))
+                else {
+                    return false;
+                };
+                let delta = slope_change(&self.sat, c, value, rising);
+                on_schedule::add_column(s, columns, t, (c, delta), scale, 0, out)
+            }
         }
     }
 
@@ -1220,10 +1240,21 @@ pub(crate) mod tests {
     /// `(J_after - J_before) e_c` from the system's own one-sided
     /// Jacobians, each taken just beyond the kink.
     fn column_change(sys: &dyn OdeSystem, x: &[f64], c: usize, v: f64, rising: bool) -> Vec<f64> {
+        column_change_at(sys, 0.0, x, c, v, rising)
+    }
+
+    fn column_change_at(
+        sys: &dyn OdeSystem,
+        t: f64,
+        x: &[f64],
+        c: usize,
+        v: f64,
+        rising: bool,
+    ) -> Vec<f64> {
         let at = |xc: f64| {
             let mut y = x.to_vec();
             y[c] = xc;
-            let j = sys.jacobian(0.0, &y).unwrap();
+            let j = sys.jacobian(t, &y).unwrap();
             (0..x.len())
                 .map(|i| j.get_entry(i, c).map_or(0.0, |e| e.into_value()))
                 .collect::<Vec<f64>>()
@@ -1280,6 +1311,52 @@ pub(crate) mod tests {
                 .map(|d| -1.5 * d)
                 .collect();
             assert_eq!(out, expected, "directed, component {c}, kink {v}");
+        }
+    }
+
+    #[test]
+    fn kink_columns_on_schedules_are_the_active_segments() {
+        use crate::schedule::{Segment, WeightLaw};
+        let sine = WeightLaw::Sine {
+            offset: 2.0,
+            amplitude: 0.5,
+            omega: 3.0,
+            phase: 0.1,
+        };
+        let c = |a: f64| WeightLaw::Const { a };
+        let segments = vec![
+            Segment {
+                duration: 1.0,
+                edges: vec![(0, 1, c(1.0)), (1, 2, c(2.0))],
+            },
+            Segment {
+                duration: 2.0,
+                edges: vec![(0, 2, sine), (2, 1, c(0.5)), (1, 3, c(1.5)), (3, 0, c(3.0))],
+            },
+        ];
+        let sat = Saturation::symmetric(1.0).unwrap();
+        let x = [0.3, -0.2, 0.7, 0.1];
+        for directed in [false, true] {
+            let s = if directed {
+                Schedule::new_directed(4, segments.clone(), true)
+            } else {
+                Schedule::new(4, segments.clone(), true)
+            }
+            .unwrap();
+            let sys = SingleIntegrator::switching(s, sat.clone()).unwrap();
+            for t in [0.4, 1.7, 5.2] {
+                for (k, v) in sys.kinks() {
+                    let mut out = vec![0.0; 4];
+                    assert!(sys.add_kink_column(t, k, v, true, 0.5, &mut out));
+                    let expected = column_change_at(&sys, t, &x, k, v, true);
+                    for (o, e) in out.iter().zip(&expected) {
+                        assert!(
+                            (o - 0.5 * e).abs() < 1e-14,
+                            "directed {directed}, t {t}, {k}: {out:?} {expected:?}"
+                        );
+                    }
+                }
+            }
         }
     }
 

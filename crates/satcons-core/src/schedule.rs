@@ -515,7 +515,7 @@ impl Schedule {
         &self.segments[self.segment_index(t)]
     }
 
-    fn segment_index(&self, t: f64) -> usize {
+    pub(crate) fn segment_index(&self, t: f64) -> usize {
         let p = self.length();
         let last = self.segments.len() - 1;
         let tau = if self.periodic {

@@ -163,3 +163,103 @@ pub(super) fn double_jacobian(
     }
     Some(CscMatrix::from(&coo))
 }
+
+/// Where each agent's column of one segment's Laplacian has its entries:
+/// for agent `a`, `edges[offsets[a]..offsets[a + 1]]` are the indices of
+/// the segment's edges with an entry off the diagonal of column `a` (an
+/// undirected edge in both its agents' columns, a directed edge `(i, j)`
+/// in agent `j`'s).
+#[derive(Debug, Clone)]
+pub(super) struct Columns {
+    offsets: Vec<usize>,
+    edges: Vec<usize>,
+}
+
+/// The bytes [`columns`] takes for `s`.
+fn columns_bytes(s: &Schedule) -> usize {
+    let per_agent = crate::limits::bytes::<usize>(s.n().saturating_add(1));
+    s.segments()
+        .iter()
+        .map(|seg| {
+            per_agent.saturating_add(crate::limits::bytes::<usize>(
+                2usize.saturating_mul(seg.edges.len()),
+            ))
+        })
+        .fold(0, usize::saturating_add)
+}
+
+/// [`Columns`] of every segment of `s`, or `None` where they would not fit
+/// the memory budget.
+pub(super) fn columns(s: &Schedule) -> Option<Vec<Columns>> {
+    crate::limits::check("the schedule's Laplacian columns", columns_bytes(s)).ok()?;
+    let n = s.n();
+    let one = |edges: &[(usize, usize, WeightLaw)]| {
+        let ends = |&(i, j, _): &(usize, usize, WeightLaw)| {
+            let both = (!s.directed()).then_some(i);
+            std::iter::once(j).chain(both)
+        };
+        let mut offsets = vec![0usize; n + 1];
+        for e in edges {
+            for a in ends(e) {
+                offsets[a + 1] += 1;
+            }
+        }
+        for a in 0..n {
+            offsets[a + 1] += offsets[a];
+        }
+        let mut next = offsets.clone();
+        let mut index = vec![0usize; offsets[n]];
+        for (k, e) in edges.iter().enumerate() {
+            for a in ends(e) {
+                index[next[a]] = k;
+                next[a] += 1;
+            }
+        }
+        Columns {
+            offsets,
+            edges: index,
+        }
+    };
+    Some(s.segments().iter().map(|seg| one(&seg.edges)).collect())
+}
+
+/// Adds `scale` times column `a` of `-L(t)` times `delta` (the change of
+/// agent `a`'s slope) to `out`, rows at `offset..`: off the diagonal each
+/// entry's weight, on it minus agent `a`'s degree (on a directed schedule
+/// the weights of the edges it listens on, a run of the sorted edges).
+pub(super) fn add_column(
+    s: &Schedule,
+    columns: &[Columns],
+    t: f64,
+    (a, delta): (usize, f64),
+    scale: f64,
+    offset: usize,
+    out: &mut [f64],
+) -> bool {
+    let k = s.segment_index(t);
+    let (Some(cols), Some(seg)) = (columns.get(k), s.segments().get(k)) else {
+        return false;
+    };
+    if a >= s.n() || out.len() < offset + s.n() {
+        return false;
+    }
+    let edges = &seg.edges;
+    let mut degree = 0.0;
+    for &e in &cols.edges[cols.offsets[a]..cols.offsets[a + 1]] {
+        let (i, j, law) = edges[e];
+        let w = law.at(t);
+        let other = if i == a { j } else { i };
+        out[offset + other] += scale * delta * w;
+        degree += w;
+    }
+    if s.directed() {
+        let start = edges.partition_point(|e| e.0 < a);
+        degree = edges[start..]
+            .iter()
+            .take_while(|e| e.0 == a)
+            .map(|e| e.2.at(t))
+            .sum();
+    }
+    out[offset + a] -= scale * delta * degree;
+    true
+}
