@@ -90,3 +90,84 @@ pub fn gather_floor(cols: &[u32], y: &[f64], threads: usize) -> f64 {
                 .sum::<f64>()
     })
 }
+
+/// Bytes per agent that one DP5 step streams outside its right-hand sides:
+/// the five stage combinations `y + h sum a_s k_s` (2 to 6 vectors read, one
+/// written), stage 7's `y1` and error part (6 read, 2 written) and the error
+/// norm (4 read), at 8 bytes a read and 16 a write (the write-allocate read
+/// included, as the triad counts it).
+pub const STEP_VECTOR_BYTES: f64 = 352.0;
+
+/// What one right-hand side streams: `n` agents, `nnz` nonzeros, and whether
+/// the gathers land on random lines (which [`rhs_stream_bytes`] does not
+/// count: they are counted as lines, at [`random_lines`]'s rate).
+#[derive(Debug, Clone, Copy)]
+pub struct StreamCount {
+    /// Agents.
+    pub n: usize,
+    /// Nonzeros of the adjacency.
+    pub nnz: usize,
+    /// Gathers on random lines rather than on lines the row pass streams.
+    pub random: bool,
+}
+
+/// Bytes of contiguous streams in one unit-weight right-hand side, writes
+/// counted twice (the write-allocate read) as the triad counts them: `x`
+/// read, the offsets, the `u32` columns and `out` written, and, unless
+/// `fused` (the clamp done in the row pass, no scratch `y`), the padded `y`
+/// written and read back. Where the gathers are not random (`c.random`
+/// false) they hit lines of that stream and add nothing.
+pub fn rhs_stream_bytes(c: StreamCount, fused: bool) -> f64 {
+    let n = c.n as f64;
+    let common = 8.0 * n + 8.0 * (n + 1.0) + 4.0 * c.nnz as f64 + 16.0 * n;
+    if fused {
+        common
+    } else {
+        common + 16.0 * n + 8.0 * n
+    }
+}
+
+/// Bytes per second of `a = b + 3 c` over three vectors of `n` (32 bytes an
+/// element: two reads, a write and its write-allocate read), best of `reps`.
+pub fn triad(n: usize, reps: usize) -> f64 {
+    let (mut a, b, d) = (vec![0.0f64; n], vec![1.0f64; n], vec![2.0f64; n]);
+    let t = (0..reps)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            for ((ai, bi), di) in a.iter_mut().zip(&b).zip(&d) {
+                *ai = bi + 3.0 * di;
+            }
+            std::hint::black_box(&mut a);
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min);
+    32.0 * n as f64 / t
+}
+
+/// Random cache lines per second that one thread loads from a vector of
+/// `len` values (a power of two; the size of the kernel's padded `y`):
+/// `count` loads at hashed indices, in eight independent sums so that the
+/// core keeps as many misses in flight as it can, with no index stream
+/// beside them. Best of `reps`.
+pub fn random_lines(len: usize, count: usize, reps: usize) -> f64 {
+    assert!(len.is_power_of_two() && len > 1);
+    let y: Vec<f64> = (0..len).map(|i| 1e-6 * i as f64).collect();
+    let shift = 64 - len.trailing_zeros();
+    let t = (0..reps)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            let mut s = [0.0; 8];
+            for k in 0..count / 8 {
+                for (l, sl) in s.iter_mut().enumerate() {
+                    let key = (8 * k + l) as u64;
+                    // Fibonacci hashing: consecutive keys land far apart.
+                    let j = key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> shift;
+                    *sl += y[j as usize];
+                }
+            }
+            std::hint::black_box(s);
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min);
+    (count / 8 * 8) as f64 / t
+}
