@@ -118,13 +118,29 @@ impl Kernel {
                 *o = acc;
                 continue;
             }
+            // Two nonzeros a loop trip, still added one at a time in column
+            // order (the same bits as one a trip): on a random graph, where
+            // each gather misses the cache, fewer instructions a nonzero let
+            // the core hold more rows' gathers in flight (`rhs_one_core` in
+            // benches/benches/one_core.rs measures it).
             let degree = if WEIGHTED {
-                for (&wk, &j) in w[a..b].iter().zip(&self.cols[a..b]) {
+                let (wp, wr) = w[a..b].as_chunks::<2>();
+                let (cp, cr) = self.cols[a..b].as_chunks::<2>();
+                for (&[w0, w1], &[j0, j1]) in wp.iter().zip(cp) {
+                    acc += w0 * y[j0 as usize & mask];
+                    acc += w1 * y[j1 as usize & mask];
+                }
+                for (&wk, &j) in wr.iter().zip(cr) {
                     acc += wk * y[j as usize & mask];
                 }
                 self.degrees[i]
             } else {
-                for &j in &self.cols[a..b] {
+                let (pairs, rest) = self.cols[a..b].as_chunks::<2>();
+                for &[j0, j1] in pairs {
+                    acc += y[j0 as usize & mask];
+                    acc += y[j1 as usize & mask];
+                }
+                for &j in rest {
                     acc += y[j as usize & mask];
                 }
                 // With unit weights the degree is the row's length, exactly:
@@ -305,6 +321,46 @@ mod tests {
                     k.apply_saturated_with(sat, &x, &mut many, threads);
                     assert_eq!(many, one, "{threads} threads, {sat:?}");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn each_row_is_summed_one_term_at_a_time_in_column_order() {
+        // Rows of every length from 0 to 9, so that the loop's pairs and its
+        // odd last term both occur; the result must be the plain left-to-right
+        // sum's, bit for bit, with and without weights.
+        let mut d = Draw::new(5);
+        let n = 60;
+        let mut edges = Vec::new();
+        for i in 0..n {
+            for _ in 0..i % 10 {
+                let j = d.below(n);
+                if j != i && !edges.iter().any(|&(a, b, _)| (a, b) == (i, j)) {
+                    edges.push((i, j, d.uniform_in(0.5, 2.0)));
+                }
+            }
+        }
+        let sat = Saturation::symmetric(1.0).expect("valid");
+        let x: Vec<f64> = (0..n).map(|_| d.uniform_in(-3.0, 3.0)).collect();
+        for unit in [true, false] {
+            let e: Vec<_> = edges
+                .iter()
+                .map(|&(i, j, w)| (i, j, if unit { 1.0 } else { w }))
+                .collect();
+            let g = Graph::from_edges(n, &e, true).expect("valid edges");
+            let mut out = vec![0.0; n];
+            Kernel::new(&g).apply_saturated_with(&sat, &x, &mut out, 1);
+            let a = g.adjacency();
+            let y = |j: usize| sat.value(j, x[j]);
+            for i in 0..n {
+                let (lo, hi) = (a.row_offsets()[i], a.row_offsets()[i + 1]);
+                let mut acc = 0.0;
+                for k in lo..hi {
+                    acc += a.values()[k] * y(a.col_indices()[k]);
+                }
+                let want = acc - g.degrees()[i] * y(i);
+                assert_eq!(out[i].to_bits(), want.to_bits(), "row {i}, unit {unit}");
             }
         }
     }
