@@ -7,6 +7,7 @@ markdown table and a work-precision PNG.
     python benches/compare.py                 # full run (a few minutes)
     python benches/compare.py --quick         # tiny sizes, for CI
     python benches/compare.py --only small    # one section: small, overhead, work, large, stiff
+    python benches/compare.py --only onecore  # one core at 10^6 agents: results/one_core.md
     python benches/compare.py --diffrax       # adds the diffrax row (pip install diffrax)
 
 The problems are the named problems of satcons-core's `problems` module
@@ -397,6 +398,59 @@ def large_n(quick):
             + "\n".join(lines))
 
 
+def one_core(quick):
+    """The right-hand side and one fixed DP5 step at 10^6 agents on one core
+    (`examples/one_core`, Rust, built here) against the bound that core's
+    triad and random-line rates give, and scipy's `-(L @ clip(x, -1, 1))`
+    on the same core: the random 6-regular `regular6` and the 100x100x100
+    grid. The whole process, and the example it starts, runs on core 0."""
+    import json
+    import subprocess
+
+    os.sched_setaffinity(0, {0})
+    root = Path(__file__).resolve().parent.parent
+    cmd = ["cargo", "run", "--quiet", "--release", "-p", "satcons-benches", "--example", "one_core", "--",
+           "--json"]
+    env = dict(os.environ, CARGO_BUILD_JOBS="1")
+    r = json.loads(subprocess.run(cmd, cwd=root, env=env, check=True, capture_output=True, text=True).stdout)
+    n = r["n"]
+    rng = np.random.default_rng(0)
+    graphs = {"regular6": lambda: regular6(n)[1], "grid100^3": lambda: sc.Graph.grid((100, 100, 100))}
+    reps = 3 if quick else 20
+    lines = ["| graph | satcons RHS ms | its bound ms (streams + random lines) | satcons / bound | "
+             "fused bound ms | scipy `-(L @ clip(x))` ms | scipy / satcons | satcons step ms "
+             "(dopri5 alone) | step bound ms | step / bound |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for c in r["cases"]:
+        g = graphs[c["name"]]()
+        A = csr_from_edges(g)
+        L = (sp.diags(np.asarray(A.sum(axis=1)).ravel()) - A).tocsr()
+        x = rng.uniform(-5.0, 5.0, g.n)
+        t_sp, _ = timed(lambda: -(L @ np.clip(x, -1.0, 1.0)), reps, min)
+        stream_ms = 1e3 * c["stream_bytes"] / r["triad_rhs_bytes_per_s"]
+        lines_ms = 1e3 * c["random_lines"] / r["lines_per_s"]
+        lines.append(
+            f"| {c['name']} | {1e3 * c['rhs_s']:.2f} | {1e3 * c['rhs_bound_s']:.2f} ({stream_ms:.2f} + "
+            f"{lines_ms:.2f}) | {c['rhs_s'] / c['rhs_bound_s']:.2f} | {1e3 * c['rhs_bound_fused_s']:.2f} | "
+            f"{1e3 * t_sp:.2f} | {t_sp / c['rhs_s']:.1f}x | {1e3 * c['step_s']:.1f} "
+            f"({1e3 * c['step_bare_s']:.1f}) | {1e3 * c['step_bound_s']:.1f} | "
+            f"{c['step_s'] / c['step_bound_s']:.2f} |")
+    return (f"One core, {n:.0e} agents (`benches/examples/one_core.rs`; the process pinned to core 0, so the "
+            f"step's kernel runs on {r['cores']} thread): the triad `a = b + 3c` reaches "
+            f"{r['triad_rhs_bytes_per_s'] / 1e9:.1f} GB/s over the RHS's footprint and "
+            f"{r['triad_step_bytes_per_s'] / 1e9:.1f} GB/s over the step's (32 B an element, the "
+            f"write-allocate read counted), and one thread loads {r['lines_per_s'] / 1e6:.0f} M random cache "
+            "lines a second from a vector the size of the kernel's padded y. The RHS bound is its contiguous "
+            "streams at the triad rate (x, offsets, the u32 columns, out, and the padded y written and read "
+            "back: 80 B an agent on regular6; a grid's neighbours sit in lines the row pass has just streamed) "
+            "plus one random line a nonzero at the line rate (regular6 only). The fused bound drops the padded "
+            "y (56 B an agent). The step bound is six RHS bounds plus the stage combinations' and the error "
+            f"norm's {r['step_vector_bytes_per_agent']:.0f} B an agent at the step-footprint triad; a step is "
+            "a fifth of the difference between runs of 7 and 2 fixed steps of 0.02, with the default options "
+            "(method auto, invariant checks on) and, in parentheses, dopri5 without invariant checks. Best of "
+            "several throughout.\n\n" + "\n".join(lines))
+
+
 def overhead():
     g = sc.Graph.ring(4)
     m = sc.SingleIntegrator(g, sc.Saturation(1.0))
@@ -409,8 +463,9 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="tiny sizes (CI)")
     p.add_argument("--out", default="benches/results", help="output folder")
-    p.add_argument("--only", choices=["small", "overhead", "work", "large", "stiff"],
-                   help="run one section and print it (compare.md is left alone)")
+    p.add_argument("--only", choices=["small", "overhead", "work", "large", "stiff", "onecore"],
+                   help="run one section and print it (compare.md is left alone; onecore also writes "
+                        "one_core.md)")
     p.add_argument("--diffrax", action="store_true",
                    help="add a diffrax Dopri5 row to the small case (needs jax and diffrax: pip install diffrax)")
     args = p.parse_args()
@@ -423,6 +478,12 @@ def main():
     sections = {"small": lambda: small_case_table(args.quick, with_diffrax), "overhead": overhead,
                 "work": lambda: work_precision(args.quick, out), "large": lambda: large_n(args.quick),
                 "stiff": lambda: "\n\n".join(stiff.tables(args.quick))}
+    if args.only == "onecore":
+        # Not part of the full run: it pins the process to one core.
+        text = one_core(args.quick) + "\n"
+        (out / "one_core.md").write_text(text)
+        print(text)
+        return 0
     if args.only:
         print(sections[args.only]())
         return 0

@@ -18,25 +18,13 @@
 //! (`taskset -c 0`): the kernel takes its thread count from the cores it may
 //! run on. The RHS alone is forced to one thread whatever the affinity.
 use std::hint::black_box;
-use std::time::Instant;
 
 use satcons_benches::{
-    fixed_steps, random_lines, rhs_stream_bytes, triad, StreamCount, STEP_VECTOR_BYTES,
+    best_of as best, fixed_steps, random_lines, rhs_stream_bytes, triad, StreamCount, STEP_VECTOR_BYTES,
 };
 use satcons_core::model::{SingleIntegrator, Topology};
-use satcons_core::ode::solve;
+use satcons_core::ode::{solve, Method};
 use satcons_core::problems;
-
-/// The shortest of `reps` timings of `f`, in seconds.
-fn best(reps: usize, mut f: impl FnMut()) -> f64 {
-    (0..reps)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
 
 struct Case {
     name: &'static str,
@@ -87,9 +75,16 @@ fn main() {
         });
         // Per step, from runs of 2 and 7 fixed steps: the difference leaves
         // out what a solve costs once (its work vectors, its first stage).
+        // `bare`: `method = dopri5` without the invariant checks, the step
+        // and nothing else (the default `auto` tests every step for the
+        // linear tail and for stiffness).
         let h = 0.02;
-        let run = |steps: usize| {
-            let opts = fixed_steps(h, h * steps as f64);
+        let run = |steps: usize, bare: bool| {
+            let mut opts = fixed_steps(h, h * steps as f64);
+            if bare {
+                opts.method = Method::Dopri5;
+                opts.monitor.check_invariants = false;
+            }
             best(3, || {
                 let sol =
                     solve(&c.model, (0.0, h * steps as f64), &c.x0, &opts).expect("valid run");
@@ -97,7 +92,8 @@ fn main() {
                 black_box(sol);
             })
         };
-        let step = (run(7) - run(2)) / 5.0;
+        let step = (run(7, false) - run(2, false)) / 5.0;
+        let step_bare = (run(7, true) - run(2, true)) / 5.0;
         let nnz = g.adjacency().nnz();
         let count = StreamCount {
             n,
@@ -112,7 +108,7 @@ fn main() {
         let rhs_bound_fused = bound(fused, triad_rhs);
         let step_bound = 6.0 * (stream / triad_step + gathered / lines)
             + STEP_VECTOR_BYTES * n as f64 / triad_step;
-        rows.push((c.name, nnz, rhs, step, stream, fused, gathered, rhs_bound, rhs_bound_fused, step_bound));
+        rows.push((c.name, nnz, rhs, step, stream, fused, gathered, rhs_bound, rhs_bound_fused, step_bound, step_bare));
     }
     if json {
         let cases: Vec<String> = rows
@@ -121,8 +117,9 @@ fn main() {
                 format!(
                     "{{\"name\": \"{}\", \"nnz\": {}, \"rhs_s\": {:e}, \"step_s\": {:e}, \
                      \"stream_bytes\": {:e}, \"stream_bytes_fused\": {:e}, \"random_lines\": {:e}, \
-                     \"rhs_bound_s\": {:e}, \"rhs_bound_fused_s\": {:e}, \"step_bound_s\": {:e}}}",
-                    r.0, r.1, r.2, r.3, r.4, r.5, r.6, r.7, r.8, r.9
+                     \"rhs_bound_s\": {:e}, \"rhs_bound_fused_s\": {:e}, \"step_bound_s\": {:e}, \
+                     \"step_bare_s\": {:e}}}",
+                    r.0, r.1, r.2, r.3, r.4, r.5, r.6, r.7, r.8, r.9, r.10
                 )
             })
             .collect();
@@ -144,7 +141,7 @@ fn main() {
     for r in rows {
         println!(
             "{}: RHS {:.2} ms, bound {:.2} ms ({:.0} B/agent of streams + {:.0} random lines/agent), \
-             {:.2}x; fused bound {:.2} ms; step {:.2} ms, bound {:.2} ms, {:.2}x",
+             {:.2}x; fused bound {:.2} ms; step {:.2} ms (dopri5 alone {:.2} ms), bound {:.2} ms, {:.2}x",
             r.0,
             1e3 * r.2,
             1e3 * r.7,
@@ -153,6 +150,7 @@ fn main() {
             r.2 / r.7,
             1e3 * r.8,
             1e3 * r.3,
+            1e3 * r.10,
             1e3 * r.9,
             r.3 / r.9
         );

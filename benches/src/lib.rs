@@ -127,47 +127,63 @@ pub fn rhs_stream_bytes(c: StreamCount, fused: bool) -> f64 {
     }
 }
 
-/// Bytes per second of `a = b + 3 c` over three vectors of `n` (32 bytes an
-/// element: two reads, a write and its write-allocate read), best of `reps`.
+/// `a = b + 3 c`: the triad, 32 bytes an element (two reads, a write and
+/// its write-allocate read).
+pub fn triad_pass(a: &mut [f64], b: &[f64], c: &[f64]) {
+    for ((ai, bi), ci) in a.iter_mut().zip(b).zip(c) {
+        *ai = bi + 3.0 * ci;
+    }
+}
+
+/// Bytes per second of [`triad_pass`] over three vectors of `n`, best of
+/// `reps`.
 pub fn triad(n: usize, reps: usize) -> f64 {
-    let (mut a, b, d) = (vec![0.0f64; n], vec![1.0f64; n], vec![2.0f64; n]);
-    let t = (0..reps)
-        .map(|_| {
-            let t = std::time::Instant::now();
-            for ((ai, bi), di) in a.iter_mut().zip(&b).zip(&d) {
-                *ai = bi + 3.0 * di;
-            }
-            std::hint::black_box(&mut a);
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min);
+    let (mut a, b, c) = (vec![0.0f64; n], vec![1.0f64; n], vec![2.0f64; n]);
+    let t = best_of(reps, || {
+        triad_pass(&mut a, &b, &c);
+        std::hint::black_box(&mut a);
+    });
     32.0 * n as f64 / t
 }
 
+/// The sum of `y` at `count` (a multiple of 8) hashed indices, in eight
+/// independent sums so that one thread keeps as many loads in flight as it
+/// can, with no index stream beside them: each load a random cache line of
+/// `y` (whose length is a power of two).
+pub fn random_line_sum(y: &[f64], count: usize) -> f64 {
+    assert!(y.len().is_power_of_two() && y.len() > 1);
+    let shift = 64 - y.len().trailing_zeros();
+    let mut s = [0.0; 8];
+    for k in 0..count / 8 {
+        for (l, sl) in s.iter_mut().enumerate() {
+            let key = (8 * k + l) as u64;
+            // Fibonacci hashing: consecutive keys land far apart.
+            let j = key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> shift;
+            *sl += y[j as usize];
+        }
+    }
+    s.iter().sum()
+}
+
 /// Random cache lines per second that one thread loads from a vector of
-/// `len` values (a power of two; the size of the kernel's padded `y`):
-/// `count` loads at hashed indices, in eight independent sums so that the
-/// core keeps as many misses in flight as it can, with no index stream
-/// beside them. Best of `reps`.
+/// `len` values (a power of two; the size of the kernel's padded `y`), by
+/// [`random_line_sum`] over `count` loads, best of `reps`.
 pub fn random_lines(len: usize, count: usize, reps: usize) -> f64 {
-    assert!(len.is_power_of_two() && len > 1);
     let y: Vec<f64> = (0..len).map(|i| 1e-6 * i as f64).collect();
-    let shift = 64 - len.trailing_zeros();
-    let t = (0..reps)
+    let count = count / 8 * 8;
+    let t = best_of(reps, || {
+        std::hint::black_box(random_line_sum(&y, count));
+    });
+    count as f64 / t
+}
+
+/// The shortest of `reps` timings of `f`, in seconds.
+pub fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
+    (0..reps)
         .map(|_| {
             let t = std::time::Instant::now();
-            let mut s = [0.0; 8];
-            for k in 0..count / 8 {
-                for (l, sl) in s.iter_mut().enumerate() {
-                    let key = (8 * k + l) as u64;
-                    // Fibonacci hashing: consecutive keys land far apart.
-                    let j = key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> shift;
-                    *sl += y[j as usize];
-                }
-            }
-            std::hint::black_box(s);
+            f();
             t.elapsed().as_secs_f64()
         })
-        .fold(f64::INFINITY, f64::min);
-    (count / 8 * 8) as f64 / t
+        .fold(f64::INFINITY, f64::min)
 }
