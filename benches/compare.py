@@ -447,7 +447,8 @@ def one_core(quick):
             "y (56 B an agent). The step bound is six RHS bounds plus the stage combinations' and the error "
             f"norm's {r['step_vector_bytes_per_agent']:.0f} B an agent at the step-footprint triad; a step is "
             "a fifth of the difference between runs of 7 and 2 fixed steps of 0.02, with the default options "
-            "(method auto, invariant checks on) and, in parentheses, dopri5 without invariant checks. Best of "
+            "(method auto, kink location and invariant checks on) and, in parentheses, Hairer's step alone (dopri5, "
+            "neither kink location nor invariant checks). Best of "
             "several throughout.\n\n" + "\n".join(lines))
 
 

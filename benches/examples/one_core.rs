@@ -75,15 +75,16 @@ fn main() {
         });
         // Per step, from runs of 2 and 7 fixed steps: the difference leaves
         // out what a solve costs once (its work vectors, its first stage).
-        // `bare`: `method = dopri5` without the invariant checks, the step
-        // and nothing else (the default `auto` tests every step for the
-        // linear tail and for stiffness).
+        // `bare`: Hairer's step and nothing else: `method = dopri5` (the
+        // default `auto` tests every step for the linear tail and for
+        // stiffness), no kink location and no invariant checks.
         let h = 0.02;
         let run = |steps: usize, bare: bool| {
             let mut opts = fixed_steps(h, h * steps as f64);
             if bare {
                 opts.method = Method::Dopri5;
                 opts.monitor.check_invariants = false;
+                opts.step.locate_kinks = false;
             }
             best(3, || {
                 let sol =
