@@ -446,7 +446,7 @@ def one_core(quick):
             "plus one random line a nonzero at the line rate (regular6 only). The fused bound drops the padded "
             "y (56 B an agent). The step bound is six RHS bounds plus the stage combinations' and the error "
             f"norm's {r['step_vector_bytes_per_agent']:.0f} B an agent at the step-footprint triad; a step is "
-            "a fifth of the difference between runs of 7 and 2 fixed steps of 0.02, with the default options "
+            "a tenth of the difference between runs of 12 and 2 fixed steps of 0.02, with the default options "
             "(method auto, kink location and invariant checks on) and, in parentheses, Hairer's step alone (dopri5, "
             "neither kink location nor invariant checks). Best of "
             "several throughout.\n\n" + "\n".join(lines))

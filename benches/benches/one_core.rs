@@ -32,14 +32,19 @@ fn rhs_one_core(c: &mut Criterion) {
         })
     });
     // Six random lines an agent from a y the size of the kernel's padded y.
-    let y: Vec<f64> = (0..N.next_power_of_two()).map(|i| 1e-6 * i as f64).collect();
+    let y: Vec<f64> = (0..N.next_power_of_two())
+        .map(|i| 1e-6 * i as f64)
+        .collect();
     g.throughput(Throughput::Elements(6 * N as u64));
     g.bench_function("random_lines", |bch| {
         bch.iter(|| random_line_sum(black_box(&y), 6 * N))
     });
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let cases = [
-        ("regular6", problems::regular(N).expect("the named problem builds")),
+        (
+            "regular6",
+            problems::regular(N).expect("the named problem builds"),
+        ),
         (
             "grid100x100x100",
             problems::grid(&[100, 100, 100], 0.3, 0.2).expect("the named problem builds"),

@@ -20,11 +20,27 @@
 use std::hint::black_box;
 
 use satcons_benches::{
-    best_of as best, fixed_steps, random_lines, rhs_stream_bytes, triad, StreamCount, STEP_VECTOR_BYTES,
+    best_of as best, fixed_steps, random_lines, rhs_stream_bytes, triad, StreamCount,
+    STEP_VECTOR_BYTES,
 };
 use satcons_core::model::{SingleIntegrator, Topology};
 use satcons_core::ode::{solve, Method};
 use satcons_core::problems;
+
+/// One graph's measurements (seconds, bytes, lines) and bounds (seconds).
+struct Row {
+    name: &'static str,
+    nnz: usize,
+    rhs: f64,
+    step: f64,
+    step_bare: f64,
+    stream: f64,
+    fused: f64,
+    lines_gathered: f64,
+    rhs_bound: f64,
+    rhs_bound_fused: f64,
+    step_bound: f64,
+}
 
 struct Case {
     name: &'static str,
@@ -56,11 +72,18 @@ fn main() {
     ];
     // The triad over the RHS's footprint (x, y, out, offsets, 6 columns per
     // agent: about 56 B per agent) and over the step's (twelve vectors
-    // more), so that each runs from the memory level its kernel runs from.
-    let triad_rhs = triad(56 * n / 24, 10);
-    let triad_step = triad(150 * n / 24, 5);
-    // Random lines of a y the size of the kernel's padded y.
-    let lines = random_lines(n.next_power_of_two(), 6 * n, 10);
+    // more), so that each runs from the memory level its kernel runs from,
+    // and random lines of a y the size of the kernel's padded y. Measured
+    // before and after the cases, the faster kept: on a shared machine the
+    // rates move, and the faster gives the lower (safer) bound.
+    let rates = || {
+        (
+            triad(56 * n / 24, 10),
+            triad(150 * n / 24, 5),
+            random_lines(n.next_power_of_two(), 6 * n, 10),
+        )
+    };
+    let before = rates();
     let mut rows = Vec::new();
     for c in &cases {
         let Topology::Fixed(g) = c.model.topology() else {
@@ -73,7 +96,7 @@ fn main() {
             kernel.apply_saturated_with(sat, black_box(&c.x0), &mut out, 1);
             black_box(&out);
         });
-        // Per step, from runs of 2 and 7 fixed steps: the difference leaves
+        // Per step, from runs of 2 and 12 fixed steps: the difference leaves
         // out what a solve costs once (its work vectors, its first stage).
         // `bare`: Hairer's step and nothing else: `method = dopri5` (the
         // default `auto` tests every step for the linear tail and for
@@ -86,30 +109,53 @@ fn main() {
                 opts.monitor.check_invariants = false;
                 opts.step.locate_kinks = false;
             }
-            best(3, || {
+            best(5, || {
                 let sol =
                     solve(&c.model, (0.0, h * steps as f64), &c.x0, &opts).expect("valid run");
                 assert_eq!(sol.stats.naccept, steps);
                 black_box(sol);
             })
         };
-        let step = (run(7, false) - run(2, false)) / 5.0;
-        let step_bare = (run(7, true) - run(2, true)) / 5.0;
+        let step = (run(12, false) - run(2, false)) / 10.0;
+        let step_bare = (run(12, true) - run(2, true)) / 10.0;
         let nnz = g.adjacency().nnz();
         let count = StreamCount {
             n,
             nnz,
             random: c.random,
         };
-        let stream = rhs_stream_bytes(count, false);
-        let fused = rhs_stream_bytes(count, true);
-        let gathered = if c.random { nnz as f64 } else { 0.0 };
-        let bound = |bytes: f64, rate: f64| bytes / rate + gathered / lines;
-        let rhs_bound = bound(stream, triad_rhs);
-        let rhs_bound_fused = bound(fused, triad_rhs);
-        let step_bound = 6.0 * (stream / triad_step + gathered / lines)
-            + STEP_VECTOR_BYTES * n as f64 / triad_step;
-        rows.push((c.name, nnz, rhs, step, stream, fused, gathered, rhs_bound, rhs_bound_fused, step_bound, step_bare));
+        let (stream, fused) = (
+            rhs_stream_bytes(count, false),
+            rhs_stream_bytes(count, true),
+        );
+        let lines_gathered = if c.random { nnz as f64 } else { 0.0 };
+        rows.push(Row {
+            name: c.name,
+            nnz,
+            rhs,
+            step,
+            step_bare,
+            stream,
+            fused,
+            lines_gathered,
+            // Set below, from the rates.
+            rhs_bound: 0.0,
+            rhs_bound_fused: 0.0,
+            step_bound: 0.0,
+        });
+    }
+    let after = rates();
+    let (triad_rhs, triad_step, lines) = (
+        before.0.max(after.0),
+        before.1.max(after.1),
+        before.2.max(after.2),
+    );
+    for r in &mut rows {
+        let lines_time = r.lines_gathered / lines;
+        r.rhs_bound = r.stream / triad_rhs + lines_time;
+        r.rhs_bound_fused = r.fused / triad_rhs + lines_time;
+        r.step_bound =
+            6.0 * (r.stream / triad_step + lines_time) + STEP_VECTOR_BYTES * n as f64 / triad_step;
     }
     if json {
         let cases: Vec<String> = rows
@@ -117,10 +163,20 @@ fn main() {
             .map(|r| {
                 format!(
                     "{{\"name\": \"{}\", \"nnz\": {}, \"rhs_s\": {:e}, \"step_s\": {:e}, \
-                     \"stream_bytes\": {:e}, \"stream_bytes_fused\": {:e}, \"random_lines\": {:e}, \
-                     \"rhs_bound_s\": {:e}, \"rhs_bound_fused_s\": {:e}, \"step_bound_s\": {:e}, \
-                     \"step_bare_s\": {:e}}}",
-                    r.0, r.1, r.2, r.3, r.4, r.5, r.6, r.7, r.8, r.9, r.10
+                     \"step_bare_s\": {:e}, \"stream_bytes\": {:e}, \"stream_bytes_fused\": {:e}, \
+                     \"random_lines\": {:e}, \"rhs_bound_s\": {:e}, \"rhs_bound_fused_s\": {:e}, \
+                     \"step_bound_s\": {:e}}}",
+                    r.name,
+                    r.nnz,
+                    r.rhs,
+                    r.step,
+                    r.step_bare,
+                    r.stream,
+                    r.fused,
+                    r.lines_gathered,
+                    r.rhs_bound,
+                    r.rhs_bound_fused,
+                    r.step_bound
                 )
             })
             .collect();
@@ -139,21 +195,23 @@ fn main() {
         triad_step / 1e9,
         lines / 1e6
     );
+    let ms = |s: f64| 1e3 * s;
     for r in rows {
         println!(
             "{}: RHS {:.2} ms, bound {:.2} ms ({:.0} B/agent of streams + {:.0} random lines/agent), \
-             {:.2}x; fused bound {:.2} ms; step {:.2} ms (dopri5 alone {:.2} ms), bound {:.2} ms, {:.2}x",
-            r.0,
-            1e3 * r.2,
-            1e3 * r.7,
-            r.4 / n as f64,
-            r.6 / n as f64,
-            r.2 / r.7,
-            1e3 * r.8,
-            1e3 * r.3,
-            1e3 * r.10,
-            1e3 * r.9,
-            r.3 / r.9
+             {:.2}x; fused bound {:.2} ms; step {:.2} ms (Hairer's step alone {:.2} ms), \
+             bound {:.2} ms, {:.2}x",
+            r.name,
+            ms(r.rhs),
+            ms(r.rhs_bound),
+            r.stream / n as f64,
+            r.lines_gathered / n as f64,
+            r.rhs / r.rhs_bound,
+            ms(r.rhs_bound_fused),
+            ms(r.step),
+            ms(r.step_bare),
+            ms(r.step_bound),
+            r.step / r.step_bound
         );
     }
 }
