@@ -419,7 +419,7 @@ def one_core(quick):
     reps = 3 if quick else 20
     lines = ["| graph | satcons RHS ms | its bound ms (streams + random lines) | satcons / bound | "
              "fused bound ms | scipy `-(L @ clip(x))` ms | scipy / satcons | satcons step ms "
-             "(dopri5 alone) | step bound ms | step / bound |",
+             "(Hairer's step alone) | step bound ms | step / bound |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for c in r["cases"]:
         g = graphs[c["name"]]()
