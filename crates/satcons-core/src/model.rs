@@ -526,6 +526,9 @@ impl OdeSystem for SingleIntegrator {
         scale: f64,
         out: &mut [f64],
     ) -> bool {
+        if c >= self.n() {
+            return false;
+        }
         match &self.topology {
             Topology::Fixed(g) => {
                 let followers = g.directed().then(|| self.followers(g)).flatten();

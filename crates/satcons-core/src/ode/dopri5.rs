@@ -123,8 +123,8 @@ pub(super) struct Run<'t, 'a, S: OdeSystem + ?Sized> {
     kink_jumps: Option<Vec<f64>>,
     /// The Lipschitz bound `lambda` of `f`, where the system gives the
     /// Jacobian's change across its kinks ([`OdeSystem::add_kink_column`]):
-    /// then a crossing's leading error is removed in steps with `h lambda <
-    /// 1` (see [`crate::ode`]).
+    /// then a crossing's leading error is removed in steps with
+    /// `KINK_RESIDUAL h lambda < 1` (see [`crate::ode`]).
     kink_fix: Option<f64>,
     /// The crossings of the step just computed that it keeps: the kink's
     /// index in `kinks`, where in the step (a fraction) and the component's
@@ -246,10 +246,10 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
 
     /// How much of a crossing's error is left after its correction in a
     /// step of `h`: `KINK_RESIDUAL h lambda` where corrections are made
-    /// (below 1), all of it otherwise. The correction takes the leading term `e(theta) h^2
-    /// [J] x'`; what it misses is of order `h^3` and comes from the other
-    /// components' coupling and the stages' offsets, which `h lambda`
-    /// bounds relative to it.
+    /// (below 1), all of it otherwise. The correction takes the leading
+    /// term `e(theta) h^2 [J] x'`; what it misses is of order `h^3` and
+    /// comes from the other components' coupling and the stages' offsets,
+    /// which `h lambda` bounds relative to it.
     fn kink_residual(&self, h: f64) -> f64 {
         match self.kink_fix {
             Some(lambda) if KINK_RESIDUAL * h * lambda < 1.0 => KINK_RESIDUAL * h * lambda,
