@@ -514,9 +514,10 @@ impl OdeSystem for SingleIntegrator {
         })
     }
 
-    /// On a fixed graph (see [`add_laplacian_column`]); on a directed one
-    /// once its transposed adjacency is made ([`SingleIntegrator::followers`]);
-    /// on a schedule, the active segment's column at `t`.
+    /// Column `c` of `-L diag(sigma'(x))` times the change of agent `c`'s
+    /// slope: on a fixed graph (a directed one's columns from its
+    /// transposed adjacency, made on first use within the memory budget),
+    /// or on a schedule the active segment's column at `t`.
     fn add_kink_column(
         &self,
         t: f64,
@@ -889,8 +890,9 @@ impl OdeSystem for DoubleIntegrator {
         Some([agents.clone(), agents].concat())
     }
 
-    /// On a fixed undirected graph, in the velocities' rows: `v' = -L (x +
-    /// sigma(v))` (see [`add_laplacian_column`]).
+    /// On a fixed undirected graph, in the velocities' rows and columns:
+    /// `v' = -L (x + sigma(v))`, so the change is as a single integrator's
+    /// on the velocities.
     fn add_kink_column(
         &self,
         _t: f64,

@@ -89,6 +89,38 @@ proptest! {
     }
 
     #[test]
+    fn kink_columns_are_the_right_hand_sides_one_sided_slopes(
+        (g, sat, x) in case(false), (d, dsat, dx0) in case(true), rising in any::<bool>()
+    ) {
+        // Each side of a clamp's kink f is linear in x_c, so a difference
+        // quotient inside it is the column exactly (up to rounding).
+        for (g, sat, x) in [(g, sat, x), (d, dsat, dx0)] {
+            let m = SingleIntegrator::fixed(g, sat).unwrap();
+            let n = x.len();
+            let slope = |xc: f64, c: usize| {
+                let (mut a, mut b) = (x.clone(), x.clone());
+                a[c] = xc;
+                b[c] = xc + 5e-4;
+                let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
+                m.rhs(0.0, &a, &mut fa);
+                m.rhs(0.0, &b, &mut fb);
+                fa.iter().zip(&fb).map(|(p, q)| (q - p) / 5e-4).collect::<Vec<f64>>()
+            };
+            for (c, v) in m.kinks() {
+                let (above, below) = (slope(v + 1e-3, c), slope(v - 2e-3, c));
+                let (after, before) = if rising { (above, below) } else { (below, above) };
+                let mut out = vec![0.0; n];
+                prop_assert!(m.add_kink_column(0.0, c, v, rising, 1.0, &mut out));
+                for i in 0..n {
+                    let expected = after[i] - before[i];
+                    prop_assert!((out[i] - expected).abs() < 1e-6 * (1.0 + expected.abs()),
+                        "agent {}, kink {}, row {}: {} against {}", c, v, i, out[i], expected);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn rhs_keeps_the_weighted_sum((g, sat, x) in case(false), (d, dsat, dx0) in case(true)) {
         for (g, sat, x) in [(g, sat, x), (d, dsat, dx0)] {
             let m = SingleIntegrator::fixed(g, sat).unwrap();
