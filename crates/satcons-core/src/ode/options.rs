@@ -152,8 +152,9 @@ pub struct StepControl {
     /// Smallest step before the run stops (besides Hairer's round-off test).
     pub min_step: f64,
     /// Find where a step crosses one of the system's kinks, estimate the
-    /// error of the crossing (which the embedded estimate does not see) and
-    /// land on those whose error exceeds the tolerance (see the
+    /// error of the crossing (which the embedded estimate does not see),
+    /// remove its leading term where the system gives the Jacobian's change
+    /// there, and land on those whose error exceeds the tolerance (see the
     /// [`crate::ode`] docs). Off, crossings are left to the embedded
     /// estimate, as in Hairer's code.
     pub locate_kinks: bool,
