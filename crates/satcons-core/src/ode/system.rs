@@ -192,7 +192,8 @@ pub trait OdeSystem: Sync {
     /// downwards, at time `t`. With it the integrator removes the leading
     /// error of a step across the kink instead of shortening the step (see
     /// [`crate::ode`]). Answers `false`, adding nothing, where the change is
-    /// not known (the default). Must not allocate.
+    /// not known (the default). Called once per crossing: it should not
+    /// allocate, beyond an index a system builds once on first use.
     fn add_kink_column(
         &self,
         _t: f64,
