@@ -126,9 +126,9 @@ pub(super) struct Run<'t, 'a, S: OdeSystem + ?Sized> {
     /// then a crossing's leading error is removed in steps with
     /// `KINK_RESIDUAL h lambda < 1` (see [`crate::ode`]).
     kink_fix: Option<f64>,
-    /// The crossings of the step just computed that it keeps: the kink's
-    /// index in `kinks`, where in the step (a fraction) and the component's
-    /// slope there.
+    /// The crossings of the step just computed that it keeps and will
+    /// correct: the kink's index in `kinks`, where in the step (a
+    /// fraction) and the component's slope there.
     crossed: Vec<(usize, f64, f64)>,
     /// Whether the stiffness warning has been given.
     stiff_warned: bool,
@@ -284,7 +284,7 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
     /// `y1`, and evaluates `f` there again for the last stage; nothing
     /// where the step is too long for the correction.
     fn correct_kinks(&mut self, h: f64, t_end: f64) {
-        if self.crossed.is_empty() || self.kink_residual(h) >= 1.0 {
+        if self.crossed.is_empty() {
             return;
         }
         let t = self.tr.t;
@@ -511,7 +511,9 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
                 land = Some(land.map_or(th, |l| l.min(th)));
             } else {
                 worst = worst.max(ratio);
-                crossed.push((kink, th, contd5_slope(r, th) / h));
+                if residual < 1.0 {
+                    crossed.push((kink, th, contd5_slope(r, th) / h));
+                }
             }
         }
         self.crossed = crossed;
@@ -561,16 +563,14 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
         }
         let (land, worst) = self.crossings(h);
         self.c.kink_ratio = worst;
-        if self.kink_residual(h) < 1.0 {
-            let t = self.tr.t;
-            for &(kink, th, slope) in &self.crossed {
-                let (c, v) = self.kinks[kink];
-                let scale = -embedded_ramp_response(th) * h * slope;
-                let err_part = &mut self.w.err_part;
-                self.tr
-                    .sys
-                    .add_kink_column(t + th * h, c, v, slope > 0.0, scale, err_part);
-            }
+        let t = self.tr.t;
+        for &(kink, th, slope) in &self.crossed {
+            let (c, v) = self.kinks[kink];
+            let scale = -embedded_ramp_response(th) * h * slope;
+            let err_part = &mut self.w.err_part;
+            self.tr
+                .sys
+                .add_kink_column(t + th * h, c, v, slope > 0.0, scale, err_part);
         }
         land
     }
