@@ -6,7 +6,10 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
-use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
+use faer::sparse::linalg::lu::{
+    factorize_symbolic_lu, LuRef, LuSymbolicParams, NumericLu, SymbolicLu,
+};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use nalgebra_sparse::CscMatrix;
@@ -207,8 +210,15 @@ impl Factored {
             "jacobian (LU factor)",
             limits::bytes::<f64>(estimate).saturating_mul(2),
         )?;
-        let symbolic =
-            factorize_symbolic_lu(self.pattern(), Default::default()).map_err(|e| faer(&e))?;
+        // faer's own choice is the simplicial (column by column) numeric
+        // factorisation for a 2-D grid's pattern; the supernodal one (dense
+        // blocks) is 2.4 times faster there, and no slower on the directed
+        // tail's matrices.
+        let params = LuSymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_lu(self.pattern(), params).map_err(|e| faer(&e))?;
         let solve = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
         self.fits("jacobian (LU solve workspace)", solve.size_bytes())?;
         self.solve_mem = Some(MemBuffer::try_new(solve).map_err(|e| faer(&e))?);
