@@ -17,12 +17,14 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::graph::Graph;
 use crate::kernel::Kernel;
-use nalgebra_sparse::{CooMatrix, CscMatrix, CsrMatrix};
+use kink_columns::{Crossing, KinkColumns, On};
+use nalgebra_sparse::{CooMatrix, CscMatrix};
 
 use crate::ode::{LinearFlow, LinearInvariant, LinearTail, OdeSystem, Rate};
 use crate::saturation::Saturation;
 use crate::schedule::{Schedule, WeightLaw};
 
+mod kink_columns;
 mod on_schedule;
 pub mod vector;
 
@@ -103,55 +105,6 @@ fn column_jumps(g: &Graph) -> Vec<f64> {
         }
     }
     jumps
-}
-
-/// Adds `scale (J_after - J_before) e_c` for `f = -L sigma(x)` on the
-/// graph `g`, agents at `offset..` of the state (rows and columns alike):
-/// where agent `a = c - offset` crosses `value` and its slope changes by
-/// `delta`, its own entry of the column changes by `-d_a delta` and each
-/// agent's that follows it by its weight on `a` times `delta`. `followers`
-/// is the adjacency's transpose for a directed graph (its rows are the
-/// columns); an undirected graph's own rows serve. `false`, adding
-/// nothing, for a directed graph without it.
-fn add_laplacian_column(
-    g: &Graph,
-    followers: Option<&CsrMatrix<f64>>,
-    sat: &Saturation,
-    offset: usize,
-    kink: (usize, f64, bool),
-    scale: f64,
-    out: &mut [f64],
-) -> bool {
-    let (c, value, rising) = kink;
-    let Some(a) = c.checked_sub(offset).filter(|&a| a < g.n()) else {
-        return false;
-    };
-    let columns = match (g.directed(), followers) {
-        (false, _) => g.adjacency(),
-        (true, Some(t)) => t,
-        (true, None) => return false,
-    };
-    if out.len() < offset + g.n() {
-        return false;
-    }
-    let delta = slope_change(sat, a, value, rising);
-    let column = columns.row(a);
-    out[offset + a] -= scale * delta * g.degrees()[a];
-    for (&j, &w) in column.col_indices().iter().zip(column.values()) {
-        out[offset + j] += scale * delta * w;
-    }
-    true
-}
-
-/// The change of agent `a`'s slope where its state crosses `value`
-/// upwards (`rising`) or downwards.
-fn slope_change(sat: &Saturation, a: usize, value: f64, rising: bool) -> f64 {
-    let (before, after) = if rising {
-        (value.next_down(), value.next_up())
-    } else {
-        (value.next_up(), value.next_down())
-    };
-    sat.slope(a, after) - sat.slope(a, before)
 }
 
 fn symmetric_kinks(sat: &Saturation, n: usize, offset: usize) -> Vec<(usize, f64)> {
@@ -272,14 +225,8 @@ pub struct SingleIntegrator {
     /// from the graph if it is missing. Only the fixed-graph arms read it,
     /// so it cannot disagree with the topology.
     kernel: OnceLock<Kernel>,
-    /// The transposed adjacency of a fixed directed graph (each agent's
-    /// followers and their weights on it), made on the first kink
-    /// correction if it fits the memory budget; `None` inside where it
-    /// does not.
-    followers: OnceLock<Option<CsrMatrix<f64>>>,
-    /// A schedule's Laplacian columns, segment by segment
-    /// ([`on_schedule::Columns`]), made as `followers` is.
-    schedule_columns: OnceLock<Option<Vec<on_schedule::Columns>>>,
+    /// The index of the Jacobian's columns for kink corrections.
+    kink_columns: KinkColumns,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -341,29 +288,8 @@ impl SingleIntegrator {
             p,
             linear,
             kernel,
-            followers: OnceLock::new(),
-            schedule_columns: OnceLock::new(),
+            kink_columns: KinkColumns::default(),
         })
-    }
-
-    /// The transposed adjacency of the directed graph `g` (this model's),
-    /// made once; `None` where it would not fit the memory budget.
-    fn followers(&self, g: &Graph) -> Option<&CsrMatrix<f64>> {
-        self.followers
-            .get_or_init(|| {
-                let nnz = g.adjacency().nnz();
-                let bytes = [
-                    crate::limits::bytes::<usize>(nnz),
-                    crate::limits::bytes::<f64>(nnz),
-                    crate::limits::bytes::<usize>(g.n().saturating_add(1)),
-                ]
-                .into_iter()
-                .fold(0, usize::saturating_add);
-                crate::limits::check("the transposed adjacency", bytes)
-                    .ok()
-                    .map(|_| g.adjacency().transpose())
-            })
-            .as_ref()
     }
 
     /// On a fixed graph.
@@ -527,25 +453,17 @@ impl OdeSystem for SingleIntegrator {
         scale: f64,
         out: &mut [f64],
     ) -> bool {
-        if c >= self.n() {
-            return false;
-        }
-        match &self.topology {
-            Topology::Fixed(g) => {
-                let followers = g.directed().then(|| self.followers(g)).flatten();
-                add_laplacian_column(g, followers, &self.sat, 0, (c, value, rising), scale, out)
-            }
-            Topology::Switching(s) => {
-                let Some(columns) = self
-                    .schedule_columns
-                    .get_or_init(|| on_schedule::columns(s))
-                else {
-                    return false;
-                };
-                let delta = slope_change(&self.sat, c, value, rising);
-                on_schedule::add_column(s, columns, t, (c, delta), scale, 0, out)
-            }
-        }
+        let on = match &self.topology {
+            Topology::Fixed(g) => On::Graph(g),
+            Topology::Switching(s) => On::Schedule(s),
+        };
+        let k = Crossing {
+            t,
+            c,
+            value,
+            rising,
+        };
+        self.kink_columns.add(on, &self.sat, 0, k, scale, out)
     }
 
     fn linear_invariants(&self) -> Vec<LinearInvariant> {
@@ -733,6 +651,8 @@ pub struct DoubleIntegrator {
     kernel: Kernel,
     /// The schedule, when the topology is time-varying.
     schedule: Option<Schedule>,
+    /// The index of the Jacobian's columns for kink corrections.
+    kink_columns: KinkColumns,
 }
 
 /// Serialised form: a fixed-graph model keeps its earlier form (no
@@ -792,6 +712,7 @@ impl DoubleIntegrator {
             sat,
             kernel,
             schedule: None,
+            kink_columns: KinkColumns::default(),
         })
     }
 
@@ -890,30 +811,29 @@ impl OdeSystem for DoubleIntegrator {
         Some([agents.clone(), agents].concat())
     }
 
-    /// On a fixed undirected graph, in the velocities' rows and columns:
-    /// `v' = -L (x + sigma(v))`, so the change is as a single integrator's
-    /// on the velocities.
+    /// In the velocities' rows and columns, `v' = -L (x + sigma(v))`: as a
+    /// single integrator's change, on a fixed graph or a schedule.
     fn add_kink_column(
         &self,
-        _t: f64,
+        t: f64,
         c: usize,
         value: f64,
         rising: bool,
         scale: f64,
         out: &mut [f64],
     ) -> bool {
-        match &self.schedule {
-            None => add_laplacian_column(
-                self.graph(),
-                None,
-                &self.sat,
-                self.n(),
-                (c, value, rising),
-                scale,
-                out,
-            ),
-            Some(_) => false,
-        }
+        let on = match &self.schedule {
+            Some(s) => On::Schedule(s),
+            None => On::Graph(&self.graph),
+        };
+        let k = Crossing {
+            t,
+            c,
+            value,
+            rising,
+        };
+        self.kink_columns
+            .add(on, &self.sat, self.n(), k, scale, out)
     }
 
     fn next_breakpoint(&self, after: f64) -> Option<f64> {
@@ -1306,16 +1226,21 @@ pub(crate) mod tests {
             true,
         )
         .unwrap();
-        let sys = SingleIntegrator::fixed(directed, Saturation::symmetric(1.0).unwrap()).unwrap();
-        let x = [0.2, -0.4, 0.9];
-        for (c, v) in sys.kinks() {
-            let mut out = vec![0.0; 3];
-            assert!(sys.add_kink_column(0.0, c, v, false, -1.5, &mut out));
-            let expected: Vec<f64> = column_change(&sys, &x, c, v, false)
-                .iter()
-                .map(|d| -1.5 * d)
-                .collect();
-            assert_eq!(out, expected, "directed, component {c}, kink {v}");
+        let sat = Saturation::symmetric(1.0).unwrap();
+        let single = SingleIntegrator::fixed(directed.clone(), sat.clone()).unwrap();
+        let double = DoubleIntegrator::new(directed, sat).unwrap();
+        let x = [0.2, -0.4, 0.9, 0.5, -0.3, 0.8];
+        let systems: [(&dyn OdeSystem, &[f64]); 2] = [(&single, &x[..3]), (&double, &x)];
+        for (sys, x) in systems {
+            for (c, v) in sys.kinks() {
+                let mut out = vec![0.0; x.len()];
+                assert!(sys.add_kink_column(0.0, c, v, false, -1.5, &mut out));
+                let expected: Vec<f64> = column_change(sys, x, c, v, false)
+                    .iter()
+                    .map(|d| -1.5 * d)
+                    .collect();
+                assert_eq!(out, expected, "directed, component {c}, kink {v}");
+            }
         }
     }
 
@@ -1340,7 +1265,7 @@ pub(crate) mod tests {
             },
         ];
         let sat = Saturation::symmetric(1.0).unwrap();
-        let x = [0.3, -0.2, 0.7, 0.1];
+        let x = [0.3, -0.2, 0.7, 0.1, 0.6, -0.5, 0.2, 0.9];
         for directed in [false, true] {
             let s = if directed {
                 Schedule::new_directed(4, segments.clone(), true)
@@ -1348,17 +1273,21 @@ pub(crate) mod tests {
                 Schedule::new(4, segments.clone(), true)
             }
             .unwrap();
-            let sys = SingleIntegrator::switching(s, sat.clone()).unwrap();
-            for t in [0.4, 1.7, 5.2] {
-                for (k, v) in sys.kinks() {
-                    let mut out = vec![0.0; 4];
-                    assert!(sys.add_kink_column(t, k, v, true, 0.5, &mut out));
-                    let expected = column_change_at(&sys, t, &x, k, v, true);
-                    for (o, e) in out.iter().zip(&expected) {
-                        assert!(
-                            (o - 0.5 * e).abs() < 1e-14,
-                            "directed {directed}, t {t}, {k}: {out:?} {expected:?}"
-                        );
+            let single = SingleIntegrator::switching(s.clone(), sat.clone()).unwrap();
+            let double = DoubleIntegrator::switching(s, sat.clone()).unwrap();
+            let systems: [(&dyn OdeSystem, &[f64]); 2] = [(&single, &x[..4]), (&double, &x)];
+            for (sys, x) in systems {
+                for t in [0.4, 1.7, 5.2] {
+                    for (k, v) in sys.kinks() {
+                        let mut out = vec![0.0; x.len()];
+                        assert!(sys.add_kink_column(t, k, v, true, 0.5, &mut out));
+                        let expected = column_change_at(sys, t, x, k, v, true);
+                        for (o, e) in out.iter().zip(&expected) {
+                            assert!(
+                                (o - 0.5 * e).abs() < 1e-14,
+                                "directed {directed}, t {t}, {k}: {out:?} {expected:?}"
+                            );
+                        }
                     }
                 }
             }
