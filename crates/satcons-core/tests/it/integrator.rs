@@ -874,7 +874,7 @@ fn stop_messages_write_long_numbers_short() {
 
 /// A system as `inner`, without the kinks' Jacobian columns: Dormand–Prince
 /// can only size its steps around the crossings, not correct them.
-struct WithoutKinkColumns<'a>(&'a SingleIntegrator);
+struct WithoutKinkColumns<'a>(&'a dyn OdeSystem);
 
 impl OdeSystem for WithoutKinkColumns<'_> {
     fn dim(&self) -> usize {
@@ -894,6 +894,27 @@ impl OdeSystem for WithoutKinkColumns<'_> {
     }
 }
 
+/// Solves `sys` with its kink corrections and without (sized only): both
+/// within `2 rtol size` of a tight reference at the end, the corrected run
+/// with under `share` of the other's evaluations.
+fn corrections_pay(sys: &dyn OdeSystem, x0: &[f64], span: (f64, f64), size: f64, share: f64) {
+    let reference = solve(sys, span, x0, &tol(1e-13, 1e-16)).unwrap();
+    let rtol = 1e-6;
+    let opts = tol(rtol, 1e-3 * rtol);
+    let corrected = solve(sys, span, x0, &opts).unwrap();
+    let sized = solve(&WithoutKinkColumns(sys), span, x0, &opts).unwrap();
+    for (name, sol) in [("corrected", &corrected), ("sized only", &sized)] {
+        let err = max_diff(sol.last(), reference.last());
+        assert!(err < 2.0 * rtol * size, "{name}: error {err:e}");
+    }
+    assert!(
+        (corrected.stats.nfev as f64) < share * sized.stats.nfev as f64,
+        "{} against {} evaluations",
+        corrected.stats.nfev,
+        sized.stats.nfev
+    );
+}
+
 #[test]
 fn correcting_crossings_keeps_the_tolerance_with_fewer_steps() {
     // A ring where agents cross their levels all through [0, 40].
@@ -903,20 +924,30 @@ fn correcting_crossings_keeps_the_tolerance_with_fewer_steps() {
     )
     .unwrap();
     let x0 = states_with_mean(200, -3.0, 3.0, 0.3, 2);
-    let span = (0.0, 40.0);
-    let reference = solve(&m, span, &x0, &tol(1e-13, 1e-16)).unwrap();
-    let (rtol, size) = (1e-6, 3.0);
-    let opts = tol(rtol, 1e-3 * rtol);
-    let corrected = solve(&m, span, &x0, &opts).unwrap();
-    let sized = solve(&WithoutKinkColumns(&m), span, &x0, &opts).unwrap();
-    for (name, sol) in [("corrected", &corrected), ("sized only", &sized)] {
-        let err = max_diff(sol.last(), reference.last());
-        assert!(err < 2.0 * rtol * size, "{name}: error {err:e}");
+    corrections_pay(&m, &x0, (0.0, 40.0), 3.0, 0.8);
+}
+
+#[test]
+fn double_integrators_on_directed_graphs_correct_their_crossings_too() {
+    // A directed 20x20 grid (weight 1 to the right and down, 0.5 back):
+    // velocities keep crossing their levels over [0, 20].
+    let side = 20;
+    let mut edges = Vec::new();
+    for k in 0..side * side {
+        if (k + 1) % side != 0 {
+            edges.extend([(k, k + 1, 1.0), (k + 1, k, 0.5)]);
+        }
+        if k + side < side * side {
+            edges.extend([(k, k + side, 1.0), (k + side, k, 0.5)]);
+        }
     }
-    assert!(
-        (corrected.stats.nfev as f64) < 0.8 * sized.stats.nfev as f64,
-        "{} against {} evaluations",
-        corrected.stats.nfev,
-        sized.stats.nfev
-    );
+    let n = side * side;
+    let g = Graph::from_edges(n, &edges, true).unwrap();
+    let m = DoubleIntegrator::new(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let x0 = [
+        states_with_mean(n, -2.0, 2.0, 0.0, 3),
+        states_with_mean(n, -3.0, 3.0, 0.0, 4),
+    ]
+    .concat();
+    corrections_pay(&m, &x0, (0.0, 20.0), 3.0, 0.85);
 }
