@@ -93,11 +93,38 @@ RTOL, ATOL = 1e-6, 1e-9
 # GMRES's Krylov dimension (SUNDIALS's default is 5), chosen on the 100x100
 # grid at mean 0.3: see the module docstring.
 KRYLOV_DIM = 20
+# The headline methods' tolerance ladder (atol = rtol * 1e-3), for the
+# comparisons at matched trajectory error.
+LADDER = (1e-6, 1e-5, 1e-4, 1e-3)
+# Output times of a table: N_DENSE evenly over [0, t_tr], N_EARLY log-spaced
+# over [0.05, t_tr] and N_LOG log-spaced over [t_tr, T].
+N_DENSE, N_EARLY, N_LOG = 241, 20, 40
 
 
 def state(n, mean):
     x = np.random.default_rng(0).uniform(-5, 5, n)
     return x + mean - x.mean()
+
+
+def double_state(n, mean_v):
+    """Positions and velocities uniform on [-5, 5] (seed 0, one draw of 2n),
+    the positions shifted to mean 0, the velocities to mean_v; satcons's
+    layout [x_0 .. x_{n-1}, v_0 .. v_{n-1}]."""
+    y = np.random.default_rng(0).uniform(-5, 5, 2 * n)
+    y[:n] -= y[:n].mean()
+    y[n:] += mean_v - y[n:].mean()
+    return y
+
+
+def output_times(t_tr, T):
+    """The output times of a table: N_DENSE evenly over the transient [0, t_tr],
+    N_EARLY log-spaced over [0.05, t_tr] (the first fast time units, which the
+    even grid samples coarsely when t_tr is long) and N_LOG log-spaced over
+    [t_tr, T]; T is the last."""
+    te = np.unique(np.concatenate([np.linspace(0.0, t_tr, N_DENSE), np.geomspace(min(0.05, t_tr / 10), t_tr, N_EARLY),
+                                   np.geomspace(t_tr, T, N_LOG + 1)]))
+    te[-1] = T
+    return te
 
 
 def laplacian(g, directed=False):
@@ -113,29 +140,6 @@ def laplacian(g, directed=False):
     return (sp.diags(np.asarray(a.sum(axis=1)).ravel()) - a).tocsr()
 
 
-def run(m, x0, T, method, rtol=RTOL, atol=ATOL):
-    t = time.perf_counter()
-    r = sc.simulate(m, x0, (0.0, T), t_eval=[T], method=method, rtol=rtol, atol=atol)
-    return time.perf_counter() - t, r
-
-
-def bdf(g, x0, T, directed=False, smooth=False):
-    """scipy's BDF with the exact sparse Jacobian -L diag(sigma'(x)), for the
-    clamp at 1 or (smooth) tanh."""
-    L = laplacian(g, directed)
-
-    def f(t, x):
-        return -(L @ (np.tanh(x) if smooth else np.clip(x, -1.0, 1.0)))
-
-    def jac(t, x):
-        slope = 1.0 - np.tanh(x) ** 2 if smooth else (np.abs(x) < 1.0).astype(float)
-        return (-L @ sp.diags(slope)).tocsc()
-
-    t = time.perf_counter()
-    r = solve_ivp(f, (0.0, T), x0, method="BDF", jac=jac, rtol=RTOL, atol=ATOL, t_eval=[T])
-    return time.perf_counter() - t, r
-
-
 def _sat(smooth):
     """sigma and sigma' for the clamp at 1 or (smooth) tanh."""
     if smooth:
@@ -143,73 +147,155 @@ def _sat(smooth):
     return (lambda x: np.clip(x, -1.0, 1.0)), (lambda x: (np.abs(x) < 1.0).astype(float))
 
 
-def cvode(g, x0, T, linsolver, directed=False, smooth=False, krylov_dim=None, budget=None):
-    """SUNDIALS CVODE (scikit-sundae), BDF of variable order up to 5, to T and
-    only there. linsolver "gmres": Newton-Krylov without a matrix, Jacobian-
-    vector products by SUNDIALS's difference quotient (one RHS each; the exact
-    product -L diag(sigma'(x)) v was slower: it is frozen between Jacobian
-    updates, and Newton then needed more iterations); "sparse": the exact
-    sparse Jacobian -L diag(sigma'(x)) in L's CSC pattern and SuperLU_MT on
-    one thread. With a budget (seconds) it steps one step at a time and
-    stops once the budget is spent. Returns (seconds, result, RHS calls,
-    Jacobian calls); the seconds include the solver's setup."""
-    L = laplacian(g, directed)
-    sat, slope = _sat(smooth)
+class System:
+    """A case's right-hand side in numpy for scipy and CVODE, and its exact
+    sparse Jacobian as values in a fixed CSC pattern.
+
+    Single integrators: f(x) = -L sigma(x), J = -L diag(sigma'(x)), L's pattern.
+    Double integrators (state [x, v], satcons's layout): f = [v, -L (x + sigma(v))],
+    J = [[0, I], [-L, -L diag(sigma'(v))]]: only the lower right block moves."""
+
+    def __init__(self, g, directed=False, smooth=False, double=False):
+        L = laplacian(g, directed)
+        self.n, self.double, self.L = g.n, double, L
+        self.sat, self.slope = _sat(smooth)
+        if double:
+            pat = sp.bmat([[None, sp.identity(g.n)], [-L, -L]], format="csc")
+        else:
+            pat = (-L).tocsc()
+        pat.sort_indices()
+        self.pattern = pat
+        cols = np.repeat(np.arange(pat.shape[1]), np.diff(pat.indptr))
+        # The entries scaled by sigma' of their column's saturated variable
+        # (every entry for single integrators), and that variable's index.
+        self.moving = ((pat.indices >= g.n) & (cols >= g.n)) if double else np.ones(pat.nnz, bool)
+        self.var = cols[self.moving] - (g.n if double else 0)
+        self.base = pat.data.copy()
+        self.base_moving = self.base[self.moving]
+
+    def levelled(self, y):
+        """The saturated variables: x, or the velocities of double integrators."""
+        return y[self.n:] if self.double else y
+
+    def f(self, y):
+        if self.double:
+            return np.concatenate([y[self.n:], -(self.L @ (y[:self.n] + self.sat(y[self.n:])))])
+        return -(self.L @ self.sat(y))
+
+    def jac_values(self, y):
+        """J's values in the pattern's CSC order."""
+        d = self.base.copy()
+        d[self.moving] = self.base_moving * self.slope(self.levelled(y))[self.var]
+        return d
+
+    def jac(self, y):
+        p = self.pattern
+        return sp.csc_matrix((self.jac_values(y), p.indices, p.indptr), shape=p.shape)
+
+    def check(self, m, y, columns=12, eps=1e-6):
+        """f against satcons's own right-hand side at y, and J against a
+        central difference of it on a few columns whose saturated variable is
+        not within 10 eps of a kink; raises if either is off."""
+        scale = 1.0 + np.max(np.abs(m.rhs(0.0, y)))
+        err_f = np.max(np.abs(self.f(y) - m.rhs(0.0, y)))
+        lv = np.abs(np.abs(self.levelled(y)) - 1.0) > 10 * eps
+        ok = np.flatnonzero(np.concatenate([np.ones(self.n, bool), lv]) if self.double else lv)
+        J = self.jac(y)
+        err_j = 0.0
+        for c in ok[np.linspace(0, len(ok) - 1, min(columns, len(ok))).astype(int)]:
+            e = np.zeros_like(y)
+            e[c] = eps
+            fd = (m.rhs(0.0, y + e) - m.rhs(0.0, y - e)) / (2 * eps)
+            err_j = max(err_j, np.max(np.abs(J[:, [c]].toarray().ravel() - fd)))
+        if err_f > 1e-12 * scale or err_j > 1e-6 * scale:
+            raise AssertionError(f"the numpy right-hand side is off satcons's: f by {err_f:.1e}, J by {err_j:.1e}")
+
+
+def _times(T):
+    """Output times: T alone (a number) or an increasing array ending at T."""
+    return np.atleast_1d(np.asarray(T, dtype=float))
+
+
+def run(m, x0, T, method, rtol=RTOL, atol=ATOL):
+    te = _times(T)
+    t = time.perf_counter()
+    r = sc.simulate(m, x0, (0.0, te[-1]), t_eval=te, method=method, rtol=rtol, atol=atol)
+    return time.perf_counter() - t, r
+
+
+def bdf(system, x0, T):
+    """scipy's BDF with the exact sparse Jacobian, output at T (or at the
+    times T)."""
+    te = _times(T)
+    t = time.perf_counter()
+    r = solve_ivp(lambda t, y: system.f(y), (0.0, te[-1]), x0, method="BDF", jac=lambda t, y: system.jac(y),
+                  rtol=RTOL, atol=ATOL, t_eval=te)
+    return time.perf_counter() - t, r
+
+
+def cvode(system, x0, T, linsolver, krylov_dim=None, budget=None):
+    """SUNDIALS CVODE (scikit-sundae), BDF of variable order up to 5, output
+    at T, or at each of the times T in turn (solver.step(ti, "normal", T):
+    CVODE steps past ti and interpolates, tstop at the end). linsolver "gmres":
+    Newton-Krylov without a matrix, Jacobian-vector products by SUNDIALS's
+    difference quotient (one RHS each; the exact product -L diag(sigma'(x)) v
+    was slower: it is frozen between Jacobian updates, and Newton then needed
+    more iterations); "sparse": the exact sparse Jacobian in its CSC pattern
+    and SuperLU_MT on one thread. With a budget (seconds) it steps one step
+    at a time to T and stops once the budget is spent. Returns (seconds, last
+    result, outputs (dim, k), RHS calls, Jacobian calls); the seconds include
+    the solver's setup; outputs stop where the solver failed."""
+    te = _times(T)
+    T = te[-1]
     calls = {"rhs": 0, "jac": 0}
 
     def rhs(t, y, yp):
         calls["rhs"] += 1
-        yp[:] = -(L @ sat(y))
+        yp[:] = system.f(y)
 
     opts = {"method": "BDF", "rtol": RTOL, "atol": ATOL, "max_num_steps": 10**8}
     if linsolver == "gmres":
         opts.update(linsolver="gmres", krylov_dim=krylov_dim or KRYLOV_DIM)
     else:
-        Lc = L.tocsc()
-        Lc.sort_indices()
-        cols = np.repeat(np.arange(g.n), np.diff(Lc.indptr))
-        neg = -Lc.data
-
         def jac(t, y, yp, JJ):
-            # JJ holds the CSC values of the pattern: column j of -L diag(s) is -L[:, j] s_j.
             calls["jac"] += 1
-            JJ[:] = neg * slope(y)[cols]
+            JJ[:] = system.jac_values(y)
 
-        opts.update(linsolver="sparse", sparsity=Lc, jacfn=jac, nthreads=1)
+        opts.update(linsolver="sparse", sparsity=system.pattern, jacfn=jac, nthreads=1)
     t = time.perf_counter()
     with warnings.catch_warnings():
         # scikit-sundae warns that its own sparse difference Jacobian is not used, as asked.
         warnings.simplefilter("ignore")
         solver = CVODE(rhs, **opts)
-    solver.init_step(0.0, np.array(x0, dtype=float))
-    if budget is None:
-        r = solver.step(T, "normal", T)
-    else:  # step by step, to stop at the budget
+    y0 = np.array(x0, dtype=float)
+    solver.init_step(0.0, y0)
+    outs = []
+    if budget is not None:  # step by step, to stop at the budget
         r = solver.step(T, "onestep", T)
         while r.success and r.t < T and time.perf_counter() - t < budget:
             r = solver.step(T, "onestep", T)
-    return time.perf_counter() - t, r, calls["rhs"], calls["jac"]
+        outs.append(np.array(r.y))
+    else:
+        # The first internal step toward T, as with one output at T: CVODE's
+        # initial step estimate depends on the output time it is given, and
+        # the runs here are sensitive to it (see the module docstring). The
+        # outputs inside that step are interpolated within it.
+        r = solver.step(T, "onestep", T)
+        for ti in te:
+            if ti == 0.0:
+                outs.append(y0.copy())
+                continue
+            if not r.success:
+                break
+            r = solver.step(ti, "normal", T)
+            if not r.success:
+                break
+            outs.append(np.array(r.y))
+    return time.perf_counter() - t, r, np.column_stack(outs), calls["rhs"], calls["jac"]
 
 
 CVODE_ROWS = (("gmres", "CVODE BDF, GMRES (matrix-free, difference-quotient J v, krylov_dim {k})"),
               ("sparse", "CVODE BDF, sparse direct (exact sparse Jacobian, SuperLU_MT, 1 thread)"))
-
-
-def cvode_rows(g, x0, T, xr, times, directed=False, smooth=False, skip=()):
-    """The two CVODE rows of a table, checked against the reference xr;
-    their times go into times as "cvode-gmres" and "cvode-sparse"."""
-    if CVODE is None:
-        return []
-    lines = []
-    for linsolver, name in CVODE_ROWS:
-        name = name.format(k=KRYLOV_DIM)
-        if linsolver in skip:
-            lines.append(f"| {name} | | | | {skip[linsolver]} |")
-            continue
-        secs, r, nrhs, njac = cvode(g, x0, T, linsolver, directed, smooth)
-        times[f"cvode-{linsolver}"] = secs
-        lines.append(row(name, secs, cvode_work(r, nrhs, njac), np.max(np.abs(r.y - xr)), cvode_note(r, T)))
-    return lines
 
 
 def cvode_work(r, nrhs, njac):
@@ -224,9 +310,133 @@ def cvode_note(r, T):
     return f"stopped at t = {r.t:.4g}: " + (r.message if not r.success else "the time budget was spent")
 
 
-def row(name, secs, work, err, note=""):
-    return f"| {name} | {secs:.3g} | {work} | {err:.1e} | {note} |"
+def satcons_work(r, method):
+    if method == "rodas":
+        return f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU, {r.nstep} steps"
+    if r.njev or r.nlu:
+        return f"{r.nfev} RHS + {r.nmatvec} solves and products, {r.njev} Jacobians, {r.nlu} LU, {r.nstep} steps"
+    return f"{r.nfev} RHS + {r.nmatvec} products, {r.nstep} steps"
 
+
+def _x(ratio):
+    """A time ratio: one decimal from 1 up, two significant digits below."""
+    return f"{ratio:.1f}x" if ratio >= 1 else f"{ratio:.2g}x"
+
+
+def _rt(rtol):
+    return f"{rtol:.0e}".replace("e-0", "e-")
+
+
+class Table:
+    """One table of a case: every contender's seconds, work and errors
+    against the reference at the output times te, and the ratio lines.
+
+    heads: satcons's headline method(s); each is also run at the looser
+    rungs of LADDER, and for each the matched-accuracy line says, for every
+    other contender at rtol 1e-6, the loosest rung whose trajectory error is
+    at most that contender's, and their time ratio."""
+
+    def __init__(self, title, m, x0, te, t_tr, heads, system, label=None):
+        self.title, self.m, self.x0, self.te, self.t_tr, self.heads = title, m, x0, te, t_tr, heads
+        self.system = system
+        self.label = label or {}
+        _, ref = run(m, x0, te, "dopri5", 1e-10, 1e-12)
+        self.yref = ref.y
+        self.scale = float(np.max(np.abs(x0)))
+        self.rows = []
+
+    def add(self, key, name, rtol, secs, work, y, note=""):
+        k = y.shape[1]
+        traj = float(np.max(np.abs(y - self.yref[:, :k])))
+        final = float(np.max(np.abs(y[:, -1] - self.yref[:, -1]))) if k == len(self.te) else np.nan
+        if k < len(self.te):
+            note = (note + "; " if note else "") + f"outputs up to t = {self.te[k - 1]:.4g} only"
+        self.rows.append(dict(key=key, name=name, rtol=rtol, secs=secs, work=work, traj=traj, final=final,
+                              note=note))
+
+    def satcons(self, methods):
+        """satcons's methods at rtol 1e-6, each headline also at the looser rungs."""
+        for method in methods:
+            rungs = LADDER if method in self.heads else (RTOL,)
+            for rtol in rungs:
+                secs, r = run(self.m, self.x0, self.te, method, rtol, rtol * 1e-3)
+                self.add(method, f"satcons {method}", rtol, secs, satcons_work(r, method), r.y, r.method)
+
+    def peers(self, skip=()):
+        """scipy's BDF and the two CVODE forms, at rtol 1e-6, outputs at te."""
+        secs, r = bdf(self.system, self.x0, self.te)
+        self.add("bdf", "scipy BDF, sparse Jacobian", RTOL, secs, f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU",
+                 r.y, "" if r.success else r.message)
+        if CVODE is None:
+            return
+        for linsolver, name in CVODE_ROWS:
+            name = name.format(k=KRYLOV_DIM)
+            if linsolver in skip:
+                continue
+            secs, r, ys, nrhs, njac = cvode(self.system, self.x0, self.te, linsolver)
+            self.add(f"cvode-{linsolver}", name, RTOL, secs, cvode_work(r, nrhs, njac), ys,
+                     cvode_note(r, self.te[-1]))
+
+    def crossing(self):
+        """Where the reference's agents last cross their level (|x| = 1; the
+        velocities of double integrators), among the output times."""
+        out = np.abs(self.system.levelled(self.yref)) > 1.0 + 1e-9
+        moved = np.flatnonzero(np.any(out[:, 1:] != out[:, :-1], axis=0))
+        nsat = int(out[:, -1].sum())
+        tail = f"; {nsat} agents beyond it at T" if nsat else ""
+        if not len(moved):
+            return f"no agent of the reference crosses its level between output times{tail}"
+        a, b = self.te[moved[-1]], self.te[moved[-1] + 1]
+        where = "inside" if b <= self.t_tr else "BEYOND"
+        return (f"the reference's agents last cross their level between t = {a:.4g} and {b:.4g}, {where} "
+                f"the even grid{tail}")
+
+    def _main(self):
+        return {r["key"]: r for r in self.rows if r["rtol"] == RTOL}
+
+    def text(self, equal_pairs):
+        te = self.te
+        lines = [self.title, "",
+                 f"Output times: {len(te)} ({N_DENSE} evenly over [0, {self.t_tr:g}], {N_EARLY} log-spaced over "
+                 f"[{min(0.05, self.t_tr / 10):g}, {self.t_tr:g}], {N_LOG} over [{self.t_tr:g}, {te[-1]:g}]); "
+                 f"{self.crossing()}. Trajectory error: max over those times and agents of |x - x_ref|; "
+                 f"unit: rtol * max|x0| = rtol * {self.scale:.3g}.", "",
+                 "| method | rtol | seconds | work | trajectory error | in units of rtol max abs x0 | error at T | |",
+                 "|---|---|---|---|---|---|---|---|"]
+        for r in self.rows:
+            u = r["traj"] / (r["rtol"] * self.scale)
+            lines.append(f"| {r['name']} | {_rt(r['rtol'])} | {r['secs']:.3g} | {r['work']} | {r['traj']:.1e} | "
+                         f"{u:.2g} | {r['final']:.1e} | {r['note']} |")
+        main = self._main()
+        eq = [f"{a} / {b}: {_x(main[a]['secs'] / main[b]['secs'])}" for a, b in equal_pairs
+              if a in main and b in main]
+        lines += ["", "At equal rtol 1e-6 (time ratios): " + "; ".join(eq) + "."]
+        for head in self.heads:
+            lines += ["", self.matched(head)]
+        return "\n".join(lines)
+
+    def matched(self, head):
+        rungs = sorted((r for r in self.rows if r["key"] == head), key=lambda r: -r["rtol"])
+        parts = []
+        for p in self.rows:
+            if p["key"] == head or p["rtol"] != RTOL:
+                continue
+            name = self.label.get(p["key"], p["key"])
+            hit = next((r for r in rungs if r["traj"] <= p["traj"]), None)
+            if hit is None:
+                tight = rungs[-1]
+                parts.append(f"{name} ({p['traj']:.1e}): no rung of {head} is as accurate (at rtol "
+                             f"{_rt(tight['rtol'])} it errs {tight['traj']:.1e})")
+            else:
+                parts.append(f"{name} ({p['traj']:.1e}) / {head} at rtol {_rt(hit['rtol'])} ({hit['traj']:.1e}): "
+                             f"{_x(p['secs'] / hit['secs'])}")
+        return (f"At matched trajectory error (each contender at rtol 1e-6 against the loosest rtol of {head} in "
+                f"{{{', '.join(_rt(x) for x in LADDER)}}} whose trajectory error is at most the contender's; "
+                f"time ratios): " + "; ".join(parts) + ".")
+
+
+LABELS = {"auto": "satcons auto", "dopri5": "satcons dopri5", "rkc": "satcons rkc", "rodas": "satcons rodas",
+          "bdf": "scipy BDF", "cvode-gmres": "CVODE GMRES", "cvode-sparse": "CVODE sparse"}
 
 _REFS: dict = {}
 
@@ -242,32 +452,20 @@ def reference(side, mean, T):
     return _REFS[key]
 
 
-def grid_case(side, mean, T, quick, methods=("auto", "dopri5", "rkc", "rodas")):
+def grid_case(side, mean, T, t_tr, methods=("auto", "dopri5", "rkc", "rodas"), heads=("auto",)):
     g = sc.Graph.grid((side, side))
     m = sc.SingleIntegrator(g, sc.Saturation(1.0))
     x0 = state(g.n, mean)
-    xr = reference(side, mean, T)
-    lines = [f"{side}x{side} grid, mean x0 = {mean}, t in [0, {T:g}]:", "",
-             "| method | seconds | work | error | |", "|---|---|---|---|---|"]
-    times = {}
-    for method in methods:
-        secs, r = run(m, x0, T, method)
-        times[method] = secs
-        work = f"{r.nfev} RHS + {r.nmatvec} products, {r.nstep} steps"
-        if method == "rodas":
-            work = f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU, {r.nstep} steps"
-        lines.append(row(f"satcons {method}", secs, work, np.max(np.abs(r.x_final - xr)), r.method))
-    secs, r = bdf(g, x0, T)
-    times["bdf"] = secs
-    lines.append(row("scipy BDF, sparse Jacobian", secs, f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU",
-                     np.max(np.abs(r.y[:, -1] - xr))))
-    lines += cvode_rows(g, x0, T, xr, times)
-    ratios = [f"{a} / {b}: {times[a] / times[b]:.1f}x" for a, b in
-              [("dopri5", "auto"), ("bdf", "auto"), ("cvode-gmres", "auto"), ("cvode-sparse", "auto"),
-               ("dopri5", "rkc"), ("bdf", "rkc"), ("dopri5", "rodas"), ("bdf", "rodas"),
-               ("cvode-gmres", "rodas"), ("cvode-sparse", "rodas")] if a in times and b in times]
-    lines += ["", "; ".join(ratios) + "."]
-    return "\n".join(lines)
+    system = System(g)
+    system.check(m, x0)
+    tab = Table(f"{side}x{side} grid, mean x0 = {mean}, t in [0, {T:g}]:", m, x0, output_times(t_tr, T), t_tr,
+                heads, system, LABELS)
+    _REFS[(side, mean, T)] = tab.yref[:, -1]
+    tab.satcons(methods)
+    tab.peers()
+    return tab.text([("dopri5", "auto"), ("bdf", "auto"), ("cvode-gmres", "auto"), ("cvode-sparse", "auto"),
+                     ("dopri5", "rkc"), ("bdf", "rkc"), ("dopri5", "rodas"), ("bdf", "rodas"),
+                     ("cvode-gmres", "rodas"), ("cvode-sparse", "rodas")])
 
 
 SCALING: dict = {}  # the scaling series' seconds, by contender, for the figure
@@ -328,12 +526,12 @@ def _satcons(m, x0, T):
 
 
 def _scipy(g, x0, T):
-    secs, r = bdf(g, x0, T)
+    secs, r = bdf(System(g), x0, T)
     return secs, r.y[:, -1], ""
 
 
 def _cvode(g, x0, T, linsolver):
-    secs, r, _, _ = cvode(g, x0, T, linsolver)
+    secs, r, _, _, _ = cvode(System(g), x0, T, linsolver)
     return secs, r.y, cvode_note(r, T)
 
 
@@ -358,29 +556,17 @@ def scaling_figure(path):
     plt.close(fig)
 
 
-def smooth_case(side, T):
+def smooth_case(side, T, t_tr):
     g = sc.Graph.grid((side, side))
     m = sc.SingleIntegrator(g, sc.SmoothSaturation(1.0))
     x0 = state(g.n, 0.3)
-    _, ref = run(m, x0, T, "dopri5", 1e-10, 1e-12)
-    xr = ref.x_final
-    lines = [f"{side}x{side} grid, smooth saturation tanh, mean x0 = 0.3, t in [0, {T:g}] (never linear):", "",
-             "| method | seconds | work | error | |", "|---|---|---|---|---|"]
-    times = {}
-    for method in ["auto", "dopri5", "rkc"]:
-        secs, r = run(m, x0, T, method)
-        times[method] = secs
-        work = f"{r.nfev} RHS, {r.nstep} steps"
-        lines.append(row(f"satcons {method}", secs, work, np.max(np.abs(r.x_final - xr)), r.method))
-    secs, r = bdf(g, x0, T, smooth=True)
-    times["bdf"] = secs
-    lines.append(row("scipy BDF, sparse Jacobian", secs, f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU",
-                     np.max(np.abs(r.y[:, -1] - xr))))
-    lines += cvode_rows(g, x0, T, xr, times, smooth=True)
-    ratios = [f"{a} / auto: {times[a] / times['auto']:.1f}x" for a in
-              ["dopri5", "bdf", "cvode-gmres", "cvode-sparse"] if a in times]
-    lines += ["", "; ".join(ratios) + "."]
-    return "\n".join(lines)
+    system = System(g, smooth=True)
+    system.check(m, x0)
+    tab = Table(f"{side}x{side} grid, smooth saturation tanh, mean x0 = 0.3, t in [0, {T:g}] (never linear; "
+                "its level: |x| = 1, tanh's scale):", m, x0, output_times(t_tr, T), t_tr, ("auto",), system, LABELS)
+    tab.satcons(["auto", "dopri5", "rkc"])
+    tab.peers()
+    return tab.text([(a, "auto") for a in ["dopri5", "rkc", "bdf", "cvode-gmres", "cvode-sparse"]])
 
 
 def directed_grid(side):
@@ -397,30 +583,35 @@ def directed_grid(side):
     return sc.Graph.from_edges(side * side, edges, directed=True)
 
 
-def directed_case(side, mean, T, methods=("dopri5", "rodas")):
+def directed_case(side, mean, T, t_tr, methods=("dopri5", "rodas"), heads=("rodas",)):
     g = directed_grid(side)
     m = sc.SingleIntegrator(g, sc.Saturation(1.0))
     x0 = state(g.n, mean)
-    _, ref = run(m, x0, T, "dopri5", 1e-10, 1e-12)
-    xr = ref.x_final
-    lines = [f"Directed {side}x{side} grid (weights 1 right and down, 0.5 back), mean x0 = {mean}, "
-             f"t in [0, {T:g}]:", "", "| method | seconds | work | error | |", "|---|---|---|---|---|"]
-    times = {}
-    for method in methods:
-        secs, r = run(m, x0, T, method)
-        times[method] = secs
-        work = f"{r.nfev} RHS + {r.nmatvec} solves and products, {r.njev} Jacobians, {r.nlu} LU, {r.nstep} steps"
-        lines.append(row(f"satcons {method}", secs, work, np.max(np.abs(r.x_final - xr)), r.method))
-    secs, r = bdf(g, x0, T, directed=True)
-    times["bdf"] = secs
-    lines.append(row("scipy BDF, sparse Jacobian", secs, f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU",
-                     np.max(np.abs(r.y[:, -1] - xr))))
-    lines += cvode_rows(g, x0, T, xr, times, directed=True)
-    fastest = methods[-1]
-    ratios = [f"{a} / {fastest}: {times[a] / times[fastest]:.1f}x" for a in
-              [*methods[:-1], "bdf", "cvode-gmres", "cvode-sparse"] if a in times]
-    lines += ["", "; ".join(ratios) + "."]
-    return "\n".join(lines)
+    system = System(g, directed=True)
+    system.check(m, x0)
+    tab = Table(f"Directed {side}x{side} grid (weights 1 right and down, 0.5 back), mean x0 = {mean}, "
+                f"t in [0, {T:g}]:", m, x0, output_times(t_tr, T), t_tr, heads, system, LABELS)
+    tab.satcons(methods)
+    tab.peers()
+    head = heads[0]
+    return tab.text([(a, head) for a in [*methods, "bdf", "cvode-gmres", "cvode-sparse"] if a != head])
+
+
+def double_case(side, mean_v, T, t_tr, methods=("auto", "dopri5", "rkc", "rodas"), heads=("auto", "rodas")):
+    g = sc.Graph.grid((side, side))
+    m = sc.DoubleIntegrator(g, sc.Saturation(1.0))
+    x0 = double_state(g.n, mean_v)
+    system = System(g, double=True)
+    system.check(m, x0)
+    lam2 = 2 - 2 * np.cos(np.pi / side)
+    tab = Table(f"Double integrators on a {side}x{side} grid, velocities saturated at 1, positions mean 0, velocities "
+                f"mean {mean_v} (both uniform on [-5, 5] before the shift), t in [0, {T:g}] (slowest decay "
+                f"lambda_2 / 2 = {lam2 / 2:.3g}, fastest mode about -{(g.lambda_max() + np.sqrt(g.lambda_max() ** 2 - 4 * g.lambda_max())) / 2:.3g}):",
+                m, x0, output_times(t_tr, T), t_tr, heads, system, LABELS)
+    tab.satcons(methods)
+    tab.peers()
+    return tab.text([(a, "auto") for a in ["dopri5", "rkc", "rodas", "bdf", "cvode-gmres", "cvode-sparse"]]
+                    + [(a, "rodas") for a in ["bdf", "cvode-gmres", "cvode-sparse"]])
 
 
 def directed_ring_case(n):
@@ -446,7 +637,7 @@ def ring_cvode(g, x0, T, xa, auto_secs, directed=False, linsolvers=("gmres", "sp
         return ""
     parts, ratios = [], []
     for linsolver in linsolvers:
-        secs, r, nrhs, njac = cvode(g, x0, T, linsolver, directed, budget=budget)
+        secs, r, _, nrhs, njac = cvode(System(g, directed), x0, T, linsolver, budget=budget)
         name = {"gmres": f"CVODE BDF GMRES (krylov_dim {KRYLOV_DIM})", "sparse": "CVODE BDF sparse direct"}[linsolver]
         note = cvode_note(r, T)
         parts.append(f"{name} {secs:.3g} s: {cvode_work(r, nrhs, njac)}, final spread {np.ptp(r.y):.2e}, "
@@ -496,15 +687,18 @@ def cube_case(side, T, T_dp5):
 def tables(quick):
     note = [CVODE_MISSING] if CVODE_MISSING else []
     if quick:
-        return [*note, grid_case(12, 0.3, 500.0, True), smooth_case(10, 300.0), scaling_case((5, 10), 300.0)]
+        return [*note, grid_case(12, 0.3, 500.0, 30.0, heads=("auto", "rodas")), smooth_case(10, 300.0, 30.0),
+                directed_case(8, 1.3, 300.0, 60.0), double_case(6, 0.3, 300.0, 30.0),
+                scaling_case((5, 10), 300.0)]
     # rodas factors the 10^4-agent matrix at most steps: far slower than the
-    # others there, so it runs on a 40x40 grid.
+    # others there, so it runs on a 40x40 grid. The transients t_tr: see the
+    # module docstring.
     big = ("auto", "dopri5", "rkc")
-    return [*note, grid_case(100, 0.3, 15000.0, False, big), grid_case(100, 1.3, 15000.0, False, big),
-            grid_case(40, 1.3, 3000.0, False), smooth_case(60, 3000.0),
+    return [*note, grid_case(100, 0.3, 15000.0, 60.0, big), grid_case(100, 1.3, 15000.0, 1200.0, big),
+            grid_case(40, 1.3, 3000.0, 800.0, heads=("rodas", "auto")), smooth_case(60, 3000.0, 100.0),
             ring_case(10**4, False), regular_case(10**5), cube_case(100, 1000.0, 10.0),
-            directed_case(40, 1.3, 3000.0), directed_case(100, 0.3, 15000.0, ("dopri5", "auto")),
-            directed_ring_case(10**4), scaling_case((10, 32, 100, 316), 15000.0)]
+            directed_case(40, 1.3, 3000.0, 350.0), directed_case(100, 0.3, 15000.0, 40.0, ("dopri5", "auto"), ("auto",)),
+            double_case(30, 0.3, 3000.0, 60.0), directed_ring_case(10**4), scaling_case((10, 32, 100, 316), 15000.0)]
 
 
 def main():
