@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
 """Long horizons on large networks: satcons's methods against scipy's BDF with
-a sparse Jacobian and SUNDIALS CVODE, on the same machine, in one run.
+a sparse Jacobian and SUNDIALS CVODE, on the same machine, in one run,
+compared on trajectory errors and at matched accuracy.
 Writes benches/results/stiff.md and the scaling figure docs/stiff.png (or
 prints the tables with --quick).
 
-    python benches/stiff.py            # full run (half an hour on a loaded 2-core machine)
-    python benches/stiff.py --quick    # tiny sizes, for CI
+    python benches/stiff.py            # full run (about 23 minutes on a loaded 2-core machine)
+    python benches/stiff.py --quick    # tiny sizes, for CI (a few seconds)
     python benches/compare.py --only stiff   # the same tables
 
 Every contender runs on one thread (OPENBLAS_NUM_THREADS and OMP_NUM_THREADS
@@ -13,40 +14,67 @@ are set to 1 before numpy loads; satcons's simulate is single-threaded).
 
 CVODE (scikit-sundae, the `bench` extra; without it the CVODE rows are
 skipped with a note) is BDF of variable order up to 5 at the same rtol and
-atol, output at T only, in its two best forms here:
+atol, in its two best forms here:
 
 - GMRES: Newton-Krylov without a matrix, SUNDIALS's difference-quotient
   Jacobian-vector products, no preconditioner, krylov_dim 20. On the 100x100
   grid at mean 0.3, krylov_dim 5, 10, 20 and 40 took 1.24, 1.32, 1.36 and
-  1.41 s with errors 2.2e-6, 1.2e-6, 4.0e-8 and 1.3e-8: 20 costs 10% more
-  than the default 5 and is 50 times more accurate. The exact product
-  -L diag(sigma'(x)) v through `jactimes` was slower (1.52 s at 5, 1.73 s
-  at 20), with as many products;
-- sparse direct: the exact sparse Jacobian -L diag(sigma'(x)) through
-  `jacfn` (its values in the CSC order of L's pattern) and SuperLU_MT on one
-  thread (`nthreads=1`).
+  1.41 s with errors at T of 2.2e-6, 1.2e-6, 4.0e-8 and 1.3e-8: 20 costs 10%
+  more than the default 5 and is 50 times more accurate at T. The exact
+  product -L diag(sigma'(x)) v through `jactimes` was slower (1.52 s at 5,
+  1.73 s at 20), with as many products;
+- sparse direct: the exact sparse Jacobian through `jacfn` (its values in
+  the CSC order of its pattern) and SuperLU_MT on one thread (`nthreads=1`).
 
 Cases (x0 uniform on [-5, 5], seed 0 of numpy's default_rng, shifted to the
-mean; s = 1; rtol 1e-6, atol 1e-9):
+mean; s = 1; rtol 1e-6, atol 1e-9). t_tr, where the tables' even grid of
+output times ends (below), covers the saturated phase: the last time an
+agent of the reference crosses its level (|x| passing 1 + 1e-9 either way,
+so that agents resting at the level by rounding do not count) is given
+after each t_tr, and every table says again where it falls among its
+output times.
 
-- a 100x100 grid, mean 0.3, t in [0, 15000]: consensus, every agent inside
-  its level after t ~ 50;
-- the same grid, mean 1.3: no consensus, some agents stay saturated;
+- a 100x100 grid, mean 0.3, t in [0, 15000], t_tr = 60: consensus, every
+  agent inside its level after t = 50.8;
+- the same grid, mean 1.3, t_tr = 300: no consensus, some agents stay
+  saturated; the last crossing at t = 216, after which the agents inside
+  approach the level from below;
 - a ring of 10^4 agents, mean 0.3, to t = 4.2e7 (lambda_2 = 3.9e-7: spread
   below 1e-6);
 - a random 6-regular graph of 10^5 agents, mean 0.3, t in [0, 30] (not stiff);
 - a 3-D grid of 10^6 agents, mean 0.3, t in [0, 1000] (dopri5 over [0, 10]
   and reported per unit of simulated time);
-- a 40x40 grid, mean 1.3, t in [0, 3000], with rodas too;
-- a 60x60 grid with the smooth saturation tanh, mean 0.3, t in [0, 3000]:
-  no linear region, so no exact tail, and dopri5 is held at its stability
-  limit to the end; auto goes on with rkc where dopri5 finds it stiff;
+- a 40x40 grid, mean 1.3, t in [0, 3000], t_tr = 100 (last crossing at 75),
+  with rodas too;
+- a 60x60 grid with the smooth saturation tanh, mean 0.3, t in [0, 3000],
+  t_tr = 100: no linear region, so no exact tail, and dopri5 is held at its
+  stability limit to the end; auto goes on with rkc where dopri5 finds it
+  stiff (t = 79). tanh has no level: |x| = 1 (its scale) stands for one,
+  last crossed at t = 20;
 - a directed 40x40 grid (each agent follows its right and lower
   neighbours with weight 1, its left and upper ones with weight 0.5), mean
-  1.3, t in [0, 3000]: complex spectrum, agents that stay saturated, never
-  linear; rodas, dopri5 and scipy's BDF;
-- the same directed grid at 100x100, mean 0.3, t in [0, 15000]: consensus,
-  and the auto method's directed linear tail (shift-and-invert Arnoldi);
+  1.3, t in [0, 3000], t_tr = 80 (last crossing at 55): complex spectrum,
+  agents that stay saturated, never linear; rodas, dopri5 and scipy's BDF;
+- the same directed grid at 100x100, mean 0.3, t in [0, 15000], t_tr = 40
+  (last crossing at 30): consensus, and the auto method's directed linear
+  tail (shift-and-invert Arnoldi);
+- double integrators (x_i' = v_i, v_i' = sum_j a_ij ((x_j - x_i) +
+  (sat(v_j) - sat(v_i))), the velocities saturated at 1; state [x, v] as
+  satcons lays it out) on a 30x30 grid, positions and velocities uniform on
+  [-5, 5] (one draw of 2n), shifted to mean 0 and 0.3 (so most velocities
+  start saturated and Theorem 5.1 gives consensus), t in [0, 3000],
+  t_tr = 30 (the last velocity crosses its level at t = 11). The unsaturated
+  flow has the eigenvalues s^2 + lambda s + lambda = 0 for each Laplacian
+  eigenvalue lambda: a fast real mode near -6.8 (lambda_max = 8) and slow
+  ones that oscillate and decay at lambda_2 / 2 = 0.0055, so the spread is
+  below 1e-6 by T, T is 2e4 times the fast time scale, and dopri5 is held
+  at its stability limit for nearly all of [11, 3000]. auto is dopri5
+  throughout here (no linear tail nor rkc for double integrators). A
+  40x40 grid to t = 5000 would take rodas about 50 s at rtol 1e-6 and
+  another 40 s for its looser rungs. scipy's BDF and CVODE use the exact
+  sparse Jacobian [[0, I], [-L, -L diag(sat'(v))]], checked (like every
+  case's) against a central difference of satcons's own right-hand side
+  before the runs (System.check);
 - a directed ring of 10^4 agents, mean 0.3, run until the spread is below
   1e-6 (Re lambda_2 = 2e-7): advection, whose slow modes oscillate;
 - scaling: 2-D grids of 10^2, 10^3, 10^4 and 10^5 agents (side 10, 32, 100,
@@ -55,10 +83,54 @@ mean; s = 1; rtol 1e-6, atol 1e-9):
   the size before, scaled by n, passes 60 s. The figure plots seconds
   against n.
 
-Errors are max |x(T) - x_ref(T)| against dopri5 at rtol 1e-10, atol 1e-12.
-The rings have no such reference: CVODE's x(T) there is compared with
-auto's, and each CVODE run on them is held to 60 s. CVODE does not run on
-the 6-regular graph (not stiff) nor on the 10^6-agent grid.
+Errors. In the tables (the grids, the smooth grid, the directed grids and
+the double integrators) every contender outputs at the same times te: 241
+evenly over [0, t_tr], 20 log-spaced over [0.05, t_tr] (the first fast time
+units, coarsely sampled by the even grid when t_tr is long) and 40
+log-spaced over [t_tr, T], 300 in all. The reference is dopri5 at rtol
+1e-10, atol 1e-12 at those times (on the 40x40 grids and the double
+integrators it is within 1.3e-9, 8e-10 and 7e-9 of dopri5 at rtol 1e-12
+over the whole trajectory). Each row gives the trajectory error, max over
+the output times and the agents of |x(t) - x_ref(t)|; the same in units of
+rtol * max|x0| (what a tolerance of rtol asks for, roughly); and the error
+at T alone. On the consensus cases the error at T measures little: x(T) is
+the preserved average, which the Runge-Kutta methods keep to rounding.
+Outputs: satcons `simulate(..., t_eval=te)` (its dense output; on the
+100x100 grid at mean 0.3 auto's linear tail steps to each output, 5726
+products instead of 1346, about 0.3 s more); scipy `solve_ivp(...,
+t_eval=te)`; CVODE one internal step toward T first (`step(T, "onestep",
+T)`), then `step(ti, "normal", T)` for each ti in turn, which interpolates
+(the same steps and RHS counts as one output at T; about 0.1 s more with
+GMRES on the 100x100 grid, nothing measurable with the sparse solver).
+The first step matters: CVODE's initial step estimate depends on the
+output time it is first asked for, and the runs are sensitive to it. On
+the 40x40 grid at mean 1.3, asked first for t = 0.001, 0.05, 0.5 or 5, the
+sparse form's trajectory error (over the outputs from there) was 1.6e-3,
+2.7e-3, 3.3e-4 or 3.9e-4, and 3.8e-4 on the path of one output at T, which
+the tables keep; GMRES's 1.5e-4, 1.4e-4, 1.1e-4 or 1.7e-4, and 2.6e-4. So
+read a CVODE error within a factor of a few.
+
+Comparisons. Every contender runs at rtol 1e-6, atol 1e-9, and the line
+"at equal rtol" gives time ratios there. Equal requested rtol is not equal
+accuracy: the peers' trajectory errors are tens of times rtol * max|x0|
+where satcons's are below one. So each table's headline method (auto on
+the 100x100 grids, the smooth grid, the directed 100x100 grid and the
+double integrators; rodas on the 40x40 grid, with auto too, and on the
+directed 40x40 grid; rodas on the double integrators too) also runs at
+rtol 1e-5, 1e-4 and 1e-3 (atol = rtol * 1e-3), and the line "at matched
+trajectory error" gives, for every other contender, the loosest of those
+rtols (1e-6 included) at which the headline's trajectory error is at most
+the contender's, and the time ratio contender / headline there (or says
+that no rung is as accurate). The peers run at rtol 1e-6 only, one point
+each on their work-precision curves; at a looser rtol they would be faster
+and less accurate.
+
+The rings, the 6-regular graph, the 10^6-agent grid and the scaling series
+compare x(T) only: against the reference in the scaling series; on the
+rings, which have no such reference, CVODE's x(T) is compared with auto's,
+and each CVODE run on them is held to 60 s; on the 6-regular graph auto's
+with dopri5's. CVODE does not run on the 6-regular graph (not stiff) nor
+on the 10^6-agent grid.
 """
 
 from __future__ import annotations
@@ -694,11 +766,11 @@ def tables(quick):
     # others there, so it runs on a 40x40 grid. The transients t_tr: see the
     # module docstring.
     big = ("auto", "dopri5", "rkc")
-    return [*note, grid_case(100, 0.3, 15000.0, 60.0, big), grid_case(100, 1.3, 15000.0, 1200.0, big),
-            grid_case(40, 1.3, 3000.0, 800.0, heads=("rodas", "auto")), smooth_case(60, 3000.0, 100.0),
+    return [*note, grid_case(100, 0.3, 15000.0, 60.0, big), grid_case(100, 1.3, 15000.0, 300.0, big),
+            grid_case(40, 1.3, 3000.0, 100.0, heads=("rodas", "auto")), smooth_case(60, 3000.0, 100.0),
             ring_case(10**4, False), regular_case(10**5), cube_case(100, 1000.0, 10.0),
-            directed_case(40, 1.3, 3000.0, 350.0), directed_case(100, 0.3, 15000.0, 40.0, ("dopri5", "auto"), ("auto",)),
-            double_case(30, 0.3, 3000.0, 60.0), directed_ring_case(10**4), scaling_case((10, 32, 100, 316), 15000.0)]
+            directed_case(40, 1.3, 3000.0, 80.0), directed_case(100, 0.3, 15000.0, 40.0, ("dopri5", "auto"), ("auto",)),
+            double_case(30, 0.3, 3000.0, 30.0), directed_ring_case(10**4), scaling_case((10, 32, 100, 316), 15000.0)]
 
 
 def main():
