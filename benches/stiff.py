@@ -423,8 +423,8 @@ class Table:
         final = float(np.max(np.abs(y[:, -1] - self.yref[:, -1]))) if k == len(self.te) else np.nan
         if k < len(self.te):
             note = (note + "; " if note else "") + f"outputs up to t = {self.te[k - 1]:.4g} only"
-        self.rows.append(dict(key=key, name=name, rtol=rtol, secs=secs, work=work, traj=traj, final=final,
-                              note=note))
+        self.rows.append({"key": key, "name": name, "rtol": rtol, "secs": secs, "work": work, "traj": traj,
+                          "final": final, "note": note})
 
     def satcons(self, methods):
         """satcons's methods at rtol 1e-6, each headline also at the looser rungs."""
@@ -432,7 +432,8 @@ class Table:
             rungs = LADDER if method in self.heads else (RTOL,)
             for rtol in rungs:
                 secs, r = run(self.m, self.x0, self.te, method, rtol, rtol * 1e-3)
-                self.add(method, f"satcons {method}", rtol, secs, satcons_work(r, method), r.y, r.method)
+                note = r.method if r.success else f"{r.method}; {r.status}: {r.message}"
+                self.add(method, f"satcons {method}", rtol, secs, satcons_work(r, method), r.y, note)
 
     def peers(self, skip=()):
         """scipy's BDF and the two CVODE forms, at rtol 1e-6, outputs at te."""
@@ -468,11 +469,11 @@ class Table:
 
     def text(self, equal_pairs):
         te = self.te
-        lines = [self.title, "",
-                 f"Output times: {len(te)} ({N_DENSE} evenly over [0, {self.t_tr:g}], {N_EARLY} log-spaced over "
+        times = (f"Output times: {len(te)} ({N_DENSE} evenly over [0, {self.t_tr:g}], {N_EARLY} log-spaced over "
                  f"[{min(0.05, self.t_tr / 10):g}, {self.t_tr:g}], {N_LOG} over [{self.t_tr:g}, {te[-1]:g}]); "
                  f"{self.crossing()}. Trajectory error: max over those times and agents of |x - x_ref|; "
-                 f"unit: rtol * max|x0| = rtol * {self.scale:.3g}.", "",
+                 f"unit: rtol * max|x0| = rtol * {self.scale:.3g}.")
+        lines = [self.title, "", times, "",
                  "| method | rtol | seconds | work | trajectory error | in units of rtol max abs x0 | error at T | |",
                  "|---|---|---|---|---|---|---|---|"]
         for r in self.rows:
@@ -488,12 +489,16 @@ class Table:
         return "\n".join(lines)
 
     def matched(self, head):
-        rungs = sorted((r for r in self.rows if r["key"] == head), key=lambda r: -r["rtol"])
+        # Rungs and contenders that stopped before T are left out.
+        rungs = sorted((r for r in self.rows if r["key"] == head and np.isfinite(r["final"])), key=lambda r: -r["rtol"])
         parts = []
         for p in self.rows:
             if p["key"] == head or p["rtol"] != RTOL:
                 continue
             name = self.label.get(p["key"], p["key"])
+            if not np.isfinite(p["final"]) or not rungs:
+                parts.append(f"{name}: not compared ({'it' if rungs else head} stopped before T)")
+                continue
             hit = next((r for r in rungs if r["traj"] <= p["traj"]), None)
             if hit is None:
                 tight = rungs[-1]
@@ -778,12 +783,16 @@ def main():
     p.add_argument("--quick", action="store_true", help="tiny sizes (CI)")
     p.add_argument("--out", default="benches/results", help="output folder")
     args = p.parse_args()
+    start = time.perf_counter()
     text = "\n\n".join(tables(args.quick)) + "\n"
     if args.quick:
         print(text)
         return 0
     header = (f"Machine: {os.cpu_count()} cores, satcons {sc.__version__}; command: "
-              "`python benches/stiff.py`; rtol 1e-6, atol 1e-9; errors against dopri5 at rtol 1e-10.\n\n")
+              f"`python benches/stiff.py`, {(time.perf_counter() - start) / 60:.0f} minutes; rtol 1e-6, atol 1e-9 "
+              "unless a row says otherwise (the headline methods also at rtol 1e-5, 1e-4 and 1e-3, atol = rtol * "
+              "1e-3); errors against dopri5 at rtol 1e-10, atol 1e-12: in the tables over their output times "
+              "(the trajectory error) and at T, elsewhere at T only.\n\n")
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / "stiff.md").write_text(header + text)
     scaling_figure(Path(__file__).resolve().parent.parent / "docs" / "stiff.png")
