@@ -52,7 +52,9 @@
 //! matrix and [`crate::ode::solve`] is held to `h ≈ 3.3 / lambda_max` over a
 //! horizon of order `1 / lambda_2`. Not for eigenvalues far off the axis
 //! (directed graphs, double integrators, oscillations): the stability
-//! region is a thin strip around the interval. Being of second order, it is
+//! region is a thin strip around the interval, and a run on a system that
+//! does not declare a real spectrum ([`OdeSystem::real_spectrum`]) warns
+//! so. Being of second order, it is
 //! meant for modest accuracy: the tolerance bounds the error of each step
 //! (`h ~ rtol^(1/3)`), so the global error falls only like `rtol^(2/3)` as
 //! the tolerance is tightened.
@@ -140,6 +142,14 @@ pub fn solve_rkc<S: OdeSystem + ?Sized>(
 ) -> Result<Solution> {
     check_problem(sys, span, x0, opts, WORK_VECTORS)?;
     let mut tr = Track::new(sys, span, x0, opts, "rkc");
+    if !sys.real_spectrum() {
+        tr.warn(
+            "rkc is stable only for eigenvalues near the negative real axis, and this system does not \
+             declare a real spectrum (directed graphs, double integrators): its error control can miss \
+             the oscillating modes; method = \"dopri5\", \"rodas\" or \"auto\" take them"
+                .into(),
+        );
+    }
     let ended = drive(&mut Run::new(&mut tr, None, 1.0)?);
     Ok(tr.finish(ended.stop()))
 }

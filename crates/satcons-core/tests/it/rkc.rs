@@ -306,9 +306,10 @@ fn the_heat_equation_matches_its_closed_form() {
 }
 
 #[test]
-fn a_double_integrator_still_meets_the_tolerance_off_the_real_axis() {
-    // Complex eigenvalues: outside what the method is for, but the error
-    // control still holds it to the reference.
+fn a_double_integrator_stays_stable_off_the_real_axis_and_is_warned_about() {
+    // Complex eigenvalues: outside what the method is for. The run stays
+    // stable and near the reference (within 5e-6, far looser than its
+    // tolerance asks), and says that the method does not suit it.
     use satcons_core::model::DoubleIntegrator;
     let g = Graph::grid(&[4, 3]).unwrap();
     let n = g.n();
@@ -321,6 +322,19 @@ fn a_double_integrator_still_meets_the_tolerance_off_the_real_axis() {
     assert!(sol.success(), "{:?}", sol.status);
     let err = max_diff(&sol.x_final, &reference.x_final);
     assert!(err < 5e-6, "{err} {:?}", sol.stats);
+    assert!(
+        sol.warnings.iter().any(|w| w.contains("real spectrum")),
+        "{:?}",
+        sol.warnings
+    );
+    let single = SingleIntegrator::fixed(
+        Graph::ring(8, 1).unwrap(),
+        Saturation::symmetric(1.0).unwrap(),
+    )
+    .unwrap();
+    let x = uniform_state(8, -2.0, 2.0, 0.0, 5);
+    let sol = solve_rkc(&single, (0.0, 1.0), &x, &tol(1e-6, 1e-9)).unwrap();
+    assert!(sol.warnings.is_empty(), "{:?}", sol.warnings);
 }
 
 #[test]
