@@ -307,6 +307,9 @@ class SimulationResult:
     njev: int = 0
     #: LU factorisations of the implicit method's matrix (0 for the explicit ones).
     nlu: int = 0
+    #: Accepted steps whose saturation crossings had their leading error
+    #: removed (one more evaluation each, counted in ``nfev``).
+    ncorrected: int = 0
 
     def __repr__(self) -> str:
         j = self.verdict()
@@ -386,7 +389,7 @@ class SimulationResult:
                  "success": int(self.success), "settled": int(self.settled), "t_final": self.t_final,
                  "nfev": self.nfev, "nstep": self.nstep, "naccept": self.naccept, "nreject": self.nreject,
                  "nbreakpoints": self.nbreakpoints, "nkinks": self.nkinks, "nstiff": self.nstiff,
-                 "njev": self.njev, "nlu": self.nlu,
+                 "njev": self.njev, "nlu": self.nlu, "ncorrected": self.ncorrected,
                  "warnings": "\n".join(self.warnings),
                  "invariants": json.dumps(self.invariants, default=float),
                  "options": json.dumps(self.options, default=lambda v: np.asarray(v).tolist())}

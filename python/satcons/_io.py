@@ -653,7 +653,7 @@ STATUSES = ("finished", "steady_state", "max_steps", "step_size_too_small", "non
 VERDICTS = ("consensus", "no consensus", "undecided")
 
 _COUNTS = ("nfev", "nstep", "naccept", "nreject", "nbreakpoints", "nkinks", "nstiff", "nlinear", "nmatvec",
-           "njev", "nlu")
+           "njev", "nlu", "ncorrected")
 
 
 def _is_int(v: Any) -> bool:

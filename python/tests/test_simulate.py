@@ -21,8 +21,8 @@ def test_shapes_and_counters(small_case):
     # Six evaluations an attempt: accepted, rejected, or shortened to land on
     # a saturation level (nkinks); two more for the first stage and hinit;
     # one more after each accepted step whose crossings were corrected.
-    attempts = 6 * (res.naccept + res.nreject + res.nkinks) + 2
-    assert attempts < res.nfev <= attempts + res.naccept
+    assert res.ncorrected > 0
+    assert res.nfev == 6 * (res.naccept + res.nreject + res.nkinks) + 2 + res.ncorrected
     assert res.invariants["sum x"] < 1e-13
     assert res.invariants["storage increase"] < 1e-10
     assert res.invariants["order bounds"] < 1e-12

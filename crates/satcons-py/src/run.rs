@@ -239,6 +239,7 @@ pub fn _simulate<'py>(
     out.set_item("nmatvec", sol.stats.nmatvec)?;
     out.set_item("njev", sol.stats.njev)?;
     out.set_item("nlu", sol.stats.nlu)?;
+    out.set_item("ncorrected", sol.stats.ncorrected)?;
     out.set_item("method", method)?;
     out.set_item("linear_from", sol.linear_from)?;
     out.set_item("status", sol.status.code())?;

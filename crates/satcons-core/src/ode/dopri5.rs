@@ -287,6 +287,7 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
         if self.crossed.is_empty() {
             return;
         }
+        self.tr.stats.ncorrected += 1;
         let t = self.tr.t;
         for k in 0..self.crossed.len() {
             let (kink, th, slope) = self.crossed[k];

@@ -27,6 +27,9 @@ pub struct Stats {
     pub nbreakpoints: usize,
     /// Kinks located (each costs one shortened step).
     pub nkinks: usize,
+    /// Accepted steps whose kink crossings had their leading error removed
+    /// (each costs one more evaluation, counted in `nfev`).
+    pub ncorrected: usize,
     /// Times Hairer's stiffness test fired (15 suspicious steps in a row).
     pub nstiff: usize,
     /// Steps of the exact linear propagator (counted in `nstep` and
