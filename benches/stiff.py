@@ -384,7 +384,7 @@ def cvode_note(r, T):
 
 def satcons_work(r, method):
     if method == "rodas":
-        return f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU, {r.nstep} steps"
+        return f"{r.nfev} RHS, {r.njev} Jacobians, {r.nlu} LU + {r.nmatvec} sweeps, {r.nstep} steps"
     if r.njev or r.nlu:
         return f"{r.nfev} RHS + {r.nmatvec} solves and products, {r.njev} Jacobians, {r.nlu} LU, {r.nstep} steps"
     return f"{r.nfev} RHS + {r.nmatvec} products, {r.nstep} steps"

@@ -281,7 +281,8 @@ class SimulationResult:
     nstiff: int
     #: Steps of the exact linear propagator (counted in ``nstep`` too).
     nlinear: int
-    #: Products with the linear operator those steps took (not in ``nfev``).
+    #: Products with the linear operator those steps took, and RODAS's
+    #: sweeps over its Jacobian on short steps (not in ``nfev``).
     nmatvec: int
     #: What integrated the run, in words (``"dopri5"``, ``"rkc"``, ``"rodas"``,
     #: ``"dopri5, then the exact linear propagator from t = ..."``, or

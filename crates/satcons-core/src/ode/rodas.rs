@@ -32,6 +32,19 @@
 //! values changed. A step growth of at most 20% is not taken (the step is
 //! held), so that the factors are reused over long stretches.
 //!
+//! # Short steps without factors
+//!
+//! On a saturated network the steps are short while agents cross their
+//! levels (the solution's second derivative jumps at each crossing), and
+//! the Jacobian changes at nearly every one of them. Where the step is so
+//! short that `1 / (h gamma)` dominates `J` (Jacobi's iteration on `E`
+//! contracts by at most a half in the max norm) and the factors held are not
+//! for this `h` and `J`, the stages are solved by Jacobi sweeps
+//! ([`crate::ode::linalg`]), to a relative `1e-13`, instead of a new
+//! factorisation: a few sparse products with `J` each (the sweeps are
+//! counted in `nmatvec`). The method is the same; only its linear solves
+//! are made another way.
+//!
 //! # When to use it
 //!
 //! For stiff runs that stay non-linear: saturated transients on large
@@ -50,6 +63,7 @@
 
 mod coeffs;
 
+use super::linalg::jacobi::MAX_CONTRACTION;
 use super::linalg::rss;
 use super::linalg::sparse_lu::{Factored, LuFailure};
 use coeffs::{A, C, CC, D, DENSE, GAMMA};
@@ -76,8 +90,9 @@ const STRETCH: f64 = 1.1;
 /// Vectors of the state's length a run holds besides its output and the
 /// matrix: `y`, `F_n`, `f_t`, six stages, the stage argument, the stage
 /// evaluation, the new state, two tolerance vectors, the energy midpoint,
-/// the final state and up to four for the invariant monitor.
-const WORK_VECTORS: usize = 20;
+/// the final state, up to four for the invariant monitor and two for
+/// the Jacobi sweeps.
+const WORK_VECTORS: usize = 22;
 
 /// Integrates `sys` over `span` from `x0` with RODAS; see the [module
 /// docs](crate::ode::rodas) for the method and [`crate::ode::solve`]
@@ -159,6 +174,9 @@ struct Work {
     arg: Vec<f64>,
     dy: Vec<f64>,
     y1: Vec<f64>,
+    /// The Jacobi iterate and `diag(E)^-1`.
+    jx: Vec<f64>,
+    jy: Vec<f64>,
     tol: Tolerances,
 }
 
@@ -183,6 +201,9 @@ struct Run<'t, 'a, S: OdeSystem + ?Sized> {
     jac_stale: bool,
     /// Whether a failed factorisation has been reported.
     lu_warned: bool,
+    /// The shift of this attempt when its stages are solved by Jacobi
+    /// sweeps rather than with the factors.
+    sweeps: Option<f64>,
 }
 
 impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
@@ -196,6 +217,8 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
             arg: v()?,
             dy: v()?,
             y1: v()?,
+            jx: v()?,
+            jy: v()?,
             tol: Tolerances::new(n, opts),
         };
         let mut kinks = sys.kinks();
@@ -214,6 +237,7 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
             kinks,
             jac_stale: false,
             lu_warned: false,
+            sweeps: None,
         })
     }
 
@@ -307,13 +331,20 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
             arg,
             dy,
             y1,
+            jx,
+            jy,
             ..
         } = &mut self.w;
+        let (lu, sweeps, mut products) = (&mut self.lu, self.sweeps, 0);
+        let mut solve = |b: &mut [f64]| match sweeps {
+            Some(shift) => products += lu.solve_sweeps(shift, b, jx, jy),
+            None => lu.solve(b),
+        };
         // k_1 = E^-1 (F_n + h d_1 f_t).
         for i in 0..y.len() {
             k[0][i] = f0[i] + h * D[0] * ft[i];
         }
-        self.lu.solve(&mut k[0]);
+        solve(&mut k[0]);
         for s in 1..6 {
             // The stage argument y + sum_j a_sj k_j (row 6: row 5 and k_5).
             let a: &[f64] = if s < 5 { A[s - 1] } else { A[3] };
@@ -340,9 +371,10 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
                 }
                 ks[i] = v;
             }
-            self.lu.solve(ks);
+            solve(ks);
         }
         self.tr.stats.nfev += 5;
+        self.tr.stats.nmatvec += products;
         for i in 0..y.len() {
             y1[i] = arg[i] + k[5][i];
         }
@@ -393,6 +425,12 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
         }
         self.time_derivative(plan);
         let shift = 1.0 / (plan.h * GAMMA);
+        self.sweeps = None;
+        if self.lu.shift != Some(shift) && self.lu.contraction(shift) <= MAX_CONTRACTION {
+            self.sweeps = Some(shift);
+            self.stages(plan);
+            return Ok(self.err_norm());
+        }
         match self.factor(shift) {
             Ok(()) => {
                 self.stages(plan);

@@ -35,8 +35,9 @@ pub struct Stats {
     /// Steps of the exact linear propagator (counted in `nstep` and
     /// `naccept` too).
     pub nlinear: usize,
-    /// Products with the linear operator taken by those steps, and the
-    /// shift-and-invert propagator's solves (not counted in `nfev`).
+    /// Products with the linear operator taken by those steps, the
+    /// shift-and-invert propagator's solves, and the implicit method's
+    /// sweeps over its Jacobian on short steps (none counted in `nfev`).
     pub nmatvec: usize,
     /// Jacobian evaluations (the implicit method's, and the linear tail's
     /// sparse `M` for its shift-and-invert propagator).

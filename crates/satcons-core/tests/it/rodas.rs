@@ -201,6 +201,35 @@ fn between_kinks_the_factors_are_reused() {
     assert!(sol.stats.njev < sol.stats.nstep, "{:?}", sol.stats);
 }
 
+#[test]
+fn short_steps_across_kinks_are_solved_by_sweeps_within_the_tolerance() {
+    // Agents crossing their levels keep the steps short and the Jacobian
+    // changing: most stages are solved without a new factorisation.
+    let g = Graph::grid(&[12, 12]).unwrap();
+    let n = g.n();
+    let m = SingleIntegrator::fixed(g, Saturation::symmetric(1.0).unwrap()).unwrap();
+    let x0 = uniform_state(n, -5.0, 5.0, 1.3, 5);
+    let span = (0.0, 100.0);
+    let times: Vec<f64> = (1..=20).map(|k| 5.0 * k as f64).collect();
+    let with = |o: Options| Options {
+        output: Output {
+            t_eval: Some(times.clone()),
+            ..Output::default()
+        },
+        ..o
+    };
+    let reference = solve(&m, span, &x0, &with(tol(1e-12, 1e-14))).unwrap();
+    let rtol = 1e-6;
+    let sol = solve_rodas(&m, span, &x0, &with(tol(rtol, 1e-9))).unwrap();
+    assert!(sol.success(), "{:?}", sol.status);
+    let size = x0.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let err = max_diff(&sol.y, &reference.y);
+    assert!(err < 10.0 * rtol * size, "{err} {:?}", sol.stats);
+    let s = &sol.stats;
+    assert!(s.nmatvec > 6 * s.naccept / 2, "{s:?}");
+    assert!(4 * s.nlu < s.njev, "{s:?}");
+}
+
 /// A strongly connected digraph: a directed ring with chords, uneven weights.
 fn digraph(n: usize) -> Graph {
     let mut edges = Vec::new();
@@ -277,7 +306,8 @@ fn a_system_without_a_jacobian_is_refused_by_name() {
     let m = SingleIntegrator::fixed(Graph::path(3).unwrap(), Saturation::Identity).unwrap();
     let sol = solve(&m, (0.0, 1.0), &[1.0, 0.0, -1.0], &opts).unwrap();
     assert_eq!(sol.integrator, "rodas");
-    assert!(sol.stats.njev > 0 && sol.stats.nlu > 0);
+    // Its stages solved by factors or, on short steps, by sweeps.
+    assert!(sol.stats.njev > 0 && sol.stats.nlu + sol.stats.nmatvec > 0);
 }
 
 #[test]

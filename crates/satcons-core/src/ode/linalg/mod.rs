@@ -7,6 +7,7 @@
 pub mod arnoldi;
 pub(crate) mod cholesky;
 pub mod expmv;
+pub(crate) mod jacobi;
 pub mod shift_invert;
 pub(crate) mod simd;
 pub(crate) mod sparse_lu;

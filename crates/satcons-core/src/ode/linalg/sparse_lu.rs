@@ -3,6 +3,11 @@
 //! directed linear tail's shift-and-invert steps (`J = M`). faer makes the
 //! symbolic analysis once per sparsity pattern and the numeric one per new
 //! shift or `J`.
+//!
+//! Where the shift dominates `J` (short Rosenbrock steps), `E` is solved
+//! without factors by Jacobi sweeps instead ([`super::jacobi`]):
+//! a few products with `J` cost less than a new factorisation, and a
+//! saturated network's Jacobian changes at nearly every short step.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
@@ -17,6 +22,7 @@ use nalgebra_sparse::CscMatrix;
 use crate::ode::error::Error;
 use crate::ode::limits;
 
+use super::jacobi::OffDiagonalRows;
 use super::polled_if_large;
 
 /// Why a factorisation could not be made.
@@ -50,6 +56,9 @@ pub(crate) struct Factored {
     solve_mem: Option<MemBuffer>,
     /// The shift `1 / (h gamma)` of the factors held, if any.
     pub(crate) shift: Option<f64>,
+    /// `-J` by rows for the Jacobi solves; made when first asked for
+    /// after a new `J`.
+    rows: Option<OffDiagonalRows>,
 }
 
 impl Factored {
@@ -67,6 +76,7 @@ impl Factored {
             numeric: NumericLu::new(),
             solve_mem: None,
             shift: None,
+            rows: None,
         }
     }
 
@@ -106,12 +116,14 @@ impl Factored {
             }
             if changed {
                 self.shift = None;
+                self.rows = None;
             }
             return Ok(changed);
         }
         let nnz = idx.len().saturating_add(n);
         let bytes = limits::bytes::<f64>(nnz)
             .saturating_mul(2)
+            .saturating_add(OffDiagonalRows::bytes(n, nnz))
             .saturating_add(limits::bytes::<usize>(nnz.saturating_add(2 * n)));
         self.fits("jacobian (Rosenbrock matrix)", bytes)?;
         self.col_ptr.clear();
@@ -146,6 +158,7 @@ impl Factored {
         self.symbolic = None;
         self.solve_mem = None;
         self.shift = None;
+        self.rows = None;
         Ok(true)
     }
 
@@ -308,6 +321,39 @@ impl Factored {
         Ok(())
     }
 
+    /// Jacobi's contraction for `E = shift I - J` in the max norm (see
+    /// [`super::jacobi`]): below one where [`Self::solve_sweeps`]
+    /// converges.
+    pub(crate) fn contraction(&mut self, shift: f64) -> f64 {
+        if self.col_ptr.len() != self.n + 1 {
+            return f64::INFINITY;
+        }
+        let rows = self.rows.get_or_insert_with(|| {
+            OffDiagonalRows::new(&self.col_ptr, &self.row_idx, &self.minus_j, &self.diag)
+        });
+        rows.contraction(shift)
+    }
+
+    /// `b <- E^-1 b` by Jacobi sweeps, `x` and `y` work vectors `n` long;
+    /// the sweeps taken. Only after [`Self::contraction`] at this
+    /// `J` gave at most [`super::jacobi::MAX_CONTRACTION`] for `shift`
+    /// (otherwise `b` becomes NaN).
+    pub(crate) fn solve_sweeps(
+        &mut self,
+        shift: f64,
+        b: &mut [f64],
+        x: &mut [f64],
+        y: &mut [f64],
+    ) -> usize {
+        match &mut self.rows {
+            Some(rows) => rows.solve(shift, b, x, y),
+            None => {
+                b.fill(f64::NAN);
+                0
+            }
+        }
+    }
+
     /// `b <- E^-1 b` with the factors held (made by [`Self::factor`]).
     pub(crate) fn solve(&mut self, b: &mut [f64]) {
         let (Some(symbolic), Some(mem)) = (self.symbolic.as_ref(), self.solve_mem.as_mut()) else {
@@ -360,6 +406,20 @@ mod tests {
             f.solve(&mut x);
             let r = &e * DVector::from_vec(x) - &b;
             assert!(r.amax() < 1e-13, "{r}");
+        }
+        // Where the shift dominates, Jacobi sweeps give the same solve.
+        let shift = 12.0;
+        let q = f.contraction(shift);
+        assert!(q > 0.1 && q <= super::super::jacobi::MAX_CONTRACTION, "{q}");
+        f.factor(shift).unwrap();
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 + 1.0).cos()).collect();
+        let (mut by_lu, mut by_sweeps) = (b.clone(), b.clone());
+        f.solve(&mut by_lu);
+        let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
+        let sweeps = f.solve_sweeps(shift, &mut by_sweeps, &mut x, &mut y);
+        assert!((2..40).contains(&sweeps), "{sweeps}");
+        for (a, b) in by_lu.iter().zip(&by_sweeps) {
+            assert!((a - b).abs() < 1e-15, "{by_lu:?} {by_sweeps:?}");
         }
         let mut j2 = j.clone();
         j2.values_mut()[0] = -3.0;
