@@ -38,7 +38,8 @@
 //! levels (the solution's second derivative jumps at each crossing), and
 //! the Jacobian changes at nearly every one of them. Where the step is so
 //! short that `1 / (h gamma)` dominates `J` (Jacobi's iteration on `E`
-//! contracts by at most a half in the max norm) and the factors held are not
+//! contracts by at most a half in the max norm, over the rows that feed
+//! it) and the factors held are not
 //! for this `h` and `J`, the stages are solved by Jacobi sweeps
 //! ([`crate::ode::linalg`]), to a relative `1e-13`, instead of a new
 //! factorisation: a few sparse products with `J` each (the sweeps are
@@ -63,7 +64,6 @@
 
 mod coeffs;
 
-use super::linalg::jacobi::MAX_CONTRACTION;
 use super::linalg::rss;
 use super::linalg::sparse_lu::{Factored, LuFailure};
 use coeffs::{A, C, CC, D, DENSE, GAMMA};
@@ -426,7 +426,7 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
         self.time_derivative(plan);
         let shift = 1.0 / (plan.h * GAMMA);
         self.sweeps = None;
-        if self.lu.shift != Some(shift) && self.lu.contraction(shift) <= MAX_CONTRACTION {
+        if self.lu.shift != Some(shift) && self.lu.sweeps_converge(shift) {
             self.sweeps = Some(shift);
             self.stages(plan);
             return Ok(self.err_norm());

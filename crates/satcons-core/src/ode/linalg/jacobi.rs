@@ -5,7 +5,11 @@
 //! The iteration's contraction in the max norm is `q = max_i sum_{j != i}
 //! |M_ij| / |shift + M_ii|`; where `q < 1` (`E` strictly diagonally
 //! dominant by rows) a sweep that moves the solution by `d` leaves an error
-//! of at most `q d / (1 - q)`. Jacobi rather than Gauss–Seidel sweeps: the
+//! of at most `q d / (1 - q)`. Rows that no other row reads (column `i` of
+//! `M` zero off the diagonal: a saturated agent's, whose output does not
+//! move) do not feed the iteration, so the maximum runs over the others;
+//! such a row's error is its own ratio times the largest of theirs, which
+//! is asked to be at most one. Jacobi rather than Gauss–Seidel sweeps: the
 //! rows of a sweep do not wait on each other, which made a sweep of a
 //! 40x40 grid's matrix about 1.7 times as fast, for 7% more sweeps.
 
@@ -31,6 +35,9 @@ pub(crate) struct OffDiagonalRows {
     val: Vec<f64>,
     diag: Vec<f64>,
     abs_sum: Vec<f64>,
+    /// Whether another row reads row `i` (column `i` has a non-zero entry
+    /// off the diagonal).
+    read: Vec<bool>,
     /// `1 / (shift + diag)` for the shift of the last solve.
     inv: Vec<f64>,
     inv_shift: f64,
@@ -40,7 +47,7 @@ impl OffDiagonalRows {
     /// The bytes [`Self::new`] allocates for an `n x n` matrix of `nnz`
     /// entries (the diagonal included).
     pub(crate) fn bytes(n: usize, nnz: usize) -> usize {
-        nnz.saturating_mul(16).saturating_add(n.saturating_mul(40))
+        nnz.saturating_mul(16).saturating_add(n.saturating_mul(41))
     }
 
     /// From `M` in compressed columns, `diag[c]` the position of column
@@ -67,9 +74,11 @@ impl OffDiagonalRows {
         let (mut col, mut val) = (vec![0usize; off], vec![0.0; off]);
         let mut next = ptr.clone();
         let mut abs_sum = vec![0.0; n];
+        let mut read = vec![false; n];
         for c in 0..n {
             for k in col_ptr[c]..col_ptr[c + 1] {
                 if k != diag[c] {
+                    read[c] |= values[k] != 0.0;
                     let r = row_idx[k];
                     col[next[r]] = c;
                     val[next[r]] = values[k];
@@ -85,26 +94,41 @@ impl OffDiagonalRows {
             val,
             diag,
             abs_sum,
+            read,
             inv: vec![0.0; n],
             inv_shift: f64::NAN,
         }
     }
 
-    /// Jacobi's contraction `q` for `E = shift I + M` (infinite where a
-    /// diagonal entry of `E` is zero).
-    pub(crate) fn contraction(&self, shift: f64) -> f64 {
-        self.abs_sum
-            .iter()
-            .zip(&self.diag)
-            .map(|(s, d)| s / (shift + d).abs())
-            .fold(0.0, f64::max)
+    /// Jacobi's contraction for `E = shift I + M` over the rows other rows
+    /// read, and the largest ratio of the others (see the module docs;
+    /// infinite where a diagonal entry of `E` is zero).
+    pub(crate) fn contraction(&self, shift: f64) -> (f64, f64) {
+        let (mut read, mut unread) = (0.0f64, 0.0f64);
+        for ((s, d), &r) in self.abs_sum.iter().zip(&self.diag).zip(&self.read) {
+            let ratio = s / (shift + d).abs();
+            if r {
+                read = read.max(ratio);
+            } else {
+                unread = unread.max(ratio);
+            }
+        }
+        (read, unread)
+    }
+
+    /// Whether [`Self::solve`] converges to its tolerance for `shift`: a
+    /// contraction of at most [`MAX_CONTRACTION`], and rows no other row
+    /// reads at most as far off as the rest.
+    pub(crate) fn converges(&self, shift: f64) -> bool {
+        let (read, unread) = self.contraction(shift);
+        read <= MAX_CONTRACTION && unread <= 1.0
     }
 
     /// `b <- E^-1 b` by Jacobi sweeps from `b / diag(E)`, `x` and `y` work
-    /// vectors of `b`'s length; the sweeps taken. For a
-    /// [`Self::contraction`] of at most [`MAX_CONTRACTION`]; `b` becomes NaN
-    /// if the sweeps do not settle within what that contraction needs (a
-    /// non-finite `b`, or a larger contraction).
+    /// vectors of `b`'s length; the sweeps taken. Where
+    /// [`Self::converges`]; `b` becomes NaN if the sweeps do not settle
+    /// within what [`MAX_CONTRACTION`] needs (a non-finite `b`, or a larger
+    /// contraction).
     pub(crate) fn solve(
         &mut self,
         shift: f64,
@@ -154,6 +178,34 @@ impl OffDiagonalRows {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rows_no_other_row_reads_are_left_out_of_the_contraction() {
+        // M = [[1, -1, 0], [-1, 2, 0], [0, -1, 0]] by columns: column 2 is
+        // zero, so row 2 (ratio 1 / 1.5 at shift 1.5) feeds no other row.
+        let (col_ptr, row_idx) = ([0, 2, 5, 6], [0, 1, 0, 1, 2, 2]);
+        let values = [1.0, -1.0, -1.0, 2.0, -1.0, 0.0];
+        let rows = OffDiagonalRows::new(&col_ptr, &row_idx, &values, &[0, 3, 5]);
+        let shift = 1.5;
+        let (read, unread) = rows.contraction(shift);
+        assert!((read - 0.4).abs() < 1e-15 && (unread - 1.0 / 1.5).abs() < 1e-15);
+        assert!(unread > MAX_CONTRACTION && rows.converges(shift));
+        assert!(!rows.converges(0.5), "row 0's ratio is 1 / 1.5 there");
+        let mut rows = rows;
+        let b = [1.0, -2.0, 0.5];
+        let (mut x, mut work, mut y) = (b, [0.0; 3], [0.0; 3]);
+        rows.solve(shift, &mut x, &mut work, &mut y);
+        // E x = b with E = shift I + M.
+        let e = [
+            [shift + 1.0, -1.0, 0.0],
+            [-1.0, shift + 2.0, 0.0],
+            [0.0, -1.0, shift],
+        ];
+        for (row, bi) in e.iter().zip(b) {
+            let r: f64 = row.iter().zip(&x).map(|(a, v)| a * v).sum::<f64>() - bi;
+            assert!(r.abs() < 1e-13, "{x:?}");
+        }
+    }
 
     #[test]
     fn the_sweep_limit_reaches_the_tolerance_at_the_largest_contraction() {

@@ -321,23 +321,21 @@ impl Factored {
         Ok(())
     }
 
-    /// Jacobi's contraction for `E = shift I - J` in the max norm (see
-    /// [`super::jacobi`]): below one where [`Self::solve_sweeps`]
-    /// converges.
-    pub(crate) fn contraction(&mut self, shift: f64) -> f64 {
+    /// Whether [`Self::solve_sweeps`] converges for `E = shift I - J` at
+    /// the `J` held (see [`super::jacobi`]).
+    pub(crate) fn sweeps_converge(&mut self, shift: f64) -> bool {
         if self.col_ptr.len() != self.n + 1 {
-            return f64::INFINITY;
+            return false;
         }
         let rows = self.rows.get_or_insert_with(|| {
             OffDiagonalRows::new(&self.col_ptr, &self.row_idx, &self.minus_j, &self.diag)
         });
-        rows.contraction(shift)
+        rows.converges(shift)
     }
 
     /// `b <- E^-1 b` by Jacobi sweeps, `x` and `y` work vectors `n` long;
-    /// the sweeps taken. Only after [`Self::contraction`] at this
-    /// `J` gave at most [`super::jacobi::MAX_CONTRACTION`] for `shift`
-    /// (otherwise `b` becomes NaN).
+    /// the sweeps taken. Only where [`Self::sweeps_converge`] at this `J`
+    /// and `shift` (otherwise `b` may become NaN).
     pub(crate) fn solve_sweeps(
         &mut self,
         shift: f64,
@@ -409,8 +407,7 @@ mod tests {
         }
         // Where the shift dominates, Jacobi sweeps give the same solve.
         let shift = 12.0;
-        let q = f.contraction(shift);
-        assert!(q > 0.1 && q <= super::super::jacobi::MAX_CONTRACTION, "{q}");
+        assert!(f.sweeps_converge(shift) && !f.sweeps_converge(2.0));
         f.factor(shift).unwrap();
         let b: Vec<f64> = (0..n).map(|i| (i as f64 + 1.0).cos()).collect();
         let (mut by_lu, mut by_sweeps) = (b.clone(), b.clone());
