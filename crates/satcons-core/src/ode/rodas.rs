@@ -39,9 +39,8 @@
 //! the Jacobian changes at nearly every one of them. Where the step is so
 //! short that `1 / (h gamma)` dominates `J` (Jacobi's iteration on `E`
 //! contracts by at most a half in the max norm, over the rows that feed
-//! it) and the factors held are not
-//! for this `h` and `J`, the stages are solved by Jacobi sweeps
-//! ([`crate::ode::linalg`]), to a relative `1e-13`, instead of a new
+//! it) and the factors held are not for this `h` and `J`, the stages are
+//! solved by Jacobi sweeps to a relative `1e-13` instead of a new
 //! factorisation: a few sparse products with `J` each (the sweeps are
 //! counted in `nmatvec`). The method is the same; only its linear solves
 //! are made another way.
@@ -174,7 +173,7 @@ struct Work {
     arg: Vec<f64>,
     dy: Vec<f64>,
     y1: Vec<f64>,
-    /// The Jacobi iterate and `diag(E)^-1`.
+    /// The Jacobi sweeps' current and next iterates.
     jx: Vec<f64>,
     jy: Vec<f64>,
     tol: Tolerances,
