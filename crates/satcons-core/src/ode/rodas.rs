@@ -23,7 +23,7 @@
 //!
 //! `E` is factored (faer's sparse LU: the fill-reducing analysis once per
 //! sparsity pattern, the numeric factorisation per new `h` or `J`) only
-//! when `h` or `J` changed. For a hard saturation `J = -L diag(sigma'(x))`
+//! when `h` or `J` changed, and not at all on short steps (below). For a hard saturation `J = -L diag(sigma'(x))`
 //! is constant between kinks, so after an accepted step the Jacobian is
 //! kept when the system declares kinks ([`OdeSystem::kinks`]), no
 //! component crossed or reached one, no breakpoint was passed and `f_t`
@@ -40,18 +40,20 @@
 //! short that `1 / (h gamma)` dominates `J` (Jacobi's iteration on `E`
 //! contracts by at most a half in the max norm, over the rows that feed
 //! it) and the factors held are not for this `h` and `J`, the stages are
-//! solved by Jacobi sweeps to a relative `1e-13` instead of a new
+//! solved by Jacobi sweeps to a relative `2e-13` instead of a new
 //! factorisation: a few sparse products with `J` each (the sweeps are
-//! counted in `nmatvec`). The method is the same; only its linear solves
-//! are made another way.
+//! counted in `nmatvec`). Once the steps at one `h` and `J` have spent
+//! [`SWEEPS_BEFORE_FACTORING`] sweeps (the step is held), the next is
+//! factored instead and the factors are reused. The method is the same;
+//! only its linear solves are made another way.
 //!
 //! # When to use it
 //!
 //! For stiff runs that stay non-linear: saturated transients on large
 //! sparse graphs, directed graphs (complex spectra, where a Chebyshev
 //! method has no stability), double integrators. Each step costs seven
-//! evaluations, six solves and, when `h` or `J` changed, a factorisation;
-//! the step is limited by accuracy alone.
+//! evaluations, six solves and, when `h` or `J` changed, a factorisation
+//! or the sweeps; the step is limited by accuracy alone.
 //!
 //! # Options
 //!
@@ -84,6 +86,11 @@ const FAC_DOWN: f64 = 5.0;
 const HOLD: f64 = 1.2;
 /// The cut after a non-finite step or a failed factorisation.
 const FAC_FAIL: f64 = 0.2;
+/// Sweeps spent at one `h` and `J` after which the next step there is
+/// factored: about half of what a factorisation of a 40x40 grid's matrix
+/// costs (some two hundred sweeps), so that held steps do not pay for
+/// sweeps more than twice over.
+pub const SWEEPS_BEFORE_FACTORING: usize = 100;
 /// A step this much shorter than the distance to a stop is stretched to it.
 const STRETCH: f64 = 1.1;
 /// Vectors of the state's length a run holds besides its output and the
@@ -114,7 +121,8 @@ const WORK_VECTORS: usize = 22;
 /// let sol = solve_rodas(&Relax, (0.0, 10.0), &[1.0], &Options::default()).unwrap();
 /// let exact = (1e12 * 10f64.cos() + 1e6 * 10f64.sin()) / (1e12 + 1.0);
 /// assert!(sol.success() && (sol.last()[0] - exact).abs() < 1e-6);
-/// assert!(sol.stats.nstep < 200 && sol.stats.nlu > 0);
+/// // A diagonal Jacobian: every stage is solved by a sweep, none factored.
+/// assert!(sol.stats.nstep < 200 && sol.stats.nmatvec > 0);
 /// ```
 ///
 /// # Errors
@@ -203,6 +211,12 @@ struct Run<'t, 'a, S: OdeSystem + ?Sized> {
     /// The shift of this attempt when its stages are solved by Jacobi
     /// sweeps rather than with the factors.
     sweeps: Option<f64>,
+    /// The sweeps this attempt took.
+    products: usize,
+    /// The shift of the last accepted steps when they were solved by
+    /// sweeps and the Jacobian has not changed since, and the sweeps they
+    /// took at it.
+    swept: Option<(f64, usize)>,
 }
 
 impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
@@ -237,6 +251,8 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
             jac_stale: false,
             lu_warned: false,
             sweeps: None,
+            products: 0,
+            swept: None,
         })
     }
 
@@ -286,7 +302,12 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
             });
         }
         match self.lu.set_jacobian(&j) {
-            Ok(_) => Ok(()),
+            Ok(changed) => {
+                if changed {
+                    self.swept = None;
+                }
+                Ok(())
+            }
             Err(_) => Err(self.tr.out_of_memory()),
         }
     }
@@ -374,6 +395,7 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
         }
         self.tr.stats.nfev += 5;
         self.tr.stats.nmatvec += products;
+        self.products = products;
         for i in 0..y.len() {
             y1[i] = arg[i] + k[5][i];
         }
@@ -425,7 +447,9 @@ impl<'t, 'a, S: OdeSystem + ?Sized> Run<'t, 'a, S> {
         self.time_derivative(plan);
         let shift = 1.0 / (plan.h * GAMMA);
         self.sweeps = None;
-        if self.lu.shift != Some(shift) && self.lu.sweeps_converge(shift) {
+        // Steps held at this h and J that have spent enough sweeps: factor.
+        let rented = matches!(self.swept, Some((s, spent)) if s == shift && spent >= SWEEPS_BEFORE_FACTORING);
+        if !rented && self.lu.shift != Some(shift) && self.lu.sweeps_converge(shift) {
             self.sweeps = Some(shift);
             self.stages(plan);
             return Ok(self.err_norm());
@@ -517,6 +541,10 @@ impl<'a, S: OdeSystem + ?Sized> Stepper<'a, S> for Run<'_, 'a, S> {
         self.tr.sys.rhs(self.tr.t, &self.tr.y, &mut self.w.f0);
         self.tr.stats.nfev += 1;
         self.jac_stale = !keep_jacobian;
+        self.swept = self.sweeps.map(|s| match self.swept {
+            Some((held, spent)) if held == s => (s, spent + self.products),
+            _ => (s, self.products),
+        });
         self.tr.after_step(h, plan.ends_span(), &self.w.f0)
     }
 }

@@ -227,7 +227,7 @@ fn short_steps_across_kinks_are_solved_by_sweeps_within_the_tolerance() {
     assert!(err < 10.0 * rtol * size, "{err} {:?}", sol.stats);
     let s = &sol.stats;
     assert!(s.nmatvec > 6 * s.naccept / 2, "{s:?}");
-    assert!(4 * s.nlu < s.njev, "{s:?}");
+    assert!(10 * s.nlu < s.nstep, "{s:?}");
 }
 
 /// A strongly connected digraph: a directed ring with chords, uneven weights.

@@ -9,13 +9,14 @@
 //! `M` zero off the diagonal: a saturated agent's, whose output does not
 //! move) do not feed the iteration, so the maximum runs over the others;
 //! such a row's error is its own ratio times the largest of theirs, which
-//! is asked to be at most one. Jacobi rather than Gauss–Seidel sweeps: the
+//! is asked to be at most one (so at most `d / (1 - q)`). Jacobi rather than Gauss–Seidel sweeps: the
 //! rows of a sweep do not wait on each other, which made a sweep of a
 //! 40x40 grid's matrix about 1.7 times as fast, for 7% more sweeps.
 
 /// A sweep moving the solution by at most this much relative to its
 /// largest entry ends the iteration; at a contraction of at most
-/// [`MAX_CONTRACTION`] the error left is below `1e-13` relative.
+/// [`MAX_CONTRACTION`] the error left is below `1e-13` relative (`2e-13`
+/// in rows no other row reads).
 const TOL: f64 = 1e-13;
 
 /// The largest contraction for which the sweeps are used.
@@ -102,11 +103,15 @@ impl OffDiagonalRows {
 
     /// Jacobi's contraction for `E = shift I + M` over the rows other rows
     /// read, and the largest ratio of the others (see the module docs;
-    /// infinite where a diagonal entry of `E` is zero).
+    /// both infinite where a diagonal entry of `E` is zero or an entry is
+    /// not finite).
     pub(crate) fn contraction(&self, shift: f64) -> (f64, f64) {
         let (mut read, mut unread) = (0.0f64, 0.0f64);
         for ((s, d), &r) in self.abs_sum.iter().zip(&self.diag).zip(&self.read) {
             let ratio = s / (shift + d).abs();
+            if ratio.is_nan() || !(shift + d).is_finite() || shift + d == 0.0 {
+                return (f64::INFINITY, f64::INFINITY);
+            }
             if r {
                 read = read.max(ratio);
             } else {
@@ -157,8 +162,14 @@ impl OffDiagonalRows {
                     .map(|(&j, &m)| m * cur[j])
                     .sum();
                 let v = (b[i] - s) * self.inv[i];
-                moved = moved.max((v - cur[i]).abs());
-                size = size.max(v.abs());
+                // Written so that a NaN is kept (f64::max would drop it).
+                let step = (v - cur[i]).abs();
+                if !(step <= moved) {
+                    moved = step;
+                }
+                if !(v.abs() <= size) {
+                    size = v.abs();
+                }
                 *out = v;
             }
             std::mem::swap(&mut cur, &mut next);
@@ -205,6 +216,24 @@ mod tests {
             let r: f64 = row.iter().zip(&x).map(|(a, v)| a * v).sum::<f64>() - bi;
             assert!(r.abs() < 1e-13, "{x:?}");
         }
+    }
+
+    #[test]
+    fn a_zero_diagonal_or_a_nan_refuses_the_sweeps_and_a_nan_is_not_converged() {
+        // M = [[0, 1], [1, 0]]: at shift 0 the diagonal of E is zero.
+        let rows = OffDiagonalRows::new(&[0, 2, 4], &[0, 1, 0, 1], &[0.0, 1.0, 1.0, 0.0], &[0, 3]);
+        assert!(!rows.converges(0.0) && rows.converges(4.0));
+        let nan = OffDiagonalRows::new(
+            &[0, 2, 4],
+            &[0, 1, 0, 1],
+            &[0.0, f64::NAN, 1.0, 0.0],
+            &[0, 3],
+        );
+        assert!(!nan.converges(4.0));
+        let mut rows = rows;
+        let (mut b, mut x, mut y) = ([1.0, f64::NAN], [0.0; 2], [0.0; 2]);
+        rows.solve(4.0, &mut b, &mut x, &mut y);
+        assert!(b.iter().all(|v| v.is_nan()), "{b:?}");
     }
 
     #[test]

@@ -123,7 +123,6 @@ impl Factored {
         let nnz = idx.len().saturating_add(n);
         let bytes = limits::bytes::<f64>(nnz)
             .saturating_mul(2)
-            .saturating_add(OffDiagonalRows::bytes(n, nnz))
             .saturating_add(limits::bytes::<usize>(nnz.saturating_add(2 * n)));
         self.fits("jacobian (Rosenbrock matrix)", bytes)?;
         self.col_ptr.clear();
@@ -327,6 +326,10 @@ impl Factored {
         if self.col_ptr.len() != self.n + 1 {
             return false;
         }
+        let bytes = OffDiagonalRows::bytes(self.n, self.row_idx.len());
+        if self.rows.is_none() && self.fits("jacobian (rows for the sweeps)", bytes).is_err() {
+            return false;
+        }
         let rows = self.rows.get_or_insert_with(|| {
             OffDiagonalRows::new(&self.col_ptr, &self.row_idx, &self.minus_j, &self.diag)
         });
@@ -422,5 +425,12 @@ mod tests {
         j2.values_mut()[0] = -3.0;
         assert!(f.set_jacobian(&j2).unwrap());
         assert!(f.shift.is_none(), "new values drop the factors");
+        // ... and the rows the sweeps use: they solve with the new J.
+        assert!(f.sweeps_converge(shift));
+        let mut by_sweeps = b.clone();
+        f.solve_sweeps(shift, &mut by_sweeps, &mut x, &mut y);
+        let e = DMatrix::identity(n, n) * shift - DMatrix::from(&j2);
+        let r = &e * DVector::from_vec(by_sweeps) - DVector::from_vec(b);
+        assert!(r.amax() < 1e-12, "{r}");
     }
 }
