@@ -9,9 +9,11 @@
 //! `M` zero off the diagonal: a saturated agent's, whose output does not
 //! move) do not feed the iteration, so the maximum runs over the others;
 //! such a row's error is its own ratio times the largest of theirs, which
-//! is asked to be at most one (so at most `d / (1 - q)`). Jacobi rather than Gauss–Seidel sweeps: the
-//! rows of a sweep do not wait on each other, which made a sweep of a
-//! 40x40 grid's matrix about 1.7 times as fast, for 7% more sweeps.
+//! is asked to be at most one (so at most `d / (1 - q)`).
+//!
+//! Jacobi rather than Gauss–Seidel sweeps: the rows of a sweep do not wait
+//! on each other, which made a sweep of a 40x40 grid's matrix about 1.7
+//! times as fast, for 7% more sweeps.
 
 /// A sweep moving the solution by at most this much relative to its
 /// largest entry ends the iteration; at a contraction of at most
