@@ -87,9 +87,9 @@ const HOLD: f64 = 1.2;
 /// The cut after a non-finite step or a failed factorisation.
 const FAC_FAIL: f64 = 0.2;
 /// Sweeps spent at one `h` and `J` after which the next step there is
-/// factored: about half of what a factorisation of a 40x40 grid's matrix
-/// costs (some two hundred sweeps), so that held steps do not pay for
-/// sweeps more than twice over.
+/// factored: about half of what a factorisation of a 2-D grid's matrix
+/// costs in sweeps, so that held steps pay at most about twice what
+/// factoring at once would have cost (renting before buying).
 pub const SWEEPS_BEFORE_FACTORING: usize = 100;
 /// A step this much shorter than the distance to a stop is stretched to it.
 const STRETCH: f64 = 1.1;

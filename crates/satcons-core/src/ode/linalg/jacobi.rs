@@ -12,8 +12,7 @@
 //! is asked to be at most one (so at most `d / (1 - q)`).
 //!
 //! Jacobi rather than Gauss–Seidel sweeps: the rows of a sweep do not wait
-//! on each other, which made a sweep of a 40x40 grid's matrix about 1.7
-//! times as fast, for 7% more sweeps.
+//! on each other, which pays for the few more sweeps Jacobi needs.
 
 /// A sweep moving the solution by at most this much relative to its
 /// largest entry ends the iteration; at a contraction of at most
