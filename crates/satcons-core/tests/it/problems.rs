@@ -16,6 +16,17 @@ pub fn tol(rtol: f64, atol: f64) -> Options {
     }
 }
 
+/// `o` with its output at `times` (and no dense output).
+pub fn at_times(o: Options, times: &[f64]) -> Options {
+    Options {
+        output: Output {
+            t_eval: Some(times.to_vec()),
+            ..Output::default()
+        },
+        ..o
+    }
+}
+
 /// Steps of exactly `h` (tolerances too loose to reject), output at `end`,
 /// with dense output.
 pub fn fixed(h: f64, end: f64) -> Options {

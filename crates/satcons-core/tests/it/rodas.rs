@@ -6,11 +6,11 @@ use nalgebra_sparse::{CooMatrix, CscMatrix};
 use satcons_core::graph::Graph;
 use satcons_core::interrupt::with_check;
 use satcons_core::model::{DoubleIntegrator, SingleIntegrator};
-use satcons_core::ode::{solve, solve_rodas, Error, Method, OdeSystem, Options, Output};
+use satcons_core::ode::{solve, solve_rodas, Error, Method, OdeSystem, Options};
 use satcons_core::problems::{self, uniform_state};
 use satcons_core::saturation::Saturation;
 
-use crate::problems::{fixed, max_diff, tol};
+use crate::problems::{at_times, fixed, max_diff, tol};
 
 fn csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
     let mut coo = CooMatrix::new(m.nrows(), m.ncols());
@@ -164,13 +164,7 @@ fn van_der_pol_at_mu_1000_matches_a_tight_reference_in_few_steps() {
     let sys = VanDerPol(1000.0);
     let (span, x0) = ((0.0, 300.0), [2.0, 0.0]);
     let times: Vec<f64> = (1..=30).map(|k| 10.0 * k as f64).collect();
-    let at = |o: Options| Options {
-        output: Output {
-            t_eval: Some(times.clone()),
-            ..Output::default()
-        },
-        ..o
-    };
+    let at = |o: Options| at_times(o, &times);
     let reference = solve(&sys, span, &x0, &at(tol(1e-12, 1e-12))).unwrap();
     assert!(reference.success(), "{:?}", reference.status);
     let sol = solve_rodas(&sys, span, &x0, &at(tol(1e-9, 1e-11))).unwrap();
@@ -211,13 +205,7 @@ fn short_steps_across_kinks_are_solved_by_sweeps_within_the_tolerance() {
     let x0 = uniform_state(n, -5.0, 5.0, 1.3, 5);
     let span = (0.0, 100.0);
     let times: Vec<f64> = (1..=20).map(|k| 5.0 * k as f64).collect();
-    let with = |o: Options| Options {
-        output: Output {
-            t_eval: Some(times.clone()),
-            ..Output::default()
-        },
-        ..o
-    };
+    let with = |o: Options| at_times(o, &times);
     let reference = solve(&m, span, &x0, &with(tol(1e-12, 1e-14))).unwrap();
     let rtol = 1e-6;
     let sol = solve_rodas(&m, span, &x0, &with(tol(rtol, 1e-9))).unwrap();
@@ -248,13 +236,7 @@ fn a_directed_graph_matches_dopri5_and_keeps_p_dot_x() {
     let x0 = uniform_state(n, -5.0, 5.0, 0.8, 2);
     let span = (0.0, 30.0);
     let times: Vec<f64> = (1..=6).map(|k| 5.0 * k as f64).collect();
-    let with = |o: Options| Options {
-        output: Output {
-            t_eval: Some(times.clone()),
-            ..Output::default()
-        },
-        ..o
-    };
+    let with = |o: Options| at_times(o, &times);
     let reference = solve(&m, span, &x0, &with(tol(1e-13, 1e-15))).unwrap();
     let sol = solve_rodas(&m, span, &x0, &with(tol(1e-10, 1e-12))).unwrap();
     assert!(sol.success(), "{:?}", sol.status);
